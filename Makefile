@@ -1,0 +1,175 @@
+# lavalamp: one GNU make build. Everything it writes goes under $(BUILD).
+# `make run` and `make check` first install missing packages (packaging/install-deps.sh).
+
+PREFIX      ?= /usr/local
+exec_prefix ?= $(PREFIX)
+bindir      ?= $(exec_prefix)/bin
+libdir      ?= $(exec_prefix)/lib
+libexecdir  ?= $(exec_prefix)/libexec
+datarootdir ?= $(PREFIX)/share
+datadir     ?= $(datarootdir)
+mandir      ?= $(datarootdir)/man
+DESTDIR     ?=
+
+VERSION := 0.1.0
+PKG_CONFIG ?= pkg-config
+CXX ?= c++
+
+ifeq ($(SANITIZE),1)
+BUILD ?= build/sanitize
+SAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+else
+BUILD ?= build
+SAN_FLAGS :=
+endif
+B := $(BUILD)
+
+CFLAGS   ?= -O2 -g
+CXXFLAGS ?= -O2 -g
+WARN_C   := -std=c11 -Wall -Wextra -Werror
+WARN_CXX := -std=c++17 -Wall -Wextra -Werror
+CPPFLAGS_ALL := -Iinclude -Isrc -D_DEFAULT_SOURCE -D_XOPEN_SOURCE=700 -MMD -MP $(CPPFLAGS)
+PIC := -fPIC -fvisibility=hidden
+
+# Compiled-in places; the build tree is searched only when the program runs from it.
+PATH_DEFS := -DLAVA_VERSION='"$(VERSION)"' \
+	-DLAVA_LIBDIR='"$(libdir)/lavalamp"' \
+	-DLAVA_DATADIR='"$(datadir)/lavalamp"' \
+	-DLAVA_BUILD_DIR='"$(abspath $(B))"' \
+	-DLAVA_SOURCE_DIR='"$(abspath .)"'
+
+pc_cflags = $(shell $(PKG_CONFIG) --cflags $(1))
+pc_libs   = $(shell $(PKG_CONFIG) --libs $(1))
+
+# ---- Sources ------------------------------------------------------------------------------
+CORE_SRCS   := $(filter-out src/main.c,$(wildcard src/*.c))
+CORE_OBJS   := $(CORE_SRCS:%.c=$(B)/obj/%.o)
+MAIN_OBJ    := $(B)/obj/src/main.o
+CORE_LIB    := $(B)/libcore.a
+CORE_PKGS   := libconfig libpng
+CORE_LIBS    = $(call pc_libs,$(CORE_PKGS)) -ldl -lm
+
+RENDER_SRCS := $(wildcard src/video/render*.c)
+VIDEO_SDL_OBJS    := $(RENDER_SRCS:%.c=$(B)/obj/sdl/%.o) $(B)/obj/sdl/src/video/platform_sdl.o
+VIDEO_OSMESA_OBJS := $(RENDER_SRCS:%.c=$(B)/obj/osmesa/%.o) $(B)/obj/osmesa/src/video/platform_osmesa.o
+VIDEO_MODULES := $(B)/video/sdl.so $(B)/video/osmesa.so
+
+BACKEND_NAMES := $(notdir $(patsubst %/,%,$(wildcard backends/*/)))
+BACKENDS      := $(BACKEND_NAMES:%=$(B)/backends/%.so)
+
+TEST_SRCS    := $(wildcard tests/test_*.c)
+TESTS        := $(TEST_SRCS:tests/%.c=$(B)/tests/%)
+FIXTURE_SRCS := $(wildcard tests/fixtures/*.c)
+FIXTURES     := $(FIXTURE_SRCS:tests/fixtures/%.c=$(B)/tests/fixtures/%.so)
+
+PROGRAM := $(B)/lavalamp
+
+.PHONY: all run check test deps install uninstall clean
+all: $(PROGRAM) $(VIDEO_MODULES) $(BACKENDS)
+
+deps:
+	@sh packaging/install-deps.sh
+
+# Recursive so that pkg-config is asked only after the packages are in place.
+run: deps
+	@$(MAKE) --no-print-directory all
+	@sh packaging/run.sh $(PROGRAM)
+
+check: deps
+	@$(MAKE) --no-print-directory test
+
+test: all $(TESTS) $(FIXTURES)
+	@BUILD=$(B) sh tests/run.sh $(TESTS)
+
+# ---- Core program -------------------------------------------------------------------------
+$(B)/obj/src/%.o: src/%.c
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) $(PATH_DEFS) $(call pc_cflags,$(CORE_PKGS)) -c $< -o $@
+
+$(CORE_LIB): $(CORE_OBJS)
+	@mkdir -p $(@D)
+	rm -f $@ && $(AR) rcs $@ $^
+
+$(PROGRAM): $(MAIN_OBJ) $(CORE_LIB)
+	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(CORE_LIBS)
+
+# ---- Video modules: the same renderer built once against GLEW, once against OSMesa --------
+$(B)/obj/sdl/%.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(PIC) $(CPPFLAGS_ALL) -DLAVA_GL_GLEW $(call pc_cflags,sdl2 glew) -c $< -o $@
+
+$(B)/obj/osmesa/%.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(PIC) $(CPPFLAGS_ALL) -DLAVA_GL_OSMESA $(call pc_cflags,osmesa) -c $< -o $@
+
+$(B)/video/sdl.so: $(VIDEO_SDL_OBJS)
+	@mkdir -p $(@D)
+	$(CC) $(SAN_FLAGS) $(LDFLAGS) -shared $^ -o $@ $(call pc_libs,sdl2 glew) -lGL -lX11 -lm
+
+$(B)/video/osmesa.so: $(VIDEO_OSMESA_OBJS)
+	@mkdir -p $(@D)
+	$(CC) $(SAN_FLAGS) $(LDFLAGS) -shared $^ -o $@ $(call pc_libs,osmesa) -lm
+
+# ---- Backends: backends/NAME/*.c|*.cpp -> $(B)/backends/NAME.so ---------------------------
+# The loader refuses plugins writable by group or others, so the build never leaves them so.
+$(B)/obj/backends/%.o: backends/%.c
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(PIC) $(CPPFLAGS_ALL) -c $< -o $@
+
+$(B)/obj/backends/%.o: backends/%.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(WARN_CXX) $(CXXFLAGS) $(SAN_FLAGS) $(PIC) $(CPPFLAGS_ALL) $(call pc_cflags,box2d) -c $< -o $@
+
+backend_objs = $(patsubst %.cpp,$(B)/obj/%.o,$(patsubst %.c,$(B)/obj/%.o,$(wildcard backends/$(1)/*.c backends/$(1)/*.cpp)))
+backend_libs = $(if $(wildcard backends/$(1)/*.cpp),$(call pc_libs,box2d) -lstdc++,) -lm
+
+define backend_rule
+$(B)/backends/$(1).so: $(call backend_objs,$(1))
+	@mkdir -p $$(@D)
+	$$(CC) $$(SAN_FLAGS) $$(LDFLAGS) -shared $$^ -o $$@ $(call backend_libs,$(1))
+	@chmod go-w $$@ $$(@D)
+endef
+$(foreach name,$(BACKEND_NAMES),$(eval $(call backend_rule,$(name))))
+
+# ---- Tests --------------------------------------------------------------------------------
+$(B)/obj/tests/%.o: tests/%.c
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) $(PATH_DEFS) -DLAVA_TEST_BUILD_DIR='"$(abspath $(B))"' $(call pc_cflags,cmocka $(CORE_PKGS)) -c $< -o $@
+
+$(B)/tests/%: $(B)/obj/tests/%.o $(CORE_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(call pc_libs,cmocka) $(CORE_LIBS)
+
+$(B)/obj/tests/fixtures/%.o: tests/fixtures/%.c
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(PIC) $(CPPFLAGS_ALL) -c $< -o $@
+
+$(B)/tests/fixtures/%.so: $(B)/obj/tests/fixtures/%.o
+	@mkdir -p $(@D)
+	$(CC) $(SAN_FLAGS) $(LDFLAGS) -shared $^ -o $@ -lm
+	@chmod go-w $@ $(@D)
+
+# ---- Install ------------------------------------------------------------------------------
+THEMES := $(wildcard themes/*.cfg)
+
+install: all
+	install -d $(DESTDIR)$(bindir) $(DESTDIR)$(libdir)/lavalamp/backends \
+		$(DESTDIR)$(libdir)/lavalamp/video $(DESTDIR)$(datadir)/lavalamp/themes
+	install -m 755 $(PROGRAM) $(DESTDIR)$(bindir)/lavalamp
+	install -m 644 $(BACKENDS) $(DESTDIR)$(libdir)/lavalamp/backends/
+	install -m 644 $(VIDEO_MODULES) $(DESTDIR)$(libdir)/lavalamp/video/
+	install -m 644 $(THEMES) $(DESTDIR)$(datadir)/lavalamp/themes/
+
+uninstall:
+	rm -f $(DESTDIR)$(bindir)/lavalamp
+	rm -f $(BACKEND_NAMES:%=$(DESTDIR)$(libdir)/lavalamp/backends/%.so)
+	rm -f $(DESTDIR)$(libdir)/lavalamp/video/sdl.so $(DESTDIR)$(libdir)/lavalamp/video/osmesa.so
+	rm -f $(THEMES:themes/%=$(DESTDIR)$(datadir)/lavalamp/themes/%)
+	-rmdir $(DESTDIR)$(libdir)/lavalamp/backends $(DESTDIR)$(libdir)/lavalamp/video \
+		$(DESTDIR)$(libdir)/lavalamp $(DESTDIR)$(datadir)/lavalamp/themes \
+		$(DESTDIR)$(datadir)/lavalamp 2>/dev/null
+
+clean:
+	rm -rf build
+
+-include $(shell find $(B) -name '*.d' 2>/dev/null)

@@ -1,0 +1,439 @@
+/* Particle backend: the exported descriptor and its lifecycle (create with a cold, relaxed pool,
+   step, set_param, fill_frame with one metaball group per blob, stats, destroy). */
+#include "sim.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+const lava_param_desc lava_particles_params[LAVA_PP_COUNT] = {
+    [LAVA_PP_PARTICLES] = {"particles",
+        "wax particles (more: finer blobs, more CPU; cost grows linearly)",
+        LAVA_PARAM_INT, 1, 20000, 1500, 0},
+    [LAVA_PP_BOND_STRENGTH] = {"bond_strength",
+        "cohesion B, cm^2/s^2: a bond pulls B/h*((r/L)^-2-(r/L)^-4) per unit mass, h = spacing",
+        LAVA_PARAM_FLOAT, 0, 1e6, 300, 1},
+    [LAVA_PP_BOND_LENGTH] = {"bond_length",
+        "bond rest length L, in relaxed spacings (1 = the wax fills its own volume at rest)",
+        LAVA_PARAM_FLOAT, 0.5, 2.0, 1.0, 1},
+    [LAVA_PP_SPLIT_DISTANCE] = {"split_distance",
+        "split distance D, in bond lengths: a blob splits where no chain of closer pairs joins it",
+        LAVA_PARAM_FLOAT, 0, 1e6, 1.4, 1},
+    [LAVA_PP_HEAT] = {"heat",
+        "bulb heating scale (1 = 0.5/s towards full heat at the bulb's focus, at 25 W)",
+        LAVA_PARAM_FLOAT, 0, 1e6, 1.0, 1},
+    [LAVA_PP_COOLING] = {"cooling",
+        "rate at which exposed wax cools towards the liquid's temperature, 1/s",
+        LAVA_PARAM_FLOAT, 0, 1000, 0.15, 1},
+    [LAVA_PP_SUBSTEPS] = {"substeps",
+        "least physics substeps per step (more are taken when the bond stiffness needs them)",
+        LAVA_PARAM_INT, 1, 1000, 1, 1},
+    [LAVA_PP_TIME_SCALE] = {"time_scale",
+        "simulated seconds per step second (speeds the lamp up or slows it down)",
+        LAVA_PARAM_FLOAT, 0.01, 100, 1.0, 1},
+};
+
+/* Does a struct the host sized with struct_size cover `field`? */
+#define LAVA_COVERS(ptr, type, field) \
+    ((ptr)->struct_size >= offsetof(type, field) + sizeof((ptr)->field))
+
+static void destroy(lava_sim *s)
+{
+    if (!s)
+        return;
+    float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->ax, &s->ay, &s->az,
+                   &s->t, &s->heat, &s->nb, &s->spare_f, &s->x0, &s->y0, &s->z0};
+    for (size_t k = 0; k < sizeof f / sizeof f[0]; k++)
+        free(*f[k]);
+    uint32_t **u[] = {&s->blob, &s->blob_id, &s->blob_size, &s->comp, &s->tmp_a, &s->tmp_b,
+                      &s->tmp_c, &s->tmp_d, &s->contacts, &s->pair_list, &s->spare_u, &s->nbr_start, &s->nbr};
+    for (size_t k = 0; k < sizeof u / sizeof u[0]; k++)
+        free(*u[k]);
+    free(s->body);
+    free(s->acc);
+    free(s->blob_grounded);
+    free(s->pair_table);
+    free(s->prev_pairs);
+    free(s->cur_pairs);
+    free(s->balls);
+    free(s->groups);
+    free(s->points);
+    free(s->lines);
+    lava_pgrid_free(&s->grid);
+    lava_pblobs_free(&s->uf);
+    free(s);
+}
+
+/* Writes a one-line reason into err (if there is room) and returns -1. */
+static int fail(char *err, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static int fail(char *err, size_t n, const char *fmt, ...)
+{
+    if (err && n) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(err, n, fmt, ap);
+        va_end(ap);
+    }
+    return -1;
+}
+
+/* Checks what the host hands over, beyond what it promises to have validated. */
+static int check_lamp(const lava_lamp *lamp, char *err, size_t n)
+{
+    if (!lamp || !LAVA_COVERS(lamp, lava_lamp, bulb_power))
+        return fail(err, n, "particles: no lamp, or an older lamp struct than this backend knows");
+    const lava_bottle *b = &lamp->bottle;
+    if (!(b->height > 0.0) || !isfinite(b->height) || b->height > 1e4)
+        return fail(err, n, "particles: bottle height must be in (0, 1e4] cm, got %g", b->height);
+    if (b->degree < 0 || b->degree > LAVA_BOTTLE_MAX_DEGREE)
+        return fail(err, n, "particles: bottle degree must be 0..%d, got %d",
+                    LAVA_BOTTLE_MAX_DEGREE, b->degree);
+    for (int i = 0; i <= b->degree; i++)
+        if (!isfinite(b->coeff[i]))
+            return fail(err, n, "particles: bottle coefficient %d is not finite", i);
+    if (!(b->max_radius > 0.0) || !isfinite(b->max_radius) || b->max_radius > 1e4)
+        return fail(err, n, "particles: bottle max_radius must be in (0, 1e4] cm, got %g",
+                    b->max_radius);
+    if (!(lamp->wax_volume > 0.0) || !isfinite(lamp->wax_volume))
+        return fail(err, n, "particles: wax_volume must be positive, got %g cm^3",
+                    lamp->wax_volume);
+    if (!(lamp->bulb_power >= 0.0) || !isfinite(lamp->bulb_power))
+        return fail(err, n, "particles: bulb_power must be >= 0 W, got %g", lamp->bulb_power);
+    return 0;
+}
+
+static int alloc_all(lava_sim *s)
+{
+    size_t n = s->n;
+    float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->ax, &s->ay, &s->az,
+                   &s->t, &s->heat, &s->nb, &s->spare_f, &s->x0, &s->y0, &s->z0};
+    for (size_t k = 0; k < sizeof f / sizeof f[0]; k++)
+        if (!(*f[k] = calloc(n, sizeof(float))))
+            return -1;
+    uint32_t **u[] = {&s->blob, &s->blob_id, &s->blob_size, &s->comp, &s->spare_u};
+    for (size_t k = 0; k < sizeof u / sizeof u[0]; k++)
+        if (!(*u[k] = calloc(n, sizeof(uint32_t))))
+            return -1;
+    uint32_t **w[] = {&s->tmp_a, &s->tmp_b, &s->tmp_c, &s->tmp_d};
+    for (size_t k = 0; k < sizeof w / sizeof w[0]; k++)
+        if (!(*w[k] = calloc(3 * n + 2, sizeof(uint32_t))))
+            return -1;
+    if (!(s->nbr_start = calloc(n + 1, sizeof *s->nbr_start)) ||
+        !(s->body = calloc(n, sizeof *s->body)) || !(s->acc = calloc(n, sizeof *s->acc)) ||
+        !(s->blob_grounded = calloc(n, 1)) ||
+        !(s->pair_table = calloc(LAVA_PP_CONTACT_SET, sizeof *s->pair_table)) ||
+        !(s->pair_list = calloc(LAVA_PP_CONTACT_SET, sizeof *s->pair_list)) ||
+        !(s->prev_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->prev_pairs)) ||
+        !(s->cur_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->cur_pairs)))
+        return -1;
+    if (lava_pblobs_reserve(&s->uf, s->n) != 0)
+        return -1;
+    return 0;
+}
+
+typedef struct site { double x, z, key; } site;
+
+static int cmp_site(const void *a, const void *b)
+{
+    const site *p = a, *q = b;
+    if (p->key != q->key) return p->key < q->key ? -1 : 1;
+    if (p->x != q->x) return p->x < q->x ? -1 : 1;
+    if (p->z != q->z) return p->z < q->z ? -1 : 1;
+    return 0;
+}
+
+/* The cold pool: an fcc lattice at its relaxed spacing, filled layer by layer from the
+   bottom, each layer from the axis outwards (so the top layer bulges in the middle), with a
+   seeded jitter of 1% of a spacing. */
+static int place_pool(lava_sim *s)
+{
+    const lava_bottle *b = &s->lamp.bottle;
+    double a = s->lattice_ratio * s->bond_length, cube = a * sqrt(2.0);
+    int m = (int)ceil(b->max_radius / cube) + 1;
+    size_t cap = (size_t)(2 * m + 1) * (size_t)(2 * m + 1) * 2;
+    site *sites = malloc(cap * sizeof *sites);
+    if (!sites)
+        return -1;
+    uint32_t placed = 0;
+    for (int layer = 0; placed < s->n; layer++) {
+        double y = s->radius + layer * 0.5 * cube;
+        if (y > b->height - s->radius)
+            break;
+        double R = lava_bottle_radius(b, y) - s->radius;
+        size_t count = 0;
+        for (int i = -m; i <= m; i++)
+            for (int k = -m; k <= m; k++)
+                for (int q = 0; q < 2; q++) {
+                    /* Layers alternate between the two square sub-lattices of fcc. */
+                    double ox = (layer & 1) ? (q ? 0.0 : 0.5) : (q ? 0.5 : 0.0);
+                    double x = (i + ox) * cube, z = (k + (q ? 0.5 : 0.0)) * cube;
+                    double rho2 = x * x + z * z;
+                    if (R >= 0.0 && rho2 <= R * R)
+                        sites[count++] = (site){x, z, rho2};
+                }
+        qsort(sites, count, sizeof *sites, cmp_site);
+        for (size_t k = 0; k < count && placed < s->n; k++, placed++) {
+            s->x[placed] = (float)sites[k].x;
+            s->y[placed] = (float)y;
+            s->z[placed] = (float)sites[k].z;
+        }
+    }
+    free(sites);
+    /* A glass too narrow for the lattice: the rest go up the axis and relax from there. */
+    for (uint32_t i = placed; i < s->n; i++) {
+        s->x[i] = s->z[i] = 0.0f;
+        s->y[i] = (float)(b->height * (i + 0.5) / s->n);
+    }
+    for (uint32_t i = 0; i < s->n; i++) {
+        s->x[i] += (float)((lava_prng_uniform(&s->rng) - 0.5) * 0.01 * a);
+        s->y[i] += (float)((lava_prng_uniform(&s->rng) - 0.5) * 0.01 * a);
+        s->z[i] += (float)((lava_prng_uniform(&s->rng) - 0.5) * 0.01 * a);
+        lava_particles_contain(s, i);
+    }
+    return 0;
+}
+
+static lava_sim *create(const lava_create_info *info, char *err, size_t err_size)
+{
+    if (err && err_size)
+        err[0] = '\0';
+    if (!info || !LAVA_COVERS(info, lava_create_info, seed) || !info->params) {
+        fail(err, err_size, "particles: incomplete create info");
+        return NULL;
+    }
+    if (check_lamp(info->lamp, err, err_size) != 0)
+        return NULL;
+    lava_sim *s = calloc(1, sizeof *s);
+    if (!s) {
+        fail(err, err_size, "particles: out of memory");
+        return NULL;
+    }
+    memcpy(&s->lamp, info->lamp, sizeof s->lamp);
+    s->lamp.struct_size = sizeof s->lamp;
+    for (int i = 0; i < LAVA_PP_COUNT; i++) {
+        const lava_param_desc *d = &lava_particles_params[i];
+        double v = info->params[i];
+        if (!isfinite(v) || v < d->min || v > d->max || (d->type == LAVA_PARAM_INT && v != floor(v))) {
+            fail(err, err_size, "particles: %s must be %s between %g and %g", d->key,
+                 d->type == LAVA_PARAM_INT ? "a whole number" : "a number", d->min, d->max);
+            free(s);
+            return NULL;
+        }
+        s->param[i] = v;
+    }
+    s->n = (uint32_t)s->param[LAVA_PP_PARTICLES];
+    s->seed = info->seed;
+    lava_prng_seed(&s->rng, info->seed);
+    if (alloc_all(s) != 0) {
+        fail(err, err_size, "particles: out of memory for %u particles", s->n);
+        destroy(s);
+        return NULL;
+    }
+    lava_particles_derive(s);
+    if (lava_particles_grid(s, fmax(s->cutoff, s->contact) + s->skin) != 0 || place_pool(s) != 0 ||
+        lava_particles_blob_pass(s, 0) != 0) {
+        fail(err, err_size, "particles: out of memory for %u particles", s->n);
+        destroy(s);
+        return NULL;
+    }
+    return s;
+}
+
+static void step(lava_sim *s, double dt)
+{
+    if (s)
+        lava_particles_advance(s, dt);
+}
+
+static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
+{
+    if (!s || index >= LAVA_PP_COUNT)
+        return fail(err, err_size, "particles: no parameter %u", index);
+    const lava_param_desc *d = &lava_particles_params[index];
+    if (!d->live) {
+        return fail(err, err_size, "particles: %s is fixed at creation (restart to change it)",
+                    d->key);
+    }
+    if (!isfinite(value) || value < d->min || value > d->max) {
+        return fail(err, err_size, "particles: %s must be between %g and %g", d->key, d->min,
+                    d->max);
+    }
+    double old = s->param[index];
+    s->param[index] = value;
+    lava_particles_derive(s);
+    if (lava_particles_grid(s, fmax(s->cutoff, s->contact) + s->skin) != 0) {
+        s->param[index] = old;
+        lava_particles_derive(s);
+        lava_particles_grid(s, fmax(s->cutoff, s->contact) + s->skin);
+        return fail(err, err_size, "particles: out of memory for %s = %g", d->key, value);
+    }
+    return 0;
+}
+
+/* Grows a frame buffer to `count` elements once; later frames reuse it. */
+static int ensure(void **buf, size_t count, size_t size)
+{
+    if (*buf)
+        return 0;
+    *buf = malloc(count * size);
+    return *buf ? 0 : -1;
+}
+
+static void fill_surface(lava_sim *s, lava_frame *frame)
+{
+    if (ensure((void **)&s->balls, s->n, sizeof *s->balls) != 0 ||
+        ensure((void **)&s->groups, s->n, sizeof *s->groups) != 0)
+        return;
+    uint32_t *start = s->tmp_a, count = s->blob_count;
+    memset(start, 0, ((size_t)count + 1) * sizeof *start);
+    for (uint32_t i = 0; i < s->n; i++)
+        start[s->blob[i] + 1]++;
+    for (uint32_t c = 0; c < count; c++)
+        start[c + 1] += start[c];
+    for (uint32_t c = 0; c < count; c++)
+        s->groups[c] = (lava_metaball_group){s->balls + start[c], start[c + 1] - start[c],
+                                             s->blob_id[c]};
+    float support = (float)(LAVA_PP_BALL_SUPPORT * s->spacing);
+    for (uint32_t i = 0; i < s->n; i++)
+        s->balls[start[s->blob[i]]++] = (lava_ball){s->x[i], s->y[i], s->z[i], support, s->t[i]};
+    frame->groups = s->groups;
+    frame->group_count = count;
+}
+
+static void fill_diagnostics(lava_sim *s, lava_frame *frame)
+{
+    if (ensure((void **)&s->points, s->n, sizeof *s->points) != 0)
+        return;
+    for (uint32_t i = 0; i < s->n; i++) {
+        float t = s->t[i];
+        s->points[i] = (lava_diag_point){{s->x[i], s->y[i], s->z[i]}, (float)s->radius,
+                                         {0.2f + 0.8f * t, 0.25f * (1.0f - t), 1.0f - 0.9f * t}};
+    }
+    frame->points = s->points;
+    frame->point_count = s->n;
+
+    /* Bonds: same-blob pairs inside the cutoff, from a fresh cell list. */
+    s->line_cap = LAVA_PP_LINES_PER_PARTICLE * s->n;
+    if (ensure((void **)&s->lines, s->line_cap, sizeof *s->lines) != 0)
+        return;
+    lava_pgrid *g = &s->grid;
+    lava_pgrid_build(g, s->x, s->y, s->z, s->n, NULL);
+    float cut2 = (float)(s->cutoff * s->cutoff);
+    uint32_t lines = 0;
+    for (uint32_t c = 0; c < g->cells && lines < s->line_cap; c++) {
+        int cx = (int)(c % (uint32_t)g->dim[0]), cy = (int)(c / (uint32_t)g->dim[0] % (uint32_t)g->dim[1]);
+        int cz = (int)(c / ((uint32_t)g->dim[0] * (uint32_t)g->dim[1]));
+        for (uint32_t p = g->start[c]; p < g->start[c + 1]; p++) {
+            uint32_t i = g->order[p];
+            for (int dz = -1; dz <= 1; dz++)
+            for (int dy = -1; dy <= 1; dy++)
+            for (int dx = -1; dx <= 1; dx++) {
+                int nx = cx + dx, ny = cy + dy, nz = cz + dz;
+                if (nx < 0 || ny < 0 || nz < 0 || nx >= g->dim[0] || ny >= g->dim[1] || nz >= g->dim[2])
+                    continue;
+                uint32_t nc = (uint32_t)nx + (uint32_t)g->dim[0] * ((uint32_t)ny + (uint32_t)g->dim[1] * (uint32_t)nz);
+                for (uint32_t q = g->start[nc]; q < g->start[nc + 1] && lines < s->line_cap; q++) {
+                    uint32_t j = g->order[q];
+                    if (j <= i || s->blob[i] != s->blob[j])
+                        continue;
+                    float dxf = s->x[j] - s->x[i], dyf = s->y[j] - s->y[i], dzf = s->z[j] - s->z[i];
+                    if (dxf * dxf + dyf * dyf + dzf * dzf >= cut2)
+                        continue;
+                    float t = 0.5f * (s->t[i] + s->t[j]);
+                    s->lines[lines++] = (lava_diag_line){{s->x[i], s->y[i], s->z[i]},
+                                                         {s->x[j], s->y[j], s->z[j]},
+                                                         {0.5f + 0.5f * t, 0.5f, 0.5f - 0.3f * t}};
+                }
+            }
+        }
+    }
+    frame->lines = s->lines;
+    frame->line_count = lines;
+}
+
+static void fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame)
+{
+    if (!frame || frame->struct_size < offsetof(lava_frame, sim_time) + sizeof(double))
+        return;
+    frame->flags = 0;
+    frame->groups = NULL; frame->group_count = 0;
+    frame->meshes = NULL; frame->mesh_count = 0;
+    frame->points = NULL; frame->point_count = 0;
+    frame->lines = NULL; frame->line_count = 0;
+    frame->boxes = NULL; frame->box_count = 0;
+    if (!s)
+        return;
+    frame->sim_time = s->sim_time;
+    uint32_t wants = demand && LAVA_COVERS(demand, lava_demand, wants) ? demand->wants : 0;
+    if (wants & LAVA_WANT_SURFACE)
+        fill_surface(s, frame);
+    if (wants & LAVA_WANT_DIAGNOSTICS)
+        fill_diagnostics(s, frame);
+}
+
+static void get_stats(lava_sim *s, lava_stats *st)
+{
+    if (!s || !st || !LAVA_COVERS(st, lava_stats, non_finite))
+        return;
+    const lava_bottle *b = &s->lamp.bottle;
+    double sum_y = 0.0, top = 0.0, speed = 0.0, temp = 0.0;
+    uint64_t outside = 0, bad = 0;
+    uint8_t *grounded = (uint8_t *)s->tmp_c; /* scratch, blob_count bytes */
+    memset(grounded, 0, s->blob_count);
+    double ground = s->radius + 0.25 * s->spacing;
+    for (uint32_t i = 0; i < s->n; i++) {
+        double x = s->x[i], y = s->y[i], z = s->z[i];
+        double v = sqrt((double)s->vx[i] * s->vx[i] + (double)s->vy[i] * s->vy[i] +
+                        (double)s->vz[i] * s->vz[i]);
+        if (!isfinite(x) || !isfinite(y) || !isfinite(z) || !isfinite(v) || !isfinite(s->t[i])) {
+            bad++;
+            continue;
+        }
+        double r = lava_bottle_radius(b, y);
+        if (y < 0.0 || y > b->height || x * x + z * z > r * r)
+            outside++;
+        sum_y += y;
+        if (y + s->radius > top)
+            top = y + s->radius;
+        speed += v;
+        temp += s->t[i];
+        if (y < ground)
+            grounded[s->blob[i]] = 1;
+    }
+    uint32_t pool = 0;
+    for (uint32_t c = 0; c < s->blob_count; c++)
+        if (grounded[c] && s->blob_size[c] > pool)
+            pool = s->blob_size[c];
+    double n = (double)s->n;
+    st->sim_time = s->sim_time;
+    st->blob_count = s->blob_count;
+    st->splits = s->splits;
+    st->merges = s->merges;
+    st->collisions = s->collisions;
+    st->wax_centre_height = sum_y / n;
+    st->pool_fraction = pool / n;
+    st->highest_wax = top > b->height ? b->height : top;
+    st->mean_speed = speed / n;
+    st->mean_temperature = temp / n;
+    st->outside_glass = s->outside_found + outside;
+    st->non_finite = s->non_finite_found + bad;
+}
+
+LAVA_EXPORT const lava_backend lava_backend_entry = {
+    .abi_major = LAVA_ABI_MAJOR,
+    .abi_minor = LAVA_ABI_MINOR,
+    .struct_size = sizeof(lava_backend),
+    .name = "particles",
+    .description = "3D wax particles with bonds, grouped into blobs that split and merge "
+                   "(the reference)",
+    .params = lava_particles_params,
+    .param_count = LAVA_PP_COUNT,
+    .create = create,
+    .step = step,
+    .fill_frame = fill_frame,
+    .set_param = set_param,
+    .destroy = destroy,
+    .get_stats = get_stats,
+};

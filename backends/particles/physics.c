@@ -1,0 +1,700 @@
+/* Particle backend physics: the substep pipeline (cell list, bond and contact pairs, buoyancy
+   and drag, elastic collisions, motion, separation, walls, heat) and the stable step. */
+#include "sim.h"
+#include "collide.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- Derived quantities --------------------------------------------------------------------- */
+
+/* Tapered bond law per unit strength at distance r (L = 1): ((1/r)^2 - (1/r)^4) * w(r). */
+static double bond_law(double r, double taper, double cutoff)
+{
+    if (r >= cutoff)
+        return 0.0;
+    double re = r < LAVA_PP_R_MIN ? LAVA_PP_R_MIN : r;
+    double s2 = 1.0 / (re * re);
+    double f = s2 - s2 * s2;
+    if (r > taper) {
+        double u = (r - taper) / (cutoff - taper);
+        f *= 1.0 - u * u * (3.0 - 2.0 * u);
+    }
+    return f;
+}
+
+/* Nearest-neighbour distance / L at which an fcc lattice of bonded particles is at zero
+   pressure (the virial sum of r * F(r) over its neighbours vanishes): the relaxed pool. */
+static double fcc_relaxed_ratio(void)
+{
+    static const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+    double lo = LAVA_PP_R_MIN, hi = 1.0;
+    for (int it = 0; it < 60; it++) {
+        double a = 0.5 * (lo + hi), cube = a * sqrt(2.0), virial = 0.0;
+        for (int i = -3; i <= 3; i++)
+            for (int j = -3; j <= 3; j++)
+                for (int k = -3; k <= 3; k++)
+                    for (int q = 0; q < 4; q++) {
+                        double px = (i + basis[q][0]) * cube, py = (j + basis[q][1]) * cube;
+                        double pz = (k + basis[q][2]) * cube;
+                        double r = sqrt(px * px + py * py + pz * pz);
+                        if (r > 0.0)
+                            virial += r * bond_law(r, LAVA_PP_TAPER, LAVA_PP_CUTOFF);
+                    }
+        /* Net attraction (virial > 0) means the lattice would shrink: the root is below. */
+        if (virial > 0.0)
+            hi = a;
+        else
+            lo = a;
+    }
+    return 0.5 * (lo + hi);
+}
+
+int lava_particles_grid(lava_sim *s, double range)
+{
+    const lava_bottle *b = &s->lamp.bottle;
+    double r = b->max_radius + range, lo[3] = {-r, -range, -r};
+    double hi[3] = {r, b->height + range, r};
+    if (lava_pgrid_reserve(&s->grid, s->n) != 0)
+        return -1;
+    s->nbr_valid = 0;
+    return lava_pgrid_setup(&s->grid, lo, hi, range, 4u * s->n + 1024u);
+}
+
+void lava_particles_derive(lava_sim *s)
+{
+    if (!(s->lattice_ratio > 0.0))
+        s->lattice_ratio = fcc_relaxed_ratio();
+    double volume = s->lamp.wax_volume;
+    s->spacing = cbrt(volume / (double)s->n);
+    /* bond_length 1 is the length whose relaxed fcc lattice holds exactly the wax volume:
+       fcc volume per particle a^3 / sqrt(2) = h^3, i.e. a = 2^(1/6) h. */
+    s->bond_length = s->param[LAVA_PP_BOND_LENGTH] * pow(2.0, 1.0 / 6.0) * s->spacing /
+                     s->lattice_ratio;
+    s->cutoff = LAVA_PP_CUTOFF * s->bond_length;
+    s->taper = LAVA_PP_TAPER * s->bond_length;
+    s->split = s->param[LAVA_PP_SPLIT_DISTANCE] * s->bond_length;
+    s->radius = LAVA_PP_RADIUS * s->spacing;
+    s->contact = 2.0 * s->radius;
+    s->skin = LAVA_PP_SKIN * fmax(s->cutoff, s->contact);
+    s->bond_accel = s->param[LAVA_PP_BOND_STRENGTH] / s->spacing;
+
+    /* Stiffness of one bond at rest: d/dr of B/m ((r/L)^-2 - (r/L)^-4) at r = L is 2 (B/m) / L.
+       z such springs per particle give omega_max^2 <= 2 z k/m (Gershgorin), and symplectic
+       Euler is stable for omega dt < 2: dt < 2 / sqrt(2 z k/m). */
+    double k = 2.0 * s->bond_accel / s->bond_length;
+    double omega = sqrt(2.0 * LAVA_PP_COORDINATION * k);
+    s->stable_dt = omega > 0.0 ? LAVA_PP_SAFETY * 2.0 / omega : 0.01;
+    if (s->stable_dt > 0.01)
+        s->stable_dt = 0.01;
+    s->damping = LAVA_PP_DAMPING * 2.0 * sqrt(k);
+
+    double r0 = lava_bottle_radius(&s->lamp.bottle, 0.0);
+    s->bulb_sigma = LAVA_PP_BULB_SPREAD * (r0 > 0.0 ? r0 : s->lamp.bottle.max_radius);
+    if (!(s->bulb_sigma > 0.0))
+        s->bulb_sigma = 1.0;
+    /* The heated region reaches up through the pool: its depth is that of the wax spread
+       over the glass bottom. */
+    double r0sq = r0 > 0.0 ? r0 * r0 : s->lamp.bottle.max_radius * s->lamp.bottle.max_radius;
+    s->bulb_depth = LAVA_PP_BULB_DEPTH * s->lamp.wax_volume / (3.14159265358979 * r0sq);
+    if (!(s->bulb_depth > 0.5 * s->spacing))
+        s->bulb_depth = 0.5 * s->spacing;
+}
+
+/* ---- Walls ------------------------------------------------------------------------------------ */
+
+/* dr/dy of the glass at height y. */
+static double bottle_slope(const lava_bottle *b, double y)
+{
+    if (!(b->height > 0.0))
+        return 0.0;
+    double t = y / b->height;
+    if (t < 0.0) t = 0.0;
+    if (t > 1.0) t = 1.0;
+    double d = 0.0;
+    for (int i = b->degree; i >= 1; i--)
+        d = d * t + i * b->coeff[i];
+    return d / b->height;
+}
+
+void lava_particles_contain(lava_sim *s, uint32_t i)
+{
+    const lava_bottle *b = &s->lamp.bottle;
+    const double e = LAVA_PP_RESTITUTION, rp = s->radius;
+    double x = s->x[i], y = s->y[i], z = s->z[i];
+    double vx = s->vx[i], vy = s->vy[i], vz = s->vz[i];
+    if (!isfinite(x) || !isfinite(y) || !isfinite(z) || !isfinite(vx) || !isfinite(vy) ||
+        !isfinite(vz)) {
+        s->non_finite_found++;
+        x = z = 0.0;
+        y = rp;
+        vx = vy = vz = 0.0;
+    }
+    double ylo = rp, yhi = b->height - rp;
+    if (yhi < ylo)
+        ylo = yhi = 0.5 * b->height;
+    if (y < ylo) {
+        y = ylo;
+        if (vy < 0.0)
+            vy = -e * vy;
+    } else if (y > yhi) {
+        y = yhi;
+        if (vy > 0.0)
+            vy = -e * vy;
+    }
+    /* A little inside r(y) - rp, so float rounding cannot put the centre on the line. */
+    double R = (lava_bottle_radius(b, y) - rp) * (1.0 - 1e-6);
+    if (R < 0.0)
+        R = 0.0;
+    double rho2 = x * x + z * z;
+    if (rho2 > R * R) {
+        double rho = sqrt(rho2), k = R / rho;
+        double n[3] = {x / rho, -bottle_slope(b, y), z / rho};
+        double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        x *= k;
+        z *= k;
+        double vn = (vx * n[0] + vy * n[1] + vz * n[2]) / len;
+        if (vn > 0.0) {
+            double j = (1.0 + e) * vn / len;
+            vx -= j * n[0];
+            vy -= j * n[1];
+            vz -= j * n[2];
+        }
+    }
+    s->x[i] = (float)x;
+    s->y[i] = (float)y;
+    s->z[i] = (float)z;
+    s->vx[i] = (float)vx;
+    s->vy[i] = (float)vy;
+    s->vz[i] = (float)vz;
+}
+
+/* ---- Substep stages ------------------------------------------------------------------------- */
+
+typedef struct pair_ctx {
+    const lava_pbody *restrict body;
+    lava_pacc *restrict acc;
+    float cut2, contact2, taper, inv_taper_span, length, rmin2, inv_rmin2, tiny, tiny2;
+    float expansion, softening, bond, damping, conduction;
+} pair_ctx;
+
+/* Particle i's values and sums while its pairs are summed. */
+typedef struct pair_i {
+    float x, y, z, vx, vy, vz, t;
+    uint32_t blob, index;
+    float ax, ay, az, heat, nb;
+} pair_i;
+
+static void add_contact(lava_sim *s, uint32_t i, uint32_t j)
+{
+    if (s->contact_count == s->contact_cap) {
+        uint32_t hard = LAVA_PP_CONTACTS_PER_PARTICLE * s->n + 64u;
+        if (s->contact_cap >= hard)
+            return; /* pathological packing: the rest go unresolved this substep */
+        uint32_t cap = s->contact_cap ? 2 * s->contact_cap : 1024u;
+        if (cap > hard)
+            cap = hard;
+        uint32_t *c = realloc(s->contacts, (size_t)cap * 2 * sizeof *c);
+        if (!c)
+            return;
+        s->contacts = c;
+        s->contact_cap = cap;
+    }
+    s->contacts[2 * s->contact_count] = i;
+    s->contacts[2 * s->contact_count + 1] = j;
+    s->contact_count++;
+}
+
+#define LAVA_PP_INLINE static inline __attribute__((always_inline))
+
+LAVA_PP_INLINE void pair_load(const pair_ctx *c, uint32_t i, pair_i *a)
+{
+    const lava_pbody *b = &c->body[i];
+    *a = (pair_i){b->x, b->y, b->z, b->vx, b->vy, b->vz, b->t, b->blob, i,
+                  0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+}
+
+LAVA_PP_INLINE void pair_store(const pair_ctx *c, const pair_i *a)
+{
+    lava_pacc *o = &c->acc[a->index];
+    o->ax += a->ax;
+    o->ay += a->ay;
+    o->az += a->az;
+    o->heat += a->heat;
+    o->nb += a->nb;
+}
+
+/* One pair (i, j): bond force, dashpot and heat flow within a blob; a contact between blobs.
+   i's sums go to a, j's straight to the arrays. */
+LAVA_PP_INLINE void pair_one(lava_sim *s, const pair_ctx *c, pair_i *a, uint32_t j)
+{
+    const lava_pbody *b = &c->body[j];
+    float dx = b->x - a->x, dy = b->y - a->y, dz = b->z - a->z;
+    float r2 = dx * dx + dy * dy + dz * dz;
+    if (b->blob != a->blob) {
+        if (r2 < c->contact2)
+            add_contact(s, a->index, j);
+        return;
+    }
+    if (r2 >= c->cut2) return;
+    /* Branch-free from here: pairs beyond the cutoff get weight 0 (the list holds a few). */
+    float inv_r, nx, ny, nz;
+    if (r2 > c->tiny2) {
+        inv_r = 1.0f / sqrtf(r2);
+        nx = dx * inv_r;
+        ny = dy * inv_r;
+        nz = dz * inv_r;
+    } else {
+        double n[3];
+        lava_pcollide_fallback_normal(a->index, j, n);
+        nx = (float)n[0];
+        ny = (float)n[1];
+        nz = (float)n[2];
+        inv_r = 1.0f / c->tiny;
+        r2 = 0.0f;
+    }
+    float r = r2 * inv_r;
+    /* Hot wax expands: the rest length grows with the pair's mean temperature. */
+    float tsum = a->t + b->t;
+    float len = c->length * (1.0f + c->expansion * tsum);
+    float len2 = len * len;
+    /* (L/r)^2, with r held at no less than R_MIN * L. */
+    float q2 = r2 > c->rmin2 * len2 ? len2 * inv_r * inv_r : c->inv_rmin2;
+    float u = (r - c->taper) * c->inv_taper_span;
+    u = u < 0.0f ? 0.0f : u > 1.0f ? 1.0f : u;
+    float w = 1.0f - u * u * (3.0f - 2.0f * u);
+    float dv = (b->vx - a->vx) * nx + (b->vy - a->vy) * ny + (b->vz - a->vz) * nz;
+    /* Hot wax is softer: bonds weaken with the pair's temperature. */
+    float bond = c->bond * (1.0f - c->softening * tsum);
+    float f = (bond * (q2 - q2 * q2) + c->damping * dv) * w; /* > 0 pulls together */
+    a->ax += f * nx;
+    a->ay += f * ny;
+    a->az += f * nz;
+    lava_pacc *o = &c->acc[j];
+    o->ax -= f * nx;
+    o->ay -= f * ny;
+    o->az -= f * nz;
+    float flow = c->conduction * w * (b->t - a->t);
+    a->heat += flow;
+    o->heat -= flow;
+    a->nb += w;
+    o->nb += w;
+}
+
+/* The contiguous neighbour ranges of a cell that make each pair appear once: its +x neighbour
+   (if inside the row) and the three-cell rows at (dy, dz) = (1, 0), (-1..1, 1) -- 13 of the 26
+   neighbours. Returns how many ranges it wrote into r0/r1 (at most 5). */
+static int forward_ranges(const lava_pgrid *g, int cx, int cy, int cz, uint32_t r0[5],
+                          uint32_t r1[5])
+{
+    static const int rows[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}}; /* (dy, dz) */
+    const int nxc = g->dim[0], nyc = g->dim[1], nzc = g->dim[2];
+    uint32_t cell = (uint32_t)cx + (uint32_t)nxc * ((uint32_t)cy + (uint32_t)nyc * (uint32_t)cz);
+    int nr = 0;
+    if (cx + 1 < nxc) {
+        r0[nr] = g->start[cell + 1];
+        r1[nr++] = g->start[cell + 2];
+    }
+    for (int k = 0; k < 4; k++) {
+        int ny = cy + rows[k][0], nz = cz + rows[k][1];
+        if (ny < 0 || ny >= nyc || nz >= nzc)
+            continue;
+        uint32_t row = (uint32_t)nxc * ((uint32_t)ny + (uint32_t)nyc * (uint32_t)nz);
+        int lo = cx > 0 ? cx - 1 : 0, hi = cx + 1 < nxc ? cx + 1 : nxc - 1;
+        r0[nr] = g->start[row + (uint32_t)lo];
+        r1[nr++] = g->start[row + (uint32_t)hi + 1];
+    }
+    return nr;
+}
+
+/* Re-sorts the particle arrays into cell order (each cell, and each row of three cells, one
+   contiguous run of memory), through the spares: pointer swaps, no copies back. */
+static void sort_by_cell(lava_sim *s)
+{
+    lava_pgrid *g = &s->grid;
+    uint32_t n = s->n;
+    lava_pgrid_build(g, s->x, s->y, s->z, n, NULL);
+    const uint32_t *order = g->order;
+    float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->t};
+    for (size_t k = 0; k < sizeof f / sizeof f[0]; k++) {
+        float *src = *f[k], *dst = s->spare_f;
+        for (uint32_t p = 0; p < n; p++)
+            dst[p] = src[order[p]];
+        s->spare_f = src;
+        *f[k] = dst;
+    }
+    uint32_t *src = s->blob, *dst = s->spare_u;
+    for (uint32_t p = 0; p < n; p++)
+        dst[p] = src[order[p]];
+    s->spare_u = src;
+    s->blob = dst;
+}
+
+/* Appends j to the neighbour list, growing it up to its hard cap. Returns 0, or -1 when full. */
+static int push_neighbour(lava_sim *s, uint32_t j)
+{
+    if (s->nbr_count == s->nbr_cap) {
+        uint64_t hard = (uint64_t)LAVA_PP_NEIGHBOURS_MAX * s->n + 1024u;
+        if (s->nbr_cap >= hard)
+            return -1;
+        uint64_t cap = s->nbr_cap ? 2 * (uint64_t)s->nbr_cap : 16u * (uint64_t)s->n + 1024u;
+        if (cap > hard)
+            cap = hard;
+        uint32_t *b = realloc(s->nbr, (size_t)cap * sizeof *b);
+        if (!b)
+            return -1;
+        s->nbr = b;
+        s->nbr_cap = (uint32_t)cap;
+    }
+    s->nbr[s->nbr_count++] = j;
+    return 0;
+}
+
+/* Stage 1: the Verlet neighbour list. Rebuilt (cell sort + one cell-list sweep with the range
+   widened by a skin) only when some particle has moved more than half the skin since the last
+   build, which at lamp speeds is every ten or more substeps. */
+static void stage_neighbours(lava_sim *s)
+{
+    uint32_t n = s->n;
+    float lim2 = (float)(0.25 * s->skin * s->skin);
+    int rebuild = !s->nbr_valid;
+    for (uint32_t i = 0; i < n && !rebuild; i++) {
+        float dx = s->x[i] - s->x0[i], dy = s->y[i] - s->y0[i], dz = s->z[i] - s->z0[i];
+        if (!(dx * dx + dy * dy + dz * dz <= lim2))
+            rebuild = 1;
+    }
+    if (!rebuild)
+        return;
+    sort_by_cell(s);
+    memcpy(s->x0, s->x, n * sizeof *s->x0);
+    memcpy(s->y0, s->y, n * sizeof *s->y0);
+    memcpy(s->z0, s->z, n * sizeof *s->z0);
+    s->nbr_count = 0;
+    s->nbr_valid = 1;
+    s->nbr_builds++;
+    double reach = fmax(s->cutoff, s->contact) + s->skin;
+    const float reach2 = (float)(reach * reach);
+    const lava_pgrid *g = &s->grid;
+    const float *x = s->x, *y = s->y, *z = s->z;
+    for (int cz = 0; cz < g->dim[2]; cz++)
+    for (int cy = 0; cy < g->dim[1]; cy++)
+    for (int cx = 0; cx < g->dim[0]; cx++) {
+        uint32_t cell = (uint32_t)cx + (uint32_t)g->dim[0] * ((uint32_t)cy + (uint32_t)g->dim[1] * (uint32_t)cz);
+        uint32_t a0 = g->start[cell], a1 = g->start[cell + 1];
+        if (a0 == a1)
+            continue;
+        uint32_t r0[6], r1[6];
+        int nr = forward_ranges(g, cx, cy, cz, r0 + 1, r1 + 1) + 1;
+        for (uint32_t p = a0; p < a1; p++) {
+            s->nbr_start[p] = s->nbr_count;
+            r0[0] = p + 1; /* own cell: the particles after p */
+            r1[0] = a1;
+            for (int k = 0; k < nr; k++)
+                for (uint32_t q = r0[k]; q < r1[k]; q++) {
+                    float dx = x[q] - x[p], dy = y[q] - y[p], dz = z[q] - z[p];
+                    if (dx * dx + dy * dy + dz * dz < reach2 && push_neighbour(s, q) != 0) {
+                        s->nbr_valid = 0; /* too dense to list: sweep cells this substep */
+                        return;
+                    }
+                }
+        }
+    }
+    s->nbr_start[n] = s->nbr_count;
+}
+
+static void pairs_from_cells(lava_sim *s, const pair_ctx *cp);
+
+/* Stage 2: forces, heat flow and contacts of every pair closer than the interaction range,
+   from the neighbour list (or, if it could not be built, straight from the cell list). */
+static void stage_pairs(lava_sim *s, double h)
+{
+    uint32_t n = s->n;
+    s->contact_count = 0;
+    /* Pack what a pair reads into one 32-byte record per particle, and what it writes into
+       another: a neighbour costs one cache line each way instead of eight and five. */
+    for (uint32_t i = 0; i < n; i++)
+        s->body[i] = (lava_pbody){s->x[i], s->y[i], s->z[i], s->blob[i],
+                                  s->vx[i], s->vy[i], s->vz[i], s->t[i]};
+    memset(s->acc, 0, n * sizeof *s->acc);
+
+    /* Explicit heat flow stays stable while (rate * neighbours * h) < 1. */
+    double conduction = LAVA_PP_CONDUCTION;
+    if (conduction * 2.0 * LAVA_PP_NEIGHBOURS_FULL * h > 0.5)
+        conduction = 0.5 / (2.0 * LAVA_PP_NEIGHBOURS_FULL * h);
+    const pair_ctx c = {
+        .body = s->body, .acc = s->acc,
+        .contact2 = (float)(s->contact * s->contact), .cut2 = (float)(s->cutoff * s->cutoff),
+        .taper = (float)s->taper, .inv_taper_span = (float)(1.0 / (s->cutoff - s->taper)),
+        .length = (float)s->bond_length,
+        .rmin2 = (float)(LAVA_PP_R_MIN * LAVA_PP_R_MIN),
+        .inv_rmin2 = (float)(1.0 / (LAVA_PP_R_MIN * LAVA_PP_R_MIN)),
+        .tiny = (float)(1e-6 * s->bond_length), .tiny2 = (float)(1e-12 * s->bond_length * s->bond_length),
+        .expansion = (float)(LAVA_PP_EXPANSION / 6.0), /* cube root of 1/(1 - a T), per end */
+        .softening = (float)(0.5 * LAVA_PP_BOND_SOFTENING),
+        .bond = (float)s->bond_accel, .damping = (float)s->damping,
+        .conduction = (float)conduction,
+    };
+    if (s->nbr_valid) {
+        const uint32_t *start = s->nbr_start, *list = s->nbr;
+        for (uint32_t i = 0; i < n; i++) {
+            pair_i a;
+            pair_load(&c, i, &a);
+            for (uint32_t k = start[i]; k < start[i + 1]; k++)
+                pair_one(s, &c, &a, list[k]);
+            pair_store(&c, &a);
+        }
+    } else {
+        pairs_from_cells(s, &c);
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        s->ax[i] = s->acc[i].ax;
+        s->ay[i] = s->acc[i].ay;
+        s->az[i] = s->acc[i].az;
+        s->heat[i] = s->acc[i].heat;
+        s->nb[i] = s->acc[i].nb;
+    }
+}
+
+/* The pair sweep straight from the cell list, for when the neighbour list overflowed. */
+static void pairs_from_cells(lava_sim *s, const pair_ctx *cp)
+{
+    const pair_ctx c = *cp;
+    uint32_t n = s->n;
+    const lava_pgrid *g = &s->grid;
+    lava_pgrid_build(&s->grid, s->x, s->y, s->z, n, NULL);
+    for (int cz = 0; cz < g->dim[2]; cz++)
+    for (int cy = 0; cy < g->dim[1]; cy++)
+    for (int cx = 0; cx < g->dim[0]; cx++) {
+        uint32_t cell = (uint32_t)cx + (uint32_t)g->dim[0] * ((uint32_t)cy + (uint32_t)g->dim[1] * (uint32_t)cz);
+        uint32_t a0 = g->start[cell], a1 = g->start[cell + 1];
+        if (a0 == a1)
+            continue;
+        uint32_t r0[5], r1[5];
+        int nr = forward_ranges(g, cx, cy, cz, r0, r1);
+        for (uint32_t p = a0; p < a1; p++) {
+            pair_i a;
+            uint32_t i = g->order[p];
+            pair_load(&c, i, &a);
+            for (uint32_t q = p + 1; q < a1; q++)
+                pair_one(s, &c, &a, g->order[q]);
+            for (int k = 0; k < nr; k++)
+                for (uint32_t q = r0[k]; q < r1[k]; q++)
+                    pair_one(s, &c, &a, g->order[q]);
+            pair_store(&c, &a);
+        }
+    }
+}
+
+/* Stage 3: buoyancy (density falls with temperature), the velocity update, drag towards the
+   still liquid and the speed cap. The liquid drags on a blob's surface, so a buried particle
+   feels only part of it (big blobs move faster than small ones, as in a real lamp); the drag
+   is implicit, so any rate and step are stable. */
+static void stage_body(lava_sim *s, double h)
+{
+    const float g = (float)LAVA_PP_GRAVITY, rho0 = (float)LAVA_PP_RHO_COLD;
+    const float alpha = (float)LAVA_PP_EXPANSION, hf = (float)h;
+    const float drag = (float)LAVA_PP_DRAG, inner = (float)LAVA_PP_DRAG_INTERIOR;
+    const float agitation = (float)LAVA_PP_AGITATION;
+    const float inv_full = (float)(1.0 / LAVA_PP_NEIGHBOURS_FULL);
+    const float vmax2 = (float)(LAVA_PP_MAX_SPEED * LAVA_PP_MAX_SPEED);
+    for (uint32_t i = 0; i < s->n; i++) {
+        float rho = rho0 * (1.0f - alpha * s->t[i]);
+        float buoy = g * (1.0f - rho) / rho;
+        float expo = 1.0f - s->nb[i] * inv_full;
+        expo = expo < 0.0f ? 0.0f : expo;
+        float c = drag * (inner + (1.0f - inner) * expo);
+        float keep = 1.0f / (1.0f + c * hf);
+        /* Molten wax is agitated: a random kick whose spread balances this drag at a thermal
+           speed^2 of AGITATION * T per axis (fluctuation-dissipation), so hot wax flows like
+           a liquid while cold wax sets; three 21-bit uniforms from one draw. */
+        float kick = sqrtf(6.0f * c * agitation * s->t[i] * hf);
+        uint64_t r = lava_prng_next(&s->rng);
+        float kx = (float)(r & 0x1fffff) * (2.0f / 0x200000) - 1.0f;
+        float ky = (float)((r >> 21) & 0x1fffff) * (2.0f / 0x200000) - 1.0f;
+        float kz = (float)((r >> 42) & 0x1fffff) * (2.0f / 0x200000) - 1.0f;
+        float vx = (s->vx[i] + s->ax[i] * hf + kick * kx) * keep;
+        float vy = (s->vy[i] + (s->ay[i] + buoy) * hf + kick * ky) * keep;
+        float vz = (s->vz[i] + s->az[i] * hf + kick * kz) * keep;
+        float v2 = vx * vx + vy * vy + vz * vz;
+        if (v2 > vmax2) {
+            float k = sqrtf(vmax2 / v2);
+            vx *= k;
+            vy *= k;
+            vz *= k;
+        }
+        s->vx[i] = vx;
+        s->vy[i] = vy;
+        s->vz[i] = vz;
+    }
+}
+
+/* Stage 4: elastic impulses between touching particles of different blobs. */
+static void stage_collide(lava_sim *s)
+{
+    for (uint32_t k = 0; k < s->contact_count; k++) {
+        uint32_t i = s->contacts[2 * k], j = s->contacts[2 * k + 1];
+        double d[3] = {(double)s->x[j] - s->x[i], (double)s->y[j] - s->y[i],
+                       (double)s->z[j] - s->z[i]};
+        double r = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]), n[3];
+        if (r > 1e-9 * s->contact) {
+            for (int q = 0; q < 3; q++)
+                n[q] = d[q] / r;
+        } else {
+            lava_pcollide_fallback_normal(i, j, n);
+        }
+        double v1[3] = {s->vx[i], s->vy[i], s->vz[i]}, v2[3] = {s->vx[j], s->vy[j], s->vz[j]};
+        if (lava_pcollide_impulse(1.0, 1.0, n, v1, v2)) {
+            s->vx[i] = (float)v1[0]; s->vy[i] = (float)v1[1]; s->vz[i] = (float)v1[2];
+            s->vx[j] = (float)v2[0]; s->vy[j] = (float)v2[1]; s->vz[j] = (float)v2[2];
+            lava_particles_note_bounce(s, i, j);
+        }
+    }
+}
+
+/* Stage 5: positions from the new velocities (symplectic Euler). */
+static void stage_move(lava_sim *s, double h)
+{
+    const float hf = (float)h;
+    for (uint32_t i = 0; i < s->n; i++) {
+        s->x[i] += s->vx[i] * hf;
+        s->y[i] += s->vy[i] * hf;
+        s->z[i] += s->vz[i] * hf;
+    }
+}
+
+/* Stage 6: pushes touching particles of different blobs apart so blobs do not interpenetrate. */
+static void stage_separate(lava_sim *s)
+{
+    for (uint32_t k = 0; k < s->contact_count; k++) {
+        uint32_t i = s->contacts[2 * k], j = s->contacts[2 * k + 1];
+        double p1[3] = {s->x[i], s->y[i], s->z[i]}, p2[3] = {s->x[j], s->y[j], s->z[j]};
+        if (lava_pcollide_separate(1.0, 1.0, s->contact, p1, p2, i, j) > 0.0) {
+            s->x[i] = (float)p1[0]; s->y[i] = (float)p1[1]; s->z[i] = (float)p1[2];
+            s->x[j] = (float)p2[0]; s->y[j] = (float)p2[1]; s->z[j] = (float)p2[2];
+        }
+    }
+}
+
+/* Stage 7: the glass. */
+static void stage_walls(lava_sim *s)
+{
+    for (uint32_t i = 0; i < s->n; i++)
+        lava_particles_contain(s, i);
+}
+
+/* Stage 8: temperature: heat shared with bonded neighbours, the bulb's heating near the bottom
+   centre and cooling towards the liquid (both exact for the step), clamped to [0, 1]. */
+static void stage_heat(lava_sim *s, double h)
+{
+    const lava_bottle *b = &s->lamp.bottle;
+    double qmax = LAVA_PP_BULB_RATE * s->param[LAVA_PP_HEAT] * s->lamp.bulb_power / 25.0;
+    double cool = s->param[LAVA_PP_COOLING];
+    const float inv_s2 = (float)(1.0 / (s->bulb_sigma * s->bulb_sigma));
+    const float inv_d2 = (float)(1.0 / (s->bulb_depth * s->bulb_depth));
+    const float inv_h = (float)(b->height > 0.0 ? 1.0 / b->height : 0.0);
+    const float hf = (float)h;
+    for (uint32_t i = 0; i < s->n; i++) {
+        float T = s->t[i] + s->heat[i] * hf;
+        float x = s->x[i], y = s->y[i], z = s->z[i];
+        float d2 = (x * x + z * z) * inv_s2 + y * y * inv_d2;
+        float q = d2 < 16.0f ? (float)qmax * expf(-d2) : 0.0f;
+        float ty = s->y[i] * inv_h;
+        ty = ty < 0.0f ? 0.0f : ty > 1.0f ? 1.0f : ty;
+        float tl = (float)LAVA_PP_LIQUID_T_BOTTOM +
+                   (float)(LAVA_PP_LIQUID_T_TOP - LAVA_PP_LIQUID_T_BOTTOM) * ty;
+        float expo = 1.0f - s->nb[i] * (float)(1.0 / LAVA_PP_NEIGHBOURS_FULL);
+        expo = expo < 0.0f ? 0.0f : expo;
+        float c = (float)cool * ((float)LAVA_PP_COOL_INTERIOR +
+                                 (float)(1.0 - LAVA_PP_COOL_INTERIOR) * expo);
+        float k = q + c;
+        if (k > 0.0f) {
+            float eq = (q + c * tl) / k;
+            T = eq + (T - eq) * expf(-k * hf);
+        }
+        if (!(T > 0.0f))
+            T = 0.0f; /* also NaN */
+        if (T > 1.0f)
+            T = 1.0f;
+        s->t[i] = T;
+    }
+}
+
+void lava_particles_substep(lava_sim *s, double h)
+{
+    stage_neighbours(s);
+    stage_pairs(s, h);
+    stage_body(s, h);
+    stage_collide(s);
+    stage_move(s, h);
+    stage_separate(s);
+    stage_walls(s);
+    stage_heat(s, h);
+    s->substeps_done++;
+}
+
+void lava_particles_note_bounce(lava_sim *s, uint32_t i, uint32_t j)
+{
+    uint32_t a = s->blob[i], b = s->blob[j];
+    if (a > b) {
+        uint32_t t = a;
+        a = b;
+        b = t;
+    }
+    uint64_t key = ((uint64_t)(a + 1) << 32) | (uint64_t)(b + 1);
+    uint32_t mask = LAVA_PP_CONTACT_SET - 1;
+    uint32_t slot = (uint32_t)((key * 0x9e3779b97f4a7c15ull) >> 40) & mask;
+    while (s->pair_table[slot]) {
+        if (s->pair_table[slot] == key)
+            return;
+        slot = (slot + 1) & mask;
+    }
+    if (s->pair_count >= LAVA_PP_CONTACT_SET / 2)
+        return; /* full: further pairs this pass go uncounted */
+    s->pair_table[slot] = key;
+    s->pair_list[s->pair_count++] = slot;
+}
+
+void lava_particles_advance(lava_sim *s, double dt)
+{
+    if (!(dt > 0.0))
+        return; /* also NaN */
+    dt *= s->param[LAVA_PP_TIME_SCALE];
+    if (dt > 1e6)
+        dt = 1e6;
+    double min_sub = s->param[LAVA_PP_SUBSTEPS];
+    double cap = floor(LAVA_PP_MAX_WORK / (double)s->n);
+    if (cap > LAVA_PP_MAX_SUBSTEPS) cap = LAVA_PP_MAX_SUBSTEPS;
+    if (cap < 8.0) cap = 8.0;
+    if (cap < min_sub) cap = min_sub;
+    double need = ceil(dt / s->stable_dt);
+    if (need < min_sub)
+        need = min_sub;
+    double h;
+    uint32_t count;
+    if (need > cap) {
+        count = (uint32_t)cap;
+        h = s->stable_dt;
+        double lost = dt - h * count;
+        s->dropped_time += lost;
+        if (!s->warned_dropped) {
+            s->warned_dropped = 1;
+            fprintf(stderr, "particles: a step of %g s needs %.0f substeps of %g s; taking %u "
+                    "and not simulating %g s (said once; see docs/backend-particles.md)\n",
+                    dt, need, s->stable_dt, count, lost);
+        }
+    } else {
+        count = (uint32_t)need;
+        h = dt / count;
+    }
+    for (uint32_t k = 0; k < count; k++) {
+        lava_particles_substep(s, h);
+        s->sim_time += h;
+        s->since_pass += h;
+        if (s->since_pass >= LAVA_PP_BLOB_INTERVAL) {
+            s->since_pass = 0.0;
+            lava_particles_blob_pass(s, 1);
+        }
+    }
+}

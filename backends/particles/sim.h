@@ -1,0 +1,166 @@
+/* Particle backend internals: the model's constants, the simulation state shared by its files
+   (and by tests/test_particles.c), and the stages each file provides. Not part of the ABI. */
+#ifndef LAVA_PARTICLES_SIM_H
+#define LAVA_PARTICLES_SIM_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "lavalamp/backend.h"
+#include "blobs.h"
+#include "grid.h"
+#include "rng.h"
+
+/* Parameter indices, in descriptor order. */
+enum {
+    LAVA_PP_PARTICLES,
+    LAVA_PP_BOND_STRENGTH,
+    LAVA_PP_BOND_LENGTH,
+    LAVA_PP_SPLIT_DISTANCE,
+    LAVA_PP_HEAT,
+    LAVA_PP_COOLING,
+    LAVA_PP_SUBSTEPS,
+    LAVA_PP_TIME_SCALE,
+    LAVA_PP_COUNT
+};
+
+extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
+
+/* ---- Model constants (docs/backend-particles.md explains each) -------------------------- */
+#define LAVA_PP_GRAVITY 981.0          /* cm/s^2 */
+#define LAVA_PP_RHO_COLD 1.012         /* cold wax density / liquid density */
+#define LAVA_PP_EXPANSION 0.035        /* rho_wax(T) = RHO_COLD * (1 - EXPANSION * T) */
+#define LAVA_PP_DRAG 5.0               /* 1/s, linear drag towards the liquid's velocity */
+#define LAVA_PP_DRAG_INTERIOR 0.25     /* share of the drag a fully buried particle feels */
+#define LAVA_PP_AGITATION 1.0          /* cm^2/s^2: thermal speed^2 per axis of wax at T = 1 */
+#define LAVA_PP_LIQUID_T_BOTTOM 0.30   /* liquid temperature at the bottom of the glass */
+#define LAVA_PP_LIQUID_T_TOP 0.05      /* ... and at the top (linear in between) */
+#define LAVA_PP_MERGE_T 0.25           /* both touching particles this warm: blobs may merge */
+#define LAVA_PP_CONDUCTION 1.5         /* 1/s per bonded neighbour: heat shared within a blob */
+#define LAVA_PP_COOL_INTERIOR 0.2      /* share of the cooling rate a fully buried particle gets */
+#define LAVA_PP_NEIGHBOURS_FULL 14.0   /* bonded neighbours of a buried particle */
+#define LAVA_PP_BULB_RATE 0.5          /* 1/s heating at the bulb's focus at heat 1, 25 W */
+#define LAVA_PP_BULB_SPREAD 0.35       /* radial width of the heated region / bottom radius */
+#define LAVA_PP_BULB_DEPTH 1.0         /* its vertical reach / depth of the wax spread flat */
+#define LAVA_PP_BOND_SOFTENING 0.5     /* bonds of wax at T = 1 are this much weaker */
+#define LAVA_PP_CUTOFF 1.5             /* bond cutoff, in bond lengths */
+#define LAVA_PP_TAPER 1.2              /* bonds taper smoothly to 0 from here to the cutoff */
+#define LAVA_PP_R_MIN 0.5              /* bond law evaluated at no less than this * L */
+#define LAVA_PP_DAMPING 0.1            /* bond dashpot, as a fraction of critical damping */
+#define LAVA_PP_RESTITUTION 0.5        /* normal velocity kept after bouncing off the glass */
+#define LAVA_PP_MAX_SPEED 50.0         /* cm/s: faster particles are slowed to this */
+#define LAVA_PP_COORDINATION 12.0      /* stiff neighbours per particle, in the step bound */
+#define LAVA_PP_SAFETY 0.5             /* substep = SAFETY * the stability limit */
+#define LAVA_PP_BLOB_INTERVAL (1.0 / 30.0) /* simulated seconds between blob passes */
+#define LAVA_PP_MAX_WORK 4.0e6         /* particle-substeps one step() call may spend */
+#define LAVA_PP_MAX_SUBSTEPS 20000     /* substeps one step() call may take */
+#define LAVA_PP_RADIUS 0.6204          /* particle radius / spacing: a sphere of its volume */
+#define LAVA_PP_BALL_SUPPORT 2.0       /* reported ball support radius / spacing */
+#define LAVA_PP_LINES_PER_PARTICLE 4   /* cap on diagnostic bond lines */
+#define LAVA_PP_CONTACTS_PER_PARTICLE 16 /* hard cap on the contact list */
+#define LAVA_PP_NEIGHBOURS_MAX 64      /* hard cap on listed neighbours per particle (mean) */
+#define LAVA_PP_SKIN 0.15              /* neighbour list skin / interaction range */
+#define LAVA_PP_CONTACT_SET 8192       /* blob pairs remembered per pass (power of two) */
+
+/* What a pair reads of a particle, and what it adds to it (one cache line half each). */
+typedef struct lava_pbody { float x, y, z; uint32_t blob; float vx, vy, vz, t; } lava_pbody;
+typedef struct lava_pacc { float ax, ay, az, heat, nb, pad[3]; } lava_pacc;
+
+struct lava_sim {
+    lava_lamp lamp;
+    double param[LAVA_PP_COUNT];
+    uint64_t seed;
+    uint32_t n;
+
+    /* Lengths derived from the lamp and parameters (cm) and rates. */
+    double spacing;        /* h: cube root of wax volume per particle */
+    double bond_length;    /* L */
+    double cutoff;         /* bond cutoff, LAVA_PP_CUTOFF * L */
+    double taper;          /* taper start */
+    double split;          /* split distance D, cm */
+    double radius;         /* particle radius (walls, collisions) */
+    double contact;        /* contact distance between particles of two blobs */
+    double bond_accel;     /* B/m: bond force per unit mass scale, cm/s^2 */
+    double stable_dt;      /* largest substep the bond stiffness allows (with safety) */
+    double damping;        /* bond dashpot rate, 1/s */
+    double lattice_ratio;  /* relaxed nearest-neighbour distance / L (fcc, zero pressure) */
+    double bulb_sigma;     /* radial width of the heated region, cm */
+    double bulb_depth;     /* its vertical reach, cm */
+    double skin;           /* neighbour list margin, cm */
+
+    /* Particles, structure of arrays. */
+    float *x, *y, *z, *vx, *vy, *vz, *ax, *ay, *az, *t, *heat, *nb;
+    uint32_t *blob;        /* dense blob index of each particle */
+    float *spare_f;        /* the arrays above are re-sorted into cell order each substep */
+    uint32_t *spare_u;     /* through these spares (pointer swaps, no copies back) */
+
+    /* Blobs, dense index 0..blob_count-1. */
+    uint32_t blob_count;
+    uint32_t *blob_id;     /* stable id */
+    uint32_t *blob_size;
+    uint8_t *blob_grounded;
+    uint32_t next_blob_id;
+
+    /* Work buffers. */
+    lava_pgrid grid;       /* physics cell list */
+    uint32_t *nbr_start;   /* n + 1: neighbour list (CSR), each pair once */
+    uint32_t *nbr;
+    uint32_t nbr_count, nbr_cap;
+    int nbr_valid;
+    uint64_t nbr_builds;
+    float *x0, *y0, *z0;   /* positions at the last build */
+    lava_pbody *body;      /* packed copies for the pair sweep */
+    lava_pacc *acc;
+    lava_pblobs uf;
+    uint32_t *comp, *tmp_a, *tmp_b, *tmp_c, *tmp_d;
+    uint32_t *contacts;    /* pairs (i, j) of touching particles of different blobs */
+    uint32_t contact_count, contact_cap;
+    uint64_t *pair_table;  /* LAVA_PP_CONTACT_SET slots: blob pairs that bounced this pass */
+    uint32_t *pair_list;   /* the filled slots, in insertion order */
+    uint32_t pair_count;
+    uint64_t *prev_pairs;  /* sorted blob-id pairs that bounced in the previous pass */
+    uint32_t prev_pair_count;
+    uint64_t *cur_pairs;
+
+    /* Time. */
+    double sim_time, since_pass, dropped_time;
+    uint64_t substeps_done;
+    int warned_dropped;
+
+    /* Counters. */
+    uint64_t splits, merges, collisions, outside_found, non_finite_found;
+
+    /* Frame buffers, grown on first use and reused. */
+    lava_ball *balls;
+    lava_metaball_group *groups;
+    lava_diag_point *points;
+    lava_diag_line *lines;
+    uint32_t line_cap;
+
+    lava_prng rng;
+};
+
+/* physics.c: advances by dt (the host's step times time_scale), in stable substeps. */
+void lava_particles_advance(lava_sim *s, double dt);
+
+/* physics.c: one substep of h seconds: grid, pairs, body forces, collisions, move, separate,
+   walls, heat. */
+void lava_particles_substep(lava_sim *s, double h);
+
+/* physics.c: recomputes lengths, rates and the stable substep after a parameter change. */
+void lava_particles_derive(lava_sim *s);
+
+/* physics.c: puts particle i strictly inside the glass, bouncing its velocity off the wall. */
+void lava_particles_contain(lava_sim *s, uint32_t i);
+
+/* physics.c: the neighbour cell list over the bottle, with cells no smaller than `range`
+   (which must cover the interaction range plus the skin); invalidates the neighbour list. */
+int lava_particles_grid(lava_sim *s, double range);
+
+/* events.c: recomputes blobs (splits under the split distance, merges of hot touching blobs),
+   updates the counters and repairs non-finite particles. Returns 0, or -1 if out of memory. */
+int lava_particles_blob_pass(lava_sim *s, int count_events);
+
+/* physics.c: records that particles i and j of different blobs bounced (for collisions). */
+void lava_particles_note_bounce(lava_sim *s, uint32_t i, uint32_t j);
+
+#endif

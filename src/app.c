@@ -1,0 +1,776 @@
+/* The program: loads theme, backend and video module, then runs the main loop (window or
+   headless), turning each backend frame into a scene for the renderer. */
+#include "app.h"
+
+#include <dlfcn.h>
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "camera.h"
+#include "framestats.h"
+#include "geometry.h"
+#include "image.h"
+#include "lathe.h"
+#include "params.h"
+#include "paths.h"
+#include "plugin.h"
+#include "stepper.h"
+#include "surface.h"
+#include "theme.h"
+#include "video/video.h"
+
+#define ROTATE_KEY_SPEED 1.6f        /* radians per second while an arrow key is held */
+#define DRAG_RADIANS_PER_PIXEL 0.008f
+#define ZOOM_PER_PIXEL 0.006f
+#define ZOOM_PER_WHEEL_STEP 0.9f
+#define SURFACE_PIXELS_PER_CELL 5.0  /* a surface cell covers about this many pixels */
+
+static volatile sig_atomic_t quit_signal;
+
+static void on_signal(int sig)
+{
+    quit_signal = sig;
+}
+
+typedef struct app {
+    const lava_options *opt;
+    const char *program;
+
+    lava_theme theme;
+    lava_lamp lamp;
+    lava_lamp_geometry lamp_geometry;
+    unsigned lamp_serial;
+
+    lava_plugin plugin;
+    const lava_backend *backend;
+    lava_sim *sim;
+    lava_param_values values;
+
+    lava_surface *surface;
+    lava_geometry wax;
+    lava_frame frame;
+
+    void *video_handle;
+    const lava_video_module *vm;
+    lava_video *video;
+    int width, height;
+    lava_camera camera;
+
+    lava_stepper stepper;
+    double sim_time;            /* simulated seconds so far (host's count) */
+    double next_stats_time;
+    FILE *stats;
+
+    int paused, diagnostics, fullscreen, visible, quit;
+    int held[4];                /* arrow keys held: left, right, up, down */
+    lava_framestats frame_stats;
+    char overlay[64];
+    double surface_cell;        /* cm, last cell size used */
+} app;
+
+static void warn_to_stderr(void *user, const char *message)
+{
+    (void)user;
+    fprintf(stderr, "lavalamp: warning: %s\n", message);
+}
+
+static void error(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("lavalamp: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+}
+
+static double now_seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
+}
+
+/* ---- Lists --------------------------------------------------------------------------------- */
+
+static void print_theme(void *user, const char *path)
+{
+    (void)user;
+    static lava_theme t; /* large: keep it off the stack */
+    char err[4096 + 256];
+    if (lava_theme_load(path, &t, err, sizeof err, NULL, NULL) == 0)
+        printf("%-14s %-52s %s\n", t.name, t.description, path);
+    else
+        printf("%-14s %-52s %s\n", "(broken)", err, path);
+}
+
+static void print_backend(void *user, const lava_plugin *p)
+{
+    (void)user;
+    printf("%s - %s\n  file: %s (ABI %u.%u)\n  parameters:\n", p->backend.name,
+           p->backend.description, p->path, p->backend.abi_major, p->backend.abi_minor);
+    lava_params_print(stdout, p->backend.params, p->backend.param_count, "    ");
+}
+
+static void print_refused(void *user, const char *message)
+{
+    (void)user;
+    fprintf(stderr, "lavalamp: %s\n", message);
+}
+
+static int list_backends(const lava_options *opt)
+{
+    int n = lava_plugin_list(opt->backend_dir, print_backend, print_refused, NULL);
+    printf("surface parameters (the host's, for every backend that draws wax as metaballs):\n");
+    lava_params_print(stdout, lava_host_params, LAVA_HOST_PARAM_COUNT, "    ");
+    if (n == 0) {
+        lava_path_list dirs;
+        lava_paths_backends(&dirs, opt->backend_dir);
+        error("no backends found; searched:");
+        for (int i = 0; i < dirs.count; i++)
+            fprintf(stderr, "  %s\n", dirs.dirs[i]);
+        return 1;
+    }
+    return 0;
+}
+
+/* ---- Theme, backend, video ------------------------------------------------------------------ */
+
+static int load_theme(const char *name_or_path, lava_theme *theme)
+{
+    char path[4096], err[8192];
+    if (lava_theme_find(name_or_path, path, sizeof path, err, sizeof err) != 0 ||
+        lava_theme_load(path, theme, err, sizeof err, warn_to_stderr, NULL) != 0) {
+        error("%s", err);
+        return -1;
+    }
+    return 0;
+}
+
+/* Creates the simulation for the current theme and backend. Returns 0, 1 or 2 (exit status). */
+static int create_sim(app *a)
+{
+    char err[8192];
+    int r = lava_params_resolve(a->backend, &a->theme, a->opt->sets, a->opt->set_count,
+                                &a->values, err, sizeof err, warn_to_stderr, NULL);
+    if (r != 0) {
+        error("%s", err);
+        return r == -2 ? 2 : 1;
+    }
+    lava_theme_lamp(&a->theme, &a->lamp);
+    lava_create_info info = {
+        .struct_size = sizeof info,
+        .lamp = &a->lamp,
+        .params = a->values.backend,
+        .seed = a->opt->seed,
+    };
+    err[0] = '\0';
+    a->sim = a->backend->create(&info, err, sizeof err);
+    if (!a->sim) {
+        error("backend '%s' could not start: %s", a->backend->name,
+              err[0] ? err : "(no reason given)");
+        return 1;
+    }
+    a->sim_time = 0.0;
+    a->next_stats_time = 1.0;
+    return 0;
+}
+
+static void destroy_sim(app *a)
+{
+    if (a->sim)
+        a->backend->destroy(a->sim);
+    a->sim = NULL;
+}
+
+static int open_video(app *a, const char *name, const lava_video_config *config)
+{
+    lava_path_list dirs;
+    lava_paths_video(&dirs);
+    char why[8192] = "";
+    size_t used = 0;
+    for (int i = 0; i < dirs.count; i++) {
+        char path[4096 + 64];
+        snprintf(path, sizeof path, "%s/%s.so", dirs.dirs[i], name);
+        void *h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+        if (!h) {
+            const char *e = dlerror();
+            used += (size_t)snprintf(why + used, used < sizeof why ? sizeof why - used : 0,
+                                     "\n  %s", e ? e : path);
+            continue;
+        }
+        const lava_video_module *vm = dlsym(h, LAVA_VIDEO_SYMBOL);
+        if (!vm || vm->abi != LAVA_VIDEO_ABI) {
+            used += (size_t)snprintf(why + used, used < sizeof why ? sizeof why - used : 0,
+                                     "\n  %s: not a video module of this lavalamp", path);
+            dlclose(h);
+            continue;
+        }
+        char err[4096] = "";
+        lava_video *v = vm->open(config, err, sizeof err);
+        if (!v) {
+            if (config->fullscreen || strcmp(name, "sdl") == 0)
+                error("cannot open a window: %s (use --headless to render without a display)",
+                      err);
+            else
+                error("cannot start headless rendering: %s", err);
+            dlclose(h);
+            return -1;
+        }
+        a->video_handle = h;
+        a->vm = vm;
+        a->video = v;
+        return 0;
+    }
+    error("video module '%s' not found:%s", name, why);
+    return -1;
+}
+
+/* ---- Scene ----------------------------------------------------------------------------------- */
+
+static void rebuild_lamp(app *a)
+{
+    if (lava_lathe_build_lamp(&a->theme, &a->lamp_geometry) != 0)
+        error("out of memory building the lamp's geometry");
+    a->lamp_serial++;
+    double bottom, top, radius;
+    lava_lathe_bounds(&a->theme, &bottom, &top, &radius);
+    float yaw = a->camera.yaw, pitch = a->camera.pitch;
+    int keep_angles = a->lamp_serial > 1;
+    lava_camera_init(&a->camera, (float)bottom, (float)top, (float)radius, a->width, a->height);
+    if (keep_angles)
+        lava_camera_set_angles(&a->camera, yaw, pitch);
+}
+
+/* The part of the glass on screen and its projected height, for the frame's demand. */
+static void view_demand(const app *a, lava_demand *d)
+{
+    const double h = a->theme.bottle.height;
+    float lo = INFINITY, hi = -INFINITY, top_px = 0, bottom_px = 0;
+    enum { SAMPLES = 33 };
+    for (int i = 0; i < SAMPLES; i++) {
+        float y = (float)(h * i / (SAMPLES - 1));
+        float p[3] = {0.0f, y, 0.0f}, px, py;
+        if (lava_camera_project(&a->camera, p, a->width, a->height, &px, &py) != 0)
+            continue;
+        if (i == 0)
+            bottom_px = py;
+        if (i == SAMPLES - 1)
+            top_px = py;
+        if (py >= 0 && py <= a->height && px >= 0 && px <= a->width) {
+            lo = fminf(lo, y);
+            hi = fmaxf(hi, y);
+        }
+    }
+    d->struct_size = sizeof *d;
+    d->viewport_width = a->width;
+    d->viewport_height = a->height;
+    d->bottle_pixels = fabs((double)bottom_px - (double)top_px);
+    /* A margin of a few cm, so wax just off screen but reaching into it is still drawn. */
+    d->visible_y0 = lo <= hi ? lo - 3.0 : 0.0;
+    d->visible_y1 = lo <= hi ? hi + 3.0 : h;
+    d->frame_budget = 1.0 / a->opt->rate;
+}
+
+static void build_wax(app *a, const lava_demand *demand)
+{
+    lava_geometry_clear(&a->wax);
+    for (uint32_t i = 0; i < a->frame.mesh_count; i++) {
+        const lava_mesh *m = &a->frame.meshes[i];
+        if (m->index_count % 3 || lava_geometry_reserve(&a->wax, m->vertex_count,
+                                                         m->index_count) != 0)
+            continue;
+        uint32_t base = a->wax.vertex_count;
+        for (uint32_t v = 0; v < m->vertex_count; v++)
+            lava_geometry_push_vertex(&a->wax, m->vertices[v].position, m->vertices[v].normal,
+                                      m->vertices[v].temperature);
+        for (uint32_t t = 0; t + 2 < m->index_count; t += 3) {
+            uint32_t i0 = m->indices[t], i1 = m->indices[t + 1], i2 = m->indices[t + 2];
+            if (i0 < m->vertex_count && i1 < m->vertex_count && i2 < m->vertex_count)
+                lava_geometry_push_triangle(&a->wax, base + i0, base + i1, base + i2);
+        }
+    }
+    if (a->frame.group_count == 0)
+        return;
+    lava_surface_options so = lava_surface_options_default();
+    double cell = a->values.host[LAVA_HOST_GRID_CELL];
+    so.cell_size = cell > 0.0 ? cell
+                              : lava_surface_cell_for_view(a->theme.bottle.height,
+                                                           demand->bottle_pixels,
+                                                           SURFACE_PIXELS_PER_CELL);
+    so.threshold = a->values.host[LAVA_HOST_ISO_THRESHOLD];
+    so.y_min = demand->visible_y0;
+    so.y_max = demand->visible_y1;
+    /* Meshes from the backend come first in the list; the surface appends after them. */
+    lava_geometry metaballs = {0};
+    lava_geometry *out = a->wax.vertex_count ? &metaballs : &a->wax;
+    lava_surface_report report;
+    lava_surface_build(a->surface, a->frame.groups, a->frame.group_count, &so, out, &report);
+    a->surface_cell = report.cell_size;
+    if (out == &metaballs) {
+        if (lava_geometry_reserve(&a->wax, metaballs.vertex_count, metaballs.index_count) == 0) {
+            uint32_t base = a->wax.vertex_count;
+            for (uint32_t v = 0; v < metaballs.vertex_count; v++)
+                lava_geometry_push_vertex(&a->wax, metaballs.vertices[v].position,
+                                          metaballs.vertices[v].normal,
+                                          metaballs.vertices[v].temperature);
+            for (uint32_t t = 0; t + 2 < metaballs.index_count; t += 3)
+                lava_geometry_push_triangle(&a->wax, base + metaballs.indices[t],
+                                            base + metaballs.indices[t + 1],
+                                            base + metaballs.indices[t + 2]);
+        }
+        lava_geometry_free(&metaballs);
+    }
+}
+
+static int draw_frame(app *a)
+{
+    lava_demand demand;
+    view_demand(a, &demand);
+    demand.wants = a->diagnostics ? LAVA_WANT_DIAGNOSTICS : LAVA_WANT_SURFACE;
+    memset(&a->frame, 0, sizeof a->frame);
+    a->frame.struct_size = sizeof a->frame;
+    a->backend->fill_frame(a->sim, &demand, &a->frame);
+    build_wax(a, &demand);
+
+    const lava_theme *t = &a->theme;
+    lava_scene s = {
+        .lamp_serial = a->lamp_serial,
+        .base = &a->lamp_geometry.base,
+        .cap = &a->lamp_geometry.cap,
+        .glass = &a->lamp_geometry.glass,
+        .liquid = &a->lamp_geometry.liquid,
+        .table_y = (float)-lava_theme_base_height(t),
+        .table_radius = (float)(t->bottle.height * 3.0),
+        .wax = t->wax, .wax_hot = t->wax_hot, .liquid_colour = t->liquid,
+        .glass_colour = t->glass, .base_colour = t->base_colour, .cap_colour = t->cap_colour,
+        .background = t->background, .light = t->light,
+        .light_position = {0.0f, (float)(-0.25 * lava_theme_base_height(t)), 0.0f},
+        .light_power = (float)fmin(1.0, t->bulb_power / 40.0),
+        .glass_opacity = (float)t->glass_opacity,
+        .liquid_opacity = (float)t->liquid_opacity,
+        .wax_mesh = &a->wax,
+        .points = a->frame.points, .point_count = a->frame.point_count,
+        .lines = a->frame.lines, .line_count = a->frame.line_count,
+        .boxes = a->frame.boxes, .box_count = a->frame.box_count,
+        .overlay_text = a->opt->fps && a->opt->mode != LAVA_MODE_HEADLESS ? a->overlay : NULL,
+    };
+    memcpy(s.view, a->camera.view, sizeof s.view);
+    memcpy(s.projection, a->camera.projection, sizeof s.projection);
+    memcpy(s.eye, a->camera.eye, sizeof s.eye);
+    char err[4096];
+    if (a->vm->draw(a->video, &s, err, sizeof err) != 0) {
+        error("rendering failed: %s", err);
+        return -1;
+    }
+    a->vm->present(a->video);
+    return 0;
+}
+
+/* ---- Simulation time --------------------------------------------------------------------------- */
+
+static void write_stats_header(FILE *f)
+{
+    fprintf(f, "time,blobs,splits,merges,collisions,wax_centre_height,pool_fraction,"
+               "highest_wax,mean_speed,mean_temperature,outside_glass,non_finite\n");
+}
+
+static void write_stats_line(app *a)
+{
+    lava_stats st;
+    memset(&st, 0, sizeof st);
+    st.struct_size = sizeof st;
+    if (a->backend->get_stats)
+        a->backend->get_stats(a->sim, &st);
+    fprintf(a->stats, "%.3f,%u,%llu,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%llu,%llu\n",
+            a->sim_time, st.blob_count, (unsigned long long)st.splits,
+            (unsigned long long)st.merges, (unsigned long long)st.collisions,
+            st.wax_centre_height, st.pool_fraction, st.highest_wax, st.mean_speed,
+            st.mean_temperature, (unsigned long long)st.outside_glass,
+            (unsigned long long)st.non_finite);
+}
+
+static void run_steps(app *a, int steps)
+{
+    for (int i = 0; i < steps && !quit_signal; i++) {
+        a->backend->step(a->sim, a->stepper.step);
+        a->sim_time += a->stepper.step;
+        if (a->stats && a->sim_time + 1e-9 >= a->next_stats_time) {
+            write_stats_line(a);
+            a->next_stats_time += 1.0;
+        }
+    }
+}
+
+/* ---- Input --------------------------------------------------------------------------------------- */
+
+static void set_host_param(app *a, int index, double value)
+{
+    const lava_param_desc *p = &lava_host_params[index];
+    a->values.host[index] = fmin(p->max, fmax(p->min, value));
+}
+
+static void next_theme(app *a);
+
+static void handle_key(app *a, int key, int down)
+{
+    int arrow = key == LAVA_KEY_LEFT ? 0 : key == LAVA_KEY_RIGHT ? 1 : key == LAVA_KEY_UP ? 2
+              : key == LAVA_KEY_DOWN ? 3 : -1;
+    if (arrow >= 0) {
+        a->held[arrow] = down;
+        return;
+    }
+    if (!down)
+        return;
+    switch (key) {
+    case 'q': case LAVA_KEY_ESCAPE: a->quit = 1; break;
+    case 'p': a->paused = !a->paused; break;
+    case 'r': a->diagnostics = !a->diagnostics; break;
+    case 'f':
+        a->fullscreen = !a->fullscreen;
+        a->vm->set_fullscreen(a->video, a->fullscreen);
+        break;
+    case 't': next_theme(a); break;
+    case 'a': set_host_param(a, LAVA_HOST_ISO_THRESHOLD,
+                             a->values.host[LAVA_HOST_ISO_THRESHOLD] + 0.05); break;
+    case 'z': set_host_param(a, LAVA_HOST_ISO_THRESHOLD,
+                             a->values.host[LAVA_HOST_ISO_THRESHOLD] - 0.05); break;
+    case 's': set_host_param(a, LAVA_HOST_GRID_CELL, a->surface_cell * 1.25); break;
+    case 'x': set_host_param(a, LAVA_HOST_GRID_CELL, a->surface_cell / 1.25); break;
+    default: break;
+    }
+}
+
+static void handle_events(app *a)
+{
+    lava_event ev;
+    while (a->vm->poll_event(a->video, &ev)) {
+        switch (ev.type) {
+        case LAVA_EVENT_QUIT: a->quit = 1; break;
+        case LAVA_EVENT_KEY: handle_key(a, ev.key, 1); break;
+        case LAVA_EVENT_KEY_UP: handle_key(a, ev.key, 0); break;
+        case LAVA_EVENT_DRAG:
+            if (ev.button == 1)
+                lava_camera_orbit(&a->camera, ev.dx * DRAG_RADIANS_PER_PIXEL,
+                                  ev.dy * DRAG_RADIANS_PER_PIXEL);
+            else if (ev.button == 3)
+                lava_camera_zoom(&a->camera, expf(ev.dy * ZOOM_PER_PIXEL));
+            break;
+        case LAVA_EVENT_WHEEL:
+            lava_camera_zoom(&a->camera, ev.dy > 0 ? ZOOM_PER_WHEEL_STEP
+                                                   : 1.0f / ZOOM_PER_WHEEL_STEP);
+            break;
+        case LAVA_EVENT_RESIZE:
+            a->width = ev.width;
+            a->height = ev.height;
+            lava_camera_set_viewport(&a->camera, ev.width, ev.height);
+            break;
+        case LAVA_EVENT_VISIBILITY: a->visible = ev.visible; break;
+        }
+    }
+}
+
+typedef struct theme_paths { char (*paths)[4096]; int count, capacity; } theme_paths;
+
+static void collect_theme(void *user, const char *path)
+{
+    theme_paths *tp = user;
+    if (tp->count == tp->capacity) {
+        int cap = tp->capacity ? tp->capacity * 2 : 16;
+        void *p = realloc(tp->paths, (size_t)cap * sizeof tp->paths[0]);
+        if (!p)
+            return;
+        tp->paths = p;
+        tp->capacity = cap;
+    }
+    snprintf(tp->paths[tp->count++], sizeof tp->paths[0], "%s", path);
+}
+
+/* T: the next theme in name order; the simulation restarts in the new bottle. A theme that
+   fails to load is reported and skipped. */
+static void next_theme(app *a)
+{
+    theme_paths tp = {0};
+    lava_theme_list(collect_theme, &tp);
+    int current = -1;
+    for (int i = 0; i < tp.count; i++)
+        if (strcmp(tp.paths[i], a->theme.path) == 0)
+            current = i;
+    static lava_theme candidate;
+    for (int k = 1; k <= tp.count; k++) {
+        const char *path = tp.paths[(current + k + tp.count) % tp.count];
+        char err[8192];
+        if (lava_theme_load(path, &candidate, err, sizeof err, warn_to_stderr, NULL) != 0) {
+            error("%s", err);
+            continue;
+        }
+        lava_theme previous = a->theme;
+        lava_sim *previous_sim = a->sim;
+        a->theme = candidate;
+        a->sim = NULL;
+        if (create_sim(a) != 0) {
+            a->theme = previous;
+            a->sim = previous_sim;
+            continue;
+        }
+        a->backend->destroy(previous_sim);
+        rebuild_lamp(a);
+        fprintf(stderr, "lavalamp: theme %s (%s)\n", a->theme.name, a->theme.path);
+        break;
+    }
+    free(tp.paths);
+}
+
+/* ---- Main loops ---------------------------------------------------------------------------------- */
+
+static int write_png(app *a, const char *path, unsigned char *rgb)
+{
+    char err[4096 + 256];
+    if (a->vm->read_rgb(a->video, rgb, a->width, a->height) != 0) {
+        error("could not read the rendered image back");
+        return -1;
+    }
+    if (lava_image_write_png(path, rgb, a->width, a->height, err, sizeof err) != 0) {
+        error("%s", err);
+        return -1;
+    }
+    return 0;
+}
+
+static int run_headless(app *a)
+{
+    const lava_options *o = a->opt;
+    long frames = o->frames ? o->frames : 1;
+    const char *pattern = o->output ? o->output : LAVA_DEFAULT_OUTPUT;
+    int numbered = lava_cli_output_conversions(pattern) == 1;
+    unsigned char *rgb = malloc((size_t)a->width * (size_t)a->height * 3);
+    if (!rgb) {
+        error("out of memory for a %dx%d image", a->width, a->height);
+        return 1;
+    }
+    double frame_sim = o->time_scale / o->rate;
+    int status = 0;
+    char name[4096 + 64] = "";
+    for (long f = 1; f <= frames && !quit_signal; f++) {
+        double t0 = now_seconds();
+        /* Simulated time, not wall time, drives a headless run: steps are never dropped. */
+        a->stepper.accumulator += frame_sim;
+        int steps = (int)floor(a->stepper.accumulator / a->stepper.step + 1e-9);
+        a->stepper.accumulator -= steps * a->stepper.step;
+        run_steps(a, steps);
+        if (draw_frame(a) != 0) {
+            status = 1;
+            break;
+        }
+        int last = f == frames;
+        if (numbered || last) {
+            if (lava_cli_output_name(pattern, f, name, sizeof name) != 0) {
+                error("--output %s: the file name for frame %ld is too long", pattern, f);
+                status = 1;
+                break;
+            }
+            if (write_png(a, name, rgb) != 0) {
+                status = 1;
+                break;
+            }
+        }
+        lava_framestats_add(&a->frame_stats, now_seconds() - t0);
+    }
+    free(rgb);
+    if (status == 0 && !quit_signal)
+        printf("lavalamp: wrote %s%s (%dx%d, %.2f simulated seconds)\n",
+               numbered ? "frames up to " : "", name, a->width, a->height, a->sim_time);
+    return status;
+}
+
+static void sleep_until(double deadline)
+{
+    double left = deadline - now_seconds();
+    if (left <= 0)
+        return;
+    struct timespec ts = {(time_t)left, (long)((left - floor(left)) * 1e9)};
+    while (nanosleep(&ts, &ts) != 0 && errno == EINTR && !quit_signal)
+        ;
+}
+
+static int run_window(app *a)
+{
+    const lava_options *o = a->opt;
+    double last = now_seconds(), started = last, shown = last;
+    unsigned long shown_frames = 0;
+    double frame_period = 1.0 / o->rate;
+    long frames = 0;
+    while (!a->quit && !quit_signal) {
+        double t0 = now_seconds();
+        handle_events(a);
+        double wall = t0 - last;
+        last = t0;
+        float turn = ROTATE_KEY_SPEED * (float)fmin(wall, LAVA_MAX_FRAME_TIME);
+        if (a->held[0] || a->held[1] || a->held[2] || a->held[3])
+            lava_camera_orbit(&a->camera, turn * (float)(a->held[1] - a->held[0]),
+                              turn * (float)(a->held[3] - a->held[2]));
+        if (!a->paused)
+            run_steps(a, lava_stepper_advance(&a->stepper, wall, o->time_scale));
+        if (a->visible) {
+            if (draw_frame(a) != 0)
+                return 1;
+            frames++;
+            lava_framestats_add(&a->frame_stats, now_seconds() - t0);
+            shown_frames++;
+            if (t0 - shown >= 0.5) {
+                snprintf(a->overlay, sizeof a->overlay, "%.1f FPS", shown_frames / (t0 - shown));
+                shown = t0;
+                shown_frames = 0;
+            }
+        }
+        if (o->frames && frames >= o->frames)
+            break;
+        sleep_until(t0 + frame_period);
+    }
+    (void)started;
+    return 0;
+}
+
+static void print_fps(const app *a, double seconds)
+{
+    const lava_framestats *s = &a->frame_stats;
+    fprintf(stderr, "lavalamp: frames %lu  seconds %.2f  fps %.1f  frame time mean %.2f ms, "
+            "99th percentile %.1f ms\n", s->frames, seconds,
+            seconds > 0 ? s->frames / seconds : 0.0, lava_framestats_mean(s) * 1000.0,
+            lava_framestats_quantile(s, 0.99) * 1000.0);
+}
+
+/* ---- Entry --------------------------------------------------------------------------------------- */
+
+static int start(app *a)
+{
+    const lava_options *o = a->opt;
+    if (load_theme(o->theme ? o->theme : LAVA_DEFAULT_THEME, &a->theme) != 0)
+        return 1;
+    const char *name = o->backend ? o->backend : a->theme.backend;
+    char err[16384];
+    if (lava_plugin_find(name, o->backend_dir, &a->plugin, err, sizeof err) != 0) {
+        error("%s", err);
+        return o->backend ? 2 : 1;
+    }
+    a->backend = &a->plugin.backend;
+    int status = create_sim(a);
+    if (status != 0)
+        return status;
+
+    a->surface = lava_surface_create();
+    if (!a->surface) {
+        error("out of memory");
+        return 1;
+    }
+    if (o->stats) {
+        a->stats = fopen(o->stats, "w");
+        if (!a->stats) {
+            error("--stats %s: %s", o->stats, strerror(errno));
+            return 1;
+        }
+        write_stats_header(a->stats);
+    }
+
+    int headless = o->mode == LAVA_MODE_HEADLESS;
+    lava_video_config vc = {
+        .width = o->width ? o->width : LAVA_DEFAULT_WIDTH,
+        .height = o->height ? o->height : LAVA_DEFAULT_HEIGHT,
+        .x = o->x, .y = o->y, .has_position = o->has_position,
+        .fullscreen = o->mode == LAVA_MODE_FULLSCREEN,
+        .resizable = 1,
+        .vsync = 1,
+        .title = "lavalamp",
+    };
+    if (open_video(a, headless ? "osmesa" : "sdl", &vc) != 0)
+        return 1;
+    a->vm->get_size(a->video, &a->width, &a->height);
+    a->fullscreen = vc.fullscreen;
+    a->visible = 1;
+    a->diagnostics = o->diagnostics;
+    lava_stepper_init(&a->stepper, LAVA_PHYSICS_STEP, LAVA_MAX_FRAME_TIME,
+                      LAVA_MAX_STEPS_PER_FRAME);
+    rebuild_lamp(a);
+    if (o->diagnostics)
+        fprintf(stderr, "lavalamp: theme %s (%s), backend %s (%s), GL %s\n", a->theme.name,
+                a->theme.path, a->backend->name, a->plugin.path, a->vm->gl_info(a->video));
+    return 0;
+}
+
+static void finish(app *a)
+{
+    if (a->video)
+        a->vm->close(a->video);
+    if (a->video_handle)
+        dlclose(a->video_handle);
+    destroy_sim(a);
+    if (a->plugin.handle)
+        lava_plugin_close(&a->plugin);
+    lava_surface_destroy(a->surface);
+    lava_geometry_free(&a->wax);
+    lava_lathe_free(&a->lamp_geometry);
+    if (a->stats)
+        fclose(a->stats);
+}
+
+int lava_app_main(int argc, char **argv)
+{
+    const char *program = argc > 0 && argv[0] ? argv[0] : "lavalamp";
+    const char *slash = strrchr(program, '/');
+    program = slash ? slash + 1 : program;
+
+    static lava_options opt;
+    static app a;
+    memset(&a, 0, sizeof a);
+    quit_signal = 0;
+    char err[1024];
+    if (lava_cli_parse(argc, argv, &opt, err, sizeof err) != 0) {
+        fprintf(stderr, "%s: %s\n", program, err);
+        lava_cli_usage(stderr, program);
+        return 2;
+    }
+    if (opt.show_help) {
+        lava_cli_help(stdout, program);
+        return 0;
+    }
+    if (opt.show_version) {
+        printf("lavalamp %s (backend ABI %d.%d)\n", LAVA_VERSION, LAVA_ABI_MAJOR, LAVA_ABI_MINOR);
+        return 0;
+    }
+    if (opt.list_themes) {
+        int n = lava_theme_list(print_theme, NULL);
+        if (n == 0) {
+            error("no themes found");
+            return 1;
+        }
+        return 0;
+    }
+    if (opt.list_backends)
+        return list_backends(&opt);
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGHUP, &sa, NULL);
+
+    a.opt = &opt;
+    a.program = program;
+    int status = start(&a);
+    if (status == 0) {
+        double t0 = now_seconds();
+        status = opt.mode == LAVA_MODE_HEADLESS ? run_headless(&a) : run_window(&a);
+        if (opt.fps)
+            print_fps(&a, now_seconds() - t0);
+    }
+    finish(&a);
+    return status;
+}

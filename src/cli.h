@@ -1,0 +1,69 @@
+/* Command-line options: parsed with getopt_long into lava_options, no side effects, so tests
+   can parse any argument vector. */
+#ifndef LAVA_CLI_H
+#define LAVA_CLI_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#define LAVA_CLI_MAX_SETS 64
+
+typedef enum lava_mode {
+    LAVA_MODE_WINDOW,
+    LAVA_MODE_FULLSCREEN,
+    LAVA_MODE_HEADLESS
+} lava_mode;
+
+/* A backend or surface parameter from --set KEY=VALUE or a shorthand (-B -D -G -P -T). */
+typedef struct lava_setting {
+    char key[64];
+    char value[64];
+    char origin[80];      /* how the user wrote it, for messages: "--set particles=9" or "-P9" */
+} lava_setting;
+
+typedef struct lava_options {
+    int show_help, show_version, list_themes, list_backends;
+    const char *theme;            /* NAME or PATH; NULL: the default theme */
+    const char *backend;          /* NULL: the theme's default */
+    const char *backend_dir;      /* extra plugin directory, made absolute */
+    char backend_dir_buf[4096];
+    lava_setting sets[LAVA_CLI_MAX_SETS];
+    int set_count;
+    uint64_t seed;
+    lava_mode mode;
+    int width, height;            /* 0: the mode's default */
+    int x, y, has_position;
+    long frames;                  /* 0: run until quit (window) / 1 (headless) */
+    const char *output;           /* headless PNG; may hold one %d */
+    const char *stats;            /* --stats FILE: one CSV line per simulated second */
+    int fps;
+    double time_scale;
+    int diagnostics;
+    double rate;                  /* headless: frames per simulated second; window: fps cap */
+} lava_options;
+
+#define LAVA_DEFAULT_THEME "astro"
+#define LAVA_DEFAULT_WIDTH 600
+#define LAVA_DEFAULT_HEIGHT 900
+#define LAVA_DEFAULT_OUTPUT "lavalamp.png"
+
+/* Parses argv into opt (defaults first). Returns 0, or -1 with a one-line message in err
+   naming the bad option or value (the caller then prints it with the usage line, exit 2). */
+int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t err_size);
+
+/* The one-line usage. */
+void lava_cli_usage(FILE *out, const char *program);
+
+/* Every option, the keys while running, the files and environment variables. */
+void lava_cli_help(FILE *out, const char *program);
+
+/* Expands a %d in an --output pattern with the frame number (at most one %d, or %0Nd).
+   Returns 0, or -1 if the result does not fit. */
+int lava_cli_output_name(const char *pattern, long frame, char *out, size_t out_size);
+
+/* Number of %d / %0Nd conversions in an --output pattern ("%%" is a literal %), or -1 if
+   it holds any other conversion. */
+int lava_cli_output_conversions(const char *pattern);
+
+#endif

@@ -1,0 +1,158 @@
+/* Parameter resolution: defaults < theme group < command line, each value checked once here
+   so backends receive only values inside their own declared ranges. */
+#include "params.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+const lava_param_desc lava_host_params[LAVA_HOST_PARAM_COUNT] = {
+    [LAVA_HOST_GRID_CELL] = {
+        "grid_cell", "surface grid cell size for metaball wax, cm (0 = sized to the view)",
+        LAVA_PARAM_FLOAT, 0.0, 5.0, 0.0, 1},
+    [LAVA_HOST_ISO_THRESHOLD] = {
+        "iso_threshold", "iso level of the wax surface, as a fraction of one ball's peak field",
+        LAVA_PARAM_FLOAT, 0.05, 0.95, 0.5, 1},
+};
+
+static int fail(char *err, size_t n, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, n, fmt, ap);
+    va_end(ap);
+    return -1;
+}
+
+int lava_params_index(const lava_param_desc *params, uint32_t count, const char *key)
+{
+    for (uint32_t i = 0; i < count; i++)
+        if (strcmp(params[i].key, key) == 0)
+            return (int)i;
+    return -1;
+}
+
+static const char *type_name(lava_param_type t)
+{
+    return t == LAVA_PARAM_INT ? "int" : t == LAVA_PARAM_BOOL ? "bool" : "float";
+}
+
+int lava_params_check(const lava_param_desc *p, double v, char *why, size_t n)
+{
+    if (!isfinite(v))
+        return fail(why, n, "must be a finite number");
+    if (p->type == LAVA_PARAM_BOOL) {
+        if (v != 0.0 && v != 1.0)
+            return fail(why, n, "must be 0 or 1, got %g", v);
+        return 0;
+    }
+    int whole = p->type == LAVA_PARAM_INT;
+    if ((whole && v != floor(v)) || v < p->min || v > p->max)
+        return fail(why, n, "must be %sbetween %g and %g, got %g", whole ? "a whole number " : "",
+                    p->min, p->max, v);
+    return 0;
+}
+
+/* Finds key in the backend's table or the host's; returns the slot to write, or NULL. */
+static double *slot_for(const lava_backend *b, lava_param_values *values, const char *key,
+                        const lava_param_desc **desc)
+{
+    int i = lava_params_index(b->params, b->param_count, key);
+    if (i >= 0) {
+        *desc = &b->params[i];
+        return &values->backend[i];
+    }
+    i = lava_params_index(lava_host_params, LAVA_HOST_PARAM_COUNT, key);
+    if (i >= 0) {
+        *desc = &lava_host_params[i];
+        return &values->host[i];
+    }
+    return NULL;
+}
+
+static void list_keys(const lava_backend *b, char *out, size_t n)
+{
+    size_t used = 0;
+    out[0] = '\0';
+    for (uint32_t i = 0; i < b->param_count + LAVA_HOST_PARAM_COUNT && used < n; i++) {
+        const char *key = i < b->param_count ? b->params[i].key
+                                             : lava_host_params[i - b->param_count].key;
+        used += (size_t)snprintf(out + used, n - used, "%s%s", i ? ", " : "", key);
+    }
+}
+
+int lava_params_resolve(const lava_backend *b, const lava_theme *theme,
+                        const lava_setting *sets, int set_count, lava_param_values *values,
+                        char *err, size_t n, lava_warn_fn *warn, void *warn_user)
+{
+    if (b->param_count > LAVA_PARAMS_MAX)
+        return fail(err, n, "backend '%s' declares %u parameters; at most %d are supported",
+                    b->name, b->param_count, LAVA_PARAMS_MAX);
+    for (uint32_t i = 0; i < b->param_count; i++)
+        values->backend[i] = b->params[i].def;
+    for (int i = 0; i < LAVA_HOST_PARAM_COUNT; i++)
+        values->host[i] = lava_host_params[i].def;
+
+    char why[256];
+    const lava_theme_group *group = theme ? lava_theme_group_for(theme, b->name) : NULL;
+    for (int i = 0; group && i < group->param_count; i++) {
+        const lava_theme_param *tp = &group->params[i];
+        const lava_param_desc *desc;
+        double *slot = slot_for(b, values, tp->key, &desc);
+        if (!slot) {
+            if (warn) {
+                char msg[4096 + 512];
+                snprintf(msg, sizeof msg, "%s:%d: backend '%s' has no parameter '%s' (ignored)",
+                         theme->path, tp->line, b->name, tp->key);
+                warn(warn_user, msg);
+            }
+            continue;
+        }
+        if (lava_params_check(desc, tp->value, why, sizeof why) != 0)
+            return fail(err, n, "%s:%d: parameters.%s.%s %s", theme->path, tp->line, b->name,
+                        tp->key, why);
+        *slot = tp->value;
+    }
+
+    for (int i = 0; i < set_count; i++) {
+        const lava_param_desc *desc;
+        double *slot = slot_for(b, values, sets[i].key, &desc);
+        if (!slot) {
+            char keys[1024];
+            list_keys(b, keys, sizeof keys);
+            fail(err, n, "%s: backend '%s' has no parameter '%s' (it has: %s)",
+                 sets[i].origin, b->name, sets[i].key, keys);
+            return -2;
+        }
+        char *end;
+        errno = 0;
+        double v = strtod(sets[i].value, &end);
+        if (end == sets[i].value || *end || errno == ERANGE) {
+            fail(err, n, "%s: '%s' is not a number", sets[i].origin, sets[i].value);
+            return -2;
+        }
+        if (lava_params_check(desc, v, why, sizeof why) != 0) {
+            fail(err, n, "%s: %s %s", sets[i].origin, desc->key, why);
+            return -2;
+        }
+        *slot = v;
+    }
+    return 0;
+}
+
+void lava_params_print(FILE *out, const lava_param_desc *params, uint32_t count,
+                       const char *indent)
+{
+    for (uint32_t i = 0; i < count; i++) {
+        const lava_param_desc *p = &params[i];
+        char range[64];
+        if (p->type == LAVA_PARAM_BOOL)
+            snprintf(range, sizeof range, "0|1");
+        else
+            snprintf(range, sizeof range, "%g..%g", p->min, p->max);
+        fprintf(out, "%s%-16s %-5s %-14s default %-8g%s %s\n", indent, p->key, type_name(p->type),
+                range, p->def, p->live ? " live" : "     ", p->help ? p->help : "");
+    }
+}

@@ -1,0 +1,42 @@
+/* Parameter values for a run: descriptor defaults, then the theme's group, then --set, each
+   checked against the descriptor's type and range. Also the host's own surface parameters. */
+#ifndef LAVA_PARAMS_H
+#define LAVA_PARAMS_H
+
+#include <stdio.h>
+#include "cli.h"
+#include "lavalamp/backend.h"
+#include "theme.h"
+
+#define LAVA_PARAMS_MAX 64
+
+/* Parameters the host itself owns (the surface drawn from metaball groups). */
+enum { LAVA_HOST_GRID_CELL, LAVA_HOST_ISO_THRESHOLD, LAVA_HOST_PARAM_COUNT };
+extern const lava_param_desc lava_host_params[LAVA_HOST_PARAM_COUNT];
+
+typedef struct lava_param_values {
+    double backend[LAVA_PARAMS_MAX];   /* one per backend descriptor parameter */
+    double host[LAVA_HOST_PARAM_COUNT];
+} lava_param_values;
+
+/* Index of key in a parameter table, or -1. */
+int lava_params_index(const lava_param_desc *params, uint32_t count, const char *key);
+
+/* Checks a value against a parameter's type and range; on failure writes e.g.
+   "must be a whole number between 1 and 20000, got 2.5" into why and returns -1. */
+int lava_params_check(const lava_param_desc *param, double value, char *why, size_t why_size);
+
+/* Resolves every value. Theme keys the backend lacks are warnings ("FILE:LINE: ..."); a theme
+   value out of range is an error with FILE:LINE; a --set key that neither the backend nor the
+   host has, or a value out of range, is an error naming the option as the user wrote it and
+   the allowed range. Returns 0, -1 (the theme is at fault) or -2 (the command line is),
+   with err set. theme may be NULL. */
+int lava_params_resolve(const lava_backend *backend, const lava_theme *theme,
+                        const lava_setting *sets, int set_count, lava_param_values *values,
+                        char *err, size_t err_size, lava_warn_fn *warn, void *warn_user);
+
+/* Prints a parameter table: key, type, range, default, live, help; one line each. */
+void lava_params_print(FILE *out, const lava_param_desc *params, uint32_t count,
+                       const char *indent);
+
+#endif

@@ -1,0 +1,131 @@
+/* Search directories for themes, backends and video modules. The build and source trees are
+   searched only when the running program is the one the build produced. */
+#include "paths.h"
+
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#ifndef LAVA_LIBDIR
+#define LAVA_LIBDIR "/usr/local/lib/lavalamp"
+#endif
+#ifndef LAVA_DATADIR
+#define LAVA_DATADIR "/usr/local/share/lavalamp"
+#endif
+#ifndef LAVA_BUILD_DIR
+#define LAVA_BUILD_DIR ""
+#endif
+#ifndef LAVA_SOURCE_DIR
+#define LAVA_SOURCE_DIR ""
+#endif
+
+void lava_paths_add(lava_path_list *list, const char *dir)
+{
+    if (!dir || dir[0] != '/' || list->count >= LAVA_PATHS_MAX)
+        return;
+    size_t n = strlen(dir);
+    while (n > 1 && dir[n - 1] == '/')
+        n--;
+    if (n >= sizeof list->dirs[0])
+        return;
+    for (int i = 0; i < list->count; i++)
+        if (strlen(list->dirs[i]) == n && strncmp(list->dirs[i], dir, n) == 0)
+            return;
+    memcpy(list->dirs[list->count], dir, n);
+    list->dirs[list->count][n] = '\0';
+    list->count++;
+}
+
+static void add_joined(lava_path_list *list, const char *a, const char *b)
+{
+    char buf[4096];
+    int n = snprintf(buf, sizeof buf, "%s%s", a, b);
+    if (n > 0 && (size_t)n < sizeof buf)
+        lava_paths_add(list, buf);
+}
+
+/* Adds each absolute entry of a colon-separated list, each followed by suffix. */
+static void add_each(lava_path_list *list, const char *colon_list, const char *suffix)
+{
+    if (!colon_list)
+        return;
+    const char *p = colon_list;
+    while (*p) {
+        const char *end = strchr(p, ':');
+        size_t n = end ? (size_t)(end - p) : strlen(p);
+        char dir[4096];
+        if (n > 0 && n < sizeof dir) {
+            memcpy(dir, p, n);
+            dir[n] = '\0';
+            add_joined(list, dir, suffix);
+        }
+        if (!end)
+            break;
+        p = end + 1;
+    }
+}
+
+int lava_paths_in_build_tree(void)
+{
+    static int cached = -1;
+    if (cached >= 0)
+        return cached;
+    cached = 0;
+    char exe[PATH_MAX], build[PATH_MAX];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n <= 0 || LAVA_BUILD_DIR[0] == '\0')
+        return cached;
+    exe[n] = '\0';
+    char *slash = strrchr(exe, '/');
+    if (!slash)
+        return cached;
+    *slash = '\0';
+    /* Tests live one level down, in build/tests. */
+    if (realpath(LAVA_BUILD_DIR, build) != NULL) {
+        size_t len = strlen(build);
+        if (strcmp(exe, build) == 0 ||
+            (strncmp(exe, build, len) == 0 && strcmp(exe + len, "/tests") == 0))
+            cached = 1;
+    }
+    return cached;
+}
+
+void lava_paths_themes(lava_path_list *list)
+{
+    list->count = 0;
+    const char *config = getenv("XDG_CONFIG_HOME");
+    const char *home = getenv("HOME");
+    if (config && config[0] == '/')
+        add_joined(list, config, "/lavalamp/themes");
+    else if (home && home[0] == '/')
+        add_joined(list, home, "/.config/lavalamp/themes");
+    const char *data_dirs = getenv("XDG_DATA_DIRS");
+    if (!data_dirs || !data_dirs[0])
+        data_dirs = "/usr/local/share:/usr/share";
+    add_each(list, data_dirs, "/lavalamp/themes");
+    add_joined(list, LAVA_DATADIR, "/themes");
+    if (lava_paths_in_build_tree())
+        add_joined(list, LAVA_SOURCE_DIR, "/themes");
+}
+
+void lava_paths_backends(lava_path_list *list, const char *extra)
+{
+    list->count = 0;
+    if (extra)
+        lava_paths_add(list, extra);
+    add_each(list, getenv("LAVALAMP_BACKEND_PATH"), "");
+    add_joined(list, LAVA_LIBDIR, "/backends");
+    if (lava_paths_in_build_tree())
+        add_joined(list, LAVA_BUILD_DIR, "/backends");
+}
+
+void lava_paths_video(lava_path_list *list)
+{
+    list->count = 0;
+    /* The build tree first: a developer's fresh modules must win over an older install. */
+    if (lava_paths_in_build_tree())
+        add_joined(list, LAVA_BUILD_DIR, "/video");
+    add_joined(list, LAVA_LIBDIR, "/video");
+}

@@ -1,0 +1,33 @@
+/* Where lavalamp looks for themes, backends and video modules: user, system, installed and,
+   when the program runs from its build tree, the build and source trees. */
+#ifndef LAVA_PATHS_H
+#define LAVA_PATHS_H
+
+#include <stddef.h>
+
+#define LAVA_PATHS_MAX 16
+
+typedef struct lava_path_list {
+    char dirs[LAVA_PATHS_MAX][4096];
+    int count;
+} lava_path_list;
+
+/* Theme directories in search order: $XDG_CONFIG_HOME/lavalamp/themes (default
+   ~/.config/...), each $XDG_DATA_DIRS/lavalamp/themes, the installed datadir, and the source
+   tree's themes/ when running from the build tree. */
+void lava_paths_themes(lava_path_list *list);
+
+/* Backend directories: extra (from --backend-dir, may be NULL), $LAVALAMP_BACKEND_PATH
+   (colon-separated), the installed libdir/lavalamp/backends, the build tree's backends/. */
+void lava_paths_backends(lava_path_list *list, const char *extra);
+
+/* Video module directories: the installed libdir/lavalamp/video, the build tree's video/. */
+void lava_paths_video(lava_path_list *list);
+
+/* 1 if the running program is the one in the build tree. */
+int lava_paths_in_build_tree(void);
+
+/* Appends dir to list if it is absolute, not yet there and there is room. */
+void lava_paths_add(lava_path_list *list, const char *dir);
+
+#endif

@@ -1,0 +1,223 @@
+/* Backend plugin loader. The checks run before any plugin code is trusted: absolute path,
+   no group/other write permission on the file or its directory, descriptor symbol, ABI. */
+#include "plugin.h"
+
+#include <dirent.h>
+#include <dlfcn.h>
+#include <errno.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "paths.h"
+
+/* The descriptor as ABI 1.0 defined it: anything smaller cannot be a backend. */
+#define LAVA_BACKEND_MIN_SIZE offsetof(lava_backend, get_stats)
+
+static int fail(char *err, size_t n, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, n, fmt, ap);
+    va_end(ap);
+    return -1;
+}
+
+/* Refuses a path whose mode lets someone else replace the code we are about to run. */
+static int check_not_writable_by_others(const char *path, const char *what, char *err, size_t n)
+{
+    struct stat st;
+    if (stat(path, &st) != 0)
+        return fail(err, n, "%s: %s", path, strerror(errno));
+    if (st.st_mode & (S_IWGRP | S_IWOTH))
+        return fail(err, n, "%s: refused: the %s is writable by group or others (mode %04o)",
+                    path, what, (unsigned)(st.st_mode & 07777));
+    return 0;
+}
+
+int lava_plugin_open(const char *path, lava_plugin *plugin, char *err, size_t n)
+{
+    memset(plugin, 0, sizeof *plugin);
+    if (!path || path[0] != '/')
+        return fail(err, n, "%s: refused: backends are loaded from absolute paths only",
+                    path ? path : "(null)");
+    if (strlen(path) >= sizeof plugin->path)
+        return fail(err, n, "%.64s...: path too long", path);
+
+    struct stat st;
+    if (stat(path, &st) != 0)
+        return fail(err, n, "%s: %s", path, strerror(errno));
+    if (!S_ISREG(st.st_mode))
+        return fail(err, n, "%s: not a regular file", path);
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (slash == dir)
+        slash[1] = '\0';
+    else
+        *slash = '\0';
+    if (check_not_writable_by_others(dir, "directory", err, n) != 0 ||
+        check_not_writable_by_others(path, "file", err, n) != 0)
+        return -1;
+
+    dlerror();
+    void *handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+        const char *why = dlerror();
+        return fail(err, n, "%s: cannot load: %s", path, why ? why : "unknown error");
+    }
+    const lava_backend *desc = dlsym(handle, LAVA_BACKEND_SYMBOL);
+    if (!desc) {
+        dlclose(handle);
+        return fail(err, n, "%s: not a lavalamp backend: no '%s' symbol (this lavalamp "
+                    "speaks backend ABI %d.%d)", path, LAVA_BACKEND_SYMBOL, LAVA_ABI_MAJOR,
+                    LAVA_ABI_MINOR);
+    }
+    if (desc->abi_major != LAVA_ABI_MAJOR) {
+        fail(err, n, "%s: incompatible backend: built for ABI %u.%u, this lavalamp speaks "
+             "ABI %d.%d", path, desc->abi_major, desc->abi_minor, LAVA_ABI_MAJOR,
+             LAVA_ABI_MINOR);
+        dlclose(handle);
+        return -1;
+    }
+    if (desc->struct_size < LAVA_BACKEND_MIN_SIZE) {
+        fail(err, n, "%s: broken backend: descriptor of %zu bytes, ABI %d.0 needs at least %zu",
+             path, desc->struct_size, LAVA_ABI_MAJOR, (size_t)LAVA_BACKEND_MIN_SIZE);
+        dlclose(handle);
+        return -1;
+    }
+    /* Fields a newer host knows but an older plugin lacks stay zero (NULL hooks). */
+    size_t copy = desc->struct_size < sizeof plugin->backend ? desc->struct_size
+                                                             : sizeof plugin->backend;
+    memcpy(&plugin->backend, desc, copy);
+    const lava_backend *b = &plugin->backend;
+    const char *missing = !b->name ? "name" : !b->create ? "create" : !b->step ? "step"
+                        : !b->fill_frame ? "fill_frame" : !b->destroy ? "destroy"
+                        : (b->param_count && !b->params) ? "params" : NULL;
+    if (missing) {
+        fail(err, n, "%s: broken backend: its descriptor has no %s", path, missing);
+        dlclose(handle);
+        return -1;
+    }
+    for (uint32_t i = 0; i < b->param_count; i++) {
+        const lava_param_desc *p = &b->params[i];
+        if (!p->key || !(p->min <= p->def && p->def <= p->max)) {
+            fail(err, n, "%s: broken backend: parameter %u has no key or a default outside "
+                 "its range", path, i);
+            dlclose(handle);
+            return -1;
+        }
+    }
+    if (!b->description)
+        plugin->backend.description = "";
+    plugin->handle = handle;
+    snprintf(plugin->path, sizeof plugin->path, "%s", path);
+    return 0;
+}
+
+void lava_plugin_close(lava_plugin *plugin)
+{
+    if (plugin->handle)
+        dlclose(plugin->handle);
+    memset(plugin, 0, sizeof *plugin);
+}
+
+static int valid_name(const char *name)
+{
+    if (!name || !name[0] || strlen(name) > 63)
+        return 0;
+    for (const char *p = name; *p; p++)
+        if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9')
+              || *p == '_' || *p == '-'))
+            return 0;
+    return 1;
+}
+
+int lava_plugin_find(const char *name, const char *extra_dir, lava_plugin *plugin,
+                     char *err, size_t n)
+{
+    memset(plugin, 0, sizeof *plugin);
+    if (!valid_name(name))
+        return fail(err, n, "backend '%s': a backend name has only letters, digits, '_' and '-'",
+                    name ? name : "");
+    lava_path_list dirs;
+    lava_paths_backends(&dirs, extra_dir);
+    size_t used = (size_t)snprintf(err, n, "backend '%s' not found or unusable; searched:", name);
+    for (int i = 0; i < dirs.count; i++) {
+        char path[4096 + 80];
+        snprintf(path, sizeof path, "%s/%s.so", dirs.dirs[i], name);
+        char why[4096 + 256];
+        if (access(path, F_OK) != 0) {
+            snprintf(why, sizeof why, "%s (absent)", path);
+        } else if (lava_plugin_open(path, plugin, why, sizeof why) == 0) {
+            if (strcmp(plugin->backend.name, name) != 0) {
+                snprintf(why, sizeof why, "%s: refused: it calls itself '%s'", path,
+                         plugin->backend.name);
+                lava_plugin_close(plugin);
+            } else {
+                return 0;
+            }
+        }
+        if (used < n)
+            used += (size_t)snprintf(err + used, n - used, "\n  %s", why);
+    }
+    if (dirs.count == 0 && used < n)
+        snprintf(err + used, n - used, " (no directories)");
+    if (used < n)
+        snprintf(err + used, n - used, "\n(this lavalamp speaks backend ABI %d.%d)",
+                 LAVA_ABI_MAJOR, LAVA_ABI_MINOR);
+    return -1;
+}
+
+static int compare_names(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+int lava_plugin_list(const char *extra_dir, lava_plugin_list_fn *fn,
+                     lava_plugin_refused_fn *refused, void *user)
+{
+    lava_path_list dirs;
+    lava_paths_backends(&dirs, extra_dir);
+    char *names[256];
+    int count = 0;
+    for (int d = 0; d < dirs.count; d++) {
+        DIR *dir = opendir(dirs.dirs[d]);
+        if (!dir)
+            continue;
+        struct dirent *e;
+        while ((e = readdir(dir)) != NULL && count < 256) {
+            size_t len = strlen(e->d_name);
+            if (len < 4 || strcmp(e->d_name + len - 3, ".so") != 0)
+                continue;
+            char name[256];
+            snprintf(name, sizeof name, "%.*s", (int)(len - 3), e->d_name);
+            if (!valid_name(name))
+                continue;
+            int seen = 0;
+            for (int i = 0; i < count; i++)
+                seen |= strcmp(names[i], name) == 0;
+            if (!seen && (names[count] = strdup(name)) != NULL)
+                count++;
+        }
+        closedir(dir);
+    }
+    qsort(names, (size_t)count, sizeof names[0], compare_names);
+    int listed = 0;
+    for (int i = 0; i < count; i++) {
+        lava_plugin plugin;
+        char err[4096];
+        if (lava_plugin_find(names[i], extra_dir, &plugin, err, sizeof err) == 0) {
+            fn(user, &plugin);
+            lava_plugin_close(&plugin);
+            listed++;
+        } else if (refused) {
+            refused(user, err);
+        }
+        free(names[i]);
+    }
+    return listed;
+}

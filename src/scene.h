@@ -1,0 +1,51 @@
+/* A frame's scene as the renderer sees it: lamp geometry, colours, camera, wax triangles and
+   diagnostics. Built by the core from the theme and the backend's frame; knows no GL. */
+#ifndef LAVA_SCENE_H
+#define LAVA_SCENE_H
+
+#include <stdint.h>
+#include "lavalamp/backend.h"
+#include "theme.h"
+
+/* A growable indexed triangle list (counter-clockwise seen from outside). */
+typedef struct lava_geometry {
+    lava_vertex *vertices;
+    uint32_t vertex_count, vertex_capacity;
+    uint32_t *indices;
+    uint32_t index_count, index_capacity;
+} lava_geometry;
+
+typedef struct lava_scene {
+    /* Lamp, rebuilt only when the theme changes: lamp_serial then increases, so the
+       renderer re-uploads these only then. */
+    unsigned lamp_serial;
+    const lava_geometry *base;     /* base sections, lathed */
+    const lava_geometry *cap;      /* cap sections, lathed */
+    const lava_geometry *glass;    /* outer surface of the glass */
+    const lava_geometry *liquid;   /* inner surface of the glass = the liquid's boundary */
+    float table_y;                 /* height of the table the base stands on, cm */
+    float table_radius;            /* how far the table reaches, cm */
+
+    lava_rgb wax, wax_hot, liquid_colour, glass_colour, base_colour, cap_colour, background;
+    lava_rgb light;                /* bulb light colour */
+    float light_position[3];       /* bulb, cm (inside the base, below the glass) */
+    float light_power;             /* 0..1, brightness of the glow */
+    float glass_opacity, liquid_opacity;
+
+    /* Camera: column-major 4x4 matrices, eye position in world cm. */
+    float view[16], projection[16];
+    float eye[3];
+
+    /* Wax this frame, all blobs in one triangle list; NULL or empty when none is drawn. */
+    const lava_geometry *wax_mesh;
+
+    /* Diagnostic overlays (drawn when non-empty), depth-tested against the lamp. */
+    const lava_diag_point *points; uint32_t point_count;
+    const lava_diag_line *lines;   uint32_t line_count;
+    const lava_diag_box *boxes;    uint32_t box_count;
+
+    /* A line of text in the top-left corner (the fps counter), or NULL. */
+    const char *overlay_text;
+} lava_scene;
+
+#endif

@@ -1,0 +1,121 @@
+/* Isosurface extractor: turns each metaball group of a frame into its own closed, outward-wound,
+   welded triangle mesh by marching tetrahedra that follows the surface from the balls. */
+#ifndef LAVA_SURFACE_H
+#define LAVA_SURFACE_H
+
+#include <stdint.h>
+#include "lavalamp/backend.h"
+#include "geometry.h"
+
+/* The field of one group is F(p) = w * sum_i k(|p - c_i| / R_i), with the compact polynomial
+   kernel k(a) = (1 - a^2)^3 for a < 1 and 0 beyond (R_i = the ball's support radius, w = the
+   group's weight). A lone ball's peak is w, so the default threshold 0.5 puts the surface of a
+   lone ball of weight 1 at r = R * sqrt(1 - 0.5^(1/3)) = 0.4542 R (lava_surface_iso_radius).
+   Blobs never blend: every group is surfaced against its own field only, so two blobs that
+   touch show as two surfaces pressed together. */
+
+#define LAVA_SURFACE_DEFAULT_THRESHOLD 0.5
+#define LAVA_SURFACE_DEFAULT_CELL 0.25       /* cm */
+#define LAVA_SURFACE_DEFAULT_MIN_CELL 0.05   /* cm */
+#define LAVA_SURFACE_DEFAULT_MAX_CELL 2.0    /* cm */
+#define LAVA_SURFACE_HARD_MIN_CELL 0.01      /* cm; no bounds may go below it */
+#define LAVA_SURFACE_HARD_MAX_CELL 100.0     /* cm */
+#define LAVA_SURFACE_DEFAULT_MAX_TRIANGLES (1u << 21)
+#define LAVA_SURFACE_DEFAULT_MAX_CELLS (1u << 21)
+#define LAVA_SURFACE_HARD_MAX_TRIANGLES (1u << 24) /* larger requests are lowered to this */
+#define LAVA_SURFACE_HARD_MAX_CELLS (1u << 24)
+
+/* Balls outside these limits are skipped as bad input (counted in balls_skipped). */
+#define LAVA_SURFACE_MAX_COORD 1000.0        /* cm from the origin, any axis */
+#define LAVA_SURFACE_MIN_RADIUS 1e-3         /* cm */
+#define LAVA_SURFACE_MAX_RADIUS 100.0        /* cm */
+
+typedef struct lava_surface lava_surface;
+
+typedef struct lava_surface_options {
+    double cell_size;            /* cm, edge of a grid cell; clamped to [min_cell, max_cell] */
+    double min_cell, max_cell;   /* cm, bounds (themselves kept inside the hard bounds) */
+    double threshold;            /* iso level of F; a lone ball's peak is its group's weight */
+    double y_min, y_max;         /* surface only cells overlapping [y_min, y_max] (cm): the
+                                    visible part of the bottle; +-INFINITY = everything */
+    uint32_t max_triangles;      /* cap per call (0 = default); see LAVA_SURFACE_CAP_* */
+    uint32_t max_cells;          /* cap on cells examined per call (0 = default) */
+    int refine_steps;            /* 0..4 root-finding steps that move each vertex from the
+                                    linear guess onto the true surface along its edge (each
+                                    costs a field sum; the normal costs one more sample) */
+    /* Optional, one per group (NULL = all 1): scales the group's field, 0..1. The surface of
+       a group shrinks smoothly as its weight falls and vanishes below threshold / peak, so the
+       core can fade a blob in or out over a few frames instead of popping it: when a blob_id
+       appears (a blob split off or entered the visible range) ramp its weight 0 -> 1, and
+       when one disappears keep its last balls and ramp 1 -> 0. Membership changes inside a
+       blob need no fading: the kernel is compact and smooth, so a ball moving from one group
+       to another changes each surface only within its support radius, and only as much as
+       that ball contributes there (none of the seed report's whole-pool jumps). */
+    const float *group_weights;
+} lava_surface_options;
+
+enum {
+    LAVA_SURFACE_CELL_CLAMPED = 1u << 0,      /* cell_size was outside [min_cell, max_cell]
+                                                 (or not finite) and was changed */
+    LAVA_SURFACE_THRESHOLD_CLAMPED = 1u << 1, /* threshold was not in [1e-3, 1e3] */
+    LAVA_SURFACE_BOUNDS_CLAMPED = 1u << 2,    /* min/max cell were outside the hard bounds,
+                                                 reversed, or not finite */
+    LAVA_SURFACE_CAP_TRIANGLES = 1u << 3,     /* max_triangles reached: output truncated */
+    LAVA_SURFACE_CAP_CELLS = 1u << 4,         /* max_cells reached: output truncated */
+    LAVA_SURFACE_OUT_OF_MEMORY = 1u << 5,     /* an allocation failed: output truncated */
+    LAVA_SURFACE_OPTIONS_CLAMPED = 1u << 6    /* refine_steps or a weight was out of range */
+};
+
+typedef struct lava_surface_report {
+    uint32_t flags;              /* LAVA_SURFACE_* bits */
+    double cell_size;            /* cm, the cell size actually used */
+    double threshold;            /* the iso level actually used */
+    uint32_t groups_surfaced;    /* groups that had at least one usable ball */
+    uint32_t groups_skipped;     /* empty groups, weight 0, all balls bad or out of y range */
+    uint32_t balls_used;
+    uint32_t balls_skipped;      /* non-finite, out of LAVA_SURFACE_MAX_* limits */
+    uint64_t cells_visited;      /* cells whose corners were examined (seed walks + flood) */
+    uint64_t field_samples;      /* field evaluations (corners once each, vertices) */
+    uint32_t vertices, triangles;
+} lava_surface_report;
+
+/* Options with every default filled in (threshold 0.5, cell 0.25 cm, no y range, 1 refine
+   step, default caps, no weights). */
+lava_surface_options lava_surface_options_default(void);
+
+/* Creates an extractor. Its scratch memory (hash tables, ball grid, work stack) grows to the
+   largest frame seen and is then reused, so steady-state builds allocate nothing. NULL if out
+   of memory. */
+lava_surface *lava_surface_create(void);
+
+/* Frees the extractor and its scratch memory (NULL is fine). */
+void lava_surface_destroy(lava_surface *s);
+
+/* Clears `out` and fills it with the surfaces of `groups` (each group its own closed mesh,
+   vertices welded per group, counter-clockwise seen from outside, unit outward normals from
+   the field's gradient, temperature = field-weighted mean of the balls' temperatures). opt
+   NULL means defaults; report may be NULL. Bad balls and empty groups are skipped. Returns 0,
+   or -1 if s or out is NULL or memory ran out (out then holds the whole cells done so far). */
+int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint32_t count,
+                       const lava_surface_options *opt, lava_geometry *out,
+                       lava_surface_report *report);
+
+/* Cell size (cm) that gives `pixels_per_cell` pixels per cell when a glass of
+   `bottle_height_cm` spans `bottle_pixels` on screen, clamped to the default bounds
+   [LAVA_SURFACE_DEFAULT_MIN_CELL, LAVA_SURFACE_DEFAULT_MAX_CELL]. Bad input gives the
+   default cell. */
+double lava_surface_cell_for_view(double bottle_height_cm, double bottle_pixels,
+                                  double pixels_per_cell);
+
+/* The field of a group at p, by brute force in double precision (the reference the extractor
+   approximates): returns F(p) and, when non-NULL, writes its gradient into grad and the
+   field-weighted mean temperature into temperature (0 where F = 0). Skips bad balls the way
+   lava_surface_build does. */
+double lava_surface_field(const lava_ball *balls, uint32_t count, double weight,
+                          const double p[3], double grad[3], double *temperature);
+
+/* Radius of the iso-surface of a lone ball: R * sqrt(1 - (threshold / weight)^(1/3)), or 0
+   when the ball's peak does not reach the threshold. */
+double lava_surface_iso_radius(double support_radius, double threshold, double weight);
+
+#endif

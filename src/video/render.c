@@ -1,0 +1,874 @@
+/* The shared GL 3.3 renderer: one lit shader with a mode per material, VAOs per lamp part
+   (uploaded on theme change), a streamed wax buffer, diagnostics as points/lines, bitmap text. */
+#include "render.h"
+#include "gl.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define TEXT_MAX_CHARS 256
+#define DIAG_MAX_VERTICES (1u << 22)   /* 4M: beyond this diagnostics are cut, not grown */
+#define DIAG_FLOATS 7                  /* position, rgb, size */
+#define TABLE_SEGMENTS 96
+
+enum { MODE_TABLE = 0, MODE_METAL = 1, MODE_WAX = 2, MODE_LIQUID = 3, MODE_GLASS = 4 };
+
+typedef struct render_mesh {
+    GLuint vao, vbo, ibo;
+    GLsizeiptr vbo_cap, ibo_cap;  /* streamed meshes only */
+    GLsizei index_count;
+} render_mesh;
+
+struct lava_render {
+    GLuint lit, diag, text;
+    struct {
+        GLint view, proj, model, mode, eye, key, fill, colour, colour2, light, bulb,
+              background, power, alpha, table_radius, glass_h, atten;
+    } u;
+    struct { GLint view, proj, scale, round; } du;
+    struct { GLint viewport, offset, colour, font; } tu;
+
+    render_mesh base, cap, glass, liquid, table, wax;
+    int have_lamp;
+    unsigned lamp_serial;
+    float glass_height, lamp_radius;
+
+    GLuint diag_vao, diag_vbo;
+    GLsizeiptr diag_cap;
+    float *diag_data;             /* staging, grows only */
+    size_t diag_data_cap;         /* in vertices */
+
+    GLuint text_vao, text_vbo, font_tex;
+    float text_data[TEXT_MAX_CHARS * 6 * 4];
+
+    char info[256];
+};
+
+static void set_err(char *err, size_t err_size, const char *fmt, ...)
+{
+    if (!err || err_size == 0)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, err_size, fmt, ap);
+    va_end(ap);
+}
+
+/* ---- Shaders ------------------------------------------------------------------------------ */
+
+static const char *lit_vs =
+    "#version 330 core\n"
+    "layout(location = 0) in vec3 a_pos;\n"
+    "layout(location = 1) in vec3 a_normal;\n"
+    "layout(location = 2) in float a_temp;\n"
+    "uniform mat4 u_view, u_proj, u_model;\n"
+    "out vec3 v_pos;\n"
+    "out vec3 v_normal;\n"
+    "out float v_temp;\n"
+    "void main() {\n"
+    "    vec4 w = u_model * vec4(a_pos, 1.0);\n"
+    "    v_pos = w.xyz;\n"
+    "    v_normal = mat3(u_model) * a_normal;\n"
+    "    v_temp = a_temp;\n"
+    "    gl_Position = u_proj * u_view * w;\n"
+    "}\n";
+
+/* One shader, one branch per material; see render.h for how the translucent parts compose.
+   u_light is the bulb colour times its power; u_key/u_fill are world directions to lights
+   fixed relative to the viewer (key upper left, fill right). */
+static const char *lit_fs =
+    "#version 330 core\n"
+    "in vec3 v_pos;\n"
+    "in vec3 v_normal;\n"
+    "in float v_temp;\n"
+    "out vec4 o_colour;\n"
+    "uniform int u_mode;\n"
+    "uniform vec3 u_eye, u_key, u_fill, u_colour, u_colour2, u_light, u_bulb, u_background;\n"
+    "uniform float u_power, u_alpha, u_table_radius, u_glass_h, u_atten;\n"
+    "void main() {\n"
+    "    vec3 n = normalize(v_normal);\n"
+    "    if (!gl_FrontFacing) n = -n;\n"
+    "    vec3 v = normalize(u_eye - v_pos);\n"
+    "    float ndv = max(dot(n, v), 0.0);\n"
+    "    if (u_mode == 0) {\n"
+    /*       table: dark surface, a pool of the lamp's light, fading into the background */
+    "        float d = length(v_pos.xz);\n"
+    "        vec3 c = u_colour * (0.75 + 0.25 * max(u_key.y, 0.0));\n"
+    "        c += u_colour2 * exp(-d * d / (2.0 * u_atten * u_atten));\n"
+    "        float f = smoothstep(0.5 * u_table_radius, u_table_radius, d);\n"
+    "        o_colour = vec4(mix(c, u_background, f), 1.0);\n"
+    "    } else if (u_mode == 1) {\n"
+    /*       base and cap: brushed metal, sky-and-floor reflection, specular */
+    "        vec3 h = normalize(u_key + v);\n"
+    "        float diff = max(dot(n, u_key), 0.0);\n"
+    "        float fill = max(dot(n, u_fill), 0.0);\n"
+    "        float env = 0.5 + 0.5 * reflect(-v, n).y;\n"
+    "        float spec = pow(max(dot(n, h), 0.0), 40.0);\n"
+    "        float rim = pow(1.0 - ndv, 4.0);\n"
+    "        vec3 c = u_colour * (0.18 + 0.62 * diff + 0.22 * fill + 0.25 * env + 0.25 * rim);\n"
+    "        c += mix(vec3(1.0), u_colour, 0.3) * spec * 0.6;\n"
+    "        c += u_light * v_temp * 1.2;\n"
+    "        o_colour = vec4(c, 1.0);\n"
+    "    } else if (u_mode == 2) {\n"
+    /*       wax: lit from the bulb below with wrapped diffuse (wax scatters), light through
+             thin edges, a faint glow of its own when hot */
+    "        float t = clamp(v_temp, 0.0, 1.0);\n"
+    "        vec3 base = mix(u_colour, u_colour2, t);\n"
+    "        vec3 tb = u_bulb - v_pos;\n"
+    "        float d = length(tb);\n"
+    "        vec3 l = tb / max(d, 1e-4);\n"
+    "        float wrap = max((dot(n, l) + 0.5) / 1.5, 0.0);\n"
+    "        float att = 1.0 / (1.0 + (d / u_atten) * (d / u_atten));\n"
+    "        float key = max(dot(n, u_key), 0.0) * 0.3 + max(dot(n, u_fill), 0.0) * 0.12;\n"
+    "        float rim = pow(1.0 - ndv, 2.0);\n"
+    "        vec3 c = base * (0.14 + key);\n"
+    "        c += base * u_light * (1.8 * wrap * att + 0.5 * rim * att);\n"
+    "        c += u_colour2 * t * 0.2 * u_power;\n"
+    "        c += vec3(pow(max(dot(n, normalize(u_key + v)), 0.0), 30.0) * 0.2);\n"
+    "        o_colour = vec4(c, 1.0);\n"
+    "    } else if (u_mode == 3) {\n"
+    /*       liquid: tint, brighter near the bulb; premultiplied */
+    "        float y = clamp(v_pos.y / max(u_glass_h, 1e-3), 0.0, 1.0);\n"
+    "        vec3 c = u_colour * (0.9 + 0.8 * u_power * exp(-2.5 * y));\n"
+    "        o_colour = vec4(c * u_alpha, u_alpha);\n"
+    "    } else {\n"
+    /*       glass: thin tint face-on, more opaque and bright towards the outline (Fresnel),
+             a sharp key highlight on the near side; premultiplied */
+    "        float fres = pow(1.0 - ndv, 3.0);\n"
+    "        float a = u_alpha + (1.0 - u_alpha) * 0.6 * fres;\n"
+    "        vec3 c = u_colour * a + vec3(0.25) * fres;\n"
+    "        if (gl_FrontFacing)\n"
+    "            c += vec3(pow(max(dot(n, normalize(u_key + v)), 0.0), 80.0) * 0.9);\n"
+    "        o_colour = vec4(c, a);\n"
+    "    }\n"
+    "}\n";
+
+static const char *diag_vs =
+    "#version 330 core\n"
+    "layout(location = 0) in vec3 a_pos;\n"
+    "layout(location = 1) in vec3 a_rgb;\n"
+    "layout(location = 2) in float a_size;\n"
+    "uniform mat4 u_view, u_proj;\n"
+    "uniform float u_scale;\n"
+    "out vec3 v_rgb;\n"
+    "void main() {\n"
+    "    vec4 c = u_proj * u_view * vec4(a_pos, 1.0);\n"
+    "    gl_Position = c;\n"
+    /*   size is a diameter in cm: perspective makes it pixels */
+    "    gl_PointSize = clamp(a_size * u_scale / max(c.w, 1e-3), 2.0, 64.0);\n"
+    "    v_rgb = a_rgb;\n"
+    "}\n";
+
+static const char *diag_fs =
+    "#version 330 core\n"
+    "in vec3 v_rgb;\n"
+    "out vec4 o_colour;\n"
+    "uniform int u_round;\n"
+    "void main() {\n"
+    "    vec3 c = v_rgb;\n"
+    "    if (u_round == 1) {\n"
+    "        vec2 q = gl_PointCoord * 2.0 - 1.0;\n"
+    "        float rr = dot(q, q);\n"
+    "        if (rr > 1.0) discard;\n"
+    "        c *= 0.6 + 0.4 * sqrt(1.0 - rr);\n"
+    "    }\n"
+    "    o_colour = vec4(c, 1.0);\n"
+    "}\n";
+
+static const char *text_vs =
+    "#version 330 core\n"
+    "layout(location = 0) in vec2 a_pos;\n"
+    "layout(location = 1) in vec2 a_uv;\n"
+    "uniform vec2 u_viewport, u_offset;\n"
+    "out vec2 v_uv;\n"
+    "void main() {\n"
+    "    vec2 p = a_pos + u_offset;\n"
+    "    gl_Position = vec4(p.x / u_viewport.x * 2.0 - 1.0, 1.0 - p.y / u_viewport.y * 2.0,"
+    " 0.0, 1.0);\n"
+    "    v_uv = a_uv;\n"
+    "}\n";
+
+static const char *text_fs =
+    "#version 330 core\n"
+    "in vec2 v_uv;\n"
+    "out vec4 o_colour;\n"
+    "uniform sampler2D u_font;\n"
+    "uniform vec3 u_colour;\n"
+    "void main() {\n"
+    "    if (texture(u_font, v_uv).r < 0.5) discard;\n"
+    "    o_colour = vec4(u_colour, 1.0);\n"
+    "}\n";
+
+static GLuint compile(GLenum type, const char *src, const char *name, char *err,
+                      size_t err_size)
+{
+    GLuint s = glCreateShader(type);
+    if (!s) {
+        set_err(err, err_size, "glCreateShader failed for the %s shader", name);
+        return 0;
+    }
+    glShaderSource(s, 1, &src, NULL);
+    glCompileShader(s);
+    GLint ok = 0;
+    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[1024] = "";
+        glGetShaderInfoLog(s, sizeof log, NULL, log);
+        set_err(err, err_size, "the %s %s shader does not compile: %s", name,
+                type == GL_VERTEX_SHADER ? "vertex" : "fragment", log);
+        glDeleteShader(s);
+        return 0;
+    }
+    return s;
+}
+
+static GLuint program(const char *vs_src, const char *fs_src, const char *name, char *err,
+                      size_t err_size)
+{
+    GLuint vs = compile(GL_VERTEX_SHADER, vs_src, name, err, err_size);
+    if (!vs)
+        return 0;
+    GLuint fs = compile(GL_FRAGMENT_SHADER, fs_src, name, err, err_size);
+    if (!fs) {
+        glDeleteShader(vs);
+        return 0;
+    }
+    GLuint p = glCreateProgram();
+    glAttachShader(p, vs);
+    glAttachShader(p, fs);
+    glLinkProgram(p);
+    glDeleteShader(vs);
+    glDeleteShader(fs);
+    GLint ok = 0;
+    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[1024] = "";
+        glGetProgramInfoLog(p, sizeof log, NULL, log);
+        set_err(err, err_size, "the %s shader program does not link: %s", name, log);
+        glDeleteProgram(p);
+        return 0;
+    }
+    return p;
+}
+
+/* ---- Meshes -------------------------------------------------------------------------------- */
+
+static void mesh_init(render_mesh *m)
+{
+    glGenVertexArrays(1, &m->vao);
+    glGenBuffers(1, &m->vbo);
+    glGenBuffers(1, &m->ibo);
+    glBindVertexArray(m->vao);
+    glBindBuffer(GL_ARRAY_BUFFER, m->vbo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m->ibo);
+    GLsizei stride = (GLsizei)sizeof(lava_vertex);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride,
+                          (const void *)offsetof(lava_vertex, position));
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
+                          (const void *)offsetof(lava_vertex, normal));
+    glEnableVertexAttribArray(2);
+    glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, stride,
+                          (const void *)offsetof(lava_vertex, temperature));
+    glBindVertexArray(0);
+}
+
+static void mesh_free(render_mesh *m)
+{
+    if (m->vao)
+        glDeleteVertexArrays(1, &m->vao);
+    if (m->vbo)
+        glDeleteBuffers(1, &m->vbo);
+    if (m->ibo)
+        glDeleteBuffers(1, &m->ibo);
+    memset(m, 0, sizeof *m);
+}
+
+/* Rejects what would make GL read outside the arrays. */
+static int geometry_ok(const lava_geometry *g, const char *name, char *err, size_t err_size)
+{
+    if (!g || g->index_count == 0)
+        return 1;
+    if (!g->vertices || !g->indices || g->index_count % 3 != 0) {
+        set_err(err, err_size, "%s geometry is malformed (%u indices)", name,
+                (unsigned)g->index_count);
+        return 0;
+    }
+    uint32_t worst = 0;
+    for (uint32_t i = 0; i < g->index_count; i++)
+        if (g->indices[i] > worst)
+            worst = g->indices[i];
+    if (worst >= g->vertex_count) {
+        set_err(err, err_size, "%s geometry refers to vertex %u of %u", name,
+                (unsigned)worst, (unsigned)g->vertex_count);
+        return 0;
+    }
+    return 1;
+}
+
+static void upload_static(render_mesh *m, const lava_geometry *g)
+{
+    glBindVertexArray(m->vao);
+    glBindBuffer(GL_ARRAY_BUFFER, m->vbo);
+    if (!g || g->index_count == 0) {
+        m->index_count = 0;
+        glBindVertexArray(0);
+        return;
+    }
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(g->vertex_count * sizeof(lava_vertex)),
+                 g->vertices, GL_STATIC_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(g->index_count * sizeof(uint32_t)),
+                 g->indices, GL_STATIC_DRAW);
+    m->index_count = (GLsizei)g->index_count;
+    glBindVertexArray(0);
+}
+
+/* Orphans and refills a streamed buffer; its storage only ever grows. */
+static void stream(GLenum target, GLsizeiptr *cap, GLsizeiptr size, const void *data)
+{
+    if (size > *cap) {
+        GLsizeiptr c = *cap ? *cap : 65536;
+        while (c < size)
+            c *= 2;
+        *cap = c;
+    }
+    glBufferData(target, *cap, NULL, GL_STREAM_DRAW);
+    glBufferSubData(target, 0, size, data);
+}
+
+static void upload_stream(render_mesh *m, const lava_geometry *g)
+{
+    glBindVertexArray(m->vao);
+    glBindBuffer(GL_ARRAY_BUFFER, m->vbo);
+    stream(GL_ARRAY_BUFFER, &m->vbo_cap, (GLsizeiptr)(g->vertex_count * sizeof(lava_vertex)),
+           g->vertices);
+    stream(GL_ELEMENT_ARRAY_BUFFER, &m->ibo_cap,
+           (GLsizeiptr)(g->index_count * sizeof(uint32_t)), g->indices);
+    m->index_count = (GLsizei)g->index_count;
+    glBindVertexArray(0);
+}
+
+static void mesh_draw(const render_mesh *m)
+{
+    if (m->index_count <= 0)
+        return;
+    glBindVertexArray(m->vao);
+    glDrawElements(GL_TRIANGLES, m->index_count, GL_UNSIGNED_INT, NULL);
+}
+
+/* A unit disc facing up; the table's model matrix scales and lifts it. */
+static void build_table(render_mesh *m)
+{
+    lava_vertex v[TABLE_SEGMENTS + 1];
+    uint32_t idx[TABLE_SEGMENTS * 3];
+    memset(v, 0, sizeof v);
+    v[0].normal[1] = 1.0f;
+    for (int j = 0; j < TABLE_SEGMENTS; j++) {
+        double a = 2.0 * 3.14159265358979 * j / TABLE_SEGMENTS;
+        v[j + 1].position[0] = (float)sin(a);
+        v[j + 1].position[2] = (float)cos(a);
+        v[j + 1].normal[1] = 1.0f;
+        idx[j * 3] = 0;
+        idx[j * 3 + 1] = (uint32_t)(j + 1);
+        idx[j * 3 + 2] = (uint32_t)((j + 1) % TABLE_SEGMENTS + 1);
+    }
+    lava_geometry g = { v, TABLE_SEGMENTS + 1, TABLE_SEGMENTS + 1, idx, TABLE_SEGMENTS * 3,
+                        TABLE_SEGMENTS * 3 };
+    upload_static(m, &g);
+}
+
+/* ---- Font ----------------------------------------------------------------------------------- */
+
+#define FONT_CELL_W (LAVA_FONT_W + 1)
+#define FONT_CELL_H (LAVA_FONT_H + 1)
+#define FONT_TEX_W (FONT_CELL_W * LAVA_FONT_COUNT)
+
+static void build_font(lava_render *r)
+{
+    static unsigned char pixels[FONT_CELL_H][FONT_TEX_W];
+    memset(pixels, 0, sizeof pixels);
+    for (int i = 0; i < LAVA_FONT_COUNT; i++) {
+        unsigned char rows[LAVA_FONT_H];
+        lava_font_glyph(LAVA_FONT_FIRST + i, rows);
+        for (int y = 0; y < LAVA_FONT_H; y++)
+            for (int x = 0; x < LAVA_FONT_W; x++)
+                if (rows[y] & (1u << (LAVA_FONT_W - 1 - x)))
+                    pixels[y][i * FONT_CELL_W + x] = 255;
+    }
+    glGenTextures(1, &r->font_tex);
+    glBindTexture(GL_TEXTURE_2D, r->font_tex);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, FONT_TEX_W, FONT_CELL_H, 0, GL_RED,
+                 GL_UNSIGNED_BYTE, pixels);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glBindTexture(GL_TEXTURE_2D, 0);
+
+    glGenVertexArrays(1, &r->text_vao);
+    glGenBuffers(1, &r->text_vbo);
+    glBindVertexArray(r->text_vao);
+    glBindBuffer(GL_ARRAY_BUFFER, r->text_vbo);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)sizeof r->text_data, NULL, GL_STREAM_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 4 * sizeof(float), (const void *)0);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, 4 * sizeof(float),
+                          (const void *)(2 * sizeof(float)));
+    glBindVertexArray(0);
+}
+
+/* ---- Creation ------------------------------------------------------------------------------- */
+
+static int check_version(char *err, size_t err_size, char *info, size_t info_size)
+{
+    const char *version = (const char *)glGetString(GL_VERSION);
+    const char *renderer = (const char *)glGetString(GL_RENDERER);
+    if (!version) {
+        set_err(err, err_size, "no current OpenGL context (glGetString(GL_VERSION) is NULL)");
+        return -1;
+    }
+    snprintf(info, info_size, "%s / %s", version, renderer ? renderer : "unknown renderer");
+    int major = 0, minor = 0;
+    const char *p = version;
+    while (*p && (*p < '0' || *p > '9'))  /* "OpenGL ES 3.2" style prefixes */
+        p++;
+    if (sscanf(p, "%d.%d", &major, &minor) != 2 || major < 3 || (major == 3 && minor < 3)) {
+        set_err(err, err_size, "OpenGL 3.3 is needed, but this context offers %s", info);
+        return -1;
+    }
+    return 0;
+}
+
+lava_render *lava_render_create(char *err, size_t err_size)
+{
+    lava_render *r = calloc(1, sizeof *r);
+    if (!r) {
+        set_err(err, err_size, "out of memory for the renderer");
+        return NULL;
+    }
+    if (check_version(err, err_size, r->info, sizeof r->info) != 0) {
+        free(r);
+        return NULL;
+    }
+    while (glGetError() != GL_NO_ERROR) /* loaders (GLEW in a core context) leave some */
+        ;
+    r->lit = program(lit_vs, lit_fs, "lamp", err, err_size);
+    r->diag = r->lit ? program(diag_vs, diag_fs, "diagnostics", err, err_size) : 0;
+    r->text = r->diag ? program(text_vs, text_fs, "text", err, err_size) : 0;
+    if (!r->text) {
+        lava_render_destroy(r);
+        return NULL;
+    }
+#define LIT(name) r->u.name = glGetUniformLocation(r->lit, "u_" #name)
+    LIT(view); LIT(proj); LIT(model); LIT(mode); LIT(eye); LIT(key); LIT(fill); LIT(colour);
+    LIT(colour2); LIT(light); LIT(bulb); LIT(background); LIT(power); LIT(alpha);
+    LIT(table_radius); LIT(glass_h); LIT(atten);
+#undef LIT
+    r->du.view = glGetUniformLocation(r->diag, "u_view");
+    r->du.proj = glGetUniformLocation(r->diag, "u_proj");
+    r->du.scale = glGetUniformLocation(r->diag, "u_scale");
+    r->du.round = glGetUniformLocation(r->diag, "u_round");
+    r->tu.viewport = glGetUniformLocation(r->text, "u_viewport");
+    r->tu.offset = glGetUniformLocation(r->text, "u_offset");
+    r->tu.colour = glGetUniformLocation(r->text, "u_colour");
+    r->tu.font = glGetUniformLocation(r->text, "u_font");
+
+    render_mesh *meshes[6] = { &r->base, &r->cap, &r->glass, &r->liquid, &r->table, &r->wax };
+    for (int i = 0; i < 6; i++)
+        mesh_init(meshes[i]);
+    build_table(&r->table);
+
+    glGenVertexArrays(1, &r->diag_vao);
+    glGenBuffers(1, &r->diag_vbo);
+    glBindVertexArray(r->diag_vao);
+    glBindBuffer(GL_ARRAY_BUFFER, r->diag_vbo);
+    GLsizei stride = DIAG_FLOATS * sizeof(float);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, (const void *)0);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, (const void *)(3 * sizeof(float)));
+    glEnableVertexAttribArray(2);
+    glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, stride, (const void *)(6 * sizeof(float)));
+    glBindVertexArray(0);
+
+    build_font(r);
+
+    GLenum e = glGetError();
+    if (e != GL_NO_ERROR) {
+        set_err(err, err_size, "GL error 0x%04x while setting up the renderer on %s",
+                (unsigned)e, r->info);
+        lava_render_destroy(r);
+        return NULL;
+    }
+    return r;
+}
+
+const char *lava_render_gl_info(const lava_render *r)
+{
+    return r ? r->info : "";
+}
+
+void lava_render_destroy(lava_render *r)
+{
+    if (!r)
+        return;
+    render_mesh *meshes[6] = { &r->base, &r->cap, &r->glass, &r->liquid, &r->table, &r->wax };
+    for (int i = 0; i < 6; i++)
+        mesh_free(meshes[i]);
+    if (r->diag_vao)
+        glDeleteVertexArrays(1, &r->diag_vao);
+    if (r->diag_vbo)
+        glDeleteBuffers(1, &r->diag_vbo);
+    if (r->text_vao)
+        glDeleteVertexArrays(1, &r->text_vao);
+    if (r->text_vbo)
+        glDeleteBuffers(1, &r->text_vbo);
+    if (r->font_tex)
+        glDeleteTextures(1, &r->font_tex);
+    if (r->lit)
+        glDeleteProgram(r->lit);
+    if (r->diag)
+        glDeleteProgram(r->diag);
+    if (r->text)
+        glDeleteProgram(r->text);
+    free(r->diag_data);
+    free(r);
+}
+
+/* ---- Drawing -------------------------------------------------------------------------------- */
+
+static void uniform_rgb(GLint loc, lava_rgb c)
+{
+    glUniform3f(loc, c.r, c.g, c.b);
+}
+
+static float clamp01(float v)
+{
+    if (!(v > 0.0f))
+        return 0.0f;
+    return v > 1.0f ? 1.0f : v;
+}
+
+/* A direction given in view space (x right, y up, z towards the viewer) in world space. */
+static void view_dir_to_world(const float view[16], float x, float y, float z, float out[3])
+{
+    for (int i = 0; i < 3; i++)
+        out[i] = view[i * 4] * x + view[i * 4 + 1] * y + view[i * 4 + 2] * z;
+    float l = sqrtf(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
+    if (l > 1e-6f)
+        for (int i = 0; i < 3; i++)
+            out[i] /= l;
+}
+
+static void lamp_extent(lava_render *r, const lava_scene *s)
+{
+    float h = 0.0f, rad = 0.0f;
+    const lava_geometry *parts[3] = { s->liquid, s->glass, s->base };
+    for (int p = 0; p < 3; p++) {
+        const lava_geometry *g = parts[p];
+        if (!g || !g->vertices)
+            continue;
+        for (uint32_t i = 0; i < g->vertex_count; i++) {
+            const float *q = g->vertices[i].position;
+            if (p == 0 && q[1] > h)
+                h = q[1];
+            float d = sqrtf(q[0] * q[0] + q[2] * q[2]);
+            if (d > rad)
+                rad = d;
+        }
+    }
+    r->glass_height = h > 0.0f ? h : 1.0f;
+    r->lamp_radius = rad > 0.0f ? rad : 1.0f;
+}
+
+static int upload_lamp(lava_render *r, const lava_scene *s, char *err, size_t err_size)
+{
+    if (!geometry_ok(s->base, "base", err, err_size) ||
+        !geometry_ok(s->cap, "cap", err, err_size) ||
+        !geometry_ok(s->glass, "glass", err, err_size) ||
+        !geometry_ok(s->liquid, "liquid", err, err_size))
+        return -1;
+    upload_static(&r->base, s->base);
+    upload_static(&r->cap, s->cap);
+    upload_static(&r->glass, s->glass);
+    upload_static(&r->liquid, s->liquid);
+    lamp_extent(r, s);
+    r->have_lamp = 1;
+    r->lamp_serial = s->lamp_serial;
+    return 0;
+}
+
+static float *diag_vertex(float *p, const float pos[3], const float rgb[3], float size)
+{
+    p[0] = pos[0]; p[1] = pos[1]; p[2] = pos[2];
+    p[3] = rgb[0]; p[4] = rgb[1]; p[5] = rgb[2];
+    p[6] = size;
+    return p + DIAG_FLOATS;
+}
+
+/* Fills the staging array: points first, then line vertices (lines and box edges). */
+static int build_diagnostics(lava_render *r, const lava_scene *s, size_t *points,
+                             size_t *line_vertices)
+{
+    size_t np = s->points ? s->point_count : 0;
+    size_t nl = s->lines ? s->line_count : 0;
+    size_t nb = s->boxes ? s->box_count : 0;
+    if (np > DIAG_MAX_VERTICES)
+        np = DIAG_MAX_VERTICES;
+    if (nl > (DIAG_MAX_VERTICES - np) / 2)
+        nl = (DIAG_MAX_VERTICES - np) / 2;
+    if (nb > (DIAG_MAX_VERTICES - np - 2 * nl) / 24)
+        nb = (DIAG_MAX_VERTICES - np - 2 * nl) / 24;
+    size_t total = np + 2 * nl + 24 * nb;
+    if (total > r->diag_data_cap) {
+        size_t cap = r->diag_data_cap ? r->diag_data_cap : 1024;
+        while (cap < total)
+            cap *= 2;
+        float *d = realloc(r->diag_data, cap * DIAG_FLOATS * sizeof(float));
+        if (!d)
+            return -1;
+        r->diag_data = d;
+        r->diag_data_cap = cap;
+    }
+    float *p = r->diag_data;
+    for (size_t i = 0; i < np; i++)
+        p = diag_vertex(p, s->points[i].position, s->points[i].rgb, s->points[i].size);
+    for (size_t i = 0; i < nl; i++) {
+        p = diag_vertex(p, s->lines[i].a, s->lines[i].rgb, 0.0f);
+        p = diag_vertex(p, s->lines[i].b, s->lines[i].rgb, 0.0f);
+    }
+    for (size_t i = 0; i < nb; i++) {
+        const lava_diag_box *b = &s->boxes[i];
+        float c[8][3];
+        for (int k = 0; k < 8; k++) {
+            c[k][0] = (k & 1) ? b->max[0] : b->min[0];
+            c[k][1] = (k & 2) ? b->max[1] : b->min[1];
+            c[k][2] = (k & 4) ? b->max[2] : b->min[2];
+        }
+        /* The 12 edges join corners that differ in one coordinate. */
+        for (int k = 0; k < 8; k++)
+            for (int bit = 1; bit < 8; bit <<= 1)
+                if (!(k & bit)) {
+                    p = diag_vertex(p, c[k], b->rgb, 0.0f);
+                    p = diag_vertex(p, c[k | bit], b->rgb, 0.0f);
+                }
+    }
+    *points = np;
+    *line_vertices = 2 * nl + 24 * nb;
+    return 0;
+}
+
+static void draw_diagnostics(lava_render *r, const lava_scene *s, int height)
+{
+    size_t np = 0, nlv = 0;
+    if (build_diagnostics(r, s, &np, &nlv) != 0 || np + nlv == 0)
+        return;
+    glUseProgram(r->diag);
+    glUniformMatrix4fv(r->du.view, 1, GL_FALSE, s->view);
+    glUniformMatrix4fv(r->du.proj, 1, GL_FALSE, s->projection);
+    glUniform1f(r->du.scale, s->projection[5] * 0.5f * (float)height);
+    glBindVertexArray(r->diag_vao);
+    glBindBuffer(GL_ARRAY_BUFFER, r->diag_vbo);
+    stream(GL_ARRAY_BUFFER, &r->diag_cap,
+           (GLsizeiptr)((np + nlv) * DIAG_FLOATS * sizeof(float)), r->diag_data);
+    glEnable(GL_PROGRAM_POINT_SIZE);
+    if (np) {
+        glUniform1i(r->du.round, 1);
+        glDrawArrays(GL_POINTS, 0, (GLsizei)np);
+    }
+    if (nlv) {
+        glUniform1i(r->du.round, 0);
+        glDrawArrays(GL_LINES, (GLint)np, (GLsizei)nlv);
+    }
+    glDisable(GL_PROGRAM_POINT_SIZE);
+}
+
+static void draw_text(lava_render *r, const char *text, int width, int height)
+{
+    int scale = 1 + (width < height ? width : height) / 400;
+    float x0 = 4.0f * scale, x = x0, y = 4.0f * scale;
+    float cw = (float)(FONT_CELL_W * scale), ch = (float)(FONT_CELL_H * scale);
+    int n = 0;
+    for (const char *c = text; *c && n < TEXT_MAX_CHARS; c++) {
+        if (*c == '\n') {
+            x = x0;
+            y += ch + scale;
+            continue;
+        }
+        int code = (unsigned char)*c;
+        if (code < LAVA_FONT_FIRST || code >= LAVA_FONT_FIRST + LAVA_FONT_COUNT)
+            code = '?';
+        if (code != ' ') {
+            float u0 = (float)((code - LAVA_FONT_FIRST) * FONT_CELL_W) / FONT_TEX_W;
+            float u1 = u0 + (float)LAVA_FONT_W / FONT_TEX_W;
+            float v1 = (float)LAVA_FONT_H / FONT_CELL_H;
+            float gw = (float)(LAVA_FONT_W * scale), gh = (float)(LAVA_FONT_H * scale);
+            float q[6][4] = {
+                { x, y, u0, 0.0f }, { x + gw, y, u1, 0.0f }, { x + gw, y + gh, u1, v1 },
+                { x, y, u0, 0.0f }, { x + gw, y + gh, u1, v1 }, { x, y + gh, u0, v1 } };
+            memcpy(&r->text_data[n * 24], q, sizeof q);
+            n++;
+        }
+        x += cw;
+    }
+    if (n == 0)
+        return;
+    glDisable(GL_DEPTH_TEST);
+    glUseProgram(r->text);
+    glUniform2f(r->tu.viewport, (float)width, (float)height);
+    glUniform1i(r->tu.font, 0);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, r->font_tex);
+    glBindVertexArray(r->text_vao);
+    glBindBuffer(GL_ARRAY_BUFFER, r->text_vbo);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)sizeof r->text_data, NULL, GL_STREAM_DRAW);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)(n * 24 * sizeof(float)), r->text_data);
+    /* A dark shadow first keeps the text readable on any background. */
+    glUniform2f(r->tu.offset, (float)scale, (float)scale);
+    glUniform3f(r->tu.colour, 0.0f, 0.0f, 0.0f);
+    glDrawArrays(GL_TRIANGLES, 0, n * 6);
+    glUniform2f(r->tu.offset, 0.0f, 0.0f);
+    glUniform3f(r->tu.colour, 0.95f, 0.95f, 0.9f);
+    glDrawArrays(GL_TRIANGLES, 0, n * 6);
+    glBindTexture(GL_TEXTURE_2D, 0);
+    glEnable(GL_DEPTH_TEST);
+}
+
+int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
+                     char *err, size_t err_size)
+{
+    if (!r || !s) {
+        set_err(err, err_size, "nothing to draw (no %s)", r ? "scene" : "renderer");
+        return -1;
+    }
+    if (width <= 0 || height <= 0)
+        return 0;   /* a zero-sized (minimised) drawable: nothing to do */
+    if (!r->have_lamp || s->lamp_serial != r->lamp_serial) {
+        if (upload_lamp(r, s, err, err_size) != 0)
+            return -1;
+    }
+    const lava_geometry *wax = s->wax_mesh;
+    if (wax && wax->index_count > 0 && !geometry_ok(wax, "wax", err, err_size))
+        return -1;
+
+    glViewport(0, 0, width, height);
+    glClearColor(clamp01(s->background.r), clamp01(s->background.g), clamp01(s->background.b),
+                 1.0f);
+    glClearDepth(1.0);
+    glDepthMask(GL_TRUE);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    glFrontFace(GL_CCW);
+    glCullFace(GL_BACK);
+
+    float key[3], fill[3];
+    view_dir_to_world(s->view, -0.8f, 0.25f, 0.55f, key);
+    view_dir_to_world(s->view, 0.7f, 0.1f, 0.7f, fill);
+    float power = clamp01(s->light_power);
+    lava_rgb light = { s->light.r * power, s->light.g * power, s->light.b * power };
+
+    glUseProgram(r->lit);
+    glUniformMatrix4fv(r->u.view, 1, GL_FALSE, s->view);
+    glUniformMatrix4fv(r->u.proj, 1, GL_FALSE, s->projection);
+    glUniform3fv(r->u.eye, 1, s->eye);
+    glUniform3fv(r->u.key, 1, key);
+    glUniform3fv(r->u.fill, 1, fill);
+    glUniform3fv(r->u.bulb, 1, s->light_position);
+    uniform_rgb(r->u.light, light);
+    uniform_rgb(r->u.background, s->background);
+    glUniform1f(r->u.power, power);
+    glUniform1f(r->u.glass_h, r->glass_height);
+
+    /* Table: a dark surface under the lamp with a pool of its light, fading out. */
+    float tr = s->table_radius > 0.0f ? s->table_radius : 4.0f * r->lamp_radius;
+    const float model[16] = { tr, 0, 0, 0, 0, 1, 0, 0, 0, 0, tr, 0, 0, s->table_y, 0, 1 };
+    const float identity[16] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1 };
+    lava_rgb table = { s->background.r * 0.6f + 0.06f, s->background.g * 0.6f + 0.055f,
+                       s->background.b * 0.6f + 0.05f };
+    lava_rgb pool = { 0.35f * (0.5f * light.r + 0.5f * s->liquid_colour.r * power),
+                      0.35f * (0.5f * light.g + 0.5f * s->liquid_colour.g * power),
+                      0.35f * (0.5f * light.b + 0.5f * s->liquid_colour.b * power) };
+    glUniformMatrix4fv(r->u.model, 1, GL_FALSE, model);
+    glUniform1i(r->u.mode, MODE_TABLE);
+    uniform_rgb(r->u.colour, table);
+    uniform_rgb(r->u.colour2, pool);
+    glUniform1f(r->u.table_radius, tr);
+    glUniform1f(r->u.atten, 2.0f * r->lamp_radius);
+    glDisable(GL_CULL_FACE);
+    /* Seen from below, the table would hide the lamp (and fight with the base's bottom):
+       then there is no table, as if the lamp stood on glass. */
+    if (s->eye[1] > s->table_y)
+        mesh_draw(&r->table);
+
+    /* Opaque lamp parts. */
+    glUniformMatrix4fv(r->u.model, 1, GL_FALSE, identity);
+    glEnable(GL_CULL_FACE);
+    glUniform1i(r->u.mode, MODE_METAL);
+    uniform_rgb(r->u.colour, s->base_colour);
+    mesh_draw(&r->base);
+    uniform_rgb(r->u.colour, s->cap_colour);
+    mesh_draw(&r->cap);
+
+    /* Wax: both sides drawn, so a mesh wound the wrong way still shows. */
+    if (wax && wax->index_count > 0) {
+        upload_stream(&r->wax, wax);
+        glDisable(GL_CULL_FACE);
+        glUniform1i(r->u.mode, MODE_WAX);
+        uniform_rgb(r->u.colour, s->wax);
+        uniform_rgb(r->u.colour2, s->wax_hot);
+        glUniform1f(r->u.atten, 0.6f * r->glass_height);
+        mesh_draw(&r->wax);
+        glEnable(GL_CULL_FACE);
+    }
+
+    /* Translucent parts back to front: far glass wall, far liquid face, near liquid face,
+       near glass wall. Depth-tested against the opaque parts but not written; pushed back a
+       little so that ends coplanar with the base or cap lose to them without flicker. */
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_POLYGON_OFFSET_FILL);
+    glPolygonOffset(1.0f, 4.0f);
+    float lo = clamp01(s->liquid_opacity);
+    float liquid_face = 1.0f - sqrtf(1.0f - lo);  /* two faces compose to liquid_opacity */
+    for (int pass = 0; pass < 2; pass++) {
+        glCullFace(pass == 0 ? GL_FRONT : GL_BACK);
+        const render_mesh *order[2] = { pass == 0 ? &r->glass : &r->liquid,
+                                        pass == 0 ? &r->liquid : &r->glass };
+        for (int k = 0; k < 2; k++) {
+            int is_glass = order[k] == &r->glass;
+            glUniform1i(r->u.mode, is_glass ? MODE_GLASS : MODE_LIQUID);
+            uniform_rgb(r->u.colour, is_glass ? s->glass_colour : s->liquid_colour);
+            glUniform1f(r->u.alpha, is_glass ? clamp01(s->glass_opacity) : liquid_face);
+            mesh_draw(order[k]);
+        }
+    }
+    glDisable(GL_POLYGON_OFFSET_FILL);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+    glCullFace(GL_BACK);
+    glDisable(GL_CULL_FACE);
+
+    draw_diagnostics(r, s, height);
+    if (s->overlay_text && s->overlay_text[0])
+        draw_text(r, s->overlay_text, width, height);
+    glBindVertexArray(0);
+    glUseProgram(0);
+
+    GLenum e = glGetError();
+    if (e != GL_NO_ERROR) {
+        set_err(err, err_size, "GL error 0x%04x while drawing", (unsigned)e);
+        while (glGetError() != GL_NO_ERROR)
+            ;
+        return -1;
+    }
+    return 0;
+}

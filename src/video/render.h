@@ -1,0 +1,62 @@
+/* The GL 3.3 renderer both video modules share: draws a lava_scene (table, base, cap, wax,
+   liquid, glass, diagnostics, overlay text) into the current context's framebuffer. */
+#ifndef LAVA_VIDEO_RENDER_H
+#define LAVA_VIDEO_RENDER_H
+
+#include <stddef.h>
+#include "scene.h"
+
+/* What a pixel of the lamp ends up as, so tests can predict it (all colours 0..1, blending
+   premultiplied: dst = src.rgb + dst * (1 - src.a)):
+
+   - Far from the lamp: the background colour exactly (it is the clear colour; the table
+     fades into it and reaches it exactly at table_radius; it is not drawn when the eye is
+     below it).
+   - Base and cap: base_colour / cap_colour lit by a key light from the viewer's upper left,
+     a fill from the right, an ambient term and a white-ish specular: roughly
+     colour * [0.3, 1.2] plus highlights. The base's top disc also glows with the bulb.
+   - Through the bottle, away from wax, near the image column of the axis (where the glass
+     is seen face-on and the key highlight, at about -0.45 radius, is not): let C0 be what is
+     behind the lamp (background or table), G = glass_colour, g = glass_opacity,
+     a = liquid_opacity, L' = liquid_colour * (0.9 + 0.8 * light_power * exp(-2.5 * y / H))
+     (y the height of the far liquid surface hit, H the bottle height: the bulb's glow,
+     strongest at the bottom). Then
+         C1 = G * g + C0 * (1 - g)          far glass wall
+         C2 = L' * a + C1 * (1 - a)         liquid (two faces, each 1 - sqrt(1 - a))
+         C  = G * g + C2 * (1 - g)          near glass wall
+     Towards the outline the glass turns more opaque and bright (Fresnel), which draws the
+     bottle's outline.
+   - Wax: opaque, mix(wax, wax_hot, temperature) lit from the bulb below, seen through the
+     near liquid face and glass wall (C2/C with the wax in place of C1). */
+
+typedef struct lava_render lava_render;
+
+/* Builds shaders and buffers in the current context. Fails (NULL + reason) when the
+   context is older than GL 3.3 (the message names the version found) or a shader does not
+   compile or link (the message carries the GL log). */
+lava_render *lava_render_create(char *err, size_t err_size);
+
+/* Draws the scene into the current framebuffer of width x height pixels. Lamp geometry is
+   uploaded only when scene->lamp_serial changes; the wax is streamed every call. Returns 0,
+   or -1 with a reason (bad geometry, GL error). */
+int lava_render_draw(lava_render *r, const lava_scene *scene, int width, int height,
+                     char *err, size_t err_size);
+
+/* "GL_VERSION / GL_RENDERER" of the context it was created in. */
+const char *lava_render_gl_info(const lava_render *r);
+
+/* Frees its GL objects (the context must still be current) and itself. */
+void lava_render_destroy(lava_render *r);
+
+/* ---- Built-in 5x7 font (render_font.c) --------------------------------------------------- */
+
+#define LAVA_FONT_W 5
+#define LAVA_FONT_H 7
+#define LAVA_FONT_FIRST 32   /* ' ' */
+#define LAVA_FONT_COUNT 96   /* ' ' .. DEL */
+
+/* Rows of character c, top first, bit 4 = leftmost column; lower case maps to upper case and
+   characters without a glyph to a box. Writes LAVA_FONT_H bytes into rows. */
+void lava_font_glyph(int c, unsigned char rows[LAVA_FONT_H]);
+
+#endif

@@ -1,0 +1,81 @@
+/* The video module contract: a platform (SDL2 window or OSMesa headless) plus the GL renderer,
+   built as a shared object so libGL and libOSMesa never meet in one process. */
+#ifndef LAVA_VIDEO_H
+#define LAVA_VIDEO_H
+
+#include <stddef.h>
+#include "scene.h"
+
+/* Core and modules are built together; a mismatch means a stale module. */
+#define LAVA_VIDEO_ABI 1
+#define LAVA_VIDEO_SYMBOL "lava_video_module_entry"
+
+typedef struct lava_video_config {
+    int width, height;        /* pixels */
+    int x, y, has_position;   /* window position from --geometry */
+    int fullscreen;
+    int resizable;
+    int vsync;                /* 1: sync to the display */
+    const char *title;
+} lava_video_config;
+
+/* Keys: printable keys as their lower-case ASCII code, plus these. */
+enum {
+    LAVA_KEY_ESCAPE = 27,
+    LAVA_KEY_LEFT = 256, LAVA_KEY_RIGHT, LAVA_KEY_UP, LAVA_KEY_DOWN
+};
+
+typedef enum lava_event_type {
+    LAVA_EVENT_QUIT,        /* window closed */
+    LAVA_EVENT_KEY,         /* key pressed: key */
+    LAVA_EVENT_KEY_UP,      /* key released: key */
+    LAVA_EVENT_DRAG,        /* pointer moved with a button held: button (1 left, 3 right), dx, dy */
+    LAVA_EVENT_WHEEL,       /* wheel: dy (positive = away from the user) */
+    LAVA_EVENT_RESIZE,      /* new drawable size: width, height */
+    LAVA_EVENT_VISIBILITY   /* visible = 0 when hidden or minimised, 1 when shown */
+} lava_event_type;
+
+typedef struct lava_event {
+    lava_event_type type;
+    int key;
+    int button;
+    float dx, dy;
+    int width, height;
+    int visible;
+} lava_event;
+
+typedef struct lava_video lava_video;
+
+typedef struct lava_video_module {
+    int abi;                  /* LAVA_VIDEO_ABI */
+    const char *name;         /* "sdl" or "osmesa" */
+
+    /* Creates the surface and a GL context with the renderer ready. NULL + reason on failure
+       (e.g. no display, or a GL version found that is older than the 3.3 needed). */
+    lava_video *(*open)(const lava_video_config *config, char *err, size_t err_size);
+
+    /* Takes the next pending event; returns 1 if one was written, 0 if none is left. */
+    int (*poll_event)(lava_video *video, lava_event *event);
+
+    /* Current drawable size in pixels. */
+    void (*get_size)(lava_video *video, int *width, int *height);
+
+    /* Renders the scene into the back buffer. Returns 0, or -1 with a reason. */
+    int (*draw)(lava_video *video, const lava_scene *scene, char *err, size_t err_size);
+
+    /* Shows the back buffer (swaps in a window; finishes rendering headless). */
+    void (*present)(lava_video *video);
+
+    /* Copies the last drawn image as packed RGB, top row first. Returns 0 or -1. */
+    int (*read_rgb)(lava_video *video, unsigned char *rgb, int width, int height);
+
+    /* Toggles fullscreen (no-op headless). */
+    void (*set_fullscreen)(lava_video *video, int on);
+
+    /* "GL_VERSION / GL_RENDERER" of the context, for --diagnostics and error messages. */
+    const char *(*gl_info)(lava_video *video);
+
+    void (*close)(lava_video *video);
+} lava_video_module;
+
+#endif

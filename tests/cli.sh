@@ -1,0 +1,66 @@
+# The program end to end, without a display: help, version, listings, and the messages and
+# exit statuses for bad options, broken themes and unusable backends.
+set -u
+BUILD=${BUILD:-build}
+lavalamp="$BUILD/lavalamp"
+fixtures="$BUILD/tests/fixtures"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+# expect STATUS NEEDLE -- command...: the command exits with STATUS and prints NEEDLE.
+expect() {
+    status=$1; needle=$2; shift 3
+    "$@" >"$tmp/out" 2>&1
+    got=$?
+    [ "$got" -eq "$status" ] || { cat "$tmp/out"; fail "'$*' exited $got, expected $status"; }
+    grep -qF -- "$needle" "$tmp/out" || { cat "$tmp/out"; fail "'$*' did not print '$needle'"; }
+}
+
+expect 0 "--list-backends" -- "$lavalamp" --help
+for option in --theme --list-themes --backend --set --seed --window --fullscreen --geometry \
+              --headless --frames --size --output --fps --time-scale --diagnostics --rate; do
+    grep -qF -- "$option" "$tmp/out" || fail "--help does not mention $option"
+done
+expect 0 "backend ABI 1.0" -- "$lavalamp" --version
+expect 2 "usage:" -- "$lavalamp" --no-such-option
+expect 2 "--size 10x10" -- "$lavalamp" --headless --size 10x10
+
+# Every shipped theme is listed with its file.
+"$lavalamp" --list-themes >"$tmp/themes" 2>&1 || fail "--list-themes failed"
+for file in themes/*.cfg; do
+    grep -qF "$(cd "$(dirname "$file")" && pwd)/$(basename "$file")" "$tmp/themes" \
+        || { cat "$tmp/themes"; fail "--list-themes misses $file"; }
+done
+
+# A broken theme: FILE:LINE and a non-zero exit.
+printf 'name = "broken";\nbottle = {\n  height = 28.0;\n  radius = [ 4.0 ;\n};\n' >"$tmp/broken.cfg"
+expect 1 "$tmp/broken.cfg:4:" -- "$lavalamp" --headless --theme "$tmp/broken.cfg" --output "$tmp/x.png"
+[ ! -e "$tmp/x.png" ] || fail "a broken theme still wrote an image"
+expect 1 "no-such-theme" -- "$lavalamp" --headless --theme no-such-theme --output "$tmp/x.png"
+
+# Backends: an unknown one names the paths searched; an incompatible one both ABI versions.
+expect 2 "$fixtures/nope.so (absent)" -- "$lavalamp" --headless --backend nope --backend-dir "$fixtures"
+expect 2 "built for ABI 99.3, this lavalamp speaks ABI 1.0" -- \
+    "$lavalamp" --headless --backend wrong_abi --backend-dir "$fixtures"
+expect 2 "--set balls=1000: balls must be a whole number between 1 and 64, got 1000" -- \
+    "$lavalamp" --headless --backend good --backend-dir "$fixtures" --set balls=1000
+expect 2 "has no parameter 'bond_strength'" -- \
+    "$lavalamp" --headless --backend good --backend-dir "$fixtures" -B 2
+expect 0 "balls" -- "$lavalamp" --list-backends --backend-dir "$fixtures"
+grep -q "1\.\.64" "$tmp/out" || fail "--list-backends does not show the range"
+
+# Output into a directory that does not exist: a message, status 1, nothing written.
+expect 1 "$tmp/missing/dir" -- "$lavalamp" --headless --backend good --backend-dir "$fixtures" \
+    --size 64x96 --output "$tmp/missing/dir/x.png"
+
+# A numbered sequence and the stats file.
+"$lavalamp" --headless --backend good --backend-dir "$fixtures" --size 64x96 --frames 3 \
+    --output "$tmp/seq-%02d.png" --rate 2 --stats "$tmp/stats.csv" >"$tmp/out" 2>&1 \
+    || { cat "$tmp/out"; fail "sequence run failed"; }
+for i in 01 02 03; do [ -s "$tmp/seq-$i.png" ] || fail "seq-$i.png missing"; done
+[ ! -e "$tmp/seq-04.png" ] || fail "one frame too many"
+[ "$(wc -l <"$tmp/stats.csv")" -eq 2 ] || { cat "$tmp/stats.csv"; fail "1.5 simulated seconds should give a header and one stats line"; }
+head -1 "$tmp/stats.csv" | grep -q "^time,blobs,splits,merges" || fail "stats header"
+ls "$tmp" | grep -q '\.tmp' && fail "a temporary image was left behind"
+echo "cli: ok"

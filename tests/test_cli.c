@@ -1,0 +1,180 @@
+/* Command-line parsing: every option lands in lava_options, bad values give a message that
+   names the option, and --output patterns expand as documented. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <string.h>
+
+#include "cli.h"
+
+#define PARSE(opt, err, ...) parse_args(opt, err, (char *[]){"lavalamp", __VA_ARGS__, NULL})
+
+static int parse_args(lava_options *opt, char *err, char **argv)
+{
+    int argc = 0;
+    while (argv[argc])
+        argc++;
+    return lava_cli_parse(argc, argv, opt, err, 512);
+}
+
+static void test_defaults(void **state)
+{
+    (void)state;
+    lava_options o;
+    char err[512];
+    char *argv[] = {"lavalamp", NULL};
+    assert_int_equal(lava_cli_parse(1, argv, &o, err, sizeof err), 0);
+    assert_int_equal(o.mode, LAVA_MODE_WINDOW);
+    assert_null(o.theme);
+    assert_null(o.backend);
+    assert_int_equal(o.set_count, 0);
+    assert_true(o.time_scale == 1.0);
+    assert_true(o.rate == 30.0);
+    assert_int_equal(o.frames, 0);
+}
+
+static void test_everything(void **state)
+{
+    (void)state;
+    lava_options o;
+    char err[512];
+    assert_int_equal(PARSE(&o, err, "--theme", "jet", "--backend", "particles", "--seed", "42",
+                           "--headless", "--frames", "12", "--size", "256x512", "--output",
+                           "out-%04d.png", "--fps", "--time-scale", "2.5", "--diagnostics",
+                           "--rate", "60", "--stats", "s.csv", "--set", "particles=900",
+                           "-B3.5", "-P", "1200"), 0);
+    assert_string_equal(o.theme, "jet");
+    assert_string_equal(o.backend, "particles");
+    assert_true(o.seed == 42);
+    assert_int_equal(o.mode, LAVA_MODE_HEADLESS);
+    assert_int_equal(o.frames, 12);
+    assert_int_equal(o.width, 256);
+    assert_int_equal(o.height, 512);
+    assert_string_equal(o.output, "out-%04d.png");
+    assert_true(o.fps && o.diagnostics);
+    assert_true(o.time_scale == 2.5 && o.rate == 60.0);
+    assert_string_equal(o.stats, "s.csv");
+    assert_int_equal(o.set_count, 3);
+    assert_string_equal(o.sets[0].key, "particles");
+    assert_string_equal(o.sets[0].value, "900");
+    assert_string_equal(o.sets[1].key, "bond_strength");
+    assert_string_equal(o.sets[1].value, "3.5");
+    assert_string_equal(o.sets[1].origin, "-B3.5");
+    assert_string_equal(o.sets[2].key, "particles");
+    assert_string_equal(o.sets[2].value, "1200");
+}
+
+static void test_shorthands(void **state)
+{
+    (void)state;
+    lava_options o;
+    char err[512];
+    assert_int_equal(PARSE(&o, err, "-B1", "-D2", "-G0.3", "-P500", "-T0.4"), 0);
+    const char *keys[] = {"bond_strength", "split_distance", "grid_cell", "particles",
+                          "iso_threshold"};
+    assert_int_equal(o.set_count, 5);
+    for (int i = 0; i < 5; i++)
+        assert_string_equal(o.sets[i].key, keys[i]);
+}
+
+static void test_geometry(void **state)
+{
+    (void)state;
+    lava_options o;
+    char err[512];
+    assert_int_equal(PARSE(&o, err, "--geometry", "320x480+10-20"), 0);
+    assert_int_equal(o.width, 320);
+    assert_int_equal(o.height, 480);
+    assert_true(o.has_position);
+    assert_int_equal(o.x, 10);
+    assert_int_equal(o.y, -20);
+    assert_int_equal(PARSE(&o, err, "--geometry", "640x480", "--fullscreen"), 0);
+    assert_false(o.has_position);
+    assert_int_equal(o.mode, LAVA_MODE_FULLSCREEN);
+}
+
+/* Each bad input is refused with a message naming what the user typed. */
+static void test_errors(void **state)
+{
+    (void)state;
+    struct { char *args[4]; const char *needle; } cases[] = {
+        {{"--bogus"}, "--bogus: unknown option"},
+        {{"-Q"}, "-Q: unknown option"},
+        {{"--size", "12x5000"}, "--size 12x5000"},
+        {{"--size", "300"}, "--size 300"},
+        {{"--geometry", "300x400+5"}, "--geometry 300x400+5"},
+        {{"--frames", "0"}, "--frames 0"},
+        {{"--frames", "ten"}, "--frames ten"},
+        {{"--seed", "-3"}, "--seed -3"},
+        {{"--seed", "99999999999999999999999"}, "--seed"},
+        {{"--time-scale", "0"}, "0.01 to 1000"},
+        {{"--rate", "nan"}, "--rate nan"},
+        {{"--output", "picture.jpg"}, "must end in .png"},
+        {{"--output", "a%d-%d.png"}, "at most one %d"},
+        {{"--output", "a%s.png"}, "at most one %d"},
+        {{"--set", "particles"}, "expected KEY=VALUE"},
+        {{"--set", "particles=many"}, "'many' is not a number"},
+        {{"--set", "Bad-Key=1"}, "a-z, 0-9 and _"},
+        {{"-P"}, "-P: expects a value"},
+        {{"--theme"}, "--theme: expects a value"},
+        {{"--backend", "../evil"}, "--backend ../evil"},
+        {{"stray"}, "stray: unexpected argument"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        lava_options o;
+        char err[512] = "";
+        char *argv[6] = {"lavalamp"};
+        int argc = 1;
+        for (int k = 0; k < 4 && cases[i].args[k]; k++)
+            argv[argc++] = cases[i].args[k];
+        assert_int_equal(lava_cli_parse(argc, argv, &o, err, sizeof err), -1);
+        if (!strstr(err, cases[i].needle))
+            fail_msg("case %zu: message '%s' lacks '%s'", i, err, cases[i].needle);
+    }
+}
+
+static void test_output_names(void **state)
+{
+    (void)state;
+    char name[64];
+    assert_int_equal(lava_cli_output_name("f%d.png", 7, name, sizeof name), 0);
+    assert_string_equal(name, "f7.png");
+    assert_int_equal(lava_cli_output_name("dir/f%05d.png", 42, name, sizeof name), 0);
+    assert_string_equal(name, "dir/f00042.png");
+    assert_int_equal(lava_cli_output_name("100%%-%d.png", 3, name, sizeof name), 0);
+    assert_string_equal(name, "100%-3.png");
+    assert_int_equal(lava_cli_output_name("plain.png", 3, name, sizeof name), 0);
+    assert_string_equal(name, "plain.png");
+    assert_int_equal(lava_cli_output_name("a-very-long-name-%d.png", 1, name, 10), -1);
+    assert_int_equal(lava_cli_output_conversions("x%03d.png"), 1);
+    assert_int_equal(lava_cli_output_conversions("x%%.png"), 0);
+    assert_int_equal(lava_cli_output_conversions("x%3d.png"), -1);
+}
+
+static void test_reparse_is_clean(void **state)
+{
+    (void)state;
+    lava_options o;
+    char err[512];
+    assert_int_equal(PARSE(&o, err, "--headless", "-P10"), 0);
+    assert_int_equal(PARSE(&o, err, "--fps"), 0);
+    assert_int_equal(o.mode, LAVA_MODE_WINDOW);
+    assert_int_equal(o.set_count, 0);
+    assert_true(o.fps);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_defaults),
+        cmocka_unit_test(test_everything),
+        cmocka_unit_test(test_shorthands),
+        cmocka_unit_test(test_geometry),
+        cmocka_unit_test(test_errors),
+        cmocka_unit_test(test_output_names),
+        cmocka_unit_test(test_reparse_is_clean),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

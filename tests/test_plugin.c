@@ -1,0 +1,158 @@
+/* Plugin loader: good, missing-symbol, wrong-ABI and hook-less fixtures, permission checks,
+   and the directory search with its messages. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "plugin.h"
+
+#define FIXTURES LAVA_TEST_BUILD_DIR "/tests/fixtures"
+
+static void expect_refused(const char *path, const char *needle1, const char *needle2)
+{
+    lava_plugin p;
+    char err[8192];
+    assert_int_equal(lava_plugin_open(path, &p, err, sizeof err), -1);
+    assert_null(p.handle);
+    if (!strstr(err, needle1) || (needle2 && !strstr(err, needle2)))
+        fail_msg("message '%s' lacks '%s'/'%s'", err, needle1, needle2 ? needle2 : "");
+}
+
+static void test_good(void **state)
+{
+    (void)state;
+    lava_plugin p;
+    char err[8192];
+    assert_int_equal(lava_plugin_open(FIXTURES "/good.so", &p, err, sizeof err), 0);
+    assert_string_equal(p.backend.name, "good");
+    assert_int_equal(p.backend.param_count, 2);
+    assert_string_equal(p.backend.params[0].key, "balls");
+    assert_non_null(p.backend.get_stats);
+    assert_string_equal(p.path, FIXTURES "/good.so");
+    lava_plugin_close(&p);
+    assert_null(p.handle);
+}
+
+static void test_refusals(void **state)
+{
+    (void)state;
+    expect_refused("build/tests/fixtures/good.so", "absolute paths only", NULL);
+    expect_refused(FIXTURES "/missing_symbol.so", FIXTURES "/missing_symbol.so",
+                   "no 'lava_backend_entry' symbol");
+    expect_refused(FIXTURES "/wrong_abi.so", "built for ABI 99.3", "speaks ABI 1.0");
+    expect_refused(FIXTURES "/broken_hooks.so", "has no create", NULL);
+    expect_refused(FIXTURES "/does_not_exist.so", "No such file", NULL);
+    expect_refused(FIXTURES, "not a regular file", NULL);
+}
+
+static void copy_file(const char *from, const char *to)
+{
+    FILE *in = fopen(from, "rb"), *out = fopen(to, "wb");
+    assert_non_null(in);
+    assert_non_null(out);
+    char buf[65536];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, in)) > 0)
+        assert_int_equal(fwrite(buf, 1, n, out), n);
+    fclose(in);
+    fclose(out);
+}
+
+static void test_permissions(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/lavalamp-plugin-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[256];
+    snprintf(path, sizeof path, "%s/good.so", dir);
+    copy_file(FIXTURES "/good.so", path);
+
+    assert_int_equal(chmod(path, 0644), 0);
+    assert_int_equal(chmod(dir, 0775), 0);
+    expect_refused(path, "directory is writable by group or others", "0775");
+
+    assert_int_equal(chmod(dir, 0755), 0);
+    assert_int_equal(chmod(path, 0666), 0);
+    expect_refused(path, "file is writable by group or others", "0666");
+
+    assert_int_equal(chmod(path, 0644), 0);
+    lava_plugin p;
+    char err[8192];
+    assert_int_equal(lava_plugin_open(path, &p, err, sizeof err), 0);
+    lava_plugin_close(&p);
+    unlink(path);
+    rmdir(dir);
+}
+
+static void test_find(void **state)
+{
+    (void)state;
+    setenv("LAVALAMP_BACKEND_PATH", "/nonexistent/lavalamp:" FIXTURES, 1);
+    lava_plugin p;
+    char err[8192];
+    assert_int_equal(lava_plugin_find("good", NULL, &p, err, sizeof err), 0);
+    assert_string_equal(p.path, FIXTURES "/good.so");
+    lava_plugin_close(&p);
+
+    assert_int_equal(lava_plugin_find("nope", NULL, &p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "backend 'nope' not found"));
+    assert_non_null(strstr(err, "/nonexistent/lavalamp/nope.so (absent)"));
+    assert_non_null(strstr(err, FIXTURES "/nope.so (absent)"));
+
+    assert_int_equal(lava_plugin_find("wrong_abi", NULL, &p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "built for ABI 99.3"));
+
+    assert_int_equal(lava_plugin_find("../good", NULL, &p, err, sizeof err), -1);
+    assert_non_null(strstr(err, "only letters"));
+
+    /* --backend-dir is searched first, even when the environment names other places. */
+    setenv("LAVALAMP_BACKEND_PATH", "/nonexistent/lavalamp", 1);
+    assert_int_equal(lava_plugin_find("good", FIXTURES, &p, err, sizeof err), 0);
+    lava_plugin_close(&p);
+    unsetenv("LAVALAMP_BACKEND_PATH");
+}
+
+struct listing { int good; int refused_abi; };
+
+static void on_plugin(void *user, const lava_plugin *p)
+{
+    struct listing *l = user;
+    if (strcmp(p->backend.name, "good") == 0)
+        l->good++;
+}
+
+static void on_refused(void *user, const char *message)
+{
+    struct listing *l = user;
+    if (strstr(message, "ABI 99.3"))
+        l->refused_abi++;
+}
+
+static void test_list(void **state)
+{
+    (void)state;
+    struct listing l = {0, 0};
+    int n = lava_plugin_list(FIXTURES, on_plugin, on_refused, &l);
+    assert_true(n >= 1);
+    assert_int_equal(l.good, 1);
+    assert_int_equal(l.refused_abi, 1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_good),
+        cmocka_unit_test(test_refusals),
+        cmocka_unit_test(test_permissions),
+        cmocka_unit_test(test_find),
+        cmocka_unit_test(test_list),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,779 @@
+/* Isosurface extractor: kernel gradient, closed outward-wound meshes, volume of a lone ball,
+   touching blobs kept apart, cost that follows the surface, clamping, caps and bad input. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "surface.h"
+
+#define PI 3.14159265358979323846
+
+/* ---- Mesh helpers ------------------------------------------------------------------------ */
+
+typedef struct mesh_info {
+    uint32_t triangles;
+    uint32_t components;  /* connected pieces (vertices joined by triangle edges) */
+    int closed;           /* every directed edge once, and its reverse once */
+    double volume;        /* divergence theorem over all triangles */
+} mesh_info;
+
+static int cmp_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+static uint32_t uf_find(uint32_t *parent, uint32_t v)
+{
+    while (parent[v] != v) {
+        parent[v] = parent[parent[v]];
+        v = parent[v];
+    }
+    return v;
+}
+
+static double tri_volume(const lava_geometry *g, uint32_t t)
+{
+    const float *a = g->vertices[g->indices[3 * t]].position;
+    const float *b = g->vertices[g->indices[3 * t + 1]].position;
+    const float *c = g->vertices[g->indices[3 * t + 2]].position;
+    return ((double)a[0] * ((double)b[1] * c[2] - (double)b[2] * c[1]) -
+            (double)a[1] * ((double)b[0] * c[2] - (double)b[2] * c[0]) +
+            (double)a[2] * ((double)b[0] * c[1] - (double)b[1] * c[0])) / 6.0;
+}
+
+/* Component label (union-find root) of every vertex; caller frees. */
+static uint32_t *label_vertices(const lava_geometry *g)
+{
+    uint32_t *parent = malloc(sizeof *parent * (g->vertex_count + 1));
+    assert_non_null(parent);
+    for (uint32_t v = 0; v < g->vertex_count; v++)
+        parent[v] = v;
+    for (uint32_t i = 0; i < g->index_count; i += 3)
+        for (int k = 0; k < 2; k++) {
+            uint32_t a = uf_find(parent, g->indices[i + k]);
+            uint32_t b = uf_find(parent, g->indices[i + k + 1]);
+            parent[a] = b;
+        }
+    for (uint32_t v = 0; v < g->vertex_count; v++)
+        parent[v] = uf_find(parent, v);
+    return parent;
+}
+
+static mesh_info inspect(const lava_geometry *g)
+{
+    mesh_info m = {0};
+    assert_int_equal(g->index_count % 3, 0);
+    m.triangles = g->index_count / 3;
+    for (uint32_t i = 0; i < g->index_count; i++)
+        assert_true(g->indices[i] < g->vertex_count);
+    for (uint32_t v = 0; v < g->vertex_count; v++) {
+        const lava_vertex *x = &g->vertices[v];
+        for (int c = 0; c < 3; c++) {
+            assert_true(isfinite(x->position[c]));
+            assert_true(isfinite(x->normal[c]));
+        }
+        assert_true(x->temperature >= 0.0f && x->temperature <= 1.0f);
+        double len = sqrt((double)x->normal[0] * x->normal[0] + (double)x->normal[1] * x->normal[1] +
+                          (double)x->normal[2] * x->normal[2]);
+        assert_true(fabs(len - 1.0) < 1e-4);
+    }
+    /* Directed edges sorted: a closed, consistently wound mesh has each exactly once, and
+       the reverse of each exactly once. */
+    uint64_t *e = malloc(sizeof *e * (g->index_count + 1));
+    assert_non_null(e);
+    for (uint32_t i = 0; i < g->index_count; i += 3)
+        for (int k = 0; k < 3; k++) {
+            uint32_t a = g->indices[i + k], b = g->indices[i + (k + 1) % 3];
+            assert_true(a != b);
+            e[i + k] = (uint64_t)a << 32 | b;
+        }
+    qsort(e, g->index_count, sizeof *e, cmp_u64);
+    m.closed = 1;
+    for (uint32_t i = 0; i < g->index_count; i++) {
+        if (i > 0 && e[i] == e[i - 1])
+            m.closed = 0;
+        uint64_t rev = (e[i] & 0xFFFFFFFFu) << 32 | e[i] >> 32;
+        if (!bsearch(&rev, e, g->index_count, sizeof *e, cmp_u64))
+            m.closed = 0;
+    }
+    free(e);
+    uint32_t *label = label_vertices(g);
+    char *used = calloc(g->vertex_count + 1, 1);
+    assert_non_null(used);
+    for (uint32_t i = 0; i < g->index_count; i++)
+        used[g->indices[i]] = 1;
+    for (uint32_t v = 0; v < g->vertex_count; v++)
+        if (used[v] && label[v] == v)
+            m.components++;
+    free(used);
+    free(label);
+    for (uint32_t t = 0; t < m.triangles; t++)
+        m.volume += tri_volume(g, t);
+    return m;
+}
+
+/* Every triangle with real area has its geometric normal along its vertex normals. */
+static void assert_windings_agree(const lava_geometry *g)
+{
+    for (uint32_t i = 0; i < g->index_count; i += 3) {
+        const lava_vertex *a = &g->vertices[g->indices[i]], *b = &g->vertices[g->indices[i + 1]],
+                          *c = &g->vertices[g->indices[i + 2]];
+        double u[3], v[3], n[3], s[3];
+        for (int k = 0; k < 3; k++) {
+            u[k] = (double)b->position[k] - a->position[k];
+            v[k] = (double)c->position[k] - a->position[k];
+            s[k] = (double)a->normal[k] + b->normal[k] + c->normal[k];
+        }
+        n[0] = u[1] * v[2] - u[2] * v[1];
+        n[1] = u[2] * v[0] - u[0] * v[2];
+        n[2] = u[0] * v[1] - u[1] * v[0];
+        double area2 = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (area2 < 1e-7)
+            continue; /* a sliver whose vertices all but coincide has no direction to check */
+        double d = (n[0] * s[0] + n[1] * s[1] + n[2] * s[2]) / area2;
+        if (!(d > 0.0))
+            fail_msg("triangle %u (vertices %u %u %u) wound inward (dot %g)", i / 3,
+                     g->indices[i], g->indices[i + 1], g->indices[i + 2], d);
+    }
+}
+
+static lava_ball ball(double x, double y, double z, double r, double t)
+{
+    lava_ball b = {(float)x, (float)y, (float)z, (float)r, (float)t};
+    return b;
+}
+
+static lava_surface_report build(lava_surface *s, const lava_metaball_group *g, uint32_t n,
+                                 const lava_surface_options *o, lava_geometry *geo)
+{
+    lava_surface_report r;
+    assert_int_equal(lava_surface_build(s, g, n, o, geo, &r), 0);
+    assert_int_equal(r.triangles * 3u, geo->index_count);
+    assert_int_equal(r.vertices, geo->vertex_count);
+    return r;
+}
+
+static double frand(unsigned *seed)
+{
+    *seed = *seed * 1103515245u + 12345u;
+    return ((*seed >> 8) & 0xFFFFFF) / (double)0x1000000;
+}
+
+/* ---- The kernel ---------------------------------------------------------------------------- */
+
+static void test_gradient_matches_finite_differences(void **state)
+{
+    (void)state;
+    lava_ball b[3] = {ball(0.0, 1.0, 0.0, 1.0, 0.2), ball(0.7, 1.2, -0.1, 0.8, 0.9),
+                      ball(-0.3, 0.5, 0.4, 1.3, 0.5)};
+    const double pts[][3] = {{0.1, 1.0, 0.05}, {0.5, 1.1, 0.0},  {-0.6, 0.4, 0.3},
+                             {0.3, 1.6, -0.2}, {1.3, 1.2, -0.1}, {-1.2, 0.6, 0.9},
+                             {0.0, 0.0, 0.0},  {0.35, 0.8, 0.2}};
+    for (double w = 0.5; w <= 1.0; w += 0.5)
+        for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
+            double g[3], fd[3], t;
+            double f = lava_surface_field(b, 3, w, pts[i], g, &t);
+            assert_true(f > 0.0);
+            for (int c = 0; c < 3; c++) {
+                const double hstep = 1e-5;
+                double p1[3] = {pts[i][0], pts[i][1], pts[i][2]}, p0[3];
+                memcpy(p0, p1, sizeof p0);
+                p1[c] += hstep;
+                p0[c] -= hstep;
+                fd[c] = (lava_surface_field(b, 3, w, p1, NULL, NULL) -
+                         lava_surface_field(b, 3, w, p0, NULL, NULL)) / (2 * hstep);
+                if (fabs(g[c] - fd[c]) > 1e-6 * (1.0 + fabs(g[c])))
+                    fail_msg("point %zu axis %d: gradient %.9g, finite difference %.9g", i, c,
+                             g[c], fd[c]);
+            }
+            assert_true(t >= 0.2 && t <= 0.9);
+        }
+    /* Compact support: exactly zero, with zero gradient, beyond every ball. */
+    const double far[3] = {3.0, 1.0, 0.0};
+    double g[3] = {1, 1, 1}, t = 1;
+    assert_true(lava_surface_field(b, 3, 1.0, far, g, &t) == 0.0);
+    assert_true(g[0] == 0.0 && g[1] == 0.0 && g[2] == 0.0 && t == 0.0);
+    /* The peak of a lone ball is its weight; where only one ball reaches, its temperature. */
+    const double c0[3] = {0.0, 1.0, 0.0};
+    assert_true(fabs(lava_surface_field(b, 1, 0.7, c0, NULL, &t) - 0.7) < 1e-12);
+    assert_true(fabs(t - 0.2) < 1e-6);
+    const double only_c[3] = {-1.5, 0.5, 0.4}; /* inside ball 2's support only */
+    lava_surface_field(b, 3, 1.0, only_c, NULL, &t);
+    assert_true(fabs(t - 0.5) < 1e-6);
+}
+
+static void test_iso_radius_is_where_the_field_meets_the_threshold(void **state)
+{
+    (void)state;
+    double r = lava_surface_iso_radius(1.0, 0.5, 1.0);
+    assert_true(fabs(r - sqrt(1.0 - cbrt(0.5))) < 1e-12);
+    lava_ball b = ball(0, 0, 0, 2.0, 0);
+    for (double w = 0.6; w <= 1.0; w += 0.2) {
+        double ri = lava_surface_iso_radius(2.0, 0.5, w);
+        const double p[3] = {ri, 0.0, 0.0};
+        assert_true(fabs(lava_surface_field(&b, 1, w, p, NULL, NULL) - 0.5) < 1e-9);
+    }
+    assert_true(lava_surface_iso_radius(2.0, 0.5, 0.5) == 0.0); /* peak never above it */
+    assert_true(lava_surface_iso_radius(-1.0, 0.5, 1.0) == 0.0);
+    assert_true(lava_surface_iso_radius(NAN, 0.5, 1.0) == 0.0);
+}
+
+/* ---- One ball ------------------------------------------------------------------------------ */
+
+static void test_single_ball_volume_closed_and_outward(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    assert_non_null(s);
+    lava_geometry geo = {0};
+    /* Support 2.5 cm: the iso-sphere at the default threshold 0.5 has r = 1.1355 cm, about
+       4.5 default cells (0.25 cm). */
+    const double R = 2.5, T = LAVA_SURFACE_DEFAULT_THRESHOLD;
+    const double ri = R * sqrt(1.0 - cbrt(T));
+    const double centres[][3] = {{0.0, 5.0, 0.0}, {0.123, 7.37, -0.41}, {-3.31, 12.05, 2.77}};
+    for (size_t k = 0; k < 3; k++) {
+        const double *c = centres[k];
+        lava_ball b = ball(c[0], c[1], c[2], R, 0.3);
+        lava_metaball_group grp = {&b, 1, 7};
+        lava_surface_report r = build(s, &grp, 1, NULL, &geo);
+        assert_int_equal(r.flags, 0);
+        assert_true(r.cell_size == LAVA_SURFACE_DEFAULT_CELL);
+        assert_int_equal(r.groups_surfaced, 1);
+        assert_int_equal(r.balls_used, 1);
+        mesh_info m = inspect(&geo);
+        assert_true(m.closed);
+        assert_int_equal(m.components, 1);
+        double exact = 4.0 / 3.0 * PI * ri * ri * ri;
+        double err = m.volume / exact - 1.0;
+        if (fabs(err) > 0.02)
+            fail_msg("centre %zu: volume %.5f, iso-sphere %.5f (%+.2f%%)", k, m.volume, exact,
+                     100 * err);
+        for (uint32_t v = 0; v < geo.vertex_count; v++) {
+            const lava_vertex *x = &geo.vertices[v];
+            double d[3] = {x->position[0] - c[0], x->position[1] - c[1], x->position[2] - c[2]};
+            double len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            double dot = (d[0] * x->normal[0] + d[1] * x->normal[1] + d[2] * x->normal[2]) / len;
+            assert_true(dot > 0.0);   /* outward */
+            if (!(dot > 0.9999)) /* and the sphere's own normal, from the gradient */
+                fail_msg("vertex %u at r = %g: normal off the radius (cos %g)", v, len, dot);
+            assert_true(fabs(len - ri) < 0.005 * ri); /* on the surface, not just near it */
+            assert_true(fabs(x->temperature - 0.3f) < 1e-5);
+        }
+        assert_windings_agree(&geo);
+    }
+    lava_geometry_free(&geo);
+    lava_surface_destroy(s);
+}
+
+/* ---- Many balls in one blob ---------------------------------------------------------------- */
+
+static void test_cluster_closed_wound_outward_on_the_field(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0};
+    unsigned seed = 12345;
+    lava_ball b[80];
+    for (int i = 0; i < 80; i++)
+        b[i] = ball(2.0 * frand(&seed) - 1.0, 6.0 + 3.0 * frand(&seed), 2.0 * frand(&seed) - 1.0,
+                    0.6 + 0.6 * frand(&seed), frand(&seed));
+    lava_metaball_group grp = {b, 80, 1};
+    lava_surface_options o = lava_surface_options_default();
+    o.cell_size = 0.15;
+    build(s, &grp, 1, &o, &geo);
+    mesh_info m = inspect(&geo);
+    assert_true(m.triangles > 1000);
+    assert_true(m.closed);
+    assert_true(m.volume > 0.0);
+    assert_windings_agree(&geo);
+    for (uint32_t v = 0; v < geo.vertex_count; v++) {
+        const lava_vertex *x = &geo.vertices[v];
+        const double p[3] = {x->position[0], x->position[1], x->position[2]};
+        double g[3], t;
+        double f = lava_surface_field(b, 80, 1.0, p, g, &t);
+        double gl = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+        /* Within a tenth of a cell of the true surface, by the first-order distance. */
+        if (!(fabs(f - 0.5) / gl < 0.1 * o.cell_size))
+            fail_msg("vertex %u: field %g off the threshold by %g cm", v, f, fabs(f - 0.5) / gl);
+        double dot = -(g[0] * x->normal[0] + g[1] * x->normal[1] + g[2] * x->normal[2]) / gl;
+        if (!(dot > 0.98))
+            fail_msg("vertex %u: normal off the gradient (cos %g)", v, dot);
+        assert_true(fabs(x->temperature - t) < 0.02);
+    }
+    lava_geometry_free(&geo);
+    lava_surface_destroy(s);
+}
+
+/* ---- Two blobs that touch ------------------------------------------------------------------ */
+
+static void test_touching_blobs_stay_two_surfaces(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0}, alone = {0};
+    const double h = LAVA_SURFACE_DEFAULT_CELL, T = 0.5;
+    /* Blob A: two balls side by side (one merged peanut). Blob B: one ball whose iso-sphere
+       touches A's surface at A's +x end. */
+    lava_ball a[2] = {ball(-1.0, 5.0, 0.0, 2.0, 0.1), ball(0.0, 5.0, 0.0, 2.0, 0.1)};
+    double lo = 0.0, hi = 2.0; /* A's +x extent on the axis, by bisection */
+    for (int i = 0; i < 60; i++) {
+        double mid = 0.5 * (lo + hi);
+        const double p[3] = {mid, 5.0, 0.0};
+        if (lava_surface_field(a, 2, 1.0, p, NULL, NULL) > T)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    const double rb = lava_surface_iso_radius(2.0, T, 1.0);
+    const double cb[3] = {lo + rb, 5.0, 0.0};
+    lava_ball bb = ball(cb[0], cb[1], cb[2], 2.0, 0.9);
+    lava_metaball_group g[2] = {{a, 2, 1}, {&bb, 1, 2}};
+
+    lava_surface_report r = build(s, g, 2, NULL, &geo);
+    assert_int_equal(r.groups_surfaced, 2);
+    mesh_info m = inspect(&geo);
+    assert_true(m.closed);
+    assert_int_equal(m.components, 2);
+
+    /* A's part of the output is exactly what A gives on its own: B changes nothing in it. */
+    build(s, g, 1, NULL, &alone);
+    assert_true(alone.vertex_count < geo.vertex_count);
+    assert_memory_equal(alone.vertices, geo.vertices, alone.vertex_count * sizeof(lava_vertex));
+    assert_memory_equal(alone.indices, geo.indices, alone.index_count * sizeof(uint32_t));
+    uint32_t *label = label_vertices(&geo);
+    for (uint32_t v = 0; v < geo.vertex_count; v++) {
+        const lava_vertex *x = &geo.vertices[v];
+        const double p[3] = {x->position[0], x->position[1], x->position[2]};
+        if (v < alone.vertex_count) {
+            /* A's vertices: none inside B's sphere by more than a cell. */
+            assert_int_equal(label[v], label[0]);
+            double d = sqrt((p[0] - cb[0]) * (p[0] - cb[0]) + (p[1] - cb[1]) * (p[1] - cb[1]) +
+                            (p[2] - cb[2]) * (p[2] - cb[2]));
+            assert_true(d > rb - h);
+            assert_true(fabs(x->temperature - 0.1f) < 1e-5);
+        } else {
+            /* B's vertices: none inside A by more than a cell (first-order depth). */
+            assert_true(label[v] != label[0]);
+            double gr[3];
+            double f = lava_surface_field(a, 2, 1.0, p, gr, NULL);
+            double gl = sqrt(gr[0] * gr[0] + gr[1] * gr[1] + gr[2] * gr[2]);
+            assert_true(f <= T || (f - T) / gl < h);
+            assert_true(fabs(x->temperature - 0.9f) < 1e-5);
+        }
+    }
+    free(label);
+
+    /* The same three balls in one group do merge: the separation comes from the grouping. */
+    lava_ball all[3] = {a[0], a[1], bb};
+    lava_metaball_group one = {all, 3, 1};
+    build(s, &one, 1, NULL, &geo);
+    m = inspect(&geo);
+    assert_true(m.closed);
+    assert_int_equal(m.components, 1);
+    lava_geometry_free(&geo);
+    lava_geometry_free(&alone);
+    lava_surface_destroy(s);
+}
+
+/* ---- Cost follows the surface ------------------------------------------------------------------ */
+
+static void test_cost_grows_with_area_not_volume(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0};
+    lava_ball small = ball(0.0, 10.0, 0.0, 2.0, 0.5), big = ball(0.0, 10.0, 0.0, 4.0, 0.5);
+    lava_metaball_group gs = {&small, 1, 1}, gb = {&big, 1, 1};
+    lava_surface_report rs = build(s, &gs, 1, NULL, &geo);
+    lava_surface_report rb = build(s, &gb, 1, NULL, &geo);
+    double ratio = (double)rb.cells_visited / rs.cells_visited;
+    double tri_ratio = (double)rb.triangles / rs.triangles;
+    if (!(ratio < 6.0 && ratio > 3.0))
+        fail_msg("radius x2 visited %.2fx the cells (%llu vs %llu)", ratio,
+                 (unsigned long long)rb.cells_visited, (unsigned long long)rs.cells_visited);
+    assert_true(tri_ratio > 3.5 && tri_ratio < 4.5);
+    assert_true((double)rb.field_samples / rs.field_samples < 6.0);
+
+    /* Two small balls 30 cm apart in one group cost twice one ball, not the box between. */
+    lava_ball pair[2] = {small, ball(0.0, 40.0, 25.0, 2.0, 0.5)};
+    lava_metaball_group gp = {pair, 2, 1};
+    lava_surface_report rp = build(s, &gp, 1, NULL, &geo);
+    assert_true(rp.cells_visited <= 2 * rs.cells_visited + 8);
+    assert_int_equal(rp.triangles, 2 * rs.triangles);
+    lava_geometry_free(&geo);
+    lava_surface_destroy(s);
+}
+
+/* ---- Visible range ----------------------------------------------------------------------------- */
+
+static void test_y_range(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0};
+    lava_ball b = ball(0.0, 10.0, 0.0, 2.0, 0.5);
+    lava_metaball_group g = {&b, 1, 1};
+    lava_surface_options o = lava_surface_options_default();
+    o.y_min = 0.0;
+    o.y_max = 5.0; /* the ball's support ends at y = 8 */
+    lava_surface_report r = build(s, &g, 1, &o, &geo);
+    assert_int_equal(r.triangles, 0);
+    assert_int_equal(geo.vertex_count, 0);
+    assert_int_equal(r.groups_skipped, 1);
+
+    /* Only the top half: every vertex in a visible cell, and about half the triangles. */
+    lava_surface_report full = build(s, &g, 1, NULL, &geo);
+    o.y_min = 10.0;
+    o.y_max = 30.0;
+    r = build(s, &g, 1, &o, &geo);
+    assert_true(r.triangles > full.triangles / 3 && r.triangles < 2 * full.triangles / 3);
+    for (uint32_t v = 0; v < geo.vertex_count; v++)
+        assert_true(geo.vertices[v].position[1] >= 10.0f - (float)r.cell_size);
+
+    /* A ball centred below the range that pokes into it is still found. */
+    o.y_min = 10.7;
+    r = build(s, &g, 1, &o, &geo);
+    assert_true(r.triangles > 0);
+    for (uint32_t v = 0; v < geo.vertex_count; v++)
+        assert_true(geo.vertices[v].position[1] >= 10.7f - (float)r.cell_size);
+
+    /* An empty range (y_min > y_max) surfaces nothing. */
+    o.y_min = 12.0;
+    o.y_max = 8.0;
+    r = build(s, &g, 1, &o, &geo);
+    assert_int_equal(r.triangles, 0);
+    lava_geometry_free(&geo);
+    lava_surface_destroy(s);
+}
+
+/* ---- Clamping and caps ------------------------------------------------------------------------- */
+
+static void test_cell_size_clamped_and_reported(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0};
+    lava_ball b = ball(0.0, 10.0, 0.0, 1.0, 0.5);
+    lava_metaball_group g = {&b, 1, 1};
+    lava_surface_options o = lava_surface_options_default();
+
+    o.cell_size = 1e-6; /* would be ~10^16 cells */
+    lava_surface_report r = build(s, &g, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_CELL_CLAMPED);
+    assert_true(r.cell_size == LAVA_SURFACE_DEFAULT_MIN_CELL);
+    assert_true(r.triangles > 0);
+
+    o.cell_size = 50.0;
+    r = build(s, &g, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_CELL_CLAMPED);
+    assert_true(r.cell_size == LAVA_SURFACE_DEFAULT_MAX_CELL);
+
+    o.cell_size = NAN;
+    r = build(s, &g, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_CELL_CLAMPED);
+    assert_true(r.cell_size == LAVA_SURFACE_DEFAULT_CELL);
+
+    o.cell_size = 0.3;
+    r = build(s, &g, 1, &o, &geo);
+    assert_int_equal(r.flags, 0);
+    assert_true(r.cell_size == 0.3);
+
+    /* Bounds themselves stay inside the hard bounds; reversed bounds are put in order. */
+    o.min_cell = 0.0;
+    o.max_cell = 1e9;
+    o.cell_size = 1e-9;
+    r = build(s, &g, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_BOUNDS_CLAMPED);
+    assert_true(r.flags & LAVA_SURFACE_CELL_CLAMPED);
+    assert_true(r.cell_size == LAVA_SURFACE_HARD_MIN_CELL);
+    o.min_cell = 0.5;
+    o.max_cell = 0.2;
+    o.cell_size = 0.3;
+    r = build(s, &g, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_BOUNDS_CLAMPED);
+    assert_true(r.cell_size == 0.3);
+
+    o = lava_surface_options_default();
+    o.threshold = -1.0;
+    r = build(s, &g, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_THRESHOLD_CLAMPED);
+    assert_true(r.threshold > 0.0);
+    o.threshold = NAN;
+    r = build(s, &g, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_THRESHOLD_CLAMPED);
+    assert_true(r.threshold == LAVA_SURFACE_DEFAULT_THRESHOLD);
+    o.threshold = 0.5;
+    o.refine_steps = 99;
+    r = build(s, &g, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_OPTIONS_CLAMPED);
+    lava_geometry_free(&geo);
+    lava_surface_destroy(s);
+}
+
+static void test_caps_bound_the_work(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0};
+    lava_ball b = ball(0.0, 10.0, 0.0, 2.0, 0.5);
+    lava_metaball_group g = {&b, 1, 1};
+    lava_surface_options o = lava_surface_options_default();
+    o.cell_size = LAVA_SURFACE_DEFAULT_MIN_CELL; /* tens of thousands of triangles uncapped */
+    lava_surface_report full = build(s, &g, 1, &o, &geo);
+    assert_true(full.triangles > 10000);
+    assert_int_equal(full.flags, 0);
+
+    o.max_triangles = 100;
+    lava_surface_report r = build(s, &g, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_CAP_TRIANGLES);
+    assert_true(r.triangles <= 100 && r.triangles > 80);
+    assert_true(geo.vertex_count < 200);
+
+    o.max_triangles = 0; /* default */
+    o.max_cells = 50;
+    r = build(s, &g, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_CAP_CELLS);
+    assert_true(r.cells_visited <= 50);
+    assert_true(r.triangles < full.triangles / 10);
+
+    /* Caps stop the whole call: later groups are not surfaced either. */
+    lava_ball two[2] = {b, ball(10.0, 10.0, 0.0, 2.0, 0.5)};
+    lava_metaball_group gg[2] = {{&two[0], 1, 1}, {&two[1], 1, 2}};
+    o.max_cells = 0;
+    o.max_triangles = full.triangles + 10;
+    r = build(s, gg, 2, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_CAP_TRIANGLES);
+    assert_true(r.triangles <= full.triangles + 10);
+    lava_geometry_free(&geo);
+    lava_surface_destroy(s);
+}
+
+/* ---- Bad input ----------------------------------------------------------------------------- */
+
+static void test_bad_balls_and_groups_are_skipped(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0}, ref = {0};
+    lava_ball good = ball(1.0, 8.0, -1.0, 1.5, 0.4);
+    lava_ball mixed[8] = {
+        good,
+        ball(NAN, 8.0, 0.0, 1.0, 0.5),
+        ball(0.0, INFINITY, 0.0, 1.0, 0.5),
+        ball(0.0, 8.0, 0.0, NAN, 0.5),
+        ball(0.0, 8.0, 0.0, -1.0, 0.5),
+        ball(0.0, 8.0, 0.0, 1e30, 0.5),
+        ball(1e20, 8.0, 0.0, 1.0, 0.5),
+        ball(0.0, 8.0, 0.0, 0.0, 0.5),
+    };
+    lava_metaball_group g[5] = {
+        {NULL, 0, 1},      /* zero balls */
+        {NULL, 12, 2},     /* balls missing */
+        {mixed, 0, 3},     /* count zero */
+        {mixed + 1, 7, 4}, /* nothing usable */
+        {mixed, 8, 5},     /* one good ball among bad ones */
+    };
+    lava_surface_report r = build(s, g, 5, NULL, &geo);
+    assert_int_equal(r.groups_surfaced, 1);
+    assert_int_equal(r.groups_skipped, 4);
+    assert_int_equal(r.balls_used, 1);
+    assert_int_equal(r.balls_skipped, 14);
+    mesh_info m = inspect(&geo); /* also: every float finite */
+    assert_true(m.closed);
+    assert_int_equal(m.components, 1);
+    lava_metaball_group only = {&good, 1, 5};
+    build(s, &only, 1, NULL, &ref);
+    assert_int_equal(ref.vertex_count, geo.vertex_count);
+    assert_memory_equal(ref.vertices, geo.vertices, ref.vertex_count * sizeof(lava_vertex));
+
+    /* A bad temperature is clamped, never passed on. */
+    lava_ball hot = ball(0.0, 8.0, 0.0, 1.5, NAN);
+    lava_metaball_group gh = {&hot, 1, 1};
+    build(s, &gh, 1, NULL, &geo);
+    assert_true(geo.vertex_count > 0);
+    for (uint32_t v = 0; v < geo.vertex_count; v++)
+        assert_true(geo.vertices[v].temperature == 0.0f);
+
+    /* Coincident balls are fine. */
+    lava_ball same[50];
+    for (int i = 0; i < 50; i++)
+        same[i] = good;
+    lava_metaball_group gs = {same, 50, 1};
+    build(s, &gs, 1, NULL, &geo);
+    m = inspect(&geo);
+    assert_true(m.closed && m.triangles > 0);
+
+    /* Nothing at all, and missing arguments. */
+    r = build(s, NULL, 3, NULL, &geo);
+    assert_int_equal(r.triangles, 0);
+    assert_int_equal(lava_surface_build(NULL, g, 5, NULL, &geo, &r), -1);
+    assert_int_equal(lava_surface_build(s, g, 5, NULL, NULL, &r), -1);
+    assert_int_equal(lava_surface_build(s, g, 5, NULL, &geo, NULL), 0);
+    lava_surface_destroy(NULL);
+    lava_geometry_free(&geo);
+    lava_geometry_free(&ref);
+    lava_surface_destroy(s);
+}
+
+/* ---- Weights ------------------------------------------------------------------------------- */
+
+static void test_group_weight_shrinks_smoothly(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0};
+    lava_ball b = ball(0.0, 10.0, 0.0, 2.5, 0.5);
+    lava_metaball_group g = {&b, 1, 1};
+    lava_surface_options o = lava_surface_options_default();
+    o.cell_size = 0.15;
+    float w = 0.8f;
+    o.group_weights = &w;
+    build(s, &g, 1, &o, &geo);
+    mesh_info m = inspect(&geo);
+    double ri = lava_surface_iso_radius(2.5, 0.5, 0.8);
+    assert_true(m.closed);
+    assert_true(fabs(m.volume / (4.0 / 3.0 * PI * ri * ri * ri) - 1.0) < 0.02);
+
+    /* Volume grows steadily with the weight: no step anywhere on the way. */
+    double prev = 0.0;
+    for (int i = 0; i <= 20; i++) {
+        w = 0.55f + 0.0225f * (float)i;
+        build(s, &g, 1, &o, &geo);
+        m = inspect(&geo);
+        double rw = lava_surface_iso_radius(2.5, 0.5, w);
+        double exact = 4.0 / 3.0 * PI * rw * rw * rw;
+        assert_true(m.volume > prev);
+        assert_true(fabs(m.volume - exact) < 0.02 * exact + 0.02); /* + a few cells' volume */
+        prev = m.volume;
+    }
+    w = 0.45f; /* the peak no longer reaches the threshold */
+    lava_surface_report r = build(s, &g, 1, &o, &geo);
+    assert_int_equal(r.triangles, 0);
+    w = 0.0f;
+    r = build(s, &g, 1, &o, &geo);
+    assert_int_equal(r.groups_skipped, 1);
+    w = NAN;
+    r = build(s, &g, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_OPTIONS_CLAMPED);
+    assert_true(r.triangles > 0); /* treated as 1 */
+    lava_geometry_free(&geo);
+    lava_surface_destroy(s);
+}
+
+/* ---- Temperature --------------------------------------------------------------------------- */
+
+static void test_temperature_is_the_field_weighted_mean(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0};
+    lava_ball b[2] = {ball(-0.5, 5.0, 0.0, 1.5, 0.0), ball(0.5, 5.0, 0.0, 1.5, 1.0)};
+    lava_metaball_group g = {b, 2, 1};
+    build(s, &g, 1, NULL, &geo);
+    int seen_cold = 0, seen_hot = 0, seen_mixed = 0;
+    for (uint32_t v = 0; v < geo.vertex_count; v++) {
+        const float *p = geo.vertices[v].position;
+        float t = geo.vertices[v].temperature;
+        double d0 = hypot(hypot(p[0] + 0.5, p[1] - 5.0), p[2]);
+        double d1 = hypot(hypot(p[0] - 0.5, p[1] - 5.0), p[2]);
+        if (d1 >= 1.501) {
+            assert_true(t == 0.0f); /* only the cold ball reaches here */
+            seen_cold = 1;
+        } else if (d0 >= 1.501) {
+            assert_true(fabs(t - 1.0f) < 1e-6);
+            seen_hot = 1;
+        } else {
+            const double pd[3] = {p[0], p[1], p[2]};
+            double tr;
+            lava_surface_field(b, 2, 1.0, pd, NULL, &tr);
+            assert_true(fabs(t - tr) < 0.01);
+            seen_mixed = 1;
+        }
+    }
+    assert_true(seen_cold && seen_hot && seen_mixed);
+    lava_geometry_free(&geo);
+    lava_surface_destroy(s);
+}
+
+/* ---- View-sized cells and reuse ------------------------------------------------------------ */
+
+static void test_cell_for_view(void **state)
+{
+    (void)state;
+    assert_true(fabs(lava_surface_cell_for_view(40.0, 800.0, 4.0) - 0.2) < 1e-12);
+    assert_true(lava_surface_cell_for_view(40.0, 1e6, 1.0) == LAVA_SURFACE_DEFAULT_MIN_CELL);
+    assert_true(lava_surface_cell_for_view(40.0, 10.0, 4.0) == LAVA_SURFACE_DEFAULT_MAX_CELL);
+    assert_true(lava_surface_cell_for_view(NAN, 800.0, 4.0) == LAVA_SURFACE_DEFAULT_CELL);
+    assert_true(lava_surface_cell_for_view(40.0, 0.0, 4.0) == LAVA_SURFACE_DEFAULT_CELL);
+    assert_true(lava_surface_cell_for_view(40.0, 800.0, -1.0) == LAVA_SURFACE_DEFAULT_CELL);
+    assert_true(lava_surface_cell_for_view(40.0, INFINITY, 4.0) == LAVA_SURFACE_DEFAULT_CELL);
+}
+
+static void test_rebuild_is_identical_and_reuses_memory(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0}, first = {0};
+    unsigned seed = 99;
+    lava_ball b[300];
+    lava_metaball_group g[3];
+    for (int i = 0; i < 300; i++)
+        b[i] = ball(4.0 * (i / 100) + frand(&seed), 5.0 + 2.0 * frand(&seed), frand(&seed),
+                    0.8, frand(&seed));
+    for (int k = 0; k < 3; k++) {
+        g[k].balls = b + 100 * k;
+        g[k].ball_count = 100;
+        g[k].blob_id = (uint32_t)k;
+    }
+    lava_surface_options o = lava_surface_options_default();
+    o.cell_size = 0.2;
+    lava_surface_report r1 = build(s, g, 3, &o, &first);
+    for (int rep = 0; rep < 3; rep++) {
+        build(s, g, 3, &o, &geo);
+        const void *vp = geo.vertices, *ip = geo.indices;
+        uint32_t vc = geo.vertex_capacity, ic = geo.index_capacity;
+        lava_surface_report r = build(s, g, 3, &o, &geo);
+        /* Steady state: the output lists are not reallocated. */
+        assert_ptr_equal(vp, geo.vertices);
+        assert_ptr_equal(ip, geo.indices);
+        assert_int_equal(vc, geo.vertex_capacity);
+        assert_int_equal(ic, geo.index_capacity);
+        assert_int_equal(r.triangles, r1.triangles);
+        assert_int_equal(r.cells_visited, r1.cells_visited);
+        assert_memory_equal(first.vertices, geo.vertices, first.vertex_count * sizeof(lava_vertex));
+        assert_memory_equal(first.indices, geo.indices, first.index_count * sizeof(uint32_t));
+    }
+    mesh_info m = inspect(&geo);
+    assert_true(m.closed);
+    assert_true(m.components >= 3);
+    lava_geometry_free(&geo);
+    lava_geometry_free(&first);
+    lava_surface_destroy(s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_gradient_matches_finite_differences),
+        cmocka_unit_test(test_iso_radius_is_where_the_field_meets_the_threshold),
+        cmocka_unit_test(test_single_ball_volume_closed_and_outward),
+        cmocka_unit_test(test_cluster_closed_wound_outward_on_the_field),
+        cmocka_unit_test(test_touching_blobs_stay_two_surfaces),
+        cmocka_unit_test(test_cost_grows_with_area_not_volume),
+        cmocka_unit_test(test_y_range),
+        cmocka_unit_test(test_cell_size_clamped_and_reported),
+        cmocka_unit_test(test_caps_bound_the_work),
+        cmocka_unit_test(test_bad_balls_and_groups_are_skipped),
+        cmocka_unit_test(test_group_weight_shrinks_smoothly),
+        cmocka_unit_test(test_temperature_is_the_field_weighted_mean),
+        cmocka_unit_test(test_cell_for_view),
+        cmocka_unit_test(test_rebuild_is_identical_and_reuses_memory),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -23,6 +23,8 @@ BUILD ?= build
 SAN_FLAGS :=
 endif
 B := $(BUILD)
+# Sanitizer builds keep every library mapped to the end, so leak reports can name them.
+SAN_KEEP := $(if $(filter 1,$(SANITIZE)),$(B)/obj/tests/support/keep_loaded.o)
 
 CFLAGS   ?= -O2 -g
 CXXFLAGS ?= -O2 -g
@@ -90,7 +92,7 @@ $(CORE_LIB): $(CORE_OBJS)
 	@mkdir -p $(@D)
 	rm -f $@ && $(AR) rcs $@ $^
 
-$(PROGRAM): $(MAIN_OBJ) $(CORE_LIB)
+$(PROGRAM): $(MAIN_OBJ) $(CORE_LIB) $(SAN_KEEP)
 	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(CORE_LIBS)
 
 # ---- Video modules: the same renderer built once against GLEW, once against OSMesa --------
@@ -136,9 +138,13 @@ $(B)/obj/tests/%.o: tests/%.c
 	@mkdir -p $(@D)
 	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) $(PATH_DEFS) -DLAVA_TEST_BUILD_DIR='"$(abspath $(B))"' $(call pc_cflags,cmocka $(CORE_PKGS)) -c $< -o $@
 
-$(B)/tests/%: $(B)/obj/tests/%.o $(CORE_LIB)
+$(B)/tests/%: $(B)/obj/tests/%.o $(CORE_LIB) $(SAN_KEEP)
 	@mkdir -p $(@D)
 	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(call pc_libs,cmocka) $(CORE_LIBS)
+
+$(B)/obj/tests/support/%.o: tests/support/%.c
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) $(CFLAGS) $(CPPFLAGS_ALL) -c $< -o $@
 
 $(B)/obj/tests/fixtures/%.o: tests/fixtures/%.c
 	@mkdir -p $(@D)
@@ -171,5 +177,8 @@ uninstall:
 
 clean:
 	rm -rf build
+
+# Keep every intermediate object, so tests are not recompiled on each run.
+.SECONDARY:
 
 -include $(shell find $(B) -name '*.d' 2>/dev/null)

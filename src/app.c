@@ -705,10 +705,10 @@ static int start(app *a)
 
 static void finish(app *a)
 {
+    /* The video module stays mapped: GL drivers are not written to be unloaded (they keep
+       threads and atexit handlers), and leak reports need their code to name it. */
     if (a->video)
         a->vm->close(a->video);
-    if (a->video_handle)
-        dlclose(a->video_handle);
     destroy_sim(a);
     if (a->plugin.handle)
         lava_plugin_close(&a->plugin);

@@ -126,6 +126,7 @@ struct lava_surface {
     uint32_t bucket_cap;
     int nx, ny, nz;
     float ox, oy, oz, inv_bs, bs, rmax;
+    float lo[3], hi[3]; /* bounding box of the group's centres */
 
     int32_t *stack; /* cells to visit, 3 ints each */
     size_t stack_cap, stack_len;
@@ -456,6 +457,8 @@ static int64_t surf_load_group(lava_surface *s, const lava_metaball_group *g, do
     s->bs = bs;
     s->inv_bs = 1.0f / bs;
     s->rmax = rmax;
+    memcpy(s->lo, lo, sizeof lo);
+    memcpy(s->hi, hi, sizeof hi);
 
     uint32_t *start = s->bucket_start;
     memset(start, 0, (nb + 1) * sizeof *start);
@@ -1079,19 +1082,26 @@ static void surf_flood(lava_surface *s, int i, int j, int k)
    until the field crosses the threshold (the first crossing bounds the inside region around
    the centre); the four cells around that edge all hold the surface, and the flood starts
    from a visible one unless the surface there was already followed. */
-static void surf_seed(lava_surface *s, uint32_t bi, const float centroid[3], float extent)
+static void surf_seed(lava_surface *s, uint32_t bi, float extent)
 {
     float c[3] = {s->bx[bi], s->by[bi], s->bz[bi]};
-    int axis = 0;
-    float best = -1.0f;
+    /* Towards the nearest face of the group's box: the surface is usually nearest that way
+       (a flat pool is left through its top, not across its width), so walks stay short. */
+    int axis = 0, dir = 1;
+    float best = INFINITY;
     for (int a = 0; a < 3; a++) {
-        float d = fabsf(c[a] - centroid[a]);
-        if (d > best) {
-            best = d;
+        float dlo = c[a] - s->lo[a], dhi = s->hi[a] - c[a];
+        if (dlo < best) {
+            best = dlo;
             axis = a;
+            dir = -1;
+        }
+        if (dhi < best) {
+            best = dhi;
+            axis = a;
+            dir = 1;
         }
     }
-    int dir = c[axis] >= centroid[axis] ? 1 : -1; /* outward from the group: short walks */
     int p[3];
     for (int a = 0; a < 3; a++)
         p[a] = (int)floor((double)c[a] / s->h + 0.5);
@@ -1252,7 +1262,7 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
             extent = d > extent ? d : extent;
         }
         for (uint32_t i = 0; i < (uint32_t)n && !s->stop; i++)
-            surf_seed(s, i, centroid, 2.0f * extent);
+            surf_seed(s, i, 2.0f * extent);
     }
     if (report)
         *report = *r;

@@ -20,8 +20,10 @@
 #define LAVA_SURFACE_DEFAULT_MAX_CELL 2.0    /* cm */
 #define LAVA_SURFACE_HARD_MIN_CELL 0.01      /* cm; no bounds may go below it */
 #define LAVA_SURFACE_HARD_MAX_CELL 100.0     /* cm */
-#define LAVA_SURFACE_DEFAULT_MAX_TRIANGLES (1u << 21)
-#define LAVA_SURFACE_DEFAULT_MAX_CELLS (1u << 21)
+/* Caps per call. At the defaults a call holds at most about 130 MB (output and scratch,
+   measured); a view-sized lamp needs a few hundred thousand triangles. */
+#define LAVA_SURFACE_DEFAULT_MAX_TRIANGLES (1u << 20)
+#define LAVA_SURFACE_DEFAULT_MAX_CELLS (1u << 20)
 #define LAVA_SURFACE_HARD_MAX_TRIANGLES (1u << 24) /* larger requests are lowered to this */
 #define LAVA_SURFACE_HARD_MAX_CELLS (1u << 24)
 
@@ -38,11 +40,14 @@ typedef struct lava_surface_options {
     double threshold;            /* iso level of F; a lone ball's peak is its group's weight */
     double y_min, y_max;         /* surface only cells overlapping [y_min, y_max] (cm): the
                                     visible part of the bottle; +-INFINITY = everything */
-    uint32_t max_triangles;      /* cap per call (0 = default); see LAVA_SURFACE_CAP_* */
+    uint32_t max_triangles;      /* cap per call (0 = default); reaching it or max_cells ends
+                                    the call there (later groups too), see LAVA_SURFACE_CAP_* */
     uint32_t max_cells;          /* cap on cells examined per call (0 = default) */
     int refine_steps;            /* 0..4 root-finding steps that move each vertex from the
                                     linear guess onto the true surface along its edge (each
-                                    costs a field sum; the normal costs one more sample) */
+                                    costs one field sample; the normal costs one more). 1, the
+                                    default, leaves vertices within ~0.1 cell of the surface
+                                    (0, linear: up to ~0.6 cell, twice the volume loss) */
     /* Optional, one per group (NULL = all 1): scales the group's field, 0..1. The surface of
        a group shrinks smoothly as its weight falls and vanishes below threshold / peak, so the
        core can fade a blob in or out over a few frames instead of popping it: when a blob_id
@@ -91,11 +96,13 @@ lava_surface *lava_surface_create(void);
 /* Frees the extractor and its scratch memory (NULL is fine). */
 void lava_surface_destroy(lava_surface *s);
 
-/* Clears `out` and fills it with the surfaces of `groups` (each group its own closed mesh,
-   vertices welded per group, counter-clockwise seen from outside, unit outward normals from
-   the field's gradient, temperature = field-weighted mean of the balls' temperatures). opt
-   NULL means defaults; report may be NULL. Bad balls and empty groups are skipped. Returns 0,
-   or -1 if s or out is NULL or memory ran out (out then holds the whole cells done so far). */
+/* Clears `out` and fills it with the surfaces of `groups`: each group its own closed mesh
+   (open only where the y range cuts it or a cap stopped the call), vertices welded within a
+   group, triangles counter-clockwise seen from outside, unit outward normals from the field's
+   gradient, temperature = field-weighted mean of the balls' temperatures. opt NULL means
+   defaults; report may be NULL. Bad balls and empty groups are skipped. Returns 0, or -1 if
+   s or out is NULL or memory ran out (out then holds the whole cells done so far). One
+   extractor serves one thread at a time. */
 int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint32_t count,
                        const lava_surface_options *opt, lava_geometry *out,
                        lava_surface_report *report);

@@ -281,7 +281,7 @@ const lava_theme_group *lava_theme_group_for(const lava_theme *theme, const char
     return NULL;
 }
 
-/* ---- Scanning the text before and after libconfig sees it -------------------------------- */
+/* ---- Checking the text before libconfig sees it ----------------------------------------- */
 
 /* libconfig opens any file named by an "@include" line, absolute paths included, so such a
    line is refused outright. Deliberately cruder than libconfig's own scanner (it also refuses
@@ -439,7 +439,7 @@ static int lex_next(syntax_lexer *lx)
         if (*p == '\n') {
             lx->line++;
             p++;
-        } else if (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\f' || *p == '\v') {
+        } else if (*p == ' ' || *p == '\t' || *p == '\r') {  /* libconfig's white space */
             p++;
         } else if (*p == '#' || (p[0] == '/' && p[1] == '/')) {
             while (*p && *p != '\n')
@@ -1187,13 +1187,29 @@ int lava_theme_load_string(const char *text, const char *name, lava_theme *theme
         return fail(&ld, 0, "no theme given");
     if (strlen(ld.file) >= sizeof theme->path)
         return fail(&ld, 0, "file name too long");
+    size_t len = strlen(text);
+    if (len > THEME_FILE_MAX)
+        return fail(&ld, 0, "too large for a theme (at most %d bytes)", THEME_FILE_MAX);
     if (refuse_include(&ld, text) < 0)
         return -1;
 
+    /* libconfig refuses a comment on the last line unless a newline ends it. */
+    char *owned = NULL;
+    if (len == 0 || text[len - 1] != '\n') {
+        owned = malloc(len + 2);
+        if (!owned)
+            return fail(&ld, 0, "out of memory");
+        memcpy(owned, text, len);
+        owned[len] = '\n';
+        owned[len + 1] = '\0';
+        text = owned;
+    }
     /* Parsed into a copy: a failed load leaves the caller's theme as it was. */
     lava_theme *t = calloc(1, sizeof *t);
-    if (!t)
+    if (!t) {
+        free(owned);
         return fail(&ld, 0, "out of memory");
+    }
     config_t cfg;
     config_init(&cfg);
     int rc = -1;
@@ -1213,6 +1229,7 @@ int lava_theme_load_string(const char *text, const char *name, lava_theme *theme
     }
     config_destroy(&cfg);
     free(t);
+    free(owned);
     return rc;
 }
 

@@ -3,6 +3,11 @@
 # line per test and a summary; exits non-zero if any failed. Logs go to $BUILD/tests/logs/.
 BUILD=${BUILD:-build}
 logs="$BUILD/tests/logs"
+# Sanitizer builds: any report fails the test; leaks inside the GL, X and D-Bus libraries
+# (not ours to fix) are suppressed by tests/lsan.supp.
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$(pwd)/tests/lsan.supp:print_suppressions=0}"
 mkdir -p "$logs"
 failed=""
 passed=0

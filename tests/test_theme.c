@@ -400,9 +400,12 @@ static void test_errors_in_text(void **state)
         deep[n++] = '(';
     deep[n] = '\0';
     load_fails(deep, 2, "nested more than 32 levels deep");
+    /* A comment on a last line with no newline is fine (libconfig alone refuses it). */
+    lava_theme t2;
+    snprintf(deep, sizeof deep, "%s# the end", minimal);
+    load_ok(deep, &t2);
     /* Everything libconfig allows in valid themes still loads: ':' for '=', ',' or nothing
        as a terminator, joined strings, case-insensitive booleans, signed and bare floats. */
-    lava_theme t2;
     load_ok("name = \"x\" \"y\"\nbottle : { height = +20, radius = (4, -.5e-1, 0.) },\n"
             "parameters = { particles = { a = TRUE; b = 0x10; c = 3e2; d = 5L; }; };\n", &t2);
     assert_string_equal(t2.name, "xy");
@@ -487,6 +490,73 @@ static void test_file_errors(void **state)
                                             NULL, NULL), -1);
     assert_string_equal(small, "x.cfg:1");
     assert_int_equal(lava_theme_load_string("name = 5;", "x.cfg", &t, NULL, 0, NULL, NULL), -1);
+}
+
+/* Mangled themes (bytes dropped, flipped, tokens inserted) never crash, leak or half-load:
+   whatever loads still satisfies the loader's promises. Deterministic: a fixed-seed xorshift.
+   Most useful under SANITIZE=1. */
+static void test_mangled_themes(void **state)
+{
+    (void)state;
+    static const char *const pieces[] = {
+        "{", "}", "(", ")", "[", "]", ";", "=", "\"", "-", "9999999999", "1e308", "\n", "#",
+        "/*", "0xffffffff1", "true", ".", "L", "e", "\\", "shape = \"curve\";", "base = ();",
+        "radius = [1.0,2.0,3.0,4.0,5.0,6.0,7.0,8.0,9.0,10.0];", "@include \"/etc/hostname\"\n",
+    };
+    char original[8192], text[16384];
+    FILE *f = fopen(THEMES_DIR "/astro.cfg", "r");
+    assert_non_null(f);
+    size_t len0 = fread(original, 1, sizeof original - 1, f);
+    fclose(f);
+    original[len0] = '\0';
+    uint64_t x = 88172645463325252ull;
+    int loaded = 0;
+    for (int iter = 0; iter < 4000; iter++) {
+        memcpy(text, original, len0 + 1);
+        size_t len = len0;
+        for (int k = 0; k < 1 + iter % 4; k++) {
+            x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+            size_t pos = (size_t)(x % (len + 1));
+            switch ((x >> 32) % 3) {
+            case 0: {
+                size_t cut = 1 + (x >> 40) % 8;
+                if (pos + cut > len)
+                    cut = len - pos;
+                memmove(text + pos, text + pos + cut, len - pos - cut + 1);
+                len -= cut;
+                break;
+            }
+            case 1: {
+                const char *p = pieces[(x >> 40) % (sizeof pieces / sizeof pieces[0])];
+                size_t n = strlen(p);
+                memmove(text + pos + n, text + pos, len - pos + 1);
+                memcpy(text + pos, p, n);
+                len += n;
+                break;
+            }
+            default:
+                if (pos < len)
+                    text[pos] = (char)(1 + (x >> 40) % 255);
+            }
+        }
+        lava_theme t;
+        char err[256] = "";
+        if (lava_theme_load_string(text, "m.cfg", &t, err, sizeof err, NULL, NULL) == 0) {
+            loaded++;
+            lava_lamp lamp;
+            lava_theme_lamp(&t, &lamp);
+            assert_true(t.name[0] != '\0');
+            assert_true(t.bottle.min_radius >= 0.2 && t.bottle.max_radius <= 100.0);
+            assert_true(lamp.wax_volume > 0.0 && isfinite(lamp.wax_volume));
+            assert_true(t.base_count >= 0 && t.base_count <= LAVA_THEME_MAX_SECTIONS);
+            assert_true(t.cap_count >= 0 && t.cap_count <= LAVA_THEME_MAX_SECTIONS);
+        } else {
+            /* Every refusal says where. */
+            assert_int_equal(strncmp(err, "m.cfg:", 6), 0);
+        }
+    }
+    /* Some mutations only touch comments: the harness does exercise the success path. */
+    assert_true(loaded > 100);
 }
 
 /* ---- Defaults ---------------------------------------------------------------------------- */
@@ -842,6 +912,7 @@ int main(void)
         cmocka_unit_test(test_too_many_parameters),
         cmocka_unit_test(test_include_refused),
         cmocka_unit_test(test_file_errors),
+        cmocka_unit_test(test_mangled_themes),
         cmocka_unit_test(test_defaults),
         cmocka_unit_test(test_section_warnings),
         cmocka_unit_test(test_polynomials),

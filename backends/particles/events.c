@@ -32,8 +32,9 @@ static void check_particles(lava_sim *s)
     }
 }
 
-/* Counts blob pairs that started touching since the previous pass (ids, not indices, so a
-   relabelling does not make an old contact look new). */
+/* Counts blob pairs that started touching: pairs are remembered by id (so relabelling does
+   not make an old contact look new) for LAVA_PP_RECONTACT seconds after they last touched, so a
+   resting contact that flickers counts once. */
 static void count_collisions(lava_sim *s, int count_events)
 {
     uint32_t m = 0;
@@ -58,19 +59,36 @@ static void count_collisions(lava_sim *s, int count_events)
     for (uint32_t k = 0; k < m; k++)
         if (u == 0 || s->cur_pairs[k] != s->cur_pairs[u - 1])
             s->cur_pairs[u++] = s->cur_pairs[k];
-    if (count_events) {
-        uint32_t p = 0;
-        for (uint32_t k = 0; k < u; k++) {
-            while (p < s->prev_pair_count && s->prev_pairs[p] < s->cur_pairs[k])
-                p++;
-            if (p >= s->prev_pair_count || s->prev_pairs[p] != s->cur_pairs[k])
+    /* Merge the remembered pairs (prev, sorted) with this pass's into mem, then swap. */
+    uint32_t p = 0, q = 0, out = 0, cap = LAVA_PP_CONTACT_SET;
+    double now = s->sim_time;
+    while ((p < s->prev_pair_count || q < u) && out < cap) {
+        if (q < u && (p >= s->prev_pair_count || s->cur_pairs[q] < s->prev_pairs[p])) {
+            if (count_events)
                 s->collisions++;
+            s->mem_pairs[out] = s->cur_pairs[q++];
+            s->mem_time[out++] = now;
+        } else if (q < u && s->cur_pairs[q] == s->prev_pairs[p]) {
+            if (count_events && now - s->prev_time[p] > LAVA_PP_RECONTACT)
+                s->collisions++;
+            s->mem_pairs[out] = s->cur_pairs[q++];
+            s->mem_time[out++] = now;
+            p++;
+        } else {
+            if (now - s->prev_time[p] <= LAVA_PP_RECONTACT) {
+                s->mem_pairs[out] = s->prev_pairs[p];
+                s->mem_time[out++] = s->prev_time[p];
+            }
+            p++;
         }
     }
     uint64_t *t = s->prev_pairs;
-    s->prev_pairs = s->cur_pairs;
-    s->cur_pairs = t;
-    s->prev_pair_count = u;
+    s->prev_pairs = s->mem_pairs;
+    s->mem_pairs = t;
+    double *tt = s->prev_time;
+    s->prev_time = s->mem_time;
+    s->mem_time = tt;
+    s->prev_pair_count = out;
 }
 
 /* Joins same-blob pairs closer than D straight from the physics neighbour list, when it
@@ -118,10 +136,21 @@ int lava_particles_blob_pass(lava_sim *s, int count_events)
     if (!list_connect(s) &&
         lava_pblobs_connect(&s->uf, s->x, s->y, s->z, s->blob, n, s->split) != 0)
         return -1;
+    /* Merges: a blob that has settled on the pool (not rising away from it, as one that has
+       just split off is) joins it where they touch, once both sides are warm. */
+    for (uint32_t b = 0; b < old_count; b++)
+        s->blob_vy[b] = 0.0f;
+    for (uint32_t i = 0; i < n; i++)
+        s->blob_vy[s->blob[i]] += s->vy[i];
+    for (uint32_t b = 0; b < old_count; b++)
+        s->blob_vy[b] /= (float)(s->blob_size[b] ? s->blob_size[b] : 1);
     for (uint32_t k = 0; k < s->contact_count; k++) {
         uint32_t i = s->contacts[2 * k], j = s->contacts[2 * k + 1];
-        if (s->t[i] >= LAVA_PP_MERGE_T && s->t[j] >= LAVA_PP_MERGE_T &&
-            (s->blob_grounded[s->blob[i]] || s->blob_grounded[s->blob[j]]))
+        uint32_t bi = s->blob[i], bj = s->blob[j];
+        if (s->t[i] < LAVA_PP_MERGE_T || s->t[j] < LAVA_PP_MERGE_T)
+            continue;
+        if ((s->blob_grounded[bi] && s->blob_vy[bj] <= LAVA_PP_SETTLED_SPEED) ||
+            (s->blob_grounded[bj] && s->blob_vy[bi] <= LAVA_PP_SETTLED_SPEED))
             lava_pblobs_union(&s->uf, i, j);
     }
     uint32_t *comp = s->comp;

@@ -44,7 +44,7 @@ static void destroy(lava_sim *s)
     if (!s)
         return;
     float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->ax, &s->ay, &s->az,
-                   &s->t, &s->heat, &s->nb, &s->spare_f, &s->x0, &s->y0, &s->z0};
+                   &s->t, &s->heat, &s->nb, &s->spare_f, &s->x0, &s->y0, &s->z0, &s->blob_vy};
     for (size_t k = 0; k < sizeof f / sizeof f[0]; k++)
         free(*f[k]);
     uint32_t **u[] = {&s->blob, &s->blob_id, &s->blob_size, &s->comp, &s->tmp_a, &s->tmp_b,
@@ -57,6 +57,9 @@ static void destroy(lava_sim *s)
     free(s->pair_table);
     free(s->prev_pairs);
     free(s->cur_pairs);
+    free(s->mem_pairs);
+    free(s->prev_time);
+    free(s->mem_time);
     free(s->balls);
     free(s->groups);
     free(s->points);
@@ -108,7 +111,7 @@ static int alloc_all(lava_sim *s)
 {
     size_t n = s->n;
     float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->ax, &s->ay, &s->az,
-                   &s->t, &s->heat, &s->nb, &s->spare_f, &s->x0, &s->y0, &s->z0};
+                   &s->t, &s->heat, &s->nb, &s->spare_f, &s->x0, &s->y0, &s->z0, &s->blob_vy};
     for (size_t k = 0; k < sizeof f / sizeof f[0]; k++)
         if (!(*f[k] = calloc(n, sizeof(float))))
             return -1;
@@ -126,7 +129,10 @@ static int alloc_all(lava_sim *s)
         !(s->pair_table = calloc(LAVA_PP_CONTACT_SET, sizeof *s->pair_table)) ||
         !(s->pair_list = calloc(LAVA_PP_CONTACT_SET, sizeof *s->pair_list)) ||
         !(s->prev_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->prev_pairs)) ||
-        !(s->cur_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->cur_pairs)))
+        !(s->cur_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->cur_pairs)) ||
+        !(s->mem_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->mem_pairs)) ||
+        !(s->prev_time = calloc(LAVA_PP_CONTACT_SET, sizeof *s->prev_time)) ||
+        !(s->mem_time = calloc(LAVA_PP_CONTACT_SET, sizeof *s->mem_time)))
         return -1;
     if (lava_pblobs_reserve(&s->uf, s->n) != 0)
         return -1;

@@ -495,12 +495,18 @@ static void stage_body(lava_sim *s, double h)
 {
     const float g = (float)LAVA_PP_GRAVITY, rho0 = (float)LAVA_PP_RHO_COLD;
     const float alpha = (float)LAVA_PP_EXPANSION, hf = (float)h;
+    const float melt_lo = (float)(LAVA_PP_MELT_T - LAVA_PP_MELT_RANGE);
+    const float inv_melt = (float)(1.0 / (2.0 * LAVA_PP_MELT_RANGE));
     const float drag = (float)LAVA_PP_DRAG, inner = (float)LAVA_PP_DRAG_INTERIOR;
     const float agitation = (float)LAVA_PP_AGITATION;
     const float inv_full = (float)(1.0 / LAVA_PP_NEIGHBOURS_FULL);
     const float vmax2 = (float)(LAVA_PP_MAX_SPEED * LAVA_PP_MAX_SPEED);
     for (uint32_t i = 0; i < s->n; i++) {
-        float rho = rho0 * (1.0f - alpha * s->t[i]);
+        /* Wax expands most as it melts: density falls along a smooth step around the
+           melting temperature (plus nothing outside it), so wax is clearly heavy or light. */
+        float m = (s->t[i] - melt_lo) * inv_melt;
+        m = m < 0.0f ? 0.0f : m > 1.0f ? 1.0f : m;
+        float rho = rho0 * (1.0f - alpha * m * m * (3.0f - 2.0f * m));
         float buoy = g * (1.0f - rho) / rho;
         float expo = 1.0f - s->nb[i] * inv_full;
         expo = expo < 0.0f ? 0.0f : expo;

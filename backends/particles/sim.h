@@ -27,14 +27,17 @@ extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
 
 /* ---- Model constants (docs/backend-particles.md explains each) -------------------------- */
 #define LAVA_PP_GRAVITY 981.0          /* cm/s^2 */
-#define LAVA_PP_RHO_COLD 1.012         /* cold wax density / liquid density */
-#define LAVA_PP_EXPANSION 0.035        /* rho_wax(T) = RHO_COLD * (1 - EXPANSION * T) */
+#define LAVA_PP_RHO_COLD 1.02          /* cold wax density / liquid density */
+#define LAVA_PP_EXPANSION 0.04         /* molten wax is this much less dense than cold wax */
+#define LAVA_PP_MELT_T 0.4             /* the density falls around this temperature ... */
+#define LAVA_PP_MELT_RANGE 0.15        /* ... over +-this (a smooth step) */
 #define LAVA_PP_DRAG 5.0               /* 1/s, linear drag towards the liquid's velocity */
 #define LAVA_PP_DRAG_INTERIOR 0.25     /* share of the drag a fully buried particle feels */
 #define LAVA_PP_AGITATION 1.0          /* cm^2/s^2: thermal speed^2 per axis of wax at T = 1 */
 #define LAVA_PP_LIQUID_T_BOTTOM 0.30   /* liquid temperature at the bottom of the glass */
 #define LAVA_PP_LIQUID_T_TOP 0.05      /* ... and at the top (linear in between) */
 #define LAVA_PP_MERGE_T 0.25           /* both touching particles this warm: blobs may merge */
+#define LAVA_PP_SETTLED_SPEED 0.2      /* cm/s: a blob rising slower than this has settled */
 #define LAVA_PP_CONDUCTION 1.5         /* 1/s per bonded neighbour: heat shared within a blob */
 #define LAVA_PP_COOL_INTERIOR 0.2      /* share of the cooling rate a fully buried particle gets */
 #define LAVA_PP_NEIGHBOURS_FULL 14.0   /* bonded neighbours of a buried particle */
@@ -60,6 +63,7 @@ extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
 #define LAVA_PP_NEIGHBOURS_MAX 64      /* hard cap on listed neighbours per particle (mean) */
 #define LAVA_PP_SKIN 0.15              /* neighbour list skin / interaction range */
 #define LAVA_PP_CONTACT_SET 8192       /* blob pairs remembered per pass (power of two) */
+#define LAVA_PP_RECONTACT 0.5          /* s apart before the same two blobs collide anew */
 
 /* What a pair reads of a particle, and what it adds to it (one cache line half each). */
 typedef struct lava_pbody { float x, y, z; uint32_t blob; float vx, vy, vz, t; } lava_pbody;
@@ -98,6 +102,7 @@ struct lava_sim {
     uint32_t *blob_id;     /* stable id */
     uint32_t *blob_size;
     uint8_t *blob_grounded;
+    float *blob_vy;        /* mean vertical velocity (scratch of the blob pass) */
     uint32_t next_blob_id;
 
     /* Work buffers. */
@@ -117,9 +122,11 @@ struct lava_sim {
     uint64_t *pair_table;  /* LAVA_PP_CONTACT_SET slots: blob pairs that bounced this pass */
     uint32_t *pair_list;   /* the filled slots, in insertion order */
     uint32_t pair_count;
-    uint64_t *prev_pairs;  /* sorted blob-id pairs that bounced in the previous pass */
+    uint64_t *prev_pairs;  /* sorted blob-id pairs remembered as touching, and when last */
+    double *prev_time;
     uint32_t prev_pair_count;
-    uint64_t *cur_pairs;
+    uint64_t *cur_pairs, *mem_pairs; /* scratch of the blob pass */
+    double *mem_time;
 
     /* Time. */
     double sim_time, since_pass, dropped_time;

@@ -14,7 +14,18 @@
 #define DIAG_FLOATS 7                  /* position, rgb, size */
 #define TABLE_SEGMENTS 96
 
-enum { MODE_TABLE = 0, MODE_METAL = 1, MODE_WAX = 2, MODE_LIQUID = 3, MODE_GLASS = 4 };
+enum { MODE_TABLE = 0, MODE_METAL = 1, MODE_WAX = 2, MODE_LIQUID = 3, MODE_GLASS = 4,
+       MODE_COUNT };
+
+static const char *const mode_names[MODE_COUNT] = { "table", "metal", "wax", "liquid",
+                                                    "glass" };
+
+/* One material's program and its uniforms (-1 for those its MODE does not use). */
+typedef struct lit_program {
+    GLuint id;
+    GLint view, proj, model, eye, key, fill, colour, colour2, light, bulb, background, power,
+          alpha, table_radius, glass_h, atten;
+} lit_program;
 
 typedef struct render_mesh {
     GLuint vao, vbo, ibo;
@@ -23,11 +34,8 @@ typedef struct render_mesh {
 } render_mesh;
 
 struct lava_render {
-    GLuint lit, diag, text;
-    struct {
-        GLint view, proj, model, mode, eye, key, fill, colour, colour2, light, bulb,
-              background, power, alpha, table_radius, glass_h, atten;
-    } u;
+    lit_program lit[MODE_COUNT];
+    GLuint diag, text;
     struct { GLint view, proj, scale, round; } du;
     struct { GLint viewport, offset, colour, font; } tu;
 
@@ -60,7 +68,6 @@ static void set_err(char *err, size_t err_size, const char *fmt, ...)
 /* ---- Shaders ------------------------------------------------------------------------------ */
 
 static const char *lit_vs =
-    "#version 330 core\n"
     "layout(location = 0) in vec3 a_pos;\n"
     "layout(location = 1) in vec3 a_normal;\n"
     "layout(location = 2) in float a_temp;\n"
@@ -76,16 +83,15 @@ static const char *lit_vs =
     "    gl_Position = u_proj * u_view * w;\n"
     "}\n";
 
-/* One shader, one branch per material; see render.h for how the translucent parts compose.
-   u_light is the bulb colour times its power; u_key/u_fill are world directions to lights
-   fixed relative to the viewer (key upper left, fill right). */
+/* One source compiled once per material with MODE defined (a branch on a uniform would make
+   llvmpipe run every material's code for every pixel); see render.h for how the translucent
+   parts compose. u_light is the bulb colour times its power; u_key/u_fill are world
+   directions to lights fixed relative to the viewer (key upper left, fill right). */
 static const char *lit_fs =
-    "#version 330 core\n"
     "in vec3 v_pos;\n"
     "in vec3 v_normal;\n"
     "in float v_temp;\n"
     "out vec4 o_colour;\n"
-    "uniform int u_mode;\n"
     "uniform vec3 u_eye, u_key, u_fill, u_colour, u_colour2, u_light, u_bulb, u_background;\n"
     "uniform float u_power, u_alpha, u_table_radius, u_glass_h, u_atten;\n"
     "void main() {\n"
@@ -93,14 +99,14 @@ static const char *lit_fs =
     "    if (!gl_FrontFacing) n = -n;\n"
     "    vec3 v = normalize(u_eye - v_pos);\n"
     "    float ndv = max(dot(n, v), 0.0);\n"
-    "    if (u_mode == 0) {\n"
+    "#if MODE == 0\n"
     /*       table: dark surface, a pool of the lamp's light, fading into the background */
     "        float d = length(v_pos.xz);\n"
     "        vec3 c = u_colour * (0.75 + 0.25 * max(u_key.y, 0.0));\n"
     "        c += u_colour2 * exp(-d * d / (2.0 * u_atten * u_atten));\n"
     "        float f = smoothstep(0.5 * u_table_radius, u_table_radius, d);\n"
     "        o_colour = vec4(mix(c, u_background, f), 1.0);\n"
-    "    } else if (u_mode == 1) {\n"
+    "#elif MODE == 1\n"
     /*       base and cap: brushed metal, sky-and-floor reflection, specular */
     "        vec3 h = normalize(u_key + v);\n"
     "        float diff = max(dot(n, u_key), 0.0);\n"
@@ -112,7 +118,7 @@ static const char *lit_fs =
     "        c += mix(vec3(1.0), u_colour, 0.3) * spec * 0.6;\n"
     "        c += u_light * v_temp * 1.2;\n"
     "        o_colour = vec4(c, 1.0);\n"
-    "    } else if (u_mode == 2) {\n"
+    "#elif MODE == 2\n"
     /*       wax: lit from the bulb below with wrapped diffuse (wax scatters), light through
              thin edges, a faint glow of its own when hot */
     "        float t = clamp(v_temp, 0.0, 1.0);\n"
@@ -129,12 +135,12 @@ static const char *lit_fs =
     "        c += u_colour2 * t * 0.2 * u_power;\n"
     "        c += vec3(pow(max(dot(n, normalize(u_key + v)), 0.0), 30.0) * 0.2);\n"
     "        o_colour = vec4(c, 1.0);\n"
-    "    } else if (u_mode == 3) {\n"
+    "#elif MODE == 3\n"
     /*       liquid: tint, brighter near the bulb; premultiplied */
     "        float y = clamp(v_pos.y / max(u_glass_h, 1e-3), 0.0, 1.0);\n"
     "        vec3 c = u_colour * (0.9 + 0.8 * u_power * exp(-2.5 * y));\n"
     "        o_colour = vec4(c * u_alpha, u_alpha);\n"
-    "    } else {\n"
+    "#else\n"
     /*       glass: thin tint face-on, more opaque and bright towards the outline (Fresnel),
              a sharp key highlight on the near side; premultiplied */
     "        float fres = pow(1.0 - ndv, 3.0);\n"
@@ -143,7 +149,7 @@ static const char *lit_fs =
     "        if (gl_FrontFacing)\n"
     "            c += vec3(pow(max(dot(n, normalize(u_key + v)), 0.0), 80.0) * 0.9);\n"
     "        o_colour = vec4(c, a);\n"
-    "    }\n"
+    "#endif\n"
     "}\n";
 
 static const char *diag_vs =
@@ -202,15 +208,17 @@ static const char *text_fs =
     "    o_colour = vec4(u_colour, 1.0);\n"
     "}\n";
 
-static GLuint compile(GLenum type, const char *src, const char *name, char *err,
-                      size_t err_size)
+/* Compiles prefix + src (the prefix carries #version and defines; may be NULL). */
+static GLuint compile(GLenum type, const char *prefix, const char *src, const char *name,
+                      char *err, size_t err_size)
 {
     GLuint s = glCreateShader(type);
     if (!s) {
         set_err(err, err_size, "glCreateShader failed for the %s shader", name);
         return 0;
     }
-    glShaderSource(s, 1, &src, NULL);
+    const char *parts[2] = { prefix ? prefix : "", src };
+    glShaderSource(s, 2, parts, NULL);
     glCompileShader(s);
     GLint ok = 0;
     glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
@@ -225,13 +233,13 @@ static GLuint compile(GLenum type, const char *src, const char *name, char *err,
     return s;
 }
 
-static GLuint program(const char *vs_src, const char *fs_src, const char *name, char *err,
-                      size_t err_size)
+static GLuint program(const char *prefix, const char *vs_src, const char *fs_src,
+                      const char *name, char *err, size_t err_size)
 {
-    GLuint vs = compile(GL_VERTEX_SHADER, vs_src, name, err, err_size);
+    GLuint vs = compile(GL_VERTEX_SHADER, prefix, vs_src, name, err, err_size);
     if (!vs)
         return 0;
-    GLuint fs = compile(GL_FRAGMENT_SHADER, fs_src, name, err, err_size);
+    GLuint fs = compile(GL_FRAGMENT_SHADER, prefix, fs_src, name, err, err_size);
     if (!fs) {
         glDeleteShader(vs);
         return 0;
@@ -458,18 +466,27 @@ lava_render *lava_render_create(char *err, size_t err_size)
     }
     while (glGetError() != GL_NO_ERROR) /* loaders (GLEW in a core context) leave some */
         ;
-    r->lit = program(lit_vs, lit_fs, "lamp", err, err_size);
-    r->diag = r->lit ? program(diag_vs, diag_fs, "diagnostics", err, err_size) : 0;
-    r->text = r->diag ? program(text_vs, text_fs, "text", err, err_size) : 0;
+    for (int m = 0; m < MODE_COUNT; m++) {
+        char prefix[64];
+        snprintf(prefix, sizeof prefix, "#version 330 core\n#define MODE %d\n", m);
+        lit_program *lp = &r->lit[m];
+        lp->id = program(prefix, lit_vs, lit_fs, mode_names[m], err, err_size);
+        if (!lp->id) {
+            lava_render_destroy(r);
+            return NULL;
+        }
+#define LIT(name) lp->name = glGetUniformLocation(lp->id, "u_" #name)
+        LIT(view); LIT(proj); LIT(model); LIT(eye); LIT(key); LIT(fill); LIT(colour);
+        LIT(colour2); LIT(light); LIT(bulb); LIT(background); LIT(power); LIT(alpha);
+        LIT(table_radius); LIT(glass_h); LIT(atten);
+#undef LIT
+    }
+    r->diag = program(NULL, diag_vs, diag_fs, "diagnostics", err, err_size);
+    r->text = r->diag ? program(NULL, text_vs, text_fs, "text", err, err_size) : 0;
     if (!r->text) {
         lava_render_destroy(r);
         return NULL;
     }
-#define LIT(name) r->u.name = glGetUniformLocation(r->lit, "u_" #name)
-    LIT(view); LIT(proj); LIT(model); LIT(mode); LIT(eye); LIT(key); LIT(fill); LIT(colour);
-    LIT(colour2); LIT(light); LIT(bulb); LIT(background); LIT(power); LIT(alpha);
-    LIT(table_radius); LIT(glass_h); LIT(atten);
-#undef LIT
     r->du.view = glGetUniformLocation(r->diag, "u_view");
     r->du.proj = glGetUniformLocation(r->diag, "u_proj");
     r->du.scale = glGetUniformLocation(r->diag, "u_scale");
@@ -531,8 +548,9 @@ void lava_render_destroy(lava_render *r)
         glDeleteBuffers(1, &r->text_vbo);
     if (r->font_tex)
         glDeleteTextures(1, &r->font_tex);
-    if (r->lit)
-        glDeleteProgram(r->lit);
+    for (int m = 0; m < MODE_COUNT; m++)
+        if (r->lit[m].id)
+            glDeleteProgram(r->lit[m].id);
     if (r->diag)
         glDeleteProgram(r->diag);
     if (r->text)
@@ -740,6 +758,34 @@ static void draw_text(lava_render *r, const char *text, int width, int height)
     glEnable(GL_DEPTH_TEST);
 }
 
+/* Per-frame light set-up shared by the materials. */
+typedef struct frame_lights {
+    float key[3], fill[3];
+    float power;
+    lava_rgb light;       /* bulb colour times power */
+} frame_lights;
+
+/* Binds a material's program with the frame's camera and lights; model NULL = identity. */
+static const lit_program *use_lit(const lava_render *r, int mode, const lava_scene *s,
+                                  const frame_lights *fl, const float model[16])
+{
+    static const float identity[16] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1 };
+    const lit_program *p = &r->lit[mode];
+    glUseProgram(p->id);
+    glUniformMatrix4fv(p->view, 1, GL_FALSE, s->view);
+    glUniformMatrix4fv(p->proj, 1, GL_FALSE, s->projection);
+    glUniformMatrix4fv(p->model, 1, GL_FALSE, model ? model : identity);
+    glUniform3fv(p->eye, 1, s->eye);
+    glUniform3fv(p->key, 1, fl->key);
+    glUniform3fv(p->fill, 1, fl->fill);
+    glUniform3fv(p->bulb, 1, s->light_position);
+    uniform_rgb(p->light, fl->light);
+    uniform_rgb(p->background, s->background);
+    glUniform1f(p->power, fl->power);
+    glUniform1f(p->glass_h, r->glass_height);
+    return p;
+}
+
 int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
                      char *err, size_t err_size)
 {
@@ -769,62 +815,51 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
     glFrontFace(GL_CCW);
     glCullFace(GL_BACK);
 
-    float key[3], fill[3];
-    view_dir_to_world(s->view, -0.8f, 0.25f, 0.55f, key);
-    view_dir_to_world(s->view, 0.7f, 0.1f, 0.7f, fill);
-    float power = clamp01(s->light_power);
-    lava_rgb light = { s->light.r * power, s->light.g * power, s->light.b * power };
-
-    glUseProgram(r->lit);
-    glUniformMatrix4fv(r->u.view, 1, GL_FALSE, s->view);
-    glUniformMatrix4fv(r->u.proj, 1, GL_FALSE, s->projection);
-    glUniform3fv(r->u.eye, 1, s->eye);
-    glUniform3fv(r->u.key, 1, key);
-    glUniform3fv(r->u.fill, 1, fill);
-    glUniform3fv(r->u.bulb, 1, s->light_position);
-    uniform_rgb(r->u.light, light);
-    uniform_rgb(r->u.background, s->background);
-    glUniform1f(r->u.power, power);
-    glUniform1f(r->u.glass_h, r->glass_height);
+    frame_lights fl;
+    view_dir_to_world(s->view, -0.8f, 0.25f, 0.55f, fl.key);
+    view_dir_to_world(s->view, 0.7f, 0.1f, 0.7f, fl.fill);
+    fl.power = clamp01(s->light_power);
+    fl.light = (lava_rgb){ s->light.r * fl.power, s->light.g * fl.power,
+                           s->light.b * fl.power };
+    const lit_program *p;
 
     /* Table: a dark surface under the lamp with a pool of its light, fading out. */
     float tr = s->table_radius > 0.0f ? s->table_radius : 4.0f * r->lamp_radius;
     const float model[16] = { tr, 0, 0, 0, 0, 1, 0, 0, 0, 0, tr, 0, 0, s->table_y, 0, 1 };
-    const float identity[16] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1 };
     lava_rgb table = { s->background.r * 0.6f + 0.06f, s->background.g * 0.6f + 0.055f,
                        s->background.b * 0.6f + 0.05f };
-    lava_rgb pool = { 0.35f * (0.5f * light.r + 0.5f * s->liquid_colour.r * power),
-                      0.35f * (0.5f * light.g + 0.5f * s->liquid_colour.g * power),
-                      0.35f * (0.5f * light.b + 0.5f * s->liquid_colour.b * power) };
-    glUniformMatrix4fv(r->u.model, 1, GL_FALSE, model);
-    glUniform1i(r->u.mode, MODE_TABLE);
-    uniform_rgb(r->u.colour, table);
-    uniform_rgb(r->u.colour2, pool);
-    glUniform1f(r->u.table_radius, tr);
-    glUniform1f(r->u.atten, 2.0f * r->lamp_radius);
+    float pw = fl.power;
+    lava_rgb pool = { 0.35f * (0.5f * fl.light.r + 0.5f * s->liquid_colour.r * pw),
+                      0.35f * (0.5f * fl.light.g + 0.5f * s->liquid_colour.g * pw),
+                      0.35f * (0.5f * fl.light.b + 0.5f * s->liquid_colour.b * pw) };
     glDisable(GL_CULL_FACE);
     /* Seen from below, the table would hide the lamp (and fight with the base's bottom):
        then there is no table, as if the lamp stood on glass. */
-    if (s->eye[1] > s->table_y)
+    if (s->eye[1] > s->table_y) {
+        p = use_lit(r, MODE_TABLE, s, &fl, model);
+        uniform_rgb(p->colour, table);
+        uniform_rgb(p->colour2, pool);
+        glUniform1f(p->table_radius, tr);
+        glUniform1f(p->atten, 2.0f * r->lamp_radius);
         mesh_draw(&r->table);
+    }
 
     /* Opaque lamp parts. */
-    glUniformMatrix4fv(r->u.model, 1, GL_FALSE, identity);
     glEnable(GL_CULL_FACE);
-    glUniform1i(r->u.mode, MODE_METAL);
-    uniform_rgb(r->u.colour, s->base_colour);
+    p = use_lit(r, MODE_METAL, s, &fl, NULL);
+    uniform_rgb(p->colour, s->base_colour);
     mesh_draw(&r->base);
-    uniform_rgb(r->u.colour, s->cap_colour);
+    uniform_rgb(p->colour, s->cap_colour);
     mesh_draw(&r->cap);
 
     /* Wax: both sides drawn, so a mesh wound the wrong way still shows. */
     if (wax && wax->index_count > 0) {
         upload_stream(&r->wax, wax);
         glDisable(GL_CULL_FACE);
-        glUniform1i(r->u.mode, MODE_WAX);
-        uniform_rgb(r->u.colour, s->wax);
-        uniform_rgb(r->u.colour2, s->wax_hot);
-        glUniform1f(r->u.atten, 0.6f * r->glass_height);
+        p = use_lit(r, MODE_WAX, s, &fl, NULL);
+        uniform_rgb(p->colour, s->wax);
+        uniform_rgb(p->colour2, s->wax_hot);
+        glUniform1f(p->atten, 0.6f * r->glass_height);
         mesh_draw(&r->wax);
         glEnable(GL_CULL_FACE);
     }
@@ -841,14 +876,12 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
     float liquid_face = 1.0f - sqrtf(1.0f - lo);  /* two faces compose to liquid_opacity */
     for (int pass = 0; pass < 2; pass++) {
         glCullFace(pass == 0 ? GL_FRONT : GL_BACK);
-        const render_mesh *order[2] = { pass == 0 ? &r->glass : &r->liquid,
-                                        pass == 0 ? &r->liquid : &r->glass };
         for (int k = 0; k < 2; k++) {
-            int is_glass = order[k] == &r->glass;
-            glUniform1i(r->u.mode, is_glass ? MODE_GLASS : MODE_LIQUID);
-            uniform_rgb(r->u.colour, is_glass ? s->glass_colour : s->liquid_colour);
-            glUniform1f(r->u.alpha, is_glass ? clamp01(s->glass_opacity) : liquid_face);
-            mesh_draw(order[k]);
+            int is_glass = (pass == 0) == (k == 0);
+            p = use_lit(r, is_glass ? MODE_GLASS : MODE_LIQUID, s, &fl, NULL);
+            uniform_rgb(p->colour, is_glass ? s->glass_colour : s->liquid_colour);
+            glUniform1f(p->alpha, is_glass ? clamp01(s->glass_opacity) : liquid_face);
+            mesh_draw(is_glass ? &r->glass : &r->liquid);
         }
     }
     glDisable(GL_POLYGON_OFFSET_FILL);

@@ -35,6 +35,8 @@ PIC := -fPIC -fvisibility=hidden
 
 # Compiled-in places; the build tree is searched only when the program runs from it.
 PATH_DEFS := -DLAVA_VERSION='"$(VERSION)"' \
+	-DLAVA_BINDIR='"$(bindir)"' \
+	-DLAVA_LIBEXECDIR='"$(libexecdir)"' \
 	-DLAVA_LIBDIR='"$(libdir)/lavalamp"' \
 	-DLAVA_DATADIR='"$(datadir)/lavalamp"' \
 	-DLAVA_BUILD_DIR='"$(abspath $(B))"' \
@@ -81,7 +83,7 @@ check: deps
 	@$(MAKE) --no-print-directory test
 
 test: all $(TESTS) $(FIXTURES)
-	@BUILD=$(B) sh tests/run.sh $(TESTS)
+	@BUILD=$(B) SANITIZE=$(SANITIZE) sh tests/run.sh $(TESTS)
 
 # ---- Core program -------------------------------------------------------------------------
 $(B)/obj/src/%.o: src/%.c

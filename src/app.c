@@ -68,6 +68,7 @@ typedef struct app {
     FILE *stats;
 
     int paused, diagnostics, fullscreen, visible, quit;
+    int planar_view;            /* the camera was turned square-on to a planar frame */
     int held[4];                /* arrow keys held: left, right, up, down */
     lava_framestats frame_stats;
     char overlay[64];
@@ -308,25 +309,10 @@ static void build_wax(app *a, const lava_demand *demand)
     so.y_min = demand->visible_y0;
     so.y_max = demand->visible_y1;
     /* Meshes from the backend come first in the list; the surface appends after them. */
-    lava_geometry metaballs = {0};
-    lava_geometry *out = a->wax.vertex_count ? &metaballs : &a->wax;
+    so.append = 1;
     lava_surface_report report;
-    lava_surface_build(a->surface, a->frame.groups, a->frame.group_count, &so, out, &report);
+    lava_surface_build(a->surface, a->frame.groups, a->frame.group_count, &so, &a->wax, &report);
     a->surface_cell = report.cell_size;
-    if (out == &metaballs) {
-        if (lava_geometry_reserve(&a->wax, metaballs.vertex_count, metaballs.index_count) == 0) {
-            uint32_t base = a->wax.vertex_count;
-            for (uint32_t v = 0; v < metaballs.vertex_count; v++)
-                lava_geometry_push_vertex(&a->wax, metaballs.vertices[v].position,
-                                          metaballs.vertices[v].normal,
-                                          metaballs.vertices[v].temperature);
-            for (uint32_t t = 0; t + 2 < metaballs.index_count; t += 3)
-                lava_geometry_push_triangle(&a->wax, base + metaballs.indices[t],
-                                            base + metaballs.indices[t + 1],
-                                            base + metaballs.indices[t + 2]);
-        }
-        lava_geometry_free(&metaballs);
-    }
 }
 
 static int draw_frame(app *a)
@@ -337,6 +323,13 @@ static int draw_frame(app *a)
     memset(&a->frame, 0, sizeof a->frame);
     a->frame.struct_size = sizeof a->frame;
     a->backend->fill_frame(a->sim, &demand, &a->frame);
+    /* A 2D backend's wax lies in z = 0: start square-on to that plane (the user may still
+       turn the lamp and see the slab edge-on; nothing is hidden). */
+    if ((a->frame.flags & LAVA_FRAME_PLANAR) && !a->planar_view) {
+        lava_camera_set_angles(&a->camera, 0.0f, 0.0f);
+        view_demand(a, &demand);
+    }
+    a->planar_view = (a->frame.flags & LAVA_FRAME_PLANAR) != 0;
     build_wax(a, &demand);
 
     const lava_theme *t = &a->theme;

@@ -14,6 +14,12 @@
 #ifndef LAVA_DATADIR
 #define LAVA_DATADIR "/usr/local/share/lavalamp"
 #endif
+#ifndef LAVA_BINDIR
+#define LAVA_BINDIR "/usr/local/bin"
+#endif
+#ifndef LAVA_LIBEXECDIR
+#define LAVA_LIBEXECDIR "/usr/local/libexec"
+#endif
 #ifndef LAVA_BUILD_DIR
 #define LAVA_BUILD_DIR ""
 #endif
@@ -67,28 +73,77 @@ static void add_each(lava_path_list *list, const char *colon_list, const char *s
     }
 }
 
+/* Directory of the running program, or "" if unknown. */
+static const char *exe_dir(void)
+{
+    static char dir[PATH_MAX];
+    static int done;
+    if (done)
+        return dir;
+    done = 1;
+    ssize_t n = readlink("/proc/self/exe", dir, sizeof dir - 1);
+    if (n <= 0) {
+        dir[0] = '\0';
+        return dir;
+    }
+    dir[n] = '\0';
+    char *slash = strrchr(dir, '/');
+    if (slash)
+        *slash = '\0';
+    return dir;
+}
+
+/* Where the installed tree is rooted: "" for a real install, $DESTDIR for a staged one (the
+   program in $DESTDIR$(bindir) or $DESTDIR$(libexecdir)/xscreensaver finds its files under
+   $DESTDIR), NULL when the program is not in an installed place at all. */
+static const char *install_root(void)
+{
+    static char root[PATH_MAX];
+    static const char *cached;
+    static int done;
+    if (done)
+        return cached;
+    done = 1;
+    const char *dir = exe_dir();
+    const char *homes[] = {LAVA_BINDIR, LAVA_LIBEXECDIR "/xscreensaver"};
+    size_t len = strlen(dir);
+    for (size_t i = 0; i < sizeof homes / sizeof homes[0]; i++) {
+        size_t hl = strlen(homes[i]);
+        if (len >= hl && strcmp(dir + len - hl, homes[i]) == 0 && len - hl < sizeof root) {
+            memcpy(root, dir, len - hl);
+            root[len - hl] = '\0';
+            cached = root;
+            break;
+        }
+    }
+    return cached;
+}
+
+/* Adds an installed directory: under the staging root when there is one, as compiled in
+   otherwise (a program run from elsewhere still finds a real install). */
+static void add_installed(lava_path_list *list, const char *dir, const char *suffix)
+{
+    const char *root = install_root();
+    char buf[4096];
+    snprintf(buf, sizeof buf, "%s%s", root ? root : "", dir);
+    add_joined(list, buf, suffix);
+}
+
 int lava_paths_in_build_tree(void)
 {
     static int cached = -1;
     if (cached >= 0)
         return cached;
     cached = 0;
-    char exe[PATH_MAX], build[PATH_MAX];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (n <= 0 || LAVA_BUILD_DIR[0] == '\0')
+    char build[PATH_MAX];
+    const char *dir = exe_dir();
+    if (!dir[0] || LAVA_BUILD_DIR[0] == '\0' || realpath(LAVA_BUILD_DIR, build) == NULL)
         return cached;
-    exe[n] = '\0';
-    char *slash = strrchr(exe, '/');
-    if (!slash)
-        return cached;
-    *slash = '\0';
     /* Tests live one level down, in build/tests. */
-    if (realpath(LAVA_BUILD_DIR, build) != NULL) {
-        size_t len = strlen(build);
-        if (strcmp(exe, build) == 0 ||
-            (strncmp(exe, build, len) == 0 && strcmp(exe + len, "/tests") == 0))
-            cached = 1;
-    }
+    size_t len = strlen(build);
+    if (strcmp(dir, build) == 0 ||
+        (strncmp(dir, build, len) == 0 && strcmp(dir + len, "/tests") == 0))
+        cached = 1;
     return cached;
 }
 
@@ -105,7 +160,7 @@ void lava_paths_themes(lava_path_list *list)
     if (!data_dirs || !data_dirs[0])
         data_dirs = "/usr/local/share:/usr/share";
     add_each(list, data_dirs, "/lavalamp/themes");
-    add_joined(list, LAVA_DATADIR, "/themes");
+    add_installed(list, LAVA_DATADIR, "/themes");
     if (lava_paths_in_build_tree())
         add_joined(list, LAVA_SOURCE_DIR, "/themes");
 }
@@ -116,7 +171,7 @@ void lava_paths_backends(lava_path_list *list, const char *extra)
     if (extra)
         lava_paths_add(list, extra);
     add_each(list, getenv("LAVALAMP_BACKEND_PATH"), "");
-    add_joined(list, LAVA_LIBDIR, "/backends");
+    add_installed(list, LAVA_LIBDIR, "/backends");
     if (lava_paths_in_build_tree())
         add_joined(list, LAVA_BUILD_DIR, "/backends");
 }
@@ -127,5 +182,5 @@ void lava_paths_video(lava_path_list *list)
     /* The build tree first: a developer's fresh modules must win over an older install. */
     if (lava_paths_in_build_tree())
         add_joined(list, LAVA_BUILD_DIR, "/video");
-    add_joined(list, LAVA_LIBDIR, "/video");
+    add_installed(list, LAVA_LIBDIR, "/video");
 }

@@ -1166,8 +1166,9 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
         memset(report, 0, sizeof *report);
     if (!s || !out)
         return -1;
-    lava_geometry_clear(out);
     lava_surface_options o = opt ? *opt : lava_surface_options_default();
+    if (!o.append)
+        lava_geometry_clear(out);
     memset(&s->rep, 0, sizeof s->rep);
     lava_surface_report *r = &s->rep;
 

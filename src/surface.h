@@ -57,6 +57,8 @@ typedef struct lava_surface_options {
        to another changes each surface only within its support radius, and only as much as
        that ball contributes there (none of the seed report's whole-pool jumps). */
     const float *group_weights;
+    int append;                  /* 1: keep what `out` holds and add after it (e.g. behind
+                                    a backend's meshes); 0: clear it first */
 } lava_surface_options;
 
 enum {
@@ -96,13 +98,14 @@ lava_surface *lava_surface_create(void);
 /* Frees the extractor and its scratch memory (NULL is fine). */
 void lava_surface_destroy(lava_surface *s);
 
-/* Clears `out` and fills it with the surfaces of `groups`: each group its own closed mesh
-   (open only where the y range cuts it or a cap stopped the call), vertices welded within a
-   group, triangles counter-clockwise seen from outside, unit outward normals from the field's
-   gradient, temperature = field-weighted mean of the balls' temperatures. opt NULL means
-   defaults; report may be NULL. Bad balls and empty groups are skipped. Returns 0, or -1 if
-   s or out is NULL or memory ran out (out then holds the whole cells done so far). One
-   extractor serves one thread at a time. */
+/* Clears `out` (unless opt->append) and fills it with the surfaces of `groups`: each group
+   its own closed mesh (open only where the y range cuts it or a cap stopped the call),
+   vertices welded within a group, triangles counter-clockwise seen from outside, unit
+   outward normals from the field's gradient, temperature = field-weighted mean of the balls'
+   temperatures. opt NULL means defaults; report may be NULL (its counts cover this call
+   only). Bad balls and empty groups are skipped. Returns 0, or -1 if s or out is NULL or
+   memory ran out (out then holds the whole cells done so far). One extractor serves one
+   thread at a time. */
 int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint32_t count,
                        const lava_surface_options *opt, lava_geometry *out,
                        lava_surface_report *report);

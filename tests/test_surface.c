@@ -757,6 +757,41 @@ static void test_rebuild_is_identical_and_reuses_memory(void **state)
     lava_surface_destroy(s);
 }
 
+static void test_append_keeps_what_is_there(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0}, ref = {0};
+    lava_ball b = ball(0.0, 5.0, 0.0, 2.0, 0.5);
+    lava_metaball_group g = {&b, 1, 1};
+    build(s, &g, 1, NULL, &ref);
+    /* A backend's mesh already in the list: a closed tetrahedron. */
+    const float p[4][3] = {{10, 0, 0}, {11, 0, 0}, {10, 1, 0}, {10, 0, 1}}, n[3] = {0, 1, 0};
+    assert_int_equal(lava_geometry_reserve(&geo, 4, 12), 0);
+    for (int i = 0; i < 4; i++)
+        lava_geometry_push_vertex(&geo, p[i], n, 0.0f);
+    lava_geometry_push_triangle(&geo, 0, 2, 1);
+    lava_geometry_push_triangle(&geo, 0, 1, 3);
+    lava_geometry_push_triangle(&geo, 0, 3, 2);
+    lava_geometry_push_triangle(&geo, 1, 2, 3);
+    lava_surface_options o = lava_surface_options_default();
+    o.append = 1;
+    lava_surface_report r;
+    assert_int_equal(lava_surface_build(s, &g, 1, &o, &geo, &r), 0);
+    assert_int_equal(r.vertices, ref.vertex_count);
+    assert_int_equal(geo.vertex_count, 4 + ref.vertex_count);
+    assert_int_equal(geo.index_count, 12 + ref.index_count);
+    assert_memory_equal(geo.vertices + 4, ref.vertices, ref.vertex_count * sizeof(lava_vertex));
+    for (uint32_t i = 0; i < ref.index_count; i++)
+        assert_int_equal(geo.indices[12 + i], ref.indices[i] + 4);
+    mesh_info m = inspect(&geo);
+    assert_true(m.closed);
+    assert_int_equal(m.components, 2);
+    lava_geometry_free(&geo);
+    lava_geometry_free(&ref);
+    lava_surface_destroy(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -774,6 +809,7 @@ int main(void)
         cmocka_unit_test(test_temperature_is_the_field_weighted_mean),
         cmocka_unit_test(test_cell_for_view),
         cmocka_unit_test(test_rebuild_is_identical_and_reuses_memory),
+        cmocka_unit_test(test_append_keeps_what_is_there),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

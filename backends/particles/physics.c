@@ -595,7 +595,9 @@ static void stage_walls(lava_sim *s)
 static void stage_heat(lava_sim *s, double h)
 {
     const lava_bottle *b = &s->lamp.bottle;
-    double qmax = LAVA_PP_BULB_RATE * s->param[LAVA_PP_HEAT] * s->lamp.bulb_power / 25.0;
+    /* The bulb and its base warm up from cold before they heat the wax fully. */
+    double qmax = LAVA_PP_BULB_RATE * s->param[LAVA_PP_HEAT] * s->lamp.bulb_power / 25.0 *
+                  (1.0 - exp(-s->sim_time / LAVA_PP_BULB_WARMUP));
     double cool = s->param[LAVA_PP_COOLING];
     const float inv_s2 = (float)(1.0 / (s->bulb_sigma * s->bulb_sigma));
     const float inv_d2 = (float)(1.0 / (s->bulb_depth * s->bulb_depth));

@@ -34,15 +34,16 @@ extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
 #define LAVA_PP_DRAG 5.0               /* 1/s, linear drag towards the liquid's velocity */
 #define LAVA_PP_DRAG_INTERIOR 0.25     /* share of the drag a fully buried particle feels */
 #define LAVA_PP_AGITATION 1.0          /* cm^2/s^2: thermal speed^2 per axis of wax at T = 1 */
-#define LAVA_PP_LIQUID_T_BOTTOM 0.30   /* liquid temperature at the bottom of the glass */
-#define LAVA_PP_LIQUID_T_TOP 0.05      /* ... and at the top (linear in between) */
-#define LAVA_PP_MERGE_T 0.25           /* both touching particles this warm: blobs may merge */
+#define LAVA_PP_LIQUID_T_BOTTOM 0.12   /* liquid temperature at the bottom of the glass */
+#define LAVA_PP_LIQUID_T_TOP 0.0      /* ... and at the top (linear in between) */
+#define LAVA_PP_MERGE_T 0.1           /* both touching particles this warm: blobs may merge */
 #define LAVA_PP_SETTLED_SPEED 0.2      /* cm/s: a blob rising slower than this has settled */
-#define LAVA_PP_CONDUCTION 1.5         /* 1/s per bonded neighbour: heat shared within a blob */
+#define LAVA_PP_CONDUCTION 0.1         /* 1/s per bonded neighbour: heat shared within a blob */
 #define LAVA_PP_COOL_INTERIOR 0.2      /* share of the cooling rate a fully buried particle gets */
 #define LAVA_PP_NEIGHBOURS_FULL 14.0   /* bonded neighbours of a buried particle */
-#define LAVA_PP_BULB_RATE 0.5          /* 1/s heating at the bulb's focus at heat 1, 25 W */
-#define LAVA_PP_BULB_SPREAD 0.35       /* radial width of the heated region / bottom radius */
+#define LAVA_PP_BULB_WARMUP 30.0       /* s: time constant of the bulb and base warming up */
+#define LAVA_PP_BULB_RATE 1.5          /* 1/s heating at the bulb's focus at heat 1, 25 W */
+#define LAVA_PP_BULB_SPREAD 0.3       /* radial width of the heated region / bottom radius */
 #define LAVA_PP_BULB_DEPTH 1.0         /* its vertical reach / depth of the wax spread flat */
 #define LAVA_PP_BOND_SOFTENING 0.5     /* bonds of wax at T = 1 are this much weaker */
 #define LAVA_PP_CUTOFF 1.5             /* bond cutoff, in bond lengths */

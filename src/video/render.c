@@ -14,17 +14,17 @@
 #define DIAG_FLOATS 7                  /* position, rgb, size */
 #define TABLE_SEGMENTS 96
 
-enum { MODE_TABLE = 0, MODE_METAL = 1, MODE_WAX = 2, MODE_LIQUID = 3, MODE_GLASS = 4,
+enum { MODE_TABLE = 0, MODE_METAL = 1, MODE_WAX = 2, MODE_BOTTLE_FAR = 3, MODE_BOTTLE_NEAR = 4,
        MODE_COUNT };
 
-static const char *const mode_names[MODE_COUNT] = { "table", "metal", "wax", "liquid",
-                                                    "glass" };
+static const char *const mode_names[MODE_COUNT] = { "table", "metal", "wax", "far bottle",
+                                                    "near bottle" };
 
 /* One material's program and its uniforms (-1 for those its MODE does not use). */
 typedef struct lit_program {
     GLuint id;
     GLint view, proj, model, eye, key, fill, colour, colour2, light, bulb, background, power,
-          alpha, table_radius, glass_h, atten;
+          alpha, table_radius, glass_h, atten, thickness, liquid_alpha;
 } lit_program;
 
 typedef struct render_mesh {
@@ -39,10 +39,10 @@ struct lava_render {
     struct { GLint view, proj, scale, round; } du;
     struct { GLint viewport, offset, colour, font; } tu;
 
-    render_mesh base, cap, glass, liquid, table, wax;
+    render_mesh base, cap, glass, table, wax;
     int have_lamp;
     unsigned lamp_serial;
-    float glass_height, lamp_radius;
+    float glass_height, glass_thickness, lamp_radius;
 
     GLuint diag_vao, diag_vbo;
     GLsizeiptr diag_cap;
@@ -93,7 +93,8 @@ static const char *lit_fs =
     "in float v_temp;\n"
     "out vec4 o_colour;\n"
     "uniform vec3 u_eye, u_key, u_fill, u_colour, u_colour2, u_light, u_bulb, u_background;\n"
-    "uniform float u_power, u_alpha, u_table_radius, u_glass_h, u_atten;\n"
+    "uniform float u_power, u_alpha, u_table_radius, u_glass_h, u_atten, u_thickness;\n"
+    "uniform float u_liquid_alpha;\n"
     "void main() {\n"
     "    vec3 n = normalize(v_normal);\n"
     "    if (!gl_FrontFacing) n = -n;\n"
@@ -135,20 +136,36 @@ static const char *lit_fs =
     "        c += u_colour2 * t * 0.2 * u_power;\n"
     "        c += vec3(pow(max(dot(n, normalize(u_key + v)), 0.0), 30.0) * 0.2);\n"
     "        o_colour = vec4(c, 1.0);\n"
-    "#elif MODE == 3\n"
-    /*       liquid: tint, brighter near the bulb; premultiplied */
-    "        float y = clamp(v_pos.y / max(u_glass_h, 1e-3), 0.0, 1.0);\n"
-    "        vec3 c = u_colour * (0.9 + 0.8 * u_power * exp(-2.5 * y));\n"
-    "        o_colour = vec4(c * u_alpha, u_alpha);\n"
     "#else\n"
-    /*       glass: thin tint face-on, more opaque and bright towards the outline (Fresnel),
-             a sharp key highlight on the near side; premultiplied */
-    "        float fres = pow(1.0 - ndv, 3.0);\n"
-    "        float a = u_alpha + (1.0 - u_alpha) * 0.6 * fres;\n"
-    "        vec3 c = u_colour * a + vec3(0.25) * fres;\n"
-    "        if (gl_FrontFacing)\n"
-    "            c += vec3(pow(max(dot(n, normalize(u_key + v)), 0.0), 80.0) * 0.9);\n"
-    "        o_colour = vec4(c, a);\n"
+    /*       the bottle, MODE 3 its far wall, MODE 4 its near wall: glass (thin tint face-on,
+             more opaque and bright towards the outline, a sharp key highlight on the near
+             side) composed with the liquid beside it, when the line of sight crosses the
+             liquid at all (not in the band of bare glass at the outline). One pass per side
+             instead of separate glass and liquid passes halves the blending work. */
+    "        float fr = 1.0 - ndv;\n"
+    "        float fres = fr * fr * fr;\n"
+    "        float ag = u_alpha + (1.0 - u_alpha) * 0.6 * fres;\n"
+    "        vec3 glass = u_colour * ag + vec3(0.25) * fres;\n"
+    "#if MODE == 4\n"
+    "        float hs = max(dot(n, normalize(u_key + v)), 0.0);\n"
+    "        float h16 = hs * hs; h16 *= h16; h16 *= h16; h16 *= h16;\n"
+    "        float h64 = h16 * h16; h64 *= h64;\n"
+    "        glass += vec3(h64 * h16 * 0.9);   /* hs^80 by squaring: pow is slow on llvmpipe */\n"
+    "#endif\n"
+    /*       closest approach of the sight line to the axis, against the inner radius here */
+    "        vec2 sxz = v.xz;\n"
+    "        float sl = length(sxz);\n"
+    "        float closest = sl > 1e-5 ? abs(v_pos.x * sxz.y - v_pos.z * sxz.x) / sl : 0.0;\n"
+    "        float inner = length(v_pos.xz) - u_thickness;\n"
+    "        float la = (closest < inner || abs(n.y) > 0.99) ? u_liquid_alpha : 0.0;\n"
+    "        float y = clamp(v_pos.y / max(u_glass_h, 1e-3), 0.0, 1.0);\n"
+    "        vec3 liquid = u_colour2 * (0.9 + 0.8 * u_power * exp(-2.5 * y)) * la;\n"
+    "        float a = 1.0 - (1.0 - ag) * (1.0 - la);\n"
+    "#if MODE == 3\n"
+    "        o_colour = vec4(glass * (1.0 - la) + liquid, a);\n"
+    "#else\n"
+    "        o_colour = vec4(liquid * (1.0 - ag) + glass, a);\n"
+    "#endif\n"
     "#endif\n"
     "}\n";
 
@@ -478,7 +495,7 @@ lava_render *lava_render_create(char *err, size_t err_size)
 #define LIT(name) lp->name = glGetUniformLocation(lp->id, "u_" #name)
         LIT(view); LIT(proj); LIT(model); LIT(eye); LIT(key); LIT(fill); LIT(colour);
         LIT(colour2); LIT(light); LIT(bulb); LIT(background); LIT(power); LIT(alpha);
-        LIT(table_radius); LIT(glass_h); LIT(atten);
+        LIT(table_radius); LIT(glass_h); LIT(atten); LIT(thickness); LIT(liquid_alpha);
 #undef LIT
     }
     r->diag = program(NULL, diag_vs, diag_fs, "diagnostics", err, err_size);
@@ -496,8 +513,8 @@ lava_render *lava_render_create(char *err, size_t err_size)
     r->tu.colour = glGetUniformLocation(r->text, "u_colour");
     r->tu.font = glGetUniformLocation(r->text, "u_font");
 
-    render_mesh *meshes[6] = { &r->base, &r->cap, &r->glass, &r->liquid, &r->table, &r->wax };
-    for (int i = 0; i < 6; i++)
+    render_mesh *meshes[5] = { &r->base, &r->cap, &r->glass, &r->table, &r->wax };
+    for (int i = 0; i < 5; i++)
         mesh_init(meshes[i]);
     build_table(&r->table);
 
@@ -535,8 +552,8 @@ void lava_render_destroy(lava_render *r)
 {
     if (!r)
         return;
-    render_mesh *meshes[6] = { &r->base, &r->cap, &r->glass, &r->liquid, &r->table, &r->wax };
-    for (int i = 0; i < 6; i++)
+    render_mesh *meshes[5] = { &r->base, &r->cap, &r->glass, &r->table, &r->wax };
+    for (int i = 0; i < 5; i++)
         mesh_free(meshes[i]);
     if (r->diag_vao)
         glDeleteVertexArrays(1, &r->diag_vao);
@@ -584,24 +601,33 @@ static void view_dir_to_world(const float view[16], float x, float y, float z, f
             out[i] /= l;
 }
 
+/* Bottle height (top of the liquid), glass thickness (widest glass minus widest liquid: the
+   lathe offsets the glass uniformly) and lamp radius, from the uploaded geometry. */
+static float max_radius(const lava_geometry *g, float *max_y)
+{
+    float rad = 0.0f;
+    if (!g || !g->vertices)
+        return 0.0f;
+    for (uint32_t i = 0; i < g->vertex_count; i++) {
+        const float *q = g->vertices[i].position;
+        if (max_y && q[1] > *max_y)
+            *max_y = q[1];
+        float d = sqrtf(q[0] * q[0] + q[2] * q[2]);
+        if (d > rad)
+            rad = d;
+    }
+    return rad;
+}
+
 static void lamp_extent(lava_render *r, const lava_scene *s)
 {
-    float h = 0.0f, rad = 0.0f;
-    const lava_geometry *parts[3] = { s->liquid, s->glass, s->base };
-    for (int p = 0; p < 3; p++) {
-        const lava_geometry *g = parts[p];
-        if (!g || !g->vertices)
-            continue;
-        for (uint32_t i = 0; i < g->vertex_count; i++) {
-            const float *q = g->vertices[i].position;
-            if (p == 0 && q[1] > h)
-                h = q[1];
-            float d = sqrtf(q[0] * q[0] + q[2] * q[2]);
-            if (d > rad)
-                rad = d;
-        }
-    }
+    float h = 0.0f;
+    float liquid = max_radius(s->liquid, &h);
+    float glass = max_radius(s->glass, NULL);
+    float base = max_radius(s->base, NULL);
     r->glass_height = h > 0.0f ? h : 1.0f;
+    r->glass_thickness = liquid > 0.0f && glass > liquid ? glass - liquid : 0.0f;
+    float rad = glass > base ? glass : base;
     r->lamp_radius = rad > 0.0f ? rad : 1.0f;
 }
 
@@ -615,7 +641,6 @@ static int upload_lamp(lava_render *r, const lava_scene *s, char *err, size_t er
     upload_static(&r->base, s->base);
     upload_static(&r->cap, s->cap);
     upload_static(&r->glass, s->glass);
-    upload_static(&r->liquid, s->liquid);
     lamp_extent(r, s);
     r->have_lamp = 1;
     r->lamp_serial = s->lamp_serial;
@@ -864,9 +889,10 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
         glEnable(GL_CULL_FACE);
     }
 
-    /* Translucent parts back to front: far glass wall, far liquid face, near liquid face,
-       near glass wall. Depth-tested against the opaque parts but not written; pushed back a
-       little so that ends coplanar with the base or cap lose to them without flicker. */
+    /* The bottle, back to front: its far side (glass wall, then the liquid in front of it),
+       then its near side (liquid, then glass wall), one pass each. Depth-tested against the
+       opaque parts but not written; pushed back a little so that ends coplanar with the
+       base or cap lose to them without flicker. */
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     glDepthMask(GL_FALSE);
@@ -876,13 +902,13 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
     float liquid_face = 1.0f - sqrtf(1.0f - lo);  /* two faces compose to liquid_opacity */
     for (int pass = 0; pass < 2; pass++) {
         glCullFace(pass == 0 ? GL_FRONT : GL_BACK);
-        for (int k = 0; k < 2; k++) {
-            int is_glass = (pass == 0) == (k == 0);
-            p = use_lit(r, is_glass ? MODE_GLASS : MODE_LIQUID, s, &fl, NULL);
-            uniform_rgb(p->colour, is_glass ? s->glass_colour : s->liquid_colour);
-            glUniform1f(p->alpha, is_glass ? clamp01(s->glass_opacity) : liquid_face);
-            mesh_draw(is_glass ? &r->glass : &r->liquid);
-        }
+        p = use_lit(r, pass == 0 ? MODE_BOTTLE_FAR : MODE_BOTTLE_NEAR, s, &fl, NULL);
+        uniform_rgb(p->colour, s->glass_colour);
+        uniform_rgb(p->colour2, s->liquid_colour);
+        glUniform1f(p->alpha, clamp01(s->glass_opacity));
+        glUniform1f(p->liquid_alpha, s->liquid ? liquid_face : 0.0f);
+        glUniform1f(p->thickness, r->glass_thickness);
+        mesh_draw(&r->glass);
     }
     glDisable(GL_POLYGON_OFFSET_FILL);
     glDepthMask(GL_TRUE);

@@ -25,7 +25,10 @@
          C2 = L' * a + C1 * (1 - a)         liquid (two faces, each 1 - sqrt(1 - a))
          C  = G * g + C2 * (1 - g)          near glass wall
      Towards the outline the glass turns more opaque and bright (Fresnel), which draws the
-     bottle's outline.
+     bottle's outline, and in the outermost band (one glass thickness wide) the sight line
+     misses the liquid, so only glass tints it. The glass and liquid of each side are drawn
+     in one pass over the glass surface (scene->liquid gives the bottle height and the
+     glass thickness; without it the bottle is bare glass).
    - Wax: opaque, mix(wax, wax_hot, temperature) lit from the bulb below, seen through the
      near liquid face and glass wall (C2/C with the wax in place of C1). */
 

@@ -68,7 +68,7 @@ FIXTURES     := $(FIXTURE_SRCS:tests/fixtures/%.c=$(B)/tests/fixtures/%.so)
 
 PROGRAM := $(B)/lavalamp
 
-.PHONY: all run check test deps install uninstall clean
+.PHONY: all run check test deps install uninstall clean bench
 all: $(PROGRAM) $(VIDEO_MODULES) $(BACKENDS)
 
 deps:
@@ -108,7 +108,7 @@ $(B)/obj/osmesa/%.o: %.c
 
 $(B)/video/sdl.so: $(VIDEO_SDL_OBJS)
 	@mkdir -p $(@D)
-	$(CC) $(SAN_FLAGS) $(LDFLAGS) -shared $^ -o $@ $(call pc_libs,sdl2 glew) -lGL -lX11 -lm
+	$(CC) $(SAN_FLAGS) $(LDFLAGS) -shared $^ -o $@ $(call pc_libs,sdl2 glew) -lGL -lXext -lX11 -lm
 
 $(B)/video/osmesa.so: $(VIDEO_OSMESA_OBJS)
 	@mkdir -p $(@D)
@@ -148,6 +148,15 @@ $(B)/obj/tests/support/%.o: tests/support/%.c
 	@mkdir -p $(@D)
 	$(CC) $(WARN_C) $(CFLAGS) $(CPPFLAGS_ALL) -c $< -o $@
 
+# The desktop tests' Xlib helper (windows, keys, screenshots); never sanitized: it is a tool,
+# not the code under test.
+XTOOL := $(B)/tests/support/xtool
+test: $(XTOOL)
+$(XTOOL): tests/support/xtool.c src/image.c src/image.h
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) $(CFLAGS) $(CPPFLAGS_ALL) $(call pc_cflags,libpng x11) tests/support/xtool.c \
+		src/image.c -o $@ $(call pc_libs,libpng x11)
+
 $(B)/obj/tests/fixtures/%.o: tests/fixtures/%.c
 	@mkdir -p $(@D)
 	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(PIC) $(CPPFLAGS_ALL) -c $< -o $@
@@ -156,6 +165,21 @@ $(B)/tests/fixtures/%.so: $(B)/obj/tests/fixtures/%.o
 	@mkdir -p $(@D)
 	$(CC) $(SAN_FLAGS) $(LDFLAGS) -shared $^ -o $@ -lm
 	@chmod go-w $@ $(@D)
+
+# ---- Benchmark: `make bench` (BENCH=quick for the short run CI uses) ----------------------
+BENCH ?= full
+BENCH_PROGRAM := $(B)/bench/lavabench
+
+$(B)/obj/bench/%.o: bench/%.c
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) $(PATH_DEFS) $(call pc_cflags,$(CORE_PKGS)) -c $< -o $@
+
+$(BENCH_PROGRAM): $(B)/obj/bench/bench.o $(CORE_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(CORE_LIBS)
+
+bench: all $(BENCH_PROGRAM)
+	$(BENCH_PROGRAM) $(if $(filter quick,$(BENCH)),--quick) --out bench/results
 
 # ---- Install ------------------------------------------------------------------------------
 THEMES := $(wildcard themes/*.cfg)
@@ -179,6 +203,59 @@ uninstall:
 
 clean:
 	rm -rf build
+
+# ---- Fuzzing and memcheck -----------------------------------------------------------------
+# libFuzzer targets (tests/fuzz/fuzz_*.c) link the core sources they need compiled again with
+# clang and the fuzz flags into build/fuzz/ (never the gcc objects). `make fuzz` runs each for
+# FUZZ_SECONDS; `make fuzz-merge` minimises what they found into tests/fuzz/corpus/; `make
+# memcheck` runs every backend headless under valgrind. See docs/RELIABILITY.md.
+FUZZ_CC      ?= clang
+FUZZ_SECONDS ?= 90
+FUZZ_B       := build/fuzz
+FUZZ_NAMES   := theme cli
+FUZZ_SAN     := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+FUZZ_PROGS   := $(FUZZ_NAMES:%=$(FUZZ_B)/fuzz_%)
+# The regression test runs the same entry points, built with gcc like every other test.
+FUZZ_GCC_OBJS := $(FUZZ_NAMES:%=$(B)/obj/tests/fuzz/fuzz_%.o)
+
+.PHONY: fuzz fuzz-build fuzz-merge fuzz-deps memcheck memcheck-deps
+fuzz-deps:
+	@sh packaging/install-deps.sh --fuzz
+
+fuzz: fuzz-deps
+	@$(MAKE) --no-print-directory fuzz-build
+	@FUZZ_B=$(FUZZ_B) FUZZ_SECONDS=$(FUZZ_SECONDS) sh tests/fuzz/run.sh run $(FUZZ_NAMES)
+
+fuzz-merge: fuzz-deps
+	@$(MAKE) --no-print-directory fuzz-build
+	@FUZZ_B=$(FUZZ_B) sh tests/fuzz/run.sh merge $(FUZZ_NAMES)
+
+fuzz-build: $(FUZZ_PROGS)
+
+$(FUZZ_B)/obj/%.o: %.c
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(WARN_C) -g -O1 $(FUZZ_SAN) -fsanitize=fuzzer-no-link -DLAVA_LIBFUZZER \
+		$(CPPFLAGS_ALL) $(PATH_DEFS) $(call pc_cflags,libconfig) -c $< -o $@
+
+$(FUZZ_B)/fuzz_theme: $(FUZZ_B)/obj/tests/fuzz/fuzz_theme.o $(FUZZ_B)/obj/src/theme.o \
+		$(FUZZ_B)/obj/src/paths.o
+	$(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer $^ -o $@ $(call pc_libs,libconfig) -ldl -lm
+
+$(FUZZ_B)/fuzz_cli: $(FUZZ_B)/obj/tests/fuzz/fuzz_cli.o $(FUZZ_B)/obj/src/cli.o
+	$(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer $^ -o $@ -lm
+
+$(B)/tests/test_fuzz_regressions: $(B)/obj/tests/test_fuzz_regressions.o $(FUZZ_GCC_OBJS) \
+		$(CORE_LIB) $(SAN_KEEP)
+	@mkdir -p $(@D)
+	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(call pc_libs,cmocka) $(CORE_LIBS)
+
+memcheck-deps:
+	@sh packaging/install-deps.sh --memcheck
+
+# valgrind and ASan do not mix: memcheck always runs the plain gcc build in build/.
+memcheck: memcheck-deps
+	@$(MAKE) --no-print-directory SANITIZE= BUILD=build all
+	@BUILD=build MEMCHECK_FRAMES=$(MEMCHECK_FRAMES) sh tests/memcheck.sh
 
 # Keep every intermediate object, so tests are not recompiled on each run.
 .SECONDARY:

@@ -1,6 +1,8 @@
 #!/bin/sh
 # Installs the Debian/Ubuntu packages lavalamp needs to build and test, but only those
 # whose pkg-config module (or program) is missing, so a ready machine is left alone.
+# Optional groups, only when asked: --fuzz (clang and libFuzzer, for `make fuzz`),
+# --memcheck (valgrind, for `make memcheck`).
 set -eu
 
 # pkg-config module or command  ->  Debian package
@@ -18,6 +20,13 @@ cmd:c++:g++
 cmd:Xvfb:xvfb
 cmd:xauth:xauth
 "
+for group in "$@"; do
+    case $group in
+        --fuzz) needs="$needs cmd:clang:clang fuzzer:libFuzzer:libclang-rt-dev" ;;
+        --memcheck) needs="$needs cmd:valgrind:valgrind" ;;
+        *) echo "install-deps: unknown option $group (known: --fuzz, --memcheck)" >&2; exit 2 ;;
+    esac
+done
 
 missing=""
 for entry in $needs; do
@@ -26,6 +35,8 @@ for entry in $needs; do
     case $kind in
         pkg) command -v pkg-config >/dev/null 2>&1 && pkg-config --exists "$what" && continue ;;
         cmd) command -v "$what" >/dev/null 2>&1 && continue ;;
+        fuzzer) command -v clang >/dev/null 2>&1 &&
+                [ -f "$(clang --print-runtime-dir)/libclang_rt.fuzzer-$(uname -m).a" ] && continue ;;
     esac
     missing="$missing $package"
 done

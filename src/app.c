@@ -1,5 +1,6 @@
-/* The program: loads theme, backend and video module, then runs the main loop (window or
-   headless), turning each backend frame into a scene for the renderer. */
+/* The program: loads theme, backend and video module, then runs the main loop (window,
+   fullscreen saver, desk widget, someone else's window, or headless), turning each backend
+   frame into a scene for the renderer. */
 #include "app.h"
 
 #include <dlfcn.h>
@@ -24,12 +25,17 @@
 #include "surface.h"
 #include "theme.h"
 #include "video/video.h"
+#include "widget.h"
 
 #define ROTATE_KEY_SPEED 1.6f        /* radians per second while an arrow key is held */
 #define DRAG_RADIANS_PER_PIXEL 0.008f
 #define ZOOM_PER_PIXEL 0.006f
 #define ZOOM_PER_WHEEL_STEP 0.9f
 #define SURFACE_PIXELS_PER_CELL 5.0  /* a surface cell covers about this many pixels */
+#define SAVER_MOTION_PIXELS 8        /* saver: pointer motion beyond this quits */
+#define CLICK_SLOP_PIXELS 4.0f       /* a right press that moves less than this is a click */
+#define HIDDEN_POLL_SECONDS 0.1      /* hidden or minimised: look for events this often */
+#define WIDGET_SAVE_DELAY 1.0        /* widget: write settings this long after a change */
 
 static volatile sig_atomic_t quit_signal;
 
@@ -73,6 +79,19 @@ typedef struct app {
     lava_framestats frame_stats;
     char overlay[64];
     double surface_cell;        /* cm, last cell size used */
+
+    /* Saver: where the pointer was first seen; motion beyond a few pixels from it quits. */
+    int have_pointer, pointer_x0, pointer_y0;
+    /* Right button: how far it travelled since pressed (a short one is a click). */
+    int right_down;
+    float right_travel;
+
+    /* Widget: its settings file. writable = 0 when it is broken (never overwritten). */
+    lava_widget_settings ws;
+    char ws_path[4096];
+    int ws_writable, ws_dirty;
+    double ws_changed_at;
+    int on_top;
 } app;
 
 static void warn_to_stderr(void *user, const char *message)
@@ -216,7 +235,10 @@ static int open_video(app *a, const char *name, const lava_video_config *config)
         char err[4096] = "";
         lava_video *v = vm->open(config, err, sizeof err);
         if (!v) {
-            if (config->fullscreen || strcmp(name, "sdl") == 0)
+            if (config->foreign_window || config->foreign_root)
+                error("cannot draw into the %s: %s", config->foreign_root ? "root window"
+                      : "given window", err);
+            else if (config->fullscreen || strcmp(name, "sdl") == 0)
                 error("cannot open a window: %s (use --headless to render without a display)",
                       err);
             else
@@ -409,7 +431,18 @@ static void set_host_param(app *a, int index, double value)
     a->values.host[index] = fmin(p->max, fmax(p->min, value));
 }
 
+/* Widget: remember that the settings changed; they are written a moment later. */
+static void widget_changed(app *a)
+{
+    if (a->opt->mode != LAVA_MODE_WIDGET)
+        return;
+    a->ws_dirty = 1;
+    a->ws_changed_at = now_seconds();
+}
+
 static void next_theme(app *a);
+static void next_backend(app *a);
+static void widget_menu(app *a);
 
 static void handle_key(app *a, int key, int down)
 {
@@ -430,6 +463,11 @@ static void handle_key(app *a, int key, int down)
         a->vm->set_fullscreen(a->video, a->fullscreen);
         break;
     case 't': next_theme(a); break;
+    case 'b': next_backend(a); break;
+    case 'm':
+        if (a->opt->mode == LAVA_MODE_WIDGET)
+            widget_menu(a);
+        break;
     case 'a': set_host_param(a, LAVA_HOST_ISO_THRESHOLD,
                              a->values.host[LAVA_HOST_ISO_THRESHOLD] + 0.05); break;
     case 'z': set_host_param(a, LAVA_HOST_ISO_THRESHOLD,
@@ -440,20 +478,71 @@ static void handle_key(app *a, int key, int down)
     }
 }
 
+/* --saver: a key, a button or the pointer moving more than a few pixels from where it was
+   first seen ends the run (key releases do not: the key that started us may come up). */
+static void saver_event(app *a, const lava_event *ev)
+{
+    switch (ev->type) {
+    case LAVA_EVENT_QUIT: case LAVA_EVENT_KEY: case LAVA_EVENT_BUTTON:
+        a->quit = 1;
+        break;
+    case LAVA_EVENT_MOTION: case LAVA_EVENT_DRAG:
+        if (!a->have_pointer) {
+            a->have_pointer = 1;
+            a->pointer_x0 = ev->x;
+            a->pointer_y0 = ev->y;
+        } else if (abs(ev->x - a->pointer_x0) > SAVER_MOTION_PIXELS ||
+                   abs(ev->y - a->pointer_y0) > SAVER_MOTION_PIXELS) {
+            a->quit = 1;
+        }
+        break;
+    case LAVA_EVENT_RESIZE:
+        a->width = ev->width;
+        a->height = ev->height;
+        lava_camera_set_viewport(&a->camera, ev->width, ev->height);
+        break;
+    case LAVA_EVENT_VISIBILITY: a->visible = ev->visible; break;
+    default: break;
+    }
+}
+
 static void handle_events(app *a)
 {
+    const lava_options *o = a->opt;
+    int widget = o->mode == LAVA_MODE_WIDGET;
     lava_event ev;
     while (a->vm->poll_event(a->video, &ev)) {
+        if (o->saver && o->mode != LAVA_MODE_FOREIGN) {
+            saver_event(a, &ev);
+            continue;
+        }
         switch (ev.type) {
         case LAVA_EVENT_QUIT: a->quit = 1; break;
         case LAVA_EVENT_KEY: handle_key(a, ev.key, 1); break;
         case LAVA_EVENT_KEY_UP: handle_key(a, ev.key, 0); break;
+        case LAVA_EVENT_BUTTON:
+            if (ev.button == 3) {
+                a->right_down = 1;
+                a->right_travel = 0.0f;
+            }
+            break;
+        case LAVA_EVENT_BUTTON_UP:
+            if (ev.button == 3 && a->right_down && a->right_travel < CLICK_SLOP_PIXELS &&
+                widget)
+                widget_menu(a);
+            if (ev.button == 3)
+                a->right_down = 0;
+            break;
         case LAVA_EVENT_DRAG:
-            if (ev.button == 1)
+            if (ev.button == 1) {
                 lava_camera_orbit(&a->camera, ev.dx * DRAG_RADIANS_PER_PIXEL,
                                   ev.dy * DRAG_RADIANS_PER_PIXEL);
-            else if (ev.button == 3)
-                lava_camera_zoom(&a->camera, expf(ev.dy * ZOOM_PER_PIXEL));
+            } else if (ev.button == 3) {
+                a->right_travel += fabsf(ev.dx) + fabsf(ev.dy);
+                /* In the widget a short right press opens the menu: zoom only past it. */
+                if (!widget || a->right_travel >= CLICK_SLOP_PIXELS)
+                    lava_camera_zoom(&a->camera, expf(ev.dy * ZOOM_PER_PIXEL));
+            }
             break;
         case LAVA_EVENT_WHEEL:
             lava_camera_zoom(&a->camera, ev.dy > 0 ? ZOOM_PER_WHEEL_STEP
@@ -463,8 +552,22 @@ static void handle_events(app *a)
             a->width = ev.width;
             a->height = ev.height;
             lava_camera_set_viewport(&a->camera, ev.width, ev.height);
+            if (widget && (a->ws.width != ev.width || a->ws.height != ev.height)) {
+                a->ws.width = ev.width;
+                a->ws.height = ev.height;
+                widget_changed(a);
+            }
+            break;
+        case LAVA_EVENT_MOVED:
+            if (widget && (!a->ws.has_position || a->ws.x != ev.x || a->ws.y != ev.y)) {
+                a->ws.x = ev.x;
+                a->ws.y = ev.y;
+                a->ws.has_position = 1;
+                widget_changed(a);
+            }
             break;
         case LAVA_EVENT_VISIBILITY: a->visible = ev.visible; break;
+        case LAVA_EVENT_MOTION: break;
         }
     }
 }
@@ -483,6 +586,18 @@ static void collect_theme(void *user, const char *path)
         tp->capacity = cap;
     }
     snprintf(tp->paths[tp->count++], sizeof tp->paths[0], "%s", path);
+}
+
+/* The widget keeps a theme by name when the search path finds it under that name, else by
+   path (a theme given as a file). */
+static void remember_theme(app *a)
+{
+    char found[4096], err[256];
+    if (lava_theme_find(a->theme.name, found, sizeof found, err, sizeof err) == 0 &&
+        strcmp(found, a->theme.path) == 0)
+        snprintf(a->ws.theme, sizeof a->ws.theme, "%s", a->theme.name);
+    else
+        snprintf(a->ws.theme, sizeof a->ws.theme, "%s", a->theme.path);
 }
 
 /* T: the next theme in name order; the simulation restarts in the new bottle. A theme that
@@ -515,9 +630,104 @@ static void next_theme(app *a)
         a->backend->destroy(previous_sim);
         rebuild_lamp(a);
         fprintf(stderr, "lavalamp: theme %s (%s)\n", a->theme.name, a->theme.path);
+        remember_theme(a);
+        widget_changed(a);
         break;
     }
     free(tp.paths);
+}
+
+typedef struct backend_names { char names[64][64]; int count; } backend_names;
+
+static void collect_backend(void *user, const lava_plugin *p)
+{
+    backend_names *bn = user;
+    if (bn->count < 64)
+        snprintf(bn->names[bn->count++], sizeof bn->names[0], "%s", p->backend.name);
+}
+
+/* B: the next backend in name order, for the same lamp; one that cannot load, or refuses
+   the theme's or the command line's parameters, is reported and skipped. */
+static void next_backend(app *a)
+{
+    static backend_names bn;
+    bn.count = 0;
+    lava_plugin_list(a->opt->backend_dir, collect_backend, NULL, &bn);
+    int current = -1;
+    for (int i = 0; i < bn.count; i++)
+        if (strcmp(bn.names[i], a->backend->name) == 0)
+            current = i;
+    int tries = current >= 0 ? bn.count - 1 : bn.count;
+    for (int k = 1; k <= tries; k++) {
+        const char *name = bn.names[(current + k + bn.count) % bn.count];
+        static lava_plugin candidate;
+        char err[16384];
+        if (lava_plugin_find(name, a->opt->backend_dir, &candidate, err, sizeof err) != 0) {
+            error("%s", err);
+            continue;
+        }
+        lava_plugin previous = a->plugin;
+        lava_sim *previous_sim = a->sim;
+        lava_param_values previous_values = a->values;
+        a->plugin = candidate;
+        a->backend = &a->plugin.backend;
+        a->sim = NULL;
+        if (create_sim(a) != 0) {
+            lava_plugin_close(&a->plugin);
+            a->plugin = previous;
+            a->backend = &a->plugin.backend;
+            a->sim = previous_sim;
+            a->values = previous_values;
+            continue;
+        }
+        previous.backend.destroy(previous_sim);
+        lava_plugin_close(&previous);
+        a->planar_view = 0;
+        fprintf(stderr, "lavalamp: backend %s (%s)\n", a->backend->name, a->plugin.path);
+        snprintf(a->ws.backend, sizeof a->ws.backend, "%s", a->backend->name);
+        widget_changed(a);
+        break;
+    }
+}
+
+/* The widget's menu (right click, or M): next theme, next backend, on top, quit. */
+static void widget_menu(app *a)
+{
+    if (!a->vm->menu)
+        return;
+    char message[256];
+    snprintf(message, sizeof message, "Theme: %s\nBackend: %s", a->theme.name,
+             a->backend->name);
+    const char *items[] = { "Next theme", "Next backend",
+                            a->on_top ? "Not on top" : "Always on top", "Quit" };
+    int chosen = a->vm->menu(a->video, message, items, 4);
+    a->right_down = 0;
+    switch (chosen) {
+    case 0: next_theme(a); break;
+    case 1: next_backend(a); break;
+    case 2:
+        a->on_top = !a->on_top;
+        if (a->vm->set_on_top)
+            a->vm->set_on_top(a->video, a->on_top);
+        a->ws.on_top = a->on_top;
+        widget_changed(a);
+        break;
+    case 3: a->quit = 1; break;
+    default: break;
+    }
+}
+
+/* Writes the widget's settings unless the file was broken when we started. */
+static void widget_save(app *a)
+{
+    if (a->opt->mode != LAVA_MODE_WIDGET || !a->ws_writable)
+        return;
+    char err[4096 + 256];
+    if (lava_widget_save(a->ws_path, &a->ws, err, sizeof err) != 0) {
+        error("%s", err);
+        a->ws_writable = 0;   /* said once; the lamp goes on */
+    }
+    a->ws_dirty = 0;
 }
 
 /* ---- Main loops ---------------------------------------------------------------------------------- */
@@ -608,7 +818,9 @@ static int run_window(app *a)
         if (a->held[0] || a->held[1] || a->held[2] || a->held[3])
             lava_camera_orbit(&a->camera, turn * (float)(a->held[1] - a->held[0]),
                               turn * (float)(a->held[3] - a->held[2]));
-        if (!a->paused)
+        /* Hidden or minimised: no frames and no physics (nobody would see either); the
+           lamp goes on where it stopped. */
+        if (!a->paused && a->visible)
             run_steps(a, lava_stepper_advance(&a->stepper, wall, o->time_scale));
         if (a->visible) {
             if (draw_frame(a) != 0)
@@ -622,9 +834,11 @@ static int run_window(app *a)
                 shown_frames = 0;
             }
         }
+        if (a->ws_dirty && t0 - a->ws_changed_at >= WIDGET_SAVE_DELAY)
+            widget_save(a);
         if (o->frames && frames >= o->frames)
             break;
-        sleep_until(t0 + frame_period);
+        sleep_until(t0 + (a->visible ? frame_period : fmax(frame_period, HIDDEN_POLL_SECONDS)));
     }
     (void)started;
     return 0;
@@ -641,14 +855,73 @@ static void print_fps(const app *a, double seconds)
 
 /* ---- Entry --------------------------------------------------------------------------------------- */
 
+/* The window someone else gave us: --window-id, else with --root $XSCREENSAVER_WINDOW (hex
+   or decimal, as the daemon and its settings preview set it), else the root window. */
+static int foreign_target(const lava_options *o, unsigned long *id, int *root)
+{
+    *id = o->window_id;
+    *root = 0;
+    if (*id)
+        return 0;
+    const char *env = getenv("XSCREENSAVER_WINDOW");
+    if (env && env[0]) {
+        if (lava_cli_window_id(env, id) != 0) {
+            error("$XSCREENSAVER_WINDOW=%s is not an X window id", env);
+            return -1;
+        }
+        return 0;
+    }
+    *root = 1;
+    return 0;
+}
+
+/* Widget: reads widget.cfg; a broken one is reported and left alone (defaults are used and
+   the file is never written over). */
+static void widget_load(app *a)
+{
+    lava_widget_defaults(&a->ws);
+    if (lava_widget_path(a->ws_path, sizeof a->ws_path) != 0) {
+        error("widget: neither $XDG_CONFIG_HOME nor $HOME is set; settings will not be kept");
+        return;
+    }
+    char err[4096 + 256];
+    int rc = lava_widget_load(a->ws_path, &a->ws, err, sizeof err);
+    if (rc < 0) {
+        error("%s", err);
+        error("widget: starting with the default settings; %s is left as it is", a->ws_path);
+        return;
+    }
+    a->ws_writable = 1;
+}
+
 static int start(app *a)
 {
     const lava_options *o = a->opt;
-    if (load_theme(o->theme ? o->theme : LAVA_DEFAULT_THEME, &a->theme) != 0)
+    int widget = o->mode == LAVA_MODE_WIDGET;
+    if (widget)
+        widget_load(a);
+    /* The command line wins over the widget's file; what the file names but cannot be
+       had any more (a deleted theme, a removed backend) falls back to the defaults. */
+    const char *kept_theme = widget && !o->theme && a->ws.theme[0] ? a->ws.theme : NULL;
+    if (kept_theme) {
+        char path[4096], err[8192];
+        if (lava_theme_find(kept_theme, path, sizeof path, err, sizeof err) != 0 ||
+            lava_theme_load(path, &a->theme, err, sizeof err, warn_to_stderr, NULL) != 0) {
+            error("%s (widget: using the default theme)", err);
+            kept_theme = NULL;
+        }
+    }
+    if (!kept_theme && load_theme(o->theme ? o->theme : LAVA_DEFAULT_THEME, &a->theme) != 0)
         return 1;
     const char *name = o->backend ? o->backend : a->theme.backend;
     char err[16384];
-    if (lava_plugin_find(name, o->backend_dir, &a->plugin, err, sizeof err) != 0) {
+    int found = -1;
+    if (widget && !o->backend && a->ws.backend[0]) {
+        found = lava_plugin_find(a->ws.backend, o->backend_dir, &a->plugin, err, sizeof err);
+        if (found != 0)
+            error("%s (widget: using the theme's backend)", err);
+    }
+    if (found != 0 && lava_plugin_find(name, o->backend_dir, &a->plugin, err, sizeof err) != 0) {
         error("%s", err);
         return o->backend ? 2 : 1;
     }
@@ -677,10 +950,42 @@ static int start(app *a)
         .height = o->height ? o->height : LAVA_DEFAULT_HEIGHT,
         .x = o->x, .y = o->y, .has_position = o->has_position,
         .fullscreen = o->mode == LAVA_MODE_FULLSCREEN,
-        .resizable = 1,
+        .resizable = o->mode == LAVA_MODE_WINDOW,
         .vsync = 1,
-        .title = "lavalamp",
+        .title = widget ? "lavalamp widget" : "lavalamp",
+        .hide_pointer = o->saver,
+        .allow_screensaver = o->saver || widget,
     };
+    if (o->mode == LAVA_MODE_FOREIGN &&
+        foreign_target(o, &vc.foreign_window, &vc.foreign_root) != 0)
+        return 1;
+    if (widget) {
+        a->on_top = o->on_top || a->ws.on_top;
+        if (!o->width) {
+            vc.width = a->ws.width;
+            vc.height = a->ws.height;
+        }
+        if (!o->has_position && a->ws.has_position) {
+            vc.x = a->ws.x;
+            vc.y = a->ws.y;
+            vc.has_position = 1;
+        }
+        vc.borderless = 1;
+        vc.drag_moves = 1;
+        vc.see_through = 1;
+        vc.on_top = a->on_top;
+        /* What runs is what is kept: the command line's choices too. */
+        remember_theme(a);
+        snprintf(a->ws.backend, sizeof a->ws.backend, "%s", a->backend->name);
+        a->ws.width = vc.width;
+        a->ws.height = vc.height;
+        a->ws.on_top = a->on_top;
+        if (vc.has_position) {
+            a->ws.x = vc.x;
+            a->ws.y = vc.y;
+            a->ws.has_position = 1;
+        }
+    }
     if (open_video(a, headless ? "osmesa" : "sdl", &vc) != 0)
         return 1;
     a->vm->get_size(a->video, &a->width, &a->height);
@@ -698,6 +1003,9 @@ static int start(app *a)
 
 static void finish(app *a)
 {
+    /* What the widget ends with is what it starts with next time. */
+    if (a->video)
+        widget_save(a);
     /* The video module stays mapped: GL drivers are not written to be unloaded (they keep
        threads and atexit handlers), and leak reports need their code to name it. */
     if (a->video)
@@ -750,11 +1058,17 @@ int lava_app_main(int argc, char **argv)
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
+    /* Restart interrupted reads (an X connection read cut by SIGTERM is a "fatal IO error");
+       nanosleep is never restarted, so the main loop still wakes at once. */
+    sa.sa_flags = SA_RESTART;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
     sigaction(SIGHUP, &sa, NULL);
 
+    /* --display (xscreensaver's -display): SDL and Xlib both read $DISPLAY. */
+    if (opt.display)
+        setenv("DISPLAY", opt.display, 1);
     a.opt = &opt;
     a.program = program;
     int status = start(&a);

@@ -15,7 +15,9 @@
 enum {
     OPT_THEME = 256, OPT_LIST_THEMES, OPT_BACKEND, OPT_LIST_BACKENDS, OPT_BACKEND_DIR, OPT_SET,
     OPT_SEED, OPT_WINDOW, OPT_FULLSCREEN, OPT_GEOMETRY, OPT_HEADLESS, OPT_FRAMES, OPT_SIZE,
-    OPT_OUTPUT, OPT_FPS, OPT_TIME_SCALE, OPT_DIAGNOSTICS, OPT_RATE, OPT_STATS
+    OPT_OUTPUT, OPT_FPS, OPT_TIME_SCALE, OPT_DIAGNOSTICS, OPT_RATE, OPT_STATS,
+    OPT_ROOT, OPT_WINDOW_ID, OPT_SAVER, OPT_WIDGET, OPT_ON_TOP, OPT_DELAY, OPT_INSTALL,
+    OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY
 };
 
 static const struct option long_options[] = {
@@ -40,8 +42,31 @@ static const struct option long_options[] = {
     {"diagnostics", no_argument, NULL, OPT_DIAGNOSTICS},
     {"rate", required_argument, NULL, OPT_RATE},
     {"stats", required_argument, NULL, OPT_STATS},
+    {"root", no_argument, NULL, OPT_ROOT},
+    {"window-id", required_argument, NULL, OPT_WINDOW_ID},
+    {"saver", no_argument, NULL, OPT_SAVER},
+    {"widget", no_argument, NULL, OPT_WIDGET},
+    {"on-top", no_argument, NULL, OPT_ON_TOP},
+    {"delay", required_argument, NULL, OPT_DELAY},
+    {"install", no_argument, NULL, OPT_INSTALL},
+    {"visual", required_argument, NULL, OPT_VISUAL},
+    {"mono", no_argument, NULL, OPT_MONO},
+    {"quality", required_argument, NULL, OPT_QUALITY},
+    {"display", required_argument, NULL, OPT_DISPLAY},
     {NULL, 0, NULL, 0}
 };
+
+/* The single-dash long options every xscreensaver hack is given (by the daemon, its settings
+   GUI or a user copying their command lines), rewritten to ours before getopt_long sees them.
+   An exact-token list, so the -B -D -G -P -T shorthands keep their meaning. */
+static const struct { const char *single, *dashed; } xss_forms[] = {
+    {"-root", "--root"}, {"-window", "--window"}, {"-window-id", "--window-id"},
+    {"-fps", "--fps"}, {"-delay", "--delay"}, {"-install", "--install"},
+    {"-visual", "--visual"}, {"-mono", "--mono"}, {"-display", "--display"},
+    {"-geometry", "--geometry"},
+};
+
+static const char *const quality_names[] = { "low", "medium", "high", "ultra" };
 
 /* The seed report's single-letter flags, kept as shorthands for --set. */
 static const struct { char letter; const char *key; } shorthands[] = {
@@ -118,6 +143,77 @@ static int parse_position(const char *s, int *x, int *y)
     return 0;
 }
 
+int lava_cli_window_id(const char *s, unsigned long *id)
+{
+    if (!s || !isdigit((unsigned char)s[0]))
+        return -1;
+    int hex = s[0] == '0' && (s[1] == 'x' || s[1] == 'X');
+    if (hex && !isxdigit((unsigned char)s[2]))
+        return -1;
+    char *end;
+    errno = 0;
+    unsigned long long v = strtoull(s, &end, hex ? 16 : 10);
+    /* X resource ids are 29 bits; anything past 32 is not a window. */
+    if (*end != '\0' || errno == ERANGE || v == 0 || v > 0xffffffffULL)
+        return -1;
+    *id = (unsigned long)v;
+    return 0;
+}
+
+const char *lava_cli_quality_name(lava_quality q)
+{
+    return (unsigned)q < sizeof quality_names / sizeof quality_names[0] ? quality_names[q]
+                                                                         : "medium";
+}
+
+/* Does this long option take a value (so the next argument is not an option)? */
+static int takes_value(const char *arg)
+{
+    const char *name = arg + 2;
+    size_t n = strcspn(name, "=");
+    if (name[n] == '=')
+        return 0;
+    for (const struct option *o = long_options; o->name; o++)
+        if (strlen(o->name) == n && strncmp(o->name, name, n) == 0)
+            return o->has_arg == required_argument;
+    return 0;
+}
+
+/* Copies argv with the xscreensaver single-dash forms rewritten; values of options are
+   left alone. NULL when out of memory. */
+static char **rewrite_xss_forms(int argc, char **argv)
+{
+    char **args = calloc((size_t)argc + 1, sizeof *args);
+    if (!args)
+        return NULL;
+    int skip = 0;
+    for (int i = 0; i < argc; i++) {
+        args[i] = argv[i];
+        if (i == 0 || !argv[i])
+            continue;
+        if (skip) {
+            skip = 0;
+            continue;
+        }
+        const char *a = argv[i];
+        if (strcmp(a, "--") == 0) {
+            for (i++; i < argc; i++)
+                args[i] = argv[i];
+            break;
+        }
+        for (size_t k = 0; k < sizeof xss_forms / sizeof xss_forms[0]; k++)
+            if (strcmp(a, xss_forms[k].single) == 0) {
+                args[i] = (char *)xss_forms[k].dashed;
+                break;
+            }
+        if (args[i][0] == '-' && args[i][1] == '-')
+            skip = takes_value(args[i]);
+        else if (a[0] == '-' && a[1] && strchr("BDGPT", a[1]) && a[2] == '\0')
+            skip = 1;     /* "-P 9": the value follows */
+    }
+    return args;
+}
+
 static int add_setting(lava_options *opt, const char *key, size_t key_len, const char *value,
                        const char *origin, char *err, size_t n)
 {
@@ -145,6 +241,23 @@ static int add_setting(lava_options *opt, const char *key, size_t key_len, const
     return 0;
 }
 
+/* Widest %0Nd: a long has at most 20 characters, so wider only pads with zeros. */
+#define OUTPUT_WIDTH_MAX 20
+
+/* Reads the N of a %0Nd at *p (which points past the '%'), saturating so that a long run of
+   digits cannot overflow; returns a value above OUTPUT_WIDTH_MAX for any too-wide field. */
+static int output_width(const char **p)
+{
+    int width = 0;
+    if (**p == '0')
+        while (isdigit((unsigned char)**p)) {
+            if (width <= OUTPUT_WIDTH_MAX)
+                width = width * 10 + (**p - '0');
+            (*p)++;
+        }
+    return width;
+}
+
 int lava_cli_output_conversions(const char *pattern)
 {
     int conversions = 0;
@@ -154,10 +267,9 @@ int lava_cli_output_conversions(const char *pattern)
         p++;
         if (*p == '%')
             continue;
-        if (*p == '0')
-            while (isdigit((unsigned char)*p))
-                p++;
-        if (*p != 'd')
+        /* Same rule as lava_cli_output_name, so the parser never accepts a pattern that
+           fails only once the first frame is written. */
+        if (output_width(&p) > OUTPUT_WIDTH_MAX || *p != 'd')
             return -1;
         conversions++;
     }
@@ -179,12 +291,9 @@ int lava_cli_output_name(const char *pattern, long frame, char *out, size_t out_
             len = 1;
             p++;
         } else {
-            int width = 0;
             p++;
-            if (*p == '0')
-                while (isdigit((unsigned char)*p))
-                    width = width * 10 + (*p++ - '0');
-            if (*p != 'd' || width > 20)
+            int width = output_width(&p);
+            if (*p != 'd' || width > OUTPUT_WIDTH_MAX)
                 return -1;
             int k = snprintf(piece, sizeof piece, "%0*ld", width, frame);
             if (k < 0)
@@ -208,6 +317,8 @@ static int ends_with_png(const char *s)
     return n > 4 && strcasecmp(s + n - 4, ".png") == 0;
 }
 
+static int parse_options(int argc, char **argv, lava_options *opt, char *err, size_t n);
+
 int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n)
 {
     memset(opt, 0, sizeof *opt);
@@ -215,7 +326,21 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n
     opt->time_scale = 1.0;
     opt->rate = 30.0;
     opt->seed = 1;
+    opt->delay_us = -1;
+    opt->quality = LAVA_QUALITY_MEDIUM;
+    if (argc < 1 || !argv)
+        return 0;
+    char **args = rewrite_xss_forms(argc, argv);
+    if (!args)
+        return fail(err, n, "out of memory");
+    int rc = parse_options(argc, args, opt, err, n);
+    free(args);
+    return rc;
+}
 
+static int parse_options(int argc, char **argv, lava_options *opt, char *err, size_t n)
+{
+    int mode_given = 0;
     opterr = 0;
     optind = 0; /* glibc: 0 also resets its internal state, so parsing can be repeated */
     int c;
@@ -282,9 +407,54 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n
             opt->seed = v;
             break;
         }
-        case OPT_WINDOW: opt->mode = LAVA_MODE_WINDOW; break;
-        case OPT_FULLSCREEN: opt->mode = LAVA_MODE_FULLSCREEN; break;
-        case OPT_HEADLESS: opt->mode = LAVA_MODE_HEADLESS; break;
+        case OPT_WINDOW: opt->mode = LAVA_MODE_WINDOW; mode_given = 1; break;
+        case OPT_FULLSCREEN: opt->mode = LAVA_MODE_FULLSCREEN; mode_given = 1; break;
+        case OPT_HEADLESS: opt->mode = LAVA_MODE_HEADLESS; mode_given = 1; break;
+        case OPT_WIDGET: opt->mode = LAVA_MODE_WIDGET; mode_given = 1; break;
+        case OPT_ROOT:
+            opt->mode = LAVA_MODE_FOREIGN;
+            opt->root = 1;
+            mode_given = 1;
+            break;
+        case OPT_WINDOW_ID:
+            if (lava_cli_window_id(arg, &opt->window_id) != 0)
+                return fail(err, n, "--window-id %s: expected an X window id, hex (0x1a00003) "
+                            "or decimal", arg);
+            opt->mode = LAVA_MODE_FOREIGN;
+            mode_given = 1;
+            break;
+        case OPT_SAVER: opt->saver = 1; break;
+        case OPT_ON_TOP: opt->on_top = 1; break;
+        case OPT_DELAY:
+            if (parse_long(arg, &l) != 0 || l < 0 || l > 10000000)
+                return fail(err, n, "--delay %s: expected microseconds between frames, 0 to "
+                            "10000000", arg);
+            opt->delay_us = l;
+            /* The frame-rate cap it means; 0 (as fast as possible) is the cap's maximum. */
+            opt->rate = l == 0 ? 1000.0 : fmin(1000.0, fmax(1.0, 1e6 / (double)l));
+            opt->rate_given = 1;
+            break;
+        case OPT_INSTALL: case OPT_MONO:
+            break;    /* colormap and monochrome requests: nothing to do for a GL program */
+        case OPT_VISUAL:
+            if (!arg[0])
+                return fail(err, n, "--visual: expected a visual name or id");
+            break;    /* the window's own visual is always used */
+        case OPT_QUALITY: {
+            int found = -1;
+            for (size_t i = 0; i < sizeof quality_names / sizeof quality_names[0]; i++)
+                if (strcmp(arg, quality_names[i]) == 0)
+                    found = (int)i;
+            if (found < 0)
+                return fail(err, n, "--quality %s: expected low, medium, high or ultra", arg);
+            opt->quality = (lava_quality)found;
+            break;
+        }
+        case OPT_DISPLAY:
+            if (!arg[0])
+                return fail(err, n, "--display: expected an X display name such as :0");
+            opt->display = arg;
+            break;
         case OPT_GEOMETRY:
             if (parse_size(arg, &opt->width, &opt->height, &rest) != 0)
                 return fail(err, n, "--geometry %s: expected WxH[+X+Y], W and H from 16 to "
@@ -311,8 +481,8 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n
                 return fail(err, n, "--output %s: the file name must end in .png", arg);
             int conversions = lava_cli_output_conversions(arg);
             if (conversions < 0 || conversions > 1)
-                return fail(err, n, "--output %s: at most one %%d (or %%0Nd) may appear, and "
-                            "a literal %% is written %%%%", arg);
+                return fail(err, n, "--output %s: at most one %%d (or %%0Nd, N up to 20) may "
+                            "appear, and a literal %% is written %%%%", arg);
             opt->output = arg;
             break;
         }
@@ -332,6 +502,7 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n
             if (parse_double(arg, &d) != 0 || d < 1.0 || d > 1000.0)
                 return fail(err, n, "--rate %s: expected frames per second from 1 to 1000", arg);
             opt->rate = d;
+            opt->rate_given = 1;
             break;
         case ':':
             if (optopt > 0 && optopt < 256)
@@ -345,13 +516,18 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n
     }
     if (optind < argc)
         return fail(err, n, "%s: unexpected argument (options start with --)", argv[optind]);
+    /* "--saver" alone is the fullscreen saver; with --window it is a window that quits on
+       input, which is how it is tried out. */
+    if (opt->saver && !mode_given)
+        opt->mode = LAVA_MODE_FULLSCREEN;
     return 0;
 }
 
 void lava_cli_usage(FILE *out, const char *program)
 {
     fprintf(out, "usage: %s [--theme NAME|PATH] [--backend NAME] [--set KEY=VALUE]... "
-            "[--window|--fullscreen|--headless] [options]   (--help for all)\n", program);
+            "[--window|--fullscreen|--widget|--root|--window-id ID|--headless] [options]   "
+            "(--help for all)\n", program);
 }
 
 void lava_cli_help(FILE *out, const char *program)
@@ -373,34 +549,57 @@ void lava_cli_help(FILE *out, const char *program)
 "                       particles, iso_threshold (same as --set KEY=N)\n"
 "  --seed N             random seed; the same seed gives the same lamp (default 1)\n"
 "  --time-scale X       simulated seconds per real second, 0.01..1000 (default 1)\n"
+"  --quality LEVEL      low, medium (default), high or ultra; accepted now, used by the\n"
+"                       backends' fidelity levels in a coming version\n"
 "\n"
 "Display:\n"
 "  --window             in a window (default)\n"
 "  --fullscreen         fullscreen\n"
+"  --saver              screensaver behaviour: no pointer, any key, button or pointer\n"
+"                       motion quits (alone it means --fullscreen --saver)\n"
+"  --widget             desk widget: small borderless window (default %dx%d), drag to\n"
+"                       move; position, size, theme and backend kept in widget.cfg\n"
+"  --on-top             widget: stay above other windows\n"
+"  --root               draw into $XSCREENSAVER_WINDOW (xscreensaver), else the root window\n"
+"  --window-id ID       draw into the X window ID (hex 0x... or decimal)\n"
 "  --geometry WxH[+X+Y] window size and position (default %dx%d)\n"
 "  --headless           render without a display into PNG files\n"
 "  --frames N           stop after N frames (headless default 1)\n"
 "  --size WxH           headless image size (default %dx%d)\n"
 "  --output FILE.png    headless image (default " LAVA_DEFAULT_OUTPUT "); a %%d in the name\n"
 "                       writes a numbered sequence, one file per frame\n"
-"  --rate HZ            headless: frames per simulated second (default 30); in a window:\n"
-"                       the frame-rate cap\n"
-"  --fps                print frame statistics on exit; show a counter in a window\n"
+"  --rate HZ            headless: frames per simulated second (default 30); on a display:\n"
+"                       the frame-rate cap (default 30)\n"
+"  --delay USEC         on a display: microseconds between frames (xscreensaver's\n"
+"                       option; 0 = as fast as possible); the same as --rate 1000000/USEC\n"
+"  --fps                print frame statistics on exit; show a counter on a display\n"
 "  --diagnostics        start in the diagnostic view\n"
 "  --stats FILE         write one CSV line per simulated second (blobs, splits, merges...)\n"
+"  --display NAME       the X display to use (default $DISPLAY)\n"
+"  --install --mono --visual V\n"
+"                       accepted for xscreensaver and ignored (the window's visual is used)\n"
+"  -root -window -window-id -fps -delay -install -visual -mono -display -geometry\n"
+"                       single-dash forms, as xscreensaver writes them\n"
 "  -h, --help           this help\n"
 "  -V, --version        version and ABI\n"
 "\n"
-"Keys (window):\n"
-"  left-drag, arrows    rotate around the lamp      right-drag, wheel   zoom\n"
-"  P pause   R diagnostics   F fullscreen   T next theme   Q or Esc quit\n"
+"Keys (window, fullscreen, widget):\n"
+"  left-drag, arrows    rotate around the lamp (widget: left-drag moves the window)\n"
+"  right-drag, wheel    zoom (widget: a right click opens the menu)\n"
+"  P pause   R diagnostics   F fullscreen   T next theme   B next backend   Q or Esc quit\n"
 "  A / Z raise / lower the iso threshold   S / X grow / shrink the surface grid cells\n"
+"  With --saver any key, button or pointer motion quits; --root and --window-id read no\n"
+"  input at all (xscreensaver handles it).\n"
 "\n"
 "Files and environment:\n"
 "  $XDG_CONFIG_HOME/lavalamp/themes/*.cfg   your themes (default ~/.config/lavalamp/themes)\n"
+"  $XDG_CONFIG_HOME/lavalamp/widget.cfg     the widget's position, size, theme, backend\n"
 "  $XDG_DATA_DIRS/lavalamp/themes/*.cfg     system themes\n"
 "  $LAVALAMP_BACKEND_PATH                   colon-separated extra backend directories\n"
+"  $XSCREENSAVER_WINDOW                     the window --root draws into (set by xscreensaver)\n"
 "\n"
-"Exit status: 0 success, 1 failure, 2 bad command line or unusable backend.\n",
-            LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT, LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT);
+"Exit status: 0 success (also when the window drawn into goes away), 1 failure, 2 bad\n"
+"command line or unusable backend.\n",
+            LAVA_WIDGET_WIDTH, LAVA_WIDGET_HEIGHT, LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT,
+            LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT);
 }

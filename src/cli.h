@@ -12,8 +12,18 @@
 typedef enum lava_mode {
     LAVA_MODE_WINDOW,
     LAVA_MODE_FULLSCREEN,
-    LAVA_MODE_HEADLESS
+    LAVA_MODE_HEADLESS,
+    LAVA_MODE_FOREIGN,    /* someone else's window: --root, --window-id, $XSCREENSAVER_WINDOW */
+    LAVA_MODE_WIDGET      /* the desk widget: small, borderless, settings kept in widget.cfg */
 } lava_mode;
+
+/* --quality: stored and documented; the levels reach the backends in a later version. */
+typedef enum lava_quality {
+    LAVA_QUALITY_LOW,
+    LAVA_QUALITY_MEDIUM,
+    LAVA_QUALITY_HIGH,
+    LAVA_QUALITY_ULTRA
+} lava_quality;
 
 /* A backend or surface parameter from --set KEY=VALUE or a shorthand (-B -D -G -P -T). */
 typedef struct lava_setting {
@@ -41,16 +51,38 @@ typedef struct lava_options {
     double time_scale;
     int diagnostics;
     double rate;                  /* headless: frames per simulated second; window: fps cap */
+    int rate_given;               /* --rate or --delay was on the command line */
+
+    /* Desktop modes (docs/DESKTOP.md). */
+    int root;                     /* --root: $XSCREENSAVER_WINDOW, else the (virtual) root */
+    unsigned long window_id;      /* --window-id: draw into this X window (0: none) */
+    int saver;                    /* --saver: hide the pointer, quit on input */
+    int on_top;                   /* --on-top (widget): keep above other windows */
+    long delay_us;                /* --delay: microseconds between frames, -1 if not given */
+    lava_quality quality;         /* --quality (default medium) */
+    const char *display;          /* --display: X display name, NULL for $DISPLAY */
 } lava_options;
 
 #define LAVA_DEFAULT_THEME "astro"
 #define LAVA_DEFAULT_WIDTH 600
 #define LAVA_DEFAULT_HEIGHT 900
 #define LAVA_DEFAULT_OUTPUT "lavalamp.png"
+#define LAVA_WIDGET_WIDTH 200
+#define LAVA_WIDGET_HEIGHT 400
 
-/* Parses argv into opt (defaults first). Returns 0, or -1 with a one-line message in err
-   naming the bad option or value (the caller then prints it with the usage line, exit 2). */
+/* Parses argv into opt (defaults first). The single-dash long forms xscreensaver and its
+   settings GUI pass (-root, -window, -window-id ID, -fps, -delay N, -install, -visual V,
+   -mono, -display D, -geometry G) are taken as their -- forms. Returns 0, or -1 with a
+   one-line message in err naming the bad option or value (the caller then prints it with the
+   usage line, exit 2). */
 int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t err_size);
+
+/* Parses an X window id as xscreensaver writes it: "0x1a00003" (hex) or "27262979"
+   (decimal). Returns 0, or -1 if s is not one (or is 0, or does not fit 32 bits). */
+int lava_cli_window_id(const char *s, unsigned long *id);
+
+/* The name of a --quality level ("low", "medium", "high", "ultra"). */
+const char *lava_cli_quality_name(lava_quality q);
 
 /* The one-line usage. */
 void lava_cli_usage(FILE *out, const char *program);

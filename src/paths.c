@@ -139,10 +139,11 @@ int lava_paths_in_build_tree(void)
     const char *dir = exe_dir();
     if (!dir[0] || LAVA_BUILD_DIR[0] == '\0' || realpath(LAVA_BUILD_DIR, build) == NULL)
         return cached;
-    /* Tests live one level down, in build/tests. */
+    /* Tests and the benchmark live one level down, in build/tests and build/bench. */
     size_t len = strlen(build);
     if (strcmp(dir, build) == 0 ||
-        (strncmp(dir, build, len) == 0 && strcmp(dir + len, "/tests") == 0))
+        (strncmp(dir, build, len) == 0 &&
+         (strcmp(dir + len, "/tests") == 0 || strcmp(dir + len, "/bench") == 0)))
         cached = 1;
     return cached;
 }

@@ -46,6 +46,10 @@ typedef struct lava_scene {
 
     /* A line of text in the top-left corner (the fps counter), or NULL. */
     const char *overlay_text;
+
+    /* 1: clear to transparent black and draw no table, so that the image's alpha is the
+       lamp's coverage (premultiplied): the widget over the desktop. */
+    int transparent;
 } lava_scene;
 
 #endif

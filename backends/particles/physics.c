@@ -266,9 +266,12 @@ LAVA_PP_INLINE void pair_one(lava_sim *s, const pair_ctx *c, pair_i *a, uint32_t
     u = u < 0.0f ? 0.0f : u > 1.0f ? 1.0f : u;
     float w = 1.0f - u * u * (3.0f - 2.0f * u);
     float dv = (b->vx - a->vx) * nx + (b->vy - a->vy) * ny + (b->vz - a->vz) * nz;
-    /* Hot wax is softer: bonds weaken with the pair's temperature. */
-    float bond = c->bond * (1.0f - c->softening * tsum);
-    float f = (bond * (q2 - q2 * q2) + c->damping * dv) * w; /* > 0 pulls together */
+    /* Molten wax holds together less: the attraction (r > L) weakens with the pair's
+       temperature, while the repulsion that keeps wax from being squeezed does not. */
+    float law = q2 - q2 * q2;
+    if (law > 0.0f)
+        law *= 1.0f - c->softening * tsum;
+    float f = (c->bond * law + c->damping * dv) * w; /* > 0 pulls together */
     a->ax += f * nx;
     a->ay += f * ny;
     a->az += f * nz;
@@ -332,23 +335,20 @@ static void sort_by_cell(lava_sim *s)
     s->blob = dst;
 }
 
-/* Appends j to the neighbour list, growing it up to its hard cap. Returns 0, or -1 when full. */
-static int push_neighbour(lava_sim *s, uint32_t j)
+/* Grows the neighbour list (doubling, up to its hard cap). Returns 0, or -1 when it cannot. */
+static int grow_neighbours(lava_sim *s)
 {
-    if (s->nbr_count == s->nbr_cap) {
-        uint64_t hard = (uint64_t)LAVA_PP_NEIGHBOURS_MAX * s->n + 1024u;
-        if (s->nbr_cap >= hard)
-            return -1;
-        uint64_t cap = s->nbr_cap ? 2 * (uint64_t)s->nbr_cap : 16u * (uint64_t)s->n + 1024u;
-        if (cap > hard)
-            cap = hard;
-        uint32_t *b = realloc(s->nbr, (size_t)cap * sizeof *b);
-        if (!b)
-            return -1;
-        s->nbr = b;
-        s->nbr_cap = (uint32_t)cap;
-    }
-    s->nbr[s->nbr_count++] = j;
+    uint64_t hard = (uint64_t)LAVA_PP_NEIGHBOURS_MAX * s->n + 1024u;
+    if (s->nbr_cap >= hard)
+        return -1;
+    uint64_t cap = s->nbr_cap ? 2 * (uint64_t)s->nbr_cap : 16u * (uint64_t)s->n + 1024u;
+    if (cap > hard)
+        cap = hard;
+    uint32_t *b = realloc(s->nbr, (size_t)cap * sizeof *b);
+    if (!b)
+        return -1;
+    s->nbr = b;
+    s->nbr_cap = (uint32_t)cap;
     return 0;
 }
 
@@ -371,13 +371,13 @@ static void stage_neighbours(lava_sim *s)
     memcpy(s->x0, s->x, n * sizeof *s->x0);
     memcpy(s->y0, s->y, n * sizeof *s->y0);
     memcpy(s->z0, s->z, n * sizeof *s->z0);
-    s->nbr_count = 0;
     s->nbr_valid = 1;
     s->nbr_builds++;
     double reach = fmax(s->cutoff, s->contact) + s->skin;
     const float reach2 = (float)(reach * reach);
     const lava_pgrid *g = &s->grid;
     const float *x = s->x, *y = s->y, *z = s->z;
+    uint32_t count = 0, cap = s->nbr_cap, *list = s->nbr, *first = s->nbr_start;
     for (int cz = 0; cz < g->dim[2]; cz++)
     for (int cy = 0; cy < g->dim[1]; cy++)
     for (int cx = 0; cx < g->dim[0]; cx++) {
@@ -388,20 +388,30 @@ static void stage_neighbours(lava_sim *s)
         uint32_t r0[6], r1[6];
         int nr = forward_ranges(g, cx, cy, cz, r0 + 1, r1 + 1) + 1;
         for (uint32_t p = a0; p < a1; p++) {
-            s->nbr_start[p] = s->nbr_count;
+            const float xp = x[p], yp = y[p], zp = z[p];
+            first[p] = count;
             r0[0] = p + 1; /* own cell: the particles after p */
             r1[0] = a1;
             for (int k = 0; k < nr; k++)
                 for (uint32_t q = r0[k]; q < r1[k]; q++) {
-                    float dx = x[q] - x[p], dy = y[q] - y[p], dz = z[q] - z[p];
-                    if (dx * dx + dy * dy + dz * dz < reach2 && push_neighbour(s, q) != 0) {
-                        s->nbr_valid = 0; /* too dense to list: sweep cells this substep */
-                        return;
+                    float dx = x[q] - xp, dy = y[q] - yp, dz = z[q] - zp;
+                    if (dx * dx + dy * dy + dz * dz >= reach2)
+                        continue;
+                    if (count == cap) {
+                        s->nbr_count = count;
+                        if (grow_neighbours(s) != 0) {
+                            s->nbr_valid = 0; /* too dense to list: sweep cells this substep */
+                            return;
+                        }
+                        cap = s->nbr_cap;
+                        list = s->nbr;
                     }
+                    list[count++] = q;
                 }
         }
     }
-    s->nbr_start[n] = s->nbr_count;
+    s->nbr_count = count;
+    first[n] = count;
 }
 
 static void pairs_from_cells(lava_sim *s, const pair_ctx *cp);

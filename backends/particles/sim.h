@@ -35,30 +35,30 @@ extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
 #define LAVA_PP_DRAG_INTERIOR 0.25     /* share of the drag a fully buried particle feels */
 #define LAVA_PP_AGITATION 1.0          /* cm^2/s^2: thermal speed^2 per axis of wax at T = 1 */
 #define LAVA_PP_LIQUID_T_BOTTOM 0.12   /* liquid temperature at the bottom of the glass */
-#define LAVA_PP_LIQUID_T_TOP 0.0      /* ... and at the top (linear in between) */
-#define LAVA_PP_MERGE_T 0.1           /* both touching particles this warm: blobs may merge */
+#define LAVA_PP_LIQUID_T_TOP 0.0       /* ... and at the top (linear in between) */
+#define LAVA_PP_MERGE_T 0.1            /* both touching particles this warm: blobs may merge */
 #define LAVA_PP_SETTLED_SPEED 0.2      /* cm/s: a blob rising slower than this has settled */
 #define LAVA_PP_CONDUCTION 0.1         /* 1/s per bonded neighbour: heat shared within a blob */
 #define LAVA_PP_COOL_INTERIOR 0.2      /* share of the cooling rate a fully buried particle gets */
 #define LAVA_PP_NEIGHBOURS_FULL 14.0   /* bonded neighbours of a buried particle */
 #define LAVA_PP_BULB_WARMUP 30.0       /* s: time constant of the bulb and base warming up */
 #define LAVA_PP_BULB_RATE 1.5          /* 1/s heating at the bulb's focus at heat 1, 25 W */
-#define LAVA_PP_BULB_SPREAD 0.3       /* radial width of the heated region / bottom radius */
+#define LAVA_PP_BULB_SPREAD 0.3        /* radial width of the heated region / bottom radius */
 #define LAVA_PP_BULB_DEPTH 1.0         /* its vertical reach / depth of the wax spread flat */
-#define LAVA_PP_BOND_SOFTENING 0.5     /* bonds of wax at T = 1 are this much weaker */
-#define LAVA_PP_CUTOFF 1.5             /* bond cutoff, in bond lengths */
-#define LAVA_PP_TAPER 1.2              /* bonds taper smoothly to 0 from here to the cutoff */
+#define LAVA_PP_BOND_SOFTENING 0.8     /* attraction of wax at T = 1 is this much weaker */
+#define LAVA_PP_CUTOFF 1.3             /* bond cutoff, in bond lengths */
+#define LAVA_PP_TAPER 1.1              /* bonds taper smoothly to 0 from here to the cutoff */
 #define LAVA_PP_R_MIN 0.5              /* bond law evaluated at no less than this * L */
 #define LAVA_PP_DAMPING 0.1            /* bond dashpot, as a fraction of critical damping */
 #define LAVA_PP_RESTITUTION 0.5        /* normal velocity kept after bouncing off the glass */
 #define LAVA_PP_MAX_SPEED 50.0         /* cm/s: faster particles are slowed to this */
 #define LAVA_PP_COORDINATION 12.0      /* stiff neighbours per particle, in the step bound */
-#define LAVA_PP_SAFETY 0.5             /* substep = SAFETY * the stability limit */
+#define LAVA_PP_SAFETY 0.8             /* substep = SAFETY * the (Gershgorin) stability limit */
 #define LAVA_PP_BLOB_INTERVAL (1.0 / 30.0) /* simulated seconds between blob passes */
 #define LAVA_PP_MAX_WORK 4.0e6         /* particle-substeps one step() call may spend */
 #define LAVA_PP_MAX_SUBSTEPS 20000     /* substeps one step() call may take */
 #define LAVA_PP_RADIUS 0.6204          /* particle radius / spacing: a sphere of its volume */
-#define LAVA_PP_BALL_SUPPORT 2.0       /* reported ball support radius / spacing */
+#define LAVA_PP_BALL_SUPPORT 1.8       /* reported ball support radius / spacing */
 #define LAVA_PP_LINES_PER_PARTICLE 4   /* cap on diagnostic bond lines */
 #define LAVA_PP_CONTACTS_PER_PARTICLE 16 /* hard cap on the contact list */
 #define LAVA_PP_NEIGHBOURS_MAX 64      /* hard cap on listed neighbours per particle (mean) */

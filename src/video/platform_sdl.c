@@ -1,14 +1,25 @@
-/* The windowed video module: an SDL2 window with a GL context (3.3 core, else the default
-   compatibility one), GLEW for the entry points, and SDL events turned into lava_events. */
+/* The windowed video module: an SDL2 window (own, borderless widget, or someone else's X
+   window for xscreensaver) with a GL context, GLEW for the entry points, SDL events turned
+   into lava_events, and the widget's see-through background (ARGB visual or XShape). */
 #include "video.h"
 #include "render.h"
 #include "gl.h"
 
 #include <SDL.h>
+#include <SDL_syswm.h>
+#include <X11/Xlib.h>
+#include <X11/Xatom.h>
+#include <X11/Xutil.h>
+#include <X11/extensions/shape.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
+
+#define DRAG_SLOP 3               /* pixels a press may move and still count as a click */
+#define SHAPE_ALPHA_MIN 8         /* 0..255: pixels with less coverage are cut out */
 
 struct lava_video {
     SDL_Window *window;
@@ -22,7 +33,34 @@ struct lava_video {
     int fbo_failed;
     int drawn_w, drawn_h;     /* size of the last frame drawn */
     int presented;            /* direct rendering only: the last frame has been swapped */
+    int single_buffer;        /* the window's visual has no back buffer (foreign windows) */
     char profile[32];
+
+    /* Our own X connection (SDL keeps its own): the foreign window's size and state, the
+       widget's shape. NULL when neither is needed. */
+    Display *xdpy;
+    Window xwin;              /* the X window drawn into */
+
+    /* Foreign window: its size and state as last read, events still to hand out. */
+    int foreign;
+    int fw, fh, fvisible;
+    int round_checked;        /* polled once during this round of poll_event calls */
+    int pending_resize, pending_visibility, gone;
+
+    /* Widget: dragging the window, see-through background. */
+    int drag_moves;
+    int dragging, drag_moved, drag_gx, drag_gy, drag_wx, drag_wy;
+    int pending_moved;
+    int argb;                 /* per-pixel alpha: drawn with a transparent clear */
+    int shaped;               /* no compositor: the window is cut to the lamp's outline */
+    int shape_w, shape_h;
+    unsigned shape_serial;
+    float shape_view[16], shape_proj[16];
+    int shape_valid;
+    unsigned char *shape_pixels;
+    size_t shape_capacity;
+    XRectangle *rects;
+    size_t rect_capacity;
 };
 
 static void set_err(char *err, size_t err_size, const char *fmt, ...)
@@ -34,6 +72,56 @@ static void set_err(char *err, size_t err_size, const char *fmt, ...)
     vsnprintf(err, err_size, fmt, ap);
     va_end(ap);
 }
+
+/* ---- X errors ------------------------------------------------------------------------------ */
+
+/* Xlib's default handler exits on any error. Drawing into someone else's window, errors are
+   how we learn that it went away (BadWindow, BadDrawable from a swap): count them, and let
+   the next XGetWindowAttributes decide. The handler is process-wide, as Xlib's is. */
+static volatile int x_errors;
+
+static int on_x_error(Display *d, XErrorEvent *e)
+{
+    (void)d;
+    (void)e;
+    x_errors++;
+    return 0;
+}
+
+/* The X server itself went away: as quiet as the window vanishing. */
+static int on_x_io_error(Display *d)
+{
+    (void)d;
+    _exit(0);
+}
+
+/* The (virtual) root window: some desktops draw on a window marked __SWM_VROOT. */
+static Window virtual_root(Display *d)
+{
+    Window root = DefaultRootWindow(d), parent, *children = NULL;
+    unsigned n = 0;
+    Atom vroot = XInternAtom(d, "__SWM_VROOT", False);
+    Window found = root;
+    if (XQueryTree(d, root, &root, &parent, &children, &n)) {
+        for (unsigned i = 0; i < n && found == DefaultRootWindow(d); i++) {
+            Atom type;
+            int format;
+            unsigned long items, after;
+            unsigned char *data = NULL;
+            if (XGetWindowProperty(d, children[i], vroot, 0, 1, False, XA_WINDOW, &type,
+                                   &format, &items, &after, &data) == Success &&
+                type == XA_WINDOW && items == 1 && data)
+                found = *(Window *)data;
+            if (data)
+                XFree(data);
+        }
+        if (children)
+            XFree(children);
+    }
+    return found;
+}
+
+/* ---- Opening ------------------------------------------------------------------------------- */
 
 static void free_fbo(lava_video *v);
 
@@ -49,7 +137,11 @@ static void sdl_close(lava_video *v)
         SDL_GL_DeleteContext(v->gl);
     }
     if (v->window)
-        SDL_DestroyWindow(v->window);
+        SDL_DestroyWindow(v->window);   /* a foreign window is left to its owner */
+    if (v->xdpy)
+        XCloseDisplay(v->xdpy);
+    free(v->shape_pixels);
+    free(v->rects);
     free(v);
     SDL_QuitSubSystem(SDL_INIT_VIDEO);
 }
@@ -57,22 +149,155 @@ static void sdl_close(lava_video *v)
 static SDL_Window *make_window(const lava_video_config *c)
 {
     Uint32 flags = SDL_WINDOW_OPENGL | SDL_WINDOW_ALLOW_HIGHDPI;
-    if (c->resizable)
+    if (c->resizable && !c->borderless)
         flags |= SDL_WINDOW_RESIZABLE;
     if (c->fullscreen)
         flags |= SDL_WINDOW_FULLSCREEN_DESKTOP;
+    if (c->borderless)
+        flags |= SDL_WINDOW_BORDERLESS;
+    if (c->on_top)
+        flags |= SDL_WINDOW_ALWAYS_ON_TOP;
     int x = c->has_position ? c->x : (int)SDL_WINDOWPOS_UNDEFINED;
     int y = c->has_position ? c->y : (int)SDL_WINDOWPOS_UNDEFINED;
     return SDL_CreateWindow(c->title ? c->title : "lavalamp", x, y, c->width, c->height, flags);
 }
 
-static void base_attributes(void)
+static void base_attributes(int alpha)
 {
     SDL_GL_SetAttribute(SDL_GL_DOUBLEBUFFER, 1);
     SDL_GL_SetAttribute(SDL_GL_DEPTH_SIZE, 24);
     SDL_GL_SetAttribute(SDL_GL_RED_SIZE, 8);
     SDL_GL_SetAttribute(SDL_GL_GREEN_SIZE, 8);
     SDL_GL_SetAttribute(SDL_GL_BLUE_SIZE, 8);
+    SDL_GL_SetAttribute(SDL_GL_ALPHA_SIZE, alpha ? 8 : 0);
+}
+
+/* Own window: 3.3 core first. If the driver refuses, a default request (legacy profile)
+   gives a compatibility context, 4.x on Mesa and NVIDIA, which runs the same shaders. With
+   an ARGB visual forced, only the legacy request uses the window's visual, so it goes
+   first. Returns 0, or -1 with a reason. */
+static int create_own(lava_video *v, const lava_video_config *config, int legacy_only,
+                      char *err, size_t err_size)
+{
+    char first[256] = "not tried";
+    if (!legacy_only) {
+        base_attributes(v->argb);
+        SDL_GL_SetAttribute(SDL_GL_CONTEXT_MAJOR_VERSION, 3);
+        SDL_GL_SetAttribute(SDL_GL_CONTEXT_MINOR_VERSION, 3);
+        SDL_GL_SetAttribute(SDL_GL_CONTEXT_PROFILE_MASK, SDL_GL_CONTEXT_PROFILE_CORE);
+        v->window = make_window(config);
+        if (v->window)
+            v->gl = SDL_GL_CreateContext(v->window);
+        snprintf(v->profile, sizeof v->profile, "core");
+        if (v->gl)
+            return 0;
+        snprintf(first, sizeof first, "%s", SDL_GetError());
+        if (v->window)
+            SDL_DestroyWindow(v->window);
+        v->window = NULL;
+    }
+    SDL_GL_ResetAttributes();
+    base_attributes(v->argb);
+    v->window = make_window(config);
+    if (!v->window) {
+        set_err(err, err_size, "cannot create a window: %s", SDL_GetError());
+        return -1;
+    }
+    v->gl = SDL_GL_CreateContext(v->window);
+    if (!v->gl) {
+        set_err(err, err_size, "cannot create a GL context (3.3 core: %s; default: %s)",
+                first, SDL_GetError());
+        SDL_DestroyWindow(v->window);
+        v->window = NULL;
+        return -1;
+    }
+    snprintf(v->profile, sizeof v->profile, "compatibility");
+    return 0;
+}
+
+/* Someone else's window. SDL must be told it is a GL window before it wraps it, and the
+   context must use the window's own visual: a core request picks an FBConfig that may not
+   match it (BadMatch), a legacy one does not (a 4.x compatibility context on Mesa). */
+static int create_foreign(lava_video *v, const lava_video_config *config, char *err,
+                          size_t err_size)
+{
+    v->xdpy = XOpenDisplay(NULL);
+    if (!v->xdpy) {
+        set_err(err, err_size, "cannot open the X display '%s'",
+                getenv("DISPLAY") ? getenv("DISPLAY") : "");
+        return -1;
+    }
+    XSetErrorHandler(on_x_error);
+    XSetIOErrorHandler(on_x_io_error);
+    v->xwin = config->foreign_window ? (Window)config->foreign_window : virtual_root(v->xdpy);
+    XWindowAttributes wa;
+    if (!XGetWindowAttributes(v->xdpy, v->xwin, &wa)) {
+        set_err(err, err_size, "there is no X window 0x%lx", (unsigned long)v->xwin);
+        return -1;
+    }
+    v->foreign = 1;
+    v->fw = wa.width;
+    v->fh = wa.height;
+    v->fvisible = wa.map_state == IsViewable;
+    v->pending_visibility = !v->fvisible;   /* the core starts out assuming it is shown */
+
+    SDL_SetHint(SDL_HINT_VIDEO_FOREIGN_WINDOW_OPENGL, "1");
+    SDL_GL_ResetAttributes();
+    base_attributes(0);
+    v->window = SDL_CreateWindowFrom((const void *)(uintptr_t)v->xwin);
+    if (!v->window) {
+        set_err(err, err_size, "cannot use X window 0x%lx: %s", (unsigned long)v->xwin,
+                SDL_GetError());
+        return -1;
+    }
+    /* SDL installs its own X error handler when its video starts; ours must win. */
+    XSetErrorHandler(on_x_error);
+    v->gl = SDL_GL_CreateContext(v->window);
+    if (!v->gl) {
+        set_err(err, err_size, "cannot create a GL context for X window 0x%lx: %s",
+                (unsigned long)v->xwin, SDL_GetError());
+        return -1;
+    }
+    XSetErrorHandler(on_x_error);
+    snprintf(v->profile, sizeof v->profile, "compatibility");
+    return 0;
+}
+
+/* Is a compositing manager running (so an ARGB window shows the desktop through)? */
+static int have_compositor(Display *d)
+{
+    char name[32];
+    snprintf(name, sizeof name, "_NET_WM_CM_S%d", DefaultScreen(d));
+    return XGetSelectionOwner(d, XInternAtom(d, name, False)) != None;
+}
+
+/* Widget background: an ARGB visual under a compositor (SDL is told to use it), else the
+   window is shaped to the lamp once it exists. */
+static void choose_see_through(lava_video *v)
+{
+    v->xdpy = XOpenDisplay(NULL);
+    if (!v->xdpy)
+        return;
+    XVisualInfo vi;
+    if (have_compositor(v->xdpy) &&
+        XMatchVisualInfo(v->xdpy, DefaultScreen(v->xdpy), 32, TrueColor, &vi)) {
+        char id[32];
+        snprintf(id, sizeof id, "0x%lx", (unsigned long)vi.visualid);
+        SDL_SetHint(SDL_HINT_VIDEO_X11_WINDOW_VISUALID, id);
+        v->argb = 1;
+    } else {
+        int event_base, error_base;
+        v->shaped = XShapeQueryExtension(v->xdpy, &event_base, &error_base);
+    }
+}
+
+static Window x11_window_of(SDL_Window *w)
+{
+    SDL_SysWMinfo info;
+    SDL_VERSION(&info.version);
+    if (SDL_GetWindowWMInfo(w, &info) && info.subsystem == SDL_SYSWM_X11)
+        return info.info.x11.window;
+    return None;
 }
 
 static lava_video *sdl_open(const lava_video_config *config, char *err, size_t err_size)
@@ -82,6 +307,10 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
                 config ? config->width : 0, config ? config->height : 0);
         return NULL;
     }
+    /* SDL keeps the system screensaver off while a window is open; a saver, a hack or a
+       widget must not. */
+    if (config->allow_screensaver || config->foreign_window || config->foreign_root)
+        SDL_SetHint(SDL_HINT_VIDEO_ALLOW_SCREENSAVER, "1");
     if (SDL_InitSubSystem(SDL_INIT_VIDEO) != 0) {
         set_err(err, err_size, "cannot open a window: %s", SDL_GetError());
         return NULL;
@@ -96,43 +325,48 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
         SDL_QuitSubSystem(SDL_INIT_VIDEO);
         return NULL;
     }
+    int x11 = driver && strcmp(driver, "x11") == 0;
+    int foreign = config->foreign_window || config->foreign_root;
+    if (foreign && !x11) {
+        set_err(err, err_size, "drawing into another window needs X11 (SDL's video driver "
+                "is '%s')", driver ? driver : "none");
+        SDL_QuitSubSystem(SDL_INIT_VIDEO);
+        return NULL;
+    }
     lava_video *v = calloc(1, sizeof *v);
     if (!v) {
         set_err(err, err_size, "out of memory");
         SDL_QuitSubSystem(SDL_INIT_VIDEO);
         return NULL;
     }
-    /* 3.3 core first. If the driver refuses, a default request (legacy profile) gives a
-       compatibility context, 4.x on Mesa and NVIDIA, which runs the same shaders. */
-    base_attributes();
-    SDL_GL_SetAttribute(SDL_GL_CONTEXT_MAJOR_VERSION, 3);
-    SDL_GL_SetAttribute(SDL_GL_CONTEXT_MINOR_VERSION, 3);
-    SDL_GL_SetAttribute(SDL_GL_CONTEXT_PROFILE_MASK, SDL_GL_CONTEXT_PROFILE_CORE);
-    v->window = make_window(config);
-    if (v->window)
-        v->gl = SDL_GL_CreateContext(v->window);
-    snprintf(v->profile, sizeof v->profile, "core");
-    if (!v->gl) {
-        char first[256];
-        snprintf(first, sizeof first, "%s", SDL_GetError());
-        if (v->window)
-            SDL_DestroyWindow(v->window);
-        SDL_GL_ResetAttributes();
-        base_attributes();
-        v->window = make_window(config);
-        if (!v->window) {
-            set_err(err, err_size, "cannot create a window: %s", SDL_GetError());
+    v->drag_moves = config->drag_moves;
+    if (foreign) {
+        if (create_foreign(v, config, err, err_size) != 0) {
             sdl_close(v);
             return NULL;
         }
-        v->gl = SDL_GL_CreateContext(v->window);
-        if (!v->gl) {
-            set_err(err, err_size, "cannot create a GL context (3.3 core: %s; default: %s)",
-                    first, SDL_GetError());
+    } else {
+        if (config->see_through && x11)
+            choose_see_through(v);
+        int rc = create_own(v, config, v->argb, err, err_size);
+        if (rc != 0 && v->argb) {
+            /* The ARGB visual would not do: an opaque window, cut to shape. */
+            SDL_SetHint(SDL_HINT_VIDEO_X11_WINDOW_VISUALID, "");
+            v->argb = 0;
+            int event_base, error_base;
+            v->shaped = v->xdpy && XShapeQueryExtension(v->xdpy, &event_base, &error_base);
+            rc = create_own(v, config, 0, err, err_size);
+        }
+        if (rc != 0) {
             sdl_close(v);
             return NULL;
         }
-        snprintf(v->profile, sizeof v->profile, "compatibility");
+        if (v->xdpy)
+            v->xwin = x11_window_of(v->window);
+        if (!v->xwin)
+            v->shaped = 0;
+        if (config->hide_pointer)
+            SDL_ShowCursor(SDL_DISABLE);
     }
     SDL_GL_MakeCurrent(v->window, v->gl);
 
@@ -151,6 +385,11 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
         sdl_close(v);
         return NULL;
     }
+    GLint double_buffer = 1;
+    glGetIntegerv(GL_DOUBLEBUFFER, &double_buffer);
+    while (glGetError() != GL_NO_ERROR)
+        ;
+    v->single_buffer = !double_buffer;
     SDL_GL_SetSwapInterval(config->vsync ? 1 : 0); /* best effort: some drivers refuse */
 
     char why[1024];
@@ -162,6 +401,8 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
     }
     return v;
 }
+
+/* ---- Events -------------------------------------------------------------------------------- */
 
 static int translate_key(SDL_Keycode sym)
 {
@@ -184,11 +425,119 @@ static int translate_key(SDL_Keycode sym)
     return -1;
 }
 
+static int sdl_button(Uint8 b)
+{
+    return b == SDL_BUTTON_LEFT ? 1 : b == SDL_BUTTON_MIDDLE ? 2 : b == SDL_BUTTON_RIGHT ? 3 : 0;
+}
+
+/* The foreign window: read no input (its owner does), read its size and state once per
+   round of polling, since SDL sends no events for it. */
+static int foreign_poll(lava_video *v, lava_event *e)
+{
+    SDL_Event ev;
+    while (SDL_PollEvent(&ev))
+        if (ev.type == SDL_QUIT) {
+            e->type = LAVA_EVENT_QUIT;
+            return 1;
+        }
+    if (!v->round_checked && !v->gone) {
+        v->round_checked = 1;
+        XWindowAttributes wa;
+        if (!XGetWindowAttributes(v->xdpy, v->xwin, &wa)) {
+            v->gone = 1;
+        } else {
+            if (wa.width != v->fw || wa.height != v->fh) {
+                v->fw = wa.width;
+                v->fh = wa.height;
+                v->pending_resize = 1;
+            }
+            int visible = wa.map_state == IsViewable;
+            if (visible != v->fvisible) {
+                v->fvisible = visible;
+                v->pending_visibility = 1;
+            }
+        }
+    }
+    if (v->gone) {
+        e->type = LAVA_EVENT_QUIT;
+        return 1;
+    }
+    if (v->pending_resize) {
+        v->pending_resize = 0;
+        e->type = LAVA_EVENT_RESIZE;
+        e->width = v->fw;
+        e->height = v->fh;
+        return 1;
+    }
+    if (v->pending_visibility) {
+        v->pending_visibility = 0;
+        e->type = LAVA_EVENT_VISIBILITY;
+        e->visible = v->fvisible;
+        return 1;
+    }
+    v->round_checked = 0;
+    return 0;
+}
+
+/* Widget: a left press starts moving the window with the pointer (in screen coordinates,
+   since the window moves under it); a release with no movement is still a click. */
+static int drag_event(lava_video *v, const SDL_Event *ev, lava_event *e)
+{
+    int gx, gy;
+    switch (ev->type) {
+    case SDL_MOUSEBUTTONDOWN:
+        if (ev->button.button != SDL_BUTTON_LEFT)
+            return -1;
+        SDL_GetGlobalMouseState(&v->drag_gx, &v->drag_gy);
+        SDL_GetWindowPosition(v->window, &v->drag_wx, &v->drag_wy);
+        v->dragging = 1;
+        v->drag_moved = 0;
+        return 0;
+    case SDL_MOUSEMOTION:
+        if (!v->dragging)
+            return -1;
+        SDL_GetGlobalMouseState(&gx, &gy);
+        if (abs(gx - v->drag_gx) > DRAG_SLOP || abs(gy - v->drag_gy) > DRAG_SLOP)
+            v->drag_moved = 1;
+        if (v->drag_moved)
+            SDL_SetWindowPosition(v->window, v->drag_wx + gx - v->drag_gx,
+                                  v->drag_wy + gy - v->drag_gy);
+        return 0;
+    case SDL_MOUSEBUTTONUP:
+        if (ev->button.button != SDL_BUTTON_LEFT || !v->dragging)
+            return -1;
+        v->dragging = 0;
+        if (!v->drag_moved) {
+            e->type = LAVA_EVENT_BUTTON_UP;
+            e->button = 1;
+            e->x = ev->button.x;
+            e->y = ev->button.y;
+            return 1;
+        }
+        e->type = LAVA_EVENT_MOVED;
+        SDL_GetWindowPosition(v->window, &e->x, &e->y);
+        return 1;
+    default:
+        return -1;
+    }
+}
+
 static int sdl_poll_event(lava_video *v, lava_event *e)
 {
+    memset(e, 0, sizeof *e);
+    if (v->foreign)
+        return foreign_poll(v, e);
     SDL_Event ev;
     while (SDL_PollEvent(&ev)) {
         memset(e, 0, sizeof *e);
+        if (v->drag_moves) {
+            int r = drag_event(v, &ev, e);
+            if (r >= 0) {
+                if (r == 1)
+                    return 1;
+                continue;
+            }
+        }
         switch (ev.type) {
         case SDL_QUIT:
             e->type = LAVA_EVENT_QUIT;
@@ -205,16 +554,25 @@ static int sdl_poll_event(lava_video *v, lava_event *e)
             e->key = key;
             return 1;
         }
+        case SDL_MOUSEBUTTONDOWN:
+        case SDL_MOUSEBUTTONUP:
+            e->button = sdl_button(ev.button.button);
+            if (!e->button)
+                break;
+            e->type = ev.type == SDL_MOUSEBUTTONDOWN ? LAVA_EVENT_BUTTON : LAVA_EVENT_BUTTON_UP;
+            e->x = ev.button.x;
+            e->y = ev.button.y;
+            return 1;
         case SDL_MOUSEMOTION:
+            e->x = ev.motion.x;
+            e->y = ev.motion.y;
+            e->dx = (float)ev.motion.xrel;
+            e->dy = (float)ev.motion.yrel;
             if (ev.motion.state & SDL_BUTTON_LMASK)
                 e->button = 1;
             else if (ev.motion.state & SDL_BUTTON_RMASK)
                 e->button = 3;
-            else
-                break;
-            e->type = LAVA_EVENT_DRAG;
-            e->dx = (float)ev.motion.xrel;
-            e->dy = (float)ev.motion.yrel;
+            e->type = e->button ? LAVA_EVENT_DRAG : LAVA_EVENT_MOTION;
             return 1;
         case SDL_MOUSEWHEEL: {
             float dy = ev.wheel.preciseY;
@@ -231,6 +589,14 @@ static int sdl_poll_event(lava_video *v, lava_event *e)
             case SDL_WINDOWEVENT_SIZE_CHANGED:
                 e->type = LAVA_EVENT_RESIZE;
                 SDL_GL_GetDrawableSize(v->window, &e->width, &e->height);
+                v->shape_valid = 0;
+                return 1;
+            case SDL_WINDOWEVENT_MOVED:
+                if (v->dragging)
+                    break;     /* reported once, when the drag ends */
+                e->type = LAVA_EVENT_MOVED;
+                e->x = ev.window.data1;
+                e->y = ev.window.data2;
                 return 1;
             case SDL_WINDOWEVENT_HIDDEN:
             case SDL_WINDOWEVENT_MINIMIZED:
@@ -254,10 +620,17 @@ static int sdl_poll_event(lava_video *v, lava_event *e)
     return 0;
 }
 
+/* ---- Drawing ------------------------------------------------------------------------------- */
+
 static void sdl_get_size(lava_video *v, int *w, int *h)
 {
     int dw = 0, dh = 0;
-    SDL_GL_GetDrawableSize(v->window, &dw, &dh);
+    if (v->foreign) {
+        dw = v->fw;
+        dh = v->fh;
+    } else {
+        SDL_GL_GetDrawableSize(v->window, &dw, &dh);
+    }
     if (w)
         *w = dw;
     if (h)
@@ -313,14 +686,99 @@ static int ensure_fbo(lava_video *v, int w, int h)
     return 0;
 }
 
+/* Does the lamp's outline need computing again (first frame, new size, theme or view)? */
+static int shape_stale(const lava_video *v, const lava_scene *s, int w, int h)
+{
+    return !v->shape_valid || v->shape_w != w || v->shape_h != h ||
+           v->shape_serial != s->lamp_serial ||
+           memcmp(v->shape_view, s->view, sizeof v->shape_view) != 0 ||
+           memcmp(v->shape_proj, s->projection, sizeof v->shape_proj) != 0;
+}
+
+/* Cuts the window to the lamp: the scene drawn once with a transparent clear and no table,
+   its alpha read back and turned into one rectangle per run of covered pixels in each row.
+   Done only when the outline can have changed, not every frame. */
+static void update_shape(lava_video *v, const lava_scene *scene, int w, int h)
+{
+    if (!shape_stale(v, scene, w, h))
+        return;
+    v->shape_valid = 1;
+    v->shape_w = w;
+    v->shape_h = h;
+    v->shape_serial = scene->lamp_serial;
+    memcpy(v->shape_view, scene->view, sizeof v->shape_view);
+    memcpy(v->shape_proj, scene->projection, sizeof v->shape_proj);
+    if (!v->fbo)
+        return;
+    size_t need = (size_t)w * (size_t)h * 4;
+    if (need > v->shape_capacity) {
+        unsigned char *p = realloc(v->shape_pixels, need);
+        if (!p)
+            return;
+        v->shape_pixels = p;
+        v->shape_capacity = need;
+    }
+    lava_scene outline = *scene;
+    outline.transparent = 1;
+    outline.overlay_text = NULL;
+    char err[256];
+    glBindFramebuffer(GL_FRAMEBUFFER, v->fbo);
+    if (lava_render_draw(v->render, &outline, w, h, err, sizeof err) != 0) {
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        return;
+    }
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, v->shape_pixels);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    size_t count = 0;
+    for (int row = 0; row < h; row++) {
+        /* GL rows start at the bottom, X rows at the top. */
+        const unsigned char *px = v->shape_pixels + (size_t)(h - 1 - row) * (size_t)w * 4;
+        int x = 0;
+        while (x < w) {
+            while (x < w && px[(size_t)x * 4 + 3] < SHAPE_ALPHA_MIN)
+                x++;
+            int start = x;
+            while (x < w && px[(size_t)x * 4 + 3] >= SHAPE_ALPHA_MIN)
+                x++;
+            if (x == start)
+                break;
+            if (count == v->rect_capacity) {
+                size_t cap = v->rect_capacity ? v->rect_capacity * 2 : 1024;
+                XRectangle *r = realloc(v->rects, cap * sizeof *r);
+                if (!r)
+                    return;
+                v->rects = r;
+                v->rect_capacity = cap;
+            }
+            v->rects[count++] = (XRectangle){ (short)start, (short)row,
+                                              (unsigned short)(x - start), 1 };
+        }
+    }
+    XShapeCombineRectangles(v->xdpy, v->xwin, ShapeBounding, 0, 0, v->rects, (int)count,
+                            ShapeSet, YXBanded);
+    XFlush(v->xdpy);
+}
+
 static int sdl_draw(lava_video *v, const lava_scene *scene, char *err, size_t err_size)
 {
     int w, h;
     sdl_get_size(v, &w, &h);
-    if (w <= 0 || h <= 0)
+    if (w <= 0 || h <= 0 || v->gone)
         return 0;
-    glBindFramebuffer(GL_FRAMEBUFFER, ensure_fbo(v, w, h) == 0 ? v->fbo : 0);
-    int rc = lava_render_draw(v->render, scene, w, h, err, err_size);
+    int fbo_ok = ensure_fbo(v, w, h) == 0;
+    if (v->shaped && fbo_ok)
+        update_shape(v, scene, w, h);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo_ok ? v->fbo : 0);
+    int rc;
+    if (v->argb) {
+        lava_scene clear = *scene;
+        clear.transparent = 1;
+        rc = lava_render_draw(v->render, &clear, w, h, err, err_size);
+    } else {
+        rc = lava_render_draw(v->render, scene, w, h, err, err_size);
+    }
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     v->drawn_w = w;
     v->drawn_h = h;
@@ -330,15 +788,20 @@ static int sdl_draw(lava_video *v, const lava_scene *scene, char *err, size_t er
 
 static void sdl_present(lava_video *v)
 {
+    if (v->gone)
+        return;
     if (v->fbo && v->drawn_w == v->fbo_w && v->drawn_h == v->fbo_h) {
         glBindFramebuffer(GL_READ_FRAMEBUFFER, v->fbo);
         glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
-        glDrawBuffer(GL_BACK);
+        glDrawBuffer(v->single_buffer ? GL_FRONT : GL_BACK);
         glBlitFramebuffer(0, 0, v->fbo_w, v->fbo_h, 0, 0, v->fbo_w, v->fbo_h,
                           GL_COLOR_BUFFER_BIT, GL_NEAREST);
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
     }
-    SDL_GL_SwapWindow(v->window);
+    if (v->single_buffer)
+        glFlush();
+    else
+        SDL_GL_SwapWindow(v->window);
     v->presented = 1;
 }
 
@@ -355,12 +818,12 @@ static int sdl_read_rgb(lava_video *v, unsigned char *rgb, int w, int h)
         /* Drawn straight into the window: the frame is in the back buffer until the swap,
            then in the front buffer (which some systems cannot read back). */
         glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
-        glReadBuffer(v->presented ? GL_FRONT : GL_BACK);
+        glReadBuffer(v->presented || v->single_buffer ? GL_FRONT : GL_BACK);
     }
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, rgb);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
-    glReadBuffer(GL_BACK);
+    glReadBuffer(v->single_buffer ? GL_FRONT : GL_BACK);
     if (glGetError() != GL_NO_ERROR)
         return -1;
     /* GL rows start at the bottom; hand out the top row first. */
@@ -376,14 +839,57 @@ static int sdl_read_rgb(lava_video *v, unsigned char *rgb, int w, int h)
     return 0;
 }
 
+/* ---- Window management --------------------------------------------------------------------- */
+
 static void sdl_set_fullscreen(lava_video *v, int on)
 {
+    if (v->foreign)
+        return;
     SDL_SetWindowFullscreen(v->window, on ? SDL_WINDOW_FULLSCREEN_DESKTOP : 0);
 }
 
 static const char *sdl_gl_info(lava_video *v)
 {
     return lava_render_gl_info(v->render);
+}
+
+static void sdl_get_position(lava_video *v, int *x, int *y)
+{
+    int wx = 0, wy = 0;
+    if (!v->foreign)
+        SDL_GetWindowPosition(v->window, &wx, &wy);
+    if (x)
+        *x = wx;
+    if (y)
+        *y = wy;
+}
+
+static void sdl_set_on_top(lava_video *v, int on)
+{
+    if (!v->foreign)
+        SDL_SetWindowAlwaysOnTop(v->window, on ? SDL_TRUE : SDL_FALSE);
+}
+
+/* SDL2 has no popup menu: a message box with one button per item stands in for it (modal,
+   so the lamp stands still while it is open). */
+static int sdl_menu(lava_video *v, const char *message, const char *const *items, int count)
+{
+    enum { MAX_ITEMS = 8 };
+    if (v->foreign || count <= 0 || count > MAX_ITEMS)
+        return -1;
+    SDL_MessageBoxButtonData buttons[MAX_ITEMS + 1];
+    for (int i = 0; i < count; i++)
+        buttons[i] = (SDL_MessageBoxButtonData){ 0, i, items[i] };
+    buttons[count] = (SDL_MessageBoxButtonData){ SDL_MESSAGEBOX_BUTTON_ESCAPEKEY_DEFAULT, -1,
+                                                 "Cancel" };
+    const SDL_MessageBoxData data = {
+        SDL_MESSAGEBOX_INFORMATION, v->window, "lavalamp", message, count + 1, buttons, NULL
+    };
+    int chosen = -1;
+    v->dragging = 0;
+    if (SDL_ShowMessageBox(&data, &chosen) != 0)
+        return -1;
+    return chosen >= 0 && chosen < count ? chosen : -1;
 }
 
 /* LAVA_EXPORT (from lavalamp/backend.h): the module is built with -fvisibility=hidden. */
@@ -399,4 +905,7 @@ LAVA_EXPORT const lava_video_module lava_video_module_entry = {
     .set_fullscreen = sdl_set_fullscreen,
     .gl_info = sdl_gl_info,
     .close = sdl_close,
+    .get_position = sdl_get_position,
+    .set_on_top = sdl_set_on_top,
+    .menu = sdl_menu,
 };

@@ -829,8 +829,11 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
         return -1;
 
     glViewport(0, 0, width, height);
-    glClearColor(clamp01(s->background.r), clamp01(s->background.g), clamp01(s->background.b),
-                 1.0f);
+    if (s->transparent)
+        glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+    else
+        glClearColor(clamp01(s->background.r), clamp01(s->background.g),
+                     clamp01(s->background.b), 1.0f);
     glClearDepth(1.0);
     glDepthMask(GL_TRUE);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
@@ -860,7 +863,7 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
     glDisable(GL_CULL_FACE);
     /* Seen from below, the table would hide the lamp (and fight with the base's bottom):
        then there is no table, as if the lamp stood on glass. */
-    if (s->eye[1] > s->table_y) {
+    if (s->eye[1] > s->table_y && !s->transparent) {
         p = use_lit(r, MODE_TABLE, s, &fl, model);
         uniform_rgb(p->colour, table);
         uniform_rgb(p->colour2, pool);

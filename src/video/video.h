@@ -7,7 +7,7 @@
 #include "scene.h"
 
 /* Core and modules are built together; a mismatch means a stale module. */
-#define LAVA_VIDEO_ABI 1
+#define LAVA_VIDEO_ABI 2
 #define LAVA_VIDEO_SYMBOL "lava_video_module_entry"
 
 typedef struct lava_video_config {
@@ -17,6 +17,19 @@ typedef struct lava_video_config {
     int resizable;
     int vsync;                /* 1: sync to the display */
     const char *title;
+
+    /* Someone else's window (xscreensaver, --window-id): draw into it, never make one, read
+       no input, follow its size, and report its disappearance as LAVA_EVENT_QUIT. */
+    unsigned long foreign_window;  /* X window id, or 0 */
+    int foreign_root;              /* no id: the (virtual) root window of the screen */
+
+    int borderless;           /* no decorations (widget) */
+    int on_top;               /* keep above other windows */
+    int drag_moves;           /* a left-drag moves the window instead of reporting DRAG */
+    int see_through;          /* the desktop shows around the lamp: per-pixel alpha where a
+                                 compositor runs, else a window shaped to the lamp */
+    int hide_pointer;         /* saver: no pointer over the window */
+    int allow_screensaver;    /* let the system screensaver run (SDL stops it by default) */
 } lava_video_config;
 
 /* Keys: printable keys as their lower-case ASCII code, plus these. */
@@ -32,7 +45,11 @@ typedef enum lava_event_type {
     LAVA_EVENT_DRAG,        /* pointer moved with a button held: button (1 left, 3 right), dx, dy */
     LAVA_EVENT_WHEEL,       /* wheel: dy (positive = away from the user) */
     LAVA_EVENT_RESIZE,      /* new drawable size: width, height */
-    LAVA_EVENT_VISIBILITY   /* visible = 0 when hidden or minimised, 1 when shown */
+    LAVA_EVENT_VISIBILITY,  /* visible = 0 when hidden or minimised, 1 when shown */
+    LAVA_EVENT_BUTTON,      /* button pressed: button (1 left, 2 middle, 3 right), x, y */
+    LAVA_EVENT_BUTTON_UP,   /* button released: button, x, y */
+    LAVA_EVENT_MOTION,      /* pointer moved with no button held: x, y, dx, dy */
+    LAVA_EVENT_MOVED        /* the window was moved (dragged, or by the window manager): x, y */
 } lava_event_type;
 
 typedef struct lava_event {
@@ -40,6 +57,7 @@ typedef struct lava_event {
     int key;
     int button;
     float dx, dy;
+    int x, y;                 /* pointer position in the window, or the window's position */
     int width, height;
     int visible;
 } lava_event;
@@ -76,6 +94,16 @@ typedef struct lava_video_module {
     const char *(*gl_info)(lava_video *video);
 
     void (*close)(lava_video *video);
+
+    /* Optional (NULL where there is no window): the window's position on the screen. */
+    void (*get_position)(lava_video *video, int *x, int *y);
+
+    /* Optional: keeps the window above others, or not. */
+    void (*set_on_top)(lava_video *video, int on);
+
+    /* Optional: a small modal menu of count items under a message; returns the index chosen,
+       or -1 if it was closed without a choice or cannot be shown. */
+    int (*menu)(lava_video *video, const char *message, const char *const *items, int count);
 } lava_video_module;
 
 #endif

@@ -1,0 +1,478 @@
+// box2d backend: the exported descriptor and its lifecycle: a lava lamp in the plane through the
+// bottle's axis on Box2D 2.4 (create with a cold pool, step, set_param, frames, stats, destroy).
+#include "sim.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstring>
+#include <new>
+
+const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
+    {"bodies", "wax bodies (circles) in the section (more: finer blobs; CPU grows about "
+     "linearly)", LAVA_PARAM_INT, 1, 2000, 240, 0},
+    {"cohesion", "bond spring frequency of cold wax, Hz (0 = none; hot wax is softer; capped "
+     "at a quarter of the Box2D step rate)", LAVA_PARAM_FLOAT, 0, 1000, 4, 1},
+    {"split_distance", "a bond breaks when stretched past this many rest lengths (rest = 0.95 "
+     "body diameters)", LAVA_PARAM_FLOAT, 1, 100, 1.5, 1},
+    {"heat", "bulb heating scale (1 = 0.5/s towards full heat at the bulb's focus, at 25 W)",
+     LAVA_PARAM_FLOAT, 0, 1000, 1, 1},
+    {"cooling", "rate at which exposed wax cools towards the liquid's temperature, 1/s",
+     LAVA_PARAM_FLOAT, 0, 1000, 0.15, 1},
+    {"restitution", "share of the approach speed two blobs keep when they bounce (0..1)",
+     LAVA_PARAM_FLOAT, 0, 1, 0.4, 1},
+    {"velocity_iterations", "Box2D velocity iterations per step (more: stiffer contacts and "
+     "bonds, more CPU)", LAVA_PARAM_INT, 1, 100, 8, 1},
+    {"position_iterations", "Box2D position iterations per step (more: less overlap, more CPU)",
+     LAVA_PARAM_INT, 1, 100, 3, 1},
+    {"step_rate", "Box2D steps per simulated second, Hz (fixed step 1/rate; the host's steps "
+     "are gathered or split to it; more: stabler, stiffer bonds allowed, more CPU)",
+     LAVA_PARAM_INT, 20, 7680, 60, 1},
+};
+
+// Does a struct the host sized with struct_size cover `field`?
+#define LAVA_COVERS(ptr, type, field) \
+    ((ptr)->struct_size >= offsetof(type, field) + sizeof((ptr)->field))
+
+// Writes a one-line reason into err (if there is room).
+static void fail(char *err, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void fail(char *err, size_t n, const char *fmt, ...)
+{
+    if (err && n) {
+        va_list ap;
+        va_start(ap, fmt);
+        std::vsnprintf(err, n, fmt, ap);
+        va_end(ap);
+    }
+}
+
+static void destroy(lava_sim *s)
+{
+    if (!s)
+        return;
+    delete s->world; // frees bodies, fixtures and contacts
+    delete s;
+}
+
+// Checks what the host hands over, beyond what it promises to have validated.
+static bool check_lamp(const lava_lamp *lamp, char *err, size_t n)
+{
+    if (!lamp || !LAVA_COVERS(lamp, lava_lamp, bulb_power)) {
+        fail(err, n, "box2d: no lamp, or an older lamp struct than this backend knows");
+        return false;
+    }
+    const lava_bottle *b = &lamp->bottle;
+    if (!(b->height > 0.0) || !std::isfinite(b->height) || b->height > 1e4) {
+        fail(err, n, "box2d: bottle height must be in (0, 1e4] cm, got %g", b->height);
+        return false;
+    }
+    if (b->degree < 0 || b->degree > LAVA_BOTTLE_MAX_DEGREE) {
+        fail(err, n, "box2d: bottle degree must be 0..%d, got %d", LAVA_BOTTLE_MAX_DEGREE,
+             b->degree);
+        return false;
+    }
+    for (int i = 0; i <= b->degree; i++)
+        if (!std::isfinite(b->coeff[i])) {
+            fail(err, n, "box2d: bottle coefficient %d is not finite", i);
+            return false;
+        }
+    if (!(lamp->wax_fraction > 0.0) || !(lamp->wax_fraction <= 0.5)) {
+        fail(err, n, "box2d: wax_fraction must be in (0, 0.5], got %g", lamp->wax_fraction);
+        return false;
+    }
+    if (!(lamp->bulb_power >= 0.0) || !std::isfinite(lamp->bulb_power)) {
+        fail(err, n, "box2d: bulb_power must be >= 0 W, got %g", lamp->bulb_power);
+        return false;
+    }
+    return true;
+}
+
+// The section through the axis, x = +-r(y), as a closed chain wound clockwise: Box2D's chain
+// collides on the right of each edge, so that side must face the wax.
+static bool build_glass(lava_sim *s)
+{
+    const int m = LAVA_B2_WALL_SEGMENTS;
+    const double H = s->height;
+    // Where the glass pinches shut the walls stay apart by a hair, so the chain stays valid.
+    const double floor_r = std::max(1e-3 * H, 0.05);
+    std::vector<b2Vec2> v;
+    v.reserve(2 * (m + 1));
+    for (int k = 0; k <= m; k++) { // left wall, upwards
+        double y = H * k / m;
+        v.push_back(b2Vec2((float)-std::max(lava_box2d_radius(s, y), floor_r), (float)y));
+    }
+    for (int k = m; k >= 0; k--) { // right wall, downwards
+        double y = H * k / m;
+        v.push_back(b2Vec2((float)std::max(lava_box2d_radius(s, y), floor_r), (float)y));
+    }
+    b2BodyDef bd;
+    bd.type = b2_staticBody;
+    s->glass = s->world->CreateBody(&bd);
+    b2ChainShape chain;
+    chain.CreateLoop(v.data(), (int32)v.size());
+    b2FixtureDef fd;
+    fd.shape = &chain;
+    fd.friction = (float)LAVA_B2_GLASS_FRICTION;
+    fd.restitution = (float)LAVA_B2_GLASS_RESTITUTION;
+    fd.restitutionThreshold = (float)LAVA_B2_RESTITUTION_SPEED;
+    return s->glass->CreateFixture(&fd) != nullptr;
+}
+
+// The cold pool: hexagonal rows from the bottom, each filled from the axis outwards (so the
+// top row bulges in the middle), with a seeded jitter of 1% of a diameter. Bodies shrink
+// until they all fit the glass. Returns false if the glass cannot hold them at all.
+static bool place_pool(lava_sim *s, std::vector<b2Vec2> &pos)
+{
+    const double H = s->height;
+    pos.clear();
+    for (int attempt = 0; attempt < 200; attempt++) {
+        const double rb = s->radius, d = s->diameter, dy = 0.5 * std::sqrt(3.0) * d;
+        pos.clear();
+        std::vector<double> row;
+        for (int k = 0; pos.size() < s->n; k++) {
+            double y = rb + k * dy;
+            if (y > H - rb)
+                break;
+            double R = lava_box2d_radius(s, y) - rb - 0.01 * d;
+            // The row must clear the glass both at its centres and a radius above and below.
+            R = std::min(R, lava_box2d_radius(s, y + rb) - rb - 0.01 * d);
+            R = std::min(R, lava_box2d_radius(s, y - rb) - rb - 0.01 * d);
+            if (R < 0.0)
+                continue;
+            row.clear();
+            double ox = (k & 1) ? 0.5 * d : 0.0;
+            int half = (int)std::ceil(R / d) + 1;
+            for (int q = -half; q <= half; q++) {
+                double x = ox + q * d;
+                if (std::fabs(x) <= R)
+                    row.push_back(x);
+            }
+            std::stable_sort(row.begin(), row.end(),
+                             [](double a, double b) { return std::fabs(a) < std::fabs(b) ||
+                                                      (std::fabs(a) == std::fabs(b) && a < b); });
+            for (size_t q = 0; q < row.size() && pos.size() < s->n; q++)
+                pos.push_back(b2Vec2((float)row[q], (float)y));
+        }
+        if (pos.size() == s->n)
+            break;
+        s->radius *= 0.9;
+        s->diameter = 2.0 * s->radius;
+    }
+    if (pos.size() != s->n)
+        return false;
+    uint64_t rng = s->seed;
+    for (b2Vec2 &p : pos) {
+        p.x += (float)((lava_b2_rng_uniform(&rng) - 0.5) * 0.01 * s->diameter);
+        p.y += (float)((lava_b2_rng_uniform(&rng) - 0.5) * 0.01 * s->diameter);
+    }
+    return true;
+}
+
+static bool build(lava_sim *s)
+{
+    const lava_bottle *b = &s->lamp.bottle;
+    s->height = b->height;
+    // Section area, midpoint rule: the wax takes its volume fraction of it.
+    const int m = 1024;
+    double area = 0.0;
+    for (int k = 0; k < m; k++)
+        area += 2.0 * lava_box2d_radius(s, s->height * (k + 0.5) / m) * s->height / m;
+    s->section_area = area;
+    if (!(area > 0.0) || !std::isfinite(area))
+        return false;
+    // Bodies in close packing: each holds sqrt(3)/2 d^2 of wax.
+    double per_body = s->lamp.wax_fraction * area / s->n;
+    s->diameter = std::sqrt(2.0 * per_body / std::sqrt(3.0));
+    s->radius = 0.5 * s->diameter;
+    std::vector<b2Vec2> pos;
+    if (!place_pool(s, pos))
+        return false;
+    s->bond_rest = LAVA_B2_BOND_REST * s->diameter;
+    s->ground = s->radius + 0.25 * s->diameter;
+    double r0 = lava_box2d_radius(s, 0.0);
+    if (!(r0 > 0.0))
+        r0 = b->max_radius > 0.0 ? b->max_radius : 1.0;
+    s->bulb_sigma = LAVA_B2_BULB_SPREAD * r0;
+    // The heated region reaches up through the pool: the depth of the wax spread flat.
+    s->bulb_depth = std::max(LAVA_B2_BULB_DEPTH * s->lamp.wax_fraction * area / (2.0 * r0),
+                             0.5 * s->diameter);
+    lava_box2d_derive(s);
+
+    s->world = new b2World(b2Vec2(0.0f, 0.0f));
+    s->world->SetAllowSleeping(false); // temperatures change under bodies at rest
+    s->world->SetContinuousPhysics(true);
+    s->listener.sim = s;
+    s->world->SetContactListener(&s->listener);
+    if (!build_glass(s))
+        return false;
+
+    const uint32_t n = s->n;
+    s->body.resize(n);
+    b2CircleShape circle;
+    circle.m_radius = (float)s->radius;
+    b2FixtureDef fd;
+    fd.shape = &circle;
+    fd.density = 1.0f;
+    fd.friction = (float)LAVA_B2_FRICTION;
+    fd.restitution = 0.0f;
+    fd.restitutionThreshold = (float)LAVA_B2_RESTITUTION_SPEED;
+    for (uint32_t i = 0; i < n; i++) {
+        b2BodyDef bd;
+        bd.type = b2_dynamicBody;
+        bd.position = pos[i];
+        bd.angularDamping = (float)LAVA_B2_ANGULAR_DRAG;
+        bd.linearDamping = (float)LAVA_B2_DRAG;
+        bd.userData.pointer = (uintptr_t)i + 1; // 0 is the glass
+        s->body[i] = s->world->CreateBody(&bd);
+        s->body[i]->CreateFixture(&fd);
+    }
+    s->t.assign(n, 0.0f);
+    s->dt_heat.assign(n, 0.0f);
+    s->blob.assign(n, 0);
+    s->bonds_of.assign(n, 0);
+    s->partner.assign((size_t)n * LAVA_B2_MAX_BONDS, 0);
+    s->comp.assign(n, 0);
+    s->lap_x.assign(n, 0.0f);
+    s->lap_y.assign(n, 0.0f);
+    s->net_x.assign(n, 0.0f);
+    s->net_y.assign(n, 0.0f);
+    s->rng = s->seed ^ 0x6c617661626f7832ull; // own stream for the agitation
+    s->parent.assign(n, 0);
+    s->blob_id.assign(n, 0);
+    s->blob_size.assign(n, 0);
+    s->new_id.assign(n, 0);
+    s->grounded.assign(n, 0);
+    s->blob_vy.assign(n, 0.0f);
+    s->relabel_block.assign(8 * (size_t)n + 1, 0);
+    lava_b2_relabel_bind(&s->relabel, s->relabel_block.data(), n);
+    s->bonds.reserve((size_t)n * LAVA_B2_MAX_BONDS / 2 + 1);
+    s->touching.reserve(4 * (size_t)n);
+    s->memory.reserve(4 * (size_t)n);
+    s->memory_next.reserve(4 * (size_t)n);
+    s->memory_time.reserve(4 * (size_t)n);
+    s->memory_time_next.reserve(4 * (size_t)n);
+    s->balls.resize(n);
+    s->groups.resize(n);
+    s->points.resize(n);
+    s->lines.resize((size_t)n * LAVA_B2_MAX_BONDS / 2 + 1);
+    s->start.resize((size_t)n + 1);
+
+    // The pool starts as one blob: neighbours closer than the bond reach are bonded (rows
+    // are sorted by height, so only a few rows need comparing).
+    const double reach = LAVA_B2_BOND_REACH * s->diameter;
+    for (uint32_t i = 0; i < n; i++)
+        for (uint32_t j = i + 1; j < n && pos[j].y - pos[i].y < reach; j++) {
+            b2Vec2 d = pos[j] - pos[i];
+            if ((double)d.x * d.x + (double)d.y * d.y < reach * reach)
+                lava_box2d_bond(s, i, j);
+        }
+    s->blob_count = 1;
+    s->blob_size[0] = n;
+    s->blob_id[0] = 1;
+    s->next_blob_id = 2;
+    lava_box2d_blob_pass(s);
+    s->splits = s->merges = 0; // a pool that is born in pieces did not split
+    return true;
+}
+
+static lava_sim *create(const lava_create_info *info, char *err, size_t err_size)
+{
+    if (err && err_size)
+        err[0] = '\0';
+    if (!info || !LAVA_COVERS(info, lava_create_info, seed) || !info->params) {
+        fail(err, err_size, "box2d: incomplete create info");
+        return nullptr;
+    }
+    if (!check_lamp(info->lamp, err, err_size))
+        return nullptr;
+    for (int i = 0; i < LAVA_B2P_COUNT; i++) {
+        const lava_param_desc *d = &lava_box2d_params[i];
+        double v = info->params[i];
+        if (!std::isfinite(v) || v < d->min || v > d->max ||
+            (d->type != LAVA_PARAM_FLOAT && v != std::floor(v))) {
+            fail(err, err_size, "box2d: %s must be %s between %g and %g, got %g", d->key,
+                 d->type == LAVA_PARAM_FLOAT ? "a number" : "a whole number", d->min, d->max, v);
+            return nullptr;
+        }
+    }
+    lava_b2_tune();
+    lava_sim *s = nullptr;
+    try {
+        s = new lava_sim();
+        std::memcpy(&s->lamp, info->lamp, sizeof s->lamp);
+        s->lamp.struct_size = sizeof s->lamp;
+        std::memcpy(s->param, info->params, sizeof s->param);
+        s->n = (uint32_t)s->param[LAVA_B2P_BODIES];
+        s->seed = info->seed;
+        if (!build(s)) {
+            fail(err, err_size, "box2d: the glass cannot hold %u bodies (is it pinched shut?)",
+                 s->n);
+            destroy(s);
+            return nullptr;
+        }
+    } catch (const std::bad_alloc &) {
+        fail(err, err_size, "box2d: out of memory for %u bodies", (unsigned)info->params[0]);
+        destroy(s);
+        return nullptr;
+    }
+    return s;
+}
+
+static void step(lava_sim *s, double dt)
+{
+    if (!s)
+        return;
+    try {
+        lava_box2d_advance(s, dt);
+    } catch (const std::bad_alloc &) {
+        // Only the bookkeeping vectors can run out (they are reserved at create); the state
+        // itself stays consistent, so the next step simply tries again.
+    }
+}
+
+static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
+{
+    if (!s || index >= LAVA_B2P_COUNT) {
+        fail(err, err_size, "box2d: no parameter %u", index);
+        return -1;
+    }
+    const lava_param_desc *d = &lava_box2d_params[index];
+    if (!d->live) {
+        fail(err, err_size, "box2d: %s is fixed at creation (restart to change it)", d->key);
+        return -1;
+    }
+    if (!std::isfinite(value) || value < d->min || value > d->max ||
+        (d->type != LAVA_PARAM_FLOAT && value != std::floor(value))) {
+        fail(err, err_size, "box2d: %s must be between %g and %g", d->key, d->min, d->max);
+        return -1;
+    }
+    s->param[index] = value;
+    lava_box2d_derive(s);
+    return 0;
+}
+
+static void fill_surface(lava_sim *s, lava_frame *frame)
+{
+    uint32_t *start = s->start.data(), count = s->blob_count;
+    std::memset(start, 0, ((size_t)count + 1) * sizeof *start);
+    for (uint32_t i = 0; i < s->n; i++)
+        start[s->blob[i] + 1]++;
+    for (uint32_t c = 0; c < count; c++)
+        start[c + 1] += start[c];
+    for (uint32_t c = 0; c < count; c++)
+        s->groups[c] = lava_metaball_group{s->balls.data() + start[c], start[c + 1] - start[c],
+                                           s->blob_id[c]};
+    const float support = (float)(LAVA_B2_SUPPORT * s->radius);
+    for (uint32_t i = 0; i < s->n; i++) {
+        b2Vec2 p = s->body[i]->GetPosition();
+        s->balls[start[s->blob[i]]++] = lava_ball{p.x, p.y, 0.0f, support, s->t[i]};
+    }
+    frame->groups = s->groups.data();
+    frame->group_count = count;
+}
+
+static void fill_diagnostics(lava_sim *s, lava_frame *frame)
+{
+    for (uint32_t i = 0; i < s->n; i++) {
+        b2Vec2 p = s->body[i]->GetPosition();
+        float t = s->t[i];
+        s->points[i] = lava_diag_point{{p.x, p.y, 0.0f}, (float)s->radius,
+                                       {0.2f + 0.8f * t, 0.25f * (1.0f - t), 1.0f - 0.9f * t}};
+    }
+    frame->points = s->points.data();
+    frame->point_count = s->n;
+    uint32_t lines = 0;
+    for (const lava_b2_bond &bd : s->bonds) {
+        if (lines >= s->lines.size())
+            break;
+        b2Vec2 a = s->body[bd.a]->GetPosition(), b = s->body[bd.b]->GetPosition();
+        float t = 0.5f * (s->t[bd.a] + s->t[bd.b]);
+        s->lines[lines++] = lava_diag_line{{a.x, a.y, 0.0f}, {b.x, b.y, 0.0f},
+                                           {0.5f + 0.5f * t, 0.5f, 0.5f - 0.3f * t}};
+    }
+    frame->lines = s->lines.data();
+    frame->line_count = lines;
+}
+
+static void fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame)
+{
+    if (!frame || frame->struct_size < offsetof(lava_frame, sim_time) + sizeof(double))
+        return;
+    frame->flags = 0;
+    frame->groups = nullptr; frame->group_count = 0;
+    frame->meshes = nullptr; frame->mesh_count = 0;
+    frame->points = nullptr; frame->point_count = 0;
+    frame->lines = nullptr; frame->line_count = 0;
+    frame->boxes = nullptr; frame->box_count = 0;
+    if (!s)
+        return;
+    frame->sim_time = s->sim_time;
+    frame->flags = LAVA_FRAME_PLANAR;
+    uint32_t wants = demand && LAVA_COVERS(demand, lava_demand, wants) ? demand->wants : 0;
+    if (wants & LAVA_WANT_SURFACE)
+        fill_surface(s, frame);
+    if (wants & LAVA_WANT_DIAGNOSTICS)
+        fill_diagnostics(s, frame);
+}
+
+static void get_stats(lava_sim *s, lava_stats *st)
+{
+    if (!s || !st || !LAVA_COVERS(st, lava_stats, non_finite))
+        return;
+    double sum_y = 0.0, top = 0.0, speed = 0.0, temp = 0.0;
+    uint64_t outside = 0, bad = 0;
+    uint8_t *grounded = s->grounded.data(); // scratch here; stage_contacts refills it
+    std::fill(grounded, grounded + s->blob_count, 0);
+    for (uint32_t i = 0; i < s->n; i++) {
+        b2Vec2 p = s->body[i]->GetPosition(), v = s->body[i]->GetLinearVelocity();
+        double x = p.x, y = p.y, sp = std::sqrt((double)v.x * v.x + (double)v.y * v.y);
+        if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(sp) ||
+            !std::isfinite(s->t[i])) {
+            bad++;
+            continue;
+        }
+        if (!(y >= 0.0 && y <= s->height && std::fabs(x) <= lava_box2d_radius(s, y)))
+            outside++;
+        sum_y += y;
+        top = std::max(top, y + s->radius);
+        speed += sp;
+        temp += s->t[i];
+        if (y < s->ground)
+            grounded[s->blob[i]] = 1;
+    }
+    uint32_t pool = 0;
+    for (uint32_t c = 0; c < s->blob_count; c++)
+        if (grounded[c] && s->blob_size[c] > pool)
+            pool = s->blob_size[c];
+    double n = (double)s->n;
+    st->sim_time = s->sim_time;
+    st->blob_count = s->blob_count;
+    st->splits = s->splits;
+    st->merges = s->merges;
+    st->collisions = s->collisions;
+    st->wax_centre_height = sum_y / n;
+    st->pool_fraction = pool / n;
+    st->highest_wax = std::min(top, s->height);
+    st->mean_speed = speed / n;
+    st->mean_temperature = temp / n;
+    st->outside_glass = s->outside_found + outside;
+    st->non_finite = s->non_finite_found + bad;
+}
+
+extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {
+    LAVA_ABI_MAJOR,
+    LAVA_ABI_MINOR,
+    sizeof(lava_backend),
+    "box2d",
+    "lightweight 2D lamp on Box2D: bonded circle bodies in the plane through the axis "
+    "(small windows, old machines, battery)",
+    lava_box2d_params,
+    LAVA_B2P_COUNT,
+    create,
+    step,
+    fill_frame,
+    set_param,
+    destroy,
+    get_stats,
+};

@@ -1,0 +1,446 @@
+// box2d backend physics: one fixed Box2D step as named stages (bonds, buoyancy and drag, the
+// Box2D solve, glass check, heat, contacts, blobs) and the clock that takes whole steps.
+#include "sim.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+double lava_box2d_radius(const lava_sim *s, double y)
+{
+    double r = lava_bottle_radius(&s->lamp.bottle, y);
+    return r > 0.0 ? r : 0.0;
+}
+
+void lava_box2d_derive(lava_sim *s)
+{
+    s->step = 1.0 / s->param[LAVA_B2P_STEP_RATE];
+    // A soft constraint stays stable while its period spans several steps.
+    double cap = LAVA_B2_MAX_FREQUENCY / s->step, f = s->param[LAVA_B2P_COHESION];
+    if (f > cap) {
+        if (!s->warned_frequency) {
+            s->warned_frequency = 1;
+            std::fprintf(stderr, "box2d: cohesion %g Hz is too stiff for a Box2D step of %g s; "
+                         "using %g Hz (raise step_rate for more; said once)\n", f, s->step, cap);
+        }
+        f = cap;
+    }
+    s->frequency = f;
+}
+
+void lava_b2_listener::PreSolve(b2Contact *contact, const b2Manifold *old)
+{
+    (void)old;
+    uintptr_t a = contact->GetFixtureA()->GetBody()->GetUserData().pointer;
+    uintptr_t b = contact->GetFixtureB()->GetBody()->GetUserData().pointer;
+    if (!a || !b)
+        return; // the glass: the fixtures' own values
+    // Blobs bounce off each other; the bodies of one blob are held by its bonds and do not.
+    if (sim->blob[a - 1] != sim->blob[b - 1]) {
+        contact->SetRestitution((float)sim->param[LAVA_B2P_RESTITUTION]);
+        contact->SetFriction((float)LAVA_B2_BLOB_FRICTION);
+    } else {
+        contact->SetRestitution(0.0f);
+        contact->SetFriction((float)LAVA_B2_FRICTION);
+    }
+}
+
+static bool bonded(const lava_sim *s, uint32_t a, uint32_t b)
+{
+    const uint32_t *p = &s->partner[(size_t)a * LAVA_B2_MAX_BONDS];
+    for (int k = 0; k < s->bonds_of[a]; k++)
+        if (p[k] == b)
+            return true;
+    return false;
+}
+
+int lava_box2d_bond(lava_sim *s, uint32_t a, uint32_t b)
+{
+    if (a == b || s->bonds_of[a] >= LAVA_B2_MAX_BONDS || s->bonds_of[b] >= LAVA_B2_MAX_BONDS ||
+        bonded(s, a, b))
+        return 0;
+    s->bonds.push_back({a, b, (float)s->bond_rest});
+    s->partner[(size_t)a * LAVA_B2_MAX_BONDS + s->bonds_of[a]++] = b;
+    s->partner[(size_t)b * LAVA_B2_MAX_BONDS + s->bonds_of[b]++] = a;
+    return 1;
+}
+
+// Drops b from a's partners (order kept, so the state stays a function of its history).
+static void unpartner(lava_sim *s, uint32_t a, uint32_t b)
+{
+    uint32_t *p = &s->partner[(size_t)a * LAVA_B2_MAX_BONDS];
+    int n = s->bonds_of[a], k = 0;
+    while (k < n && p[k] != b)
+        k++;
+    for (; k + 1 < n; k++)
+        p[k] = p[k + 1];
+    if (n > 0)
+        s->bonds_of[a]--;
+}
+
+// Stage 1: bonds. One stretched past the split distance breaks; the others pull and push their
+// bodies towards the rest length as damped springs (softer as the wax warms), applied as
+// forces: a joint per bond costs Box2D's solver far more, and the frequency cap keeps these
+// explicit springs stable.
+static void stage_bonds(lava_sim *s)
+{
+    const double split = s->param[LAVA_B2P_SPLIT_DISTANCE], rest = s->bond_rest;
+    const double zeta = LAVA_B2_BOND_DAMPING, two_pi = 6.283185307179586;
+    const double rest_max = std::max(rest, 0.9 * split * rest), h = s->step;
+    std::fill(s->lap_x.begin(), s->lap_x.end(), 0.0f);
+    std::fill(s->lap_y.begin(), s->lap_y.end(), 0.0f);
+    for (size_t k = 0; k < s->bonds.size();) {
+        lava_b2_bond &bd = s->bonds[k];
+        b2Body *A = s->body[bd.a], *B = s->body[bd.b];
+        b2Vec2 d = B->GetPosition() - A->GetPosition();
+        double len = std::sqrt((double)d.x * d.x + (double)d.y * d.y);
+        if (lava_b2_bond_breaks(len, rest, split)) {
+            unpartner(s, bd.a, bd.b);
+            unpartner(s, bd.b, bd.a);
+            s->bonds[k] = s->bonds.back();
+            s->bonds.pop_back();
+            s->bonds_changed = 1;
+            continue;
+        }
+        k++;
+        s->lap_x[bd.a] += d.x;
+        s->lap_y[bd.a] += d.y;
+        s->lap_x[bd.b] -= d.x;
+        s->lap_y[bd.b] -= d.y;
+        double tm = 0.5 * (s->t[bd.a] + s->t[bd.b]);
+        double target = std::min(std::max(len, rest), rest_max);
+        bd.rest += (float)((target - bd.rest) * (1.0 - std::exp(-LAVA_B2_PLASTICITY * tm * h)));
+        double f = s->frequency * (1.0 - LAVA_B2_SOFTENING * tm);
+        if (!(f > 0.0) || len < 1e-6 * rest)
+            continue;
+        double ma = A->GetMass(), mb = B->GetMass(), m = ma * mb / (ma + mb), w = two_pi * f;
+        double ux = d.x / len, uy = d.y / len;
+        b2Vec2 dv = B->GetLinearVelocity() - A->GetLinearVelocity();
+        double F = m * w * (w * (len - bd.rest) + 2.0 * zeta * (ux * dv.x + uy * dv.y));
+        b2Vec2 P((float)(F * ux), (float)(F * uy));
+        A->ApplyForceToCenter(P, true);
+        B->ApplyForceToCenter(-P, true);
+    }
+}
+
+// Stage 2: buoyancy (density falls with temperature, most around melting) as a force on each
+// body, and the liquid's drag, which a bonded body, shielded by its neighbours, feels less of
+// (so big blobs move faster than small ones, as in a real lamp). Box2D applies the damping
+// implicitly, so any rate is stable.
+static void stage_forces(lava_sim *s)
+{
+    const double lo = LAVA_B2_MELT_T - LAVA_B2_MELT_RANGE, inv = 1.0 / (2.0 * LAVA_B2_MELT_RANGE);
+    const double tension = LAVA_B2_TENSION, h = s->step;
+    // Surface tension: each body is drawn towards the centre of its bonded neighbours (zero
+    // inside a blob, inwards at its surface, most at corners); the blob's net pull is taken
+    // back evenly so that a blob does not push itself along.
+    std::fill(s->net_x.begin(), s->net_x.begin() + s->blob_count, 0.0f);
+    std::fill(s->net_y.begin(), s->net_y.begin() + s->blob_count, 0.0f);
+    for (uint32_t i = 0; i < s->n; i++) {
+        int nb = s->bonds_of[i];
+        if (nb > 0) {
+            s->lap_x[i] *= (float)(tension / nb);
+            s->lap_y[i] *= (float)(tension / nb);
+        }
+        s->net_x[s->blob[i]] += s->lap_x[i];
+        s->net_y[s->blob[i]] += s->lap_y[i];
+    }
+    for (uint32_t c = 0; c < s->blob_count; c++) {
+        s->net_x[c] /= (float)s->blob_size[c];
+        s->net_y[c] /= (float)s->blob_size[c];
+    }
+    for (uint32_t i = 0; i < s->n; i++) {
+        b2Body *b = s->body[i];
+        double mass = b->GetMass();
+        double ax = s->lap_x[i] - s->net_x[s->blob[i]], ay = s->lap_y[i] - s->net_y[s->blob[i]];
+        double m = (s->t[i] - lo) * inv;
+        m = m < 0.0 ? 0.0 : m > 1.0 ? 1.0 : m;
+        double rho = LAVA_B2_RHO_COLD * (1.0 - LAVA_B2_EXPANSION * m * m * (3.0 - 2.0 * m));
+        double lift = LAVA_B2_GRAVITY * (1.0 - rho) / rho;
+        b->ApplyForceToCenter(b2Vec2((float)(mass * ax), (float)(mass * (ay + lift))), true);
+        double expo = 1.0 - (double)s->bonds_of[i] / LAVA_B2_MAX_BONDS;
+        double c = LAVA_B2_DRAG * (LAVA_B2_DRAG_INTERIOR + (1.0 - LAVA_B2_DRAG_INTERIOR) * expo);
+        b->SetLinearDamping((float)c);
+        // Molten wax is agitated: a random kick whose spread balances the drag at a thermal
+        // speed^2 of AGITATION * T per axis, so hot wax flows while cold wax sets.
+        double kick = std::sqrt(6.0 * c * LAVA_B2_AGITATION * s->t[i] * h);
+        if (kick > 0.0) {
+            uint64_t r = lava_b2_rng_next(&s->rng);
+            double kx = (double)(r & 0xffffffffu) * (2.0 / 4294967296.0) - 1.0;
+            double ky = (double)(r >> 32) * (2.0 / 4294967296.0) - 1.0;
+            b->ApplyLinearImpulseToCenter(b2Vec2((float)(mass * kick * kx),
+                                                 (float)(mass * kick * ky)), true);
+        }
+    }
+}
+
+// Stage 3: Box2D's own step: contacts between bodies and with the glass, motion.
+static void stage_solve(lava_sim *s)
+{
+    s->world->Step((float)s->step, (int32)s->param[LAVA_B2P_VELOCITY_ITERATIONS],
+                   (int32)s->param[LAVA_B2P_POSITION_ITERATIONS]);
+}
+
+// Stage 4: every body finite, inside the glass and under the speed cap. Box2D's chain keeps
+// them in; what it let through is counted (outside_glass must stay 0) and put back.
+static void stage_check(lava_sim *s)
+{
+    const double H = s->height, rb = s->radius, vmax = LAVA_B2_MAX_SPEED;
+    for (uint32_t i = 0; i < s->n; i++) {
+        b2Body *b = s->body[i];
+        b2Vec2 p = b->GetPosition(), v = b->GetLinearVelocity();
+        double x = p.x, y = p.y;
+        if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(v.x) || !std::isfinite(v.y) ||
+            !std::isfinite(b->GetAngle()) || !std::isfinite(b->GetAngularVelocity()) ||
+            !std::isfinite(s->t[i])) {
+            s->non_finite_found++;
+            b->SetTransform(b2Vec2(0.0f, (float)std::min(rb, 0.5 * H)), 0.0f);
+            b->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
+            b->SetAngularVelocity(0.0f);
+            if (!std::isfinite(s->t[i]))
+                s->t[i] = 0.0f;
+            continue;
+        }
+        if (!(y >= 0.0 && y <= H && std::fabs(x) <= lava_box2d_radius(s, y))) {
+            s->outside_found++;
+            double yc = H > 2.0 * rb ? std::min(std::max(y, rb), H - rb) : 0.5 * H;
+            double R = std::max(lava_box2d_radius(s, yc) - rb, 0.0);
+            b->SetTransform(b2Vec2((float)std::min(std::max(x, -R), R), (float)yc), b->GetAngle());
+            b->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
+            continue;
+        }
+        double v2 = (double)v.x * v.x + (double)v.y * v.y;
+        if (v2 > vmax * vmax)
+            b->SetLinearVelocity((float)(vmax / std::sqrt(v2)) * v);
+    }
+}
+
+// Stage 5: temperature: heat shared along bonds, the bulb's heating near the bottom centre and
+// cooling towards the liquid (warmer low than high), the last two exact for the step; a bonded
+// body is shielded from the liquid by its neighbours. Clamped to [0, 1].
+static void stage_heat(lava_sim *s)
+{
+    const double h = s->step;
+    std::fill(s->dt_heat.begin(), s->dt_heat.end(), 0.0f);
+    for (const lava_b2_bond &bd : s->bonds) {
+        float flow = (float)LAVA_B2_CONDUCTION * (s->t[bd.b] - s->t[bd.a]);
+        s->dt_heat[bd.a] += flow;
+        s->dt_heat[bd.b] -= flow;
+    }
+    const double qmax = LAVA_B2_BULB_RATE * s->param[LAVA_B2P_HEAT] * s->lamp.bulb_power / 25.0;
+    const double cool = s->param[LAVA_B2P_COOLING];
+    const double inv_s2 = 1.0 / (s->bulb_sigma * s->bulb_sigma);
+    const double inv_d2 = 1.0 / (s->bulb_depth * s->bulb_depth);
+    for (uint32_t i = 0; i < s->n; i++) {
+        b2Vec2 p = s->body[i]->GetPosition();
+        double T = s->t[i] + s->dt_heat[i] * h;
+        double d2 = (double)p.x * p.x * inv_s2 + (double)p.y * p.y * inv_d2;
+        double q = d2 < 16.0 ? qmax * std::exp(-d2) : 0.0;
+        double ty = std::min(std::max(p.y / s->height, 0.0), 1.0);
+        double tl = LAVA_B2_LIQUID_T_BOTTOM + (LAVA_B2_LIQUID_T_TOP - LAVA_B2_LIQUID_T_BOTTOM) * ty;
+        double expo = 1.0 - (double)s->bonds_of[i] / LAVA_B2_MAX_BONDS;
+        double c = cool * (LAVA_B2_COOL_INTERIOR + (1.0 - LAVA_B2_COOL_INTERIOR) * expo);
+        double k = q + c;
+        if (k > 0.0) {
+            double eq = (q + c * tl) / k;
+            T = eq + (T - eq) * std::exp(-k * h);
+        }
+        if (!(T > 0.0))
+            T = 0.0; // also NaN
+        s->t[i] = (float)(T > 1.0 ? 1.0 : T);
+    }
+}
+
+// Remembers that blobs with ids a and b touch now (collisions are counted from these).
+static void note_touch(lava_sim *s, uint32_t a, uint32_t b)
+{
+    if (a > b)
+        std::swap(a, b);
+    s->touching.push_back(((uint64_t)a << 32) | b);
+}
+
+// Stage 6: Box2D's contact list serves as the neighbour list. Bodies of one blob that come
+// close bond (so a blob flows: it loses bonds where it stretches and gains them where it
+// folds); warm bodies of two blobs touching at the pool bond and so merge; blobs in touch are
+// noted for the collision count.
+static void stage_contacts(lava_sim *s)
+{
+    std::fill(s->grounded.begin(), s->grounded.begin() + s->blob_count, 0);
+    std::fill(s->blob_vy.begin(), s->blob_vy.begin() + s->blob_count, 0.0f);
+    for (uint32_t i = 0; i < s->n; i++) {
+        b2Body *b = s->body[i];
+        if (b->GetPosition().y < s->ground)
+            s->grounded[s->blob[i]] = 1;
+        s->blob_vy[s->blob[i]] += b->GetLinearVelocity().y;
+    }
+    for (uint32_t c = 0; c < s->blob_count; c++)
+        s->blob_vy[c] /= (float)s->blob_size[c];
+
+    const double reach2 = LAVA_B2_BOND_REACH * LAVA_B2_BOND_REACH * s->diameter * s->diameter;
+    s->touching.clear();
+    for (b2Contact *c = s->world->GetContactList(); c; c = c->GetNext()) {
+        uintptr_t ua = c->GetFixtureA()->GetBody()->GetUserData().pointer;
+        uintptr_t ub = c->GetFixtureB()->GetBody()->GetUserData().pointer;
+        if (!ua || !ub)
+            continue;
+        uint32_t i = (uint32_t)(ua - 1), j = (uint32_t)(ub - 1), A = s->blob[i], B = s->blob[j];
+        if (A == B) {
+            b2Vec2 d = s->body[j]->GetPosition() - s->body[i]->GetPosition();
+            if ((double)d.x * d.x + (double)d.y * d.y < reach2)
+                lava_box2d_bond(s, i, j);
+            continue;
+        }
+        if (!c->IsTouching())
+            continue;
+        note_touch(s, s->blob_id[A], s->blob_id[B]);
+        if (s->t[i] < LAVA_B2_MERGE_T || s->t[j] < LAVA_B2_MERGE_T)
+            continue;
+        // Only at the pool: one of them rests on the bottom, the other is not rising away.
+        bool ga = s->grounded[A], gb = s->grounded[B];
+        bool settled = (ga && gb) || (ga && s->blob_vy[B] < LAVA_B2_SETTLED_SPEED) ||
+                       (gb && s->blob_vy[A] < LAVA_B2_SETTLED_SPEED);
+        if (settled && lava_box2d_bond(s, i, j))
+            s->bonds_changed = 1;
+    }
+}
+
+// Collisions: a blob pair that touches now and did not within the last LAVA_B2_RECONTACT s.
+// Both lists are sorted; pairs not touching for longer than that are forgotten.
+static void count_collisions(lava_sim *s, bool count)
+{
+    std::sort(s->touching.begin(), s->touching.end());
+    s->touching.erase(std::unique(s->touching.begin(), s->touching.end()), s->touching.end());
+    s->memory_next.clear();
+    s->memory_time_next.clear();
+    size_t a = 0, b = 0, na = s->memory.size(), nb = s->touching.size();
+    double now = s->sim_time;
+    while (a < na || b < nb) {
+        if (b >= nb || (a < na && s->memory[a] < s->touching[b])) {
+            if (now - s->memory_time[a] <= LAVA_B2_RECONTACT) {
+                s->memory_next.push_back(s->memory[a]);
+                s->memory_time_next.push_back(s->memory_time[a]);
+            }
+            a++;
+        } else {
+            bool known = a < na && s->memory[a] == s->touching[b] &&
+                         now - s->memory_time[a] <= LAVA_B2_RECONTACT;
+            if (!known && count)
+                s->collisions++;
+            s->memory_next.push_back(s->touching[b]);
+            s->memory_time_next.push_back(now);
+            if (a < na && s->memory[a] == s->touching[b])
+                a++;
+            b++;
+        }
+    }
+    s->memory.swap(s->memory_next);
+    s->memory_time.swap(s->memory_time_next);
+}
+
+void lava_box2d_blob_pass(lava_sim *s)
+{
+    lava_b2_uf_reset(s->parent.data(), s->n);
+    for (const lava_b2_bond &bd : s->bonds)
+        lava_b2_uf_unite(s->parent.data(), bd.a, bd.b);
+    uint32_t count = lava_b2_uf_label(s->parent.data(), s->n, s->comp.data());
+    uint64_t splits = 0, merges = 0;
+    lava_b2_relabel(s->n, s->blob.data(), s->blob_id.data(), s->blob_count, s->comp.data(), count,
+                    s->new_id.data(), &s->next_blob_id, &splits, &merges, &s->relabel);
+    s->splits += splits;
+    s->merges += merges;
+    // The pieces of a split touch as they part: that is no collision, so they start known.
+    if (splits) {
+        s->touching.clear();
+        const lava_b2_relabel_scratch *r = &s->relabel;
+        for (uint32_t i = 0; i < s->n; i++) {
+            uint32_t heir = r->heir[s->blob[i]];
+            if (heir != s->comp[i])
+                note_touch(s, s->new_id[heir], s->new_id[s->comp[i]]);
+        }
+        count_collisions(s, false);
+    }
+    for (uint32_t c = 0; c < count; c++) {
+        s->blob_id[c] = s->new_id[c];
+        s->blob_size[c] = 0;
+    }
+    for (uint32_t i = 0; i < s->n; i++) {
+        s->blob[i] = s->comp[i];
+        s->blob_size[s->comp[i]]++;
+    }
+    s->blob_count = count;
+    s->bonds_changed = 0;
+}
+
+void lava_box2d_step_once(lava_sim *s)
+{
+    stage_bonds(s);
+    if (s->bonds_changed)
+        lava_box2d_blob_pass(s); // splits
+    stage_forces(s);
+    stage_solve(s);
+    stage_check(s);
+    stage_heat(s);
+    stage_contacts(s);
+    count_collisions(s, true);
+    if (s->bonds_changed)
+        lava_box2d_blob_pass(s); // merges
+    s->steps++;
+}
+
+void lava_box2d_advance(lava_sim *s, double dt)
+{
+    if (!(dt > 0.0))
+        return; // also NaN
+    if (dt > 1e6)
+        dt = 1e6;
+    s->sim_time += dt;
+    s->pending += dt;
+    double want = std::floor(s->pending / s->step + 1e-6);
+    double cap = std::max(1.0, std::floor(LAVA_B2_MAX_WORK / s->n));
+    if (want > cap) {
+        double lost = (want - cap) * s->step;
+        s->dropped += lost;
+        s->pending -= lost;
+        if (!s->warned_dropped) {
+            s->warned_dropped = 1;
+            std::fprintf(stderr, "box2d: a step of %g s needs %.0f Box2D steps; taking %.0f and "
+                         "not simulating %g s (said once)\n", dt, want, cap, lost);
+        }
+        want = cap;
+    }
+    for (double k = 0; k < want; k++) {
+        lava_box2d_step_once(s);
+        s->pending -= s->step;
+    }
+    if (s->pending < 0.0)
+        s->pending = 0.0;
+}
+
+#include <cstdlib>
+void lava_b2_tune(void)
+{
+    if (const char *v = std::getenv("LB2_RHO_COLD")) LAVA_B2_RHO_COLD = std::atof(v);
+    if (const char *v = std::getenv("LB2_EXPANSION")) LAVA_B2_EXPANSION = std::atof(v);
+    if (const char *v = std::getenv("LB2_MELT_T")) LAVA_B2_MELT_T = std::atof(v);
+    if (const char *v = std::getenv("LB2_MELT_RANGE")) LAVA_B2_MELT_RANGE = std::atof(v);
+    if (const char *v = std::getenv("LB2_DRAG")) LAVA_B2_DRAG = std::atof(v);
+    if (const char *v = std::getenv("LB2_DRAG_INTERIOR")) LAVA_B2_DRAG_INTERIOR = std::atof(v);
+    if (const char *v = std::getenv("LB2_LIQUID_T_BOTTOM")) LAVA_B2_LIQUID_T_BOTTOM = std::atof(v);
+    if (const char *v = std::getenv("LB2_LIQUID_T_TOP")) LAVA_B2_LIQUID_T_TOP = std::atof(v);
+    if (const char *v = std::getenv("LB2_BULB_RATE")) LAVA_B2_BULB_RATE = std::atof(v);
+    if (const char *v = std::getenv("LB2_BULB_SPREAD")) LAVA_B2_BULB_SPREAD = std::atof(v);
+    if (const char *v = std::getenv("LB2_BULB_DEPTH")) LAVA_B2_BULB_DEPTH = std::atof(v);
+    if (const char *v = std::getenv("LB2_CONDUCTION")) LAVA_B2_CONDUCTION = std::atof(v);
+    if (const char *v = std::getenv("LB2_COOL_INTERIOR")) LAVA_B2_COOL_INTERIOR = std::atof(v);
+    if (const char *v = std::getenv("LB2_MERGE_T")) LAVA_B2_MERGE_T = std::atof(v);
+    if (const char *v = std::getenv("LB2_SETTLED_SPEED")) LAVA_B2_SETTLED_SPEED = std::atof(v);
+    if (const char *v = std::getenv("LB2_SOFTENING")) LAVA_B2_SOFTENING = std::atof(v);
+    if (const char *v = std::getenv("LB2_BOND_REST")) LAVA_B2_BOND_REST = std::atof(v);
+    if (const char *v = std::getenv("LB2_BOND_REACH")) LAVA_B2_BOND_REACH = std::atof(v);
+    if (const char *v = std::getenv("LB2_BOND_DAMPING")) LAVA_B2_BOND_DAMPING = std::atof(v);
+    if (const char *v = std::getenv("LB2_TENSION")) LAVA_B2_TENSION = std::atof(v);
+    if (const char *v = std::getenv("LB2_AGITATION")) LAVA_B2_AGITATION = std::atof(v);
+    if (const char *v = std::getenv("LB2_PLASTICITY")) LAVA_B2_PLASTICITY = std::atof(v);
+    if (const char *v = std::getenv("LB2_SUPPORT")) LAVA_B2_SUPPORT = std::atof(v);
+    if (const char *v = std::getenv("LB2_MAX_FREQUENCY")) LAVA_B2_MAX_FREQUENCY = std::atof(v);
+}

@@ -1,0 +1,167 @@
+// box2d backend internals: the model's constants, the simulation state its two C++ files
+// share, and the stages physics.cpp provides. Not part of the ABI.
+#ifndef LAVA_BOX2D_SIM_HPP
+#define LAVA_BOX2D_SIM_HPP
+
+#include <box2d/box2d.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "lavalamp/backend.h"
+#include "blobs.h"
+
+// Parameter indices, in descriptor order.
+enum {
+    LAVA_B2P_BODIES,
+    LAVA_B2P_COHESION,
+    LAVA_B2P_SPLIT_DISTANCE,
+    LAVA_B2P_HEAT,
+    LAVA_B2P_COOLING,
+    LAVA_B2P_RESTITUTION,
+    LAVA_B2P_VELOCITY_ITERATIONS,
+    LAVA_B2P_POSITION_ITERATIONS,
+    LAVA_B2P_STEP_RATE,
+    LAVA_B2P_COUNT
+};
+
+extern const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT];
+
+// ---- Model constants (docs/backend-box2d.md explains each) ---------------------------------
+constexpr double LAVA_B2_GRAVITY = 981.0;        // cm/s^2
+inline double LAVA_B2_RHO_COLD = 1.02;        // cold wax density / liquid density
+inline double LAVA_B2_EXPANSION = 0.04;       // molten wax is this much less dense
+inline double LAVA_B2_MELT_T = 0.4;           // the density falls around this temperature
+inline double LAVA_B2_MELT_RANGE = 0.15;      // ... over +-this (a smooth step)
+inline double LAVA_B2_DRAG = 5.0;             // 1/s, linear drag of an exposed body
+inline double LAVA_B2_DRAG_INTERIOR = 0.25;   // share of it a fully bonded body feels
+constexpr double LAVA_B2_ANGULAR_DRAG = 5.0;     // 1/s
+inline double LAVA_B2_LIQUID_T_BOTTOM = 0.30; // liquid temperature at the bottom
+inline double LAVA_B2_LIQUID_T_TOP = 0.05;    // ... and at the top (linear between)
+inline double LAVA_B2_BULB_RATE = 0.5;        // 1/s at the bulb's focus, heat 1, 25 W
+inline double LAVA_B2_BULB_SPREAD = 0.35;     // heated half-width / bottom radius
+inline double LAVA_B2_BULB_DEPTH = 1.0;       // its reach / depth of the wax spread flat
+inline double LAVA_B2_CONDUCTION = 1.5;       // 1/s per bond: heat shared within a blob
+inline double LAVA_B2_COOL_INTERIOR = 0.2;    // share of the cooling a bonded body gets
+inline double LAVA_B2_MERGE_T = 0.25;         // both touching bodies this warm may merge
+inline double LAVA_B2_SETTLED_SPEED = 0.2;    // cm/s: a blob rising slower has settled
+inline double LAVA_B2_SOFTENING = 0.5;        // bonds of wax at T = 1 are this much softer
+inline double LAVA_B2_BOND_REST = 0.95;       // bond rest length / body diameter
+inline double LAVA_B2_BOND_REACH = 1.1;       // bodies closer than this * diameter bond
+inline double LAVA_B2_BOND_DAMPING = 0.7;     // bond damping ratio
+inline double LAVA_B2_MAX_FREQUENCY = 0.08;   // bond frequency cap, times the step rate
+inline double LAVA_B2_TENSION = 0.0;             // 1/s^2: pull towards the bonded neighbours' centre
+inline double LAVA_B2_AGITATION = 0.0;           // cm^2/s^2: thermal speed^2 per axis at T = 1
+inline double LAVA_B2_PLASTICITY = 0.0;          // 1/s at T = 1: rest lengths creep to the length
+constexpr int LAVA_B2_MAX_BONDS = 6;             // bonds per body (2D close packing)
+constexpr double LAVA_B2_FRICTION = 0.2;         // between bodies of one blob
+constexpr double LAVA_B2_BLOB_FRICTION = 0.05;   // between blobs (wax slides on wax)
+constexpr double LAVA_B2_GLASS_FRICTION = 0.1;
+constexpr double LAVA_B2_GLASS_RESTITUTION = 0.1;
+constexpr double LAVA_B2_RESTITUTION_SPEED = 0.1; // cm/s: slower approaches do not bounce
+constexpr double LAVA_B2_MAX_SPEED = 50.0;       // cm/s: faster bodies are slowed to this
+inline double LAVA_B2_SUPPORT = 2.5;          // reported ball support / body radius
+constexpr double LAVA_B2_RECONTACT = 0.5;        // s apart before two blobs collide anew
+constexpr double LAVA_B2_MAX_WORK = 4.0e6;       // body-steps one step() call may spend
+constexpr int LAVA_B2_WALL_SEGMENTS = 96;        // chain segments per wall
+
+struct lava_b2_bond {
+    uint32_t a, b;         // body indices
+    float rest;            // rest length now, cm (hot wax yields: it creeps towards the length)
+};
+
+struct lava_b2_listener : b2ContactListener {
+    lava_sim *sim = nullptr;
+    void PreSolve(b2Contact *contact, const b2Manifold *old) override;
+};
+
+struct lava_sim {
+    lava_lamp lamp;
+    double param[LAVA_B2P_COUNT];
+    uint64_t seed;
+    uint32_t n;
+
+    // Lengths (cm) and rates derived from the lamp and parameters.
+    double height;         // glass height
+    double section_area;   // area of the section through the axis, cm^2
+    double radius;         // body radius
+    double diameter;
+    double bond_rest;      // bond rest length
+    double bulb_sigma, bulb_depth;
+    double ground;         // a body centred below this rests on the bottom
+    double step;           // Box2D step, s
+    double frequency;      // effective cold bond frequency, Hz (cohesion, clamped)
+
+    b2World *world;
+    b2Body *glass;
+    std::vector<b2Body *> body;
+    lava_b2_listener listener;
+
+    // Per body.
+    std::vector<float> t;          // temperature 0..1
+    std::vector<float> dt_heat;    // scratch: conduction this step
+    std::vector<uint32_t> blob;    // dense blob index
+    std::vector<uint8_t> bonds_of; // bonds held
+    std::vector<uint32_t> partner; // LAVA_B2_MAX_BONDS per body: the bodies bonded to it
+    std::vector<uint32_t> comp, parent;
+    std::vector<float> lap_x, lap_y;   // scratch: sum over bonds of (partner - self)
+    std::vector<float> net_x, net_y;   // scratch, per blob: net tension force
+    uint64_t rng;
+
+    // Bonds.
+    std::vector<lava_b2_bond> bonds;
+    int bonds_changed;     // a bond broke or joined two blobs since the last blob pass
+
+    // Blobs, dense 0..blob_count-1.
+    uint32_t blob_count;
+    std::vector<uint32_t> blob_id, blob_size, new_id;
+    std::vector<uint8_t> grounded;
+    std::vector<float> blob_vy;
+    uint32_t next_blob_id;
+    std::vector<uint32_t> relabel_block;
+    lava_b2_relabel_scratch relabel;
+
+    // Blob pairs in touch (ids, lower first) and when they last were.
+    std::vector<uint64_t> touching, memory, memory_next;
+    std::vector<double> memory_time, memory_time_next;
+
+    // Time.
+    double sim_time;       // sum of the dt handed to step
+    double pending;        // simulated time not yet stepped (under one Box2D step)
+    double dropped;        // time not simulated because a call asked for too much work
+    uint64_t steps;
+    int warned_dropped, warned_frequency;
+
+    // Counters.
+    uint64_t splits, merges, collisions, outside_found, non_finite_found;
+
+    // Frame buffers, sized at create.
+    std::vector<lava_ball> balls;
+    std::vector<lava_metaball_group> groups;
+    std::vector<lava_diag_point> points;
+    std::vector<lava_diag_line> lines;
+    std::vector<uint32_t> start;
+};
+
+void lava_b2_tune(void);
+// physics.cpp: advances by dt in fixed Box2D steps (the remainder waits for the next call).
+void lava_box2d_advance(lava_sim *s, double dt);
+
+// physics.cpp: recomputes the step and the effective bond frequency after a parameter change.
+void lava_box2d_derive(lava_sim *s);
+
+// physics.cpp: the stages of one Box2D step, in order: bonds (break, spring forces), splits,
+// buoyancy and drag, the Box2D step itself, the glass and finiteness check, heat, contacts (new
+// bonds, merges, collisions), merges.
+void lava_box2d_step_once(lava_sim *s);
+
+// physics.cpp: recomputes blobs from the bonds and updates ids and the split/merge counters.
+void lava_box2d_blob_pass(lava_sim *s);
+
+// physics.cpp: adds a bond between bodies a and b (if both have room). Returns 1 if added.
+int lava_box2d_bond(lava_sim *s, uint32_t a, uint32_t b);
+
+// physics.cpp: inner radius of the glass at height y (cm).
+double lava_box2d_radius(const lava_sim *s, double y);
+
+#endif

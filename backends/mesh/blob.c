@@ -1,0 +1,415 @@
+/* Mesh backend: one blob's physics: heat, best-fit rotation, the report's two edge springs,
+   pressure, buoyancy and drag, the symplectic step and containment in the glass and on the pool. */
+#include "sim.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+int lava_mesh_blob_alloc(lava_mesh_blob *b, const lava_mesh_template *t)
+{
+    memset(b, 0, sizeof *b);
+    size_t n = t->vertex_count;
+    b->p = calloc(3 * n, sizeof *b->p);
+    b->v = calloc(3 * n, sizeof *b->v);
+    b->a = calloc(3 * n, sizeof *b->a);
+    b->g = calloc(3 * n, sizeof *b->g);
+    b->t = calloc(n, sizeof *b->t);
+    b->buoy = calloc(n, sizeof *b->buoy);
+    if (!b->p || !b->v || !b->a || !b->g || !b->t || !b->buoy) {
+        lava_mesh_blob_free(b);
+        return -1;
+    }
+    return 0;
+}
+
+void lava_mesh_blob_free(lava_mesh_blob *b)
+{
+    free(b->p);
+    free(b->v);
+    free(b->a);
+    free(b->g);
+    free(b->t);
+    free(b->buoy);
+    memset(b, 0, sizeof *b);
+}
+
+double lava_mesh_blob_radius(const lava_sim *s, const lava_mesh_blob *b)
+{
+    (void)s;
+    return b->radius_full * cbrt(b->fill > 0.0 ? b->fill : 0.0);
+}
+
+void lava_mesh_blob_place(lava_sim *s, lava_mesh_blob *b, const double centre[3])
+{
+    const lava_mesh_template *t = &s->tpl;
+    double r = lava_mesh_blob_radius(s, b);
+    for (uint32_t i = 0; i < t->vertex_count; i++)
+        for (int c = 0; c < 3; c++) {
+            b->p[3 * i + c] = centre[c] + r * t->rest[3 * i + c];
+            b->v[3 * i + c] = 0.0;
+        }
+    b->q[0] = 1.0;
+    b->q[1] = b->q[2] = b->q[3] = 0.0;
+    memcpy(b->centre, centre, sizeof b->centre);
+    memset(b->vmean, 0, sizeof b->vmean);
+    for (int c = 0; c < 3; c++) {
+        b->bmin[c] = centre[c] - r;
+        b->bmax[c] = centre[c] + r;
+    }
+    b->volume = r * r * r * t->unit_volume;
+}
+
+/* Largest stable symplectic-Euler step for x'' = -w2 x - lambda x': h^2 w2 + 2 h lambda <= 4. */
+static double blob_stable_step(double w2, double lambda)
+{
+    if (w2 <= 0.0)
+        return lambda > 0.0 ? 2.0 / lambda : INFINITY;
+    return (-lambda + sqrt(lambda * lambda + 4.0 * w2)) / w2;
+}
+
+/* Stiffest rates a substep must resolve, with the spring and dashpot share `share` (<= 1). */
+static double blob_limit(const lava_sim *s, double share)
+{
+    /* Gershgorin: a vertex has at most 6 edges, each adding twice its stiffness. */
+    double w2 = 12.0 * share * (s->k_edge + s->k_dir) + 3.0 * s->k_pressure + LAVA_MESH_TETHER;
+    double lambda = 12.0 * share * s->k_damp + LAVA_MESH_DRAG + LAVA_MESH_SURFACE_DRAG +
+                    LAVA_MESH_FORM_DRAG + LAVA_MESH_TETHER_DAMP;
+    double h = blob_stable_step(w2, lambda);
+    /* The pool's ripples: 6 neighbours per column. */
+    double hp = blob_stable_step(12.0 * s->pool.wave + LAVA_MESH_POOL_RESTORE, LAVA_MESH_POOL_DAMP);
+    h = LAVA_MESH_SAFETY * fmin(h, hp);
+    return fmin(h, LAVA_MESH_H_MAX);
+}
+
+void lava_mesh_derive(lava_sim *s)
+{
+    /* Springs act on edges of rest length R * mean_edge; scaling by 1/mean_edge^2 makes the
+       waves' speed over the blob, and so its look, the same at every level. */
+    double scale = 1.0 / (s->tpl.mean_edge * s->tpl.mean_edge);
+    s->k_edge = s->param[LAVA_MP_EDGE_STIFFNESS] * scale;
+    s->k_dir = s->param[LAVA_MP_DIRECTION_STIFFNESS] * scale;
+    s->k_damp = s->param[LAVA_MP_DAMPING] * scale;
+    s->k_pressure = s->param[LAVA_MP_PRESSURE];
+    s->clamp_share = 1.0;
+    s->stable_h = blob_limit(s, 1.0);
+}
+
+double lava_mesh_clamp_share(const lava_sim *s, double h)
+{
+    if (blob_limit(s, 1.0) >= h)
+        return 1.0;
+    double lo = 0.0, hi = 1.0;
+    for (int i = 0; i < 40; i++) {
+        double mid = 0.5 * (lo + hi);
+        if (blob_limit(s, mid) >= h)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+/* Bulb heating rate at a point, 1/s. */
+static double blob_heating(const lava_sim *s, double x, double y, double z)
+{
+    double rate = LAVA_MESH_BULB_RATE * s->param[LAVA_MP_HEAT] * s->lamp.bulb_power / 25.0;
+    if (rate <= 0.0)
+        return 0.0;
+    double rho2 = (x * x + z * z) / (s->bulb_sigma * s->bulb_sigma);
+    return rate * exp(-rho2 - fmax(y, 0.0) / s->bulb_reach);
+}
+
+/* Buoyancy of wax at temperature t, cm/s^2 (up positive). */
+static double blob_buoyancy(double t)
+{
+    double x = (t - (LAVA_MESH_MELT_T - LAVA_MESH_MELT_RANGE)) / (2.0 * LAVA_MESH_MELT_RANGE);
+    x = x < 0.0 ? 0.0 : x > 1.0 ? 1.0 : x;
+    double rho = LAVA_MESH_RHO_COLD - LAVA_MESH_EXPANSION * x * x * (3.0 - 2.0 * x);
+    return LAVA_MESH_GRAVITY * (1.0 / rho - 1.0);
+}
+
+void lava_mesh_blob_heat(lava_sim *s, lava_mesh_blob *b, double dt)
+{
+    const uint32_t n = s->tpl.vertex_count;
+    const double cool = s->param[LAVA_MP_COOLING];
+    double mean = 0.0;
+    for (uint32_t i = 0; i < n; i++) {
+        const double *p = b->p + 3 * i;
+        /* dT/dt = H (1 - T) + C (Tl - T), solved exactly over dt: bounded for any rates. */
+        double H = blob_heating(s, p[0], p[1], p[2]);
+        double rate = H + cool, t = b->t[i];
+        if (rate > 0.0) {
+            double target = (H + cool * lava_mesh_liquid_t(s, p[1])) / rate;
+            t = target + (t - target) * exp(-rate * dt);
+        }
+        b->t[i] = t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t;
+        mean += b->t[i];
+    }
+    mean /= n;
+    double mix = 1.0 - exp(-LAVA_MESH_MIX * dt);
+    for (uint32_t i = 0; i < n; i++) {
+        b->t[i] += (mean - b->t[i]) * mix;
+        b->buoy[i] = blob_buoyancy(b->t[i]);
+    }
+}
+
+/* Rotation matrix (row-major) of a unit quaternion (w, x, y, z). */
+static void blob_quat_matrix(const double q[4], double m[9])
+{
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    m[0] = 1 - 2 * (y * y + z * z); m[1] = 2 * (x * y - w * z);     m[2] = 2 * (x * z + w * y);
+    m[3] = 2 * (x * y + w * z);     m[4] = 1 - 2 * (x * x + z * z); m[5] = 2 * (y * z - w * x);
+    m[6] = 2 * (x * z - w * y);     m[7] = 2 * (y * z + w * x);     m[8] = 1 - 2 * (x * x + y * y);
+}
+
+/* Rotational part of A (row-major, A = sum x_i q_i^T), warm-started from q: Mueller et al.,
+   "A Robust Method to Extract the Rotational Part of Deformations" (2016). Never fails, also
+   for flat or inverted A. */
+static void blob_fit_rotation(double q[4], const double A[9], int iterations)
+{
+    for (int it = 0; it < iterations; it++) {
+        double R[9];
+        blob_quat_matrix(q, R);
+        double om[3] = {0, 0, 0}, dot = 0.0;
+        for (int c = 0; c < 3; c++) {
+            double r[3] = {R[c], R[3 + c], R[6 + c]}, a[3] = {A[c], A[3 + c], A[6 + c]};
+            om[0] += r[1] * a[2] - r[2] * a[1];
+            om[1] += r[2] * a[0] - r[0] * a[2];
+            om[2] += r[0] * a[1] - r[1] * a[0];
+            dot += r[0] * a[0] + r[1] * a[1] + r[2] * a[2];
+        }
+        double inv = 1.0 / (fabs(dot) + 1e-12);
+        om[0] *= inv; om[1] *= inv; om[2] *= inv;
+        double w = sqrt(om[0] * om[0] + om[1] * om[1] + om[2] * om[2]);
+        if (!(w > 1e-9))
+            break;
+        double sh = sin(0.5 * w) / w, ch = cos(0.5 * w);
+        double d[4] = {ch, om[0] * sh, om[1] * sh, om[2] * sh};
+        double r[4] = {d[0] * q[0] - d[1] * q[1] - d[2] * q[2] - d[3] * q[3],
+                       d[0] * q[1] + d[1] * q[0] + d[2] * q[3] - d[3] * q[2],
+                       d[0] * q[2] - d[1] * q[3] + d[2] * q[0] + d[3] * q[1],
+                       d[0] * q[3] + d[1] * q[2] - d[2] * q[1] + d[3] * q[0]};
+        double l = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
+        for (int k = 0; k < 4; k++)
+            q[k] = r[k] / l;
+    }
+    if (!isfinite(q[0]) || !isfinite(q[1]) || !isfinite(q[2]) || !isfinite(q[3])) {
+        q[0] = 1.0;
+        q[1] = q[2] = q[3] = 0.0;
+    }
+}
+
+void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
+{
+    const lava_mesh_template *t = &s->tpl;
+    const uint32_t n = t->vertex_count;
+    double *p = b->p, *v = b->v, *a = b->a, *g = b->g;
+
+    /* Centre, mean velocity and the shape-matching matrix in one pass. */
+    double c[3] = {0, 0, 0}, vm[3] = {0, 0, 0}, A[9] = {0};
+    for (uint32_t i = 0; i < n; i++) {
+        const double *x = p + 3 * i, *q = t->rest + 3 * i;
+        for (int k = 0; k < 3; k++) {
+            c[k] += x[k];
+            vm[k] += v[3 * i + k];
+            A[3 * k] += x[k] * q[0];
+            A[3 * k + 1] += x[k] * q[1];
+            A[3 * k + 2] += x[k] * q[2];
+        }
+    }
+    for (int k = 0; k < 3; k++) {
+        c[k] /= n;
+        vm[k] /= n;
+    }
+    for (int k = 0; k < 3; k++)
+        for (int j = 0; j < 3; j++)
+            A[3 * k + j] -= n * c[k] * t->rest_mean[j];
+    memcpy(b->centre, c, sizeof c);
+    memcpy(b->vmean, vm, sizeof vm);
+    blob_fit_rotation(b->q, A, 4);
+    double r = lava_mesh_blob_radius(s, b), M[9];
+    blob_quat_matrix(b->q, M);
+    for (int k = 0; k < 9; k++)
+        M[k] *= r;
+
+    /* Volume and its gradient (per vertex, the area-weighted normal over 3). */
+    memset(g, 0, 3 * n * sizeof *g);
+    memset(a, 0, 3 * n * sizeof *a);
+    double vol6 = 0.0;
+    for (uint32_t f = 0; f < t->face_count; f++) {
+        uint32_t ia = t->faces[3 * f], ib = t->faces[3 * f + 1], ic = t->faces[3 * f + 2];
+        double ax = p[3 * ia] - c[0], ay = p[3 * ia + 1] - c[1], az = p[3 * ia + 2] - c[2];
+        double bx = p[3 * ib] - c[0], by = p[3 * ib + 1] - c[1], bz = p[3 * ib + 2] - c[2];
+        double cx = p[3 * ic] - c[0], cy = p[3 * ic + 1] - c[1], cz = p[3 * ic + 2] - c[2];
+        double bcx = by * cz - bz * cy, bcy = bz * cx - bx * cz, bcz = bx * cy - by * cx;
+        double cax = cy * az - cz * ay, cay = cz * ax - cx * az, caz = cx * ay - cy * ax;
+        double abx = ay * bz - az * by, aby = az * bx - ax * bz, abz = ax * by - ay * bx;
+        vol6 += ax * bcx + ay * bcy + az * bcz;
+        g[3 * ia] += bcx; g[3 * ia + 1] += bcy; g[3 * ia + 2] += bcz;
+        g[3 * ib] += cax; g[3 * ib + 1] += cay; g[3 * ib + 2] += caz;
+        g[3 * ic] += abx; g[3 * ic + 1] += aby; g[3 * ic + 2] += abz;
+    }
+    b->volume = vol6 / 6.0;
+    double v0 = b->volume_full * b->fill;
+    /* Pressure: a potential 1/2 kp (V - V0)^2 scaled so a volume strain e pushes each vertex
+       out by kp * e * r (cm/s^2); saturates so a crushed blob is not flung apart. */
+    double strain = v0 > 0.0 ? (v0 - b->volume) / v0 : 0.0;
+    if (strain > LAVA_MESH_VOLUME_CLAMP) strain = LAVA_MESH_VOLUME_CLAMP;
+    if (strain < -LAVA_MESH_VOLUME_CLAMP) strain = -LAVA_MESH_VOLUME_CLAMP;
+    double pc = v0 > 0.0 ? s->k_pressure * strain * n * r * r / (3.0 * v0) / 6.0 : 0.0;
+
+    /* The report's two springs per edge (lengthwise, and towards the rest vector turned with
+       the blob's best-fit rotation, so a spinning blob is not forced back) and a dashpot. */
+    const double share = s->clamp_share;
+    const double ke = s->k_edge * share, kd = s->k_dir * share, kc = s->k_damp * share;
+    const uint32_t *e = t->edges;
+    const double *d0 = t->edge_rest, *l0 = t->edge_len;
+    for (uint32_t k = 0; k < t->edge_count; k++) {
+        uint32_t i = e[2 * k], j = e[2 * k + 1];
+        double dx = p[3 * j] - p[3 * i], dy = p[3 * j + 1] - p[3 * i + 1],
+               dz = p[3 * j + 2] - p[3 * i + 2];
+        double len = sqrt(dx * dx + dy * dy + dz * dz);
+        double fl = len > 1e-12 ? -ke * (len - r * l0[k]) / len : 0.0;
+        const double *q = d0 + 3 * k;
+        double tx = M[0] * q[0] + M[1] * q[1] + M[2] * q[2];
+        double ty = M[3] * q[0] + M[4] * q[1] + M[5] * q[2];
+        double tz = M[6] * q[0] + M[7] * q[1] + M[8] * q[2];
+        double fx = fl * dx + kd * (tx - dx) - kc * (v[3 * j] - v[3 * i]);
+        double fy = fl * dy + kd * (ty - dy) - kc * (v[3 * j + 1] - v[3 * i + 1]);
+        double fz = fl * dz + kd * (tz - dz) - kc * (v[3 * j + 2] - v[3 * i + 2]);
+        a[3 * j] += fx; a[3 * j + 1] += fy; a[3 * j + 2] += fz;
+        a[3 * i] -= fx; a[3 * i + 1] -= fy; a[3 * i + 2] -= fz;
+    }
+
+    /* Body forces: buoyancy, drag on the mean motion and on motion relative to it, the
+       leading face's extra drag, and the anchor of a growing or melting blob. */
+    double speed = sqrt(vm[0] * vm[0] + vm[1] * vm[1] + vm[2] * vm[2]);
+    double tether[3] = {b->push[0], b->push[1], b->push[2]};
+    if (b->state != LAVA_MESH_FREE)
+        for (int k = 0; k < 3; k++)
+            tether[k] += LAVA_MESH_TETHER * (b->anchor[k] - c[k]) - LAVA_MESH_TETHER_DAMP * vm[k];
+    for (uint32_t i = 0; i < n; i++) {
+        double *ai = a + 3 * i, *vi = v + 3 * i, *gi = g + 3 * i;
+        ai[0] += pc * gi[0] + tether[0];
+        ai[1] += pc * gi[1] + tether[1] + b->buoy[i];
+        ai[2] += pc * gi[2] + tether[2];
+        for (int k = 0; k < 3; k++)
+            ai[k] -= LAVA_MESH_DRAG * vm[k] + LAVA_MESH_SURFACE_DRAG * (vi[k] - vm[k]);
+        if (speed > 1e-6) {
+            double gl = sqrt(gi[0] * gi[0] + gi[1] * gi[1] + gi[2] * gi[2]);
+            double vn = gl > 0.0 ? (gi[0] * vm[0] + gi[1] * vm[1] + gi[2] * vm[2]) / gl : 0.0;
+            if (vn > 0.0) {
+                double f = LAVA_MESH_FORM_DRAG * vn / gl;
+                ai[0] -= f * gi[0];
+                ai[1] -= f * gi[1];
+                ai[2] -= f * gi[2];
+            }
+        }
+    }
+}
+
+void lava_mesh_blob_integrate(lava_sim *s, lava_mesh_blob *b, double h)
+{
+    const uint32_t n = s->tpl.vertex_count;
+    double *p = b->p, *v = b->v, *a = b->a;
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    const double vmax2 = LAVA_MESH_MAX_SPEED * LAVA_MESH_MAX_SPEED;
+    for (uint32_t i = 0; i < n; i++) {
+        double *vi = v + 3 * i, *pi = p + 3 * i, *ai = a + 3 * i;
+        vi[0] += h * ai[0];
+        vi[1] += h * ai[1];
+        vi[2] += h * ai[2];
+        double s2 = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2];
+        if (s2 > vmax2) {
+            double f = LAVA_MESH_MAX_SPEED / sqrt(s2);
+            vi[0] *= f; vi[1] *= f; vi[2] *= f;
+        }
+        for (int k = 0; k < 3; k++) {
+            pi[k] += h * vi[k];
+            lo[k] = fmin(lo[k], pi[k]);
+            hi[k] = fmax(hi[k], pi[k]);
+        }
+    }
+    memcpy(b->bmin, lo, sizeof lo);
+    memcpy(b->bmax, hi, sizeof hi);
+}
+
+void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
+{
+    const uint32_t n = s->tpl.vertex_count;
+    const lava_bottle *bot = &s->lamp.bottle;
+    const double m = LAVA_MESH_WALL_MARGIN, top = bot->height - m;
+    const double safe = bot->min_radius - m, safe2 = safe > 0.0 ? safe * safe : 0.0;
+    const double r = lava_mesh_blob_radius(s, b);
+    const double cap = fmax(LAVA_MESH_PUSH_CAP * r * s->tpl.mean_edge, 0.02);
+    const double slip = exp(-LAVA_MESH_FRICTION * h);
+    const double vmass = b->volume_full * b->fill / n;
+    lava_mesh_pool *pool = &s->pool;
+    const double pool_top = pool->top_max + m;
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t i = 0; i < n; i++) {
+        double *x = b->p + 3 * i, *v = b->v + 3 * i;
+        /* The pool's surface: pushed up, the pool pushed down in return (ripples). */
+        if (b->pool_contact && x[1] < pool_top) {
+            uint32_t col[4];
+            double wt[4];
+            double hs = lava_mesh_pool_height(s, x[0], x[2], col, wt) + m;
+            double depth = hs - x[1];
+            if (depth > 0.0) {
+                x[1] += fmin(depth, cap);
+                double ws = 0.0;
+                for (int k = 0; k < 4; k++)
+                    ws += wt[k] * pool->w[col[k]];
+                if (v[1] < ws) {
+                    double dv = ws - v[1];
+                    v[1] = ws;
+                    double react = dv * vmass / pool->column_mass;
+                    for (int k = 0; k < 4; k++)
+                        pool->w[col[k]] -= wt[k] * react;
+                }
+                v[0] *= slip;
+                v[2] *= slip;
+                b->pool_touch++;
+            }
+        }
+        if (x[1] < m) {
+            x[1] = m;
+            if (v[1] < 0.0) v[1] = 0.0;
+        } else if (x[1] > top) {
+            x[1] = top;
+            if (v[1] > 0.0) v[1] = 0.0;
+        }
+        double r2 = x[0] * x[0] + x[2] * x[2];
+        if (r2 > safe2) {
+            double R = lava_mesh_inner_radius(s, x[1]);
+            if (r2 > R * R) {
+                double rr = sqrt(r2), f = R / rr;
+                x[0] *= f;
+                x[2] *= f;
+                double vr = (v[0] * x[0] + v[2] * x[2]) / (R > 0.0 ? R : 1.0);
+                if (vr > 0.0 && R > 0.0) {
+                    v[0] -= vr * x[0] / R;
+                    v[2] -= vr * x[2] / R;
+                }
+            }
+        }
+        for (int k = 0; k < 3; k++) {
+            lo[k] = fmin(lo[k], x[k]);
+            hi[k] = fmax(hi[k], x[k]);
+        }
+    }
+    memcpy(b->bmin, lo, sizeof lo);
+    memcpy(b->bmax, hi, sizeof hi);
+}
+
+int lava_mesh_blob_finite(const lava_sim *s, const lava_mesh_blob *b)
+{
+    const uint32_t n = s->tpl.vertex_count;
+    double sum = 0.0;
+    for (uint32_t i = 0; i < 3 * n; i++)
+        sum += b->p[i] + b->v[i];
+    for (uint32_t i = 0; i < n; i++)
+        sum += b->t[i];
+    return isfinite(sum) && isfinite(b->q[0]) && isfinite(b->fill);
+}

@@ -1,0 +1,265 @@
+/* Mesh backend: blob against blob. Bounding boxes, then the report's 20 icosahedron planes, then
+   the fine face under the vertex (found in O(1) from the ray out of the blob's own centre). */
+#include "sim.h"
+
+#include <math.h>
+#include <string.h>
+
+static void col_sub(double *r, const double *a, const double *b)
+{
+    r[0] = a[0] - b[0];
+    r[1] = a[1] - b[1];
+    r[2] = a[2] - b[2];
+}
+
+static double col_dot(const double *a, const double *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void col_cross(double *r, const double *a, const double *b)
+{
+    r[0] = a[1] * b[2] - a[2] * b[1];
+    r[1] = a[2] * b[0] - a[0] * b[2];
+    r[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* The blob's collision frame: its current centre, and per icosahedron face the plane through
+   its three corners plus that plane pushed out to bound the face's whole patch of vertices. */
+static void col_frame(const lava_sim *s, lava_mesh_blob *b)
+{
+    const lava_mesh_template *t = &s->tpl;
+    const uint32_t n = t->vertex_count;
+    double c[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++)
+            c[k] += b->p[3 * i + k];
+    for (int k = 0; k < 3; k++)
+        c[k] /= n;
+    memcpy(b->fc, c, sizeof c);
+    for (int f = 0; f < 20; f++) {
+        double A[3], B[3], C[3], nrm[3];
+        col_sub(A, b->p + 3 * t->ico_faces[f][0], c);
+        col_sub(B, b->p + 3 * t->ico_faces[f][1], c);
+        col_sub(C, b->p + 3 * t->ico_faces[f][2], c);
+        col_sub(b->fe0[f], B, A);
+        col_sub(b->fe1[f], C, A);
+        memcpy(b->fa[f], A, sizeof A);
+        col_cross(nrm, b->fe0[f], b->fe1[f]);
+        double l = sqrt(col_dot(nrm, nrm));
+        if (l > 0.0) {
+            nrm[0] /= l; nrm[1] /= l; nrm[2] /= l;
+        }
+        memcpy(b->fn[f], nrm, sizeof nrm);
+        b->fd[f] = col_dot(nrm, A);
+        double most = b->fd[f];
+        const uint32_t *g = t->grid + (size_t)f * t->grid_stride;
+        for (uint32_t k = 0; k < t->grid_stride; k++) {
+            double x[3];
+            col_sub(x, b->p + 3 * g[k], c);
+            most = fmax(most, col_dot(nrm, x));
+        }
+        b->fdi[f] = most;
+        double d00 = col_dot(b->fe0[f], b->fe0[f]), d01 = col_dot(b->fe0[f], b->fe1[f]);
+        double d11 = col_dot(b->fe1[f], b->fe1[f]), det = d00 * d11 - d01 * d01;
+        b->fden[f][0] = d00;
+        b->fden[f][1] = d01;
+        b->fden[f][2] = d11;
+        b->fden[f][3] = fabs(det) > 1e-30 ? 1.0 / det : 0.0;
+    }
+    b->frame_valid = 1;
+}
+
+double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double x[3],
+                              double normal[3], uint32_t tri[3], double weight[3])
+{
+    const lava_mesh_template *t = &s->tpl;
+    if (!b->frame_valid)
+        col_frame(s, b);
+    double rel[3];
+    col_sub(rel, x, b->fc);
+    /* The 20 planes: outside any (pushed out to bound its patch) means outside the blob. The
+       face the ray from the centre leaves the icosahedron through names the patch. */
+    int best = -1;
+    double best_ratio = -INFINITY;
+    for (int f = 0; f < 20; f++) {
+        double sf = col_dot(b->fn[f], rel);
+        if (sf > b->fdi[f])
+            return 0.0;
+        if (b->fd[f] > 0.0) {
+            double ratio = sf / b->fd[f];
+            if (ratio > best_ratio) {
+                best_ratio = ratio;
+                best = f;
+            }
+        }
+    }
+    if (best < 0)
+        return 0.0; /* a frame with no face in front of its centre: no trustworthy answer */
+    int f = best, n = t->n;
+    /* Where the ray meets the face's plane, in the face's barycentric coordinates. */
+    double X[3];
+    double sf = col_dot(b->fn[f], rel);
+    if (sf > 1e-12 * (fabs(b->fd[f]) + 1.0)) {
+        double k = b->fd[f] / sf;
+        X[0] = rel[0] * k; X[1] = rel[1] * k; X[2] = rel[2] * k;
+    } else {
+        memcpy(X, rel, sizeof X);
+    }
+    double w[3];
+    col_sub(w, X, b->fa[f]);
+    double d20 = col_dot(w, b->fe0[f]), d21 = col_dot(w, b->fe1[f]);
+    double u = (b->fden[f][2] * d20 - b->fden[f][1] * d21) * b->fden[f][3];
+    double v = (b->fden[f][0] * d21 - b->fden[f][1] * d20) * b->fden[f][3];
+    if (!(u >= 0.0)) u = 0.0;
+    if (!(v >= 0.0)) v = 0.0;
+    if (u + v > 1.0) {
+        double sum = u + v;
+        u /= sum;
+        v /= sum;
+    }
+    double fi = u * n, fj = v * n;
+    int i = (int)fi, j = (int)fj;
+    if (i > n - 1) i = n - 1;
+    if (j > n - 1 - i) j = n - 1 - i;
+    double fu = fi - i, fv = fj - j;
+    int down = fu + fv > 1.0 && i + j <= n - 2;
+    uint32_t face = t->cell[((size_t)f * n * n + (size_t)(i * n + j)) * 2 + (down ? 1 : 0)];
+    const uint32_t *vt = t->faces + 3 * face;
+    const double *x0 = b->p + 3 * vt[0], *x1 = b->p + 3 * vt[1], *x2 = b->p + 3 * vt[2];
+    double e0[3], e1[3], nt[3];
+    col_sub(e0, x1, x0);
+    col_sub(e1, x2, x0);
+    col_cross(nt, e0, e1);
+    double nl = sqrt(col_dot(nt, nt)), rl = sqrt(col_dot(rel, rel));
+    double depth;
+    if (nl > 0.0 && rl > 0.0 && col_dot(nt, rel) > 0.3 * nl * rl) {
+        nt[0] /= nl; nt[1] /= nl; nt[2] /= nl;
+        double d[3];
+        col_sub(d, x0, x);
+        depth = col_dot(nt, d);
+        memcpy(normal, nt, sizeof nt);
+    } else {
+        /* A folded face (its normal not facing out along the ray) would push the wrong way,
+           the report's failure: push out along the ray instead, to the face's mean radius. */
+        double r0[3], r1[3], r2[3];
+        col_sub(r0, x0, b->fc);
+        col_sub(r1, x1, b->fc);
+        col_sub(r2, x2, b->fc);
+        double rs = (sqrt(col_dot(r0, r0)) + sqrt(col_dot(r1, r1)) + sqrt(col_dot(r2, r2))) / 3.0;
+        if (rl > 0.0) {
+            normal[0] = rel[0] / rl; normal[1] = rel[1] / rl; normal[2] = rel[2] / rl;
+        } else {
+            normal[0] = 0.0; normal[1] = 1.0; normal[2] = 0.0;
+        }
+        depth = rs - rl;
+    }
+    if (!(depth > 0.0))
+        return 0.0;
+    /* Barycentric weights of the point's foot on the fine face, for the reaction. */
+    double wp[3];
+    col_sub(wp, x, x0);
+    double a00 = col_dot(e0, e0), a01 = col_dot(e0, e1), a11 = col_dot(e1, e1);
+    double b0 = col_dot(wp, e0), b1 = col_dot(wp, e1), det = a00 * a11 - a01 * a01;
+    double wb = fabs(det) > 1e-30 ? (a11 * b0 - a01 * b1) / det : 1.0 / 3.0;
+    double wc = fabs(det) > 1e-30 ? (a00 * b1 - a01 * b0) / det : 1.0 / 3.0;
+    wb = wb < 0.0 ? 0.0 : wb;
+    wc = wc < 0.0 ? 0.0 : wc;
+    if (wb + wc > 1.0) {
+        double sum = wb + wc;
+        wb /= sum;
+        wc /= sum;
+    }
+    weight[0] = 1.0 - wb - wc;
+    weight[1] = wb;
+    weight[2] = wc;
+    tri[0] = vt[0];
+    tri[1] = vt[1];
+    tri[2] = vt[2];
+    return depth;
+}
+
+static int col_boxes_overlap(const lava_mesh_blob *a, const lava_mesh_blob *b, double pad)
+{
+    for (int k = 0; k < 3; k++)
+        if (a->bmin[k] > b->bmax[k] + pad || b->bmin[k] > a->bmax[k] + pad)
+            return 0;
+    return 1;
+}
+
+/* Pushes the vertices of a that are inside b out along b's face normal, b's face back in
+   return (mass-weighted, capped per substep), and stops their approach. Returns the count. */
+static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b)
+{
+    const lava_mesh_template *t = &s->tpl;
+    const uint32_t n = t->vertex_count;
+    double ma = a->volume_full * a->fill / n, mb = b->volume_full * b->fill / n;
+    if (!(ma > 0.0) || !(mb > 0.0))
+        return 0;
+    double wa = 1.0 / ma, wb = 1.0 / mb;
+    double edge = fmin(lava_mesh_blob_radius(s, a), lava_mesh_blob_radius(s, b)) * t->mean_edge;
+    double cap = LAVA_MESH_PUSH_CAP * edge;
+    uint32_t count = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        double *x = a->p + 3 * i;
+        if (x[0] < b->bmin[0] || x[0] > b->bmax[0] || x[1] < b->bmin[1] || x[1] > b->bmax[1] ||
+            x[2] < b->bmin[2] || x[2] > b->bmax[2])
+            continue;
+        double nrm[3], w[3];
+        uint32_t tri[3];
+        double depth = lava_mesh_inside_depth(s, b, x, nrm, tri, w);
+        if (depth <= 0.0)
+            continue;
+        count++;
+        double denom = wa + wb * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+        double lam = fmin(depth, cap) / denom;
+        for (int k = 0; k < 3; k++)
+            x[k] += wa * lam * nrm[k];
+        for (int m = 0; m < 3; m++)
+            for (int k = 0; k < 3; k++)
+                b->p[3 * tri[m] + k] -= wb * w[m] * lam * nrm[k];
+        double *va = a->v + 3 * i, vb[3] = {0, 0, 0};
+        for (int m = 0; m < 3; m++)
+            for (int k = 0; k < 3; k++)
+                vb[k] += w[m] * b->v[3 * tri[m] + k];
+        double vrel = (va[0] - vb[0]) * nrm[0] + (va[1] - vb[1]) * nrm[1] + (va[2] - vb[2]) * nrm[2];
+        if (vrel < 0.0) {
+            double J = -(1.0 + LAVA_MESH_RESTITUTION) * vrel / denom;
+            for (int k = 0; k < 3; k++)
+                va[k] += wa * J * nrm[k];
+            for (int m = 0; m < 3; m++)
+                for (int k = 0; k < 3; k++)
+                    b->v[3 * tri[m] + k] -= wb * w[m] * J * nrm[k];
+        }
+    }
+    return count;
+}
+
+void lava_mesh_collide(lava_sim *s, double h)
+{
+    (void)h;
+    for (uint32_t i = 0; i < s->max_blobs; i++)
+        s->blobs[i].frame_valid = 0;
+    for (uint32_t i = 0; i < s->max_blobs; i++) {
+        lava_mesh_blob *a = &s->blobs[i];
+        if (!a->alive)
+            continue;
+        for (uint32_t j = i + 1; j < s->max_blobs; j++) {
+            lava_mesh_blob *b = &s->blobs[j];
+            if (!b->alive || !col_boxes_overlap(a, b, 0.0))
+                continue;
+            /* Both ways, each against the other's frame as it was before this pair's pushes. */
+            a->frame_valid = b->frame_valid = 0;
+            col_frame(s, a);
+            col_frame(s, b);
+            uint32_t hits = col_push(s, a, b) + col_push(s, b, a);
+            if (!hits)
+                continue;
+            a->contact_vertices += hits;
+            b->contact_vertices += hits;
+            if (s->sim_time - s->touch_time[i][j] > LAVA_MESH_RECONTACT)
+                s->collisions++;
+            s->touch_time[i][j] = s->touch_time[j][i] = s->sim_time;
+        }
+    }
+}

@@ -1,0 +1,709 @@
+/* Mesh backend: the exported descriptor and its lifecycle: create (a cold, flat pool), the step
+   pipeline with births from and absorptions into the pool, frames of meshes, stats, destroy. */
+#include "sim.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+const lava_param_desc lava_mesh_params[LAVA_MP_COUNT] = {
+    [LAVA_MP_BLOBS] = {"blobs",
+        "most blobs out of the pool at once (cost grows linearly)",
+        LAVA_PARAM_INT, 1, LAVA_MESH_MAX_BLOBS, 6, 0},
+    [LAVA_MP_LEVEL] = {"level",
+        "icosphere subdivisions per blob: 0, 1, 2, 3 give 20, 80, 320, 1280 faces",
+        LAVA_PARAM_INT, 0, 3, 3, 0},
+    [LAVA_MP_EDGE_STIFFNESS] = {"edge_stiffness",
+        "lengthwise edge spring, 1/s^2 on the blob's scale (x (radius/edge)^2 per edge)",
+        LAVA_PARAM_FLOAT, 0, 1e4, 20, 1},
+    [LAVA_MP_DIRECTION_STIFFNESS] = {"direction_stiffness",
+        "spring towards each edge's rest direction in the blob's frame, 1/s^2 on its scale",
+        LAVA_PARAM_FLOAT, 0, 1e4, 12, 1},
+    [LAVA_MP_PRESSURE] = {"pressure",
+        "volume pressure, 1/s^2: a volume strain e pushes the surface out at e*pressure*radius",
+        LAVA_PARAM_FLOAT, 0, 1e4, 150, 1},
+    [LAVA_MP_DAMPING] = {"damping",
+        "edge dashpot, 1/s on the blob's scale (x (radius/edge)^2): how fast ripples die",
+        LAVA_PARAM_FLOAT, 0, 10, 0.15, 1},
+    [LAVA_MP_HEAT] = {"heat",
+        "bulb heating scale (1 = 0.5/s towards full heat at the bulb's focus, at 25 W)",
+        LAVA_PARAM_FLOAT, 0, 100, 1.0, 1},
+    [LAVA_MP_COOLING] = {"cooling",
+        "rate at which wax cools towards the liquid's temperature, 1/s",
+        LAVA_PARAM_FLOAT, 0, 100, 0.15, 1},
+    [LAVA_MP_SUBSTEPS] = {"substeps",
+        "least physics substeps per step (more are taken when the stiffness needs them)",
+        LAVA_PARAM_INT, 1, 1000, 1, 1},
+};
+
+/* Does a struct the host sized with struct_size cover `field`? */
+#define LAVA_MESH_COVERS(ptr, type, field) \
+    ((ptr)->struct_size >= offsetof(type, field) + sizeof((ptr)->field))
+
+static void mm_destroy(lava_sim *s)
+{
+    if (!s)
+        return;
+    for (int i = 0; i < LAVA_MESH_MAX_BLOBS; i++)
+        lava_mesh_blob_free(&s->blobs[i]);
+    lava_mesh_pool_free(&s->pool);
+    lava_mesh_template_free(&s->tpl);
+    free(s->fverts);
+    free(s->fmeshes);
+    free(s->fpoints);
+    free(s->flines);
+    free(s->fboxes);
+    free(s->fnormals);
+    free(s);
+}
+
+/* Writes a one-line reason into err (if there is room) and returns -1. */
+static int mm_fail(char *err, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static int mm_fail(char *err, size_t n, const char *fmt, ...)
+{
+    if (err && n) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(err, n, fmt, ap);
+        va_end(ap);
+    }
+    return -1;
+}
+
+/* Checks what the host hands over, beyond what it promises to have validated. */
+static int mm_check_lamp(const lava_lamp *lamp, char *err, size_t n)
+{
+    if (!lamp || !LAVA_MESH_COVERS(lamp, lava_lamp, bulb_power))
+        return mm_fail(err, n, "mesh: no lamp, or an older lamp struct than this backend knows");
+    const lava_bottle *b = &lamp->bottle;
+    if (!(b->height > 0.0) || !isfinite(b->height) || b->height > 1e4)
+        return mm_fail(err, n, "mesh: bottle height must be in (0, 1e4] cm, got %g", b->height);
+    if (b->degree < 0 || b->degree > LAVA_BOTTLE_MAX_DEGREE)
+        return mm_fail(err, n, "mesh: bottle degree must be 0..%d, got %d",
+                       LAVA_BOTTLE_MAX_DEGREE, b->degree);
+    for (int i = 0; i <= b->degree; i++)
+        if (!isfinite(b->coeff[i]))
+            return mm_fail(err, n, "mesh: bottle coefficient %d is not finite", i);
+    if (!(lamp->wax_volume > 0.0) || !isfinite(lamp->wax_volume))
+        return mm_fail(err, n, "mesh: wax_volume must be positive, got %g cm^3", lamp->wax_volume);
+    if (!(lamp->bulb_power >= 0.0) || !isfinite(lamp->bulb_power))
+        return mm_fail(err, n, "mesh: bulb_power must be >= 0 W, got %g", lamp->bulb_power);
+    return 0;
+}
+
+static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_size)
+{
+    if (err && err_size)
+        err[0] = '\0';
+    if (!info || !LAVA_MESH_COVERS(info, lava_create_info, seed) || !info->params) {
+        mm_fail(err, err_size, "mesh: incomplete create info");
+        return NULL;
+    }
+    if (mm_check_lamp(info->lamp, err, err_size) != 0)
+        return NULL;
+    lava_sim *s = calloc(1, sizeof *s);
+    if (!s) {
+        mm_fail(err, err_size, "mesh: out of memory");
+        return NULL;
+    }
+    memcpy(&s->lamp, info->lamp, sizeof s->lamp);
+    s->lamp.struct_size = sizeof s->lamp;
+    for (int i = 0; i < LAVA_MP_COUNT; i++) {
+        const lava_param_desc *d = &lava_mesh_params[i];
+        double v = info->params[i];
+        if (!isfinite(v) || v < d->min || v > d->max ||
+            (d->type != LAVA_PARAM_FLOAT && v != floor(v))) {
+            mm_fail(err, err_size, "mesh: %s must be %s between %g and %g", d->key,
+                    d->type == LAVA_PARAM_FLOAT ? "a number" : "a whole number", d->min, d->max);
+            free(s);
+            return NULL;
+        }
+        s->param[i] = v;
+    }
+    /* The narrowest glass, sampled here too: the host's figure is trusted only if smaller. */
+    lava_bottle *bot = &s->lamp.bottle;
+    double rmin = INFINITY, rmax = 0.0;
+    for (int i = 0; i <= 1024; i++) {
+        double r = lava_bottle_radius(bot, bot->height * i / 1024.0);
+        rmin = fmin(rmin, r);
+        rmax = fmax(rmax, r);
+    }
+    if (isfinite(bot->min_radius) && bot->min_radius > 0.0)
+        rmin = fmin(rmin, bot->min_radius);
+    bot->min_radius = rmin;
+    bot->max_radius = fmax(rmax, bot->max_radius);
+    s->bottom_radius = lava_bottle_radius(bot, 0.0);
+    if (!(rmin > 4.0 * LAVA_MESH_WALL_MARGIN) || !(s->bottom_radius > 4.0 * LAVA_MESH_WALL_MARGIN)) {
+        mm_fail(err, err_size, "mesh: the glass is too narrow (%g cm at its narrowest)", rmin);
+        free(s);
+        return NULL;
+    }
+    s->seed = info->seed;
+    lava_mesh_rng_seed(&s->rng, info->seed);
+    s->max_blobs = (uint32_t)s->param[LAVA_MP_BLOBS];
+    int level = (int)s->param[LAVA_MP_LEVEL];
+    if (lava_mesh_template_build(&s->tpl, level) != 0 ||
+        lava_mesh_pool_alloc(&s->pool, 6 + 2 * level) != 0) {
+        mm_fail(err, err_size, "mesh: out of memory for level %d", level);
+        mm_destroy(s);
+        return NULL;
+    }
+    for (uint32_t i = 0; i < s->max_blobs; i++)
+        if (lava_mesh_blob_alloc(&s->blobs[i], &s->tpl) != 0) {
+            mm_fail(err, err_size, "mesh: out of memory for %u blobs", s->max_blobs);
+            mm_destroy(s);
+            return NULL;
+        }
+    uint32_t nv = s->tpl.vertex_count, pv = s->pool.vertex_count;
+    s->fverts = calloc((size_t)s->max_blobs * nv + pv, sizeof *s->fverts);
+    s->fmeshes = calloc((size_t)s->max_blobs + 1, sizeof *s->fmeshes);
+    s->fpoints = calloc((size_t)s->max_blobs * (nv - 12) + s->pool.top_count, sizeof *s->fpoints);
+    s->flines = calloc((size_t)s->max_blobs * 30, sizeof *s->flines);
+    s->fboxes = calloc(s->max_blobs, sizeof *s->fboxes);
+    s->fnormals = calloc(3 * (size_t)(nv > pv ? nv : pv), sizeof *s->fnormals);
+    if (!s->fverts || !s->fmeshes || !s->fpoints || !s->flines || !s->fboxes || !s->fnormals) {
+        mm_fail(err, err_size, "mesh: out of memory for frame buffers");
+        mm_destroy(s);
+        return NULL;
+    }
+    s->bulb_sigma = LAVA_MESH_BULB_SPREAD * s->bottom_radius;
+    s->bulb_reach = LAVA_MESH_BULB_REACH * bot->height;
+    s->blob_radius_max = LAVA_MESH_BLOB_FIT * rmin;
+    double fit = 4.0 / 3.0 * LAVA_MESH_PI * pow(s->blob_radius_max, 3.0);
+    s->blob_volume = fmin(LAVA_MESH_BLOB_SHARE * s->lamp.wax_volume / s->max_blobs, fit);
+    lava_mesh_pool_init(s, s->lamp.wax_volume);
+    lava_mesh_derive(s);
+    for (int i = 0; i < LAVA_MESH_MAX_BLOBS; i++)
+        for (int j = 0; j < LAVA_MESH_MAX_BLOBS; j++)
+            s->touch_time[i][j] = -1e9;
+    s->next_id = 2; /* 1 is the pool */
+    s->since_birth = LAVA_MESH_BIRTH_GAP;
+    return s;
+}
+
+lava_mesh_blob *lava_mesh_spawn(lava_sim *s, const double centre[3], double volume, double temp,
+                                int grow)
+{
+    if (!(volume > 0.0))
+        return NULL;
+    for (uint32_t i = 0; i < s->max_blobs; i++) {
+        lava_mesh_blob *b = &s->blobs[i];
+        if (b->alive)
+            continue;
+        b->alive = 1;
+        b->id = s->next_id++;
+        b->state = grow ? LAVA_MESH_GROWING : LAVA_MESH_FREE;
+        b->volume_full = volume;
+        b->radius_full = cbrt(volume / s->tpl.unit_volume);
+        b->fill = grow ? pow(LAVA_MESH_SEED_SCALE, 3.0) : 1.0;
+        b->fill_start = b->fill;
+        b->progress = 0.0;
+        b->rest_time = b->free_time = 0.0;
+        b->pool_contact = !grow;
+        b->pool_touch = b->contact_vertices = 0;
+        memcpy(b->anchor, centre, sizeof b->anchor);
+        memset(b->push, 0, sizeof b->push);
+        lava_mesh_blob_place(s, b, centre);
+        for (uint32_t k = 0; k < s->tpl.vertex_count; k++)
+            b->t[k] = temp;
+        lava_mesh_blob_heat(s, b, 0.0);
+        lava_mesh_blob_contain(s, b, 0.0);
+        for (int j = 0; j < LAVA_MESH_MAX_BLOBS; j++)
+            s->touch_time[i][j] = s->touch_time[j][i] = -1e9;
+        return b;
+    }
+    return NULL;
+}
+
+static double mm_mean_t(const lava_sim *s, const lava_mesh_blob *b)
+{
+    double sum = 0.0;
+    for (uint32_t i = 0; i < s->tpl.vertex_count; i++)
+        sum += b->t[i];
+    return sum / s->tpl.vertex_count;
+}
+
+/* Is every vertex of b above the pool's surface? */
+static int mm_clear_of_pool(const lava_sim *s, const lava_mesh_blob *b)
+{
+    if (b->bmin[1] > s->pool.top_max + LAVA_MESH_WALL_MARGIN)
+        return 1;
+    uint32_t col[4];
+    double wt[4];
+    for (uint32_t i = 0; i < s->tpl.vertex_count; i++) {
+        const double *x = b->p + 3 * i;
+        if (x[1] < lava_mesh_pool_height(s, x[0], x[2], col, wt) + LAVA_MESH_WALL_MARGIN)
+            return 0;
+    }
+    return 1;
+}
+
+/* A blob is born when the pool's centre is hot enough, there is room, and wax to spare. */
+static void mm_births(lava_sim *s, double dt)
+{
+    s->since_birth += dt;
+    if (s->since_birth < LAVA_MESH_BIRTH_GAP || s->param[LAVA_MP_HEAT] <= 0.0)
+        return;
+    uint32_t alive = 0;
+    for (uint32_t i = 0; i < s->max_blobs; i++) {
+        if (s->blobs[i].alive && s->blobs[i].state == LAVA_MESH_GROWING)
+            return;
+        alive += (uint32_t)s->blobs[i].alive;
+    }
+    if (alive >= s->max_blobs)
+        return;
+    double tc = lava_mesh_pool_centre_temperature(s, 0.3 * s->bottom_radius);
+    if (tc < LAVA_MESH_BIRTH_T)
+        return;
+    double volume = s->blob_volume * (0.7 + 0.6 * lava_mesh_rng_uniform(&s->rng));
+    double fit = 4.0 / 3.0 * LAVA_MESH_PI * pow(s->blob_radius_max, 3.0);
+    volume = fmin(volume, fit);
+    if (s->pool.volume_target - volume < LAVA_MESH_POOL_RESERVE * s->lamp.wax_volume)
+        return;
+    double rho = 0.15 * s->bottom_radius * sqrt(lava_mesh_rng_uniform(&s->rng));
+    double ang = 2.0 * LAVA_MESH_PI * lava_mesh_rng_uniform(&s->rng);
+    double ax = rho * cos(ang), az = rho * sin(ang), r = cbrt(volume / s->tpl.unit_volume);
+    uint32_t col[4];
+    double wt[4], hs = lava_mesh_pool_height(s, ax, az, col, wt);
+    /* Not under a blob that still sits there. */
+    for (uint32_t i = 0; i < s->max_blobs; i++) {
+        const lava_mesh_blob *b = &s->blobs[i];
+        if (!b->alive)
+            continue;
+        double dx = b->centre[0] - ax, dz = b->centre[2] - az, rb = lava_mesh_blob_radius(s, b);
+        if (dx * dx + dz * dz < (rb + r) * (rb + r) && b->bmin[1] < hs + 3.0 * r)
+            return;
+    }
+    double seed_r = r * LAVA_MESH_SEED_SCALE;
+    double centre[3] = {ax, hs - 0.4 * seed_r, az};
+    lava_mesh_blob *b = lava_mesh_spawn(s, centre, volume, tc, 1);
+    if (!b)
+        return;
+    s->pool.volume_target -= b->fill * b->volume_full;
+    s->births++;
+    s->since_birth = 0.0;
+}
+
+/* Growth, landing and melting of each blob, moving volume between it and the pool. */
+static void mm_events(lava_sim *s, double dt)
+{
+    uint32_t col[4];
+    double wt[4];
+    const double seed_fill = pow(LAVA_MESH_SEED_SCALE, 3.0);
+    for (uint32_t i = 0; i < s->max_blobs; i++) {
+        lava_mesh_blob *b = &s->blobs[i];
+        if (!b->alive)
+            continue;
+        double old = b->fill;
+        if (b->state == LAVA_MESH_GROWING) {
+            b->progress = fmin(1.0, b->progress + dt / LAVA_MESH_GROW_TIME);
+            b->fill = seed_fill + (1.0 - seed_fill) * b->progress;
+            s->pool.volume_target -= (b->fill - old) * b->volume_full;
+            double r = lava_mesh_blob_radius(s, b);
+            double hs = lava_mesh_pool_height(s, b->anchor[0], b->anchor[2], col, wt);
+            b->anchor[1] = hs + r * (-0.4 + 1.6 * b->progress);
+            lava_mesh_pool_drain(s, b->anchor[0], b->anchor[2], b->radius_full,
+                                 LAVA_MESH_POOL_DRAIN, dt);
+            if (b->progress >= 1.0) {
+                b->state = LAVA_MESH_FREE;
+                b->free_time = 0.0;
+            }
+        } else if (b->state == LAVA_MESH_FREE) {
+            b->free_time += dt;
+            if (!b->pool_contact && (b->free_time > 3.0 || mm_clear_of_pool(s, b)))
+                b->pool_contact = 1;
+            double speed = sqrt(b->vmean[0] * b->vmean[0] + b->vmean[1] * b->vmean[1] +
+                                b->vmean[2] * b->vmean[2]);
+            if (b->pool_contact && b->pool_touch > 0 && speed < LAVA_MESH_REST_SPEED &&
+                mm_mean_t(s, b) < LAVA_MESH_MELT_T)
+                b->rest_time += dt;
+            else
+                b->rest_time = 0.0;
+            if (b->rest_time >= LAVA_MESH_REST_TIME) {
+                b->state = LAVA_MESH_ABSORBING;
+                b->progress = 0.0;
+                b->fill_start = b->fill;
+                b->pool_contact = 0;
+                s->absorptions++;
+            }
+        } else {
+            b->progress = fmin(1.0, b->progress + dt / LAVA_MESH_ABSORB_TIME);
+            b->fill = b->fill_start * (1.0 - b->progress);
+            if (b->fill <= 0.01 * b->fill_start || b->progress >= 1.0) {
+                s->pool.volume_target += old * b->volume_full;
+                b->alive = 0;
+                continue;
+            }
+            s->pool.volume_target += (old - b->fill) * b->volume_full;
+            double r = lava_mesh_blob_radius(s, b);
+            double hs = lava_mesh_pool_height(s, b->centre[0], b->centre[2], col, wt);
+            b->anchor[0] = b->centre[0];
+            b->anchor[1] = hs + r * (0.9 - 1.4 * b->progress);
+            b->anchor[2] = b->centre[2];
+        }
+        b->pool_touch = 0;
+        b->contact_vertices = 0;
+    }
+    mm_births(s, dt);
+}
+
+/* Finds and repairs non-finite state (counted; must never happen). */
+static void mm_repair(lava_sim *s)
+{
+    for (uint32_t i = 0; i < s->max_blobs; i++) {
+        lava_mesh_blob *b = &s->blobs[i];
+        if (!b->alive || lava_mesh_blob_finite(s, b))
+            continue;
+        s->non_finite_found++;
+        double c[3] = {0.0, 0.5 * s->lamp.bottle.height, 0.0};
+        if (isfinite(b->centre[0]) && isfinite(b->centre[1]) && isfinite(b->centre[2]))
+            memcpy(c, b->centre, sizeof c);
+        if (!isfinite(b->fill) || !(b->fill > 0.0))
+            b->fill = 1.0;
+        lava_mesh_blob_place(s, b, c);
+        for (uint32_t k = 0; k < s->tpl.vertex_count; k++)
+            b->t[k] = lava_mesh_liquid_t(s, c[1]);
+        lava_mesh_blob_heat(s, b, 0.0);
+        lava_mesh_blob_contain(s, b, 0.0);
+    }
+    lava_mesh_pool *p = &s->pool;
+    double sum = p->level + p->volume_target;
+    for (uint32_t k = 0; k < p->top_count; k++)
+        sum += p->h[k] + p->w[k] + p->t[k];
+    if (!isfinite(sum)) {
+        s->non_finite_found++;
+        double total = s->lamp.wax_volume;
+        for (uint32_t i = 0; i < s->max_blobs; i++)
+            if (s->blobs[i].alive)
+                total -= s->blobs[i].volume_full * s->blobs[i].fill;
+        lava_mesh_pool_init(s, fmax(total, 0.0));
+    }
+}
+
+/* One stable chunk of at most 0.1 s. */
+static void mm_chunk(lava_sim *s, double dt)
+{
+    lava_mesh_pool_heat(s, dt);
+    uint32_t verts = s->pool.top_count;
+    for (uint32_t i = 0; i < s->max_blobs; i++)
+        if (s->blobs[i].alive) {
+            lava_mesh_blob_heat(s, &s->blobs[i], dt);
+            verts += s->tpl.vertex_count;
+        }
+    mm_events(s, dt);
+
+    double want = ceil(dt / s->stable_h);
+    double least = s->param[LAVA_MP_SUBSTEPS];
+    double cap = fmin(LAVA_MESH_MAX_SUBSTEPS, fmax(1.0, floor(LAVA_MESH_MAX_WORK / verts)));
+    double n = fmax(1.0, fmin(fmax(want, least), cap));
+    double h = dt / n;
+    s->clamp_share = 1.0;
+    if (h > s->stable_h * (1.0 + 1e-9)) {
+        /* The work cap leaves a substep too long for these springs: soften them so it is
+           stable (said once), rather than let the lamp explode. */
+        s->clamp_share = lava_mesh_clamp_share(s, h);
+        if (!s->warned_clamp) {
+            fprintf(stderr, "mesh: a step of %g s would need %.0f substeps; springs softened "
+                    "to %.3g of their stiffness to stay stable\n", dt, want, s->clamp_share);
+            s->warned_clamp = 1;
+        }
+    }
+    for (int k = 0; k < (int)n; k++) {
+        for (uint32_t i = 0; i < s->max_blobs; i++)
+            if (s->blobs[i].alive)
+                lava_mesh_blob_forces(s, &s->blobs[i]);
+        lava_mesh_pool_substep(s, h);
+        for (uint32_t i = 0; i < s->max_blobs; i++)
+            if (s->blobs[i].alive)
+                lava_mesh_blob_integrate(s, &s->blobs[i], h);
+        lava_mesh_collide(s, h);
+        for (uint32_t i = 0; i < s->max_blobs; i++)
+            if (s->blobs[i].alive)
+                lava_mesh_blob_contain(s, &s->blobs[i], h);
+        s->substeps_done++;
+    }
+    lava_mesh_pool_volume_fix(s);
+    mm_repair(s);
+    s->sim_time += dt;
+}
+
+void lava_mesh_advance(lava_sim *s, double dt)
+{
+    if (!s || !(dt > 0.0) || !isfinite(dt))
+        return;
+    /* The host promises dt <= 0.1; longer steps are split rather than refused. */
+    while (dt > 0.0) {
+        double chunk = fmin(dt, 0.1);
+        mm_chunk(s, chunk);
+        dt -= chunk;
+    }
+}
+
+static void mm_step(lava_sim *s, double dt) { lava_mesh_advance(s, dt); }
+
+static int mm_set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
+{
+    if (!s || index >= LAVA_MP_COUNT)
+        return mm_fail(err, err_size, "mesh: no parameter %u", index);
+    const lava_param_desc *d = &lava_mesh_params[index];
+    if (!d->live)
+        return mm_fail(err, err_size, "mesh: %s is fixed at creation (restart to change it)",
+                       d->key);
+    if (!isfinite(value) || value < d->min || value > d->max ||
+        (d->type != LAVA_PARAM_FLOAT && value != floor(value)))
+        return mm_fail(err, err_size, "mesh: %s must be between %g and %g", d->key, d->min,
+                       d->max);
+    s->param[index] = value;
+    lava_mesh_derive(s);
+    return 0;
+}
+
+/* Unit vertex normals of a mesh: face normals (area-weighted) averaged at each vertex. */
+static void mm_normals(double *nrm, const double *p, uint32_t nv, const uint32_t *idx,
+                       uint32_t ni, const double fallback_centre[3])
+{
+    memset(nrm, 0, 3 * (size_t)nv * sizeof *nrm);
+    for (uint32_t t = 0; t + 2 < ni; t += 3) {
+        const double *a = p + 3 * idx[t], *b = p + 3 * idx[t + 1], *c = p + 3 * idx[t + 2];
+        double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+        double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+        for (int k = 0; k < 3; k++)
+            for (int c3 = 0; c3 < 3; c3++)
+                nrm[3 * idx[t + k] + c3] += n[c3];
+    }
+    for (uint32_t i = 0; i < nv; i++) {
+        double *n = nrm + 3 * i, l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (!(l > 1e-30)) {
+            for (int k = 0; k < 3; k++)
+                n[k] = p[3 * i + k] - fallback_centre[k];
+            l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            if (!(l > 1e-30)) {
+                n[0] = 0.0; n[1] = 1.0; n[2] = 0.0;
+                l = 1.0;
+            }
+        }
+        n[0] /= l; n[1] /= l; n[2] /= l;
+    }
+}
+
+static void mm_put_vertex(lava_vertex *o, const double *p, const double *n, double t)
+{
+    for (int k = 0; k < 3; k++) {
+        o->position[k] = (float)p[k];
+        o->normal[k] = (float)n[k];
+    }
+    o->temperature = (float)(t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t);
+}
+
+static void mm_fill_surface(lava_sim *s, const lava_demand *demand, lava_frame *frame)
+{
+    lava_mesh_pool *p = &s->pool;
+    lava_mesh_pool_mesh(s);
+    double centre[3] = {0.0, 0.5 * p->level, 0.0};
+    mm_normals(s->fnormals, p->pos, p->vertex_count, p->indices, p->index_count, centre);
+    lava_vertex *out = s->fverts;
+    uint32_t rim = 6u * (uint32_t)p->rings, rim0 = p->ring_start[p->rings];
+    uint32_t bottom = p->vertex_count - rim - 1; /* the bottom disc's centre */
+    for (uint32_t k = 0; k < p->vertex_count; k++) {
+        double t = k < p->top_count ? p->t[k]
+                 : k < bottom       ? p->t[rim0 + (k - p->top_count) % rim]
+                 : k == bottom      ? p->t[0]
+                                    : p->t[rim0 + (k - bottom - 1)];
+        mm_put_vertex(out + k, p->pos + 3 * k, s->fnormals + 3 * k, t);
+    }
+    uint32_t meshes = 0;
+    s->fmeshes[meshes++] = (lava_mesh){out, p->vertex_count, p->indices, p->index_count, 1};
+    out += p->vertex_count;
+    double y0 = -INFINITY, y1 = INFINITY;
+    if (demand && LAVA_MESH_COVERS(demand, lava_demand, visible_y1) &&
+        demand->visible_y1 > demand->visible_y0) {
+        y0 = demand->visible_y0;
+        y1 = demand->visible_y1;
+    }
+    const lava_mesh_template *t = &s->tpl;
+    for (uint32_t i = 0; i < s->max_blobs; i++) {
+        lava_mesh_blob *b = &s->blobs[i];
+        if (!b->alive || b->bmax[1] < y0 || b->bmin[1] > y1)
+            continue;
+        mm_normals(s->fnormals, b->p, t->vertex_count, t->faces, 3 * t->face_count, b->centre);
+        for (uint32_t k = 0; k < t->vertex_count; k++)
+            mm_put_vertex(out + k, b->p + 3 * k, s->fnormals + 3 * k, b->t[k]);
+        s->fmeshes[meshes++] = (lava_mesh){out, t->vertex_count, t->faces, 3 * t->face_count, b->id};
+        out += t->vertex_count;
+    }
+    frame->meshes = s->fmeshes;
+    frame->mesh_count = meshes;
+}
+
+static void mm_colour(float rgb[3], double t)
+{
+    rgb[0] = (float)(0.25 + 0.75 * t);
+    rgb[1] = (float)(0.3 * (1.0 - t) + 0.2 * t);
+    rgb[2] = (float)(1.0 - 0.85 * t);
+}
+
+static void mm_fill_diagnostics(lava_sim *s, lava_frame *frame)
+{
+    const lava_mesh_template *t = &s->tpl;
+    uint32_t boxes = 0, lines = 0, points = 0;
+    for (uint32_t i = 0; i < s->max_blobs; i++) {
+        lava_mesh_blob *b = &s->blobs[i];
+        if (!b->alive)
+            continue;
+        lava_diag_box *box = &s->fboxes[boxes++];
+        for (int k = 0; k < 3; k++) {
+            box->min[k] = (float)b->bmin[k];
+            box->max[k] = (float)b->bmax[k];
+        }
+        box->rgb[0] = 0.9f; box->rgb[1] = 0.9f; box->rgb[2] = 0.3f;
+        if (b->contact_vertices) {
+            box->rgb[1] = 0.4f;
+            box->rgb[2] = 0.2f;
+        }
+        for (int e = 0; e < 30; e++) {
+            lava_diag_line *l = &s->flines[lines++];
+            const double *pa = b->p + 3 * t->ico_edges[e][0], *pb = b->p + 3 * t->ico_edges[e][1];
+            for (int k = 0; k < 3; k++) {
+                l->a[k] = (float)pa[k];
+                l->b[k] = (float)pb[k];
+            }
+            mm_colour(l->rgb, 0.5 * (b->t[t->ico_edges[e][0]] + b->t[t->ico_edges[e][1]]));
+        }
+        float size = (float)(0.12 * lava_mesh_blob_radius(s, b) * (t->level ? t->mean_edge * 2.0 : 1.0));
+        for (uint32_t k = 12; k < t->vertex_count; k++) {
+            lava_diag_point *pt = &s->fpoints[points++];
+            for (int c = 0; c < 3; c++)
+                pt->position[c] = (float)b->p[3 * k + c];
+            pt->size = size;
+            mm_colour(pt->rgb, b->t[k]);
+        }
+    }
+    lava_mesh_pool *p = &s->pool;
+    lava_mesh_pool_mesh(s);
+    float psize = (float)(0.3 * s->bottom_radius / p->rings);
+    for (uint32_t k = 0; k < p->top_count; k++) {
+        lava_diag_point *pt = &s->fpoints[points++];
+        for (int c = 0; c < 3; c++)
+            pt->position[c] = (float)p->pos[3 * k + c];
+        pt->size = psize;
+        mm_colour(pt->rgb, p->t[k]);
+    }
+    frame->boxes = s->fboxes;
+    frame->box_count = boxes;
+    frame->lines = s->flines;
+    frame->line_count = lines;
+    frame->points = s->fpoints;
+    frame->point_count = points;
+}
+
+static void mm_fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame)
+{
+    if (!frame || frame->struct_size < offsetof(lava_frame, sim_time) + sizeof(double))
+        return;
+    frame->flags = 0;
+    frame->groups = NULL; frame->group_count = 0;
+    frame->meshes = NULL; frame->mesh_count = 0;
+    frame->points = NULL; frame->point_count = 0;
+    frame->lines = NULL; frame->line_count = 0;
+    frame->boxes = NULL; frame->box_count = 0;
+    if (!s)
+        return;
+    frame->sim_time = s->sim_time;
+    uint32_t wants = demand && LAVA_MESH_COVERS(demand, lava_demand, wants) ? demand->wants : 0;
+    if (wants & LAVA_WANT_SURFACE)
+        mm_fill_surface(s, demand, frame);
+    if (wants & LAVA_WANT_DIAGNOSTICS)
+        mm_fill_diagnostics(s, frame);
+}
+
+/* Is the point outside the glass (strictly, as the stats count it)? */
+static int mm_outside(const lava_sim *s, const double *x)
+{
+    const lava_bottle *b = &s->lamp.bottle;
+    if (x[1] < 0.0 || x[1] > b->height)
+        return 1;
+    double r = lava_bottle_radius(b, x[1]);
+    return x[0] * x[0] + x[2] * x[2] > r * r;
+}
+
+static void mm_get_stats(lava_sim *s, lava_stats *st)
+{
+    if (!s || !st || !LAVA_MESH_COVERS(st, lava_stats, non_finite))
+        return;
+    const lava_mesh_template *t = &s->tpl;
+    lava_mesh_pool *p = &s->pool;
+    lava_mesh_pool_mesh(s);
+    uint64_t outside = 0, bad = 0;
+    double vp = p->volume, total = vp, ysum = vp * p->centroid_y, top = -INFINITY;
+    double speed_p = 0.0, temp_p = 0.0;
+    for (uint32_t k = 0; k < p->top_count; k++) {
+        speed_p += fabs(p->w[k]);
+        temp_p += p->t[k];
+        top = fmax(top, p->h[k]);
+    }
+    for (uint32_t k = 0; k < p->vertex_count; k++) {
+        const double *x = p->pos + 3 * k;
+        if (!isfinite(x[0] + x[1] + x[2]))
+            bad++;
+        else
+            outside += (uint64_t)mm_outside(s, x);
+    }
+    double speed = vp * speed_p / p->top_count, temp = vp * temp_p / p->top_count;
+    uint32_t count = 1;
+    for (uint32_t i = 0; i < s->max_blobs; i++) {
+        lava_mesh_blob *b = &s->blobs[i];
+        if (!b->alive)
+            continue;
+        count++;
+        double vb = fmax(lava_mesh_volume(t, b->p), 0.0), cy = 0.0, sp = 0.0, tm = 0.0;
+        for (uint32_t k = 0; k < t->vertex_count; k++) {
+            const double *x = b->p + 3 * k, *v = b->v + 3 * k;
+            if (!isfinite(x[0] + x[1] + x[2] + v[0] + v[1] + v[2] + b->t[k])) {
+                bad++;
+                continue;
+            }
+            outside += (uint64_t)mm_outside(s, x);
+            cy += x[1];
+            sp += sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            tm += b->t[k];
+            top = fmax(top, x[1]);
+        }
+        cy /= t->vertex_count;
+        total += vb;
+        ysum += vb * cy;
+        speed += vb * sp / t->vertex_count;
+        temp += vb * tm / t->vertex_count;
+    }
+    st->sim_time = s->sim_time;
+    st->blob_count = count;
+    st->splits = s->births;
+    st->merges = s->absorptions;
+    st->collisions = s->collisions;
+    st->wax_centre_height = total > 0.0 ? ysum / total : 0.0;
+    st->pool_fraction = total > 0.0 ? vp / total : 1.0;
+    st->highest_wax = fmin(top, s->lamp.bottle.height);
+    st->mean_speed = total > 0.0 ? speed / total : 0.0;
+    st->mean_temperature = total > 0.0 ? temp / total : 0.0;
+    st->outside_glass = s->outside_found + outside;
+    st->non_finite = s->non_finite_found + bad;
+}
+
+LAVA_EXPORT const lava_backend lava_backend_entry = {
+    .abi_major = LAVA_ABI_MAJOR,
+    .abi_minor = LAVA_ABI_MINOR,
+    .struct_size = sizeof(lava_backend),
+    .name = "mesh",
+    .description = "3D deformable icosphere blobs with rippling surfaces, born from and "
+                   "melting back into a heightfield pool",
+    .params = lava_mesh_params,
+    .param_count = LAVA_MP_COUNT,
+    .create = mm_create,
+    .step = mm_step,
+    .fill_frame = mm_fill_frame,
+    .set_param = mm_set_param,
+    .destroy = mm_destroy,
+    .get_stats = mm_get_stats,
+};

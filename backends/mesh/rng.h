@@ -1,0 +1,49 @@
+/* Mesh backend: its own small deterministic PRNG (splitmix64 seeding xoshiro256**), so a seed
+   gives the same lamp on every machine and no libc rand() state is shared. */
+#ifndef LAVA_MESH_RNG_H
+#define LAVA_MESH_RNG_H
+
+#include <stdint.h>
+
+typedef struct lava_mesh_rng { uint64_t s[4]; } lava_mesh_rng;
+
+/* One splitmix64 step (also a good 64-bit hash of a counter). */
+static inline uint64_t lava_mesh_rng_splitmix(uint64_t *x)
+{
+    uint64_t z = (*x += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+}
+
+/* Seeds the generator; every seed (0 included) gives a valid, distinct state. */
+static inline void lava_mesh_rng_seed(lava_mesh_rng *r, uint64_t seed)
+{
+    for (int i = 0; i < 4; i++)
+        r->s[i] = lava_mesh_rng_splitmix(&seed);
+}
+
+static inline uint64_t lava_mesh_rng_rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+/* Next 64 random bits (xoshiro256**). */
+static inline uint64_t lava_mesh_rng_next(lava_mesh_rng *r)
+{
+    uint64_t *s = r->s;
+    uint64_t result = lava_mesh_rng_rotl(s[1] * 5, 7) * 9;
+    uint64_t t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = lava_mesh_rng_rotl(s[3], 45);
+    return result;
+}
+
+/* Uniform double in [0, 1). */
+static inline double lava_mesh_rng_uniform(lava_mesh_rng *r)
+{
+    return (double)(lava_mesh_rng_next(r) >> 11) * 0x1.0p-53;
+}
+
+#endif

@@ -1,0 +1,288 @@
+/* Mesh backend internals: the model's constants, the icosphere template, blob and pool state and
+   the stages each file provides (shared with tests/test_mesh.c). Not part of the ABI. */
+#ifndef LAVA_MESH_SIM_H
+#define LAVA_MESH_SIM_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "lavalamp/backend.h"
+#include "rng.h"
+
+/* Parameter indices, in descriptor order. */
+enum {
+    LAVA_MP_BLOBS,
+    LAVA_MP_LEVEL,
+    LAVA_MP_EDGE_STIFFNESS,
+    LAVA_MP_DIRECTION_STIFFNESS,
+    LAVA_MP_PRESSURE,
+    LAVA_MP_DAMPING,
+    LAVA_MP_HEAT,
+    LAVA_MP_COOLING,
+    LAVA_MP_SUBSTEPS,
+    LAVA_MP_COUNT
+};
+
+extern const lava_param_desc lava_mesh_params[LAVA_MP_COUNT];
+
+/* ---- Model constants (docs/backend-mesh.md explains each) ------------------------------- */
+#define LAVA_MESH_PI 3.14159265358979323846
+#define LAVA_MESH_MAX_BLOBS 32         /* the `blobs` parameter's upper bound */
+#define LAVA_MESH_GRAVITY 981.0        /* cm/s^2 */
+#define LAVA_MESH_RHO_COLD 1.02        /* cold wax density / liquid density */
+#define LAVA_MESH_EXPANSION 0.04       /* molten wax is this much less dense than cold wax */
+#define LAVA_MESH_MELT_T 0.45          /* the density falls around this temperature ... */
+#define LAVA_MESH_MELT_RANGE 0.2       /* ... over +-this (a smooth step) */
+#define LAVA_MESH_DRAG 4.0             /* 1/s: liquid drag on a blob's mean velocity */
+#define LAVA_MESH_SURFACE_DRAG 0.3     /* 1/s: drag on vertex motion relative to the blob */
+#define LAVA_MESH_FORM_DRAG 0.6        /* 1/s: extra drag on the leading face (flattens it) */
+#define LAVA_MESH_LIQUID_T_BOTTOM 0.30 /* liquid temperature at the bottom of the glass */
+#define LAVA_MESH_LIQUID_T_TOP 0.05    /* ... and at the top (linear in between) */
+#define LAVA_MESH_BULB_RATE 0.5        /* 1/s heating at the bulb's focus at heat 1, 25 W */
+#define LAVA_MESH_BULB_SPREAD 0.45     /* radial width of the heated region / bottom radius */
+#define LAVA_MESH_BULB_REACH 0.12      /* its vertical reach / bottle height */
+#define LAVA_MESH_MIX 0.4              /* 1/s: heat shared within a blob */
+#define LAVA_MESH_SAFETY 0.5           /* substep = SAFETY * the stability limit */
+#define LAVA_MESH_H_MAX (1.0 / 240.0)  /* longest substep (contacts move < an edge per step) */
+#define LAVA_MESH_MAX_SUBSTEPS 4000    /* substeps one step() call may take */
+#define LAVA_MESH_MAX_WORK 4.0e7       /* vertex-substeps one step() call may spend */
+#define LAVA_MESH_MAX_SPEED 40.0       /* cm/s: faster vertices are slowed to this */
+#define LAVA_MESH_WALL_MARGIN 0.02     /* cm: vertices stay this far inside the glass */
+#define LAVA_MESH_PUSH_CAP 0.3         /* a contact moves a vertex <= this * edge per substep */
+#define LAVA_MESH_RESTITUTION 0.1      /* normal velocity kept after a blob-blob contact */
+#define LAVA_MESH_FRICTION 2.0         /* 1/s: tangential slip lost while resting on the pool */
+#define LAVA_MESH_VOLUME_CLAMP 0.5     /* pressure saturates at this volume strain */
+#define LAVA_MESH_RECONTACT 0.5        /* s apart before the same two blobs collide anew */
+#define LAVA_MESH_SEED_SCALE 0.2       /* a newborn blob starts at this share of its radius */
+#define LAVA_MESH_GROW_TIME 3.0        /* s: a blob grows out of the pool over this */
+#define LAVA_MESH_ABSORB_TIME 3.0      /* s: a landed blob melts into the pool over this */
+#define LAVA_MESH_REST_TIME 1.5        /* s resting, cold and slow, on the pool before it melts */
+#define LAVA_MESH_REST_SPEED 1.5       /* cm/s: slower than this counts as resting */
+#define LAVA_MESH_TETHER 30.0          /* 1/s^2: pull of a growing or melting blob's anchor */
+#define LAVA_MESH_TETHER_DAMP 6.0      /* 1/s: damping of that pull */
+#define LAVA_MESH_BLOB_SHARE 0.5       /* all blobs together hold at most this share of wax */
+#define LAVA_MESH_POOL_RESERVE 0.3     /* the pool keeps at least this share of the wax */
+#define LAVA_MESH_BLOB_FIT 0.65        /* blob radius <= this * the narrowest glass radius */
+#define LAVA_MESH_BIRTH_T 0.7          /* pool centre this warm: a blob is born */
+#define LAVA_MESH_BIRTH_GAP 2.0        /* s: least time between births */
+#define LAVA_MESH_POOL_COOL 0.35       /* share of the cooling rate the thick pool gets */
+#define LAVA_MESH_POOL_CONDUCT 2.0     /* 1/s: heat shared between neighbouring pool columns */
+#define LAVA_MESH_POOL_DRAIN 0.8       /* 1/s: heat a growing blob takes from under it */
+#define LAVA_MESH_POOL_WAVE 5.0        /* cm/s: ripple speed on the pool */
+#define LAVA_MESH_POOL_RESTORE 12.0    /* 1/s^2: pull of the pool surface to its rest shape */
+#define LAVA_MESH_POOL_DAMP 0.8        /* 1/s: ripple damping */
+#define LAVA_MESH_POOL_LAYER 0.6       /* cm: depth of wax moving with a ripple */
+#define LAVA_MESH_POOL_BULGE 0.6       /* a hot pool bulges by this * its mean depth ... */
+#define LAVA_MESH_POOL_BULGE_MAX 0.35  /* ... but by no more than this * the bottom radius */
+#define LAVA_MESH_POOL_SIDE_ROWS 4     /* rows of the pool's side along the glass */
+
+typedef enum lava_mesh_state {
+    LAVA_MESH_FREE = 0,
+    LAVA_MESH_GROWING = 1,   /* being born out of the pool */
+    LAVA_MESH_ABSORBING = 2  /* melting back into the pool */
+} lava_mesh_state;
+
+/* The shared icosphere: a unit sphere subdivided `level` times, built as a barycentric grid
+   of n = 2^level divisions on each of the icosahedron's 20 faces, so the fine triangle under
+   any direction is found in O(1). Vertices 0..11 are the icosahedron's own. */
+typedef struct lava_mesh_template {
+    int level, n;
+    uint32_t vertex_count, face_count, edge_count;
+    double *rest;             /* 3 per vertex: unit-sphere position */
+    uint32_t *faces;          /* 3 per face, counter-clockwise seen from outside */
+    uint32_t *edges;          /* 2 per edge, a < b, each undirected edge once */
+    double *edge_rest;        /* 3 per edge: rest vector rest[b] - rest[a] */
+    double *edge_len;         /* per edge: its rest length on the unit sphere */
+    uint32_t ico_faces[20][3];
+    uint32_t ico_edges[30][2];
+    uint32_t *grid;           /* per ico face, (n+1)(n+2)/2 vertex ids at grid point (i, j) */
+    uint32_t *cell;           /* per ico face, n*n*2 fine face ids: (i, j) up / down, or ~0 */
+    uint32_t grid_stride;     /* (n+1)(n+2)/2 */
+    double mean_edge;         /* mean rest edge length on the unit sphere */
+    double unit_volume;       /* volume of the unit template mesh (a little under 4/3 pi) */
+    double rest_mean[3];      /* mean rest position (0 by symmetry, kept for exactness) */
+} lava_mesh_template;
+
+/* One deformable blob (a slot; `alive` says whether it is in use). */
+typedef struct lava_mesh_blob {
+    int alive;
+    uint32_t id;
+    lava_mesh_state state;
+    double volume_full;       /* cm^3 at full size */
+    double radius_full;       /* cm: template radius giving volume_full */
+    double fill;              /* current share of volume_full (grows / shrinks), (0, 1] */
+    double progress;          /* 0..1 through growing or absorbing */
+    double fill_start;        /* fill when absorbing began */
+    double *p, *v, *a;        /* 3 per vertex: position cm, velocity cm/s, acceleration */
+    double *g;                /* 3 per vertex: volume gradient (area-weighted normal / 3) */
+    double *t;                /* per vertex temperature 0..1 */
+    double *buoy;             /* per vertex buoyancy, cm/s^2 (from t, once per step) */
+    double q[4];              /* best-fit rotation from rest, quaternion (w, x, y, z) */
+    double centre[3], vmean[3];
+    double bmin[3], bmax[3];  /* bounding box after the last substep */
+    double volume;            /* current mesh volume, cm^3 */
+    double anchor[3];         /* where a growing or melting blob is pulled to */
+    double push[3];           /* extra acceleration on every vertex, cm/s^2 (0; tests load) */
+    double rest_time;         /* s spent cold, slow and touching the pool */
+    double free_time;         /* s since it was released */
+    int pool_contact;         /* 1: collides with the pool surface */
+    uint32_t pool_touch;      /* vertices that touched the pool in the last step */
+    uint32_t contact_vertices;/* vertices pushed out of other blobs in the last step */
+    /* Collision frame, rebuilt when another blob's box overlaps this one's. */
+    int frame_valid;
+    double fc[3];             /* centre used by the frame */
+    double fn[20][3];         /* icosahedron face normals */
+    double fd[20];            /* plane offsets from the centre (ico face) */
+    double fdi[20];           /* offsets pushed out to bound that face's patch */
+    double fe0[20][3], fe1[20][3], fa[20][3]; /* face corner a and edges, relative to fc */
+    double fden[20][4];       /* d00, d01, d11, 1/det of the barycentric solve */
+} lava_mesh_blob;
+
+/* The pool: a heightfield disc of rings (ring i holds 6i columns) over the glass's bottom,
+   closed by a side along the glass and a bottom disc for drawing and for its volume. */
+typedef struct lava_mesh_pool {
+    int rings;
+    uint32_t top_count;       /* 1 + 3 rings (rings + 1) columns */
+    uint32_t *ring_start;     /* rings + 2 entries */
+    double *u, *theta;        /* per column: radial fraction, angle */
+    double *h, *w, *t;        /* per column: surface height cm, its velocity, temperature */
+    double *h_rest;           /* per column: rest height (level + bulge) */
+    double *acc;              /* per column scratch */
+    double *tmp;              /* per column scratch */
+    uint32_t *nbr_start, *nbr;/* column adjacency (CSR) */
+    double level;             /* height of the flat part of the rest surface, cm */
+    double volume_target;     /* cm^3 the pool should hold */
+    double volume;            /* cm^3 its mesh holds now */
+    double centroid_y;        /* cm: height of its centre of volume */
+    double column_mass;       /* ripple mass per column (cm^3 of wax) */
+    double wave;              /* 1/s^2: neighbour coupling of the heights */
+    double ref_radius;        /* radius used to map (x, z) to columns */
+    double top_max;           /* highest column after the last substep */
+    double bulge_scale;       /* cm of bulge at full heat */
+    /* The closed mesh: top columns, then side rows, then the bottom disc. */
+    uint32_t vertex_count, index_count;
+    uint32_t *indices;
+    double *pos;              /* 3 per mesh vertex */
+} lava_mesh_pool;
+
+struct lava_sim {
+    lava_lamp lamp;
+    double param[LAVA_MP_COUNT];
+    uint64_t seed;
+    lava_mesh_rng rng;
+    lava_mesh_template tpl;
+    uint32_t max_blobs;
+    lava_mesh_blob blobs[LAVA_MESH_MAX_BLOBS];
+    lava_mesh_pool pool;
+
+    /* Derived from the parameters (docs/backend-mesh.md, "stable step"). */
+    double k_edge, k_dir, k_damp; /* 1/s^2, 1/s^2, 1/s per unit mass at the mesh's scale */
+    double k_pressure;            /* 1/s^2 */
+    double stable_h;              /* largest stable substep, s */
+    double clamp_share;           /* 1, or < 1 when the work cap forced softer springs */
+    int warned_clamp;
+
+    double bottom_radius;     /* glass radius at y = 0 */
+    double blob_volume;       /* cm^3: nominal volume of one blob */
+    double blob_radius_max;   /* cm */
+    double bulb_sigma, bulb_reach;
+
+    /* Time and counters. */
+    double sim_time, since_birth;
+    uint64_t substeps_done;
+    uint32_t next_id;
+    uint64_t births, absorptions, collisions, outside_found, non_finite_found;
+    double touch_time[LAVA_MESH_MAX_BLOBS][LAVA_MESH_MAX_BLOBS]; /* last contact, s (slots) */
+
+    /* Frame buffers, sized at create. */
+    lava_vertex *fverts;      /* max_blobs * vertices + the pool's */
+    uint32_t *fpool_indices;
+    lava_mesh *fmeshes;
+    lava_diag_point *fpoints;
+    lava_diag_line *flines;
+    lava_diag_box *fboxes;
+    double *fnormals;         /* 3 per vertex scratch (largest of blob and pool) */
+};
+
+/* icosphere.c: builds the unit icosphere of `level` (0..3). Returns 0, or -1 (out of memory). */
+int lava_mesh_template_build(lava_mesh_template *t, int level);
+/* icosphere.c: frees what lava_mesh_template_build allocated. */
+void lava_mesh_template_free(lava_mesh_template *t);
+/* icosphere.c: volume of a closed mesh with the template's faces at positions p (3 per vertex). */
+double lava_mesh_volume(const lava_mesh_template *t, const double *p);
+
+/* blob.c: allocates a slot's arrays for the template. Returns 0 or -1. */
+int lava_mesh_blob_alloc(lava_mesh_blob *b, const lava_mesh_template *t);
+/* blob.c: frees a slot's arrays. */
+void lava_mesh_blob_free(lava_mesh_blob *b);
+/* blob.c: makes slot b a resting sphere of the given share of volume_full around centre. */
+void lava_mesh_blob_place(lava_sim *s, lava_mesh_blob *b, const double centre[3]);
+/* blob.c: recomputes springs, pressure and the stable substep after a parameter change. */
+void lava_mesh_derive(lava_sim *s);
+/* blob.c: spring share (<= 1) that makes a substep of h stable when the work cap forces it. */
+double lava_mesh_clamp_share(const lava_sim *s, double h);
+/* blob.c: per step: temperatures, buoyancy, and growth / melting bookkeeping of one blob. */
+void lava_mesh_blob_heat(lava_sim *s, lava_mesh_blob *b, double dt);
+/* blob.c: accelerations of one blob's vertices (springs, pressure, buoyancy, drag, tether). */
+void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b);
+/* blob.c: moves one blob's vertices by h (symplectic Euler) and clamps their speed. */
+void lava_mesh_blob_integrate(lava_sim *s, lava_mesh_blob *b, double h);
+/* blob.c: keeps every vertex inside the glass and above the pool; updates box and centre. */
+void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h);
+/* blob.c: true if every value of the blob is finite. */
+int lava_mesh_blob_finite(const lava_sim *s, const lava_mesh_blob *b);
+/* blob.c: rest radius of the blob now (its fill included), cm. */
+double lava_mesh_blob_radius(const lava_sim *s, const lava_mesh_blob *b);
+
+/* collide.c: pushes vertices of touching blobs out of each other (boxes, then the 20
+   icosahedron planes, then the fine face under the vertex); counts contacts begun. */
+void lava_mesh_collide(lava_sim *s, double h);
+/* collide.c: signed depth of point x inside blob b along the ray from its centre (> 0: inside),
+   with the face normal to push along; 0 when the point is clearly outside. */
+double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double x[3],
+                              double normal[3], uint32_t tri[3], double weight[3]);
+
+/* pool.c: allocates the pool's columns and mesh for `rings` rings. Returns 0 or -1. */
+int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings);
+/* pool.c: frees the pool. */
+void lava_mesh_pool_free(lava_mesh_pool *p);
+/* pool.c: lays the pool flat and cold, holding `volume` cm^3. */
+void lava_mesh_pool_init(lava_sim *s, double volume);
+/* pool.c: per step: temperatures, bulge, rest shape and the exact volume correction. */
+void lava_mesh_pool_heat(lava_sim *s, double dt);
+/* pool.c: one substep of the surface's ripples. */
+void lava_mesh_pool_substep(lava_sim *s, double h);
+/* pool.c: pool surface height under (x, z), with up to 4 columns and weights for reactions. */
+double lava_mesh_pool_height(const lava_sim *s, double x, double z, uint32_t col[4],
+                             double wt[4]);
+/* pool.c: recomputes the closed mesh's positions, its volume and centre of volume. */
+void lava_mesh_pool_mesh(lava_sim *s);
+/* pool.c: moves the surface as a whole so the pool holds exactly its target volume. */
+void lava_mesh_pool_volume_fix(lava_sim *s);
+/* pool.c: heat taken from the columns within `radius` of (x, z) at `rate` 1/s over dt. */
+void lava_mesh_pool_drain(lava_sim *s, double x, double z, double radius, double rate, double dt);
+/* pool.c: mean temperature of the columns within `radius` of the axis. */
+double lava_mesh_pool_centre_temperature(const lava_sim *s, double radius);
+
+/* mesh.c: advances the lamp by dt in stable substeps (the whole pipeline). */
+void lava_mesh_advance(lava_sim *s, double dt);
+/* mesh.c: starts a blob of `volume` cm^3 at `centre` (growing when `grow`, else full size,
+   free, at temperature `temp`). Returns the slot, or NULL if none is free. */
+lava_mesh_blob *lava_mesh_spawn(lava_sim *s, const double centre[3], double volume, double temp,
+                                int grow);
+
+/* Bottle radius at height y minus the wall margin, never below 0. */
+static inline double lava_mesh_inner_radius(const lava_sim *s, double y)
+{
+    double r = lava_bottle_radius(&s->lamp.bottle, y) - LAVA_MESH_WALL_MARGIN;
+    return r > 0.0 ? r : 0.0;
+}
+
+/* Liquid temperature at height y: warmer low than high. */
+static inline double lava_mesh_liquid_t(const lava_sim *s, double y)
+{
+    double f = y / s->lamp.bottle.height;
+    f = f < 0.0 ? 0.0 : f > 1.0 ? 1.0 : f;
+    return LAVA_MESH_LIQUID_T_BOTTOM + (LAVA_MESH_LIQUID_T_TOP - LAVA_MESH_LIQUID_T_BOTTOM) * f;
+}
+
+#endif

@@ -1,0 +1,95 @@
+#!/bin/sh
+# Runs the libFuzzer targets for a bounded time (`run`) or minimises what they found into the
+# committed corpus (`merge`). Called by `make fuzz` / `make fuzz-merge`; see docs/RELIABILITY.md.
+set -u
+mode=${1:-run}
+[ $# -gt 0 ] && shift
+FUZZ_B=${FUZZ_B:-build/fuzz}
+FUZZ_SECONDS=${FUZZ_SECONDS:-90}
+
+# Limits that hold for every input: at most 256 MB in one allocation and 1 GB resident, at
+# most 10 s per input; an input past them is reported as a crash, like a sanitizer error.
+limits="-rss_limit_mb=1024 -malloc_limit_mb=256 -timeout=10"
+
+options() {   # per-target input size and dictionary
+    case $1 in
+        theme) echo "-max_len=4096 -dict=tests/fuzz/theme.dict" ;;
+        cli) echo "-max_len=1024 -dict=tests/fuzz/cli.dict" ;;
+    esac
+}
+
+seeds() {     # read-only seed directories: the committed corpus, regressions, hand-written
+    echo "tests/fuzz/corpus/$1 tests/fuzz/regressions/$1 tests/fuzz/seeds/$1"
+    [ "$1" = theme ] && echo "themes tests/data/themes"
+}
+
+summary() {   # figures from libFuzzer's log: executions, exec/s, coverage, corpus
+    log=$1
+    execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
+    rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -n 1)
+    status=$(grep -E '^#[0-9]+' "$log" | grep ' cov: ' | tail -n 1)
+    cov=$(echo "$status" | sed -n 's/.* cov: \([0-9]*\).*/\1/p')
+    ft=$(echo "$status" | sed -n 's/.* ft: \([0-9]*\).*/\1/p')
+    corp=$(echo "$status" | sed -n 's/.* corp: \([0-9]*\/[0-9a-zA-Z]*\).*/\1/p')
+    printf '%s: %s executions, %s exec/s, cov %s, ft %s, corpus %s\n' "$2" "${execs:-?}" \
+        "${rate:-?}" "${cov:-?}" "${ft:-?}" "${corp:-?}"
+}
+
+failed=""
+for name in "$@"; do
+    prog="$FUZZ_B/fuzz_$name"
+    work="$FUZZ_B/corpus/$name"      # what this machine's runs found (not committed)
+    artifacts="$FUZZ_B/artifacts/$name/"
+    log="$FUZZ_B/logs/$name.log"
+    mkdir -p "$work" "$artifacts" "$FUZZ_B/logs"
+    # shellcheck disable=SC2046
+    case $mode in
+    run)
+        echo "fuzz: $name for ${FUZZ_SECONDS}s (log: $log)"
+        if "$prog" $limits $(options "$name") -max_total_time="$FUZZ_SECONDS" \
+               -print_final_stats=1 -artifact_prefix="$artifacts" \
+               "$work" $(seeds "$name") >"$log" 2>&1; then
+            summary "$log" "$name"
+        else
+            summary "$log" "$name"
+            tail -n 40 "$log" | sed 's/^/    | /'
+            echo "fuzz: $name FAILED; the input is in $artifacts" >&2
+            echo "fuzz: copy it to tests/fuzz/regressions/$name/ (make test replays it)" >&2
+            failed="$failed $name"
+        fi
+        ;;
+    merge)
+        # Minimise seeds + committed corpus + what was found into a fresh set, then keep only
+        # what the hand-written seeds, examples and regressions (always passed too) lack.
+        merged="$FUZZ_B/merged/$name"
+        rm -rf "$merged"
+        mkdir -p "$merged"
+        if ! "$prog" $limits $(options "$name") -merge=1 "$merged" $(seeds "$name") \
+                "$work" >"$log" 2>&1; then
+            tail -n 20 "$log"
+            failed="$failed $name"
+            continue
+        fi
+        for dir in $(seeds "$name"); do
+            [ "$dir" = "tests/fuzz/corpus/$name" ] && continue
+            for f in "$dir"/*; do
+                [ -f "$f" ] || continue
+                rm -f "$merged/$(sha1sum "$f" | cut -d' ' -f1)"
+            done
+        done
+        mkdir -p "tests/fuzz/corpus/$name"
+        rm -f "tests/fuzz/corpus/$name"/*
+        cp "$merged"/* "tests/fuzz/corpus/$name/" 2>/dev/null
+        echo "fuzz-merge: $name: $(ls "tests/fuzz/corpus/$name" | wc -l) files in" \
+             "tests/fuzz/corpus/$name ($(grep -o 'cov: [0-9]*' "$log" | tail -n 1))"
+        ;;
+    *)
+        echo "usage: $0 run|merge TARGET..." >&2
+        exit 2
+        ;;
+    esac
+done
+if [ -n "$failed" ]; then
+    echo "fuzz: failed:$failed" >&2
+    exit 1
+fi

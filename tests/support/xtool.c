@@ -1,0 +1,263 @@
+/* A small Xlib tool for the desktop tests: makes, resizes and destroys windows, sends keys and
+   pointer motion, takes screenshots as PNG and checks one against a headless reference. */
+#include <X11/Xlib.h>
+#include <X11/Xutil.h>
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "image.h"
+
+static int usage(void)
+{
+    fprintf(stderr,
+            "usage: xtool create WxH [TITLE]     make and map a window, print its id, hold it\n"
+            "                                   until killed\n"
+            "       xtool resize ID W H | destroy ID\n"
+            "       xtool key ID KEYSYM          send a key press and release (e.g. t, Escape)\n"
+            "       xtool warp X Y               move the pointer to X,Y on the screen\n"
+            "       xtool snap ID|root OUT.png   screenshot of a window\n"
+            "       xtool lamp SHOT.png REF.png  is the lamp of REF where it should be in SHOT?\n");
+    return 2;
+}
+
+static int errors;
+
+static int on_error(Display *d, XErrorEvent *e)
+{
+    char text[256];
+    XGetErrorText(d, e->error_code, text, sizeof text);
+    fprintf(stderr, "xtool: X error: %s\n", text);
+    errors++;
+    return 0;
+}
+
+static Display *open_display(void)
+{
+    Display *d = XOpenDisplay(NULL);
+    if (!d) {
+        fprintf(stderr, "xtool: cannot open display '%s'\n", getenv("DISPLAY") ? getenv("DISPLAY") : "");
+        exit(1);
+    }
+    XSetErrorHandler(on_error);
+    return d;
+}
+
+static Window parse_window(Display *d, const char *s)
+{
+    if (strcmp(s, "root") == 0)
+        return DefaultRootWindow(d);
+    char *end;
+    errno = 0;
+    unsigned long id = strtoul(s, &end, 0);
+    if (*end || errno || !id) {
+        fprintf(stderr, "xtool: '%s' is not a window id\n", s);
+        exit(2);
+    }
+    return (Window)id;
+}
+
+static volatile sig_atomic_t stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop = 1;
+}
+
+static int create(const char *size, const char *title)
+{
+    unsigned w, h;
+    if (sscanf(size, "%ux%u", &w, &h) != 2 || !w || !h)
+        return usage();
+    Display *d = open_display();
+    XSetWindowAttributes wa = { .background_pixel = BlackPixel(d, DefaultScreen(d)),
+                                .event_mask = StructureNotifyMask };
+    Window win = XCreateWindow(d, DefaultRootWindow(d), 0, 0, w, h, 0, CopyFromParent,
+                               InputOutput, CopyFromParent, CWBackPixel | CWEventMask, &wa);
+    XStoreName(d, win, title ? title : "xtool");
+    XMapWindow(d, win);
+    XEvent ev;
+    do
+        XNextEvent(d, &ev);
+    while (ev.type != MapNotify);
+    printf("0x%lx\n", (unsigned long)win);
+    fflush(stdout);
+    struct sigaction sa = { .sa_handler = on_signal };
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGINT, &sa, NULL);
+    /* Hold the window until killed; the server destroys it when we disconnect. */
+    while (!stop)
+        pause();
+    XCloseDisplay(d);
+    return 0;
+}
+
+static int snap(const char *id, const char *out)
+{
+    Display *d = open_display();
+    Window win = parse_window(d, id);
+    XWindowAttributes wa;
+    if (!XGetWindowAttributes(d, win, &wa)) {
+        fprintf(stderr, "xtool: no window %s\n", id);
+        return 1;
+    }
+    XImage *img = XGetImage(d, win, 0, 0, (unsigned)wa.width, (unsigned)wa.height, AllPlanes,
+                            ZPixmap);
+    if (!img) {
+        fprintf(stderr, "xtool: cannot read window %s\n", id);
+        return 1;
+    }
+    unsigned char *rgb = malloc((size_t)wa.width * (size_t)wa.height * 3);
+    if (!rgb)
+        return 1;
+    unsigned long rm = img->red_mask, gm = img->green_mask, bm = img->blue_mask;
+    int rs = __builtin_ctzl(rm), gs = __builtin_ctzl(gm), bs = __builtin_ctzl(bm);
+    for (int y = 0; y < wa.height; y++)
+        for (int x = 0; x < wa.width; x++) {
+            unsigned long p = XGetPixel(img, x, y);
+            unsigned char *o = rgb + ((size_t)y * (size_t)wa.width + (size_t)x) * 3;
+            o[0] = (unsigned char)((p & rm) >> rs);
+            o[1] = (unsigned char)((p & gm) >> gs);
+            o[2] = (unsigned char)((p & bm) >> bs);
+        }
+    XDestroyImage(img);
+    char err[4096];
+    int rc = lava_image_write_png(out, rgb, wa.width, wa.height, err, sizeof err);
+    if (rc != 0)
+        fprintf(stderr, "xtool: %s\n", err);
+    free(rgb);
+    XCloseDisplay(d);
+    return rc == 0 ? 0 : 1;
+}
+
+static int key(const char *id, const char *name)
+{
+    Display *d = open_display();
+    Window win = parse_window(d, id);
+    KeySym sym = XStringToKeysym(name);
+    KeyCode code = sym == NoSymbol ? 0 : XKeysymToKeycode(d, sym);
+    if (!code) {
+        fprintf(stderr, "xtool: no key '%s'\n", name);
+        return 2;
+    }
+    XSetInputFocus(d, win, RevertToPointerRoot, CurrentTime);
+    XKeyEvent ev = { .display = d, .window = win, .root = DefaultRootWindow(d),
+                     .subwindow = None, .time = CurrentTime, .same_screen = True,
+                     .keycode = code };
+    ev.type = KeyPress;
+    XSendEvent(d, win, True, KeyPressMask, (XEvent *)&ev);
+    ev.type = KeyRelease;
+    XSendEvent(d, win, True, KeyReleaseMask, (XEvent *)&ev);
+    XSync(d, False);
+    XCloseDisplay(d);
+    return errors ? 1 : 0;
+}
+
+static int warp(int x, int y)
+{
+    Display *d = open_display();
+    XWarpPointer(d, None, DefaultRootWindow(d), 0, 0, 0, 0, x, y);
+    XSync(d, False);
+    XCloseDisplay(d);
+    return errors ? 1 : 0;
+}
+
+static int resize_or_destroy(const char *what, const char *id, const char *w, const char *h)
+{
+    Display *d = open_display();
+    Window win = parse_window(d, id);
+    if (strcmp(what, "destroy") == 0)
+        XDestroyWindow(d, win);
+    else
+        XResizeWindow(d, win, (unsigned)atoi(w), (unsigned)atoi(h));
+    XSync(d, False);
+    XCloseDisplay(d);
+    return errors ? 1 : 0;
+}
+
+static int differs(const unsigned char *a, const unsigned char *b, int tolerance)
+{
+    for (int i = 0; i < 3; i++)
+        if (abs(a[i] - b[i]) > tolerance)
+            return 1;
+    return 0;
+}
+
+/* SHOT shows REF's lamp: the background colour where REF has nothing (its top corners and
+   the column above the lamp), and along a column just right of the lamp's axis (clear of the
+   glass highlight on the left) most of REF's glass, liquid, base and cap pixels, within a
+   tolerance. Wax moves, so not every pixel can match; the bottle does not. */
+static int lamp(const char *shot_path, const char *ref_path)
+{
+    unsigned char *shot, *ref;
+    int sw, sh, rw, rh;
+    char err[4096];
+    if (lava_image_read_png(shot_path, &shot, &sw, &sh, err, sizeof err) != 0 ||
+        lava_image_read_png(ref_path, &ref, &rw, &rh, err, sizeof err) != 0) {
+        fprintf(stderr, "xtool: %s\n", err);
+        return 1;
+    }
+    if (sw != rw || sh != rh) {
+        printf("size %dx%d, reference %dx%d\n", sw, sh, rw, rh);
+        return 1;
+    }
+#define PX(img, x, y) ((img) + ((size_t)(y) * (size_t)sw + (size_t)(x)) * 3)
+    const unsigned char *bg = PX(ref, 2, 2);
+    int ok = 1;
+    const int corners[2][2] = { {2, 2}, {sw - 3, 2} };
+    for (int i = 0; i < 2; i++) {
+        const unsigned char *p = PX(shot, corners[i][0], corners[i][1]);
+        if (differs(p, bg, 6)) {
+            printf("corner %d,%d is #%02x%02x%02x, the background is #%02x%02x%02x\n",
+                   corners[i][0], corners[i][1], p[0], p[1], p[2], bg[0], bg[1], bg[2]);
+            ok = 0;
+        }
+    }
+    int x = sw / 2 + sw / 60 + 1, lamp_px = 0, matched = 0, top = -1, above = 0, above_bg = 0;
+    for (int y = 0; y < sh; y++) {
+        const unsigned char *r = PX(ref, x, y), *s = PX(shot, x, y);
+        if (differs(r, bg, 12)) {
+            if (top < 0)
+                top = y;
+            lamp_px++;
+            matched += !differs(r, s, 32);
+        }
+    }
+    for (int y = 0; top > 8 && y < top - 4; y++) {
+        above++;
+        above_bg += !differs(PX(shot, x, y), bg, 6);
+    }
+    printf("column x=%d: %d of %d lamp pixels match the reference; %d of %d background "
+           "pixels above the lamp\n", x, matched, lamp_px, above_bg, above);
+    if (lamp_px < sh / 8 || matched * 10 < lamp_px * 7 || above_bg * 10 < above * 9)
+        ok = 0;
+    free(shot);
+    free(ref);
+    return ok ? 0 : 1;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2)
+        return usage();
+    const char *cmd = argv[1];
+    if (strcmp(cmd, "create") == 0 && (argc == 3 || argc == 4))
+        return create(argv[2], argc == 4 ? argv[3] : NULL);
+    if (strcmp(cmd, "resize") == 0 && argc == 5)
+        return resize_or_destroy(cmd, argv[2], argv[3], argv[4]);
+    if (strcmp(cmd, "destroy") == 0 && argc == 3)
+        return resize_or_destroy(cmd, argv[2], NULL, NULL);
+    if (strcmp(cmd, "key") == 0 && argc == 4)
+        return key(argv[2], argv[3]);
+    if (strcmp(cmd, "warp") == 0 && argc == 4)
+        return warp(atoi(argv[2]), atoi(argv[3]));
+    if (strcmp(cmd, "snap") == 0 && argc == 4)
+        return snap(argv[2], argv[3]);
+    if (strcmp(cmd, "lamp") == 0 && argc == 4)
+        return lamp(argv[2], argv[3]);
+    return usage();
+}

@@ -182,24 +182,60 @@ bench: all $(BENCH_PROGRAM)
 	$(BENCH_PROGRAM) $(if $(filter quick,$(BENCH)),--quick) --out bench/results
 
 # ---- Install ------------------------------------------------------------------------------
+# Every file `make install` lays out, and nothing else: `make uninstall` removes exactly these
+# (then the directories that are left empty). tests/install.sh checks both.
 THEMES := $(wildcard themes/*.cfg)
+XSS_DIR  := $(libexecdir)/xscreensaver
+XSS_XML  := $(datadir)/xscreensaver/config/lavalamp.xml
+APP_DIR  := $(datadir)/applications
+MAN6_DIR := $(mandir)/man6
+INSTALLED := $(bindir)/lavalamp $(XSS_DIR)/lavalamp \
+	$(BACKEND_NAMES:%=$(libdir)/lavalamp/backends/%.so) \
+	$(libdir)/lavalamp/video/sdl.so $(libdir)/lavalamp/video/osmesa.so \
+	$(THEMES:themes/%=$(datadir)/lavalamp/themes/%) $(XSS_XML) \
+	$(APP_DIR)/lavalamp.desktop $(APP_DIR)/screensavers/lavalamp.desktop \
+	$(MAN6_DIR)/lavalamp.6
+
+# The installed directories are compiled into paths.c, so a new PREFIX (or bindir, libdir...)
+# rebuilds it: `make && make install PREFIX=/usr` must not install a /usr/local program.
+PATHS_STAMP := $(B)/paths.stamp
+ifneq ($(file <$(PATHS_STAMP)),$(PATH_DEFS))
+$(shell mkdir -p $(B))
+$(file >$(PATHS_STAMP),$(PATH_DEFS))
+endif
+$(B)/obj/src/paths.o: $(PATHS_STAMP)
 
 install: all
-	install -d $(DESTDIR)$(bindir) $(DESTDIR)$(libdir)/lavalamp/backends \
-		$(DESTDIR)$(libdir)/lavalamp/video $(DESTDIR)$(datadir)/lavalamp/themes
+	install -d $(DESTDIR)$(bindir) $(DESTDIR)$(XSS_DIR) $(DESTDIR)$(libdir)/lavalamp/backends \
+		$(DESTDIR)$(libdir)/lavalamp/video $(DESTDIR)$(datadir)/lavalamp/themes \
+		$(DESTDIR)$(dir $(XSS_XML)) $(DESTDIR)$(APP_DIR)/screensavers $(DESTDIR)$(MAN6_DIR)
 	install -m 755 $(PROGRAM) $(DESTDIR)$(bindir)/lavalamp
+	@# The same program where the daemon looks for hacks (paths.c finds its files from there).
+	install -m 755 $(PROGRAM) $(DESTDIR)$(XSS_DIR)/lavalamp
 	install -m 644 $(BACKENDS) $(DESTDIR)$(libdir)/lavalamp/backends/
 	install -m 644 $(VIDEO_MODULES) $(DESTDIR)$(libdir)/lavalamp/video/
 	install -m 644 $(THEMES) $(DESTDIR)$(datadir)/lavalamp/themes/
+	install -m 644 packaging/xscreensaver/lavalamp.xml $(DESTDIR)$(XSS_XML)
+	install -m 644 packaging/lavalamp.desktop $(DESTDIR)$(APP_DIR)/lavalamp.desktop
+	sed 's|@LIBEXECDIR@|$(libexecdir)|g' packaging/lavalamp-screensaver.desktop \
+		>$(DESTDIR)$(APP_DIR)/screensavers/lavalamp.desktop
+	chmod 644 $(DESTDIR)$(APP_DIR)/screensavers/lavalamp.desktop
+	install -m 644 packaging/lavalamp.6 $(DESTDIR)$(MAN6_DIR)/lavalamp.6
 
 uninstall:
-	rm -f $(DESTDIR)$(bindir)/lavalamp
-	rm -f $(BACKEND_NAMES:%=$(DESTDIR)$(libdir)/lavalamp/backends/%.so)
-	rm -f $(DESTDIR)$(libdir)/lavalamp/video/sdl.so $(DESTDIR)$(libdir)/lavalamp/video/osmesa.so
-	rm -f $(THEMES:themes/%=$(DESTDIR)$(datadir)/lavalamp/themes/%)
+	rm -f $(INSTALLED:%=$(DESTDIR)%)
 	-rmdir $(DESTDIR)$(libdir)/lavalamp/backends $(DESTDIR)$(libdir)/lavalamp/video \
 		$(DESTDIR)$(libdir)/lavalamp $(DESTDIR)$(datadir)/lavalamp/themes \
-		$(DESTDIR)$(datadir)/lavalamp 2>/dev/null
+		$(DESTDIR)$(datadir)/lavalamp $(DESTDIR)$(XSS_DIR) $(DESTDIR)$(dir $(XSS_XML)) \
+		$(DESTDIR)$(datadir)/xscreensaver $(DESTDIR)$(APP_DIR)/screensavers \
+		$(DESTDIR)$(APP_DIR) $(DESTDIR)$(MAN6_DIR) 2>/dev/null || true
+
+# A Debian package built with dpkg-buildpackage from a clean copy of the tree
+# (packaging/debian), checked by rendering a frame from the unpacked package.
+.PHONY: deb
+deb:
+	@sh packaging/install-deps.sh --deb
+	@sh packaging/build-deb.sh $(VERSION)
 
 clean:
 	rm -rf build
@@ -218,7 +254,7 @@ FUZZ_PROGS   := $(FUZZ_NAMES:%=$(FUZZ_B)/fuzz_%)
 # The regression test runs the same entry points, built with gcc like every other test.
 FUZZ_GCC_OBJS := $(FUZZ_NAMES:%=$(B)/obj/tests/fuzz/fuzz_%.o)
 
-.PHONY: fuzz fuzz-build fuzz-merge fuzz-deps memcheck memcheck-deps
+.PHONY: fuzz fuzz-build fuzz-merge fuzz-deps memcheck
 fuzz-deps:
 	@sh packaging/install-deps.sh --fuzz
 
@@ -249,11 +285,9 @@ $(B)/tests/test_fuzz_regressions: $(B)/obj/tests/test_fuzz_regressions.o $(FUZZ_
 	@mkdir -p $(@D)
 	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(call pc_libs,cmocka) $(CORE_LIBS)
 
-memcheck-deps:
-	@sh packaging/install-deps.sh --memcheck
-
-# valgrind and ASan do not mix: memcheck always runs the plain gcc build in build/.
-memcheck: memcheck-deps
+# valgrind and ASan do not mix: memcheck always runs the plain gcc build in build/. `make
+# test` runs the same script (tests/memcheck.sh); this target runs it alone.
+memcheck: deps
 	@$(MAKE) --no-print-directory SANITIZE= BUILD=build all
 	@BUILD=build MEMCHECK_FRAMES=$(MEMCHECK_FRAMES) sh tests/memcheck.sh
 

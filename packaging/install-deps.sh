@@ -1,11 +1,11 @@
 #!/bin/sh
 # Installs the Debian/Ubuntu packages lavalamp needs to build and test, but only those
 # whose pkg-config module (or program) is missing, so a ready machine is left alone.
-# Optional groups, only when asked: --fuzz (clang and libFuzzer, for `make fuzz`),
-# --memcheck (valgrind, for `make memcheck`).
+# Optional groups, only when asked: --fuzz (clang and libFuzzer, for `make fuzz`), --deb
+# (debhelper and dpkg-dev, for `make deb`).
 set -eu
 
-# pkg-config module or command  ->  Debian package
+# pkg-config module, command or file  ->  Debian package
 needs="
 pkg:sdl2:libsdl2-dev
 pkg:glew:libglew-dev
@@ -19,12 +19,18 @@ cmd:cc:gcc
 cmd:c++:g++
 cmd:Xvfb:xvfb
 cmd:xauth:xauth
+pkg:x11:libx11-dev
+pkg:xext:libxext-dev
+cmd:xwininfo:x11-utils
+cmd:xscreensaver-command:xscreensaver
+file:/usr/libexec/xscreensaver/xscreensaver-gl-visual:xscreensaver-gl
+cmd:valgrind:valgrind
 "
 for group in "$@"; do
     case $group in
         --fuzz) needs="$needs cmd:clang:clang fuzzer:libFuzzer:libclang-rt-dev" ;;
-        --memcheck) needs="$needs cmd:valgrind:valgrind" ;;
-        *) echo "install-deps: unknown option $group (known: --fuzz, --memcheck)" >&2; exit 2 ;;
+        --deb) needs="$needs cmd:dpkg-buildpackage:dpkg-dev cmd:dh:debhelper" ;;
+        *) echo "install-deps: unknown option $group (known: --fuzz, --deb)" >&2; exit 2 ;;
     esac
 done
 
@@ -35,6 +41,7 @@ for entry in $needs; do
     case $kind in
         pkg) command -v pkg-config >/dev/null 2>&1 && pkg-config --exists "$what" && continue ;;
         cmd) command -v "$what" >/dev/null 2>&1 && continue ;;
+        file) [ -e "$what" ] && continue ;;
         fuzzer) command -v clang >/dev/null 2>&1 &&
                 [ -f "$(clang --print-runtime-dir)/libclang_rt.fuzzer-$(uname -m).a" ] && continue ;;
     esac

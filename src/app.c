@@ -33,6 +33,7 @@
 #define ZOOM_PER_WHEEL_STEP 0.9f
 #define SURFACE_PIXELS_PER_CELL 5.0  /* a surface cell covers about this many pixels */
 #define SAVER_MOTION_PIXELS 8        /* saver: pointer motion beyond this quits */
+#define SAVER_SETTLE_SECONDS 0.5     /* saver: motion counts this long after the first frame */
 #define CLICK_SLOP_PIXELS 4.0f       /* a right press that moves less than this is a click */
 #define HIDDEN_POLL_SECONDS 0.1      /* hidden or minimised: look for events this often */
 #define WIDGET_SAVE_DELAY 1.0        /* widget: write settings this long after a change */
@@ -82,6 +83,7 @@ typedef struct app {
 
     /* Saver: where the pointer was first seen; motion beyond a few pixels from it quits. */
     int have_pointer, pointer_x0, pointer_y0;
+    double saver_armed_at;      /* when motion starts to count; 0 before the first frame */
     /* Right button: how far it travelled since pressed (a short one is a click). */
     int right_down;
     float right_travel;
@@ -173,11 +175,43 @@ static int load_theme(const char *name_or_path, lava_theme *theme)
     return 0;
 }
 
+/* --count as a setting of the backend's own amount-of-wax parameter, clamped to its range
+   (a screensaver slider must not stop the lamp when the backend changes). Returns 1 if it
+   was written into *s, 0 if there is no count or the backend has no such parameter. */
+static int count_setting(const app *a, lava_setting *s)
+{
+    static const char *const keys[] = { "particles", "bodies", "blobs" };
+    if (a->opt->count <= 0)
+        return 0;
+    for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
+        int i = lava_params_index(a->backend->params, a->backend->param_count, keys[k]);
+        if (i < 0)
+            continue;
+        const lava_param_desc *p = &a->backend->params[i];
+        double v = fmin(p->max, fmax(p->min, (double)a->opt->count));
+        if (v != (double)a->opt->count)
+            fprintf(stderr, "lavalamp: warning: --count %ld: %s takes %g..%g, using %g\n",
+                    a->opt->count, keys[k], p->min, p->max, v);
+        memset(s, 0, sizeof *s);
+        snprintf(s->key, sizeof s->key, "%s", keys[k]);
+        snprintf(s->value, sizeof s->value, "%.0f", v);
+        snprintf(s->origin, sizeof s->origin, "--count %ld", a->opt->count);
+        return 1;
+    }
+    fprintf(stderr, "lavalamp: warning: --count: backend '%s' has no count of wax pieces\n",
+            a->backend->name);
+    return 0;
+}
+
 /* Creates the simulation for the current theme and backend. Returns 0, 1 or 2 (exit status). */
 static int create_sim(app *a)
 {
     char err[8192];
-    int r = lava_params_resolve(a->backend, &a->theme, a->opt->sets, a->opt->set_count,
+    /* --count first, so an explicit --set of the same key wins. */
+    static lava_setting sets[LAVA_CLI_MAX_SETS + 1];
+    int n = count_setting(a, &sets[0]);
+    memcpy(sets + n, a->opt->sets, (size_t)a->opt->set_count * sizeof sets[0]);
+    int r = lava_params_resolve(a->backend, &a->theme, sets, n + a->opt->set_count,
                                 &a->values, err, sizeof err, warn_to_stderr, NULL);
     if (r != 0) {
         error("%s", err);
@@ -487,6 +521,10 @@ static void saver_event(app *a, const lava_event *ev)
         a->quit = 1;
         break;
     case LAVA_EVENT_MOTION: case LAVA_EVENT_DRAG:
+        /* Going fullscreen makes motion of its own (SDL may report the pointer at the
+           window's centre): only motion once the lamp has been up a moment counts. */
+        if (a->saver_armed_at == 0.0 || now_seconds() < a->saver_armed_at)
+            break;
         if (!a->have_pointer) {
             a->have_pointer = 1;
             a->pointer_x0 = ev->x;
@@ -826,6 +864,8 @@ static int run_window(app *a)
             if (draw_frame(a) != 0)
                 return 1;
             frames++;
+            if (o->saver && a->saver_armed_at == 0.0)
+                a->saver_armed_at = now_seconds() + SAVER_SETTLE_SECONDS;
             lava_framestats_add(&a->frame_stats, now_seconds() - t0);
             shown_frames++;
             if (t0 - shown >= 0.5) {
@@ -954,6 +994,7 @@ static int start(app *a)
         .vsync = 1,
         .title = widget ? "lavalamp widget" : "lavalamp",
         .hide_pointer = o->saver,
+        .cover_screen = o->saver && o->mode == LAVA_MODE_FULLSCREEN,
         .allow_screensaver = o->saver || widget,
     };
     if (o->mode == LAVA_MODE_FOREIGN &&

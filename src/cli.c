@@ -17,7 +17,7 @@ enum {
     OPT_SEED, OPT_WINDOW, OPT_FULLSCREEN, OPT_GEOMETRY, OPT_HEADLESS, OPT_FRAMES, OPT_SIZE,
     OPT_OUTPUT, OPT_FPS, OPT_TIME_SCALE, OPT_DIAGNOSTICS, OPT_RATE, OPT_STATS,
     OPT_ROOT, OPT_WINDOW_ID, OPT_SAVER, OPT_WIDGET, OPT_ON_TOP, OPT_DELAY, OPT_INSTALL,
-    OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY
+    OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY, OPT_COUNT
 };
 
 static const struct option long_options[] = {
@@ -53,6 +53,7 @@ static const struct option long_options[] = {
     {"mono", no_argument, NULL, OPT_MONO},
     {"quality", required_argument, NULL, OPT_QUALITY},
     {"display", required_argument, NULL, OPT_DISPLAY},
+    {"count", required_argument, NULL, OPT_COUNT},
     {NULL, 0, NULL, 0}
 };
 
@@ -450,6 +451,11 @@ static int parse_options(int argc, char **argv, lava_options *opt, char *err, si
             opt->quality = (lava_quality)found;
             break;
         }
+        case OPT_COUNT:
+            if (parse_long(arg, &l) != 0 || l < 1 || l > 1000000)
+                return fail(err, n, "--count %s: expected a whole number from 1 to 1000000", arg);
+            opt->count = l;
+            break;
         case OPT_DISPLAY:
             if (!arg[0])
                 return fail(err, n, "--display: expected an X display name such as :0");
@@ -547,6 +553,8 @@ void lava_cli_help(FILE *out, const char *program)
 "  -B N -D N -G N -P N -T N\n"
 "                       the seed report's flags: bond_strength, split_distance, grid_cell,\n"
 "                       particles, iso_threshold (same as --set KEY=N)\n"
+"  --count N            pieces of wax, whatever the backend calls them (particles:\n"
+"                       particles, box2d: bodies, mesh: blobs), clamped to its range\n"
 "  --seed N             random seed; the same seed gives the same lamp (default 1)\n"
 "  --time-scale X       simulated seconds per real second, 0.01..1000 (default 1)\n"
 "  --quality LEVEL      low, medium (default), high or ultra; accepted now, used by the\n"
@@ -585,7 +593,8 @@ void lava_cli_help(FILE *out, const char *program)
 "\n"
 "Keys (window, fullscreen, widget):\n"
 "  left-drag, arrows    rotate around the lamp (widget: left-drag moves the window)\n"
-"  right-drag, wheel    zoom (widget: a right click opens the menu)\n"
+"  right-drag, wheel    zoom (widget: a right click, or M, opens its menu: next theme,\n"
+"                       next backend, always on top, quit)\n"
 "  P pause   R diagnostics   F fullscreen   T next theme   B next backend   Q or Esc quit\n"
 "  A / Z raise / lower the iso threshold   S / X grow / shrink the surface grid cells\n"
 "  With --saver any key, button or pointer motion quits; --root and --window-id read no\n"

@@ -60,6 +60,8 @@ typedef struct lava_options {
     int on_top;                   /* --on-top (widget): keep above other windows */
     long delay_us;                /* --delay: microseconds between frames, -1 if not given */
     lava_quality quality;         /* --quality (default medium) */
+    long count;                   /* --count: pieces of wax, whatever the backend calls them
+                                     (particles, bodies, blobs); 0 if not given */
     const char *display;          /* --display: X display name, NULL for $DISPLAY */
 } lava_options;
 

@@ -1,5 +1,7 @@
-# `make install DESTDIR=...` lays out the program, backends, video modules and themes; the
-# installed program finds them with no environment set; `make uninstall` removes them all.
+# `make install DESTDIR=...` lays out the program (also as the xscreensaver hack), backends,
+# video modules, themes, the xscreensaver settings page, both desktop entries and the manual
+# page; the installed program (from either place) finds its files with no environment set
+# and renders a frame; `make uninstall` removes every file it installed.
 set -u
 BUILD=${BUILD:-build}
 tmp=$(mktemp -d)
@@ -9,25 +11,45 @@ mk() { make --no-print-directory -s SANITIZE="${SANITIZE:-}" BUILD="$BUILD" DEST
 
 mk install >"$tmp/log" 2>&1 || { cat "$tmp/log"; fail "make install"; }
 prefix="$tmp/root/usr/local"
-for f in bin/lavalamp lib/lavalamp/video/osmesa.so lib/lavalamp/video/sdl.so \
-         lib/lavalamp/backends/particles.so share/lavalamp/themes/astro.cfg; do
+expected="bin/lavalamp libexec/xscreensaver/lavalamp
+lib/lavalamp/video/osmesa.so lib/lavalamp/video/sdl.so
+share/xscreensaver/config/lavalamp.xml share/applications/lavalamp.desktop
+share/applications/screensavers/lavalamp.desktop share/man/man6/lavalamp.6"
+for b in backends/*/; do expected="$expected lib/lavalamp/backends/$(basename "$b").so"; done
+for t in themes/*.cfg; do expected="$expected share/lavalamp/themes/$(basename "$t")"; done
+for f in $expected; do
     [ -f "$prefix/$f" ] || fail "$f not installed"
 done
-for t in themes/*.cfg; do
-    [ -f "$prefix/share/lavalamp/themes/$(basename "$t")" ] || fail "$t not installed"
-done
+# Nothing else: the list above is the whole install.
+echo "$expected" | tr ' ' '\n' | sed '/^$/d' | sort >"$tmp/want"
+(cd "$prefix" && find . -type f | sed 's|^\./||' | sort) >"$tmp/got"
+cmp -s "$tmp/want" "$tmp/got" || { diff "$tmp/want" "$tmp/got"; fail "make install put other files"; }
+[ -x "$prefix/libexec/xscreensaver/lavalamp" ] || fail "the hack is not executable"
+grep -q "^Exec=/usr/local/libexec/xscreensaver/lavalamp --root$" \
+    "$prefix/share/applications/screensavers/lavalamp.desktop" || fail "the screensaver entry's Exec"
+grep -q "^Exec=lavalamp --widget$" "$prefix/share/applications/lavalamp.desktop" ||
+    fail "the widget entry's Exec"
+grep -q '<screensaver name="lavalamp"' "$prefix/share/xscreensaver/config/lavalamp.xml" ||
+    fail "the settings page"
 
-# Only installed files: no user or system theme directories, no backend path.
+# Only installed files: no user or system theme directories, no backend path; both copies of
+# the program (the daemon runs the libexec one).
 export XDG_CONFIG_HOME="$tmp/config" XDG_DATA_DIRS="$tmp/none" HOME="$tmp/home"
 unset LAVALAMP_BACKEND_PATH
-"$prefix/bin/lavalamp" --list-themes >"$tmp/themes" 2>&1 || { cat "$tmp/themes"; fail "--list-themes"; }
-grep -q "$prefix/share/lavalamp/themes/astro.cfg" "$tmp/themes" || { cat "$tmp/themes"; fail "installed themes not found"; }
-grep -qF "$(pwd)/themes/" "$tmp/themes" && fail "the installed program looked into the source tree"
-"$prefix/bin/lavalamp" --headless --size 120x180 --output "$tmp/frame.png" >"$tmp/run" 2>&1 \
-    || { cat "$tmp/run"; fail "the installed program did not render"; }
-[ -s "$tmp/frame.png" ] || fail "no frame"
+for program in bin/lavalamp libexec/xscreensaver/lavalamp; do
+    "$prefix/$program" --list-themes >"$tmp/themes" 2>&1 || { cat "$tmp/themes"; fail "$program --list-themes"; }
+    grep -q "$prefix/share/lavalamp/themes/astro.cfg" "$tmp/themes" || { cat "$tmp/themes"; fail "$program: installed themes not found"; }
+    grep -qF "$(pwd)/themes/" "$tmp/themes" && fail "$program looked into the source tree"
+    rm -f "$tmp/frame.png"
+    "$prefix/$program" --headless --size 120x180 --output "$tmp/frame.png" >"$tmp/run" 2>&1 \
+        || { cat "$tmp/run"; fail "$program did not render"; }
+    [ -s "$tmp/frame.png" ] || fail "$program: no frame"
+    "$prefix/$program" --list-backends >"$tmp/backends" 2>&1 || fail "$program --list-backends"
+    grep -q "$prefix/lib/lavalamp/backends/particles.so" "$tmp/backends" ||
+        { cat "$tmp/backends"; fail "$program: installed backends not found"; }
+done
 
 mk uninstall >"$tmp/log" 2>&1 || { cat "$tmp/log"; fail "make uninstall"; }
 left=$(find "$tmp/root" -type f | head -5)
 [ -z "$left" ] || fail "uninstall left: $left"
-echo "install: ok"
+echo "install: ok ($(echo "$expected" | wc -w) files)"

@@ -125,6 +125,28 @@ static void cli_harness_splits_lines(void **state)
     assert_int_equal(lava_fuzz_cli((const uint8_t *)nul, 14), 0);
 }
 
+/* Found by fuzz_cli (tests/fuzz/regressions/cli/output-width-overflow): the N of a %0Nd
+   overflowed an int in lava_cli_output_name on a long run of digits, and a width over 20
+   passed the parser only to fail when the first frame was written. */
+static void cli_output_width_regression(void **state)
+{
+    (void)state;
+    char name[64];
+    assert_int_equal(lava_cli_output_conversions("x%020d.png"), 1);
+    assert_int_equal(lava_cli_output_name("x%020d.png", 5, name, sizeof name), 0);
+    assert_string_equal(name, "x00000000000000000005.png");
+    assert_int_equal(lava_cli_output_conversions("x%021d.png"), -1);
+    assert_int_equal(lava_cli_output_conversions("x%073709550737095516d.png"), -1);
+    assert_int_equal(lava_cli_output_name("x%073709550737095516d.png", 5, name, sizeof name),
+                     -1);
+    static lava_options opt;
+    char err[256];
+    char program[] = "lavalamp", output[] = "--output", pattern[] = "x%025d.png";
+    char *argv[] = { program, output, pattern, NULL };
+    assert_int_equal(lava_cli_parse(3, argv, &opt, err, sizeof err), -1);
+    assert_non_null(strstr(err, "N up to 20"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -132,6 +154,7 @@ int main(void)
         cmocka_unit_test(replay_cli_inputs),
         cmocka_unit_test(theme_harness_known_inputs),
         cmocka_unit_test(cli_harness_splits_lines),
+        cmocka_unit_test(cli_output_width_regression),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -8,6 +8,10 @@
 #include <stdint.h>
 #include <string.h>
 
+/* Support radius of a reported ball / body radius: large enough that the surface the core
+   draws around a blob's balls is smooth rather than beaded (tests use it to tell touching). */
+#define LAVA_B2_BALL_SUPPORT 3.5
+
 /* ---- PRNG: splitmix64, enough for the pool's initial jitter ------------------------------ */
 
 /* Next 64 bits; every state (0 included) is valid. */

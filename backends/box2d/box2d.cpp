@@ -11,24 +11,24 @@
 
 const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
     {"bodies", "wax bodies (circles) in the section (more: finer blobs; CPU grows about "
-     "linearly)", LAVA_PARAM_INT, 1, 2000, 240, 0},
+     "linearly)", LAVA_PARAM_INT, 1, 1000, 120, 0},
     {"cohesion", "bond spring frequency of cold wax, Hz (0 = none; hot wax is softer; capped "
-     "at a quarter of the Box2D step rate)", LAVA_PARAM_FLOAT, 0, 1000, 4, 1},
+     "at 0.1 times the step rate)", LAVA_PARAM_FLOAT, 0, 1000, 3, 1},
     {"split_distance", "a bond breaks when stretched past this many rest lengths (rest = 0.95 "
-     "body diameters)", LAVA_PARAM_FLOAT, 1, 100, 1.5, 1},
-    {"heat", "bulb heating scale (1 = 0.5/s towards full heat at the bulb's focus, at 25 W)",
+     "body diameters)", LAVA_PARAM_FLOAT, 1, 100, 1.6, 1},
+    {"heat", "bulb heating scale (1 = 0.8/s towards full heat at the bulb's focus, at 25 W)",
      LAVA_PARAM_FLOAT, 0, 1000, 1, 1},
     {"cooling", "rate at which exposed wax cools towards the liquid's temperature, 1/s",
      LAVA_PARAM_FLOAT, 0, 1000, 0.15, 1},
     {"restitution", "share of the approach speed two blobs keep when they bounce (0..1)",
      LAVA_PARAM_FLOAT, 0, 1, 0.4, 1},
     {"velocity_iterations", "Box2D velocity iterations per step (more: stiffer contacts and "
-     "bonds, more CPU)", LAVA_PARAM_INT, 1, 100, 8, 1},
+     "contacts, more CPU)", LAVA_PARAM_INT, 1, 100, 6, 1},
     {"position_iterations", "Box2D position iterations per step (more: less overlap, more CPU)",
-     LAVA_PARAM_INT, 1, 100, 3, 1},
+     LAVA_PARAM_INT, 1, 100, 2, 1},
     {"step_rate", "Box2D steps per simulated second, Hz (fixed step 1/rate; the host's steps "
      "are gathered or split to it; more: stabler, stiffer bonds allowed, more CPU)",
-     LAVA_PARAM_INT, 20, 7680, 60, 1},
+     LAVA_PARAM_INT, 20, 7680, 40, 1},
 };
 
 // Does a struct the host sized with struct_size cover `field`?
@@ -100,11 +100,13 @@ static bool build_glass(lava_sim *s)
     v.reserve(2 * (m + 1));
     for (int k = 0; k <= m; k++) { // left wall, upwards
         double y = H * k / m;
-        v.push_back(b2Vec2((float)-std::max(lava_box2d_radius(s, y), floor_r), (float)y));
+        v.push_back((float)s->k * b2Vec2((float)-std::max(lava_box2d_radius(s, y), floor_r),
+                                         (float)y));
     }
     for (int k = m; k >= 0; k--) { // right wall, downwards
         double y = H * k / m;
-        v.push_back(b2Vec2((float)std::max(lava_box2d_radius(s, y), floor_r), (float)y));
+        v.push_back((float)s->k * b2Vec2((float)std::max(lava_box2d_radius(s, y), floor_r),
+                                         (float)y));
     }
     b2BodyDef bd;
     bd.type = b2_staticBody;
@@ -115,7 +117,7 @@ static bool build_glass(lava_sim *s)
     fd.shape = &chain;
     fd.friction = (float)LAVA_B2_GLASS_FRICTION;
     fd.restitution = (float)LAVA_B2_GLASS_RESTITUTION;
-    fd.restitutionThreshold = (float)LAVA_B2_RESTITUTION_SPEED;
+    fd.restitutionThreshold = (float)(s->k * LAVA_B2_RESTITUTION_SPEED);
     return s->glass->CreateFixture(&fd) != nullptr;
 }
 
@@ -198,6 +200,7 @@ static bool build(lava_sim *s)
     s->bulb_depth = std::max(LAVA_B2_BULB_DEPTH * s->lamp.wax_fraction * area / (2.0 * r0),
                              0.5 * s->diameter);
     lava_box2d_derive(s);
+    s->k = s->scale;
 
     s->world = new b2World(b2Vec2(0.0f, 0.0f));
     s->world->SetAllowSleeping(false); // temperatures change under bodies at rest
@@ -210,17 +213,17 @@ static bool build(lava_sim *s)
     const uint32_t n = s->n;
     s->body.resize(n);
     b2CircleShape circle;
-    circle.m_radius = (float)s->radius;
+    circle.m_radius = (float)(s->k * s->radius);
     b2FixtureDef fd;
     fd.shape = &circle;
     fd.density = 1.0f;
     fd.friction = (float)LAVA_B2_FRICTION;
     fd.restitution = 0.0f;
-    fd.restitutionThreshold = (float)LAVA_B2_RESTITUTION_SPEED;
+    fd.restitutionThreshold = (float)(s->k * LAVA_B2_RESTITUTION_SPEED);
     for (uint32_t i = 0; i < n; i++) {
         b2BodyDef bd;
         bd.type = b2_dynamicBody;
-        bd.position = pos[i];
+        bd.position = (float)s->k * pos[i];
         bd.angularDamping = (float)LAVA_B2_ANGULAR_DRAG;
         bd.linearDamping = (float)LAVA_B2_DRAG;
         bd.userData.pointer = (uintptr_t)i + 1; // 0 is the glass
@@ -296,7 +299,6 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
             return nullptr;
         }
     }
-    lava_b2_tune();
     lava_sim *s = nullptr;
     try {
         s = new lava_sim();
@@ -311,7 +313,7 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
             destroy(s);
             return nullptr;
         }
-    } catch (const std::bad_alloc &) {
+    } catch (...) { // nothing may cross the C ABI; only allocation can throw here
         fail(err, err_size, "box2d: out of memory for %u bodies", (unsigned)info->params[0]);
         destroy(s);
         return nullptr;
@@ -325,9 +327,9 @@ static void step(lava_sim *s, double dt)
         return;
     try {
         lava_box2d_advance(s, dt);
-    } catch (const std::bad_alloc &) {
-        // Only the bookkeeping vectors can run out (they are reserved at create); the state
-        // itself stays consistent, so the next step simply tries again.
+    } catch (...) {
+        // Only the bookkeeping vectors can throw (out of memory; they are reserved at create);
+        // the bodies stay consistent, so the next step simply goes on.
     }
 }
 
@@ -365,7 +367,7 @@ static void fill_surface(lava_sim *s, lava_frame *frame)
                                            s->blob_id[c]};
     const float support = (float)(LAVA_B2_SUPPORT * s->radius);
     for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = s->body[i]->GetPosition();
+        b2Vec2 p = lava_box2d_pos(s, i);
         s->balls[start[s->blob[i]]++] = lava_ball{p.x, p.y, 0.0f, support, s->t[i]};
     }
     frame->groups = s->groups.data();
@@ -375,7 +377,7 @@ static void fill_surface(lava_sim *s, lava_frame *frame)
 static void fill_diagnostics(lava_sim *s, lava_frame *frame)
 {
     for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = s->body[i]->GetPosition();
+        b2Vec2 p = lava_box2d_pos(s, i);
         float t = s->t[i];
         s->points[i] = lava_diag_point{{p.x, p.y, 0.0f}, (float)s->radius,
                                        {0.2f + 0.8f * t, 0.25f * (1.0f - t), 1.0f - 0.9f * t}};
@@ -386,7 +388,7 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
     for (const lava_b2_bond &bd : s->bonds) {
         if (lines >= s->lines.size())
             break;
-        b2Vec2 a = s->body[bd.a]->GetPosition(), b = s->body[bd.b]->GetPosition();
+        b2Vec2 a = lava_box2d_pos(s, bd.a), b = lava_box2d_pos(s, bd.b);
         float t = 0.5f * (s->t[bd.a] + s->t[bd.b]);
         s->lines[lines++] = lava_diag_line{{a.x, a.y, 0.0f}, {b.x, b.y, 0.0f},
                                            {0.5f + 0.5f * t, 0.5f, 0.5f - 0.3f * t}};
@@ -425,7 +427,7 @@ static void get_stats(lava_sim *s, lava_stats *st)
     uint8_t *grounded = s->grounded.data(); // scratch here; stage_contacts refills it
     std::fill(grounded, grounded + s->blob_count, 0);
     for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = s->body[i]->GetPosition(), v = s->body[i]->GetLinearVelocity();
+        b2Vec2 p = lava_box2d_pos(s, i), v = lava_box2d_vel(s, i);
         double x = p.x, y = p.y, sp = std::sqrt((double)v.x * v.x + (double)v.y * v.y);
         if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(sp) ||
             !std::isfinite(s->t[i])) {

@@ -15,13 +15,18 @@ double lava_box2d_radius(const lava_sim *s, double y)
 void lava_box2d_derive(lava_sim *s)
 {
     s->step = 1.0 / s->param[LAVA_B2P_STEP_RATE];
-    // A soft constraint stays stable while its period spans several steps.
-    double cap = LAVA_B2_MAX_FREQUENCY / s->step, f = s->param[LAVA_B2P_COHESION];
+    // Smaller bodies need stiffer bonds for the same wax: a bond's pull per unit mass for a
+    // given strain falls with the body's size, so the frequency grows as 1/diameter.
+    s->scale = LAVA_B2_REFERENCE_DIAMETER / s->diameter;
+    // The explicit springs stay stable while a period spans several steps.
+    double cap = LAVA_B2_MAX_FREQUENCY / s->step, f = s->param[LAVA_B2P_COHESION] * s->scale;
     if (f > cap) {
         if (!s->warned_frequency) {
             s->warned_frequency = 1;
-            std::fprintf(stderr, "box2d: cohesion %g Hz is too stiff for a Box2D step of %g s; "
-                         "using %g Hz (raise step_rate for more; said once)\n", f, s->step, cap);
+            std::fprintf(stderr, "box2d: cohesion %g Hz needs %g Hz bonds for bodies of %.3g cm, "
+                         "too stiff for a Box2D step of %g s; using %g Hz (raise step_rate "
+                         "for more; said once)\n", s->param[LAVA_B2P_COHESION], f, s->diameter,
+                         s->step, cap);
         }
         f = cap;
     }
@@ -92,7 +97,7 @@ static void stage_bonds(lava_sim *s)
     for (size_t k = 0; k < s->bonds.size();) {
         lava_b2_bond &bd = s->bonds[k];
         b2Body *A = s->body[bd.a], *B = s->body[bd.b];
-        b2Vec2 d = B->GetPosition() - A->GetPosition();
+        b2Vec2 d = lava_box2d_pos(s, bd.b) - lava_box2d_pos(s, bd.a);
         double len = std::sqrt((double)d.x * d.x + (double)d.y * d.y);
         if (lava_b2_bond_breaks(len, rest, split)) {
             unpartner(s, bd.a, bd.b);
@@ -109,14 +114,15 @@ static void stage_bonds(lava_sim *s)
         s->lap_y[bd.b] -= d.y;
         double tm = 0.5 * (s->t[bd.a] + s->t[bd.b]);
         double target = std::min(std::max(len, rest), rest_max);
-        bd.rest += (float)((target - bd.rest) * (1.0 - std::exp(-LAVA_B2_PLASTICITY * tm * h)));
+        double creep = LAVA_B2_PLASTICITY * tm * h; // first order: exp costs more than it adds
+        bd.rest += (float)((target - bd.rest) * (creep < 1.0 ? creep : 1.0));
         double f = s->frequency * (1.0 - LAVA_B2_SOFTENING * tm);
         if (!(f > 0.0) || len < 1e-6 * rest)
             continue;
         double ma = A->GetMass(), mb = B->GetMass(), m = ma * mb / (ma + mb), w = two_pi * f;
         double ux = d.x / len, uy = d.y / len;
-        b2Vec2 dv = B->GetLinearVelocity() - A->GetLinearVelocity();
-        double F = m * w * (w * (len - bd.rest) + 2.0 * zeta * (ux * dv.x + uy * dv.y));
+        b2Vec2 dv = lava_box2d_vel(s, bd.b) - lava_box2d_vel(s, bd.a);
+        double F = s->k * m * w * (w * (len - bd.rest) + 2.0 * zeta * (ux * dv.x + uy * dv.y));
         b2Vec2 P((float)(F * ux), (float)(F * uy));
         A->ApplyForceToCenter(P, true);
         B->ApplyForceToCenter(-P, true);
@@ -130,7 +136,7 @@ static void stage_bonds(lava_sim *s)
 static void stage_forces(lava_sim *s)
 {
     const double lo = LAVA_B2_MELT_T - LAVA_B2_MELT_RANGE, inv = 1.0 / (2.0 * LAVA_B2_MELT_RANGE);
-    const double tension = LAVA_B2_TENSION, h = s->step;
+    const double tension = LAVA_B2_TENSION * s->scale * s->scale, h = s->step;
     // Surface tension: each body is drawn towards the centre of its bonded neighbours (zero
     // inside a blob, inwards at its surface, most at corners); the blob's net pull is taken
     // back evenly so that a blob does not push itself along.
@@ -157,13 +163,14 @@ static void stage_forces(lava_sim *s)
         m = m < 0.0 ? 0.0 : m > 1.0 ? 1.0 : m;
         double rho = LAVA_B2_RHO_COLD * (1.0 - LAVA_B2_EXPANSION * m * m * (3.0 - 2.0 * m));
         double lift = LAVA_B2_GRAVITY * (1.0 - rho) / rho;
-        b->ApplyForceToCenter(b2Vec2((float)(mass * ax), (float)(mass * (ay + lift))), true);
+        b->ApplyForceToCenter(b2Vec2((float)(s->k * mass * ax),
+                                     (float)(s->k * mass * (ay + lift))), true);
         double expo = 1.0 - (double)s->bonds_of[i] / LAVA_B2_MAX_BONDS;
         double c = LAVA_B2_DRAG * (LAVA_B2_DRAG_INTERIOR + (1.0 - LAVA_B2_DRAG_INTERIOR) * expo);
         b->SetLinearDamping((float)c);
         // Molten wax is agitated: a random kick whose spread balances the drag at a thermal
         // speed^2 of AGITATION * T per axis, so hot wax flows while cold wax sets.
-        double kick = std::sqrt(6.0 * c * LAVA_B2_AGITATION * s->t[i] * h);
+        double kick = s->k * std::sqrt(6.0 * c * LAVA_B2_AGITATION * s->t[i] * h);
         if (kick > 0.0) {
             uint64_t r = lava_b2_rng_next(&s->rng);
             double kx = (double)(r & 0xffffffffu) * (2.0 / 4294967296.0) - 1.0;
@@ -188,13 +195,13 @@ static void stage_check(lava_sim *s)
     const double H = s->height, rb = s->radius, vmax = LAVA_B2_MAX_SPEED;
     for (uint32_t i = 0; i < s->n; i++) {
         b2Body *b = s->body[i];
-        b2Vec2 p = b->GetPosition(), v = b->GetLinearVelocity();
+        b2Vec2 p = lava_box2d_pos(s, i), v = lava_box2d_vel(s, i);
         double x = p.x, y = p.y;
         if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(v.x) || !std::isfinite(v.y) ||
             !std::isfinite(b->GetAngle()) || !std::isfinite(b->GetAngularVelocity()) ||
             !std::isfinite(s->t[i])) {
             s->non_finite_found++;
-            b->SetTransform(b2Vec2(0.0f, (float)std::min(rb, 0.5 * H)), 0.0f);
+            b->SetTransform(b2Vec2(0.0f, (float)(s->k * std::min(rb, 0.5 * H))), 0.0f);
             b->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
             b->SetAngularVelocity(0.0f);
             if (!std::isfinite(s->t[i]))
@@ -205,13 +212,14 @@ static void stage_check(lava_sim *s)
             s->outside_found++;
             double yc = H > 2.0 * rb ? std::min(std::max(y, rb), H - rb) : 0.5 * H;
             double R = std::max(lava_box2d_radius(s, yc) - rb, 0.0);
-            b->SetTransform(b2Vec2((float)std::min(std::max(x, -R), R), (float)yc), b->GetAngle());
+            b->SetTransform((float)s->k * b2Vec2((float)std::min(std::max(x, -R), R), (float)yc),
+                            b->GetAngle());
             b->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
             continue;
         }
         double v2 = (double)v.x * v.x + (double)v.y * v.y;
         if (v2 > vmax * vmax)
-            b->SetLinearVelocity((float)(vmax / std::sqrt(v2)) * v);
+            b->SetLinearVelocity((float)(s->k * vmax / std::sqrt(v2)) * v);
     }
 }
 
@@ -222,22 +230,28 @@ static void stage_heat(lava_sim *s)
 {
     const double h = s->step;
     std::fill(s->dt_heat.begin(), s->dt_heat.end(), 0.0f);
+    // Per bond, so that the wax's diffusivity (rate * diameter^2) keeps with the body size.
+    const float conduction = (float)(LAVA_B2_CONDUCTION * s->scale * s->scale);
     for (const lava_b2_bond &bd : s->bonds) {
-        float flow = (float)LAVA_B2_CONDUCTION * (s->t[bd.b] - s->t[bd.a]);
+        float flow = conduction * (s->t[bd.b] - s->t[bd.a]);
         s->dt_heat[bd.a] += flow;
         s->dt_heat[bd.b] -= flow;
     }
-    const double qmax = LAVA_B2_BULB_RATE * s->param[LAVA_B2P_HEAT] * s->lamp.bulb_power / 25.0;
+    // The lamp is switched on at t = 0: bulb and liquid warm up with one time constant.
+    const double warm = 1.0 - std::exp(-s->clock / LAVA_B2_WARMUP);
+    const double qmax = warm * LAVA_B2_BULB_RATE * s->param[LAVA_B2P_HEAT] *
+                        s->lamp.bulb_power / 25.0;
     const double cool = s->param[LAVA_B2P_COOLING];
     const double inv_s2 = 1.0 / (s->bulb_sigma * s->bulb_sigma);
     const double inv_d2 = 1.0 / (s->bulb_depth * s->bulb_depth);
     for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = s->body[i]->GetPosition();
+        b2Vec2 p = lava_box2d_pos(s, i);
         double T = s->t[i] + s->dt_heat[i] * h;
         double d2 = (double)p.x * p.x * inv_s2 + (double)p.y * p.y * inv_d2;
         double q = d2 < 16.0 ? qmax * std::exp(-d2) : 0.0;
         double ty = std::min(std::max(p.y / s->height, 0.0), 1.0);
-        double tl = LAVA_B2_LIQUID_T_BOTTOM + (LAVA_B2_LIQUID_T_TOP - LAVA_B2_LIQUID_T_BOTTOM) * ty;
+        double tl = warm * (LAVA_B2_LIQUID_T_BOTTOM +
+                            (LAVA_B2_LIQUID_T_TOP - LAVA_B2_LIQUID_T_BOTTOM) * ty);
         double expo = 1.0 - (double)s->bonds_of[i] / LAVA_B2_MAX_BONDS;
         double c = cool * (LAVA_B2_COOL_INTERIOR + (1.0 - LAVA_B2_COOL_INTERIOR) * expo);
         double k = q + c;
@@ -268,10 +282,9 @@ static void stage_contacts(lava_sim *s)
     std::fill(s->grounded.begin(), s->grounded.begin() + s->blob_count, 0);
     std::fill(s->blob_vy.begin(), s->blob_vy.begin() + s->blob_count, 0.0f);
     for (uint32_t i = 0; i < s->n; i++) {
-        b2Body *b = s->body[i];
-        if (b->GetPosition().y < s->ground)
+        if (lava_box2d_pos(s, i).y < s->ground)
             s->grounded[s->blob[i]] = 1;
-        s->blob_vy[s->blob[i]] += b->GetLinearVelocity().y;
+        s->blob_vy[s->blob[i]] += lava_box2d_vel(s, i).y;
     }
     for (uint32_t c = 0; c < s->blob_count; c++)
         s->blob_vy[c] /= (float)s->blob_size[c];
@@ -285,7 +298,7 @@ static void stage_contacts(lava_sim *s)
             continue;
         uint32_t i = (uint32_t)(ua - 1), j = (uint32_t)(ub - 1), A = s->blob[i], B = s->blob[j];
         if (A == B) {
-            b2Vec2 d = s->body[j]->GetPosition() - s->body[i]->GetPosition();
+            b2Vec2 d = lava_box2d_pos(s, j) - lava_box2d_pos(s, i);
             if ((double)d.x * d.x + (double)d.y * d.y < reach2)
                 lava_box2d_bond(s, i, j);
             continue;
@@ -313,7 +326,7 @@ static void count_collisions(lava_sim *s, bool count)
     s->memory_next.clear();
     s->memory_time_next.clear();
     size_t a = 0, b = 0, na = s->memory.size(), nb = s->touching.size();
-    double now = s->sim_time;
+    double now = s->clock;
     while (a < na || b < nb) {
         if (b >= nb || (a < na && s->memory[a] < s->touching[b])) {
             if (now - s->memory_time[a] <= LAVA_B2_RECONTACT) {
@@ -385,6 +398,7 @@ void lava_box2d_step_once(lava_sim *s)
     if (s->bonds_changed)
         lava_box2d_blob_pass(s); // merges
     s->steps++;
+    s->clock += s->step;
 }
 
 void lava_box2d_advance(lava_sim *s, double dt)
@@ -416,31 +430,3 @@ void lava_box2d_advance(lava_sim *s, double dt)
         s->pending = 0.0;
 }
 
-#include <cstdlib>
-void lava_b2_tune(void)
-{
-    if (const char *v = std::getenv("LB2_RHO_COLD")) LAVA_B2_RHO_COLD = std::atof(v);
-    if (const char *v = std::getenv("LB2_EXPANSION")) LAVA_B2_EXPANSION = std::atof(v);
-    if (const char *v = std::getenv("LB2_MELT_T")) LAVA_B2_MELT_T = std::atof(v);
-    if (const char *v = std::getenv("LB2_MELT_RANGE")) LAVA_B2_MELT_RANGE = std::atof(v);
-    if (const char *v = std::getenv("LB2_DRAG")) LAVA_B2_DRAG = std::atof(v);
-    if (const char *v = std::getenv("LB2_DRAG_INTERIOR")) LAVA_B2_DRAG_INTERIOR = std::atof(v);
-    if (const char *v = std::getenv("LB2_LIQUID_T_BOTTOM")) LAVA_B2_LIQUID_T_BOTTOM = std::atof(v);
-    if (const char *v = std::getenv("LB2_LIQUID_T_TOP")) LAVA_B2_LIQUID_T_TOP = std::atof(v);
-    if (const char *v = std::getenv("LB2_BULB_RATE")) LAVA_B2_BULB_RATE = std::atof(v);
-    if (const char *v = std::getenv("LB2_BULB_SPREAD")) LAVA_B2_BULB_SPREAD = std::atof(v);
-    if (const char *v = std::getenv("LB2_BULB_DEPTH")) LAVA_B2_BULB_DEPTH = std::atof(v);
-    if (const char *v = std::getenv("LB2_CONDUCTION")) LAVA_B2_CONDUCTION = std::atof(v);
-    if (const char *v = std::getenv("LB2_COOL_INTERIOR")) LAVA_B2_COOL_INTERIOR = std::atof(v);
-    if (const char *v = std::getenv("LB2_MERGE_T")) LAVA_B2_MERGE_T = std::atof(v);
-    if (const char *v = std::getenv("LB2_SETTLED_SPEED")) LAVA_B2_SETTLED_SPEED = std::atof(v);
-    if (const char *v = std::getenv("LB2_SOFTENING")) LAVA_B2_SOFTENING = std::atof(v);
-    if (const char *v = std::getenv("LB2_BOND_REST")) LAVA_B2_BOND_REST = std::atof(v);
-    if (const char *v = std::getenv("LB2_BOND_REACH")) LAVA_B2_BOND_REACH = std::atof(v);
-    if (const char *v = std::getenv("LB2_BOND_DAMPING")) LAVA_B2_BOND_DAMPING = std::atof(v);
-    if (const char *v = std::getenv("LB2_TENSION")) LAVA_B2_TENSION = std::atof(v);
-    if (const char *v = std::getenv("LB2_AGITATION")) LAVA_B2_AGITATION = std::atof(v);
-    if (const char *v = std::getenv("LB2_PLASTICITY")) LAVA_B2_PLASTICITY = std::atof(v);
-    if (const char *v = std::getenv("LB2_SUPPORT")) LAVA_B2_SUPPORT = std::atof(v);
-    if (const char *v = std::getenv("LB2_MAX_FREQUENCY")) LAVA_B2_MAX_FREQUENCY = std::atof(v);
-}

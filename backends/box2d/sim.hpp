@@ -28,42 +28,44 @@ enum {
 extern const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT];
 
 // ---- Model constants (docs/backend-box2d.md explains each) ---------------------------------
-constexpr double LAVA_B2_GRAVITY = 981.0;        // cm/s^2
-inline double LAVA_B2_RHO_COLD = 1.02;        // cold wax density / liquid density
-inline double LAVA_B2_EXPANSION = 0.04;       // molten wax is this much less dense
-inline double LAVA_B2_MELT_T = 0.4;           // the density falls around this temperature
-inline double LAVA_B2_MELT_RANGE = 0.15;      // ... over +-this (a smooth step)
-inline double LAVA_B2_DRAG = 5.0;             // 1/s, linear drag of an exposed body
-inline double LAVA_B2_DRAG_INTERIOR = 0.25;   // share of it a fully bonded body feels
-constexpr double LAVA_B2_ANGULAR_DRAG = 5.0;     // 1/s
-inline double LAVA_B2_LIQUID_T_BOTTOM = 0.30; // liquid temperature at the bottom
-inline double LAVA_B2_LIQUID_T_TOP = 0.05;    // ... and at the top (linear between)
-inline double LAVA_B2_BULB_RATE = 0.5;        // 1/s at the bulb's focus, heat 1, 25 W
-inline double LAVA_B2_BULB_SPREAD = 0.35;     // heated half-width / bottom radius
-inline double LAVA_B2_BULB_DEPTH = 1.0;       // its reach / depth of the wax spread flat
-inline double LAVA_B2_CONDUCTION = 1.5;       // 1/s per bond: heat shared within a blob
-inline double LAVA_B2_COOL_INTERIOR = 0.2;    // share of the cooling a bonded body gets
-inline double LAVA_B2_MERGE_T = 0.25;         // both touching bodies this warm may merge
-inline double LAVA_B2_SETTLED_SPEED = 0.2;    // cm/s: a blob rising slower has settled
-inline double LAVA_B2_SOFTENING = 0.5;        // bonds of wax at T = 1 are this much softer
-inline double LAVA_B2_BOND_REST = 0.95;       // bond rest length / body diameter
-inline double LAVA_B2_BOND_REACH = 1.1;       // bodies closer than this * diameter bond
-inline double LAVA_B2_BOND_DAMPING = 0.7;     // bond damping ratio
-inline double LAVA_B2_MAX_FREQUENCY = 0.08;   // bond frequency cap, times the step rate
-inline double LAVA_B2_TENSION = 0.0;             // 1/s^2: pull towards the bonded neighbours' centre
-inline double LAVA_B2_AGITATION = 0.0;           // cm^2/s^2: thermal speed^2 per axis at T = 1
-inline double LAVA_B2_PLASTICITY = 0.0;          // 1/s at T = 1: rest lengths creep to the length
-constexpr int LAVA_B2_MAX_BONDS = 6;             // bonds per body (2D close packing)
-constexpr double LAVA_B2_FRICTION = 0.2;         // between bodies of one blob
-constexpr double LAVA_B2_BLOB_FRICTION = 0.05;   // between blobs (wax slides on wax)
+constexpr double LAVA_B2_GRAVITY = 981.0;         // cm/s^2
+constexpr double LAVA_B2_RHO_COLD = 1.02;         // cold wax density / liquid density
+constexpr double LAVA_B2_EXPANSION = 0.04;        // molten wax is this much less dense
+constexpr double LAVA_B2_MELT_T = 0.4;            // the density falls around this temperature
+constexpr double LAVA_B2_MELT_RANGE = 0.15;       // ... over +-this (a smooth step)
+constexpr double LAVA_B2_DRAG = 5.0;              // 1/s, linear drag of an exposed body
+constexpr double LAVA_B2_DRAG_INTERIOR = 0.25;    // share of it a fully bonded body feels
+constexpr double LAVA_B2_ANGULAR_DRAG = 5.0;      // 1/s
+constexpr double LAVA_B2_LIQUID_T_BOTTOM = 0.20;  // liquid temperature at the bottom
+constexpr double LAVA_B2_LIQUID_T_TOP = 0.05;     // ... and at the top (linear between)
+constexpr double LAVA_B2_WARMUP = 30.0;           // s: bulb and liquid warm up from cold
+constexpr double LAVA_B2_BULB_RATE = 0.8;         // 1/s at the bulb's focus, heat 1, 25 W
+constexpr double LAVA_B2_BULB_SPREAD = 0.2;       // heated half-width / bottom radius
+constexpr double LAVA_B2_BULB_DEPTH = 1.0;        // its reach / depth of the wax spread flat
+constexpr double LAVA_B2_CONDUCTION = 0.5;        // 1/s per bond (reference size): heat sharing
+constexpr double LAVA_B2_COOL_INTERIOR = 0.2;     // share of the cooling a bonded body gets
+constexpr double LAVA_B2_MERGE_T = 0.25;          // both touching bodies this warm may merge
+constexpr double LAVA_B2_SETTLED_SPEED = 0.2;     // cm/s: a blob rising slower has settled
+constexpr double LAVA_B2_REFERENCE_DIAMETER = 0.54; // cm: bodies this size take the rates as given
+constexpr double LAVA_B2_BOND_REST = 0.95;        // bond rest length / body diameter
+constexpr double LAVA_B2_BOND_REACH = 1.1;        // bodies closer than this * diameter bond
+constexpr double LAVA_B2_BOND_DAMPING = 0.7;      // bond damping ratio
+constexpr double LAVA_B2_SOFTENING = 0.5;         // bonds of wax at T = 1 are this much softer
+constexpr double LAVA_B2_PLASTICITY = 3.0;        // 1/s at T = 1: rest lengths creep to lengths
+constexpr double LAVA_B2_MAX_FREQUENCY = 0.10;    // bond frequency cap, times the step rate
+constexpr int LAVA_B2_MAX_BONDS = 6;              // bonds per body (2D close packing)
+constexpr double LAVA_B2_TENSION = 80.0;          // 1/s^2 (reference size): pull to neighbours
+constexpr double LAVA_B2_AGITATION = 0.5;         // cm^2/s^2: thermal speed^2 per axis at T = 1
+constexpr double LAVA_B2_FRICTION = 0.2;          // between bodies of one blob
+constexpr double LAVA_B2_BLOB_FRICTION = 0.05;    // between blobs (wax slides on wax)
 constexpr double LAVA_B2_GLASS_FRICTION = 0.1;
 constexpr double LAVA_B2_GLASS_RESTITUTION = 0.1;
 constexpr double LAVA_B2_RESTITUTION_SPEED = 0.1; // cm/s: slower approaches do not bounce
-constexpr double LAVA_B2_MAX_SPEED = 50.0;       // cm/s: faster bodies are slowed to this
-inline double LAVA_B2_SUPPORT = 2.5;          // reported ball support / body radius
-constexpr double LAVA_B2_RECONTACT = 0.5;        // s apart before two blobs collide anew
-constexpr double LAVA_B2_MAX_WORK = 4.0e6;       // body-steps one step() call may spend
-constexpr int LAVA_B2_WALL_SEGMENTS = 96;        // chain segments per wall
+constexpr double LAVA_B2_MAX_SPEED = 50.0;        // cm/s: faster bodies are slowed to this
+constexpr double LAVA_B2_SUPPORT = LAVA_B2_BALL_SUPPORT; // ball support / body radius
+constexpr double LAVA_B2_RECONTACT = 0.5;         // s apart before two blobs collide anew
+constexpr double LAVA_B2_MAX_WORK = 4.0e6;        // body-steps one step() call may spend
+constexpr int LAVA_B2_WALL_SEGMENTS = 96;         // chain segments per wall
 
 struct lava_b2_bond {
     uint32_t a, b;         // body indices
@@ -90,7 +92,10 @@ struct lava_sim {
     double bulb_sigma, bulb_depth;
     double ground;         // a body centred below this rests on the bottom
     double step;           // Box2D step, s
-    double frequency;      // effective cold bond frequency, Hz (cohesion, clamped)
+    double scale;          // LAVA_B2_REFERENCE_DIAMETER / diameter
+    double k;              // Box2D length units per cm (= scale: Box2D sees every body at the
+                           // reference size, well inside the sizes its tolerances suit)
+    double frequency;      // effective cold bond frequency, Hz (cohesion, scaled, clamped)
 
     b2World *world;
     b2Body *glass;
@@ -127,6 +132,7 @@ struct lava_sim {
 
     // Time.
     double sim_time;       // sum of the dt handed to step
+    double clock;          // simulated time Box2D has stepped through (whole steps)
     double pending;        // simulated time not yet stepped (under one Box2D step)
     double dropped;        // time not simulated because a call asked for too much work
     uint64_t steps;
@@ -143,7 +149,16 @@ struct lava_sim {
     std::vector<uint32_t> start;
 };
 
-void lava_b2_tune(void);
+// Body i's centre (cm) and velocity (cm/s).
+inline b2Vec2 lava_box2d_pos(const lava_sim *s, uint32_t i)
+{
+    return (float)(1.0 / s->k) * s->body[i]->GetPosition();
+}
+inline b2Vec2 lava_box2d_vel(const lava_sim *s, uint32_t i)
+{
+    return (float)(1.0 / s->k) * s->body[i]->GetLinearVelocity();
+}
+
 // physics.cpp: advances by dt in fixed Box2D steps (the remainder waits for the next call).
 void lava_box2d_advance(lava_sim *s, double dt);
 

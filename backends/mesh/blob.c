@@ -68,18 +68,17 @@ static double blob_stable_step(double w2, double lambda)
     return (-lambda + sqrt(lambda * lambda + 4.0 * w2)) / w2;
 }
 
-/* Stiffest rates a substep must resolve, with the spring and dashpot share `share` (<= 1). */
+/* Stiffest rates a substep must resolve, with every stiffness scaled by `share` (<= 1). Damping is
+   applied as exact decays and pairwise velocity blends (see integrate), so only the springs,
+   the pressure, the shape limiter and the tether limit the substep. */
 static double blob_limit(const lava_sim *s, double share)
 {
-    /* Gershgorin: a vertex has at most 6 edges, each adding twice its stiffness. */
-    double w2 = 12.0 * share * (s->k_edge + s->k_dir) + 3.0 * s->k_pressure + LAVA_MESH_TETHER;
-    double lambda = 12.0 * share * s->k_damp + LAVA_MESH_DRAG + LAVA_MESH_SURFACE_DRAG +
-                    LAVA_MESH_FORM_DRAG + LAVA_MESH_TETHER_DAMP;
-    double h = blob_stable_step(w2, lambda);
-    /* The pool's ripples: 6 neighbours per column. */
-    double hp = blob_stable_step(12.0 * s->pool.wave + LAVA_MESH_POOL_RESTORE, LAVA_MESH_POOL_DAMP);
-    h = LAVA_MESH_SAFETY * fmin(h, hp);
-    return fmin(h, LAVA_MESH_H_MAX);
+    /* Gershgorin: a vertex has at most 6 edges, each adding twice its stiffness (the mesh's
+       true top mode is 9/12 of this). Pressure is rank one (3 kp) plus the turning of its
+       push as faces tilt (about kp more at the strains it meets). */
+    double w2 = share * (12.0 * (s->k_edge + s->k_dir) + 4.0 * s->k_pressure + LAVA_MESH_TETHER +
+                         LAVA_MESH_SHAPE_STIFFNESS);
+    return LAVA_MESH_SAFETY * blob_stable_step(w2, LAVA_MESH_FORM_DRAG);
 }
 
 void lava_mesh_derive(lava_sim *s)
@@ -117,7 +116,10 @@ static double blob_heating(const lava_sim *s, double x, double y, double z)
     if (rate <= 0.0)
         return 0.0;
     double rho2 = (x * x + z * z) / (s->bulb_sigma * s->bulb_sigma);
-    return rate * exp(-rho2 - fmax(y, 0.0) / s->bulb_reach);
+    /* Gaussian in height too: the bulb warms the bottom, not the liquid a blob floats in
+       (a smooth tail there would let a blob hover where heating meets cooling). */
+    double z2 = (y > 0.0 ? y * y : 0.0) / (s->bulb_reach * s->bulb_reach);
+    return rho2 + z2 > 40.0 ? 0.0 : rate * exp(-rho2 - z2);
 }
 
 /* Buoyancy of wax at temperature t, cm/s^2 (up positive). */
@@ -133,7 +135,7 @@ void lava_mesh_blob_heat(lava_sim *s, lava_mesh_blob *b, double dt)
 {
     const uint32_t n = s->tpl.vertex_count;
     const double cool = s->param[LAVA_MP_COOLING];
-    double mean = 0.0;
+    double mean = 0.0, cool_decay = exp(-cool * dt);
     for (uint32_t i = 0; i < n; i++) {
         const double *p = b->p + 3 * i;
         /* dT/dt = H (1 - T) + C (Tl - T), solved exactly over dt: bounded for any rates. */
@@ -141,7 +143,7 @@ void lava_mesh_blob_heat(lava_sim *s, lava_mesh_blob *b, double dt)
         double rate = H + cool, t = b->t[i];
         if (rate > 0.0) {
             double target = (H + cool * lava_mesh_liquid_t(s, p[1])) / rate;
-            t = target + (t - target) * exp(-rate * dt);
+            t = target + (t - target) * (H > 0.0 ? exp(-rate * dt) : cool_decay);
         }
         b->t[i] = t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t;
         mean += b->t[i];
@@ -204,7 +206,10 @@ void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
 {
     const lava_mesh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
-    double *p = b->p, *v = b->v, *a = b->a, *g = b->g;
+    /* restrict: the arrays never overlap, so stores into a and g need not reload p and v. */
+    double *restrict p = b->p;
+    const double *restrict v = b->v;
+    double *restrict a = b->a, *restrict g = b->g;
 
     /* Centre, mean velocity and the shape-matching matrix in one pass. */
     double c[3] = {0, 0, 0}, vm[3] = {0, 0, 0}, A[9] = {0};
@@ -233,36 +238,54 @@ void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
     for (int k = 0; k < 9; k++)
         M[k] *= r;
 
-    /* Volume and its gradient (per vertex, the area-weighted normal over 3). */
+    /* Volume and its gradient: dV/dx_i = 1/6 sum over i's faces of (b - a) x (c - a) (the
+       origin terms cancel around a closed ring), one cross product per face. */
     memset(g, 0, 3 * n * sizeof *g);
     memset(a, 0, 3 * n * sizeof *a);
     double vol6 = 0.0;
     for (uint32_t f = 0; f < t->face_count; f++) {
-        uint32_t ia = t->faces[3 * f], ib = t->faces[3 * f + 1], ic = t->faces[3 * f + 2];
-        double ax = p[3 * ia] - c[0], ay = p[3 * ia + 1] - c[1], az = p[3 * ia + 2] - c[2];
-        double bx = p[3 * ib] - c[0], by = p[3 * ib + 1] - c[1], bz = p[3 * ib + 2] - c[2];
-        double cx = p[3 * ic] - c[0], cy = p[3 * ic + 1] - c[1], cz = p[3 * ic + 2] - c[2];
-        double bcx = by * cz - bz * cy, bcy = bz * cx - bx * cz, bcz = bx * cy - by * cx;
-        double cax = cy * az - cz * ay, cay = cz * ax - cx * az, caz = cx * ay - cy * ax;
-        double abx = ay * bz - az * by, aby = az * bx - ax * bz, abz = ax * by - ay * bx;
-        vol6 += ax * bcx + ay * bcy + az * bcz;
-        g[3 * ia] += bcx; g[3 * ia + 1] += bcy; g[3 * ia + 2] += bcz;
-        g[3 * ib] += cax; g[3 * ib + 1] += cay; g[3 * ib + 2] += caz;
-        g[3 * ic] += abx; g[3 * ic + 1] += aby; g[3 * ic + 2] += abz;
+        uint32_t ia = 3 * t->faces[3 * f], ib = 3 * t->faces[3 * f + 1];
+        uint32_t ic = 3 * t->faces[3 * f + 2];
+        double ax = p[ia] - c[0], ay = p[ia + 1] - c[1], az = p[ia + 2] - c[2];
+        double ux = p[ib] - p[ia], uy = p[ib + 1] - p[ia + 1], uz = p[ib + 2] - p[ia + 2];
+        double wx = p[ic] - p[ia], wy = p[ic + 1] - p[ia + 1], wz = p[ic + 2] - p[ia + 2];
+        double nx = uy * wz - uz * wy, ny = uz * wx - ux * wz, nz = ux * wy - uy * wx;
+        vol6 += ax * nx + ay * ny + az * nz;
+        g[ia] += nx; g[ia + 1] += ny; g[ia + 2] += nz;
+        g[ib] += nx; g[ib + 1] += ny; g[ib + 2] += nz;
+        g[ic] += nx; g[ic + 1] += ny; g[ic + 2] += nz;
     }
     b->volume = vol6 / 6.0;
     double v0 = b->volume_full * b->fill;
     /* Pressure: a potential 1/2 kp (V - V0)^2 scaled so a volume strain e pushes each vertex
-       out by kp * e * r (cm/s^2); saturates so a crushed blob is not flung apart. */
+       out by kp * e * r (cm/s^2); saturates so a badly crushed blob is not flung apart. */
     double strain = v0 > 0.0 ? (v0 - b->volume) / v0 : 0.0;
+    /* Beyond VOLUME_SLACK the volume is put back at once: every vertex moves along its
+       volume gradient by the least that restores it (to first order), so no load, wall or
+       contact can squeeze a blob smaller or blow it up, whatever the pressure setting. */
+    double excess = strain > LAVA_MESH_VOLUME_SLACK    ? strain - LAVA_MESH_VOLUME_SLACK
+                  : strain < -LAVA_MESH_VOLUME_SLACK ? strain + LAVA_MESH_VOLUME_SLACK
+                                                     : 0.0;
+    if (excess != 0.0) {
+        double g2 = 0.0;
+        for (uint32_t i = 0; i < 3 * n; i++)
+            g2 += g[i] * g[i];
+        if (excess > LAVA_MESH_VOLUME_STEP) excess = LAVA_MESH_VOLUME_STEP;
+        if (excess < -LAVA_MESH_VOLUME_STEP) excess = -LAVA_MESH_VOLUME_STEP;
+        double lam = g2 > 0.0 ? 6.0 * excess * v0 / g2 : 0.0; /* g is 6 dV/dx */
+        for (uint32_t i = 0; i < 3 * n; i++)
+            p[i] += lam * g[i];
+        b->volume += excess * v0;
+        strain -= excess;
+    }
     if (strain > LAVA_MESH_VOLUME_CLAMP) strain = LAVA_MESH_VOLUME_CLAMP;
     if (strain < -LAVA_MESH_VOLUME_CLAMP) strain = -LAVA_MESH_VOLUME_CLAMP;
-    double pc = v0 > 0.0 ? s->k_pressure * strain * n * r * r / (3.0 * v0) / 6.0 : 0.0;
-
-    /* The report's two springs per edge (lengthwise, and towards the rest vector turned with
-       the blob's best-fit rotation, so a spinning blob is not forced back) and a dashpot. */
     const double share = s->clamp_share;
-    const double ke = s->k_edge * share, kd = s->k_dir * share, kc = s->k_damp * share;
+    double pc = v0 > 0.0 ? share * s->k_pressure * strain * n * r * r / (3.0 * v0) / 6.0 : 0.0;
+
+    /* The report's two springs per edge: lengthwise, and towards the rest vector turned with
+       the blob's best-fit rotation (so a spinning blob is not forced back). */
+    const double ke = s->k_edge * share, kd = s->k_dir * share;
     const uint32_t *e = t->edges;
     const double *d0 = t->edge_rest, *l0 = t->edge_len;
     for (uint32_t k = 0; k < t->edge_count; k++) {
@@ -275,27 +298,41 @@ void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
         double tx = M[0] * q[0] + M[1] * q[1] + M[2] * q[2];
         double ty = M[3] * q[0] + M[4] * q[1] + M[5] * q[2];
         double tz = M[6] * q[0] + M[7] * q[1] + M[8] * q[2];
-        double fx = fl * dx + kd * (tx - dx) - kc * (v[3 * j] - v[3 * i]);
-        double fy = fl * dy + kd * (ty - dy) - kc * (v[3 * j + 1] - v[3 * i + 1]);
-        double fz = fl * dz + kd * (tz - dz) - kc * (v[3 * j + 2] - v[3 * i + 2]);
+        double fx = fl * dx + kd * (tx - dx);
+        double fy = fl * dy + kd * (ty - dy);
+        double fz = fl * dz + kd * (tz - dz);
         a[3 * j] += fx; a[3 * j + 1] += fy; a[3 * j + 2] += fz;
         a[3 * i] -= fx; a[3 * i + 1] -= fy; a[3 * i + 2] -= fz;
     }
 
-    /* Body forces: buoyancy, drag on the mean motion and on motion relative to it, the
-       leading face's extra drag, and the anchor of a growing or melting blob. */
+    /* Body forces: buoyancy, the leading face's extra drag, the anchor of a growing or
+       melting blob (its pull; drag and damping come in integrate). */
     double speed = sqrt(vm[0] * vm[0] + vm[1] * vm[1] + vm[2] * vm[2]);
     double tether[3] = {b->push[0], b->push[1], b->push[2]};
     if (b->state != LAVA_MESH_FREE)
         for (int k = 0; k < 3; k++)
-            tether[k] += LAVA_MESH_TETHER * (b->anchor[k] - c[k]) - LAVA_MESH_TETHER_DAMP * vm[k];
+            tether[k] += share * LAVA_MESH_TETHER * (b->anchor[k] - c[k]);
+    const double lim = LAVA_MESH_SHAPE_LIMIT * r, lim2 = lim * lim;
     for (uint32_t i = 0; i < n; i++) {
-        double *ai = a + 3 * i, *vi = v + 3 * i, *gi = g + 3 * i;
+        double *ai = a + 3 * i, *gi = g + 3 * i;
+        const double *xi = p + 3 * i;
+        /* Shape limiter: free within LIMIT of the blob's best-fit sphere (ripples, squash),
+           pulled back beyond it, so the blob stays a star-shaped squashed sphere however it
+           is loaded (the collision test relies on that). */
+        const double *q = t->rest + 3 * i;
+        double dx = c[0] + M[0] * q[0] + M[1] * q[1] + M[2] * q[2] - xi[0];
+        double dy = c[1] + M[3] * q[0] + M[4] * q[1] + M[5] * q[2] - xi[1];
+        double dz = c[2] + M[6] * q[0] + M[7] * q[1] + M[8] * q[2] - xi[2];
+        double d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 > lim2) {
+            double d = sqrt(d2), f = share * LAVA_MESH_SHAPE_STIFFNESS * (d - lim) / d;
+            ai[0] += f * dx;
+            ai[1] += f * dy;
+            ai[2] += f * dz;
+        }
         ai[0] += pc * gi[0] + tether[0];
         ai[1] += pc * gi[1] + tether[1] + b->buoy[i];
         ai[2] += pc * gi[2] + tether[2];
-        for (int k = 0; k < 3; k++)
-            ai[k] -= LAVA_MESH_DRAG * vm[k] + LAVA_MESH_SURFACE_DRAG * (vi[k] - vm[k]);
         if (speed > 1e-6) {
             double gl = sqrt(gi[0] * gi[0] + gi[1] * gi[1] + gi[2] * gi[2]);
             double vn = gl > 0.0 ? (gi[0] * vm[0] + gi[1] * vm[1] + gi[2] * vm[2]) / gl : 0.0;
@@ -311,15 +348,57 @@ void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
 
 void lava_mesh_blob_integrate(lava_sim *s, lava_mesh_blob *b, double h)
 {
-    const uint32_t n = s->tpl.vertex_count;
-    double *p = b->p, *v = b->v, *a = b->a;
+    const lava_mesh_template *t = &s->tpl;
+    const uint32_t n = t->vertex_count;
+    double *restrict p = b->p, *restrict v = b->v;
+    const double *restrict a = b->a, *restrict g = b->g;
+    double vm[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++) {
+            v[3 * i + k] += h * a[3 * i + k];
+            vm[k] += v[3 * i + k];
+        }
+    for (int k = 0; k < 3; k++)
+        vm[k] /= n;
+
+    /* Damping, each an exact decay or a convex blend, so stable for any h: the liquid's drag
+       on the mean motion (and the anchor's damping), a weaker drag on motion relative to it,
+       the edge dashpots as pairwise velocity blends (momentum kept), and the breathing mode's
+       dashpot as a share of the velocity along the volume gradient. */
+    double drag = LAVA_MESH_DRAG + (b->state != LAVA_MESH_FREE ? LAVA_MESH_TETHER_DAMP : 0.0);
+    double em = exp(-drag * h), es = exp(-LAVA_MESH_SURFACE_DRAG * h);
+    double rate = 0.0, g2 = 0.0;
+    for (uint32_t i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++) {
+            double *vk = v + 3 * i + k;
+            *vk = vm[k] * em + (*vk - vm[k]) * es;
+        }
+    double beta = 0.5 * (1.0 - exp(-2.0 * s->k_damp * s->clamp_share * h));
+    if (beta > 0.0) {
+        const uint32_t *e = t->edges;
+        for (uint32_t k = 0; k < t->edge_count; k++) {
+            double *vi = v + 3 * e[2 * k], *vj = v + 3 * e[2 * k + 1];
+            double dx = beta * (vj[0] - vi[0]), dy = beta * (vj[1] - vi[1]),
+                   dz = beta * (vj[2] - vi[2]);
+            vi[0] += dx; vi[1] += dy; vi[2] += dz;
+            vj[0] -= dx; vj[1] -= dy; vj[2] -= dz;
+        }
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        rate += g[3 * i] * v[3 * i] + g[3 * i + 1] * v[3 * i + 1] + g[3 * i + 2] * v[3 * i + 2];
+        g2 += g[3 * i] * g[3 * i] + g[3 * i + 1] * g[3 * i + 1] + g[3 * i + 2] * g[3 * i + 2];
+    }
+    double breath = 2.0 * LAVA_MESH_PRESSURE_DAMPING * sqrt(3.0 * s->k_pressure);
+    double gamma = g2 > 0.0 ? (1.0 - exp(-breath * h)) * rate / g2 : 0.0;
+
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     const double vmax2 = LAVA_MESH_MAX_SPEED * LAVA_MESH_MAX_SPEED;
     for (uint32_t i = 0; i < n; i++) {
-        double *vi = v + 3 * i, *pi = p + 3 * i, *ai = a + 3 * i;
-        vi[0] += h * ai[0];
-        vi[1] += h * ai[1];
-        vi[2] += h * ai[2];
+        double *vi = v + 3 * i, *pi = p + 3 * i;
+        const double *gi = g + 3 * i;
+        vi[0] -= gamma * gi[0];
+        vi[1] -= gamma * gi[1];
+        vi[2] -= gamma * gi[2];
         double s2 = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2];
         if (s2 > vmax2) {
             double f = LAVA_MESH_MAX_SPEED / sqrt(s2);
@@ -327,8 +406,8 @@ void lava_mesh_blob_integrate(lava_sim *s, lava_mesh_blob *b, double h)
         }
         for (int k = 0; k < 3; k++) {
             pi[k] += h * vi[k];
-            lo[k] = fmin(lo[k], pi[k]);
-            hi[k] = fmax(hi[k], pi[k]);
+            lo[k] = pi[k] < lo[k] ? pi[k] : lo[k];
+            hi[k] = pi[k] > hi[k] ? pi[k] : hi[k];
         }
     }
     memcpy(b->bmin, lo, sizeof lo);
@@ -344,6 +423,7 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
     const double r = lava_mesh_blob_radius(s, b);
     const double cap = fmax(LAVA_MESH_PUSH_CAP * r * s->tpl.mean_edge, 0.02);
     const double slip = exp(-LAVA_MESH_FRICTION * h);
+    const double share_heat = 1.0 - exp(-LAVA_MESH_CONTACT_HEAT * h);
     const double vmass = b->volume_full * b->fill / n;
     lava_mesh_pool *pool = &s->pool;
     const double pool_top = pool->top_max + m;
@@ -357,7 +437,7 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
             double hs = lava_mesh_pool_height(s, x[0], x[2], col, wt) + m;
             double depth = hs - x[1];
             if (depth > 0.0) {
-                x[1] += fmin(depth, cap);
+                x[1] += depth < cap ? depth : cap;
                 double ws = 0.0;
                 for (int k = 0; k < 4; k++)
                     ws += wt[k] * pool->w[col[k]];
@@ -370,6 +450,11 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
                 }
                 v[0] *= slip;
                 v[2] *= slip;
+                /* Touching the pool shares heat with it (a landed blob warms on a hot pool). */
+                double tp = 0.0;
+                for (int k = 0; k < 4; k++)
+                    tp += wt[k] * pool->t[col[k]];
+                b->t[i] += (tp - b->t[i]) * share_heat;
                 b->pool_touch++;
             }
         }
@@ -394,9 +479,15 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
                 }
             }
         }
+        /* Contacts may have added speed: the clamp holds after them too. */
+        double s2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        if (s2 > LAVA_MESH_MAX_SPEED * LAVA_MESH_MAX_SPEED) {
+            double f = LAVA_MESH_MAX_SPEED / sqrt(s2);
+            v[0] *= f; v[1] *= f; v[2] *= f;
+        }
         for (int k = 0; k < 3; k++) {
-            lo[k] = fmin(lo[k], x[k]);
-            hi[k] = fmax(hi[k], x[k]);
+            lo[k] = x[k] < lo[k] ? x[k] : lo[k];
+            hi[k] = x[k] > hi[k] ? x[k] : hi[k];
         }
     }
     memcpy(b->bmin, lo, sizeof lo);

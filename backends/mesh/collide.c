@@ -52,14 +52,7 @@ static void col_frame(const lava_sim *s, lava_mesh_blob *b)
         }
         memcpy(b->fn[f], nrm, sizeof nrm);
         b->fd[f] = col_dot(nrm, A);
-        double most = b->fd[f];
-        const uint32_t *g = t->grid + (size_t)f * t->grid_stride;
-        for (uint32_t k = 0; k < t->grid_stride; k++) {
-            double x[3];
-            col_sub(x, b->p + 3 * g[k], c);
-            most = fmax(most, col_dot(nrm, x));
-        }
-        b->fdi[f] = most;
+        b->fdi[f] = b->fd[f];
         double d00 = col_dot(b->fe0[f], b->fe0[f]), d01 = col_dot(b->fe0[f], b->fe1[f]);
         double d11 = col_dot(b->fe1[f], b->fe1[f]), det = d00 * d11 - d01 * d01;
         b->fden[f][0] = d00;
@@ -67,6 +60,27 @@ static void col_frame(const lava_sim *s, lava_mesh_blob *b)
         b->fden[f][2] = d11;
         b->fden[f][3] = fabs(det) > 1e-30 ? 1.0 / det : 0.0;
     }
+    /* Every plane pushed out to the farthest vertex: the 20 planes then bound the whole blob
+       however it is deformed, so "outside one plane" really means outside. (Planes in
+       separate arrays so the inner loop vectorises.) */
+    double nx[20], ny[20], nz[20], most[20];
+    for (int f = 0; f < 20; f++) {
+        nx[f] = b->fn[f][0];
+        ny[f] = b->fn[f][1];
+        nz[f] = b->fn[f][2];
+        most[f] = b->fdi[f];
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        double x = b->p[3 * i] - c[0], y = b->p[3 * i + 1] - c[1], z = b->p[3 * i + 2] - c[2];
+        for (int f = 0; f < 20; f++) {
+            double d = nx[f] * x + ny[f] * y + nz[f] * z;
+            most[f] = d > most[f] ? d : most[f];
+        }
+    }
+    for (int f = 0; f < 20; f++)
+        b->fdi[f] = most[f];
+    for (int f = 0; f < 20; f++)
+        b->fdi[f] += LAVA_MESH_WALL_MARGIN;
     b->frame_valid = 1;
 }
 
@@ -125,15 +139,43 @@ double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double
     double fu = fi - i, fv = fj - j;
     int down = fu + fv > 1.0 && i + j <= n - 2;
     uint32_t face = t->cell[((size_t)f * n * n + (size_t)(i * n + j)) * 2 + (down ? 1 : 0)];
+    /* Walk from that first guess to the fine face the ray really pierces (the surface seen
+       from the centre is star-shaped; a deformed patch only shifts which face that is):
+       rel = a x0 + b x1 + c x2 with all of a, b, c >= 0. */
+    double rl = sqrt(col_dot(rel, rel)), co[3] = {1.0 / 3, 1.0 / 3, 1.0 / 3}, vol = 0.0;
     const uint32_t *vt = t->faces + 3 * face;
+    double r0[3] = {0, 0, 0}, r1[3] = {0, 0, 0}, r2[3] = {0, 0, 0};
+    for (int step = 0; step < 2 * n + 2; step++) {
+        vt = t->faces + 3 * face;
+        col_sub(r0, b->p + 3 * vt[0], b->fc);
+        col_sub(r1, b->p + 3 * vt[1], b->fc);
+        col_sub(r2, b->p + 3 * vt[2], b->fc);
+        double c12[3], c20[3], c01[3];
+        col_cross(c12, r1, r2);
+        col_cross(c20, r2, r0);
+        col_cross(c01, r0, r1);
+        vol = col_dot(r0, c12);
+        if (!(vol > 0.0))
+            break; /* folded over its centre: no ray answer */
+        co[0] = col_dot(rel, c12) / vol;
+        co[1] = col_dot(rel, c20) / vol;
+        co[2] = col_dot(rel, c01) / vol;
+        int m = co[0] <= co[1] ? (co[0] <= co[2] ? 0 : 2) : (co[1] <= co[2] ? 1 : 2);
+        if (co[m] >= -1e-9)
+            break;
+        face = t->face_adj[3 * face + (m + 1) % 3];
+    }
     const double *x0 = b->p + 3 * vt[0], *x1 = b->p + 3 * vt[1], *x2 = b->p + 3 * vt[2];
     double e0[3], e1[3], nt[3];
     col_sub(e0, x1, x0);
     col_sub(e1, x2, x0);
     col_cross(nt, e0, e1);
-    double nl = sqrt(col_dot(nt, nt)), rl = sqrt(col_dot(rel, rel));
+    double nl = sqrt(col_dot(nt, nt));
     double depth;
-    if (nl > 0.0 && rl > 0.0 && col_dot(nt, rel) > 0.3 * nl * rl) {
+    if (vol > 0.0 && nl > 0.0 && rl > 0.0 && col_dot(nt, rel) > 0.2 * nl * rl) {
+        /* Inside when the point is nearer the centre than the face along its ray. */
+        if (co[0] + co[1] + co[2] >= 1.0)
+            return 0.0;
         nt[0] /= nl; nt[1] /= nl; nt[2] /= nl;
         double d[3];
         col_sub(d, x0, x);
@@ -142,10 +184,6 @@ double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double
     } else {
         /* A folded face (its normal not facing out along the ray) would push the wrong way,
            the report's failure: push out along the ray instead, to the face's mean radius. */
-        double r0[3], r1[3], r2[3];
-        col_sub(r0, x0, b->fc);
-        col_sub(r1, x1, b->fc);
-        col_sub(r2, x2, b->fc);
         double rs = (sqrt(col_dot(r0, r0)) + sqrt(col_dot(r1, r1)) + sqrt(col_dot(r2, r2))) / 3.0;
         if (rl > 0.0) {
             normal[0] = rel[0] / rl; normal[1] = rel[1] / rl; normal[2] = rel[2] / rl;
@@ -187,8 +225,8 @@ static int col_boxes_overlap(const lava_mesh_blob *a, const lava_mesh_blob *b, d
     return 1;
 }
 
-/* Pushes the vertices of a that are inside b out along b's face normal, b's face back in
-   return (mass-weighted, capped per substep), and stops their approach. Returns the count. */
+/* Pushes the vertices of a that are inside b out along b's face normal (capped per pass) and
+   stops their approach with an impulse shared with b's face (momentum kept). Returns the count. */
 static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b)
 {
     const lava_mesh_template *t = &s->tpl;
@@ -212,19 +250,27 @@ static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b
             continue;
         count++;
         double denom = wa + wb * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-        double lam = fmin(depth, cap) / denom;
+        /* Position: only the vertex moves (moving b's face too could carry it through b's other
+           vertices); capped, so a wrong answer can never fling it. */
+        double push = depth < cap ? depth : cap;
         for (int k = 0; k < 3; k++)
-            x[k] += wa * lam * nrm[k];
-        for (int m = 0; m < 3; m++)
-            for (int k = 0; k < 3; k++)
-                b->p[3 * tri[m] + k] -= wb * w[m] * lam * nrm[k];
+            x[k] += push * nrm[k];
         double *va = a->v + 3 * i, vb[3] = {0, 0, 0};
         for (int m = 0; m < 3; m++)
             for (int k = 0; k < 3; k++)
                 vb[k] += w[m] * b->v[3 * tri[m] + k];
-        double vrel = (va[0] - vb[0]) * nrm[0] + (va[1] - vb[1]) * nrm[1] + (va[2] - vb[2]) * nrm[2];
-        if (vrel < 0.0) {
-            double J = -(1.0 + LAVA_MESH_RESTITUTION) * vrel / denom;
+        double vrel = (va[0] - vb[0]) * nrm[0] + (va[1] - vb[1]) * nrm[1] +
+                      (va[2] - vb[2]) * nrm[2];
+        /* Stop the approach (a little bounce), and leave what the push could not clear
+           parting at a speed that clears it over a few passes (the springs would pull a
+           vertex moved alone straight back in). */
+        double left = depth - push > 0.0 ? depth - push : 0.0;
+        double want = -LAVA_MESH_RESTITUTION * (vrel < 0.0 ? vrel : 0.0) +
+                      LAVA_MESH_SEPARATION * (left + 0.5 * push) / s->contact_dt;
+        if (want > LAVA_MESH_MAX_SEPARATION)
+            want = LAVA_MESH_MAX_SEPARATION;
+        if (vrel < want) {
+            double J = (want - vrel) / denom;
             for (int k = 0; k < 3; k++)
                 va[k] += wa * J * nrm[k];
             for (int m = 0; m < 3; m++)
@@ -235,9 +281,8 @@ static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b
     return count;
 }
 
-void lava_mesh_collide(lava_sim *s, double h)
+void lava_mesh_collide(lava_sim *s)
 {
-    (void)h;
     for (uint32_t i = 0; i < s->max_blobs; i++)
         s->blobs[i].frame_valid = 0;
     for (uint32_t i = 0; i < s->max_blobs; i++) {
@@ -248,10 +293,12 @@ void lava_mesh_collide(lava_sim *s, double h)
             lava_mesh_blob *b = &s->blobs[j];
             if (!b->alive || !col_boxes_overlap(a, b, 0.0))
                 continue;
-            /* Both ways, each against the other's frame as it was before this pair's pushes. */
-            a->frame_valid = b->frame_valid = 0;
-            col_frame(s, a);
-            col_frame(s, b);
+            /* Both ways, each against the other's frame (built once per substep: the pushes
+               move vertices by less than the frame's margin). */
+            if (!a->frame_valid)
+                col_frame(s, a);
+            if (!b->frame_valid)
+                col_frame(s, b);
             uint32_t hits = col_push(s, a, b) + col_push(s, b, a);
             if (!hits)
                 continue;

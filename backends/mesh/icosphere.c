@@ -20,6 +20,12 @@ static int ico_cmp_edge(const void *pa, const void *pb)
     return a[1] < b[1] ? -1 : a[1] > b[1];
 }
 
+static int ico_cmp_u64(const void *pa, const void *pb)
+{
+    const uint64_t *a = pa, *b = pb;
+    return *a < *b ? -1 : *a > *b;
+}
+
 static void ico_normalise(double *v)
 {
     double l = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
@@ -107,11 +113,13 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
     t->rest = calloc(3 * (size_t)t->vertex_count, sizeof *t->rest);
     t->faces = calloc(3 * (size_t)t->face_count, sizeof *t->faces);
     t->edges = calloc(6 * (size_t)t->face_count, sizeof *t->edges);
+    t->face_adj = calloc(3 * (size_t)t->face_count, sizeof *t->face_adj);
     t->edge_rest = calloc(3 * (size_t)t->edge_count, sizeof *t->edge_rest);
     t->edge_len = calloc(t->edge_count, sizeof *t->edge_len);
     t->grid = calloc(20 * (size_t)t->grid_stride, sizeof *t->grid);
     t->cell = calloc(20 * (size_t)n * n * 2, sizeof *t->cell);
-    if (!t->rest || !t->faces || !t->edges || !t->edge_rest || !t->edge_len || !t->grid ||
+    if (!t->rest || !t->faces || !t->edges || !t->face_adj || !t->edge_rest || !t->edge_len ||
+        !t->grid ||
         !t->cell) {
         lava_mesh_template_free(t);
         return -1;
@@ -194,6 +202,39 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
         return -1;
     }
     qsort(t->edges, ne, 2 * sizeof *t->edges, ico_cmp_edge);
+    /* Face adjacency: the face across a -> b holds b -> a. Keys (a, b, face * 3 + k) sorted. */
+    size_t nd = 3 * (size_t)t->face_count;
+    uint64_t *keys = malloc(nd * sizeof *keys);
+    if (!keys) {
+        lava_mesh_template_free(t);
+        return -1;
+    }
+    for (uint32_t f = 0; f < t->face_count; f++)
+        for (int k = 0; k < 3; k++) {
+            uint64_t a = t->faces[3 * f + k], b = t->faces[3 * f + (k + 1) % 3];
+            keys[3 * f + k] = (a << 44) | (b << 24) | (3 * f + (uint64_t)k);
+        }
+    qsort(keys, nd, sizeof *keys, ico_cmp_u64);
+    for (uint32_t f = 0; f < t->face_count; f++)
+        for (int k = 0; k < 3; k++) {
+            uint64_t a = t->faces[3 * f + k], b = t->faces[3 * f + (k + 1) % 3];
+            uint64_t want = (b << 44) | (a << 24);
+            size_t lo = 0, hi = nd;
+            while (lo < hi) {
+                size_t mid = (lo + hi) / 2;
+                if ((keys[mid] & ~0xffffffull) < want)
+                    lo = mid + 1;
+                else
+                    hi = mid;
+            }
+            if (lo >= nd || (keys[lo] & ~0xffffffull) != want) {
+                free(keys);
+                lava_mesh_template_free(t);
+                return -1;
+            }
+            t->face_adj[3 * f + k] = (uint32_t)((keys[lo] & 0xffffffull) / 3);
+        }
+    free(keys);
     double sum = 0.0;
     for (uint32_t e = 0; e < ne; e++) {
         const double *a = t->rest + 3 * t->edges[2 * e], *b = t->rest + 3 * t->edges[2 * e + 1];
@@ -216,6 +257,7 @@ void lava_mesh_template_free(lava_mesh_template *t)
     free(t->rest);
     free(t->faces);
     free(t->edges);
+    free(t->face_adj);
     free(t->edge_rest);
     free(t->edge_len);
     free(t->grid);

@@ -23,7 +23,7 @@ const lava_param_desc lava_mesh_params[LAVA_MP_COUNT] = {
         LAVA_PARAM_FLOAT, 0, 1e4, 12, 1},
     [LAVA_MP_PRESSURE] = {"pressure",
         "volume pressure, 1/s^2: a volume strain e pushes the surface out at e*pressure*radius",
-        LAVA_PARAM_FLOAT, 0, 1e4, 150, 1},
+        LAVA_PARAM_FLOAT, 0, 1e4, 2000, 1},
     [LAVA_MP_DAMPING] = {"damping",
         "edge dashpot, 1/s on the blob's scale (x (radius/edge)^2): how fast ripples die",
         LAVA_PARAM_FLOAT, 0, 10, 0.15, 1},
@@ -32,7 +32,7 @@ const lava_param_desc lava_mesh_params[LAVA_MP_COUNT] = {
         LAVA_PARAM_FLOAT, 0, 100, 1.0, 1},
     [LAVA_MP_COOLING] = {"cooling",
         "rate at which wax cools towards the liquid's temperature, 1/s",
-        LAVA_PARAM_FLOAT, 0, 100, 0.15, 1},
+        LAVA_PARAM_FLOAT, 0, 100, 0.1, 1},
     [LAVA_MP_SUBSTEPS] = {"substeps",
         "least physics substeps per step (more are taken when the stiffness needs them)",
         LAVA_PARAM_INT, 1, 1000, 1, 1},
@@ -135,7 +135,8 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
     bot->min_radius = rmin;
     bot->max_radius = fmax(rmax, bot->max_radius);
     s->bottom_radius = lava_bottle_radius(bot, 0.0);
-    if (!(rmin > 4.0 * LAVA_MESH_WALL_MARGIN) || !(s->bottom_radius > 4.0 * LAVA_MESH_WALL_MARGIN)) {
+    if (!(rmin > 4.0 * LAVA_MESH_WALL_MARGIN) ||
+        !(s->bottom_radius > 4.0 * LAVA_MESH_WALL_MARGIN)) {
         mm_fail(err, err_size, "mesh: the glass is too narrow (%g cm at its narrowest)", rmin);
         free(s);
         return NULL;
@@ -172,7 +173,7 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
     s->bulb_reach = LAVA_MESH_BULB_REACH * bot->height;
     s->blob_radius_max = LAVA_MESH_BLOB_FIT * rmin;
     double fit = 4.0 / 3.0 * LAVA_MESH_PI * pow(s->blob_radius_max, 3.0);
-    s->blob_volume = fmin(LAVA_MESH_BLOB_SHARE * s->lamp.wax_volume / s->max_blobs, fit);
+    s->blob_volume = fmin(LAVA_MESH_BLOB_SHARE * s->lamp.wax_volume, fit);
     lava_mesh_pool_init(s, s->lamp.wax_volume);
     lava_mesh_derive(s);
     for (int i = 0; i < LAVA_MESH_MAX_BLOBS; i++)
@@ -180,6 +181,7 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
             s->touch_time[i][j] = -1e9;
     s->next_id = 2; /* 1 is the pool */
     s->since_birth = LAVA_MESH_BIRTH_GAP;
+    s->contact_dt = LAVA_MESH_H_OUTER;
     return s;
 }
 
@@ -217,14 +219,6 @@ lava_mesh_blob *lava_mesh_spawn(lava_sim *s, const double centre[3], double volu
     return NULL;
 }
 
-static double mm_mean_t(const lava_sim *s, const lava_mesh_blob *b)
-{
-    double sum = 0.0;
-    for (uint32_t i = 0; i < s->tpl.vertex_count; i++)
-        sum += b->t[i];
-    return sum / s->tpl.vertex_count;
-}
-
 /* Is every vertex of b above the pool's surface? */
 static int mm_clear_of_pool(const lava_sim *s, const lava_mesh_blob *b)
 {
@@ -257,7 +251,7 @@ static void mm_births(lava_sim *s, double dt)
     double tc = lava_mesh_pool_centre_temperature(s, 0.3 * s->bottom_radius);
     if (tc < LAVA_MESH_BIRTH_T)
         return;
-    double volume = s->blob_volume * (0.7 + 0.6 * lava_mesh_rng_uniform(&s->rng));
+    double volume = s->blob_volume * (0.5 + lava_mesh_rng_uniform(&s->rng));
     double fit = 4.0 / 3.0 * LAVA_MESH_PI * pow(s->blob_radius_max, 3.0);
     volume = fmin(volume, fit);
     if (s->pool.volume_target - volume < LAVA_MESH_POOL_RESERVE * s->lamp.wax_volume)
@@ -316,8 +310,10 @@ static void mm_events(lava_sim *s, double dt)
                 b->pool_contact = 1;
             double speed = sqrt(b->vmean[0] * b->vmean[0] + b->vmean[1] * b->vmean[1] +
                                 b->vmean[2] * b->vmean[2]);
+            /* Landed: touching the pool, slow and not lifting off (whatever its heat, so
+               nothing can sit on the pool for ever). */
             if (b->pool_contact && b->pool_touch > 0 && speed < LAVA_MESH_REST_SPEED &&
-                mm_mean_t(s, b) < LAVA_MESH_MELT_T)
+                b->vmean[1] < 0.5 * LAVA_MESH_REST_SPEED)
                 b->rest_time += dt;
             else
                 b->rest_time = 0.0;
@@ -394,11 +390,17 @@ static void mm_chunk(lava_sim *s, double dt)
         }
     mm_events(s, dt);
 
-    double want = ceil(dt / s->stable_h);
-    double least = s->param[LAVA_MP_SUBSTEPS];
-    double cap = fmin(LAVA_MESH_MAX_SUBSTEPS, fmax(1.0, floor(LAVA_MESH_MAX_WORK / verts)));
-    double n = fmax(1.0, fmin(fmax(want, least), cap));
-    double h = dt / n;
+    /* Contact passes (collisions, glass, pool) of at most H_OUTER, each with the spring
+       substeps the stiffness needs (at least `substeps` per 1/120 s). */
+    int outer = (int)ceil(dt / LAVA_MESH_H_OUTER - 1e-9);
+    outer = outer < 1 ? 1 : outer;
+    double ho = dt / outer;
+    s->contact_dt = ho;
+    double least = ceil(s->param[LAVA_MP_SUBSTEPS] * ho * 120.0 - 1e-9);
+    double want = fmax(ceil(ho / s->stable_h - 1e-9), least);
+    double cap = fmin(LAVA_MESH_MAX_SUBSTEPS, floor(LAVA_MESH_MAX_WORK / verts)) / outer;
+    double inner = fmax(1.0, fmin(want, floor(cap)));
+    double h = ho / inner;
     s->clamp_share = 1.0;
     if (h > s->stable_h * (1.0 + 1e-9)) {
         /* The work cap leaves a substep too long for these springs: soften them so it is
@@ -406,23 +408,25 @@ static void mm_chunk(lava_sim *s, double dt)
         s->clamp_share = lava_mesh_clamp_share(s, h);
         if (!s->warned_clamp) {
             fprintf(stderr, "mesh: a step of %g s would need %.0f substeps; springs softened "
-                    "to %.3g of their stiffness to stay stable\n", dt, want, s->clamp_share);
+                    "to %.3g of their stiffness to stay stable\n", dt, want * outer,
+                    s->clamp_share);
             s->warned_clamp = 1;
         }
     }
-    for (int k = 0; k < (int)n; k++) {
+    for (int o = 0; o < outer; o++) {
+        for (int k = 0; k < (int)inner; k++) {
+            for (uint32_t i = 0; i < s->max_blobs; i++)
+                if (s->blobs[i].alive) {
+                    lava_mesh_blob_forces(s, &s->blobs[i]);
+                    lava_mesh_blob_integrate(s, &s->blobs[i], h);
+                }
+            s->substeps_done++;
+        }
+        lava_mesh_pool_substep(s, ho);
+        lava_mesh_collide(s);
         for (uint32_t i = 0; i < s->max_blobs; i++)
             if (s->blobs[i].alive)
-                lava_mesh_blob_forces(s, &s->blobs[i]);
-        lava_mesh_pool_substep(s, h);
-        for (uint32_t i = 0; i < s->max_blobs; i++)
-            if (s->blobs[i].alive)
-                lava_mesh_blob_integrate(s, &s->blobs[i], h);
-        lava_mesh_collide(s, h);
-        for (uint32_t i = 0; i < s->max_blobs; i++)
-            if (s->blobs[i].alive)
-                lava_mesh_blob_contain(s, &s->blobs[i], h);
-        s->substeps_done++;
+                lava_mesh_blob_contain(s, &s->blobs[i], ho);
     }
     lava_mesh_pool_volume_fix(s);
     mm_repair(s);
@@ -469,7 +473,8 @@ static void mm_normals(double *nrm, const double *p, uint32_t nv, const uint32_t
         const double *a = p + 3 * idx[t], *b = p + 3 * idx[t + 1], *c = p + 3 * idx[t + 2];
         double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
         double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-        double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+        double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
+                       u[0] * v[1] - u[1] * v[0]};
         for (int k = 0; k < 3; k++)
             for (int c3 = 0; c3 < 3; c3++)
                 nrm[3 * idx[t + k] + c3] += n[c3];
@@ -531,7 +536,8 @@ static void mm_fill_surface(lava_sim *s, const lava_demand *demand, lava_frame *
         mm_normals(s->fnormals, b->p, t->vertex_count, t->faces, 3 * t->face_count, b->centre);
         for (uint32_t k = 0; k < t->vertex_count; k++)
             mm_put_vertex(out + k, b->p + 3 * k, s->fnormals + 3 * k, b->t[k]);
-        s->fmeshes[meshes++] = (lava_mesh){out, t->vertex_count, t->faces, 3 * t->face_count, b->id};
+        s->fmeshes[meshes++] =
+            (lava_mesh){out, t->vertex_count, t->faces, 3 * t->face_count, b->id};
         out += t->vertex_count;
     }
     frame->meshes = s->fmeshes;
@@ -558,10 +564,11 @@ static void mm_fill_diagnostics(lava_sim *s, lava_frame *frame)
             box->min[k] = (float)b->bmin[k];
             box->max[k] = (float)b->bmax[k];
         }
-        box->rgb[0] = 0.9f; box->rgb[1] = 0.9f; box->rgb[2] = 0.3f;
+        /* Yellow; red while the blob touches another. */
+        box->rgb[0] = 1.0f; box->rgb[1] = 0.85f; box->rgb[2] = 0.2f;
         if (b->contact_vertices) {
-            box->rgb[1] = 0.4f;
-            box->rgb[2] = 0.2f;
+            box->rgb[1] = 0.25f;
+            box->rgb[2] = 0.15f;
         }
         for (int e = 0; e < 30; e++) {
             lava_diag_line *l = &s->flines[lines++];
@@ -570,9 +577,12 @@ static void mm_fill_diagnostics(lava_sim *s, lava_frame *frame)
                 l->a[k] = (float)pa[k];
                 l->b[k] = (float)pb[k];
             }
-            mm_colour(l->rgb, 0.5 * (b->t[t->ico_edges[e][0]] + b->t[t->ico_edges[e][1]]));
+            /* The icosahedron bright, so it stands out of the point cloud. */
+            l->rgb[0] = 1.0f;
+            l->rgb[1] = 1.0f;
+            l->rgb[2] = 1.0f;
         }
-        float size = (float)(0.12 * lava_mesh_blob_radius(s, b) * (t->level ? t->mean_edge * 2.0 : 1.0));
+        float size = (float)(0.35 * lava_mesh_blob_radius(s, b) * t->mean_edge);
         for (uint32_t k = 12; k < t->vertex_count; k++) {
             lava_diag_point *pt = &s->fpoints[points++];
             for (int c = 0; c < 3; c++)

@@ -37,6 +37,10 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
     p->ring_start = calloc((size_t)rings + 2, sizeof *p->ring_start);
     p->u = calloc(n, sizeof *p->u);
     p->theta = calloc(n, sizeof *p->theta);
+    p->cs = calloc(n, sizeof *p->cs);
+    p->sn = calloc(n, sizeof *p->sn);
+    p->heat_target = calloc(n, sizeof *p->heat_target);
+    p->heat_decay = calloc(n, sizeof *p->heat_decay);
     p->h = calloc(n, sizeof *p->h);
     p->w = calloc(n, sizeof *p->w);
     p->t = calloc(n, sizeof *p->t);
@@ -47,7 +51,8 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
     p->nbr = calloc(6 * n + 12, sizeof *p->nbr);
     p->indices = calloc(p->index_count, sizeof *p->indices);
     p->pos = calloc(3 * (size_t)p->vertex_count, sizeof *p->pos);
-    if (!p->ring_start || !p->u || !p->theta || !p->h || !p->w || !p->t || !p->h_rest ||
+    if (!p->ring_start || !p->u || !p->theta || !p->cs || !p->sn || !p->heat_target ||
+        !p->heat_decay || !p->h || !p->w || !p->t || !p->h_rest ||
         !p->acc || !p->tmp || !p->nbr_start || !p->nbr || !p->indices || !p->pos) {
         lava_mesh_pool_free(p);
         return -1;
@@ -58,6 +63,8 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
             uint32_t id = p->ring_start[i] + k;
             p->u[id] = (double)i / rings;
             p->theta[id] = 2.0 * LAVA_MESH_PI * k / pool_ring_size(i);
+            p->cs[id] = cos(p->theta[id]);
+            p->sn[id] = sin(p->theta[id]);
         }
     }
     /* Topology on a flat unit disc: rings zipped together by angle, then the side and bottom. */
@@ -163,6 +170,10 @@ void lava_mesh_pool_free(lava_mesh_pool *p)
     free(p->ring_start);
     free(p->u);
     free(p->theta);
+    free(p->cs);
+    free(p->sn);
+    free(p->heat_target);
+    free(p->heat_decay);
     free(p->h);
     free(p->w);
     free(p->t);
@@ -197,22 +208,42 @@ static void pool_correct(lava_sim *s)
     double r = lava_mesh_inner_radius(s, p->level);
     double area = LAVA_MESH_PI * fmax(r * r, 1e-6);
     double dy = (p->volume_target - p->volume) / area;
+    /* A large miss (a neck, a clamped surface) is closed over several steps, not at once. */
+    double most = 0.05 * s->lamp.bottle.height;
+    dy = dy > most ? most : dy < -most ? -most : dy;
     if (isfinite(dy) && dy != 0.0) {
         pool_shift(s, dy);
         lava_mesh_pool_mesh(s);
     }
 }
 
+/* Glass volume below height y, cm^3 (Simpson's rule over the radius polynomial). */
+static double pool_glass_volume(const lava_sim *s, double y)
+{
+    const int n = 64;
+    double sum = 0.0, h = y / n;
+    for (int i = 0; i <= n; i++) {
+        double r = lava_mesh_inner_radius(s, i * h);
+        sum += (i == 0 || i == n ? 1.0 : (i & 1) ? 4.0 : 2.0) * r * r;
+    }
+    return LAVA_MESH_PI * sum * h / 3.0;
+}
+
 void lava_mesh_pool_init(lava_sim *s, double volume)
 {
     lava_mesh_pool *p = &s->pool;
     p->volume_target = volume;
-    double r0 = lava_mesh_inner_radius(s, 0.0);
-    p->level = volume / (LAVA_MESH_PI * fmax(r0 * r0, 1e-6));
-    for (int it = 0; it < 20; it++) {
-        double r = lava_mesh_inner_radius(s, p->level);
-        p->level = 0.5 * p->level + 0.5 * volume / (LAVA_MESH_PI * fmax(r * r, 1e-6));
+    /* The flat level holding `volume`: bisection (the glass volume grows with height; a
+       fixed point could settle on a neck of the same radius higher up). */
+    double lo = 0.0, hi = s->lamp.bottle.height;
+    for (int it = 0; it < 60; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (pool_glass_volume(s, mid) < volume)
+            lo = mid;
+        else
+            hi = mid;
     }
+    p->level = 0.5 * (lo + hi);
     double top = s->lamp.bottle.height * 0.9;
     p->level = fmin(fmax(p->level, LAVA_MESH_WALL_MARGIN), top);
     for (uint32_t k = 0; k < p->top_count; k++) {
@@ -222,9 +253,13 @@ void lava_mesh_pool_init(lava_sim *s, double volume)
     }
     p->ref_radius = lava_mesh_inner_radius(s, p->level);
     /* Ripple coupling from the ripple speed over the ring spacing. */
-    double dx = fmax(s->bottom_radius / p->rings, 1e-3);
+    double dx = fmax(p->ref_radius / p->rings, 1e-3);
     p->wave = (LAVA_MESH_POOL_WAVE / dx) * (LAVA_MESH_POOL_WAVE / dx);
-    p->column_mass = LAVA_MESH_PI * s->bottom_radius * s->bottom_radius / p->top_count *
+    /* The surface steps once per contact pass: keep it stable there (6 neighbours a column;
+       only a glass narrower than a few mm would need this). */
+    double limit = 2.0 * LAVA_MESH_SAFETY / LAVA_MESH_H_OUTER;
+    p->wave = fmin(p->wave, (limit * limit - LAVA_MESH_POOL_RESTORE) / 12.0);
+    p->column_mass = LAVA_MESH_PI * p->ref_radius * p->ref_radius / p->top_count *
                      LAVA_MESH_POOL_LAYER;
     for (int it = 0; it < 8; it++)
         pool_correct(s);
@@ -246,14 +281,20 @@ void lava_mesh_pool_heat(lava_sim *s, double dt)
     const double cool = s->param[LAVA_MP_COOLING] * LAVA_MESH_POOL_COOL;
     const double tl = lava_mesh_liquid_t(s, 0.0);
     const double sig2 = s->bulb_sigma * s->bulb_sigma;
-    for (uint32_t k = 0; k < p->top_count; k++) {
-        double rho = p->u[k] * p->ref_radius;
-        double H = rate0 > 0.0 ? rate0 * exp(-rho * rho / sig2) : 0.0, rate = H + cool;
-        if (rate > 0.0) {
-            double target = (H + cool * tl) / rate;
-            p->t[k] = target + (p->t[k] - target) * exp(-rate * dt);
+    /* Heating and its exact decay per column depend only on these: cached (the host's step
+       is fixed, so this is computed once, not every step). */
+    double key[4] = {rate0, cool, floor(p->ref_radius * 100.0 + 0.5) / 100.0, dt};
+    if (memcmp(key, p->heat_key, sizeof key) != 0) {
+        memcpy(p->heat_key, key, sizeof key);
+        for (uint32_t k = 0; k < p->top_count; k++) {
+            double rho = p->u[k] * key[2];
+            double H = rate0 > 0.0 ? rate0 * exp(-rho * rho / sig2) : 0.0, rate = H + cool;
+            p->heat_target[k] = rate > 0.0 ? (H + cool * tl) / rate : 0.0;
+            p->heat_decay[k] = rate > 0.0 ? exp(-rate * dt) : 1.0;
         }
     }
+    for (uint32_t k = 0; k < p->top_count; k++)
+        p->t[k] = p->heat_target[k] + (p->t[k] - p->heat_target[k]) * p->heat_decay[k];
     /* Conduction between neighbouring columns: a convex blend, so it stays in range. */
     double mix = 1.0 - exp(-LAVA_MESH_POOL_CONDUCT * dt);
     for (uint32_t k = 0; k < p->top_count; k++) {
@@ -271,9 +312,12 @@ void lava_mesh_pool_heat(lava_sim *s, double dt)
     double r = lava_mesh_inner_radius(s, p->level);
     p->ref_radius = r > 1e-3 ? r : 1e-3;
     double depth = p->volume_target / (LAVA_MESH_PI * p->ref_radius * p->ref_radius);
-    p->bulge_scale = fmin(LAVA_MESH_POOL_BULGE * depth, LAVA_MESH_POOL_BULGE_MAX * s->bottom_radius);
-    for (uint32_t k = 0; k < p->top_count; k++)
-        p->h_rest[k] = p->level + p->bulge_scale * pool_melt(p->t[k]) * (1.0 - p->u[k] * p->u[k]);
+    p->bulge_scale =
+        fmin(LAVA_MESH_POOL_BULGE * depth, LAVA_MESH_POOL_BULGE_MAX * s->bottom_radius);
+    for (uint32_t k = 0; k < p->top_count; k++) {
+        double edge = 1.0 - p->u[k] * p->u[k];
+        p->h_rest[k] = p->level + p->bulge_scale * pool_melt(p->t[k]) * edge * edge;
+    }
 }
 
 void lava_mesh_pool_substep(lava_sim *s, double h)
@@ -359,9 +403,9 @@ void lava_mesh_pool_mesh(lava_sim *s)
     double *pos = p->pos;
     for (uint32_t k = 0; k < p->top_count; k++) {
         double r = p->u[k] * lava_mesh_inner_radius(s, p->h[k]);
-        pos[3 * k] = r * cos(p->theta[k]);
+        pos[3 * k] = r * p->cs[k];
         pos[3 * k + 1] = p->h[k];
-        pos[3 * k + 2] = r * sin(p->theta[k]);
+        pos[3 * k + 2] = r * p->sn[k];
     }
     uint32_t rim = pool_ring_size(p->rings), rows = LAVA_MESH_POOL_SIDE_ROWS;
     uint32_t rim0 = p->ring_start[p->rings], side = p->top_count;
@@ -369,11 +413,11 @@ void lava_mesh_pool_mesh(lava_sim *s)
         for (uint32_t k = 0; k < rim; k++) {
             double y = p->h[rim0 + k] * (1.0 - (double)r / rows);
             y = fmax(y, r == rows ? 0.0 : LAVA_MESH_WALL_MARGIN);
-            double R = lava_mesh_inner_radius(s, y), th = p->theta[rim0 + k];
+            double R = lava_mesh_inner_radius(s, y);
             double *x = pos + 3 * (side + r * rim + k);
-            x[0] = R * cos(th);
+            x[0] = R * p->cs[rim0 + k];
             x[1] = r == rows ? 0.0 : y;
-            x[2] = R * sin(th);
+            x[2] = R * p->sn[rim0 + k];
         }
     uint32_t centre = side + (rows + 1) * rim;
     pos[3 * centre] = pos[3 * centre + 1] = pos[3 * centre + 2] = 0.0;
@@ -402,7 +446,7 @@ void lava_mesh_pool_drain(lava_sim *s, double x, double z, double radius, double
     double tl = lava_mesh_liquid_t(s, 0.0);
     for (uint32_t k = 0; k < p->top_count; k++) {
         double r = p->u[k] * p->ref_radius;
-        double dx = r * cos(p->theta[k]) - x, dz = r * sin(p->theta[k]) - z;
+        double dx = r * p->cs[k] - x, dz = r * p->sn[k] - z;
         double d = sqrt(dx * dx + dz * dz);
         if (d >= radius)
             continue;

@@ -39,40 +39,48 @@ extern const lava_param_desc lava_mesh_params[LAVA_MP_COUNT];
 #define LAVA_MESH_LIQUID_T_TOP 0.05    /* ... and at the top (linear in between) */
 #define LAVA_MESH_BULB_RATE 0.5        /* 1/s heating at the bulb's focus at heat 1, 25 W */
 #define LAVA_MESH_BULB_SPREAD 0.45     /* radial width of the heated region / bottom radius */
-#define LAVA_MESH_BULB_REACH 0.12      /* its vertical reach / bottle height */
+#define LAVA_MESH_BULB_REACH 0.08      /* its vertical reach (Gaussian) / bottle height */
+#define LAVA_MESH_CONTACT_HEAT 1.0     /* 1/s: heat exchange of a vertex touching the pool */
 #define LAVA_MESH_MIX 0.4              /* 1/s: heat shared within a blob */
-#define LAVA_MESH_SAFETY 0.5           /* substep = SAFETY * the stability limit */
-#define LAVA_MESH_H_MAX (1.0 / 240.0)  /* longest substep (contacts move < an edge per step) */
+#define LAVA_MESH_SAFETY 0.7           /* substep = SAFETY * the (Gershgorin) stability limit */
+#define LAVA_MESH_H_OUTER (1.0 / 120.0)/* longest contact pass (contacts move < an edge per pass) */
 #define LAVA_MESH_MAX_SUBSTEPS 4000    /* substeps one step() call may take */
 #define LAVA_MESH_MAX_WORK 4.0e7       /* vertex-substeps one step() call may spend */
 #define LAVA_MESH_MAX_SPEED 40.0       /* cm/s: faster vertices are slowed to this */
 #define LAVA_MESH_WALL_MARGIN 0.02     /* cm: vertices stay this far inside the glass */
-#define LAVA_MESH_PUSH_CAP 0.3         /* a contact moves a vertex <= this * edge per substep */
+#define LAVA_MESH_PUSH_CAP 0.5         /* a contact moves a vertex <= this * edge per pass */
 #define LAVA_MESH_RESTITUTION 0.1      /* normal velocity kept after a blob-blob contact */
+#define LAVA_MESH_SEPARATION 0.5       /* share of a contact's depth cleared per pass by speed */
+#define LAVA_MESH_MAX_SEPARATION 5.0   /* cm/s: ... at no more than this parting speed */
 #define LAVA_MESH_FRICTION 2.0         /* 1/s: tangential slip lost while resting on the pool */
-#define LAVA_MESH_VOLUME_CLAMP 0.5     /* pressure saturates at this volume strain */
+#define LAVA_MESH_VOLUME_CLAMP 0.8     /* pressure saturates at this volume strain */
+#define LAVA_MESH_VOLUME_SLACK 0.01    /* volume strain beyond this is projected away at once */
+#define LAVA_MESH_VOLUME_STEP 0.005    /* ... by at most this much per substep (gently) */
+#define LAVA_MESH_PRESSURE_DAMPING 0.5 /* breathing-mode damping, a fraction of critical */
+#define LAVA_MESH_SHAPE_LIMIT 0.12     /* a vertex may stray this * radius from its sphere ... */
+#define LAVA_MESH_SHAPE_STIFFNESS 800.0/* ... beyond it, pulled back at this rate, 1/s^2 */
 #define LAVA_MESH_RECONTACT 0.5        /* s apart before the same two blobs collide anew */
 #define LAVA_MESH_SEED_SCALE 0.2       /* a newborn blob starts at this share of its radius */
 #define LAVA_MESH_GROW_TIME 3.0        /* s: a blob grows out of the pool over this */
 #define LAVA_MESH_ABSORB_TIME 3.0      /* s: a landed blob melts into the pool over this */
-#define LAVA_MESH_REST_TIME 1.5        /* s resting, cold and slow, on the pool before it melts */
+#define LAVA_MESH_REST_TIME 1.5        /* s resting slowly on the pool before a blob melts in */
 #define LAVA_MESH_REST_SPEED 1.5       /* cm/s: slower than this counts as resting */
 #define LAVA_MESH_TETHER 30.0          /* 1/s^2: pull of a growing or melting blob's anchor */
 #define LAVA_MESH_TETHER_DAMP 6.0      /* 1/s: damping of that pull */
-#define LAVA_MESH_BLOB_SHARE 0.5       /* all blobs together hold at most this share of wax */
+#define LAVA_MESH_BLOB_SHARE 0.12      /* a blob's nominal share of the wax (0.5x..1.5x) */
 #define LAVA_MESH_POOL_RESERVE 0.3     /* the pool keeps at least this share of the wax */
-#define LAVA_MESH_BLOB_FIT 0.65        /* blob radius <= this * the narrowest glass radius */
+#define LAVA_MESH_BLOB_FIT 0.75        /* blob radius <= this * the narrowest glass radius */
 #define LAVA_MESH_BIRTH_T 0.7          /* pool centre this warm: a blob is born */
 #define LAVA_MESH_BIRTH_GAP 2.0        /* s: least time between births */
 #define LAVA_MESH_POOL_COOL 0.35       /* share of the cooling rate the thick pool gets */
-#define LAVA_MESH_POOL_CONDUCT 2.0     /* 1/s: heat shared between neighbouring pool columns */
+#define LAVA_MESH_POOL_CONDUCT 0.6     /* 1/s: heat shared between neighbouring pool columns */
 #define LAVA_MESH_POOL_DRAIN 0.8       /* 1/s: heat a growing blob takes from under it */
 #define LAVA_MESH_POOL_WAVE 5.0        /* cm/s: ripple speed on the pool */
-#define LAVA_MESH_POOL_RESTORE 12.0    /* 1/s^2: pull of the pool surface to its rest shape */
+#define LAVA_MESH_POOL_RESTORE 150.0   /* 1/s^2: hydrostatic pull back to the rest shape */
 #define LAVA_MESH_POOL_DAMP 0.8        /* 1/s: ripple damping */
-#define LAVA_MESH_POOL_LAYER 0.6       /* cm: depth of wax moving with a ripple */
-#define LAVA_MESH_POOL_BULGE 0.6       /* a hot pool bulges by this * its mean depth ... */
-#define LAVA_MESH_POOL_BULGE_MAX 0.35  /* ... but by no more than this * the bottom radius */
+#define LAVA_MESH_POOL_LAYER 1.0       /* cm: depth of wax moving with a ripple */
+#define LAVA_MESH_POOL_BULGE 0.9       /* a hot pool bulges by this * its mean depth ... */
+#define LAVA_MESH_POOL_BULGE_MAX 0.45  /* ... but by no more than this * the bottom radius */
 #define LAVA_MESH_POOL_SIDE_ROWS 4     /* rows of the pool's side along the glass */
 
 typedef enum lava_mesh_state {
@@ -90,6 +98,7 @@ typedef struct lava_mesh_template {
     double *rest;             /* 3 per vertex: unit-sphere position */
     uint32_t *faces;          /* 3 per face, counter-clockwise seen from outside */
     uint32_t *edges;          /* 2 per edge, a < b, each undirected edge once */
+    uint32_t *face_adj;       /* 3 per face: the face across edge (k, k+1) */
     double *edge_rest;        /* 3 per edge: rest vector rest[b] - rest[a] */
     double *edge_len;         /* per edge: its rest length on the unit sphere */
     uint32_t ico_faces[20][3];
@@ -113,16 +122,16 @@ typedef struct lava_mesh_blob {
     double progress;          /* 0..1 through growing or absorbing */
     double fill_start;        /* fill when absorbing began */
     double *p, *v, *a;        /* 3 per vertex: position cm, velocity cm/s, acceleration */
-    double *g;                /* 3 per vertex: volume gradient (area-weighted normal / 3) */
+    double *g;                /* 3 per vertex: 6 x the volume gradient (summed face normals) */
     double *t;                /* per vertex temperature 0..1 */
     double *buoy;             /* per vertex buoyancy, cm/s^2 (from t, once per step) */
     double q[4];              /* best-fit rotation from rest, quaternion (w, x, y, z) */
     double centre[3], vmean[3];
-    double bmin[3], bmax[3];  /* bounding box after the last substep */
+    double bmin[3], bmax[3];  /* bounding box after the last move or contact pass */
     double volume;            /* current mesh volume, cm^3 */
     double anchor[3];         /* where a growing or melting blob is pulled to */
     double push[3];           /* extra acceleration on every vertex, cm/s^2 (0; tests load) */
-    double rest_time;         /* s spent cold, slow and touching the pool */
+    double rest_time;         /* s spent slow and touching the pool */
     double free_time;         /* s since it was released */
     int pool_contact;         /* 1: collides with the pool surface */
     uint32_t pool_touch;      /* vertices that touched the pool in the last step */
@@ -132,7 +141,7 @@ typedef struct lava_mesh_blob {
     double fc[3];             /* centre used by the frame */
     double fn[20][3];         /* icosahedron face normals */
     double fd[20];            /* plane offsets from the centre (ico face) */
-    double fdi[20];           /* offsets pushed out to bound that face's patch */
+    double fdi[20];           /* offsets pushed out to the blob's farthest vertex */
     double fe0[20][3], fe1[20][3], fa[20][3]; /* face corner a and edges, relative to fc */
     double fden[20][4];       /* d00, d01, d11, 1/det of the barycentric solve */
 } lava_mesh_blob;
@@ -144,6 +153,9 @@ typedef struct lava_mesh_pool {
     uint32_t top_count;       /* 1 + 3 rings (rings + 1) columns */
     uint32_t *ring_start;     /* rings + 2 entries */
     double *u, *theta;        /* per column: radial fraction, angle */
+    double *cs, *sn;          /* per column: cos and sin of its angle */
+    double *heat_target, *heat_decay; /* per column: cached heating for heat_key */
+    double heat_key[4];       /* bulb rate, cooling, reference radius, dt of that cache */
     double *h, *w, *t;        /* per column: surface height cm, its velocity, temperature */
     double *h_rest;           /* per column: rest height (level + bulge) */
     double *acc;              /* per column scratch */
@@ -156,7 +168,7 @@ typedef struct lava_mesh_pool {
     double column_mass;       /* ripple mass per column (cm^3 of wax) */
     double wave;              /* 1/s^2: neighbour coupling of the heights */
     double ref_radius;        /* radius used to map (x, z) to columns */
-    double top_max;           /* highest column after the last substep */
+    double top_max;           /* highest column after the last ripple step */
     double bulge_scale;       /* cm of bulge at full heat */
     /* The closed mesh: top columns, then side rows, then the bottom disc. */
     uint32_t vertex_count, index_count;
@@ -178,6 +190,7 @@ struct lava_sim {
     double k_edge, k_dir, k_damp; /* 1/s^2, 1/s^2, 1/s per unit mass at the mesh's scale */
     double k_pressure;            /* 1/s^2 */
     double stable_h;              /* largest stable substep, s */
+    double contact_dt;            /* length of the current contact pass, s */
     double clamp_share;           /* 1, or < 1 when the work cap forced softer springs */
     int warned_clamp;
 
@@ -216,17 +229,21 @@ int lava_mesh_blob_alloc(lava_mesh_blob *b, const lava_mesh_template *t);
 void lava_mesh_blob_free(lava_mesh_blob *b);
 /* blob.c: makes slot b a resting sphere of the given share of volume_full around centre. */
 void lava_mesh_blob_place(lava_sim *s, lava_mesh_blob *b, const double centre[3]);
-/* blob.c: recomputes springs, pressure and the stable substep after a parameter change. */
+/* blob.c: recomputes the rates and the stable substep after a parameter change. */
 void lava_mesh_derive(lava_sim *s);
-/* blob.c: spring share (<= 1) that makes a substep of h stable when the work cap forces it. */
+/* blob.c: share (<= 1) of every stiffness that makes a substep of h stable (the work cap's
+   safety net). */
 double lava_mesh_clamp_share(const lava_sim *s, double h);
-/* blob.c: per step: temperatures, buoyancy, and growth / melting bookkeeping of one blob. */
+/* blob.c: per step: one blob's temperatures (bulb, liquid, sharing) and buoyancy. */
 void lava_mesh_blob_heat(lava_sim *s, lava_mesh_blob *b, double dt);
-/* blob.c: accelerations of one blob's vertices (springs, pressure, buoyancy, drag, tether). */
+/* blob.c: restores the blob's volume beyond the slack, then its vertices' accelerations
+   (the two edge springs, pressure, shape limiter, buoyancy, form drag, anchor). */
 void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b);
-/* blob.c: moves one blob's vertices by h (symplectic Euler) and clamps their speed. */
+/* blob.c: moves one blob's vertices by h (symplectic Euler with exact drag and damping),
+   clamps their speed and updates the box. */
 void lava_mesh_blob_integrate(lava_sim *s, lava_mesh_blob *b, double h);
-/* blob.c: keeps every vertex inside the glass and above the pool; updates box and centre. */
+/* blob.c: keeps every vertex inside the glass and above the pool; updates the box. h is the
+   contact pass's length. */
 void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h);
 /* blob.c: true if every value of the blob is finite. */
 int lava_mesh_blob_finite(const lava_sim *s, const lava_mesh_blob *b);
@@ -235,7 +252,7 @@ double lava_mesh_blob_radius(const lava_sim *s, const lava_mesh_blob *b);
 
 /* collide.c: pushes vertices of touching blobs out of each other (boxes, then the 20
    icosahedron planes, then the fine face under the vertex); counts contacts begun. */
-void lava_mesh_collide(lava_sim *s, double h);
+void lava_mesh_collide(lava_sim *s);
 /* collide.c: signed depth of point x inside blob b along the ray from its centre (> 0: inside),
    with the face normal to push along; 0 when the point is clearly outside. */
 double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double x[3],
@@ -247,7 +264,7 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings);
 void lava_mesh_pool_free(lava_mesh_pool *p);
 /* pool.c: lays the pool flat and cold, holding `volume` cm^3. */
 void lava_mesh_pool_init(lava_sim *s, double volume);
-/* pool.c: per step: temperatures, bulge, rest shape and the exact volume correction. */
+/* pool.c: per step: column temperatures, the bulge and the rest shape. */
 void lava_mesh_pool_heat(lava_sim *s, double dt);
 /* pool.c: one substep of the surface's ripples. */
 void lava_mesh_pool_substep(lava_sim *s, double h);
@@ -263,7 +280,8 @@ void lava_mesh_pool_drain(lava_sim *s, double x, double z, double radius, double
 /* pool.c: mean temperature of the columns within `radius` of the axis. */
 double lava_mesh_pool_centre_temperature(const lava_sim *s, double radius);
 
-/* mesh.c: advances the lamp by dt in stable substeps (the whole pipeline). */
+/* mesh.c: advances the lamp by dt: heat, births and melting, then contact passes of at most
+   1/120 s, each with the stable spring substeps it needs. */
 void lava_mesh_advance(lava_sim *s, double dt);
 /* mesh.c: starts a blob of `volume` cm^3 at `centre` (growing when `grow`, else full size,
    free, at temperature `temp`). Returns the slot, or NULL if none is free. */

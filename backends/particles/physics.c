@@ -80,6 +80,9 @@ void lava_particles_derive(lava_sim *s)
     s->contact = 2.0 * s->radius;
     s->skin = LAVA_PP_SKIN * fmax(s->cutoff, s->contact);
     s->bond_accel = s->param[LAVA_PP_BOND_STRENGTH] / s->spacing;
+    /* What the liquid does to a blob (drag, cooling) acts through its surface: per exposed
+       particle it scales as area / mass ~ 1 / spacing, so blobs behave alike at any count. */
+    s->surface_scale = LAVA_PP_SURFACE_DEPTH / s->spacing;
 
     /* Stiffness of one bond at rest: d/dr of B/m ((r/L)^-2 - (r/L)^-4) at r = L is 2 (B/m) / L.
        z such springs per particle give omega_max^2 <= 2 z k/m (Gershgorin), and symplectic
@@ -430,7 +433,7 @@ static void stage_pairs(lava_sim *s, double h)
     memset(s->acc, 0, n * sizeof *s->acc);
 
     /* Explicit heat flow stays stable while (rate * neighbours * h) < 1. */
-    double conduction = LAVA_PP_CONDUCTION;
+    double conduction = LAVA_PP_CONDUCTION * s->surface_scale * s->surface_scale;
     if (conduction * 2.0 * LAVA_PP_NEIGHBOURS_FULL * h > 0.5)
         conduction = 0.5 / (2.0 * LAVA_PP_NEIGHBOURS_FULL * h);
     const pair_ctx c = {
@@ -508,6 +511,7 @@ static void stage_body(lava_sim *s, double h)
     const float melt_lo = (float)(LAVA_PP_MELT_T - LAVA_PP_MELT_RANGE);
     const float inv_melt = (float)(1.0 / (2.0 * LAVA_PP_MELT_RANGE));
     const float drag = (float)LAVA_PP_DRAG, inner = (float)LAVA_PP_DRAG_INTERIOR;
+    const float skin = (float)s->surface_scale;
     const float agitation = (float)LAVA_PP_AGITATION;
     const float inv_full = (float)(1.0 / LAVA_PP_NEIGHBOURS_FULL);
     const float vmax2 = (float)(LAVA_PP_MAX_SPEED * LAVA_PP_MAX_SPEED);
@@ -520,7 +524,7 @@ static void stage_body(lava_sim *s, double h)
         float buoy = g * (1.0f - rho) / rho;
         float expo = 1.0f - s->nb[i] * inv_full;
         expo = expo < 0.0f ? 0.0f : expo;
-        float c = drag * (inner + (1.0f - inner) * expo);
+        float c = drag * (inner + (1.0f - inner) * expo * skin);
         float keep = 1.0f / (1.0f + c * hf);
         /* Molten wax is agitated: a random kick whose spread balances this drag at a thermal
            speed^2 of AGITATION * T per axis (fluctuation-dissipation), so hot wax flows like
@@ -605,14 +609,17 @@ static void stage_walls(lava_sim *s)
 static void stage_heat(lava_sim *s, double h)
 {
     const lava_bottle *b = &s->lamp.bottle;
-    /* The bulb and its base warm up from cold before they heat the wax fully. */
-    double qmax = LAVA_PP_BULB_RATE * s->param[LAVA_PP_HEAT] * s->lamp.bulb_power / 25.0 *
+    /* The bulb's power is shared by the wax it heats (a region that scales with the wax
+       volume), so the rate goes as power per wax volume; and the bulb and its base warm up
+       from cold before they heat fully. */
+    double qmax = LAVA_PP_BULB_RATE * s->param[LAVA_PP_HEAT] *
+                  (s->lamp.bulb_power / s->lamp.wax_volume) / LAVA_PP_BULB_REFERENCE *
                   (1.0 - exp(-s->sim_time / LAVA_PP_BULB_WARMUP));
     double cool = s->param[LAVA_PP_COOLING];
     const float inv_s2 = (float)(1.0 / (s->bulb_sigma * s->bulb_sigma));
     const float inv_d2 = (float)(1.0 / (s->bulb_depth * s->bulb_depth));
     const float inv_h = (float)(b->height > 0.0 ? 1.0 / b->height : 0.0);
-    const float hf = (float)h;
+    const float hf = (float)h, skin = (float)s->surface_scale;
     for (uint32_t i = 0; i < s->n; i++) {
         float T = s->t[i] + s->heat[i] * hf;
         float x = s->x[i], y = s->y[i], z = s->z[i];
@@ -625,7 +632,7 @@ static void stage_heat(lava_sim *s, double h)
         float expo = 1.0f - s->nb[i] * (float)(1.0 / LAVA_PP_NEIGHBOURS_FULL);
         expo = expo < 0.0f ? 0.0f : expo;
         float c = (float)cool * ((float)LAVA_PP_COOL_INTERIOR +
-                                 (float)(1.0 - LAVA_PP_COOL_INTERIOR) * expo);
+                                 (float)(1.0 - LAVA_PP_COOL_INTERIOR) * expo * skin);
         float k = q + c;
         if (k > 0.0f) {
             float eq = (q + c * tl) / k;

@@ -38,11 +38,14 @@ extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
 #define LAVA_PP_LIQUID_T_TOP 0.0       /* ... and at the top (linear in between) */
 #define LAVA_PP_MERGE_T 0.1            /* both touching particles this warm: blobs may merge */
 #define LAVA_PP_SETTLED_SPEED 0.2      /* cm/s: a blob rising slower than this has settled */
-#define LAVA_PP_CONDUCTION 0.1         /* 1/s per bonded neighbour: heat shared within a blob */
+#define LAVA_PP_CONDUCTION 0.1         /* 1/s per bonded neighbour at a spacing of SURFACE_DEPTH */
+#define LAVA_PP_SURFACE_DEPTH 0.5      /* cm: surface drag and cooling per exposed particle, and
+                                          conduction, are scaled to this spacing */
 #define LAVA_PP_COOL_INTERIOR 0.2      /* share of the cooling rate a fully buried particle gets */
-#define LAVA_PP_NEIGHBOURS_FULL 14.0   /* bonded neighbours of a buried particle */
+#define LAVA_PP_NEIGHBOURS_FULL 12.0   /* bonded neighbours of a buried particle */
 #define LAVA_PP_BULB_WARMUP 30.0       /* s: time constant of the bulb and base warming up */
-#define LAVA_PP_BULB_RATE 1.5          /* 1/s heating at the bulb's focus at heat 1, 25 W */
+#define LAVA_PP_BULB_RATE 1.5          /* 1/s heating at the bulb's focus at heat 1 ... */
+#define LAVA_PP_BULB_REFERENCE (25.0 / 150.0) /* ... and this bulb power per wax volume, W/cm^3 */
 #define LAVA_PP_BULB_SPREAD 0.3        /* radial width of the heated region / bottom radius */
 #define LAVA_PP_BULB_DEPTH 1.0         /* its vertical reach / depth of the wax spread flat */
 #define LAVA_PP_BOND_SOFTENING 0.8     /* attraction of wax at T = 1 is this much weaker */
@@ -62,8 +65,8 @@ extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
 #define LAVA_PP_LINES_PER_PARTICLE 4   /* cap on diagnostic bond lines */
 #define LAVA_PP_CONTACTS_PER_PARTICLE 16 /* hard cap on the contact list */
 #define LAVA_PP_NEIGHBOURS_MAX 64      /* hard cap on listed neighbours per particle (mean) */
-#define LAVA_PP_SKIN 0.15              /* neighbour list skin / interaction range */
-#define LAVA_PP_CONTACT_SET 8192       /* blob pairs remembered per pass (power of two) */
+#define LAVA_PP_SKIN 0.25              /* neighbour list skin / interaction range */
+#define LAVA_PP_CONTACT_SET 2048       /* blob pairs remembered per pass (power of two) */
 #define LAVA_PP_RECONTACT 0.5          /* s apart before the same two blobs collide anew */
 
 /* What a pair reads of a particle, and what it adds to it (one cache line half each). */
@@ -91,6 +94,7 @@ struct lava_sim {
     double bulb_sigma;     /* radial width of the heated region, cm */
     double bulb_depth;     /* its vertical reach, cm */
     double skin;           /* neighbour list margin, cm */
+    double surface_scale;  /* SURFACE_DEPTH / spacing */
 
     /* Particles, structure of arrays. */
     float *x, *y, *z, *vx, *vy, *vz, *ax, *ay, *az, *t, *heat, *nb;

@@ -45,7 +45,8 @@ struct lava_video {
     int foreign;
     int fw, fh, fvisible;
     int round_checked;        /* polled once during this round of poll_event calls */
-    int pending_resize, pending_visibility, gone;
+    int pending_resize, pending_visibility;
+    int gone;                 /* 1: the window went away; 2: and QUIT has been reported */
 
     /* Widget: dragging the window, see-through background. */
     int drag_moves;
@@ -159,7 +160,16 @@ static SDL_Window *make_window(const lava_video_config *c)
         flags |= SDL_WINDOW_ALWAYS_ON_TOP;
     int x = c->has_position ? c->x : (int)SDL_WINDOWPOS_UNDEFINED;
     int y = c->has_position ? c->y : (int)SDL_WINDOWPOS_UNDEFINED;
-    return SDL_CreateWindow(c->title ? c->title : "lavalamp", x, y, c->width, c->height, flags);
+    int w = c->width, h = c->height;
+    SDL_Rect screen;
+    if (c->cover_screen && SDL_GetDisplayBounds(0, &screen) == 0) {
+        flags |= SDL_WINDOW_BORDERLESS;
+        x = screen.x;
+        y = screen.y;
+        w = screen.w;
+        h = screen.h;
+    }
+    return SDL_CreateWindow(c->title ? c->title : "lavalamp", x, y, w, h, flags);
 }
 
 static void base_attributes(int alpha)
@@ -291,6 +301,17 @@ static void choose_see_through(lava_video *v)
     }
 }
 
+/* SDL marks a borderless window for the window manager only when the manager has already
+   made the Motif hints atom; a manager started later would decorate it. Say it ourselves:
+   flags MWM_HINTS_DECORATIONS, decorations none. */
+static void no_decorations(Display *d, Window w)
+{
+    long hints[5] = { 1L << 1, 0, 0, 0, 0 };
+    Atom motif = XInternAtom(d, "_MOTIF_WM_HINTS", False);
+    XChangeProperty(d, w, motif, motif, 32, PropModeReplace, (unsigned char *)hints, 5);
+    XFlush(d);
+}
+
 static Window x11_window_of(SDL_Window *w)
 {
     SDL_SysWMinfo info;
@@ -361,8 +382,12 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
             sdl_close(v);
             return NULL;
         }
+        if (config->borderless && x11 && !v->xdpy)
+            v->xdpy = XOpenDisplay(NULL);
         if (v->xdpy)
             v->xwin = x11_window_of(v->window);
+        if (config->borderless && v->xwin)
+            no_decorations(v->xdpy, v->xwin);
         if (!v->xwin)
             v->shaped = 0;
         if (config->hide_pointer)
@@ -431,15 +456,10 @@ static int sdl_button(Uint8 b)
 }
 
 /* The foreign window: read no input (its owner does), read its size and state once per
-   round of polling, since SDL sends no events for it. */
+   round of polling, since SDL sends no events for it. Once it is gone SDL is not pumped
+   again: it would spin on the dead window. */
 static int foreign_poll(lava_video *v, lava_event *e)
 {
-    SDL_Event ev;
-    while (SDL_PollEvent(&ev))
-        if (ev.type == SDL_QUIT) {
-            e->type = LAVA_EVENT_QUIT;
-            return 1;
-        }
     if (!v->round_checked && !v->gone) {
         v->round_checked = 1;
         XWindowAttributes wa;
@@ -456,9 +476,17 @@ static int foreign_poll(lava_video *v, lava_event *e)
                 v->fvisible = visible;
                 v->pending_visibility = 1;
             }
+            SDL_Event ev;
+            while (SDL_PollEvent(&ev))
+                if (ev.type == SDL_QUIT)
+                    v->gone = 1;
         }
     }
     if (v->gone) {
+        /* Said once: the caller reads events until there are none. */
+        if (v->gone == 2)
+            return 0;
+        v->gone = 2;
         e->type = LAVA_EVENT_QUIT;
         return 1;
     }
@@ -479,6 +507,21 @@ static int foreign_poll(lava_video *v, lava_event *e)
     return 0;
 }
 
+/* The pointer on the screen. X is asked directly where we can: SDL's global state is only
+   refreshed by raw device motion, which a warped pointer does not make. */
+static void global_pointer(lava_video *v, int *x, int *y)
+{
+    if (v->xdpy) {
+        Window root, child;
+        int wx, wy;
+        unsigned mask;
+        if (XQueryPointer(v->xdpy, DefaultRootWindow(v->xdpy), &root, &child, x, y, &wx, &wy,
+                          &mask))
+            return;
+    }
+    SDL_GetGlobalMouseState(x, y);
+}
+
 /* Widget: a left press starts moving the window with the pointer (in screen coordinates,
    since the window moves under it); a release with no movement is still a click. */
 static int drag_event(lava_video *v, const SDL_Event *ev, lava_event *e)
@@ -488,7 +531,7 @@ static int drag_event(lava_video *v, const SDL_Event *ev, lava_event *e)
     case SDL_MOUSEBUTTONDOWN:
         if (ev->button.button != SDL_BUTTON_LEFT)
             return -1;
-        SDL_GetGlobalMouseState(&v->drag_gx, &v->drag_gy);
+        global_pointer(v, &v->drag_gx, &v->drag_gy);
         SDL_GetWindowPosition(v->window, &v->drag_wx, &v->drag_wy);
         v->dragging = 1;
         v->drag_moved = 0;
@@ -496,7 +539,7 @@ static int drag_event(lava_video *v, const SDL_Event *ev, lava_event *e)
     case SDL_MOUSEMOTION:
         if (!v->dragging)
             return -1;
-        SDL_GetGlobalMouseState(&gx, &gy);
+        global_pointer(v, &gx, &gy);
         if (abs(gx - v->drag_gx) > DRAG_SLOP || abs(gy - v->drag_gy) > DRAG_SLOP)
             v->drag_moved = 1;
         if (v->drag_moved)

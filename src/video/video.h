@@ -29,6 +29,8 @@ typedef struct lava_video_config {
     int see_through;          /* the desktop shows around the lamp: per-pixel alpha where a
                                  compositor runs, else a window shaped to the lamp */
     int hide_pointer;         /* saver: no pointer over the window */
+    int cover_screen;         /* fullscreen saver: a borderless window the size of the screen,
+                                 so it covers it even with no window manager to ask */
     int allow_screensaver;    /* let the system screensaver run (SDL stops it by default) */
 } lava_video_config;
 

@@ -19,8 +19,12 @@ options() {   # per-target input size and dictionary
 }
 
 seeds() {     # read-only seed directories: the committed corpus, regressions, hand-written
-    echo "tests/fuzz/corpus/$1 tests/fuzz/regressions/$1 tests/fuzz/seeds/$1"
-    [ "$1" = theme ] && echo "themes tests/data/themes"
+    # ones and examples; only those that exist (git keeps no empty directory)
+    dirs="tests/fuzz/corpus/$1 tests/fuzz/regressions/$1 tests/fuzz/seeds/$1"
+    [ "$1" = theme ] && dirs="$dirs themes tests/data/themes"
+    for dir in $dirs; do
+        [ -d "$dir" ] && echo "$dir"
+    done
 }
 
 summary() {   # figures from libFuzzer's log: executions, exec/s, coverage, corpus
@@ -59,29 +63,31 @@ for name in "$@"; do
         fi
         ;;
     merge)
-        # Minimise seeds + committed corpus + what was found into a fresh set, then keep only
-        # what the hand-written seeds, examples and regressions (always passed too) lack.
+        # The smallest set of inputs that covers every edge the committed corpus and this
+        # machine's finds cover beyond what the seeds (always passed too) already reach:
+        # the seeds go into the output first, as covered ground, and are taken out after.
         merged="$FUZZ_B/merged/$name"
         rm -rf "$merged"
         mkdir -p "$merged"
-        if ! "$prog" $limits $(options "$name") -merge=1 "$merged" $(seeds "$name") \
-                "$work" >"$log" 2>&1; then
+        for dir in $(seeds "$name"); do
+            [ "$dir" = "tests/fuzz/corpus/$name" ] && continue
+            for f in "$dir"/*; do
+                [ -f "$f" ] && cp "$f" "$merged/seed-$(sha1sum "$f" | cut -d' ' -f1)"
+            done
+        done
+        if ! "$prog" $limits $(options "$name") -use_counters=0 -set_cover_merge=1 \
+                "$merged" "tests/fuzz/corpus/$name" "$work" >"$log" 2>&1; then
             tail -n 20 "$log"
             failed="$failed $name"
             continue
         fi
-        for dir in $(seeds "$name"); do
-            [ "$dir" = "tests/fuzz/corpus/$name" ] && continue
-            for f in "$dir"/*; do
-                [ -f "$f" ] || continue
-                rm -f "$merged/$(sha1sum "$f" | cut -d' ' -f1)"
-            done
-        done
+        rm -f "$merged"/seed-*
         mkdir -p "tests/fuzz/corpus/$name"
         rm -f "tests/fuzz/corpus/$name"/*
         cp "$merged"/* "tests/fuzz/corpus/$name/" 2>/dev/null
-        echo "fuzz-merge: $name: $(ls "tests/fuzz/corpus/$name" | wc -l) files in" \
-             "tests/fuzz/corpus/$name ($(grep -o 'cov: [0-9]*' "$log" | tail -n 1))"
+        echo "fuzz-merge: $name: $(ls "tests/fuzz/corpus/$name" | wc -l) files," \
+             "$(cat "tests/fuzz/corpus/$name"/* 2>/dev/null | wc -c) bytes in" \
+             "tests/fuzz/corpus/$name ($(tail -n 1 "$log"))"
         ;;
     *)
         echo "usage: $0 run|merge TARGET..." >&2

@@ -1,5 +1,7 @@
 # Sourced by shell tests that need a display: start_xvfb starts a private Xvfb on a free
 # display number and sets DISPLAY; stop_xvfb (call it from the test's EXIT trap) stops it.
+# Xvfb picks the number itself (-displayfd), so tests running at the same time never share
+# (or kill) one another's server.
 xvfb_pid=""
 stop_xvfb() {
     [ -n "$xvfb_pid" ] && kill "$xvfb_pid" 2>/dev/null && wait "$xvfb_pid" 2>/dev/null
@@ -7,15 +9,22 @@ stop_xvfb() {
 }
 start_xvfb() {
     command -v Xvfb >/dev/null 2>&1 || { echo "Xvfb is not installed (packaging/install-deps.sh installs it)"; exit 1; }
-    n=90
-    while [ -e "/tmp/.X11-unix/X$n" ] || [ -e "/tmp/.X$n-lock" ]; do n=$((n + 1)); done
-    Xvfb ":$n" -screen 0 1024x768x24 -nolisten tcp >"${XVFB_LOG:-/dev/null}" 2>&1 &
+    xvfb_fd_file=$(mktemp)
+    Xvfb -displayfd 3 -screen 0 1024x768x24 -nolisten tcp 3>"$xvfb_fd_file" \
+        >"${XVFB_LOG:-/dev/null}" 2>&1 &
     xvfb_pid=$!
     i=0
-    while [ ! -e "/tmp/.X11-unix/X$n" ]; do
+    # The number is written once the server accepts connections.
+    while [ ! -s "$xvfb_fd_file" ]; do
         i=$((i + 1))
-        [ $i -gt 100 ] && { echo "Xvfb :$n did not start"; exit 1; }
+        if [ $i -gt 100 ] || ! kill -0 "$xvfb_pid" 2>/dev/null; then
+            rm -f "$xvfb_fd_file"
+            echo "Xvfb did not start"
+            exit 1
+        fi
         sleep 0.1
     done
+    n=$(cat "$xvfb_fd_file")
+    rm -f "$xvfb_fd_file"
     export DISPLAY=":$n"
 }

@@ -19,6 +19,8 @@ static int usage(void)
             "       xtool resize ID W H | destroy ID\n"
             "       xtool key ID KEYSYM          send a key press and release (e.g. t, Escape)\n"
             "       xtool warp X Y               move the pointer to X,Y on the screen\n"
+            "       xtool button ID N X Y        click button N at X,Y of the window\n"
+            "       xtool drag ID X0 Y0 X1 Y1    left-drag from X0,Y0 to X1,Y1 of the window\n"
             "       xtool snap ID|root OUT.png   screenshot of a window\n"
             "       xtool lamp SHOT.png REF.png  is the lamp of REF where it should be in SHOT?\n");
     return 2;
@@ -89,10 +91,10 @@ static int create(const char *size, const char *title)
     struct sigaction sa = { .sa_handler = on_signal };
     sigaction(SIGTERM, &sa, NULL);
     sigaction(SIGINT, &sa, NULL);
-    /* Hold the window until killed; the server destroys it when we disconnect. */
+    /* Hold the window until killed; the server destroys it when we disconnect (the server
+       may already be gone then, so no goodbye is said to it). */
     while (!stop)
         pause();
-    XCloseDisplay(d);
     return 0;
 }
 
@@ -162,6 +164,64 @@ static int warp(int x, int y)
     Display *d = open_display();
     XWarpPointer(d, None, DefaultRootWindow(d), 0, 0, 0, 0, x, y);
     XSync(d, False);
+    XCloseDisplay(d);
+    return errors ? 1 : 0;
+}
+
+/* A button press or release as the X server would send it to the window at x, y. */
+static void send_button(Display *d, Window win, int type, unsigned button, int x, int y)
+{
+    int rx, ry;
+    Window child;
+    XTranslateCoordinates(d, win, DefaultRootWindow(d), x, y, &rx, &ry, &child);
+    XButtonEvent ev = { .type = type, .display = d, .window = win,
+                        .root = DefaultRootWindow(d), .subwindow = None, .time = CurrentTime,
+                        .x = x, .y = y, .x_root = rx, .y_root = ry, .button = button,
+                        .same_screen = True,
+                        .state = type == ButtonRelease ? Button1Mask << (button - 1) : 0 };
+    XSendEvent(d, win, True, type == ButtonPress ? ButtonPressMask : ButtonReleaseMask,
+               (XEvent *)&ev);
+    XSync(d, False);
+}
+
+/* Moves the real pointer to x, y of the window (the server then reports the motion). */
+static void warp_in(Display *d, Window win, int x, int y)
+{
+    XWarpPointer(d, None, win, 0, 0, 0, 0, x, y);
+    XSync(d, False);
+}
+
+static int button(const char *id, int n, int x, int y)
+{
+    Display *d = open_display();
+    Window win = parse_window(d, id);
+    warp_in(d, win, x, y);
+    send_button(d, win, ButtonPress, (unsigned)n, x, y);
+    send_button(d, win, ButtonRelease, (unsigned)n, x, y);
+    XCloseDisplay(d);
+    return errors ? 1 : 0;
+}
+
+/* Left-drag from x0, y0 to x1, y1 of the window, in a few steps, as a hand would. */
+static int drag(const char *id, int x0, int y0, int x1, int y1)
+{
+    Display *d = open_display();
+    Window win = parse_window(d, id);
+    warp_in(d, win, x0, y0);
+    send_button(d, win, ButtonPress, 1, x0, y0);
+    int rx0, ry0, rx, ry;
+    Window child;
+    XTranslateCoordinates(d, win, DefaultRootWindow(d), x0, y0, &rx0, &ry0, &child);
+    for (int i = 1; i <= 4; i++) {
+        usleep(50000);
+        /* In root coordinates: the window may already have moved under the pointer. */
+        XWarpPointer(d, None, DefaultRootWindow(d), 0, 0, 0, 0, rx0 + (x1 - x0) * i / 4,
+                     ry0 + (y1 - y0) * i / 4);
+        XSync(d, False);
+    }
+    usleep(100000);
+    XQueryPointer(d, win, &child, &child, &rx, &ry, &x1, &y1, &(unsigned){0});
+    send_button(d, win, ButtonRelease, 1, x1, y1);
     XCloseDisplay(d);
     return errors ? 1 : 0;
 }
@@ -253,6 +313,10 @@ int main(int argc, char **argv)
         return resize_or_destroy(cmd, argv[2], NULL, NULL);
     if (strcmp(cmd, "key") == 0 && argc == 4)
         return key(argv[2], argv[3]);
+    if (strcmp(cmd, "button") == 0 && argc == 6)
+        return button(argv[2], atoi(argv[3]), atoi(argv[4]), atoi(argv[5]));
+    if (strcmp(cmd, "drag") == 0 && argc == 7)
+        return drag(argv[2], atoi(argv[3]), atoi(argv[4]), atoi(argv[5]), atoi(argv[6]));
     if (strcmp(cmd, "warp") == 0 && argc == 4)
         return warp(atoi(argv[2]), atoi(argv[3]));
     if (strcmp(cmd, "snap") == 0 && argc == 4)

@@ -1,0 +1,53 @@
+# The shipped desktop files agree with the program: the manual page documents every option
+# --help lists (and renders cleanly where man is installed); the xscreensaver settings page
+# offers every shipped theme and backend, and the options it can write all run together.
+set -u
+BUILD=${BUILD:-build}
+lavalamp="$BUILD/lavalamp"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+page=packaging/lavalamp.6
+xml=packaging/xscreensaver/lavalamp.xml
+
+"$lavalamp" --help >"$tmp/help" || fail "--help"
+options=$(grep -o -- '--[a-z][a-z-]*' "$tmp/help" | sort -u)
+[ "$(echo "$options" | wc -l)" -ge 30 ] || fail "--help lists too few options"
+for o in $options; do
+    grep -qF -- "$(echo "$o" | sed 's/-/\\-/g')" "$page" || fail "$page does not document $o"
+done
+for key in "^.B P$" "^.B R$" "^.B F$" "^.B T$" "^.B B$" "^.B M$" "XSCREENSAVER_WINDOW" \
+           "LAVALAMP_BACKEND_PATH" "widget.cfg" "XDG_CONFIG_HOME"; do
+    grep -q -- "$key" "$page" || fail "$page does not mention $key"
+done
+if command -v man >/dev/null 2>&1; then
+    MANWIDTH=80 man --warnings -l "$page" >"$tmp/man" 2>"$tmp/warnings" || fail "man -l $page"
+    [ ! -s "$tmp/warnings" ] || { cat "$tmp/warnings"; fail "man reports problems in $page"; }
+    grep -q "window-id ID" "$tmp/man" || fail "the rendered page lacks --window-id"
+else
+    echo "man is not installed: the page's rendering was not checked"
+fi
+
+for t in themes/*.cfg; do
+    name=$(basename "$t" .cfg)
+    [ "$name" = astro ] && { grep -q '<option id="astro" ' "$xml" || fail "no default theme"; continue; }
+    grep -qF "arg-set=\"--theme $name\"" "$xml" || fail "$xml does not offer the theme $name"
+done
+for b in backends/*/; do
+    name=$(basename "$b")
+    grep -qF "arg-set=\"--backend $name\"" "$xml" || fail "$xml does not offer the backend $name"
+done
+grep -q '<screensaver name="lavalamp" ' "$xml" && grep -q '<command arg="--root"/>' "$xml" ||
+    fail "$xml: not a GL hack run with --root"
+# Every option the page can write, with its default or one of its values, in one run.
+args=$(sed -n 's/.*arg="\(--[a-z-]*\) %".*/\1/p' "$xml" | while read -r o; do
+    case $o in --delay) echo "$o 20000";; --time-scale) echo "$o 2";; *) echo "$o 10";; esac
+done; sed -n 's/.*arg-set="\([^"]*\)".*/\1/p' "$xml" | grep -v -e '--theme' -e '--backend' \
+    -e '--quality')
+# shellcheck disable=SC2086
+"$lavalamp" --headless --size 64x96 --output "$tmp/x.png" $args --theme jet --backend box2d \
+    --quality low >"$tmp/run" 2>&1 || { cat "$tmp/run"; fail "the settings page's options do not run: $args"; }
+for q in low high ultra; do
+    grep -qF "arg-set=\"--quality $q\"" "$xml" || fail "$xml: no quality $q"
+done
+echo "packaging: ok ($(echo "$options" | wc -l) options documented)"

@@ -1,0 +1,183 @@
+/* The widget's settings file: defaults without a file, a round trip through save and load,
+   the XDG path, bad values reported with FILE:LINE and never overwritten, an atomic save. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <dirent.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "widget.h"
+
+static char dir[256];
+
+static int setup(void **state)
+{
+    (void)state;
+    snprintf(dir, sizeof dir, "/tmp/lavalamp-widget-XXXXXX");
+    return mkdtemp(dir) ? 0 : -1;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    return system(cmd) == 0 ? 0 : -1;
+}
+
+static void write_file(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+}
+
+static void test_path(void **state)
+{
+    (void)state;
+    char path[4096];
+    setenv("XDG_CONFIG_HOME", "/x/config", 1);
+    assert_int_equal(lava_widget_path(path, sizeof path), 0);
+    assert_string_equal(path, "/x/config/lavalamp/widget.cfg");
+    setenv("XDG_CONFIG_HOME", "relative", 1);    /* not absolute: ignored, as XDG says */
+    setenv("HOME", "/home/u", 1);
+    assert_int_equal(lava_widget_path(path, sizeof path), 0);
+    assert_string_equal(path, "/home/u/.config/lavalamp/widget.cfg");
+    unsetenv("XDG_CONFIG_HOME");
+    unsetenv("HOME");
+    assert_int_equal(lava_widget_path(path, sizeof path), -1);
+    setenv("HOME", "/home/u", 1);
+    assert_int_equal(lava_widget_path(path, 8), -1);
+}
+
+static void test_defaults_without_file(void **state)
+{
+    (void)state;
+    char path[512], err[512];
+    snprintf(path, sizeof path, "%s/none/widget.cfg", dir);
+    lava_widget_settings s;
+    memset(&s, 0x55, sizeof s);
+    assert_int_equal(lava_widget_load(path, &s, err, sizeof err), 0);
+    assert_int_equal(s.width, LAVA_WIDGET_WIDTH);
+    assert_int_equal(s.height, LAVA_WIDGET_HEIGHT);
+    assert_false(s.has_position);
+    assert_string_equal(s.theme, "");
+    assert_string_equal(s.backend, "");
+    assert_false(s.on_top);
+}
+
+static void test_round_trip(void **state)
+{
+    (void)state;
+    char path[512], err[512];
+    /* The directories do not exist yet: save makes them. */
+    snprintf(path, sizeof path, "%s/a/b/lavalamp/widget.cfg", dir);
+    lava_widget_settings s;
+    lava_widget_defaults(&s);
+    s.x = -40;
+    s.y = 1200;
+    s.has_position = 1;
+    s.width = 240;
+    s.height = 480;
+    snprintf(s.theme, sizeof s.theme, "/themes/my \"odd\" lamp.cfg");
+    snprintf(s.backend, sizeof s.backend, "box2d");
+    s.on_top = 1;
+    assert_int_equal(lava_widget_save(path, &s, err, sizeof err), 0);
+    lava_widget_settings r;
+    assert_int_equal(lava_widget_load(path, &r, err, sizeof err), 1);
+    assert_int_equal(r.x, -40);
+    assert_int_equal(r.y, 1200);
+    assert_true(r.has_position);
+    assert_int_equal(r.width, 240);
+    assert_int_equal(r.height, 480);
+    assert_string_equal(r.theme, s.theme);
+    assert_string_equal(r.backend, "box2d");
+    assert_true(r.on_top);
+
+    /* No position known: none written, none read back. */
+    s.has_position = 0;
+    assert_int_equal(lava_widget_save(path, &s, err, sizeof err), 0);
+    assert_int_equal(lava_widget_load(path, &r, err, sizeof err), 1);
+    assert_false(r.has_position);
+
+    /* Nothing but the file is left in its directory (the temporary file was renamed). */
+    char parent[512];
+    snprintf(parent, sizeof parent, "%s/a/b/lavalamp", dir);
+    DIR *d = opendir(parent);
+    assert_non_null(d);
+    int entries = 0;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL)
+        if (e->d_name[0] != '.')
+            entries++;
+    closedir(d);
+    assert_int_equal(entries, 1);
+}
+
+static void test_broken_files(void **state)
+{
+    (void)state;
+    char path[512], err[512];
+    snprintf(path, sizeof path, "%s/widget.cfg", dir);
+    const struct { const char *text, *needle; } cases[] = {
+        { "width = 300;\nheight = ;\n", "widget.cfg:2:" },
+        { "width = 300;\nheight = 10;\n", "widget.cfg:2: height must be between 16 and 16384" },
+        { "x = 1;\n\nwidth = \"wide\";\n", "widget.cfg:3: width must be a whole number" },
+        { "theme = 5;\n", "widget.cfg:1: theme must be a string" },
+        { "backend = \"../evil\";\n", "widget.cfg:1: backend \"../evil\"" },
+        { "on_top = 1;\n", "widget.cfg:1: on_top must be true or false" },
+        { "x = 9999999;\n", "widget.cfg:1: x must be between" },
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        write_file(path, cases[i].text);
+        lava_widget_settings s;
+        err[0] = '\0';
+        assert_int_equal(lava_widget_load(path, &s, err, sizeof err), -1);
+        if (!strstr(err, cases[i].needle))
+            fail_msg("case %zu: '%s' does not contain '%s'", i, err, cases[i].needle);
+        /* Broken: the caller gets the defaults, not half a file. */
+        assert_int_equal(s.width, LAVA_WIDGET_WIDTH);
+        assert_false(s.has_position);
+    }
+    /* Unknown keys are for newer versions: ignored. A lone x is no position. */
+    write_file(path, "future = \"yes\";\nx = 5;\nheight = 500;\n");
+    lava_widget_settings s;
+    assert_int_equal(lava_widget_load(path, &s, err, sizeof err), 1);
+    assert_int_equal(s.height, 500);
+    assert_false(s.has_position);
+}
+
+static void test_unwritable(void **state)
+{
+    (void)state;
+    char path[512], err[512];
+    /* A file where the directory should be: a message naming it. */
+    snprintf(path, sizeof path, "%s/blocker", dir);
+    write_file(path, "x");
+    snprintf(path, sizeof path, "%s/blocker/lavalamp/widget.cfg", dir);
+    lava_widget_settings s;
+    lava_widget_defaults(&s);
+    err[0] = '\0';
+    assert_int_equal(lava_widget_save(path, &s, err, sizeof err), -1);
+    assert_non_null(strstr(err, "blocker"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_path),
+        cmocka_unit_test_setup_teardown(test_defaults_without_file, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_round_trip, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_broken_files, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_unwritable, setup, teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

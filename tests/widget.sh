@@ -1,0 +1,94 @@
+# The desk widget under a private Xvfb: a 200x400 borderless window cut to the lamp's outline
+# (no compositor here), T switches the theme, a left-drag moves it, and widget.cfg keeps
+# position, size, theme and backend across runs; a broken widget.cfg is reported with its
+# line, left untouched, and the widget starts with its defaults.
+set -u
+BUILD=${BUILD:-build}
+. tests/lib/xvfb.sh
+. tests/lib/poll.sh
+lavalamp="$BUILD/lavalamp"
+xtool="$BUILD/tests/support/xtool"
+tmp=$(mktemp -d)
+pids=""
+cleanup() {
+    for p in $pids; do kill -KILL "$p" 2>/dev/null; done
+    stop_xvfb
+    wait 2>/dev/null
+    rm -rf "$tmp"
+}
+trap cleanup EXIT
+fail() { echo "FAIL: $*"; [ -f "$tmp/err" ] && sed 's/^/  lavalamp: /' "$tmp/err"; exit 1; }
+export XDG_CONFIG_HOME="$tmp/config"
+cfg="$XDG_CONFIG_HOME/lavalamp/widget.cfg"
+
+# widget_window: sets $win once the widget's window is mapped.
+mapped() { xwininfo -name "lavalamp widget" 2>/dev/null | grep -q "IsViewable"; }
+widget_window() {
+    poll 20 mapped || fail "no widget window"
+    win=$(xwininfo -name "lavalamp widget" | sed -n 's/.*Window id: \(0x[0-9a-f]*\).*/\1/p')
+}
+# stop PID: SIGTERM, clean exit.
+stop() {
+    kill -TERM "$1"
+    pid_gone 5 "$1" || fail "the widget still runs 5 s after SIGTERM"
+    wait "$1" || fail "exit status $? after SIGTERM"
+}
+field() { sed -n "s/^$1 = \(.*\);$/\1/p" "$cfg"; }
+
+start_xvfb
+"$lavalamp" --widget 2>"$tmp/err" &
+lamp=$!; pids="$pids $lamp"
+widget_window
+info=$(xwininfo -id "$win")
+echo "$info" | grep -q "Width: 200" && echo "$info" | grep -q "Height: 400" ||
+    { echo "$info"; fail "the widget is not 200x400"; }
+xprop -id "$win" _MOTIF_WM_HINTS | grep -q "= 0x2, 0x0," ||
+    { xprop -id "$win" _MOTIF_WM_HINTS; fail "the widget asks for decorations"; }
+# Cut to the lamp: the bounding shape is narrower than the window and inside it.
+shaped() {
+    xwininfo -shape -id "$win" | grep -Eq "Window shape extents: +([0-9]|1[0-9])[0-9]x"
+}
+poll 10 shaped || { xwininfo -shape -id "$win"; fail "the widget is not shaped to the lamp"; }
+
+# T: the next theme; a drag: a new place. Both land in widget.cfg within a few seconds.
+"$xtool" key "$win" t || fail "xtool key"
+poll 10 sh -c "grep -q '^theme = ' '$cfg' && ! grep -q '^theme = \"astro\";' '$cfg'" ||
+    { cat "$cfg" 2>/dev/null; fail "T did not change the kept theme"; }
+theme=$(field theme)
+x0=$(xwininfo -id "$win" | sed -n 's/.*Absolute upper-left X: *//p')
+y0=$(xwininfo -id "$win" | sed -n 's/.*Absolute upper-left Y: *//p')
+"$xtool" drag "$win" 100 200 160 250 || fail "xtool drag"
+moved() { [ "$(field x)" = $((x0 + 60)) ] && [ "$(field y)" = $((y0 + 50)) ]; }
+poll 10 moved || { cat "$cfg"; fail "the drag from +$x0+$y0 by 60,50 was not kept"; }
+stop "$lamp"
+for key in width height backend on_top; do
+    [ -n "$(field $key)" ] || { cat "$cfg"; fail "widget.cfg has no $key"; }
+done
+[ "$(field width)" = 200 ] && [ "$(field height)" = 400 ] || { cat "$cfg"; fail "size not kept"; }
+[ "$(field backend)" = '"particles"' ] || { cat "$cfg"; fail "backend not kept"; }
+echo "widget.cfg: theme $theme at +$((x0 + 60))+$((y0 + 50)), 200x400"
+
+# The next run starts where the last one ended, on top when asked (and keeps that).
+"$lavalamp" --widget --on-top --diagnostics 2>"$tmp/err" &
+lamp=$!; pids="$pids $lamp"
+widget_window
+info=$(xwininfo -id "$win")
+echo "$info" | grep -q "Absolute upper-left X:  *$((x0 + 60))$" ||
+    { echo "$info"; fail "the widget did not come back at its place"; }
+grep -q "^lavalamp: theme $(echo "$theme" | tr -d '"') " "$tmp/err" ||
+    fail "the kept theme $theme was not used"
+xprop -id "$win" _NET_WM_STATE | grep -q _NET_WM_STATE_ABOVE || { xprop -id "$win"; fail "--on-top not asked of the window manager"; }
+stop "$lamp"
+[ "$(field on_top)" = true ] || { cat "$cfg"; fail "--on-top not kept"; }
+
+# A broken file: FILE:LINE, the defaults, and the file as it was.
+printf 'width = 300;\nheight = ;\n' >"$cfg"
+cp "$cfg" "$tmp/broken.cfg"
+"$lavalamp" --widget 2>"$tmp/err" &
+lamp=$!; pids="$pids $lamp"
+widget_window
+xwininfo -id "$win" | grep -q "Width: 200" || fail "a broken widget.cfg did not give the default size"
+stop "$lamp"
+grep -q "$cfg:2:" "$tmp/err" || fail "the broken line was not reported"
+cmp -s "$cfg" "$tmp/broken.cfg" || fail "a broken widget.cfg was overwritten"
+echo "widget: ok"

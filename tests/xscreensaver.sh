@@ -1,0 +1,92 @@
+# The real xscreensaver daemon under a private Xvfb, with `GL: <build>/lavalamp --root --fps`
+# as its only program: on activation our process draws the lamp into the daemon's window
+# (checked against a headless render of the same lamp), on deactivation it exits cleanly.
+# The daemon refuses to run hacks as root, so as root the test runs it as the user
+# lavalamp-test (created if absent) with a private HOME under /tmp.
+set -u
+BUILD=${BUILD:-build}
+. tests/lib/xvfb.sh
+. tests/lib/poll.sh
+fail() { echo "FAIL: $*"; [ -n "${home:-}" ] && [ -f "$home/log" ] && tail -n 30 "$home/log" | sed 's/^/  log: /'; exit 1; }
+for cmd in xscreensaver xscreensaver-command; do
+    command -v $cmd >/dev/null 2>&1 || fail "$cmd is not installed (packaging/install-deps.sh installs xscreensaver)"
+done
+[ -x /usr/libexec/xscreensaver/xscreensaver-gl-visual ] ||
+    fail "xscreensaver-gl is not installed (packaging/install-deps.sh installs it)"
+lavalamp="$(cd "$(dirname "$BUILD/lavalamp")" && pwd)/lavalamp"
+xtool="$BUILD/tests/support/xtool"
+tmp=$(mktemp -d)
+home=""
+daemon=""
+as_user() { "$@"; }
+if [ "$(id -u)" -eq 0 ]; then
+    user=lavalamp-test
+    if ! id -u "$user" >/dev/null 2>&1; then
+        # Another run may be creating it at the same moment: then it exists afterwards.
+        useradd --system --no-create-home --home-dir /nonexistent --shell /usr/sbin/nologin \
+            "$user" 2>/dev/null || id -u "$user" >/dev/null 2>&1 || fail "cannot create the user $user"
+    fi
+    as_user() { runuser -u "$user" -- "$@"; }
+fi
+home=$(mktemp -d /tmp/lavalamp-xss.XXXXXX)
+[ "$(id -u)" -eq 0 ] && chown "$user" "$home"
+cleanup() {
+    [ -n "$daemon" ] && kill "$daemon" 2>/dev/null
+    [ -n "${hack:-}" ] && kill -KILL "$hack" 2>/dev/null
+    stop_xvfb
+    wait 2>/dev/null
+    rm -rf "$tmp" "$home"
+}
+trap cleanup EXIT
+
+as_user test -x "$lavalamp" ||
+    fail "$lavalamp cannot be run by $(as_user id -un) (is the build tree readable by others?)"
+cat >"$home/.xscreensaver" <<EOC
+mode:		one
+selected:	0
+timeout:	0:30:00
+cycle:		0:00:00
+lock:		False
+fade:		False
+unfade:		False
+splash:		False
+dpmsEnabled:	False
+grabDesktopImages:	False
+chooseRandomImages:	False
+programs:	GL: $lavalamp --root --fps	\n
+EOC
+[ "$(id -u)" -eq 0 ] && chown "$user" "$home/.xscreensaver"
+
+"$lavalamp" --headless --size 1024x768 --output "$tmp/ref.png" >/dev/null || fail "reference frame"
+start_xvfb
+# The daemon hands its environment to the hack: sanitizer settings go along.
+env_vars="HOME=$home DISPLAY=$DISPLAY PATH=$PATH"
+for v in ASAN_OPTIONS UBSAN_OPTIONS LSAN_OPTIONS; do
+    eval "val=\${$v:-}"
+    [ -n "$val" ] && env_vars="$env_vars $v=$val"
+done
+# shellcheck disable=SC2086
+as_user env $env_vars xscreensaver --no-splash --verbose --log "$home/log" >"$tmp/daemon.out" 2>&1 &
+daemon=$!
+xss() { as_user env $env_vars xscreensaver-command "$@"; }
+poll 15 xss -time || fail "the daemon did not start"
+
+xss -activate >/dev/null || fail "xscreensaver-command -activate"
+hack_started() {
+    hack=$(sed -n 's/.*forked ".*lavalamp --root --fps" in pid \([0-9]*\).*/\1/p' "$home/log" | tail -n 1)
+    [ -n "$hack" ]
+}
+poll 15 hack_started || fail "the daemon did not start lavalamp"
+window=$(sed -n "s/.*in pid $hack on window \(0x[0-9a-f]*\).*/\1/p" "$home/log")
+drawn() { "$xtool" snap root "$tmp/shot.png" && "$xtool" lamp "$tmp/shot.png" "$tmp/ref.png"; }
+poll 30 drawn || { drawn; fail "no lamp on the screen"; }
+echo "lavalamp (pid $hack) draws into the daemon's window $window"
+
+xss -deactivate >/dev/null || fail "xscreensaver-command -deactivate"
+pid_gone 5 "$hack" || fail "lavalamp still runs 5 s after deactivation"
+# --fps prints its statistics after the main loop ends: a clean exit, not a killed process.
+poll 5 grep -q "^lavalamp: frames [0-9]" "$home/log" || fail "lavalamp did not exit through its main loop"
+grep -E "AddressSanitizer|LeakSanitizer|runtime error|X Error|XIO|lavalamp: (error|cannot)" "$home/log" &&
+    fail "errors in the daemon's log"
+grep "^lavalamp: frames" "$home/log"
+echo "xscreensaver: ok"

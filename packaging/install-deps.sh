@@ -24,6 +24,7 @@ pkg:xext:libxext-dev
 cmd:xwininfo:x11-utils
 cmd:xscreensaver-command:xscreensaver
 file:/usr/libexec/xscreensaver/xscreensaver-gl-visual:xscreensaver-gl
+cmd:xcompmgr:xcompmgr
 cmd:valgrind:valgrind
 "
 for group in "$@"; do

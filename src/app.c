@@ -94,6 +94,8 @@ typedef struct app {
     int ws_writable, ws_dirty;
     double ws_changed_at;
     int on_top;
+    int menu_open;              /* the widget's menu is shown */
+    char menu[160];             /* its text */
 } app;
 
 static void warn_to_stderr(void *user, const char *message)
@@ -408,7 +410,8 @@ static int draw_frame(app *a)
         .points = a->frame.points, .point_count = a->frame.point_count,
         .lines = a->frame.lines, .line_count = a->frame.line_count,
         .boxes = a->frame.boxes, .box_count = a->frame.box_count,
-        .overlay_text = a->opt->fps && a->opt->mode != LAVA_MODE_HEADLESS ? a->overlay : NULL,
+        .overlay_text = a->menu_open ? a->menu
+                      : a->opt->fps && a->opt->mode != LAVA_MODE_HEADLESS ? a->overlay : NULL,
     };
     memcpy(s.view, a->camera.view, sizeof s.view);
     memcpy(s.projection, a->camera.projection, sizeof s.projection);
@@ -477,6 +480,11 @@ static void widget_changed(app *a)
 static void next_theme(app *a);
 static void next_backend(app *a);
 static void widget_menu(app *a);
+static void menu_key(app *a, int key);
+static void toggle_on_top(app *a);
+#define MENU_ENTRIES 5
+/* The widget menu's entries, one a line, as the keys that choose them. */
+static const int menu_keys[MENU_ENTRIES] = { 't', 'b', 'o', 'q', LAVA_KEY_ESCAPE };
 
 static void handle_key(app *a, int key, int down)
 {
@@ -501,6 +509,10 @@ static void handle_key(app *a, int key, int down)
     case 'm':
         if (a->opt->mode == LAVA_MODE_WIDGET)
             widget_menu(a);
+        break;
+    case 'o':
+        if (a->opt->mode == LAVA_MODE_WIDGET)
+            toggle_on_top(a);
         break;
     case 'a': set_host_param(a, LAVA_HOST_ISO_THRESHOLD,
                              a->values.host[LAVA_HOST_ISO_THRESHOLD] + 0.05); break;
@@ -556,7 +568,12 @@ static void handle_events(app *a)
         }
         switch (ev.type) {
         case LAVA_EVENT_QUIT: a->quit = 1; break;
-        case LAVA_EVENT_KEY: handle_key(a, ev.key, 1); break;
+        case LAVA_EVENT_KEY:
+            if (a->menu_open)
+                menu_key(a, ev.key);
+            else
+                handle_key(a, ev.key, 1);
+            break;
         case LAVA_EVENT_KEY_UP: handle_key(a, ev.key, 0); break;
         case LAVA_EVENT_BUTTON:
             if (ev.button == 3) {
@@ -565,9 +582,15 @@ static void handle_events(app *a)
             }
             break;
         case LAVA_EVENT_BUTTON_UP:
-            if (ev.button == 3 && a->right_down && a->right_travel < CLICK_SLOP_PIXELS &&
-                widget)
+            if (a->menu_open) {
+                /* A click on an entry chooses it; any other click closes the menu. */
+                int line = ev.button == 1 && a->vm->text_line_at
+                               ? a->vm->text_line_at(a->video, ev.x, ev.y) : -1;
+                menu_key(a, line >= 0 && line < MENU_ENTRIES ? menu_keys[line] : LAVA_KEY_ESCAPE);
+            } else if (ev.button == 3 && a->right_down && a->right_travel < CLICK_SLOP_PIXELS &&
+                       widget) {
                 widget_menu(a);
+            }
             if (ev.button == 3)
                 a->right_down = 0;
             break;
@@ -728,29 +751,43 @@ static void next_backend(app *a)
     }
 }
 
-/* The widget's menu (right click, or M): next theme, next backend, on top, quit. */
+/* The widget's menu (a right click, or M): drawn as overlay text in the window's corner, one
+   entry a line; a click on an entry or its key chooses it, anything else closes it. Drawn by
+   the lamp's own renderer, so it needs no toolkit and no X fonts, and the lamp goes on
+   moving behind it. */
+static void menu_text(app *a)
+{
+    snprintf(a->menu, sizeof a->menu, "%-14s T\n%-14s B\n%-14s O\n%-14s Q\n%-13s Esc",
+             "Next theme", "Next backend", a->on_top ? "Not on top" : "Always on top", "Quit",
+             "Close");
+}
+
 static void widget_menu(app *a)
 {
-    if (!a->vm->menu)
-        return;
-    char message[256];
-    snprintf(message, sizeof message, "Theme: %s\nBackend: %s", a->theme.name,
-             a->backend->name);
-    const char *items[] = { "Next theme", "Next backend",
-                            a->on_top ? "Not on top" : "Always on top", "Quit" };
-    int chosen = a->vm->menu(a->video, message, items, 4);
+    a->menu_open = 1;
     a->right_down = 0;
-    switch (chosen) {
-    case 0: next_theme(a); break;
-    case 1: next_backend(a); break;
-    case 2:
-        a->on_top = !a->on_top;
-        if (a->vm->set_on_top)
-            a->vm->set_on_top(a->video, a->on_top);
-        a->ws.on_top = a->on_top;
-        widget_changed(a);
-        break;
-    case 3: a->quit = 1; break;
+    menu_text(a);
+}
+
+static void toggle_on_top(app *a)
+{
+    a->on_top = !a->on_top;
+    if (a->vm->set_on_top)
+        a->vm->set_on_top(a->video, a->on_top);
+    a->ws.on_top = a->on_top;
+    widget_changed(a);
+}
+
+/* A key while the menu is open: its entry's action (T, B, O, Q), then the menu closes; Esc
+   (or any other key) only closes it. */
+static void menu_key(app *a, int key)
+{
+    a->menu_open = 0;
+    switch (key) {
+    case 't': next_theme(a); break;
+    case 'b': next_backend(a); break;
+    case 'o': toggle_on_top(a); break;
+    case 'q': a->quit = 1; break;
     default: break;
     }
 }

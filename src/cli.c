@@ -596,6 +596,7 @@ void lava_cli_help(FILE *out, const char *program)
 "  right-drag, wheel    zoom (widget: a right click, or M, opens its menu: next theme,\n"
 "                       next backend, always on top, quit)\n"
 "  P pause   R diagnostics   F fullscreen   T next theme   B next backend   Q or Esc quit\n"
+"  O (widget) always on top or not\n"
 "  A / Z raise / lower the iso threshold   S / X grow / shrink the surface grid cells\n"
 "  With --saver any key, button or pointer motion quits; --root and --window-id read no\n"
 "  input at all (xscreensaver handles it).\n"

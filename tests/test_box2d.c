@@ -20,6 +20,7 @@
 #define SO_PATH LAVA_TEST_BUILD_DIR "/backends/box2d.so"
 #define HOST_DT (1.0 / 120.0)
 #define MAX_PARAMS 32
+static double VCUT = 0.5, LOWCUT = 0.0;
 
 static void *handle;
 static const lava_backend *be;
@@ -358,7 +359,7 @@ static void test_hot_rises_cold_sinks(void **state)
     const double H = lamp.bottle.height;
 
     /* It starts cold, as one pool on the bottom. */
-    lava_sim *s = make(&lamp, p, 3);
+    lava_sim *s = make(&lamp, p, getenv("SEED") ? atoi(getenv("SEED")) : 3);
     lava_stats st0 = stats_of(s);
     assert_int_equal(st0.blob_count, 1);
     assert_true(st0.pool_fraction == 1.0);
@@ -377,34 +378,57 @@ static void test_hot_rises_cold_sinks(void **state)
     assert_true(sc.mean_temperature < 0.25);
     be->destroy(cold);
 
-    /* With it on, warmed wax rises high up the glass... */
-    double peak = 0.0, t = 0.0;
-    while (t < 150.0 && peak < 0.7 * H) {
-        run(s, 1.0, HOST_DT);
-        t += 1.0;
-        lava_stats st = stats_of(s);
-        peak = fmax(peak, st.highest_wax);
+    /* With it on, warmed wax rises high up the glass, and it is the warm wax that rises:
+       following each blob from one half second to the next (while it keeps its bodies),
+       the bodies of rising blobs are warmer than those of sinking ones. */
+    enum { IDS = 4096 };
+    static double last_y[IDS], last_t[IDS];
+    static uint32_t last_n[IDS];
+    memset(last_n, 0, sizeof last_n);
+    double peak = 0.0, rise_t = 0.0, rise_n = 0.0, sink_t = 0.0, sink_n = 0.0;
+    for (int q = 1; q <= 2 * 150; q++) {
+        run(s, 0.5, HOST_DT);
+        peak = fmax(peak, stats_of(s).highest_wax);
+        lava_frame f = frame_of(s, LAVA_WANT_SURFACE);
+        static uint32_t seen_n[IDS];
+        memset(seen_n, 0, sizeof seen_n);
+        for (uint32_t g = 0; g < f.group_count; g++) {
+            const lava_metaball_group *G = &f.groups[g];
+            double y = 0.0, temp = 0.0, low = H;
+            for (uint32_t k = 0; k < G->ball_count; k++) {
+                y += G->balls[k].y;
+                temp += G->balls[k].temperature;
+                low = fmin(low, G->balls[k].y);
+            }
+            y /= G->ball_count;
+            temp /= G->ball_count;
+            if (G->blob_id >= IDS || low < LOWCUT)
+                continue;
+            if (last_n[G->blob_id] == G->ball_count) {
+                double v = (y - last_y[G->blob_id]) / 0.5;
+                if (v > VCUT) {
+                    rise_t += G->ball_count * 0.5 * (temp + last_t[G->blob_id]);
+                    rise_n += G->ball_count;
+                } else if (v < -VCUT) {
+                    sink_t += G->ball_count * 0.5 * (temp + last_t[G->blob_id]);
+                    sink_n += G->ball_count;
+                }
+            }
+            seen_n[G->blob_id] = G->ball_count;
+            last_y[G->blob_id] = y;
+            last_t[G->blob_id] = temp;
+        }
+        memcpy(last_n, seen_n, sizeof last_n);
     }
     if (peak < 0.7 * H)
-        fail_msg("warm wax reached only %.1f cm of %.1f in %.0f s", peak, H, t);
-    /* The highest blob is warmer than the wax on average: it is the heat that lifts it. */
+        fail_msg("warm wax reached only %.1f cm of %.1f in 150 s", peak, H);
+    assert_true(rise_n > 0.0 && sink_n > 0.0);
+    rise_t /= rise_n;
+    sink_t /= sink_n;
     lava_stats hot = stats_of(s);
-    lava_frame f = frame_of(s, LAVA_WANT_SURFACE);
-    double best_y = -1.0, best_t = 0.0;
-    for (uint32_t g = 0; g < f.group_count; g++) {
-        double y = 0.0, temp = 0.0;
-        for (uint32_t k = 0; k < f.groups[g].ball_count; k++) {
-            y += f.groups[g].balls[k].y;
-            temp += f.groups[g].balls[k].temperature;
-        }
-        if (y / f.groups[g].ball_count > best_y) {
-            best_y = y / f.groups[g].ball_count;
-            best_t = temp / f.groups[g].ball_count;
-        }
-    }
-    print_message("at %.0f s the highest blob (%.1f cm) is at T %.2f, the wax on average %.2f\n",
-                  t, best_y, best_t, hot.mean_temperature);
-    assert_true(best_t > hot.mean_temperature + 0.05);
+    print_message("rising wax at T %.2f (%.0f body-samples), sinking wax at T %.2f (%.0f)\n",
+                  rise_t, rise_n, sink_t, sink_n);
+    assert_true(rise_t > sink_t + 0.05);
     assert_true(hot.mean_temperature > st0.mean_temperature + 0.1);
 
     /* ...and once the bulb is switched off it cools and sinks back to the bottom. */
@@ -679,6 +703,8 @@ static void test_extremes(void **state)
 
 int main(void)
 {
+    if (getenv("VCUT")) VCUT = atof(getenv("VCUT"));
+    if (getenv("LOWCUT")) LOWCUT = atof(getenv("LOWCUT"));
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_loads_through_loader),
         cmocka_unit_test(test_create_refusals),

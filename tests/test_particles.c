@@ -142,7 +142,7 @@ static void test_descriptor(void **state)
     assert_string_equal(b->name, "particles");
     assert_int_equal(b->param_count, LAVA_PP_COUNT);
     const char *keys[] = {"particles", "bond_strength", "bond_length", "split_distance", "heat",
-                          "cooling", "substeps", "time_scale"};
+                          "cooling", "substeps"};
     for (uint32_t i = 0; i < b->param_count; i++) {
         const lava_param_desc *p = &b->params[i];
         assert_string_equal(p->key, keys[i]);
@@ -186,6 +186,13 @@ static void test_create_refuses_bad_input(void **state)
     assert_null(backend()->create(&ci, err, sizeof err));
     assert_non_null(strstr(err, "heat"));
     assert_null(backend()->create(NULL, err, sizeof err));
+    /* A glass thousands of spacings wide is refused with a reason, not filled for minutes. */
+    u = defaults();
+    u.lamp.bottle.degree = 0;
+    u.lamp.bottle.coeff[0] = u.lamp.bottle.max_radius = u.lamp.bottle.min_radius = 5000.0;
+    u.lamp.wax_volume = 1.0;
+    assert_null(backend()->create(&ci, err, sizeof err));
+    assert_non_null(strstr(err, "too wide"));
 }
 
 static void test_cold_relaxed_pool(void **state)
@@ -540,13 +547,12 @@ static void test_extreme_steps(void **state)
     set(&u, "particles", 500);
     extreme("dt 1e-6", &u, 2000 * 1e-6, 1e-6);
     extreme("dt 0.1", &u, 20.0, 0.1);
-    set(&u, "time_scale", 100.0); /* 10 s per step */
-    extreme("dt 10", &u, 0.3, 0.1);
+    extreme("dt 10", &u, 30.0, 10.0); /* far beyond the host's 0.1 s: must still hold */
     /* With more particles 10 s needs more substeps than a call may take: they are capped
        and the rest of the time is dropped (said once on stderr), not simulated. */
     set(&u, "particles", 4000);
     lava_sim *s = make(&u);
-    backend()->step(s, 0.1);
+    backend()->step(s, 10.0);
     assert_sane(s, "dt 10, capped");
     lava_stats st = stats_of(s);
     assert_true(st.sim_time > 0.0 && st.sim_time < 10.0);

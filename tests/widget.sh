@@ -1,7 +1,8 @@
-# The desk widget under a private Xvfb: a 200x400 borderless window cut to the lamp's outline
-# (no compositor here), T switches the theme, a left-drag moves it, and widget.cfg keeps
-# position, size, theme and backend across runs; a broken widget.cfg is reported with its
-# line, left untouched, and the widget starts with its defaults.
+# The desk widget under a private Xvfb: a 200x400 borderless window cut to the lamp's outline,
+# T switches the theme, a left-drag moves it, the right-click menu switches the backend, and
+# widget.cfg keeps position, size, theme and backend across runs; a broken widget.cfg is
+# reported with its line, left untouched, and the widget starts with its defaults. Under a
+# compositing manager (xcompmgr) the window is ARGB and the desktop shows through.
 set -u
 BUILD=${BUILD:-build}
 . tests/lib/xvfb.sh
@@ -60,13 +61,23 @@ y0=$(xwininfo -id "$win" | sed -n 's/.*Absolute upper-left Y: *//p')
 "$xtool" drag "$win" 100 200 160 250 || fail "xtool drag"
 moved() { [ "$(field x)" = $((x0 + 60)) ] && [ "$(field y)" = $((y0 + 50)) ]; }
 poll 10 moved || { cat "$cfg"; fail "the drag from +$x0+$y0 by 60,50 was not kept"; }
+# A right click opens the menu (drawn in the corner: the window is not cut while it shows);
+# a click on its second line, "Next backend", switches the simulation.
+"$xtool" button "$win" 3 100 200 || fail "xtool button"
+poll 10 sh -c "! xwininfo -shape -id $win | grep -q 'Window shape extents'" ||
+    fail "no menu after a right click (the window is still cut to the lamp)"
+"$xtool" button "$win" 1 30 17 || fail "xtool button"
+poll 10 sh -c "grep -q '^backend = ' '$cfg' && ! grep -q '^backend = \"particles\";' '$cfg'" ||
+    { cat "$cfg"; fail "the menu's Next backend did not change the kept backend"; }
+backend=$(field backend)
+poll 10 shaped || fail "the window was not cut to the lamp again after the menu"
 stop "$lamp"
 for key in width height backend on_top; do
     [ -n "$(field $key)" ] || { cat "$cfg"; fail "widget.cfg has no $key"; }
 done
 [ "$(field width)" = 200 ] && [ "$(field height)" = 400 ] || { cat "$cfg"; fail "size not kept"; }
-[ "$(field backend)" = '"particles"' ] || { cat "$cfg"; fail "backend not kept"; }
-echo "widget.cfg: theme $theme at +$((x0 + 60))+$((y0 + 50)), 200x400"
+[ "$(field backend)" = "$backend" ] || { cat "$cfg"; fail "backend not kept"; }
+echo "widget.cfg: theme $theme, backend $backend at +$((x0 + 60))+$((y0 + 50)), 200x400"
 
 # The next run starts where the last one ended, on top when asked (and keeps that).
 "$lavalamp" --widget --on-top --diagnostics 2>"$tmp/err" &
@@ -75,8 +86,9 @@ widget_window
 info=$(xwininfo -id "$win")
 echo "$info" | grep -q "Absolute upper-left X:  *$((x0 + 60))$" ||
     { echo "$info"; fail "the widget did not come back at its place"; }
-grep -q "^lavalamp: theme $(echo "$theme" | tr -d '"') " "$tmp/err" ||
-    fail "the kept theme $theme was not used"
+# --diagnostics names the theme once the lamp is built (after the window is up).
+poll 10 grep -q "^lavalamp: theme $(echo "$theme" | tr -d '"') .*, backend $(echo "$backend" | tr -d '"') " \
+    "$tmp/err" || fail "the kept theme $theme and backend $backend were not used"
 xprop -id "$win" _NET_WM_STATE | grep -q _NET_WM_STATE_ABOVE || { xprop -id "$win"; fail "--on-top not asked of the window manager"; }
 stop "$lamp"
 [ "$(field on_top)" = true ] || { cat "$cfg"; fail "--on-top not kept"; }
@@ -91,4 +103,26 @@ xwininfo -id "$win" | grep -q "Width: 200" || fail "a broken widget.cfg did not 
 stop "$lamp"
 grep -q "$cfg:2:" "$tmp/err" || fail "the broken line was not reported"
 cmp -s "$cfg" "$tmp/broken.cfg" || fail "a broken widget.cfg was overwritten"
+# Under a compositing manager: an ARGB window, and the desktop shows through beside the lamp
+# (on the screen, the corner of the widget has the root's own colour; its middle does not).
+if command -v xcompmgr >/dev/null 2>&1; then
+    rm -f "$cfg"
+    xcompmgr >/dev/null 2>&1 &
+    pids="$pids $!"
+    sleep 0.5
+    "$lavalamp" --widget --geometry 200x400+300+100 2>"$tmp/err" &
+    lamp=$!; pids="$pids $lamp"
+    widget_window
+    xwininfo -id "$win" | grep -q "Depth: 32" || { xwininfo -id "$win"; fail "no ARGB visual under a compositor"; }
+    see_through() {
+        "$xtool" snap root "$tmp/root.png" && "$xtool" pixels "$tmp/root.png" 5 5 305 105 400 300 >"$tmp/px" &&
+        [ "$(sed -n 1p "$tmp/px")" = "$(sed -n 2p "$tmp/px")" ] &&
+        [ "$(sed -n 1p "$tmp/px")" != "$(sed -n 3p "$tmp/px")" ]
+    }
+    poll 10 see_through || { cat "$tmp/px"; fail "the desktop does not show through the widget"; }
+    stop "$lamp"
+    echo "compositor: ARGB widget, the desktop shows through"
+else
+    echo "xcompmgr is not installed: the compositor case was not checked"
+fi
 echo "widget: ok"

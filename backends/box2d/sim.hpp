@@ -72,6 +72,8 @@ struct lava_b2_bond {
     float rest;            // rest length now, cm (hot wax yields: it creeps towards the length)
 };
 
+// Box2D calls PreSolve for every touching contact before solving it (physics.cpp): contacts
+// between two blobs bounce, contacts inside a blob do not.
 struct lava_b2_listener : b2ContactListener {
     lava_sim *sim = nullptr;
     void PreSolve(b2Contact *contact, const b2Manifold *old) override;

@@ -30,9 +30,6 @@ const lava_param_desc lava_particles_params[LAVA_PP_COUNT] = {
     [LAVA_PP_SUBSTEPS] = {"substeps",
         "least physics substeps per step (more are taken when the bond stiffness needs them)",
         LAVA_PARAM_INT, 1, 1000, 1, 1},
-    [LAVA_PP_TIME_SCALE] = {"time_scale",
-        "simulated seconds per step second (speeds the lamp up or slows it down)",
-        LAVA_PARAM_FLOAT, 0.01, 100, 1.0, 1},
 };
 
 /* Does a struct the host sized with struct_size cover `field`? */
@@ -152,12 +149,16 @@ static int cmp_site(const void *a, const void *b)
 
 /* The cold pool: an fcc lattice at its relaxed spacing, filled layer by layer from the
    bottom, each layer from the axis outwards (so the top layer bulges in the middle), with a
-   seeded jitter of 1% of a spacing. */
+   seeded jitter of 1% of a spacing. Returns 0, -1 if out of memory, 1 if the glass is more
+   than a thousand spacings wide. */
 static int place_pool(lava_sim *s)
 {
     const lava_bottle *b = &s->lamp.bottle;
     double a = s->lattice_ratio * s->bond_length, cube = a * sqrt(2.0);
-    int m = (int)ceil(b->max_radius / cube) + 1;
+    double span = ceil(b->max_radius / cube) + 1.0;
+    if (!(span < 1000.0))
+        return 1; /* a lattice layer would have millions of sites: refuse */
+    int m = (int)span;
     size_t cap = (size_t)(2 * m + 1) * (size_t)(2 * m + 1) * 2;
     site *sites = malloc(cap * sizeof *sites);
     if (!sites)
@@ -238,9 +239,17 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
         return NULL;
     }
     lava_particles_derive(s);
-    if (lava_particles_grid(s, fmax(s->cutoff, s->contact) + s->skin) != 0 || place_pool(s) != 0 ||
-        lava_particles_blob_pass(s, 0) != 0) {
-        fail(err, err_size, "particles: out of memory for %u particles", s->n);
+    int placed = lava_particles_grid(s, fmax(s->cutoff, s->contact) + s->skin) != 0 ? -1
+                 : place_pool(s);
+    if (placed == 0 && lava_particles_blob_pass(s, 0) != 0)
+        placed = -1;
+    if (placed != 0) {
+        if (placed > 0)
+            fail(err, err_size, "particles: a glass %g cm wide is too wide for %u particles of "
+                 "%g cm (more wax or more particles)", 2.0 * s->lamp.bottle.max_radius, s->n,
+                 s->spacing);
+        else
+            fail(err, err_size, "particles: out of memory for %u particles", s->n);
         destroy(s);
         return NULL;
     }

@@ -685,7 +685,6 @@ void lava_particles_advance(lava_sim *s, double dt)
 {
     if (!(dt > 0.0))
         return; /* also NaN */
-    dt *= s->param[LAVA_PP_TIME_SCALE];
     if (dt > 1e6)
         dt = 1e6;
     double min_sub = s->param[LAVA_PP_SUBSTEPS];

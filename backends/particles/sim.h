@@ -19,7 +19,6 @@ enum {
     LAVA_PP_HEAT,
     LAVA_PP_COOLING,
     LAVA_PP_SUBSTEPS,
-    LAVA_PP_TIME_SCALE,
     LAVA_PP_COUNT
 };
 
@@ -61,7 +60,7 @@ extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
 #define LAVA_PP_MAX_WORK 4.0e6         /* particle-substeps one step() call may spend */
 #define LAVA_PP_MAX_SUBSTEPS 20000     /* substeps one step() call may take */
 #define LAVA_PP_RADIUS 0.6204          /* particle radius / spacing: a sphere of its volume */
-#define LAVA_PP_BALL_SUPPORT 1.8       /* reported ball support radius / spacing */
+#define LAVA_PP_BALL_SUPPORT 2.2       /* reported ball support radius / spacing */
 #define LAVA_PP_LINES_PER_PARTICLE 4   /* cap on diagnostic bond lines */
 #define LAVA_PP_CONTACTS_PER_PARTICLE 16 /* hard cap on the contact list */
 #define LAVA_PP_NEIGHBOURS_MAX 64      /* hard cap on listed neighbours per particle (mean) */
@@ -151,7 +150,7 @@ struct lava_sim {
     lava_prng rng;
 };
 
-/* physics.c: advances by dt (the host's step times time_scale), in stable substeps. */
+/* physics.c: advances by dt (the host's step), in stable substeps. */
 void lava_particles_advance(lava_sim *s, double dt);
 
 /* physics.c: one substep of h seconds: grid, pairs, body forces, collisions, move, separate,

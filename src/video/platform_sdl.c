@@ -57,7 +57,7 @@ struct lava_video {
     int shape_w, shape_h;
     unsigned shape_serial;
     float shape_view[16], shape_proj[16];
-    int shape_valid;
+    int shape_valid, shape_overlay;
     unsigned char *shape_pixels;
     size_t shape_capacity;
     XRectangle *rects;
@@ -732,7 +732,8 @@ static int ensure_fbo(lava_video *v, int w, int h)
 /* Does the lamp's outline need computing again (first frame, new size, theme or view)? */
 static int shape_stale(const lava_video *v, const lava_scene *s, int w, int h)
 {
-    return !v->shape_valid || v->shape_w != w || v->shape_h != h ||
+    int overlay = s->overlay_text && s->overlay_text[0];
+    return !v->shape_valid || v->shape_w != w || v->shape_h != h || v->shape_overlay != overlay ||
            v->shape_serial != s->lamp_serial ||
            memcmp(v->shape_view, s->view, sizeof v->shape_view) != 0 ||
            memcmp(v->shape_proj, s->projection, sizeof v->shape_proj) != 0;
@@ -748,9 +749,16 @@ static void update_shape(lava_video *v, const lava_scene *scene, int w, int h)
     v->shape_valid = 1;
     v->shape_w = w;
     v->shape_h = h;
+    v->shape_overlay = scene->overlay_text && scene->overlay_text[0];
     v->shape_serial = scene->lamp_serial;
     memcpy(v->shape_view, scene->view, sizeof v->shape_view);
     memcpy(v->shape_proj, scene->projection, sizeof v->shape_proj);
+    if (v->shape_overlay) {
+        /* Text (a menu, the frame rate) sits outside the lamp: show the whole window. */
+        XShapeCombineMask(v->xdpy, v->xwin, ShapeBounding, 0, 0, None, ShapeSet);
+        XFlush(v->xdpy);
+        return;
+    }
     if (!v->fbo)
         return;
     size_t need = (size_t)w * (size_t)h * 4;
@@ -913,26 +921,17 @@ static void sdl_set_on_top(lava_video *v, int on)
         SDL_SetWindowAlwaysOnTop(v->window, on ? SDL_TRUE : SDL_FALSE);
 }
 
-/* SDL2 has no popup menu: a message box with one button per item stands in for it (modal,
-   so the lamp stands still while it is open). */
-static int sdl_menu(lava_video *v, const char *message, const char *const *items, int count)
+/* The overlay text's layout, as render.c's draw_text lays it out: a scale of 1 + the short
+   side / 400, a margin of 4 and a line pitch of the glyph height + 2, in scaled pixels. */
+static int sdl_text_line_at(lava_video *v, int x, int y)
 {
-    enum { MAX_ITEMS = 8 };
-    if (v->foreign || count <= 0 || count > MAX_ITEMS)
+    int w, h;
+    sdl_get_size(v, &w, &h);
+    int scale = 1 + (w < h ? w : h) / 400;
+    int top = 4 * scale, pitch = (LAVA_FONT_H + 2) * scale;
+    if (x < 0 || x >= w || y < top)
         return -1;
-    SDL_MessageBoxButtonData buttons[MAX_ITEMS + 1];
-    for (int i = 0; i < count; i++)
-        buttons[i] = (SDL_MessageBoxButtonData){ 0, i, items[i] };
-    buttons[count] = (SDL_MessageBoxButtonData){ SDL_MESSAGEBOX_BUTTON_ESCAPEKEY_DEFAULT, -1,
-                                                 "Cancel" };
-    const SDL_MessageBoxData data = {
-        SDL_MESSAGEBOX_INFORMATION, v->window, "lavalamp", message, count + 1, buttons, NULL
-    };
-    int chosen = -1;
-    v->dragging = 0;
-    if (SDL_ShowMessageBox(&data, &chosen) != 0)
-        return -1;
-    return chosen >= 0 && chosen < count ? chosen : -1;
+    return (y - top) / pitch;
 }
 
 /* LAVA_EXPORT (from lavalamp/backend.h): the module is built with -fvisibility=hidden. */
@@ -950,5 +949,5 @@ LAVA_EXPORT const lava_video_module lava_video_module_entry = {
     .close = sdl_close,
     .get_position = sdl_get_position,
     .set_on_top = sdl_set_on_top,
-    .menu = sdl_menu,
+    .text_line_at = sdl_text_line_at,
 };

@@ -103,9 +103,10 @@ typedef struct lava_video_module {
     /* Optional: keeps the window above others, or not. */
     void (*set_on_top)(lava_video *video, int on);
 
-    /* Optional: a small modal menu of count items under a message; returns the index chosen,
-       or -1 if it was closed without a choice or cannot be shown. */
-    int (*menu)(lava_video *video, const char *message, const char *const *items, int count);
+    /* Optional: which line of the scene's overlay text is drawn at window point x, y (0 the
+       first; it may be past the text's last line), or -1 where no line is. For menus drawn
+       as overlay text. */
+    int (*text_line_at)(lava_video *video, int x, int y);
 } lava_video_module;
 
 #endif

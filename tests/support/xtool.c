@@ -22,6 +22,7 @@ static int usage(void)
             "       xtool button ID N X Y        click button N at X,Y of the window\n"
             "       xtool drag ID X0 Y0 X1 Y1    left-drag from X0,Y0 to X1,Y1 of the window\n"
             "       xtool snap ID|root OUT.png   screenshot of a window\n"
+            "       xtool pixels FILE.png X Y... print the colour of each pixel, one a line\n"
             "       xtool lamp SHOT.png REF.png  is the lamp of REF where it should be in SHOT?\n");
     return 2;
 }
@@ -300,6 +301,30 @@ static int lamp(const char *shot_path, const char *ref_path)
     return ok ? 0 : 1;
 }
 
+/* Prints "#rrggbb" for each X Y pair of a PNG, one per line. */
+static int pixels(const char *path, int n, char **xy)
+{
+    unsigned char *rgb;
+    int w, h;
+    char err[4096];
+    if (lava_image_read_png(path, &rgb, &w, &h, err, sizeof err) != 0) {
+        fprintf(stderr, "xtool: %s\n", err);
+        return 1;
+    }
+    for (int i = 0; i + 1 < n; i += 2) {
+        int x = atoi(xy[i]), y = atoi(xy[i + 1]);
+        if (x < 0 || y < 0 || x >= w || y >= h) {
+            fprintf(stderr, "xtool: %d,%d is outside the %dx%d image\n", x, y, w, h);
+            free(rgb);
+            return 1;
+        }
+        const unsigned char *p = rgb + ((size_t)y * (size_t)w + (size_t)x) * 3;
+        printf("#%02x%02x%02x\n", p[0], p[1], p[2]);
+    }
+    free(rgb);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2)
@@ -321,6 +346,8 @@ int main(int argc, char **argv)
         return warp(atoi(argv[2]), atoi(argv[3]));
     if (strcmp(cmd, "snap") == 0 && argc == 4)
         return snap(argv[2], argv[3]);
+    if (strcmp(cmd, "pixels") == 0 && argc >= 5 && argc % 2 == 1)
+        return pixels(argv[2], argc - 3, argv + 3);
     if (strcmp(cmd, "lamp") == 0 && argc == 4)
         return lamp(argv[2], argv[3]);
     return usage();

@@ -15,7 +15,14 @@ cleanup() {
     rm -rf "$tmp"
 }
 trap cleanup EXIT
-fail() { echo "FAIL: $*"; [ -f "$tmp/err" ] && sed 's/^/  lavalamp: /' "$tmp/err"; exit 1; }
+fail() {
+    echo "FAIL: $*"
+    [ -f "$tmp/err" ] && sed 's/^/  lavalamp: /' "$tmp/err"
+    echo "  DISPLAY=${DISPLAY:-}; X sockets: $(ls /tmp/.X11-unix 2>/dev/null | tr '\n' ' ')"
+    [ -s "$tmp/xvfb.log" ] && sed 's/^/  Xvfb: /' "$tmp/xvfb.log"
+    exit 1
+}
+export XVFB_LOG="$tmp/xvfb.log"
 
 # saver: starts one, waits until its window covers the screen and shows the lamp; sets
 # $lamp and $win.

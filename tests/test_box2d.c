@@ -20,7 +20,6 @@
 #define SO_PATH LAVA_TEST_BUILD_DIR "/backends/box2d.so"
 #define HOST_DT (1.0 / 120.0)
 #define MAX_PARAMS 32
-static double VCUT = 0.5, LOWCUT = 0.0;
 
 static void *handle;
 static const lava_backend *be;
@@ -359,7 +358,7 @@ static void test_hot_rises_cold_sinks(void **state)
     const double H = lamp.bottle.height;
 
     /* It starts cold, as one pool on the bottom. */
-    lava_sim *s = make(&lamp, p, getenv("SEED") ? atoi(getenv("SEED")) : 3);
+    lava_sim *s = make(&lamp, p, 3);
     lava_stats st0 = stats_of(s);
     assert_int_equal(st0.blob_count, 1);
     assert_true(st0.pool_fraction == 1.0);
@@ -379,8 +378,9 @@ static void test_hot_rises_cold_sinks(void **state)
     be->destroy(cold);
 
     /* With it on, warmed wax rises high up the glass, and it is the warm wax that rises:
-       following each blob from one half second to the next (while it keeps its bodies),
-       the bodies of rising blobs are warmer than those of sinking ones. */
+       following each blob clear of the pool from one half second to the next (while it
+       keeps its bodies), those rising faster than 1 cm/s are warmer than the temperature at
+       which wax floats (0.4) and those sinking faster than that are colder. */
     enum { IDS = 4096 };
     static double last_y[IDS], last_t[IDS];
     static uint32_t last_n[IDS];
@@ -402,14 +402,14 @@ static void test_hot_rises_cold_sinks(void **state)
             }
             y /= G->ball_count;
             temp /= G->ball_count;
-            if (G->blob_id >= IDS || low < LOWCUT)
+            if (G->blob_id >= IDS || low < 2.0)
                 continue;
             if (last_n[G->blob_id] == G->ball_count) {
                 double v = (y - last_y[G->blob_id]) / 0.5;
-                if (v > VCUT) {
+                if (v > 1.0) {
                     rise_t += G->ball_count * 0.5 * (temp + last_t[G->blob_id]);
                     rise_n += G->ball_count;
-                } else if (v < -VCUT) {
+                } else if (v < -1.0) {
                     sink_t += G->ball_count * 0.5 * (temp + last_t[G->blob_id]);
                     sink_n += G->ball_count;
                 }
@@ -428,6 +428,7 @@ static void test_hot_rises_cold_sinks(void **state)
     lava_stats hot = stats_of(s);
     print_message("rising wax at T %.2f (%.0f body-samples), sinking wax at T %.2f (%.0f)\n",
                   rise_t, rise_n, sink_t, sink_n);
+    assert_true(rise_t > 0.4 && sink_t < 0.4);
     assert_true(rise_t > sink_t + 0.05);
     assert_true(hot.mean_temperature > st0.mean_temperature + 0.1);
 
@@ -703,8 +704,6 @@ static void test_extremes(void **state)
 
 int main(void)
 {
-    if (getenv("VCUT")) VCUT = atof(getenv("VCUT"));
-    if (getenv("LOWCUT")) LOWCUT = atof(getenv("LOWCUT"));
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_loads_through_loader),
         cmocka_unit_test(test_create_refusals),

@@ -341,9 +341,18 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
     const char *driver = SDL_GetCurrentVideoDriver();
     if (driver && (!strcmp(driver, "offscreen") || !strcmp(driver, "dummy")) &&
         !getenv("SDL_VIDEODRIVER")) {
-        set_err(err, err_size, "cannot open a window: no display found (SDL fell back to its "
-                "'%s' video driver; is DISPLAY set?)", driver);
+        char fallback[32];
+        snprintf(fallback, sizeof fallback, "%s", driver);
         SDL_QuitSubSystem(SDL_INIT_VIDEO);
+        /* With DISPLAY set, X11 itself failed: ask it again, for its reason. */
+        char why[256] = "is DISPLAY set?";
+        if (getenv("DISPLAY") && SDL_VideoInit("x11") != 0)
+            snprintf(why, sizeof why, "X11 on DISPLAY=%s: %s", getenv("DISPLAY"),
+                     SDL_GetError());
+        else if (getenv("DISPLAY"))
+            SDL_VideoQuit();
+        set_err(err, err_size, "cannot open a window: no display found (SDL fell back to its "
+                "'%s' video driver; %s)", fallback, why);
         return NULL;
     }
     int x11 = driver && strcmp(driver, "x11") == 0;

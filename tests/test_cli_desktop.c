@@ -124,6 +124,12 @@ static void test_modes_and_values(void **state)
     }
     assert_int_equal(PARSE(&o, err, "--quality", "max"), -1);
     assert_non_null(strstr(err, "--quality max"));
+    assert_int_equal(PARSE(&o, err, "--count", "300"), 0);
+    assert_int_equal(o.count, 300);
+    assert_int_equal(PARSE(&o, err, "--headless"), 0);
+    assert_int_equal(o.count, 0);
+    assert_int_equal(PARSE(&o, err, "--count", "0"), -1);
+    assert_non_null(strstr(err, "--count 0"));
     assert_int_equal(PARSE(&o, err, "--visual", ""), -1);
     assert_int_equal(PARSE(&o, err, "-window-id"), -1);
     assert_non_null(strstr(err, "--window-id"));

@@ -93,6 +93,21 @@ xprop -id "$win" _NET_WM_STATE | grep -q _NET_WM_STATE_ABOVE || { xprop -id "$wi
 stop "$lamp"
 [ "$(field on_top)" = true ] || { cat "$cfg"; fail "--on-top not kept"; }
 
+# Hidden, it draws nothing and runs no physics: over about 1 s shown, 3 s hidden and 1 s
+# shown again, the lamp lives (--stats: a line per simulated second) well under 5 s.
+"$lavalamp" --widget --stats "$tmp/stats.csv" 2>"$tmp/err" &
+lamp=$!; pids="$pids $lamp"
+widget_window
+sleep 1
+"$xtool" unmap "$win" || fail "xtool unmap"
+sleep 3
+"$xtool" map "$win" || fail "xtool map"
+sleep 1
+stop "$lamp"
+seconds=$(( $(wc -l <"$tmp/stats.csv") - 1 ))
+[ "$seconds" -le 3 ] || fail "$seconds simulated seconds in 5 s with 3 s hidden: it did not pause"
+echo "hidden for 3 s of 5: $seconds simulated seconds"
+
 # A broken file: FILE:LINE, the defaults, and the file as it was.
 printf 'width = 300;\nheight = ;\n' >"$cfg"
 cp "$cfg" "$tmp/broken.cfg"

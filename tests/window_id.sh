@@ -78,12 +78,22 @@ poll 20 drawn "$win" "$tmp/ref-320.png" || fail "no lamp in \$XSCREENSAVER_WINDO
 stopped "$lamp" TERM
 no_x_errors
 
-# 3. --window-id (hex); SIGINT.
-"$lavalamp" --window-id "$win" 2>"$tmp/err" &
+# 3. --window-id (hex); unmapped for 2 s it pauses (no physics: --stats has a line per
+# simulated second) and draws again once mapped; SIGINT.
+t_start=$(ms_now)
+"$lavalamp" --window-id "$win" --stats "$tmp/stats.csv" 2>"$tmp/err" &
 lamp=$!; pids="$pids $lamp"
 poll 20 drawn "$win" "$tmp/ref-320.png" || fail "no lamp with --window-id"
+"$xtool" unmap "$win" || fail "xtool unmap"
+sleep 2
+"$xtool" map "$win" || fail "xtool map"
+poll 20 drawn "$win" "$tmp/ref-320.png" || fail "no lamp after the window was mapped again"
 stopped "$lamp" INT
 no_x_errors
+seconds=$(( $(wc -l <"$tmp/stats.csv") - 1 ))
+wall=$(( ($(ms_now) - t_start) / 1000 ))
+[ "$seconds" -le $(( wall - 2 )) ] ||
+    fail "$seconds simulated seconds in $wall s with 2 s unmapped: it did not pause"
 
 # 4. A window that does not exist: a message, status 1.
 "$lavalamp" --window-id 0x7ffffff >"$tmp/out" 2>&1 && fail "a missing window was accepted"

@@ -26,9 +26,9 @@ const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
      "contacts, more CPU)", LAVA_PARAM_INT, 1, 100, 5, 1},
     {"position_iterations", "Box2D position iterations per step (more: less overlap, more CPU)",
      LAVA_PARAM_INT, 1, 100, 2, 1},
-    {"step_rate", "Box2D steps per simulated second, Hz (fixed step 1/rate; the host's steps "
-     "are gathered or split to it; more: stabler, stiffer bonds allowed, more CPU)",
-     LAVA_PARAM_INT, 20, 7680, 40, 1},
+    {"step_rate", "least Box2D steps per simulated second, Hz (fixed step; bonds too stiff for "
+     "it take a faster one; more: stabler, stiffer bonds allowed, more CPU)",
+     LAVA_PARAM_INT, 20, LAVA_B2_MAX_STEP_RATE, 40, 1},
 };
 
 // Does a struct the host sized with struct_size cover `field`?

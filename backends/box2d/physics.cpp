@@ -14,18 +14,22 @@ double lava_box2d_radius(const lava_sim *s, double y)
 
 void lava_box2d_derive(lava_sim *s)
 {
-    s->step = 1.0 / s->param[LAVA_B2P_STEP_RATE];
     // Smaller bodies need stiffer bonds for the same wax: a bond's pull per unit mass for a
     // given strain falls with the body's size, so the frequency grows as 1/diameter.
     s->scale = LAVA_B2_REFERENCE_DIAMETER / s->diameter;
-    // The explicit springs stay stable while a period spans several steps.
-    double cap = LAVA_B2_MAX_FREQUENCY / s->step, f = s->param[LAVA_B2P_COHESION] * s->scale;
-    if (f > cap) {
+    // The explicit springs stay stable while a period spans several steps: step_rate is the
+    // least rate, and a small lamp's stiffer bonds take a faster one (up to the range's top).
+    double f = s->param[LAVA_B2P_COHESION] * s->scale;
+    double rate = std::max(s->param[LAVA_B2P_STEP_RATE], f / LAVA_B2_MAX_FREQUENCY);
+    rate = std::min(rate, LAVA_B2_MAX_STEP_RATE);
+    s->step = 1.0 / rate;
+    double cap = LAVA_B2_MAX_FREQUENCY / s->step;
+    if (f > cap * (1.0 + 1e-9)) { // the tolerance: rate and cap round-trip through 1/x
         if (!s->warned_frequency) {
             s->warned_frequency = 1;
             std::fprintf(stderr, "box2d: cohesion %g Hz needs %g Hz bonds for bodies of %.3g cm, "
-                         "too stiff for a Box2D step of %g s; using %g Hz (raise step_rate "
-                         "for more; said once)\n", s->param[LAVA_B2P_COHESION], f, s->diameter,
+                         "too stiff even for the fastest Box2D step (%g s); using %g Hz (said "
+                         "once)\n", s->param[LAVA_B2P_COHESION], f, s->diameter,
                          s->step, cap);
         }
         f = cap;

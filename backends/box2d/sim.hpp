@@ -53,6 +53,7 @@ constexpr double LAVA_B2_BOND_DAMPING = 0.7;      // bond damping ratio
 constexpr double LAVA_B2_SOFTENING = 0.5;         // bonds of wax at T = 1 are this much softer
 constexpr double LAVA_B2_PLASTICITY = 3.0;        // 1/s at T = 1: rest lengths creep to lengths
 constexpr double LAVA_B2_MAX_FREQUENCY = 0.10;    // bond frequency cap, times the step rate
+constexpr double LAVA_B2_MAX_STEP_RATE = 7680.0;  // Hz, the top of step_rate's range
 constexpr int LAVA_B2_MAX_BONDS = 6;              // bonds per body (2D close packing)
 constexpr double LAVA_B2_TENSION = 80.0;          // 1/s^2 (reference size): pull to neighbours
 constexpr double LAVA_B2_AGITATION = 0.5;         // cm^2/s^2: thermal speed^2 per axis at T = 1

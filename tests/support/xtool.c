@@ -16,7 +16,7 @@ static int usage(void)
     fprintf(stderr,
             "usage: xtool create WxH [TITLE]     make and map a window, print its id, hold it\n"
             "                                   until killed\n"
-            "       xtool resize ID W H | destroy ID\n"
+            "       xtool resize ID W H | destroy ID | unmap ID | map ID\n"
             "       xtool key ID KEYSYM          send a key press and release (e.g. t, Escape)\n"
             "       xtool warp X Y               move the pointer to X,Y on the screen\n"
             "       xtool button ID N X Y        click button N at X,Y of the window\n"
@@ -233,6 +233,10 @@ static int resize_or_destroy(const char *what, const char *id, const char *w, co
     Window win = parse_window(d, id);
     if (strcmp(what, "destroy") == 0)
         XDestroyWindow(d, win);
+    else if (strcmp(what, "unmap") == 0)
+        XUnmapWindow(d, win);
+    else if (strcmp(what, "map") == 0)
+        XMapWindow(d, win);
     else
         XResizeWindow(d, win, (unsigned)atoi(w), (unsigned)atoi(h));
     XSync(d, False);
@@ -334,7 +338,8 @@ int main(int argc, char **argv)
         return create(argv[2], argc == 4 ? argv[3] : NULL);
     if (strcmp(cmd, "resize") == 0 && argc == 5)
         return resize_or_destroy(cmd, argv[2], argv[3], argv[4]);
-    if (strcmp(cmd, "destroy") == 0 && argc == 3)
+    if ((strcmp(cmd, "destroy") == 0 || strcmp(cmd, "unmap") == 0 || strcmp(cmd, "map") == 0) &&
+        argc == 3)
         return resize_or_destroy(cmd, argv[2], NULL, NULL);
     if (strcmp(cmd, "key") == 0 && argc == 4)
         return key(argv[2], argv[3]);

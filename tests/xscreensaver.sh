@@ -29,18 +29,39 @@ if [ "$(id -u)" -eq 0 ]; then
     as_user() { runuser -u "$user" -- "$@"; }
 fi
 home=$(mktemp -d /tmp/lavalamp-xss.XXXXXX)
+stage=""
 [ "$(id -u)" -eq 0 ] && chown "$user" "$home"
 cleanup() {
     [ -n "$daemon" ] && kill "$daemon" 2>/dev/null
     [ -n "${hack:-}" ] && kill -KILL "$hack" 2>/dev/null
     stop_xvfb
     wait 2>/dev/null
-    rm -rf "$tmp" "$home"
+    rm -rf "$tmp" "$home" "$stage"
 }
 trap cleanup EXIT
 
-as_user test -x "$lavalamp" ||
-    fail "$lavalamp cannot be run by $(as_user id -un) (is the build tree readable by others?)"
+# Sanitizer builds: the suppressions must be readable by the daemon's user too.
+case ${LSAN_OPTIONS:-} in
+    *suppressions=*)
+        # (":suppressions=", so that print_suppressions=... is not taken for it)
+        supp=$(echo ":$LSAN_OPTIONS" | sed 's/.*:suppressions=\([^:]*\).*/\1/')
+        cp "$supp" "$home/lsan.supp" && chmod 644 "$home/lsan.supp" || fail "cannot copy $supp"
+        LSAN_OPTIONS=$(echo ":$LSAN_OPTIONS" | sed "s|:suppressions=[^:]*|:suppressions=$home/lsan.supp|" | cut -c2-)
+        ;;
+esac
+# The daemon's user must be able to run the build tree's program (theme, backends, video
+# modules and all). A tree it cannot read (a clone under /root, say) is installed into a
+# staging directory instead, and the installed hack is run from there.
+probe() { as_user env ${LSAN_OPTIONS:+LSAN_OPTIONS=$LSAN_OPTIONS} "$1" --headless --size 32x48 --output "$home/probe.png"; }
+if ! probe "$lavalamp" >"$tmp/probe" 2>&1; then
+    stage=$(mktemp -d /tmp/lavalamp-xss-stage.XXXXXX)
+    chmod 755 "$stage"
+    make --no-print-directory -s SANITIZE="${SANITIZE:-}" BUILD="$BUILD" DESTDIR="$stage" install \
+        >"$tmp/install" 2>&1 || { cat "$tmp/install"; fail "make install into $stage"; }
+    echo "$lavalamp cannot be run by $(as_user id -un) ($(tail -n 1 "$tmp/probe")): using the installed hack"
+    lavalamp="$stage/usr/local/libexec/xscreensaver/lavalamp"
+    probe "$lavalamp" >"$tmp/probe" 2>&1 || { cat "$tmp/probe"; fail "$lavalamp cannot be run by $(as_user id -un)"; }
+fi
 cat >"$home/.xscreensaver" <<EOC
 mode:		one
 selected:	0

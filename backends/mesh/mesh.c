@@ -142,7 +142,7 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
         return NULL;
     }
     s->seed = info->seed;
-    lava_mesh_rng_seed(&s->rng, info->seed);
+    lava_prng_seed(&s->rng, info->seed);
     s->max_blobs = (uint32_t)s->param[LAVA_MP_BLOBS];
     int level = (int)s->param[LAVA_MP_LEVEL];
     if (lava_mesh_template_build(&s->tpl, level) != 0 ||
@@ -251,13 +251,13 @@ static void mm_births(lava_sim *s, double dt)
     double tc = lava_mesh_pool_centre_temperature(s, 0.3 * s->bottom_radius);
     if (tc < LAVA_MESH_BIRTH_T)
         return;
-    double volume = s->blob_volume * (0.5 + lava_mesh_rng_uniform(&s->rng));
+    double volume = s->blob_volume * (0.5 + lava_prng_uniform(&s->rng));
     double fit = 4.0 / 3.0 * LAVA_MESH_PI * pow(s->blob_radius_max, 3.0);
     volume = fmin(volume, fit);
     if (s->pool.volume_target - volume < LAVA_MESH_POOL_RESERVE * s->lamp.wax_volume)
         return;
-    double rho = 0.15 * s->bottom_radius * sqrt(lava_mesh_rng_uniform(&s->rng));
-    double ang = 2.0 * LAVA_MESH_PI * lava_mesh_rng_uniform(&s->rng);
+    double rho = 0.15 * s->bottom_radius * sqrt(lava_prng_uniform(&s->rng));
+    double ang = 2.0 * LAVA_MESH_PI * lava_prng_uniform(&s->rng);
     double ax = rho * cos(ang), az = rho * sin(ang), r = cbrt(volume / s->tpl.unit_volume);
     uint32_t col[4];
     double wt[4], hs = lava_mesh_pool_height(s, ax, az, col, wt);

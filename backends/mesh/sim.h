@@ -6,7 +6,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "lavalamp/backend.h"
-#include "rng.h"
+#include "lavalamp/prng.h"
 
 /* Parameter indices, in descriptor order. */
 enum {
@@ -180,7 +180,7 @@ struct lava_sim {
     lava_lamp lamp;
     double param[LAVA_MP_COUNT];
     uint64_t seed;
-    lava_mesh_rng rng;
+    lava_prng rng;
     lava_mesh_template tpl;
     uint32_t max_blobs;
     lava_mesh_blob blobs[LAVA_MESH_MAX_BLOBS];

@@ -8,7 +8,7 @@
 #include "lavalamp/backend.h"
 #include "blobs.h"
 #include "grid.h"
-#include "rng.h"
+#include "lavalamp/prng.h"
 
 /* Parameter indices, in descriptor order. */
 enum {

@@ -1,7 +1,7 @@
-/* Particle backend: its own small deterministic PRNG (splitmix64 seeding xoshiro256**), so a
+/* A small deterministic PRNG for backends (splitmix64 seeding xoshiro256**), header-only, so a
    seed gives the same lamp on every machine and no libc rand() state is shared. */
-#ifndef LAVA_PARTICLES_RNG_H
-#define LAVA_PARTICLES_RNG_H
+#ifndef LAVALAMP_PRNG_H
+#define LAVALAMP_PRNG_H
 
 #include <stdint.h>
 

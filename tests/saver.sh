@@ -1,27 +1,6 @@
 # lavalamp --fullscreen --saver under a private Xvfb: it covers the screen, and a key, a button
 # or pointer motion beyond a few pixels ends it with status 0; a twitch of the pointer does not.
-set -u
-BUILD=${BUILD:-build}
-. tests/lib/xvfb.sh
-. tests/lib/poll.sh
-lavalamp="$BUILD/lavalamp"
-xtool="$BUILD/tests/support/xtool"
-tmp=$(mktemp -d)
-pids=""
-cleanup() {
-    for p in $pids; do kill -KILL "$p" 2>/dev/null; done
-    stop_xvfb
-    wait 2>/dev/null
-    rm -rf "$tmp"
-}
-trap cleanup EXIT
-fail() {
-    echo "FAIL: $*"
-    [ -f "$tmp/err" ] && sed 's/^/  lavalamp: /' "$tmp/err"
-    echo "  DISPLAY=${DISPLAY:-}; X sockets: $(ls /tmp/.X11-unix 2>/dev/null | tr '\n' ' ')"
-    [ -s "$tmp/xvfb.log" ] && sed 's/^/  Xvfb: /' "$tmp/xvfb.log"
-    exit 1
-}
+. tests/lib/xtest.sh
 export XVFB_LOG="$tmp/xvfb.log"
 
 # saver: starts one, waits until its window covers the screen and shows the lamp; sets

@@ -3,22 +3,7 @@
 # widget.cfg keeps position, size, theme and backend across runs; a broken widget.cfg is
 # reported with its line, left untouched, and the widget starts with its defaults. Under a
 # compositing manager (xcompmgr) the window is ARGB and the desktop shows through.
-set -u
-BUILD=${BUILD:-build}
-. tests/lib/xvfb.sh
-. tests/lib/poll.sh
-lavalamp="$BUILD/lavalamp"
-xtool="$BUILD/tests/support/xtool"
-tmp=$(mktemp -d)
-pids=""
-cleanup() {
-    for p in $pids; do kill -KILL "$p" 2>/dev/null; done
-    stop_xvfb
-    wait 2>/dev/null
-    rm -rf "$tmp"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; [ -f "$tmp/err" ] && sed 's/^/  lavalamp: /' "$tmp/err"; exit 1; }
+. tests/lib/xtest.sh
 export XDG_CONFIG_HOME="$tmp/config"
 cfg="$XDG_CONFIG_HOME/lavalamp/widget.cfg"
 

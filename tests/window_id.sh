@@ -1,22 +1,7 @@
 # --window-id and --root with $XSCREENSAVER_WINDOW under a private Xvfb: the lamp is drawn
 # into a window the test made (and no window of its own), follows that window's size, exits
 # 0 quietly when the window is destroyed, and promptly and cleanly on SIGTERM and SIGINT.
-set -u
-BUILD=${BUILD:-build}
-. tests/lib/xvfb.sh
-. tests/lib/poll.sh
-lavalamp="$BUILD/lavalamp"
-xtool="$BUILD/tests/support/xtool"
-tmp=$(mktemp -d)
-pids=""
-cleanup() {
-    for p in $pids; do kill -KILL "$p" 2>/dev/null; done
-    stop_xvfb
-    wait 2>/dev/null
-    rm -rf "$tmp"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; [ -f "$tmp/err" ] && sed 's/^/  lavalamp: /' "$tmp/err"; exit 1; }
+. tests/lib/xtest.sh
 
 # new_window WxH: a window made by someone else (xtool holds it until killed): sets $win.
 new_window() {

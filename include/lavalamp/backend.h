@@ -190,7 +190,8 @@ typedef struct lava_backend {
        step, 0 < dt <= 0.1). Must stay finite and inside the glass for any dt in that range. */
     void (*step)(lava_sim *sim, double dt);
 
-    /* Describes the current state for the renderer, honouring demand->wants. */
+    /* Describes the current state for the renderer, honouring demand->wants. The host hands
+       over a zeroed frame with struct_size set, so a backend fills only what it has. */
     void (*fill_frame)(lava_sim *sim, const lava_demand *demand, lava_frame *frame);
 
     /* Optional (NULL if none is live): changes parameter `index` while running. Returns 0,

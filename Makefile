@@ -180,6 +180,18 @@ $(BENCH_PROGRAM): $(B)/obj/bench/bench.o $(CORE_LIB)
 
 bench: all $(BENCH_PROGRAM)
 	$(BENCH_PROGRAM) $(if $(filter quick,$(BENCH)),--quick) --out bench/results
+	@$(MAKE) --no-print-directory bench-desktop $(if $(filter quick,$(BENCH)),SECONDS_EACH=3)
+
+# Windowed frame rate and CPU against xscreensaver's lavalite in one private Xvfb; the shim
+# counts the peer's buffer swaps (bench/desktop.sh).
+.PHONY: bench-desktop
+SWAPCOUNT := $(B)/bench/swapcount.so
+$(SWAPCOUNT): bench/swapcount.c
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) -O2 -fPIC -shared $< -o $@ -ldl
+
+bench-desktop: all $(SWAPCOUNT)
+	@BUILD=$(B) SECONDS_EACH=$(or $(SECONDS_EACH),10) sh bench/desktop.sh
 
 # ---- Install ------------------------------------------------------------------------------
 # Every file `make install` lays out, and nothing else: `make uninstall` removes exactly these

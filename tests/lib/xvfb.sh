@@ -2,7 +2,7 @@
 # display number and sets DISPLAY; stop_xvfb (call it from the test's EXIT trap) stops it.
 # Xvfb picks the number itself (-displayfd), so tests running at the same time never share
 # (or kill) one another's server; -noreset keeps it from resetting whenever its last client
-# leaves, which refuses a client connecting at that moment.
+# leaves, which refuses a client connecting at that moment. $XVFB_SCREEN sets the screen.
 xvfb_pid=""
 stop_xvfb() {
     [ -n "$xvfb_pid" ] && kill "$xvfb_pid" 2>/dev/null && wait "$xvfb_pid" 2>/dev/null
@@ -11,7 +11,7 @@ stop_xvfb() {
 start_xvfb() {
     command -v Xvfb >/dev/null 2>&1 || { echo "Xvfb is not installed (packaging/install-deps.sh installs it)"; exit 1; }
     xvfb_fd_file=$(mktemp)
-    Xvfb -displayfd 3 -screen 0 1024x768x24 -nolisten tcp -noreset 3>"$xvfb_fd_file" \
+    Xvfb -displayfd 3 -screen 0 "${XVFB_SCREEN:-1024x768x24}" -nolisten tcp -noreset 3>"$xvfb_fd_file" \
         >"${XVFB_LOG:-/dev/null}" 2>&1 &
     xvfb_pid=$!
     i=0

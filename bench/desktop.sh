@@ -1,0 +1,67 @@
+#!/bin/sh
+# Windowed figures against xscreensaver's lavalite, both measured in this one run under one
+# private Xvfb (Mesa llvmpipe, the same window size): the frame rate unthrottled
+# (lavalite --delay 0, lavalamp --delay 0), and the CPU used capped (lavalite at its default
+# delay, lavalamp at 30 fps). `make bench-desktop`; SECONDS_EACH= sets the measured time.
+# Writes $OUT/desktop.csv. Prints figures; asserts nothing (timings are not tests).
+set -u
+BUILD=${BUILD:-build}
+OUT=${OUT:-bench/results}
+SECONDS_EACH=${SECONDS_EACH:-10}
+WARMUP=${WARMUP:-3}
+SIZE=${SIZE:-600x900}
+lavalamp="$BUILD/lavalamp"
+shim="$(pwd)/$BUILD/bench/swapcount.so"
+lavalite=/usr/libexec/xscreensaver/lavalite
+[ -x "$lavalite" ] || { echo "bench/desktop.sh: $lavalite is not installed (xscreensaver-gl)"; exit 1; }
+XVFB_SCREEN=1280x1024x24
+. tests/lib/xvfb.sh
+tmp=$(mktemp -d)
+trap 'stop_xvfb; rm -rf "$tmp"' EXIT
+start_xvfb
+hz=$(getconf CLK_TCK)
+
+cpu_ticks() { # utime + stime of every thread of process $1
+    awk '{ sub(/.*\) /, ""); print $12 + $13 }' "/proc/$1/stat" 2>/dev/null || echo 0
+}
+
+# measure NAME COMMAND...: runs it for WARMUP + SECONDS_EACH seconds; sets $cpu (share of one
+# core over the measured seconds) and leaves its stderr in $tmp/NAME.err.
+measure() {
+    name=$1; shift
+    SWAPCOUNT_OUT="$tmp/$name.swaps" "$@" >"$tmp/$name.out" 2>"$tmp/$name.err" &
+    pid=$!
+    sleep "$WARMUP"
+    c0=$(cpu_ticks $pid); t0=$(date +%s.%N)
+    sleep "$SECONDS_EACH"
+    c1=$(cpu_ticks $pid); t1=$(date +%s.%N)
+    kill -TERM $pid 2>/dev/null; wait $pid 2>/dev/null
+    cpu=$(echo "$c0 $c1 $t0 $t1 $hz" | awk '{ printf "%.1f", 100 * ($2 - $1) / $5 / ($4 - $3) }')
+}
+swap_fps() { awk '{ if ($2 > 0) printf "%.1f", $1 / $2; else print 0 }' "$tmp/$1.swaps" 2>/dev/null || echo 0; }
+own_fps() { sed -n 's/.* fps \([0-9.]*\).*/\1/p' "$tmp/$1.err" | tail -n 1; }
+
+echo "desktop: ${SIZE} window, ${WARMUP} s warm-up then ${SECONDS_EACH} s each; Xvfb $DISPLAY" >&2
+measure lavalite_fast env LD_PRELOAD="$shim" "$lavalite" --window --geometry "$SIZE" --delay 0
+lavalite_fps=$(swap_fps lavalite_fast); lavalite_fast_cpu=$cpu
+measure lavalamp_fast "$lavalamp" --window --geometry "$SIZE" --delay 0 --fps --seed 1
+lavalamp_fps=$(own_fps lavalamp_fast); lavalamp_fast_cpu=$cpu
+measure lavalite_capped env LD_PRELOAD="$shim" "$lavalite" --window --geometry "$SIZE"
+lavalite_capped_fps=$(swap_fps lavalite_capped); lavalite_capped_cpu=$cpu
+measure lavalamp_capped "$lavalamp" --window --geometry "$SIZE" --rate 30 --fps --seed 1
+lavalamp_capped_fps=$(own_fps lavalamp_capped); lavalamp_capped_cpu=$cpu
+
+mkdir -p "$OUT"
+{
+    echo "program,mode,fps,cpu_percent_of_one_core"
+    echo "lavalite,delay 0,$lavalite_fps,$lavalite_fast_cpu"
+    echo "lavalamp,delay 0,$lavalamp_fps,$lavalamp_fast_cpu"
+    echo "lavalite,default delay,$lavalite_capped_fps,$lavalite_capped_cpu"
+    echo "lavalamp,30 fps cap,$lavalamp_capped_fps,$lavalamp_capped_cpu"
+} >"$OUT/desktop.csv"
+printf '%-10s %-14s %8s %8s\n' program mode fps "cpu %"
+tail -n +2 "$OUT/desktop.csv" | awk -F, '{ printf "%-10s %-14s %8s %8s\n", $1, $2, $3, $4 }'
+echo "$lavalamp_fps $lavalite_fps $lavalamp_capped_cpu $lavalite_capped_cpu" | awk '{
+    if ($2 > 0) printf "unthrottled frame rate, lavalamp / lavalite: %.2f\n", $1 / $2
+    if ($4 > 0) printf "capped CPU, lavalamp / lavalite: %.2f\n", $3 / $4 }'
+echo "wrote $OUT/desktop.csv" >&2

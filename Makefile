@@ -174,12 +174,19 @@ $(B)/obj/bench/%.o: bench/%.c
 	@mkdir -p $(@D)
 	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) $(PATH_DEFS) $(call pc_cflags,$(CORE_PKGS)) -c $< -o $@
 
-$(BENCH_PROGRAM): $(B)/obj/bench/bench.o $(CORE_LIB)
+# With the renderer's bitmap font for the plot's labels (it has no GL in it).
+BENCH_OBJS := $(patsubst %,$(B)/obj/bench/%.o,bench accuracy surface_error plot render_font demand)
+
+$(B)/obj/bench/render_font.o: src/video/render_font.c
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) -c $< -o $@
+
+$(BENCH_PROGRAM): $(BENCH_OBJS) $(CORE_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(CORE_LIBS)
 
 bench: all $(BENCH_PROGRAM)
-	$(BENCH_PROGRAM) $(if $(filter quick,$(BENCH)),--quick) --out bench/results
+	$(BENCH_PROGRAM) $(if $(filter quick,$(BENCH)),--quick,--doc docs/BENCHMARKS.md) --out bench/results
 	@$(MAKE) --no-print-directory bench-desktop $(if $(filter quick,$(BENCH)),SECONDS_EACH=3)
 
 # Windowed frame rate and CPU against xscreensaver's lavalite in one private Xvfb; the shim
@@ -302,6 +309,15 @@ $(B)/tests/test_fuzz_regressions: $(B)/obj/tests/test_fuzz_regressions.o $(FUZZ_
 memcheck: deps
 	@$(MAKE) --no-print-directory SANITIZE= BUILD=build all
 	@BUILD=build MEMCHECK_FRAMES=$(MEMCHECK_FRAMES) sh tests/memcheck.sh
+
+# `make soak`: every backend headless at a high time scale for SOAK_SECONDS of wall time in
+# all, one after the other: --stats invariants, resident memory and frame time must hold
+# (tests/soak/run.sh). Too long for `make test`; CI runs a short one.
+SOAK_SECONDS ?= 600
+.PHONY: soak
+soak: deps
+	@$(MAKE) --no-print-directory all
+	@BUILD=$(B) SOAK_SECONDS=$(SOAK_SECONDS) sh tests/soak/run.sh
 
 # Keep every intermediate object, so tests are not recompiled on each run.
 .SECONDARY:

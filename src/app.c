@@ -13,9 +13,11 @@
 #include <string.h>
 #include <time.h>
 
+#include "budget.h"
 #include "camera.h"
 #include "framestats.h"
 #include "geometry.h"
+#include "gridview.h"
 #include "image.h"
 #include "lathe.h"
 #include "params.h"
@@ -25,13 +27,13 @@
 #include "surface.h"
 #include "theme.h"
 #include "video/video.h"
+#include "watch.h"
 #include "widget.h"
 
 #define ROTATE_KEY_SPEED 1.6f        /* radians per second while an arrow key is held */
 #define DRAG_RADIANS_PER_PIXEL 0.008f
 #define ZOOM_PER_PIXEL 0.006f
 #define ZOOM_PER_WHEEL_STEP 0.9f
-#define SURFACE_PIXELS_PER_CELL 5.0  /* a surface cell covers about this many pixels */
 #define SAVER_MOTION_PIXELS 8        /* saver: pointer motion beyond this quits */
 #define SAVER_SETTLE_SECONDS 0.5     /* saver: motion counts this long after the first frame */
 #define CLICK_SLOP_PIXELS 4.0f       /* a right press that moves less than this is a click */
@@ -58,6 +60,11 @@ typedef struct app {
     const lava_backend *backend;
     lava_sim *sim;
     lava_param_values values;
+    /* Non-finite values: the scene restarts from its seed; the first is logged, the rest
+       counted. restart_failed: the backend would not start again (the lamp goes on). */
+    unsigned long restarts;
+    int restart_failed;
+    lava_watch theme_watch;     /* the theme's file: an edit reloads it */
 
     lava_surface *surface;
     lava_geometry wax;
@@ -80,6 +87,12 @@ typedef struct app {
     lava_framestats frame_stats;
     char overlay[64];
     double surface_cell;        /* cm, last cell size used */
+    double surface_scale;       /* the frame budget's widening of the view-sized cell (1 = none) */
+    uint32_t surface_said;      /* LAVA_SURFACE_* clamps and caps already reported */
+    uint32_t surface_first;     /* first index of the surface's triangles in `wax` */
+    int show_grid;              /* G: the surface's cells drawn as wire lines */
+    int grid_said;              /* "no surface grid" said for this backend */
+    lava_grid_view grid_view;
 
     /* Saver: where the pointer was first seen; motion beyond a few pixels from it quits. */
     int have_pointer, pointer_x0, pointer_y0;
@@ -140,6 +153,8 @@ static void print_backend(void *user, const lava_plugin *p)
     printf("%s - %s\n  file: %s (ABI %u.%u)\n  parameters:\n", p->backend.name,
            p->backend.description, p->path, p->backend.abi_major, p->backend.abi_minor);
     lava_params_print(stdout, p->backend.params, p->backend.param_count, "    ");
+    printf("  quality levels:\n");
+    lava_params_print_presets(stdout, &p->backend, "    ");
 }
 
 static void print_refused(void *user, const char *message)
@@ -205,6 +220,19 @@ static int count_setting(const app *a, lava_setting *s)
     return 0;
 }
 
+/* A fresh simulation from the seed, with the lamp and parameters already resolved. */
+static lava_sim *new_sim(const app *a, char *err, size_t err_size)
+{
+    lava_create_info info = {
+        .struct_size = sizeof info,
+        .lamp = &a->lamp,
+        .params = a->values.backend,
+        .seed = a->opt->seed,
+    };
+    err[0] = '\0';
+    return a->backend->create(&info, err, err_size);
+}
+
 /* Creates the simulation for the current theme and backend. Returns 0, 1 or 2 (exit status). */
 static int create_sim(app *a)
 {
@@ -213,21 +241,15 @@ static int create_sim(app *a)
     static lava_setting sets[LAVA_CLI_MAX_SETS + 1];
     int n = count_setting(a, &sets[0]);
     memcpy(sets + n, a->opt->sets, (size_t)a->opt->set_count * sizeof sets[0]);
-    int r = lava_params_resolve(a->backend, &a->theme, sets, n + a->opt->set_count,
-                                &a->values, err, sizeof err, warn_to_stderr, NULL);
+    int r = lava_params_resolve_quality(a->backend, a->opt->quality, &a->theme, sets,
+                                        n + a->opt->set_count, &a->values, err, sizeof err,
+                                        warn_to_stderr, NULL);
     if (r != 0) {
         error("%s", err);
         return r == -2 ? 2 : 1;
     }
     lava_theme_lamp(&a->theme, &a->lamp);
-    lava_create_info info = {
-        .struct_size = sizeof info,
-        .lamp = &a->lamp,
-        .params = a->values.backend,
-        .seed = a->opt->seed,
-    };
-    err[0] = '\0';
-    a->sim = a->backend->create(&info, err, sizeof err);
+    a->sim = new_sim(a, err, sizeof err);
     if (!a->sim) {
         error("backend '%s' could not start: %s", a->backend->name,
               err[0] ? err : "(no reason given)");
@@ -337,6 +359,28 @@ static void view_demand(const app *a, lava_demand *d)
     d->frame_budget = 1.0 / a->opt->rate;
 }
 
+/* A blob's field reaches past its balls, so wax lying against the glass would be surfaced
+   through it (and show untinted, outside the liquid). Wax cannot pass the glass: vertices
+   beyond it are moved onto it, just inside, and the blob is drawn pressed flat there. */
+static void press_against_glass(lava_geometry *wax, uint32_t first_vertex, const lava_bottle *b)
+{
+    const float inset = 0.02f; /* cm, clear of the liquid's surface */
+    for (uint32_t v = first_vertex; v < wax->vertex_count; v++) {
+        float *p = wax->vertices[v].position;
+        if (p[1] < inset)
+            p[1] = inset;
+        if (p[1] > (float)b->height - inset)
+            p[1] = (float)b->height - inset;
+        float r = (float)lava_bottle_radius(b, p[1]) - inset;
+        float rho2 = p[0] * p[0] + p[2] * p[2];
+        if (rho2 > r * r && rho2 > 0.0f) {
+            float k = r > 0.0f ? r / sqrtf(rho2) : 0.0f;
+            p[0] *= k;
+            p[2] *= k;
+        }
+    }
+}
+
 static void build_wax(app *a, const lava_demand *demand)
 {
     lava_geometry_clear(&a->wax);
@@ -355,6 +399,8 @@ static void build_wax(app *a, const lava_demand *demand)
                 lava_geometry_push_triangle(&a->wax, base + i0, base + i1, base + i2);
         }
     }
+    a->surface_first = a->wax.index_count;
+    uint32_t first_vertex = a->wax.vertex_count;
     if (a->frame.group_count == 0)
         return;
     lava_surface_options so = lava_surface_options_default();
@@ -362,15 +408,34 @@ static void build_wax(app *a, const lava_demand *demand)
     so.cell_size = cell > 0.0 ? cell
                               : lava_surface_cell_for_view(a->theme.bottle.height,
                                                            demand->bottle_pixels,
-                                                           SURFACE_PIXELS_PER_CELL);
+                                                           LAVA_SURFACE_PIXELS_PER_CELL *
+                                                           a->surface_scale);
     so.threshold = a->values.host[LAVA_HOST_ISO_THRESHOLD];
     so.y_min = demand->visible_y0;
     so.y_max = demand->visible_y1;
+    /* A blob joining or leaving another (the pool) grows or pinches its neck over 0.4
+       simulated seconds instead of in one frame; the surface follows blob_ids across frames. */
+    so.blend_time = 0.4;
+    so.time = a->sim_time;
     /* Meshes from the backend come first in the list; the surface appends after them. */
     so.append = 1;
     lava_surface_report report;
     lava_surface_build(a->surface, a->frame.groups, a->frame.group_count, &so, &a->wax, &report);
     a->surface_cell = report.cell_size;
+    press_against_glass(&a->wax, first_vertex, &a->lamp.bottle);
+    /* Each kind of clamp or cap is said once per run, not once per frame. */
+    uint32_t fresh = report.flags & ~a->surface_said;
+    if (fresh & LAVA_SURFACE_CELL_CLAMPED)
+        fprintf(stderr, "lavalamp: grid_cell %g cm is outside the surface's %g..%g cm; using "
+                "%g cm\n", so.cell_size, so.min_cell, so.max_cell, report.cell_size);
+    if (fresh & (LAVA_SURFACE_CAP_CELLS | LAVA_SURFACE_CAP_TRIANGLES))
+        fprintf(stderr, "lavalamp: the surface reached its %s cap at grid_cell %g cm; parts of "
+                "the wax are not drawn (use a larger grid_cell)\n",
+                fresh & LAVA_SURFACE_CAP_CELLS ? "cell" : "triangle", report.cell_size);
+    if (fresh & LAVA_SURFACE_OUT_OF_MEMORY)
+        fprintf(stderr, "lavalamp: out of memory for the surface; parts of the wax are not "
+                "drawn\n");
+    a->surface_said |= report.flags;
 }
 
 static int draw_frame(app *a)
@@ -378,6 +443,8 @@ static int draw_frame(app *a)
     lava_demand demand;
     view_demand(a, &demand);
     demand.wants = a->diagnostics ? LAVA_WANT_DIAGNOSTICS : LAVA_WANT_SURFACE;
+    if (a->show_grid)
+        demand.wants |= LAVA_WANT_SURFACE;
     memset(&a->frame, 0, sizeof a->frame);
     a->frame.struct_size = sizeof a->frame;
     a->backend->fill_frame(a->sim, &demand, &a->frame);
@@ -389,6 +456,21 @@ static int draw_frame(app *a)
     }
     a->planar_view = (a->frame.flags & LAVA_FRAME_PLANAR) != 0;
     build_wax(a, &demand);
+    const lava_diag_line *lines = a->frame.lines;
+    uint32_t line_count = a->frame.line_count;
+    if (a->show_grid) {
+        if (a->frame.group_count == 0 && a->frame.mesh_count > 0 && !a->grid_said) {
+            fprintf(stderr, "lavalamp: backend %s draws its own meshes: there is no surface "
+                    "grid to show\n", a->backend->name);
+            a->grid_said = 1;
+        }
+        /* A cap keeps a far too fine grid from drawing millions of lines. */
+        if (lava_grid_view_build(&a->grid_view, &a->wax, a->surface_first, a->surface_cell,
+                                 lines, line_count, 200000) == 0) {
+            lines = a->grid_view.lines;
+            line_count = a->grid_view.line_count;
+        }
+    }
 
     const lava_theme *t = &a->theme;
     lava_scene s = {
@@ -408,7 +490,7 @@ static int draw_frame(app *a)
         .liquid_opacity = (float)t->liquid_opacity,
         .wax_mesh = &a->wax,
         .points = a->frame.points, .point_count = a->frame.point_count,
-        .lines = a->frame.lines, .line_count = a->frame.line_count,
+        .lines = lines, .line_count = line_count,
         .boxes = a->frame.boxes, .box_count = a->frame.box_count,
         .overlay_text = a->menu_open ? a->menu
                       : a->opt->fps && a->opt->mode != LAVA_MODE_HEADLESS ? a->overlay : NULL,
@@ -430,7 +512,7 @@ static int draw_frame(app *a)
 static void write_stats_header(FILE *f)
 {
     fprintf(f, "time,blobs,splits,merges,collisions,wax_centre_height,pool_fraction,"
-               "highest_wax,mean_speed,mean_temperature,outside_glass,non_finite\n");
+               "highest_wax,mean_speed,mean_temperature,outside_glass,non_finite,pool_dome\n");
 }
 
 static void write_stats_line(app *a)
@@ -440,12 +522,48 @@ static void write_stats_line(app *a)
     st.struct_size = sizeof st;
     if (a->backend->get_stats)
         a->backend->get_stats(a->sim, &st);
-    fprintf(a->stats, "%.3f,%u,%llu,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%llu,%llu\n",
+    fprintf(a->stats, "%.3f,%u,%llu,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%llu,%llu,%.4f\n",
             a->sim_time, st.blob_count, (unsigned long long)st.splits,
             (unsigned long long)st.merges, (unsigned long long)st.collisions,
             st.wax_centre_height, st.pool_fraction, st.highest_wax, st.mean_speed,
             st.mean_temperature, (unsigned long long)st.outside_glass,
-            (unsigned long long)st.non_finite);
+            (unsigned long long)st.non_finite, st.pool_dome);
+}
+
+/* What the backend's own count says (a backend without get_stats cannot be asked). */
+static int sim_is_finite(const app *a)
+{
+    if (!a->backend->get_stats)
+        return 1;
+    lava_stats st;
+    memset(&st, 0, sizeof st);
+    st.struct_size = sizeof st;
+    a->backend->get_stats(a->sim, &st);
+    return st.non_finite == 0 && isfinite(st.wax_centre_height) && isfinite(st.highest_wax) &&
+           isfinite(st.mean_speed) && isfinite(st.mean_temperature);
+}
+
+/* A screensaver must not die of a NaN: the scene starts again from its seed, with the same
+   lamp and parameters. The host's clock (and --stats) runs on. */
+static void restart_if_non_finite(app *a)
+{
+    if (a->restart_failed || sim_is_finite(a))
+        return;
+    if (a->restarts == 0)
+        error("backend '%s' produced a non-finite value after %.2f simulated seconds; "
+              "restarting the scene from seed %llu (further restarts are only counted)",
+              a->backend->name, a->sim_time, (unsigned long long)a->opt->seed);
+    char err[8192];
+    lava_sim *fresh = new_sim(a, err, sizeof err);
+    if (!fresh) {
+        error("backend '%s' could not restart: %s; the lamp goes on as it is",
+              a->backend->name, err[0] ? err : "(no reason given)");
+        a->restart_failed = 1;
+        return;
+    }
+    a->backend->destroy(a->sim);
+    a->sim = fresh;
+    a->restarts++;
 }
 
 static void run_steps(app *a, int steps)
@@ -456,8 +574,12 @@ static void run_steps(app *a, int steps)
         if (a->stats && a->sim_time + 1e-9 >= a->next_stats_time) {
             write_stats_line(a);
             a->next_stats_time += 1.0;
+            restart_if_non_finite(a);   /* so --stats shows a bad value at most once */
         }
     }
+    /* And once a frame, before it is drawn. */
+    if (steps > 0)
+        restart_if_non_finite(a);
 }
 
 /* ---- Input --------------------------------------------------------------------------------------- */
@@ -479,6 +601,7 @@ static void widget_changed(app *a)
 
 static void next_theme(app *a);
 static void next_backend(app *a);
+static void reload_theme_if_changed(app *a);
 static void widget_menu(app *a);
 static void menu_key(app *a, int key);
 static void toggle_on_top(app *a);
@@ -500,6 +623,7 @@ static void handle_key(app *a, int key, int down)
     case 'q': case LAVA_KEY_ESCAPE: a->quit = 1; break;
     case 'p': a->paused = !a->paused; break;
     case 'r': a->diagnostics = !a->diagnostics; break;
+    case 'g': a->show_grid = !a->show_grid; break;
     case 'f':
         a->fullscreen = !a->fullscreen;
         a->vm->set_fullscreen(a->video, a->fullscreen);
@@ -560,6 +684,7 @@ static void handle_events(app *a)
 {
     const lava_options *o = a->opt;
     int widget = o->mode == LAVA_MODE_WIDGET;
+    reload_theme_if_changed(a);   /* a saved theme file is an event too */
     lava_event ev;
     while (a->vm->poll_event(a->video, &ev)) {
         if (o->saver && o->mode != LAVA_MODE_FOREIGN) {
@@ -661,6 +786,33 @@ static void remember_theme(app *a)
         snprintf(a->ws.theme, sizeof a->ws.theme, "%s", a->theme.path);
 }
 
+/* Puts theme t in place, with a new simulation in its bottle, and watches its file.
+   Returns 0, or -1 with the old theme and simulation still running. */
+static int switch_theme(app *a, const lava_theme *t)
+{
+    static lava_theme previous; /* large: keep it off the stack */
+    previous = a->theme;
+    lava_sim *previous_sim = a->sim;
+    lava_param_values previous_values = a->values;
+    a->theme = *t;
+    a->sim = NULL;
+    if (create_sim(a) != 0) {
+        a->theme = previous;
+        a->sim = previous_sim;
+        a->values = previous_values;
+        lava_theme_lamp(&a->theme, &a->lamp);
+        return -1;
+    }
+    a->backend->destroy(previous_sim);
+    rebuild_lamp(a);
+    fprintf(stderr, "lavalamp: theme %s (%s)\n", a->theme.name, a->theme.path);
+    remember_theme(a);
+    widget_changed(a);
+    if (strcmp(a->theme_watch.path, a->theme.path) != 0)
+        lava_watch_file(&a->theme_watch, a->theme.path);
+    return 0;
+}
+
 /* T: the next theme in name order; the simulation restarts in the new bottle. A theme that
    fails to load is reported and skipped. */
 static void next_theme(app *a)
@@ -679,23 +831,27 @@ static void next_theme(app *a)
             error("%s", err);
             continue;
         }
-        lava_theme previous = a->theme;
-        lava_sim *previous_sim = a->sim;
-        a->theme = candidate;
-        a->sim = NULL;
-        if (create_sim(a) != 0) {
-            a->theme = previous;
-            a->sim = previous_sim;
-            continue;
-        }
-        a->backend->destroy(previous_sim);
-        rebuild_lamp(a);
-        fprintf(stderr, "lavalamp: theme %s (%s)\n", a->theme.name, a->theme.path);
-        remember_theme(a);
-        widget_changed(a);
-        break;
+        if (switch_theme(a, &candidate) == 0)
+            break;
     }
     free(tp.paths);
+}
+
+/* The theme's file was saved: load it again. A broken edit is reported (FILE:LINE: ...)
+   and the lamp goes on with the theme it had. */
+static void reload_theme_if_changed(app *a)
+{
+    if (!lava_watch_changed(&a->theme_watch))
+        return;
+    static lava_theme candidate;
+    char err[8192];
+    if (lava_theme_load(a->theme_watch.path, &candidate, err, sizeof err, warn_to_stderr,
+                        NULL) != 0) {
+        error("%s (the lamp keeps the theme it had)", err);
+        return;
+    }
+    if (switch_theme(a, &candidate) != 0)
+        error("%s: the lamp keeps the theme it had", a->theme_watch.path);
 }
 
 typedef struct backend_names { char names[64][64]; int count; } backend_names;
@@ -744,6 +900,7 @@ static void next_backend(app *a)
         previous.backend.destroy(previous_sim);
         lava_plugin_close(&previous);
         a->planar_view = 0;
+        a->grid_said = 0;
         fprintf(stderr, "lavalamp: backend %s (%s)\n", a->backend->name, a->plugin.path);
         snprintf(a->ws.backend, sizeof a->ws.backend, "%s", a->backend->name);
         widget_changed(a);
@@ -837,6 +994,7 @@ static int run_headless(app *a)
     char name[4096 + 64] = "";
     for (long f = 1; f <= frames && !quit_signal; f++) {
         double t0 = now_seconds();
+        reload_theme_if_changed(a);
         /* Simulated time, not wall time, drives a headless run: steps are never dropped. */
         a->stepper.accumulator += frame_sim;
         int steps = (int)floor(a->stepper.accumulator / a->stepper.step + 1e-9);
@@ -880,30 +1038,70 @@ static void sleep_until(double deadline)
 static int run_window(app *a)
 {
     const lava_options *o = a->opt;
-    double last = now_seconds(), started = last, shown = last;
+    double last = now_seconds(), shown = last;
     unsigned long shown_frames = 0;
     double frame_period = 1.0 / o->rate;
     long frames = 0;
+    /* The frame budget (budget.h) coarsens the surface, then lowers the backend's least
+       substeps through its own live parameter; it starts afresh with every simulation (a new
+       theme or backend). */
+    lava_budget budget;
+    const lava_sim *budgeted = NULL;
+    unsigned budgeted_lamp = 0;   /* a new theme may reuse the old simulation's address */
+    int substep_index = -1;
+    double substeps_full = 0.0, substeps_now = 0.0;
     while (!a->quit && !quit_signal) {
         double t0 = now_seconds();
         handle_events(a);
+        if (a->sim != budgeted || a->lamp_serial != budgeted_lamp) {
+            budgeted = a->sim;
+            budgeted_lamp = a->lamp_serial;
+            substep_index = a->backend->set_param ? lava_budget_substep_param(a->backend) : -1;
+            const lava_param_desc *p = substep_index >= 0 ? &a->backend->params[substep_index]
+                                                          : NULL;
+            substeps_full = substeps_now = p ? a->values.backend[substep_index] : 0.0;
+            lava_budget_init(&budget, frame_period,
+                             p ? lava_budget_substep_levels(substeps_full, p->min) : 0);
+        }
         double wall = t0 - last;
         last = t0;
         float turn = ROTATE_KEY_SPEED * (float)fmin(wall, LAVA_MAX_FRAME_TIME);
         if (a->held[0] || a->held[1] || a->held[2] || a->held[3])
             lava_camera_orbit(&a->camera, turn * (float)(a->held[1] - a->held[0]),
                               turn * (float)(a->held[3] - a->held[2]));
-        /* Hidden or minimised: no frames and no physics (nobody would see either); the
-           lamp goes on where it stopped. */
+        /* Hidden, minimised or fully covered: no frames and no physics (nobody would see
+           either); the lamp goes on where it stopped, and since the loop still wakes every
+           HIDDEN_POLL_SECONDS the first frame back counts for no more than that. */
         if (!a->paused && a->visible)
             run_steps(a, lava_stepper_advance(&a->stepper, wall, o->time_scale));
         if (a->visible) {
+            /* The budget widens the view-sized cell (a cell set with --set or S/X stays). */
+            a->surface_scale = lava_budget_surface_scale(&budget);
             if (draw_frame(a) != 0)
                 return 1;
             frames++;
             if (o->saver && a->saver_armed_at == 0.0)
                 a->saver_armed_at = now_seconds() + SAVER_SETTLE_SECONDS;
-            lava_framestats_add(&a->frame_stats, now_seconds() - t0);
+            double spent = now_seconds() - t0;
+            lava_framestats_add(&a->frame_stats, spent);
+            if (lava_budget_frame(&budget, spent) != 0) {
+                if (substep_index >= 0) {
+                    const lava_param_desc *p = &a->backend->params[substep_index];
+                    double v = lava_budget_substeps(&budget, substeps_full, p->min,
+                                                    p->type == LAVA_PARAM_INT);
+                    char err[256];
+                    if (v != substeps_now &&
+                        a->backend->set_param(a->sim, (uint32_t)substep_index, v, err,
+                                              sizeof err) == 0)
+                        substeps_now = v;
+                }
+                if (o->fps)
+                    fprintf(stderr, "lavalamp: frame budget %.1f ms: level %d, surface cells "
+                            "x%.2f, least %s %g\n", frame_period * 1000.0, budget.level,
+                            lava_budget_surface_scale(&budget),
+                            substep_index >= 0 ? a->backend->params[substep_index].key
+                                               : "substeps", substeps_now);
+            }
             shown_frames++;
             if (t0 - shown >= 0.5) {
                 snprintf(a->overlay, sizeof a->overlay, "%.1f FPS", shown_frames / (t0 - shown));
@@ -917,7 +1115,6 @@ static int run_window(app *a)
             break;
         sleep_until(t0 + (a->visible ? frame_period : fmax(frame_period, HIDDEN_POLL_SECONDS)));
     }
-    (void)started;
     return 0;
 }
 
@@ -971,6 +1168,31 @@ static void widget_load(app *a)
     a->ws_writable = 1;
 }
 
+/* The theme's backend is not there: the first usable one in name order runs instead, so a
+   lamp (a screensaver) still starts. Returns 0, or -1 if none could. */
+static int fall_back_backend(app *a, const char *missing)
+{
+    static backend_names bn;
+    bn.count = 0;
+    lava_plugin_list(a->opt->backend_dir, collect_backend, NULL, &bn);
+    for (int i = 0; i < bn.count; i++) {
+        char err[16384];
+        if (strcmp(bn.names[i], missing) == 0 ||
+            lava_plugin_find(bn.names[i], a->opt->backend_dir, &a->plugin, err, sizeof err) != 0)
+            continue;
+        a->backend = &a->plugin.backend;
+        if (create_sim(a) == 0) {
+            fprintf(stderr, "lavalamp: theme %s asks for backend '%s'; using '%s' (%s) instead\n",
+                    a->theme.name, missing, a->backend->name, a->plugin.path);
+            return 0;
+        }
+        lava_plugin_close(&a->plugin);
+        a->backend = NULL;
+    }
+    error("no other backend could run theme %s either", a->theme.name);
+    return -1;
+}
+
 static int start(app *a)
 {
     const lava_options *o = a->opt;
@@ -1000,14 +1222,19 @@ static int start(app *a)
     }
     if (found != 0 && lava_plugin_find(name, o->backend_dir, &a->plugin, err, sizeof err) != 0) {
         error("%s", err);
-        return o->backend ? 2 : 1;
+        /* Asked for by name: that backend or nothing. */
+        if (o->backend || fall_back_backend(a, name) != 0)
+            return o->backend ? 2 : 1;
+    } else {
+        a->backend = &a->plugin.backend;
+        int status = create_sim(a);
+        if (status != 0)
+            return status;
     }
-    a->backend = &a->plugin.backend;
-    int status = create_sim(a);
-    if (status != 0)
-        return status;
+    lava_watch_file(&a->theme_watch, a->theme.path);
 
     a->surface = lava_surface_create();
+    a->surface_scale = 1.0;
     if (!a->surface) {
         error("out of memory");
         return 1;
@@ -1018,6 +1245,9 @@ static int start(app *a)
             error("--stats %s: %s", o->stats, strerror(errno));
             return 1;
         }
+        /* Whole lines only, even if the process is cut short (a lost X server ends it
+           without flushing); and a soak can follow the file as it grows. */
+        setvbuf(a->stats, NULL, _IOLBF, 0);
         write_stats_header(a->stats);
     }
 
@@ -1033,6 +1263,7 @@ static int start(app *a)
         .hide_pointer = o->saver,
         .cover_screen = o->saver && o->mode == LAVA_MODE_FULLSCREEN,
         .allow_screensaver = o->saver || widget,
+        .display_lost_status = o->saver || o->mode == LAVA_MODE_FOREIGN ? 0 : 1,
     };
     if (o->mode == LAVA_MODE_FOREIGN &&
         foreign_target(o, &vc.foreign_window, &vc.foreign_root) != 0)
@@ -1092,10 +1323,14 @@ static void finish(app *a)
     if (a->plugin.handle)
         lava_plugin_close(&a->plugin);
     lava_surface_destroy(a->surface);
+    lava_grid_view_free(&a->grid_view);
     lava_geometry_free(&a->wax);
     lava_lathe_free(&a->lamp_geometry);
+    lava_watch_close(&a->theme_watch);
     if (a->stats)
         fclose(a->stats);
+    if (a->restarts > 1)
+        error("the scene was restarted %lu times after non-finite values", a->restarts);
 }
 
 int lava_app_main(int argc, char **argv)

@@ -67,7 +67,7 @@ static const struct { const char *single, *dashed; } xss_forms[] = {
     {"-geometry", "--geometry"},
 };
 
-static const char *const quality_names[] = { "low", "medium", "high", "ultra" };
+static const char *const quality_names[LAVA_QUALITY_COUNT] = { "low", "medium", "high", "ultra" };
 
 /* The seed report's single-letter flags, kept as shorthands for --set. */
 static const struct { char letter; const char *key; } shorthands[] = {
@@ -163,8 +163,8 @@ int lava_cli_window_id(const char *s, unsigned long *id)
 
 const char *lava_cli_quality_name(lava_quality q)
 {
-    return (unsigned)q < sizeof quality_names / sizeof quality_names[0] ? quality_names[q]
-                                                                         : "medium";
+    return (unsigned)q < LAVA_QUALITY_COUNT ? quality_names[q]
+                                            : quality_names[LAVA_QUALITY_DEFAULT];
 }
 
 /* Does this long option take a value (so the next argument is not an option)? */
@@ -328,7 +328,7 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n
     opt->rate = 30.0;
     opt->seed = 1;
     opt->delay_us = -1;
-    opt->quality = LAVA_QUALITY_MEDIUM;
+    opt->quality = LAVA_QUALITY_DEFAULT;
     if (argc < 1 || !argv)
         return 0;
     char **args = rewrite_xss_forms(argc, argv);
@@ -443,9 +443,9 @@ static int parse_options(int argc, char **argv, lava_options *opt, char *err, si
             break;    /* the window's own visual is always used */
         case OPT_QUALITY: {
             int found = -1;
-            for (size_t i = 0; i < sizeof quality_names / sizeof quality_names[0]; i++)
+            for (int i = 0; i < LAVA_QUALITY_COUNT; i++)
                 if (strcmp(arg, quality_names[i]) == 0)
-                    found = (int)i;
+                    found = i;
             if (found < 0)
                 return fail(err, n, "--quality %s: expected low, medium, high or ultra", arg);
             opt->quality = (lava_quality)found;
@@ -557,8 +557,8 @@ void lava_cli_help(FILE *out, const char *program)
 "                       particles, box2d: bodies, mesh: blobs), clamped to its range\n"
 "  --seed N             random seed; the same seed gives the same lamp (default 1)\n"
 "  --time-scale X       simulated seconds per real second, 0.01..1000 (default 1)\n"
-"  --quality LEVEL      low, medium (default), high or ultra; accepted now, used by the\n"
-"                       backends' fidelity levels in a coming version\n"
+"  --quality LEVEL      low, medium, high or ultra (default %s): the backend's preset of\n"
+"                       particle count, substeps, surface grid...; theme and --set override it\n"
 "\n"
 "Display:\n"
 "  --window             in a window (default)\n"
@@ -598,6 +598,7 @@ void lava_cli_help(FILE *out, const char *program)
 "  P pause   R diagnostics   F fullscreen   T next theme   B next backend   Q or Esc quit\n"
 "  O (widget) always on top or not\n"
 "  A / Z raise / lower the iso threshold   S / X grow / shrink the surface grid cells\n"
+"  G show the surface grid (the cells the wax surface passes through)\n"
 "  With --saver any key, button or pointer motion quits; --root and --window-id read no\n"
 "  input at all (xscreensaver handles it).\n"
 "\n"
@@ -610,6 +611,6 @@ void lava_cli_help(FILE *out, const char *program)
 "\n"
 "Exit status: 0 success (also when the window drawn into goes away), 1 failure, 2 bad\n"
 "command line or unusable backend.\n",
-            LAVA_WIDGET_WIDTH, LAVA_WIDGET_HEIGHT, LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT,
-            LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT);
+            lava_cli_quality_name(LAVA_QUALITY_DEFAULT), LAVA_WIDGET_WIDTH, LAVA_WIDGET_HEIGHT,
+            LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT, LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT);
 }

@@ -17,13 +17,19 @@ typedef enum lava_mode {
     LAVA_MODE_WIDGET      /* the desk widget: small, borderless, settings kept in widget.cfg */
 } lava_mode;
 
-/* --quality: stored and documented; the levels reach the backends in a later version. */
+/* --quality: each backend's named parameter preset (lava_quality_preset), cheapest first. */
 typedef enum lava_quality {
     LAVA_QUALITY_LOW,
     LAVA_QUALITY_MEDIUM,
     LAVA_QUALITY_HIGH,
-    LAVA_QUALITY_ULTRA
+    LAVA_QUALITY_ULTRA,
+    LAVA_QUALITY_COUNT
 } lava_quality;
+
+/* The level without --quality. `make bench` judges it (docs/BENCHMARKS.md): it prints each
+   backend's best trade, the cheapest level within 10% of ultra's long-run statistics, and
+   flags a backend whose pick differs from this. */
+#define LAVA_QUALITY_DEFAULT LAVA_QUALITY_MEDIUM
 
 /* A backend or surface parameter from --set KEY=VALUE or a shorthand (-B -D -G -P -T). */
 typedef struct lava_setting {
@@ -59,7 +65,7 @@ typedef struct lava_options {
     int saver;                    /* --saver: hide the pointer, quit on input */
     int on_top;                   /* --on-top (widget): keep above other windows */
     long delay_us;                /* --delay: microseconds between frames, -1 if not given */
-    lava_quality quality;         /* --quality (default medium) */
+    lava_quality quality;         /* --quality (default LAVA_QUALITY_DEFAULT) */
     long count;                   /* --count: pieces of wax, whatever the backend calls them
                                      (particles, bodies, blobs); 0 if not given */
     const char *display;          /* --display: X display name, NULL for $DISPLAY */

@@ -1,5 +1,5 @@
-/* Parameter resolution: defaults < theme group < command line, each value checked once here
-   so backends receive only values inside their own declared ranges. */
+/* Parameter resolution: defaults < quality preset < theme group < command line, each value
+   checked once here so backends receive only values inside their own declared ranges. */
 #include "params.h"
 
 #include <errno.h>
@@ -83,9 +83,27 @@ static void list_keys(const lava_backend *b, char *out, size_t n)
     }
 }
 
+const lava_quality_preset *lava_params_preset(const lava_backend *b, lava_quality quality)
+{
+    const char *name = lava_cli_quality_name(quality);
+    for (uint32_t i = 0; b->presets && i < b->preset_count; i++)
+        if (b->presets[i].name && strcmp(b->presets[i].name, name) == 0)
+            return &b->presets[i];
+    return NULL;
+}
+
 int lava_params_resolve(const lava_backend *b, const lava_theme *theme,
                         const lava_setting *sets, int set_count, lava_param_values *values,
                         char *err, size_t n, lava_warn_fn *warn, void *warn_user)
+{
+    return lava_params_resolve_quality(b, LAVA_QUALITY_DEFAULT, theme, sets, set_count, values,
+                                       err, n, warn, warn_user);
+}
+
+int lava_params_resolve_quality(const lava_backend *b, lava_quality quality,
+                                const lava_theme *theme, const lava_setting *sets,
+                                int set_count, lava_param_values *values, char *err, size_t n,
+                                lava_warn_fn *warn, void *warn_user)
 {
     if (b->param_count > LAVA_PARAMS_MAX)
         return fail(err, n, "backend '%s' declares %u parameters; at most %d are supported",
@@ -96,6 +114,20 @@ int lava_params_resolve(const lava_backend *b, const lava_theme *theme,
         values->host[i] = lava_host_params[i].def;
 
     char why[256];
+    const lava_quality_preset *preset = lava_params_preset(b, quality);
+    for (uint32_t i = 0; preset && i < preset->value_count; i++) {
+        const lava_preset_value *pv = &preset->values[i];
+        const lava_param_desc *desc;
+        double *slot = pv->key ? slot_for(b, values, pv->key, &desc) : NULL;
+        if (!slot)
+            return fail(err, n, "backend '%s': quality '%s' sets '%s', which is no parameter",
+                        b->name, preset->name, pv->key ? pv->key : "(null)");
+        if (lava_params_check(desc, pv->value, why, sizeof why) != 0)
+            return fail(err, n, "backend '%s': quality '%s': %s %s", b->name, preset->name,
+                        pv->key, why);
+        *slot = pv->value;
+    }
+
     const lava_theme_group *group = theme ? lava_theme_group_for(theme, b->name) : NULL;
     for (int i = 0; group && i < group->param_count; i++) {
         const lava_theme_param *tp = &group->params[i];
@@ -154,5 +186,18 @@ void lava_params_print(FILE *out, const lava_param_desc *params, uint32_t count,
             snprintf(range, sizeof range, "%g..%g", p->min, p->max);
         fprintf(out, "%s%-16s %-5s %-14s default %-8g%s %s\n", indent, p->key, type_name(p->type),
                 range, p->def, p->live ? " live" : "     ", p->help ? p->help : "");
+    }
+}
+
+void lava_params_print_presets(FILE *out, const lava_backend *b, const char *indent)
+{
+    for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
+        const lava_quality_preset *p = lava_params_preset(b, (lava_quality)q);
+        if (!p)
+            continue;
+        fprintf(out, "%s%s%s:", indent, p->name, q == LAVA_QUALITY_DEFAULT ? " (default)" : "");
+        for (uint32_t i = 0; i < p->value_count; i++)
+            fprintf(out, " %s=%g", p->values[i].key ? p->values[i].key : "?", p->values[i].value);
+        fputc('\n', out);
     }
 }

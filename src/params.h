@@ -1,5 +1,6 @@
-/* Parameter values for a run: descriptor defaults, then the theme's group, then --set, each
-   checked against the descriptor's type and range. Also the host's own surface parameters. */
+/* Parameter values for a run: descriptor defaults, then the --quality level's preset, then
+   the theme's group, then --set, each checked against the descriptor's type and range. Also
+   the host's own surface parameters. */
 #ifndef LAVA_PARAMS_H
 #define LAVA_PARAMS_H
 
@@ -26,7 +27,8 @@ int lava_params_index(const lava_param_desc *params, uint32_t count, const char 
    "must be a whole number between 1 and 20000, got 2.5" into why and returns -1. */
 int lava_params_check(const lava_param_desc *param, double value, char *why, size_t why_size);
 
-/* Resolves every value. Theme keys the backend lacks are warnings ("FILE:LINE: ..."); a theme
+/* Resolves every value at the default quality level (LAVA_QUALITY_DEFAULT); the same as
+   lava_params_resolve_quality with that level. Theme keys the backend lacks are warnings ("FILE:LINE: ..."); a theme
    value out of range is an error with FILE:LINE; a --set key that neither the backend nor the
    host has, or a value out of range, is an error naming the option as the user wrote it and
    the allowed range. Returns 0, -1 (the theme is at fault) or -2 (the command line is),
@@ -35,8 +37,23 @@ int lava_params_resolve(const lava_backend *backend, const lava_theme *theme,
                         const lava_setting *sets, int set_count, lava_param_values *values,
                         char *err, size_t err_size, lava_warn_fn *warn, void *warn_user);
 
+/* Resolves every value at a quality level: defaults < the backend's preset for that level
+   (none: the defaults) < theme < sets. A preset key the backend and host lack, or a preset
+   value out of its range, is the backend's fault: -1 with err naming backend, level and key. */
+int lava_params_resolve_quality(const lava_backend *backend, lava_quality quality,
+                                const lava_theme *theme, const lava_setting *sets,
+                                int set_count, lava_param_values *values, char *err,
+                                size_t err_size, lava_warn_fn *warn, void *warn_user);
+
+/* The backend's preset for a level, or NULL if it has none (an ABI 1.0 plugin has none). */
+const lava_quality_preset *lava_params_preset(const lava_backend *backend, lava_quality quality);
+
 /* Prints a parameter table: key, type, range, default, live, help; one line each. */
 void lava_params_print(FILE *out, const lava_param_desc *params, uint32_t count,
                        const char *indent);
+
+/* Prints the backend's quality levels, one line each: "medium (default): particles=1500 ...";
+   nothing for a backend without presets. */
+void lava_params_print_presets(FILE *out, const lava_backend *backend, const char *indent);
 
 #endif

@@ -1,5 +1,8 @@
 /* Isosurface extractor: per-group marching tetrahedra seeded from the balls and flood-filled over
-   surface cells only, with a hashed corner cache, edge-welded vertices and a ball bucket grid. */
+   surface cells only. The field (value, gradient, temperature) is held in dense 8^3 bricks of
+   lattice corners, each filled on first touch by splatting the balls near it (found through a
+   ball bucket grid) and found through a hash table; vertices are welded per edge in the
+   brick of the edge's lower corner. */
 #include "surface.h"
 
 #include <math.h>
@@ -103,22 +106,78 @@ static inline void surf_table_claim(surf_table *t, surf_slot *sl, uint32_t gen, 
 
 /* ---- The extractor -------------------------------------------------------------------------- */
 
-#define SURF_LANES 4
 #define SURF_EDGES 19 /* 12 cube edges, 6 face diagonals, 1 main diagonal (Freudenthal split) */
+#define SURF_BRICK_BITS 3
+#define SURF_BRICK (1 << SURF_BRICK_BITS)            /* lattice corners per brick edge */
+#define SURF_BRICK_CORNERS (SURF_BRICK * SURF_BRICK * SURF_BRICK)
+#define SURF_BRICK_MASK (SURF_BRICK - 1)
+/* Bricks one group may fill: max_cells / SURF_CELLS_PER_BRICK + SURF_MIN_BRICKS (31 KB each,
+   about 130 MB at the default cap); a real surface passes through hundreds of cells of each
+   brick it touches. */
+#define SURF_CELLS_PER_BRICK 256
+#define SURF_MIN_BRICKS 64
+
+/* What a brick holds per corner (in blocks of four corners along x, each channel one vector):
+   the field and its analytic gradient, and the same of the temperature-weighted field (whose
+   ratio to the field is the surface's temperature). */
+enum { SURF_F, SURF_GX, SURF_GY, SURF_GZ, SURF_T, SURF_TX, SURF_TY, SURF_TZ, SURF_FIELDS };
+
+/* A dense SURF_BRICK^3 block of lattice corners, filled in one pass over the balls near it
+   the first time anything of the group touches it; corner (i, j, k) lives in the brick of
+   (i, j, k) >> SURF_BRICK_BITS, and so do the cell whose lowest corner it is and the output
+   vertices on the edges leaving it towards +x, +y, +z. */
+typedef struct surf_brick {
+    float v[SURF_BRICK_CORNERS / 4][SURF_FIELDS][4]; /* blocks of 4 corners along x */
+    uint32_t vid[SURF_BRICK_CORNERS][7]; /* vertex on the edge towards direction d (1..7) */
+    uint64_t visited[SURF_BRICK_CORNERS / 64]; /* cells (by lowest corner) already queued */
+    int32_t i0, j0, k0;                  /* lowest corner */
+} surf_brick;
+
+/* Channel c of corner l of brick b. */
+static inline float *surf_val(surf_brick *b, int c, uint32_t l)
+{
+    return &b->v[l >> 2][c][l & 3];
+}
+
+/* One lattice corner: its brick and index there. */
+typedef struct surf_ref {
+    surf_brick *b;
+    uint32_t l;
+} surf_ref;
+
+/* Blending across calls: at most this many merges and splits under way at once (more wait
+   for none: they are drawn at once), and how blobs are recognised from one call to the next. */
+#define SURF_MAX_FADES 16
+#define SURF_MATCH_PROBE 8       /* balls of a blob looked up to find where it went or came from */
+#define SURF_MATCH_MIN_TOL 0.005f /* cm: keeps grid keys within LATTICE_HALF */
+
+/* A ball of the call, by position in a flat list over all groups. */
+typedef struct surf_flat {
+    const lava_ball *ball;
+    uint32_t group;
+} surf_flat;
+
+/* A merge (`small` joined `big`) or split (`small` left `big`) being blended since `start`;
+   a merge follows the joined balls (their positions at the last call) inside `big`. */
+typedef struct surf_fade {
+    int merge;
+    uint32_t big, small;
+    double start;
+    lava_ball *part;
+    uint32_t part_count;
+} surf_fade;
 
 struct lava_surface {
-    surf_table corners; /* corner key -> field sum (float bits) */
-    surf_table edges;   /* corner key << 3 | direction -> output vertex index */
-    surf_table cells;   /* visited cells (keyed by their lowest corner) */
+    surf_table bricks;  /* brick key -> index into brick[] */
     uint32_t gen;
+
+    surf_brick **brick; /* kept across calls; the first brick_used belong to this group */
+    uint32_t brick_used, brick_alloc, brick_slots, brick_limit;
+    uint64_t last_key;  /* the brick the previous corner lookup found */
+    surf_brick *last;
 
     /* Current group's balls, sorted by bucket, structure of arrays. */
     float *bx, *by, *bz, *br2, *binv, *bt;
-    /* Balls that reach the cell being processed (cell valid while in_cell). */
-    float *cx, *cy, *cz, *cinv, *ct;
-    uint32_t cand_count;
-    int cand_ready, in_cell;
-    int cell[3];
     lava_ball *tmp;
     uint32_t *tmp_bucket;
     uint32_t ball_cap, ball_count;
@@ -128,18 +187,44 @@ struct lava_surface {
     float ox, oy, oz, inv_bs, bs, rmax;
     float lo[3], hi[3]; /* bounding box of the group's centres */
 
-    int32_t *stack; /* cells to visit, 3 ints each */
+    int32_t *stack;     /* cells to visit, 3 ints each */
     size_t stack_cap, stack_len;
 
     /* Per call. */
     float h, level;
+    float inv_edge2[8]; /* 1 / |edge|^2 by direction bits */
     int j_min, j_max; /* visible cell rows */
-    int refine_steps;
     uint32_t max_triangles;
     uint64_t max_cells;
     int stop;
     lava_geometry *out;
     lava_surface_report rep;
+
+    /* Blending across calls (options.blend_time): the last call's groups, the fades under
+       way, and this call's composed groups. */
+    surf_fade fade[SURF_MAX_FADES];
+    uint32_t fade_count;
+    int have_prev;
+    double prev_time;
+    lava_ball *prev_balls;
+    surf_flat *prev_flat, *flat;
+    size_t prev_ball_cap, prev_flat_cap, flat_cap;
+    uint32_t prev_ball_count, prev_count;
+    uint32_t *prev_id, *prev_first, *prev_n, *prev_sorted, *cur_sorted, *cur_ids;
+    size_t prev_group_cap, prev_sorted_cap, cur_sorted_cap, cur_ids_cap;
+    surf_table grid;
+    uint32_t grid_gen;
+    uint32_t *grid_next;
+    size_t grid_next_cap;
+    float grid_inv;
+    uint8_t *taken;
+    size_t taken_cap;
+    lava_metaball_group *mix_groups;
+    float *mix_weights;
+    size_t *mix_at;
+    size_t mix_cap, mix_at_cap, mix_ball_cap, mix_ball_count;
+    uint32_t mix_count;
+    lava_ball *mix_balls;
 
     /* Cube case tables built once at create: triangles as triples of edge ids, wound so
        the geometric normal points from the inside corners to the outside ones. */
@@ -272,7 +357,6 @@ lava_surface_options lava_surface_options_default(void)
     o.y_max = INFINITY;
     o.max_triangles = LAVA_SURFACE_DEFAULT_MAX_TRIANGLES;
     o.max_cells = LAVA_SURFACE_DEFAULT_MAX_CELLS;
-    o.refine_steps = 1;
     o.group_weights = NULL;
     return o;
 }
@@ -291,40 +375,43 @@ void lava_surface_destroy(lava_surface *s)
 {
     if (!s)
         return;
-    free(s->corners.slots);
-    free(s->edges.slots);
-    free(s->cells.slots);
+    free(s->bricks.slots);
+    for (uint32_t i = 0; i < s->brick_alloc; i++)
+        free(s->brick[i]);
+    free(s->brick);
     free(s->bx);
     free(s->by);
     free(s->bz);
     free(s->br2);
     free(s->binv);
     free(s->bt);
-    free(s->cx);
-    free(s->cy);
-    free(s->cz);
-    free(s->cinv);
-    free(s->ct);
     free(s->tmp);
     free(s->tmp_bucket);
     free(s->bucket_start);
     free(s->stack);
+    while (s->fade_count)
+        free(s->fade[--s->fade_count].part);
+    void *blend[] = {s->prev_balls, s->prev_flat, s->flat, s->prev_id, s->prev_first, s->prev_n,
+                     s->prev_sorted, s->cur_sorted, s->cur_ids, s->grid.slots, s->grid_next,
+                     s->taken, s->mix_groups, s->mix_weights, s->mix_at, s->mix_balls};
+    for (size_t i = 0; i < sizeof blend / sizeof blend[0]; i++)
+        free(blend[i]);
     free(s);
 }
 
-/* Empties the three tables for a new group. */
+/* Empties the brick table and the bricks for a new group. */
 static void surf_new_generation(lava_surface *s)
 {
     s->gen++;
     if (s->gen == 0) {
         /* Wrapped after 2^32 groups: stale stamps could collide, so wipe once. */
-        surf_table *ts[3] = {&s->corners, &s->edges, &s->cells};
-        for (int i = 0; i < 3; i++)
-            if (ts[i]->slots)
-                memset(ts[i]->slots, 0, ((size_t)ts[i]->mask + 1) * sizeof *ts[i]->slots);
+        if (s->bricks.slots)
+            memset(s->bricks.slots, 0, ((size_t)s->bricks.mask + 1) * sizeof *s->bricks.slots);
         s->gen = 1;
     }
-    s->corners.count = s->edges.count = s->cells.count = 0;
+    s->bricks.count = 0;
+    s->brick_used = 0;
+    s->last = NULL;
 }
 
 static int surf_ball_ok(const lava_ball *b)
@@ -366,11 +453,9 @@ static int surf_reserve_balls(lava_surface *s, uint32_t n)
     uint32_t cap = s->ball_cap ? s->ball_cap : 64;
     while (cap < n)
         cap = cap > UINT32_MAX / 2 ? n : cap * 2;
-    float **fs[11] = {&s->bx, &s->by, &s->bz, &s->br2, &s->binv, &s->bt,
-                      &s->cx, &s->cy, &s->cz, &s->cinv, &s->ct};
-    for (int i = 0; i < 11; i++) {
-        /* SURF_LANES spare entries: vector loops may read past a row's end (masked off). */
-        float *q = realloc(*fs[i], ((size_t)cap + SURF_LANES) * sizeof(float));
+    float **fs[6] = {&s->bx, &s->by, &s->bz, &s->br2, &s->binv, &s->bt};
+    for (int i = 0; i < 6; i++) {
+        float *q = realloc(*fs[i], (size_t)cap * sizeof(float));
         if (!q)
             return -1;
         *fs[i] = q;
@@ -489,8 +574,6 @@ static int64_t surf_load_group(lava_surface *s, const lava_metaball_group *g, do
     for (size_t b = nb; b > 0; b--)
         start[b] = start[b - 1];
     start[0] = 0;
-    for (uint32_t j = n; j < n + SURF_LANES; j++)
-        s->bx[j] = s->by[j] = s->bz[j] = s->br2[j] = s->binv[j] = s->bt[j] = 0.0f;
     return n;
 }
 
@@ -504,125 +587,6 @@ static inline int surf_range(float a, float b, float o, float r, float inv, int 
     *lo = u <= 0.0f ? 0 : (int)u; /* truncation is floor here: both are clamped >= 0 */
     *hi = v >= (float)(n - 1) ? n - 1 : (int)v;
     return 1;
-}
-
-/* The kernel loops run over a contiguous span of balls SURF_LANES at a time with GCC/Clang
-   vector extensions (plain SSE2 on x86-64), masking lanes past the span's end (the arrays
-   carry SURF_LANES spare entries); other compilers, or -DLAVA_SURFACE_SCALAR, get the
-   scalar loops. */
-#if (defined(__GNUC__) || defined(__clang__)) && !defined(LAVA_SURFACE_SCALAR)
-#define SURF_SIMD 1
-typedef float surf_acc __attribute__((vector_size(16)));
-typedef int32_t surf_vi __attribute__((vector_size(16)));
-
-static inline surf_acc surf_load(const float *p)
-{
-    surf_acc v;
-    memcpy(&v, p, sizeof v);
-    return v;
-}
-
-static inline float surf_total(surf_acc v)
-{
-    return (v[0] + v[1]) + (v[2] + v[3]);
-}
-
-static inline surf_acc surf_splat(float f)
-{
-    surf_acc v = {f, f, f, f};
-    return v;
-}
-
-static inline surf_acc surf_vmax(surf_acc a, surf_acc b)
-{
-    surf_vi m = a > b;
-    return (surf_acc)(((surf_vi)a & m) | ((surf_vi)b & ~m));
-}
-#else
-typedef float surf_acc;
-
-static inline float surf_total(surf_acc v)
-{
-    return v;
-}
-
-static inline surf_acc surf_splat(float f)
-{
-    return f;
-}
-#endif
-
-typedef struct surf_span {
-    const float *x, *y, *z, *inv, *t;
-} surf_span;
-
-/* Adds sum of (1 - d^2/R^2)^3 over balls [i0, i1) of b at p to *acc. */
-static inline void surf_span_sum(const surf_span *b, uint32_t i0, uint32_t i1, float px,
-                                 float py, float pz, surf_acc *acc)
-{
-#ifdef SURF_SIMD
-    const surf_acc vpx = surf_splat(px), vpy = surf_splat(py), vpz = surf_splat(pz);
-    const surf_acc one = surf_splat(1.0f), zero = surf_splat(0.0f);
-    const surf_vi lane = {0, 1, 2, 3};
-    surf_acc a0 = *acc;
-    for (uint32_t i = i0; i < i1; i += SURF_LANES) {
-        surf_acc dx = vpx - surf_load(b->x + i), dy = vpy - surf_load(b->y + i),
-                 dz = vpz - surf_load(b->z + i);
-        surf_acc a = one - (dx * dx + dy * dy + dz * dz) * surf_load(b->inv + i);
-        surf_vi live = (a > zero) & ((lane + (int32_t)i) < (int32_t)i1);
-        a = (surf_acc)((surf_vi)a & live);
-        a0 += a * a * a;
-    }
-    *acc = a0;
-#else
-    float sum = *acc;
-    for (uint32_t i = i0; i < i1; i++) {
-        float dx = px - b->x[i], dy = py - b->y[i], dz = pz - b->z[i];
-        float a = 1.0f - (dx * dx + dy * dy + dz * dz) * b->inv[i];
-        if (a > 0.0f)
-            sum += a * a * a;
-    }
-    *acc = sum;
-#endif
-}
-
-/* Adds the kernel sum, its gradient (acc[1..3]) and the temperature-weighted sum (acc[4])
-   over balls [i0, i1). One ball's gradient is -6 (1 - d^2/R^2)^2 / R^2 * (p - c). */
-static inline void surf_span_full(const surf_span *b, uint32_t i0, uint32_t i1, const float p[3],
-                                  surf_acc acc[5])
-{
-#ifdef SURF_SIMD
-    const surf_acc vpx = surf_splat(p[0]), vpy = surf_splat(p[1]), vpz = surf_splat(p[2]);
-    const surf_acc one = surf_splat(1.0f), zero = surf_splat(0.0f), six = surf_splat(-6.0f);
-    const surf_vi lane = {0, 1, 2, 3};
-    for (uint32_t i = i0; i < i1; i += SURF_LANES) {
-        surf_acc dx = vpx - surf_load(b->x + i), dy = vpy - surf_load(b->y + i),
-                 dz = vpz - surf_load(b->z + i);
-        surf_acc inv = surf_load(b->inv + i);
-        surf_acc a = one - (dx * dx + dy * dy + dz * dz) * inv;
-        surf_vi live = (a > zero) & ((lane + (int32_t)i) < (int32_t)i1);
-        a = (surf_acc)((surf_vi)a & live);
-        surf_acc a2 = a * a, k = a2 * a, dk = six * a2 * inv;
-        acc[0] += k;
-        acc[1] += dk * dx;
-        acc[2] += dk * dy;
-        acc[3] += dk * dz;
-        acc[4] += k * surf_load(b->t + i);
-    }
-#else
-    for (uint32_t i = i0; i < i1; i++) {
-        float dx = p[0] - b->x[i], dy = p[1] - b->y[i], dz = p[2] - b->z[i];
-        float a = 1.0f - (dx * dx + dy * dy + dz * dz) * b->inv[i];
-        if (a <= 0.0f)
-            continue;
-        float a2 = a * a, k = a2 * a, dk = -6.0f * a2 * b->inv[i];
-        acc[0] += k;
-        acc[1] += dk * dx;
-        acc[2] += dk * dy;
-        acc[3] += dk * dz;
-        acc[4] += k * b->t[i];
-    }
-#endif
 }
 
 /* Calls body with i0, i1 set to every z-run of sorted balls whose bucket column reaches within
@@ -664,294 +628,319 @@ static inline float surf_gap(float lo, float hi, float c, float w)
     return d > 0.0f ? d : 0.0f;
 }
 
-static inline surf_span surf_sorted(const lava_surface *s)
-{
-    surf_span b = {s->bx, s->by, s->bz, s->binv, s->bt};
-    return b;
-}
-
-/* Unweighted kernel sum at p straight from the bucket grid (used by the seed walks). */
-static float surf_field_sum(const lava_surface *s, float px, float py, float pz)
-{
-    surf_span b = surf_sorted(s);
-    surf_acc acc = surf_splat(0.0f);
-    const float p[3] = {px, py, pz};
-    SURF_FOR_RUNS(s, p, p, i0, i1, { surf_span_sum(&b, i0, i1, px, py, pz, &acc); });
-    return surf_total(acc);
-}
-
-/* Copies the balls whose support meets the current cell into the candidate arrays, so the
-   cell's new corners and vertices each scan one short contiguous list. */
-static void surf_gather(lava_surface *s)
-{
-    float h = s->h;
-    float lo[3] = {(float)(s->cell[0] * (double)h), (float)(s->cell[1] * (double)h),
-                   (float)(s->cell[2] * (double)h)};
-    float hi[3] = {lo[0] + h, lo[1] + h, lo[2] + h};
-    uint32_t n = 0;
-#ifdef SURF_SIMD
-    const surf_acc zero = surf_splat(0.0f);
-    const surf_acc l0 = surf_splat(lo[0]), l1 = surf_splat(lo[1]), l2 = surf_splat(lo[2]);
-    const surf_acc h0 = surf_splat(hi[0]), h1 = surf_splat(hi[1]), h2 = surf_splat(hi[2]);
-    const surf_vi lane = {0, 1, 2, 3};
-    SURF_FOR_RUNS(s, lo, hi, i0, i1, {
-        for (uint32_t i = i0; i < i1; i += SURF_LANES) {
-            surf_acc x = surf_load(s->bx + i), y = surf_load(s->by + i), z = surf_load(s->bz + i);
-            surf_acc gx = surf_vmax(surf_vmax(l0 - x, x - h0), zero);
-            surf_acc gy = surf_vmax(surf_vmax(l1 - y, y - h1), zero);
-            surf_acc gz = surf_vmax(surf_vmax(l2 - z, z - h2), zero);
-            surf_vi hit = (gx * gx + gy * gy + gz * gz < surf_load(s->br2 + i)) &
-                          ((lane + (int32_t)i) < (int32_t)i1);
-            int bits = (hit[0] & 1) | (hit[1] & 2) | (hit[2] & 4) | (hit[3] & 8);
-            while (bits) {
-                uint32_t j = i + (uint32_t)__builtin_ctz((unsigned)bits);
-                bits &= bits - 1;
-                s->cx[n] = s->bx[j];
-                s->cy[n] = s->by[j];
-                s->cz[n] = s->bz[j];
-                s->cinv[n] = s->binv[j];
-                s->ct[n] = s->bt[j];
-                n++;
-            }
-        }
-    });
-#else
-    SURF_FOR_RUNS(s, lo, hi, i0, i1, {
-        for (uint32_t i = i0; i < i1; i++) {
-            float gx = surf_gap(lo[0], hi[0], s->bx[i], 0.0f);
-            float gy = surf_gap(lo[1], hi[1], s->by[i], 0.0f);
-            float gz = surf_gap(lo[2], hi[2], s->bz[i], 0.0f);
-            /* Branch-free compaction: always copy, keep it only if the support meets the
-               cell (about half do, which a branch would mispredict). */
-            s->cx[n] = s->bx[i];
-            s->cy[n] = s->by[i];
-            s->cz[n] = s->bz[i];
-            s->cinv[n] = s->binv[i];
-            s->ct[n] = s->bt[i];
-            n += gx * gx + gy * gy + gz * gz < s->br2[i];
-        }
-    });
-#endif
-    for (uint32_t j = n; j < n + SURF_LANES; j++)
-        s->cx[j] = s->cy[j] = s->cz[j] = s->cinv[j] = s->ct[j] = 0.0f;
-    s->cand_count = n;
-    s->cand_ready = 1;
-}
-
-static inline surf_span surf_candidates(lava_surface *s)
-{
-    if (!s->cand_ready)
-        surf_gather(s);
-    surf_span b = {s->cx, s->cy, s->cz, s->cinv, s->ct};
-    return b;
-}
-
-/* Kernel sum at p, which lies in the current cell. */
-static float surf_cell_sum(lava_surface *s, float px, float py, float pz)
-{
-    surf_span b = surf_candidates(s);
-    surf_acc acc = surf_splat(0.0f);
-    surf_span_sum(&b, 0, s->cand_count, px, py, pz, &acc);
-    return surf_total(acc);
-}
-
-/* Kernel sum at p (in the current cell) and its derivative along d. */
-static float surf_cell_sum_dir(lava_surface *s, const float p[3], const float d[3], float *df)
-{
-    surf_span b = surf_candidates(s);
-    surf_acc f = surf_splat(0.0f), fd = surf_splat(0.0f);
-#ifdef SURF_SIMD
-    const surf_acc vpx = surf_splat(p[0]), vpy = surf_splat(p[1]), vpz = surf_splat(p[2]);
-    const surf_acc vdx = surf_splat(d[0]), vdy = surf_splat(d[1]), vdz = surf_splat(d[2]);
-    const surf_acc one = surf_splat(1.0f), zero = surf_splat(0.0f), six = surf_splat(-6.0f);
-    const surf_vi lane = {0, 1, 2, 3};
-    for (uint32_t i = 0; i < s->cand_count; i += SURF_LANES) {
-        surf_acc dx = vpx - surf_load(b.x + i), dy = vpy - surf_load(b.y + i),
-                 dz = vpz - surf_load(b.z + i);
-        surf_acc inv = surf_load(b.inv + i);
-        surf_acc a = one - (dx * dx + dy * dy + dz * dz) * inv;
-        surf_vi live = (a > zero) & ((lane + (int32_t)i) < (int32_t)s->cand_count);
-        a = (surf_acc)((surf_vi)a & live);
-        surf_acc a2 = a * a;
-        f += a2 * a;
-        fd += six * a2 * inv * (dx * vdx + dy * vdy + dz * vdz);
-    }
-#else
-    for (uint32_t i = 0; i < s->cand_count; i++) {
-        float dx = p[0] - b.x[i], dy = p[1] - b.y[i], dz = p[2] - b.z[i];
-        float a = 1.0f - (dx * dx + dy * dy + dz * dz) * b.inv[i];
-        if (a <= 0.0f)
-            continue;
-        f += a * a * a;
-        fd += -6.0f * a * a * b.inv[i] * (dx * d[0] + dy * d[1] + dz * d[2]);
-    }
-#endif
-    *df = surf_total(fd);
-    return surf_total(f);
-}
-
-/* Kernel sum, gradient and temperature sum at p, which lies in the current cell. */
-static float surf_field_full(lava_surface *s, const float p[3], float g[3], float *tsum)
-{
-    surf_span b = surf_candidates(s);
-    surf_acc acc[5];
-    for (int c = 0; c < 5; c++)
-        acc[c] = surf_splat(0.0f);
-    surf_span_full(&b, 0, s->cand_count, p, acc);
-    g[0] = surf_total(acc[1]);
-    g[1] = surf_total(acc[2]);
-    g[2] = surf_total(acc[3]);
-    *tsum = surf_total(acc[4]);
-    return surf_total(acc[0]);
-}
-
-static inline uint64_t surf_key(int i, int j, int k)
-{
-    return (uint64_t)(uint32_t)(i + LATTICE_HALF) | ((uint64_t)(uint32_t)(j + LATTICE_HALF) << 20) |
-           ((uint64_t)(uint32_t)(k + LATTICE_HALF) << 40);
-}
-
 static void surf_fail_oom(lava_surface *s)
 {
     s->rep.flags |= LAVA_SURFACE_OUT_OF_MEMORY;
     s->stop = 1;
 }
 
-/* Field sum at one lattice corner, evaluated once per group; 0 when out of memory (then
-   s->stop is set). */
+/* The corner rows i0..i1 that a ball at c with reach r covers along one axis: ceil and floor
+   by truncation in double (exact here: |c|, r and 1/h keep the quotient far below 2^31),
+   cheaper than ceilf/floorf without SSE4.1. */
+static inline int surf_span_lo(float c, float r, float inv_h, int i0)
+{
+    double u = (double)((c - r) * inv_h);
+    int t = (int)u;
+    t += (double)t < u;
+    return t > i0 ? t : i0;
+}
+
+static inline int surf_span_hi(float c, float r, float inv_h, int i1)
+{
+    double u = (double)((c + r) * inv_h);
+    int t = (int)u;
+    t -= (double)t > u;
+    return t < i1 ? t : i1;
+}
+
+/* A ball's share along one brick row of corners (dx = corner x - ball x per lane, dy and dz
+   fixed): the kernel a^3 with a = 1 - d^2/R^2 where positive, its gradient -6/R^2 a^2 (p - c),
+   and both times the ball's temperature tb, added to the row's SURF_FIELDS arrays at `at`.
+   Lanes outside the support get a <= 0 and add nothing, so whole rows need no bounds. */
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(LAVA_SURFACE_SCALAR)
+#define SURF_LANES 4
+typedef float surf_v4 __attribute__((vector_size(16)));
+typedef int32_t surf_i4 __attribute__((vector_size(16)));
+
+static inline surf_v4 surf_ld(const float *p)
+{
+    surf_v4 v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+
+static inline void surf_add(float *p, surf_v4 d)
+{
+    surf_v4 v = surf_ld(p) + d;
+    memcpy(p, &v, sizeof v);
+}
+
+static inline void surf_row_add(surf_brick *b, uint32_t at, const float *xs, float cx,
+                                float dy, float dz, float dyz2, float inv, float tb)
+{
+    const surf_v4 zero = {0.0f, 0.0f, 0.0f, 0.0f};
+    surf_v4 dx = surf_ld(xs) - cx;
+    surf_v4 a = 1.0f - (dx * dx + dyz2) * inv;
+    a = (surf_v4)((surf_i4)a & (a > zero));
+    surf_v4 a2 = a * a, k = a2 * a, w = (-6.0f * inv) * a2;
+    surf_v4 gx = w * dx, gy = w * dy, gz = w * dz;
+    surf_add(b->v[at >> 2][SURF_F], k);
+    surf_add(b->v[at >> 2][SURF_GX], gx);
+    surf_add(b->v[at >> 2][SURF_GY], gy);
+    surf_add(b->v[at >> 2][SURF_GZ], gz);
+    surf_add(b->v[at >> 2][SURF_T], k * tb);
+    surf_add(b->v[at >> 2][SURF_TX], gx * tb);
+    surf_add(b->v[at >> 2][SURF_TY], gy * tb);
+    surf_add(b->v[at >> 2][SURF_TZ], gz * tb);
+}
+#else
+#define SURF_LANES 1
+static inline void surf_row_add(surf_brick *b, uint32_t at, const float *xs, float cx,
+                                float dy, float dz, float dyz2, float inv, float tb)
+{
+    float dx = xs[0] - cx, a = 1.0f - (dx * dx + dyz2) * inv;
+    if (!(a > 0.0f))
+        return;
+    float a2 = a * a, k = a2 * a, w = -6.0f * inv * a2;
+    float g[3] = {w * dx, w * dy, w * dz};
+    b->v[at >> 2][SURF_F][at & 3] += k;
+    b->v[at >> 2][SURF_T][at & 3] += k * tb;
+    for (int c = 0; c < 3; c++) {
+        b->v[at >> 2][SURF_GX + c][at & 3] += g[c];
+        b->v[at >> 2][SURF_TX + c][at & 3] += g[c] * tb;
+    }
+}
+#endif
+
+/* Adds ball m to the corners of brick b (corner box lo..hi, corner x coordinates xs) inside
+   its support: rows of the ball's box in y and z, lane blocks of its box in x. */
+static inline void surf_splat_ball(const lava_surface *s, surf_brick *b, uint32_t m,
+                                   const float lo[3], const float hi[3], const float *xs)
+{
+    const float h = s->h, inv_h = 1.0f / h;
+    const int n = SURF_BRICK - 1;
+    const float cx = s->bx[m], cy = s->by[m], cz = s->bz[m], r2 = s->br2[m];
+    const float inv = s->binv[m], tb = s->bt[m];
+    float gx = surf_gap(lo[0], hi[0], cx, 0.0f), gy = surf_gap(lo[1], hi[1], cy, 0.0f),
+          gz = surf_gap(lo[2], hi[2], cz, 0.0f);
+    if (!(gx * gx + gy * gy + gz * gz < r2))
+        return; /* the support misses the brick */
+    const float r = sqrtf(r2);
+    int ia = surf_span_lo(cx, r, inv_h, b->i0) - b->i0, ib = surf_span_hi(cx, r, inv_h, b->i0 + n) - b->i0;
+    int ja = surf_span_lo(cy, r, inv_h, b->j0), jb = surf_span_hi(cy, r, inv_h, b->j0 + n);
+    int ka = surf_span_lo(cz, r, inv_h, b->k0), kb = surf_span_hi(cz, r, inv_h, b->k0 + n);
+    int qa = ia / SURF_LANES * SURF_LANES;
+    for (int k = ka; k <= kb; k++) {
+        float dz = (float)(k * (double)h) - cz, rz = r2 - dz * dz;
+        if (!(rz > 0.0f))
+            continue;
+        for (int j = ja; j <= jb; j++) {
+            float dy = (float)(j * (double)h) - cy, ryz = rz - dy * dy;
+            if (!(ryz > 0.0f))
+                continue;
+            uint32_t row = (uint32_t)((k - b->k0) << (2 * SURF_BRICK_BITS) |
+                                      (j - b->j0) << SURF_BRICK_BITS);
+            float dyz2 = dy * dy + dz * dz;
+            for (int q = qa; q <= ib; q += SURF_LANES)
+                surf_row_add(b, row + (uint32_t)q, xs + q, cx, dy, dz, dyz2, inv, tb);
+        }
+    }
+}
+
+/* Fills brick b (lowest corner i0, j0, k0) from every ball of the group whose support reaches
+   it. Each ball touches only the rows its support covers, so a brick costs what its balls
+   cover, not balls x corners. */
+static void surf_brick_fill(lava_surface *s, surf_brick *b, int i0, int j0, int k0)
+{
+    memset(b->v, 0, sizeof b->v);
+    memset(b->vid, 0xFF, sizeof b->vid);
+    b->i0 = i0;
+    b->j0 = j0;
+    b->k0 = k0;
+    memset(b->visited, 0, sizeof b->visited);
+    const double h = s->h;
+    const int n = SURF_BRICK - 1;
+    float lo[3] = {(float)(i0 * h), (float)(j0 * h), (float)(k0 * h)};
+    float hi[3] = {(float)((i0 + n) * h), (float)((j0 + n) * h), (float)((k0 + n) * h)};
+    float xs[SURF_BRICK];
+    for (int q = 0; q < SURF_BRICK; q++)
+        xs[q] = (float)((i0 + q) * h);
+    SURF_FOR_RUNS(s, lo, hi, r0, r1, {
+        for (uint32_t m = r0; m < r1; m++)
+            surf_splat_ball(s, b, m, lo, hi, xs);
+    });
+    s->rep.field_samples += SURF_BRICK_CORNERS;
+}
+
+/* The brick holding lattice corner (i, j, k), filled on first use; NULL when out of memory or
+   over the brick cap (then s->stop is set). */
+static surf_brick *surf_brick_at(lava_surface *s, int i, int j, int k)
+{
+    uint32_t ui = (uint32_t)(i + LATTICE_HALF) >> SURF_BRICK_BITS;
+    uint32_t uj = (uint32_t)(j + LATTICE_HALF) >> SURF_BRICK_BITS;
+    uint32_t uk = (uint32_t)(k + LATTICE_HALF) >> SURF_BRICK_BITS;
+    uint64_t key = (uint64_t)ui | (uint64_t)uj << 20 | (uint64_t)uk << 40;
+    if (s->last && key == s->last_key)
+        return s->last;
+    if (surf_table_reserve(&s->bricks, s->gen) != 0) {
+        surf_fail_oom(s);
+        return NULL;
+    }
+    int found;
+    surf_slot *sl = surf_table_find(&s->bricks, s->gen, key, &found);
+    surf_brick *b;
+    if (found) {
+        b = s->brick[sl->val];
+    } else {
+        if (s->brick_used >= s->brick_limit) {
+            s->rep.flags |= LAVA_SURFACE_CAP_CELLS;
+            s->stop = 1;
+            return NULL;
+        }
+        if (s->brick_used == s->brick_slots) {
+            void *p = s->brick;
+            size_t cap = s->brick_slots;
+            if (surf_grow(&p, &cap, (size_t)s->brick_used + 1, sizeof *s->brick) != 0) {
+                surf_fail_oom(s);
+                return NULL;
+            }
+            s->brick = p;
+            s->brick_slots = (uint32_t)cap;
+        }
+        if (s->brick_used == s->brick_alloc) {
+            surf_brick *nb = malloc(sizeof *nb);
+            if (!nb) {
+                surf_fail_oom(s);
+                return NULL;
+            }
+            s->brick[s->brick_alloc++] = nb;
+        }
+        b = s->brick[s->brick_used];
+        surf_table_claim(&s->bricks, sl, s->gen, key, s->brick_used++);
+        surf_brick_fill(s, b, (int)(ui << SURF_BRICK_BITS) - LATTICE_HALF,
+                        (int)(uj << SURF_BRICK_BITS) - LATTICE_HALF,
+                        (int)(uk << SURF_BRICK_BITS) - LATTICE_HALF);
+    }
+    s->last_key = key;
+    s->last = b;
+    return b;
+}
+
+static inline uint32_t surf_local(int i, int j, int k)
+{
+    return ((uint32_t)(k + LATTICE_HALF) & SURF_BRICK_MASK) << (2 * SURF_BRICK_BITS) |
+           ((uint32_t)(j + LATTICE_HALF) & SURF_BRICK_MASK) << SURF_BRICK_BITS |
+           ((uint32_t)(i + LATTICE_HALF) & SURF_BRICK_MASK);
+}
+
+/* Field sum at one lattice corner; 0 when out of memory (then s->stop is set). */
 static float surf_corner(lava_surface *s, int i, int j, int k)
 {
-    if (surf_table_reserve(&s->corners, s->gen) != 0) {
-        surf_fail_oom(s);
-        return 0.0f;
-    }
-    uint64_t key = surf_key(i, j, k);
-    int found;
-    surf_slot *sl = surf_table_find(&s->corners, s->gen, key, &found);
-    float f;
-    if (found) {
-        memcpy(&f, &sl->val, sizeof f);
-        return f;
-    }
-    float px = (float)(i * (double)s->h), py = (float)(j * (double)s->h),
-          pz = (float)(k * (double)s->h);
-    if (s->in_cell) {
-        f = surf_cell_sum(s, px, py, pz);
+    surf_brick *b = surf_brick_at(s, i, j, k);
+    return b ? *surf_val(b, SURF_F, surf_local(i, j, k)) : 0.0f;
+}
+
+/* The eight corners of the cell with local lowest corner l in brick b (corner c = x | y << 1 |
+   z << 2) and its inside mask (bit c set when corner c is inside), or -1 when out of
+   memory. */
+static int surf_cell_corners(lava_surface *s, surf_brick *b, uint32_t l, surf_ref pc[8])
+{
+    uint32_t li = l & SURF_BRICK_MASK, lj = (l >> SURF_BRICK_BITS) & SURF_BRICK_MASK,
+             lk = l >> (2 * SURF_BRICK_BITS);
+    if (li < SURF_BRICK_MASK && lj < SURF_BRICK_MASK && lk < SURF_BRICK_MASK) {
+        for (int c = 0; c < 8; c++) {
+            pc[c].b = b;
+            pc[c].l = l + (uint32_t)((c & 1) + ((c >> 1) & 1) * SURF_BRICK +
+                                     (c >> 2) * SURF_BRICK * SURF_BRICK);
+        }
     } else {
-        f = surf_field_sum(s, px, py, pz);
+        /* On the brick's far faces: some corners are the neighbours'. */
+        int ci = b->i0 + (int)li, cj = b->j0 + (int)lj, ck = b->k0 + (int)lk;
+        for (int c = 0; c < 8; c++) {
+            int i = ci + (c & 1), j = cj + ((c >> 1) & 1), k = ck + (c >> 2);
+            pc[c].b = surf_brick_at(s, i, j, k);
+            if (!pc[c].b)
+                return -1;
+            pc[c].l = surf_local(i, j, k);
+        }
     }
-    uint32_t bits;
-    memcpy(&bits, &f, sizeof bits);
-    surf_table_claim(&s->corners, sl, s->gen, key, bits);
-    s->rep.field_samples++;
-    return f;
-}
-
-/* Field sums at a cell's eight corners (each lattice corner evaluated once per group);
-   returns the inside mask (bit c set when corner c is inside), or -1 when out of memory. */
-static int surf_cell_corners(lava_surface *s, int ci, int cj, int ck, float v[8])
-{
     int mask = 0;
-    for (int c = 0; c < 8; c++) {
-        v[c] = surf_corner(s, ci + (c & 1), cj + ((c >> 1) & 1), ck + (c >> 2));
-        if (v[c] > s->level)
+    for (int c = 0; c < 8; c++)
+        if (*surf_val(pc[c].b, SURF_F, pc[c].l) > s->level)
             mask |= 1 << c;
-    }
-    return s->stop ? -1 : mask;
+    return mask;
 }
 
-/* Root between t and te of the quadratic q with q(t) = y, q'(t) = dy, q(te) = ye, where y and
-   ye have opposite signs (so there is one); regula falsi if rounding loses it. Always returns
-   a finite value between t and te. */
-static float surf_root(float t, float y, float dy, float te, float ye)
-{
-    float w = te - t;
-    float c = (ye - y - dy * w) / (w * w);
-    float lo = w < 0.0f ? w : 0.0f, hi = w < 0.0f ? 0.0f : w;
-    float u = -1e30f;
-    float disc = dy * dy - 4.0f * c * y;
-    if (disc >= 0.0f) {
-        /* The stable pair of roots: q = -(b + sign(b) sqrt(D)) / 2, roots q / c and y / q. */
-        float r = sqrtf(disc);
-        float qq = -0.5f * (dy + (dy < 0.0f ? -r : r));
-        float u1 = qq / c, u2 = y / qq;
-        if (u1 >= lo && u1 <= hi)
-            u = u1;
-        else if (u2 >= lo && u2 <= hi)
-            u = u2;
-    }
-    if (!(u >= lo && u <= hi))
-        u = y / (y - ye) * w;
-    if (!(u >= lo && u <= hi))
-        u = 0.5f * w; /* a collapsed bracket (0 / 0): its middle */
-    return t + u;
-}
-
-/* The welded vertex on edge e of cell (ci, cj, ck), created on first use: placed on the
-   surface along the edge, with the normal from the field's gradient there. */
-static uint32_t surf_edge_vertex(lava_surface *s, int ci, int cj, int ck, int e, const float v[8])
+/* The welded vertex on edge e of a cell, created on first use. Along the edge the field is
+   known at both ends with its slope (the gradient along the edge), so the cubic Hermite
+   through those four values, a close fit to the smooth kernel sum, places the vertex at its
+   root without sampling the balls again (safeguarded Newton inside the sign-change bracket).
+   The normal is the analytic gradient: along the edge the fit's slope, across it the corners'
+   gradients interpolated; the temperature is the temperature-weighted field's own fit over
+   the field. */
+static uint32_t surf_edge_vertex(lava_surface *s, int e, const surf_ref pc[8])
 {
     int a = s->edge_a[e], d = s->edge_dir[e], b = a | d;
-    int i = ci + (a & 1), j = cj + ((a >> 1) & 1), k = ck + (a >> 2);
-    uint64_t key = surf_key(i, j, k) << 3 | (uint64_t)d;
-    if (surf_table_reserve(&s->edges, s->gen) != 0) {
-        surf_fail_oom(s);
-        return UINT32_MAX;
-    }
-    int found;
-    surf_slot *sl = surf_table_find(&s->edges, s->gen, key, &found);
-    if (found)
-        return sl->val;
+    uint32_t *slot = &pc[a].b->vid[pc[a].l][d - 1];
+    if (*slot != UINT32_MAX)
+        return *slot;
 
+    const float *A[SURF_FIELDS], *B[SURF_FIELDS];
+    for (int c = 0; c < SURF_FIELDS; c++) {
+        A[c] = surf_val(pc[a].b, c, pc[a].l);
+        B[c] = surf_val(pc[b].b, c, pc[b].l);
+    }
+    const surf_brick *ba = pc[a].b;
+    uint32_t la = pc[a].l;
     float h = s->h;
+    int i = ba->i0 + (int)(la & SURF_BRICK_MASK);
+    int j = ba->j0 + (int)((la >> SURF_BRICK_BITS) & SURF_BRICK_MASK);
+    int k = ba->k0 + (int)(la >> (2 * SURF_BRICK_BITS));
     float p[3] = {(float)(i * (double)h), (float)(j * (double)h), (float)(k * (double)h)};
     float dv[3] = {(d & 1) ? h : 0.0f, (d & 2) ? h : 0.0f, (d & 4) ? h : 0.0f};
-    float fp = v[a], fq = v[b];
-    /* Bracket [ta, tb] with the field's sign change, narrowed by samples of the field and its
-       derivative along the edge. Each step fits the quadratic through the sample (value and
-       slope) and the bracket end of opposite sign, and takes its root between them, which
-       always exists: so a vertex never leaves its stretch of the edge (no folds) and does
-       not overshoot where the field is flat (measured: plain Newton and regula falsi left
-       vertices up to 0.4 cells off the surface; this ~0.01). */
-    float ta = 0.0f, ya = fp - s->level, tb = 1.0f, yb = fq - s->level;
+    float ya = *A[SURF_F] - s->level, yb = *B[SURF_F] - s->level;
+    float sa = *A[SURF_GX] * dv[0] + *A[SURF_GY] * dv[1] + *A[SURF_GZ] * dv[2];
+    float sb = *B[SURF_GX] * dv[0] + *B[SURF_GY] * dv[1] + *B[SURF_GZ] * dv[2];
+    /* q(t) = ya + sa t + c2 t^2 + c3 t^3 with q(1) = yb, q'(1) = sb. */
+    float c2 = 3.0f * (yb - ya) - 2.0f * sa - sb, c3 = 2.0f * (ya - yb) + sa + sb;
+    float lo = 0.0f, hi = 1.0f, ylo = ya;
     float t = ya / (ya - yb);
-    if (!(t >= 0.0f))
-        t = 0.0f;
-    if (t > 1.0f)
-        t = 1.0f;
-    float x[3], g[3], tsum, f;
-    for (int step = 0; step < s->refine_steps; step++) {
-        for (int c = 0; c < 3; c++)
-            x[c] = p[c] + t * dv[c];
-        float dy;
-        float y = surf_cell_sum_dir(s, x, dv, &dy) - s->level;
-        s->rep.field_samples++;
-        if (y == 0.0f)
+    if (!(t >= 0.0f && t <= 1.0f))
+        t = 0.5f;
+    for (int step = 0; step < 2; step++) {
+        float q = ya + t * (sa + t * (c2 + t * c3));
+        if (q == 0.0f)
             break;
-        float te, ye;
-        if ((y > 0.0f) == (ya > 0.0f)) {
-            ta = t;
-            ya = y;
-            te = tb;
-            ye = yb;
+        if ((q > 0.0f) == (ylo > 0.0f)) {
+            lo = t;
+            ylo = q;
         } else {
-            tb = t;
-            yb = y;
-            te = ta;
-            ye = ya;
+            hi = t;
         }
-        t = surf_root(t, y, dy, te, ye);
+        float dq = sa + t * (2.0f * c2 + 3.0f * t * c3);
+        float tn = t - q / dq;
+        t = (tn > lo && tn < hi) ? tn : 0.5f * (lo + hi); /* Newton, or bisect when it leaves */
     }
-    /* The normal and temperature come from one full sample at the final position. */
-    for (int c = 0; c < 3; c++)
+    float x[3], g[3], u = 1.0f - t;
+    for (int c = 0; c < 3; c++) {
         x[c] = p[c] + t * dv[c];
-    f = surf_field_full(s, x, g, &tsum);
-    s->rep.field_samples++;
+        g[c] = u * *A[SURF_GX + c] + t * *B[SURF_GX + c];
+    }
+    float slope = sa + t * (2.0f * c2 + 3.0f * t * c3);
+    float fix = (slope - surf_dot(g, dv)) * s->inv_edge2[d];
+    for (int c = 0; c < 3; c++)
+        g[c] += fix * dv[c];
+    float ua = *A[SURF_TX] * dv[0] + *A[SURF_TY] * dv[1] + *A[SURF_TZ] * dv[2];
+    float ub = *B[SURF_TX] * dv[0] + *B[SURF_TY] * dv[1] + *B[SURF_TZ] * dv[2];
+    float ta = *A[SURF_T], tb = *B[SURF_T];
+    float e2 = 3.0f * (tb - ta) - 2.0f * ua - ub, e3 = 2.0f * (ta - tb) + ua + ub;
+    float tsum = ta + t * (ua + t * (e2 + t * e3));
+    float f = s->level + ya + t * (sa + t * (c2 + t * c3));
     float n[3] = {-g[0], -g[1], -g[2]};
     float len = sqrtf(surf_dot(n, n));
     if (!(len > 1e-20f) || !isfinite(len)) {
         /* Flat field (a saddle exactly on the lattice): fall back to the edge, inside to out. */
-        float sgn = fp > s->level ? 1.0f : -1.0f;
+        float sgn = ya > 0.0f ? 1.0f : -1.0f;
         for (int c = 0; c < 3; c++)
             n[c] = sgn * dv[c];
         len = h * sqrtf((float)((d & 1) + ((d >> 1) & 1) + ((d >> 2) & 1)));
@@ -962,13 +951,13 @@ static uint32_t surf_edge_vertex(lava_surface *s, int ci, int cj, int ck, int e,
     n[2] *= inv;
     float temp = f > 0.0f ? surf_temperature(tsum / f) : 0.0f;
     uint32_t idx = lava_geometry_push_vertex(s->out, x, n, temp);
-    surf_table_claim(&s->edges, sl, s->gen, key, idx);
+    *slot = idx;
     s->rep.vertices++;
     return idx;
 }
 
 /* Emits the triangles of one cell. */
-static void surf_polygonise(lava_surface *s, int ci, int cj, int ck, int mask, const float v[8])
+static void surf_polygonise(lava_surface *s, int mask, const surf_ref pc[8])
 {
     int nt = s->ntri[mask];
     if (nt == 0)
@@ -985,15 +974,11 @@ static void surf_polygonise(lava_surface *s, int ci, int cj, int ck, int mask, c
     uint32_t vid[SURF_EDGES];
     for (int e = 0; e < SURF_EDGES; e++)
         vid[e] = UINT32_MAX;
-    /* All vertices first, so a failure leaves no half-built cell behind. */
     for (int t = 0; t < nt; t++)
         for (int c = 0; c < 3; c++) {
             int e = s->tri[mask][t][c];
-            if (vid[e] == UINT32_MAX) {
-                vid[e] = surf_edge_vertex(s, ci, cj, ck, e, v);
-                if (s->stop)
-                    return;
-            }
+            if (vid[e] == UINT32_MAX)
+                vid[e] = surf_edge_vertex(s, e, pc);
         }
     for (int t = 0; t < nt; t++) {
         const uint8_t *e = s->tri[mask][t];
@@ -1002,13 +987,18 @@ static void surf_polygonise(lava_surface *s, int ci, int cj, int ck, int mask, c
     s->rep.triangles += (uint32_t)nt;
 }
 
-static int surf_visited(const lava_surface *s, int i, int j, int k)
+/* Whether cell (i, j, k) was queued before; marks it when `mark`. -1 when out of memory. */
+static int surf_visit(lava_surface *s, int i, int j, int k, int mark)
 {
-    if (!s->cells.slots)
-        return 0;
-    int found;
-    surf_table_find(&s->cells, s->gen, surf_key(i, j, k), &found);
-    return found;
+    surf_brick *b = surf_brick_at(s, i, j, k);
+    if (!b)
+        return -1;
+    uint32_t l = surf_local(i, j, k);
+    uint64_t bit = 1ull << (l & 63);
+    int seen = (b->visited[l >> 6] & bit) != 0;
+    if (mark)
+        b->visited[l >> 6] |= bit;
+    return seen;
 }
 
 /* Marks a cell visited and queues it, unless it is already visited, hidden or over the cap. */
@@ -1016,18 +1006,11 @@ static void surf_push(lava_surface *s, int i, int j, int k)
 {
     if (j < s->j_min || j > s->j_max)
         return;
-    if (surf_table_reserve(&s->cells, s->gen) != 0) {
-        surf_fail_oom(s);
-        return;
-    }
-    int found;
-    uint64_t key = surf_key(i, j, k);
-    surf_slot *sl = surf_table_find(&s->cells, s->gen, key, &found);
-    if (found)
-        return;
     if (s->rep.cells_visited >= s->max_cells) {
-        s->rep.flags |= LAVA_SURFACE_CAP_CELLS;
-        s->stop = 1;
+        if (surf_visit(s, i, j, k, 0) == 0) {
+            s->rep.flags |= LAVA_SURFACE_CAP_CELLS;
+            s->stop = 1;
+        }
         return;
     }
     void *st = s->stack;
@@ -1036,7 +1019,8 @@ static void surf_push(lava_surface *s, int i, int j, int k)
         return;
     }
     s->stack = st;
-    surf_table_claim(&s->cells, sl, s->gen, key, 0);
+    if (surf_visit(s, i, j, k, 1) != 0)
+        return; /* seen before, or out of memory */
     int32_t *c = &s->stack[s->stack_len * 3];
     c[0] = i;
     c[1] = j;
@@ -1058,18 +1042,12 @@ static void surf_flood(lava_surface *s, int i, int j, int k)
         s->stack_len--;
         const int32_t *c = &s->stack[s->stack_len * 3];
         int ci = c[0], cj = c[1], ck = c[2];
-        float v[8];
-        s->cell[0] = ci;
-        s->cell[1] = cj;
-        s->cell[2] = ck;
-        s->cand_ready = 0; /* gathered on the first sample the cell needs (about half do) */
-        s->in_cell = 1;
-        int mask = surf_cell_corners(s, ci, cj, ck, v);
-        if (mask >= 0)
-            surf_polygonise(s, ci, cj, ck, mask, v);
-        s->in_cell = 0;
+        surf_brick *b = surf_brick_at(s, ci, cj, ck);
+        surf_ref pc[8];
+        int mask = b ? surf_cell_corners(s, b, surf_local(ci, cj, ck), pc) : -1;
         if (mask < 0)
             return;
+        surf_polygonise(s, mask, pc);
         for (int f = 0; f < 6 && !s->stop; f++) {
             int m = mask & face_bits[f];
             if (m != 0 && m != face_bits[f])
@@ -1143,7 +1121,7 @@ static void surf_seed(lava_surface *s, uint32_t bi, float extent)
                         cell[a] -= (v >> bit++) & 1;
                 if (cell[1] < s->j_min || cell[1] > s->j_max)
                     continue;
-                if (!surf_visited(s, cell[0], cell[1], cell[2]))
+                if (surf_visit(s, cell[0], cell[1], cell[2], 0) == 0)
                     surf_flood(s, cell[0], cell[1], cell[2]);
                 return; /* one visible cell is enough: the flood reaches the others */
             }
@@ -1151,6 +1129,458 @@ static void surf_seed(lava_surface *s, uint32_t bi, float extent)
         }
         p[axis] = q[axis];
     }
+}
+
+/* Grid key of the cell holding (u, v, w) in cell units. */
+static inline uint64_t surf_key_of(float u, float v, float w)
+{
+    int i = (int)floorf(u), j = (int)floorf(v), k = (int)floorf(w);
+    return (uint64_t)(uint32_t)(i + LATTICE_HALF) | ((uint64_t)(uint32_t)(j + LATTICE_HALF) << 20) |
+           ((uint64_t)(uint32_t)(k + LATTICE_HALF) << 40);
+}
+
+/* ---- Gradual merges and splits across calls (options.blend_time) --------------------------- */
+
+/* Uniform-grid lookup of the nearest ball within `tol`: cells of tol, chained through next[]. */
+static int surf_grid_build(lava_surface *s, const surf_flat *f, uint32_t n, float tol)
+{
+    void *p = s->grid_next;
+    if (surf_grow(&p, &s->grid_next_cap, (size_t)n + 1, sizeof(uint32_t)) != 0)
+        return -1;
+    s->grid_next = p;
+    if (++s->grid_gen == 0) {
+        if (s->grid.slots)
+            memset(s->grid.slots, 0, ((size_t)s->grid.mask + 1) * sizeof *s->grid.slots);
+        s->grid_gen = 1;
+    }
+    s->grid.count = 0;
+    s->grid_inv = 1.0f / tol;
+    for (uint32_t i = 0; i < n; i++) {
+        const lava_ball *b = f[i].ball;
+        uint64_t key = surf_key_of(b->x * s->grid_inv, b->y * s->grid_inv, b->z * s->grid_inv);
+        if (surf_table_reserve(&s->grid, s->grid_gen) != 0)
+            return -1;
+        int found;
+        surf_slot *sl = surf_table_find(&s->grid, s->grid_gen, key, &found);
+        if (found) {
+            s->grid_next[i] = sl->val;
+            sl->val = i;
+        } else {
+            s->grid_next[i] = UINT32_MAX;
+            surf_table_claim(&s->grid, sl, s->grid_gen, key, i);
+        }
+    }
+    return 0;
+}
+
+/* The nearest ball of f within tol of b (of group `only` unless it is UINT32_MAX, and not
+   taken), or UINT32_MAX. */
+static uint32_t surf_grid_nearest(const lava_surface *s, const surf_flat *f, const lava_ball *b,
+                                  float tol, uint32_t only, const uint8_t *taken)
+{
+    float u[3] = {b->x * s->grid_inv, b->y * s->grid_inv, b->z * s->grid_inv};
+    uint32_t best = UINT32_MAX;
+    float best_d2 = tol * tol;
+    for (int dz = -1; dz <= 1; dz++)
+        for (int dy = -1; dy <= 1; dy++)
+            for (int dx = -1; dx <= 1; dx++) {
+                uint64_t key = surf_key_of(u[0] + (float)dx, u[1] + (float)dy, u[2] + (float)dz);
+                int found;
+                const surf_slot *sl = surf_table_find(&s->grid, s->grid_gen, key, &found);
+                for (uint32_t i = found ? sl->val : UINT32_MAX; i != UINT32_MAX;
+                     i = s->grid_next[i]) {
+                    if ((only != UINT32_MAX && f[i].group != only) || (taken && taken[i]))
+                        continue;
+                    float ex = f[i].ball->x - b->x, ey = f[i].ball->y - b->y,
+                          ez = f[i].ball->z - b->z, d2 = ex * ex + ey * ey + ez * ez;
+                    if (d2 <= best_d2) {
+                        best_d2 = d2;
+                        best = i;
+                    }
+                }
+            }
+    return best;
+}
+
+static int surf_cmp_id(const void *a, const void *b)
+{
+    const uint32_t *x = a, *y = b;
+    return x[0] < y[0] ? -1 : x[0] > y[0] ? 1 : (x[1] > y[1]) - (x[1] < y[1]);
+}
+
+/* Group index with blob id `id` in a sorted (id, index) list, or UINT32_MAX. */
+static uint32_t surf_find_id(const uint32_t *pairs, uint32_t n, uint32_t id)
+{
+    uint32_t lo = 0, hi = n;
+    while (lo < hi) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if (pairs[2 * mid] < id)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < n && pairs[2 * lo] == id ? pairs[2 * lo + 1] : UINT32_MAX;
+}
+
+/* Sorted (id, index) pairs of the groups' blob ids; -1 when out of memory. */
+static int surf_sort_ids(uint32_t **pairs, size_t *cap, const uint32_t *ids, uint32_t n)
+{
+    void *p = *pairs;
+    if (surf_grow(&p, cap, 2 * (size_t)n + 2, sizeof(uint32_t)) != 0)
+        return -1;
+    *pairs = p;
+    for (uint32_t g = 0; g < n; g++) {
+        (*pairs)[2 * g] = ids[g];
+        (*pairs)[2 * g + 1] = g;
+    }
+    qsort(*pairs, n, 2 * sizeof(uint32_t), surf_cmp_id);
+    return 0;
+}
+
+/* Flattens the usable balls of groups (count > 0) into s->flat; the largest radius. */
+static int surf_flatten(lava_surface *s, const lava_metaball_group *g, uint32_t count,
+                        uint32_t *n, float *rmax)
+{
+    size_t total = 0;
+    for (uint32_t i = 0; i < count; i++)
+        total += g[i].balls ? g[i].ball_count : 0;
+    void *p = s->flat;
+    if (total > UINT32_MAX - 1 || surf_grow(&p, &s->flat_cap, total + 1, sizeof *s->flat) != 0)
+        return -1;
+    s->flat = p;
+    uint32_t k = 0;
+    *rmax = 0.0f;
+    for (uint32_t i = 0; i < count; i++)
+        for (uint32_t j = 0; g[i].balls && j < g[i].ball_count; j++)
+            if (surf_ball_ok(&g[i].balls[j])) {
+                s->flat[k].ball = &g[i].balls[j];
+                s->flat[k++].group = i;
+                *rmax = g[i].balls[j].radius > *rmax ? g[i].balls[j].radius : *rmax;
+            }
+    *n = k;
+    return 0;
+}
+
+static void surf_fade_drop(lava_surface *s, uint32_t i)
+{
+    free(s->fade[i].part);
+    s->fade[i] = s->fade[--s->fade_count];
+}
+
+/* The group `id` of the previous call (or of this one, `now`) that most of `probe`'s sampled
+   balls lie on, by the grid built over `f`; UINT32_MAX if none. */
+static uint32_t surf_where(const lava_surface *s, const surf_flat *f, const lava_ball *probe,
+                           uint32_t n, float tol)
+{
+    uint32_t votes[SURF_MATCH_PROBE], hits = 0;
+    for (uint32_t k = 0; k < SURF_MATCH_PROBE && k < n; k++) {
+        uint32_t i = surf_grid_nearest(s, f, &probe[(uint64_t)k * n / SURF_MATCH_PROBE], tol,
+                                       UINT32_MAX, NULL);
+        if (i != UINT32_MAX)
+            votes[hits++] = f[i].group;
+    }
+    uint32_t best = UINT32_MAX, best_n = 0;
+    for (uint32_t a = 0; a < hits; a++) {
+        uint32_t c = 0;
+        for (uint32_t b = 0; b < hits; b++)
+            c += votes[b] == votes[a];
+        if (c > best_n || (c == best_n && votes[a] < best)) {
+            best_n = c;
+            best = votes[a];
+        }
+    }
+    return 2 * best_n > hits ? best : UINT32_MAX;
+}
+
+/* Appends balls to the mix; returns their first index there, or -1 when out of memory. */
+static int64_t surf_mix_reserve(lava_surface *s, size_t n)
+{
+    void *p = s->mix_balls;
+    if (surf_grow(&p, &s->mix_ball_cap, s->mix_ball_count + n + 1, sizeof *s->mix_balls) != 0)
+        return -1;
+    s->mix_balls = p;
+    size_t at = s->mix_ball_count;
+    s->mix_ball_count += n;
+    return (int64_t)at;
+}
+
+/* One group of the mix: balls [at, at + n) of mix_balls (or `direct`), weight w. Pointers into
+   mix_balls are set once all are appended (it may move). */
+static int surf_mix_group(lava_surface *s, const lava_ball *direct, size_t at, uint32_t n,
+                          uint32_t id, float w)
+{
+    void *p = s->mix_groups;
+    size_t cap = s->mix_cap;
+    if (surf_grow(&p, &cap, (size_t)s->mix_count + 1, sizeof *s->mix_groups) != 0)
+        return -1;
+    s->mix_groups = p;
+    p = s->mix_weights;
+    if (surf_grow(&p, &s->mix_cap, (size_t)s->mix_count + 1, sizeof *s->mix_weights) != 0)
+        return -1;
+    s->mix_weights = p;
+    p = s->mix_at;
+    size_t cap2 = s->mix_at_cap;
+    if (surf_grow(&p, &cap2, (size_t)s->mix_count + 1, sizeof *s->mix_at) != 0)
+        return -1;
+    s->mix_at = p;
+    s->mix_at_cap = cap2;
+    lava_metaball_group *g = &s->mix_groups[s->mix_count];
+    g->balls = direct;
+    g->ball_count = n;
+    g->blob_id = id;
+    s->mix_at[s->mix_count] = direct ? SIZE_MAX : at;
+    s->mix_weights[s->mix_count++] = w;
+    return 0;
+}
+
+/* Composes this call's groups with the fades under way: s->mix_groups / mix_weights. Returns
+   0, or -1 when out of memory (the caller then surfaces the groups as given). */
+static int surf_blend(lava_surface *s, const lava_metaball_group *groups, uint32_t count,
+                      const float *weights, double now, double span)
+{
+    s->mix_count = 0;
+    s->mix_ball_count = 0;
+    if (s->have_prev && !(now >= s->prev_time)) {
+        while (s->fade_count)
+            surf_fade_drop(s, s->fade_count - 1); /* time went back: a new run */
+        s->have_prev = 0;
+    }
+    for (uint32_t i = s->fade_count; i-- > 0;)
+        if (!(now - s->fade[i].start < span))
+            surf_fade_drop(s, i);
+
+    uint32_t n;
+    float rmax;
+    if (surf_flatten(s, groups, count, &n, &rmax) != 0)
+        return -1;
+    float tol = 0.25f * rmax;
+    if (tol < SURF_MATCH_MIN_TOL)
+        tol = SURF_MATCH_MIN_TOL;
+    void *p = s->cur_ids;
+    if (surf_grow(&p, &s->cur_ids_cap, (size_t)count + 1, sizeof(uint32_t)) != 0)
+        return -1;
+    s->cur_ids = p;
+    for (uint32_t g = 0; g < count; g++)
+        s->cur_ids[g] = groups[g].blob_id;
+    if (surf_sort_ids(&s->cur_sorted, &s->cur_sorted_cap, s->cur_ids, count) != 0 ||
+        (s->have_prev &&
+         surf_sort_ids(&s->prev_sorted, &s->prev_sorted_cap, s->prev_id, s->prev_count) != 0))
+        return -1;
+
+    if (s->have_prev && n > 0) {
+        /* Splits: a new id whose balls lay on a group that goes on. */
+        int grid_prev = 0;
+        for (uint32_t g = 0; g < count && s->fade_count < SURF_MAX_FADES; g++) {
+            if (!groups[g].balls || groups[g].ball_count == 0 ||
+                surf_find_id(s->prev_sorted, s->prev_count, groups[g].blob_id) != UINT32_MAX)
+                continue;
+            if (!grid_prev) {
+                if (surf_grid_build(s, s->prev_flat, s->prev_ball_count, tol) != 0)
+                    return -1;
+                grid_prev = 1;
+            }
+            uint32_t from = surf_where(s, s->prev_flat, groups[g].balls, groups[g].ball_count, tol);
+            if (from == UINT32_MAX)
+                continue;
+            uint32_t big = s->prev_id[from];
+            if (big == groups[g].blob_id ||
+                surf_find_id(s->cur_sorted, count, big) == UINT32_MAX)
+                continue;
+            s->fade[s->fade_count++] = (surf_fade){0, big, groups[g].blob_id, now, NULL, 0};
+        }
+        /* Merges: an id gone whose balls lie on a group that was there before. */
+        if (surf_grid_build(s, s->flat, n, tol) != 0)
+            return -1;
+        for (uint32_t q = 0; q < s->prev_count && s->fade_count < SURF_MAX_FADES; q++) {
+            if (s->prev_n[q] == 0 ||
+                surf_find_id(s->cur_sorted, count, s->prev_id[q]) != UINT32_MAX)
+                continue;
+            const lava_ball *pb = &s->prev_balls[s->prev_first[q]];
+            uint32_t to = surf_where(s, s->flat, pb, s->prev_n[q], tol);
+            if (to == UINT32_MAX ||
+                surf_find_id(s->prev_sorted, s->prev_count, groups[to].blob_id) == UINT32_MAX)
+                continue;
+            lava_ball *part = malloc((size_t)s->prev_n[q] * sizeof *part);
+            if (!part)
+                return -1;
+            memcpy(part, pb, (size_t)s->prev_n[q] * sizeof *part);
+            s->fade[s->fade_count++] =
+                (surf_fade){1, groups[to].blob_id, s->prev_id[q], now, part, s->prev_n[q]};
+        }
+    } else if (n > 0 && surf_grid_build(s, s->flat, n, tol) != 0) {
+        return -1;
+    }
+
+    /* Follow each merged part into its new group: the nearest free ball there of each of its
+       balls of the last call. */
+    p = s->taken;
+    if (surf_grow(&p, &s->taken_cap, (size_t)n + 1, 1) != 0)
+        return -1;
+    s->taken = p;
+    memset(s->taken, 0, (size_t)n + 1);
+    for (uint32_t i = s->fade_count; i-- > 0;) {
+        surf_fade *f = &s->fade[i];
+        uint32_t big = surf_find_id(s->cur_sorted, count, f->big);
+        uint32_t small = surf_find_id(s->cur_sorted, count, f->small);
+        int gone = big == UINT32_MAX || (f->merge ? small != UINT32_MAX : small == UINT32_MAX);
+        uint32_t kept = 0;
+        for (uint32_t k = 0; !gone && f->merge && k < f->part_count; k++) {
+            uint32_t j = surf_grid_nearest(s, s->flat, &f->part[k], tol, big, s->taken);
+            if (j == UINT32_MAX)
+                continue;
+            s->taken[j] = (uint8_t)(1 + i);
+            f->part[kept++] = *s->flat[j].ball;
+        }
+        if (f->merge && 2 * kept < f->part_count)
+            gone = 1;
+        if (gone) {
+            for (uint32_t j = 0; j < n; j++)
+                s->taken[j] = s->taken[j] == 1 + i ? 0 : s->taken[j];
+            surf_fade_drop(s, i);
+            /* the moved fade (if any) keeps its index in taken[]: renumber it */
+            for (uint32_t j = 0; j < n && i < s->fade_count; j++)
+                if (s->taken[j] == 1 + s->fade_count)
+                    s->taken[j] = (uint8_t)(1 + i);
+            continue;
+        }
+        if (f->merge)
+            f->part_count = kept;
+    }
+
+    /* The mix: every group as given, less the balls of parts still merging, which go on as
+       groups of their own; then one bridge group per fade. */
+    uint32_t fi = 0; /* flat index */
+    for (uint32_t g = 0; g < count; g++) {
+        float w = weights ? weights[g] : 1.0f;
+        uint32_t first = fi, taken = 0, m = groups[g].balls ? groups[g].ball_count : 0;
+        while (fi < n && s->flat[fi].group == g)
+            taken += s->taken[fi++] != 0;
+        if (taken == 0) {
+            if (surf_mix_group(s, groups[g].balls, 0, m, groups[g].blob_id, w) != 0)
+                return -1;
+            continue;
+        }
+        for (uint32_t part = 0; part <= s->fade_count; part++) {
+            uint32_t c = 0;
+            for (uint32_t j = first; j < fi; j++)
+                c += s->taken[j] == part;
+            if (c == 0)
+                continue;
+            int64_t at = surf_mix_reserve(s, c);
+            if (at < 0)
+                return -1;
+            uint32_t k = 0;
+            for (uint32_t j = first; j < fi; j++)
+                if (s->taken[j] == part)
+                    s->mix_balls[at + k++] = *s->flat[j].ball;
+            uint32_t id = part ? s->fade[part - 1].small : groups[g].blob_id;
+            if (surf_mix_group(s, NULL, (size_t)at, c, id, w) != 0)
+                return -1;
+        }
+    }
+    for (uint32_t i = 0; i < s->fade_count; i++) {
+        const surf_fade *f = &s->fade[i];
+        uint32_t big = surf_find_id(s->cur_sorted, count, f->big);
+        uint32_t small = f->merge ? UINT32_MAX : surf_find_id(s->cur_sorted, count, f->small);
+        /* The small blob's balls, and the big one's that reach them. */
+        float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+        uint32_t c = 0;
+        for (uint32_t j = 0; j < n; j++)
+            if (f->merge ? s->taken[j] == 1 + i : s->flat[j].group == small) {
+                const float q[3] = {s->flat[j].ball->x, s->flat[j].ball->y, s->flat[j].ball->z};
+                for (int a = 0; a < 3; a++) {
+                    lo[a] = q[a] < lo[a] ? q[a] : lo[a];
+                    hi[a] = q[a] > hi[a] ? q[a] : hi[a];
+                }
+                c++;
+            }
+        if (c == 0)
+            continue;
+        float reach = 2.0f * rmax;
+        size_t total = 0;
+        for (int pass = 0; pass < 2; pass++) {
+            int64_t at = 0;
+            if (pass == 1 && (at = surf_mix_reserve(s, total)) < 0)
+                return -1;
+            size_t k = 0;
+            for (uint32_t j = 0; j < n; j++) {
+                const lava_ball *b = s->flat[j].ball;
+                int in_small = f->merge ? s->taken[j] == 1 + i : s->flat[j].group == small;
+                int near = s->flat[j].group == big && b->x >= lo[0] - reach &&
+                           b->x <= hi[0] + reach && b->y >= lo[1] - reach &&
+                           b->y <= hi[1] + reach && b->z >= lo[2] - reach && b->z <= hi[2] + reach;
+                if (!in_small && !near)
+                    continue;
+                if (pass == 1)
+                    s->mix_balls[at + (int64_t)k] = *b;
+                k++;
+            }
+            total = k;
+            if (pass == 1) {
+                double e = (now - f->start) / span;
+                e = e < 0.0 ? 0.0 : e > 1.0 ? 1.0 : e;
+                e = e * e * (3.0 - 2.0 * e);
+                /* 1/2: inside the two surfaces (neither field alone reaches the level where
+                   the pair's sum needs twice it); 1: their merged surface. */
+                double bridge = f->merge ? 0.5 + 0.5 * e : 1.0 - 0.5 * e;
+                float w = weights ? weights[big] : 1.0f;
+                if (surf_mix_group(s, NULL, (size_t)at, (uint32_t)total, f->small,
+                                   (float)(bridge * w)) != 0)
+                    return -1;
+            }
+        }
+    }
+    for (uint32_t g = 0; g < s->mix_count; g++)
+        if (s->mix_at[g] != SIZE_MAX)
+            s->mix_groups[g].balls = s->mix_balls + s->mix_at[g];
+    return 0;
+}
+
+/* Remembers this call's groups (usable balls, by blob id) for the next call's blending. */
+static int surf_blend_remember(lava_surface *s, const lava_metaball_group *groups,
+                               uint32_t count, double now)
+{
+    s->have_prev = 0;
+    size_t total = 0;
+    for (uint32_t g = 0; g < count; g++)
+        total += groups[g].balls ? groups[g].ball_count : 0;
+    void *p = s->prev_balls;
+    if (surf_grow(&p, &s->prev_ball_cap, total + 1, sizeof *s->prev_balls) != 0)
+        return -1;
+    s->prev_balls = p;
+    p = s->prev_flat;
+    if (surf_grow(&p, &s->prev_flat_cap, total + 1, sizeof *s->prev_flat) != 0)
+        return -1;
+    s->prev_flat = p;
+    uint32_t **arr[3] = {&s->prev_id, &s->prev_first, &s->prev_n};
+    size_t cap = s->prev_group_cap;
+    for (int k = 0; k < 3; k++) {
+        cap = s->prev_group_cap; /* the same growth for all three */
+        p = *arr[k];
+        if (surf_grow(&p, &cap, (size_t)count + 1, sizeof(uint32_t)) != 0)
+            return -1;
+        *arr[k] = p;
+    }
+    s->prev_group_cap = cap;
+    uint32_t k = 0;
+    for (uint32_t g = 0; g < count; g++) {
+        s->prev_id[g] = groups[g].blob_id;
+        s->prev_first[g] = k;
+        for (uint32_t j = 0; groups[g].balls && j < groups[g].ball_count; j++)
+            if (surf_ball_ok(&groups[g].balls[j])) {
+                s->prev_balls[k] = groups[g].balls[j];
+                s->prev_flat[k].group = g;
+                k++;
+            }
+        s->prev_n[g] = k - s->prev_first[g];
+    }
+    for (uint32_t j = 0; j < k; j++)
+        s->prev_flat[j].ball = &s->prev_balls[j];
+    s->prev_ball_count = k;
+    s->prev_count = count;
+    s->prev_time = now;
+    s->have_prev = 1;
+    return 0;
 }
 
 static double surf_clamp(double v, double lo, double hi)
@@ -1199,23 +1629,21 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
     thr = surf_clamp(thr, 1e-3, 1e3);
     if (thr != o.threshold)
         r->flags |= LAVA_SURFACE_THRESHOLD_CLAMPED;
-    if (o.refine_steps < 0 || o.refine_steps > 4) {
-        o.refine_steps = o.refine_steps < 0 ? 0 : 4;
-        r->flags |= LAVA_SURFACE_OPTIONS_CLAMPED;
-    }
     double y0 = isnan(o.y_min) ? -INFINITY : o.y_min;
     double y1 = isnan(o.y_max) ? INFINITY : o.y_max;
     if (isnan(o.y_min) || isnan(o.y_max))
         r->flags |= LAVA_SURFACE_OPTIONS_CLAMPED;
 
     s->h = (float)cell;
-    s->refine_steps = o.refine_steps;
+    for (int d = 1; d < 8; d++)
+        s->inv_edge2[d] = 1.0f / (s->h * s->h * (float)((d & 1) + ((d >> 1) & 1) + (d >> 2)));
     s->max_triangles = o.max_triangles ? o.max_triangles : LAVA_SURFACE_DEFAULT_MAX_TRIANGLES;
     if (s->max_triangles > LAVA_SURFACE_HARD_MAX_TRIANGLES)
         s->max_triangles = LAVA_SURFACE_HARD_MAX_TRIANGLES;
     s->max_cells = o.max_cells ? o.max_cells : LAVA_SURFACE_DEFAULT_MAX_CELLS;
     if (s->max_cells > LAVA_SURFACE_HARD_MAX_CELLS)
         s->max_cells = LAVA_SURFACE_HARD_MAX_CELLS;
+    s->brick_limit = (uint32_t)(s->max_cells / SURF_CELLS_PER_BRICK) + SURF_MIN_BRICKS;
     /* Visible cell rows: j*h < y1 and (j+1)*h > y0. */
     double jl = floor(y0 / cell), jh = ceil(y1 / cell) - 1.0;
     s->j_min = (int)surf_clamp(jl, -LATTICE_SAFE, LATTICE_SAFE);
@@ -1225,11 +1653,30 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
     r->cell_size = cell;
     r->threshold = thr;
 
-    for (uint32_t gi = 0; groups && gi < count && !s->stop; gi++) {
-        const lava_metaball_group *g = &groups[gi];
+    /* With blending, the groups surfaced are this call's composed with the fades under way. */
+    const lava_metaball_group *all = groups;
+    const float *weights = o.group_weights;
+    uint32_t total = count;
+    int blending = groups && o.blend_time > 0.0 && isfinite(o.blend_time) && isfinite(o.time);
+    if (blending) {
+        if (surf_blend(s, groups, count, o.group_weights, o.time, o.blend_time) == 0) {
+            all = s->mix_groups;
+            weights = s->mix_weights;
+            total = s->mix_count;
+        } else {
+            r->flags |= LAVA_SURFACE_OUT_OF_MEMORY; /* drawn unblended */
+        }
+    } else {
+        while (s->fade_count)
+            surf_fade_drop(s, s->fade_count - 1);
+        s->have_prev = 0;
+    }
+
+    for (uint32_t gi = 0; all && gi < total && !s->stop; gi++) {
+        const lava_metaball_group *g = &all[gi];
         double w = 1.0;
-        if (o.group_weights) {
-            w = o.group_weights[gi];
+        if (weights) {
+            w = weights[gi];
             if (!(w >= 0.0 && w <= 1.0)) {
                 w = isnan(w) ? 1.0 : surf_clamp(w, 0.0, 1.0);
                 r->flags |= LAVA_SURFACE_OPTIONS_CLAMPED;
@@ -1265,6 +1712,8 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
         for (uint32_t i = 0; i < (uint32_t)n && !s->stop; i++)
             surf_seed(s, i, 2.0f * extent);
     }
+    if (blending && surf_blend_remember(s, groups, count, o.time) != 0)
+        r->flags |= LAVA_SURFACE_OUT_OF_MEMORY;
     if (report)
         *report = *r;
     return (r->flags & LAVA_SURFACE_OUT_OF_MEMORY) ? -1 : 0;

@@ -1,5 +1,9 @@
 /* Isosurface extractor: turns each metaball group of a frame into its own closed, outward-wound,
-   welded triangle mesh by marching tetrahedra that follows the surface from the balls. */
+   welded triangle mesh by marching tetrahedra that follows the surface from the balls. The
+   field, its analytic gradient and temperature are evaluated at lattice corners (in dense
+   bricks, each once per group); a vertex sits at the root of the cubic Hermite fit along its
+   edge (within ~0.02 cell of the true surface) with the corners' gradients interpolated as
+   its normal. */
 #ifndef LAVA_SURFACE_H
 #define LAVA_SURFACE_H
 
@@ -20,8 +24,9 @@
 #define LAVA_SURFACE_DEFAULT_MAX_CELL 2.0    /* cm */
 #define LAVA_SURFACE_HARD_MIN_CELL 0.01      /* cm; no bounds may go below it */
 #define LAVA_SURFACE_HARD_MAX_CELL 100.0     /* cm */
-/* Caps per call. At the defaults a call holds at most about 130 MB (output and scratch,
-   measured); a view-sized lamp needs a few hundred thousand triangles. */
+/* Caps per call. At the defaults a call holds at most about 170 MB (output, and scratch of
+   at most max_cells / 256 + 64 field bricks of 31 KB each); a view-sized lamp needs a few
+   hundred thousand triangles and about a hundred bricks. */
 #define LAVA_SURFACE_DEFAULT_MAX_TRIANGLES (1u << 20)
 #define LAVA_SURFACE_DEFAULT_MAX_CELLS (1u << 20)
 #define LAVA_SURFACE_HARD_MAX_TRIANGLES (1u << 24) /* larger requests are lowered to this */
@@ -43,22 +48,25 @@ typedef struct lava_surface_options {
     uint32_t max_triangles;      /* cap per call (0 = default); reaching it or max_cells ends
                                     the call there (later groups too), see LAVA_SURFACE_CAP_* */
     uint32_t max_cells;          /* cap on cells examined per call (0 = default) */
-    int refine_steps;            /* 0..4 root-finding steps that move each vertex from the
-                                    linear guess onto the true surface along its edge (each
-                                    costs one field sample; the normal costs one more). 1, the
-                                    default, leaves vertices within ~0.1 cell of the surface
-                                    (0, linear: up to ~0.6 cell, twice the volume loss) */
     /* Optional, one per group (NULL = all 1): scales the group's field, 0..1. The surface of
-       a group shrinks smoothly as its weight falls and vanishes below threshold / peak, so the
-       core can fade a blob in or out over a few frames instead of popping it: when a blob_id
-       appears (a blob split off or entered the visible range) ramp its weight 0 -> 1, and
-       when one disappears keep its last balls and ramp 1 -> 0. Membership changes inside a
-       blob need no fading: the kernel is compact and smooth, so a ball moving from one group
-       to another changes each surface only within its support radius, and only as much as
-       that ball contributes there (none of the seed report's whole-pool jumps). */
+       a group shrinks smoothly as its weight falls and vanishes below threshold / peak. The
+       kernel is compact, so a ball moving from one group to another changes each surface
+       only within its support radius (none of the seed report's whole-pool jumps); what
+       does change at once, the neck between a blob and the pool, blend_time smooths. */
     const float *group_weights;
     int append;                  /* 1: keep what `out` holds and add after it (e.g. behind
                                     a backend's meshes); 0: clear it first */
+    /* Gradual merges and splits (0 = off: each call stands alone). With blend_time > 0 the
+       extractor remembers the previous call's groups by blob_id, and when a blob_id vanishes
+       into another group (a merge) or appears out of one (a split) it blends the two over
+       blend_time seconds of `time`: the pair is drawn as two surfaces plus a bridge group
+       (the small blob's balls and the big one's near them) whose weight runs from 1/2,
+       where it stays inside the two surfaces, to 1, where it is their merged surface (a
+       merge; a split runs the other way). So the neck grows or pinches off over the blend
+       instead of appearing or vanishing in one frame. Balls are matched across calls by
+       position (within a quarter of their radius). `time` going backwards starts afresh. */
+    double blend_time;           /* seconds; 0 = off */
+    double time;                 /* this call's time, seconds (simulated time suits) */
 } lava_surface_options;
 
 enum {
@@ -70,7 +78,7 @@ enum {
     LAVA_SURFACE_CAP_TRIANGLES = 1u << 3,     /* max_triangles reached: output truncated */
     LAVA_SURFACE_CAP_CELLS = 1u << 4,         /* max_cells reached: output truncated */
     LAVA_SURFACE_OUT_OF_MEMORY = 1u << 5,     /* an allocation failed: output truncated */
-    LAVA_SURFACE_OPTIONS_CLAMPED = 1u << 6    /* refine_steps or a weight was out of range */
+    LAVA_SURFACE_OPTIONS_CLAMPED = 1u << 6    /* a weight or the y range was not usable */
 };
 
 typedef struct lava_surface_report {
@@ -82,15 +90,15 @@ typedef struct lava_surface_report {
     uint32_t balls_used;
     uint32_t balls_skipped;      /* non-finite, out of LAVA_SURFACE_MAX_* limits */
     uint64_t cells_visited;      /* cells whose corners were examined (seed walks + flood) */
-    uint64_t field_samples;      /* field evaluations (corners once each, vertices) */
+    uint64_t field_samples;      /* lattice corners evaluated (whole bricks, once each) */
     uint32_t vertices, triangles;
 } lava_surface_report;
 
-/* Options with every default filled in (threshold 0.5, cell 0.25 cm, no y range, 1 refine
-   step, default caps, no weights). */
+/* Options with every default filled in (threshold 0.5, cell 0.25 cm, no y range, default
+   caps, no weights). */
 lava_surface_options lava_surface_options_default(void);
 
-/* Creates an extractor. Its scratch memory (hash tables, ball grid, work stack) grows to the
+/* Creates an extractor. Its scratch memory (bricks, hash tables, ball grid, work stack) grows to the
    largest frame seen and is then reused, so steady-state builds allocate nothing. NULL if out
    of memory. */
 lava_surface *lava_surface_create(void);
@@ -109,6 +117,10 @@ void lava_surface_destroy(lava_surface *s);
 int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint32_t count,
                        const lava_surface_options *opt, lava_geometry *out,
                        lava_surface_report *report);
+
+/* How many pixels of the glass on screen one cell spans when the view sizes the grid: finer
+   adds triangles nobody can see, coarser shows facets (docs/ARCHITECTURE.md, "Demand"). */
+#define LAVA_SURFACE_PIXELS_PER_CELL 5.0
 
 /* Cell size (cm) that gives `pixels_per_cell` pixels per cell when a glass of
    `bottle_height_cm` spans `bottle_pixels` on screen, clamped to the default bounds

@@ -22,7 +22,10 @@ for option in --theme --list-themes --backend --set --seed --window --fullscreen
               --headless --frames --size --output --fps --time-scale --diagnostics --rate; do
     grep -qF -- "$option" "$tmp/out" || fail "--help does not mention $option"
 done
-expect 0 "backend ABI 1.0" -- "$lavalamp" --version
+# The ABI the headers define is the one the program reports and the loader quotes.
+abi=$(awk '/define LAVA_ABI_MAJOR/ { M = $3 } /define LAVA_ABI_MINOR/ { m = $3 } END { print M "." m }' \
+      include/lavalamp/backend.h)
+expect 0 "backend ABI $abi" -- "$lavalamp" --version
 expect 2 "usage:" -- "$lavalamp" --no-such-option
 expect 2 "--size 10x10" -- "$lavalamp" --headless --size 10x10
 
@@ -41,7 +44,7 @@ expect 1 "no-such-theme" -- "$lavalamp" --headless --theme no-such-theme --outpu
 
 # Backends: an unknown one names the paths searched; an incompatible one both ABI versions.
 expect 2 "$fixtures/nope.so (absent)" -- "$lavalamp" --headless --backend nope --backend-dir "$fixtures"
-expect 2 "built for ABI 99.3, this lavalamp speaks ABI 1.0" -- \
+expect 2 "built for ABI 99.3, this lavalamp speaks ABI $abi" -- \
     "$lavalamp" --headless --backend wrong_abi --backend-dir "$fixtures"
 expect 2 "--set balls=1000: balls must be a whole number between 1 and 64, got 1000" -- \
     "$lavalamp" --headless --backend good --backend-dir "$fixtures" --set balls=1000

@@ -5,8 +5,12 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <cmocka.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
+#include "app.h"
 #include "cli.h"
 
 #define PARSE(opt, err, ...) parse_args(opt, err, (char *[]){"lavalamp", __VA_ARGS__, NULL})
@@ -135,6 +139,44 @@ static void test_errors(void **state)
     }
 }
 
+/* --quality takes the four level names; anything else is refused by name, listing them, and
+   the program exits 2 (a bad command line) before opening anything. */
+static void test_quality(void **state)
+{
+    (void)state;
+    lava_options o;
+    char err[512];
+    assert_int_equal(PARSE(&o, err, "--headless"), 0);
+    assert_int_equal(o.quality, LAVA_QUALITY_DEFAULT);
+    const char *const levels[] = {"low", "medium", "high", "ultra"};
+    for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
+        assert_int_equal(PARSE(&o, err, "--quality", (char *)levels[q]), 0);
+        assert_int_equal(o.quality, q);
+        assert_string_equal(lava_cli_quality_name(o.quality), levels[q]);
+    }
+    assert_int_equal(PARSE(&o, err, "--quality", "Ultra"), -1);
+    assert_non_null(strstr(err, "--quality Ultra: expected low, medium, high or ultra"));
+
+    char path[] = "/tmp/test_cli-XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    fflush(stderr);
+    int saved = dup(2);
+    dup2(fd, 2);
+    char *argv[] = {"lavalamp", "--headless", "--quality", "max", NULL};
+    int status = lava_app_main(4, argv);
+    fflush(stderr);
+    dup2(saved, 2);
+    close(saved);
+    char text[2048] = "";
+    ssize_t got = pread(fd, text, sizeof text - 1, 0);
+    close(fd);
+    unlink(path);
+    assert_int_equal(status, 2);
+    assert_true(got > 0);
+    assert_non_null(strstr(text, "--quality max: expected low, medium, high or ultra"));
+}
+
 static void test_output_names(void **state)
 {
     (void)state;
@@ -173,6 +215,7 @@ int main(void)
         cmocka_unit_test(test_shorthands),
         cmocka_unit_test(test_geometry),
         cmocka_unit_test(test_errors),
+        cmocka_unit_test(test_quality),
         cmocka_unit_test(test_output_names),
         cmocka_unit_test(test_reparse_is_clean),
     };

@@ -569,6 +569,63 @@ static void test_ten_minutes(void **state)
     lava_backend_entry.destroy(s);
 }
 
+/* blob_count holds that many blobs out for the whole run (none born, none melted), with the
+   pool giving them their wax; at start_spread 0 they all start at one point and push each
+   other apart until no vertex of one is inside another. */
+static void test_blob_count(void **state)
+{
+    (void)state;
+    lava_lamp lamp = astro();
+    for (int spread = 0; spread <= 1; spread++) {
+        double p[LAVA_MP_COUNT];
+        defaults(p);
+        p[LAVA_MP_LEVEL] = 2;
+        p[LAVA_MP_BLOB_COUNT] = 10;
+        p[LAVA_MP_START_SPREAD] = spread;
+        lava_sim *s = make(&lamp, p, 5);
+        assert_int_equal(s->max_blobs, 10);
+        double apart = INFINITY, books = s->pool.volume_target;
+        for (uint32_t i = 0; i < s->max_blobs; i++) {
+            assert_true(s->blobs[i].alive && s->blobs[i].state == LAVA_MESH_FREE);
+            books += s->blobs[i].volume_full * s->blobs[i].fill;
+            for (uint32_t j = 0; j < i; j++) {
+                double d[3];
+                col_sub(d, s->blobs[i].centre, s->blobs[j].centre);
+                apart = fmin(apart, sqrt(col_dot(d, d)));
+            }
+        }
+        assert_true(fabs(books - lamp.wax_volume) < 1e-9 * lamp.wax_volume);
+        assert_true(s->pool.volume_target >= LAVA_MESH_POOL_RESERVE * lamp.wax_volume * 0.999);
+        /* Spread: side by side in layers; one point: every centre the same. */
+        if (spread)
+            assert_true(apart > s->blobs[0].radius_full);
+        else
+            assert_true(apart < 1e-12);
+        for (int i = 0; i < 15 * 120; i++)
+            lava_backend_entry.step(s, STEP);
+        lava_stats st;
+        stats_of(s, &st);
+        double deepest = 0.0, least = INFINITY;
+        for (uint32_t i = 0; i < s->max_blobs; i++)
+            for (uint32_t j = 0; j < s->max_blobs; j++)
+                if (i != j)
+                    deepest = fmax(deepest, deepest_inside(s, &s->blobs[i], &s->blobs[j]));
+        for (uint32_t i = 0; i < s->max_blobs; i++)
+            least = fmin(least, s->blobs[i].radius_full);
+        print_message("blob_count 10, start_spread %d: after 15 s %u blobs, %llu collisions, "
+                      "deepest vertex inside another %.3f cm (radius %.2f)\n", spread,
+                      st.blob_count - 1, (unsigned long long)st.collisions, deepest, least);
+        assert_int_equal(st.blob_count, 11);
+        assert_int_equal(st.splits, 0);
+        assert_int_equal(st.merges, 0);
+        assert_true(st.collisions >= 3);
+        assert_int_equal(st.outside_glass, 0);
+        assert_int_equal(st.non_finite, 0);
+        assert_true(deepest < 0.05 * least);
+        lava_backend_entry.destroy(s);
+    }
+}
+
 /* Parameters at their extremes and steps from 1e-6 to 0.1 s: finite, inside the glass,
    speeds bounded. Also the softening used when the work cap leaves a step too long. */
 static void test_extremes(void **state)
@@ -796,7 +853,9 @@ static void test_plugin(void **state)
     void *handle;
     const lava_backend *be = open_so(&handle);
     for (uint32_t i = 0; i < be->param_count; i++)
-        assert_int_equal(be->params[i].live, i != LAVA_MP_BLOBS && i != LAVA_MP_LEVEL);
+        assert_int_equal(be->params[i].live, i != LAVA_MP_BLOBS && i != LAVA_MP_LEVEL &&
+                                                 i != LAVA_MP_BLOB_COUNT &&
+                                                 i != LAVA_MP_START_SPREAD);
     assert_non_null(be->set_param);
     assert_non_null(be->get_stats);
     lava_lamp lamp = astro();
@@ -880,6 +939,7 @@ int main(void)
         cmocka_unit_test(test_crushed_blob),
         cmocka_unit_test(test_free_rotation),
         cmocka_unit_test(test_ten_minutes),
+        cmocka_unit_test(test_blob_count),
         cmocka_unit_test(test_extremes),
         cmocka_unit_test(test_params),
         cmocka_unit_test(test_plugin),

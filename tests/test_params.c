@@ -1,14 +1,17 @@
-/* Parameter resolution: defaults, then the theme's group, then --set; every value checked
-   against the descriptor, with FILE:LINE for theme mistakes and the option for CLI ones. */
+/* Parameter resolution: defaults, then the --quality preset, then the theme's group, then
+   --set; every value checked against the descriptor, with FILE:LINE for theme mistakes, the
+   option for CLI ones and backend, level and key for a broken preset. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <cmocka.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "params.h"
+#include "plugin.h"
 
 static const lava_param_desc demo_params[] = {
     {"particles", "wax particles", LAVA_PARAM_INT, 1, 20000, 1500, 0},
@@ -104,6 +107,168 @@ static void test_theme_out_of_range(void **state)
     assert_non_null(strstr(err, "between 1 and 20000, got 50000"));
 }
 
+/* A backend with presets for three of the four levels (none for high). */
+static const lava_preset_value demo_low[] = {{"particles", 300}, {"grid_cell", 0.8}};
+static const lava_preset_value demo_medium[] = {{"particles", 1000}};
+static const lava_preset_value demo_ultra[] = {{"particles", 9000}, {"bond_strength", 7},
+                                               {"sticky", 1}};
+static const lava_quality_preset demo_presets[] = {
+    {"low", demo_low, 2}, {"medium", demo_medium, 1}, {"ultra", demo_ultra, 3}};
+
+static lava_backend with_presets(const lava_quality_preset *presets, uint32_t count)
+{
+    lava_backend b = demo;
+    b.presets = presets;
+    b.preset_count = count;
+    return b;
+}
+
+static void test_quality_presets(void **state)
+{
+    (void)state;
+    lava_backend b = with_presets(demo_presets, 3);
+    lava_param_values v;
+    char err[1024];
+    assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_LOW, NULL, NULL, 0, &v, err,
+                                                 sizeof err, NULL, NULL), 0);
+    assert_true(v.backend[0] == 300 && v.backend[1] == 2.0 && v.backend[2] == 0);
+    assert_true(v.host[LAVA_HOST_GRID_CELL] == 0.8);
+    assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_ULTRA, NULL, NULL, 0, &v, err,
+                                                 sizeof err, NULL, NULL), 0);
+    assert_true(v.backend[0] == 9000 && v.backend[1] == 7 && v.backend[2] == 1);
+    assert_true(v.host[LAVA_HOST_GRID_CELL] == lava_host_params[LAVA_HOST_GRID_CELL].def);
+
+    /* A level the backend does not list, and a backend with no presets (ABI 1.0), run at
+       the descriptor defaults. */
+    assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_HIGH, NULL, NULL, 0, &v, err,
+                                                 sizeof err, NULL, NULL), 0);
+    assert_true(v.backend[0] == 1500 && v.backend[1] == 2.0);
+    assert_null(lava_params_preset(&b, LAVA_QUALITY_HIGH));
+    assert_int_equal(lava_params_resolve_quality(&demo, LAVA_QUALITY_ULTRA, NULL, NULL, 0, &v,
+                                                 err, sizeof err, NULL, NULL), 0);
+    assert_true(v.backend[0] == 1500);
+
+    /* The plain call is the default level. */
+    lava_param_values plain, level;
+    assert_int_equal(lava_params_resolve(&b, NULL, NULL, 0, &plain, err, sizeof err, NULL,
+                                         NULL), 0);
+    assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_DEFAULT, NULL, NULL, 0,
+                                                 &level, err, sizeof err, NULL, NULL), 0);
+    assert_memory_equal(plain.backend, level.backend, 3 * sizeof plain.backend[0]);
+    assert_memory_equal(plain.host, level.host, sizeof plain.host);
+}
+
+static void test_quality_then_theme_then_command_line(void **state)
+{
+    (void)state;
+    lava_backend b = with_presets(demo_presets, 3);
+    static lava_theme t;
+    load(&t, theme_text);     /* particles = 900, grid_cell = 0.4 */
+    lava_param_values v;
+    char err[1024];
+    assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_ULTRA, &t, NULL, 0, &v, err,
+                                                 sizeof err, NULL, NULL), 0);
+    assert_true(v.backend[0] == 900);                  /* theme over preset */
+    assert_true(v.backend[1] == 7 && v.backend[2] == 1); /* preset over default */
+    assert_true(v.host[LAVA_HOST_GRID_CELL] == 0.4);
+    lava_setting sets[] = {setting("particles", "1200"), setting("bond_strength", "3")};
+    assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_ULTRA, &t, sets, 2, &v, err,
+                                                 sizeof err, NULL, NULL), 0);
+    assert_true(v.backend[0] == 1200 && v.backend[1] == 3); /* --set over both */
+    assert_true(v.backend[2] == 1);
+}
+
+static void test_broken_presets(void **state)
+{
+    (void)state;
+    static const lava_preset_value unknown[] = {{"no_such", 1}};
+    static const lava_preset_value too_many[] = {{"particles", 50000}};
+    static const lava_preset_value no_key[] = {{NULL, 1}};
+    struct { lava_quality_preset preset; const char *needle; } cases[] = {
+        {{"low", unknown, 1}, "backend 'demo': quality 'low' sets 'no_such', which is no "
+                              "parameter"},
+        {{"low", too_many, 1}, "backend 'demo': quality 'low': particles must be a whole "
+                               "number between 1 and 20000, got 50000"},
+        {{"low", no_key, 1}, "quality 'low' sets '(null)'"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        lava_backend b = with_presets(&cases[i].preset, 1);
+        lava_param_values v;
+        char err[1024] = "";
+        assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_LOW, NULL, NULL, 0, &v,
+                                                     err, sizeof err, NULL, NULL), -1);
+        if (!strstr(err, cases[i].needle))
+            fail_msg("case %zu: '%s' lacks '%s'", i, err, cases[i].needle);
+        /* Other levels are not affected by one broken preset. */
+        assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_MEDIUM, NULL, NULL, 0, &v,
+                                                     err, sizeof err, NULL, NULL), 0);
+    }
+}
+
+static void test_print_presets(void **state)
+{
+    (void)state;
+    lava_backend b = with_presets(demo_presets, 3);
+    char *text = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&text, &len);
+    assert_non_null(f);
+    lava_params_print_presets(f, &b, "  ");
+    fclose(f);
+    assert_non_null(strstr(text, "  low: particles=300 grid_cell=0.8\n"));
+    assert_non_null(strstr(text, "  ultra: particles=9000 bond_strength=7 sticky=1\n"));
+    assert_null(strstr(text, "high"));
+    char def[64];
+    snprintf(def, sizeof def, "  %s (default):", lava_cli_quality_name(LAVA_QUALITY_DEFAULT));
+    if (lava_params_preset(&b, LAVA_QUALITY_DEFAULT))
+        assert_non_null(strstr(text, def));
+    free(text);
+}
+
+/* Every shipped backend names all four levels, each resolves, and the levels differ. */
+typedef struct shipped {
+    int backends, checked;
+    char failure[1024];
+} shipped;
+
+static void check_shipped(void *user, const lava_plugin *plugin)
+{
+    shipped *s = user;
+    const lava_backend *b = &plugin->backend;
+    s->backends++;
+    lava_param_values v[LAVA_QUALITY_COUNT];
+    char err[1024];
+    for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
+        if (!lava_params_preset(b, (lava_quality)q)) {
+            snprintf(s->failure, sizeof s->failure, "%s has no '%s' preset", b->name,
+                     lava_cli_quality_name((lava_quality)q));
+            return;
+        }
+        if (lava_params_resolve_quality(b, (lava_quality)q, NULL, NULL, 0, &v[q], err,
+                                        sizeof err, NULL, NULL) != 0) {
+            memcpy(s->failure, err, sizeof s->failure);
+            return;
+        }
+    }
+    if (memcmp(v[LAVA_QUALITY_LOW].backend, v[LAVA_QUALITY_ULTRA].backend,
+               b->param_count * sizeof(double)) == 0) {
+        snprintf(s->failure, sizeof s->failure, "%s: low and ultra are the same", b->name);
+        return;
+    }
+    s->checked++;
+}
+
+static void test_shipped_presets(void **state)
+{
+    (void)state;
+    shipped s = {0, 0, ""};
+    lava_plugin_list(NULL, check_shipped, NULL, &s);
+    if (s.failure[0])
+        fail_msg("%s", s.failure);
+    assert_true(s.backends >= 3);
+    assert_int_equal(s.checked, s.backends);
+}
+
 static void test_command_line_errors(void **state)
 {
     (void)state;
@@ -135,6 +300,11 @@ int main(void)
         cmocka_unit_test(test_theme_then_command_line),
         cmocka_unit_test(test_theme_out_of_range),
         cmocka_unit_test(test_command_line_errors),
+        cmocka_unit_test(test_quality_presets),
+        cmocka_unit_test(test_quality_then_theme_then_command_line),
+        cmocka_unit_test(test_broken_presets),
+        cmocka_unit_test(test_print_presets),
+        cmocka_unit_test(test_shipped_presets),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -142,7 +142,7 @@ static void test_descriptor(void **state)
     assert_string_equal(b->name, "particles");
     assert_int_equal(b->param_count, LAVA_PP_COUNT);
     const char *keys[] = {"particles", "bond_strength", "bond_length", "split_distance", "heat",
-                          "cooling", "substeps"};
+                          "cooling", "substeps", "start_spread"};
     for (uint32_t i = 0; i < b->param_count; i++) {
         const lava_param_desc *p = &b->params[i];
         assert_string_equal(p->key, keys[i]);

@@ -46,7 +46,9 @@ static void test_refusals(void **state)
     expect_refused("build/tests/fixtures/good.so", "absolute paths only", NULL);
     expect_refused(FIXTURES "/missing_symbol.so", FIXTURES "/missing_symbol.so",
                    "no 'lava_backend_entry' symbol");
-    expect_refused(FIXTURES "/wrong_abi.so", "built for ABI 99.3", "speaks ABI 1.0");
+    char speaks[64];
+    snprintf(speaks, sizeof speaks, "speaks ABI %d.%d", LAVA_ABI_MAJOR, LAVA_ABI_MINOR);
+    expect_refused(FIXTURES "/wrong_abi.so", "built for ABI 99.3", speaks);
     expect_refused(FIXTURES "/broken_hooks.so", "has no create", NULL);
     expect_refused(FIXTURES "/does_not_exist.so", "No such file", NULL);
     expect_refused(FIXTURES, "not a regular file", NULL);

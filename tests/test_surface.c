@@ -388,7 +388,9 @@ static void test_cost_grows_with_area_not_volume(void **state)
     (void)state;
     lava_surface *s = lava_surface_create();
     lava_geometry geo = {0};
-    lava_ball small = ball(0.0, 10.0, 0.0, 2.0, 0.5), big = ball(0.0, 10.0, 0.0, 4.0, 0.5);
+    /* Balls whose surfaces span several 8-cell bricks (iso radii 3.6 and 7.3 cm): the work
+       goes brick by brick along the surface. */
+    lava_ball small = ball(0.0, 10.0, 0.0, 8.0, 0.5), big = ball(0.0, 10.0, 0.0, 16.0, 0.5);
     lava_metaball_group gs = {&small, 1, 1}, gb = {&big, 1, 1};
     lava_surface_report rs = build(s, &gs, 1, NULL, &geo);
     lava_surface_report rb = build(s, &gb, 1, NULL, &geo);
@@ -401,10 +403,12 @@ static void test_cost_grows_with_area_not_volume(void **state)
     assert_true((double)rb.field_samples / rs.field_samples < 6.0);
 
     /* Two small balls 30 cm apart in one group cost twice one ball, not the box between. */
-    lava_ball pair[2] = {small, ball(0.0, 40.0, 25.0, 2.0, 0.5)};
+    lava_ball pair[2] = {small, ball(0.0, 50.0, 25.0, 8.0, 0.5)};
     lava_metaball_group gp = {pair, 2, 1};
     lava_surface_report rp = build(s, &gp, 1, NULL, &geo);
-    assert_true(rp.cells_visited <= 2 * rs.cells_visited + 8);
+    if (!(rp.cells_visited < 2.5 * rs.cells_visited))
+        fail_msg("two balls visited %llu cells, one %llu", (unsigned long long)rp.cells_visited,
+                 (unsigned long long)rs.cells_visited);
     assert_int_equal(rp.triangles, 2 * rs.triangles);
     lava_geometry_free(&geo);
     lava_surface_destroy(s);
@@ -509,9 +513,10 @@ static void test_cell_size_clamped_and_reported(void **state)
     assert_true(r.flags & LAVA_SURFACE_THRESHOLD_CLAMPED);
     assert_true(r.threshold == LAVA_SURFACE_DEFAULT_THRESHOLD);
     o.threshold = 0.5;
-    o.refine_steps = 99;
+    o.y_min = NAN; /* read as no lower bound */
     r = build(s, &g, 1, &o, &geo);
     assert_true(r.flags & LAVA_SURFACE_OPTIONS_CLAMPED);
+    assert_true(r.triangles > 0);
     lava_geometry_free(&geo);
     lava_surface_destroy(s);
 }
@@ -541,6 +546,21 @@ static void test_caps_bound_the_work(void **state)
     assert_true(r.flags & LAVA_SURFACE_CAP_CELLS);
     assert_true(r.cells_visited <= 50);
     assert_true(r.triangles < full.triangles / 10);
+
+    /* Scattered balls, each in field bricks of its own: the cells cap bounds the bricks
+       too (max_cells / 256 + 64 of them), so scratch memory stays bounded. */
+    lava_ball *many = malloc(2000 * sizeof *many);
+    assert_non_null(many);
+    for (int i = 0; i < 2000; i++)
+        many[i] = ball(-50.0 + 5.0 * (i % 20), 5.0 * ((i / 20) % 10), -50.0 + 5.0 * (i / 200),
+                       1.0, 0.5);
+    lava_metaball_group gm = {many, 2000, 1};
+    o.max_cells = 25600;
+    r = build(s, &gm, 1, &o, &geo);
+    assert_true(r.flags & LAVA_SURFACE_CAP_CELLS);
+    assert_true(r.field_samples <= (25600 / 256 + 64) * 512);
+    assert_true(r.triangles > 0 && r.triangles < 2000 * 200);
+    free(many);
 
     /* Caps stop the whole call: later groups are not surfaced either. */
     lava_ball two[2] = {b, ball(10.0, 10.0, 0.0, 2.0, 0.5)};
@@ -792,6 +812,266 @@ static void test_append_keeps_what_is_there(void **state)
     lava_surface_destroy(s);
 }
 
+/* ---- Merges and splits blended over time ------------------------------------------------- */
+
+typedef struct ray_hit {
+    uint32_t ray, comp;
+    double x;
+} ray_hit;
+
+static int cmp_hit(const void *a, const void *b)
+{
+    const ray_hit *p = a, *q = b;
+    if (p->ray != q->ray)
+        return p->ray < q->ray ? -1 : 1;
+    if (p->comp != q->comp)
+        return p->comp < q->comp ? -1 : 1;
+    return (p->x > q->x) - (p->x < q->x);
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Volume inside any of the mesh's closed pieces (overlapping pieces count once): rays along x
+   on a grid of step d over [y0, y1] x [z0, z1], each piece's crossings paired into intervals,
+   the intervals of all pieces merged. What the eye sees of the wax, not the sum of pieces. */
+static double union_volume(const lava_geometry *g, double y0, double y1, double z0, double z1,
+                           double d)
+{
+    uint32_t ny = (uint32_t)((y1 - y0) / d) + 1, nz = (uint32_t)((z1 - z0) / d) + 1;
+    uint32_t *label = label_vertices(g);
+    size_t cap = 1024, n = 0;
+    ray_hit *hit = malloc(cap * sizeof *hit);
+    assert_non_null(hit);
+    for (uint32_t t = 0; t < g->index_count / 3; t++) {
+        const float *p[3];
+        for (int k = 0; k < 3; k++)
+            p[k] = g->vertices[g->indices[3 * t + k]].position;
+        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        for (int k = 0; k < 3; k++)
+            for (int a = 0; a < 2; a++) {
+                lo[a] = fmin(lo[a], p[k][1 + a]);
+                hi[a] = fmax(hi[a], p[k][1 + a]);
+            }
+        /* Ray (j, k) runs at y0 + (j + 0.37) d, z0 + (k + 0.61) d: off the lattice. */
+        int ja = (int)ceil((lo[0] - y0) / d - 0.37), jb = (int)floor((hi[0] - y0) / d - 0.37);
+        int ka = (int)ceil((lo[1] - z0) / d - 0.61), kb = (int)floor((hi[1] - z0) / d - 0.61);
+        for (int j = ja < 0 ? 0 : ja; j <= jb && j < (int)ny; j++)
+            for (int k = ka < 0 ? 0 : ka; k <= kb && k < (int)nz; k++) {
+                double y = y0 + (j + 0.37) * d, z = z0 + (k + 0.61) * d;
+                double ax = p[1][1] - p[0][1], ay = p[1][2] - p[0][2];
+                double bx = p[2][1] - p[0][1], by = p[2][2] - p[0][2];
+                double det = ax * by - ay * bx;
+                if (fabs(det) < 1e-14)
+                    continue;
+                double u = ((y - p[0][1]) * by - (z - p[0][2]) * bx) / det;
+                double v = (ax * (z - p[0][2]) - ay * (y - p[0][1])) / det;
+                if (u < 0.0 || v < 0.0 || u + v > 1.0)
+                    continue;
+                if (n == cap) {
+                    cap *= 2;
+                    hit = realloc(hit, cap * sizeof *hit);
+                    assert_non_null(hit);
+                }
+                hit[n].ray = (uint32_t)j * nz + (uint32_t)k;
+                hit[n].comp = label[g->indices[3 * t]];
+                hit[n].x = p[0][0] + u * (p[1][0] - p[0][0]) + v * (p[2][0] - p[0][0]);
+                n++;
+            }
+    }
+    qsort(hit, n, sizeof *hit, cmp_hit);
+    double volume = 0.0;
+    for (size_t a = 0; a < n;) {
+        size_t b = a, m = 0;
+        while (b < n && hit[b].ray == hit[a].ray)
+            b++;
+        /* Intervals of each piece, as +1 / -1 events, then the length covered by any. */
+        double ev[256][2];
+        for (size_t c = a; c < b;) {
+            size_t e = c;
+            while (e < b && hit[e].comp == hit[c].comp)
+                e++;
+            if ((e - c) % 2 == 0) /* a ray grazing an edge can see an odd count: skip it */
+                for (size_t q = c; q + 1 < e && m + 2 <= 256; q += 2) {
+                    ev[m][0] = hit[q].x;
+                    ev[m++][1] = 1.0;
+                    ev[m][0] = hit[q + 1].x;
+                    ev[m++][1] = -1.0;
+                }
+            c = e;
+        }
+        qsort(ev, m, sizeof ev[0], cmp_double);
+        double depth = 0.0, start = 0.0;
+        for (size_t q = 0; q < m; q++) {
+            if (depth == 0.0 && ev[q][1] > 0.0)
+                start = ev[q][0];
+            depth += ev[q][1];
+            if (depth == 0.0)
+                volume += (ev[q][0] - start) * d * d;
+        }
+        a = b;
+    }
+    free(hit);
+    free(label);
+    return volume;
+}
+
+/* A flat pool of balls, and a small blob resting on it: its surface just touching the
+   pool's (two surfaces pressed together), or merged with it (one surface with a neck). */
+typedef struct pool_scene {
+    lava_ball pool[162], blob[5], both[167];
+} pool_scene;
+
+static void pool_scene_make(pool_scene *p)
+{
+    const double R = 1.1, T = LAVA_SURFACE_DEFAULT_THRESHOLD;
+    int n = 0;
+    for (int i = 0; i < 9; i++)
+        for (int k = 0; k < 9; k++)
+            for (int j = 0; j < 2; j++)
+                p->pool[n++] = ball(-2.0 + 0.5 * i, 3.0 + 0.5 * j, -2.0 + 0.5 * k, R, 0.3);
+    /* The pool's top and the blob's bottom on the axis, by bisection. */
+    double lo = 3.5, hi = 6.0;
+    for (int it = 0; it < 60; it++) {
+        double mid = 0.5 * (lo + hi), q[3] = {0.01, mid, 0.01};
+        if (lava_surface_field(p->pool, 162, 1.0, q, NULL, NULL) > T)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    double top = lo;
+    const double off[5][2] = {{0, 0}, {0.5, 0}, {-0.5, 0}, {0, 0.5}, {0, -0.5}};
+    for (int b = 0; b < 5; b++)
+        p->blob[b] = ball(off[b][0], 0.0, off[b][1], R, 0.9);
+    lo = -2.0;
+    hi = 0.0;
+    for (int it = 0; it < 60; it++) {
+        double mid = 0.5 * (lo + hi), q[3] = {0.01, mid, 0.01};
+        if (lava_surface_field(p->blob, 5, 1.0, q, NULL, NULL) > T)
+            hi = mid;
+        else
+            lo = mid;
+    }
+    for (int b = 0; b < 5; b++)
+        p->blob[b].y = (float)(top - hi);
+    memcpy(p->both, p->pool, sizeof p->pool);
+    memcpy(p->both + 162, p->blob, sizeof p->blob);
+}
+
+/* Union volume of each frame of a merge (merging = 1: two groups, then one) or a split (the
+   other way) at 30 frames per second, with blending over blend_time (0 = none). */
+static void run_event(const pool_scene *p, int merging, double blend_time, double *vol,
+                      int frames, int event_frame)
+{
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0};
+    lava_surface_options o = lava_surface_options_default();
+    o.blend_time = blend_time;
+    lava_metaball_group two[2] = {{p->pool, 162, 1}, {p->blob, 5, 2}};
+    lava_metaball_group one = {p->both, 167, 1};
+    for (int f = 0; f < frames; f++) {
+        o.time = f / 30.0;
+        int apart = merging ? f < event_frame : f >= event_frame;
+        build(s, apart ? two : &one, apart ? 2 : 1, &o, &geo);
+        vol[f] = union_volume(&geo, 1.0, 8.0, -4.0, 4.0, 0.04);
+    }
+    lava_geometry_free(&geo);
+    lava_surface_destroy(s);
+}
+
+static void test_merges_and_splits_do_not_jump(void **state)
+{
+    (void)state;
+    pool_scene *p = malloc(sizeof *p);
+    assert_non_null(p);
+    pool_scene_make(p);
+    enum { FRAMES = 24, EVENT = 4 };
+    double hard[FRAMES], soft[FRAMES];
+    for (int merging = 0; merging < 2; merging++) {
+        run_event(p, merging, 0.0, hard, FRAMES, EVENT);
+        run_event(p, merging, 0.4, soft, FRAMES, EVENT);
+        /* Unblended, the neck appears (or vanishes) in one frame: that is the jump. */
+        double jump = fabs(hard[EVENT] - hard[EVENT - 1]);
+        if (!(jump > 0.02))
+            fail_msg("%s: the scene shows no jump to smooth (%g cm^3)", merging ? "merge" : "split",
+                     jump);
+        double worst = 0.0;
+        for (int f = 1; f < FRAMES; f++)
+            worst = fmax(worst, fabs(soft[f] - soft[f - 1]));
+        /* Blended over 12 frames, no frame changes by more than a fifth of it... */
+        if (!(worst < 0.2 * jump))
+            fail_msg("%s: blended frames change by up to %g cm^3, the jump is %g", merging ?
+                     "merge" : "split", worst, jump);
+        /* ... it starts where the last frame was and ends where the event leads. */
+        assert_true(fabs(soft[EVENT - 1] - hard[EVENT - 1]) < 1e-9);
+        assert_true(fabs(soft[FRAMES - 1] - hard[FRAMES - 1]) < 1e-9);
+    }
+    free(p);
+}
+
+/* Groups that split, merge and trade balls every frame, ids that come and go, time that
+   jumps back: every frame still a set of closed surfaces, and bad blend options are no
+   blending at all. */
+static void test_blending_survives_churn(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0}, plain = {0};
+    lava_surface_options o = lava_surface_options_default();
+    o.blend_time = 0.3;
+    unsigned seed = 7;
+    lava_ball b[240];
+    for (int i = 0; i < 240; i++)
+        b[i] = ball(6.0 * frand(&seed) - 3.0, 2.0 + 4.0 * frand(&seed), 6.0 * frand(&seed) - 3.0,
+                    0.9, frand(&seed));
+    lava_ball sorted[240];
+    lava_metaball_group g[12];
+    int blended = 0;
+    for (int f = 0; f < 40; f++) {
+        o.time = f == 25 ? 0.0 : f / 30.0; /* frame 25 goes back in time */
+        for (int i = 0; i < 240; i++)
+            b[i].y += (float)(0.05 * (frand(&seed) - 0.5));
+        /* 1..12 groups of consecutive balls, ids drawn from 1..8 (repeats skipped). */
+        uint32_t count = 1 + (uint32_t)(frand(&seed) * 12.0), used = 0, at = 0;
+        memcpy(sorted, b, sizeof b);
+        for (uint32_t k = 0; k < count && at < 240; k++) {
+            uint32_t n = k + 1 == count ? 240 - at : (uint32_t)(frand(&seed) * 40.0);
+            uint32_t id = 1 + (uint32_t)(frand(&seed) * 8.0);
+            int dup = 0;
+            for (uint32_t q = 0; q < used; q++)
+                dup |= g[q].blob_id == id;
+            if (dup)
+                continue;
+            g[used++] = (lava_metaball_group){sorted + at, n, id};
+            at += n;
+        }
+        lava_surface_report r = build(s, g, used, &o, &geo);
+        assert_int_equal(r.flags & LAVA_SURFACE_OUT_OF_MEMORY, 0);
+        blended += r.groups_surfaced + r.groups_skipped > used; /* bridges drawn too */
+        mesh_info m = inspect(&geo);
+        assert_true(m.closed);
+    }
+    assert_true(blended > 5);
+    /* Blending off, or a time that is not a number: the groups exactly as given. */
+    lava_metaball_group one = {b, 240, 1};
+    lava_surface_options p = lava_surface_options_default();
+    build(s, &one, 1, &p, &plain);
+    o.time = NAN;
+    build(s, &one, 1, &o, &geo);
+    assert_int_equal(geo.index_count, plain.index_count);
+    assert_memory_equal(geo.vertices, plain.vertices, plain.vertex_count * sizeof(lava_vertex));
+    o.time = 100.0;
+    o.blend_time = INFINITY;
+    build(s, &one, 1, &o, &geo);
+    assert_memory_equal(geo.vertices, plain.vertices, plain.vertex_count * sizeof(lava_vertex));
+    lava_geometry_free(&geo);
+    lava_geometry_free(&plain);
+    lava_surface_destroy(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -810,6 +1090,8 @@ int main(void)
         cmocka_unit_test(test_cell_for_view),
         cmocka_unit_test(test_rebuild_is_identical_and_reuses_memory),
         cmocka_unit_test(test_append_keeps_what_is_there),
+        cmocka_unit_test(test_merges_and_splits_do_not_jump),
+        cmocka_unit_test(test_blending_survives_churn),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

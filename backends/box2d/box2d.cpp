@@ -11,7 +11,7 @@
 
 const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
     {"bodies", "wax bodies (circles) in the section (more: finer blobs; CPU grows about "
-     "linearly)", LAVA_PARAM_INT, 1, 1000, 120, 0},
+     "linearly)", LAVA_PARAM_INT, 1, 1000, 60, 0},
     {"cohesion", "bond spring frequency of cold wax, Hz (0 = none; hot wax is softer; capped "
      "at 0.1 times the step rate)", LAVA_PARAM_FLOAT, 0, 1000, 3, 1},
     {"split_distance", "a bond breaks when stretched past this many rest lengths (rest = 0.95 "
@@ -443,10 +443,26 @@ static void get_stats(lava_sim *s, lava_stats *st)
         if (y < s->ground)
             grounded[s->blob[i]] = 1;
     }
-    uint32_t pool = 0;
+    uint32_t pool = 0, pool_blob = UINT32_MAX;
     for (uint32_t c = 0; c < s->blob_count; c++)
-        if (grounded[c] && s->blob_size[c] > pool)
+        if (grounded[c] && s->blob_size[c] > pool) {
             pool = s->blob_size[c];
+            pool_blob = c;
+        }
+    // The pool's dome: its highest body near the axis against its highest near the glass
+    // (inner and outer thirds of the half-width at that height), as the other backends.
+    double centre_top = -INFINITY, rim_top = -INFINITY;
+    for (uint32_t i = 0; i < s->n && pool_blob != UINT32_MAX; i++) {
+        b2Vec2 p = lava_box2d_pos(s, i);
+        double x = std::fabs((double)p.x), y = p.y;
+        if (s->blob[i] != pool_blob || !std::isfinite(x) || !std::isfinite(y))
+            continue;
+        double r = lava_box2d_radius(s, y);
+        if (x < r / 3.0)
+            centre_top = std::max(centre_top, y);
+        else if (x > 2.0 * r / 3.0)
+            rim_top = std::max(rim_top, y);
+    }
     double n = (double)s->n;
     st->sim_time = s->sim_time;
     st->blob_count = s->blob_count;
@@ -460,7 +476,24 @@ static void get_stats(lava_sim *s, lava_stats *st)
     st->mean_temperature = temp / n;
     st->outside_glass = s->outside_found + outside;
     st->non_finite = s->non_finite_found + bad;
+    if (LAVA_COVERS(st, lava_stats, pool_dome) && std::isfinite(centre_top) &&
+        std::isfinite(rim_top))
+        st->pool_dome = centre_top - rim_top;
 }
+
+// --quality: bodies, solver iterations and step rate (docs/BACKENDS.md). medium is the
+// descriptor's defaults; ultra the benchmark's reference.
+static const lava_preset_value box2d_low[] = {
+    {"bodies", 40}, {"velocity_iterations", 3}, {"position_iterations", 1}, {"step_rate", 30}};
+static const lava_preset_value box2d_medium[] = {
+    {"bodies", 60}, {"velocity_iterations", 5}, {"position_iterations", 2}, {"step_rate", 40}};
+static const lava_preset_value box2d_high[] = {
+    {"bodies", 240}, {"velocity_iterations", 8}, {"position_iterations", 3}, {"step_rate", 120}};
+static const lava_preset_value box2d_ultra[] = {
+    {"bodies", 480}, {"velocity_iterations", 10}, {"position_iterations", 4}, {"step_rate", 480}};
+static const lava_quality_preset box2d_presets[] = {
+    {"low", box2d_low, 4}, {"medium", box2d_medium, 4}, {"high", box2d_high, 4},
+    {"ultra", box2d_ultra, 4}};
 
 extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {
     LAVA_ABI_MAJOR,
@@ -477,4 +510,6 @@ extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {
     set_param,
     destroy,
     get_stats,
+    box2d_presets,
+    sizeof box2d_presets / sizeof box2d_presets[0],
 };

@@ -334,10 +334,12 @@ void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
         ai[1] += pc * gi[1] + tether[1] + b->buoy[i];
         ai[2] += pc * gi[2] + tether[2];
         if (speed > 1e-6) {
-            double gl = sqrt(gi[0] * gi[0] + gi[1] * gi[1] + gi[2] * gi[2]);
-            double vn = gl > 0.0 ? (gi[0] * vm[0] + gi[1] * vm[1] + gi[2] * vm[2]) / gl : 0.0;
-            if (vn > 0.0) {
-                double f = LAVA_MESH_FORM_DRAG * vn / gl;
+            /* Drag on the mean velocity's component along the unit normal g/|g|, pushed along
+               that normal: FORM_DRAG (g.vm) g / |g|^2 (no square root needed). */
+            double g2 = gi[0] * gi[0] + gi[1] * gi[1] + gi[2] * gi[2];
+            double gv = gi[0] * vm[0] + gi[1] * vm[1] + gi[2] * vm[2];
+            if (gv > 0.0 && g2 > 0.0) {
+                double f = LAVA_MESH_FORM_DRAG * gv / g2;
                 ai[0] -= f * gi[0];
                 ai[1] -= f * gi[1];
                 ai[2] -= f * gi[2];

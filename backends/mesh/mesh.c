@@ -29,13 +29,21 @@ const lava_param_desc lava_mesh_params[LAVA_MP_COUNT] = {
         LAVA_PARAM_FLOAT, 0, 10, 0.15, 1},
     [LAVA_MP_HEAT] = {"heat",
         "bulb heating scale (1 = 0.5/s towards full heat at the bulb's focus, at 25 W)",
-        LAVA_PARAM_FLOAT, 0, 100, 1.0, 1},
+        LAVA_PARAM_FLOAT, 0, 1e6, 1.0, 1},
     [LAVA_MP_COOLING] = {"cooling",
         "rate at which wax cools towards the liquid's temperature, 1/s",
         LAVA_PARAM_FLOAT, 0, 100, 0.1, 1},
     [LAVA_MP_SUBSTEPS] = {"substeps",
         "least physics substeps per step (more are taken when the stiffness needs them)",
         LAVA_PARAM_INT, 1, 1000, 1, 1},
+    [LAVA_MP_BLOB_COUNT] = {"blob_count",
+        "blobs held out of the pool from the start, none born or melted (0 = the heat decides; "
+        "for benchmarks)",
+        LAVA_PARAM_INT, 0, LAVA_MESH_MAX_BLOBS, 0, 0},
+    [LAVA_MP_START_SPREAD] = {"start_spread",
+        "how far apart the blob_count blobs start: 1 = spread up the glass, 0 = all at one point "
+        "(a stress test)",
+        LAVA_PARAM_FLOAT, 0, 1, 1, 0},
 };
 
 /* Does a struct the host sized with struct_size cover `field`? */
@@ -93,6 +101,34 @@ static int mm_check_lamp(const lava_lamp *lamp, char *err, size_t n)
     return 0;
 }
 
+/* blob_count > 0: the pool gives that many blobs their wax (keeping its reserve) and they start
+   free, in layers of three up the glass above it, or all at one point on the axis half-way up
+   (start_spread scales between the two), at seeded temperatures so some rise and some sink.
+   Otherwise the pool holds all the wax. */
+static void mm_place_forced(lava_sim *s)
+{
+    uint32_t n = s->forced_blobs;
+    double wax = s->lamp.wax_volume;
+    double each = n ? fmin(s->blob_volume, (1.0 - LAVA_MESH_POOL_RESERVE) * wax / n) : 0.0;
+    lava_mesh_pool_init(s, wax - n * each);
+    if (!n)
+        return;
+    const lava_bottle *bot = &s->lamp.bottle;
+    double r = cbrt(each / s->tpl.unit_volume), m = 2.0 * LAVA_MESH_WALL_MARGIN;
+    double y_lo = fmin(s->pool.top_max + r + m, bot->height - r - m), y_hi = bot->height - r - m;
+    double one[3] = {0.0, 0.5 * (y_lo + y_hi), 0.0}, spread = s->param[LAVA_MP_START_SPREAD];
+    for (uint32_t k = 0; k < n; k++) {
+        uint32_t layer = k / 3;
+        double y = y_lo + fmod(layer * 2.1 * r, fmax(y_hi - y_lo, 1e-9));
+        double ang = 2.0 * LAVA_MESH_PI * (k % 3) / 3.0 + layer * LAVA_MESH_PI / 3.0;
+        double rho = fmax(0.0, fmin(1.2 * r, lava_mesh_inner_radius(s, y) - r - m));
+        double at[3] = {rho * cos(ang), y, rho * sin(ang)}, c[3];
+        for (int i = 0; i < 3; i++)
+            c[i] = one[i] + spread * (at[i] - one[i]);
+        lava_mesh_spawn(s, c, each, lava_prng_uniform(&s->rng), 0);
+    }
+}
+
 static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_size)
 {
     if (err && err_size)
@@ -143,7 +179,10 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
     }
     s->seed = info->seed;
     lava_prng_seed(&s->rng, info->seed);
+    s->forced_blobs = (uint32_t)s->param[LAVA_MP_BLOB_COUNT];
     s->max_blobs = (uint32_t)s->param[LAVA_MP_BLOBS];
+    if (s->forced_blobs > s->max_blobs)
+        s->max_blobs = s->forced_blobs;
     int level = (int)s->param[LAVA_MP_LEVEL];
     if (lava_mesh_template_build(&s->tpl, level) != 0 ||
         lava_mesh_pool_alloc(&s->pool, 6 + 2 * level) != 0) {
@@ -174,7 +213,6 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
     s->blob_radius_max = LAVA_MESH_BLOB_FIT * rmin;
     double fit = 4.0 / 3.0 * LAVA_MESH_PI * pow(s->blob_radius_max, 3.0);
     s->blob_volume = fmin(LAVA_MESH_BLOB_SHARE * s->lamp.wax_volume, fit);
-    lava_mesh_pool_init(s, s->lamp.wax_volume);
     lava_mesh_derive(s);
     for (int i = 0; i < LAVA_MESH_MAX_BLOBS; i++)
         for (int j = 0; j < LAVA_MESH_MAX_BLOBS; j++)
@@ -182,6 +220,7 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
     s->next_id = 2; /* 1 is the pool */
     s->since_birth = LAVA_MESH_BIRTH_GAP;
     s->contact_dt = LAVA_MESH_H_OUTER;
+    mm_place_forced(s);
     return s;
 }
 
@@ -238,7 +277,8 @@ static int mm_clear_of_pool(const lava_sim *s, const lava_mesh_blob *b)
 static void mm_births(lava_sim *s, double dt)
 {
     s->since_birth += dt;
-    if (s->since_birth < LAVA_MESH_BIRTH_GAP || s->param[LAVA_MP_HEAT] <= 0.0)
+    if (s->since_birth < LAVA_MESH_BIRTH_GAP || s->param[LAVA_MP_HEAT] <= 0.0 ||
+        s->forced_blobs)
         return;
     uint32_t alive = 0;
     for (uint32_t i = 0; i < s->max_blobs; i++) {
@@ -317,7 +357,7 @@ static void mm_events(lava_sim *s, double dt)
                 b->rest_time += dt;
             else
                 b->rest_time = 0.0;
-            if (b->rest_time >= LAVA_MESH_REST_TIME) {
+            if (b->rest_time >= LAVA_MESH_REST_TIME && !s->forced_blobs) {
                 b->state = LAVA_MESH_ABSORBING;
                 b->progress = 0.0;
                 b->fill_start = b->fill;
@@ -699,7 +739,35 @@ static void mm_get_stats(lava_sim *s, lava_stats *st)
     st->mean_temperature = total > 0.0 ? temp / total : 0.0;
     st->outside_glass = s->outside_found + outside;
     st->non_finite = s->non_finite_found + bad;
+    if (LAVA_MESH_COVERS(st, lava_stats, pool_dome)) {
+        /* The pool's surface near the axis against near the glass (inner and outer thirds). */
+        double centre = 0.0, rim = 0.0;
+        uint32_t nc = 0, nr = 0;
+        for (uint32_t k = 0; k < p->top_count; k++) {
+            if (p->u[k] < 1.0 / 3.0) {
+                centre += p->h[k];
+                nc++;
+            } else if (p->u[k] > 2.0 / 3.0) {
+                rim += p->h[k];
+                nr++;
+            }
+        }
+        if (nc && nr && isfinite(centre + rim))
+            st->pool_dome = centre / nc - rim / nr;
+    }
 }
+
+/* --quality: icosphere level and least substeps (docs/BACKENDS.md); the blob count is the
+   lamp's, not a fidelity. medium is the descriptor's defaults; ultra the benchmark's
+   reference. */
+static const lava_preset_value mesh_low[] = {{"level", 2}, {"substeps", 1}};
+static const lava_preset_value mesh_medium[] = {{"level", 3}, {"substeps", 1}};
+static const lava_preset_value mesh_high[] = {{"level", 3}, {"substeps", 4}};
+static const lava_preset_value mesh_ultra[] = {{"level", 3}, {"substeps", 16}};
+#define MESH_PRESET(name, v) {name, v, sizeof v / sizeof v[0]}
+static const lava_quality_preset mesh_presets[] = {
+    MESH_PRESET("low", mesh_low), MESH_PRESET("medium", mesh_medium),
+    MESH_PRESET("high", mesh_high), MESH_PRESET("ultra", mesh_ultra)};
 
 LAVA_EXPORT const lava_backend lava_backend_entry = {
     .abi_major = LAVA_ABI_MAJOR,
@@ -716,4 +784,6 @@ LAVA_EXPORT const lava_backend lava_backend_entry = {
     .set_param = mm_set_param,
     .destroy = mm_destroy,
     .get_stats = mm_get_stats,
+    .presets = mesh_presets,
+    .preset_count = sizeof mesh_presets / sizeof mesh_presets[0],
 };

@@ -41,6 +41,7 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
     p->sn = calloc(n, sizeof *p->sn);
     p->heat_target = calloc(n, sizeof *p->heat_target);
     p->heat_decay = calloc(n, sizeof *p->heat_decay);
+    p->heat_decay_melting = calloc(n, sizeof *p->heat_decay_melting);
     p->h = calloc(n, sizeof *p->h);
     p->w = calloc(n, sizeof *p->w);
     p->t = calloc(n, sizeof *p->t);
@@ -52,7 +53,7 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
     p->indices = calloc(p->index_count, sizeof *p->indices);
     p->pos = calloc(3 * (size_t)p->vertex_count, sizeof *p->pos);
     if (!p->ring_start || !p->u || !p->theta || !p->cs || !p->sn || !p->heat_target ||
-        !p->heat_decay || !p->h || !p->w || !p->t || !p->h_rest ||
+        !p->heat_decay || !p->heat_decay_melting || !p->h || !p->w || !p->t || !p->h_rest ||
         !p->acc || !p->tmp || !p->nbr_start || !p->nbr || !p->indices || !p->pos) {
         lava_mesh_pool_free(p);
         return -1;
@@ -174,6 +175,7 @@ void lava_mesh_pool_free(lava_mesh_pool *p)
     free(p->sn);
     free(p->heat_target);
     free(p->heat_decay);
+    free(p->heat_decay_melting);
     free(p->h);
     free(p->w);
     free(p->t);
@@ -291,10 +293,19 @@ void lava_mesh_pool_heat(lava_sim *s, double dt)
             double H = rate0 > 0.0 ? rate0 * exp(-rho * rho / sig2) : 0.0, rate = H + cool;
             p->heat_target[k] = rate > 0.0 ? (H + cool * tl) / rate : 0.0;
             p->heat_decay[k] = rate > 0.0 ? exp(-rate * dt) : 1.0;
+            p->heat_decay_melting[k] =
+                rate > 0.0 ? exp(-rate * dt / (1.0 + LAVA_MESH_LATENT)) : 1.0;
         }
     }
-    for (uint32_t k = 0; k < p->top_count; k++)
-        p->t[k] = p->heat_target[k] + (p->t[k] - p->heat_target[k]) * p->heat_decay[k];
+    /* Inside the melting range the latent heat makes the pool's wax take 1 + LATENT times as
+       long to change temperature: a cold pool melts through before the first blob rises. */
+    const double melt_lo = LAVA_MESH_MELT_T - LAVA_MESH_MELT_RANGE;
+    const double melt_hi = LAVA_MESH_MELT_T + LAVA_MESH_MELT_RANGE;
+    for (uint32_t k = 0; k < p->top_count; k++) {
+        double t = p->t[k];
+        double decay = t > melt_lo && t < melt_hi ? p->heat_decay_melting[k] : p->heat_decay[k];
+        p->t[k] = p->heat_target[k] + (t - p->heat_target[k]) * decay;
+    }
     /* Conduction between neighbouring columns: a convex blend, so it stays in range. */
     double mix = 1.0 - exp(-LAVA_MESH_POOL_CONDUCT * dt);
     for (uint32_t k = 0; k < p->top_count; k++) {

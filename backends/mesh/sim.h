@@ -19,6 +19,8 @@ enum {
     LAVA_MP_HEAT,
     LAVA_MP_COOLING,
     LAVA_MP_SUBSTEPS,
+    LAVA_MP_BLOB_COUNT,
+    LAVA_MP_START_SPREAD,
     LAVA_MP_COUNT
 };
 
@@ -73,6 +75,8 @@ extern const lava_param_desc lava_mesh_params[LAVA_MP_COUNT];
 #define LAVA_MESH_BIRTH_T 0.7          /* pool centre this warm: a blob is born */
 #define LAVA_MESH_BIRTH_GAP 2.0        /* s: least time between births */
 #define LAVA_MESH_POOL_COOL 0.35       /* share of the cooling rate the thick pool gets */
+#define LAVA_MESH_LATENT 5.0           /* latent heat: within MELT_T +- MELT_RANGE the pool's wax
+                                          needs 1 + this times the heat per degree */
 #define LAVA_MESH_POOL_CONDUCT 0.6     /* 1/s: heat shared between neighbouring pool columns */
 #define LAVA_MESH_POOL_DRAIN 0.8       /* 1/s: heat a growing blob takes from under it */
 #define LAVA_MESH_POOL_WAVE 5.0        /* cm/s: ripple speed on the pool */
@@ -155,6 +159,7 @@ typedef struct lava_mesh_pool {
     double *u, *theta;        /* per column: radial fraction, angle */
     double *cs, *sn;          /* per column: cos and sin of its angle */
     double *heat_target, *heat_decay; /* per column: cached heating for heat_key */
+    double *heat_decay_melting; /* ... and its decay inside the melting range (latent heat) */
     double heat_key[4];       /* bulb rate, cooling, reference radius, dt of that cache */
     double *h, *w, *t;        /* per column: surface height cm, its velocity, temperature */
     double *h_rest;           /* per column: rest height (level + bulge) */
@@ -183,6 +188,7 @@ struct lava_sim {
     lava_prng rng;
     lava_mesh_template tpl;
     uint32_t max_blobs;
+    uint32_t forced_blobs;    /* blob_count: > 0 holds that many out (no births, no melting) */
     lava_mesh_blob blobs[LAVA_MESH_MAX_BLOBS];
     lava_mesh_pool pool;
 

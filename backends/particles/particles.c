@@ -30,6 +30,10 @@ const lava_param_desc lava_particles_params[LAVA_PP_COUNT] = {
     [LAVA_PP_SUBSTEPS] = {"substeps",
         "least physics substeps per step (more are taken when the bond stiffness needs them)",
         LAVA_PARAM_INT, 1, 1000, 1, 1},
+    [LAVA_PP_START_SPREAD] = {"start_spread",
+        "how far the cold pool starts spread out: 1 = relaxed, 0 = every particle at its centre "
+        "(a stress test)",
+        LAVA_PARAM_FLOAT, 0, 1, 1, 0},
 };
 
 /* Does a struct the host sized with struct_size cover `field`? */
@@ -40,8 +44,8 @@ static void destroy(lava_sim *s)
 {
     if (!s)
         return;
-    float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->ax, &s->ay, &s->az,
-                   &s->t, &s->heat, &s->nb, &s->spare_f, &s->x0, &s->y0, &s->z0, &s->blob_vy};
+    float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->t, &s->spare_f,
+                   &s->x0, &s->y0, &s->z0, &s->blob_vy};
     for (size_t k = 0; k < sizeof f / sizeof f[0]; k++)
         free(*f[k]);
     uint32_t **u[] = {&s->blob, &s->blob_id, &s->blob_size, &s->comp, &s->tmp_a, &s->tmp_b,
@@ -107,8 +111,8 @@ static int check_lamp(const lava_lamp *lamp, char *err, size_t n)
 static int alloc_all(lava_sim *s)
 {
     size_t n = s->n;
-    float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->ax, &s->ay, &s->az,
-                   &s->t, &s->heat, &s->nb, &s->spare_f, &s->x0, &s->y0, &s->z0, &s->blob_vy};
+    float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->t, &s->spare_f,
+                   &s->x0, &s->y0, &s->z0, &s->blob_vy};
     for (size_t k = 0; k < sizeof f / sizeof f[0]; k++)
         if (!(*f[k] = calloc(n, sizeof(float))))
             return -1;
@@ -197,8 +201,26 @@ static int place_pool(lava_sim *s)
         s->x[i] += (float)((lava_prng_uniform(&s->rng) - 0.5) * 0.01 * a);
         s->y[i] += (float)((lava_prng_uniform(&s->rng) - 0.5) * 0.01 * a);
         s->z[i] += (float)((lava_prng_uniform(&s->rng) - 0.5) * 0.01 * a);
-        lava_particles_contain(s, i);
     }
+    /* start_spread < 1 draws the pool towards its centre (0: all at one point). */
+    double spread = s->param[LAVA_PP_START_SPREAD];
+    if (spread < 1.0) {
+        double c[3] = {0.0, 0.0, 0.0};
+        for (uint32_t i = 0; i < s->n; i++) {
+            c[0] += s->x[i];
+            c[1] += s->y[i];
+            c[2] += s->z[i];
+        }
+        for (int k = 0; k < 3; k++)
+            c[k] /= s->n;
+        for (uint32_t i = 0; i < s->n; i++) {
+            s->x[i] = (float)(c[0] + spread * (s->x[i] - c[0]));
+            s->y[i] = (float)(c[1] + spread * (s->y[i] - c[1]));
+            s->z[i] = (float)(c[2] + spread * (s->z[i] - c[2]));
+        }
+    }
+    for (uint32_t i = 0; i < s->n; i++)
+        lava_particles_contain(s, i);
     return 0;
 }
 
@@ -417,10 +439,25 @@ static void get_stats(lava_sim *s, lava_stats *st)
         if (y < ground)
             grounded[s->blob[i]] = 1;
     }
-    uint32_t pool = 0;
+    uint32_t pool = 0, pool_blob = UINT32_MAX;
     for (uint32_t c = 0; c < s->blob_count; c++)
-        if (grounded[c] && s->blob_size[c] > pool)
+        if (grounded[c] && s->blob_size[c] > pool) {
             pool = s->blob_size[c];
+            pool_blob = c;
+        }
+    /* The pool's dome: its highest particle near the axis against its highest near the
+       glass (inner and outer thirds of the radius at that height). */
+    double centre_top = -INFINITY, rim_top = -INFINITY;
+    for (uint32_t i = 0; i < s->n && pool_blob != UINT32_MAX; i++) {
+        if (s->blob[i] != pool_blob || !isfinite(s->x[i] + s->y[i] + s->z[i]))
+            continue;
+        double y = s->y[i], r = lava_bottle_radius(b, y);
+        double rho = sqrt((double)s->x[i] * s->x[i] + (double)s->z[i] * s->z[i]);
+        if (rho < r / 3.0 && y > centre_top)
+            centre_top = y;
+        else if (rho > 2.0 * r / 3.0 && y > rim_top)
+            rim_top = y;
+    }
     double n = (double)s->n;
     st->sim_time = s->sim_time;
     st->blob_count = s->blob_count;
@@ -434,7 +471,24 @@ static void get_stats(lava_sim *s, lava_stats *st)
     st->mean_temperature = temp / n;
     st->outside_glass = s->outside_found + outside;
     st->non_finite = s->non_finite_found + bad;
+    if (LAVA_COVERS(st, lava_stats, pool_dome) && isfinite(centre_top) && isfinite(rim_top))
+        st->pool_dome = centre_top - rim_top;
 }
+
+/* --quality: particle count, least substeps and the surface grid (docs/BACKENDS.md). medium
+   is the descriptor's defaults; ultra is the benchmark's reference. */
+static const lava_preset_value particles_low[] = {
+    {"particles", 500}, {"substeps", 1}, {"grid_cell", 0.5}};
+static const lava_preset_value particles_medium[] = {
+    {"particles", 1500}, {"substeps", 1}, {"grid_cell", 0}};
+static const lava_preset_value particles_high[] = {
+    {"particles", 4000}, {"substeps", 2}, {"grid_cell", 0}};
+static const lava_preset_value particles_ultra[] = {
+    {"particles", 10000}, {"substeps", 4}, {"grid_cell", 0.1}};
+#define PRESET(name, v) {name, v, sizeof v / sizeof v[0]}
+static const lava_quality_preset particles_presets[] = {
+    PRESET("low", particles_low), PRESET("medium", particles_medium),
+    PRESET("high", particles_high), PRESET("ultra", particles_ultra)};
 
 LAVA_EXPORT const lava_backend lava_backend_entry = {
     .abi_major = LAVA_ABI_MAJOR,
@@ -451,4 +505,6 @@ LAVA_EXPORT const lava_backend lava_backend_entry = {
     .set_param = set_param,
     .destroy = destroy,
     .get_stats = get_stats,
+    .presets = particles_presets,
+    .preset_count = sizeof particles_presets / sizeof particles_presets[0],
 };

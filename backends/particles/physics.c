@@ -7,6 +7,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__SSE2__) && !defined(LAVA_PP_SCALAR)
+#include <emmintrin.h>
+#define LAVA_PP_SSE 1
+#endif
 
 /* ---- Derived quantities --------------------------------------------------------------------- */
 
@@ -63,6 +67,28 @@ int lava_particles_grid(lava_sim *s, double range)
     return lava_pgrid_setup(&s->grid, lo, hi, range, 4u * s->n + 1024u);
 }
 
+static double bottle_slope(const lava_bottle *b, double y);
+
+/* wall_clear2: per band, the smallest inner radius sampled over it less what the glass can
+   narrow between samples (steepest sampled slope x sample spacing, plus a margin for the
+   curvature), less the particle radius, shrunk like contain()'s bound. */
+static void wall_bands(lava_sim *s)
+{
+    const lava_bottle *b = &s->lamp.bottle;
+    const int samples = 16;
+    double dy = b->height / (LAVA_PP_WALL_BANDS * samples);
+    for (int k = 0; k < LAVA_PP_WALL_BANDS; k++) {
+        double rmin = INFINITY, slope = 0.0;
+        for (int q = 0; q <= samples; q++) {
+            double y = (k * samples + q) * dy;
+            rmin = fmin(rmin, lava_bottle_radius(b, y));
+            slope = fmax(slope, fabs(bottle_slope(b, y)));
+        }
+        double r = (rmin - slope * dy - 1e-4 * b->max_radius - s->radius) * (1.0 - 1e-6);
+        s->wall_clear2[k] = isfinite(r) && r > 0.0 ? r * r : -1.0;
+    }
+}
+
 void lava_particles_derive(lava_sim *s)
 {
     if (!(s->lattice_ratio > 0.0))
@@ -93,6 +119,8 @@ void lava_particles_derive(lava_sim *s)
     if (s->stable_dt > 0.01)
         s->stable_dt = 0.01;
     s->damping = LAVA_PP_DAMPING * 2.0 * sqrt(k);
+
+    wall_bands(s);
 
     double r0 = lava_bottle_radius(&s->lamp.bottle, 0.0);
     s->bulb_sigma = LAVA_PP_BULB_SPREAD * (r0 > 0.0 ? r0 : s->lamp.bottle.max_radius);
@@ -179,7 +207,7 @@ void lava_particles_contain(lava_sim *s, uint32_t i)
 typedef struct pair_ctx {
     const lava_pbody *restrict body;
     lava_pacc *restrict acc;
-    float cut2, contact2, taper, inv_taper_span, length, rmin2, inv_rmin2, tiny, tiny2;
+    float reach2, cut2, contact2, taper, inv_taper_span, length, rmin2, inv_rmin2, tiny, tiny2;
     float expansion, softening, bond, damping, conduction;
 } pair_ctx;
 
@@ -236,12 +264,17 @@ LAVA_PP_INLINE void pair_one(lava_sim *s, const pair_ctx *c, pair_i *a, uint32_t
     const lava_pbody *b = &c->body[j];
     float dx = b->x - a->x, dy = b->y - a->y, dz = b->z - a->z;
     float r2 = dx * dx + dy * dy + dz * dz;
+    /* Beyond both the bond cutoff and contact nothing happens: the commonest case (the
+       list's skin), decided first. */
+    if (r2 >= c->reach2)
+        return;
     if (b->blob != a->blob) {
         if (r2 < c->contact2)
             add_contact(s, a->index, j);
         return;
     }
-    if (r2 >= c->cut2) return;
+    if (r2 >= c->cut2)
+        return;
     /* Branch-free from here: pairs beyond the cutoff get weight 0 (the list holds a few). */
     float inv_r, nx, ny, nz;
     if (r2 > c->tiny2) {
@@ -288,6 +321,136 @@ LAVA_PP_INLINE void pair_one(lava_sim *s, const pair_ctx *c, pair_i *a, uint32_t
     a->nb += w;
     o->nb += w;
 }
+
+#ifdef LAVA_PP_SSE
+/* Four list entries of particle a at once (SSE): the same arithmetic as pair_one lane by
+   lane, a's sums kept per lane (summed once at the end), j's added in list order. A block
+   with a pair closer than `tiny` goes through pair_one. */
+static inline __m128 pp_sel(__m128 m, __m128 v)
+{
+    return _mm_and_ps(m, v);
+}
+
+LAVA_PP_INLINE void pair_four(lava_sim *s, const pair_ctx *c, pair_i *a, __m128 sum[5],
+                              const uint32_t *js)
+{
+    const lava_pbody *b[4] = {&c->body[js[0]], &c->body[js[1]], &c->body[js[2]],
+                              &c->body[js[3]]};
+    /* Each record is x y z blob | vx vy vz t: two 4-wide loads, then a transpose. */
+    __m128 p0 = _mm_loadu_ps(&b[0]->x), p1 = _mm_loadu_ps(&b[1]->x),
+           p2 = _mm_loadu_ps(&b[2]->x), p3 = _mm_loadu_ps(&b[3]->x);
+    __m128 v0 = _mm_loadu_ps(&b[0]->vx), v1 = _mm_loadu_ps(&b[1]->vx),
+           v2 = _mm_loadu_ps(&b[2]->vx), v3 = _mm_loadu_ps(&b[3]->vx);
+    _MM_TRANSPOSE4_PS(p0, p1, p2, p3); /* bx, by, bz, blob bits */
+    _MM_TRANSPOSE4_PS(v0, v1, v2, v3); /* bvx, bvy, bvz, bt */
+    __m128 dx = _mm_sub_ps(p0, _mm_set1_ps(a->x)), dy = _mm_sub_ps(p1, _mm_set1_ps(a->y)),
+           dz = _mm_sub_ps(p2, _mm_set1_ps(a->z));
+    __m128 r2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),
+                           _mm_mul_ps(dz, dz));
+    __m128 reach = _mm_cmplt_ps(r2, _mm_set1_ps(c->reach2));
+    if (_mm_movemask_ps(reach) == 0)
+        return;
+    __m128 same = _mm_castsi128_ps(
+        _mm_cmpeq_epi32(_mm_castps_si128(p3), _mm_set1_epi32((int32_t)a->blob)));
+    __m128 bond = _mm_and_ps(same, _mm_cmplt_ps(r2, _mm_set1_ps(c->cut2)));
+    int bonds = _mm_movemask_ps(bond);
+    if (_mm_movemask_ps(_mm_and_ps(bond, _mm_cmple_ps(r2, _mm_set1_ps(c->tiny2))))) {
+        for (int l = 0; l < 4; l++)
+            pair_one(s, c, a, js[l]);
+        return;
+    }
+    int touch = _mm_movemask_ps(_mm_andnot_ps(same, _mm_and_ps(reach,
+                                _mm_cmplt_ps(r2, _mm_set1_ps(c->contact2)))));
+    for (int l = 0; l < 4; l++)
+        if (touch & (1 << l))
+            add_contact(s, a->index, js[l]);
+    if (!bonds)
+        return;
+    const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps();
+    __m128 inv_r = _mm_div_ps(one, _mm_sqrt_ps(_mm_or_ps(pp_sel(bond, r2),
+                                                          _mm_andnot_ps(bond, one))));
+    __m128 nx = _mm_mul_ps(dx, inv_r), ny = _mm_mul_ps(dy, inv_r), nz = _mm_mul_ps(dz, inv_r);
+    __m128 r = _mm_mul_ps(r2, inv_r);
+    __m128 tsum = _mm_add_ps(_mm_set1_ps(a->t), v3);
+    __m128 len = _mm_mul_ps(_mm_set1_ps(c->length),
+                            _mm_add_ps(one, _mm_mul_ps(_mm_set1_ps(c->expansion), tsum)));
+    __m128 len2 = _mm_mul_ps(len, len);
+    __m128 far = _mm_cmpgt_ps(r2, _mm_mul_ps(_mm_set1_ps(c->rmin2), len2));
+    __m128 q2 = _mm_or_ps(pp_sel(far, _mm_mul_ps(len2, _mm_mul_ps(inv_r, inv_r))),
+                          _mm_andnot_ps(far, _mm_set1_ps(c->inv_rmin2)));
+    __m128 u = _mm_mul_ps(_mm_sub_ps(r, _mm_set1_ps(c->taper)), _mm_set1_ps(c->inv_taper_span));
+    u = _mm_min_ps(_mm_max_ps(u, zero), one);
+    __m128 w = _mm_sub_ps(one, _mm_mul_ps(_mm_mul_ps(u, u),
+                                          _mm_sub_ps(_mm_set1_ps(3.0f), _mm_add_ps(u, u))));
+    __m128 dv = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_sub_ps(v0, _mm_set1_ps(a->vx)), nx),
+                                      _mm_mul_ps(_mm_sub_ps(v1, _mm_set1_ps(a->vy)), ny)),
+                           _mm_mul_ps(_mm_sub_ps(v2, _mm_set1_ps(a->vz)), nz));
+    __m128 law = _mm_sub_ps(q2, _mm_mul_ps(q2, q2));
+    __m128 soft = _mm_sub_ps(one, _mm_mul_ps(_mm_set1_ps(c->softening), tsum));
+    __m128 pull = _mm_cmpgt_ps(law, zero);
+    law = _mm_or_ps(pp_sel(pull, _mm_mul_ps(law, soft)), _mm_andnot_ps(pull, law));
+    w = pp_sel(bond, w);
+    __m128 f = _mm_mul_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(c->bond), law),
+                                     _mm_mul_ps(_mm_set1_ps(c->damping), dv)), w);
+    f = pp_sel(bond, f);
+    __m128 fx = _mm_mul_ps(f, nx), fy = _mm_mul_ps(f, ny), fz = _mm_mul_ps(f, nz);
+    __m128 flow = _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(c->conduction), w),
+                             _mm_sub_ps(v3, _mm_set1_ps(a->t)));
+    fx = pp_sel(bond, fx);
+    fy = pp_sel(bond, fy);
+    fz = pp_sel(bond, fz);
+    flow = pp_sel(bond, flow);
+    sum[0] = _mm_add_ps(sum[0], fx);
+    sum[1] = _mm_add_ps(sum[1], fy);
+    sum[2] = _mm_add_ps(sum[2], fz);
+    sum[3] = _mm_add_ps(sum[3], flow);
+    sum[4] = _mm_add_ps(sum[4], w);
+    float ox[4], oy[4], oz[4], of[4], ow[4];
+    _mm_storeu_ps(ox, fx);
+    _mm_storeu_ps(oy, fy);
+    _mm_storeu_ps(oz, fz);
+    _mm_storeu_ps(of, flow);
+    _mm_storeu_ps(ow, w);
+    for (int l = 0; l < 4; l++)
+        if (bonds & (1 << l)) {
+            lava_pacc *o = &c->acc[js[l]];
+            o->ax -= ox[l];
+            o->ay -= oy[l];
+            o->az -= oz[l];
+            o->heat -= of[l];
+            o->nb += ow[l];
+        }
+}
+
+/* All of particle a's list entries: blocks of four, the rest one by one. */
+LAVA_PP_INLINE void pair_list(lava_sim *s, const pair_ctx *c, pair_i *a, const uint32_t *js,
+                              uint32_t count)
+{
+    __m128 sum[5];
+    for (int q = 0; q < 5; q++)
+        sum[q] = _mm_setzero_ps();
+    uint32_t k = 0;
+    for (; k + 4 <= count; k += 4)
+        pair_four(s, c, a, sum, js + k);
+    float t[5][4];
+    for (int q = 0; q < 5; q++)
+        _mm_storeu_ps(t[q], sum[q]);
+    a->ax += (t[0][0] + t[0][1]) + (t[0][2] + t[0][3]);
+    a->ay += (t[1][0] + t[1][1]) + (t[1][2] + t[1][3]);
+    a->az += (t[2][0] + t[2][1]) + (t[2][2] + t[2][3]);
+    a->heat += (t[3][0] + t[3][1]) + (t[3][2] + t[3][3]);
+    a->nb += (t[4][0] + t[4][1]) + (t[4][2] + t[4][3]);
+    for (; k < count; k++)
+        pair_one(s, c, a, js[k]);
+}
+#else
+LAVA_PP_INLINE void pair_list(lava_sim *s, const pair_ctx *c, pair_i *a, const uint32_t *js,
+                              uint32_t count)
+{
+    for (uint32_t k = 0; k < count; k++)
+        pair_one(s, c, a, js[k]);
+}
+#endif
 
 /* The contiguous neighbour ranges of a cell that make each pair appear once: its +x neighbour
    (if inside the row) and the three-cell rows at (dy, dz) = (1, 0), (-1..1, 1) -- 13 of the 26
@@ -395,6 +558,27 @@ static void stage_neighbours(lava_sim *s)
             first[p] = count;
             r0[0] = p + 1; /* own cell: the particles after p */
             r1[0] = a1;
+            uint64_t want = 0;
+            for (int k = 0; k < nr; k++)
+                want += r1[k] - r0[k];
+            while (cap - count < want) {
+                s->nbr_count = count;
+                if (grow_neighbours(s) != 0)
+                    break;
+                cap = s->nbr_cap;
+                list = s->nbr;
+            }
+            if (cap - count >= want) {
+                /* Room for every candidate: store each, keep those in reach (no branch on
+                   the distance, which would mispredict). */
+                for (int k = 0; k < nr; k++)
+                    for (uint32_t q = r0[k]; q < r1[k]; q++) {
+                        float dx = x[q] - xp, dy = y[q] - yp, dz = z[q] - zp;
+                        list[count] = q;
+                        count += dx * dx + dy * dy + dz * dz < reach2;
+                    }
+                continue;
+            }
             for (int k = 0; k < nr; k++)
                 for (uint32_t q = r0[k]; q < r1[k]; q++) {
                     float dx = x[q] - xp, dy = y[q] - yp, dz = z[q] - zp;
@@ -439,6 +623,7 @@ static void stage_pairs(lava_sim *s, double h)
     const pair_ctx c = {
         .body = s->body, .acc = s->acc,
         .contact2 = (float)(s->contact * s->contact), .cut2 = (float)(s->cutoff * s->cutoff),
+        .reach2 = (float)(fmax(s->contact, s->cutoff) * fmax(s->contact, s->cutoff)),
         .taper = (float)s->taper, .inv_taper_span = (float)(1.0 / (s->cutoff - s->taper)),
         .length = (float)s->bond_length,
         .rmin2 = (float)(LAVA_PP_R_MIN * LAVA_PP_R_MIN),
@@ -454,19 +639,11 @@ static void stage_pairs(lava_sim *s, double h)
         for (uint32_t i = 0; i < n; i++) {
             pair_i a;
             pair_load(&c, i, &a);
-            for (uint32_t k = start[i]; k < start[i + 1]; k++)
-                pair_one(s, &c, &a, list[k]);
+            pair_list(s, &c, &a, list + start[i], start[i + 1] - start[i]);
             pair_store(&c, &a);
         }
     } else {
         pairs_from_cells(s, &c);
-    }
-    for (uint32_t i = 0; i < n; i++) {
-        s->ax[i] = s->acc[i].ax;
-        s->ay[i] = s->acc[i].ay;
-        s->az[i] = s->acc[i].az;
-        s->heat[i] = s->acc[i].heat;
-        s->nb[i] = s->acc[i].nb;
     }
 }
 
@@ -522,7 +699,8 @@ static void stage_body(lava_sim *s, double h)
         m = m < 0.0f ? 0.0f : m > 1.0f ? 1.0f : m;
         float rho = rho0 * (1.0f - alpha * m * m * (3.0f - 2.0f * m));
         float buoy = g * (1.0f - rho) / rho;
-        float expo = 1.0f - s->nb[i] * inv_full;
+        const lava_pacc *acc = &s->acc[i];
+        float expo = 1.0f - acc->nb * inv_full;
         expo = expo < 0.0f ? 0.0f : expo;
         float c = drag * (inner + (1.0f - inner) * expo * skin);
         float keep = 1.0f / (1.0f + c * hf);
@@ -534,9 +712,9 @@ static void stage_body(lava_sim *s, double h)
         float kx = (float)(r & 0x1fffff) * (2.0f / 0x200000) - 1.0f;
         float ky = (float)((r >> 21) & 0x1fffff) * (2.0f / 0x200000) - 1.0f;
         float kz = (float)((r >> 42) & 0x1fffff) * (2.0f / 0x200000) - 1.0f;
-        float vx = (s->vx[i] + s->ax[i] * hf + kick * kx) * keep;
-        float vy = (s->vy[i] + (s->ay[i] + buoy) * hf + kick * ky) * keep;
-        float vz = (s->vz[i] + s->az[i] * hf + kick * kz) * keep;
+        float vx = (s->vx[i] + acc->ax * hf + kick * kx) * keep;
+        float vy = (s->vy[i] + (acc->ay + buoy) * hf + kick * ky) * keep;
+        float vz = (s->vz[i] + acc->az * hf + kick * kz) * keep;
         float v2 = vx * vx + vy * vy + vz * vz;
         if (v2 > vmax2) {
             float k = sqrtf(vmax2 / v2);
@@ -600,8 +778,21 @@ static void stage_separate(lava_sim *s)
 /* Stage 7: the glass. */
 static void stage_walls(lava_sim *s)
 {
-    for (uint32_t i = 0; i < s->n; i++)
+    const lava_bottle *b = &s->lamp.bottle;
+    const double ylo = s->radius, yhi = b->height - s->radius;
+    const double bands = LAVA_PP_WALL_BANDS / b->height;
+    for (uint32_t i = 0; i < s->n; i++) {
+        /* Well inside the glass (most particles): what contain() would leave as it is. */
+        double x = s->x[i], y = s->y[i], z = s->z[i];
+        if (y >= ylo && y <= yhi && isfinite(s->vx[i]) && isfinite(s->vy[i]) &&
+            isfinite(s->vz[i])) {
+            int k = (int)(y * bands);
+            k = k < 0 ? 0 : k >= LAVA_PP_WALL_BANDS ? LAVA_PP_WALL_BANDS - 1 : k;
+            if (x * x + z * z <= s->wall_clear2[k])
+                continue;
+        }
         lava_particles_contain(s, i);
+    }
 }
 
 /* Stage 8: temperature: heat shared with bonded neighbours, the bulb's heating near the bottom
@@ -621,7 +812,7 @@ static void stage_heat(lava_sim *s, double h)
     const float inv_h = (float)(b->height > 0.0 ? 1.0 / b->height : 0.0);
     const float hf = (float)h, skin = (float)s->surface_scale;
     for (uint32_t i = 0; i < s->n; i++) {
-        float T = s->t[i] + s->heat[i] * hf;
+        float T = s->t[i] + s->acc[i].heat * hf;
         float x = s->x[i], y = s->y[i], z = s->z[i];
         float d2 = (x * x + z * z) * inv_s2 + y * y * inv_d2;
         float q = d2 < 16.0f ? (float)qmax * expf(-d2) : 0.0f;
@@ -629,7 +820,7 @@ static void stage_heat(lava_sim *s, double h)
         ty = ty < 0.0f ? 0.0f : ty > 1.0f ? 1.0f : ty;
         float tl = (float)LAVA_PP_LIQUID_T_BOTTOM +
                    (float)(LAVA_PP_LIQUID_T_TOP - LAVA_PP_LIQUID_T_BOTTOM) * ty;
-        float expo = 1.0f - s->nb[i] * (float)(1.0 / LAVA_PP_NEIGHBOURS_FULL);
+        float expo = 1.0f - s->acc[i].nb * (float)(1.0 / LAVA_PP_NEIGHBOURS_FULL);
         expo = expo < 0.0f ? 0.0f : expo;
         float c = (float)cool * ((float)LAVA_PP_COOL_INTERIOR +
                                  (float)(1.0 - LAVA_PP_COOL_INTERIOR) * expo * skin);

@@ -19,6 +19,7 @@ enum {
     LAVA_PP_HEAT,
     LAVA_PP_COOLING,
     LAVA_PP_SUBSTEPS,
+    LAVA_PP_START_SPREAD,
     LAVA_PP_COUNT
 };
 
@@ -67,6 +68,7 @@ extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
 #define LAVA_PP_SKIN 0.25              /* neighbour list skin / interaction range */
 #define LAVA_PP_CONTACT_SET 2048       /* blob pairs remembered per pass (power of two) */
 #define LAVA_PP_RECONTACT 0.5          /* s apart before the same two blobs collide anew */
+#define LAVA_PP_WALL_BANDS 64          /* height bands of the glass's inner radius bound */
 
 /* What a pair reads of a particle, and what it adds to it (one cache line half each). */
 typedef struct lava_pbody { float x, y, z; uint32_t blob; float vx, vy, vz, t; } lava_pbody;
@@ -94,9 +96,13 @@ struct lava_sim {
     double bulb_depth;     /* its vertical reach, cm */
     double skin;           /* neighbour list margin, cm */
     double surface_scale;  /* SURFACE_DEPTH / spacing */
+    /* Per height band, the square of a radius no particle centre within it can reach the
+       glass from (below min r - rp over the band): particles inside it skip the wall test. */
+    double wall_clear2[LAVA_PP_WALL_BANDS];
 
-    /* Particles, structure of arrays. */
-    float *x, *y, *z, *vx, *vy, *vz, *ax, *ay, *az, *t, *heat, *nb;
+    /* Particles, structure of arrays (their pair sums, acceleration, heat flow and bonded
+       neighbours, are in acc[], written by the pair sweep and read by the later stages). */
+    float *x, *y, *z, *vx, *vy, *vz, *t;
     uint32_t *blob;        /* dense blob index of each particle */
     float *spare_f;        /* the arrays above are re-sorted into cell order each substep */
     uint32_t *spare_u;     /* through these spares (pointer swaps, no copies back) */

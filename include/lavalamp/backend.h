@@ -13,7 +13,7 @@ extern "C" {
 /* ABI law: a new major breaks every plugin; a new minor only appends fields at the end of a
    struct (the host reads a field only when the plugin's struct_size covers it). */
 #define LAVA_ABI_MAJOR 1
-#define LAVA_ABI_MINOR 0
+#define LAVA_ABI_MINOR 1
 
 /* The one symbol a backend exports: `const lava_backend lava_backend_entry = {...};` */
 #define LAVA_BACKEND_SYMBOL "lava_backend_entry"
@@ -169,7 +169,27 @@ typedef struct lava_stats {
     double mean_temperature;  /* 0..1 */
     uint64_t outside_glass;   /* wax elements found outside the glass (must stay 0) */
     uint64_t non_finite;      /* non-finite values found (must stay 0) */
+    /* ABI 1.1; a 1.0 plugin never writes past non_finite, so the host's zero stays. */
+    double pool_dome;         /* top of the pool near the axis minus near the glass, cm:
+                                 the heated pool domes before its first column rises */
 } lava_stats;
+
+/* ---- Quality levels (ABI 1.1) ---------------------------------------------------------------- */
+
+/* One parameter of a quality preset: a key of the backend's own table or a host parameter
+   (grid_cell, iso_threshold), and its value inside that parameter's range. */
+typedef struct lava_preset_value {
+    const char *key;
+    double value;
+} lava_preset_value;
+
+/* What one --quality level sets. The host applies it over the descriptor defaults and under
+   the theme's parameters and --set; keys it does not list keep their defaults. */
+typedef struct lava_quality_preset {
+    const char *name;                  /* "low", "medium", "high" or "ultra" */
+    const lava_preset_value *values;
+    uint32_t value_count;
+} lava_quality_preset;
 
 /* ---- The descriptor ------------------------------------------------------------------------- */
 
@@ -202,6 +222,11 @@ typedef struct lava_backend {
 
     /* Optional: fills stats (the host sets struct_size and zeroes the rest first). */
     void (*get_stats)(lava_sim *sim, lava_stats *stats);
+
+    /* ABI 1.1, optional (NULL/0: every level runs at the defaults): the --quality levels,
+       each named once. A level the table lacks also runs at the defaults. */
+    const lava_quality_preset *presets;
+    uint32_t preset_count;
 } lava_backend;
 
 #ifdef __cplusplus

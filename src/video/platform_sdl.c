@@ -32,7 +32,6 @@ struct lava_video {
     int fbo_w, fbo_h;
     int fbo_failed;
     int drawn_w, drawn_h;     /* size of the last frame drawn */
-    int presented;            /* direct rendering only: the last frame has been swapped */
     int single_buffer;        /* the window's visual has no back buffer (foreign windows) */
     char profile[32];
 
@@ -41,11 +40,18 @@ struct lava_video {
     Display *xdpy;
     Window xwin;              /* the X window drawn into */
 
+    /* Visibility: the core hears VISIBILITY when `shown && !obscured` changes. shown follows
+       SDL's window events (foreign: the map state); obscured, X's VisibilityNotify, asked for
+       on our own connection since SDL turns it into no event: a window fully covered by
+       others is as unseen as a minimised one. (Under a compositor windows are never
+       obscured: there only hiding and minimising count.) */
+    int shown, obscured, told_visible;
+
     /* Foreign window: its size and state as last read, events still to hand out. */
     int foreign;
-    int fw, fh, fvisible;
+    int fw, fh;
     int round_checked;        /* polled once during this round of poll_event calls */
-    int pending_resize, pending_visibility;
+    int pending_resize;
     int gone;                 /* 1: the window went away; 2: and QUIT has been reported */
 
     /* Widget: dragging the window, see-through background. */
@@ -89,11 +95,14 @@ static int on_x_error(Display *d, XErrorEvent *e)
     return 0;
 }
 
-/* The X server itself went away: as quiet as the window vanishing. */
+/* The X server itself went away: as quiet as the window vanishing, with the status the core
+   asked for. Xlib ends the process if a handler returns, and nothing of the display can be
+   used any more, so it ends here. */
+static int x_lost_status;
 static int on_x_io_error(Display *d)
 {
     (void)d;
-    _exit(0);
+    _exit(x_lost_status);
 }
 
 /* The (virtual) root window: some desktops draw on a window marked __SWM_VROOT. */
@@ -248,8 +257,7 @@ static int create_foreign(lava_video *v, const lava_video_config *config, char *
     v->foreign = 1;
     v->fw = wa.width;
     v->fh = wa.height;
-    v->fvisible = wa.map_state == IsViewable;
-    v->pending_visibility = !v->fvisible;   /* the core starts out assuming it is shown */
+    v->shown = wa.map_state == IsViewable;
 
     SDL_SetHint(SDL_HINT_VIDEO_FOREIGN_WINDOW_OPENGL, "1");
     SDL_GL_ResetAttributes();
@@ -357,6 +365,10 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
     }
     int x11 = driver && strcmp(driver, "x11") == 0;
     int foreign = config->foreign_window || config->foreign_root;
+    /* Xlib's handlers are the process's, so this one covers SDL's own connection too. */
+    x_lost_status = config->display_lost_status;
+    if (x11)
+        XSetIOErrorHandler(on_x_io_error);
     if (foreign && !x11) {
         set_err(err, err_size, "drawing into another window needs X11 (SDL's video driver "
                 "is '%s')", driver ? driver : "none");
@@ -391,7 +403,7 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
             sdl_close(v);
             return NULL;
         }
-        if (config->borderless && x11 && !v->xdpy)
+        if (x11 && !v->xdpy)
             v->xdpy = XOpenDisplay(NULL);
         if (v->xdpy)
             v->xwin = x11_window_of(v->window);
@@ -401,6 +413,14 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
             v->shaped = 0;
         if (config->hide_pointer)
             SDL_ShowCursor(SDL_DISABLE);
+        v->shown = 1;
+    }
+    v->told_visible = 1;   /* the core starts out assuming the window is seen */
+    if (v->xdpy && v->xwin) {
+        /* Added to what this connection already asks of a foreign window (nothing) or of
+           ours (nothing: SDL asks on its own connection). */
+        XSelectInput(v->xdpy, v->xwin, VisibilityChangeMask);
+        XFlush(v->xdpy);
     }
     SDL_GL_MakeCurrent(v->window, v->gl);
 
@@ -464,6 +484,32 @@ static int sdl_button(Uint8 b)
     return b == SDL_BUTTON_LEFT ? 1 : b == SDL_BUTTON_MIDDLE ? 2 : b == SDL_BUTTON_RIGHT ? 3 : 0;
 }
 
+/* Takes the VisibilityNotify events waiting on our X connection. */
+static void read_x_visibility(lava_video *v)
+{
+    if (!v->xdpy || !v->xwin)
+        return;
+    while (XPending(v->xdpy)) {
+        XEvent ev;
+        XNextEvent(v->xdpy, &ev);
+        if (ev.type == VisibilityNotify && ev.xvisibility.window == v->xwin)
+            v->obscured = ev.xvisibility.state == VisibilityFullyObscured;
+    }
+}
+
+/* Writes a VISIBILITY event and returns 1 if the window became seen or unseen since the core
+   was last told. */
+static int visibility_event(lava_video *v, lava_event *e)
+{
+    int visible = v->shown && !v->obscured;
+    if (visible == v->told_visible)
+        return 0;
+    v->told_visible = visible;
+    e->type = LAVA_EVENT_VISIBILITY;
+    e->visible = visible;
+    return 1;
+}
+
 /* The foreign window: read no input (its owner does), read its size and state once per
    round of polling, since SDL sends no events for it. Once it is gone SDL is not pumped
    again: it would spin on the dead window. */
@@ -480,11 +526,8 @@ static int foreign_poll(lava_video *v, lava_event *e)
                 v->fh = wa.height;
                 v->pending_resize = 1;
             }
-            int visible = wa.map_state == IsViewable;
-            if (visible != v->fvisible) {
-                v->fvisible = visible;
-                v->pending_visibility = 1;
-            }
+            v->shown = wa.map_state == IsViewable;
+            read_x_visibility(v);
             SDL_Event ev;
             while (SDL_PollEvent(&ev))
                 if (ev.type == SDL_QUIT)
@@ -506,12 +549,8 @@ static int foreign_poll(lava_video *v, lava_event *e)
         e->height = v->fh;
         return 1;
     }
-    if (v->pending_visibility) {
-        v->pending_visibility = 0;
-        e->type = LAVA_EVENT_VISIBILITY;
-        e->visible = v->fvisible;
+    if (visibility_event(v, e))
         return 1;
-    }
     v->round_checked = 0;
     return 0;
 }
@@ -652,15 +691,17 @@ static int sdl_poll_event(lava_video *v, lava_event *e)
                 return 1;
             case SDL_WINDOWEVENT_HIDDEN:
             case SDL_WINDOWEVENT_MINIMIZED:
-                e->type = LAVA_EVENT_VISIBILITY;
-                e->visible = 0;
-                return 1;
+                v->shown = 0;
+                if (visibility_event(v, e))
+                    return 1;
+                break;
             case SDL_WINDOWEVENT_SHOWN:
             case SDL_WINDOWEVENT_RESTORED:
             case SDL_WINDOWEVENT_MAXIMIZED:
-                e->type = LAVA_EVENT_VISIBILITY;
-                e->visible = 1;
-                return 1;
+                v->shown = 1;
+                if (visibility_event(v, e))
+                    return 1;
+                break;
             default:
                 break;
             }
@@ -669,7 +710,9 @@ static int sdl_poll_event(lava_video *v, lava_event *e)
             break;
         }
     }
-    return 0;
+    memset(e, 0, sizeof *e);
+    read_x_visibility(v);
+    return visibility_event(v, e);
 }
 
 /* ---- Drawing ------------------------------------------------------------------------------- */
@@ -827,10 +870,14 @@ static int sdl_draw(lava_video *v, const lava_scene *scene, char *err, size_t er
     sdl_get_size(v, &w, &h);
     if (w <= 0 || h <= 0 || v->gone)
         return 0;
-    int fbo_ok = ensure_fbo(v, w, h) == 0;
-    if (v->shaped && fbo_ok)
+    /* Only the widget's outline pass needs a framebuffer of ours. */
+    if (v->shaped && ensure_fbo(v, w, h) == 0)
         update_shape(v, scene, w, h);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo_ok ? v->fbo : 0);
+    /* The renderer composes the frame in its own framebuffer and ends with one copy into
+       the window's buffer, so even a single-buffered window never shows a frame half drawn
+       (and no second full-window copy is needed here). */
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glDrawBuffer(v->single_buffer ? GL_FRONT : GL_BACK);
     int rc;
     if (v->argb) {
         lava_scene clear = *scene;
@@ -842,7 +889,6 @@ static int sdl_draw(lava_video *v, const lava_scene *scene, char *err, size_t er
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     v->drawn_w = w;
     v->drawn_h = h;
-    v->presented = 0;
     return rc;
 }
 
@@ -850,53 +896,18 @@ static void sdl_present(lava_video *v)
 {
     if (v->gone)
         return;
-    if (v->fbo && v->drawn_w == v->fbo_w && v->drawn_h == v->fbo_h) {
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, v->fbo);
-        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
-        glDrawBuffer(v->single_buffer ? GL_FRONT : GL_BACK);
-        glBlitFramebuffer(0, 0, v->fbo_w, v->fbo_h, 0, 0, v->fbo_w, v->fbo_h,
-                          GL_COLOR_BUFFER_BIT, GL_NEAREST);
-        glBindFramebuffer(GL_FRAMEBUFFER, 0);
-    }
     if (v->single_buffer)
         glFlush();
     else
         SDL_GL_SwapWindow(v->window);
-    v->presented = 1;
 }
 
+/* The renderer keeps the last frame in its own framebuffer: readable after the swap too. */
 static int sdl_read_rgb(lava_video *v, unsigned char *rgb, int w, int h)
 {
     if (!rgb || w != v->drawn_w || h != v->drawn_h || w <= 0 || h <= 0)
         return -1;
-    while (glGetError() != GL_NO_ERROR)
-        ;
-    if (v->fbo && v->fbo_w == w && v->fbo_h == h) {
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, v->fbo);
-        glReadBuffer(GL_COLOR_ATTACHMENT0);
-    } else {
-        /* Drawn straight into the window: the frame is in the back buffer until the swap,
-           then in the front buffer (which some systems cannot read back). */
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
-        glReadBuffer(v->presented || v->single_buffer ? GL_FRONT : GL_BACK);
-    }
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, rgb);
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
-    glReadBuffer(v->single_buffer ? GL_FRONT : GL_BACK);
-    if (glGetError() != GL_NO_ERROR)
-        return -1;
-    /* GL rows start at the bottom; hand out the top row first. */
-    size_t stride = (size_t)w * 3;
-    for (int y = 0; y < h / 2; y++) {
-        unsigned char *a = rgb + (size_t)y * stride, *b = rgb + (size_t)(h - 1 - y) * stride;
-        for (size_t i = 0; i < stride; i++) {
-            unsigned char t = a[i];
-            a[i] = b[i];
-            b[i] = t;
-        }
-    }
-    return 0;
+    return lava_render_read_rgb(v->render, rgb, w, h);
 }
 
 /* ---- Window management --------------------------------------------------------------------- */

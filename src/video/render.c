@@ -1,8 +1,10 @@
 /* The shared GL 3.3 renderer: one lit shader with a mode per material, VAOs per lamp part
-   (uploaded on theme change), a streamed wax buffer, diagnostics as points/lines, bitmap text. */
+   (uploaded on theme change), the lamp drawn once per view into a framebuffer of its own, a
+   streamed wax buffer, diagnostics as points/lines, bitmap text. */
 #include "render.h"
 #include "gl.h"
 
+#include <assert.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -27,6 +29,23 @@ typedef struct lit_program {
           alpha, table_radius, glass_h, atten, thickness, liquid_alpha;
 } lit_program;
 
+/* A framebuffer of the image's size: 8-bit RGBA colour (a texture), depth with stencil. */
+typedef struct render_target {
+    GLuint fbo, colour, depth;
+} render_target;
+
+#define VIEW_KEY_FLOATS 73
+
+/* The lamp without wax as the camera sees it (colour and depth), kept while the view does not
+   change; and the framebuffer each frame is composed in. */
+typedef struct view_cache {
+    render_target lamp, work;
+    int width, height;
+    int valid;
+    float key[VIEW_KEY_FLOATS];   /* what the lamp image was drawn for (view_key) */
+    int dirty[4];                 /* x, y, w, h: where the work image differs from the lamp */
+} view_cache;
+
 typedef struct render_mesh {
     GLuint vao, vbo, ibo;
     GLsizeiptr vbo_cap, ibo_cap;  /* streamed meshes only */
@@ -37,7 +56,7 @@ struct lava_render {
     lit_program lit[MODE_COUNT];
     GLuint diag, text;
     struct { GLint view, proj, scale, round; } du;
-    struct { GLint viewport, offset, colour, font; } tu;
+    struct { GLint viewport, offset, colour, font, up; } tu;
 
     render_mesh base, cap, glass, table, wax;
     int have_lamp;
@@ -48,6 +67,10 @@ struct lava_render {
     GLsizeiptr diag_cap;
     float *diag_data;             /* staging, grows only */
     size_t diag_data_cap;         /* in vertices */
+
+    view_cache cache;
+    float projection[16];         /* this frame's, turned when upside_down */
+    int upside_down;              /* the frame is composed upside down: see lava_render_draw */
 
     GLuint text_vao, text_vbo, font_tex;
     float text_data[TEXT_MAX_CHARS * 6 * 4];
@@ -130,11 +153,13 @@ static const char *lit_fs =
     "        float wrap = max((dot(n, l) + 0.5) / 1.5, 0.0);\n"
     "        float att = 1.0 / (1.0 + (d / u_atten) * (d / u_atten));\n"
     "        float key = max(dot(n, u_key), 0.0) * 0.3 + max(dot(n, u_fill), 0.0) * 0.12;\n"
-    "        float rim = pow(1.0 - ndv, 2.0);\n"
+    "        float rim = (1.0 - ndv) * (1.0 - ndv);\n"
     "        vec3 c = base * (0.14 + key);\n"
     "        c += base * u_light * (1.8 * wrap * att + 0.5 * rim * att);\n"
     "        c += u_colour2 * t * 0.2 * u_power;\n"
-    "        c += vec3(pow(max(dot(n, normalize(u_key + v)), 0.0), 30.0) * 0.2);\n"
+    "        float s2 = max(dot(n, normalize(u_key + v)), 0.0); s2 *= s2;\n"
+    "        float s8 = s2 * s2; s8 *= s8;\n"
+    "        c += vec3(s8 * s8 * s8 * s2 * s2 * s2 * 0.2);   /* ^30 by squaring: pow is slow */\n"
     "        o_colour = vec4(c, 1.0);\n"
     "#else\n"
     /*       the bottle, MODE 3 its far wall, MODE 4 its near wall: glass (thin tint face-on,
@@ -206,10 +231,13 @@ static const char *text_vs =
     "layout(location = 0) in vec2 a_pos;\n"
     "layout(location = 1) in vec2 a_uv;\n"
     "uniform vec2 u_viewport, u_offset;\n"
+    "uniform float u_up;\n"
     "out vec2 v_uv;\n"
     "void main() {\n"
     "    vec2 p = a_pos + u_offset;\n"
-    "    gl_Position = vec4(p.x / u_viewport.x * 2.0 - 1.0, 1.0 - p.y / u_viewport.y * 2.0,"
+    /*   pixels from the top left; u_up is -1 when the frame is composed upside down */
+    "    gl_Position = vec4(p.x / u_viewport.x * 2.0 - 1.0,"
+    " u_up * (1.0 - p.y / u_viewport.y * 2.0),"
     " 0.0, 1.0);\n"
     "    v_uv = a_uv;\n"
     "}\n";
@@ -311,6 +339,17 @@ static void mesh_free(render_mesh *m)
     if (m->ibo)
         glDeleteBuffers(1, &m->ibo);
     memset(m, 0, sizeof *m);
+}
+
+static void framebuffer_free(render_target *t)
+{
+    if (t->fbo)
+        glDeleteFramebuffers(1, &t->fbo);
+    if (t->colour)
+        glDeleteTextures(1, &t->colour);
+    if (t->depth)
+        glDeleteRenderbuffers(1, &t->depth);
+    memset(t, 0, sizeof *t);
 }
 
 /* Rejects what would make GL read outside the arrays. */
@@ -512,6 +551,7 @@ lava_render *lava_render_create(char *err, size_t err_size)
     r->tu.offset = glGetUniformLocation(r->text, "u_offset");
     r->tu.colour = glGetUniformLocation(r->text, "u_colour");
     r->tu.font = glGetUniformLocation(r->text, "u_font");
+    r->tu.up = glGetUniformLocation(r->text, "u_up");
 
     render_mesh *meshes[5] = { &r->base, &r->cap, &r->glass, &r->table, &r->wax };
     for (int i = 0; i < 5; i++)
@@ -543,6 +583,38 @@ lava_render *lava_render_create(char *err, size_t err_size)
     return r;
 }
 
+int lava_render_read_rgb(lava_render *r, unsigned char *rgb, int width, int height)
+{
+    const view_cache *c = r ? &r->cache : NULL;
+    if (!c || !rgb || !c->valid || width != c->width || height != c->height)
+        return -1;
+    while (glGetError() != GL_NO_ERROR)
+        ;
+    GLint read = 0;
+    glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &read);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, c->work.fbo);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, width, height, GL_RGB, GL_UNSIGNED_BYTE, rgb);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)read);
+    if (glGetError() != GL_NO_ERROR)
+        return -1;
+    /* GL hands rows out bottom first: the image's top first only if it was upside down. */
+    if (!r->upside_down) {
+        size_t stride = (size_t)width * 3;
+        for (int y = 0; y < height / 2; y++) {
+            unsigned char *a = rgb + (size_t)y * stride;
+            unsigned char *b = rgb + (size_t)(height - 1 - y) * stride;
+            for (size_t i = 0; i < stride; i++) {
+                unsigned char t = a[i];
+                a[i] = b[i];
+                b[i] = t;
+            }
+        }
+    }
+    return 0;
+}
+
 const char *lava_render_gl_info(const lava_render *r)
 {
     return r ? r->info : "";
@@ -572,6 +644,8 @@ void lava_render_destroy(lava_render *r)
         glDeleteProgram(r->diag);
     if (r->text)
         glDeleteProgram(r->text);
+    framebuffer_free(&r->cache.lamp);
+    framebuffer_free(&r->cache.work);
     free(r->diag_data);
     free(r);
 }
@@ -714,7 +788,7 @@ static void draw_diagnostics(lava_render *r, const lava_scene *s, int height)
         return;
     glUseProgram(r->diag);
     glUniformMatrix4fv(r->du.view, 1, GL_FALSE, s->view);
-    glUniformMatrix4fv(r->du.proj, 1, GL_FALSE, s->projection);
+    glUniformMatrix4fv(r->du.proj, 1, GL_FALSE, r->projection);
     glUniform1f(r->du.scale, s->projection[5] * 0.5f * (float)height);
     glBindVertexArray(r->diag_vao);
     glBindBuffer(GL_ARRAY_BUFFER, r->diag_vbo);
@@ -766,6 +840,7 @@ static void draw_text(lava_render *r, const char *text, int width, int height)
     glUseProgram(r->text);
     glUniform2f(r->tu.viewport, (float)width, (float)height);
     glUniform1i(r->tu.font, 0);
+    glUniform1f(r->tu.up, r->upside_down ? -1.0f : 1.0f);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, r->font_tex);
     glBindVertexArray(r->text_vao);
@@ -798,7 +873,7 @@ static const lit_program *use_lit(const lava_render *r, int mode, const lava_sce
     const lit_program *p = &r->lit[mode];
     glUseProgram(p->id);
     glUniformMatrix4fv(p->view, 1, GL_FALSE, s->view);
-    glUniformMatrix4fv(p->proj, 1, GL_FALSE, s->projection);
+    glUniformMatrix4fv(p->proj, 1, GL_FALSE, r->projection);
     glUniformMatrix4fv(p->model, 1, GL_FALSE, model ? model : identity);
     glUniform3fv(p->eye, 1, s->eye);
     glUniform3fv(p->key, 1, fl->key);
@@ -811,6 +886,278 @@ static const lit_program *use_lit(const lava_render *r, int mode, const lava_sce
     return p;
 }
 
+/* Everything the cached view of the lamp depends on: the camera, the lamp, its colours and
+   lights, the image size. Written field by field so that no padding is compared. */
+static void view_key(const lava_render *r, const lava_scene *s, int width, int height,
+                     float key[VIEW_KEY_FLOATS])
+{
+    float *k = key;
+    memcpy(k, s->view, sizeof s->view); k += 16;
+    memcpy(k, s->projection, sizeof s->projection); k += 16;
+    memcpy(k, s->eye, sizeof s->eye); k += 3;
+    const lava_rgb *colours[] = { &s->wax, &s->wax_hot, &s->liquid_colour, &s->glass_colour,
+                                  &s->base_colour, &s->cap_colour, &s->background, &s->light };
+    for (size_t i = 0; i < sizeof colours / sizeof colours[0]; i++) {
+        *k++ = colours[i]->r;
+        *k++ = colours[i]->g;
+        *k++ = colours[i]->b;
+    }
+    memcpy(k, s->light_position, sizeof s->light_position); k += 3;
+    *k++ = s->light_power;
+    *k++ = s->glass_opacity;
+    *k++ = s->liquid_opacity;
+    *k++ = s->table_y;
+    *k++ = s->table_radius;
+    *k++ = (float)s->transparent;
+    *k++ = s->liquid ? 1.0f : 0.0f;
+    *k++ = (float)r->lamp_serial;
+    *k++ = (float)width;
+    *k++ = (float)height;
+    *k++ = (float)r->upside_down;
+    assert(k == key + VIEW_KEY_FLOATS);
+}
+
+/* The byte order of the window system's pixels: OSMesa's buffer is RGBA, X visuals are BGRA
+   or BGRX. Mesa stores an unsized GL_RGBA texture in the order its pixels are handed in, and
+   copies between framebuffers of one order are plain memory copies, while any other copy
+   is a full-screen draw (0.45 ms at 320x480 on llvmpipe against 0.02). */
+#ifdef LAVA_GL_OSMESA
+#define WINDOW_PIXEL_ORDER GL_RGBA
+#else
+#define WINDOW_PIXEL_ORDER GL_BGRA
+#endif
+
+/* An 8-bit RGBA colour and depth-stencil framebuffer of the image's size. */
+static int framebuffer_make(render_target *t, int width, int height, char *err,
+                            size_t err_size)
+{
+    glGenFramebuffers(1, &t->fbo);
+    glGenTextures(1, &t->colour);
+    glGenRenderbuffers(1, &t->depth);
+    glBindTexture(GL_TEXTURE_2D, t->colour);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, width, height, 0, WINDOW_PIXEL_ORDER,
+                 GL_UNSIGNED_BYTE, NULL);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glBindTexture(GL_TEXTURE_2D, 0);
+    glBindRenderbuffer(GL_RENDERBUFFER, t->depth);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, width, height);
+    glBindRenderbuffer(GL_RENDERBUFFER, 0);
+    glBindFramebuffer(GL_FRAMEBUFFER, t->fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t->colour, 0);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
+                              t->depth);
+    GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (status != GL_FRAMEBUFFER_COMPLETE) {
+        set_err(err, err_size, "cannot make a %dx%d framebuffer (status 0x%04x, GL error "
+                "0x%04x)", width, height, (unsigned)status, (unsigned)glGetError());
+        return -1;
+    }
+    return 0;
+}
+
+/* (Re)allocates the two framebuffers when the image size changes. */
+static int view_cache_size(lava_render *r, int width, int height, char *err, size_t err_size)
+{
+    view_cache *c = &r->cache;
+    if (c->lamp.fbo && c->width == width && c->height == height)
+        return 0;
+    framebuffer_free(&c->lamp);
+    framebuffer_free(&c->work);
+    c->valid = 0;
+    GLint most = 0;
+    glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &most);
+    if (width > most || height > most) {
+        set_err(err, err_size, "a %dx%d image is larger than this GL's largest framebuffer "
+                "(%d pixels a side)", width, height, (int)most);
+        return -1;
+    }
+    if (framebuffer_make(&c->lamp, width, height, err, err_size) != 0 ||
+        framebuffer_make(&c->work, width, height, err, err_size) != 0) {
+        framebuffer_free(&c->lamp);
+        framebuffer_free(&c->work);
+        return -1;
+    }
+    c->width = width;
+    c->height = height;
+    return 0;
+}
+
+static void frame_lights_of(const lava_scene *s, frame_lights *fl)
+{
+    view_dir_to_world(s->view, -0.8f, 0.25f, 0.55f, fl->key);
+    view_dir_to_world(s->view, 0.7f, 0.1f, 0.7f, fl->fill);
+    fl->power = clamp01(s->light_power);
+    fl->light = (lava_rgb){ s->light.r * fl->power, s->light.g * fl->power,
+                            s->light.b * fl->power };
+}
+
+/* One side of the bottle: its far wall (glass, then the liquid in front of it) or its near
+   wall (liquid, then glass), in one pass. Depth-tested against the opaque parts but not
+   written; pushed back a little so that ends coplanar with the base or cap lose to them
+   without flicker. */
+static void draw_bottle_side(const lava_render *r, const lava_scene *s, const frame_lights *fl,
+                             int near)
+{
+    glEnable(GL_CULL_FACE);
+    glCullFace(near ? GL_BACK : GL_FRONT);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_POLYGON_OFFSET_FILL);
+    glPolygonOffset(1.0f, 4.0f);
+    float lo = clamp01(s->liquid_opacity);
+    float liquid_face = 1.0f - sqrtf(1.0f - lo);  /* two faces compose to liquid_opacity */
+    const lit_program *p = use_lit(r, near ? MODE_BOTTLE_NEAR : MODE_BOTTLE_FAR, s, fl, NULL);
+    uniform_rgb(p->colour, s->glass_colour);
+    uniform_rgb(p->colour2, s->liquid_colour);
+    glUniform1f(p->alpha, clamp01(s->glass_opacity));
+    glUniform1f(p->liquid_alpha, s->liquid ? liquid_face : 0.0f);
+    glUniform1f(p->thickness, r->glass_thickness);
+    mesh_draw(&r->glass);
+    glDisable(GL_POLYGON_OFFSET_FILL);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+    glCullFace(GL_BACK);
+    glDisable(GL_CULL_FACE);
+}
+
+/* The lamp without wax, into the bound framebuffer: opaque parts front to back (base and cap
+   before the table they stand on, so the table's hidden pixels fail the depth test before
+   they are shaded), then the bottle's far side and its near side. */
+static void draw_lamp(const lava_render *r, const lava_scene *s, const frame_lights *fl)
+{
+    if (s->transparent)
+        glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+    else
+        glClearColor(clamp01(s->background.r), clamp01(s->background.g),
+                     clamp01(s->background.b), 1.0f);
+    glClearDepth(1.0);
+    glClearStencil(0);
+    glDepthMask(GL_TRUE);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+
+    glEnable(GL_CULL_FACE);
+    const lit_program *p = use_lit(r, MODE_METAL, s, fl, NULL);
+    uniform_rgb(p->colour, s->base_colour);
+    mesh_draw(&r->base);
+    uniform_rgb(p->colour, s->cap_colour);
+    mesh_draw(&r->cap);
+    glDisable(GL_CULL_FACE);
+
+    /* Table: a dark surface under the lamp with a pool of its light, fading out. Seen from
+       below, it would hide the lamp (and fight with the base's bottom): then there is no
+       table, as if the lamp stood on glass. */
+    if (s->eye[1] > s->table_y && !s->transparent) {
+        float tr = s->table_radius > 0.0f ? s->table_radius : 4.0f * r->lamp_radius;
+        const float model[16] = { tr, 0, 0, 0, 0, 1, 0, 0, 0, 0, tr, 0, 0, s->table_y, 0, 1 };
+        lava_rgb table = { s->background.r * 0.6f + 0.06f, s->background.g * 0.6f + 0.055f,
+                           s->background.b * 0.6f + 0.05f };
+        float pw = fl->power;
+        lava_rgb pool = { 0.35f * (0.5f * fl->light.r + 0.5f * s->liquid_colour.r * pw),
+                          0.35f * (0.5f * fl->light.g + 0.5f * s->liquid_colour.g * pw),
+                          0.35f * (0.5f * fl->light.b + 0.5f * s->liquid_colour.b * pw) };
+        p = use_lit(r, MODE_TABLE, s, fl, model);
+        uniform_rgb(p->colour, table);
+        uniform_rgb(p->colour2, pool);
+        glUniform1f(p->table_radius, tr);
+        glUniform1f(p->atten, 2.0f * r->lamp_radius);
+        mesh_draw(&r->table);
+    }
+
+    draw_bottle_side(r, s, fl, 0);
+    draw_bottle_side(r, s, fl, 1);
+}
+
+/* The pixels the wax can cover, from its bounding box's corners (the whole image when a
+   corner lies behind the eye). Returns 0 when it is off the image. */
+static int wax_rect(const lava_render *r, const lava_scene *s, int width, int height,
+                    int rect[4])
+{
+    const lava_geometry *g = s->wax_mesh;
+    float lo[3], hi[3];
+    memcpy(lo, g->vertices[0].position, sizeof lo);
+    memcpy(hi, lo, sizeof hi);
+    for (uint32_t i = 1; i < g->vertex_count; i++)
+        for (int k = 0; k < 3; k++) {
+            float v = g->vertices[i].position[k];
+            lo[k] = v < lo[k] ? v : lo[k];
+            hi[k] = v > hi[k] ? v : hi[k];
+        }
+    float x0 = 1.0f, y0 = 1.0f, x1 = -1.0f, y1 = -1.0f;
+    for (int c = 0; c < 8; c++) {
+        float p[3] = { (c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1],
+                       (c & 4) ? hi[2] : lo[2] };
+        float e[4], clip[4];
+        for (int i = 0; i < 4; i++)
+            e[i] = s->view[i] * p[0] + s->view[4 + i] * p[1] + s->view[8 + i] * p[2] +
+                   s->view[12 + i];
+        for (int i = 0; i < 4; i++)
+            clip[i] = r->projection[i] * e[0] + r->projection[4 + i] * e[1] +
+                      r->projection[8 + i] * e[2] + r->projection[12 + i] * e[3];
+        if (!(clip[3] > 1e-6f) || !isfinite(clip[0]) || !isfinite(clip[1])) {
+            x0 = y0 = -1.0f;
+            x1 = y1 = 1.0f;
+            break;
+        }
+        float nx = clip[0] / clip[3], ny = clip[1] / clip[3];
+        x0 = nx < x0 ? nx : x0;
+        x1 = nx > x1 ? nx : x1;
+        y0 = ny < y0 ? ny : y0;
+        y1 = ny > y1 ? ny : y1;
+    }
+    /* To pixels, one of margin for rounding, clamped to the image. */
+    float px0 = floorf((x0 + 1.0f) * 0.5f * (float)width) - 1.0f;
+    float px1 = ceilf((x1 + 1.0f) * 0.5f * (float)width) + 1.0f;
+    float py0 = floorf((y0 + 1.0f) * 0.5f * (float)height) - 1.0f;
+    float py1 = ceilf((y1 + 1.0f) * 0.5f * (float)height) + 1.0f;
+    px0 = px0 < 0.0f ? 0.0f : px0;
+    py0 = py0 < 0.0f ? 0.0f : py0;
+    px1 = px1 > (float)width ? (float)width : px1;
+    py1 = py1 > (float)height ? (float)height : py1;
+    if (!(px1 > px0) || !(py1 > py0))
+        return 0;
+    rect[0] = (int)px0;
+    rect[1] = (int)py0;
+    rect[2] = (int)(px1 - px0);
+    rect[3] = (int)(py1 - py0);
+    return 1;
+}
+
+/* The wax over the copied lamp, marking its pixels in the stencil; then the bottle's near
+   side again over those pixels only. Wax is opaque and lies inside the bottle, so a wax
+   pixel is the wax seen through the near side, and every other pixel is the lamp as
+   cached: the same image as drawing the whole lamp around the wax. Both passes are cut to
+   the wax's rectangle, so the glass outside it costs nothing. */
+static void draw_wax(lava_render *r, const lava_scene *s, const frame_lights *fl,
+                     const int rect[4])
+{
+    upload_stream(&r->wax, s->wax_mesh);
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(rect[0], rect[1], rect[2], rect[3]);
+    glEnable(GL_STENCIL_TEST);
+    glStencilFunc(GL_ALWAYS, 1, 0xff);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+    /* Closed and wound counter-clockwise seen from outside (the ABI's rule for meshes, and
+       the core's surfaces): back faces are hidden, and culling them halves the wax's cost. */
+    glEnable(GL_CULL_FACE);
+    const lit_program *p = use_lit(r, MODE_WAX, s, fl, NULL);
+    uniform_rgb(p->colour, s->wax);
+    uniform_rgb(p->colour2, s->wax_hot);
+    glUniform1f(p->atten, 0.6f * r->glass_height);
+    mesh_draw(&r->wax);
+    glDisable(GL_CULL_FACE);
+    glStencilFunc(GL_EQUAL, 1, 0xff);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+    draw_bottle_side(r, s, fl, 1);
+    glDisable(GL_STENCIL_TEST);
+    glDisable(GL_SCISSOR_TEST);
+}
+
+/* Each frame copies the cached lamp into the work framebuffer, draws what changes (wax,
+   diagnostics, text) there and copies the result into the caller's framebuffer. The lamp
+   is drawn again only when the view, the lamp or the image size changed: at 600x900 on
+   llvmpipe it cost about 20 ms, the copies cost about 1. */
 int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
                      char *err, size_t err_size)
 {
@@ -828,102 +1175,74 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
     if (wax && wax->index_count > 0 && !geometry_ok(wax, "wax", err, err_size))
         return -1;
 
+    GLint target = 0;
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
+    if (view_cache_size(r, width, height, err, err_size) != 0) {
+        glBindFramebuffer(GL_FRAMEBUFFER, (GLuint)target);
+        return -1;
+    }
+    view_cache *c = &r->cache;
     glViewport(0, 0, width, height);
-    if (s->transparent)
-        glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
-    else
-        glClearColor(clamp01(s->background.r), clamp01(s->background.g),
-                     clamp01(s->background.b), 1.0f);
-    glClearDepth(1.0);
-    glDepthMask(GL_TRUE);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glDisable(GL_BLEND);
-    glFrontFace(GL_CCW);
-    glCullFace(GL_BACK);
+    glDisable(GL_CULL_FACE);
+    /* Into a window the frame is composed upside down and the copy into it turns it the
+       right way up: Mesa keeps a window's rows top first but an FBO's bottom first, so that
+       copy is a plain memory copy, and a straight one a full-screen draw (3.3 of the 4 ms it
+       took at 600x900 on llvmpipe). Into an FBO, the straight copy is the plain one. Turning
+       y turns the winding too. */
+    r->upside_down = target == 0;
+    memcpy(r->projection, s->projection, sizeof r->projection);
+    if (r->upside_down)
+        for (int col = 0; col < 4; col++)
+            r->projection[col * 4 + 1] = -r->projection[col * 4 + 1];
+    glFrontFace(r->upside_down ? GL_CW : GL_CCW);
 
     frame_lights fl;
-    view_dir_to_world(s->view, -0.8f, 0.25f, 0.55f, fl.key);
-    view_dir_to_world(s->view, 0.7f, 0.1f, 0.7f, fl.fill);
-    fl.power = clamp01(s->light_power);
-    fl.light = (lava_rgb){ s->light.r * fl.power, s->light.g * fl.power,
-                           s->light.b * fl.power };
-    const lit_program *p;
-
-    /* Table: a dark surface under the lamp with a pool of its light, fading out. */
-    float tr = s->table_radius > 0.0f ? s->table_radius : 4.0f * r->lamp_radius;
-    const float model[16] = { tr, 0, 0, 0, 0, 1, 0, 0, 0, 0, tr, 0, 0, s->table_y, 0, 1 };
-    lava_rgb table = { s->background.r * 0.6f + 0.06f, s->background.g * 0.6f + 0.055f,
-                       s->background.b * 0.6f + 0.05f };
-    float pw = fl.power;
-    lava_rgb pool = { 0.35f * (0.5f * fl.light.r + 0.5f * s->liquid_colour.r * pw),
-                      0.35f * (0.5f * fl.light.g + 0.5f * s->liquid_colour.g * pw),
-                      0.35f * (0.5f * fl.light.b + 0.5f * s->liquid_colour.b * pw) };
-    glDisable(GL_CULL_FACE);
-    /* Seen from below, the table would hide the lamp (and fight with the base's bottom):
-       then there is no table, as if the lamp stood on glass. */
-    if (s->eye[1] > s->table_y && !s->transparent) {
-        p = use_lit(r, MODE_TABLE, s, &fl, model);
-        uniform_rgb(p->colour, table);
-        uniform_rgb(p->colour2, pool);
-        glUniform1f(p->table_radius, tr);
-        glUniform1f(p->atten, 2.0f * r->lamp_radius);
-        mesh_draw(&r->table);
+    frame_lights_of(s, &fl);
+    float key[VIEW_KEY_FLOATS];
+    view_key(r, s, width, height, key);
+    if (!c->valid || memcmp(key, c->key, sizeof key) != 0) {
+        glBindFramebuffer(GL_FRAMEBUFFER, c->lamp.fbo);
+        draw_lamp(r, s, &fl);
+        memcpy(c->key, key, sizeof key);
+        c->valid = 1;
+        const int all[4] = { 0, 0, width, height };
+        memcpy(c->dirty, all, sizeof all);
     }
-
-    /* Opaque lamp parts. */
-    glEnable(GL_CULL_FACE);
-    p = use_lit(r, MODE_METAL, s, &fl, NULL);
-    uniform_rgb(p->colour, s->base_colour);
-    mesh_draw(&r->base);
-    uniform_rgb(p->colour, s->cap_colour);
-    mesh_draw(&r->cap);
-
-    /* Wax: both sides drawn, so a mesh wound the wrong way still shows. */
-    if (wax && wax->index_count > 0) {
-        upload_stream(&r->wax, wax);
-        glDisable(GL_CULL_FACE);
-        p = use_lit(r, MODE_WAX, s, &fl, NULL);
-        uniform_rgb(p->colour, s->wax);
-        uniform_rgb(p->colour2, s->wax_hot);
-        glUniform1f(p->atten, 0.6f * r->glass_height);
-        mesh_draw(&r->wax);
-        glEnable(GL_CULL_FACE);
+    /* The work image keeps the last frame: only what that frame drew on the lamp is put
+       back (colour, depth, and the stencil's zeros). */
+    const int *d = c->dirty;
+    if (d[2] > 0 && d[3] > 0) {
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, c->lamp.fbo);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, c->work.fbo);
+        glBlitFramebuffer(d[0], d[1], d[0] + d[2], d[1] + d[3], d[0], d[1], d[0] + d[2],
+                          d[1] + d[3],
+                          GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT,
+                          GL_NEAREST);
     }
-
-    /* The bottle, back to front: its far side (glass wall, then the liquid in front of it),
-       then its near side (liquid, then glass wall), one pass each. Depth-tested against the
-       opaque parts but not written; pushed back a little so that ends coplanar with the
-       base or cap lose to them without flicker. */
-    glEnable(GL_BLEND);
-    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    glDepthMask(GL_FALSE);
-    glEnable(GL_POLYGON_OFFSET_FILL);
-    glPolygonOffset(1.0f, 4.0f);
-    float lo = clamp01(s->liquid_opacity);
-    float liquid_face = 1.0f - sqrtf(1.0f - lo);  /* two faces compose to liquid_opacity */
-    for (int pass = 0; pass < 2; pass++) {
-        glCullFace(pass == 0 ? GL_FRONT : GL_BACK);
-        p = use_lit(r, pass == 0 ? MODE_BOTTLE_FAR : MODE_BOTTLE_NEAR, s, &fl, NULL);
-        uniform_rgb(p->colour, s->glass_colour);
-        uniform_rgb(p->colour2, s->liquid_colour);
-        glUniform1f(p->alpha, clamp01(s->glass_opacity));
-        glUniform1f(p->liquid_alpha, s->liquid ? liquid_face : 0.0f);
-        glUniform1f(p->thickness, r->glass_thickness);
-        mesh_draw(&r->glass);
+    memset(c->dirty, 0, sizeof c->dirty);
+    glBindFramebuffer(GL_FRAMEBUFFER, c->work.fbo);
+    if (wax && wax->index_count > 0 && wax_rect(r, s, width, height, c->dirty))
+        draw_wax(r, s, &fl, c->dirty);
+    int overlays = (s->points && s->point_count) || (s->lines && s->line_count) ||
+                   (s->boxes && s->box_count) || (s->overlay_text && s->overlay_text[0]);
+    if (overlays) {
+        const int all[4] = { 0, 0, width, height };
+        memcpy(c->dirty, all, sizeof all);
+        draw_diagnostics(r, s, height);
+        if (s->overlay_text && s->overlay_text[0])
+            draw_text(r, s->overlay_text, width, height);
     }
-    glDisable(GL_POLYGON_OFFSET_FILL);
-    glDepthMask(GL_TRUE);
-    glDisable(GL_BLEND);
-    glCullFace(GL_BACK);
-    glDisable(GL_CULL_FACE);
-
-    draw_diagnostics(r, s, height);
-    if (s->overlay_text && s->overlay_text[0])
-        draw_text(r, s->overlay_text, width, height);
     glBindVertexArray(0);
     glUseProgram(0);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, c->work.fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)target);
+    glBlitFramebuffer(0, r->upside_down ? height : 0, width, r->upside_down ? 0 : height, 0, 0,
+                      width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glFrontFace(GL_CCW);
+    glBindFramebuffer(GL_FRAMEBUFFER, (GLuint)target);
 
     GLenum e = glGetError();
     if (e != GL_NO_ERROR) {

@@ -40,10 +40,22 @@ typedef struct lava_render lava_render;
 lava_render *lava_render_create(char *err, size_t err_size);
 
 /* Draws the scene into the current framebuffer of width x height pixels. Lamp geometry is
-   uploaded only when scene->lamp_serial changes; the wax is streamed every call. Returns 0,
-   or -1 with a reason (bad geometry, GL error). */
+   uploaded only when scene->lamp_serial changes; the wax is streamed every call. The lamp
+   without its wax (table, base, cap, glass, liquid) is drawn only when the camera, the lamp,
+   its colours or the size change, into a framebuffer of the renderer's own; each frame
+   copies it, draws the wax, diagnostics and text over it and copies the result into the
+   current framebuffer. So a still camera pays for the wax alone (at 600x900 on llvmpipe
+   about 2 ms a frame instead of 20), at 16 bytes a pixel of GPU memory (two RGBA8 and
+   depth-stencil framebuffers). The image is the one drawing everything each frame gives.
+   Returns 0, or -1 with a reason (bad geometry, a framebuffer that cannot be made, GL
+   error). */
 int lava_render_draw(lava_render *r, const lava_scene *scene, int width, int height,
                      char *err, size_t err_size);
+
+/* The last frame drawn, as width x height RGB bytes, top row first, read from the
+   renderer's own framebuffer (so it is there after the window's buffers were swapped).
+   Returns 0, or -1 when no frame of that size was drawn or GL failed. */
+int lava_render_read_rgb(lava_render *r, unsigned char *rgb, int width, int height);
 
 /* "GL_VERSION / GL_RENDERER" of the context it was created in. */
 const char *lava_render_gl_info(const lava_render *r);

@@ -7,7 +7,7 @@
 #include "scene.h"
 
 /* Core and modules are built together; a mismatch means a stale module. */
-#define LAVA_VIDEO_ABI 2
+#define LAVA_VIDEO_ABI 3
 #define LAVA_VIDEO_SYMBOL "lava_video_module_entry"
 
 typedef struct lava_video_config {
@@ -32,6 +32,8 @@ typedef struct lava_video_config {
     int cover_screen;         /* fullscreen saver: a borderless window the size of the screen,
                                  so it covers it even with no window manager to ask */
     int allow_screensaver;    /* let the system screensaver run (SDL stops it by default) */
+    int display_lost_status;  /* exit status, with nothing printed, when the X server goes
+                                 away: 0 for a saver or a hack, 1 for a window */
 } lava_video_config;
 
 /* Keys: printable keys as their lower-case ASCII code, plus these. */
@@ -47,7 +49,7 @@ typedef enum lava_event_type {
     LAVA_EVENT_DRAG,        /* pointer moved with a button held: button (1 left, 3 right), dx, dy */
     LAVA_EVENT_WHEEL,       /* wheel: dy (positive = away from the user) */
     LAVA_EVENT_RESIZE,      /* new drawable size: width, height */
-    LAVA_EVENT_VISIBILITY,  /* visible = 0 when hidden or minimised, 1 when shown */
+    LAVA_EVENT_VISIBILITY,  /* visible = 0 when hidden, minimised or fully covered, 1 when seen */
     LAVA_EVENT_BUTTON,      /* button pressed: button (1 left, 2 middle, 3 right), x, y */
     LAVA_EVENT_BUTTON_UP,   /* button released: button, x, y */
     LAVA_EVENT_MOTION,      /* pointer moved with no button held: x, y, dx, dy */

@@ -23,7 +23,8 @@ static int usage(void)
             "       xtool drag ID X0 Y0 X1 Y1    left-drag from X0,Y0 to X1,Y1 of the window\n"
             "       xtool snap ID|root OUT.png   screenshot of a window\n"
             "       xtool pixels FILE.png X Y... print the colour of each pixel, one a line\n"
-            "       xtool lamp SHOT.png REF.png  is the lamp of REF where it should be in SHOT?\n");
+            "       xtool lamp SHOT.png REF.png  is the lamp of REF where it should be in SHOT?\n"
+            "       xtool diff A.png B.png TOL   count the pixels differing by more than TOL\n");
     return 2;
 }
 
@@ -329,6 +330,36 @@ static int pixels(const char *path, int n, char **xy)
     return 0;
 }
 
+/* Prints how many pixels of two same-sized PNGs differ by more than `tolerance` in a channel. */
+static int diff(const char *a_path, const char *b_path, int tolerance)
+{
+    unsigned char *a, *b;
+    int aw, ah, bw, bh;
+    char err[4096];
+    if (lava_image_read_png(a_path, &a, &aw, &ah, err, sizeof err) != 0) {
+        fprintf(stderr, "xtool: %s\n", err);
+        return 1;
+    }
+    if (lava_image_read_png(b_path, &b, &bw, &bh, err, sizeof err) != 0) {
+        fprintf(stderr, "xtool: %s\n", err);
+        free(a);
+        return 1;
+    }
+    int status = 0;
+    if (aw != bw || ah != bh) {
+        fprintf(stderr, "xtool: %dx%d against %dx%d\n", aw, ah, bw, bh);
+        status = 1;
+    } else {
+        long count = 0;
+        for (size_t i = 0; i < (size_t)aw * (size_t)ah; i++)
+            count += differs(a + 3 * i, b + 3 * i, tolerance);
+        printf("%ld\n", count);
+    }
+    free(a);
+    free(b);
+    return status;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2)
@@ -343,6 +374,8 @@ int main(int argc, char **argv)
         return resize_or_destroy(cmd, argv[2], NULL, NULL);
     if (strcmp(cmd, "key") == 0 && argc == 4)
         return key(argv[2], argv[3]);
+    if (strcmp(cmd, "diff") == 0 && argc == 5)
+        return diff(argv[2], argv[3], atoi(argv[4]));
     if (strcmp(cmd, "button") == 0 && argc == 6)
         return button(argv[2], atoi(argv[3]), atoi(argv[4]), atoi(argv[5]));
     if (strcmp(cmd, "drag") == 0 && argc == 7)

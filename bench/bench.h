@@ -1,0 +1,113 @@
+/* lavabench's parts: one seeded scene of the default theme opened as the program opens it, the
+   cost and accuracy measurements run on it, and the plot. */
+#ifndef LAVA_BENCH_H
+#define LAVA_BENCH_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "cli.h"
+#include "params.h"
+#include "plugin.h"
+#include "surface.h"
+#include "theme.h"
+
+#define BENCH_MAX_BACKENDS 8
+#define BENCH_SEED 1
+#define BENCH_FRAME_WIDTH 600
+#define BENCH_FRAME_HEIGHT 900
+#define BENCH_FRAME_RATE 30.0       /* frames per simulated second, as --rate's default */
+
+typedef struct bench_config {
+    int quick;
+    int jobs;               /* worker processes for the accuracy runs */
+    double warmup;          /* simulated seconds before anything is timed */
+    double physics_time;    /* simulated seconds timed */
+    int surface_frames;
+    int whole_frames;
+    double long_run;        /* simulated seconds of each long run */
+    double long_skip;       /* its first seconds (the lamp warming up) are not counted */
+    double sample_every;    /* simulated seconds between samples of a long run */
+    int halvings;           /* step sizes in the convergence study */
+    const char *out_dir;
+    const char *doc;        /* markdown file whose generated section is replaced, or NULL */
+} bench_config;
+
+/* A running simulation of the default theme at one quality level. */
+typedef struct bench_scene {
+    lava_theme theme;
+    lava_lamp lamp;
+    lava_plugin plugin;
+    lava_param_values values;
+    lava_sim *sim;
+} bench_scene;
+
+/* A --set KEY=VALUE as the bench writes it. */
+typedef struct bench_set {
+    const char *key;
+    double value;
+} bench_set;
+
+int bench_scene_open(bench_scene *s, const char *backend, lava_quality quality,
+                     const bench_set *sets, int set_count, uint64_t seed, char *err,
+                     size_t err_size);
+void bench_scene_close(bench_scene *s);
+void bench_scene_run(bench_scene *s, double seconds);
+/* What the program asks of the backend for a 600x900 view of the whole lamp, and the surface
+   options it then uses (the level's grid_cell, or the cell sized to that view). */
+void bench_view_demand(const bench_scene *s, uint32_t wants, lava_demand *demand);
+lava_surface_options bench_surface_options(const bench_scene *s, const lava_demand *demand);
+/* Sets a live parameter of the running scene by key; 0 or -1. */
+int bench_scene_set(bench_scene *s, const char *key, double value);
+
+void bench_progress(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+double bench_cpu_now(void);
+
+/* Accuracy against ultra, per backend and level (accuracy.c). */
+typedef struct bench_accuracy {
+    /* Long run */
+    int done;
+    double samples;
+    double mean_height, mean_blobs, mean_rise, mean_fall;
+    double w1_height, w1_rise, w1_fall;   /* against ultra, cm and cm/s */
+    double err_height, err_blobs, err_rise, err_fall, err_longrun; /* relative to ultra */
+    double volume_ratio;      /* enclosed surface volume / wax volume, mean over samples */
+    uint64_t outside_glass, non_finite;
+} bench_accuracy;
+
+typedef struct bench_convergence {
+    int count;
+    double step[8];           /* substep length, s */
+    double rms[8];            /* RMS position error after 1 s against the finest, cm */
+    double order[8];          /* log2(rms[i] / rms[i+1]) */
+    double finest;            /* the reference's step, s */
+    char knob[32];            /* the parameter that forced the step */
+} bench_convergence;
+
+/* Runs every long run (all backends x levels, and the default level again with another
+   seed for the noise floor) and each backend's convergence study, `jobs` at a time, the
+   dearest first by physics_ms (per simulated second, per backend and level; 0 if unknown). */
+void bench_accuracy_run(const bench_config *c, char names[][64], int backends,
+                        const double physics_ms[][LAVA_QUALITY_COUNT],
+                        bench_accuracy acc[][LAVA_QUALITY_COUNT], bench_accuracy *noise,
+                        bench_convergence *conv);
+
+/* The single analytic ball against grid size (surface_error.c). */
+typedef struct bench_ball_error {
+    double cell;              /* cm */
+    double volume_error;      /* relative */
+    double hausdorff;         /* cm, two-sided (sphere sampled) */
+    uint32_t triangles;
+} bench_ball_error;
+int bench_ball_errors(bench_ball_error *out, int max);
+double bench_geometry_volume(const lava_vertex *v, const uint32_t *idx, uint32_t index_count,
+                             double centroid[3]);
+
+/* Error against cost, one polyline per backend (plot.c). */
+typedef struct bench_plot_point {
+    double cost, error;
+} bench_plot_point;
+int bench_plot_write(const char *path, char names[][64], int backends,
+                     bench_plot_point pts[][LAVA_QUALITY_COUNT], char *err, size_t err_size);
+
+#endif

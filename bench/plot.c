@@ -1,0 +1,161 @@
+/* The error-against-cost plot, drawn into an RGB buffer: log-log axes, one coloured polyline
+   per backend through its quality levels (L M H U), the default level ringed, labels in the
+   renderer's 5x7 font. Ultra is the reference (error 0), drawn on the bottom edge. */
+#include "bench.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "image.h"
+#include "video/render.h"
+
+#define W 900
+#define H 600
+#define LEFT 90
+#define RIGHT 30
+#define TOP 40
+#define BOTTOM 70
+
+typedef struct canvas {
+    unsigned char *rgb;
+} canvas;
+
+static void put(canvas *c, int x, int y, const unsigned char col[3])
+{
+    if (x < 0 || y < 0 || x >= W || y >= H)
+        return;
+    memcpy(c->rgb + 3 * ((size_t)y * W + x), col, 3);
+}
+
+static void line(canvas *c, int x0, int y0, int x1, int y1, const unsigned char col[3],
+                 int thick)
+{
+    int n = abs(x1 - x0) > abs(y1 - y0) ? abs(x1 - x0) : abs(y1 - y0);
+    for (int i = 0; i <= n; i++) {
+        int x = n ? x0 + (x1 - x0) * i / n : x0, y = n ? y0 + (y1 - y0) * i / n : y0;
+        for (int dy = -thick / 2; dy <= thick / 2; dy++)
+            for (int dx = -thick / 2; dx <= thick / 2; dx++)
+                put(c, x + dx, y + dy, col);
+    }
+}
+
+static void text(canvas *c, int x, int y, const char *s, const unsigned char col[3], int scale)
+{
+    for (; *s; s++, x += (LAVA_FONT_W + 1) * scale) {
+        unsigned char rows[LAVA_FONT_H];
+        lava_font_glyph((unsigned char)*s, rows);
+        for (int r = 0; r < LAVA_FONT_H; r++)
+            for (int b = 0; b < LAVA_FONT_W; b++)
+                if (rows[r] & (1u << (LAVA_FONT_W - 1 - b)))
+                    for (int dy = 0; dy < scale; dy++)
+                        for (int dx = 0; dx < scale; dx++)
+                            put(c, x + b * scale + dx, y + r * scale + dy, col);
+    }
+}
+
+static void marker(canvas *c, int x, int y, int r, const unsigned char col[3], int filled)
+{
+    for (int dy = -r; dy <= r; dy++)
+        for (int dx = -r; dx <= r; dx++) {
+            int d = dx * dx + dy * dy;
+            if (d <= r * r && (filled || d >= (r - 2) * (r - 2)))
+                put(c, x + dx, y + dy, col);
+        }
+}
+
+int bench_plot_write(const char *path, char names[][64], int backends,
+                     bench_plot_point pts[][LAVA_QUALITY_COUNT], char *err, size_t err_size)
+{
+    static const unsigned char palette[][3] = {
+        {220, 60, 40}, {40, 110, 220}, {30, 160, 70}, {200, 140, 20}, {150, 60, 190}};
+    const unsigned char ink[3] = {30, 30, 30}, grid[3] = {225, 225, 225};
+    double c0 = INFINITY, c1 = 0, e0 = INFINITY, e1 = 0;
+    for (int b = 0; b < backends; b++)
+        for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
+            if (pts[b][q].cost > 0) {
+                c0 = fmin(c0, pts[b][q].cost);
+                c1 = fmax(c1, pts[b][q].cost);
+            }
+            if (pts[b][q].error > 0) {
+                e0 = fmin(e0, pts[b][q].error);
+                e1 = fmax(e1, pts[b][q].error);
+            }
+        }
+    if (!(c1 > 0))
+        c0 = 1, c1 = 10;
+    if (!(e1 > 0))
+        e0 = 0.01, e1 = 1;
+    /* Whole decades around the data, the error axis down to 1e-3 at least. */
+    double lc0 = floor(log10(c0)), lc1 = ceil(log10(c1) + 1e-9);
+    double le0 = fmin(floor(log10(e0)), -3), le1 = fmax(ceil(log10(e1) + 1e-9), 0);
+    canvas cv = {malloc((size_t)W * H * 3)};
+    if (!cv.rgb) {
+        snprintf(err, err_size, "%s: out of memory", path);
+        return -1;
+    }
+    memset(cv.rgb, 255, (size_t)W * H * 3);
+    int pw = W - LEFT - RIGHT, ph = H - TOP - BOTTOM;
+#define PX(cost) (LEFT + (int)lround((log10(cost) - lc0) / (lc1 - lc0) * pw))
+#define PY(e) (TOP + ph - (int)lround((log10(e) - le0) / (le1 - le0) * ph))
+    char label[64];
+    for (double d = lc0; d <= lc1 + 1e-9; d++) {
+        int x = PX(pow(10, d));
+        line(&cv, x, TOP, x, TOP + ph, grid, 1);
+        snprintf(label, sizeof label, "%g", pow(10, d));
+        text(&cv, x - 3 * (int)strlen(label) * 2, TOP + ph + 8, label, ink, 2);
+    }
+    for (double d = le0; d <= le1 + 1e-9; d++) {
+        int y = PY(pow(10, d));
+        line(&cv, LEFT, y, LEFT + pw, y, grid, 1);
+        snprintf(label, sizeof label, "%g", pow(10, d));
+        text(&cv, LEFT - 12 * (int)strlen(label) - 6, y - 7, label, ink, 2);
+    }
+    /* The goal for the default: within 10% of ultra, dashed. */
+    const unsigned char goal[3] = {150, 150, 150};
+    for (int x = LEFT; x < LEFT + pw; x += 12)
+        line(&cv, x, PY(0.1), x + 6, PY(0.1), goal, 1);
+    text(&cv, LEFT + 6, PY(0.1) - 18, "10% GOAL", goal, 2);
+    line(&cv, LEFT, TOP + ph, LEFT + pw, TOP + ph, ink, 1);
+    line(&cv, LEFT, TOP, LEFT, TOP + ph, ink, 1);
+    text(&cv, LEFT, TOP + ph + 34, "COST: CPU MS PER SIMULATED SECOND (PHYSICS + SURFACE AT 30 FPS)",
+         ink, 2);
+    text(&cv, LEFT, 12, "LONG-RUN ERROR AGAINST ULTRA (MAX RELATIVE); U ON THE BOTTOM EDGE", ink,
+         2);
+
+    for (int b = 0; b < backends; b++) {
+        const unsigned char *col = palette[b % (int)(sizeof palette / sizeof palette[0])];
+        int px = -1, py = -1;
+        for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
+            if (!(pts[b][q].cost > 0))
+                continue;
+            double e = pts[b][q].error > 0 ? pts[b][q].error : pow(10, le0);
+            int x = PX(pts[b][q].cost), y = PY(e);
+            if (px >= 0)
+                line(&cv, px, py, x, y, col, 3);
+            px = x;
+            py = y;
+        }
+        for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
+            if (!(pts[b][q].cost > 0))
+                continue;
+            double e = pts[b][q].error > 0 ? pts[b][q].error : pow(10, le0);
+            int x = PX(pts[b][q].cost), y = PY(e);
+            marker(&cv, x, y, 6, col, 1);
+            if (q == LAVA_QUALITY_DEFAULT)
+                marker(&cv, x, y, 11, ink, 0);
+            char l[2] = {"LMHU"[q], 0};
+            text(&cv, x + 8, y - 18, l, col, 2);
+        }
+        snprintf(label, sizeof label, "%s", names[b]);
+        marker(&cv, LEFT + pw - 250, TOP + 20 + 24 * b, 6, col, 1);
+        text(&cv, LEFT + pw - 236, TOP + 13 + 24 * b, label, ink, 2);
+    }
+    text(&cv, LEFT + pw - 250, TOP + 13 + 24 * backends, "O = DEFAULT", ink, 2);
+    text(&cv, LEFT + pw - 250, TOP + 13 + 24 * (backends + 1), "L M H U = LOW..ULTRA", ink, 2);
+#undef PX
+#undef PY
+    int rc = lava_image_write_png(path, cv.rgb, W, H, err, err_size);
+    free(cv.rgb);
+    return rc;
+}

@@ -1,0 +1,43 @@
+# The diagnostic keys in a window under a private Xvfb, judged from screenshots with the lamp
+# paused (P), so only the key changes the picture: G draws the surface grid over the wax and
+# takes it away again; R shows the diagnostic view and back.
+. tests/lib/xtest.sh
+start_xvfb
+"$lavalamp" --window --geometry 300x450 --seed 1 2>"$tmp/err" &
+lamp=$!; pids="$pids $lamp"
+mapped() { xwininfo -name lavalamp 2>/dev/null | grep -q "IsViewable"; }
+poll 20 mapped || fail "no lavalamp window"
+win=$(xwininfo -name lavalamp | sed -n 's/.*Window id: \(0x[0-9a-f]*\).*/\1/p')
+sleep 2                                  # the pool is drawn
+"$xtool" key "$win" p || fail "xtool key p"
+sleep 1
+# snap NAME: a screenshot once two in a row agree (the paused lamp has settled on screen).
+snap() {
+    "$xtool" snap "$win" "$tmp/$1.png" || fail "xtool snap"
+    i=0
+    while :; do
+        sleep 0.3
+        "$xtool" snap "$win" "$tmp/$1.again.png" || fail "xtool snap"
+        [ "$("$xtool" diff "$tmp/$1.png" "$tmp/$1.again.png" 0)" = 0 ] && break
+        mv "$tmp/$1.again.png" "$tmp/$1.png"
+        i=$((i + 1)); [ $i -gt 20 ] && fail "the paused window keeps changing"
+    done
+}
+changed() { "$xtool" diff "$tmp/$1.png" "$tmp/$2.png" 24; }
+snap plain
+"$xtool" key "$win" g || fail "xtool key g"
+sleep 0.5; snap grid
+n=$(changed plain grid)
+[ "$n" -gt 300 ] || fail "G changed only $n pixels: no grid drawn"
+"$xtool" key "$win" g || fail "xtool key g"
+sleep 0.5; snap plain2
+n=$(changed plain plain2)
+[ "$n" -lt 20 ] || fail "a second G left $n pixels changed"
+"$xtool" key "$win" r || fail "xtool key r"
+sleep 0.5; snap diag
+n=$(changed plain diag)
+[ "$n" -gt 300 ] || fail "R changed only $n pixels: no diagnostic view"
+kill -TERM "$lamp"
+pid_gone 5 "$lamp" || fail "still running 5 s after SIGTERM"
+wait "$lamp" || fail "exit status $? after SIGTERM"
+echo "keys: ok"

@@ -8,6 +8,7 @@ export XVFB_LOG="$tmp/xvfb.log"
 # drawing, and expects STATUS within 5 s and an empty stderr.
 lost() {
     want=$1; shift
+    rm -f "$tmp/stats.csv"   # the last run's lines must not count as this one drawing
     start_xvfb
     "$lavalamp" "$@" --stats "$tmp/stats.csv" 2>"$tmp/err" &
     lamp=$!; pids="$pids $lamp"

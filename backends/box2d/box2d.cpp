@@ -29,6 +29,8 @@ const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
     {"step_rate", "least Box2D steps per simulated second, Hz (fixed step; bonds too stiff for "
      "it take a faster one; more: stabler, stiffer bonds allowed, more CPU)",
      LAVA_PARAM_INT, 20, LAVA_B2_MAX_STEP_RATE, 40, 1},
+    {"start_spread", "how far the cold pool starts spread out: 1 = packed, 0 = every body at "
+     "its centre (a stress test)", LAVA_PARAM_FLOAT, 0, 1, 1, 0},
 };
 
 // Does a struct the host sized with struct_size cover `field`?
@@ -167,6 +169,16 @@ static bool place_pool(lava_sim *s, std::vector<b2Vec2> &pos)
     for (b2Vec2 &p : pos) {
         p.x += (float)((lava_b2_rng_uniform(&rng) - 0.5) * 0.01 * s->diameter);
         p.y += (float)((lava_b2_rng_uniform(&rng) - 0.5) * 0.01 * s->diameter);
+    }
+    // start_spread < 1 draws the pool towards its centre (0: all at one point).
+    const double spread = s->param[LAVA_B2P_START_SPREAD];
+    if (spread < 1.0) {
+        b2Vec2 c(0.0f, 0.0f);
+        for (const b2Vec2 &p : pos)
+            c += p;
+        c *= 1.0f / (float)pos.size();
+        for (b2Vec2 &p : pos)
+            p = c + (float)spread * (p - c);
     }
     return true;
 }

@@ -15,14 +15,14 @@ $run --frames 90 --rate 1 --size 40x60 --stats "$tmp/stats.csv" --output "$tmp/x
 # One time per phenomenon (seconds), from the statistics.
 times=$(awk -F, 'NR > 1 {
     t = $1; splits = $3; merges = $4; collisions = $5; top = $8
-    if (!rise && splits == 0 && top <= 7) dome = t          # warm pool, no column yet
-    if (!rise && splits == 0 && top > 10) rise = t          # the column is climbing
-    if (!split && splits > 0) split = t
-    if (!collide && collisions > 0) collide = t
-    if (split && !peak && top < prev_top) peak = t           # the top wax turns back down
-    if (peak && !sink && merges > 0 && t > peak) sink = t
+    if (!t_rise && splits == 0 && top <= 7) t_dome = t        # warm pool, no column yet
+    if (!t_rise && splits == 0 && top > 10) t_rise = t        # the column is climbing
+    if (!t_split && splits > 0) t_split = t
+    if (!t_collide && collisions > 0) t_collide = t
+    if (t_split && !t_peak && top < prev_top) t_peak = t      # the top wax turns back down
+    if (t_peak && !t_sink && merges > 0 && t > t_peak) t_sink = t
     prev_top = top
-} END { printf "%d %d %d %d %d\n", dome, rise, split, collide, sink }' "$tmp/stats.csv")
+} END { printf "%d %d %d %d %d\n", t_dome, t_rise, t_split, t_collide, t_sink }' "$tmp/stats.csv")
 set -- $times
 n=1
 for t in "$@"; do

@@ -187,7 +187,7 @@ $(BENCH_PROGRAM): $(BENCH_OBJS) $(CORE_LIB)
 
 bench: all $(BENCH_PROGRAM)
 	$(BENCH_PROGRAM) $(if $(filter quick,$(BENCH)),--quick,--doc docs/BENCHMARKS.md) --out bench/results
-	@$(MAKE) --no-print-directory bench-desktop $(if $(filter quick,$(BENCH)),SECONDS_EACH=3)
+	@$(MAKE) --no-print-directory bench-desktop $(if $(filter quick,$(BENCH)),SECONDS_EACH=3 WARMUP=20)
 
 # Windowed frame rate and CPU against xscreensaver's lavalite in one private Xvfb; the shim
 # counts the peer's buffer swaps (bench/desktop.sh).
@@ -198,7 +198,7 @@ $(SWAPCOUNT): bench/swapcount.c
 	$(CC) $(WARN_C) -O2 -fPIC -shared $< -o $@ -ldl
 
 bench-desktop: all $(SWAPCOUNT)
-	@BUILD=$(B) SECONDS_EACH=$(or $(SECONDS_EACH),10) sh bench/desktop.sh
+	@BUILD=$(B) SECONDS_EACH=$(or $(SECONDS_EACH),10) WARMUP=$(or $(WARMUP),25) sh bench/desktop.sh
 
 # ---- Install ------------------------------------------------------------------------------
 # Every file `make install` lays out, and nothing else: `make uninstall` removes exactly these

@@ -46,8 +46,10 @@ static int run_child(char **args, int argc, double *cpu_s)
     return 0;
 }
 
-/* CPU ms per frame at a size: frames from a cold start at 30 per simulated second. */
-static double frame_ms(const char *size, int frames, const char *png)
+/* CPU ms per frame at a size: frames from a cold start at 30 per simulated second, less a
+   one-frame run (start-up); each the least of `reps` runs, since start-up alone can outweigh
+   a whole run of small frames. */
+static double frame_ms(const char *size, int frames, int reps, const char *png)
 {
     char one[16], many[16];
     snprintf(one, sizeof one, "1");
@@ -57,9 +59,14 @@ static double frame_ms(const char *size, int frames, const char *png)
                   "30", "--output", (char *)png, NULL};
     char *a2[] = {"lavalamp", "--headless", "--size", (char *)size, "--frames", many, "--rate",
                   "30", "--output", (char *)png, NULL};
-    if (run_child(a1, 10, &cpu_one) != 0 || run_child(a2, 10, &cpu_many) != 0)
-        return -1.0;
-    return (cpu_many - cpu_one) * 1000.0 / frames;
+    double best_one = INFINITY, best_many = INFINITY;
+    for (int r = 0; r < reps; r++) {
+        if (run_child(a1, 10, &cpu_one) != 0 || run_child(a2, 10, &cpu_many) != 0)
+            return -1.0;
+        best_one = fmin(best_one, cpu_one);
+        best_many = fmin(best_many, cpu_many);
+    }
+    return fmax(0.0, best_many - best_one) * 1000.0 / frames;
 }
 
 /* The default theme's view-sized cell at 600x900, as the program computes it; 0 if the
@@ -203,14 +210,15 @@ static void collect_name(void *user, const lava_plugin *p)
 
 int bench_demand(const bench_config *c)
 {
-    int frames = c->quick ? 10 : 30;
+    int frames = c->quick ? 60 : 150, reps = c->quick ? 2 : 3;
     char png[] = "/tmp/lavabench-XXXXXX.png";
     int fd = mkstemps(png, 4);
     if (fd < 0)
         return -1;
     close(fd);
     bench_progress("demand: %d headless frames at 200x300 and at 1920x1080", frames);
-    double small = frame_ms("200x300", frames, png), large = frame_ms("1920x1080", frames, png);
+    double small = frame_ms("200x300", frames, reps, png);
+    double large = frame_ms("1920x1080", frames, reps, png);
     unlink(png);
 
     double cell = view_cell();

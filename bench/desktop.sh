@@ -8,7 +8,9 @@ set -u
 BUILD=${BUILD:-build}
 OUT=${OUT:-bench/results}
 SECONDS_EACH=${SECONDS_EACH:-10}
-WARMUP=${WARMUP:-3}
+# Both lamps warm up first: lavalamp's first seconds are a cold pool, cheaper than its
+# busy lamp, and that would flatter it.
+WARMUP=${WARMUP:-25}
 SIZE=${SIZE:-600x900}
 lavalamp="$BUILD/lavalamp"
 shim="$(pwd)/$BUILD/bench/swapcount.so"

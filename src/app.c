@@ -90,6 +90,7 @@ typedef struct app {
     double surface_scale;       /* the frame budget's widening of the view-sized cell (1 = none) */
     uint32_t surface_said;      /* LAVA_SURFACE_* clamps and caps already reported */
     uint32_t surface_first;     /* first index of the surface's triangles in `wax` */
+    double presented_at;        /* when the last frame's work was done and present began */
     int show_grid;              /* G: the surface's cells drawn as wire lines */
     int grid_said;              /* "no surface grid" said for this backend */
     lava_grid_view grid_view;
@@ -503,6 +504,7 @@ static int draw_frame(app *a)
         error("rendering failed: %s", err);
         return -1;
     }
+    a->presented_at = now_seconds();
     a->vm->present(a->video);
     return 0;
 }
@@ -1060,7 +1062,9 @@ static int run_window(app *a)
             const lava_param_desc *p = substep_index >= 0 ? &a->backend->params[substep_index]
                                                           : NULL;
             substeps_full = substeps_now = p ? a->values.backend[substep_index] : 0.0;
-            lava_budget_init(&budget, frame_period,
+            /* "As fast as possible" (--delay 0, --rate 1000) has no budget to keep: a
+               budget of 1 ms would only coarsen the lamp to its floor. */
+            lava_budget_init(&budget, o->rate >= LAVA_RATE_AS_FAST_AS_POSSIBLE ? 0.0 : frame_period,
                              p ? lava_budget_substep_levels(substeps_full, p->min) : 0);
         }
         double wall = t0 - last;
@@ -1084,7 +1088,8 @@ static int run_window(app *a)
                 a->saver_armed_at = now_seconds() + SAVER_SETTLE_SECONDS;
             double spent = now_seconds() - t0;
             lava_framestats_add(&a->frame_stats, spent);
-            if (lava_budget_frame(&budget, spent) != 0) {
+            /* The work only: a swap waiting for the display's refresh is not an overrun. */
+            if (lava_budget_frame(&budget, a->presented_at - t0) != 0) {
                 if (substep_index >= 0) {
                     const lava_param_desc *p = &a->backend->params[substep_index];
                     double v = lava_budget_substeps(&budget, substeps_full, p->min,

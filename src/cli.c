@@ -432,7 +432,8 @@ static int parse_options(int argc, char **argv, lava_options *opt, char *err, si
                             "10000000", arg);
             opt->delay_us = l;
             /* The frame-rate cap it means; 0 (as fast as possible) is the cap's maximum. */
-            opt->rate = l == 0 ? 1000.0 : fmin(1000.0, fmax(1.0, 1e6 / (double)l));
+            opt->rate = l == 0 ? LAVA_RATE_AS_FAST_AS_POSSIBLE
+                               : fmin(LAVA_RATE_AS_FAST_AS_POSSIBLE, fmax(1.0, 1e6 / (double)l));
             opt->rate_given = 1;
             break;
         case OPT_INSTALL: case OPT_MONO:
@@ -505,7 +506,7 @@ static int parse_options(int argc, char **argv, lava_options *opt, char *err, si
             break;
         case OPT_DIAGNOSTICS: opt->diagnostics = 1; break;
         case OPT_RATE:
-            if (parse_double(arg, &d) != 0 || d < 1.0 || d > 1000.0)
+            if (parse_double(arg, &d) != 0 || d < 1.0 || d > LAVA_RATE_AS_FAST_AS_POSSIBLE)
                 return fail(err, n, "--rate %s: expected frames per second from 1 to 1000", arg);
             opt->rate = d;
             opt->rate_given = 1;

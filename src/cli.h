@@ -31,6 +31,9 @@ typedef enum lava_quality {
    flags a backend whose pick differs from this. */
 #define LAVA_QUALITY_DEFAULT LAVA_QUALITY_MEDIUM
 
+/* The highest frame rate (--rate 1000, or --delay 0): on a display it means no cap at all. */
+#define LAVA_RATE_AS_FAST_AS_POSSIBLE 1000.0
+
 /* A backend or surface parameter from --set KEY=VALUE or a shorthand (-B -D -G -P -T). */
 typedef struct lava_setting {
     char key[64];

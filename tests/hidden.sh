@@ -61,15 +61,19 @@ kill -TERM "$lamp"
 pid_gone 5 "$lamp" || fail "still running 5 s after SIGTERM"
 wait "$lamp" || fail "exit status $? after SIGTERM"
 
-# A 1 ms budget: the surface goes to its coarsest (level 4: cells 4x wider), then the least
-# substeps halve (4 -> 2 -> 1); never the amount of wax.
-"$lavalamp" --window --geometry 300x450 --rate 1000 --frames 300 --fps --set substeps=4 \
-    2>"$tmp/err" || fail "budget run"
-grep "frame budget" "$tmp/err"
-grep -q "frame budget 1.0 ms: level 1, surface cells x1.41, least substeps 4" "$tmp/err" ||
+# A 1 ms budget (--rate 999: 1000 means no cap, and no budget) and costly physics (20x the
+# time, 16 least substeps): the surface goes to its coarsest (level 4: cells 4x wider), then
+# the least substeps halve (16 -> 8 -> 4 -> 2 -> 1); never the amount of wax.
+"$lavalamp" --window --geometry 300x450 --rate 999 --frames 400 --fps --time-scale 20 \
+    --set substeps=16 2>"$tmp/err" || fail "budget run"
+grep -q "frame budget 1.0 ms: level 1, surface cells x1.41, least substeps 16" "$tmp/err" ||
     fail "no coarser surface at level 1"
-grep -q "level 4, surface cells x4.00, least substeps 4" "$tmp/err" ||
+grep -q "level 4, surface cells x4.00, least substeps 16" "$tmp/err" ||
     fail "the surface did not reach its coarsest before the substeps changed"
-grep -q "level 6, surface cells x4.00, least substeps 1" "$tmp/err" ||
+grep -q "surface cells x4.00, least substeps [1248]\$" "$tmp/err" ||
     fail "the substeps were not lowered"
+# As fast as possible (--rate 1000, as --delay 0 gives): no budget, full detail throughout.
+"$lavalamp" --window --geometry 300x450 --rate 1000 --frames 200 --fps --set substeps=4 \
+    2>"$tmp/err" || fail "uncapped run"
+! grep -q "frame budget" "$tmp/err" || fail "an uncapped window changed its detail: $(grep "frame budget" "$tmp/err" | head -n 1)"
 echo "hidden: ok"

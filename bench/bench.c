@@ -181,9 +181,7 @@ static void time_surface(bench_scene *s, int frames, double *ms_per_frame, doubl
     *triangles = frames ? tris / frames : 0;
 }
 
-/* Runs the program headless in a child: CPU time (all threads) and peak resident memory. */
-static int run_program(const char *backend, lava_quality q, long frames, double *cpu_s,
-                       double *rss_mb)
+int bench_run_program(char **argv, int argc, double *cpu_s, double *rss_mb)
 {
     fflush(NULL);
     pid_t pid = fork();
@@ -192,20 +190,7 @@ static int run_program(const char *backend, lava_quality q, long frames, double 
     if (pid == 0) {
         if (!freopen("/dev/null", "w", stdout))
             _exit(1);
-        char frames_arg[32], out[] = "/tmp/lavabench-XXXXXX.png";
-        int fd = mkstemps(out, 4);
-        if (fd < 0)
-            _exit(1);
-        close(fd);
-        snprintf(frames_arg, sizeof frames_arg, "%ld", frames);
-        /* Frames from a cold start at 30 per simulated second: each one's cost is its
-           1/30 s of physics, the surface and the rendering, as in a window. */
-        char *argv[] = {"lavalamp", "--headless", "--backend", (char *)backend, "--quality",
-                        (char *)lava_cli_quality_name(q), "--size", "600x900", "--frames",
-                        frames_arg, "--rate", "30", "--output", out, NULL};
-        int status = lava_app_main(14, argv);
-        unlink(out);
-        _exit(status);
+        _exit(lava_app_main(argc, argv));
     }
     int status;
     struct rusage ru;
@@ -213,8 +198,29 @@ static int run_program(const char *backend, lava_quality q, long frames, double 
         return -1;
     *cpu_s = (double)ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 +
              (double)ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
-    *rss_mb = ru.ru_maxrss / 1024.0;
+    if (rss_mb)
+        *rss_mb = ru.ru_maxrss / 1024.0;
     return 0;
+}
+
+/* The program headless at 600x900 for `frames` frames of one backend and level. */
+static int run_program(const char *backend, lava_quality q, long frames, double *cpu_s,
+                       double *rss_mb)
+{
+    char frames_arg[32], out[] = "/tmp/lavabench-XXXXXX.png";
+    int fd = mkstemps(out, 4);
+    if (fd < 0)
+        return -1;
+    close(fd);
+    snprintf(frames_arg, sizeof frames_arg, "%ld", frames);
+    /* Frames from a cold start at 30 per simulated second: each one's cost is its 1/30 s of
+       physics, the surface and the rendering, as in a window. */
+    char *argv[] = {"lavalamp", "--headless", "--backend", (char *)backend, "--quality",
+                    (char *)lava_cli_quality_name(q), "--size", "600x900", "--frames",
+                    frames_arg, "--rate", "30", "--output", out, NULL};
+    int rc = bench_run_program(argv, 14, cpu_s, rss_mb);
+    unlink(out);
+    return rc;
 }
 
 static int measure_level(const char *name, lava_quality q, const bench_config *c,

@@ -60,6 +60,10 @@ lava_surface_options bench_surface_options(const bench_scene *s, const lava_dema
 /* Sets a live parameter of the running scene by key; 0 or -1. */
 int bench_scene_set(bench_scene *s, const char *key, double value);
 
+/* Runs lavalamp's main with argv in a child, stdout discarded: 0 and its CPU seconds (all
+   threads) and, when rss_mb is not NULL, its peak resident memory; -1 if it failed. */
+int bench_run_program(char **argv, int argc, double *cpu_s, double *rss_mb);
+
 void bench_progress(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 double bench_cpu_now(void);
 

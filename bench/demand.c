@@ -25,27 +25,6 @@
 #define FINE_FACTOR 3.0              /* the fixed reference: cells this much smaller */
 #define STEPS_PER_FRAME 4            /* 1/30 s of physics */
 
-/* Runs lavalamp with args in a child; its CPU seconds (all threads). */
-static int run_child(char **args, int argc, double *cpu_s)
-{
-    fflush(NULL);
-    pid_t pid = fork();
-    if (pid < 0)
-        return -1;
-    if (pid == 0) {
-        if (!freopen("/dev/null", "w", stdout))
-            _exit(1);
-        _exit(lava_app_main(argc, args));
-    }
-    int status;
-    struct rusage ru;
-    if (wait4(pid, &status, 0, &ru) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
-        return -1;
-    *cpu_s = (double)ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 +
-             (double)ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
-    return 0;
-}
-
 /* CPU ms per frame at a size: frames from a cold start at 30 per simulated second, less a
    one-frame run (start-up); each the least of `reps` runs, since start-up alone can outweigh
    a whole run of small frames. */
@@ -61,7 +40,8 @@ static double frame_ms(const char *size, int frames, int reps, const char *png)
                   "30", "--output", (char *)png, NULL};
     double best_one = INFINITY, best_many = INFINITY;
     for (int r = 0; r < reps; r++) {
-        if (run_child(a1, 10, &cpu_one) != 0 || run_child(a2, 10, &cpu_many) != 0)
+        if (bench_run_program(a1, 10, &cpu_one, NULL) != 0 ||
+            bench_run_program(a2, 10, &cpu_many, NULL) != 0)
             return -1.0;
         best_one = fmin(best_one, cpu_one);
         best_many = fmin(best_many, cpu_many);
@@ -134,7 +114,8 @@ static int surface_difference(int frames, double every, double fine_cell, double
                     "--rate", "1", "--frames", count, "--set", fine_set, "--output",
                     fine_pattern, NULL};
     double cpu;
-    int rc = run_child(view, 12, &cpu) == 0 && run_child(fine, 14, &cpu) == 0 ? 0 : -1;
+    int rc = bench_run_program(view, 12, &cpu, NULL) == 0 &&
+             bench_run_program(fine, 14, &cpu, NULL) == 0 ? 0 : -1;
     *worst = 0.0;
     *mean = 0.0;
     for (int f = 1; f <= frames; f++) {

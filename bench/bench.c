@@ -271,6 +271,16 @@ static FILE *open_csv(const bench_config *c, const char *file)
     return f;
 }
 
+static uint64_t scene_substeps(bench_scene *s)
+{
+    lava_stats st;
+    memset(&st, 0, sizeof st);
+    st.struct_size = sizeof st;
+    if (s->plugin.backend.get_stats)
+        s->plugin.backend.get_stats(s->sim, &st);
+    return st.substeps;
+}
+
 /* The particles backend's cost per particle as N grows (the cell list should keep it flat). */
 static void particles_scaling(const bench_config *c)
 {
@@ -280,8 +290,10 @@ static void particles_scaling(const bench_config *c)
     if (!csv)
         return;
     printf("\nparticles: physics cost against particle count (%.1f simulated s each)\n", seconds);
-    printf("  %8s %14s %18s %16s\n", "N", "ms/sim s", "us/particle/step", "particle-steps/s");
-    fprintf(csv, "particles,ms_per_sim_s,us_per_particle_step,particle_steps_per_s\n");
+    printf("  %8s %14s %15s %21s %20s\n", "N", "ms/sim s", "substeps/step",
+           "us/particle/substep", "particle-substeps/s");
+    fprintf(csv, "particles,ms_per_sim_s,substeps_per_step,us_per_particle_substep,"
+                 "particle_substeps_per_s\n");
     for (size_t i = 0; i < sizeof counts / sizeof counts[0]; i++) {
         bench_set set = {"particles", counts[i]};
         bench_scene s;
@@ -293,10 +305,19 @@ static void particles_scaling(const bench_config *c)
         }
         bench_progress("particles: N = %d", counts[i]);
         bench_scene_run(&s, c->quick ? 1.0 : 5.0);
+        /* Per substep the integrator really took: more particles weigh less each, so the
+           stiffness bound asks for more substeps per 1/120 s step. */
+        uint64_t before = scene_substeps(&s);
         double per_sim_s = time_physics(&s, seconds);
-        double us = per_sim_s * LAVA_PHYSICS_STEP / counts[i] * 1e6;
-        printf("  %8d %14.1f %18.3f %16.3g\n", counts[i], per_sim_s * 1000, us, 1e6 / us);
-        fprintf(csv, "%d,%.3f,%.5f,%.0f\n", counts[i], per_sim_s * 1000, us, 1e6 / us);
+        double substeps_per_sim_s = (double)(scene_substeps(&s) - before) / seconds;
+        if (!(substeps_per_sim_s > 0.0))
+            substeps_per_sim_s = 1.0 / LAVA_PHYSICS_STEP;   /* a backend before ABI 1.2 */
+        double us = per_sim_s / substeps_per_sim_s / counts[i] * 1e6;
+        double per_step = substeps_per_sim_s * LAVA_PHYSICS_STEP;
+        printf("  %8d %14.1f %15.2f %21.3f %20.3g\n", counts[i], per_sim_s * 1000, per_step, us,
+               1e6 / us);
+        fprintf(csv, "%d,%.3f,%.3f,%.5f,%.0f\n", counts[i], per_sim_s * 1000, per_step, us,
+                1e6 / us);
         bench_scene_close(&s);
     }
     fclose(csv);

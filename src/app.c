@@ -514,7 +514,7 @@ static int draw_frame(app *a)
 static void write_stats_header(FILE *f)
 {
     fprintf(f, "time,blobs,splits,merges,collisions,wax_centre_height,pool_fraction,"
-               "highest_wax,mean_speed,mean_temperature,outside_glass,non_finite,pool_dome\n");
+               "highest_wax,mean_speed,mean_temperature,outside_glass,non_finite,pool_dome,substeps\n");
 }
 
 static void write_stats_line(app *a)
@@ -524,12 +524,12 @@ static void write_stats_line(app *a)
     st.struct_size = sizeof st;
     if (a->backend->get_stats)
         a->backend->get_stats(a->sim, &st);
-    fprintf(a->stats, "%.3f,%u,%llu,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%llu,%llu,%.4f\n",
+    fprintf(a->stats, "%.3f,%u,%llu,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%llu,%llu,%.4f,%llu\n",
             a->sim_time, st.blob_count, (unsigned long long)st.splits,
             (unsigned long long)st.merges, (unsigned long long)st.collisions,
             st.wax_centre_height, st.pool_fraction, st.highest_wax, st.mean_speed,
             st.mean_temperature, (unsigned long long)st.outside_glass,
-            (unsigned long long)st.non_finite, st.pool_dome);
+            (unsigned long long)st.non_finite, st.pool_dome, (unsigned long long)st.substeps);
 }
 
 /* What the backend's own count says (a backend without get_stats cannot be asked). */

@@ -491,6 +491,8 @@ static void get_stats(lava_sim *s, lava_stats *st)
     if (LAVA_COVERS(st, lava_stats, pool_dome) && std::isfinite(centre_top) &&
         std::isfinite(rim_top))
         st->pool_dome = centre_top - rim_top;
+    if (LAVA_COVERS(st, lava_stats, substeps))
+        st->substeps = s->steps;
 }
 
 // --quality: bodies, solver iterations and step rate (docs/BACKENDS.md). medium is the

@@ -755,6 +755,8 @@ static void mm_get_stats(lava_sim *s, lava_stats *st)
         if (nc && nr && isfinite(centre + rim))
             st->pool_dome = centre / nc - rim / nr;
     }
+    if (LAVA_MESH_COVERS(st, lava_stats, substeps))
+        st->substeps = s->substeps_done;
 }
 
 /* --quality: icosphere level and least substeps (docs/BACKENDS.md); the blob count is the

@@ -473,6 +473,8 @@ static void get_stats(lava_sim *s, lava_stats *st)
     st->non_finite = s->non_finite_found + bad;
     if (LAVA_COVERS(st, lava_stats, pool_dome) && isfinite(centre_top) && isfinite(rim_top))
         st->pool_dome = centre_top - rim_top;
+    if (LAVA_COVERS(st, lava_stats, substeps))
+        st->substeps = s->substeps_done;
 }
 
 /* --quality: particle count, least substeps and the surface grid (docs/BACKENDS.md). medium

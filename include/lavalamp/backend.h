@@ -13,7 +13,7 @@ extern "C" {
 /* ABI law: a new major breaks every plugin; a new minor only appends fields at the end of a
    struct (the host reads a field only when the plugin's struct_size covers it). */
 #define LAVA_ABI_MAJOR 1
-#define LAVA_ABI_MINOR 1
+#define LAVA_ABI_MINOR 2
 
 /* The one symbol a backend exports: `const lava_backend lava_backend_entry = {...};` */
 #define LAVA_BACKEND_SYMBOL "lava_backend_entry"
@@ -172,6 +172,10 @@ typedef struct lava_stats {
     /* ABI 1.1; a 1.0 plugin never writes past non_finite, so the host's zero stays. */
     double pool_dome;         /* top of the pool near the axis minus near the glass, cm:
                                  the heated pool domes before its first column rises */
+    /* ABI 1.2; a 1.0 or 1.1 plugin leaves the host's zero. */
+    uint64_t substeps;        /* integrator substeps since create: each 1/120 s step takes one
+                                 or more, as its stability bound needs, so cost per substep
+                                 can be measured honestly */
 } lava_stats;
 
 /* ---- Quality levels (ABI 1.1) ---------------------------------------------------------------- */

@@ -51,7 +51,7 @@ CORE_OBJS   := $(CORE_SRCS:%.c=$(B)/obj/%.o)
 MAIN_OBJ    := $(B)/obj/src/main.o
 CORE_LIB    := $(B)/libcore.a
 CORE_PKGS   := libconfig libpng
-CORE_LIBS    = $(call pc_libs,$(CORE_PKGS)) -ldl -lm
+CORE_LIBS    = $(call pc_libs,$(CORE_PKGS)) -ldl -lm -pthread
 
 RENDER_SRCS := $(wildcard src/video/render*.c)
 VIDEO_SDL_OBJS    := $(RENDER_SRCS:%.c=$(B)/obj/sdl/%.o) $(B)/obj/sdl/src/video/platform_sdl.o

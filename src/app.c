@@ -8,6 +8,7 @@
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -29,6 +30,7 @@
 #include "video/video.h"
 #include "watch.h"
 #include "widget.h"
+#include "worker.h"
 
 #define ROTATE_KEY_SPEED 1.6f        /* radians per second while an arrow key is held */
 #define DRAG_RADIANS_PER_PIXEL 0.008f
@@ -40,7 +42,9 @@
 #define HIDDEN_POLL_SECONDS 0.1      /* hidden or minimised: look for events this often */
 #define WIDGET_SAVE_DELAY 1.0        /* widget: write settings this long after a change */
 
-static volatile sig_atomic_t quit_signal;
+/* Atomic, not only sig_atomic_t: the window's worker thread reads it too (run_steps). A
+   lock-free atomic int is safe to write from a signal handler. */
+static atomic_int quit_signal;
 
 static void on_signal(int sig)
 {
@@ -67,8 +71,17 @@ typedef struct app {
     lava_watch theme_watch;     /* the theme's file: an edit reloads it */
 
     lava_surface *surface;
-    lava_geometry wax;
+    lava_geometry wax;          /* the wax the last frame made */
     lava_frame frame;
+    /* The window's pipelined frames (pipeline_frame) draw this while the worker makes the
+       next into `wax`; valid for the simulation and lamp it was made from. */
+    lava_geometry wax_shown;
+    int wax_shown_valid;
+    const lava_sim *wax_shown_sim;
+    unsigned wax_shown_lamp;
+    int job_steps;              /* the worker's job: steps, then a frame for this demand */
+    lava_demand job_demand;
+    double job_done_at;
 
     void *video_handle;
     const lava_video_module *vm;
@@ -439,34 +452,54 @@ static void build_wax(app *a, const lava_demand *demand)
     a->surface_said |= report.flags;
 }
 
-static int draw_frame(app *a)
+/* A 2D backend's wax lies in z = 0: the camera starts square-on to that plane (the user may
+   still turn the lamp and see the slab edge-on; nothing is hidden). Returns 1 if it turned. */
+static int turn_square_on(app *a)
 {
-    lava_demand demand;
-    view_demand(a, &demand);
-    demand.wants = a->diagnostics ? LAVA_WANT_DIAGNOSTICS : LAVA_WANT_SURFACE;
-    if (a->show_grid)
-        demand.wants |= LAVA_WANT_SURFACE;
+    int planar = (a->frame.flags & LAVA_FRAME_PLANAR) != 0, turned = 0;
+    if (planar && !a->planar_view) {
+        lava_camera_set_angles(&a->camera, 0.0f, 0.0f);
+        turned = 1;
+    }
+    a->planar_view = planar;
+    return turned;
+}
+
+/* The backend's frame and the wax surface for the current state of the simulation, into
+   a->wax. may_turn_camera: a planar frame may turn the camera square-on here (only while no
+   other thread reads the camera). */
+static void make_frame(app *a, lava_demand *demand, int may_turn_camera)
+{
     memset(&a->frame, 0, sizeof a->frame);
     a->frame.struct_size = sizeof a->frame;
-    a->backend->fill_frame(a->sim, &demand, &a->frame);
-    /* A 2D backend's wax lies in z = 0: start square-on to that plane (the user may still
-       turn the lamp and see the slab edge-on; nothing is hidden). */
-    if ((a->frame.flags & LAVA_FRAME_PLANAR) && !a->planar_view) {
-        lava_camera_set_angles(&a->camera, 0.0f, 0.0f);
-        view_demand(a, &demand);
-    }
-    a->planar_view = (a->frame.flags & LAVA_FRAME_PLANAR) != 0;
-    build_wax(a, &demand);
-    const lava_diag_line *lines = a->frame.lines;
-    uint32_t line_count = a->frame.line_count;
-    if (a->show_grid) {
+    a->backend->fill_frame(a->sim, demand, &a->frame);
+    if (may_turn_camera && turn_square_on(a))
+        view_demand(a, demand);
+    build_wax(a, demand);
+}
+
+static void frame_demand(const app *a, lava_demand *demand)
+{
+    view_demand(a, demand);
+    demand->wants = a->diagnostics ? LAVA_WANT_DIAGNOSTICS : LAVA_WANT_SURFACE;
+    if (a->show_grid)
+        demand->wants |= LAVA_WANT_SURFACE;
+}
+
+/* Draws and presents `wax` in the lamp. with_frame: the backend's diagnostics and the grid
+   view come from a->frame, which must then be the frame `wax` was built from. */
+static int show_frame(app *a, const lava_geometry *wax, int with_frame)
+{
+    const lava_diag_line *lines = with_frame ? a->frame.lines : NULL;
+    uint32_t line_count = with_frame ? a->frame.line_count : 0;
+    if (with_frame && a->show_grid) {
         if (a->frame.group_count == 0 && a->frame.mesh_count > 0 && !a->grid_said) {
             fprintf(stderr, "lavalamp: backend %s draws its own meshes: there is no surface "
                     "grid to show\n", a->backend->name);
             a->grid_said = 1;
         }
         /* A cap keeps a far too fine grid from drawing millions of lines. */
-        if (lava_grid_view_build(&a->grid_view, &a->wax, a->surface_first, a->surface_cell,
+        if (lava_grid_view_build(&a->grid_view, wax, a->surface_first, a->surface_cell,
                                  lines, line_count, 200000) == 0) {
             lines = a->grid_view.lines;
             line_count = a->grid_view.line_count;
@@ -489,10 +522,12 @@ static int draw_frame(app *a)
         .light_power = (float)fmin(1.0, t->bulb_power / 40.0),
         .glass_opacity = (float)t->glass_opacity,
         .liquid_opacity = (float)t->liquid_opacity,
-        .wax_mesh = &a->wax,
-        .points = a->frame.points, .point_count = a->frame.point_count,
+        .wax_mesh = wax,
+        .points = with_frame ? a->frame.points : NULL,
+        .point_count = with_frame ? a->frame.point_count : 0,
         .lines = lines, .line_count = line_count,
-        .boxes = a->frame.boxes, .box_count = a->frame.box_count,
+        .boxes = with_frame ? a->frame.boxes : NULL,
+        .box_count = with_frame ? a->frame.box_count : 0,
         .overlay_text = a->menu_open ? a->menu
                       : a->opt->fps && a->opt->mode != LAVA_MODE_HEADLESS ? a->overlay : NULL,
     };
@@ -507,6 +542,15 @@ static int draw_frame(app *a)
     a->presented_at = now_seconds();
     a->vm->present(a->video);
     return 0;
+}
+
+/* One frame made and shown on this thread. */
+static int draw_frame(app *a)
+{
+    lava_demand demand;
+    frame_demand(a, &demand);
+    make_frame(a, &demand, 1);
+    return show_frame(a, &a->wax, 1);
 }
 
 /* ---- Simulation time --------------------------------------------------------------------------- */
@@ -1037,7 +1081,54 @@ static void sleep_until(double deadline)
         ;
 }
 
-static int run_window(app *a)
+/* The worker's part of a pipelined frame: the physics and surface of the next frame. */
+static void next_frame_job(void *arg)
+{
+    app *a = arg;
+    run_steps(a, a->job_steps);
+    make_frame(a, &a->job_demand, 0);
+    a->job_done_at = now_seconds();
+}
+
+/* One window frame. With a worker, and nothing on screen that reads the backend's frame
+   (diagnostics, the grid view), the worker steps and surfaces the next frame while this
+   thread draws the one made last time: one frame later on screen, and on llvmpipe (which
+   draws on the CPU) the surface no longer waits for the drawing or the drawing for it.
+   The physics is the same either way; only when it is shown changes. Sets *work_done to when
+   both this frame's drawing (up to present) and its physics and surface were done. */
+static int pipeline_frame(app *a, lava_worker *worker, int steps, double *work_done)
+{
+    int pipelined = worker && !a->diagnostics && !a->show_grid;
+    if (!pipelined || !a->wax_shown_valid || a->wax_shown_sim != a->sim ||
+        a->wax_shown_lamp != a->lamp_serial) {
+        /* Serial: this frame's state, made and drawn here. A pipelined frame next time
+           starts from it. */
+        run_steps(a, steps);
+        int status = draw_frame(a);
+        *work_done = a->presented_at;
+        lava_geometry swap = a->wax_shown;
+        a->wax_shown = a->wax;
+        a->wax = swap;
+        a->wax_shown_valid = pipelined && status == 0;
+        a->wax_shown_sim = a->sim;
+        a->wax_shown_lamp = a->lamp_serial;
+        return status;
+    }
+    a->job_steps = steps;
+    frame_demand(a, &a->job_demand);
+    lava_worker_start(worker, next_frame_job, a);
+    int status = show_frame(a, &a->wax_shown, 0);
+    lava_worker_wait(worker);
+    *work_done = fmax(a->presented_at, a->job_done_at);
+    turn_square_on(a);
+    lava_geometry swap = a->wax_shown;
+    a->wax_shown = a->wax;
+    a->wax = swap;
+    a->wax_shown_sim = a->sim;
+    return status;
+}
+
+static int window_loop(app *a, lava_worker *worker)
 {
     const lava_options *o = a->opt;
     double last = now_seconds(), shown = last;
@@ -1076,20 +1167,21 @@ static int run_window(app *a)
         /* Hidden, minimised or fully covered: no frames and no physics (nobody would see
            either); the lamp goes on where it stopped, and since the loop still wakes every
            HIDDEN_POLL_SECONDS the first frame back counts for no more than that. */
-        if (!a->paused && a->visible)
-            run_steps(a, lava_stepper_advance(&a->stepper, wall, o->time_scale));
+        int steps = !a->paused && a->visible
+                        ? lava_stepper_advance(&a->stepper, wall, o->time_scale) : 0;
         if (a->visible) {
             /* The budget widens the view-sized cell (a cell set with --set or S/X stays). */
             a->surface_scale = lava_budget_surface_scale(&budget);
-            if (draw_frame(a) != 0)
+            /* The work only: a swap waiting for the display's refresh is not an overrun. */
+            double work_done;
+            if (pipeline_frame(a, worker, steps, &work_done) != 0)
                 return 1;
             frames++;
             if (o->saver && a->saver_armed_at == 0.0)
                 a->saver_armed_at = now_seconds() + SAVER_SETTLE_SECONDS;
             double spent = now_seconds() - t0;
             lava_framestats_add(&a->frame_stats, spent);
-            /* The work only: a swap waiting for the display's refresh is not an overrun. */
-            if (lava_budget_frame(&budget, a->presented_at - t0) != 0) {
+            if (lava_budget_frame(&budget, work_done - t0) != 0) {
                 if (substep_index >= 0) {
                     const lava_param_desc *p = &a->backend->params[substep_index];
                     double v = lava_budget_substeps(&budget, substeps_full, p->min,
@@ -1121,6 +1213,15 @@ static int run_window(app *a)
         sleep_until(t0 + (a->visible ? frame_period : fmax(frame_period, HIDDEN_POLL_SECONDS)));
     }
     return 0;
+}
+
+/* A worker thread when one can be had; without one every frame is made and drawn here. */
+static int run_window(app *a)
+{
+    lava_worker *worker = lava_worker_create();
+    int status = window_loop(a, worker);
+    lava_worker_destroy(worker);
+    return status;
 }
 
 static void print_fps(const app *a, double seconds)
@@ -1330,6 +1431,7 @@ static void finish(app *a)
     lava_surface_destroy(a->surface);
     lava_grid_view_free(&a->grid_view);
     lava_geometry_free(&a->wax);
+    lava_geometry_free(&a->wax_shown);
     lava_lathe_free(&a->lamp_geometry);
     lava_watch_close(&a->theme_watch);
     if (a->stats)

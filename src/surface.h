@@ -119,8 +119,11 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
                        lava_surface_report *report);
 
 /* How many pixels of the glass on screen one cell spans when the view sizes the grid: finer
-   adds triangles nobody can see, coarser shows facets (docs/ARCHITECTURE.md, "Demand"). */
-#define LAVA_SURFACE_PIXELS_PER_CELL 5.0
+   adds triangles nobody can see, coarser shows facets (docs/ARCHITECTURE.md, "Demand").
+   Chosen by measurement: against a 1.6 px cell, 8 px changes 0.14% of a 600x900 frame's
+   pixels by more than 16/255 (5 px: 0.02%, 10 px: 0.25%, where outlines start to facet) for
+   less than half the surface and triangle cost of 5 px. */
+#define LAVA_SURFACE_PIXELS_PER_CELL 8.0
 
 /* Cell size (cm) that gives `pixels_per_cell` pixels per cell when a glass of
    `bottle_height_cm` spans `bottle_pixels` on screen, clamped to the default bounds

@@ -5,6 +5,9 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 int lava_mesh_blob_alloc(lava_mesh_blob *b, const lava_mesh_template *t)
 {
@@ -202,14 +205,176 @@ static void blob_fit_rotation(double q[4], const double A[9], int iterations)
     }
 }
 
-void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
+#ifdef __SSE2__
+/* (x[0], y[0]) for two pointers: one vector from the first of each, etc. */
+static inline __m128d blob_pair(const double *x, const double *y)
+{
+    return _mm_loadh_pd(_mm_load_sd(x), y);
+}
+#endif
+
+/* Every face's summed-normal term (b - a) x (c - a) into n4 (4 per face: x, y, z, 0) and the
+   volume's 6 V. Two faces per instruction where SSE2 is there, with the same operations in
+   the same order as the scalar path (no fused multiply-add), so both give the same bits; the
+   volume is summed face by face in order either way. */
+static double blob_face_normals(const lava_mesh_template *t, const double *restrict p,
+                                const double c[3], double *restrict n4)
+{
+    const uint32_t nf = t->face_count, *fc = t->faces;
+    double vol6 = 0.0;
+    uint32_t f = 0;
+#ifdef __SSE2__
+    const __m128d cx = _mm_set1_pd(c[0]), cy = _mm_set1_pd(c[1]), cz = _mm_set1_pd(c[2]);
+    const __m128d zero = _mm_setzero_pd();
+    for (; f + 2 <= nf; f += 2) {
+        const double *a0 = p + 3 * fc[3 * f], *b0 = p + 3 * fc[3 * f + 1];
+        const double *c0 = p + 3 * fc[3 * f + 2], *a1 = p + 3 * fc[3 * f + 3];
+        const double *b1 = p + 3 * fc[3 * f + 4], *c1 = p + 3 * fc[3 * f + 5];
+        __m128d pax = blob_pair(a0, a1), pay = blob_pair(a0 + 1, a1 + 1);
+        __m128d paz = blob_pair(a0 + 2, a1 + 2);
+        __m128d ax = _mm_sub_pd(pax, cx), ay = _mm_sub_pd(pay, cy), az = _mm_sub_pd(paz, cz);
+        __m128d ux = _mm_sub_pd(blob_pair(b0, b1), pax);
+        __m128d uy = _mm_sub_pd(blob_pair(b0 + 1, b1 + 1), pay);
+        __m128d uz = _mm_sub_pd(blob_pair(b0 + 2, b1 + 2), paz);
+        __m128d wx = _mm_sub_pd(blob_pair(c0, c1), pax);
+        __m128d wy = _mm_sub_pd(blob_pair(c0 + 1, c1 + 1), pay);
+        __m128d wz = _mm_sub_pd(blob_pair(c0 + 2, c1 + 2), paz);
+        __m128d nx = _mm_sub_pd(_mm_mul_pd(uy, wz), _mm_mul_pd(uz, wy));
+        __m128d ny = _mm_sub_pd(_mm_mul_pd(uz, wx), _mm_mul_pd(ux, wz));
+        __m128d nz = _mm_sub_pd(_mm_mul_pd(ux, wy), _mm_mul_pd(uy, wx));
+        __m128d d = _mm_add_pd(_mm_add_pd(_mm_mul_pd(ax, nx), _mm_mul_pd(ay, ny)),
+                               _mm_mul_pd(az, nz));
+        vol6 += _mm_cvtsd_f64(d);
+        vol6 += _mm_cvtsd_f64(_mm_unpackhi_pd(d, d));
+        double *o = n4 + 4 * (size_t)f;
+        _mm_storeu_pd(o, _mm_unpacklo_pd(nx, ny));
+        _mm_storeu_pd(o + 2, _mm_unpacklo_pd(nz, zero));
+        _mm_storeu_pd(o + 4, _mm_unpackhi_pd(nx, ny));
+        _mm_storeu_pd(o + 6, _mm_unpackhi_pd(nz, zero));
+    }
+#endif
+    for (; f < nf; f++) {
+        const double *pa = p + 3 * fc[3 * f], *pb = p + 3 * fc[3 * f + 1];
+        const double *pc = p + 3 * fc[3 * f + 2];
+        double ax = pa[0] - c[0], ay = pa[1] - c[1], az = pa[2] - c[2];
+        double ux = pb[0] - pa[0], uy = pb[1] - pa[1], uz = pb[2] - pa[2];
+        double wx = pc[0] - pa[0], wy = pc[1] - pa[1], wz = pc[2] - pa[2];
+        double nx = uy * wz - uz * wy, ny = uz * wx - ux * wz, nz = ux * wy - uy * wx;
+        vol6 += ax * nx + ay * ny + az * nz;
+        double *o = n4 + 4 * (size_t)f;
+        o[0] = nx;
+        o[1] = ny;
+        o[2] = nz;
+        o[3] = 0.0;
+    }
+    return vol6;
+}
+
+/* Both springs of every edge k into f4 (4 per edge: x, y, z, 0): the force on its b (its a
+   gets minus that). M is r times the best-fit rotation. SSE2 as for the faces: the same bits
+   as the scalar path. */
+static void blob_edge_forces(const lava_mesh_template *t, const double *restrict p,
+                             const double M[9], double r, double ke, double kd,
+                             double *restrict f4)
+{
+    const uint32_t ne = t->edge_count, *e = t->edges;
+    const double *qx = t->edge_rest_soa, *qy = qx + ne, *qz = qy + ne, *l0 = t->edge_len;
+    uint32_t k = 0;
+#ifdef __SSE2__
+    const __m128d mke = _mm_set1_pd(-ke), vkd = _mm_set1_pd(kd), vr = _mm_set1_pd(r);
+    const __m128d tiny = _mm_set1_pd(1e-12), zero = _mm_setzero_pd();
+    const __m128d m0 = _mm_set1_pd(M[0]), m1 = _mm_set1_pd(M[1]), m2 = _mm_set1_pd(M[2]);
+    const __m128d m3 = _mm_set1_pd(M[3]), m4 = _mm_set1_pd(M[4]), m5 = _mm_set1_pd(M[5]);
+    const __m128d m6 = _mm_set1_pd(M[6]), m7 = _mm_set1_pd(M[7]), m8 = _mm_set1_pd(M[8]);
+    for (; k + 2 <= ne; k += 2) {
+        const double *i0 = p + 3 * e[2 * k], *j0 = p + 3 * e[2 * k + 1];
+        const double *i1 = p + 3 * e[2 * k + 2], *j1 = p + 3 * e[2 * k + 3];
+        __m128d dx = _mm_sub_pd(blob_pair(j0, j1), blob_pair(i0, i1));
+        __m128d dy = _mm_sub_pd(blob_pair(j0 + 1, j1 + 1), blob_pair(i0 + 1, i1 + 1));
+        __m128d dz = _mm_sub_pd(blob_pair(j0 + 2, j1 + 2), blob_pair(i0 + 2, i1 + 2));
+        __m128d len = _mm_sqrt_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)),
+                                             _mm_mul_pd(dz, dz)));
+        __m128d stretch = _mm_sub_pd(len, _mm_mul_pd(vr, _mm_loadu_pd(l0 + k)));
+        /* A zero-length edge divides by zero in its lane; the mask drops that lane. */
+        __m128d fl = _mm_and_pd(_mm_cmpgt_pd(len, tiny),
+                                _mm_div_pd(_mm_mul_pd(mke, stretch), len));
+        __m128d q0 = _mm_loadu_pd(qx + k), q1 = _mm_loadu_pd(qy + k), q2 = _mm_loadu_pd(qz + k);
+        __m128d tx = _mm_add_pd(_mm_add_pd(_mm_mul_pd(m0, q0), _mm_mul_pd(m1, q1)),
+                                _mm_mul_pd(m2, q2));
+        __m128d ty = _mm_add_pd(_mm_add_pd(_mm_mul_pd(m3, q0), _mm_mul_pd(m4, q1)),
+                                _mm_mul_pd(m5, q2));
+        __m128d tz = _mm_add_pd(_mm_add_pd(_mm_mul_pd(m6, q0), _mm_mul_pd(m7, q1)),
+                                _mm_mul_pd(m8, q2));
+        __m128d fx = _mm_add_pd(_mm_mul_pd(fl, dx), _mm_mul_pd(vkd, _mm_sub_pd(tx, dx)));
+        __m128d fy = _mm_add_pd(_mm_mul_pd(fl, dy), _mm_mul_pd(vkd, _mm_sub_pd(ty, dy)));
+        __m128d fz = _mm_add_pd(_mm_mul_pd(fl, dz), _mm_mul_pd(vkd, _mm_sub_pd(tz, dz)));
+        double *o = f4 + 4 * (size_t)k;
+        _mm_storeu_pd(o, _mm_unpacklo_pd(fx, fy));
+        _mm_storeu_pd(o + 2, _mm_unpacklo_pd(fz, zero));
+        _mm_storeu_pd(o + 4, _mm_unpackhi_pd(fx, fy));
+        _mm_storeu_pd(o + 6, _mm_unpackhi_pd(fz, zero));
+    }
+#endif
+    for (; k < ne; k++) {
+        const double *xi = p + 3 * e[2 * k], *xj = p + 3 * e[2 * k + 1];
+        double dx = xj[0] - xi[0], dy = xj[1] - xi[1], dz = xj[2] - xi[2];
+        double len = sqrt(dx * dx + dy * dy + dz * dz);
+        double fl = len > 1e-12 ? -ke * (len - r * l0[k]) / len : 0.0;
+        double tx = M[0] * qx[k] + M[1] * qy[k] + M[2] * qz[k];
+        double ty = M[3] * qx[k] + M[4] * qy[k] + M[5] * qz[k];
+        double tz = M[6] * qx[k] + M[7] * qy[k] + M[8] * qz[k];
+        double *o = f4 + 4 * (size_t)k;
+        o[0] = fl * dx + kd * (tx - dx);
+        o[1] = fl * dy + kd * (ty - dy);
+        o[2] = fl * dz + kd * (tz - dz);
+        o[3] = 0.0;
+    }
+}
+
+/* out = 0 + sign[0] row[id[0]] + ... + sign[5] row[id[5]], added in that order (rows of 4;
+   sign NULL: all +1). A padding slot's row is zero. */
+static inline void blob_gather(const double *restrict rows, const uint32_t *id,
+                               const double *sign, double out[3])
+{
+#ifdef __SSE2__
+    __m128d xy = _mm_setzero_pd(), zw = _mm_setzero_pd();
+    for (int m = 0; m < LAVA_MESH_RING; m++) {
+        const double *r = rows + 4 * (size_t)id[m];
+        __m128d a = _mm_loadu_pd(r), b = _mm_loadu_pd(r + 2);
+        if (sign) {
+            __m128d sg = _mm_set1_pd(sign[m]);
+            a = _mm_mul_pd(sg, a);
+            b = _mm_mul_pd(sg, b);
+        }
+        xy = _mm_add_pd(xy, a);
+        zw = _mm_add_pd(zw, b);
+    }
+    _mm_storel_pd(out, xy);
+    _mm_storeh_pd(out + 1, xy);
+    _mm_storel_pd(out + 2, zw);
+#else
+    double x = 0.0, y = 0.0, z = 0.0;
+    for (int m = 0; m < LAVA_MESH_RING; m++) {
+        const double *r = rows + 4 * (size_t)id[m], sg = sign ? sign[m] : 1.0;
+        x += sign ? sg * r[0] : r[0];
+        y += sign ? sg * r[1] : r[1];
+        z += sign ? sg * r[2] : r[2];
+    }
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+#endif
+}
+
+/* The forces, and the kick v += h a with it; vk gets the mean velocity after the kick. */
+static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3])
 {
     const lava_mesh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
     /* restrict: the arrays never overlap, so stores into a and g need not reload p and v. */
     double *restrict p = b->p;
     const double *restrict v = b->v;
-    double *restrict a = b->a, *restrict g = b->g;
+    double *restrict a = b->a, *restrict g = b->g, *restrict vw = b->v;
 
     /* Centre, mean velocity and the shape-matching matrix in one pass. */
     double c[3] = {0, 0, 0}, vm[3] = {0, 0, 0}, A[9] = {0};
@@ -239,22 +404,12 @@ void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
         M[k] *= r;
 
     /* Volume and its gradient: dV/dx_i = 1/6 sum over i's faces of (b - a) x (c - a) (the
-       origin terms cancel around a closed ring), one cross product per face. */
-    memset(g, 0, 3 * n * sizeof *g);
-    memset(a, 0, 3 * n * sizeof *a);
-    double vol6 = 0.0;
-    for (uint32_t f = 0; f < t->face_count; f++) {
-        uint32_t ia = 3 * t->faces[3 * f], ib = 3 * t->faces[3 * f + 1];
-        uint32_t ic = 3 * t->faces[3 * f + 2];
-        double ax = p[ia] - c[0], ay = p[ia + 1] - c[1], az = p[ia + 2] - c[2];
-        double ux = p[ib] - p[ia], uy = p[ib + 1] - p[ia + 1], uz = p[ib + 2] - p[ia + 2];
-        double wx = p[ic] - p[ia], wy = p[ic + 1] - p[ia + 1], wz = p[ic + 2] - p[ia + 2];
-        double nx = uy * wz - uz * wy, ny = uz * wx - ux * wz, nz = ux * wy - uy * wx;
-        vol6 += ax * nx + ay * ny + az * nz;
-        g[ia] += nx; g[ia + 1] += ny; g[ia + 2] += nz;
-        g[ib] += nx; g[ib + 1] += ny; g[ib + 2] += nz;
-        g[ic] += nx; g[ic + 1] += ny; g[ic + 2] += nz;
-    }
+       origin terms cancel around a closed ring), one cross product per face, kept per face
+       and then summed per vertex (t->vface) in the order the faces come. */
+    double *restrict n4 = s->work, *restrict f4 = s->work + 4 * ((size_t)t->face_count + 1);
+    double vol6 = blob_face_normals(t, p, c, n4);
+    for (uint32_t i = 0; i < n; i++)
+        blob_gather(n4, t->vface + LAVA_MESH_RING * i, NULL, g + 3 * i);
     b->volume = vol6 / 6.0;
     double v0 = b->volume_full * b->fill;
     /* Pressure: a potential 1/2 kp (V - V0)^2 scaled so a volume strain e pushes each vertex
@@ -284,26 +439,10 @@ void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
     double pc = v0 > 0.0 ? share * s->k_pressure * strain * n * r * r / (3.0 * v0) / 6.0 : 0.0;
 
     /* The report's two springs per edge: lengthwise, and towards the rest vector turned with
-       the blob's best-fit rotation (so a spinning blob is not forced back). */
+       the blob's best-fit rotation (so a spinning blob is not forced back). One force per
+       edge into the scratch; each vertex sums its edges' below. */
     const double ke = s->k_edge * share, kd = s->k_dir * share;
-    const uint32_t *e = t->edges;
-    const double *d0 = t->edge_rest, *l0 = t->edge_len;
-    for (uint32_t k = 0; k < t->edge_count; k++) {
-        uint32_t i = e[2 * k], j = e[2 * k + 1];
-        double dx = p[3 * j] - p[3 * i], dy = p[3 * j + 1] - p[3 * i + 1],
-               dz = p[3 * j + 2] - p[3 * i + 2];
-        double len = sqrt(dx * dx + dy * dy + dz * dz);
-        double fl = len > 1e-12 ? -ke * (len - r * l0[k]) / len : 0.0;
-        const double *q = d0 + 3 * k;
-        double tx = M[0] * q[0] + M[1] * q[1] + M[2] * q[2];
-        double ty = M[3] * q[0] + M[4] * q[1] + M[5] * q[2];
-        double tz = M[6] * q[0] + M[7] * q[1] + M[8] * q[2];
-        double fx = fl * dx + kd * (tx - dx);
-        double fy = fl * dy + kd * (ty - dy);
-        double fz = fl * dz + kd * (tz - dz);
-        a[3 * j] += fx; a[3 * j + 1] += fy; a[3 * j + 2] += fz;
-        a[3 * i] -= fx; a[3 * i + 1] -= fy; a[3 * i + 2] -= fz;
-    }
+    blob_edge_forces(t, p, M, r, ke, kd, f4);
 
     /* Body forces: buoyancy, the leading face's extra drag, the anchor of a growing or
        melting blob (its pull; drag and damping come in integrate). */
@@ -314,8 +453,13 @@ void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
             tether[k] += share * LAVA_MESH_TETHER * (b->anchor[k] - c[k]);
     const double lim = LAVA_MESH_SHAPE_LIMIT * r, lim2 = lim * lim;
     for (uint32_t i = 0; i < n; i++) {
-        double *ai = a + 3 * i, *gi = g + 3 * i;
+        double *ai = a + 3 * i;
+        const double *gi = g + 3 * i;
         const double *xi = p + 3 * i;
+        /* The springs: this vertex's edges in ascending order, + at an edge's b, - at its a. */
+        double sum[3];
+        blob_gather(f4, t->vedge + LAVA_MESH_RING * i, t->vedge_sign + LAVA_MESH_RING * i, sum);
+        double sx = sum[0], sy = sum[1], sz = sum[2];
         /* Shape limiter: free within LIMIT of the blob's best-fit sphere (ripples, squash),
            pulled back beyond it, so the blob stays a star-shaped squashed sphere however it
            is loaded (the collision test relies on that). */
@@ -326,13 +470,13 @@ void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
         double d2 = dx * dx + dy * dy + dz * dz;
         if (d2 > lim2) {
             double d = sqrt(d2), f = share * LAVA_MESH_SHAPE_STIFFNESS * (d - lim) / d;
-            ai[0] += f * dx;
-            ai[1] += f * dy;
-            ai[2] += f * dz;
+            sx += f * dx;
+            sy += f * dy;
+            sz += f * dz;
         }
-        ai[0] += pc * gi[0] + tether[0];
-        ai[1] += pc * gi[1] + tether[1] + b->buoy[i];
-        ai[2] += pc * gi[2] + tether[2];
+        sx += pc * gi[0] + tether[0];
+        sy += pc * gi[1] + tether[1] + b->buoy[i];
+        sz += pc * gi[2] + tether[2];
         if (speed > 1e-6) {
             /* Drag on the mean velocity's component along the unit normal g/|g|, pushed along
                that normal: FORM_DRAG (g.vm) g / |g|^2 (no square root needed). */
@@ -340,26 +484,31 @@ void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b)
             double gv = gi[0] * vm[0] + gi[1] * vm[1] + gi[2] * vm[2];
             if (gv > 0.0 && g2 > 0.0) {
                 double f = LAVA_MESH_FORM_DRAG * gv / g2;
-                ai[0] -= f * gi[0];
-                ai[1] -= f * gi[1];
-                ai[2] -= f * gi[2];
+                sx -= f * gi[0];
+                sy -= f * gi[1];
+                sz -= f * gi[2];
             }
         }
+        ai[0] = sx;
+        ai[1] = sy;
+        ai[2] = sz;
+        double *vi = vw + 3 * i;
+        vi[0] += h * sx;
+        vi[1] += h * sy;
+        vi[2] += h * sz;
+        vk[0] += vi[0];
+        vk[1] += vi[1];
+        vk[2] += vi[2];
     }
 }
 
-void lava_mesh_blob_integrate(lava_sim *s, lava_mesh_blob *b, double h)
+/* The rest of the step after the kick (vm: the mean velocity after it, summed). */
+static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3])
 {
     const lava_mesh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
     double *restrict p = b->p, *restrict v = b->v;
-    const double *restrict a = b->a, *restrict g = b->g;
-    double vm[3] = {0, 0, 0};
-    for (uint32_t i = 0; i < n; i++)
-        for (int k = 0; k < 3; k++) {
-            v[3 * i + k] += h * a[3 * i + k];
-            vm[k] += v[3 * i + k];
-        }
+    const double *restrict g = b->g;
     for (int k = 0; k < 3; k++)
         vm[k] /= n;
 
@@ -377,8 +526,11 @@ void lava_mesh_blob_integrate(lava_sim *s, lava_mesh_blob *b, double h)
         }
     double beta = 0.5 * (1.0 - exp(-2.0 * s->k_damp * s->clamp_share * h));
     if (beta > 0.0) {
+        /* Wave by wave (sim.h): the edge order's result, bit for bit, with a wave's edges
+           independent of each other, so they overlap in the processor. */
         const uint32_t *e = t->edges;
-        for (uint32_t k = 0; k < t->edge_count; k++) {
+        for (uint32_t m = 0; m < t->edge_count; m++) {
+            uint32_t k = t->wave_edges[m];
             double *vi = v + 3 * e[2 * k], *vj = v + 3 * e[2 * k + 1];
             double dx = beta * (vj[0] - vi[0]), dy = beta * (vj[1] - vi[1]),
                    dz = beta * (vj[2] - vi[2]);
@@ -414,6 +566,13 @@ void lava_mesh_blob_integrate(lava_sim *s, lava_mesh_blob *b, double h)
     }
     memcpy(b->bmin, lo, sizeof lo);
     memcpy(b->bmax, hi, sizeof hi);
+}
+
+void lava_mesh_blob_substep(lava_sim *s, lava_mesh_blob *b, double h)
+{
+    double vm[3] = {0.0, 0.0, 0.0};
+    blob_forces(s, b, h, vm);
+    blob_integrate(s, b, h, vm);
 }
 
 void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
@@ -498,11 +657,21 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
 
 int lava_mesh_blob_finite(const lava_sim *s, const lava_mesh_blob *b)
 {
-    const uint32_t n = s->tpl.vertex_count;
-    double sum = 0.0;
-    for (uint32_t i = 0; i < 3 * n; i++)
-        sum += b->p[i] + b->v[i];
-    for (uint32_t i = 0; i < n; i++)
-        sum += b->t[i];
-    return isfinite(sum) && isfinite(b->q[0]) && isfinite(b->fill);
+    /* x * 0 is (+-)0 for a finite x and NaN otherwise; four sums of those keep the loop free
+       of one long dependency chain and, unlike a sum of the values, can never overflow. */
+    const uint32_t n3 = 3 * s->tpl.vertex_count, n = s->tpl.vertex_count;
+    const double *p = b->p, *v = b->v, *t = b->t;
+    double z0 = 0.0, z1 = 0.0, z2 = 0.0, z3 = 0.0;
+    uint32_t i = 0;
+    for (; i + 2 <= n3; i += 2) {
+        z0 += p[i] * 0.0;
+        z1 += p[i + 1] * 0.0;
+        z2 += v[i] * 0.0;
+        z3 += v[i + 1] * 0.0;
+    }
+    for (; i < n3; i++)
+        z0 += (p[i] + v[i]) * 0.0;
+    for (i = 0; i < n; i++)
+        z1 += t[i] * 0.0;
+    return z0 + z1 + z2 + z3 == 0.0 && isfinite(b->q[0]) && isfinite(b->fill);
 }

@@ -98,6 +98,50 @@ static uint32_t ico_edge_vertex(const lava_mesh_template *t, int edge_id[12][12]
     return id;
 }
 
+/* Sorts the edges into the dashpot's waves (sim.h): wave of an edge = 1 + the latest wave of
+   an earlier edge at either of its vertices. Returns 0 or -1. */
+static int ico_waves(lava_mesh_template *t)
+{
+    const uint32_t ne = t->edge_count, nv = t->vertex_count;
+    uint32_t *last = calloc(nv, sizeof *last), *wave = malloc(ne * sizeof *wave);
+    t->wave_edges = malloc(ne * sizeof *t->wave_edges);
+    if (!last || !wave || !t->wave_edges) {
+        free(last);
+        free(wave);
+        return -1;
+    }
+    uint32_t waves = 0;
+    for (uint32_t e = 0; e < ne; e++) {
+        uint32_t a = t->edges[2 * e], b = t->edges[2 * e + 1];
+        uint32_t w = last[a] > last[b] ? last[a] : last[b]; /* last: 1 + wave, 0 = none */
+        wave[e] = w;
+        last[a] = last[b] = w + 1;
+        waves = w + 1 > waves ? w + 1 : waves;
+    }
+    t->wave_start = calloc((size_t)waves + 1, sizeof *t->wave_start);
+    if (!t->wave_start) {
+        free(last);
+        free(wave);
+        return -1;
+    }
+    for (uint32_t e = 0; e < ne; e++)
+        t->wave_start[wave[e] + 1]++;
+    for (uint32_t w = 0; w < waves; w++)
+        t->wave_start[w + 1] += t->wave_start[w];
+    free(last);
+    uint32_t *fill = calloc(waves, sizeof *fill);
+    if (!fill) {
+        free(wave);
+        return -1;
+    }
+    for (uint32_t e = 0; e < ne; e++)
+        t->wave_edges[t->wave_start[wave[e]] + fill[wave[e]]++] = e;
+    t->wave_count = waves;
+    free(fill);
+    free(wave);
+    return 0;
+}
+
 int lava_mesh_template_build(lava_mesh_template *t, int level)
 {
     memset(t, 0, sizeof *t);
@@ -116,11 +160,14 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
     t->face_adj = calloc(3 * (size_t)t->face_count, sizeof *t->face_adj);
     t->edge_rest = calloc(3 * (size_t)t->edge_count, sizeof *t->edge_rest);
     t->edge_len = calloc(t->edge_count, sizeof *t->edge_len);
+    t->edge_rest_soa = calloc(3 * (size_t)t->edge_count, sizeof *t->edge_rest_soa);
+    t->vedge = calloc(LAVA_MESH_RING * (size_t)t->vertex_count, sizeof *t->vedge);
+    t->vedge_sign = calloc(LAVA_MESH_RING * (size_t)t->vertex_count, sizeof *t->vedge_sign);
+    t->vface = calloc(LAVA_MESH_RING * (size_t)t->vertex_count, sizeof *t->vface);
     t->grid = calloc(20 * (size_t)t->grid_stride, sizeof *t->grid);
     t->cell = calloc(20 * (size_t)n * n * 2, sizeof *t->cell);
     if (!t->rest || !t->faces || !t->edges || !t->face_adj || !t->edge_rest || !t->edge_len ||
-        !t->grid ||
-        !t->cell) {
+        !t->grid || !t->cell || !t->edge_rest_soa || !t->vedge || !t->vedge_sign || !t->vface) {
         lava_mesh_template_free(t);
         return -1;
     }
@@ -245,6 +292,46 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
         sum += t->edge_len[e];
     }
     t->mean_edge = sum / ne;
+    for (uint32_t e = 0; e < ne; e++)
+        for (int c = 0; c < 3; c++)
+            t->edge_rest_soa[(size_t)c * ne + e] = t->edge_rest[3 * e + c];
+    /* Vertex -> edges and vertex -> faces, each list ascending, padded to LAVA_MESH_RING. */
+    uint32_t nv = t->vertex_count, *fill = calloc(2 * (size_t)nv, sizeof *fill);
+    if (!fill) {
+        lava_mesh_template_free(t);
+        return -1;
+    }
+    for (size_t m = 0; m < LAVA_MESH_RING * (size_t)nv; m++) {
+        t->vedge[m] = ne;
+        t->vedge_sign[m] = 1.0;
+        t->vface[m] = t->face_count;
+    }
+    int ok = 1;
+    for (uint32_t e = 0; e < ne; e++)
+        for (int k = 0; k < 2; k++) {
+            uint32_t v = t->edges[2 * e + k];
+            if (fill[v] >= LAVA_MESH_RING) {
+                ok = 0;
+                continue;
+            }
+            uint32_t at = LAVA_MESH_RING * v + fill[v]++;
+            t->vedge[at] = e;
+            t->vedge_sign[at] = k ? 1.0 : -1.0;
+        }
+    for (uint32_t f = 0; f < t->face_count; f++)
+        for (int k = 0; k < 3; k++) {
+            uint32_t v = t->faces[3 * f + k];
+            if (fill[nv + v] >= LAVA_MESH_RING) {
+                ok = 0;
+                continue;
+            }
+            t->vface[LAVA_MESH_RING * v + fill[nv + v]++] = f;
+        }
+    free(fill);
+    if (!ok || ico_waves(t) != 0) {
+        lava_mesh_template_free(t);
+        return -1;
+    }
     for (uint32_t v = 0; v < t->vertex_count; v++)
         for (int c = 0; c < 3; c++)
             t->rest_mean[c] += t->rest[3 * v + c] / t->vertex_count;
@@ -260,6 +347,12 @@ void lava_mesh_template_free(lava_mesh_template *t)
     free(t->face_adj);
     free(t->edge_rest);
     free(t->edge_len);
+    free(t->edge_rest_soa);
+    free(t->vedge);
+    free(t->vedge_sign);
+    free(t->vface);
+    free(t->wave_edges);
+    free(t->wave_start);
     free(t->grid);
     free(t->cell);
     memset(t, 0, sizeof *t);

@@ -64,6 +64,7 @@ static void mm_destroy(lava_sim *s)
     free(s->flines);
     free(s->fboxes);
     free(s->fnormals);
+    free(s->work);
     free(s);
 }
 
@@ -203,7 +204,9 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
     s->flines = calloc((size_t)s->max_blobs * 30, sizeof *s->flines);
     s->fboxes = calloc(s->max_blobs, sizeof *s->fboxes);
     s->fnormals = calloc(3 * (size_t)(nv > pv ? nv : pv), sizeof *s->fnormals);
-    if (!s->fverts || !s->fmeshes || !s->fpoints || !s->flines || !s->fboxes || !s->fnormals) {
+    s->work = calloc(4 * ((size_t)s->tpl.edge_count + s->tpl.face_count + 2), sizeof *s->work);
+    if (!s->fverts || !s->fmeshes || !s->fpoints || !s->flines || !s->fboxes || !s->fnormals ||
+        !s->work) {
         mm_fail(err, err_size, "mesh: out of memory for frame buffers");
         mm_destroy(s);
         return NULL;
@@ -242,6 +245,7 @@ lava_mesh_blob *lava_mesh_spawn(lava_sim *s, const double centre[3], double volu
         b->fill_start = b->fill;
         b->progress = 0.0;
         b->rest_time = b->free_time = 0.0;
+        b->heat_due = 0.0;
         b->pool_contact = !grow;
         b->pool_touch = b->contact_vertices = 0;
         memcpy(b->anchor, centre, sizeof b->anchor);
@@ -423,11 +427,22 @@ static void mm_chunk(lava_sim *s, double dt)
 {
     lava_mesh_pool_heat(s, dt);
     uint32_t verts = s->pool.top_count;
-    for (uint32_t i = 0; i < s->max_blobs; i++)
-        if (s->blobs[i].alive) {
-            lava_mesh_blob_heat(s, &s->blobs[i], dt);
-            verts += s->tpl.vertex_count;
+    /* Heat changes over seconds (the fastest rate, the bulb's, is 0.5/s at heat 1) and is
+       solved exactly over any dt, so each blob steps it only every HEAT_EVERY steps, a
+       quarter of the blobs each step, or once HEAT_DT is due (long steps). */
+    for (uint32_t i = 0; i < s->max_blobs; i++) {
+        lava_mesh_blob *b = &s->blobs[i];
+        if (!b->alive)
+            continue;
+        b->heat_due += dt;
+        if ((s->heat_tick + i) % LAVA_MESH_HEAT_EVERY == 0 ||
+            b->heat_due >= LAVA_MESH_HEAT_DT * (1.0 - 1e-9)) {
+            lava_mesh_blob_heat(s, b, b->heat_due);
+            b->heat_due = 0.0;
         }
+        verts += s->tpl.vertex_count;
+    }
+    s->heat_tick++;
     mm_events(s, dt);
 
     /* Contact passes (collisions, glass, pool) of at most H_OUTER, each with the spring
@@ -457,8 +472,7 @@ static void mm_chunk(lava_sim *s, double dt)
         for (int k = 0; k < (int)inner; k++) {
             for (uint32_t i = 0; i < s->max_blobs; i++)
                 if (s->blobs[i].alive) {
-                    lava_mesh_blob_forces(s, &s->blobs[i]);
-                    lava_mesh_blob_integrate(s, &s->blobs[i], h);
+                    lava_mesh_blob_substep(s, &s->blobs[i], h);
                 }
             s->substeps_done++;
         }

@@ -86,6 +86,10 @@ extern const lava_param_desc lava_mesh_params[LAVA_MP_COUNT];
 #define LAVA_MESH_POOL_BULGE 0.9       /* a hot pool bulges by this * its mean depth ... */
 #define LAVA_MESH_POOL_BULGE_MAX 0.45  /* ... but by no more than this * the bottom radius */
 #define LAVA_MESH_POOL_SIDE_ROWS 4     /* rows of the pool's side along the glass */
+#define LAVA_MESH_HEAT_EVERY 4         /* a blob's heat and buoyancy are stepped every this
+                                          many 1/120 s steps (staggered over the blobs) */
+#define LAVA_MESH_HEAT_DT (LAVA_MESH_HEAT_EVERY / 120.0) /* ... or once this much is due */
+#define LAVA_MESH_RING 6               /* most edges (and faces) around an icosphere vertex */
 
 typedef enum lava_mesh_state {
     LAVA_MESH_FREE = 0,
@@ -105,6 +109,23 @@ typedef struct lava_mesh_template {
     uint32_t *face_adj;       /* 3 per face: the face across edge (k, k+1) */
     double *edge_rest;        /* 3 per edge: rest vector rest[b] - rest[a] */
     double *edge_len;         /* per edge: its rest length on the unit sphere */
+    double *edge_rest_soa;    /* the rest vectors again, all x, then all y, then all z (SIMD) */
+    /* Each vertex's edges and faces (at most LAVA_MESH_RING of each) in ascending order,
+       padded with edge_count / face_count, slots the force pass keeps at zero: the springs'
+       and the volume gradient's sums are gathered per vertex in the order a scatter over
+       edges or faces would add them, the same sums bit for bit without the scatter's memory
+       round trips. */
+    uint32_t *vedge;          /* LAVA_MESH_RING per vertex: edge ids */
+    double *vedge_sign;       /* ... +1 where the vertex is the edge's b, -1 at its a (pad +1) */
+    uint32_t *vface;          /* LAVA_MESH_RING per vertex: face ids */
+    /* The edge dashpots blend each edge's two velocities in edge order (Gauss-Seidel), so
+       an edge must come after every earlier edge it shares a vertex with, and only then:
+       edges in waves (each edge one wave after the last earlier edge it touches) keep that
+       order, so give the same bits, while a wave's edges share no vertex and can be done
+       at once. */
+    uint32_t *wave_edges;     /* edge ids, wave by wave, ascending within a wave */
+    uint32_t *wave_start;     /* wave_count + 1 offsets into wave_edges */
+    uint32_t wave_count;
     uint32_t ico_faces[20][3];
     uint32_t ico_edges[30][2];
     uint32_t *grid;           /* per ico face, (n+1)(n+2)/2 vertex ids at grid point (i, j) */
@@ -128,7 +149,8 @@ typedef struct lava_mesh_blob {
     double *p, *v, *a;        /* 3 per vertex: position cm, velocity cm/s, acceleration */
     double *g;                /* 3 per vertex: 6 x the volume gradient (summed face normals) */
     double *t;                /* per vertex temperature 0..1 */
-    double *buoy;             /* per vertex buoyancy, cm/s^2 (from t, once per step) */
+    double *buoy;             /* per vertex buoyancy, cm/s^2 (from t, at each heat step) */
+    double heat_due;          /* s of heating not yet applied (see LAVA_MESH_HEAT_EVERY) */
     double q[4];              /* best-fit rotation from rest, quaternion (w, x, y, z) */
     double centre[3], vmean[3];
     double bmin[3], bmax[3];  /* bounding box after the last move or contact pass */
@@ -208,6 +230,7 @@ struct lava_sim {
     /* Time and counters. */
     double sim_time, since_birth;
     uint64_t substeps_done;
+    uint64_t heat_tick;       /* chunks stepped: picks which blobs heat (LAVA_MESH_HEAT_EVERY) */
     uint32_t next_id;
     uint64_t births, absorptions, collisions, outside_found, non_finite_found;
     double touch_time[LAVA_MESH_MAX_BLOBS][LAVA_MESH_MAX_BLOBS]; /* last contact, s (slots) */
@@ -220,6 +243,7 @@ struct lava_sim {
     lava_diag_line *flines;
     lava_diag_box *fboxes;
     double *fnormals;         /* 3 per vertex scratch (largest of blob and pool) */
+    double *work;             /* force pass scratch: 4 per face and per edge, +1 zero slot each */
 };
 
 /* icosphere.c: builds the unit icosphere of `level` (0..3). Returns 0, or -1 (out of memory). */
@@ -242,12 +266,11 @@ void lava_mesh_derive(lava_sim *s);
 double lava_mesh_clamp_share(const lava_sim *s, double h);
 /* blob.c: per step: one blob's temperatures (bulb, liquid, sharing) and buoyancy. */
 void lava_mesh_blob_heat(lava_sim *s, lava_mesh_blob *b, double dt);
-/* blob.c: restores the blob's volume beyond the slack, then its vertices' accelerations
-   (the two edge springs, pressure, shape limiter, buoyancy, form drag, anchor). */
-void lava_mesh_blob_forces(lava_sim *s, lava_mesh_blob *b);
-/* blob.c: moves one blob's vertices by h (symplectic Euler with exact drag and damping),
-   clamps their speed and updates the box. */
-void lava_mesh_blob_integrate(lava_sim *s, lava_mesh_blob *b, double h);
+/* blob.c: one substep of h: restores the blob's volume beyond the slack, finds its vertices'
+   accelerations (the two edge springs, pressure, shape limiter, buoyancy, form drag, anchor)
+   and moves them (symplectic Euler with exact drag and damping), clamps their speed and
+   updates the box. */
+void lava_mesh_blob_substep(lava_sim *s, lava_mesh_blob *b, double h);
 /* blob.c: keeps every vertex inside the glass and above the pool; updates the box. h is the
    contact pass's length. */
 void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h);

@@ -13,7 +13,7 @@
 
 typedef struct counter {
     pthread_t ran_on;
-    long value;
+    uint64_t value;   /* wraps: unsigned */
     long runs;
     int slow;   /* sleep first, so a wait that does not wait is caught */
 } counter;
@@ -54,7 +54,7 @@ static void test_jobs_in_order(void **state)
     lava_worker *w = lava_worker_create();
     assert_non_null(w);
     counter c = {0};
-    long expect = 0;
+    uint64_t expect = 0;
     for (int i = 0; i < 1000; i++) {
         c.slow = i % 100 == 0;
         lava_worker_start(w, count_job, &c);

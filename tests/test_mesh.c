@@ -507,6 +507,8 @@ static void test_ten_minutes(void **state)
     defaults(p);
     p[LAVA_MP_LEVEL] = 1;
     lava_sim *s = make(&lamp, p, 6);
+    /* The pool's mesh (and its volume) is rebuilt by whoever reads it, as the stats do. */
+    lava_mesh_pool_mesh(s);
     double worst_blob = 0.0, worst_total = 0.0, worst_books = 0.0, worst_fill = 0.0;
     double worst_pool_jump = 0.0, last_pool = s->pool.volume;
     uint32_t most = 0;
@@ -514,6 +516,7 @@ static void test_ten_minutes(void **state)
     uint32_t ids[LAVA_MESH_MAX_BLOBS] = {0};
     for (int i = 0; i < 120 * 600; i++) {
         lava_backend_entry.step(s, STEP);
+        lava_mesh_pool_mesh(s);
         double books = s->pool.volume_target;
         for (uint32_t k = 0; k < s->max_blobs; k++) {
             lava_mesh_blob *b = &s->blobs[k];

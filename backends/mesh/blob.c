@@ -15,11 +15,10 @@ int lava_mesh_blob_alloc(lava_mesh_blob *b, const lava_mesh_template *t)
     size_t n = t->vertex_count;
     b->p = calloc(3 * n, sizeof *b->p);
     b->v = calloc(3 * n, sizeof *b->v);
-    b->a = calloc(3 * n, sizeof *b->a);
     b->g = calloc(3 * n, sizeof *b->g);
     b->t = calloc(n, sizeof *b->t);
     b->buoy = calloc(n, sizeof *b->buoy);
-    if (!b->p || !b->v || !b->a || !b->g || !b->t || !b->buoy) {
+    if (!b->p || !b->v || !b->g || !b->t || !b->buoy) {
         lava_mesh_blob_free(b);
         return -1;
     }
@@ -30,7 +29,6 @@ void lava_mesh_blob_free(lava_mesh_blob *b)
 {
     free(b->p);
     free(b->v);
-    free(b->a);
     free(b->g);
     free(b->t);
     free(b->buoy);
@@ -366,20 +364,49 @@ static inline void blob_gather(const double *restrict rows, const uint32_t *id,
 #endif
 }
 
-/* The forces, and the kick v += h a with it; vk gets the mean velocity after the kick. */
-static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3])
+/* Centre, mean velocity and the shape-matching matrix A = sum x_i q_i^T in one pass (SSE2:
+   the same sums element by element, so the same bits as the scalar loop). */
+static void blob_moments(const lava_mesh_template *t, const double *restrict p,
+                         const double *restrict v, double c[3], double vm[3], double A[9])
 {
-    const lava_mesh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
-    /* restrict: the arrays never overlap, so stores into a and g need not reload p and v. */
-    double *restrict p = b->p;
-    const double *restrict v = b->v;
-    double *restrict a = b->a, *restrict g = b->g, *restrict vw = b->v;
-
-    /* Centre, mean velocity and the shape-matching matrix in one pass. */
-    double c[3] = {0, 0, 0}, vm[3] = {0, 0, 0}, A[9] = {0};
+    const double *rest = t->rest;
+#ifdef __SSE2__
+    __m128d cxy = _mm_setzero_pd(), cz = cxy, vxy = cxy, vz = cxy;
+    __m128d a0 = cxy, a1 = cxy, a2 = cxy, a67 = cxy, a8 = cxy; /* aj: (A[j], A[3 + j]) */
     for (uint32_t i = 0; i < n; i++) {
-        const double *x = p + 3 * i, *q = t->rest + 3 * i;
+        const double *x = p + 3 * i, *q = rest + 3 * i, *w = v + 3 * i;
+        __m128d X = _mm_loadu_pd(x), Xz = _mm_load_sd(x + 2);
+        __m128d q01 = _mm_loadu_pd(q), q2 = _mm_load_sd(q + 2);
+        cxy = _mm_add_pd(cxy, X);
+        cz = _mm_add_sd(cz, Xz);
+        vxy = _mm_add_pd(vxy, _mm_loadu_pd(w));
+        vz = _mm_add_sd(vz, _mm_load_sd(w + 2));
+        a0 = _mm_add_pd(a0, _mm_mul_pd(X, _mm_unpacklo_pd(q01, q01)));
+        a1 = _mm_add_pd(a1, _mm_mul_pd(X, _mm_unpackhi_pd(q01, q01)));
+        a2 = _mm_add_pd(a2, _mm_mul_pd(X, _mm_unpacklo_pd(q2, q2)));
+        a67 = _mm_add_pd(a67, _mm_mul_pd(_mm_unpacklo_pd(Xz, Xz), q01));
+        a8 = _mm_add_sd(a8, _mm_mul_sd(Xz, q2));
+    }
+    _mm_storeu_pd(c, cxy);
+    _mm_store_sd(c + 2, cz);
+    _mm_storeu_pd(vm, vxy);
+    _mm_store_sd(vm + 2, vz);
+    double t0[2], t1[2], t2[2];
+    _mm_storeu_pd(t0, a0);
+    _mm_storeu_pd(t1, a1);
+    _mm_storeu_pd(t2, a2);
+    A[0] = t0[0]; A[1] = t1[0]; A[2] = t2[0];
+    A[3] = t0[1]; A[4] = t1[1]; A[5] = t2[1];
+    _mm_storeu_pd(A + 6, a67);
+    _mm_store_sd(A + 8, a8);
+#else
+    for (int k = 0; k < 3; k++)
+        c[k] = vm[k] = 0.0;
+    for (int k = 0; k < 9; k++)
+        A[k] = 0.0;
+    for (uint32_t i = 0; i < n; i++) {
+        const double *x = p + 3 * i, *q = rest + 3 * i;
         for (int k = 0; k < 3; k++) {
             c[k] += x[k];
             vm[k] += v[3 * i + k];
@@ -388,6 +415,21 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3])
             A[3 * k + 2] += x[k] * q[2];
         }
     }
+#endif
+}
+
+/* The forces, and the kick v += h a with it; vk gets the summed velocity after the kick and
+   *g2sum the summed |g|^2 (for the breathing dashpot). */
+static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], double *g2sum)
+{
+    const lava_mesh_template *t = &s->tpl;
+    const uint32_t n = t->vertex_count;
+    /* restrict: the arrays never overlap, so stores into v and g need not reload p. */
+    double *restrict p = b->p;
+    double *restrict g = b->g, *restrict vw = b->v;
+
+    double c[3], vm[3], A[9];
+    blob_moments(t, p, vw, c, vm, A);
     for (int k = 0; k < 3; k++) {
         c[k] /= n;
         vm[k] /= n;
@@ -408,8 +450,6 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3])
        and then summed per vertex (t->vface) in the order the faces come. */
     double *restrict n4 = s->work, *restrict f4 = s->work + 4 * ((size_t)t->face_count + 1);
     double vol6 = blob_face_normals(t, p, c, n4);
-    for (uint32_t i = 0; i < n; i++)
-        blob_gather(n4, t->vface + LAVA_MESH_RING * i, NULL, g + 3 * i);
     b->volume = vol6 / 6.0;
     double v0 = b->volume_full * b->fill;
     /* Pressure: a potential 1/2 kp (V - V0)^2 scaled so a volume strain e pushes each vertex
@@ -421,7 +461,12 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3])
     double excess = strain > LAVA_MESH_VOLUME_SLACK    ? strain - LAVA_MESH_VOLUME_SLACK
                   : strain < -LAVA_MESH_VOLUME_SLACK ? strain + LAVA_MESH_VOLUME_SLACK
                                                      : 0.0;
-    if (excess != 0.0) {
+    /* The gradient is gathered here only when that projection needs it first; otherwise
+       in the vertex loop below (one pass less over the vertices). */
+    const int gathered = excess != 0.0;
+    if (gathered) {
+        for (uint32_t i = 0; i < n; i++)
+            blob_gather(n4, t->vface + LAVA_MESH_RING * i, NULL, g + 3 * i);
         double g2 = 0.0;
         for (uint32_t i = 0; i < 3 * n; i++)
             g2 += g[i] * g[i];
@@ -447,15 +492,20 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3])
     /* Body forces: buoyancy, the leading face's extra drag, the anchor of a growing or
        melting blob (its pull; drag and damping come in integrate). */
     double speed = sqrt(vm[0] * vm[0] + vm[1] * vm[1] + vm[2] * vm[2]);
+    /* Form drag only for a moving blob; 0 otherwise (no branch per vertex: which vertices
+       lead changes from vertex to vertex, a branch the processor cannot predict). */
+    const double form = speed > 1e-6 ? LAVA_MESH_FORM_DRAG : 0.0;
     double tether[3] = {b->push[0], b->push[1], b->push[2]};
     if (b->state != LAVA_MESH_FREE)
         for (int k = 0; k < 3; k++)
             tether[k] += share * LAVA_MESH_TETHER * (b->anchor[k] - c[k]);
     const double lim = LAVA_MESH_SHAPE_LIMIT * r, lim2 = lim * lim;
+    double g2all = 0.0;
     for (uint32_t i = 0; i < n; i++) {
-        double *ai = a + 3 * i;
-        const double *gi = g + 3 * i;
+        double *gi = g + 3 * i;
         const double *xi = p + 3 * i;
+        if (!gathered)
+            blob_gather(n4, t->vface + LAVA_MESH_RING * i, NULL, gi);
         /* The springs: this vertex's edges in ascending order, + at an edge's b, - at its a. */
         double sum[3];
         blob_gather(f4, t->vedge + LAVA_MESH_RING * i, t->vedge_sign + LAVA_MESH_RING * i, sum);
@@ -477,21 +527,15 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3])
         sx += pc * gi[0] + tether[0];
         sy += pc * gi[1] + tether[1] + b->buoy[i];
         sz += pc * gi[2] + tether[2];
-        if (speed > 1e-6) {
-            /* Drag on the mean velocity's component along the unit normal g/|g|, pushed along
-               that normal: FORM_DRAG (g.vm) g / |g|^2 (no square root needed). */
-            double g2 = gi[0] * gi[0] + gi[1] * gi[1] + gi[2] * gi[2];
-            double gv = gi[0] * vm[0] + gi[1] * vm[1] + gi[2] * vm[2];
-            if (gv > 0.0 && g2 > 0.0) {
-                double f = LAVA_MESH_FORM_DRAG * gv / g2;
-                sx -= f * gi[0];
-                sy -= f * gi[1];
-                sz -= f * gi[2];
-            }
-        }
-        ai[0] = sx;
-        ai[1] = sy;
-        ai[2] = sz;
+        /* Drag on the mean velocity's component along the unit normal g/|g|, pushed along
+           that normal: FORM_DRAG (g.vm) g / |g|^2 where g.vm > 0 (no square root needed). */
+        double g2 = gi[0] * gi[0] + gi[1] * gi[1] + gi[2] * gi[2];
+        double gv = gi[0] * vm[0] + gi[1] * vm[1] + gi[2] * vm[2];
+        g2all += g2;
+        double f = form * (gv > 0.0 ? gv : 0.0) / (g2 > 0.0 ? g2 : 1.0);
+        sx -= f * gi[0];
+        sy -= f * gi[1];
+        sz -= f * gi[2];
         double *vi = vw + 3 * i;
         vi[0] += h * sx;
         vi[1] += h * sy;
@@ -500,10 +544,12 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3])
         vk[1] += vi[1];
         vk[2] += vi[2];
     }
+    *g2sum = g2all;
 }
 
-/* The rest of the step after the kick (vm: the mean velocity after it, summed). */
-static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3])
+/* The rest of the step after the kick (vm: the mean velocity after it, summed; g2: the
+   summed |g|^2). */
+static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3], double g2)
 {
     const lava_mesh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
@@ -512,47 +558,100 @@ static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3
     for (int k = 0; k < 3; k++)
         vm[k] /= n;
 
-    /* Damping, each an exact decay or a convex blend, so stable for any h: the liquid's drag
-       on the mean motion (and the anchor's damping), a weaker drag on motion relative to it,
-       the edge dashpots as pairwise velocity blends (momentum kept), and the breathing mode's
-       dashpot as a share of the velocity along the volume gradient. */
-    double drag = LAVA_MESH_DRAG + (b->state != LAVA_MESH_FREE ? LAVA_MESH_TETHER_DAMP : 0.0);
-    double em = exp(-drag * h), es = exp(-LAVA_MESH_SURFACE_DRAG * h);
-    double rate = 0.0, g2 = 0.0;
-    for (uint32_t i = 0; i < n; i++)
-        for (int k = 0; k < 3; k++) {
-            double *vk = v + 3 * i + k;
-            *vk = vm[k] * em + (*vk - vm[k]) * es;
-        }
+    /* Damping, each an exact decay or a convex blend, so stable for any h: the edge
+       dashpots as pairwise velocity blends (momentum kept), the liquid's drag on the mean
+       motion (and the anchor's damping), a weaker drag on motion relative to it, and the
+       breathing mode's dashpot as a share of the velocity along the volume gradient. The
+       blends keep a uniform velocity and are linear, so they commute with the drags: those
+       are applied after them, in the final pass over the vertices. */
     double beta = 0.5 * (1.0 - exp(-2.0 * s->k_damp * s->clamp_share * h));
     if (beta > 0.0) {
         /* Wave by wave (sim.h): the edge order's result, bit for bit, with a wave's edges
            independent of each other, so they overlap in the processor. */
-        const uint32_t *e = t->edges;
-        for (uint32_t m = 0; m < t->edge_count; m++) {
-            uint32_t k = t->wave_edges[m];
+        const uint32_t *e = t->edges, *we = t->wave_edges, ne = t->edge_count;
+#ifdef __SSE2__
+        const __m128d vb = _mm_set1_pd(beta);
+        for (uint32_t m = 0; m < ne; m++) {
+            uint32_t k = we[m];
+            double *vi = v + 3 * e[2 * k], *vj = v + 3 * e[2 * k + 1];
+            __m128d ixy = _mm_loadu_pd(vi), jxy = _mm_loadu_pd(vj);
+            __m128d dxy = _mm_mul_pd(vb, _mm_sub_pd(jxy, ixy));
+            double dz = beta * (vj[2] - vi[2]);
+            _mm_storeu_pd(vi, _mm_add_pd(ixy, dxy));
+            _mm_storeu_pd(vj, _mm_sub_pd(jxy, dxy));
+            vi[2] += dz;
+            vj[2] -= dz;
+        }
+#else
+        for (uint32_t m = 0; m < ne; m++) {
+            uint32_t k = we[m];
             double *vi = v + 3 * e[2 * k], *vj = v + 3 * e[2 * k + 1];
             double dx = beta * (vj[0] - vi[0]), dy = beta * (vj[1] - vi[1]),
                    dz = beta * (vj[2] - vi[2]);
             vi[0] += dx; vi[1] += dy; vi[2] += dz;
             vj[0] -= dx; vj[1] -= dy; vj[2] -= dz;
         }
+#endif
     }
+    double drag = LAVA_MESH_DRAG + (b->state != LAVA_MESH_FREE ? LAVA_MESH_TETHER_DAMP : 0.0);
+    const double em = exp(-drag * h), es = exp(-LAVA_MESH_SURFACE_DRAG * h);
+    /* The breathing rate g.v of the dragged velocities (computed, not stored: the final
+       pass drags them again, the same operations, so the same values). */
+    double rate = 0.0;
     for (uint32_t i = 0; i < n; i++) {
-        rate += g[3 * i] * v[3 * i] + g[3 * i + 1] * v[3 * i + 1] + g[3 * i + 2] * v[3 * i + 2];
-        g2 += g[3 * i] * g[3 * i] + g[3 * i + 1] * g[3 * i + 1] + g[3 * i + 2] * g[3 * i + 2];
+        const double *vi = v + 3 * i, *gi = g + 3 * i;
+        double ux = vm[0] * em + (vi[0] - vm[0]) * es, uy = vm[1] * em + (vi[1] - vm[1]) * es;
+        double uz = vm[2] * em + (vi[2] - vm[2]) * es;
+        rate += gi[0] * ux + gi[1] * uy + gi[2] * uz;
     }
     double breath = 2.0 * LAVA_MESH_PRESSURE_DAMPING * sqrt(3.0 * s->k_pressure);
     double gamma = g2 > 0.0 ? (1.0 - exp(-breath * h)) * rate / g2 : 0.0;
 
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     const double vmax2 = LAVA_MESH_MAX_SPEED * LAVA_MESH_MAX_SPEED;
+#ifdef __SSE2__
+    const __m128d vmxy = _mm_loadu_pd(vm), vmz = _mm_load_sd(vm + 2);
+    const __m128d vem = _mm_set1_pd(em), ves = _mm_set1_pd(es), vga = _mm_set1_pd(gamma);
+    const __m128d vh = _mm_set1_pd(h);
+    __m128d loxy = _mm_set1_pd(INFINITY), loz = loxy, hixy = _mm_set1_pd(-INFINITY), hiz = hixy;
     for (uint32_t i = 0; i < n; i++) {
         double *vi = v + 3 * i, *pi = p + 3 * i;
         const double *gi = g + 3 * i;
-        vi[0] -= gamma * gi[0];
-        vi[1] -= gamma * gi[1];
-        vi[2] -= gamma * gi[2];
+        __m128d uxy = _mm_add_pd(_mm_mul_pd(vmxy, vem),
+                                 _mm_mul_pd(_mm_sub_pd(_mm_loadu_pd(vi), vmxy), ves));
+        __m128d uz = _mm_add_sd(_mm_mul_sd(vmz, vem),
+                                _mm_mul_sd(_mm_sub_sd(_mm_load_sd(vi + 2), vmz), ves));
+        uxy = _mm_sub_pd(uxy, _mm_mul_pd(vga, _mm_loadu_pd(gi)));
+        uz = _mm_sub_sd(uz, _mm_mul_sd(vga, _mm_load_sd(gi + 2)));
+        __m128d sq = _mm_mul_pd(uxy, uxy);
+        double s2 = _mm_cvtsd_f64(sq) + _mm_cvtsd_f64(_mm_unpackhi_pd(sq, sq)) +
+                    _mm_cvtsd_f64(_mm_mul_sd(uz, uz));
+        if (s2 > vmax2) {
+            __m128d f = _mm_set1_pd(LAVA_MESH_MAX_SPEED / sqrt(s2));
+            uxy = _mm_mul_pd(uxy, f);
+            uz = _mm_mul_sd(uz, f);
+        }
+        _mm_storeu_pd(vi, uxy);
+        _mm_store_sd(vi + 2, uz);
+        __m128d pxy = _mm_add_pd(_mm_loadu_pd(pi), _mm_mul_pd(vh, uxy));
+        __m128d pz = _mm_add_sd(_mm_load_sd(pi + 2), _mm_mul_sd(vh, uz));
+        _mm_storeu_pd(pi, pxy);
+        _mm_store_sd(pi + 2, pz);
+        loxy = _mm_min_pd(pxy, loxy);
+        hixy = _mm_max_pd(pxy, hixy);
+        loz = _mm_min_sd(pz, loz);
+        hiz = _mm_max_sd(pz, hiz);
+    }
+    _mm_storeu_pd(b->bmin, loxy);
+    _mm_store_sd(b->bmin + 2, loz);
+    _mm_storeu_pd(b->bmax, hixy);
+    _mm_store_sd(b->bmax + 2, hiz);
+#else
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t i = 0; i < n; i++) {
+        double *vi = v + 3 * i, *pi = p + 3 * i;
+        const double *gi = g + 3 * i;
+        for (int k = 0; k < 3; k++)
+            vi[k] = vm[k] * em + (vi[k] - vm[k]) * es - gamma * gi[k];
         double s2 = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2];
         if (s2 > vmax2) {
             double f = LAVA_MESH_MAX_SPEED / sqrt(s2);
@@ -566,13 +665,37 @@ static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3
     }
     memcpy(b->bmin, lo, sizeof lo);
     memcpy(b->bmax, hi, sizeof hi);
+#endif
 }
 
 void lava_mesh_blob_substep(lava_sim *s, lava_mesh_blob *b, double h)
 {
-    double vm[3] = {0.0, 0.0, 0.0};
-    blob_forces(s, b, h, vm);
-    blob_integrate(s, b, h, vm);
+    double vm[3] = {0.0, 0.0, 0.0}, g2 = 0.0;
+    blob_forces(s, b, h, vm, &g2);
+    blob_integrate(s, b, h, vm, g2);
+}
+
+void lava_mesh_glass_bounds(lava_sim *s)
+{
+    /* Per band: the smaller radius at its two ends, less the most the radius can change
+       over half a band (|dr/dy| <= sum i |c_i| / height, as t = y / height is in [0, 1]),
+       less the wall margin: no point of the band has a smaller inner radius. */
+    const lava_bottle *bot = &s->lamp.bottle;
+    double slope = 0.0;
+    for (int i = 1; i <= bot->degree; i++)
+        slope += i * fabs(bot->coeff[i]);
+    slope /= bot->height;
+    const double band = bot->height / LAVA_MESH_GLASS_BINS;
+    const double safe = bot->min_radius - LAVA_MESH_WALL_MARGIN;
+    const double safe2 = safe > 0.0 ? safe * safe : 0.0;
+    s->glass_bin_scale = LAVA_MESH_GLASS_BINS / bot->height;
+    for (int k = 0; k < LAVA_MESH_GLASS_BINS; k++) {
+        double r0 = lava_bottle_radius(bot, k * band), r1 = lava_bottle_radius(bot, (k + 1) * band);
+        double lo = fmin(r0, r1) - 0.5 * slope * band - LAVA_MESH_WALL_MARGIN;
+        lo -= 1e-9 * (fabs(lo) + 1.0); /* rounding in the exact test */
+        /* Never below the narrowest radius, the bound the test had before the bands. */
+        s->glass_lo2[k] = fmax(lo > 0.0 ? lo * lo : 0.0, safe2);
+    }
 }
 
 void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
@@ -580,15 +703,17 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
     const uint32_t n = s->tpl.vertex_count;
     const lava_bottle *bot = &s->lamp.bottle;
     const double m = LAVA_MESH_WALL_MARGIN, top = bot->height - m;
-    const double safe = bot->min_radius - m, safe2 = safe > 0.0 ? safe * safe : 0.0;
     const double r = lava_mesh_blob_radius(s, b);
     const double cap = fmax(LAVA_MESH_PUSH_CAP * r * s->tpl.mean_edge, 0.02);
     const double slip = exp(-LAVA_MESH_FRICTION * h);
     const double share_heat = 1.0 - exp(-LAVA_MESH_CONTACT_HEAT * h);
     const double vmass = b->volume_full * b->fill / n;
+    const double bin_scale = s->glass_bin_scale, last_bin = LAVA_MESH_GLASS_BINS - 1;
     lava_mesh_pool *pool = &s->pool;
     const double pool_top = pool->top_max + m;
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    /* The box in registers (min/max of the same values: the same box). */
+    double lo0 = INFINITY, lo1 = INFINITY, lo2 = INFINITY;
+    double hi0 = -INFINITY, hi1 = -INFINITY, hi2 = -INFINITY;
     for (uint32_t i = 0; i < n; i++) {
         double *x = b->p + 3 * i, *v = b->v + 3 * i;
         /* The pool's surface: pushed up, the pool pushed down in return (ripples). */
@@ -626,8 +751,11 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
             x[1] = top;
             if (v[1] > 0.0) v[1] = 0.0;
         }
-        double r2 = x[0] * x[0] + x[2] * x[2];
-        if (r2 > safe2) {
+        /* The glass: exact only beyond its radius bound at this height (its band's). */
+        double r2 = x[0] * x[0] + x[2] * x[2], fb = x[1] * bin_scale;
+        fb = fb > 0.0 ? fb : 0.0; /* also for NaN: repaired later, never a bad index */
+        fb = fb < last_bin ? fb : last_bin;
+        if (r2 > s->glass_lo2[(int)fb]) {
             double R = lava_mesh_inner_radius(s, x[1]);
             if (r2 > R * R) {
                 double rr = sqrt(r2), f = R / rr;
@@ -646,32 +774,42 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
             double f = LAVA_MESH_MAX_SPEED / sqrt(s2);
             v[0] *= f; v[1] *= f; v[2] *= f;
         }
-        for (int k = 0; k < 3; k++) {
-            lo[k] = x[k] < lo[k] ? x[k] : lo[k];
-            hi[k] = x[k] > hi[k] ? x[k] : hi[k];
-        }
+        lo0 = x[0] < lo0 ? x[0] : lo0;
+        lo1 = x[1] < lo1 ? x[1] : lo1;
+        lo2 = x[2] < lo2 ? x[2] : lo2;
+        hi0 = x[0] > hi0 ? x[0] : hi0;
+        hi1 = x[1] > hi1 ? x[1] : hi1;
+        hi2 = x[2] > hi2 ? x[2] : hi2;
     }
-    memcpy(b->bmin, lo, sizeof lo);
-    memcpy(b->bmax, hi, sizeof hi);
+    b->bmin[0] = lo0; b->bmin[1] = lo1; b->bmin[2] = lo2;
+    b->bmax[0] = hi0; b->bmax[1] = hi1; b->bmax[2] = hi2;
 }
 
 int lava_mesh_blob_finite(const lava_sim *s, const lava_mesh_blob *b)
 {
-    /* x * 0 is (+-)0 for a finite x and NaN otherwise; four sums of those keep the loop free
-       of one long dependency chain and, unlike a sum of the values, can never overflow. */
+    /* x * 0 is (+-)0 for a finite x and NaN otherwise; sums of those in several chains keep
+       the loop free of one long dependency chain and, unlike a sum of the values, can never
+       overflow. */
     const uint32_t n3 = 3 * s->tpl.vertex_count, n = s->tpl.vertex_count;
     const double *p = b->p, *v = b->v, *t = b->t;
-    double z0 = 0.0, z1 = 0.0, z2 = 0.0, z3 = 0.0;
     uint32_t i = 0;
-    for (; i + 2 <= n3; i += 2) {
-        z0 += p[i] * 0.0;
-        z1 += p[i + 1] * 0.0;
-        z2 += v[i] * 0.0;
-        z3 += v[i + 1] * 0.0;
+    double z = 0.0;
+#ifdef __SSE2__
+    const __m128d zero = _mm_setzero_pd();
+    __m128d z0 = zero, z1 = zero, z2 = zero, z3 = zero;
+    for (; i + 4 <= n3; i += 4) {
+        z0 = _mm_add_pd(z0, _mm_mul_pd(_mm_loadu_pd(p + i), zero));
+        z1 = _mm_add_pd(z1, _mm_mul_pd(_mm_loadu_pd(p + i + 2), zero));
+        z2 = _mm_add_pd(z2, _mm_mul_pd(_mm_loadu_pd(v + i), zero));
+        z3 = _mm_add_pd(z3, _mm_mul_pd(_mm_loadu_pd(v + i + 2), zero));
     }
+    __m128d zs = _mm_add_pd(_mm_add_pd(z0, z1), _mm_add_pd(z2, z3));
+    z = _mm_cvtsd_f64(zs) + _mm_cvtsd_f64(_mm_unpackhi_pd(zs, zs));
+#endif
+    double z1s = 0.0;
     for (; i < n3; i++)
-        z0 += (p[i] + v[i]) * 0.0;
+        z += (p[i] + v[i]) * 0.0;
     for (i = 0; i < n; i++)
-        z1 += t[i] * 0.0;
-    return z0 + z1 + z2 + z3 == 0.0 && isfinite(b->q[0]) && isfinite(b->fill);
+        z1s += t[i] * 0.0;
+    return z + z1s == 0.0 && isfinite(b->q[0]) && isfinite(b->fill);
 }

@@ -24,19 +24,54 @@ static void col_cross(double *r, const double *a, const double *b)
     r[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-/* The blob's collision frame: its current centre, and per icosahedron face the plane through
-   its three corners plus that plane pushed out to bound the face's whole patch of vertices. */
+/* The frame's first part: the blob's current centre and the sphere about it through its
+   farthest vertex. Every fine face lies in that sphere, and so does every point the depth
+   test finds inside (it is inside the cone from the centre to a face, nearer than the face,
+   or nearer the centre than the face's mean radius), so a point outside it is outside. */
+static void col_sphere(const lava_sim *s, lava_mesh_blob *b)
+{
+    const uint32_t n = s->tpl.vertex_count;
+    const double *p = b->p;
+    double c[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++)
+            c[k] += p[3 * i + k];
+    for (int k = 0; k < 3; k++)
+        c[k] /= n;
+    memcpy(b->fc, c, sizeof c);
+    double r0 = 0.0, r1 = 0.0; /* two chains of maxima */
+    uint32_t i = 0;
+    for (; i + 2 <= n; i += 2) {
+        const double *x = p + 3 * i;
+        double ax = x[0] - c[0], ay = x[1] - c[1], az = x[2] - c[2];
+        double bx = x[3] - c[0], by = x[4] - c[1], bz = x[5] - c[2];
+        double da = ax * ax + ay * ay + az * az, db = bx * bx + by * by + bz * bz;
+        r0 = da > r0 ? da : r0;
+        r1 = db > r1 ? db : r1;
+    }
+    for (; i < n; i++) {
+        const double *x = p + 3 * i;
+        double ax = x[0] - c[0], ay = x[1] - c[1], az = x[2] - c[2];
+        double da = ax * ax + ay * ay + az * az;
+        r0 = da > r0 ? da : r0;
+    }
+    /* A hair larger, for rounding in the tests that rely on it. */
+    b->fr = sqrt(r0 > r1 ? r0 : r1) * (1.0 + 1e-12) + 1e-12;
+    b->fpad = 0.0;
+    b->frame_valid = 1;
+}
+
+/* The blob's collision frame: its sphere (if not made yet), and per icosahedron face the plane
+   through its three corners plus that plane pushed out to bound the face's whole patch of
+   vertices. */
 static void col_frame(const lava_sim *s, lava_mesh_blob *b)
 {
     const lava_mesh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
-    double c[3] = {0, 0, 0};
-    for (uint32_t i = 0; i < n; i++)
-        for (int k = 0; k < 3; k++)
-            c[k] += b->p[3 * i + k];
-    for (int k = 0; k < 3; k++)
-        c[k] /= n;
-    memcpy(b->fc, c, sizeof c);
+    if (b->frame_valid < 1)
+        col_sphere(s, b);
+    double c[3];
+    memcpy(c, b->fc, sizeof c);
     for (int f = 0; f < 20; f++) {
         double A[3], B[3], C[3], nrm[3];
         col_sub(A, b->p + 3 * t->ico_faces[f][0], c);
@@ -81,14 +116,14 @@ static void col_frame(const lava_sim *s, lava_mesh_blob *b)
         b->fdi[f] = most[f];
     for (int f = 0; f < 20; f++)
         b->fdi[f] += LAVA_MESH_WALL_MARGIN;
-    b->frame_valid = 1;
+    b->frame_valid = 2;
 }
 
 double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double x[3],
                               double normal[3], uint32_t tri[3], double weight[3])
 {
     const lava_mesh_template *t = &s->tpl;
-    if (!b->frame_valid)
+    if (b->frame_valid < 2)
         col_frame(s, b);
     double rel[3];
     col_sub(rel, x, b->fc);
@@ -237,11 +272,16 @@ static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b
     double wa = 1.0 / ma, wb = 1.0 / mb;
     double edge = fmin(lava_mesh_blob_radius(s, a), lava_mesh_blob_radius(s, b)) * t->mean_edge;
     double cap = LAVA_MESH_PUSH_CAP * edge;
+    /* b's sphere, grown by what pushes moved its vertices since it was made. */
+    const double rb = b->fr + b->fpad, rb2 = rb * rb;
     uint32_t count = 0;
     for (uint32_t i = 0; i < n; i++) {
         double *x = a->p + 3 * i;
         if (x[0] < b->bmin[0] || x[0] > b->bmax[0] || x[1] < b->bmin[1] || x[1] > b->bmax[1] ||
             x[2] < b->bmin[2] || x[2] > b->bmax[2])
+            continue;
+        double dx = x[0] - b->fc[0], dy = x[1] - b->fc[1], dz = x[2] - b->fc[2];
+        if (dx * dx + dy * dy + dz * dz > rb2)
             continue;
         double nrm[3], w[3];
         uint32_t tri[3];
@@ -278,6 +318,9 @@ static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b
                     b->v[3 * tri[m] + k] -= wb * w[m] * J * nrm[k];
         }
     }
+    /* Each vertex moved at most `cap` (once per pair): a's sphere grows by that. */
+    if (count)
+        a->fpad += cap;
     return count;
 }
 
@@ -294,10 +337,20 @@ void lava_mesh_collide(lava_sim *s)
             if (!b->alive || !col_boxes_overlap(a, b, 0.0))
                 continue;
             /* Both ways, each against the other's frame (built once per substep: the pushes
-               move vertices by less than the frame's margin). */
-            if (!a->frame_valid)
+               move vertices by less than the frame's margin). Spheres apart: no vertex of
+               either can be inside the other, and the planes are not needed (yet): until
+               they are, no contact moves the blob, so they come out the same later. */
+            if (a->frame_valid < 1)
+                col_sphere(s, a);
+            if (b->frame_valid < 1)
+                col_sphere(s, b);
+            double dx = a->fc[0] - b->fc[0], dy = a->fc[1] - b->fc[1], dz = a->fc[2] - b->fc[2];
+            double reach = a->fr + a->fpad + b->fr + b->fpad;
+            if (dx * dx + dy * dy + dz * dz > reach * reach)
+                continue;
+            if (a->frame_valid < 2)
                 col_frame(s, a);
-            if (!b->frame_valid)
+            if (b->frame_valid < 2)
                 col_frame(s, b);
             uint32_t hits = col_push(s, a, b) + col_push(s, b, a);
             if (!hits)

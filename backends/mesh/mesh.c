@@ -211,6 +211,7 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
         mm_destroy(s);
         return NULL;
     }
+    lava_mesh_glass_bounds(s);
     s->bulb_sigma = LAVA_MESH_BULB_SPREAD * s->bottom_radius;
     s->bulb_reach = LAVA_MESH_BULB_REACH * bot->height;
     s->blob_radius_max = LAVA_MESH_BLOB_FIT * rmin;

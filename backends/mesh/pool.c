@@ -213,10 +213,10 @@ static void pool_correct(lava_sim *s)
     /* A large miss (a neck, a clamped surface) is closed over several steps, not at once. */
     double most = 0.05 * s->lamp.bottle.height;
     dy = dy > most ? most : dy < -most ? -most : dy;
-    if (isfinite(dy) && dy != 0.0) {
+    /* The mesh is not rebuilt after the shift: whatever reads it next (the next correction,
+       a frame, the stats) rebuilds it first. */
+    if (isfinite(dy) && dy != 0.0)
         pool_shift(s, dy);
-        lava_mesh_pool_mesh(s);
-    }
 }
 
 /* Glass volume below height y, cm^3 (Simpson's rule over the radius polynomial). */

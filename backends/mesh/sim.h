@@ -89,6 +89,7 @@ extern const lava_param_desc lava_mesh_params[LAVA_MP_COUNT];
 #define LAVA_MESH_HEAT_EVERY 4         /* a blob's heat and buoyancy are stepped every this
                                           many 1/120 s steps (staggered over the blobs) */
 #define LAVA_MESH_HEAT_DT (LAVA_MESH_HEAT_EVERY / 120.0) /* ... or once this much is due */
+#define LAVA_MESH_GLASS_BINS 256    /* height bands of the glass's radius bound */
 #define LAVA_MESH_RING 6               /* most edges (and faces) around an icosphere vertex */
 
 typedef enum lava_mesh_state {
@@ -146,7 +147,7 @@ typedef struct lava_mesh_blob {
     double fill;              /* current share of volume_full (grows / shrinks), (0, 1] */
     double progress;          /* 0..1 through growing or absorbing */
     double fill_start;        /* fill when absorbing began */
-    double *p, *v, *a;        /* 3 per vertex: position cm, velocity cm/s, acceleration */
+    double *p, *v;            /* 3 per vertex: position cm, velocity cm/s */
     double *g;                /* 3 per vertex: 6 x the volume gradient (summed face normals) */
     double *t;                /* per vertex temperature 0..1 */
     double *buoy;             /* per vertex buoyancy, cm/s^2 (from t, at each heat step) */
@@ -162,9 +163,12 @@ typedef struct lava_mesh_blob {
     int pool_contact;         /* 1: collides with the pool surface */
     uint32_t pool_touch;      /* vertices that touched the pool in the last step */
     uint32_t contact_vertices;/* vertices pushed out of other blobs in the last step */
-    /* Collision frame, rebuilt when another blob's box overlaps this one's. */
+    /* Collision frame, rebuilt when another blob's box overlaps this one's: first only its
+       bounding sphere (frame_valid 1), the planes too once a pair's spheres overlap (2). */
     int frame_valid;
     double fc[3];             /* centre used by the frame */
+    double fr;                /* farthest vertex from fc when the sphere was made, cm */
+    double fpad;              /* cm: the most its vertices were pushed since (contacts) */
     double fn[20][3];         /* icosahedron face normals */
     double fd[20];            /* plane offsets from the centre (ico face) */
     double fdi[20];           /* offsets pushed out to the blob's farthest vertex */
@@ -223,6 +227,10 @@ struct lava_sim {
     int warned_clamp;
 
     double bottom_radius;     /* glass radius at y = 0 */
+    /* A lower bound of the inner radius squared in each of LAVA_MESH_GLASS_BINS height bands:
+       a vertex nearer the axis than that needs no exact glass test (containment). */
+    double glass_lo2[LAVA_MESH_GLASS_BINS];
+    double glass_bin_scale;   /* bins per cm */
     double blob_volume;       /* cm^3: nominal volume of one blob */
     double blob_radius_max;   /* cm */
     double bulb_sigma, bulb_reach;
@@ -271,6 +279,8 @@ void lava_mesh_blob_heat(lava_sim *s, lava_mesh_blob *b, double dt);
    and moves them (symplectic Euler with exact drag and damping), clamps their speed and
    updates the box. */
 void lava_mesh_blob_substep(lava_sim *s, lava_mesh_blob *b, double h);
+/* blob.c: fills glass_lo2 for the lamp's bottle (at create). */
+void lava_mesh_glass_bounds(lava_sim *s);
 /* blob.c: keeps every vertex inside the glass and above the pool; updates the box. h is the
    contact pass's length. */
 void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h);

@@ -22,6 +22,8 @@ static void check_particles(lava_sim *s)
             s->non_finite_found++;
             s->t[i] = 0.0f;
         }
+        if (lava_particles_clear_of_glass(s, i))
+            continue; /* inside, finite: nothing to count or repair */
         double x = s->x[i], y = s->y[i], z = s->z[i];
         if (isfinite(x) && isfinite(y) && isfinite(z)) {
             double r = lava_bottle_radius(b, y);
@@ -92,22 +94,18 @@ static void count_collisions(lava_sim *s, int count_events)
 }
 
 /* Joins same-blob pairs closer than D straight from the physics neighbour list, when it
-   holds every such pair: D within the interaction range and nobody moved more than half the
-   skin since it was built. Returns 1 if it did, 0 if the cell-list search must do it. */
+   can hold every such pair: D within the interaction range. A stale list is rebuilt first
+   (the next substep would rebuild it anyway), which is far cheaper than a search of its own.
+   Returns 1 if it did, 0 if the cell-list search must do it. */
 static int list_connect(lava_sim *s)
 {
-    if (!s->nbr_valid || !(s->split <= fmax(s->cutoff, s->contact)))
+    if (!(s->split <= fmax(s->cutoff, s->contact)) || lava_particles_fresh_neighbours(s) != 0)
         return 0;
-    const float lim2 = (float)(0.25 * s->skin * s->skin), d2 = (float)(s->split * s->split);
-    for (uint32_t i = 0; i < s->n; i++) {
-        float dx = s->x[i] - s->x0[i], dy = s->y[i] - s->y0[i], dz = s->z[i] - s->z0[i];
-        if (!(dx * dx + dy * dy + dz * dz <= lim2))
-            return 0;
-    }
+    const float d2 = (float)(s->split * s->split);
     for (uint32_t i = 0; i < s->n; i++)
         for (uint32_t k = s->nbr_start[i]; k < s->nbr_start[i + 1]; k++) {
             uint32_t j = s->nbr[k];
-            if (s->blob[i] != s->blob[j])
+            if (j >= s->n || s->blob[i] != s->blob[j]) /* j = n: padding */
                 continue;
             float dx = s->x[j] - s->x[i], dy = s->y[j] - s->y[i], dz = s->z[j] - s->z[i];
             if (dx * dx + dy * dy + dz * dz < d2)

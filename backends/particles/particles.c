@@ -125,7 +125,7 @@ static int alloc_all(lava_sim *s)
         if (!(*w[k] = calloc(3 * n + 2, sizeof(uint32_t))))
             return -1;
     if (!(s->nbr_start = calloc(n + 1, sizeof *s->nbr_start)) ||
-        !(s->body = calloc(n, sizeof *s->body)) || !(s->acc = calloc(n, sizeof *s->acc)) ||
+        !(s->body = calloc(n + 1, sizeof *s->body)) || !(s->acc = calloc(n + 1, sizeof *s->acc)) ||
         !(s->blob_grounded = calloc(n, 1)) ||
         !(s->pair_table = calloc(LAVA_PP_CONTACT_SET, sizeof *s->pair_table)) ||
         !(s->pair_list = calloc(LAVA_PP_CONTACT_SET, sizeof *s->pair_list)) ||
@@ -478,7 +478,10 @@ static void get_stats(lava_sim *s, lava_stats *st)
 }
 
 /* --quality: particle count, least substeps and the surface grid (docs/BACKENDS.md). medium
-   is the descriptor's defaults; ultra is the benchmark's reference. */
+   is the descriptor's defaults; ultra is the benchmark's reference: the most particles (the
+   statistics depend on the count) and the finest grid, and 3 least substeps, one more than
+   the stability bound takes at that count (the trajectories barely depend on the step, and
+   4 cost 1.2x as much, too long for the bench's 600 s long run). */
 static const lava_preset_value particles_low[] = {
     {"particles", 500}, {"substeps", 1}, {"grid_cell", 0.5}};
 static const lava_preset_value particles_medium[] = {
@@ -486,7 +489,7 @@ static const lava_preset_value particles_medium[] = {
 static const lava_preset_value particles_high[] = {
     {"particles", 4000}, {"substeps", 2}, {"grid_cell", 0}};
 static const lava_preset_value particles_ultra[] = {
-    {"particles", 10000}, {"substeps", 4}, {"grid_cell", 0.1}};
+    {"particles", 10000}, {"substeps", 3}, {"grid_cell", 0.1}};
 #define PRESET(name, v) {name, v, sizeof v / sizeof v[0]}
 static const lava_quality_preset particles_presets[] = {
     PRESET("low", particles_low), PRESET("medium", particles_medium),

@@ -77,6 +77,7 @@ static void wall_bands(lava_sim *s)
     const lava_bottle *b = &s->lamp.bottle;
     const int samples = 16;
     double dy = b->height / (LAVA_PP_WALL_BANDS * samples);
+    s->wall_band_scale = LAVA_PP_WALL_BANDS / b->height;
     for (int k = 0; k < LAVA_PP_WALL_BANDS; k++) {
         double rmin = INFINITY, slope = 0.0;
         for (int q = 0; q <= samples; q++) {
@@ -361,9 +362,10 @@ LAVA_PP_INLINE void pair_four(lava_sim *s, const pair_ctx *c, pair_i *a, __m128 
     }
     int touch = _mm_movemask_ps(_mm_andnot_ps(same, _mm_and_ps(reach,
                                 _mm_cmplt_ps(r2, _mm_set1_ps(c->contact2)))));
-    for (int l = 0; l < 4; l++)
-        if (touch & (1 << l))
-            add_contact(s, a->index, js[l]);
+    if (touch)
+        for (int l = 0; l < 4; l++)
+            if (touch & (1 << l))
+                add_contact(s, a->index, js[l]);
     if (!bonds)
         return;
     const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps();
@@ -411,15 +413,16 @@ LAVA_PP_INLINE void pair_four(lava_sim *s, const pair_ctx *c, pair_i *a, __m128 
     _mm_storeu_ps(oz, fz);
     _mm_storeu_ps(of, flow);
     _mm_storeu_ps(ow, w);
-    for (int l = 0; l < 4; l++)
-        if (bonds & (1 << l)) {
-            lava_pacc *o = &c->acc[js[l]];
-            o->ax -= ox[l];
-            o->ay -= oy[l];
-            o->az -= oz[l];
-            o->heat -= of[l];
-            o->nb += ow[l];
-        }
+    /* Every lane, bonded or not (a lane without a bond adds zeros, which changes nothing,
+       and the padding's sentinel has its own record): no branch to mispredict. */
+    for (int l = 0; l < 4; l++) {
+        lava_pacc *o = &c->acc[js[l]];
+        o->ax -= ox[l];
+        o->ay -= oy[l];
+        o->az -= oz[l];
+        o->heat -= of[l];
+        o->nb += ow[l];
+    }
 }
 
 /* All of particle a's list entries: blocks of four, the rest one by one. */
@@ -518,21 +521,59 @@ static int grow_neighbours(lava_sim *s)
     return 0;
 }
 
-/* Stage 1: the Verlet neighbour list. Rebuilt (cell sort + one cell-list sweep with the range
-   widened by a skin) only when some particle has moved more than half the skin since the last
-   build, which at lamp speeds is every ten or more substeps. */
-static void stage_neighbours(lava_sim *s)
+/* Pads particle p's entries (from `first`) to a whole number of SIMD blocks with the
+   sentinel n, a particle far outside everything's reach: the sweep then never falls back to
+   the scalar loop for a remainder. */
+static uint32_t pad_entries(uint32_t *list, uint32_t count, uint32_t first, uint32_t n)
 {
-    uint32_t n = s->n;
-    float lim2 = (float)(0.25 * s->skin * s->skin);
-    int rebuild = !s->nbr_valid;
-    for (uint32_t i = 0; i < n && !rebuild; i++) {
+    while ((count - first) % LAVA_PP_PAD)
+        list[count++] = n;
+    return count;
+}
+
+/* Has anyone moved more than half the skin since the last build (so a pair missing from the
+   list may have come within range)? */
+static int neighbours_stale(const lava_sim *s)
+{
+    if (!s->nbr_valid)
+        return 1;
+    const float lim2 = (float)(0.25 * s->skin * s->skin);
+    for (uint32_t i = 0; i < s->n; i++) {
         float dx = s->x[i] - s->x0[i], dy = s->y[i] - s->y0[i], dz = s->z[i] - s->z0[i];
         if (!(dx * dx + dy * dy + dz * dz <= lim2))
-            rebuild = 1;
+            return 1;
     }
-    if (!rebuild)
-        return;
+    return 0;
+}
+
+static void build_neighbours(lava_sim *s);
+
+/* Stage 1: the Verlet neighbour list. Rebuilt (cell sort + one cell-list sweep with the range
+   widened by a skin) only when some particle has moved more than half the skin since the last
+   build: every 3 to 5 substeps in a busy lamp (blobs rising at cm/s move as a whole). */
+static void stage_neighbours(lava_sim *s)
+{
+    if (neighbours_stale(s))
+        build_neighbours(s);
+}
+
+int lava_particles_fresh_neighbours(lava_sim *s)
+{
+    if (!neighbours_stale(s))
+        return 0;
+    build_neighbours(s);
+    /* The sort moved the particles: the contact list names them by their old indices. */
+    uint32_t *where = s->tmp_a;
+    for (uint32_t p = 0; p < s->n; p++)
+        where[s->grid.order[p]] = p;
+    for (uint32_t k = 0; k < 2 * s->contact_count; k++)
+        s->contacts[k] = where[s->contacts[k]];
+    return s->nbr_valid ? 0 : -1;
+}
+
+static void build_neighbours(lava_sim *s)
+{
+    uint32_t n = s->n;
     sort_by_cell(s);
     memcpy(s->x0, s->x, n * sizeof *s->x0);
     memcpy(s->y0, s->y, n * sizeof *s->y0);
@@ -558,7 +599,7 @@ static void stage_neighbours(lava_sim *s)
             first[p] = count;
             r0[0] = p + 1; /* own cell: the particles after p */
             r1[0] = a1;
-            uint64_t want = 0;
+            uint64_t want = LAVA_PP_PAD - 1; /* room for the padding too */
             for (int k = 0; k < nr; k++)
                 want += r1[k] - r0[k];
             while (cap - count < want) {
@@ -577,6 +618,7 @@ static void stage_neighbours(lava_sim *s)
                         list[count] = q;
                         count += dx * dx + dy * dy + dz * dz < reach2;
                     }
+                count = pad_entries(list, count, first[p], n);
                 continue;
             }
             for (int k = 0; k < nr; k++)
@@ -595,6 +637,16 @@ static void stage_neighbours(lava_sim *s)
                     }
                     list[count++] = q;
                 }
+            if (cap - count < LAVA_PP_PAD - 1) {
+                s->nbr_count = count;
+                if (grow_neighbours(s) != 0) {
+                    s->nbr_valid = 0;
+                    return;
+                }
+                cap = s->nbr_cap;
+                list = s->nbr;
+            }
+            count = pad_entries(list, count, first[p], n);
         }
     }
     s->nbr_count = count;
@@ -614,6 +666,9 @@ static void stage_pairs(lava_sim *s, double h)
     for (uint32_t i = 0; i < n; i++)
         s->body[i] = (lava_pbody){s->x[i], s->y[i], s->z[i], s->blob[i],
                                   s->vx[i], s->vy[i], s->vz[i], s->t[i]};
+    /* The padding's sentinel: far from everything (its squared distance stays finite in
+       float), in no blob, so it never touches or bonds. */
+    s->body[n] = (lava_pbody){1e18f, 1e18f, 1e18f, UINT32_MAX, 0.0f, 0.0f, 0.0f, 0.0f};
     memset(s->acc, 0, n * sizeof *s->acc);
 
     /* Explicit heat flow stays stable while (rate * neighbours * h) < 1. */
@@ -775,24 +830,24 @@ static void stage_separate(lava_sim *s)
     }
 }
 
+int lava_particles_clear_of_glass(const lava_sim *s, uint32_t i)
+{
+    const lava_bottle *b = &s->lamp.bottle;
+    double x = s->x[i], y = s->y[i], z = s->z[i];
+    if (!(y >= s->radius && y <= b->height - s->radius) || !isfinite(s->vx[i]) ||
+        !isfinite(s->vy[i]) || !isfinite(s->vz[i]))
+        return 0;
+    int k = (int)(y * s->wall_band_scale);
+    k = k < 0 ? 0 : k >= LAVA_PP_WALL_BANDS ? LAVA_PP_WALL_BANDS - 1 : k;
+    return x * x + z * z <= s->wall_clear2[k];
+}
+
 /* Stage 7: the glass. */
 static void stage_walls(lava_sim *s)
 {
-    const lava_bottle *b = &s->lamp.bottle;
-    const double ylo = s->radius, yhi = b->height - s->radius;
-    const double bands = LAVA_PP_WALL_BANDS / b->height;
-    for (uint32_t i = 0; i < s->n; i++) {
-        /* Well inside the glass (most particles): what contain() would leave as it is. */
-        double x = s->x[i], y = s->y[i], z = s->z[i];
-        if (y >= ylo && y <= yhi && isfinite(s->vx[i]) && isfinite(s->vy[i]) &&
-            isfinite(s->vz[i])) {
-            int k = (int)(y * bands);
-            k = k < 0 ? 0 : k >= LAVA_PP_WALL_BANDS ? LAVA_PP_WALL_BANDS - 1 : k;
-            if (x * x + z * z <= s->wall_clear2[k])
-                continue;
-        }
-        lava_particles_contain(s, i);
-    }
+    for (uint32_t i = 0; i < s->n; i++)
+        if (!lava_particles_clear_of_glass(s, i))
+            lava_particles_contain(s, i);
 }
 
 /* Stage 8: temperature: heat shared with bonded neighbours, the bulb's heating near the bottom
@@ -826,8 +881,13 @@ static void stage_heat(lava_sim *s, double h)
                                  (float)(1.0 - LAVA_PP_COOL_INTERIOR) * expo * skin);
         float k = q + c;
         if (k > 0.0f) {
-            float eq = (q + c * tl) / k;
-            T = eq + (T - eq) * expf(-k * hf);
+            float eq = (q + c * tl) / k, x = k * hf;
+            /* exp(-x): at lamp rates x is a few thousandths, where four Taylor terms are
+               exact in float (the error, x^5 / 120, is below 3e-9 for x < 0.05). */
+            float decay = x < 0.05f ? 1.0f - x * (1.0f - x * (0.5f - x * (1.0f / 6.0f - x *
+                                                                (1.0f / 24.0f))))
+                                    : expf(-x);
+            T = eq + (T - eq) * decay;
         }
         if (!(T > 0.0f))
             T = 0.0f; /* also NaN */

@@ -66,6 +66,8 @@ extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
 #define LAVA_PP_CONTACTS_PER_PARTICLE 16 /* hard cap on the contact list */
 #define LAVA_PP_NEIGHBOURS_MAX 64      /* hard cap on listed neighbours per particle (mean) */
 #define LAVA_PP_SKIN 0.25              /* neighbour list skin / interaction range */
+#define LAVA_PP_PAD 4                  /* neighbour entries per particle: a multiple of this
+                                          (the SIMD block), padded with the sentinel n */
 #define LAVA_PP_CONTACT_SET 2048       /* blob pairs remembered per pass (power of two) */
 #define LAVA_PP_RECONTACT 0.5          /* s apart before the same two blobs collide anew */
 #define LAVA_PP_WALL_BANDS 64          /* height bands of the glass's inner radius bound */
@@ -99,6 +101,7 @@ struct lava_sim {
     /* Per height band, the square of a radius no particle centre within it can reach the
        glass from (below min r - rp over the band): particles inside it skip the wall test. */
     double wall_clear2[LAVA_PP_WALL_BANDS];
+    double wall_band_scale; /* bands per cm of height */
 
     /* Particles, structure of arrays (their pair sums, acceleration, heat flow and bonded
        neighbours, are in acc[], written by the pair sweep and read by the later stages). */
@@ -123,7 +126,7 @@ struct lava_sim {
     int nbr_valid;
     uint64_t nbr_builds;
     float *x0, *y0, *z0;   /* positions at the last build */
-    lava_pbody *body;      /* packed copies for the pair sweep */
+    lava_pbody *body;      /* packed copies for the pair sweep, n + 1 (the sentinel) */
     lava_pacc *acc;
     lava_pblobs uf;
     uint32_t *comp, *tmp_a, *tmp_b, *tmp_c, *tmp_d;
@@ -172,6 +175,16 @@ void lava_particles_contain(lava_sim *s, uint32_t i);
 /* physics.c: the neighbour cell list over the bottle, with cells no smaller than `range`
    (which must cover the interaction range plus the skin); invalidates the neighbour list. */
 int lava_particles_grid(lava_sim *s, double range);
+
+/* physics.c: makes the neighbour list hold every pair within the interaction range now,
+   rebuilding it (which re-sorts the particles; the contact list is renumbered to match) if
+   particles moved too far since the last build. Uses tmp_a. Returns 0, or -1 when the list
+   cannot be built (too dense). */
+int lava_particles_fresh_neighbours(lava_sim *s);
+
+/* physics.c: 1 if particle i is finite and so far inside the glass (within its height band's
+   wall_clear2) that contain() would leave it as it is: most particles; else 0. */
+int lava_particles_clear_of_glass(const lava_sim *s, uint32_t i);
 
 /* events.c: recomputes blobs (splits under the split distance, merges of hot touching blobs),
    updates the counters and repairs non-finite particles. Returns 0, or -1 if out of memory. */

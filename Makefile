@@ -185,9 +185,10 @@ $(BENCH_PROGRAM): $(BENCH_OBJS) $(CORE_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(CORE_LIBS)
 
+# BENCH=quick must fit CI's two minutes: its desktop lamps warm 5 s (a smoke test, not figures).
 bench: all $(BENCH_PROGRAM)
 	$(BENCH_PROGRAM) $(if $(filter quick,$(BENCH)),--quick,--doc docs/BENCHMARKS.md) --out bench/results
-	@$(MAKE) --no-print-directory bench-desktop $(if $(filter quick,$(BENCH)),SECONDS_EACH=3 WARMUP=20)
+	@$(MAKE) --no-print-directory bench-desktop $(if $(filter quick,$(BENCH)),SECONDS_EACH=3 WARMUP=5)
 
 # Windowed frame rate and CPU against xscreensaver's lavalite in one private Xvfb; the shim
 # counts the peer's buffer swaps (bench/desktop.sh).

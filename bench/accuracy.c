@@ -1,14 +1,17 @@
 /* Accuracy against ultra: long runs that compare distributions (wax heights, blob rise and fall
    speeds, blob counts), the invariants and the enclosed volume, and the short-horizon
-   trajectory error for halving step sizes. The runs are independent processes (fork), `jobs`
-   at a time, writing into shared memory, because they are the bulk of the benchmark's time. */
+   trajectory error for halving step sizes. The runs are independent processes (fork), up to
+   `jobs` at a time, the dearest first, writing into shared memory, because they are the bulk
+   of the benchmark's time; the caller polls the pool between its own measurements. */
 #include "bench.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "geometry.h"
@@ -36,11 +39,13 @@ typedef struct longrun_job {
     hist height, rise, fall;
     double blob_sum, samples, volume_sum, volume_samples;
     uint64_t outside, non_finite;
+    double cpu_s, long_run;    /* the child's CPU seconds (all of it), simulated seconds */
 } longrun_job;
 
 typedef struct conv_job {
     int backend, index;        /* index < halvings: tested; == halvings: the reference */
     double knob_value, step;
+    char knob[32];
     int ok;
     uint32_t points;
     float pos[3 * CONV_MAX_POINTS];
@@ -153,7 +158,7 @@ static double surface_volume(lava_surface *surf, const bench_scene *s, const lav
     return bench_geometry_volume(g->vertices, g->indices, g->index_count, NULL);
 }
 
-static void run_longrun(const bench_config *c, const char *name, longrun_job *j)
+static void run_longrun(const bench_config *c, const char *name, longrun_job *j, double weight)
 {
     bench_scene s;
     char err[8192];
@@ -181,8 +186,15 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j)
     bench_view_demand(&s, LAVA_WANT_SURFACE, &demand);
     long samples = lround(c->long_run / c->sample_every), skip = lround(c->long_skip /
                                                                            c->sample_every);
+    /* A run planned to take minutes says how far it is, four times. */
+    long quarter = weight > 120 ? samples / 4 : 0;
+    double t0 = bench_cpu_now();
     for (long k = 1; k <= samples; k++) {
         bench_scene_run(&s, c->sample_every);
+        if (quarter > 0 && k % quarter == 0 && k < samples)
+            bench_progress("  %s %s: %.0f of %.0f simulated s, %.0f s CPU", name,
+                           lava_cli_quality_name((lava_quality)j->level), k * c->sample_every,
+                           c->long_run, bench_cpu_now() - t0);
         if (k < skip)
             continue;
         lava_frame f;
@@ -231,6 +243,7 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j)
         }
     }
     j->ok = 1;
+    j->long_run = c->long_run;
     lava_geometry_free(&geo);
     lava_surface_destroy(surf);
     free(prev);
@@ -266,7 +279,7 @@ static void run_conv(const bench_config *c, const char *name, conv_job *j)
     double base, one;
     const char *knob = step_knob(&s.plugin.backend, &base, &one);
     /* Every run shares the warm-up, at the default step; only the last second differs. */
-    bench_scene_run(&s, c->quick ? 5.0 : 60.0);
+    bench_scene_run(&s, bench_conv_warmup(c));
     if (!knob || bench_scene_set(&s, knob, j->knob_value) != 0) {
         bench_scene_close(&s);
         return;
@@ -281,6 +294,7 @@ static void run_conv(const bench_config *c, const char *name, conv_job *j)
     j->points = f.point_count < CONV_MAX_POINTS ? f.point_count : CONV_MAX_POINTS;
     for (uint32_t i = 0; i < j->points; i++)
         memcpy(&j->pos[3 * i], f.points[i].position, sizeof f.points[i].position);
+    snprintf(j->knob, sizeof j->knob, "%s", knob);
     j->ok = 1;
     bench_scene_close(&s);
 }
@@ -313,9 +327,25 @@ static double nearest_rms(const conv_job *a, const conv_job *b)
 typedef struct task {
     int kind;            /* 0 long run, 1 convergence */
     int index;
-    double weight;       /* expected cost, to start the longest first */
+    double weight;       /* expected CPU seconds, to start the longest first */
     char label[96];
 } task;
+
+struct bench_pool {
+    const bench_config *c;
+    char (*names)[64];
+    int backends;
+    const int *selected;
+    longrun_job *lj;
+    conv_job *cj;
+    int n_long, n_conv, per_conv;
+    task *tasks;
+    int is_shared;
+    int nt, next, running, finished;
+    pid_t pids[64];
+    int pid_task[64];
+    double started;      /* wall clock at the first fork */
+};
 
 static int by_weight(const void *a, const void *b)
 {
@@ -336,6 +366,8 @@ static void fill_accuracy(bench_accuracy *a, const longrun_job *j, const longrun
         return;
     a->done = 1;
     a->samples = j->samples;
+    a->cpu_s = j->cpu_s;
+    a->long_run = j->long_run;
     a->mean_height = hist_mean(&j->height);
     a->mean_blobs = j->blob_sum / j->samples;
     a->mean_rise = hist_mean(&j->rise);
@@ -357,37 +389,73 @@ static void fill_accuracy(bench_accuracy *a, const longrun_job *j, const longrun
     a->err_longrun = fmax(fmax(a->err_height, a->err_blobs), fmax(a->err_rise, a->err_fall));
 }
 
-void bench_accuracy_run(const bench_config *c, char names[][64], int backends,
-                        const double physics_ms[][LAVA_QUALITY_COUNT],
-                        bench_accuracy acc[][LAVA_QUALITY_COUNT], bench_accuracy *noise,
-                        bench_convergence *conv)
+double bench_conv_warmup(const bench_config *c)
 {
-    int n_long = backends * (LAVA_QUALITY_COUNT + 1), per_conv = c->halvings + 1;
-    int n_conv = backends * per_conv;
-    longrun_job *lj = shared((size_t)n_long * sizeof *lj);
-    conv_job *cj = shared((size_t)n_conv * sizeof *cj);
-    task *tasks = calloc((size_t)(n_long + n_conv), sizeof *tasks);
-    if (!lj || !cj || !tasks) {
-        bench_progress("accuracy: out of memory");
-        free(tasks);
-        return;
+    return c->quick ? 5.0 : 60.0;
+}
+
+int bench_accuracy_tasks(const bench_config *c, char names[][64], int backends,
+                         const int *selected, const double long_ms[][LAVA_QUALITY_COUNT],
+                         const double *conv_ms, double *weights, int max)
+{
+    bench_pool *p = bench_accuracy_start(c, names, backends, selected, long_ms, conv_ms, 0);
+    if (!p)
+        return 0;
+    int n = 0;
+    for (; n < p->nt && n < max; n++)
+        weights[n] = p->tasks[n].weight;
+    bench_accuracy_finish(p, NULL, NULL, NULL);
+    return n;
+}
+
+bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int backends,
+                                 const int *selected,
+                                 const double long_ms[][LAVA_QUALITY_COUNT],
+                                 const double *conv_ms, int allocate_runs)
+{
+    bench_pool *p = calloc(1, sizeof *p);
+    if (!p)
+        return NULL;
+    p->c = c;
+    p->names = names;
+    p->backends = backends;
+    p->selected = selected;
+    p->per_conv = c->halvings + 1;
+    p->n_long = backends * (LAVA_QUALITY_COUNT + 1);
+    p->n_conv = backends * p->per_conv;
+    /* Planning only needs the tasks and their weights, not the large shared results. */
+    if (allocate_runs) {
+        p->lj = shared((size_t)p->n_long * sizeof *p->lj);
+        p->cj = shared((size_t)p->n_conv * sizeof *p->cj);
+    } else {
+        p->lj = calloc((size_t)p->n_long, sizeof *p->lj);
+        p->cj = calloc((size_t)p->n_conv, sizeof *p->cj);   /* untouched pages */
     }
-    int nt = 0;
-    for (int b = 0; b < backends; b++)
-        for (int q = 0; q <= LAVA_QUALITY_COUNT; q++) {
-            longrun_job *j = &lj[b * (LAVA_QUALITY_COUNT + 1) + q];
+    p->is_shared = allocate_runs;
+    p->tasks = calloc((size_t)(p->n_long + p->n_conv), sizeof *p->tasks);
+    if (!p->lj || !p->cj || !p->tasks) {
+        bench_progress("accuracy: out of memory");
+        bench_accuracy_finish(p, NULL, NULL, NULL);
+        return NULL;
+    }
+    int long_runs = (c->sections & BENCH_LONG) != 0, conv_runs = (c->sections & BENCH_CONV) != 0;
+    for (int b = 0; b < backends && long_runs; b++)
+        for (int q = 0; q <= LAVA_QUALITY_COUNT && selected[b]; q++) {
+            longrun_job *j = &p->lj[b * (LAVA_QUALITY_COUNT + 1) + q];
             /* The extra run is the default level with another seed: the noise floor. */
             j->backend = b;
             j->level = q < LAVA_QUALITY_COUNT ? q : LAVA_QUALITY_DEFAULT;
             j->seed = q < LAVA_QUALITY_COUNT ? BENCH_SEED : BENCH_SEED + 1;
-            tasks[nt] = (task){0, b * (LAVA_QUALITY_COUNT + 1) + q,
-                               physics_ms[b][j->level] * c->long_run, ""};
-            snprintf(tasks[nt].label, sizeof tasks[nt].label, "%s %s%s, %.0f simulated s",
-                     names[b], lava_cli_quality_name((lava_quality)j->level),
+            task *t = &p->tasks[p->nt++];
+            *t = (task){0, b * (LAVA_QUALITY_COUNT + 1) + q,
+                        long_ms[b][j->level] / 1000.0 * c->long_run, ""};
+            snprintf(t->label, sizeof t->label, "%s %s%s, %.0f simulated s", names[b],
+                     lava_cli_quality_name((lava_quality)j->level),
                      q < LAVA_QUALITY_COUNT ? "" : " (seed 2)", c->long_run);
-            nt++;
         }
-    for (int b = 0; b < backends; b++) {
+    for (int b = 0; b < backends && conv_runs; b++) {
+        if (!selected[b])
+            continue;
         bench_scene s;
         char err[8192];
         double base = 0, one = 0;
@@ -397,11 +465,10 @@ void bench_accuracy_run(const bench_config *c, char names[][64], int backends,
             knob = step_knob(&s.plugin.backend, &base, &one);
             bench_scene_close(&s);
         }
-        snprintf(conv[b].knob, sizeof conv[b].knob, "%s", knob ? knob : "");
         if (!knob)
             continue;
-        for (int k = 0; k < per_conv; k++) {
-            conv_job *j = &cj[b * per_conv + k];
+        for (int k = 0; k < p->per_conv; k++) {
+            conv_job *j = &p->cj[b * p->per_conv + k];
             j->backend = b;
             j->index = k;
             /* The reference is four times finer than the finest tested step. */
@@ -410,58 +477,119 @@ void bench_accuracy_run(const bench_config *c, char names[][64], int backends,
             /* Its cost grows with the step count, from the default level's. */
             double steps = strcmp(knob, "substeps") == 0 ? j->knob_value
                                                          : j->knob_value * LAVA_PHYSICS_STEP;
-            tasks[nt] = (task){1, b * per_conv + k,
-                               physics_ms[b][LAVA_QUALITY_DEFAULT] *
-                                   ((c->quick ? 5.0 : 60.0) + CONV_HORIZON * steps), ""};
-            snprintf(tasks[nt].label, sizeof tasks[nt].label, "%s %s=%g for %.0f s", names[b],
-                     knob, j->knob_value, CONV_HORIZON);
-            nt++;
+            task *t = &p->tasks[p->nt++];
+            *t = (task){1, b * p->per_conv + k,
+                        conv_ms[b] / 1000.0 * (bench_conv_warmup(c) + CONV_HORIZON * steps),
+                        ""};
+            snprintf(t->label, sizeof t->label, "%s %s=%g for %.0f s", names[b], knob,
+                     j->knob_value, CONV_HORIZON);
         }
     }
-    qsort(tasks, (size_t)nt, sizeof *tasks, by_weight);
+    qsort(p->tasks, (size_t)p->nt, sizeof *p->tasks, by_weight);
+    return p;
+}
 
-    int running = 0, next = 0, finished = 0;
-    while (finished < nt) {
-        while (running < c->jobs && next < nt) {
+static double wall_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
+}
+
+int bench_pool_poll(bench_pool *p, int limit, int block)
+{
+    if (!p)
+        return 0;
+    if (limit > (int)(sizeof p->pids / sizeof p->pids[0]))
+        limit = (int)(sizeof p->pids / sizeof p->pids[0]);
+    for (;;) {
+        while (p->running < limit && p->next < p->nt) {
             fflush(NULL);
+            if (!p->finished && !p->running)
+                p->started = wall_now();
             pid_t pid = fork();
             if (pid == 0) {
-                task *t = &tasks[next];
+                task *t = &p->tasks[p->next];
                 if (t->kind == 0)
-                    run_longrun(c, names[lj[t->index].backend], &lj[t->index]);
+                    run_longrun(p->c, p->names[p->lj[t->index].backend], &p->lj[t->index],
+                                t->weight);
                 else
-                    run_conv(c, names[cj[t->index].backend], &cj[t->index]);
+                    run_conv(p->c, p->names[p->cj[t->index].backend], &p->cj[t->index]);
                 _exit(0);
             }
             if (pid < 0)
                 break;
-            bench_progress("accuracy %d/%d: %s", next + 1, nt, tasks[next].label);
-            next++;
-            running++;
+            int slot = 0;
+            while (p->pids[slot])
+                slot++;
+            p->pids[slot] = pid;
+            p->pid_task[slot] = p->next;
+            bench_progress("accuracy %d/%d: %s (about %.0f s CPU)", p->next + 1, p->nt,
+                           p->tasks[p->next].label, p->tasks[p->next].weight);
+            p->next++;
+            p->running++;
         }
+        if (!p->running)
+            return 0;
         int status;
-        if (wait(&status) < 0)
-            break;
-        running--;
-        finished++;
-    }
-
-    for (int b = 0; b < backends; b++) {
-        const longrun_job *base = &lj[b * (LAVA_QUALITY_COUNT + 1)];
-        const longrun_job *ultra = &base[LAVA_QUALITY_ULTRA];
-        for (int q = 0; q < LAVA_QUALITY_COUNT; q++)
-            fill_accuracy(&acc[b][q], &base[q], ultra);
-        /* Noise floor: the default level against itself with another seed. */
-        fill_accuracy(&noise[b], &base[LAVA_QUALITY_COUNT], &base[LAVA_QUALITY_DEFAULT]);
-
-        bench_convergence *cv = &conv[b];
-        cv->count = 0;
-        const conv_job *ref = &cj[b * per_conv + c->halvings];
-        if (!conv[b].knob[0] || !ref->ok)
+        struct rusage ru;
+        pid_t pid = wait4(-1, &status, block ? 0 : WNOHANG, &ru);
+        if (pid <= 0)
+            return p->nt - p->finished;
+        for (int slot = 0; slot < (int)(sizeof p->pids / sizeof p->pids[0]); slot++)
+            if (p->pids[slot] == pid) {
+                const task *t = &p->tasks[p->pid_task[slot]];
+                double cpu = (double)ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 +
+                             (double)ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
+                if (t->kind == 0)
+                    p->lj[t->index].cpu_s = cpu;
+                p->pids[slot] = 0;
+                p->running--;
+                p->finished++;
+                if (cpu >= 5.0 || p->finished == p->nt)
+                    bench_progress("accuracy: done %s: %.0f s CPU (planned %.0f); %d of %d "
+                                   "left, %.1f min since the first", t->label, cpu, t->weight,
+                                   p->nt - p->finished, p->nt, (wall_now() - p->started) / 60);
+                break;
+            }
+        if (block && p->finished >= p->nt)
+            return 0;
+        if (block)
             continue;
+    }
+}
+
+void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUNT],
+                           bench_accuracy *noise, bench_convergence *conv)
+{
+    if (!p)
+        return;
+    int ran = p->tasks && p->is_shared && acc;
+    while (ran && bench_pool_poll(p, p->c->jobs, 1) > 0)
+        ;
+    const bench_config *c = p->c;
+    for (int b = 0; ran && b < p->backends; b++) {
+        if (!p->selected[b])
+            continue;
+        const longrun_job *base = &p->lj[b * (LAVA_QUALITY_COUNT + 1)];
+        const longrun_job *ultra = &base[LAVA_QUALITY_ULTRA];
+        if (c->sections & BENCH_LONG) {
+            for (int q = 0; q < LAVA_QUALITY_COUNT; q++)
+                fill_accuracy(&acc[b][q], &base[q], ultra);
+            /* Noise floor: the default level against itself with another seed. */
+            fill_accuracy(&noise[b], &base[LAVA_QUALITY_COUNT], &base[LAVA_QUALITY_DEFAULT]);
+        }
+        if (!(c->sections & BENCH_CONV))
+            continue;
+        bench_convergence *cv = &conv[b];
+        memset(cv, 0, sizeof *cv);
+        const conv_job *ref = &p->cj[b * p->per_conv + c->halvings];
+        if (!ref->ok)
+            continue;
+        snprintf(cv->knob, sizeof cv->knob, "%s", ref->knob);
         cv->finest = ref->step;
         for (int k = 0; k < c->halvings && k < 8; k++) {
-            const conv_job *j = &cj[b * per_conv + k];
+            const conv_job *j = &p->cj[b * p->per_conv + k];
             cv->step[k] = j->step;
             cv->rms[k] = j->ok ? (nearest_rms(j, ref) + nearest_rms(ref, j)) / 2 : NAN;
             cv->count = k + 1;
@@ -470,7 +598,15 @@ void bench_accuracy_run(const bench_config *c, char names[][64], int backends,
             cv->order[k] = k + 1 < cv->count && cv->rms[k] > 0 && cv->rms[k + 1] > 0
                                ? log2(cv->rms[k] / cv->rms[k + 1]) : NAN;
     }
-    munmap(lj, (size_t)n_long * sizeof *lj);
-    munmap(cj, (size_t)n_conv * sizeof *cj);
-    free(tasks);
+    if (p->is_shared) {
+        if (p->lj)
+            munmap(p->lj, (size_t)p->n_long * sizeof *p->lj);
+        if (p->cj)
+            munmap(p->cj, (size_t)p->n_conv * sizeof *p->cj);
+    } else {
+        free(p->lj);
+        free(p->cj);
+    }
+    free(p->tasks);
+    free(p);
 }

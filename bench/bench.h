@@ -18,9 +18,23 @@
 #define BENCH_FRAME_HEIGHT 900
 #define BENCH_FRAME_RATE 30.0       /* frames per simulated second, as --rate's default */
 
+/* The parts of a run (--only). */
+enum {
+    BENCH_COSTS = 1 << 0,      /* "backends": every backend and level's cost */
+    BENCH_LONG = 1 << 1,       /* long-run statistics against ultra, invariants, volume */
+    BENCH_CONV = 1 << 2,       /* "convergence": trajectory error for halving steps */
+    BENCH_SURFACE = 1 << 3,    /* the analytic ball against grid size */
+    BENCH_SCALING = 1 << 4,    /* particles: cost against particle count */
+    BENCH_MESH = 1 << 5,       /* mesh: cost against blob count */
+    BENCH_DEMAND = 1 << 6,     /* the view sizes the work (demand.c) */
+    BENCH_PLOT = 1 << 7,       /* pareto.png, summary.md and --doc, from the CSVs */
+    BENCH_ALL = (1 << 8) - 1
+};
+
 typedef struct bench_config {
     int quick;
-    int jobs;               /* worker processes for the accuracy runs */
+    int jobs;               /* processes at once: the accuracy runs beside the measurements */
+    unsigned sections;      /* BENCH_* */
     double warmup;          /* simulated seconds before anything is timed */
     double physics_time;    /* simulated seconds timed */
     int surface_frames;
@@ -64,6 +78,18 @@ int bench_scene_set(bench_scene *s, const char *key, double value);
    threads) and, when rss_mb is not NULL, its peak resident memory; -1 if it failed. */
 int bench_run_program(char **argv, int argc, double *cpu_s, double *rss_mb);
 
+/* CPU ms per whole frame: argv (argc entries, one of them "--frames" followed by a slot the
+   function fills) run with 1 and with 1 + frames frames, alternately, reps_min to reps_max
+   times (fewer when the spread is already under 3% of the difference); the least of each,
+   subtracted, so start-up cancels. noise_ms: the larger spread of the two, per frame: a
+   figure under about twice that is not resolved. -1 if a run failed. */
+int bench_frame_cpu(char **argv, int argc, int frames, int reps_min, int reps_max,
+                    double *ms, double *noise_ms, double *rss_mb);
+
+/* Starts and reaps the accuracy runs going on beside the caller's measurement; call it
+   between measurements of a few seconds. */
+void bench_poll(void);
+
 void bench_progress(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 double bench_cpu_now(void);
 
@@ -72,6 +98,7 @@ typedef struct bench_accuracy {
     /* Long run */
     int done;
     double samples;
+    double cpu_s, long_run;   /* the run's CPU seconds, and its simulated seconds */
     double mean_height, mean_blobs, mean_rise, mean_fall;
     double w1_height, w1_rise, w1_fall;   /* against ultra, cm and cm/s */
     double err_height, err_blobs, err_rise, err_fall, err_longrun; /* relative to ultra */
@@ -88,13 +115,26 @@ typedef struct bench_convergence {
     char knob[32];            /* the parameter that forced the step */
 } bench_convergence;
 
-/* Runs every long run (all backends x levels, and the default level again with another
-   seed for the noise floor) and each backend's convergence study, `jobs` at a time, the
-   dearest first by physics_ms (per simulated second, per backend and level; 0 if unknown). */
-void bench_accuracy_run(const bench_config *c, char names[][64], int backends,
-                        const double physics_ms[][LAVA_QUALITY_COUNT],
-                        bench_accuracy acc[][LAVA_QUALITY_COUNT], bench_accuracy *noise,
-                        bench_convergence *conv);
+/* The long runs (every selected backend x level, and the default level again with another
+   seed for the noise floor) and each selected backend's convergence study, as c->sections
+   asks, in worker processes, the dearest first by long_ms (expected CPU ms per simulated
+   second of a long run, per backend and level) and conv_ms (the default level's physics).
+   start queues them (allocate_runs 0: only to read the weights); poll starts tasks up to
+   `limit` running and reaps the finished (block: until all are done), returning how many
+   are not finished; finish waits for the rest and fills the results of the sections run. */
+typedef struct bench_pool bench_pool;
+bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int backends,
+                                 const int *selected,
+                                 const double long_ms[][LAVA_QUALITY_COUNT],
+                                 const double *conv_ms, int allocate_runs);
+int bench_pool_poll(bench_pool *p, int limit, int block);
+void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUNT],
+                           bench_accuracy *noise, bench_convergence *conv);
+/* The expected CPU seconds of each task start would queue, dearest first; their count. */
+int bench_accuracy_tasks(const bench_config *c, char names[][64], int backends,
+                         const int *selected, const double long_ms[][LAVA_QUALITY_COUNT],
+                         const double *conv_ms, double *weights, int max);
+double bench_conv_warmup(const bench_config *c);
 
 /* The single analytic ball against grid size (surface_error.c). */
 typedef struct bench_ball_error {

@@ -1,7 +1,7 @@
 /* The view sizes the work (issue 8). Three measurements on the default theme, seed 1:
    - CPU per whole headless frame at 200x300 and at 1920x1080, the same physics (the program
      in a child, the difference of a long and a one-frame run);
-   - the view-sized surface (5 px a cell) against a fixed cell three times finer, both in
+   - the view-sized surface (the program's own cell) against a fixed cell three times finer, both in
      600x900 headless frames of the same lamp: mean absolute pixel difference;
    - a physics-only run (fill_frame wanting nothing, as a hidden window or a headless physics
      run asks) against the steps alone, per backend, on two lamps that stay identical. */
@@ -26,27 +26,16 @@
 #define STEPS_PER_FRAME 4            /* 1/30 s of physics */
 
 /* CPU ms per frame at a size: frames from a cold start at 30 per simulated second, less a
-   one-frame run (start-up); each the least of `reps` runs, since start-up alone can outweigh
-   a whole run of small frames. */
-static double frame_ms(const char *size, int frames, int reps, const char *png)
+   one-frame run (start-up), the least of repeated runs (bench_frame_cpu); *noise is the
+   repeat-to-repeat spread per frame, which a figure must clearly exceed to mean anything. */
+static double frame_ms(const char *size, int frames, int reps, const char *png, double *noise)
 {
-    char one[16], many[16];
-    snprintf(one, sizeof one, "1");
-    snprintf(many, sizeof many, "%d", 1 + frames);
-    double cpu_one, cpu_many;
-    char *a1[] = {"lavalamp", "--headless", "--size", (char *)size, "--frames", one, "--rate",
-                  "30", "--output", (char *)png, NULL};
-    char *a2[] = {"lavalamp", "--headless", "--size", (char *)size, "--frames", many, "--rate",
-                  "30", "--output", (char *)png, NULL};
-    double best_one = INFINITY, best_many = INFINITY;
-    for (int r = 0; r < reps; r++) {
-        if (bench_run_program(a1, 10, &cpu_one, NULL) != 0 ||
-            bench_run_program(a2, 10, &cpu_many, NULL) != 0)
-            return -1.0;
-        best_one = fmin(best_one, cpu_one);
-        best_many = fmin(best_many, cpu_many);
-    }
-    return fmax(0.0, best_many - best_one) * 1000.0 / frames;
+    char *argv[] = {"lavalamp", "--headless", "--size", (char *)size, "--frames", "1",
+                    "--rate", "30", "--output", (char *)png, NULL};
+    double ms;
+    if (bench_frame_cpu(argv, 10, frames, 3, reps, &ms, noise, NULL) != 0)
+        return NAN;
+    return ms;
 }
 
 /* The default theme's view-sized cell at 600x900, as the program computes it; 0 if the
@@ -191,20 +180,25 @@ static void collect_name(void *user, const lava_plugin *p)
 
 int bench_demand(const bench_config *c)
 {
-    int frames = c->quick ? 60 : 150, reps = c->quick ? 2 : 3;
+    /* Enough frames that a small frame's work outweighs the start-up's jitter (a few ms). */
+    int frames = c->quick ? 150 : 300, reps = c->quick ? 4 : 7;
     char png[] = "/tmp/lavabench-XXXXXX.png";
     int fd = mkstemps(png, 4);
     if (fd < 0)
         return -1;
     close(fd);
     bench_progress("demand: %d headless frames at 200x300 and at 1920x1080", frames);
-    double small = frame_ms("200x300", frames, reps, png);
-    double large = frame_ms("1920x1080", frames, reps, png);
+    double small_noise = NAN, large_noise = NAN;
+    double small = frame_ms("200x300", frames, reps, png, &small_noise);
+    bench_poll();
+    double large = frame_ms("1920x1080", c->quick ? 40 : frames, reps, png, &large_noise);
+    bench_poll();
     unlink(png);
 
     double cell = view_cell();
     int diff_frames = c->quick ? 3 : 8;
     double every = c->quick ? 20.0 : 15.0, worst = -1.0, mean = -1.0;
+    bench_poll();
     bench_progress("demand: %d frames, view-sized surface against cells %.0fx finer",
                    diff_frames, FINE_FACTOR);
     int diff_rc = cell > 0.0 ? surface_difference(diff_frames, every, cell / FINE_FACTOR,
@@ -214,23 +208,30 @@ int bench_demand(const bench_config *c)
     snprintf(path, sizeof path, "%s/demand.csv", c->out_dir);
     FILE *csv = fopen(path, "w");
     printf("\nthe view sizes the work (default theme, seed %d)\n", BENCH_SEED);
-    printf("  whole frame CPU: 200x300 %.2f ms, 1920x1080 %.2f ms, ratio %.3f (goal <= 0.25)\n",
-           small, large, large > 0 ? small / large : -1.0);
+    /* A difference under twice the spread is not resolved: said, not clamped. */
+    int resolved = small > 2 * small_noise && large > 2 * large_noise;
+    double ratio = small / large;
+    printf("  whole frame CPU: 200x300 %.3f ms (+-%.3f), 1920x1080 %.2f ms (+-%.2f), ratio "
+           "%.3f (goal <= 0.25)%s\n", small, small_noise, large, large_noise, ratio,
+           resolved ? "" : "  NOT RESOLVED: within the repeat-to-repeat noise");
     printf("  view-sized surface (cell %.3f cm) against %.3f cm, %d frames at 600x900: mean "
            "|difference| %.3f/255, worst frame %.3f/255 (goal < 2/255)%s\n", cell,
            cell / FINE_FACTOR, diff_frames, mean, worst, diff_rc ? " (a run failed)" : "");
     if (csv) {
-        fprintf(csv, "measure,value\nframe_cpu_ms_200x300,%.4f\nframe_cpu_ms_1920x1080,%.4f\n"
-                     "small_over_large,%.4f\nview_cell_cm,%.4f\nfine_cell_cm,%.4f\n"
-                     "mean_pixel_difference_255,%.4f\nworst_frame_difference_255,%.4f\n",
-                small, large, large > 0 ? small / large : -1.0, cell, cell / FINE_FACTOR,
-                mean, worst);
+        fprintf(csv, "measure,value\nframe_cpu_ms_200x300,%.4f\nframe_cpu_noise_ms_200x300,%.4f\n"
+                     "frame_cpu_ms_1920x1080,%.4f\nframe_cpu_noise_ms_1920x1080,%.4f\n"
+                     "small_over_large,%.4f\nframes_resolved,%d\nview_cell_cm,%.4f\n"
+                     "fine_cell_cm,%.4f\nmean_pixel_difference_255,%.4f\n"
+                     "worst_frame_difference_255,%.4f\n",
+                small, small_noise, large, large_noise, ratio, resolved, cell,
+                cell / FINE_FACTOR, mean, worst);
     }
     char names[BENCH_MAX_BACKENDS][64];
     memset(names, 0, sizeof names);
     lava_plugin_list(NULL, collect_name, NULL, names);
     printf("  physics-only frames (nothing wanted) against the steps alone (goal <= 1.10):\n");
     for (int b = 0; b < BENCH_MAX_BACKENDS && names[b][0]; b++) {
+        bench_poll();
         bench_progress("demand: %s physics-only frames", names[b]);
         double r = physics_only_ratio(names[b], c);
         printf("    %-10s %.3f\n", names[b], r);
@@ -239,5 +240,5 @@ int bench_demand(const bench_config *c)
     }
     if (csv)
         fclose(csv);
-    return small < 0 || large < 0 || diff_rc != 0 ? -1 : 0;
+    return isnan(small) || isnan(large) || diff_rc != 0 ? -1 : 0;
 }

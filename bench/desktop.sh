@@ -2,7 +2,8 @@
 # Windowed figures against xscreensaver's lavalite, both measured in this one run under one
 # private Xvfb (Mesa llvmpipe, the same window size): the frame rate unthrottled
 # (lavalite --delay 0, lavalamp --delay 0), and the CPU used capped (lavalite at its default
-# delay, lavalamp at 30 fps). `make bench-desktop`; SECONDS_EACH= sets the measured time.
+# delay, lavalamp at 30 fps); and the box2d backend's CPU in a small window at 30 fps.
+# `make bench-desktop`; SECONDS_EACH= sets the measured time.
 # Writes $OUT/desktop.csv. Prints figures; asserts nothing (timings are not tests).
 set -u
 BUILD=${BUILD:-build}
@@ -52,6 +53,9 @@ measure lavalite_capped env LD_PRELOAD="$shim" "$lavalite" --window --geometry "
 lavalite_capped_fps=$(swap_fps lavalite_capped); lavalite_capped_cpu=$cpu
 measure lavalamp_capped "$lavalamp" --window --geometry "$SIZE" --rate 30 --fps --seed 1
 lavalamp_capped_fps=$(own_fps lavalamp_capped); lavalamp_capped_cpu=$cpu
+# The 2D backend's own goal (issue 4): under 5% of one core at 30 fps in a 320x480 window.
+measure box2d_small "$lavalamp" --window --geometry 320x480 --rate 30 --fps --seed 1 --backend box2d
+box2d_small_fps=$(own_fps box2d_small); box2d_small_cpu=$cpu
 
 mkdir -p "$OUT"
 {
@@ -60,10 +64,12 @@ mkdir -p "$OUT"
     echo "lavalamp,delay 0,$lavalamp_fps,$lavalamp_fast_cpu"
     echo "lavalite,default delay,$lavalite_capped_fps,$lavalite_capped_cpu"
     echo "lavalamp,30 fps cap,$lavalamp_capped_fps,$lavalamp_capped_cpu"
+    echo "lavalamp box2d 320x480,30 fps cap,$box2d_small_fps,$box2d_small_cpu"
 } >"$OUT/desktop.csv"
-printf '%-10s %-14s %8s %8s\n' program mode fps "cpu %"
-tail -n +2 "$OUT/desktop.csv" | awk -F, '{ printf "%-10s %-14s %8s %8s\n", $1, $2, $3, $4 }'
+printf '%-24s %-14s %8s %8s\n' program mode fps "cpu %"
+tail -n +2 "$OUT/desktop.csv" | awk -F, '{ printf "%-24s %-14s %8s %8s\n", $1, $2, $3, $4 }'
 echo "$lavalamp_fps $lavalite_fps $lavalamp_capped_cpu $lavalite_capped_cpu" | awk '{
     if ($2 > 0) printf "unthrottled frame rate, lavalamp / lavalite: %.2f\n", $1 / $2
     if ($4 > 0) printf "capped CPU, lavalamp / lavalite: %.2f\n", $3 / $4 }'
+echo "box2d in a 320x480 window at 30 fps: $box2d_small_cpu% of one core (goal: under 5)"
 echo "wrote $OUT/desktop.csv" >&2

@@ -285,6 +285,17 @@ static void test_template(void **state)
         assert_true(t.unit_volume > 0.6 * sphere && t.unit_volume < sphere);
         for (uint32_t v = 0; v < t.vertex_count; v++)
             assert_true(fabs(col_dot(t.rest + 3 * v, t.rest + 3 * v) - 1.0) < 1e-12);
+        /* Vertex i's run of edges (the force pass's): exactly the edges whose a is i, in
+           order; the dashpots' pairs are their waves' edges. */
+        assert_int_equal(t.edge_start[0], 0);
+        assert_int_equal(t.edge_start[t.vertex_count], t.edge_count);
+        for (uint32_t v = 0; v < t.vertex_count; v++)
+            for (uint32_t k = t.edge_start[v]; k < t.edge_start[v + 1]; k++)
+                assert_true(t.edges[2 * k] == v && t.edges[2 * k + 1] > v);
+        for (uint32_t m = 0; m < t.edge_count; m++) {
+            assert_int_equal(t.wave_pairs[2 * m], t.edges[2 * t.wave_edges[m]]);
+            assert_int_equal(t.wave_pairs[2 * m + 1], t.edges[2 * t.wave_edges[m] + 1]);
+        }
         /* The first 12 vertices are the icosahedron's, its faces among the corners. */
         for (int f = 0; f < 20; f++)
             for (int k = 0; k < 3; k++)
@@ -625,6 +636,11 @@ static void test_blob_count(void **state)
         assert_int_equal(st.outside_glass, 0);
         assert_int_equal(st.non_finite, 0);
         assert_true(deepest < 0.05 * least);
+        /* The springs' carry-ahead scratch (4 per vertex after the faces') is zero between
+           force passes, as each pass needs it. */
+        const double *acc = s->work + 4 * ((size_t)s->tpl.face_count + 1);
+        for (size_t k = 0; k < 4 * (size_t)s->tpl.vertex_count; k++)
+            assert_true(acc[k] == 0.0);
         lava_backend_entry.destroy(s);
     }
 }

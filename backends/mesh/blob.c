@@ -211,7 +211,7 @@ static inline __m128d blob_pair(const double *x, const double *y)
 }
 #endif
 
-/* Every face's summed-normal term (b - a) x (c - a) into n4 (4 per face: x, y, z, 0) and the
+/* Every face's summed-normal term (b - a) x (c - a) into n4 (3 per face) and the
    volume's 6 V. Two faces per instruction where SSE2 is there, with the same operations in
    the same order as the scalar path (no fused multiply-add), so both give the same bits; the
    volume is summed face by face in order either way. */
@@ -223,7 +223,6 @@ static double blob_face_normals(const lava_mesh_template *t, const double *restr
     uint32_t f = 0;
 #ifdef __SSE2__
     const __m128d cx = _mm_set1_pd(c[0]), cy = _mm_set1_pd(c[1]), cz = _mm_set1_pd(c[2]);
-    const __m128d zero = _mm_setzero_pd();
     for (; f + 2 <= nf; f += 2) {
         const double *a0 = p + 3 * fc[3 * f], *b0 = p + 3 * fc[3 * f + 1];
         const double *c0 = p + 3 * fc[3 * f + 2], *a1 = p + 3 * fc[3 * f + 3];
@@ -244,11 +243,11 @@ static double blob_face_normals(const lava_mesh_template *t, const double *restr
                                _mm_mul_pd(az, nz));
         vol6 += _mm_cvtsd_f64(d);
         vol6 += _mm_cvtsd_f64(_mm_unpackhi_pd(d, d));
-        double *o = n4 + 4 * (size_t)f;
+        double *o = n4 + 3 * (size_t)f;
         _mm_storeu_pd(o, _mm_unpacklo_pd(nx, ny));
-        _mm_storeu_pd(o + 2, _mm_unpacklo_pd(nz, zero));
-        _mm_storeu_pd(o + 4, _mm_unpackhi_pd(nx, ny));
-        _mm_storeu_pd(o + 6, _mm_unpackhi_pd(nz, zero));
+        _mm_store_sd(o + 2, nz);
+        _mm_storeu_pd(o + 3, _mm_unpackhi_pd(nx, ny));
+        _mm_storeh_pd(o + 5, nz);
     }
 #endif
     for (; f < nf; f++) {
@@ -259,25 +258,25 @@ static double blob_face_normals(const lava_mesh_template *t, const double *restr
         double wx = pc[0] - pa[0], wy = pc[1] - pa[1], wz = pc[2] - pa[2];
         double nx = uy * wz - uz * wy, ny = uz * wx - ux * wz, nz = ux * wy - uy * wx;
         vol6 += ax * nx + ay * ny + az * nz;
-        double *o = n4 + 4 * (size_t)f;
+        double *o = n4 + 3 * (size_t)f;
         o[0] = nx;
         o[1] = ny;
         o[2] = nz;
-        o[3] = 0.0;
     }
     return vol6;
 }
 
-/* Both springs of every edge k into f4 (4 per edge: x, y, z, 0): the force on its b (its a
-   gets minus that). M is r times the best-fit rotation. SSE2 as for the faces: the same bits
-   as the scalar path. */
+/* Both springs of edges k0 .. ne - 1 into f4 (4 per edge from k0: x, y, z, 0): the force on
+   its b (its a gets minus that). M is r times the best-fit rotation. SSE2 as for the faces:
+   the same bits as the scalar path. */
 static void blob_edge_forces(const lava_mesh_template *t, const double *restrict p,
-                             const double M[9], double r, double ke, double kd,
-                             double *restrict f4)
+                             const double M[9], double r, double ke, double kd, uint32_t k0,
+                             uint32_t ne, double *restrict f4)
 {
-    const uint32_t ne = t->edge_count, *e = t->edges;
-    const double *qx = t->edge_rest_soa, *qy = qx + ne, *qz = qy + ne, *l0 = t->edge_len;
-    uint32_t k = 0;
+    const uint32_t *e = t->edges;
+    const double *qx = t->edge_rest_soa, *qy = qx + t->edge_count, *qz = qy + t->edge_count;
+    const double *l0 = t->edge_len;
+    uint32_t k = k0;
 #ifdef __SSE2__
     const __m128d mke = _mm_set1_pd(-ke), vkd = _mm_set1_pd(kd), vr = _mm_set1_pd(r);
     const __m128d tiny = _mm_set1_pd(1e-12), zero = _mm_setzero_pd();
@@ -306,7 +305,7 @@ static void blob_edge_forces(const lava_mesh_template *t, const double *restrict
         __m128d fx = _mm_add_pd(_mm_mul_pd(fl, dx), _mm_mul_pd(vkd, _mm_sub_pd(tx, dx)));
         __m128d fy = _mm_add_pd(_mm_mul_pd(fl, dy), _mm_mul_pd(vkd, _mm_sub_pd(ty, dy)));
         __m128d fz = _mm_add_pd(_mm_mul_pd(fl, dz), _mm_mul_pd(vkd, _mm_sub_pd(tz, dz)));
-        double *o = f4 + 4 * (size_t)k;
+        double *o = f4 + 4 * (size_t)(k - k0);
         _mm_storeu_pd(o, _mm_unpacklo_pd(fx, fy));
         _mm_storeu_pd(o + 2, _mm_unpacklo_pd(fz, zero));
         _mm_storeu_pd(o + 4, _mm_unpackhi_pd(fx, fy));
@@ -321,7 +320,7 @@ static void blob_edge_forces(const lava_mesh_template *t, const double *restrict
         double tx = M[0] * qx[k] + M[1] * qy[k] + M[2] * qz[k];
         double ty = M[3] * qx[k] + M[4] * qy[k] + M[5] * qz[k];
         double tz = M[6] * qx[k] + M[7] * qy[k] + M[8] * qz[k];
-        double *o = f4 + 4 * (size_t)k;
+        double *o = f4 + 4 * (size_t)(k - k0);
         o[0] = fl * dx + kd * (tx - dx);
         o[1] = fl * dy + kd * (ty - dy);
         o[2] = fl * dz + kd * (tz - dz);
@@ -329,23 +328,16 @@ static void blob_edge_forces(const lava_mesh_template *t, const double *restrict
     }
 }
 
-/* out = 0 + sign[0] row[id[0]] + ... + sign[5] row[id[5]], added in that order (rows of 4;
-   sign NULL: all +1). A padding slot's row is zero. */
-static inline void blob_gather(const double *restrict rows, const uint32_t *id,
-                               const double *sign, double out[3])
+/* out = 0 + row[id[0]] + ... + row[id[5]], added in that order (rows of 3). A padding
+   slot's row is zero. */
+static inline void blob_gather(const double *restrict rows, const uint32_t *id, double out[3])
 {
 #ifdef __SSE2__
     __m128d xy = _mm_setzero_pd(), zw = _mm_setzero_pd();
     for (int m = 0; m < LAVA_MESH_RING; m++) {
-        const double *r = rows + 4 * (size_t)id[m];
-        __m128d a = _mm_loadu_pd(r), b = _mm_loadu_pd(r + 2);
-        if (sign) {
-            __m128d sg = _mm_set1_pd(sign[m]);
-            a = _mm_mul_pd(sg, a);
-            b = _mm_mul_pd(sg, b);
-        }
-        xy = _mm_add_pd(xy, a);
-        zw = _mm_add_pd(zw, b);
+        const double *r = rows + 3 * (size_t)id[m];
+        xy = _mm_add_pd(xy, _mm_loadu_pd(r));
+        zw = _mm_add_sd(zw, _mm_load_sd(r + 2));
     }
     _mm_storel_pd(out, xy);
     _mm_storeh_pd(out + 1, xy);
@@ -353,10 +345,10 @@ static inline void blob_gather(const double *restrict rows, const uint32_t *id,
 #else
     double x = 0.0, y = 0.0, z = 0.0;
     for (int m = 0; m < LAVA_MESH_RING; m++) {
-        const double *r = rows + 4 * (size_t)id[m], sg = sign ? sign[m] : 1.0;
-        x += sign ? sg * r[0] : r[0];
-        y += sign ? sg * r[1] : r[1];
-        z += sign ? sg * r[2] : r[2];
+        const double *r = rows + 3 * (size_t)id[m];
+        x += r[0];
+        y += r[1];
+        z += r[2];
     }
     out[0] = x;
     out[1] = y;
@@ -448,7 +440,8 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
     /* Volume and its gradient: dV/dx_i = 1/6 sum over i's faces of (b - a) x (c - a) (the
        origin terms cancel around a closed ring), one cross product per face, kept per face
        and then summed per vertex (t->vface) in the order the faces come. */
-    double *restrict n4 = s->work, *restrict f4 = s->work + 4 * ((size_t)t->face_count + 1);
+    double *restrict n4 = s->work, *restrict acc = n4 + 4 * ((size_t)t->face_count + 1);
+    double *restrict f4 = acc + 4 * (size_t)n;
     double vol6 = blob_face_normals(t, p, c, n4);
     b->volume = vol6 / 6.0;
     double v0 = b->volume_full * b->fill;
@@ -466,7 +459,7 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
     const int gathered = excess != 0.0;
     if (gathered) {
         for (uint32_t i = 0; i < n; i++)
-            blob_gather(n4, t->vface + LAVA_MESH_RING * i, NULL, g + 3 * i);
+            blob_gather(n4, t->vface + LAVA_MESH_RING * i, g + 3 * i);
         double g2 = 0.0;
         for (uint32_t i = 0; i < 3 * n; i++)
             g2 += g[i] * g[i];
@@ -484,10 +477,12 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
     double pc = v0 > 0.0 ? share * s->k_pressure * strain * n * r * r / (3.0 * v0) / 6.0 : 0.0;
 
     /* The report's two springs per edge: lengthwise, and towards the rest vector turned with
-       the blob's best-fit rotation (so a spinning blob is not forced back). One force per
-       edge into the scratch; each vertex sums its edges' below. */
+       the blob's best-fit rotation (so a spinning blob is not forced back). Computed in
+       the vertex loop a block of vertices' edges at a time (a scratch that stays in the
+       cache), each taken from its a at once and added to its b ahead (acc, 4 per vertex,
+       zero again once its vertex has read it). */
     const double ke = s->k_edge * share, kd = s->k_dir * share;
-    blob_edge_forces(t, p, M, r, ke, kd, f4);
+    const uint32_t *es = t->edge_start, *eb = t->edges + 1;
 
     /* Body forces: buoyancy, the leading face's extra drag, the anchor of a growing or
        melting blob (its pull; drag and damping come in integrate). */
@@ -500,16 +495,116 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
         for (int k = 0; k < 3; k++)
             tether[k] += share * LAVA_MESH_TETHER * (b->anchor[k] - c[k]);
     const double lim = LAVA_MESH_SHAPE_LIMIT * r, lim2 = lim * lim;
+    const double kshape = share * LAVA_MESH_SHAPE_STIFFNESS;
     double g2all = 0.0;
+    uint32_t f4k0 = 0;
+#ifdef __SSE2__
+    const __m128d cxy = _mm_loadu_pd(c), cz = _mm_load_sd(c + 2);
+    const __m128d m03 = _mm_set_pd(M[3], M[0]), m14 = _mm_set_pd(M[4], M[1]);
+    const __m128d m25 = _mm_set_pd(M[5], M[2]), m6 = _mm_set_sd(M[6]), m7 = _mm_set_sd(M[7]);
+    const __m128d m8 = _mm_set_sd(M[8]), vpc = _mm_set1_pd(pc), vh = _mm_set1_pd(h);
+    const __m128d txy = _mm_loadu_pd(tether), tz = _mm_load_sd(tether + 2);
+    const __m128d vmxy = _mm_loadu_pd(vm), vmz = _mm_load_sd(vm + 2);
+    __m128d kxy = _mm_loadu_pd(vk), kz = _mm_load_sd(vk + 2);
+#endif
     for (uint32_t i = 0; i < n; i++) {
         double *gi = g + 3 * i;
         const double *xi = p + 3 * i;
+        if (i % LAVA_MESH_EDGE_BLOCK == 0) {
+            uint32_t i1 = i + LAVA_MESH_EDGE_BLOCK < n ? i + LAVA_MESH_EDGE_BLOCK : n;
+            blob_edge_forces(t, p, M, r, ke, kd, es[i], es[i1], f4);
+            f4k0 = es[i];
+        }
+        /* The springs: this vertex's edges in ascending order, + at an edge's b (acc), then
+           - at its a. */
+        double *ai = acc + 4 * (size_t)i;
+#ifdef __SSE2__
+        /* Two lanes (x, y) and z: each component gets the scalar path's operations (below,
+           with the why of each term) in its order, so the same bits. */
+        __m128d sxy = _mm_loadu_pd(ai), sz = _mm_load_sd(ai + 2);
+        _mm_storeu_pd(ai, _mm_setzero_pd());
+        _mm_storeu_pd(ai + 2, _mm_setzero_pd());
+        for (uint32_t k = es[i]; k < es[i + 1]; k++) {
+            const double *fk = f4 + 4 * (size_t)(k - f4k0);
+            double *aj = acc + 4 * (size_t)eb[2 * k];
+            __m128d fxy = _mm_loadu_pd(fk), fzw = _mm_loadu_pd(fk + 2);
+            sxy = _mm_sub_pd(sxy, fxy);
+            sz = _mm_sub_sd(sz, fzw);
+            _mm_storeu_pd(aj, _mm_add_pd(_mm_loadu_pd(aj), fxy));
+            _mm_storeu_pd(aj + 2, _mm_add_pd(_mm_loadu_pd(aj + 2), fzw));
+        }
+        const double *q = t->rest + 3 * i;
+        const __m128d q0 = _mm_set1_pd(q[0]), q1 = _mm_set1_pd(q[1]), q2 = _mm_set1_pd(q[2]);
+        __m128d dxy = _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_add_pd(cxy, _mm_mul_pd(m03, q0)),
+                                                       _mm_mul_pd(m14, q1)),
+                                            _mm_mul_pd(m25, q2)),
+                                 _mm_loadu_pd(xi));
+        __m128d dz = _mm_sub_sd(_mm_add_sd(_mm_add_sd(_mm_add_sd(cz, _mm_mul_sd(m6, q0)),
+                                                      _mm_mul_sd(m7, q1)),
+                                           _mm_mul_sd(m8, q2)),
+                                _mm_load_sd(xi + 2));
+        __m128d dsq = _mm_mul_pd(dxy, dxy);
+        double d2 = _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(dsq, _mm_unpackhi_pd(dsq, dsq)),
+                                             _mm_mul_sd(dz, dz)));
+        if (d2 > lim2) {
+            double d = sqrt(d2);
+            __m128d f = _mm_set1_pd(kshape * (d - lim) / d);
+            sxy = _mm_add_pd(sxy, _mm_mul_pd(f, dxy));
+            sz = _mm_add_sd(sz, _mm_mul_sd(f, dz));
+        }
+        __m128d gxy, gz;
+        if (!gathered) {
+            /* The faces' normals summed in vface order (blob_gather's sums). */
+            const uint32_t *id = t->vface + LAVA_MESH_RING * i;
+            __m128d zw = _mm_setzero_pd();
+            gxy = zw;
+            for (int m = 0; m < LAVA_MESH_RING; m++) {
+                const double *rw = n4 + 3 * (size_t)id[m];
+                gxy = _mm_add_pd(gxy, _mm_loadu_pd(rw));
+                zw = _mm_add_sd(zw, _mm_load_sd(rw + 2));
+            }
+            gz = zw;
+            _mm_storeu_pd(gi, gxy);
+            _mm_store_sd(gi + 2, gz);
+        } else {
+            gxy = _mm_loadu_pd(gi);
+            gz = _mm_load_sd(gi + 2);
+        }
+        /* x lane + -0 (the identity, also for -0) where y gets the buoyancy. */
+        sxy = _mm_add_pd(sxy, _mm_add_pd(_mm_add_pd(_mm_mul_pd(vpc, gxy), txy),
+                                         _mm_set_pd(b->buoy[i], -0.0)));
+        sz = _mm_add_sd(sz, _mm_add_sd(_mm_mul_sd(vpc, gz), tz));
+        __m128d gsq = _mm_mul_pd(gxy, gxy), gvm = _mm_mul_pd(gxy, vmxy);
+        double g2 = _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(gsq, _mm_unpackhi_pd(gsq, gsq)),
+                                             _mm_mul_sd(gz, gz)));
+        double gv = _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(gvm, _mm_unpackhi_pd(gvm, gvm)),
+                                             _mm_mul_sd(gz, vmz)));
+        g2all += g2;
+        __m128d f = _mm_set1_pd(form * (gv > 0.0 ? gv : 0.0) / (g2 > 0.0 ? g2 : 1.0));
+        sxy = _mm_sub_pd(sxy, _mm_mul_pd(f, gxy));
+        sz = _mm_sub_sd(sz, _mm_mul_sd(f, gz));
+        double *vi = vw + 3 * i;
+        __m128d vxy = _mm_add_pd(_mm_loadu_pd(vi), _mm_mul_pd(vh, sxy));
+        __m128d vz = _mm_add_sd(_mm_load_sd(vi + 2), _mm_mul_sd(vh, sz));
+        _mm_storeu_pd(vi, vxy);
+        _mm_store_sd(vi + 2, vz);
+        kxy = _mm_add_pd(kxy, vxy);
+        kz = _mm_add_sd(kz, vz);
+#else
         if (!gathered)
-            blob_gather(n4, t->vface + LAVA_MESH_RING * i, NULL, gi);
-        /* The springs: this vertex's edges in ascending order, + at an edge's b, - at its a. */
-        double sum[3];
-        blob_gather(f4, t->vedge + LAVA_MESH_RING * i, t->vedge_sign + LAVA_MESH_RING * i, sum);
-        double sx = sum[0], sy = sum[1], sz = sum[2];
+            blob_gather(n4, t->vface + LAVA_MESH_RING * i, gi);
+        double sx = ai[0], sy = ai[1], sz = ai[2];
+        ai[0] = ai[1] = ai[2] = 0.0;
+        for (uint32_t k = es[i]; k < es[i + 1]; k++) {
+            const double *fk = f4 + 4 * (size_t)(k - f4k0);
+            double *aj = acc + 4 * (size_t)eb[2 * k];
+            sx -= fk[0];
+            sy -= fk[1];
+            sz -= fk[2];
+            aj[0] += fk[0];
+            aj[1] += fk[1];
+            aj[2] += fk[2];
+        }
         /* Shape limiter: free within LIMIT of the blob's best-fit sphere (ripples, squash),
            pulled back beyond it, so the blob stays a star-shaped squashed sphere however it
            is loaded (the collision test relies on that). */
@@ -519,7 +614,7 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
         double dz = c[2] + M[6] * q[0] + M[7] * q[1] + M[8] * q[2] - xi[2];
         double d2 = dx * dx + dy * dy + dz * dz;
         if (d2 > lim2) {
-            double d = sqrt(d2), f = share * LAVA_MESH_SHAPE_STIFFNESS * (d - lim) / d;
+            double d = sqrt(d2), f = kshape * (d - lim) / d;
             sx += f * dx;
             sy += f * dy;
             sz += f * dz;
@@ -543,7 +638,12 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
         vk[0] += vi[0];
         vk[1] += vi[1];
         vk[2] += vi[2];
+#endif
     }
+#ifdef __SSE2__
+    _mm_storeu_pd(vk, kxy);
+    _mm_store_sd(vk + 2, kz);
+#endif
     *g2sum = g2all;
 }
 
@@ -568,12 +668,11 @@ static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3
     if (beta > 0.0) {
         /* Wave by wave (sim.h): the edge order's result, bit for bit, with a wave's edges
            independent of each other, so they overlap in the processor. */
-        const uint32_t *e = t->edges, *we = t->wave_edges, ne = t->edge_count;
+        const uint32_t *we = t->wave_pairs, ne = t->edge_count;
 #ifdef __SSE2__
         const __m128d vb = _mm_set1_pd(beta);
         for (uint32_t m = 0; m < ne; m++) {
-            uint32_t k = we[m];
-            double *vi = v + 3 * e[2 * k], *vj = v + 3 * e[2 * k + 1];
+            double *vi = v + 3 * we[2 * m], *vj = v + 3 * we[2 * m + 1];
             __m128d ixy = _mm_loadu_pd(vi), jxy = _mm_loadu_pd(vj);
             __m128d dxy = _mm_mul_pd(vb, _mm_sub_pd(jxy, ixy));
             double dz = beta * (vj[2] - vi[2]);
@@ -584,8 +683,7 @@ static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3
         }
 #else
         for (uint32_t m = 0; m < ne; m++) {
-            uint32_t k = we[m];
-            double *vi = v + 3 * e[2 * k], *vj = v + 3 * e[2 * k + 1];
+            double *vi = v + 3 * we[2 * m], *vj = v + 3 * we[2 * m + 1];
             double dx = beta * (vj[0] - vi[0]), dy = beta * (vj[1] - vi[1]),
                    dz = beta * (vj[2] - vi[2]);
             vi[0] += dx; vi[1] += dy; vi[2] += dz;

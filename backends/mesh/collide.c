@@ -4,6 +4,9 @@
 
 #include <math.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 static void col_sub(double *r, const double *a, const double *b)
 {
@@ -33,9 +36,20 @@ static void col_sphere(const lava_sim *s, lava_mesh_blob *b)
     const uint32_t n = s->tpl.vertex_count;
     const double *p = b->p;
     double c[3] = {0, 0, 0};
+#ifdef __SSE2__
+    /* (x, y) in one register, z in another: the same sums in the same order. */
+    __m128d sxy = _mm_setzero_pd(), sz = sxy;
+    for (uint32_t i = 0; i < n; i++) {
+        sxy = _mm_add_pd(sxy, _mm_loadu_pd(p + 3 * i));
+        sz = _mm_add_sd(sz, _mm_load_sd(p + 3 * i + 2));
+    }
+    _mm_storeu_pd(c, sxy);
+    _mm_store_sd(c + 2, sz);
+#else
     for (uint32_t i = 0; i < n; i++)
         for (int k = 0; k < 3; k++)
             c[k] += p[3 * i + k];
+#endif
     for (int k = 0; k < 3; k++)
         c[k] /= n;
     memcpy(b->fc, c, sizeof c);

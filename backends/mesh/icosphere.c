@@ -139,6 +139,13 @@ static int ico_waves(lava_mesh_template *t)
     t->wave_count = waves;
     free(fill);
     free(wave);
+    t->wave_pairs = malloc(2 * (size_t)ne * sizeof *t->wave_pairs);
+    if (!t->wave_pairs)
+        return -1;
+    for (uint32_t m = 0; m < ne; m++) {
+        t->wave_pairs[2 * m] = t->edges[2 * t->wave_edges[m]];
+        t->wave_pairs[2 * m + 1] = t->edges[2 * t->wave_edges[m] + 1];
+    }
     return 0;
 }
 
@@ -161,13 +168,12 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
     t->edge_rest = calloc(3 * (size_t)t->edge_count, sizeof *t->edge_rest);
     t->edge_len = calloc(t->edge_count, sizeof *t->edge_len);
     t->edge_rest_soa = calloc(3 * (size_t)t->edge_count, sizeof *t->edge_rest_soa);
-    t->vedge = calloc(LAVA_MESH_RING * (size_t)t->vertex_count, sizeof *t->vedge);
-    t->vedge_sign = calloc(LAVA_MESH_RING * (size_t)t->vertex_count, sizeof *t->vedge_sign);
+    t->edge_start = calloc((size_t)t->vertex_count + 1, sizeof *t->edge_start);
     t->vface = calloc(LAVA_MESH_RING * (size_t)t->vertex_count, sizeof *t->vface);
     t->grid = calloc(20 * (size_t)t->grid_stride, sizeof *t->grid);
     t->cell = calloc(20 * (size_t)n * n * 2, sizeof *t->cell);
     if (!t->rest || !t->faces || !t->edges || !t->face_adj || !t->edge_rest || !t->edge_len ||
-        !t->grid || !t->cell || !t->edge_rest_soa || !t->vedge || !t->vedge_sign || !t->vface) {
+        !t->grid || !t->cell || !t->edge_rest_soa || !t->edge_start || !t->vface) {
         lava_mesh_template_free(t);
         return -1;
     }
@@ -295,29 +301,24 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
     for (uint32_t e = 0; e < ne; e++)
         for (int c = 0; c < 3; c++)
             t->edge_rest_soa[(size_t)c * ne + e] = t->edge_rest[3 * e + c];
-    /* Vertex -> edges and vertex -> faces, each list ascending, padded to LAVA_MESH_RING. */
+    /* Each vertex's run of edges it is the a of (the edges are sorted by a), and its faces,
+       ascending, padded to LAVA_MESH_RING. */
     uint32_t nv = t->vertex_count, *fill = calloc(2 * (size_t)nv, sizeof *fill);
     if (!fill) {
         lava_mesh_template_free(t);
         return -1;
     }
-    for (size_t m = 0; m < LAVA_MESH_RING * (size_t)nv; m++) {
-        t->vedge[m] = ne;
-        t->vedge_sign[m] = 1.0;
+    for (size_t m = 0; m < LAVA_MESH_RING * (size_t)nv; m++)
         t->vface[m] = t->face_count;
-    }
     int ok = 1;
-    for (uint32_t e = 0; e < ne; e++)
-        for (int k = 0; k < 2; k++) {
-            uint32_t v = t->edges[2 * e + k];
-            if (fill[v] >= LAVA_MESH_RING) {
+    for (uint32_t e = 0; e < ne; e++) {
+        t->edge_start[t->edges[2 * e] + 1]++;
+        for (int k = 0; k < 2; k++)
+            if (++fill[t->edges[2 * e + k]] > LAVA_MESH_RING)
                 ok = 0;
-                continue;
-            }
-            uint32_t at = LAVA_MESH_RING * v + fill[v]++;
-            t->vedge[at] = e;
-            t->vedge_sign[at] = k ? 1.0 : -1.0;
-        }
+    }
+    for (uint32_t v = 0; v < nv; v++)
+        t->edge_start[v + 1] += t->edge_start[v];
     for (uint32_t f = 0; f < t->face_count; f++)
         for (int k = 0; k < 3; k++) {
             uint32_t v = t->faces[3 * f + k];
@@ -348,10 +349,10 @@ void lava_mesh_template_free(lava_mesh_template *t)
     free(t->edge_rest);
     free(t->edge_len);
     free(t->edge_rest_soa);
-    free(t->vedge);
-    free(t->vedge_sign);
+    free(t->edge_start);
     free(t->vface);
     free(t->wave_edges);
+    free(t->wave_pairs);
     free(t->wave_start);
     free(t->grid);
     free(t->cell);

@@ -204,7 +204,8 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
     s->flines = calloc((size_t)s->max_blobs * 30, sizeof *s->flines);
     s->fboxes = calloc(s->max_blobs, sizeof *s->fboxes);
     s->fnormals = calloc(3 * (size_t)(nv > pv ? nv : pv), sizeof *s->fnormals);
-    s->work = calloc(4 * ((size_t)s->tpl.edge_count + s->tpl.face_count + 2), sizeof *s->work);
+    s->work = calloc(4 * ((size_t)s->tpl.face_count + 1 + nv + LAVA_MESH_RING * LAVA_MESH_EDGE_BLOCK),
+                     sizeof *s->work);
     if (!s->fverts || !s->fmeshes || !s->fpoints || !s->flines || !s->fboxes || !s->fnormals ||
         !s->work) {
         mm_fail(err, err_size, "mesh: out of memory for frame buffers");

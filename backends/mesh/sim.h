@@ -90,6 +90,7 @@ extern const lava_param_desc lava_mesh_params[LAVA_MP_COUNT];
                                           many 1/120 s steps (staggered over the blobs) */
 #define LAVA_MESH_HEAT_DT (LAVA_MESH_HEAT_EVERY / 120.0) /* ... or once this much is due */
 #define LAVA_MESH_GLASS_BINS 256    /* height bands of the glass's radius bound */
+#define LAVA_MESH_EDGE_BLOCK 32       /* vertices whose edge forces the force pass keeps at once */
 #define LAVA_MESH_RING 6               /* most edges (and faces) around an icosphere vertex */
 
 typedef enum lava_mesh_state {
@@ -111,13 +112,14 @@ typedef struct lava_mesh_template {
     double *edge_rest;        /* 3 per edge: rest vector rest[b] - rest[a] */
     double *edge_len;         /* per edge: its rest length on the unit sphere */
     double *edge_rest_soa;    /* the rest vectors again, all x, then all y, then all z (SIMD) */
-    /* Each vertex's edges and faces (at most LAVA_MESH_RING of each) in ascending order,
-       padded with edge_count / face_count, slots the force pass keeps at zero: the springs'
-       and the volume gradient's sums are gathered per vertex in the order a scatter over
-       edges or faces would add them, the same sums bit for bit without the scatter's memory
-       round trips. */
-    uint32_t *vedge;          /* LAVA_MESH_RING per vertex: edge ids */
-    double *vedge_sign;       /* ... +1 where the vertex is the edge's b, -1 at its a (pad +1) */
+    /* Each vertex's faces (at most LAVA_MESH_RING) in ascending order, padded with
+       face_count, a slot the force pass keeps at zero: the volume gradient is gathered per
+       vertex in the order a scatter over faces would add it, the same sums bit for bit
+       without the scatter's memory round trips. The springs: edges are sorted by their a,
+       so vertex i's edges as a are edges edge_start[i] .. edge_start[i + 1] - 1; the force
+       pass computes them at i and adds each to its b ahead (in edge order, as a gather of
+       the vertex's edges in ascending order adds them: b's edges as b come first). */
+    uint32_t *edge_start;     /* vertex_count + 1 offsets into edges */
     uint32_t *vface;          /* LAVA_MESH_RING per vertex: face ids */
     /* The edge dashpots blend each edge's two velocities in edge order (Gauss-Seidel), so
        an edge must come after every earlier edge it shares a vertex with, and only then:
@@ -125,6 +127,7 @@ typedef struct lava_mesh_template {
        order, so give the same bits, while a wave's edges share no vertex and can be done
        at once. */
     uint32_t *wave_edges;     /* edge ids, wave by wave, ascending within a wave */
+    uint32_t *wave_pairs;     /* ... their vertices a, b (2 per edge, one load less each) */
     uint32_t *wave_start;     /* wave_count + 1 offsets into wave_edges */
     uint32_t wave_count;
     uint32_t ico_faces[20][3];
@@ -251,7 +254,8 @@ struct lava_sim {
     lava_diag_line *flines;
     lava_diag_box *fboxes;
     double *fnormals;         /* 3 per vertex scratch (largest of blob and pool) */
-    double *work;             /* force pass scratch: 4 per face and per edge, +1 zero slot each */
+    double *work;             /* force pass scratch: 4 per face (+1 zero slot), 4 per vertex
+                                 (kept zero between passes), 4 per edge of an edge block */
 };
 
 /* icosphere.c: builds the unit icosphere of `level` (0..3). Returns 0, or -1 (out of memory). */

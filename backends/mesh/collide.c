@@ -110,24 +110,56 @@ static void col_frame(const lava_sim *s, lava_mesh_blob *b)
         b->fden[f][3] = fabs(det) > 1e-30 ? 1.0 / det : 0.0;
     }
     /* Every plane pushed out to the farthest vertex: the 20 planes then bound the whole blob
-       however it is deformed, so "outside one plane" really means outside. (Planes in
-       separate arrays so the inner loop vectorises.) */
-    double nx[20], ny[20], nz[20], most[20];
+       however it is deformed, so "outside one plane" really means outside. (Planes by
+       component so the inner loop is two faces a register.) */
     for (int f = 0; f < 20; f++) {
-        nx[f] = b->fn[f][0];
-        ny[f] = b->fn[f][1];
-        nz[f] = b->fn[f][2];
-        most[f] = b->fdi[f];
+        b->fnx[f] = b->fn[f][0];
+        b->fny[f] = b->fn[f][1];
+        b->fnz[f] = b->fn[f][2];
     }
+#ifdef __SSE2__
+    /* The 10 running maxima stay in registers across the vertex loop (the compiler's own
+       vectorisation keeps them in memory): the same products, sums and maxima. */
+    {
+        const double *nx = b->fnx, *ny = b->fny, *nz = b->fnz;
+        __m128d m0 = _mm_loadu_pd(b->fdi + 0), m1 = _mm_loadu_pd(b->fdi + 2);
+        __m128d m2 = _mm_loadu_pd(b->fdi + 4), m3 = _mm_loadu_pd(b->fdi + 6);
+        __m128d m4 = _mm_loadu_pd(b->fdi + 8), m5 = _mm_loadu_pd(b->fdi + 10);
+        __m128d m6 = _mm_loadu_pd(b->fdi + 12), m7 = _mm_loadu_pd(b->fdi + 14);
+        __m128d m8 = _mm_loadu_pd(b->fdi + 16), m9 = _mm_loadu_pd(b->fdi + 18);
+        for (uint32_t i = 0; i < n; i++) {
+            const double *q = b->p + 3 * i;
+            const __m128d x = _mm_set1_pd(q[0] - c[0]), y = _mm_set1_pd(q[1] - c[1]);
+            const __m128d z = _mm_set1_pd(q[2] - c[2]);
+#define COL_MAX(m, f)                                                                         \
+    m = _mm_max_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(_mm_loadu_pd(nx + (f)), x),              \
+                                         _mm_mul_pd(_mm_loadu_pd(ny + (f)), y)),             \
+                              _mm_mul_pd(_mm_loadu_pd(nz + (f)), z)),                        \
+                   m)
+            COL_MAX(m0, 0); COL_MAX(m1, 2); COL_MAX(m2, 4); COL_MAX(m3, 6); COL_MAX(m4, 8);
+            COL_MAX(m5, 10); COL_MAX(m6, 12); COL_MAX(m7, 14); COL_MAX(m8, 16); COL_MAX(m9, 18);
+#undef COL_MAX
+        }
+        _mm_storeu_pd(b->fdi + 0, m0); _mm_storeu_pd(b->fdi + 2, m1);
+        _mm_storeu_pd(b->fdi + 4, m2); _mm_storeu_pd(b->fdi + 6, m3);
+        _mm_storeu_pd(b->fdi + 8, m4); _mm_storeu_pd(b->fdi + 10, m5);
+        _mm_storeu_pd(b->fdi + 12, m6); _mm_storeu_pd(b->fdi + 14, m7);
+        _mm_storeu_pd(b->fdi + 16, m8); _mm_storeu_pd(b->fdi + 18, m9);
+    }
+#else
+    double most[20];
+    for (int f = 0; f < 20; f++)
+        most[f] = b->fdi[f];
     for (uint32_t i = 0; i < n; i++) {
         double x = b->p[3 * i] - c[0], y = b->p[3 * i + 1] - c[1], z = b->p[3 * i + 2] - c[2];
         for (int f = 0; f < 20; f++) {
-            double d = nx[f] * x + ny[f] * y + nz[f] * z;
+            double d = b->fnx[f] * x + b->fny[f] * y + b->fnz[f] * z;
             most[f] = d > most[f] ? d : most[f];
         }
     }
     for (int f = 0; f < 20; f++)
         b->fdi[f] = most[f];
+#endif
     for (int f = 0; f < 20; f++)
         b->fdi[f] += LAVA_MESH_WALL_MARGIN;
     b->frame_valid = 2;
@@ -144,6 +176,38 @@ double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double
     /* The 20 planes: outside any (pushed out to bound its patch) means outside the blob. The
        face the ray from the centre leaves the icosahedron through names the patch. */
     int best = -1;
+#ifdef __SSE2__
+    {
+        /* Two faces a register, even faces in the low lane: each lane keeps its first
+           largest ratio, and the lanes' winners are merged so the lower face wins a tie,
+           which is the face the one-at-a-time loop picks. */
+        const __m128d rx = _mm_set1_pd(rel[0]), ry = _mm_set1_pd(rel[1]);
+        const __m128d rz = _mm_set1_pd(rel[2]), zero = _mm_setzero_pd(), two = _mm_set1_pd(2.0);
+        __m128d out = zero, br = _mm_set1_pd(-INFINITY), bi = _mm_set1_pd(-1.0);
+        __m128d idx = _mm_set_pd(1.0, 0.0);
+        for (int f = 0; f < 20; f += 2) {
+            __m128d sf = _mm_add_pd(_mm_add_pd(_mm_mul_pd(_mm_loadu_pd(b->fnx + f), rx),
+                                               _mm_mul_pd(_mm_loadu_pd(b->fny + f), ry)),
+                                    _mm_mul_pd(_mm_loadu_pd(b->fnz + f), rz));
+            out = _mm_or_pd(out, _mm_cmpgt_pd(sf, _mm_loadu_pd(b->fdi + f)));
+            __m128d fd = _mm_loadu_pd(b->fd + f), ratio = _mm_div_pd(sf, fd);
+            __m128d take = _mm_and_pd(_mm_cmpgt_pd(fd, zero), _mm_cmpgt_pd(ratio, br));
+            br = _mm_or_pd(_mm_and_pd(take, ratio), _mm_andnot_pd(take, br));
+            bi = _mm_or_pd(_mm_and_pd(take, idx), _mm_andnot_pd(take, bi));
+            idx = _mm_add_pd(idx, two);
+        }
+        if (_mm_movemask_pd(out))
+            return 0.0;
+        double r2[2], i2[2];
+        _mm_storeu_pd(r2, br);
+        _mm_storeu_pd(i2, bi);
+        int i0 = (int)i2[0], i1 = (int)i2[1];
+        if (i1 < 0 || (i0 >= 0 && (r2[0] > r2[1] || (r2[0] == r2[1] && i0 < i1))))
+            best = i0;
+        else
+            best = i1;
+    }
+#else
     double best_ratio = -INFINITY;
     for (int f = 0; f < 20; f++) {
         double sf = col_dot(b->fn[f], rel);
@@ -157,6 +221,7 @@ double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double
             }
         }
     }
+#endif
     if (best < 0)
         return 0.0; /* a frame with no face in front of its centre: no trustworthy answer */
     int f = best, n = t->n;

@@ -173,6 +173,7 @@ typedef struct lava_mesh_blob {
     double fr;                /* farthest vertex from fc when the sphere was made, cm */
     double fpad;              /* cm: the most its vertices were pushed since (contacts) */
     double fn[20][3];         /* icosahedron face normals */
+    double fnx[20], fny[20], fnz[20]; /* the same by component, for the SIMD plane loops */
     double fd[20];            /* plane offsets from the centre (ico face) */
     double fdi[20];           /* offsets pushed out to the blob's farthest vertex */
     double fe0[20][3], fe1[20][3], fa[20][3]; /* face corner a and edges, relative to fc */

@@ -116,6 +116,9 @@ static lava_video *osm_open(const lava_video_config *config, char *err, size_t e
         osm_close(v);
         return NULL;
     }
+    /* The buffer is ours and only the renderer draws into it: each frame need only copy
+       what changed. */
+    lava_render_keep_target(v->render, 1);
     return v;
 }
 

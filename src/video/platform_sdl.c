@@ -7,8 +7,10 @@
 
 #include <SDL.h>
 #include <SDL_syswm.h>
+#include <GL/glx.h>
 #include <X11/Xlib.h>
 #include <X11/Xatom.h>
+#include <X11/Xproto.h>
 #include <X11/Xutil.h>
 #include <X11/extensions/shape.h>
 #include <stdarg.h>
@@ -33,6 +35,11 @@ struct lava_video {
     int fbo_failed;
     int drawn_w, drawn_h;     /* size of the last frame drawn */
     int single_buffer;        /* the window's visual has no back buffer (foreign windows) */
+    /* Software GL: frames are shown by copying what changed from the back buffer, which is
+       then never swapped and keeps the last frame (see present_by_copy). NULL: swapped. */
+    void (*copy_sub)(Display *, GLXDrawable, int, int, int, int);
+    int exposed;              /* the window lost what it showed: the next present copies all */
+    int swaps_left;           /* frames still to swap, not copy, after a change of size */
     char profile[32];
 
     /* Our own X connection (SDL keeps its own): the foreign window's size and state, the
@@ -86,6 +93,12 @@ static void set_err(char *err, size_t err_size, const char *fmt, ...)
    how we learn that it went away (BadWindow, BadDrawable from a swap): count them, and let
    the next XGetWindowAttributes decide. The handler is process-wide, as Xlib's is. */
 static volatile int x_errors;
+
+/* present_by_copy's: the handler it replaced, and a copy the X server refused. */
+static int (*x_error_before)(Display *, XErrorEvent *);
+static int copy_handler_set;
+static int shm_opcode = -1;
+static volatile int copy_failed;
 
 static int on_x_error(Display *d, XErrorEvent *e)
 {
@@ -145,6 +158,11 @@ static void sdl_close(lava_video *v)
             lava_render_destroy(v->render);
         free_fbo(v);
         SDL_GL_DeleteContext(v->gl);
+    }
+    if (v->copy_sub && copy_handler_set) {
+        XSetErrorHandler(x_error_before);
+        copy_handler_set = 0;
+        x_error_before = NULL;
     }
     if (v->window)
         SDL_DestroyWindow(v->window);   /* a foreign window is left to its owner */
@@ -329,6 +347,63 @@ static Window x11_window_of(SDL_Window *w)
     return None;
 }
 
+/* On a software rasteriser (Mesa's llvmpipe, softpipe) every pixel a swap shows is copied by
+   the CPU, a whole window each frame though only the wax moved. There, when GLX offers
+   glXCopySubBufferMESA, a frame is shown by copying only the rectangle the renderer changed
+   from the back buffer to the window; the back buffer is never swapped, so it keeps the
+   last frame (the extension leaves it as it was) and the renderer too copies only what
+   changed into it. Anything that may have cost the window its pixels (Expose, a change of
+   visibility) makes the next present copy all. Not for GPUs: a swap is no copy there, and
+   this one would not wait for the display's refresh.
+   Mesa's software GLX learns the window's size only at a swap, so around a change of size
+   frames are swapped (see sdl_present); a copy that still missed the size (a resize in
+   flight) fails in the X server (BadValue), and that error is taken here instead of
+   ending the program: the next frames are swapped and copy everything. */
+
+static int on_copy_error(Display *d, XErrorEvent *e)
+{
+    int put = (e->request_code == shm_opcode && e->minor_code == 3 /* X_ShmPutImage */) ||
+              e->request_code == X_PutImage;
+    if (put && (e->error_code == BadValue || e->error_code == BadMatch)) {
+        copy_failed = 1;
+        return 0;
+    }
+    return x_error_before ? x_error_before(d, e) : 0;
+}
+
+static void present_by_copy(lava_video *v)
+{
+    if (v->single_buffer || !v->xdpy || !v->xwin)
+        return;
+    const char *renderer = (const char *)glGetString(GL_RENDERER);
+    if (!renderer || (strncmp(renderer, "llvmpipe", 8) != 0 &&
+                      strncmp(renderer, "softpipe", 8) != 0))
+        return;
+    Display *d = glXGetCurrentDisplay();
+    if (!d || !glXGetCurrentContext() || glXGetCurrentDrawable() != v->xwin)
+        return;
+    const char *ext = glXQueryExtensionsString(d, DefaultScreen(d));
+    if (!ext || !strstr(ext, "GLX_MESA_copy_sub_buffer"))
+        return;
+    void (*f)(void) = glXGetProcAddressARB((const GLubyte *)"glXCopySubBufferMESA");
+    if (!f)
+        return;
+    int event_base, error_base;
+    if (!XQueryExtension(d, "MIT-SHM", &shm_opcode, &event_base, &error_base))
+        shm_opcode = -1;
+    if (!copy_handler_set) {
+        /* Whichever handler was there (Xlib's, SDL's, ours for foreign windows) still hears
+           every other error. */
+        x_error_before = XSetErrorHandler(on_copy_error);
+        copy_handler_set = 1;
+    }
+    /* A function pointer converted back to its own type. */
+    v->copy_sub = (void (*)(Display *, GLXDrawable, int, int, int, int))f;
+    v->exposed = 1;
+    v->swaps_left = 2;
+    lava_render_keep_target(v->render, 1);
+}
+
 static lava_video *sdl_open(const lava_video_config *config, char *err, size_t err_size)
 {
     if (!config || config->width <= 0 || config->height <= 0) {
@@ -419,7 +494,7 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
     if (v->xdpy && v->xwin) {
         /* Added to what this connection already asks of a foreign window (nothing) or of
            ours (nothing: SDL asks on its own connection). */
-        XSelectInput(v->xdpy, v->xwin, VisibilityChangeMask);
+        XSelectInput(v->xdpy, v->xwin, VisibilityChangeMask | ExposureMask);
         XFlush(v->xdpy);
     }
     SDL_GL_MakeCurrent(v->window, v->gl);
@@ -453,6 +528,7 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
         sdl_close(v);
         return NULL;
     }
+    present_by_copy(v);
     return v;
 }
 
@@ -492,8 +568,12 @@ static void read_x_visibility(lava_video *v)
     while (XPending(v->xdpy)) {
         XEvent ev;
         XNextEvent(v->xdpy, &ev);
-        if (ev.type == VisibilityNotify && ev.xvisibility.window == v->xwin)
+        if (ev.type == VisibilityNotify && ev.xvisibility.window == v->xwin) {
             v->obscured = ev.xvisibility.state == VisibilityFullyObscured;
+            v->exposed = 1;
+        }
+        if (ev.type == Expose && ev.xexpose.window == v->xwin)
+            v->exposed = 1;
     }
 }
 
@@ -870,6 +950,10 @@ static int sdl_draw(lava_video *v, const lava_scene *scene, char *err, size_t er
     sdl_get_size(v, &w, &h);
     if (w <= 0 || h <= 0 || v->gone)
         return 0;
+    if (v->copy_sub && (w != v->drawn_w || h != v->drawn_h || copy_failed)) {
+        copy_failed = 0;
+        v->swaps_left = 2;
+    }
     /* Only the widget's outline pass needs a framebuffer of ours. */
     if (v->shaped && ensure_fbo(v, w, h) == 0)
         update_shape(v, scene, w, h);
@@ -896,10 +980,34 @@ static void sdl_present(lava_video *v)
 {
     if (v->gone)
         return;
-    if (v->single_buffer)
-        glFlush();
-    else
+    if (v->copy_sub && v->swaps_left > 0) {
+        /* A change of size: swapped, so that GLX reads the window's size again; the swap
+           leaves the back buffer undefined, so the renderer and the next copy redo it all.
+           Twice: a resize that came while a frame was drawn is seen by the next one. */
         SDL_GL_SwapWindow(v->window);
+        v->swaps_left--;
+        v->exposed = 1;
+        lava_render_keep_target(v->render, 0);
+        lava_render_keep_target(v->render, 1);
+    } else if (v->copy_sub) {
+        int rects[LAVA_RENDER_RECTS][4];
+        int n = lava_render_changed(v->render, rects);
+        if (v->exposed) {
+            const int all[4] = { 0, 0, v->drawn_w, v->drawn_h };
+            memcpy(rects[0], all, sizeof all);
+            n = 1;
+            v->exposed = 0;
+        }
+        for (int i = 0; i < n; i++)
+            v->copy_sub(glXGetCurrentDisplay(), v->xwin, rects[i][0], rects[i][1], rects[i][2],
+                        rects[i][3]);
+        if (n == 0)
+            glFlush();
+    } else if (v->single_buffer) {
+        glFlush();
+    } else {
+        SDL_GL_SwapWindow(v->window);
+    }
 }
 
 /* The renderer keeps the last frame in its own framebuffer: readable after the swap too. */

@@ -36,14 +36,21 @@ typedef struct render_target {
 
 #define VIEW_KEY_FLOATS 73
 
+/* A few rectangles (x, y, w, h) of the image: see rects_add. */
+typedef struct rect_set {
+    int n;
+    int r[LAVA_RENDER_RECTS][4];
+} rect_set;
+
 /* The lamp without wax as the camera sees it (colour and depth), kept while the view does not
    change; and the framebuffer each frame is composed in. */
 typedef struct view_cache {
     render_target lamp, work;
+    GLuint glass_fbo, glass;      /* the near side of the bottle alone: see draw_wax */
     int width, height;
     int valid;
     float key[VIEW_KEY_FLOATS];   /* what the lamp image was drawn for (view_key) */
-    int dirty[4];                 /* x, y, w, h: where the work image differs from the lamp */
+    rect_set dirty;               /* where the work image differs from the lamp */
 } view_cache;
 
 typedef struct render_mesh {
@@ -69,10 +76,16 @@ struct lava_render {
     size_t diag_data_cap;         /* in vertices */
 
     view_cache cache;
+    int keep_target;              /* framebuffer 0 keeps what is copied into it */
+    int target_synced;            /* ... and holds the work image as it is now */
+    int target_w, target_h;
+    rect_set changed;             /* what the last call changed in its framebuffer */
     float projection[16];         /* this frame's, turned when upside_down */
     int upside_down;              /* the frame is composed upside down: see lava_render_draw */
 
     GLuint text_vao, text_vbo, font_tex;
+    GLuint layer, layer_vao;      /* draws a cached layer over the scissor box */
+    GLint layer_tex;
     float text_data[TEXT_MAX_CHARS * 6 * 4];
 
     char info[256];
@@ -95,14 +108,12 @@ static const char *lit_vs =
     "layout(location = 1) in vec3 a_normal;\n"
     "layout(location = 2) in float a_temp;\n"
     "uniform mat4 u_view, u_proj, u_model;\n"
-    "out vec3 v_pos;\n"
+    "out vec4 v_pos_temp;\n"
     "out vec3 v_normal;\n"
-    "out float v_temp;\n"
     "void main() {\n"
     "    vec4 w = u_model * vec4(a_pos, 1.0);\n"
-    "    v_pos = w.xyz;\n"
+    "    v_pos_temp = vec4(w.xyz, a_temp);\n"
     "    v_normal = mat3(u_model) * a_normal;\n"
-    "    v_temp = a_temp;\n"
     "    gl_Position = u_proj * u_view * w;\n"
     "}\n";
 
@@ -111,14 +122,15 @@ static const char *lit_vs =
    parts compose. u_light is the bulb colour times its power; u_key/u_fill are world
    directions to lights fixed relative to the viewer (key upper left, fill right). */
 static const char *lit_fs =
-    "in vec3 v_pos;\n"
+    "in vec4 v_pos_temp;\n"
     "in vec3 v_normal;\n"
-    "in float v_temp;\n"
     "out vec4 o_colour;\n"
     "uniform vec3 u_eye, u_key, u_fill, u_colour, u_colour2, u_light, u_bulb, u_background;\n"
     "uniform float u_power, u_alpha, u_table_radius, u_glass_h, u_atten, u_thickness;\n"
     "uniform float u_liquid_alpha;\n"
     "void main() {\n"
+    "    vec3 v_pos = v_pos_temp.xyz;\n"
+    "    float v_temp = v_pos_temp.w;\n"
     "    vec3 n = normalize(v_normal);\n"
     "    if (!gl_FrontFacing) n = -n;\n"
     "    vec3 v = normalize(u_eye - v_pos);\n"
@@ -242,6 +254,23 @@ static const char *text_vs =
     "    v_uv = a_uv;\n"
     "}\n";
 
+/* One triangle over the whole image (the scissor box cuts it), each pixel the texel under
+   it: a layer cached at the image's size, composed as it was drawn. */
+static const char *layer_vs =
+    "#version 330 core\n"
+    "void main() {\n"
+    "    gl_Position = vec4(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0,"
+    " 0.0, 1.0);\n"
+    "}\n";
+
+static const char *layer_fs =
+    "#version 330 core\n"
+    "uniform sampler2D u_layer;\n"
+    "out vec4 o_colour;\n"
+    "void main() {\n"
+    "    o_colour = texelFetch(u_layer, ivec2(gl_FragCoord.xy), 0);\n"
+    "}\n";
+
 static const char *text_fs =
     "#version 330 core\n"
     "in vec2 v_uv;\n"
@@ -352,6 +381,17 @@ static void framebuffer_free(render_target *t)
     memset(t, 0, sizeof *t);
 }
 
+static void view_cache_free(view_cache *c)
+{
+    framebuffer_free(&c->lamp);
+    framebuffer_free(&c->work);
+    if (c->glass_fbo)
+        glDeleteFramebuffers(1, &c->glass_fbo);
+    if (c->glass)
+        glDeleteTextures(1, &c->glass);
+    c->glass_fbo = c->glass = 0;
+}
+
 /* Rejects what would make GL read outside the arrays. */
 static int geometry_ok(const lava_geometry *g, const char *name, char *err, size_t err_size)
 {
@@ -363,9 +403,8 @@ static int geometry_ok(const lava_geometry *g, const char *name, char *err, size
         return 0;
     }
     uint32_t worst = 0;
-    for (uint32_t i = 0; i < g->index_count; i++)
-        if (g->indices[i] > worst)
-            worst = g->indices[i];
+    for (uint32_t i = 0; i < g->index_count; i++)   /* written so that it vectorises */
+        worst = g->indices[i] > worst ? g->indices[i] : worst;
     if (worst >= g->vertex_count) {
         set_err(err, err_size, "%s geometry refers to vertex %u of %u", name,
                 (unsigned)worst, (unsigned)g->vertex_count);
@@ -391,7 +430,9 @@ static void upload_static(render_mesh *m, const lava_geometry *g)
     glBindVertexArray(0);
 }
 
-/* Orphans and refills a streamed buffer; its storage only ever grows. */
+/* Refills a streamed buffer; its storage only ever grows. Not orphaned each frame: llvmpipe
+   zero-fills every new buffer (0.17 ms a frame for the wax at 600x900), and it has read the
+   vertices by the time a draw call returns, so refilling in place never waits. */
 static void stream(GLenum target, GLsizeiptr *cap, GLsizeiptr size, const void *data)
 {
     if (size > *cap) {
@@ -399,8 +440,8 @@ static void stream(GLenum target, GLsizeiptr *cap, GLsizeiptr size, const void *
         while (c < size)
             c *= 2;
         *cap = c;
+        glBufferData(target, *cap, NULL, GL_STREAM_DRAW);
     }
-    glBufferData(target, *cap, NULL, GL_STREAM_DRAW);
     glBufferSubData(target, 0, size, data);
 }
 
@@ -552,6 +593,13 @@ lava_render *lava_render_create(char *err, size_t err_size)
     r->tu.colour = glGetUniformLocation(r->text, "u_colour");
     r->tu.font = glGetUniformLocation(r->text, "u_font");
     r->tu.up = glGetUniformLocation(r->text, "u_up");
+    r->layer = program(NULL, layer_vs, layer_fs, "layer", err, err_size);
+    if (!r->layer) {
+        lava_render_destroy(r);
+        return NULL;
+    }
+    r->layer_tex = glGetUniformLocation(r->layer, "u_layer");
+    glGenVertexArrays(1, &r->layer_vao);
 
     render_mesh *meshes[5] = { &r->base, &r->cap, &r->glass, &r->table, &r->wax };
     for (int i = 0; i < 5; i++)
@@ -644,8 +692,11 @@ void lava_render_destroy(lava_render *r)
         glDeleteProgram(r->diag);
     if (r->text)
         glDeleteProgram(r->text);
-    framebuffer_free(&r->cache.lamp);
-    framebuffer_free(&r->cache.work);
+    if (r->layer)
+        glDeleteProgram(r->layer);
+    if (r->layer_vao)
+        glDeleteVertexArrays(1, &r->layer_vao);
+    view_cache_free(&r->cache);
     free(r->diag_data);
     free(r);
 }
@@ -806,11 +857,57 @@ static void draw_diagnostics(lava_render *r, const lava_scene *s, int height)
     glDisable(GL_PROGRAM_POINT_SIZE);
 }
 
-static void draw_text(lava_render *r, const char *text, int width, int height)
+static void rect_hull(int out[4], const int a[4], const int b[4])
+{
+    int x1 = a[0] + a[2] > b[0] + b[2] ? a[0] + a[2] : b[0] + b[2];
+    int y1 = a[1] + a[3] > b[1] + b[3] ? a[1] + a[3] : b[1] + b[3];
+    out[0] = a[0] < b[0] ? a[0] : b[0];
+    out[1] = a[1] < b[1] ? a[1] : b[1];
+    out[2] = x1 - out[0];
+    out[3] = y1 - out[1];
+}
+
+/* Adds q, merged into the rectangle whose hull with it grows least when that hull holds no
+   more pixels than the two apart (this frame's wax and the last's) or the set is full; so
+   the wax and the text in a corner stay two small copies, not one that spans the image.
+   Rectangles may overlap: copying a pixel twice does no harm. */
+static void rects_add(rect_set *s, const int q[4])
+{
+    if (q[2] <= 0 || q[3] <= 0)
+        return;
+    int best = -1;
+    long growth = 0;
+    for (int i = 0; i < s->n; i++) {
+        int u[4];
+        rect_hull(u, s->r[i], q);
+        long g = (long)u[2] * u[3] - (long)s->r[i][2] * s->r[i][3] - (long)q[2] * q[3];
+        if (best < 0 || g < growth) {
+            best = i;
+            growth = g;
+        }
+    }
+    if (best >= 0 && (growth <= 0 || s->n == LAVA_RENDER_RECTS)) {
+        rect_hull(s->r[best], s->r[best], q);
+        return;
+    }
+    memcpy(s->r[s->n++], q, sizeof s->r[0]);
+}
+
+static void rects_all(rect_set *s, int width, int height)
+{
+    const int all[4] = { 0, 0, width, height };
+    s->n = 1;
+    memcpy(s->r[0], all, sizeof all);
+}
+
+/* The text from the top left, with its shadow; adds the pixels it covers to dirty. */
+static void draw_text(lava_render *r, const char *text, int width, int height,
+                      rect_set *dirty)
 {
     int scale = 1 + (width < height ? width : height) / 400;
     float x0 = 4.0f * scale, x = x0, y = 4.0f * scale;
     float cw = (float)(FONT_CELL_W * scale), ch = (float)(FONT_CELL_H * scale);
+    float right = 0.0f, bottom = 0.0f;
     int n = 0;
     for (const char *c = text; *c && n < TEXT_MAX_CHARS; c++) {
         if (*c == '\n') {
@@ -831,11 +928,21 @@ static void draw_text(lava_render *r, const char *text, int width, int height)
                 { x, y, u0, 0.0f }, { x + gw, y + gh, u1, v1 }, { x, y + gh, u0, v1 } };
             memcpy(&r->text_data[n * 24], q, sizeof q);
             n++;
+            right = x + gw > right ? x + gw : right;
+            bottom = y + gh > bottom ? y + gh : bottom;
         }
         x += cw;
     }
     if (n == 0)
         return;
+    /* Rows counted from the top; the framebuffer's from the bottom unless composed upside
+       down. The shadow lies scale pixels right and down; one pixel of margin. */
+    int left = 4 * scale - 1, top = 4 * scale - 1;
+    int x1 = (int)right + scale + 1, y1 = (int)bottom + scale + 1;
+    x1 = x1 < width ? x1 : width;
+    y1 = y1 < height ? y1 : height;
+    const int box[4] = { left, r->upside_down ? top : height - y1, x1 - left, y1 - top };
+    rects_add(dirty, box);
     glDisable(GL_DEPTH_TEST);
     glUseProgram(r->text);
     glUniform2f(r->tu.viewport, (float)width, (float)height);
@@ -927,26 +1034,36 @@ static void view_key(const lava_render *r, const lava_scene *s, int width, int h
 #define WINDOW_PIXEL_ORDER GL_BGRA
 #endif
 
-/* An 8-bit RGBA colour and depth-stencil framebuffer of the image's size. */
-static int framebuffer_make(render_target *t, int width, int height, char *err,
-                            size_t err_size)
+static GLuint colour_texture(int width, int height)
 {
-    glGenFramebuffers(1, &t->fbo);
-    glGenTextures(1, &t->colour);
-    glGenRenderbuffers(1, &t->depth);
-    glBindTexture(GL_TEXTURE_2D, t->colour);
+    GLuint t = 0;
+    glGenTextures(1, &t);
+    glBindTexture(GL_TEXTURE_2D, t);
     glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, width, height, 0, WINDOW_PIXEL_ORDER,
                  GL_UNSIGNED_BYTE, NULL);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     glBindTexture(GL_TEXTURE_2D, 0);
-    glBindRenderbuffer(GL_RENDERBUFFER, t->depth);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, width, height);
-    glBindRenderbuffer(GL_RENDERBUFFER, 0);
-    glBindFramebuffer(GL_FRAMEBUFFER, t->fbo);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t->colour, 0);
+    return t;
+}
+
+/* An 8-bit RGBA colour texture and a depth-stencil renderbuffer (depth: made here when 0,
+   else shared) as a framebuffer. */
+static int framebuffer_make(GLuint *fbo, GLuint *colour, GLuint *depth, int width, int height,
+                            char *err, size_t err_size)
+{
+    glGenFramebuffers(1, fbo);
+    *colour = colour_texture(width, height);
+    if (!*depth) {
+        glGenRenderbuffers(1, depth);
+        glBindRenderbuffer(GL_RENDERBUFFER, *depth);
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, width, height);
+        glBindRenderbuffer(GL_RENDERBUFFER, 0);
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, *fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, *colour, 0);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
-                              t->depth);
+                              *depth);
     GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
     if (status != GL_FRAMEBUFFER_COMPLETE) {
         set_err(err, err_size, "cannot make a %dx%d framebuffer (status 0x%04x, GL error "
@@ -956,14 +1073,14 @@ static int framebuffer_make(render_target *t, int width, int height, char *err,
     return 0;
 }
 
-/* (Re)allocates the two framebuffers when the image size changes. */
+/* (Re)allocates the framebuffers when the image size changes: the lamp, the work image and
+   the near glass (drawn with the lamp's depth). */
 static int view_cache_size(lava_render *r, int width, int height, char *err, size_t err_size)
 {
     view_cache *c = &r->cache;
     if (c->lamp.fbo && c->width == width && c->height == height)
         return 0;
-    framebuffer_free(&c->lamp);
-    framebuffer_free(&c->work);
+    view_cache_free(c);
     c->valid = 0;
     GLint most = 0;
     glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &most);
@@ -972,10 +1089,13 @@ static int view_cache_size(lava_render *r, int width, int height, char *err, siz
                 "(%d pixels a side)", width, height, (int)most);
         return -1;
     }
-    if (framebuffer_make(&c->lamp, width, height, err, err_size) != 0 ||
-        framebuffer_make(&c->work, width, height, err, err_size) != 0) {
-        framebuffer_free(&c->lamp);
-        framebuffer_free(&c->work);
+    if (framebuffer_make(&c->lamp.fbo, &c->lamp.colour, &c->lamp.depth, width, height, err,
+                         err_size) != 0 ||
+        framebuffer_make(&c->work.fbo, &c->work.colour, &c->work.depth, width, height, err,
+                         err_size) != 0 ||
+        framebuffer_make(&c->glass_fbo, &c->glass, &c->lamp.depth, width, height, err,
+                         err_size) != 0) {
+        view_cache_free(c);
         return -1;
     }
     c->width = width;
@@ -1125,10 +1245,14 @@ static int wax_rect(const lava_render *r, const lava_scene *s, int width, int he
 }
 
 /* The wax over the copied lamp, marking its pixels in the stencil; then the bottle's near
-   side again over those pixels only. Wax is opaque and lies inside the bottle, so a wax
-   pixel is the wax seen through the near side, and every other pixel is the lamp as
-   cached: the same image as drawing the whole lamp around the wax. Both passes are cut to
-   the wax's rectangle, so the glass outside it costs nothing. */
+   side over those pixels only. Wax is opaque and lies inside the bottle, so a wax pixel is
+   the wax seen through the near side, and every other pixel is the lamp as cached: the
+   same image as drawing the whole lamp around the wax. The near side is not drawn again:
+   the view cache holds it alone, blended over nothing (premultiplied colour and coverage
+   as 8-bit texels), and blending that texel over the wax with the same blend function
+   gives the very bytes the glass pass gave (it was 2 ms a frame at 600x900 on llvmpipe:
+   the glass's thousands of triangles were set up and shaded again). Both passes are cut
+   to the wax's rectangle. */
 static void draw_wax(lava_render *r, const lava_scene *s, const frame_lights *fl,
                      const int rect[4])
 {
@@ -1149,15 +1273,28 @@ static void draw_wax(lava_render *r, const lava_scene *s, const frame_lights *fl
     glDisable(GL_CULL_FACE);
     glStencilFunc(GL_EQUAL, 1, 0xff);
     glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
-    draw_bottle_side(r, s, fl, 1);
+    glDisable(GL_DEPTH_TEST);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    glUseProgram(r->layer);
+    glUniform1i(r->layer_tex, 0);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, r->cache.glass);
+    glBindVertexArray(r->layer_vao);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glBindTexture(GL_TEXTURE_2D, 0);
+    glDisable(GL_BLEND);
+    glEnable(GL_DEPTH_TEST);
     glDisable(GL_STENCIL_TEST);
     glDisable(GL_SCISSOR_TEST);
 }
 
-/* Each frame copies the cached lamp into the work framebuffer, draws what changes (wax,
-   diagnostics, text) there and copies the result into the caller's framebuffer. The lamp
-   is drawn again only when the view, the lamp or the image size changed: at 600x900 on
-   llvmpipe it cost about 20 ms, the copies cost about 1. */
+/* Each frame copies the cached lamp into the work framebuffer where the last frame drew,
+   draws what changes (wax, diagnostics, text) there and copies the result into the
+   caller's framebuffer: all of it, or, into a framebuffer that keeps its pixels
+   (lava_render_keep_target), only what changed. The lamp is drawn again only when the
+   view, the lamp or the image size changed: at 600x900 on llvmpipe it cost about 20 ms,
+   the copies cost about 1. */
 int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
                      char *err, size_t err_size)
 {
@@ -1206,41 +1343,63 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
     if (!c->valid || memcmp(key, c->key, sizeof key) != 0) {
         glBindFramebuffer(GL_FRAMEBUFFER, c->lamp.fbo);
         draw_lamp(r, s, &fl);
+        /* The near side alone, over nothing, against the lamp's depth: what draw_wax lays
+           over the wax. */
+        glBindFramebuffer(GL_FRAMEBUFFER, c->glass_fbo);
+        glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+        glClear(GL_COLOR_BUFFER_BIT);
+        draw_bottle_side(r, s, &fl, 1);
         memcpy(c->key, key, sizeof key);
         c->valid = 1;
-        const int all[4] = { 0, 0, width, height };
-        memcpy(c->dirty, all, sizeof all);
+        rects_all(&c->dirty, width, height);
     }
-    /* The work image keeps the last frame: only what that frame drew on the lamp is put
-       back (colour, depth, and the stencil's zeros). */
-    const int *d = c->dirty;
-    if (d[2] > 0 && d[3] > 0) {
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, c->lamp.fbo);
-        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, c->work.fbo);
+    /* What changes in the work image: what the last frame drew on the lamp, put back now
+       (colour, depth, and the stencil's zeros), and what this one draws. */
+    rect_set changed = c->dirty;
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, c->lamp.fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, c->work.fbo);
+    for (int i = 0; i < c->dirty.n; i++) {
+        const int *d = c->dirty.r[i];
         glBlitFramebuffer(d[0], d[1], d[0] + d[2], d[1] + d[3], d[0], d[1], d[0] + d[2],
                           d[1] + d[3],
                           GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT,
                           GL_NEAREST);
     }
-    memset(c->dirty, 0, sizeof c->dirty);
+    c->dirty.n = 0;
     glBindFramebuffer(GL_FRAMEBUFFER, c->work.fbo);
-    if (wax && wax->index_count > 0 && wax_rect(r, s, width, height, c->dirty))
-        draw_wax(r, s, &fl, c->dirty);
-    int overlays = (s->points && s->point_count) || (s->lines && s->line_count) ||
-                   (s->boxes && s->box_count) || (s->overlay_text && s->overlay_text[0]);
-    if (overlays) {
-        const int all[4] = { 0, 0, width, height };
-        memcpy(c->dirty, all, sizeof all);
-        draw_diagnostics(r, s, height);
-        if (s->overlay_text && s->overlay_text[0])
-            draw_text(r, s->overlay_text, width, height);
+    int rect[4];
+    if (wax && wax->index_count > 0 && wax_rect(r, s, width, height, rect)) {
+        draw_wax(r, s, &fl, rect);
+        rects_add(&c->dirty, rect);
     }
+    if ((s->points && s->point_count) || (s->lines && s->line_count) ||
+        (s->boxes && s->box_count)) {
+        rects_all(&c->dirty, width, height);
+        draw_diagnostics(r, s, height);
+    }
+    if (s->overlay_text && s->overlay_text[0])
+        draw_text(r, s->overlay_text, width, height, &c->dirty);
     glBindVertexArray(0);
     glUseProgram(0);
+    /* Into a framebuffer that still holds the last frame, only what changed is copied. */
+    for (int i = 0; i < c->dirty.n; i++)
+        rects_add(&changed, c->dirty.r[i]);
+    if (!(r->target_synced && target == 0 && r->target_w == width && r->target_h == height))
+        rects_all(&changed, width, height);
+    r->target_synced = 0;
     glBindFramebuffer(GL_READ_FRAMEBUFFER, c->work.fbo);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)target);
-    glBlitFramebuffer(0, r->upside_down ? height : 0, width, r->upside_down ? 0 : height, 0, 0,
-                      width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    r->changed.n = changed.n;
+    for (int i = 0; i < changed.n; i++) {
+        /* Upside down, work rows y..y+h are the target's height-y-h..height-y. */
+        const int *k = changed.r[i];
+        int ty = r->upside_down ? height - k[1] - k[3] : k[1];
+        glBlitFramebuffer(k[0], r->upside_down ? k[1] + k[3] : k[1], k[0] + k[2],
+                          r->upside_down ? k[1] : k[1] + k[3], k[0], ty, k[0] + k[2], ty + k[3],
+                          GL_COLOR_BUFFER_BIT, GL_NEAREST);
+        const int t[4] = { k[0], ty, k[2], k[3] };
+        memcpy(r->changed.r[i], t, sizeof t);
+    }
     glFrontFace(GL_CCW);
     glBindFramebuffer(GL_FRAMEBUFFER, (GLuint)target);
 
@@ -1251,5 +1410,25 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
             ;
         return -1;
     }
+    r->target_synced = target == 0 && r->keep_target;
+    r->target_w = width;
+    r->target_h = height;
     return 0;
+}
+
+void lava_render_keep_target(lava_render *r, int keeps)
+{
+    if (!r)
+        return;
+    r->keep_target = keeps;
+    if (!keeps)
+        r->target_synced = 0;
+}
+
+int lava_render_changed(const lava_render *r, int rects[LAVA_RENDER_RECTS][4])
+{
+    if (!r)
+        return 0;
+    memcpy(rects, r->changed.r, (size_t)r->changed.n * sizeof r->changed.r[0]);
+    return r->changed.n;
 }

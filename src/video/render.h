@@ -42,15 +42,29 @@ lava_render *lava_render_create(char *err, size_t err_size);
 /* Draws the scene into the current framebuffer of width x height pixels. Lamp geometry is
    uploaded only when scene->lamp_serial changes; the wax is streamed every call. The lamp
    without its wax (table, base, cap, glass, liquid) is drawn only when the camera, the lamp,
-   its colours or the size change, into a framebuffer of the renderer's own; each frame
-   copies it, draws the wax, diagnostics and text over it and copies the result into the
-   current framebuffer. So a still camera pays for the wax alone (at 600x900 on llvmpipe
-   about 2 ms a frame instead of 20), at 16 bytes a pixel of GPU memory (two RGBA8 and
-   depth-stencil framebuffers). The image is the one drawing everything each frame gives.
+   its colours or the size change, into a framebuffer of the renderer's own, with the near
+   side of the bottle alone beside it; each frame copies it where the last frame drew, draws
+   the wax, diagnostics and text over it and copies the result (or, see
+   lava_render_keep_target, what changed) into the current framebuffer. So a still camera
+   pays for the wax alone (at 600x900 on llvmpipe about 2 ms a frame instead of 20), at 20
+   bytes a pixel of GPU memory (three RGBA8 images, two depth-stencil buffers). The image
+   is the one drawing everything each frame gives.
    Returns 0, or -1 with a reason (bad geometry, a framebuffer that cannot be made, GL
    error). */
 int lava_render_draw(lava_render *r, const lava_scene *scene, int width, int height,
                      char *err, size_t err_size);
+
+/* Says whether the current framebuffer 0 keeps what is copied into it from one draw to the
+   next (OSMesa's buffer; a window whose back buffer is shown by copying, never swapped).
+   Then a draw into it copies only the pixels that changed since the last one. Off at
+   first; the next draw copies everything. */
+void lava_render_keep_target(lava_render *r, int keeps);
+
+/* The rectangles (x, y, w, h in the framebuffer's pixels, rows from the bottom; they may
+   overlap) the last lava_render_draw changed in the framebuffer it drew into: the wax as it
+   was and is, the overlay text. Returns how many, 0..LAVA_RENDER_RECTS. */
+#define LAVA_RENDER_RECTS 4
+int lava_render_changed(const lava_render *r, int rects[LAVA_RENDER_RECTS][4]);
 
 /* The last frame drawn, as width x height RGB bytes, top row first, read from the
    renderer's own framebuffer (so it is there after the window's buffers were swapped).

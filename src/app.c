@@ -72,10 +72,12 @@ typedef struct app {
 
     lava_surface *surface;
     lava_geometry wax;          /* the wax the last frame made */
+    float wax_cell_pixels;      /* its surface cells' size on screen (lava_scene) */
     lava_frame frame;
     /* The window's pipelined frames (pipeline_frame) draw this while the worker makes the
        next into `wax`; valid for the simulation and lamp it was made from. */
     lava_geometry wax_shown;
+    float wax_shown_cell_pixels;
     int wax_shown_valid;
     const lava_sim *wax_shown_sim;
     unsigned wax_shown_lamp;
@@ -398,6 +400,7 @@ static void press_against_glass(lava_geometry *wax, uint32_t first_vertex, const
 static void build_wax(app *a, const lava_demand *demand)
 {
     lava_geometry_clear(&a->wax);
+    a->wax_cell_pixels = 0.0f;
     for (uint32_t i = 0; i < a->frame.mesh_count; i++) {
         const lava_mesh *m = &a->frame.meshes[i];
         if (m->index_count % 3 || lava_geometry_reserve(&a->wax, m->vertex_count,
@@ -436,6 +439,9 @@ static void build_wax(app *a, const lava_demand *demand)
     lava_surface_report report;
     lava_surface_build(a->surface, a->frame.groups, a->frame.group_count, &so, &a->wax, &report);
     a->surface_cell = report.cell_size;
+    if (a->frame.mesh_count == 0 && a->theme.bottle.height > 0.0)
+        a->wax_cell_pixels = (float)(report.cell_size * demand->bottle_pixels /
+                                     a->theme.bottle.height);
     press_against_glass(&a->wax, first_vertex, &a->lamp.bottle);
     /* Each kind of clamp or cap is said once per run, not once per frame. */
     uint32_t fresh = report.flags & ~a->surface_said;
@@ -488,7 +494,7 @@ static void frame_demand(const app *a, lava_demand *demand)
 
 /* Draws and presents `wax` in the lamp. with_frame: the backend's diagnostics and the grid
    view come from a->frame, which must then be the frame `wax` was built from. */
-static int show_frame(app *a, const lava_geometry *wax, int with_frame)
+static int show_frame(app *a, const lava_geometry *wax, float wax_cell_pixels, int with_frame)
 {
     const lava_diag_line *lines = with_frame ? a->frame.lines : NULL;
     uint32_t line_count = with_frame ? a->frame.line_count : 0;
@@ -523,6 +529,7 @@ static int show_frame(app *a, const lava_geometry *wax, int with_frame)
         .glass_opacity = (float)t->glass_opacity,
         .liquid_opacity = (float)t->liquid_opacity,
         .wax_mesh = wax,
+        .wax_cell_pixels = wax_cell_pixels,
         .points = with_frame ? a->frame.points : NULL,
         .point_count = with_frame ? a->frame.point_count : 0,
         .lines = lines, .line_count = line_count,
@@ -550,7 +557,7 @@ static int draw_frame(app *a)
     lava_demand demand;
     frame_demand(a, &demand);
     make_frame(a, &demand, 1);
-    return show_frame(a, &a->wax, 1);
+    return show_frame(a, &a->wax, a->wax_cell_pixels, 1);
 }
 
 /* ---- Simulation time --------------------------------------------------------------------------- */
@@ -1109,6 +1116,7 @@ static int pipeline_frame(app *a, lava_worker *worker, int steps, double *work_d
         lava_geometry swap = a->wax_shown;
         a->wax_shown = a->wax;
         a->wax = swap;
+        a->wax_shown_cell_pixels = a->wax_cell_pixels;
         a->wax_shown_valid = pipelined && status == 0;
         a->wax_shown_sim = a->sim;
         a->wax_shown_lamp = a->lamp_serial;
@@ -1117,13 +1125,14 @@ static int pipeline_frame(app *a, lava_worker *worker, int steps, double *work_d
     a->job_steps = steps;
     frame_demand(a, &a->job_demand);
     lava_worker_start(worker, next_frame_job, a);
-    int status = show_frame(a, &a->wax_shown, 0);
+    int status = show_frame(a, &a->wax_shown, a->wax_shown_cell_pixels, 0);
     lava_worker_wait(worker);
     *work_done = fmax(a->presented_at, a->job_done_at);
     turn_square_on(a);
     lava_geometry swap = a->wax_shown;
     a->wax_shown = a->wax;
     a->wax = swap;
+    a->wax_shown_cell_pixels = a->wax_cell_pixels;
     a->wax_shown_sim = a->sim;
     return status;
 }

@@ -38,6 +38,9 @@ typedef struct lava_scene {
 
     /* Wax this frame, all blobs in one triangle list; NULL or empty when none is drawn. */
     const lava_geometry *wax_mesh;
+    /* Pixels on screen one cell of the surface grid that made wax_mesh spans; 0 when not
+       known (a backend's own meshes, whose triangles may be large). */
+    float wax_cell_pixels;
 
     /* Diagnostic overlays (drawn when non-empty), depth-tested against the lamp. */
     const lava_diag_point *points; uint32_t point_count;

@@ -17,10 +17,10 @@
 #define TABLE_SEGMENTS 96
 
 enum { MODE_TABLE = 0, MODE_METAL = 1, MODE_WAX = 2, MODE_BOTTLE_FAR = 3, MODE_BOTTLE_NEAR = 4,
-       MODE_COUNT };
+       MODE_WAX_VERTEX = 5, MODE_COUNT };
 
 static const char *const mode_names[MODE_COUNT] = { "table", "metal", "wax", "far bottle",
-                                                    "near bottle" };
+                                                    "near bottle", "wax lit per vertex" };
 
 /* One material's program and its uniforms (-1 for those its MODE does not use). */
 typedef struct lit_program {
@@ -103,32 +103,71 @@ static void set_err(char *err, size_t err_size, const char *fmt, ...)
 
 /* ---- Shaders ------------------------------------------------------------------------------ */
 
+/* Put before both stages of every material (after #version and MODE): the uniforms, and the
+   wax's lighting, which the wax runs per pixel (MODE_WAX) or per vertex (MODE_WAX_VERTEX).
+   u_light is the bulb colour times its power; u_key/u_fill are world directions to lights
+   fixed relative to the viewer (key upper left, fill right). */
+static const char *lit_common =
+    "uniform mat4 u_view, u_proj, u_model;\n"
+    "uniform vec3 u_eye, u_key, u_fill, u_colour, u_colour2, u_light, u_bulb, u_background;\n"
+    "uniform float u_power, u_alpha, u_table_radius, u_glass_h, u_atten, u_thickness;\n"
+    "uniform float u_liquid_alpha;\n"
+    /* wax at p (unit normal n, unit direction v to the eye): lit from the bulb below with
+       wrapped diffuse (wax scatters), light through thin edges, a faint glow of its own when
+       hot */
+    "vec3 wax_colour(vec3 n, vec3 v, vec3 p, float temp) {\n"
+    "    float ndv = max(dot(n, v), 0.0);\n"
+    "    float t = clamp(temp, 0.0, 1.0);\n"
+    "    vec3 base = mix(u_colour, u_colour2, t);\n"
+    "    vec3 tb = u_bulb - p;\n"
+    "    float d = length(tb);\n"
+    "    vec3 l = tb / max(d, 1e-4);\n"
+    "    float wrap = max((dot(n, l) + 0.5) / 1.5, 0.0);\n"
+    "    float att = 1.0 / (1.0 + (d / u_atten) * (d / u_atten));\n"
+    "    float key = max(dot(n, u_key), 0.0) * 0.3 + max(dot(n, u_fill), 0.0) * 0.12;\n"
+    "    float rim = (1.0 - ndv) * (1.0 - ndv);\n"
+    "    vec3 c = base * (0.14 + key);\n"
+    "    c += base * u_light * (1.8 * wrap * att + 0.5 * rim * att);\n"
+    "    c += u_colour2 * t * 0.2 * u_power;\n"
+    "    float s2 = max(dot(n, normalize(u_key + v)), 0.0); s2 *= s2;\n"
+    "    float s8 = s2 * s2; s8 *= s8;\n"
+    "    return c + vec3(s8 * s8 * s8 * s2 * s2 * s2 * 0.2);   /* ^30 by squaring: pow is slow */\n"
+    "}\n";
+
 static const char *lit_vs =
     "layout(location = 0) in vec3 a_pos;\n"
     "layout(location = 1) in vec3 a_normal;\n"
     "layout(location = 2) in float a_temp;\n"
-    "uniform mat4 u_view, u_proj, u_model;\n"
     "out vec4 v_pos_temp;\n"
     "out vec3 v_normal;\n"
+    "#if MODE == 5\n"
+    "out vec3 v_colour;\n"
+    "#endif\n"
     "void main() {\n"
     "    vec4 w = u_model * vec4(a_pos, 1.0);\n"
     "    v_pos_temp = vec4(w.xyz, a_temp);\n"
     "    v_normal = mat3(u_model) * a_normal;\n"
     "    gl_Position = u_proj * u_view * w;\n"
+    "#if MODE == 5\n"
+    /*   the wax's back faces are culled: no side to choose */
+    "    v_colour = wax_colour(normalize(v_normal), normalize(u_eye - w.xyz), w.xyz, a_temp);\n"
+    "#endif\n"
     "}\n";
 
 /* One source compiled once per material with MODE defined (a branch on a uniform would make
    llvmpipe run every material's code for every pixel); see render.h for how the translucent
-   parts compose. u_light is the bulb colour times its power; u_key/u_fill are world
-   directions to lights fixed relative to the viewer (key upper left, fill right). */
+   parts compose. */
 static const char *lit_fs =
     "in vec4 v_pos_temp;\n"
     "in vec3 v_normal;\n"
+    "#if MODE == 5\n"
+    "in vec3 v_colour;\n"
+    "#endif\n"
     "out vec4 o_colour;\n"
-    "uniform vec3 u_eye, u_key, u_fill, u_colour, u_colour2, u_light, u_bulb, u_background;\n"
-    "uniform float u_power, u_alpha, u_table_radius, u_glass_h, u_atten, u_thickness;\n"
-    "uniform float u_liquid_alpha;\n"
     "void main() {\n"
+    "#if MODE == 5\n"
+    "    o_colour = vec4(v_colour, 1.0);\n"
+    "#else\n"
     "    vec3 v_pos = v_pos_temp.xyz;\n"
     "    float v_temp = v_pos_temp.w;\n"
     "    vec3 n = normalize(v_normal);\n"
@@ -155,24 +194,7 @@ static const char *lit_fs =
     "        c += u_light * v_temp * 1.2;\n"
     "        o_colour = vec4(c, 1.0);\n"
     "#elif MODE == 2\n"
-    /*       wax: lit from the bulb below with wrapped diffuse (wax scatters), light through
-             thin edges, a faint glow of its own when hot */
-    "        float t = clamp(v_temp, 0.0, 1.0);\n"
-    "        vec3 base = mix(u_colour, u_colour2, t);\n"
-    "        vec3 tb = u_bulb - v_pos;\n"
-    "        float d = length(tb);\n"
-    "        vec3 l = tb / max(d, 1e-4);\n"
-    "        float wrap = max((dot(n, l) + 0.5) / 1.5, 0.0);\n"
-    "        float att = 1.0 / (1.0 + (d / u_atten) * (d / u_atten));\n"
-    "        float key = max(dot(n, u_key), 0.0) * 0.3 + max(dot(n, u_fill), 0.0) * 0.12;\n"
-    "        float rim = (1.0 - ndv) * (1.0 - ndv);\n"
-    "        vec3 c = base * (0.14 + key);\n"
-    "        c += base * u_light * (1.8 * wrap * att + 0.5 * rim * att);\n"
-    "        c += u_colour2 * t * 0.2 * u_power;\n"
-    "        float s2 = max(dot(n, normalize(u_key + v)), 0.0); s2 *= s2;\n"
-    "        float s8 = s2 * s2; s8 *= s8;\n"
-    "        c += vec3(s8 * s8 * s8 * s2 * s2 * s2 * 0.2);   /* ^30 by squaring: pow is slow */\n"
-    "        o_colour = vec4(c, 1.0);\n"
+    "        o_colour = vec4(wax_colour(n, v, v_pos, v_temp), 1.0);\n"
     "#else\n"
     /*       the bottle, MODE 3 its far wall, MODE 4 its near wall: glass (thin tint face-on,
              more opaque and bright towards the outline, a sharp key highlight on the near
@@ -202,6 +224,7 @@ static const char *lit_fs =
     "        o_colour = vec4(glass * (1.0 - la) + liquid, a);\n"
     "#else\n"
     "        o_colour = vec4(liquid * (1.0 - ag) + glass, a);\n"
+    "#endif\n"
     "#endif\n"
     "#endif\n"
     "}\n";
@@ -564,8 +587,13 @@ lava_render *lava_render_create(char *err, size_t err_size)
     while (glGetError() != GL_NO_ERROR) /* loaders (GLEW in a core context) leave some */
         ;
     for (int m = 0; m < MODE_COUNT; m++) {
-        char prefix[64];
-        snprintf(prefix, sizeof prefix, "#version 330 core\n#define MODE %d\n", m);
+        char prefix[4096];
+        if (snprintf(prefix, sizeof prefix, "#version 330 core\n#define MODE %d\n%s", m,
+                     lit_common) >= (int)sizeof prefix) {
+            set_err(err, err_size, "the %s shader's prefix is too long", mode_names[m]);
+            lava_render_destroy(r);
+            return NULL;
+        }
         lit_program *lp = &r->lit[m];
         lp->id = program(prefix, lit_vs, lit_fs, mode_names[m], err, err_size);
         if (!lp->id) {
@@ -1265,7 +1293,13 @@ static void draw_wax(lava_render *r, const lava_scene *s, const frame_lights *fl
     /* Closed and wound counter-clockwise seen from outside (the ABI's rule for meshes, and
        the core's surfaces): back faces are hidden, and culling them halves the wax's cost. */
     glEnable(GL_CULL_FACE);
-    const lit_program *p = use_lit(r, MODE_WAX, s, fl, NULL);
+    /* Wax whose triangles span a few pixels is lit per vertex: the same lighting, and at the
+       surface's 8 pixels a cell it changes a 600x900 frame's pixels by more than 16/255 in
+       about 90 of 540 000 (highlights a little softer) for 0.9 ms less a frame on llvmpipe,
+       whose per-pixel work on so many small triangles was most of the wax's cost. */
+    int per_vertex = s->wax_cell_pixels > 0.0f &&
+                     s->wax_cell_pixels <= LAVA_RENDER_VERTEX_LIT_PIXELS;
+    const lit_program *p = use_lit(r, per_vertex ? MODE_WAX_VERTEX : MODE_WAX, s, fl, NULL);
     uniform_rgb(p->colour, s->wax);
     uniform_rgb(p->colour2, s->wax_hot);
     glUniform1f(p->atten, 0.6f * r->glass_height);

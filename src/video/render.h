@@ -34,6 +34,11 @@
 
 typedef struct lava_render lava_render;
 
+/* Wax made by a grid whose cells span at most this many pixels (lava_scene.wax_cell_pixels)
+   is lit per vertex, which is then indistinguishable from per pixel; half again the
+   surface's own 8 leaves room for the frame budget's coarser grids. */
+#define LAVA_RENDER_VERTEX_LIT_PIXELS 12.0f
+
 /* Builds shaders and buffers in the current context. Fails (NULL + reason) when the
    context is older than GL 3.3 (the message names the version found) or a shader does not
    compile or link (the message carries the GL log). */

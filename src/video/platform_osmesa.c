@@ -146,10 +146,14 @@ static int osm_draw(lava_video *v, const lava_scene *scene, char *err, size_t er
     return lava_render_draw(v->render, scene, v->width, v->height, err, err_size);
 }
 
+/* Nothing to show: the image is read (osm_read_rgb, which waits for the drawing) only for
+   the frames written out. Waiting here would also make OSMesa copy the whole image into
+   the buffer every frame (2 MB at 600x900, 8% of a headless box2d frame) for nobody; the
+   drawing itself goes on without it, a frame at a time, since each frame refills the
+   buffers the last one drew from. */
 static void osm_present(lava_video *v)
 {
     (void)v;
-    glFinish();
 }
 
 static int osm_read_rgb(lava_video *v, unsigned char *rgb, int w, int h)

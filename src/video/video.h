@@ -85,7 +85,8 @@ typedef struct lava_video_module {
     /* Renders the scene into the back buffer. Returns 0, or -1 with a reason. */
     int (*draw)(lava_video *video, const lava_scene *scene, char *err, size_t err_size);
 
-    /* Shows the back buffer (swaps in a window; finishes rendering headless). */
+    /* Shows the back buffer (swaps in a window; nothing headless, where read_rgb waits for
+       the drawing). */
     void (*present)(lava_video *video);
 
     /* Copies the last drawn image as packed RGB, top row first. Returns 0 or -1. */

@@ -106,7 +106,7 @@ static inline void surf_table_claim(surf_table *t, surf_slot *sl, uint32_t gen, 
 
 /* ---- The extractor -------------------------------------------------------------------------- */
 
-#define SURF_EDGES 19 /* 12 cube edges, 6 face diagonals, 1 main diagonal (Freudenthal split) */
+#define SURF_EDGES 12 /* the cube's edges */
 #define SURF_BRICK_BITS 3
 #define SURF_BRICK (1 << SURF_BRICK_BITS)            /* lattice corners per brick edge */
 #define SURF_BRICK_CORNERS (SURF_BRICK * SURF_BRICK * SURF_BRICK)
@@ -128,7 +128,7 @@ enum { SURF_F, SURF_GX, SURF_GY, SURF_GZ, SURF_T, SURF_TX, SURF_TY, SURF_TZ, SUR
    vertices on the edges leaving it towards +x, +y, +z. */
 typedef struct surf_brick {
     float v[SURF_BRICK_CORNERS / 4][SURF_FIELDS][4]; /* blocks of 4 corners along x */
-    uint32_t vid[SURF_BRICK_CORNERS][7]; /* vertex on the edge towards direction d (1..7) */
+    uint32_t vid[SURF_BRICK_CORNERS][3]; /* vertex on the edge towards +x, +y, +z */
     uint64_t visited[SURF_BRICK_CORNERS / 64]; /* cells (by lowest corner) already queued */
     int32_t i0, j0, k0;                  /* lowest corner */
 } surf_brick;
@@ -188,6 +188,8 @@ struct lava_surface {
     float lo[3], hi[3]; /* bounding box of the group's centres */
 
     int32_t *stack;     /* cells to visit, 3 ints each */
+    float *sag;         /* per vertex of the group: summed chord sag, edges counted */
+    size_t sag_cap;
     size_t stack_cap, stack_len;
 
     /* Per call. */
@@ -226,121 +228,56 @@ struct lava_surface {
     uint32_t mix_count;
     lava_ball *mix_balls;
 
-    /* Cube case tables built once at create: triangles as triples of edge ids, wound so
-       the geometric normal points from the inside corners to the outside ones. */
+    /* Cube tables built once at create: the edges (lowest corner, direction bit), and each
+       face's corners and edges in order counter-clockwise seen from outside the cube, with
+       the face's two axes (its corners' order in lattice terms, the same from either cell). */
     uint8_t edge_a[SURF_EDGES], edge_dir[SURF_EDGES];
-    uint8_t ntri[256];
-    uint8_t tri[256][12][3];
+    uint8_t face_corner[6][4], face_edge[6][4];
+    uint8_t edge_faces[SURF_EDGES]; /* bit f set when the edge lies on face f */
 };
-
-static void surf_corner_pos(int c, float p[3])
-{
-    p[0] = (float)(c & 1);
-    p[1] = (float)((c >> 1) & 1);
-    p[2] = (float)((c >> 2) & 1);
-}
-
-static void surf_sub(const float a[3], const float b[3], float r[3])
-{
-    r[0] = a[0] - b[0];
-    r[1] = a[1] - b[1];
-    r[2] = a[2] - b[2];
-}
-
-static void surf_cross(const float a[3], const float b[3], float r[3])
-{
-    r[0] = a[1] * b[2] - a[2] * b[1];
-    r[1] = a[2] * b[0] - a[0] * b[2];
-    r[2] = a[0] * b[1] - a[1] * b[0];
-}
 
 static float surf_dot(const float a[3], const float b[3])
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-/* Appends triangle (e0, e1, e2) of tet edges (pairs of cube corners), wound so that its normal
-   at edge midpoints has a positive dot with `dir`. The winding found at midpoints holds for
-   any vertex positions along the edges: such a triangle never degenerates and never has the
-   reference corner in its plane while its vertices stay inside their edges. */
-static void surf_add_tri(lava_surface *s, int mask, const int e[3][2], int ref_corner,
-                         int away)
+static int surf_edge_id(const lava_surface *s, int c0, int c1)
 {
-    float m[3][3], pr[3], u[3], v[3], n[3], d[3];
-    for (int k = 0; k < 3; k++) {
-        float a[3], b[3];
-        surf_corner_pos(e[k][0], a);
-        surf_corner_pos(e[k][1], b);
-        for (int c = 0; c < 3; c++)
-            m[k][c] = 0.5f * (a[c] + b[c]);
-    }
-    surf_corner_pos(ref_corner, pr);
-    surf_sub(m[1], m[0], u);
-    surf_sub(m[2], m[0], v);
-    surf_cross(u, v, n);
-    if (away)
-        surf_sub(m[0], pr, d);   /* normal points away from an inside corner */
-    else
-        surf_sub(pr, m[0], d);   /* normal points towards an outside corner */
-    int order[3] = {0, 1, 2};
-    if (surf_dot(n, d) < 0.0f) {
-        order[1] = 2;
-        order[2] = 1;
-    }
-    uint8_t *t = s->tri[mask][s->ntri[mask]++];
-    for (int k = 0; k < 3; k++) {
-        int a = e[order[k]][0], b = e[order[k]][1];
-        int lo = (a & b) == a ? a : b;
-        int hi = lo == a ? b : a;
-        int id = -1;
-        for (int q = 0; q < SURF_EDGES; q++)
-            if (s->edge_a[q] == lo && s->edge_dir[q] == (hi ^ lo))
-                id = q;
-        t[k] = (uint8_t)id;
-    }
+    int lo = c0 & c1, d = c0 ^ c1;
+    for (int q = 0; q < SURF_EDGES; q++)
+        if (s->edge_a[q] == lo && s->edge_dir[q] == d)
+            return q;
+    return -1;
 }
 
+/* Marching cubes without case tables: a cell's surface is the set of closed cycles that its
+   faces' segments form (each segment joins two crossing edges of one face), so all a table
+   needs is each face's corners in order. Face f = 2 * axis + side; seen from outside the
+   cube, its corners go counter-clockwise (about +axis on side 1, -axis on side 0). */
 static void surf_build_tables(lava_surface *s)
 {
     int n = 0;
-    for (int a = 0; a < 8; a++)
-        for (int d = 1; d < 8; d++)
+    for (int d = 1; d < 8; d <<= 1)
+        for (int a = 0; a < 8; a++)
             if ((a & d) == 0) {
                 s->edge_a[n] = (uint8_t)a;
                 s->edge_dir[n] = (uint8_t)d;
                 n++;
             }
-    /* Six tets along the main diagonal, one per axis order: monotone paths 0 -> 7, the same
-       in every cell, so neighbouring cells split their shared faces identically. */
-    static const int perm[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
-    memset(s->ntri, 0, sizeof s->ntri);
-    for (int mask = 0; mask < 256; mask++) {
-        for (int t = 0; t < 6; t++) {
-            int v[4];
-            v[0] = 0;
-            v[1] = 1 << perm[t][0];
-            v[2] = v[1] | (1 << perm[t][1]);
-            v[3] = 7;
-            int in[4], out[4], ni = 0, no = 0;
-            for (int k = 0; k < 4; k++) {
-                if (mask & (1 << v[k]))
-                    in[ni++] = v[k];
-                else
-                    out[no++] = v[k];
-            }
-            if (ni == 1) {
-                int e[3][2] = {{in[0], out[0]}, {in[0], out[1]}, {in[0], out[2]}};
-                surf_add_tri(s, mask, e, in[0], 1);
-            } else if (ni == 3) {
-                int e[3][2] = {{out[0], in[0]}, {out[0], in[1]}, {out[0], in[2]}};
-                surf_add_tri(s, mask, e, out[0], 0);
-            } else if (ni == 2) {
-                /* Quad A B C D on edges i1o1, i1o2, i2o2, i2o1, split along A-C. */
-                int e1[3][2] = {{in[0], out[0]}, {in[0], out[1]}, {in[1], out[1]}};
-                int e2[3][2] = {{in[0], out[0]}, {in[1], out[1]}, {in[1], out[0]}};
-                surf_add_tri(s, mask, e1, in[0], 1);
-                surf_add_tri(s, mask, e2, in[1], 1);
-            }
+    memset(s->edge_faces, 0, sizeof s->edge_faces);
+    for (int f = 0; f < 6; f++) {
+        int ax = f >> 1, side = f & 1;
+        int b = (ax + 1) % 3, c = (ax + 2) % 3;
+        static const int bc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}}; /* about +axis */
+        for (int i = 0; i < 4; i++) {
+            int k = side ? i : (4 - i) & 3;
+            s->face_corner[f][i] =
+                (uint8_t)(side << ax | bc[k][0] << b | bc[k][1] << c);
+        }
+        for (int i = 0; i < 4; i++) {
+            int e = surf_edge_id(s, s->face_corner[f][i], s->face_corner[f][(i + 1) & 3]);
+            s->face_edge[f][i] = (uint8_t)e;
+            s->edge_faces[e] |= (uint8_t)(1 << f);
         }
     }
 }
@@ -389,6 +326,7 @@ void lava_surface_destroy(lava_surface *s)
     free(s->tmp_bucket);
     free(s->bucket_start);
     free(s->stack);
+    free(s->sag);
     while (s->fade_count)
         free(s->fade[--s->fade_count].part);
     void *blend[] = {s->prev_balls, s->prev_flat, s->flat, s->prev_id, s->prev_first, s->prev_n,
@@ -881,7 +819,7 @@ static int surf_cell_corners(lava_surface *s, surf_brick *b, uint32_t l, surf_re
 static uint32_t surf_edge_vertex(lava_surface *s, int e, const surf_ref pc[8])
 {
     int a = s->edge_a[e], d = s->edge_dir[e], b = a | d;
-    uint32_t *slot = &pc[a].b->vid[pc[a].l][d - 1];
+    uint32_t *slot = &pc[a].b->vid[pc[a].l][d >> 1];
     if (*slot != UINT32_MAX)
         return *slot;
 
@@ -956,35 +894,112 @@ static uint32_t surf_edge_vertex(lava_surface *s, int e, const surf_ref pc[8])
     return idx;
 }
 
-/* Emits the triangles of one cell. */
+/* Emits the triangles of one cell (marching cubes). On each face the surface runs from a
+   crossing entering the inside (going counter-clockwise seen from outside the cube) to the
+   next one leaving it, so following these segments from face to face walks each cycle
+   counter-clockwise seen from outside the surface. A face with its inside corners on one
+   diagonal is decided by the bilinear saddle (asymptotic decider) from its four values
+   alone, taken in the face's lattice order, so both cells that share the face split it
+   alike and the meshes stay closed. Each cycle is fanned from a vertex none of whose
+   diagonals joins two crossings of one face (such a diagonal could be the neighbour's too). */
 static void surf_polygonise(lava_surface *s, int mask, const surf_ref pc[8])
 {
-    int nt = s->ntri[mask];
-    if (nt == 0)
+    if (mask == 0 || mask == 0xFF)
         return;
-    if (s->rep.triangles + (uint32_t)nt > s->max_triangles) {
-        s->rep.flags |= LAVA_SURFACE_CAP_TRIANGLES;
+    int next[SURF_EDGES];
+    for (int e = 0; e < SURF_EDGES; e++)
+        next[e] = -1;
+    int crossings = 0;
+    for (int f = 0; f < 6; f++) {
+        const uint8_t *c = s->face_corner[f], *fe = s->face_edge[f];
+        int in[4];
+        for (int i = 0; i < 4; i++)
+            in[i] = (mask >> c[i]) & 1;
+        int m = in[0] | in[1] << 1 | in[2] << 2 | in[3] << 3;
+        if (m == 0 || m == 15)
+            continue;
+        int join_in = 0; /* ambiguous face whose inside corners are joined across it */
+        if (m == 5 || m == 10) {
+            /* Face corners by lattice order: (0,0) and (1,1) are one diagonal. */
+            double v[4];
+            for (int i = 0; i < 4; i++)
+                v[i] = *surf_val(pc[c[i]].b, SURF_F, pc[c[i]].l);
+            int side = f & 1;
+            /* index of lattice (0,0), (1,0), (1,1), (0,1) in c[] */
+            int q0 = 0, q1 = side ? 1 : 3, q2 = 2, q3 = side ? 3 : 1;
+            double num = v[q0] * v[q2] - v[q1] * v[q3];
+            double den = (v[q0] + v[q2]) - (v[q1] + v[q3]);
+            double saddle = num / den;
+            join_in = saddle > (double)s->level;
+        }
+        for (int i = 0; i < 4; i++) {
+            if (in[i] || !in[(i + 1) & 3])
+                continue; /* edge i enters the inside (corner i out, corner i+1 in) */
+            int j;
+            if (join_in) {
+                j = (i + 3) & 3;
+            } else {
+                j = (i + 1) & 3;
+                while (!(in[j] && !in[(j + 1) & 3]))
+                    j = (j + 1) & 3;
+            }
+            next[fe[i]] = fe[j];
+            crossings++;
+        }
+    }
+    if (crossings == 0)
+        return;
+    if (s->rep.triangles + (uint32_t)crossings > s->max_triangles) {
+        s->rep.flags |= LAVA_SURFACE_CAP_TRIANGLES; /* crossings bounds the triangles */
         s->stop = 1;
         return;
     }
-    if (lava_geometry_reserve(s->out, SURF_EDGES, 3u * (uint32_t)nt) != 0) {
+    if (lava_geometry_reserve(s->out, (uint32_t)crossings, 3u * (uint32_t)crossings) != 0) {
         surf_fail_oom(s);
         return;
     }
     uint32_t vid[SURF_EDGES];
     for (int e = 0; e < SURF_EDGES; e++)
         vid[e] = UINT32_MAX;
-    for (int t = 0; t < nt; t++)
-        for (int c = 0; c < 3; c++) {
-            int e = s->tri[mask][t][c];
-            if (vid[e] == UINT32_MAX)
-                vid[e] = surf_edge_vertex(s, e, pc);
+    int done = 0;
+    for (int e0 = 0; e0 < SURF_EDGES; e0++) {
+        if (next[e0] < 0 || (done >> e0) & 1)
+            continue;
+        int cyc[SURF_EDGES], n = 0;
+        for (int e = e0; !((done >> e) & 1); e = next[e]) {
+            done |= 1 << e;
+            cyc[n++] = e;
         }
-    for (int t = 0; t < nt; t++) {
-        const uint8_t *e = s->tri[mask][t];
-        lava_geometry_push_triangle(s->out, vid[e[0]], vid[e[1]], vid[e[2]]);
+        for (int k = 0; k < n; k++)
+            if (vid[cyc[k]] == UINT32_MAX)
+                vid[cyc[k]] = surf_edge_vertex(s, cyc[k], pc);
+        /* The fan whose diagonals stray least from the surface: a chord u-v sags from it by
+           about (n_v - n_u).(v - u) / 8. */
+        int apex = 0;
+        float best = INFINITY;
+        for (int a = 0; a < n && n > 3; a++) {
+            int ok = 1;
+            float cost = 0.0f;
+            const lava_vertex *va = &s->out->vertices[vid[cyc[a]]];
+            for (int k = 2; k < n - 1 && ok; k++) {
+                int e = cyc[(a + k) % n];
+                ok = !(s->edge_faces[cyc[a]] & s->edge_faces[e]);
+                const lava_vertex *vb = &s->out->vertices[vid[e]];
+                float sag = 0.0f;
+                for (int c = 0; c < 3; c++)
+                    sag += (vb->normal[c] - va->normal[c]) * (vb->position[c] - va->position[c]);
+                cost += fabsf(sag);
+            }
+            if (ok && cost < best) {
+                best = cost;
+                apex = a;
+            }
+        }
+        for (int k = 1; k + 1 < n; k++)
+            lava_geometry_push_triangle(s->out, vid[cyc[apex]], vid[cyc[(apex + k) % n]],
+                                        vid[cyc[(apex + k + 1) % n]]);
+        s->rep.triangles += (uint32_t)(n - 2);
     }
-    s->rep.triangles += (uint32_t)nt;
 }
 
 /* Whether cell (i, j, k) was queued before; marks it when `mark`. -1 when out of memory. */
@@ -1583,6 +1598,85 @@ static int surf_blend_remember(lava_surface *s, const lava_metaball_group *group
     return 0;
 }
 
+/* Moves the group's vertices (those from v0 on, in triangles from index i0 on) half their
+   neighbouring chords' mean sag along their normals. Marching cubes' vertices lie on the
+   surface and its facets inside it where it is convex (outside where concave), sagging by
+   about (n_v - n_u).(v - u) / 8 at an edge's middle; half that outwards makes the mesh
+   straddle the surface instead: the volume's bias halves, so does the largest distance to
+   the surface, and every vertex stays within about 0.02 cell of it. */
+static void surf_settle(lava_surface *s, uint32_t v0, uint32_t i0)
+{
+    lava_geometry *g = s->out;
+    uint32_t nv = g->vertex_count - v0;
+    if (nv == 0)
+        return;
+    void *p = s->sag;
+    if (surf_grow(&p, &s->sag_cap, 2 * (size_t)nv, sizeof(float)) != 0) {
+        surf_fail_oom(s);
+        return;
+    }
+    s->sag = p;
+    memset(s->sag, 0, 2 * (size_t)nv * sizeof(float));
+    for (uint32_t i = i0; i + 2 < g->index_count; i += 3)
+        for (int k = 0; k < 3; k++) {
+            uint32_t a = g->indices[i + k], b = g->indices[i + (k + 1) % 3];
+            const lava_vertex *va = &g->vertices[a], *vb = &g->vertices[b];
+            float sag = 0.0f;
+            for (int c = 0; c < 3; c++)
+                sag += (vb->normal[c] - va->normal[c]) * (vb->position[c] - va->position[c]);
+            sag *= 0.125f;
+            s->sag[2 * (a - v0)] += sag;
+            s->sag[2 * (a - v0) + 1] += 1.0f;
+            s->sag[2 * (b - v0)] += sag;
+            s->sag[2 * (b - v0) + 1] += 1.0f;
+        }
+    const float lim = 0.05f * s->h;
+    for (uint32_t v = 0; v < nv; v++) {
+        float d = 0.0f;
+        if (s->sag[2 * v + 1] > 0.0f)
+            d = 0.5f * s->sag[2 * v] / s->sag[2 * v + 1];
+        d = d > lim ? lim : d < -lim ? -lim : d;
+        s->sag[2 * v] = d;
+        lava_vertex *x = &g->vertices[v0 + v];
+        for (int c = 0; c < 3; c++)
+            x->position[c] += d * x->normal[c];
+    }
+    /* A sliver (crossings all but at one corner) may turn over when its vertices move apart:
+       those go back to the surface, until no triangle faces against its normals (unmoved,
+       none does). */
+    for (int pass = 0; pass < 8; pass++) {
+        int undone = 0;
+        for (uint32_t i = i0; i + 2 < g->index_count; i += 3) {
+            const uint32_t *t = &g->indices[i];
+            const lava_vertex *a = &g->vertices[t[0]], *b = &g->vertices[t[1]],
+                              *c = &g->vertices[t[2]];
+            float u[3], w[3], n[3], m[3];
+            for (int k = 0; k < 3; k++) {
+                u[k] = b->position[k] - a->position[k];
+                w[k] = c->position[k] - a->position[k];
+                m[k] = a->normal[k] + b->normal[k] + c->normal[k];
+            }
+            n[0] = u[1] * w[2] - u[2] * w[1];
+            n[1] = u[2] * w[0] - u[0] * w[2];
+            n[2] = u[0] * w[1] - u[1] * w[0];
+            if (surf_dot(n, m) > 0.0f)
+                continue;
+            for (int k = 0; k < 3; k++) {
+                float *d = &s->sag[2 * (t[k] - v0)];
+                if (*d == 0.0f)
+                    continue;
+                lava_vertex *x = &g->vertices[t[k]];
+                for (int q = 0; q < 3; q++)
+                    x->position[q] -= *d * x->normal[q];
+                *d = 0.0f;
+                undone = 1;
+            }
+        }
+        if (!undone)
+            break;
+    }
+}
+
 static double surf_clamp(double v, double lo, double hi)
 {
     return v < lo ? lo : v > hi ? hi : v;
@@ -1709,8 +1803,10 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
             float d = sqrtf(dx * dx + dy * dy + dz * dz);
             extent = d > extent ? d : extent;
         }
+        uint32_t v0 = out->vertex_count, i0 = out->index_count;
         for (uint32_t i = 0; i < (uint32_t)n && !s->stop; i++)
             surf_seed(s, i, 2.0f * extent);
+        surf_settle(s, v0, i0);
     }
     if (blending && surf_blend_remember(s, groups, count, o.time) != 0)
         r->flags |= LAVA_SURFACE_OUT_OF_MEMORY;

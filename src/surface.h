@@ -1,9 +1,12 @@
 /* Isosurface extractor: turns each metaball group of a frame into its own closed, outward-wound,
-   welded triangle mesh by marching tetrahedra that follows the surface from the balls. The
-   field, its analytic gradient and temperature are evaluated at lattice corners (in dense
-   bricks, each once per group); a vertex sits at the root of the cubic Hermite fit along its
-   edge (within ~0.02 cell of the true surface) with the corners' gradients interpolated as
-   its normal. */
+   welded triangle mesh by marching cubes that follows the surface from the balls (faces
+   with their inside corners on one diagonal decided by the bilinear saddle, alike from
+   both cells, so meshes stay closed). The field, its analytic gradient and temperature are
+   evaluated at lattice corners (in dense bricks, each once per group); a vertex starts at
+   the root of the cubic Hermite fit along its edge, with the corners' gradients
+   interpolated as its normal, and is then moved along that normal by half its facets' mean
+   sag so that the mesh straddles the surface (every vertex within ~0.02 cell of it). A third
+   of the triangles marching tetrahedra made, for a smaller distance to the surface. */
 #ifndef LAVA_SURFACE_H
 #define LAVA_SURFACE_H
 

@@ -310,6 +310,67 @@ static void test_cluster_closed_wound_outward_on_the_field(void **state)
     lava_surface_destroy(s);
 }
 
+/* Sparse clusters of small balls at coarse and fine cells: many faces whose inside corners lie
+   on one diagonal (the cases marching cubes must decide alike in both cells), thin necks and
+   pinch points. Every mesh stays closed; facets against their normals stay rare. */
+static void test_saddles_stay_closed(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry geo = {0};
+    unsigned seed = 777;
+    const double cells[] = {0.12, 0.2, 0.33, 0.5};
+    int split_scenes = 0, inward_total = 0, triangles_total = 0;
+    for (int scene = 0; scene < 24; scene++) {
+        lava_ball b[40];
+        int n = 5 + scene % 36;
+        for (int i = 0; i < n; i++)
+            b[i] = ball(3.0 * frand(&seed) - 1.5, 5.0 + 3.0 * frand(&seed),
+                        3.0 * frand(&seed) - 1.5, 0.35 + 0.5 * frand(&seed), frand(&seed));
+        lava_metaball_group grp = {b, (uint32_t)n, 1};
+        lava_surface_options o = lava_surface_options_default();
+        o.cell_size = cells[scene % 4];
+        build(s, &grp, 1, &o, &geo);
+        mesh_info m = inspect(&geo);
+        if (m.triangles == 0)
+            continue;
+        split_scenes += m.components > 1;
+        if (!m.closed)
+            fail_msg("scene %d (%d balls, cell %g): the mesh is not closed", scene, n,
+                     o.cell_size);
+        assert_true(m.volume > 0.0);
+        int inward = 0;
+        for (uint32_t i = 0; i < geo.index_count; i += 3) {
+            const lava_vertex *a = &geo.vertices[geo.indices[i]],
+                              *b2 = &geo.vertices[geo.indices[i + 1]],
+                              *c = &geo.vertices[geo.indices[i + 2]];
+            double u[3], v[3], nn[3], sm[3];
+            for (int k = 0; k < 3; k++) {
+                u[k] = (double)b2->position[k] - a->position[k];
+                v[k] = (double)c->position[k] - a->position[k];
+                sm[k] = (double)a->normal[k] + b2->normal[k] + c->normal[k];
+            }
+            nn[0] = u[1] * v[2] - u[2] * v[1];
+            nn[1] = u[2] * v[0] - u[0] * v[2];
+            nn[2] = u[0] * v[1] - u[1] * v[0];
+            double area2 = sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]);
+            double d = (nn[0] * sm[0] + nn[1] * sm[1] + nn[2] * sm[2]);
+            if (d <= 0.0 && area2 > 0.02 * o.cell_size * o.cell_size)
+                inward++;
+        }
+        inward_total += inward;
+        triangles_total += m.triangles;
+    }
+    /* At cells as large as the balls, a facet across a pinch may face against its vertices'
+       normals (the tetrahedral extractor had as many): rare, never a hole. */
+    if (!(inward_total * 500 < triangles_total))
+        fail_msg("%d of %d triangles face against their normals", inward_total, triangles_total);
+    /* Scattered small balls: some scenes come apart into several pieces (pinched necks). */
+    assert_true(split_scenes > 0);
+    lava_geometry_free(&geo);
+    lava_surface_destroy(s);
+}
+
 /* ---- Two blobs that touch ------------------------------------------------------------------ */
 
 static void test_touching_blobs_stay_two_surfaces(void **state)
@@ -1079,6 +1140,7 @@ int main(void)
         cmocka_unit_test(test_iso_radius_is_where_the_field_meets_the_threshold),
         cmocka_unit_test(test_single_ball_volume_closed_and_outward),
         cmocka_unit_test(test_cluster_closed_wound_outward_on_the_field),
+        cmocka_unit_test(test_saddles_stay_closed),
         cmocka_unit_test(test_touching_blobs_stay_two_surfaces),
         cmocka_unit_test(test_cost_grows_with_area_not_volume),
         cmocka_unit_test(test_y_range),

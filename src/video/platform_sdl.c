@@ -22,6 +22,9 @@
 
 #define DRAG_SLOP 3               /* pixels a press may move and still count as a click */
 #define SHAPE_ALPHA_MIN 8         /* 0..255: pixels with less coverage are cut out */
+/* Windows of at most this many pixels (400x600) are rasterized on the drawing thread alone
+   when Mesa draws on the CPU (fit_software_rasterizer). */
+#define SMALL_WINDOW_PIXELS (400L * 600L)
 
 struct lava_video {
     SDL_Window *window;
@@ -252,6 +255,18 @@ static int create_own(lava_video *v, const lava_video_config *config, int legacy
     return 0;
 }
 
+/* Mesa's software rasterizer (llvmpipe) hands each frame's pixels to a thread per core. For
+   a small window the hand-over costs more than it saves: the box2d backend in a 320x480
+   window at 30 fps used 5.2% of a core with them and 3.7% without (docs/ARCHITECTURE.md,
+   "Drawing a frame"); at 600x900 the two cost the same. Mesa reads LP_NUM_THREADS when the
+   display's GL screen opens, so this runs before any GL call; the user's own setting wins,
+   and other drivers ignore it. The choice stays if the window grows later. */
+static void fit_software_rasterizer(int width, int height)
+{
+    if (width > 0 && height > 0 && (long)width * height <= SMALL_WINDOW_PIXELS)
+        setenv("LP_NUM_THREADS", "0", 0);
+}
+
 /* Someone else's window. SDL must be told it is a GL window before it wraps it, and the
    context must use the window's own visual: a core request picks an FBConfig that may not
    match it (BadMatch), a legacy one does not (a 4.x compatibility context on Mesa). */
@@ -275,6 +290,7 @@ static int create_foreign(lava_video *v, const lava_video_config *config, char *
     v->foreign = 1;
     v->fw = wa.width;
     v->fh = wa.height;
+    fit_software_rasterizer(wa.width, wa.height);
     v->shown = wa.map_state == IsViewable;
 
     SDL_SetHint(SDL_HINT_VIDEO_FOREIGN_WINDOW_OPENGL, "1");
@@ -463,6 +479,8 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
             return NULL;
         }
     } else {
+        if (!config->fullscreen && !config->cover_screen)
+            fit_software_rasterizer(config->width, config->height);
         if (config->see_through && x11)
             choose_see_through(v);
         int rc = create_own(v, config, v->argb, err, err_size);

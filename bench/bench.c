@@ -988,16 +988,19 @@ static void print_costs(const bench_config *c, char names[][64], int n,
     printf("\nbackends at the default level (%s), seed %d, after %.0f simulated s (%s run)\n",
            lava_cli_quality_name(LAVA_QUALITY_DEFAULT), BENCH_SEED, c->warmup,
            c->quick ? "quick" : "full");
-    printf("  %-10s %16s %14s %12s %16s %10s\n", "backend", "physics ms/sim s",
-           "surface ms/fr", "triangles", "frame CPU ms", "peak MB");
+    printf("  %-10s %16s %14s %12s %14s %16s %10s\n", "backend", "physics ms/sim s",
+           "surface ms/fr", "triangles", "surface tri/s", "frame CPU ms", "peak MB");
     int particles = -1;
     for (int b = 0; b < n; b++) {
         const level_cost *r = &cost[b][LAVA_QUALITY_DEFAULT];
         if (strcmp(names[b], "particles") == 0)
             particles = b;
-        printf("  %-10s %16.1f %14.2f %12.0f %9.2f +-%5.2f %10.1f\n", names[b],
+        /* Triangles the surface makes per second of its own CPU time. */
+        double tri_rate = r->surface_ms_per_frame > 0.0
+                              ? r->triangles_per_frame / (r->surface_ms_per_frame / 1000.0) : 0.0;
+        printf("  %-10s %16.1f %14.2f %12.0f %14.3g %9.2f +-%5.2f %10.1f\n", names[b],
                r->physics_ms_per_sim_s, r->surface_ms_per_frame, r->triangles_per_frame,
-               r->frame_cpu_ms, r->frame_noise_ms, r->peak_rss_mb);
+               tri_rate, r->frame_cpu_ms, r->frame_noise_ms, r->peak_rss_mb);
         fprintf(csv, "%s,%.3f,%.4f,%.0f,%.4f,%.4f,%.2f\n", names[b], r->physics_ms_per_sim_s,
                 r->surface_ms_per_frame, r->triangles_per_frame, r->frame_cpu_ms,
                 r->frame_noise_ms, r->peak_rss_mb);

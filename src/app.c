@@ -439,9 +439,16 @@ static void build_wax(app *a, const lava_demand *demand)
     lava_surface_report report;
     lava_surface_build(a->surface, a->frame.groups, a->frame.group_count, &so, &a->wax, &report);
     a->surface_cell = report.cell_size;
-    if (a->frame.mesh_count == 0 && a->theme.bottle.height > 0.0)
-        a->wax_cell_pixels = (float)(report.cell_size * demand->bottle_pixels /
-                                     a->theme.bottle.height);
+    if (a->frame.mesh_count == 0 && a->theme.bottle.height > 0.0) {
+        /* Pixels per cm on screen: along the bottle's axis, or across the view at the
+           camera's target, whichever is more (seen from high above, the axis is short on
+           screen while the wax's cells across it are not). */
+        double along_axis = demand->bottle_pixels / a->theme.bottle.height;
+        double across = a->camera.distance > 0.0f && a->camera.fov_y > 0.0f
+                            ? a->height / (2.0 * a->camera.distance * tan(0.5 * a->camera.fov_y))
+                            : 0.0;
+        a->wax_cell_pixels = (float)(report.cell_size * fmax(along_axis, across));
+    }
     press_against_glass(&a->wax, first_vertex, &a->lamp.bottle);
     /* Each kind of clamp or cap is said once per run, not once per frame. */
     uint32_t fresh = report.flags & ~a->surface_said;

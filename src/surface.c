@@ -1,4 +1,4 @@
-/* Isosurface extractor: per-group marching tetrahedra seeded from the balls and flood-filled over
+/* Isosurface extractor: per-group marching cubes seeded from the balls and flood-filled over
    surface cells only. The field (value, gradient, temperature) is held in dense 8^3 bricks of
    lattice corners, each filled on first touch by splatting the balls near it (found through a
    ball bucket grid) and found through a hash table; vertices are welded per edge in the
@@ -901,7 +901,8 @@ static uint32_t surf_edge_vertex(lava_surface *s, int e, const surf_ref pc[8])
    diagonal is decided by the bilinear saddle (asymptotic decider) from its four values
    alone, taken in the face's lattice order, so both cells that share the face split it
    alike and the meshes stay closed. Each cycle is fanned from a vertex none of whose
-   diagonals joins two crossings of one face (such a diagonal could be the neighbour's too). */
+   diagonals joins two crossings of one face (such a diagonal could be the neighbour's too),
+   or, when it has none, from a vertex added at its centre. */
 static void surf_polygonise(lava_surface *s, int mask, const surf_ref pc[8])
 {
     if (mask == 0 || mask == 0xFF)
@@ -954,7 +955,9 @@ static void surf_polygonise(lava_surface *s, int mask, const surf_ref pc[8])
         s->stop = 1;
         return;
     }
-    if (lava_geometry_reserve(s->out, (uint32_t)crossings, 3u * (uint32_t)crossings) != 0) {
+    /* A cycle has at least 3 crossings, so at most crossings / 3 cycles get a centre vertex. */
+    if (lava_geometry_reserve(s->out, (uint32_t)(crossings + crossings / 3),
+                              3u * (uint32_t)crossings) != 0) {
         surf_fail_oom(s);
         return;
     }
@@ -994,6 +997,32 @@ static void surf_polygonise(lava_surface *s, int mask, const surf_ref pc[8])
                 best = cost;
                 apex = a;
             }
+        }
+        if (n > 3 && best == INFINITY) {
+            /* No vertex of this cycle (9 to 12 crossings around a saddle) fans without a
+               diagonal that the neighbouring cell could draw too: fan it from a vertex of
+               its own at the cycle's centre instead, whose spokes no other cell shares. */
+            float p[3] = {0.0f, 0.0f, 0.0f}, nrm[3] = {0.0f, 0.0f, 0.0f}, temp = 0.0f;
+            for (int k = 0; k < n; k++) {
+                const lava_vertex *v = &s->out->vertices[vid[cyc[k]]];
+                for (int c = 0; c < 3; c++) {
+                    p[c] += v->position[c] / (float)n;
+                    nrm[c] += v->normal[c];
+                }
+                temp += v->temperature / (float)n;
+            }
+            float len = sqrtf(surf_dot(nrm, nrm));
+            if (len > 1e-20f && isfinite(len))
+                for (int c = 0; c < 3; c++)
+                    nrm[c] /= len;
+            else
+                memcpy(nrm, s->out->vertices[vid[cyc[0]]].normal, sizeof nrm);
+            uint32_t centre = lava_geometry_push_vertex(s->out, p, nrm, temp);
+            s->rep.vertices++;
+            for (int k = 0; k < n; k++)
+                lava_geometry_push_triangle(s->out, centre, vid[cyc[k]], vid[cyc[(k + 1) % n]]);
+            s->rep.triangles += (uint32_t)n;
+            continue;
         }
         for (int k = 1; k + 1 < n; k++)
             lava_geometry_push_triangle(s->out, vid[cyc[apex]], vid[cyc[(apex + k) % n]],
@@ -1642,8 +1671,9 @@ static void surf_settle(lava_surface *s, uint32_t v0, uint32_t i0)
             x->position[c] += d * x->normal[c];
     }
     /* A sliver (crossings all but at one corner) may turn over when its vertices move apart:
-       those go back to the surface, until no triangle faces against its normals (unmoved,
-       none does). */
+       the vertices of a triangle facing against its normals go back where they were, for at
+       most 8 passes (a facet that faced so before the move, which a pinch between balls can
+       make, stays as it was). */
     for (int pass = 0; pass < 8; pass++) {
         int undone = 0;
         for (uint32_t i = i0; i + 2 < g->index_count; i += 3) {

@@ -7,7 +7,7 @@
 #include "scene.h"
 
 /* Core and modules are built together; a mismatch means a stale module. */
-#define LAVA_VIDEO_ABI 3
+#define LAVA_VIDEO_ABI 4   /* 4: lava_scene.wax_cell_pixels */
 #define LAVA_VIDEO_SYMBOL "lava_video_module_entry"
 
 typedef struct lava_video_config {

@@ -1,5 +1,6 @@
 /* Headless smoke test: every shipped theme renders a 256x512 frame in which the glass shows
-   the liquid's tint, the base its colour and the far background the theme's background, at
+   the liquid's tint, the wax its colour (lit per vertex and per pixel alike), the base its
+   colour and the far background the theme's background, at
    positions computed from the theme and the same camera the program uses. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -65,7 +66,9 @@ static void project(const frame *f, double x, double y, double z, int *px, int *
     assert_true(*px >= 1 && *px < f->w - 1 && *py >= 1 && *py < f->h - 1);
 }
 
-static void render(const char *theme_path, frame *f)
+/* A width x height frame; extra: more options (NULL-terminated), e.g. a fixed grid_cell. */
+static void render_with(const char *theme_path, frame *f, int width, int height,
+                        const char *const *extra)
 {
     char err[8192];
     assert_int_equal(lava_theme_load(theme_path, &f->theme, err, sizeof err, NULL, NULL), 0);
@@ -73,17 +76,28 @@ static void render(const char *theme_path, frame *f)
     int fd = mkstemps(out, 4);
     assert_true(fd >= 0);
     close(fd);
-    char *argv[] = {"lavalamp", "--headless", "--theme", (char *)theme_path,
-                    "--backend", "good", "--backend-dir", FIXTURES,
-                    "--size", "256x512", "--output", out, NULL};
-    assert_int_equal(lava_app_main(12, argv), 0);
+    char size[32];
+    snprintf(size, sizeof size, "%dx%d", width, height);
+    char *argv[24] = {"lavalamp", "--headless", "--theme", (char *)theme_path,
+                      "--backend", "good", "--backend-dir", FIXTURES,
+                      "--size", size, "--output", out};
+    int argc = 12;
+    for (; extra && *extra && argc < 23; extra++)
+        argv[argc++] = (char *)*extra;
+    argv[argc] = NULL;
+    assert_int_equal(lava_app_main(argc, argv), 0);
     assert_int_equal(lava_image_read_png(out, &f->rgb, &f->w, &f->h, err, sizeof err), 0);
     unlink(out);
-    assert_int_equal(f->w, WIDTH);
-    assert_int_equal(f->h, HEIGHT);
+    assert_int_equal(f->w, width);
+    assert_int_equal(f->h, height);
     double bottom, top, radius;
     lava_lathe_bounds(&f->theme, &bottom, &top, &radius);
-    lava_camera_init(&f->camera, (float)bottom, (float)top, (float)radius, WIDTH, HEIGHT);
+    lava_camera_init(&f->camera, (float)bottom, (float)top, (float)radius, width, height);
+}
+
+static void render(const char *theme_path, frame *f)
+{
+    render_with(theme_path, f, WIDTH, HEIGHT, NULL);
 }
 
 /* Seen through the glass, the background moves towards the liquid's colour: the difference
@@ -157,6 +171,28 @@ static void check_background(const frame *f, const char *name)
     }
 }
 
+/* The fixture's pool (a ring of balls at 0.45 of the radius, 5% up the bottle) seen at its
+   front, against the liquid alone above it (30% up): the wax is clearly there, and its
+   pixel is away from the liquid's towards the wax's colour. Returns the pool's pixel. */
+static colour check_wax(const frame *f, const char *name, const char *how)
+{
+    const lava_theme *t = &f->theme;
+    double y = t->bottle.height * 0.05, r = lava_bottle_radius(&t->bottle, y * 0.5) * 0.45;
+    int px, py, lx, ly;
+    project(f, 0.0, y, r, &px, &py);
+    project(f, 0.0, t->bottle.height * 0.3, 0.0, &lx, &ly);
+    colour c = pixel(f, px, py), liquid = pixel(f, lx, ly);
+    colour wax = {0.8 * t->wax.r + 0.2 * t->wax_hot.r, 0.8 * t->wax.g + 0.2 * t->wax_hot.g,
+                  0.8 * t->wax.b + 0.2 * t->wax_hot.b};
+    colour away = sub(c, liquid), towards = sub(wax, liquid);
+    double cosine = dot(away, towards) / (len(away) * len(towards) + 1e-12);
+    if (!(len(away) > 0.06) || !(cosine > 0.5))
+        fail_msg("%s (%s): pool front at pixel %d,%d is (%.3f %.3f %.3f): not the wax "
+                 "(%.3f %.3f %.3f) in the liquid (%.3f %.3f %.3f; cos %.2f)", name, how, px,
+                 py, c.r, c.g, c.b, wax.r, wax.g, wax.b, liquid.r, liquid.g, liquid.b, cosine);
+    return c;
+}
+
 static void test_every_theme(void **state)
 {
     (void)state;
@@ -175,6 +211,21 @@ static void test_every_theme(void **state)
         check_liquid(&f, e->d_name);
         check_base(&f, e->d_name);
         check_background(&f, e->d_name);
+        free(f.rgb);
+        f.rgb = NULL;
+        /* The same surface (0.5 cm cells) in two sizes: a few pixels a cell at 256x512, so lit
+           per vertex; four times that at 1024x2048, so lit per pixel. The two agree. */
+        static const char *const cells[] = {"--set", "grid_cell=0.5", NULL};
+        render_with(path, &f, WIDTH, HEIGHT, cells);
+        colour per_vertex = check_wax(&f, e->d_name, "lit per vertex");
+        free(f.rgb);
+        f.rgb = NULL;
+        render_with(path, &f, 4 * WIDTH, 4 * HEIGHT, cells);
+        colour per_pixel = check_wax(&f, e->d_name, "lit per pixel");
+        if (!(len(sub(per_vertex, per_pixel)) < 0.03))
+            fail_msg("%s: the pool's front lit per vertex (%.3f %.3f %.3f) and per pixel "
+                     "(%.3f %.3f %.3f) differ", e->d_name, per_vertex.r, per_vertex.g,
+                     per_vertex.b, per_pixel.r, per_pixel.g, per_pixel.b);
         free(f.rgb);
         f.rgb = NULL;
         themes++;

@@ -118,25 +118,32 @@ static mesh_info inspect(const lava_geometry *g)
     return m;
 }
 
+/* Triangle i/3 of g: twice its area, and the cosine-like dot of its geometric normal with
+   the sum of its vertex normals (positive: wound the way its normals point). */
+static double facet_facing(const lava_geometry *g, uint32_t i, double *area2)
+{
+    const lava_vertex *a = &g->vertices[g->indices[i]], *b = &g->vertices[g->indices[i + 1]],
+                      *c = &g->vertices[g->indices[i + 2]];
+    double u[3], v[3], n[3], s[3];
+    for (int k = 0; k < 3; k++) {
+        u[k] = (double)b->position[k] - a->position[k];
+        v[k] = (double)c->position[k] - a->position[k];
+        s[k] = (double)a->normal[k] + b->normal[k] + c->normal[k];
+    }
+    n[0] = u[1] * v[2] - u[2] * v[1];
+    n[1] = u[2] * v[0] - u[0] * v[2];
+    n[2] = u[0] * v[1] - u[1] * v[0];
+    *area2 = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    return *area2 > 0.0 ? (n[0] * s[0] + n[1] * s[1] + n[2] * s[2]) / *area2 : 0.0;
+}
+
 /* Every triangle with real area has its geometric normal along its vertex normals. */
 static void assert_windings_agree(const lava_geometry *g)
 {
     for (uint32_t i = 0; i < g->index_count; i += 3) {
-        const lava_vertex *a = &g->vertices[g->indices[i]], *b = &g->vertices[g->indices[i + 1]],
-                          *c = &g->vertices[g->indices[i + 2]];
-        double u[3], v[3], n[3], s[3];
-        for (int k = 0; k < 3; k++) {
-            u[k] = (double)b->position[k] - a->position[k];
-            v[k] = (double)c->position[k] - a->position[k];
-            s[k] = (double)a->normal[k] + b->normal[k] + c->normal[k];
-        }
-        n[0] = u[1] * v[2] - u[2] * v[1];
-        n[1] = u[2] * v[0] - u[0] * v[2];
-        n[2] = u[0] * v[1] - u[1] * v[0];
-        double area2 = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        double area2, d = facet_facing(g, i, &area2);
         if (area2 < 1e-7)
             continue; /* a sliver whose vertices all but coincide has no direction to check */
-        double d = (n[0] * s[0] + n[1] * s[1] + n[2] * s[2]) / area2;
         if (!(d > 0.0))
             fail_msg("triangle %u (vertices %u %u %u) wound inward (dot %g)", i / 3,
                      g->indices[i], g->indices[i + 1], g->indices[i + 2], d);
@@ -341,20 +348,7 @@ static void test_saddles_stay_closed(void **state)
         assert_true(m.volume > 0.0);
         int inward = 0;
         for (uint32_t i = 0; i < geo.index_count; i += 3) {
-            const lava_vertex *a = &geo.vertices[geo.indices[i]],
-                              *b2 = &geo.vertices[geo.indices[i + 1]],
-                              *c = &geo.vertices[geo.indices[i + 2]];
-            double u[3], v[3], nn[3], sm[3];
-            for (int k = 0; k < 3; k++) {
-                u[k] = (double)b2->position[k] - a->position[k];
-                v[k] = (double)c->position[k] - a->position[k];
-                sm[k] = (double)a->normal[k] + b2->normal[k] + c->normal[k];
-            }
-            nn[0] = u[1] * v[2] - u[2] * v[1];
-            nn[1] = u[2] * v[0] - u[0] * v[2];
-            nn[2] = u[0] * v[1] - u[1] * v[0];
-            double area2 = sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]);
-            double d = (nn[0] * sm[0] + nn[1] * sm[1] + nn[2] * sm[2]);
+            double area2, d = facet_facing(&geo, i, &area2);
             if (d <= 0.0 && area2 > 0.02 * o.cell_size * o.cell_size)
                 inward++;
         }

@@ -327,7 +327,6 @@ static int have_compositor(Display *d)
    window is shaped to the lamp once it exists. */
 static void choose_see_through(lava_video *v)
 {
-    v->xdpy = XOpenDisplay(NULL);
     if (!v->xdpy)
         return;
     XVisualInfo vi;
@@ -343,15 +342,14 @@ static void choose_see_through(lava_video *v)
     }
 }
 
-/* SDL marks a borderless window for the window manager only when the manager has already
-   made the Motif hints atom; a manager started later would decorate it. Say it ourselves:
-   flags MWM_HINTS_DECORATIONS, decorations none. */
-static void no_decorations(Display *d, Window w)
+/* SDL marks a borderless window for the window manager (Motif hints: no decorations) only
+   when the hints' atom already exists, as a running manager makes it; otherwise a manager
+   started later would decorate it. The atom is made first, so that SDL's hints are on the
+   window before it is mapped. */
+static void make_motif_hints_atom(Display *d)
 {
-    long hints[5] = { 1L << 1, 0, 0, 0, 0 };
-    Atom motif = XInternAtom(d, "_MOTIF_WM_HINTS", False);
-    XChangeProperty(d, w, motif, motif, 32, PropModeReplace, (unsigned char *)hints, 5);
-    XFlush(d);
+    XInternAtom(d, "_MOTIF_WM_HINTS", False);
+    XSync(d, False);
 }
 
 static Window x11_window_of(SDL_Window *w)
@@ -481,7 +479,11 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
     } else {
         if (!config->fullscreen && !config->cover_screen)
             fit_software_rasterizer(config->width, config->height);
-        if (config->see_through && x11)
+        if (x11)
+            v->xdpy = XOpenDisplay(NULL);
+        if ((config->borderless || config->cover_screen) && v->xdpy)
+            make_motif_hints_atom(v->xdpy);
+        if (config->see_through)
             choose_see_through(v);
         int rc = create_own(v, config, v->argb, err, err_size);
         if (rc != 0 && v->argb) {
@@ -496,12 +498,8 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
             sdl_close(v);
             return NULL;
         }
-        if (x11 && !v->xdpy)
-            v->xdpy = XOpenDisplay(NULL);
         if (v->xdpy)
             v->xwin = x11_window_of(v->window);
-        if (config->borderless && v->xwin)
-            no_decorations(v->xdpy, v->xwin);
         if (!v->xwin)
             v->shaped = 0;
         if (config->hide_pointer)

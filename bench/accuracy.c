@@ -273,7 +273,7 @@ static void run_conv(const bench_config *c, const char *name, conv_job *j)
 {
     bench_scene s;
     char err[8192];
-    if (bench_scene_open(&s, name, LAVA_QUALITY_DEFAULT, NULL, 0, BENCH_SEED, err,
+    if (bench_scene_open(&s, name, LAVA_QUALITY_BACKEND_DEFAULT, NULL, 0, BENCH_SEED, err,
                          sizeof err) != 0)
         return;
     double base, one;
@@ -444,7 +444,7 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
             longrun_job *j = &p->lj[b * (LAVA_QUALITY_COUNT + 1) + q];
             /* The extra run is the default level with another seed: the noise floor. */
             j->backend = b;
-            j->level = q < LAVA_QUALITY_COUNT ? q : LAVA_QUALITY_DEFAULT;
+            j->level = q < LAVA_QUALITY_COUNT ? q : (int)bench_default_level(names[b]);
             j->seed = q < LAVA_QUALITY_COUNT ? BENCH_SEED : BENCH_SEED + 1;
             task *t = &p->tasks[p->nt++];
             *t = (task){0, b * (LAVA_QUALITY_COUNT + 1) + q,
@@ -460,8 +460,8 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
         char err[8192];
         double base = 0, one = 0;
         const char *knob = NULL;
-        if (bench_scene_open(&s, names[b], LAVA_QUALITY_DEFAULT, NULL, 0, BENCH_SEED, err,
-                             sizeof err) == 0) {
+        if (bench_scene_open(&s, names[b], LAVA_QUALITY_BACKEND_DEFAULT,
+                             NULL, 0, BENCH_SEED, err, sizeof err) == 0) {
             knob = step_knob(&s.plugin.backend, &base, &one);
             bench_scene_close(&s);
         }
@@ -577,7 +577,8 @@ void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUN
             for (int q = 0; q < LAVA_QUALITY_COUNT; q++)
                 fill_accuracy(&acc[b][q], &base[q], ultra);
             /* Noise floor: the default level against itself with another seed. */
-            fill_accuracy(&noise[b], &base[LAVA_QUALITY_COUNT], &base[LAVA_QUALITY_DEFAULT]);
+            fill_accuracy(&noise[b], &base[LAVA_QUALITY_COUNT],
+                          &base[bench_default_level(p->names[b])]);
         }
         if (!(c->sections & BENCH_CONV))
             continue;

@@ -351,8 +351,8 @@ static void particles_scaling(const bench_config *c)
         bench_set set = {"particles", counts[i]};
         bench_scene s;
         char err[8192];
-        if (bench_scene_open(&s, "particles", LAVA_QUALITY_DEFAULT, &set, 1, BENCH_SEED, err,
-                             sizeof err) != 0) {
+        if (bench_scene_open(&s, "particles", LAVA_QUALITY_BACKEND_DEFAULT,
+                             &set, 1, BENCH_SEED, err, sizeof err) != 0) {
             bench_progress("particles scaling: %s", err);
             break;
         }
@@ -384,7 +384,7 @@ static void mesh_blobs(const bench_config *c)
     const int blobs[] = {4, 10, 20}, levels[] = {2, 3};
     bench_scene probe;
     char err[8192];
-    if (bench_scene_open(&probe, "mesh", LAVA_QUALITY_DEFAULT, NULL, 0, BENCH_SEED, err,
+    if (bench_scene_open(&probe, "mesh", LAVA_QUALITY_BACKEND_DEFAULT, NULL, 0, BENCH_SEED, err,
                          sizeof err) != 0)
         return;
     int has = lava_params_index(probe.plugin.backend.params, probe.plugin.backend.param_count,
@@ -406,8 +406,8 @@ static void mesh_blobs(const bench_config *c)
             bench_set sets[] = {{"blob_count", blobs[i]}, {"blobs", blobs[i]},
                                 {"level", levels[l]}};
             bench_scene s;
-            if (bench_scene_open(&s, "mesh", LAVA_QUALITY_DEFAULT, sets, 3, BENCH_SEED, err,
-                                 sizeof err) != 0) {
+            if (bench_scene_open(&s, "mesh", LAVA_QUALITY_BACKEND_DEFAULT,
+                                 sets, 3, BENCH_SEED, err, sizeof err) != 0) {
                 bench_progress("mesh blobs: %s", err);
                 continue;
             }
@@ -422,12 +422,28 @@ static void mesh_blobs(const bench_config *c)
     fclose(csv);
 }
 
+static struct {
+    char name[64];
+    lava_quality level;
+} default_levels[BENCH_MAX_BACKENDS];
+
+lava_quality bench_default_level(const char *backend)
+{
+    for (int i = 0; i < BENCH_MAX_BACKENDS; i++)
+        if (default_levels[i].name[0] && strcmp(default_levels[i].name, backend) == 0)
+            return default_levels[i].level;
+    return LAVA_QUALITY_FALLBACK;
+}
+
 static void collect(void *user, const lava_plugin *p)
 {
     char (*names)[64] = user;
     for (int i = 0; i < BENCH_MAX_BACKENDS; i++)
         if (!names[i][0]) {
             snprintf(names[i], 64, "%s", p->backend.name);
+            snprintf(default_levels[i].name, sizeof default_levels[i].name, "%s",
+                     p->backend.name);
+            default_levels[i].level = lava_params_default_quality(&p->backend);
             return;
         }
 }
@@ -781,10 +797,10 @@ static double ultra_ratio(const level_cost *cost, int q)
 
 /* The goal for the note, per backend: one line of prose about the default and the pick. */
 static void goal_verdict(char *out, size_t size, const level_cost *cost,
-                         const bench_accuracy *acc)
+                         const bench_accuracy *acc, int def)
 {
-    const bench_accuracy *d = &acc[LAVA_QUALITY_DEFAULT];
-    double ratio = ultra_ratio(cost, LAVA_QUALITY_DEFAULT);
+    const bench_accuracy *d = &acc[def];
+    double ratio = ultra_ratio(cost, def);
     if (!d->done || !isfinite(ratio)) {
         snprintf(out, size, "not measured");
         return;
@@ -861,31 +877,31 @@ static void write_markdown(FILE *md, char names[][64], int n,
             fprintf(md, "| %s | %s%s | %.1f | %.2f | %.1f | 1/%.1f | %.1f | %.0f | %.1f%% | "
                         "%.1f (%.1f%%) | %.1f%% | %.1f%% | **%.1f%%** | %s | %llu, %llu |\n",
                     names[b], lava_cli_quality_name((lava_quality)q),
-                    q == LAVA_QUALITY_DEFAULT ? " (default)" : "", r->physics_ms_per_sim_s,
+                    q == (int)bench_default_level(names[b]) ? " (default)" : "",
+                    r->physics_ms_per_sim_s,
                     r->surface_ms_per_frame, level_cost_ms(r), ultra_ratio(cost[b], q),
                     r->frame_cpu_ms, r->peak_rss_mb, 100 * a->err_height, a->mean_blobs,
                     100 * a->err_blobs, 100 * a->err_rise, 100 * a->err_fall,
                     100 * a->err_longrun, volume, (unsigned long long)a->outside_glass,
                     (unsigned long long)a->non_finite);
         }
-    fprintf(md, "\nNoise floor (the default level against itself with seed %d, same "
-                "measures):", BENCH_SEED + 1);
+    fprintf(md, "\nNoise floor (each backend's default level against itself with seed %d, "
+                "same measures):", BENCH_SEED + 1);
     for (int b = 0; b < n; b++)
         fprintf(md, " %s %.1f%%%s", names[b], 100 * noise[b].err_longrun, b + 1 < n ? ";" : ".");
-    fprintf(md, "\n\nThe default level (**%s**) against the goal (within %.0f%% of ultra's "
-                "long-run statistics at no more than 1/%.0f of its cost), and each backend's "
-                "best trade (the cheapest level within %.0f%% of ultra):\n\n"
-                "| backend | default's error | noise floor | default's cost | goal | best "
-                "trade | its error | its cost |\n|---|---:|---:|---:|---|---|---:|---:|\n",
-            lava_cli_quality_name(LAVA_QUALITY_DEFAULT), 100 * LONGRUN_GOAL, COST_GOAL,
-            100 * LONGRUN_GOAL);
+    fprintf(md, "\n\nEach backend's default level against the goal (within %.0f%% of ultra's "
+                "long-run statistics at no more than 1/%.0f of its cost), and its best trade "
+                "(the cheapest level within %.0f%% of ultra):\n\n"
+                "| backend | default | its error | noise floor | its cost | goal | best "
+                "trade | its error | its cost |\n|---|---|---:|---:|---:|---|---|---:|---:|\n",
+            100 * LONGRUN_GOAL, COST_GOAL, 100 * LONGRUN_GOAL);
     for (int b = 0; b < n; b++) {
-        int best = best_level(cost[b], acc[b]);
+        int best = best_level(cost[b], acc[b]), def = (int)bench_default_level(names[b]);
         char verdict[96];
-        goal_verdict(verdict, sizeof verdict, cost[b], acc[b]);
-        fprintf(md, "| %s | %.1f%% | %.1f%% | 1/%.1f of ultra's | %s | %s | ", names[b],
-                100 * acc[b][LAVA_QUALITY_DEFAULT].err_longrun, 100 * noise[b].err_longrun,
-                ultra_ratio(cost[b], LAVA_QUALITY_DEFAULT), verdict,
+        goal_verdict(verdict, sizeof verdict, cost[b], acc[b], def);
+        fprintf(md, "| %s | %s | %.1f%% | %.1f%% | 1/%.1f of ultra's | %s | %s | ", names[b],
+                lava_cli_quality_name((lava_quality)def), 100 * acc[b][def].err_longrun,
+                100 * noise[b].err_longrun, ultra_ratio(cost[b], def), verdict,
                 best >= 0 ? lava_cli_quality_name((lava_quality)best) : "none");
         if (best >= 0)
             fprintf(md, "%.1f%% | 1/%.1f |\n", 100 * acc[b][best].err_longrun,
@@ -979,39 +995,44 @@ static void write_quality_row(FILE *f, const char *backend, const char *level,
 static void print_costs(const bench_config *c, char names[][64], int n,
                         level_cost cost[][LAVA_QUALITY_COUNT])
 {
-    /* The table every earlier run printed: each backend at the default level. */
+    /* The table every earlier run printed: each backend at its default level. */
     FILE *csv = open_csv(c, "backends.csv");
     if (!csv)
         return;
-    fprintf(csv, "backend,physics_ms_per_sim_s,surface_ms_per_frame,triangles_per_frame,"
+    fprintf(csv, "backend,level,physics_ms_per_sim_s,surface_ms_per_frame,triangles_per_frame,"
                  "frame_cpu_ms,frame_noise_ms,peak_rss_mb\n");
-    printf("\nbackends at the default level (%s), seed %d, after %.0f simulated s (%s run)\n",
-           lava_cli_quality_name(LAVA_QUALITY_DEFAULT), BENCH_SEED, c->warmup,
-           c->quick ? "quick" : "full");
-    printf("  %-10s %16s %14s %12s %14s %16s %10s\n", "backend", "physics ms/sim s",
-           "surface ms/fr", "triangles", "surface tri/s", "frame CPU ms", "peak MB");
+    printf("\nbackends at their default levels, seed %d, after %.0f simulated s (%s run)\n",
+           BENCH_SEED, c->warmup, c->quick ? "quick" : "full");
+    printf("  %-10s %-7s %16s %14s %12s %14s %16s %10s\n", "backend", "level",
+           "physics ms/sim s", "surface ms/fr", "triangles", "surface tri/s", "frame CPU ms",
+           "peak MB");
     int particles = -1;
     for (int b = 0; b < n; b++) {
-        const level_cost *r = &cost[b][LAVA_QUALITY_DEFAULT];
+        const char *level = lava_cli_quality_name(bench_default_level(names[b]));
+        const level_cost *r = &cost[b][bench_default_level(names[b])];
         if (strcmp(names[b], "particles") == 0)
             particles = b;
         /* Triangles the surface makes per second of its own CPU time. */
         double tri_rate = r->surface_ms_per_frame > 0.0
                               ? r->triangles_per_frame / (r->surface_ms_per_frame / 1000.0) : 0.0;
-        printf("  %-10s %16.1f %14.2f %12.0f %14.3g %9.2f +-%5.2f %10.1f\n", names[b],
-               r->physics_ms_per_sim_s, r->surface_ms_per_frame, r->triangles_per_frame,
+        printf("  %-10s %-7s %16.1f %14.2f %12.0f %14.3g %9.2f +-%5.2f %10.1f\n", names[b],
+               level, r->physics_ms_per_sim_s, r->surface_ms_per_frame, r->triangles_per_frame,
                tri_rate, r->frame_cpu_ms, r->frame_noise_ms, r->peak_rss_mb);
-        fprintf(csv, "%s,%.3f,%.4f,%.0f,%.4f,%.4f,%.2f\n", names[b], r->physics_ms_per_sim_s,
+        fprintf(csv, "%s,%s,%.3f,%.4f,%.0f,%.4f,%.4f,%.2f\n", names[b], level,
+                r->physics_ms_per_sim_s,
                 r->surface_ms_per_frame, r->triangles_per_frame, r->frame_cpu_ms,
                 r->frame_noise_ms, r->peak_rss_mb);
     }
     fclose(csv);
-    const level_cost *pc = particles >= 0 ? &cost[particles][LAVA_QUALITY_DEFAULT] : NULL;
+    const level_cost *pc =
+        particles >= 0 ? &cost[particles][bench_default_level("particles")] : NULL;
     for (int b = 0; pc && pc->done && b < n; b++)
-        if (b != particles)
+        if (b != particles) {
+            const level_cost *r = &cost[b][bench_default_level(names[b])];
             printf("  %s / particles: physics %.3f, whole frame %.3f\n", names[b],
-                   cost[b][LAVA_QUALITY_DEFAULT].physics_ms_per_sim_s / pc->physics_ms_per_sim_s,
-                   cost[b][LAVA_QUALITY_DEFAULT].frame_cpu_ms / pc->frame_cpu_ms);
+                   r->physics_ms_per_sim_s / pc->physics_ms_per_sim_s,
+                   r->frame_cpu_ms / pc->frame_cpu_ms);
+        }
 }
 
 /* Every level: cost and error against ultra; quality.csv; the pick and the goal. */
@@ -1048,32 +1069,31 @@ static void print_quality(const bench_config *c, char names[][64], int n,
         }
     for (int b = 0; b < n; b++) {
         char level[64];
-        snprintf(level, sizeof level, "%s-seed%d", lava_cli_quality_name(LAVA_QUALITY_DEFAULT),
-                 BENCH_SEED + 1);
+        snprintf(level, sizeof level, "%s-seed%d",
+                 lava_cli_quality_name(bench_default_level(names[b])), BENCH_SEED + 1);
         write_quality_row(q_csv, names[b], level, NULL, &noise[b]);
     }
     fclose(q_csv);
     printf("  (height, rise, fall: Wasserstein-1 over ultra's mean; blobs: relative error of "
            "the mean count;\n   long-run: the largest of the four; volume: enclosed surface "
            "/ wax volume; invariants: outside glass, non-finite)\n");
-    printf("\nthe default (%s) against the goal: within %.0f%% of ultra's long-run statistics "
-           "at no more than 1/%.0f of its cost\n", lava_cli_quality_name(LAVA_QUALITY_DEFAULT),
-           100 * LONGRUN_GOAL, COST_GOAL);
+    printf("\neach backend's default against the goal: within %.0f%% of ultra's long-run "
+           "statistics at no more than 1/%.0f of its cost\n", 100 * LONGRUN_GOAL, COST_GOAL);
     for (int b = 0; b < n; b++) {
-        int best = best_level(cost[b], acc[b]);
+        int best = best_level(cost[b], acc[b]), def = (int)bench_default_level(names[b]);
         char verdict[96];
-        goal_verdict(verdict, sizeof verdict, cost[b], acc[b]);
+        goal_verdict(verdict, sizeof verdict, cost[b], acc[b], def);
         for (char *s = strchr(verdict, '*'); s; s = strchr(verdict, '*'))
             memmove(s, s + 1, strlen(s));
-        printf("  %-10s default %.1f%% from ultra (noise floor %.1f%%) at 1/%.1f of its cost: "
-               "goal %s; best trade %s", names[b],
-               100 * acc[b][LAVA_QUALITY_DEFAULT].err_longrun, 100 * noise[b].err_longrun,
-               ultra_ratio(cost[b], LAVA_QUALITY_DEFAULT), verdict,
+        printf("  %-10s default %s %.1f%% from ultra (noise floor %.1f%%) at 1/%.1f of its "
+               "cost: goal %s; best trade %s", names[b], lava_cli_quality_name((lava_quality)def),
+               100 * acc[b][def].err_longrun, 100 * noise[b].err_longrun,
+               ultra_ratio(cost[b], def), verdict,
                best >= 0 ? lava_cli_quality_name((lava_quality)best) : "none");
         if (best >= 0)
             printf(" (%.1f%%, 1/%.1f)%s", 100 * acc[b][best].err_longrun,
                    ultra_ratio(cost[b], best),
-                   best != LAVA_QUALITY_DEFAULT ? "  <- differs from the default" : "");
+                   best != def ? "  <- differs from the default" : "");
         printf("\n");
     }
     if (worst_invariants)
@@ -1230,8 +1250,8 @@ int main(int argc, char **argv)
     for (int b = 0; b < n; b++) {
         for (int q = 0; q < LAVA_QUALITY_COUNT; q++)
             long_ms[b][q] = long_estimate(&cost[b][q], &acc[b][q], q);
-        conv_ms[b] = cost[b][LAVA_QUALITY_DEFAULT].done
-                         ? cost[b][LAVA_QUALITY_DEFAULT].physics_ms_per_sim_s : 30.0;
+        const level_cost *def = &cost[b][bench_default_level(names[b])];
+        conv_ms[b] = def->done ? def->physics_ms_per_sim_s : 30.0;
     }
     plan p;
     make_plan(&c, n, selected, names, cost, long_ms, conv_ms, runs, &p);

@@ -47,6 +47,11 @@ typedef struct bench_config {
     const char *doc;        /* markdown file whose generated section is replaced, or NULL */
 } bench_config;
 
+/* The level a backend runs at without --quality (its descriptor's default_quality), as
+   lava_plugin_list found it when lavabench started; LAVA_QUALITY_FALLBACK for a name it
+   did not find. */
+lava_quality bench_default_level(const char *backend);
+
 /* A running simulation of the default theme at one quality level. */
 typedef struct bench_scene {
     lava_theme theme;

@@ -129,10 +129,10 @@ static double physics_only_ratio(const char *name, const bench_config *c)
 {
     bench_scene with_frames, bare;
     char err[8192];
-    if (bench_scene_open(&with_frames, name, LAVA_QUALITY_DEFAULT, NULL, 0, BENCH_SEED, err,
-                         sizeof err) != 0)
+    if (bench_scene_open(&with_frames, name, LAVA_QUALITY_BACKEND_DEFAULT,
+                         NULL, 0, BENCH_SEED, err, sizeof err) != 0)
         return -1.0;
-    if (bench_scene_open(&bare, name, LAVA_QUALITY_DEFAULT, NULL, 0, BENCH_SEED, err,
+    if (bench_scene_open(&bare, name, LAVA_QUALITY_BACKEND_DEFAULT, NULL, 0, BENCH_SEED, err,
                          sizeof err) != 0) {
         bench_scene_close(&with_frames);
         return -1.0;

@@ -142,7 +142,7 @@ int bench_plot_write(const char *path, char names[][64], int backends,
             double e = pts[b][q].error > 0 ? pts[b][q].error : pow(10, le0);
             int x = PX(pts[b][q].cost), y = PY(e);
             marker(&cv, x, y, 6, col, 1);
-            if (q == LAVA_QUALITY_DEFAULT)
+            if (q == (int)bench_default_level(names[b]))
                 marker(&cv, x, y, 11, ink, 0);
             char l[2] = {"LMHU"[q], 0};
             text(&cv, x + 8, y - 18, l, col, 2);

@@ -236,6 +236,14 @@ static int count_setting(const app *a, lava_setting *s)
     return 0;
 }
 
+/* The --quality level the running backend uses: the one asked for, or its own default. */
+static const char *quality_in_use(const app *a)
+{
+    lava_quality q = a->opt->quality;
+    return lava_cli_quality_name(q == LAVA_QUALITY_BACKEND_DEFAULT
+                                     ? lava_params_default_quality(a->backend) : q);
+}
+
 /* A fresh simulation from the seed, with the lamp and parameters already resolved. */
 static lava_sim *new_sim(const app *a, char *err, size_t err_size)
 {
@@ -961,7 +969,8 @@ static void next_backend(app *a)
         lava_plugin_close(&previous);
         a->planar_view = 0;
         a->grid_said = 0;
-        fprintf(stderr, "lavalamp: backend %s (%s)\n", a->backend->name, a->plugin.path);
+        fprintf(stderr, "lavalamp: backend %s (%s), quality %s\n", a->backend->name,
+                a->plugin.path, quality_in_use(a));
         snprintf(a->ws.backend, sizeof a->ws.backend, "%s", a->backend->name);
         widget_changed(a);
         break;
@@ -1427,8 +1436,9 @@ static int start(app *a)
                       LAVA_MAX_STEPS_PER_FRAME);
     rebuild_lamp(a);
     if (o->diagnostics)
-        fprintf(stderr, "lavalamp: theme %s (%s), backend %s (%s), GL %s\n", a->theme.name,
-                a->theme.path, a->backend->name, a->plugin.path, a->vm->gl_info(a->video));
+        fprintf(stderr, "lavalamp: theme %s (%s), backend %s (%s), quality %s, GL %s\n",
+                a->theme.name, a->theme.path, a->backend->name, a->plugin.path,
+                quality_in_use(a), a->vm->gl_info(a->video));
     return 0;
 }
 

@@ -163,8 +163,7 @@ int lava_cli_window_id(const char *s, unsigned long *id)
 
 const char *lava_cli_quality_name(lava_quality q)
 {
-    return (unsigned)q < LAVA_QUALITY_COUNT ? quality_names[q]
-                                            : quality_names[LAVA_QUALITY_DEFAULT];
+    return (unsigned)q < LAVA_QUALITY_COUNT ? quality_names[q] : "default";
 }
 
 /* Does this long option take a value (so the next argument is not an option)? */
@@ -328,7 +327,7 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n
     opt->rate = 30.0;
     opt->seed = 1;
     opt->delay_us = -1;
-    opt->quality = LAVA_QUALITY_DEFAULT;
+    opt->quality = LAVA_QUALITY_BACKEND_DEFAULT;
     if (argc < 1 || !argv)
         return 0;
     char **args = rewrite_xss_forms(argc, argv);
@@ -558,8 +557,9 @@ void lava_cli_help(FILE *out, const char *program)
 "                       particles, box2d: bodies, mesh: blobs), clamped to its range\n"
 "  --seed N             random seed; the same seed gives the same lamp (default 1)\n"
 "  --time-scale X       simulated seconds per real second, 0.01..1000 (default 1)\n"
-"  --quality LEVEL      low, medium, high or ultra (default %s): the backend's preset of\n"
-"                       particle count, substeps, surface grid...; theme and --set override it\n"
+"  --quality LEVEL      low, medium, high or ultra: the backend's preset of particle count,\n"
+"                       substeps, surface grid...; theme and --set override it (default:\n"
+"                       each backend's own, the benchmark's pick; --list-backends shows it)\n"
 "\n"
 "Display:\n"
 "  --window             in a window (default)\n"
@@ -612,6 +612,6 @@ void lava_cli_help(FILE *out, const char *program)
 "\n"
 "Exit status: 0 success (also when the window drawn into goes away), 1 failure, 2 bad\n"
 "command line or unusable backend.\n",
-            lava_cli_quality_name(LAVA_QUALITY_DEFAULT), LAVA_WIDGET_WIDTH, LAVA_WIDGET_HEIGHT,
+            LAVA_WIDGET_WIDTH, LAVA_WIDGET_HEIGHT,
             LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT, LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT);
 }

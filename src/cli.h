@@ -23,13 +23,15 @@ typedef enum lava_quality {
     LAVA_QUALITY_MEDIUM,
     LAVA_QUALITY_HIGH,
     LAVA_QUALITY_ULTRA,
-    LAVA_QUALITY_COUNT
+    LAVA_QUALITY_COUNT,
+    /* No --quality: the backend's own default level (lava_backend.default_quality, resolved
+       by lava_params_default_quality). `make bench` judges each backend's default
+       (docs/BENCHMARKS.md) and flags one that is not its pick. */
+    LAVA_QUALITY_BACKEND_DEFAULT = LAVA_QUALITY_COUNT
 } lava_quality;
 
-/* The level without --quality. `make bench` judges it (docs/BENCHMARKS.md): it prints each
-   backend's best trade, the cheapest level within 10% of ultra's long-run statistics, and
-   flags a backend whose pick differs from this. */
-#define LAVA_QUALITY_DEFAULT LAVA_QUALITY_MEDIUM
+/* The default level of a backend that names none (ABI before 1.3). */
+#define LAVA_QUALITY_FALLBACK LAVA_QUALITY_MEDIUM
 
 /* The highest frame rate (--rate 1000, or --delay 0): on a display it means no cap at all. */
 #define LAVA_RATE_AS_FAST_AS_POSSIBLE 1000.0
@@ -68,7 +70,7 @@ typedef struct lava_options {
     int saver;                    /* --saver: hide the pointer, quit on input */
     int on_top;                   /* --on-top (widget): keep above other windows */
     long delay_us;                /* --delay: microseconds between frames, -1 if not given */
-    lava_quality quality;         /* --quality (default LAVA_QUALITY_DEFAULT) */
+    lava_quality quality;         /* --quality (default LAVA_QUALITY_BACKEND_DEFAULT) */
     long count;                   /* --count: pieces of wax, whatever the backend calls them
                                      (particles, bodies, blobs); 0 if not given */
     const char *display;          /* --display: X display name, NULL for $DISPLAY */
@@ -92,7 +94,8 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t e
    (decimal). Returns 0, or -1 if s is not one (or is 0, or does not fit 32 bits). */
 int lava_cli_window_id(const char *s, unsigned long *id);
 
-/* The name of a --quality level ("low", "medium", "high", "ultra"). */
+/* The name of a --quality level ("low", "medium", "high", "ultra"; "default" for
+   LAVA_QUALITY_BACKEND_DEFAULT). */
 const char *lava_cli_quality_name(lava_quality q);
 
 /* The one-line usage. */

@@ -83,8 +83,18 @@ static void list_keys(const lava_backend *b, char *out, size_t n)
     }
 }
 
+lava_quality lava_params_default_quality(const lava_backend *b)
+{
+    for (int q = 0; b->default_quality && q < LAVA_QUALITY_COUNT; q++)
+        if (strcmp(b->default_quality, lava_cli_quality_name((lava_quality)q)) == 0)
+            return (lava_quality)q;
+    return LAVA_QUALITY_FALLBACK;
+}
+
 const lava_quality_preset *lava_params_preset(const lava_backend *b, lava_quality quality)
 {
+    if (quality == LAVA_QUALITY_BACKEND_DEFAULT)
+        quality = lava_params_default_quality(b);
     const char *name = lava_cli_quality_name(quality);
     for (uint32_t i = 0; b->presets && i < b->preset_count; i++)
         if (b->presets[i].name && strcmp(b->presets[i].name, name) == 0)
@@ -96,8 +106,8 @@ int lava_params_resolve(const lava_backend *b, const lava_theme *theme,
                         const lava_setting *sets, int set_count, lava_param_values *values,
                         char *err, size_t n, lava_warn_fn *warn, void *warn_user)
 {
-    return lava_params_resolve_quality(b, LAVA_QUALITY_DEFAULT, theme, sets, set_count, values,
-                                       err, n, warn, warn_user);
+    return lava_params_resolve_quality(b, LAVA_QUALITY_BACKEND_DEFAULT,
+                                       theme, sets, set_count, values, err, n, warn, warn_user);
 }
 
 int lava_params_resolve_quality(const lava_backend *b, lava_quality quality,
@@ -195,7 +205,8 @@ void lava_params_print_presets(FILE *out, const lava_backend *b, const char *ind
         const lava_quality_preset *p = lava_params_preset(b, (lava_quality)q);
         if (!p)
             continue;
-        fprintf(out, "%s%s%s:", indent, p->name, q == LAVA_QUALITY_DEFAULT ? " (default)" : "");
+        fprintf(out, "%s%s%s:", indent, p->name,
+                q == (int)lava_params_default_quality(b) ? " (default)" : "");
         for (uint32_t i = 0; i < p->value_count; i++)
             fprintf(out, " %s=%g", p->values[i].key ? p->values[i].key : "?", p->values[i].value);
         fputc('\n', out);

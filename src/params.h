@@ -27,9 +27,10 @@ int lava_params_index(const lava_param_desc *params, uint32_t count, const char 
    "must be a whole number between 1 and 20000, got 2.5" into why and returns -1. */
 int lava_params_check(const lava_param_desc *param, double value, char *why, size_t why_size);
 
-/* Resolves every value at the default quality level (LAVA_QUALITY_DEFAULT); the same as
-   lava_params_resolve_quality with that level. Theme keys the backend lacks are warnings ("FILE:LINE: ..."); a theme
-   value out of range is an error with FILE:LINE; a --set key that neither the backend nor the
+/* Resolves every value at the backend's default quality level; the same as
+   lava_params_resolve_quality with LAVA_QUALITY_BACKEND_DEFAULT. Theme keys the backend
+   lacks are warnings ("FILE:LINE: ..."); a theme value out of range is an error with
+   FILE:LINE; a --set key that neither the backend nor the
    host has, or a value out of range, is an error naming the option as the user wrote it and
    the allowed range. Returns 0, -1 (the theme is at fault) or -2 (the command line is),
    with err set. theme may be NULL. */
@@ -37,15 +38,21 @@ int lava_params_resolve(const lava_backend *backend, const lava_theme *theme,
                         const lava_setting *sets, int set_count, lava_param_values *values,
                         char *err, size_t err_size, lava_warn_fn *warn, void *warn_user);
 
-/* Resolves every value at a quality level: defaults < the backend's preset for that level
-   (none: the defaults) < theme < sets. A preset key the backend and host lack, or a preset
+/* Resolves every value at a quality level (LAVA_QUALITY_BACKEND_DEFAULT: the backend's
+   default): defaults < the backend's preset for that level (none: the defaults) < theme <
+   sets. A preset key the backend and host lack, or a preset
    value out of its range, is the backend's fault: -1 with err naming backend, level and key. */
 int lava_params_resolve_quality(const lava_backend *backend, lava_quality quality,
                                 const lava_theme *theme, const lava_setting *sets,
                                 int set_count, lava_param_values *values, char *err,
                                 size_t err_size, lava_warn_fn *warn, void *warn_user);
 
-/* The backend's preset for a level, or NULL if it has none (an ABI 1.0 plugin has none). */
+/* The level a backend runs at without --quality: the one its descriptor names (the plugin
+   loader has checked that it names a preset), else LAVA_QUALITY_FALLBACK. */
+lava_quality lava_params_default_quality(const lava_backend *backend);
+
+/* The backend's preset for a level, or NULL if it has none (an ABI 1.0 plugin has none).
+   LAVA_QUALITY_BACKEND_DEFAULT: the default level's. */
 const lava_quality_preset *lava_params_preset(const lava_backend *backend, lava_quality quality);
 
 /* Prints a parameter table: key, type, range, default, live, help; one line each. */

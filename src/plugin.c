@@ -12,6 +12,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "cli.h"
 #include "paths.h"
 
 /* The descriptor as ABI 1.0 defined it: anything smaller cannot be a backend. */
@@ -35,6 +36,18 @@ static int check_not_writable_by_others(const char *path, const char *what, char
     if (st.st_mode & (S_IWGRP | S_IWOTH))
         return fail(err, n, "%s: refused: the %s is writable by group or others (mode %04o)",
                     path, what, (unsigned)(st.st_mode & 07777));
+    return 0;
+}
+
+/* Is name a --quality level for which the backend has a preset? */
+static int is_a_level(const lava_backend *b, const char *name)
+{
+    int level = 0;
+    for (int q = 0; q < LAVA_QUALITY_COUNT; q++)
+        level |= strcmp(name, lava_cli_quality_name((lava_quality)q)) == 0;
+    for (uint32_t i = 0; level && b->presets && i < b->preset_count; i++)
+        if (b->presets[i].name && strcmp(b->presets[i].name, name) == 0)
+            return 1;
     return 0;
 }
 
@@ -110,6 +123,12 @@ int lava_plugin_open(const char *path, lava_plugin *plugin, char *err, size_t n)
             dlclose(handle);
             return -1;
         }
+    }
+    if (b->default_quality && !is_a_level(b, b->default_quality)) {
+        fail(err, n, "%s: broken backend: its default quality '%.32s' is not one of its "
+             "levels (low, medium, high, ultra, each in its presets)", path, b->default_quality);
+        dlclose(handle);
+        return -1;
     }
     if (!b->description)
         plugin->backend.description = "";

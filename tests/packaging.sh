@@ -47,7 +47,7 @@ done; sed -n 's/.*arg-set="\([^"]*\)".*/\1/p' "$xml" | grep -v -e '--theme' -e '
 # shellcheck disable=SC2086
 "$lavalamp" --headless --size 64x96 --output "$tmp/x.png" $args --theme jet --backend box2d \
     --quality low >"$tmp/run" 2>&1 || { cat "$tmp/run"; fail "the settings page's options do not run: $args"; }
-for q in low high ultra; do
+for q in low medium high ultra; do
     grep -qF "arg-set=\"--quality $q\"" "$xml" || fail "$xml: no quality $q"
 done
 echo "packaging: ok ($(echo "$options" | wc -l) options documented)"

@@ -147,7 +147,7 @@ static void test_quality(void **state)
     lava_options o;
     char err[512];
     assert_int_equal(PARSE(&o, err, "--headless"), 0);
-    assert_int_equal(o.quality, LAVA_QUALITY_DEFAULT);
+    assert_int_equal(o.quality, LAVA_QUALITY_BACKEND_DEFAULT);
     const char *const levels[] = {"low", "medium", "high", "ultra"};
     for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
         assert_int_equal(PARSE(&o, err, "--quality", (char *)levels[q]), 0);

@@ -115,7 +115,7 @@ static void test_modes_and_values(void **state)
     assert_true(o.rate == 1.0);
 
     assert_int_equal(PARSE(&o, err, "--headless"), 0);
-    assert_int_equal(o.quality, LAVA_QUALITY_MEDIUM);
+    assert_int_equal(o.quality, LAVA_QUALITY_BACKEND_DEFAULT);
     char *levels[] = { "low", "medium", "high", "ultra" };
     for (int i = 0; i < 4; i++) {
         assert_int_equal(PARSE(&o, err, "--quality", levels[i]), 0);

@@ -148,14 +148,49 @@ static void test_quality_presets(void **state)
                                                  err, sizeof err, NULL, NULL), 0);
     assert_true(v.backend[0] == 1500);
 
-    /* The plain call is the default level. */
+    /* The plain call is the default level: medium for a backend that names none. */
     lava_param_values plain, level;
+    assert_int_equal(lava_params_default_quality(&b), LAVA_QUALITY_MEDIUM);
     assert_int_equal(lava_params_resolve(&b, NULL, NULL, 0, &plain, err, sizeof err, NULL,
                                          NULL), 0);
-    assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_DEFAULT, NULL, NULL, 0,
+    assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_MEDIUM, NULL, NULL, 0,
                                                  &level, err, sizeof err, NULL, NULL), 0);
+    assert_true(plain.backend[0] == 1000);
     assert_memory_equal(plain.backend, level.backend, 3 * sizeof plain.backend[0]);
     assert_memory_equal(plain.host, level.host, sizeof plain.host);
+}
+
+/* A backend that names its default level (ABI 1.3) runs at it without --quality, and
+   --list-backends marks it; an asked-for level still wins. */
+static void test_backend_default_quality(void **state)
+{
+    (void)state;
+    lava_backend b = with_presets(demo_presets, 3);
+    b.default_quality = "low";
+    assert_int_equal(lava_params_default_quality(&b), LAVA_QUALITY_LOW);
+    lava_param_values plain, by_sentinel, medium;
+    char err[1024];
+    assert_int_equal(lava_params_resolve(&b, NULL, NULL, 0, &plain, err, sizeof err, NULL,
+                                         NULL), 0);
+    assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_BACKEND_DEFAULT, NULL, NULL,
+                                                 0, &by_sentinel, err, sizeof err, NULL,
+                                                 NULL), 0);
+    assert_true(plain.backend[0] == 300 && plain.host[LAVA_HOST_GRID_CELL] == 0.8);
+    assert_memory_equal(plain.backend, by_sentinel.backend, 3 * sizeof plain.backend[0]);
+    assert_int_equal(lava_params_resolve_quality(&b, LAVA_QUALITY_MEDIUM, NULL, NULL, 0,
+                                                 &medium, err, sizeof err, NULL, NULL), 0);
+    assert_true(medium.backend[0] == 1000);
+    assert_ptr_equal(lava_params_preset(&b, LAVA_QUALITY_BACKEND_DEFAULT), &demo_presets[0]);
+
+    char *text = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&text, &len);
+    assert_non_null(f);
+    lava_params_print_presets(f, &b, "  ");
+    fclose(f);
+    assert_non_null(strstr(text, "  low (default): particles=300"));
+    assert_non_null(strstr(text, "  medium: particles=1000\n"));
+    free(text);
 }
 
 static void test_quality_then_theme_then_command_line(void **state)
@@ -218,10 +253,7 @@ static void test_print_presets(void **state)
     assert_non_null(strstr(text, "  low: particles=300 grid_cell=0.8\n"));
     assert_non_null(strstr(text, "  ultra: particles=9000 bond_strength=7 sticky=1\n"));
     assert_null(strstr(text, "high"));
-    char def[64];
-    snprintf(def, sizeof def, "  %s (default):", lava_cli_quality_name(LAVA_QUALITY_DEFAULT));
-    if (lava_params_preset(&b, LAVA_QUALITY_DEFAULT))
-        assert_non_null(strstr(text, def));
+    assert_non_null(strstr(text, "  medium (default): particles=1000\n"));
     free(text);
 }
 
@@ -249,6 +281,10 @@ static void check_shipped(void *user, const lava_plugin *plugin)
             memcpy(s->failure, err, sizeof s->failure);
             return;
         }
+    }
+    if (!b->default_quality) {
+        snprintf(s->failure, sizeof s->failure, "%s names no default level", b->name);
+        return;
     }
     if (memcmp(v[LAVA_QUALITY_LOW].backend, v[LAVA_QUALITY_ULTRA].backend,
                b->param_count * sizeof(double)) == 0) {
@@ -301,6 +337,7 @@ int main(void)
         cmocka_unit_test(test_theme_out_of_range),
         cmocka_unit_test(test_command_line_errors),
         cmocka_unit_test(test_quality_presets),
+        cmocka_unit_test(test_backend_default_quality),
         cmocka_unit_test(test_quality_then_theme_then_command_line),
         cmocka_unit_test(test_broken_presets),
         cmocka_unit_test(test_print_presets),

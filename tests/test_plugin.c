@@ -50,6 +50,8 @@ static void test_refusals(void **state)
     snprintf(speaks, sizeof speaks, "speaks ABI %d.%d", LAVA_ABI_MAJOR, LAVA_ABI_MINOR);
     expect_refused(FIXTURES "/wrong_abi.so", "built for ABI 99.3", speaks);
     expect_refused(FIXTURES "/broken_hooks.so", "has no create", NULL);
+    expect_refused(FIXTURES "/bad_default.so", "its default quality 'high' is not one of its "
+                   "levels", NULL);
     expect_refused(FIXTURES "/does_not_exist.so", "No such file", NULL);
     expect_refused(FIXTURES, "not a regular file", NULL);
 }

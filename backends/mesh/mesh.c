@@ -14,7 +14,7 @@ const lava_param_desc lava_mesh_params[LAVA_MP_COUNT] = {
         LAVA_PARAM_INT, 1, LAVA_MESH_MAX_BLOBS, 6, 0},
     [LAVA_MP_LEVEL] = {"level",
         "icosphere subdivisions per blob: 0, 1, 2, 3 give 20, 80, 320, 1280 faces",
-        LAVA_PARAM_INT, 0, 3, 3, 0},
+        LAVA_PARAM_INT, 0, 3, 2, 0},
     [LAVA_MP_EDGE_STIFFNESS] = {"edge_stiffness",
         "lengthwise edge spring, 1/s^2 on the blob's scale (x (radius/edge)^2 per edge)",
         LAVA_PARAM_FLOAT, 0, 1e4, 20, 1},
@@ -776,8 +776,8 @@ static void mm_get_stats(lava_sim *s, lava_stats *st)
 }
 
 /* --quality: icosphere level and least substeps (docs/BACKENDS.md); the blob count is the
-   lamp's, not a fidelity. medium is the descriptor's defaults; ultra the benchmark's
-   reference. */
+   lamp's, not a fidelity. low, the default level, is the descriptor's defaults (so the unit
+   tests test what users run); ultra the benchmark's reference. */
 static const lava_preset_value mesh_low[] = {{"level", 2}, {"substeps", 1}};
 static const lava_preset_value mesh_medium[] = {{"level", 3}, {"substeps", 1}};
 static const lava_preset_value mesh_high[] = {{"level", 3}, {"substeps", 4}};
@@ -804,4 +804,6 @@ LAVA_EXPORT const lava_backend lava_backend_entry = {
     .get_stats = mm_get_stats,
     .presets = mesh_presets,
     .preset_count = sizeof mesh_presets / sizeof mesh_presets[0],
+    /* The benchmark's pick: within 10% of ultra at a twentieth of its cost. */
+    .default_quality = "low",
 };

@@ -512,4 +512,7 @@ LAVA_EXPORT const lava_backend lava_backend_entry = {
     .get_stats = get_stats,
     .presets = particles_presets,
     .preset_count = sizeof particles_presets / sizeof particles_presets[0],
+    /* No level below ultra is within 10% of it yet (fewer, larger particles split more:
+       docs/BENCHMARKS.md); medium is where the wax heights agree. */
+    .default_quality = "medium",
 };

@@ -13,7 +13,7 @@ extern "C" {
 /* ABI law: a new major breaks every plugin; a new minor only appends fields at the end of a
    struct (the host reads a field only when the plugin's struct_size covers it). */
 #define LAVA_ABI_MAJOR 1
-#define LAVA_ABI_MINOR 2
+#define LAVA_ABI_MINOR 3
 
 /* The one symbol a backend exports: `const lava_backend lava_backend_entry = {...};` */
 #define LAVA_BACKEND_SYMBOL "lava_backend_entry"
@@ -231,6 +231,11 @@ typedef struct lava_backend {
        each named once. A level the table lacks also runs at the defaults. */
     const lava_quality_preset *presets;
     uint32_t preset_count;
+
+    /* ABI 1.3, optional (NULL: "medium"): the level that runs without --quality, one of the
+       presets' names. It should be the benchmark's pick for this backend: the cheapest level
+       close enough to ultra (docs/BENCHMARKS.md). */
+    const char *default_quality;
 } lava_backend;
 
 #ifdef __cplusplus

@@ -41,8 +41,9 @@
     </select>
 
     <select id="quality">
+      <option id="default" _label="Quality: the simulation's own"/>
       <option id="low"    _label="Quality: low"    arg-set="--quality low"/>
-      <option id="medium" _label="Quality: medium"/>
+      <option id="medium" _label="Quality: medium" arg-set="--quality medium"/>
       <option id="high"   _label="Quality: high"   arg-set="--quality high"/>
       <option id="ultra"  _label="Quality: ultra"  arg-set="--quality ultra"/>
     </select>

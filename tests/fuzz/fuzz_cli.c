@@ -67,7 +67,8 @@ static void check_pattern(const char *pattern)
 static void check_options(const lava_options *o)
 {
     EXPECT(o->mode >= LAVA_MODE_WINDOW && o->mode <= LAVA_MODE_WIDGET, "mode %d", (int)o->mode);
-    EXPECT(o->quality >= LAVA_QUALITY_LOW && o->quality <= LAVA_QUALITY_ULTRA &&
+    EXPECT(((o->quality >= LAVA_QUALITY_LOW && o->quality <= LAVA_QUALITY_ULTRA) ||
+            o->quality == LAVA_QUALITY_BACKEND_DEFAULT) &&
            lava_cli_quality_name(o->quality) != NULL, "quality %d", (int)o->quality);
     EXPECT(o->delay_us >= -1, "delay %ld us", o->delay_us);
     EXPECT(o->window_id <= 0xffffffffUL, "window id %lu", o->window_id);

@@ -203,6 +203,23 @@ void lava_particles_contain(lava_sim *s, uint32_t i)
     s->vz[i] = (float)vz;
 }
 
+/* The exposure a particle's drag and cooling are weighted by: 1 - bonded neighbours / 12 is
+   part bulk, part surface. Molten wax inside a blob is disordered, so even there it has fewer
+   than 12 bonded neighbours (the mean exposure of hot wax is 0.40 at 1500 particles and 0.27 at
+   10000; as the surface layer holds a share ~ h of the particles, that is 0.12 inside plus a
+   surface part). The bulk part acts on every particle alike: volumetric, not scaled. Only the
+   excess over it is the surface, which per exposed particle acts through an area ~ h^2 on a
+   mass ~ h^3, so it is scaled by SURFACE_DEPTH / h (`skin`). Scaling all of it (as before)
+   multiplied a volumetric term by 1/h: at 10000 particles hot wax cooled and was dragged about
+   20 % more than at 1500, and the lamp went sluggish. */
+static inline float exposure_weight(float nb, float skin)
+{
+    const float bulk = (float)LAVA_PP_EXPOSURE_BULK;
+    float e = 1.0f - nb * (float)(1.0 / LAVA_PP_NEIGHBOURS_FULL);
+    e = e < 0.0f ? 0.0f : e;
+    return e <= bulk ? e : bulk + (e - bulk) * skin;
+}
+
 /* ---- Substep stages ------------------------------------------------------------------------- */
 
 typedef struct pair_ctx {
@@ -745,7 +762,6 @@ static void stage_body(lava_sim *s, double h)
     const float drag = (float)LAVA_PP_DRAG, inner = (float)LAVA_PP_DRAG_INTERIOR;
     const float skin = (float)s->surface_scale;
     const float agitation = (float)LAVA_PP_AGITATION;
-    const float inv_full = (float)(1.0 / LAVA_PP_NEIGHBOURS_FULL);
     const float vmax2 = (float)(LAVA_PP_MAX_SPEED * LAVA_PP_MAX_SPEED);
     for (uint32_t i = 0; i < s->n; i++) {
         /* Wax expands most as it melts: density falls along a smooth step around the
@@ -755,9 +771,7 @@ static void stage_body(lava_sim *s, double h)
         float rho = rho0 * (1.0f - alpha * m * m * (3.0f - 2.0f * m));
         float buoy = g * (1.0f - rho) / rho;
         const lava_pacc *acc = &s->acc[i];
-        float expo = 1.0f - acc->nb * inv_full;
-        expo = expo < 0.0f ? 0.0f : expo;
-        float c = drag * (inner + (1.0f - inner) * expo * skin);
+        float c = drag * (inner + (1.0f - inner) * exposure_weight(acc->nb, skin));
         float keep = 1.0f / (1.0f + c * hf);
         /* Molten wax is agitated: a random kick whose spread balances this drag at a thermal
            speed^2 of AGITATION * T per axis (fluctuation-dissipation), so hot wax flows like
@@ -875,10 +889,9 @@ static void stage_heat(lava_sim *s, double h)
         ty = ty < 0.0f ? 0.0f : ty > 1.0f ? 1.0f : ty;
         float tl = (float)LAVA_PP_LIQUID_T_BOTTOM +
                    (float)(LAVA_PP_LIQUID_T_TOP - LAVA_PP_LIQUID_T_BOTTOM) * ty;
-        float expo = 1.0f - s->acc[i].nb * (float)(1.0 / LAVA_PP_NEIGHBOURS_FULL);
-        expo = expo < 0.0f ? 0.0f : expo;
         float c = (float)cool * ((float)LAVA_PP_COOL_INTERIOR +
-                                 (float)(1.0 - LAVA_PP_COOL_INTERIOR) * expo * skin);
+                                 (float)(1.0 - LAVA_PP_COOL_INTERIOR) *
+                                     exposure_weight(s->acc[i].nb, skin));
         float k = q + c;
         if (k > 0.0f) {
             float eq = (q + c * tl) / k, x = k * hf;

@@ -41,6 +41,9 @@ extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
 #define LAVA_PP_CONDUCTION 0.1         /* 1/s per bonded neighbour at a spacing of SURFACE_DEPTH */
 #define LAVA_PP_SURFACE_DEPTH 0.5      /* cm: surface drag and cooling per exposed particle, and
                                           conduction, are scaled to this spacing */
+#define LAVA_PP_EXPOSURE_BULK 0.12     /* exposure of wax inside a blob: a disordered packing has
+                                          fewer than 12 bonded neighbours; only the excess over
+                                          this is surface */
 #define LAVA_PP_COOL_INTERIOR 0.2      /* share of the cooling rate a fully buried particle gets */
 #define LAVA_PP_NEIGHBOURS_FULL 12.0   /* bonded neighbours of a buried particle */
 #define LAVA_PP_BULB_WARMUP 30.0       /* s: time constant of the bulb and base warming up */

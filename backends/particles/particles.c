@@ -512,7 +512,9 @@ LAVA_EXPORT const lava_backend lava_backend_entry = {
     .get_stats = get_stats,
     .presets = particles_presets,
     .preset_count = sizeof particles_presets / sizeof particles_presets[0],
-    /* No level below ultra is within 10% of it yet (fewer, larger particles split more:
-       docs/BENCHMARKS.md); medium is where the wax heights agree. */
+    /* Since only the surface part of the exposure is scaled by the spacing, medium's
+       300 s long run is 11 % from ultra's (blob count 7 %), under the noise floor of two
+       seeds (docs/backend-particles.md, Known limits); the blob speeds still fall with the
+       count. */
     .default_quality = "medium",
 };

@@ -15,7 +15,8 @@ const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
     {"cohesion", "bond spring frequency of cold wax, Hz (0 = none; hot wax is softer; capped "
      "at 0.1 times the step rate)", LAVA_PARAM_FLOAT, 0, 1000, 3, 1},
     {"split_distance", "a bond breaks when stretched past this many rest lengths (rest = 0.95 "
-     "body diameters)", LAVA_PARAM_FLOAT, 1, 100, 1.6, 1},
+     "body diameters) for 0.766 cm bodies; the stretch past 1 goes as 1/sqrt(diameter)",
+     LAVA_PARAM_FLOAT, 1, 100, 1.6, 1},
     {"heat", "bulb heating scale (1 = 0.8/s towards full heat at the bulb's focus, at 25 W)",
      LAVA_PARAM_FLOAT, 0, 1000, 1, 1},
     {"cooling", "rate at which exposed wax cools towards the liquid's temperature, 1/s",

@@ -17,6 +17,14 @@ void lava_box2d_derive(lava_sim *s)
     // Smaller bodies need stiffer bonds for the same wax: a bond's pull per unit mass for a
     // given strain falls with the body's size, so the frequency grows as 1/diameter.
     s->scale = LAVA_B2_REFERENCE_DIAMETER / s->diameter;
+    // A bond breaks at a stretch that keeps the wax's fracture energy whatever the body size:
+    // a bond's stiffness m w^2 does not depend on the size, so it stores (o d)^2 when it breaks
+    // at an overstretch of o rest lengths, and a crack crosses 1/d bonds per cm, so the energy
+    // per cm of crack goes as o^2 d. o therefore goes as 1/sqrt(d). With a fixed o, finer bodies
+    // (whose strain localises in one row of bonds) broke sooner: 480 bodies made twice the blobs
+    // of 60.
+    s->split = 1.0 + (s->param[LAVA_B2P_SPLIT_DISTANCE] - 1.0) *
+                         std::sqrt(LAVA_B2_SPLIT_DIAMETER / s->diameter);
     // The explicit springs stay stable while a period spans several steps: step_rate is the
     // least rate, and a small lamp's stiffer bonds take a faster one (up to the range's top).
     double f = s->param[LAVA_B2P_COHESION] * s->scale;
@@ -87,15 +95,17 @@ static void unpartner(lava_sim *s, uint32_t a, uint32_t b)
         s->bonds_of[a]--;
 }
 
-// Stage 1: bonds. One stretched past the split distance breaks; the others pull and push their
-// bodies towards the rest length as damped springs (softer as the wax warms), applied as
-// forces: a joint per bond costs Box2D's solver far more, and the frequency cap keeps these
-// explicit springs stable.
+// Stage 1: bonds. One stretched past the split distance (scaled with the body size, see
+// derive) breaks; the others pull and push their bodies towards the rest length as damped
+// springs (softer as the wax warms), applied as forces: a joint per bond costs Box2D's solver
+// far more, and the frequency cap keeps these explicit springs stable.
 static void stage_bonds(lava_sim *s)
 {
-    const double split = s->param[LAVA_B2P_SPLIT_DISTANCE], rest = s->bond_rest;
+    const double split = s->split, rest = s->bond_rest;
     const double zeta = LAVA_B2_BOND_DAMPING, two_pi = 6.283185307179586;
-    const double rest_max = std::max(rest, 0.9 * split * rest), h = s->step;
+    // Creep stops at 0.9 of split_distance as given (not the scaled split: measured so).
+    const double rest_max = std::max(rest, 0.9 * s->param[LAVA_B2P_SPLIT_DISTANCE] * rest);
+    const double h = s->step;
     std::fill(s->lap_x.begin(), s->lap_x.end(), 0.0f);
     std::fill(s->lap_y.begin(), s->lap_y.end(), 0.0f);
     for (size_t k = 0; k < s->bonds.size();) {

@@ -49,6 +49,8 @@ constexpr double LAVA_B2_MERGE_T = 0.25;          // both touching bodies this w
 constexpr double LAVA_B2_SETTLED_SPEED = 0.2;     // cm/s: a blob rising slower has settled
 constexpr double LAVA_B2_REFERENCE_DIAMETER = 0.54; // cm: bodies this size take the rates as given
 constexpr double LAVA_B2_BOND_REST = 0.95;        // bond rest length / body diameter
+constexpr double LAVA_B2_SPLIT_DIAMETER = 0.766;  // cm: bodies this size break at split_distance
+                                                  // (60 bodies in astro, the default level)
 constexpr double LAVA_B2_BOND_REACH = 1.1;        // bodies closer than this * diameter bond
 constexpr double LAVA_B2_BOND_DAMPING = 0.7;      // bond damping ratio
 constexpr double LAVA_B2_SOFTENING = 0.5;         // bonds of wax at T = 1 are this much softer
@@ -100,6 +102,7 @@ struct lava_sim {
     double k;              // Box2D length units per cm (= scale: Box2D sees every body at the
                            // reference size, well inside the sizes its tolerances suit)
     double frequency;      // effective cold bond frequency, Hz (cohesion, scaled, clamped)
+    double split;          // effective breaking stretch, rest lengths (split_distance, scaled)
 
     b2World *world;
     b2Body *glass;

@@ -32,6 +32,12 @@ typedef struct hist {
     double total;
 } hist;
 
+/* Long runs per backend: each level at BENCH_SEED, then the default level and ultra again at
+   BENCH_SEED + 1. The default is judged by its two runs pooled against ultra's two pooled
+   (half the variance of one run against one); the noise floor is one run of the default
+   against the other. */
+enum { LONG_DEFAULT_SEED2 = LAVA_QUALITY_COUNT, LONG_ULTRA_SEED2, LONG_PER_BACKEND };
+
 typedef struct longrun_job {
     int backend, level;
     uint64_t seed;
@@ -92,6 +98,13 @@ static double hist_w1(const hist *a, const hist *b)
 }
 
 /* ---- Long runs ------------------------------------------------------------------------------ */
+
+static void hist_merge(hist *into, const hist *h)
+{
+    for (int i = 0; i < into->bins && i < h->bins; i++)
+        into->w[i] += h->w[i];
+    into->total += h->total;
+}
 
 typedef struct blob_sample {
     uint32_t id;
@@ -359,6 +372,25 @@ static void *shared(size_t bytes)
     return p == MAP_FAILED ? NULL : p;
 }
 
+/* Two runs of one level as one: their samples together; the CPU and length of one run (the
+   planner's figures per run). */
+static void merge_runs(longrun_job *into, const longrun_job *a, const longrun_job *b)
+{
+    *into = *a;
+    if (!a->ok || !b->ok)
+        return;
+    hist_merge(&into->height, &b->height);
+    hist_merge(&into->rise, &b->rise);
+    hist_merge(&into->fall, &b->fall);
+    into->blob_sum += b->blob_sum;
+    into->samples += b->samples;
+    into->volume_sum += b->volume_sum;
+    into->volume_samples += b->volume_samples;
+    into->outside = a->outside > b->outside ? a->outside : b->outside;
+    into->non_finite = a->non_finite > b->non_finite ? a->non_finite : b->non_finite;
+    into->cpu_s = (a->cpu_s + b->cpu_s) / 2;
+}
+
 static void fill_accuracy(bench_accuracy *a, const longrun_job *j, const longrun_job *ultra)
 {
     memset(a, 0, sizeof *a);
@@ -421,7 +453,7 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
     p->backends = backends;
     p->selected = selected;
     p->per_conv = c->halvings + 1;
-    p->n_long = backends * (LAVA_QUALITY_COUNT + 1);
+    p->n_long = backends * LONG_PER_BACKEND;
     p->n_conv = backends * p->per_conv;
     /* Planning only needs the tasks and their weights, not the large shared results. */
     if (allocate_runs) {
@@ -440,14 +472,15 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
     }
     int long_runs = (c->sections & BENCH_LONG) != 0, conv_runs = (c->sections & BENCH_CONV) != 0;
     for (int b = 0; b < backends && long_runs; b++)
-        for (int q = 0; q <= LAVA_QUALITY_COUNT && selected[b]; q++) {
-            longrun_job *j = &p->lj[b * (LAVA_QUALITY_COUNT + 1) + q];
-            /* The extra run is the default level with another seed: the noise floor. */
+        for (int q = 0; q < LONG_PER_BACKEND && selected[b]; q++) {
+            longrun_job *j = &p->lj[b * LONG_PER_BACKEND + q];
             j->backend = b;
-            j->level = q < LAVA_QUALITY_COUNT ? q : (int)bench_default_level(names[b]);
+            j->level = q < LAVA_QUALITY_COUNT ? q
+                     : q == LONG_DEFAULT_SEED2 ? (int)bench_default_level(names[b])
+                                               : LAVA_QUALITY_ULTRA;
             j->seed = q < LAVA_QUALITY_COUNT ? BENCH_SEED : BENCH_SEED + 1;
             task *t = &p->tasks[p->nt++];
-            *t = (task){0, b * (LAVA_QUALITY_COUNT + 1) + q,
+            *t = (task){0, b * LONG_PER_BACKEND + q,
                         long_ms[b][j->level] / 1000.0 * c->long_run, ""};
             snprintf(t->label, sizeof t->label, "%s %s%s, %.0f simulated s", names[b],
                      lava_cli_quality_name((lava_quality)j->level),
@@ -571,14 +604,18 @@ void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUN
     for (int b = 0; ran && b < p->backends; b++) {
         if (!p->selected[b])
             continue;
-        const longrun_job *base = &p->lj[b * (LAVA_QUALITY_COUNT + 1)];
-        const longrun_job *ultra = &base[LAVA_QUALITY_ULTRA];
+        const longrun_job *base = &p->lj[b * LONG_PER_BACKEND];
+        const int def = (int)bench_default_level(p->names[b]);
         if (c->sections & BENCH_LONG) {
+            /* Large (three histograms each), so not on the stack. */
+            static longrun_job ultra, pooled_default;
+            merge_runs(&ultra, &base[LAVA_QUALITY_ULTRA], &base[LONG_ULTRA_SEED2]);
+            merge_runs(&pooled_default, &base[def], &base[LONG_DEFAULT_SEED2]);
             for (int q = 0; q < LAVA_QUALITY_COUNT; q++)
-                fill_accuracy(&acc[b][q], &base[q], ultra);
-            /* Noise floor: the default level against itself with another seed. */
-            fill_accuracy(&noise[b], &base[LAVA_QUALITY_COUNT],
-                          &base[bench_default_level(p->names[b])]);
+                fill_accuracy(&acc[b][q], q == LAVA_QUALITY_ULTRA ? &ultra
+                                          : q == def ? &pooled_default : &base[q], &ultra);
+            /* Noise floor: one run of the default level against the other. */
+            fill_accuracy(&noise[b], &base[LONG_DEFAULT_SEED2], &base[def]);
         }
         if (!(c->sections & BENCH_CONV))
             continue;

@@ -885,8 +885,9 @@ static void write_markdown(FILE *md, char names[][64], int n,
                     100 * a->err_longrun, volume, (unsigned long long)a->outside_glass,
                     (unsigned long long)a->non_finite);
         }
-    fprintf(md, "\nNoise floor (each backend's default level against itself with seed %d, "
-                "same measures):", BENCH_SEED + 1);
+    fprintf(md, "\nThe default level and ultra rows pool two runs (seeds %d and %d). Noise "
+                "floor (one run of the default level against the other, same measures; the "
+                "pooled comparison's noise is about 0.7 of it):", BENCH_SEED, BENCH_SEED + 1);
     for (int b = 0; b < n; b++)
         fprintf(md, " %s %.1f%%%s", names[b], 100 * noise[b].err_longrun, b + 1 < n ? ";" : ".");
     fprintf(md, "\n\nEach backend's default level against the goal (within %.0f%% of ultra's "

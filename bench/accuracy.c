@@ -373,12 +373,18 @@ static void *shared(size_t bytes)
 }
 
 /* Two runs of one level as one: their samples together; the CPU and length of one run (the
-   planner's figures per run). */
-static void merge_runs(longrun_job *into, const longrun_job *a, const longrun_job *b)
+   planner's figures per run). If one of them failed, the other alone, and it says so. */
+static void merge_runs(longrun_job *into, const longrun_job *a, const longrun_job *b,
+                       const char *name)
 {
-    *into = *a;
-    if (!a->ok || !b->ok)
+    *into = a->ok ? *a : *b;
+    if (!a->ok || !b->ok) {
+        if (a->ok || b->ok)
+            bench_progress("%s %s: the seed %d run failed; its row is the other seed's alone",
+                           name, lava_cli_quality_name((lava_quality)a->level),
+                           a->ok ? BENCH_SEED + 1 : BENCH_SEED);
         return;
+    }
     hist_merge(&into->height, &b->height);
     hist_merge(&into->rise, &b->rise);
     hist_merge(&into->fall, &b->fall);
@@ -479,6 +485,8 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
                      : q == LONG_DEFAULT_SEED2 ? (int)bench_default_level(names[b])
                                                : LAVA_QUALITY_ULTRA;
             j->seed = q < LAVA_QUALITY_COUNT ? BENCH_SEED : BENCH_SEED + 1;
+            if (q == LONG_DEFAULT_SEED2 && j->level == LAVA_QUALITY_ULTRA)
+                continue;   /* the same run as ultra's second */
             task *t = &p->tasks[p->nt++];
             *t = (task){0, b * LONG_PER_BACKEND + q,
                         long_ms[b][j->level] / 1000.0 * c->long_run, ""};
@@ -609,13 +617,16 @@ void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUN
         if (c->sections & BENCH_LONG) {
             /* Large (three histograms each), so not on the stack. */
             static longrun_job ultra, pooled_default;
-            merge_runs(&ultra, &base[LAVA_QUALITY_ULTRA], &base[LONG_ULTRA_SEED2]);
-            merge_runs(&pooled_default, &base[def], &base[LONG_DEFAULT_SEED2]);
+            /* A backend whose default is ultra has one second run, ultra's. */
+            const longrun_job *def2 = def == LAVA_QUALITY_ULTRA ? &base[LONG_ULTRA_SEED2]
+                                                                : &base[LONG_DEFAULT_SEED2];
+            merge_runs(&ultra, &base[LAVA_QUALITY_ULTRA], &base[LONG_ULTRA_SEED2], p->names[b]);
+            merge_runs(&pooled_default, &base[def], def2, p->names[b]);
             for (int q = 0; q < LAVA_QUALITY_COUNT; q++)
                 fill_accuracy(&acc[b][q], q == LAVA_QUALITY_ULTRA ? &ultra
                                           : q == def ? &pooled_default : &base[q], &ultra);
             /* Noise floor: one run of the default level against the other. */
-            fill_accuracy(&noise[b], &base[LONG_DEFAULT_SEED2], &base[def]);
+            fill_accuracy(&noise[b], def2, &base[def]);
         }
         if (!(c->sections & BENCH_CONV))
             continue;

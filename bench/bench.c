@@ -564,7 +564,12 @@ static void load_quality(const bench_config *c, char names[][64], int n,
         for (int k = 0; b >= 0 && k < LAVA_QUALITY_COUNT; k++)
             if (strcmp(f[1], lava_cli_quality_name((lava_quality)k)) == 0)
                 q = k;
-        int is_noise = b >= 0 && strstr(f[1], "-seed") != NULL;
+        /* The noise floor's row is LEVEL-seedN, LEVEL the backend's default: an earlier
+           default's row says nothing of this one. */
+        const char *seed = b >= 0 ? strstr(f[1], "-seed") : NULL;
+        const char *def = b >= 0 ? lava_cli_quality_name(bench_default_level(names[b])) : "";
+        int is_noise = seed && (size_t)(seed - f[1]) == strlen(def) &&
+                       strncmp(f[1], def, strlen(def)) == 0;
         if (q < 0 && !is_noise)
             continue;
 #define F(name) field(h, nh, f, nf, name)

@@ -11,7 +11,7 @@ OUT=${OUT:-bench/results}
 SECONDS_EACH=${SECONDS_EACH:-10}
 # Both lamps warm up first: lavalamp's first seconds are a cold pool, cheaper than its
 # busy lamp, and that would flatter it.
-WARMUP=${WARMUP:-25}
+WARMUP=${WARMUP:-20}
 SIZE=${SIZE:-600x900}
 lavalamp="$BUILD/lavalamp"
 shim="$(pwd)/$BUILD/bench/swapcount.so"

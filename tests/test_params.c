@@ -286,6 +286,20 @@ static void check_shipped(void *user, const lava_plugin *plugin)
         snprintf(s->failure, sizeof s->failure, "%s names no default level", b->name);
         return;
     }
+    /* The default level is the descriptor's defaults, so the backend's unit tests (which
+       create it at those) test what users run. */
+    lava_param_values defaults;
+    for (uint32_t i = 0; i < b->param_count; i++)
+        defaults.backend[i] = b->params[i].def;
+    for (int i = 0; i < LAVA_HOST_PARAM_COUNT; i++)
+        defaults.host[i] = lava_host_params[i].def;
+    const lava_param_values *d = &v[lava_params_default_quality(b)];
+    if (memcmp(d->backend, defaults.backend, b->param_count * sizeof(double)) != 0 ||
+        memcmp(d->host, defaults.host, sizeof d->host) != 0) {
+        snprintf(s->failure, sizeof s->failure, "%s: its default level '%s' is not its "
+                 "descriptor's defaults", b->name, b->default_quality);
+        return;
+    }
     if (memcmp(v[LAVA_QUALITY_LOW].backend, v[LAVA_QUALITY_ULTRA].backend,
                b->param_count * sizeof(double)) == 0) {
         snprintf(s->failure, sizeof s->failure, "%s: low and ultra are the same", b->name);

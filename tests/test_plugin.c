@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "params.h"
 #include "plugin.h"
 
 #define FIXTURES LAVA_TEST_BUILD_DIR "/tests/fixtures"
@@ -54,6 +55,21 @@ static void test_refusals(void **state)
                    "levels", NULL);
     expect_refused(FIXTURES "/does_not_exist.so", "No such file", NULL);
     expect_refused(FIXTURES, "not a regular file", NULL);
+}
+
+/* An ABI 1.2 plugin loads on this host, and nothing past its descriptor is read: its default
+   level is the fallback, medium, not what lies beyond its struct_size. */
+static void test_older_minor(void **state)
+{
+    (void)state;
+    lava_plugin p;
+    char err[8192];
+    assert_int_equal(lava_plugin_open(FIXTURES "/abi12.so", &p, err, sizeof err), 0);
+    assert_int_equal(p.backend.abi_minor, 2);
+    assert_int_equal(p.backend.preset_count, 2);
+    assert_null(p.backend.default_quality);
+    assert_int_equal(lava_params_default_quality(&p.backend), LAVA_QUALITY_MEDIUM);
+    lava_plugin_close(&p);
 }
 
 static void copy_file(const char *from, const char *to)
@@ -154,6 +170,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_good),
         cmocka_unit_test(test_refusals),
+        cmocka_unit_test(test_older_minor),
         cmocka_unit_test(test_permissions),
         cmocka_unit_test(test_find),
         cmocka_unit_test(test_list),

@@ -527,7 +527,8 @@ extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {
     get_stats,
     box2d_presets,
     sizeof box2d_presets / sizeof box2d_presets[0],
-    // No level below ultra is within 10% of it yet (its blob count grows with the body
-    // count: docs/BENCHMARKS.md); medium is the cheapest that still looks like the lamp.
+    // No level below ultra is within 10% of it yet (the blob counts agree since the breaking
+    // stretch keeps the fracture energy; fine bodies' blobs still fall more slowly:
+    // docs/BENCHMARKS.md); medium is the cheapest that still looks like the lamp.
     "medium",
 };

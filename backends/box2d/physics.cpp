@@ -103,8 +103,11 @@ static void stage_bonds(lava_sim *s)
 {
     const double split = s->split, rest = s->bond_rest;
     const double zeta = LAVA_B2_BOND_DAMPING, two_pi = 6.283185307179586;
-    // Creep stops at 0.9 of split_distance as given (not the scaled split: measured so).
-    const double rest_max = std::max(rest, 0.9 * s->param[LAVA_B2P_SPLIT_DISTANCE] * rest);
+    // Creep stops at 0.9 of split_distance as given (not the scaled split: measured so), or
+    // of the breaking stretch where that is shorter (bodies larger than the default level's),
+    // so that a stretched bond always pulls back before it breaks.
+    const double creep_to = std::min(s->param[LAVA_B2P_SPLIT_DISTANCE], split);
+    const double rest_max = std::max(rest, 0.9 * creep_to * rest);
     const double h = s->step;
     std::fill(s->lap_x.begin(), s->lap_x.end(), 0.0f);
     std::fill(s->lap_y.begin(), s->lap_y.end(), 0.0f);

@@ -512,9 +512,9 @@ LAVA_EXPORT const lava_backend lava_backend_entry = {
     .get_stats = get_stats,
     .presets = particles_presets,
     .preset_count = sizeof particles_presets / sizeof particles_presets[0],
-    /* Since only the surface part of the exposure is scaled by the spacing, medium's
-       300 s long run is 11 % from ultra's (blob count 7 %), under the noise floor of two
-       seeds (docs/backend-particles.md, Known limits); the blob speeds still fall with the
-       count. */
+    /* Since only the surface part of the exposure is scaled by the spacing, medium's blob
+       count and heights are close to ultra's, but its blobs still move faster than finer
+       wax's, so no level below ultra is within 10% yet (docs/BENCHMARKS.md); medium is the
+       cheapest level whose lamp has the look. */
     .default_quality = "medium",
 };

@@ -199,7 +199,7 @@ $(SWAPCOUNT): bench/swapcount.c
 	$(CC) $(WARN_C) -O2 -fPIC -shared $< -o $@ -ldl
 
 bench-desktop: all $(SWAPCOUNT)
-	@BUILD=$(B) SECONDS_EACH=$(or $(SECONDS_EACH),10) WARMUP=$(or $(WARMUP),25) sh bench/desktop.sh
+	@BUILD=$(B) SECONDS_EACH=$(or $(SECONDS_EACH),10) WARMUP=$(or $(WARMUP),20) sh bench/desktop.sh
 
 # ---- Install ------------------------------------------------------------------------------
 # Every file `make install` lays out, and nothing else: `make uninstall` removes exactly these

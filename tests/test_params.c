@@ -123,6 +123,18 @@ static lava_backend with_presets(const lava_quality_preset *presets, uint32_t co
     return b;
 }
 
+/* What --list-backends prints of a backend's levels (free it). */
+static char *presets_text(const lava_backend *b)
+{
+    char *text = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&text, &len);
+    assert_non_null(f);
+    lava_params_print_presets(f, b, "  ");
+    fclose(f);
+    return text;
+}
+
 static void test_quality_presets(void **state)
 {
     (void)state;
@@ -182,12 +194,7 @@ static void test_backend_default_quality(void **state)
     assert_true(medium.backend[0] == 1000);
     assert_ptr_equal(lava_params_preset(&b, LAVA_QUALITY_BACKEND_DEFAULT), &demo_presets[0]);
 
-    char *text = NULL;
-    size_t len = 0;
-    FILE *f = open_memstream(&text, &len);
-    assert_non_null(f);
-    lava_params_print_presets(f, &b, "  ");
-    fclose(f);
+    char *text = presets_text(&b);
     assert_non_null(strstr(text, "  low (default): particles=300"));
     assert_non_null(strstr(text, "  medium: particles=1000\n"));
     free(text);
@@ -244,12 +251,7 @@ static void test_print_presets(void **state)
 {
     (void)state;
     lava_backend b = with_presets(demo_presets, 3);
-    char *text = NULL;
-    size_t len = 0;
-    FILE *f = open_memstream(&text, &len);
-    assert_non_null(f);
-    lava_params_print_presets(f, &b, "  ");
-    fclose(f);
+    char *text = presets_text(&b);
     assert_non_null(strstr(text, "  low: particles=300 grid_cell=0.8\n"));
     assert_non_null(strstr(text, "  ultra: particles=9000 bond_strength=7 sticky=1\n"));
     assert_null(strstr(text, "high"));

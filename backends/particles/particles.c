@@ -13,7 +13,8 @@ const lava_param_desc lava_particles_params[LAVA_PP_COUNT] = {
         "wax particles (more: finer blobs, more CPU; cost grows linearly)",
         LAVA_PARAM_INT, 1, 20000, 1500, 0},
     [LAVA_PP_BOND_STRENGTH] = {"bond_strength",
-        "cohesion B, cm^2/s^2: a bond pulls B/h*((r/L)^-2-(r/L)^-4) per unit mass, h = spacing",
+        "cohesion B, cm^2/s^2: a bond pulls B/h*(0.283 cm/h)^0.4*((r/L)^-2-(r/L)^-4) per unit "
+        "mass, h = spacing",
         LAVA_PARAM_FLOAT, 0, 1e6, 200, 1},
     [LAVA_PP_BOND_LENGTH] = {"bond_length",
         "bond rest length L, in relaxed spacings (1 = the wax fills its own volume at rest)",

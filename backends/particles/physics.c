@@ -106,7 +106,13 @@ void lava_particles_derive(lava_sim *s)
     s->radius = LAVA_PP_RADIUS * s->spacing;
     s->contact = 2.0 * s->radius;
     s->skin = LAVA_PP_SKIN * fmax(s->cutoff, s->contact);
-    s->bond_accel = s->param[LAVA_PP_BOND_STRENGTH] / s->spacing;
+    /* Resolution corrections, fitted by the benchmark (docs/backend-particles.md): a bond
+       law whose range is the spacing gives coarse wax more surface energy (~ B h) and blobs
+       that rise faster, so medium's pool lifted whole into a tower for minutes at a time. */
+    double coarseness = s->spacing / LAVA_PP_REFERENCE_SPACING;
+    s->bond_accel = s->param[LAVA_PP_BOND_STRENGTH] / s->spacing *
+                    pow(coarseness, -LAVA_PP_COHESION_EXPONENT);
+    s->drag_scale = pow(coarseness, LAVA_PP_DRAG_EXPONENT);
     /* What the liquid does to a blob (drag, cooling) acts through its surface: per exposed
        particle it scales as area / mass ~ 1 / spacing, so blobs behave alike at any count. */
     s->surface_scale = LAVA_PP_SURFACE_DEPTH / s->spacing;
@@ -759,7 +765,7 @@ static void stage_body(lava_sim *s, double h)
     const float alpha = (float)LAVA_PP_EXPANSION, hf = (float)h;
     const float melt_lo = (float)(LAVA_PP_MELT_T - LAVA_PP_MELT_RANGE);
     const float inv_melt = (float)(1.0 / (2.0 * LAVA_PP_MELT_RANGE));
-    const float drag = (float)LAVA_PP_DRAG, inner = (float)LAVA_PP_DRAG_INTERIOR;
+    const float drag = (float)(LAVA_PP_DRAG * s->drag_scale), inner = (float)LAVA_PP_DRAG_INTERIOR;
     const float skin = (float)s->surface_scale;
     const float agitation = (float)LAVA_PP_AGITATION;
     const float vmax2 = (float)(LAVA_PP_MAX_SPEED * LAVA_PP_MAX_SPEED);

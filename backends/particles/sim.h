@@ -45,6 +45,11 @@ extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
                                           fewer than 12 bonded neighbours; only the excess over
                                           this is surface */
 #define LAVA_PP_COOL_INTERIOR 0.2      /* share of the cooling rate a fully buried particle gets */
+#define LAVA_PP_REFERENCE_SPACING 0.283 /* cm: the spacing the two corrections below are 1 at
+                                           (ultra's 10000 particles in the default lamp) */
+#define LAVA_PP_COHESION_EXPONENT 0.4  /* cohesion scales as (reference / h)^this ... */
+#define LAVA_PP_DRAG_EXPONENT 0.12     /* ... and drag as (h / reference)^this, so coarse wax
+                                          towers, splits and moves as fine wax does */
 #define LAVA_PP_NEIGHBOURS_FULL 12.0   /* bonded neighbours of a buried particle */
 #define LAVA_PP_BULB_WARMUP 30.0       /* s: time constant of the bulb and base warming up */
 #define LAVA_PP_BULB_RATE 1.5          /* 1/s heating at the bulb's focus at heat 1 ... */
@@ -101,6 +106,7 @@ struct lava_sim {
     double bulb_depth;     /* its vertical reach, cm */
     double skin;           /* neighbour list margin, cm */
     double surface_scale;  /* SURFACE_DEPTH / spacing */
+    double drag_scale;     /* (spacing / REFERENCE_SPACING)^DRAG_EXPONENT */
     /* Per height band, the square of a radius no particle centre within it can reach the
        glass from (below min r - rp over the band): particles inside it skip the wall test. */
     double wall_clear2[LAVA_PP_WALL_BANDS];

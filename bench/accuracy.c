@@ -32,11 +32,16 @@ typedef struct hist {
     double total;
 } hist;
 
-/* Long runs per backend: each level at BENCH_SEED, then the default level and ultra again at
-   BENCH_SEED + 1. The default is judged by its two runs pooled against ultra's two pooled
-   (half the variance of one run against one); the noise floor is one run of the default
-   against the other. */
-enum { LONG_DEFAULT_SEED2 = LAVA_QUALITY_COUNT, LONG_ULTRA_SEED2, LONG_PER_BACKEND };
+/* Long runs per backend: each level at BENCH_SEED, then the default level again at the next
+   BENCH_DEFAULT_SEEDS - 1 seeds and ultra at the next one. The default is judged by its runs
+   pooled against ultra's two pooled: the default is cheap, so its extra seeds cost little and
+   leave ultra's two as most of the comparison's variance. The noise floor is one run of the
+   default (BENCH_SEED + 1) against another (BENCH_SEED). */
+enum {
+    LONG_DEFAULT_EXTRA = LAVA_QUALITY_COUNT, /* the default at BENCH_SEED + 1, + 2, ... */
+    LONG_ULTRA_SEED2 = LONG_DEFAULT_EXTRA + BENCH_DEFAULT_SEEDS - 1,
+    LONG_PER_BACKEND
+};
 
 typedef struct longrun_job {
     int backend, level;
@@ -372,29 +377,40 @@ static void *shared(size_t bytes)
     return p == MAP_FAILED ? NULL : p;
 }
 
-/* Two runs of one level as one: their samples together; the CPU and length of one run (the
-   planner's figures per run). If one of them failed, the other alone, and it says so. */
-static void merge_runs(longrun_job *into, const longrun_job *a, const longrun_job *b,
+/* Runs of one level (seeds BENCH_SEED + 0, 1, ... in order) as one: their samples together;
+   the CPU and length of one run (the planner's figures per run). Failed runs are left out,
+   and it says so. */
+static void merge_runs(longrun_job *into, const longrun_job *const *runs, int count,
                        const char *name)
 {
-    *into = a->ok ? *a : *b;
-    if (!a->ok || !b->ok) {
-        if (a->ok || b->ok)
-            bench_progress("%s %s: the seed %d run failed; its row is the other seed's alone",
-                           name, lava_cli_quality_name((lava_quality)a->level),
-                           a->ok ? BENCH_SEED + 1 : BENCH_SEED);
-        return;
+    int first = 0;
+    while (first + 1 < count && !runs[first]->ok)
+        first++;
+    *into = *runs[first];
+    double cpu = into->cpu_s;
+    int merged = 1;
+    for (int k = 0; k < count; k++) {
+        const longrun_job *r = runs[k];
+        if (!r->ok) {
+            bench_progress("%s %s: the seed %d run failed; its row is the other seeds' alone",
+                           name, lava_cli_quality_name((lava_quality)r->level), BENCH_SEED + k);
+            continue;
+        }
+        if (k == first)
+            continue;
+        hist_merge(&into->height, &r->height);
+        hist_merge(&into->rise, &r->rise);
+        hist_merge(&into->fall, &r->fall);
+        into->blob_sum += r->blob_sum;
+        into->samples += r->samples;
+        into->volume_sum += r->volume_sum;
+        into->volume_samples += r->volume_samples;
+        into->outside = r->outside > into->outside ? r->outside : into->outside;
+        into->non_finite = r->non_finite > into->non_finite ? r->non_finite : into->non_finite;
+        cpu += r->cpu_s;
+        merged++;
     }
-    hist_merge(&into->height, &b->height);
-    hist_merge(&into->rise, &b->rise);
-    hist_merge(&into->fall, &b->fall);
-    into->blob_sum += b->blob_sum;
-    into->samples += b->samples;
-    into->volume_sum += b->volume_sum;
-    into->volume_samples += b->volume_samples;
-    into->outside = a->outside > b->outside ? a->outside : b->outside;
-    into->non_finite = a->non_finite > b->non_finite ? a->non_finite : b->non_finite;
-    into->cpu_s = (a->cpu_s + b->cpu_s) / 2;
+    into->cpu_s = cpu / merged;
 }
 
 static void fill_accuracy(bench_accuracy *a, const longrun_job *j, const longrun_job *ultra)
@@ -481,18 +497,22 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
         for (int q = 0; q < LONG_PER_BACKEND && selected[b]; q++) {
             longrun_job *j = &p->lj[b * LONG_PER_BACKEND + q];
             j->backend = b;
+            int extra = q >= LONG_DEFAULT_EXTRA && q < LONG_ULTRA_SEED2;
             j->level = q < LAVA_QUALITY_COUNT ? q
-                     : q == LONG_DEFAULT_SEED2 ? (int)bench_default_level(names[b])
-                                               : LAVA_QUALITY_ULTRA;
-            j->seed = q < LAVA_QUALITY_COUNT ? BENCH_SEED : BENCH_SEED + 1;
-            if (q == LONG_DEFAULT_SEED2 && j->level == LAVA_QUALITY_ULTRA)
-                continue;   /* the same run as ultra's second */
+                     : extra ? (int)bench_default_level(names[b]) : LAVA_QUALITY_ULTRA;
+            j->seed = q < LAVA_QUALITY_COUNT ? BENCH_SEED
+                    : extra ? BENCH_SEED + 1 + (uint64_t)(q - LONG_DEFAULT_EXTRA)
+                            : BENCH_SEED + 1;
+            if (extra && j->level == LAVA_QUALITY_ULTRA)
+                continue;   /* a default of ultra: its second run is ultra's, and no more */
             task *t = &p->tasks[p->nt++];
             *t = (task){0, b * LONG_PER_BACKEND + q,
                         long_ms[b][j->level] / 1000.0 * c->long_run, ""};
+            char seed[32] = "";
+            if (q >= LAVA_QUALITY_COUNT)
+                snprintf(seed, sizeof seed, " (seed %llu)", (unsigned long long)j->seed);
             snprintf(t->label, sizeof t->label, "%s %s%s, %.0f simulated s", names[b],
-                     lava_cli_quality_name((lava_quality)j->level),
-                     q < LAVA_QUALITY_COUNT ? "" : " (seed 2)", c->long_run);
+                     lava_cli_quality_name((lava_quality)j->level), seed, c->long_run);
         }
     for (int b = 0; b < backends && conv_runs; b++) {
         if (!selected[b])
@@ -617,11 +637,16 @@ void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUN
         if (c->sections & BENCH_LONG) {
             /* Large (three histograms each), so not on the stack. */
             static longrun_job ultra, pooled_default;
+            const longrun_job *ultra_runs[] = {&base[LAVA_QUALITY_ULTRA], &base[LONG_ULTRA_SEED2]};
+            merge_runs(&ultra, ultra_runs, 2, p->names[b]);
             /* A backend whose default is ultra has one second run, ultra's. */
-            const longrun_job *def2 = def == LAVA_QUALITY_ULTRA ? &base[LONG_ULTRA_SEED2]
-                                                                : &base[LONG_DEFAULT_SEED2];
-            merge_runs(&ultra, &base[LAVA_QUALITY_ULTRA], &base[LONG_ULTRA_SEED2], p->names[b]);
-            merge_runs(&pooled_default, &base[def], def2, p->names[b]);
+            const longrun_job *def_runs[BENCH_DEFAULT_SEEDS] = {&base[def]};
+            int def_count = def == LAVA_QUALITY_ULTRA ? 2 : BENCH_DEFAULT_SEEDS;
+            for (int k = 1; k < def_count; k++)
+                def_runs[k] = def == LAVA_QUALITY_ULTRA ? &base[LONG_ULTRA_SEED2]
+                                                        : &base[LONG_DEFAULT_EXTRA + k - 1];
+            merge_runs(&pooled_default, def_runs, def_count, p->names[b]);
+            const longrun_job *def2 = def_runs[1];
             for (int q = 0; q < LAVA_QUALITY_COUNT; q++)
                 fill_accuracy(&acc[b][q], q == LAVA_QUALITY_ULTRA ? &ultra
                                           : q == def ? &pooled_default : &base[q], &ultra);

@@ -890,9 +890,13 @@ static void write_markdown(FILE *md, char names[][64], int n,
                     100 * a->err_longrun, volume, (unsigned long long)a->outside_glass,
                     (unsigned long long)a->non_finite);
         }
-    fprintf(md, "\nThe default level and ultra rows pool two runs (seeds %d and %d). Noise "
-                "floor (one run of the default level against the other, same measures; the "
-                "pooled comparison's noise is about 0.7 of it):", BENCH_SEED, BENCH_SEED + 1);
+    /* The pooled comparison's spread against one run's: sqrt(1/N + 1/2) against sqrt(2). */
+    fprintf(md, "\nThe default level's row pools %d runs (seeds %d to %d), ultra's two (seeds %d "
+                "and %d). Noise floor (one run of the default level, seed %d, against another, "
+                "seed %d, same measures; the pooled comparison's noise is about %.1f of it):",
+            BENCH_DEFAULT_SEEDS, BENCH_SEED, BENCH_SEED + BENCH_DEFAULT_SEEDS - 1, BENCH_SEED,
+            BENCH_SEED + 1, BENCH_SEED + 1, BENCH_SEED,
+            sqrt((1.0 / BENCH_DEFAULT_SEEDS + 0.5) / 2.0));
     for (int b = 0; b < n; b++)
         fprintf(md, " %s %.1f%%%s", names[b], 100 * noise[b].err_longrun, b + 1 < n ? ";" : ".");
     fprintf(md, "\n\nEach backend's default level against the goal (within %.0f%% of ultra's "

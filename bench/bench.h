@@ -14,6 +14,7 @@
 
 #define BENCH_MAX_BACKENDS 8
 #define BENCH_SEED 1
+#define BENCH_DEFAULT_SEEDS 4       /* long runs of each backend's default level (ultra: 2) */
 #define BENCH_FRAME_WIDTH 600
 #define BENCH_FRAME_HEIGHT 900
 #define BENCH_FRAME_RATE 30.0       /* frames per simulated second, as --rate's default */

@@ -9,9 +9,11 @@ set -u
 BUILD=${BUILD:-build}
 OUT=${OUT:-bench/results}
 SECONDS_EACH=${SECONDS_EACH:-10}
-# Both lamps warm up first: lavalamp's first seconds are a cold pool, cheaper than its
-# busy lamp, and that would flatter it.
+# lavalamp warms up first: its first seconds are a cold pool, cheaper than its busy lamp, and
+# that would flatter it. lavalite's scripted blobs and full-grid surface cost the same from
+# its first frames, so its warm-up only has to pass its start-up.
 WARMUP=${WARMUP:-20}
+LAVALITE_WARMUP=${LAVALITE_WARMUP:-5}
 SIZE=${SIZE:-600x900}
 lavalamp="$BUILD/lavalamp"
 shim="$(pwd)/$BUILD/bench/swapcount.so"
@@ -28,13 +30,13 @@ cpu_ticks() { # utime + stime of every thread of process $1
     awk '{ sub(/.*\) /, ""); print $12 + $13 }' "/proc/$1/stat" 2>/dev/null || echo 0
 }
 
-# measure NAME COMMAND...: runs it for WARMUP + SECONDS_EACH seconds; sets $cpu (share of one
-# core over the measured seconds) and leaves its stderr in $tmp/NAME.err.
+# measure NAME WARM COMMAND...: runs it for WARM + SECONDS_EACH seconds; sets $cpu (share of
+# one core over the measured seconds) and leaves its stderr in $tmp/NAME.err.
 measure() {
-    name=$1; shift
+    name=$1; warm=$2; shift 2
     SWAPCOUNT_OUT="$tmp/$name.swaps" "$@" >"$tmp/$name.out" 2>"$tmp/$name.err" &
     pid=$!
-    sleep "$WARMUP"
+    sleep "$warm"
     c0=$(cpu_ticks $pid); t0=$(date +%s.%N)
     sleep "$SECONDS_EACH"
     c1=$(cpu_ticks $pid); t1=$(date +%s.%N)
@@ -44,17 +46,17 @@ measure() {
 swap_fps() { awk '{ if ($2 > 0) printf "%.1f", $1 / $2; else print 0 }' "$tmp/$1.swaps" 2>/dev/null || echo 0; }
 own_fps() { sed -n 's/.* fps \([0-9.]*\).*/\1/p' "$tmp/$1.err" | tail -n 1; }
 
-echo "desktop: ${SIZE} window, ${WARMUP} s warm-up then ${SECONDS_EACH} s each; Xvfb $DISPLAY" >&2
-measure lavalite_fast env LD_PRELOAD="$shim" "$lavalite" --window --geometry "$SIZE" --delay 0
+echo "desktop: ${SIZE} window, warm-up ${WARMUP} s (lavalite ${LAVALITE_WARMUP} s) then ${SECONDS_EACH} s each; Xvfb $DISPLAY" >&2
+measure lavalite_fast "$LAVALITE_WARMUP" env LD_PRELOAD="$shim" "$lavalite" --window --geometry "$SIZE" --delay 0
 lavalite_fps=$(swap_fps lavalite_fast); lavalite_fast_cpu=$cpu
-measure lavalamp_fast "$lavalamp" --window --geometry "$SIZE" --delay 0 --fps --seed 1
+measure lavalamp_fast "$WARMUP" "$lavalamp" --window --geometry "$SIZE" --delay 0 --fps --seed 1
 lavalamp_fps=$(own_fps lavalamp_fast); lavalamp_fast_cpu=$cpu
-measure lavalite_capped env LD_PRELOAD="$shim" "$lavalite" --window --geometry "$SIZE"
+measure lavalite_capped "$LAVALITE_WARMUP" env LD_PRELOAD="$shim" "$lavalite" --window --geometry "$SIZE"
 lavalite_capped_fps=$(swap_fps lavalite_capped); lavalite_capped_cpu=$cpu
-measure lavalamp_capped "$lavalamp" --window --geometry "$SIZE" --rate 30 --fps --seed 1
+measure lavalamp_capped "$WARMUP" "$lavalamp" --window --geometry "$SIZE" --rate 30 --fps --seed 1
 lavalamp_capped_fps=$(own_fps lavalamp_capped); lavalamp_capped_cpu=$cpu
 # The 2D backend's own goal (issue 4): under 5% of one core at 30 fps in a 320x480 window.
-measure box2d_small "$lavalamp" --window --geometry 320x480 --rate 30 --fps --seed 1 --backend box2d
+measure box2d_small "$WARMUP" "$lavalamp" --window --geometry 320x480 --rate 30 --fps --seed 1 --backend box2d
 box2d_small_fps=$(own_fps box2d_small); box2d_small_cpu=$cpu
 
 mkdir -p "$OUT"

@@ -25,6 +25,12 @@ void lava_box2d_derive(lava_sim *s)
     // of 60.
     s->split = 1.0 + (s->param[LAVA_B2P_SPLIT_DISTANCE] - 1.0) *
                          std::sqrt(LAVA_B2_SPLIT_DIAMETER / s->diameter);
+    // A blob's exposed bodies are its surface: coarser bodies make a thicker skin, so a blob of
+    // them loses more heat and feels more drag for its mass, and coarse blobs rose slower,
+    // stayed lower and rested less under the cap than ultra's. The surface rates per body fall
+    // with the size, between no correction (0) and the same loss per cm of surface (1); 0.5
+    // was measured best (docs/backend-box2d.md, "Resolution").
+    s->surface = std::pow(LAVA_B2_SURFACE_DIAMETER / s->diameter, LAVA_B2_SURFACE_EXPONENT);
     // The explicit springs stay stable while a period spans several steps: step_rate is the
     // least rate, and a small lamp's stiffer bonds take a faster one (up to the range's top).
     double f = s->param[LAVA_B2P_COHESION] * s->scale;
@@ -183,7 +189,8 @@ static void stage_forces(lava_sim *s)
         b->ApplyForceToCenter(b2Vec2((float)(s->k * mass * ax),
                                      (float)(s->k * mass * (ay + lift))), true);
         double expo = 1.0 - (double)s->bonds_of[i] / LAVA_B2_MAX_BONDS;
-        double c = LAVA_B2_DRAG * (LAVA_B2_DRAG_INTERIOR + (1.0 - LAVA_B2_DRAG_INTERIOR) * expo);
+        double c = LAVA_B2_DRAG * (LAVA_B2_DRAG_INTERIOR +
+                                   (1.0 - LAVA_B2_DRAG_INTERIOR) * expo * s->surface);
         b->SetLinearDamping((float)c);
         // Molten wax is agitated: a random kick whose spread balances the drag at a thermal
         // speed^2 of AGITATION * T per axis, so hot wax flows while cold wax sets.
@@ -270,7 +277,8 @@ static void stage_heat(lava_sim *s)
         double tl = warm * (LAVA_B2_LIQUID_T_BOTTOM +
                             (LAVA_B2_LIQUID_T_TOP - LAVA_B2_LIQUID_T_BOTTOM) * ty);
         double expo = 1.0 - (double)s->bonds_of[i] / LAVA_B2_MAX_BONDS;
-        double c = cool * (LAVA_B2_COOL_INTERIOR + (1.0 - LAVA_B2_COOL_INTERIOR) * expo);
+        double c = cool * (LAVA_B2_COOL_INTERIOR +
+                           (1.0 - LAVA_B2_COOL_INTERIOR) * expo * s->surface);
         double k = q + c;
         if (k > 0.0) {
             double eq = (q + c * tl) / k;

@@ -48,6 +48,9 @@ constexpr double LAVA_B2_COOL_INTERIOR = 0.2;     // share of the cooling a bond
 constexpr double LAVA_B2_MERGE_T = 0.25;          // both touching bodies this warm may merge
 constexpr double LAVA_B2_SETTLED_SPEED = 0.2;     // cm/s: a blob rising slower has settled
 constexpr double LAVA_B2_REFERENCE_DIAMETER = 0.54; // cm: bodies this size take the rates as given
+constexpr double LAVA_B2_SURFACE_DIAMETER = 0.271; // cm: exposed bodies this size (480 in astro,
+                                                    // ultra) take the drag and cooling as given
+constexpr double LAVA_B2_SURFACE_EXPONENT = 0.5;  // ... others times (d / that)^-this
 constexpr double LAVA_B2_BOND_REST = 0.95;        // bond rest length / body diameter
 constexpr double LAVA_B2_SPLIT_DIAMETER = 0.766;  // cm: bodies this size break at split_distance
                                                   // (60 bodies in astro, the default level)
@@ -103,6 +106,7 @@ struct lava_sim {
                            // reference size, well inside the sizes its tolerances suit)
     double frequency;      // effective cold bond frequency, Hz (cohesion, scaled, clamped)
     double split;          // effective breaking stretch, rest lengths (split_distance, scaled)
+    double surface;        // factor on the exposed part of drag and cooling (see derive)
 
     b2World *world;
     b2Body *glass;

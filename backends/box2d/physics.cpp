@@ -31,6 +31,14 @@ void lava_box2d_derive(lava_sim *s)
     // with the size, between no correction (0) and the same loss per cm of surface (1); 0.5
     // was measured best (docs/backend-box2d.md, "Resolution").
     s->surface = std::pow(LAVA_B2_SURFACE_DIAMETER / s->diameter, LAVA_B2_SURFACE_EXPONENT);
+    // A body on the glass is pressed by the wax around it, with a force that goes as the
+    // pressure times its size d, while what moves it (buoyancy, drag, tension, agitation) goes
+    // as its mass, d^2. So a coarse body slipped along the glass too easily, and a coarse
+    // lamp's blobs rested too little on the bottom; the friction grows with d to hold every
+    // body per unit mass as ultra's (at most 1: more only pins the wax to the glass).
+    s->glass_friction = std::min(1.0, b2MixFriction((float)LAVA_B2_GLASS_FRICTION,
+                                                    (float)LAVA_B2_FRICTION) *
+                                          s->diameter / LAVA_B2_SURFACE_DIAMETER);
     // The explicit springs stay stable while a period spans several steps: step_rate is the
     // least rate, and a small lamp's stiffer bonds take a faster one (up to the range's top).
     double f = s->param[LAVA_B2P_COHESION] * s->scale;
@@ -56,8 +64,10 @@ void lava_b2_listener::PreSolve(b2Contact *contact, const b2Manifold *old)
     (void)old;
     uintptr_t a = contact->GetFixtureA()->GetBody()->GetUserData().pointer;
     uintptr_t b = contact->GetFixtureB()->GetBody()->GetUserData().pointer;
-    if (!a || !b)
-        return; // the glass: the fixtures' own values
+    if (!a || !b) {
+        contact->SetFriction((float)sim->glass_friction); // the glass: restitution its own
+        return;
+    }
     // Blobs bounce off each other; the bodies of one blob are held by its bonds and do not.
     if (sim->blob[a - 1] != sim->blob[b - 1]) {
         contact->SetRestitution((float)sim->param[LAVA_B2P_RESTITUTION]);

@@ -65,7 +65,8 @@ constexpr double LAVA_B2_TENSION = 80.0;          // 1/s^2 (reference size): pul
 constexpr double LAVA_B2_AGITATION = 0.5;         // cm^2/s^2: thermal speed^2 per axis at T = 1
 constexpr double LAVA_B2_FRICTION = 0.2;          // between bodies of one blob
 constexpr double LAVA_B2_BLOB_FRICTION = 0.05;    // between blobs (wax slides on wax)
-constexpr double LAVA_B2_GLASS_FRICTION = 0.1;
+constexpr double LAVA_B2_GLASS_FRICTION = 0.1;    // the glass fixture's; with a body's (mixed as
+                                                  // Box2D does) it holds ultra's bodies
 constexpr double LAVA_B2_GLASS_RESTITUTION = 0.1;
 constexpr double LAVA_B2_RESTITUTION_SPEED = 0.1; // cm/s: slower approaches do not bounce
 constexpr double LAVA_B2_MAX_SPEED = 50.0;        // cm/s: faster bodies are slowed to this
@@ -107,6 +108,7 @@ struct lava_sim {
     double frequency;      // effective cold bond frequency, Hz (cohesion, scaled, clamped)
     double split;          // effective breaking stretch, rest lengths (split_distance, scaled)
     double surface;        // factor on the exposed part of drag and cooling (see derive)
+    double glass_friction; // between a body and the glass (see derive)
 
     b2World *world;
     b2Body *glass;

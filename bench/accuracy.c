@@ -34,9 +34,9 @@ typedef struct hist {
 
 /* Long runs per backend: each level at BENCH_SEED, then the default level again at the next
    BENCH_DEFAULT_SEEDS - 1 seeds and ultra at the next one. The default is judged by its runs
-   pooled against ultra's two pooled: the default is cheap, so its extra seeds cost little and
-   leave ultra's two as most of the comparison's variance. The noise floor is one run of the
-   default (BENCH_SEED + 1) against another (BENCH_SEED). */
+   pooled against ultra's two pooled (one where bench_ultra_runs says so): the default is cheap,
+   so its extra seeds cost little and leave ultra's runs as most of the comparison's variance.
+   The noise floor is one run of the default (BENCH_SEED + 1) against another (BENCH_SEED). */
 enum {
     LONG_DEFAULT_EXTRA = LAVA_QUALITY_COUNT, /* the default at BENCH_SEED + 1, + 2, ... */
     LONG_ULTRA_SEED2 = LONG_DEFAULT_EXTRA + BENCH_DEFAULT_SEEDS - 1,
@@ -505,6 +505,8 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
                             : BENCH_SEED + 1;
             if (extra && j->level == LAVA_QUALITY_ULTRA)
                 continue;   /* a default of ultra: its second run is ultra's, and no more */
+            if (q == LONG_ULTRA_SEED2 && bench_ultra_runs(names[b]) < 2)
+                continue;
             task *t = &p->tasks[p->nt++];
             *t = (task){0, b * LONG_PER_BACKEND + q,
                         long_ms[b][j->level] / 1000.0 * c->long_run, ""};
@@ -638,7 +640,7 @@ void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUN
             /* Large (three histograms each), so not on the stack. */
             static longrun_job ultra, pooled_default;
             const longrun_job *ultra_runs[] = {&base[LAVA_QUALITY_ULTRA], &base[LONG_ULTRA_SEED2]};
-            merge_runs(&ultra, ultra_runs, 2, p->names[b]);
+            merge_runs(&ultra, ultra_runs, bench_ultra_runs(p->names[b]), p->names[b]);
             /* A backend whose default is ultra has one second run, ultra's. */
             const longrun_job *def_runs[BENCH_DEFAULT_SEEDS] = {&base[def]};
             int def_count = def == LAVA_QUALITY_ULTRA ? 2 : BENCH_DEFAULT_SEEDS;

@@ -435,6 +435,13 @@ lava_quality bench_default_level(const char *backend)
     return LAVA_QUALITY_FALLBACK;
 }
 
+int bench_ultra_runs(const char *backend)
+{
+    /* A default of ultra takes its second run, ultra's, for the noise floor. */
+    return strcmp(backend, "mesh") == 0 && bench_default_level(backend) != LAVA_QUALITY_ULTRA
+               ? 1 : 2;
+}
+
 static void collect(void *user, const lava_plugin *p)
 {
     char (*names)[64] = user;
@@ -890,13 +897,18 @@ static void write_markdown(FILE *md, char names[][64], int n,
                     100 * a->err_longrun, volume, (unsigned long long)a->outside_glass,
                     (unsigned long long)a->non_finite);
         }
-    /* The pooled comparison's spread against one run's: sqrt(1/N + 1/2) against sqrt(2). */
+    /* The pooled comparison's spread against one run's: sqrt(1/N + 1/U) against sqrt(2). */
     fprintf(md, "\nThe default level's row pools %d runs (seeds %d to %d), ultra's two (seeds %d "
-                "and %d). Noise floor (one run of the default level, seed %d, against another, "
-                "seed %d, same measures; the pooled comparison's noise is about %.1f of it):",
-            BENCH_DEFAULT_SEEDS, BENCH_SEED, BENCH_SEED + BENCH_DEFAULT_SEEDS - 1, BENCH_SEED,
-            BENCH_SEED + 1, BENCH_SEED + 1, BENCH_SEED,
-            sqrt((1.0 / BENCH_DEFAULT_SEEDS + 0.5) / 2.0));
+                "and %d)", BENCH_DEFAULT_SEEDS, BENCH_SEED, BENCH_SEED + BENCH_DEFAULT_SEEDS - 1,
+            BENCH_SEED, BENCH_SEED + 1);
+    for (int b = 0; b < n; b++)
+        if (bench_ultra_runs(names[b]) == 1)
+            fprintf(md, "; %s's ultra is one run (seed %d)", names[b], BENCH_SEED);
+    fprintf(md, ". Noise floor (one run of the default level, seed %d, against another, seed %d, "
+                "same measures; the pooled comparison's noise is about %.1f of it, %.1f with one "
+                "ultra run):", BENCH_SEED + 1, BENCH_SEED,
+            sqrt((1.0 / BENCH_DEFAULT_SEEDS + 0.5) / 2.0),
+            sqrt((1.0 / BENCH_DEFAULT_SEEDS + 1.0) / 2.0));
     for (int b = 0; b < n; b++)
         fprintf(md, " %s %.1f%%%s", names[b], 100 * noise[b].err_longrun, b + 1 < n ? ";" : ".");
     fprintf(md, "\n\nEach backend's default level against the goal (within %.0f%% of ultra's "

@@ -14,7 +14,7 @@
 
 #define BENCH_MAX_BACKENDS 8
 #define BENCH_SEED 1
-#define BENCH_DEFAULT_SEEDS 4       /* long runs of each backend's default level (ultra: 2) */
+#define BENCH_DEFAULT_SEEDS 4       /* long runs of each backend's default level */
 #define BENCH_FRAME_WIDTH 600
 #define BENCH_FRAME_HEIGHT 900
 #define BENCH_FRAME_RATE 30.0       /* frames per simulated second, as --rate's default */
@@ -52,6 +52,11 @@ typedef struct bench_config {
    lava_plugin_list found it when lavabench started; LAVA_QUALITY_FALLBACK for a name it
    did not find. */
 lava_quality bench_default_level(const char *backend);
+
+/* Long runs of ultra, the reference: two seeds pooled, except for a backend whose lamp repeats
+   itself from seed to seed (mesh: one run of its default against another differs by 2.5%),
+   where a second run adds nothing but two minutes of CPU to a run that must fit in 15. */
+int bench_ultra_runs(const char *backend);
 
 /* A running simulation of the default theme at one quality level. */
 typedef struct bench_scene {

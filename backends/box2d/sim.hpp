@@ -48,9 +48,11 @@ constexpr double LAVA_B2_COOL_INTERIOR = 0.2;     // share of the cooling a bond
 constexpr double LAVA_B2_MERGE_T = 0.25;          // both touching bodies this warm may merge
 constexpr double LAVA_B2_SETTLED_SPEED = 0.2;     // cm/s: a blob rising slower has settled
 constexpr double LAVA_B2_REFERENCE_DIAMETER = 0.54; // cm: bodies this size take the rates as given
-constexpr double LAVA_B2_SURFACE_DIAMETER = 0.271; // cm: exposed bodies this size (480 in astro,
-                                                    // ultra) take the drag and cooling as given
-constexpr double LAVA_B2_SURFACE_EXPONENT = 0.5;  // ... others times (d / that)^-this
+constexpr double LAVA_B2_SURFACE_DIAMETER = 0.271; // cm: bodies this size (480 in astro, ultra)
+                                                    // take the exposed drag and cooling and the
+                                                    // glass friction as given (derive)
+constexpr double LAVA_B2_SURFACE_EXPONENT = 0.5;  // exposed drag, cooling: others' times
+                                                  // (d / that)^-this
 constexpr double LAVA_B2_BOND_REST = 0.95;        // bond rest length / body diameter
 constexpr double LAVA_B2_SPLIT_DIAMETER = 0.766;  // cm: bodies this size break at split_distance
                                                   // (60 bodies in astro, the default level)
@@ -65,8 +67,8 @@ constexpr double LAVA_B2_TENSION = 80.0;          // 1/s^2 (reference size): pul
 constexpr double LAVA_B2_AGITATION = 0.5;         // cm^2/s^2: thermal speed^2 per axis at T = 1
 constexpr double LAVA_B2_FRICTION = 0.2;          // between bodies of one blob
 constexpr double LAVA_B2_BLOB_FRICTION = 0.05;    // between blobs (wax slides on wax)
-constexpr double LAVA_B2_GLASS_FRICTION = 0.1;    // the glass fixture's; with a body's (mixed as
-                                                  // Box2D does) it holds ultra's bodies
+constexpr double LAVA_B2_GLASS_FRICTION = 0.1;    // the glass fixture's; mixed with a body's as
+                                                  // Box2D does, ultra's bodies get it
 constexpr double LAVA_B2_GLASS_RESTITUTION = 0.1;
 constexpr double LAVA_B2_RESTITUTION_SPEED = 0.1; // cm/s: slower approaches do not bounce
 constexpr double LAVA_B2_MAX_SPEED = 50.0;        // cm/s: faster bodies are slowed to this

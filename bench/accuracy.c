@@ -392,8 +392,10 @@ static void merge_runs(longrun_job *into, const longrun_job *const *runs, int co
     for (int k = 0; k < count; k++) {
         const longrun_job *r = runs[k];
         if (!r->ok) {
-            bench_progress("%s %s: the seed %d run failed; its row is the other seeds' alone",
-                           name, lava_cli_quality_name((lava_quality)r->level), BENCH_SEED + k);
+            bench_progress("%s %s: the seed %d run failed; %s", name,
+                           lava_cli_quality_name((lava_quality)r->level), BENCH_SEED + k,
+                           runs[first]->ok ? "its row is the other seeds' alone"
+                                           : "no run of this level finished");
             continue;
         }
         if (k == first)

@@ -11,7 +11,7 @@
 
 const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
     {"bodies", "wax bodies (circles) in the section (more: finer blobs; CPU grows about "
-     "linearly)", LAVA_PARAM_INT, 1, 1000, 60, 0},
+     "linearly)", LAVA_PARAM_INT, 1, 1000, 100, 0},
     {"cohesion", "bond spring frequency of cold wax, Hz (0 = none; hot wax is softer; capped "
      "at 0.1 times the step rate)", LAVA_PARAM_FLOAT, 0, 1000, 3, 1},
     {"split_distance", "a bond breaks when stretched past this many rest lengths (rest = 0.95 "
@@ -24,12 +24,12 @@ const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
     {"restitution", "share of the approach speed two blobs keep when they bounce (0..1)",
      LAVA_PARAM_FLOAT, 0, 1, 0.4, 1},
     {"velocity_iterations", "Box2D velocity iterations per step (more: stiffer contacts and "
-     "contacts, more CPU)", LAVA_PARAM_INT, 1, 100, 5, 1},
+     "contacts, more CPU)", LAVA_PARAM_INT, 1, 100, 4, 1},
     {"position_iterations", "Box2D position iterations per step (more: less overlap, more CPU)",
-     LAVA_PARAM_INT, 1, 100, 2, 1},
+     LAVA_PARAM_INT, 1, 100, 1, 1},
     {"step_rate", "least Box2D steps per simulated second, Hz (fixed step; bonds too stiff for "
      "it take a faster one; more: stabler, stiffer bonds allowed, more CPU)",
-     LAVA_PARAM_INT, 20, LAVA_B2_MAX_STEP_RATE, 40, 1},
+     LAVA_PARAM_INT, 20, LAVA_B2_MAX_STEP_RATE, 30, 1},
     {"start_spread", "how far the cold pool starts spread out: 1 = packed, 0 = every body at "
      "its centre (a stress test)", LAVA_PARAM_FLOAT, 0, 1, 1, 0},
 };
@@ -501,7 +501,7 @@ static void get_stats(lava_sim *s, lava_stats *st)
 static const lava_preset_value box2d_low[] = {
     {"bodies", 40}, {"velocity_iterations", 3}, {"position_iterations", 1}, {"step_rate", 30}};
 static const lava_preset_value box2d_medium[] = {
-    {"bodies", 60}, {"velocity_iterations", 5}, {"position_iterations", 2}, {"step_rate", 40}};
+    {"bodies", 100}, {"velocity_iterations", 4}, {"position_iterations", 1}, {"step_rate", 30}};
 static const lava_preset_value box2d_high[] = {
     {"bodies", 240}, {"velocity_iterations", 8}, {"position_iterations", 3}, {"step_rate", 120}};
 static const lava_preset_value box2d_ultra[] = {
@@ -527,8 +527,7 @@ extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {
     get_stats,
     box2d_presets,
     sizeof box2d_presets / sizeof box2d_presets[0],
-    // No level below ultra is within 10% of it yet (the blob counts agree since the breaking
-    // stretch keeps the fracture energy; fine bodies' blobs still fall more slowly:
-    // docs/BENCHMARKS.md); medium is the cheapest that still looks like the lamp.
+    // The benchmark's pick: medium's 100 bodies at 30 Hz are within 10% of ultra at about
+    // 1/22 of its cost (docs/backend-box2d.md "Resolution", docs/BENCHMARKS.md).
     "medium",
 };

@@ -55,7 +55,7 @@ constexpr double LAVA_B2_SURFACE_EXPONENT = 0.5;  // exposed drag, cooling: othe
                                                   // (d / that)^-this
 constexpr double LAVA_B2_BOND_REST = 0.95;        // bond rest length / body diameter
 constexpr double LAVA_B2_SPLIT_DIAMETER = 0.766;  // cm: bodies this size break at split_distance
-                                                  // (60 bodies in astro, the default level)
+                                                  // (60 bodies in astro)
 constexpr double LAVA_B2_BOND_REACH = 1.1;        // bodies closer than this * diameter bond
 constexpr double LAVA_B2_BOND_DAMPING = 0.7;      // bond damping ratio
 constexpr double LAVA_B2_SOFTENING = 0.5;         // bonds of wax at T = 1 are this much softer

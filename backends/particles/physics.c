@@ -594,6 +594,47 @@ int lava_particles_fresh_neighbours(lava_sim *s)
     return s->nbr_valid ? 0 : -1;
 }
 
+/* Appends to list[count...] the particles q in [q0, q1) closer to (xp, yp, zp) than reach
+   (squared: reach2), in order, and returns the new count. The caller has room for all of
+   them: each candidate is stored and kept only if in reach (no branch on the distance, which
+   would mispredict); with SSE four at a time, compacted through a table. */
+static uint32_t keep_in_reach(uint32_t *list, uint32_t count, const float *x, const float *y,
+                              const float *z, uint32_t q0, uint32_t q1, float xp, float yp,
+                              float zp, float reach2)
+{
+    uint32_t q = q0;
+#ifdef LAVA_PP_SSE
+    /* Lane numbers of each 4-bit mask's set bits, first set bit first. */
+    static const int32_t packed[16][4] = {
+        {0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0},
+        {1, 2, 0, 0}, {0, 1, 2, 0}, {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
+        {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
+    static const uint8_t kept[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+    const __m128 px = _mm_set1_ps(xp), py = _mm_set1_ps(yp), pz = _mm_set1_ps(zp),
+                 r2 = _mm_set1_ps(reach2);
+    for (; q + 4 <= q1; q += 4) {
+        __m128 dx = _mm_sub_ps(_mm_loadu_ps(x + q), px), dy = _mm_sub_ps(_mm_loadu_ps(y + q), py),
+               dz = _mm_sub_ps(_mm_loadu_ps(z + q), pz);
+        /* The same sum, in the same order, as the scalar loop below. */
+        __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),
+                               _mm_mul_ps(dz, dz));
+        int mask = _mm_movemask_ps(_mm_cmplt_ps(d2, r2));
+        /* Four entries written, kept[mask] of them counted: the room for every candidate
+           covers the ones past the count. */
+        _mm_storeu_si128((__m128i *)(list + count),
+                         _mm_add_epi32(_mm_set1_epi32((int32_t)q),
+                                       _mm_loadu_si128((const __m128i *)packed[mask])));
+        count += kept[mask];
+    }
+#endif
+    for (; q < q1; q++) {
+        float dx = x[q] - xp, dy = y[q] - yp, dz = z[q] - zp;
+        list[count] = q;
+        count += dx * dx + dy * dy + dz * dz < reach2;
+    }
+    return count;
+}
+
 static void build_neighbours(lava_sim *s)
 {
     uint32_t n = s->n;
@@ -633,14 +674,9 @@ static void build_neighbours(lava_sim *s)
                 list = s->nbr;
             }
             if (cap - count >= want) {
-                /* Room for every candidate: store each, keep those in reach (no branch on
-                   the distance, which would mispredict). */
                 for (int k = 0; k < nr; k++)
-                    for (uint32_t q = r0[k]; q < r1[k]; q++) {
-                        float dx = x[q] - xp, dy = y[q] - yp, dz = z[q] - zp;
-                        list[count] = q;
-                        count += dx * dx + dy * dy + dz * dz < reach2;
-                    }
+                    count = keep_in_reach(list, count, x, y, z, r0[k], r1[k], xp, yp, zp,
+                                          reach2);
                 count = pad_entries(list, count, first[p], n);
                 continue;
             }

@@ -51,6 +51,8 @@ typedef struct longrun_job {
     double blob_sum, samples, volume_sum, volume_samples;
     uint64_t outside, non_finite;
     double cpu_s, long_run;    /* the child's CPU seconds (all of it), simulated seconds */
+    int timed;                 /* the level's BENCH_SEED run: it times the level's cost too */
+    bench_level_timing timing;
 } longrun_job;
 
 typedef struct conv_job {
@@ -176,7 +178,11 @@ static double surface_volume(lava_surface *surf, const bench_scene *s, const lav
     return bench_geometry_volume(g->vertices, g->indices, g->index_count, NULL);
 }
 
-static void run_longrun(const bench_config *c, const char *name, longrun_job *j, double weight)
+/* One long run: its statistics, and the level's timing if j->timed. timing_only: no
+   statistics, the counted samples start once the physics is timed, and the run stops when the
+   surface is (bench_time_level). */
+static void run_longrun(const bench_config *c, const char *name, longrun_job *j, double weight,
+                        int timing_only)
 {
     bench_scene s;
     char err[8192];
@@ -204,11 +210,27 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
     bench_view_demand(&s, LAVA_WANT_SURFACE, &demand);
     long samples = lround(c->long_run / c->sample_every), skip = lround(c->long_skip /
                                                                            c->sample_every);
+    /* The samples whose steps time the physics, (timed_from, timed_to], and the first of the
+       frames that time the surface: counted samples (only they fill a frame, which may
+       re-sort a backend's state), none before the physics is timed. */
+    long timed_from = lround(c->warmup / c->sample_every),
+         timed_to = lround((c->warmup + c->physics_time) / c->sample_every);
+    if (timing_only)
+        skip = timed_to + 1;
+    long surface_from = skip > timed_to ? skip : timed_to + 1;
+    bench_level_timing *timing = j->timed ? &j->timing : NULL;
+    lava_surface_options so = bench_surface_options(&s, &demand);
     /* A run planned to take minutes says how far it is, four times. */
     long quarter = weight > 120 ? samples / 4 : 0;
     double t0 = bench_cpu_now();
     for (long k = 1; k <= samples; k++) {
+        int time_physics = timing && k > timed_from && k <= timed_to;
+        double step_cpu = time_physics ? bench_cpu_now() : 0;
         bench_scene_run(&s, c->sample_every);
+        if (time_physics) {
+            timing->physics_cpu_s += bench_cpu_now() - step_cpu;
+            timing->physics_sim_s += c->sample_every;
+        }
         if (quarter > 0 && k % quarter == 0 && k < samples)
             bench_progress("  %s %s: %.0f of %.0f simulated s, %.0f s CPU", name,
                            lava_cli_quality_name((lava_quality)j->level), k * c->sample_every,
@@ -218,7 +240,26 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
         lava_frame f;
         memset(&f, 0, sizeof f);
         f.struct_size = sizeof f;
+        int time_surface =
+            timing && k >= surface_from && timing->surface_frames < c->surface_frames;
+        double fill_cpu = time_surface ? bench_cpu_now() : 0;
         s.plugin.backend.fill_frame(s.sim, &demand, &f);
+        if (time_surface) {
+            /* As the program draws a frame: the fill, then the wax's surface, if any. */
+            lava_geometry_clear(&geo);
+            if (f.group_count)
+                lava_surface_build(surf, f.groups, f.group_count, &so, &geo, NULL);
+            timing->surface_cpu_s += bench_cpu_now() - fill_cpu;
+            timing->triangles += geo.index_count / 3.0;
+            for (uint32_t m = 0; m < f.mesh_count; m++)
+                timing->triangles += f.meshes[m].index_count / 3.0;
+            if (++timing->surface_frames == c->surface_frames && timing_only)
+                break;
+        }
+        if (timing_only) {
+            bench_poll();
+            continue;
+        }
         uint32_t n = frame_blobs(&f, cur, MAX_BLOBS, &j->height);
         /* The pool (the largest blob) is not a rising or falling blob. */
         uint32_t pool = 0;
@@ -262,6 +303,8 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
     }
     j->ok = 1;
     j->long_run = c->long_run;
+    if (timing)
+        timing->done = timing->physics_sim_s > 0 && timing->surface_frames > 0;
     lava_geometry_free(&geo);
     lava_surface_destroy(surf);
     free(prev);
@@ -269,20 +312,36 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
     bench_scene_close(&s);
 }
 
+int bench_time_level(const bench_config *c, const char *backend, lava_quality q,
+                     bench_level_timing *t)
+{
+    static longrun_job j;   /* large (three histograms) */
+    memset(&j, 0, sizeof j);
+    j.level = (int)q;
+    j.seed = BENCH_SEED;
+    j.timed = 1;
+    run_longrun(c, backend, &j, 0, 1);
+    *t = j.timing;
+    return j.ok ? 0 : -1;
+}
+
 /* ---- Convergence ---------------------------------------------------------------------------- */
 
-/* The parameter that forces a backend's step size: least substeps per 1/120 s, or a step rate. */
-static const char *step_knob(const lava_backend *b, double *base, double *step_of_one)
+/* The parameter that forces a backend's step size: least substeps per 1/120 s, or a step
+   rate; base: its value in the scene (opened at the default level). The name is the bench's
+   own string: the scene's plugin, and its descriptor, go when the scene closes. */
+static const char *step_knob(const bench_scene *s, double *base, double *step_of_one)
 {
-    if (lava_params_index(b->params, b->param_count, "substeps") >= 0) {
-        *base = 1;
-        *step_of_one = LAVA_PHYSICS_STEP;
-        return "substeps";
-    }
-    if (lava_params_index(b->params, b->param_count, "step_rate") >= 0) {
-        *base = 40;
-        *step_of_one = 1.0;
-        return "step_rate";
+    static const char *const knobs[] = {"substeps", "step_rate"};
+    static const double step_of_one_of[] = {LAVA_PHYSICS_STEP, 1.0};
+    const lava_backend *b = &s->plugin.backend;
+    for (int i = 0; i < 2; i++) {
+        int k = lava_params_index(b->params, b->param_count, knobs[i]);
+        if (k >= 0) {
+            *base = s->values.backend[k];
+            *step_of_one = step_of_one_of[i];
+            return knobs[i];
+        }
     }
     return NULL;
 }
@@ -295,7 +354,7 @@ static void run_conv(const bench_config *c, const char *name, conv_job *j)
                          sizeof err) != 0)
         return;
     double base, one;
-    const char *knob = step_knob(&s.plugin.backend, &base, &one);
+    const char *knob = step_knob(&s, &base, &one);
     /* Every run shares the warm-up, at the default step; only the last second differs. */
     bench_scene_run(&s, bench_conv_warmup(c));
     if (!knob || bench_scene_set(&s, knob, j->knob_value) != 0) {
@@ -460,7 +519,7 @@ int bench_accuracy_tasks(const bench_config *c, char names[][64], int backends,
     int n = 0;
     for (; n < p->nt && n < max; n++)
         weights[n] = p->tasks[n].weight;
-    bench_accuracy_finish(p, NULL, NULL, NULL);
+    bench_accuracy_finish(p, NULL, NULL, NULL, NULL);
     return n;
 }
 
@@ -491,7 +550,7 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
     p->tasks = calloc((size_t)(p->n_long + p->n_conv), sizeof *p->tasks);
     if (!p->lj || !p->cj || !p->tasks) {
         bench_progress("accuracy: out of memory");
-        bench_accuracy_finish(p, NULL, NULL, NULL);
+        bench_accuracy_finish(p, NULL, NULL, NULL, NULL);
         return NULL;
     }
     int long_runs = (c->sections & BENCH_LONG) != 0, conv_runs = (c->sections & BENCH_CONV) != 0;
@@ -505,6 +564,7 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
             j->seed = q < LAVA_QUALITY_COUNT ? BENCH_SEED
                     : extra ? BENCH_SEED + 1 + (uint64_t)(q - LONG_DEFAULT_EXTRA)
                             : BENCH_SEED + 1;
+            j->timed = q < LAVA_QUALITY_COUNT && (c->sections & BENCH_COSTS);
             if (extra && j->level == LAVA_QUALITY_ULTRA)
                 continue;   /* a default of ultra: its second run is ultra's, and no more */
             if (q == LONG_ULTRA_SEED2 && bench_ultra_runs(names[b]) < 2)
@@ -527,7 +587,7 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
         const char *knob = NULL;
         if (bench_scene_open(&s, names[b], LAVA_QUALITY_BACKEND_DEFAULT,
                              NULL, 0, BENCH_SEED, err, sizeof err) == 0) {
-            knob = step_knob(&s.plugin.backend, &base, &one);
+            knob = step_knob(&s, &base, &one);
             bench_scene_close(&s);
         }
         if (!knob)
@@ -577,7 +637,7 @@ int bench_pool_poll(bench_pool *p, int limit, int block)
                 task *t = &p->tasks[p->next];
                 if (t->kind == 0)
                     run_longrun(p->c, p->names[p->lj[t->index].backend], &p->lj[t->index],
-                                t->weight);
+                                t->weight, 0);
                 else
                     run_conv(p->c, p->names[p->cj[t->index].backend], &p->cj[t->index]);
                 _exit(0);
@@ -625,7 +685,8 @@ int bench_pool_poll(bench_pool *p, int limit, int block)
 }
 
 void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUNT],
-                           bench_accuracy *noise, bench_convergence *conv)
+                           bench_accuracy *noise, bench_convergence *conv,
+                           bench_level_timing timing[][LAVA_QUALITY_COUNT])
 {
     if (!p)
         return;
@@ -656,6 +717,9 @@ void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUN
                                           : q == def ? &pooled_default : &base[q], &ultra);
             /* Noise floor: one run of the default level against the other. */
             fill_accuracy(&noise[b], def2, &base[def]);
+            for (int q = 0; q < LAVA_QUALITY_COUNT && timing; q++)
+                if (base[q].timed && base[q].ok)
+                    timing[b][q] = base[q].timing;
         }
         if (!(c->sections & BENCH_CONV))
             continue;

@@ -168,36 +168,6 @@ lava_surface_options bench_surface_options(const bench_scene *s, const lava_dema
     return so;
 }
 
-/* Fill and surface as the program does it at 600x900: ms per frame and triangles. */
-static void time_surface(bench_scene *s, int frames, double *ms_per_frame, double *triangles)
-{
-    lava_demand demand;
-    bench_view_demand(s, LAVA_WANT_SURFACE, &demand);
-    lava_surface *surface = lava_surface_create();
-    lava_geometry wax = {0};
-    lava_surface_options so = bench_surface_options(s, &demand);
-    double spent = 0, tris = 0;
-    for (int f = 0; f < frames; f++) {
-        bench_scene_run(s, 1.0 / BENCH_FRAME_RATE);
-        lava_frame frame;
-        memset(&frame, 0, sizeof frame);
-        frame.struct_size = sizeof frame;
-        double t0 = bench_cpu_now();
-        s->plugin.backend.fill_frame(s->sim, &demand, &frame);
-        lava_geometry_clear(&wax);
-        if (frame.group_count)
-            lava_surface_build(surface, frame.groups, frame.group_count, &so, &wax, NULL);
-        spent += bench_cpu_now() - t0;
-        tris += wax.index_count / 3.0;
-        for (uint32_t m = 0; m < frame.mesh_count; m++)
-            tris += frame.meshes[m].index_count / 3.0;
-    }
-    lava_geometry_free(&wax);
-    lava_surface_destroy(surface);
-    *ms_per_frame = frames ? spent * 1000.0 / frames : 0;
-    *triangles = frames ? tris / frames : 0;
-}
-
 int bench_run_program(char **argv, int argc, double *cpu_s, double *rss_mb)
 {
     fflush(NULL);
@@ -277,25 +247,32 @@ static int frame_cost(const char *backend, lava_quality q, int frames, int quick
     return rc;
 }
 
+/* Physics and surface per unit from a level's timing (bench_level_timing). */
+static void apply_timing(level_cost *r, const bench_level_timing *t)
+{
+    r->physics_ms_per_sim_s = t->physics_cpu_s / t->physics_sim_s * 1000.0;
+    r->surface_ms_per_frame = t->surface_cpu_s / t->surface_frames * 1000.0;
+    r->triangles_per_frame = t->triangles / t->surface_frames;
+}
+
+/* A level's cost. Its physics and surface come from its long run when one goes on beside
+   (long_times_it: applied once the runs are done), else from a timing run of its own here. */
 static int measure_level(const char *name, lava_quality q, const bench_config *c,
-                         level_cost *r)
+                         int long_times_it, level_cost *r)
 {
     memset(r, 0, sizeof *r);
-    bench_scene s;
-    char err[8192];
     const char *level = lava_cli_quality_name(q);
-    if (bench_scene_open(&s, name, q, NULL, 0, BENCH_SEED, err, sizeof err) != 0) {
-        bench_progress("%s %s: skipped: %s", name, level, err);
-        return -1;
+    bench_level_timing t = {0};
+    if (!long_times_it) {
+        bench_progress("%s %s: warming up %.0f simulated s, physics for %.0f, surface %d frames",
+                       name, level, c->warmup, c->physics_time, c->surface_frames);
+        if (bench_time_level(c, name, q, &t) != 0 || !t.done) {
+            bench_progress("%s %s: skipped: the scene did not run", name, level);
+            return -1;
+        }
+        apply_timing(r, &t);
+        bench_poll();
     }
-    bench_progress("%s %s: warming up %.0f simulated s, physics for %.0f, surface %d frames",
-                   name, level, c->warmup, c->physics_time, c->surface_frames);
-    bench_scene_run(&s, c->warmup);
-    bench_poll();
-    r->physics_ms_per_sim_s = time_physics(&s, c->physics_time) * 1000.0;
-    time_surface(&s, c->surface_frames, &r->surface_ms_per_frame, &r->triangles_per_frame);
-    bench_scene_close(&s);
-    bench_poll();
 
     /* Whole frames: the difference of a long and a one-frame run removes start-up cost. */
     bench_progress("%s %s: %d whole headless frames at 600x900", name, level, c->whole_frames);
@@ -716,15 +693,19 @@ static double long_estimate(const level_cost *r, const bench_accuracy *a, int q)
     return guess[q];
 }
 
+/* This process's own time for a level: its whole frames, and its timing run unless its long
+   run times it. */
 static double level_estimate(const bench_config *c, const level_cost *r)
 {
     if (!r->done)
         return c->quick ? 3.0 : 15.0;
     double frame = isfinite(r->frame_cpu_ms) ? fmax(r->frame_cpu_ms, 0) : 5.0;
-    return (c->warmup + c->physics_time + c->surface_frames / BENCH_FRAME_RATE) *
-               r->physics_ms_per_sim_s / 1000.0 +
-           c->surface_frames * r->surface_ms_per_frame / 1000.0 +
-           2 * (2 * STARTUP_CPU_S + (c->whole_frames + 2) * frame / 1000.0);
+    double timing = (c->sections & BENCH_LONG)
+                        ? 0
+                        : (c->warmup + c->physics_time + c->surface_frames * c->sample_every) *
+                                  r->physics_ms_per_sim_s / 1000.0 +
+                              c->surface_frames * r->surface_ms_per_frame / 1000.0;
+    return timing + 2 * (2 * STARTUP_CPU_S + (c->whole_frames + 2) * frame / 1000.0);
 }
 
 typedef struct plan {
@@ -1294,7 +1275,8 @@ int main(int argc, char **argv)
     if (c.sections & BENCH_COSTS)
         for (int b = 0; b < n; b++)
             for (int q = 0; q < LAVA_QUALITY_COUNT && selected[b]; q++)
-                measure_level(names[b], (lava_quality)q, &c, &cost[b][q]);
+                measure_level(names[b], (lava_quality)q, &c, (c.sections & BENCH_LONG) != 0,
+                              &cost[b][q]);
     walls[0] = wall_now() - ts;
     ts = wall_now();
     if (c.sections & BENCH_SURFACE) {
@@ -1319,8 +1301,21 @@ int main(int argc, char **argv)
         bench_progress("accuracy: this process's own measurements are done; waiting for the "
                        "accuracy runs, %d at a time", c.jobs);
         pool_limit = c.jobs;
-        bench_accuracy_finish(pool, acc, noise, conv);
+        static bench_level_timing timing[BENCH_MAX_BACKENDS][LAVA_QUALITY_COUNT];
+        bench_accuracy_finish(pool, acc, noise, conv, timing);
         pool = NULL;
+        for (int b = 0; b < n && (c.sections & BENCH_COSTS) && (c.sections & BENCH_LONG); b++)
+            for (int q = 0; q < LAVA_QUALITY_COUNT && selected[b]; q++) {
+                if (!cost[b][q].done)
+                    continue;
+                if (timing[b][q].done) {
+                    apply_timing(&cost[b][q], &timing[b][q]);
+                } else {
+                    cost[b][q].done = 0;
+                    bench_progress("%s %s: no cost: its long run did not finish", names[b],
+                                   lava_cli_quality_name((lava_quality)q));
+                }
+            }
     }
     walls[1] = walls[2] = wall_now() - t0;   /* the accuracy runs went on from the start */
 

@@ -117,6 +117,24 @@ typedef struct bench_accuracy {
     uint64_t outside_glass, non_finite;
 } bench_accuracy;
 
+/* A level's physics and surface cost, timed on its seed's long run as it goes (the warm-up is
+   the run's own, not repeated for the timing): the physics over the simulated seconds
+   [warmup, warmup + physics_time), then fill and surface at 600x900 of surface_frames
+   counted samples from the first after that (the full run's from 90 s: only a counted sample
+   fills a frame). The trajectory is the untimed run's, bit for bit. */
+typedef struct bench_level_timing {
+    int done;
+    double physics_cpu_s, physics_sim_s;
+    double surface_cpu_s, triangles;   /* sums over the frames */
+    int surface_frames;
+} bench_level_timing;
+
+/* The same timing without the long run's statistics (a run whose sections leave out the long
+   runs): counting starts once the physics is timed, and the run stops after the surface.
+   0, or -1 if the scene did not open. */
+int bench_time_level(const bench_config *c, const char *backend, lava_quality q,
+                     bench_level_timing *t);
+
 typedef struct bench_convergence {
     int count;
     double step[8];           /* substep length, s */
@@ -132,7 +150,8 @@ typedef struct bench_convergence {
    second of a long run, per backend and level) and conv_ms (the default level's physics).
    start queues them (allocate_runs 0: only to read the weights); poll starts tasks up to
    `limit` running and reaps the finished (block: until all are done), returning how many
-   are not finished; finish waits for the rest and fills the results of the sections run. */
+   are not finished; finish waits for the rest and fills the results of the sections run
+   (timing: each level's, from its BENCH_SEED long run; may be NULL). */
 typedef struct bench_pool bench_pool;
 bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int backends,
                                  const int *selected,
@@ -140,7 +159,8 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
                                  const double *conv_ms, int allocate_runs);
 int bench_pool_poll(bench_pool *p, int limit, int block);
 void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUNT],
-                           bench_accuracy *noise, bench_convergence *conv);
+                           bench_accuracy *noise, bench_convergence *conv,
+                           bench_level_timing timing[][LAVA_QUALITY_COUNT]);
 /* The expected CPU seconds of each task start would queue, dearest first; their count. */
 int bench_accuracy_tasks(const bench_config *c, char names[][64], int backends,
                          const int *selected, const double long_ms[][LAVA_QUALITY_COUNT],

@@ -613,7 +613,8 @@ static uint32_t keep_in_reach(uint32_t *list, uint32_t count, const float *x, co
     const __m128 px = _mm_set1_ps(xp), py = _mm_set1_ps(yp), pz = _mm_set1_ps(zp),
                  r2 = _mm_set1_ps(reach2);
     for (; q + 4 <= q1; q += 4) {
-        __m128 dx = _mm_sub_ps(_mm_loadu_ps(x + q), px), dy = _mm_sub_ps(_mm_loadu_ps(y + q), py),
+        __m128 dx = _mm_sub_ps(_mm_loadu_ps(x + q), px),
+               dy = _mm_sub_ps(_mm_loadu_ps(y + q), py),
                dz = _mm_sub_ps(_mm_loadu_ps(z + q), pz);
         /* The same sum, in the same order, as the scalar loop below. */
         __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),

@@ -24,6 +24,8 @@
 #define VOLUME_EVERY 20             /* samples between enclosed-volume measurements */
 #define CONV_MAX_POINTS 65536       /* diagnostic points kept per convergence run */
 #define CONV_HORIZON 1.0            /* simulated seconds from the shared initial state */
+#define STEPS_PER_FRAME 4           /* 1/30 s: the program's frames, surfaced when timed */
+#define SURFACE_CPU_MIN 1.0         /* CPU s of surfaces timed at least (a cheap one: more) */
 
 typedef struct hist {
     double lo, width;
@@ -196,12 +198,15 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
     hist_init(&j->fall, 0, SPEED_MAX, SPEED_BINS);
     enum { MAX_BLOBS = 1 << 16 };
     blob_sample *prev = malloc(MAX_BLOBS * sizeof *prev), *cur = malloc(MAX_BLOBS * sizeof *cur);
-    lava_surface *surf = lava_surface_create();
+    /* The timed frames' surface apart from the volume's: a surface keeps state between
+       builds, so each sees its own sequence of frames. */
+    lava_surface *surf = lava_surface_create(), *frame_surf = lava_surface_create();
     lava_geometry geo = {0};
-    if (!prev || !cur || !surf) {
+    if (!prev || !cur || !surf || !frame_surf) {
         free(prev);
         free(cur);
         lava_surface_destroy(surf);
+        lava_surface_destroy(frame_surf);
         bench_scene_close(&s);
         return;
     }
@@ -210,9 +215,8 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
     bench_view_demand(&s, LAVA_WANT_SURFACE, &demand);
     long samples = lround(c->long_run / c->sample_every), skip = lround(c->long_skip /
                                                                            c->sample_every);
-    /* The samples whose steps time the physics, (timed_from, timed_to], and the first of the
-       frames that time the surface: counted samples (only they fill a frame, which may
-       re-sort a backend's state), none before the physics is timed. */
+    /* The samples whose steps time the physics, (timed_from, timed_to], and the first whose
+       frames time the surface: a counted one (the lamp at work), after the physics. */
     long timed_from = lround(c->warmup / c->sample_every),
          timed_to = lround((c->warmup + c->physics_time) / c->sample_every);
     if (timing_only)
@@ -223,10 +227,41 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
     /* A run planned to take minutes says how far it is, four times. */
     long quarter = weight > 120 ? samples / 4 : 0;
     double t0 = bench_cpu_now();
+    int frame_steps = 0;
     for (long k = 1; k <= samples; k++) {
         int time_physics = timing && k > timed_from && k <= timed_to;
+        int time_surface = timing && k >= surface_from &&
+                           (timing->surface_frames < c->surface_frames ||
+                            timing->surface_cpu_s < SURFACE_CPU_MIN);
+        if (timing_only && timing && k > surface_from && !time_surface)
+            break;
         double step_cpu = time_physics ? bench_cpu_now() : 0;
-        bench_scene_run(&s, c->sample_every);
+        if (time_surface) {
+            /* A frame every 1/30 s, as the program draws them (a surface that keeps state from
+               frame to frame costs what it costs there): fill, then the wax's surface. */
+            long steps = lround(c->sample_every / LAVA_PHYSICS_STEP);
+            for (long i = 0; i < steps; i++) {
+                s.plugin.backend.step(s.sim, LAVA_PHYSICS_STEP);
+                if (++frame_steps < STEPS_PER_FRAME)
+                    continue;
+                frame_steps = 0;
+                lava_frame f;
+                memset(&f, 0, sizeof f);
+                f.struct_size = sizeof f;
+                double fill_cpu = bench_cpu_now();
+                s.plugin.backend.fill_frame(s.sim, &demand, &f);
+                lava_geometry_clear(&geo);   /* a frame without groups builds nothing */
+                if (f.group_count)
+                    lava_surface_build(frame_surf, f.groups, f.group_count, &so, &geo, NULL);
+                timing->surface_cpu_s += bench_cpu_now() - fill_cpu;
+                timing->triangles += geo.index_count / 3.0;
+                for (uint32_t m = 0; m < f.mesh_count; m++)
+                    timing->triangles += f.meshes[m].index_count / 3.0;
+                timing->surface_frames++;
+            }
+        } else {
+            bench_scene_run(&s, c->sample_every);
+        }
         if (time_physics) {
             timing->physics_cpu_s += bench_cpu_now() - step_cpu;
             timing->physics_sim_s += c->sample_every;
@@ -237,29 +272,14 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
                            c->long_run, bench_cpu_now() - t0);
         if (k < skip)
             continue;
-        lava_frame f;
-        memset(&f, 0, sizeof f);
-        f.struct_size = sizeof f;
-        int time_surface =
-            timing && k >= surface_from && timing->surface_frames < c->surface_frames;
-        double fill_cpu = time_surface ? bench_cpu_now() : 0;
-        s.plugin.backend.fill_frame(s.sim, &demand, &f);
-        if (time_surface) {
-            /* As the program draws a frame: the fill, then the wax's surface, if any. */
-            lava_geometry_clear(&geo);
-            if (f.group_count)
-                lava_surface_build(surf, f.groups, f.group_count, &so, &geo, NULL);
-            timing->surface_cpu_s += bench_cpu_now() - fill_cpu;
-            timing->triangles += geo.index_count / 3.0;
-            for (uint32_t m = 0; m < f.mesh_count; m++)
-                timing->triangles += f.meshes[m].index_count / 3.0;
-            if (++timing->surface_frames == c->surface_frames && timing_only)
-                break;
-        }
         if (timing_only) {
             bench_poll();
             continue;
         }
+        lava_frame f;
+        memset(&f, 0, sizeof f);
+        f.struct_size = sizeof f;
+        s.plugin.backend.fill_frame(s.sim, &demand, &f);
         uint32_t n = frame_blobs(&f, cur, MAX_BLOBS, &j->height);
         /* The pool (the largest blob) is not a rising or falling blob. */
         uint32_t pool = 0;
@@ -307,6 +327,7 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
         timing->done = timing->physics_sim_s > 0 && timing->surface_frames > 0;
     lava_geometry_free(&geo);
     lava_surface_destroy(surf);
+    lava_surface_destroy(frame_surf);
     free(prev);
     free(cur);
     bench_scene_close(&s);

@@ -119,9 +119,10 @@ typedef struct bench_accuracy {
 
 /* A level's physics and surface cost, timed on its seed's long run as it goes (the warm-up is
    the run's own, not repeated for the timing): the physics over the simulated seconds
-   [warmup, warmup + physics_time), then fill and surface at 600x900 of surface_frames
-   counted samples from the first after that (the full run's from 90 s: only a counted sample
-   fills a frame). The trajectory is the untimed run's, bit for bit. */
+   [warmup, warmup + physics_time), then fill and surface at 600x900 of frames 1/30 s apart
+   from the first counted sample after that (the full run's 90 s), at least surface_frames of
+   them and SURFACE_CPU_MIN of CPU (accuracy.c). The statistics are the untimed run's, bit for
+   bit (filling a frame changes no backend's state). */
 typedef struct bench_level_timing {
     int done;
     double physics_cpu_s, physics_sim_s;

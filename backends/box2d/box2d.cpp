@@ -527,7 +527,7 @@ extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {
     get_stats,
     box2d_presets,
     sizeof box2d_presets / sizeof box2d_presets[0],
-    // The benchmark's pick: medium's 100 bodies at 30 Hz are within 10% of ultra at about
-    // 1/22 of its cost (docs/backend-box2d.md "Resolution", docs/BENCHMARKS.md).
+    // The benchmark's pick: medium's 100 bodies at 30 Hz are within 10% of ultra at just
+    // under a twentieth of its cost (docs/backend-box2d.md "Resolution", docs/BENCHMARKS.md).
     "medium",
 };

@@ -23,8 +23,8 @@ const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
      LAVA_PARAM_FLOAT, 0, 1000, 0.15, 1},
     {"restitution", "share of the approach speed two blobs keep when they bounce (0..1)",
      LAVA_PARAM_FLOAT, 0, 1, 0.4, 1},
-    {"velocity_iterations", "Box2D velocity iterations per step (more: stiffer contacts and "
-     "contacts, more CPU)", LAVA_PARAM_INT, 1, 100, 4, 1},
+    {"velocity_iterations", "Box2D velocity iterations per step (more: stiffer contacts, more "
+     "CPU)", LAVA_PARAM_INT, 1, 100, 4, 1},
     {"position_iterations", "Box2D position iterations per step (more: less overlap, more CPU)",
      LAVA_PARAM_INT, 1, 100, 1, 1},
     {"step_rate", "least Box2D steps per simulated second, Hz (fixed step; bonds too stiff for "

@@ -25,7 +25,6 @@
 #define CONV_MAX_POINTS 65536       /* diagnostic points kept per convergence run */
 #define CONV_HORIZON 1.0            /* simulated seconds from the shared initial state */
 #define STEPS_PER_FRAME 4           /* 1/30 s: the program's frames, surfaced when timed */
-#define SURFACE_CPU_MIN 1.0         /* CPU s of surfaces timed at least (a cheap one: more) */
 
 typedef struct hist {
     double lo, width;
@@ -232,7 +231,7 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
         int time_physics = timing && k > timed_from && k <= timed_to;
         int time_surface = timing && k >= surface_from &&
                            (timing->surface_frames < c->surface_frames ||
-                            timing->surface_cpu_s < SURFACE_CPU_MIN);
+                            (!timing_only && timing->surface_cpu_s < BENCH_SURFACE_CPU_MIN));
         if (timing_only && timing && k > surface_from && !time_surface)
             break;
         double step_cpu = time_physics ? bench_cpu_now() : 0;

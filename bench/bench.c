@@ -702,7 +702,7 @@ static double level_estimate(const bench_config *c, const level_cost *r)
     double frame = isfinite(r->frame_cpu_ms) ? fmax(r->frame_cpu_ms, 0) : 5.0;
     double timing = (c->sections & BENCH_LONG)
                         ? 0
-                        : (c->warmup + c->physics_time + c->surface_frames * c->sample_every) *
+                        : (c->warmup + c->physics_time + c->surface_frames / BENCH_FRAME_RATE) *
                                   r->physics_ms_per_sim_s / 1000.0 +
                               c->surface_frames * r->surface_ms_per_frame / 1000.0;
     return timing + 2 * (2 * STARTUP_CPU_S + (c->whole_frames + 2) * frame / 1000.0);
@@ -1297,26 +1297,27 @@ int main(int argc, char **argv)
     if (c.sections & BENCH_DEMAND)
         bench_demand(&c);
     walls[6] = wall_now() - ts;
+    static bench_level_timing timing[BENCH_MAX_BACKENDS][LAVA_QUALITY_COUNT];
     if (pool) {
         bench_progress("accuracy: this process's own measurements are done; waiting for the "
                        "accuracy runs, %d at a time", c.jobs);
         pool_limit = c.jobs;
-        static bench_level_timing timing[BENCH_MAX_BACKENDS][LAVA_QUALITY_COUNT];
         bench_accuracy_finish(pool, acc, noise, conv, timing);
         pool = NULL;
-        for (int b = 0; b < n && (c.sections & BENCH_COSTS) && (c.sections & BENCH_LONG); b++)
-            for (int q = 0; q < LAVA_QUALITY_COUNT && selected[b]; q++) {
-                if (!cost[b][q].done)
-                    continue;
-                if (timing[b][q].done) {
-                    apply_timing(&cost[b][q], &timing[b][q]);
-                } else {
-                    cost[b][q].done = 0;
-                    bench_progress("%s %s: no cost: its long run did not finish", names[b],
-                                   lava_cli_quality_name((lava_quality)q));
-                }
-            }
     }
+    /* The costs whose long runs timed them (none, if the runs could not start). */
+    for (int b = 0; b < n && (c.sections & BENCH_COSTS) && (c.sections & BENCH_LONG); b++)
+        for (int q = 0; q < LAVA_QUALITY_COUNT && selected[b]; q++) {
+            if (!cost[b][q].done)
+                continue;
+            if (timing[b][q].done) {
+                apply_timing(&cost[b][q], &timing[b][q]);
+            } else {
+                cost[b][q].done = 0;
+                bench_progress("%s %s: no cost: its long run did not finish", names[b],
+                               lava_cli_quality_name((lava_quality)q));
+            }
+        }
     walls[1] = walls[2] = wall_now() - t0;   /* the accuracy runs went on from the start */
 
     if (c.sections & BENCH_COSTS)

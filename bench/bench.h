@@ -18,6 +18,7 @@
 #define BENCH_FRAME_WIDTH 600
 #define BENCH_FRAME_HEIGHT 900
 #define BENCH_FRAME_RATE 30.0       /* frames per simulated second, as --rate's default */
+#define BENCH_SURFACE_CPU_MIN 1.0   /* CPU s of surface a long run's timing takes at least */
 
 /* The parts of a run (--only). */
 enum {
@@ -121,7 +122,7 @@ typedef struct bench_accuracy {
    the run's own, not repeated for the timing): the physics over the simulated seconds
    [warmup, warmup + physics_time), then fill and surface at 600x900 of frames 1/30 s apart
    from the first counted sample after that (the full run's 90 s), at least surface_frames of
-   them and SURFACE_CPU_MIN of CPU (accuracy.c). The statistics are the untimed run's, bit for
+   them and BENCH_SURFACE_CPU_MIN of CPU (more frames there cost only their surfaces). The statistics are the untimed run's, bit for
    bit (filling a frame changes no backend's state). */
 typedef struct bench_level_timing {
     int done;
@@ -131,7 +132,8 @@ typedef struct bench_level_timing {
 } bench_level_timing;
 
 /* The same timing without the long run's statistics (a run whose sections leave out the long
-   runs): counting starts once the physics is timed, and the run stops after the surface.
+   runs): counting starts once the physics is timed, and the run stops after surface_frames
+   frames (more would cost their physics too).
    0, or -1 if the scene did not open. */
 int bench_time_level(const bench_config *c, const char *backend, lava_quality q,
                      bench_level_timing *t);

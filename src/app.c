@@ -208,32 +208,20 @@ static int load_theme(const char *name_or_path, lava_theme *theme)
     return 0;
 }
 
-/* --count as a setting of the backend's own amount-of-wax parameter, clamped to its range
-   (a screensaver slider must not stop the lamp when the backend changes). Returns 1 if it
-   was written into *s, 0 if there is no count or the backend has no such parameter. */
+/* --count as a setting of the backend's amount-of-wax parameter (LAVA_ROLE_AMOUNT), clamped
+   to its range (a screensaver slider must not stop the lamp when the backend changes).
+   Returns 1 if it was written into *s, 0 if there is no count. */
 static int count_setting(const app *a, lava_setting *s)
 {
-    static const char *const keys[] = { "particles", "bodies", "blobs" };
     if (a->opt->count <= 0)
         return 0;
-    for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
-        int i = lava_params_index(a->backend->params, a->backend->param_count, keys[k]);
-        if (i < 0)
-            continue;
-        const lava_param_desc *p = &a->backend->params[i];
-        double v = fmin(p->max, fmax(p->min, (double)a->opt->count));
-        if (v != (double)a->opt->count)
-            fprintf(stderr, "lavalamp: warning: --count %ld: %s takes %g..%g, using %g\n",
-                    a->opt->count, keys[k], p->min, p->max, v);
-        memset(s, 0, sizeof *s);
-        snprintf(s->key, sizeof s->key, "%s", keys[k]);
-        snprintf(s->value, sizeof s->value, "%.0f", v);
-        snprintf(s->origin, sizeof s->origin, "--count %ld", a->opt->count);
-        return 1;
-    }
-    fprintf(stderr, "lavalamp: warning: --count: backend '%s' has no count of wax pieces\n",
-            a->backend->name);
-    return 0;
+    memset(s, 0, sizeof *s);
+    s->by_role = 1;
+    s->role = LAVA_ROLE_AMOUNT;
+    s->clamp = 1;
+    snprintf(s->value, sizeof s->value, "%ld", a->opt->count);
+    snprintf(s->origin, sizeof s->origin, "--count %ld", a->opt->count);
+    return 1;
 }
 
 /* The --quality level the running backend uses: the one asked for, or its own default. */

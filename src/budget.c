@@ -2,6 +2,8 @@
    median, so one stalled frame (a theme switch, a window drag) changes nothing. */
 #include "budget.h"
 
+#include "params.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -108,15 +110,8 @@ int lava_budget_substep_levels(double full, double least)
 
 int lava_budget_substep_param(const lava_backend *backend)
 {
-    static const char *const keys[] = { "substeps", "step_rate" };
-    if (!backend || !backend->params)
+    int i = lava_params_role_index(backend, LAVA_ROLE_SUBSTEPS);
+    if (i < 0 || !backend->params[i].live || backend->params[i].type == LAVA_PARAM_BOOL)
         return -1;
-    for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++)
-        for (uint32_t i = 0; i < backend->param_count; i++) {
-            const lava_param_desc *p = &backend->params[i];
-            if (p->key && strcmp(p->key, keys[k]) == 0 && p->live &&
-                p->type != LAVA_PARAM_BOOL)
-                return (int)i;
-        }
-    return -1;
+    return i;
 }

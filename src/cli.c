@@ -69,10 +69,11 @@ static const struct { const char *single, *dashed; } xss_forms[] = {
 
 static const char *const quality_names[LAVA_QUALITY_COUNT] = { "low", "medium", "high", "ultra" };
 
-/* The seed report's single-letter flags, kept as shorthands for --set. */
-static const struct { char letter; const char *key; } shorthands[] = {
-    {'B', "bond_strength"}, {'D', "split_distance"}, {'G', "grid_cell"},
-    {'P', "particles"}, {'T', "iso_threshold"},
+/* The seed report's single-letter flags, kept as shorthands for --set: the surface's own
+   keys, or the backend parameter playing a role (key NULL). */
+static const struct { char letter; const char *key; lava_param_role role; } shorthands[] = {
+    {'B', NULL, LAVA_ROLE_BOND_STRENGTH}, {'D', NULL, LAVA_ROLE_SPLIT_DISTANCE},
+    {'G', "grid_cell", 0}, {'P', NULL, LAVA_ROLE_AMOUNT}, {'T', "iso_threshold", 0},
 };
 
 static int fail(char *err, size_t n, const char *fmt, ...)
@@ -237,7 +238,23 @@ static int add_setting(lava_options *opt, const char *key, size_t key_len, const
     s->key[key_len] = '\0';
     snprintf(s->value, sizeof s->value, "%s", value);
     snprintf(s->origin, sizeof s->origin, "%s", origin);
+    s->by_role = 0;
+    s->clamp = 0;
     opt->set_count++;
+    return 0;
+}
+
+/* A setting of whichever parameter plays `role` in the backend (-B -D -P). */
+static int add_role_setting(lava_options *opt, lava_param_role role, const char *value,
+                            const char *origin, char *err, size_t n)
+{
+    /* Any valid key passes add_setting's checks; the key is then cleared for the role. */
+    if (add_setting(opt, "role", 4, value, origin, err, n) != 0)
+        return -1;
+    lava_setting *s = &opt->sets[opt->set_count - 1];
+    s->key[0] = '\0';
+    s->by_role = 1;
+    s->role = role;
     return 0;
 }
 
@@ -389,8 +406,11 @@ static int parse_options(int argc, char **argv, lava_options *opt, char *err, si
                     continue;
                 char origin[80];
                 snprintf(origin, sizeof origin, "-%c%s", c, arg);
-                if (add_setting(opt, shorthands[i].key, strlen(shorthands[i].key), arg, origin,
-                                err, n) != 0)
+                if (shorthands[i].key ? add_setting(opt, shorthands[i].key,
+                                                    strlen(shorthands[i].key), arg, origin,
+                                                    err, n)
+                                      : add_role_setting(opt, shorthands[i].role, arg, origin,
+                                                         err, n))
                     return -1;
             }
             break;

@@ -7,6 +7,8 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "lavalamp/backend.h"
+
 #define LAVA_CLI_MAX_SETS 64
 
 typedef enum lava_mode {
@@ -36,11 +38,17 @@ typedef enum lava_quality {
 /* The highest frame rate (--rate 1000, or --delay 0): on a display it means no cap at all. */
 #define LAVA_RATE_AS_FAST_AS_POSSIBLE 1000.0
 
-/* A backend or surface parameter from --set KEY=VALUE or a shorthand (-B -D -G -P -T). */
+/* A backend or surface parameter from --set KEY=VALUE or a shorthand (-B -D -G -P -T).
+   The report's -B -D -P name a role, not a key: the backend's descriptor says which of its
+   parameters plays it (lava_backend.role_keys), so the key is found when the backend is. */
 typedef struct lava_setting {
-    char key[64];
+    char key[64];         /* empty when by_role */
     char value[64];
     char origin[80];      /* how the user wrote it, for messages: "--set particles=9" or "-P9" */
+    int by_role;          /* 1: `role` picks the parameter; 0: `key` names it */
+    lava_param_role role;
+    int clamp;            /* a value out of range is clamped with a warning, not refused
+                             (--count: a screensaver slider must not stop the lamp) */
 } lava_setting;
 
 typedef struct lava_options {

@@ -2,9 +2,10 @@
    checked once here so backends receive only values inside their own declared ranges. */
 #include "params.h"
 
+#include "lavalamp/error.h"
+
 #include <errno.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -17,13 +18,23 @@ const lava_param_desc lava_host_params[LAVA_HOST_PARAM_COUNT] = {
         LAVA_PARAM_FLOAT, 0.05, 0.95, 0.5, 1},
 };
 
-static int fail(char *err, size_t n, const char *fmt, ...)
+static const char *const role_names[LAVA_ROLE_COUNT] = {
+    [LAVA_ROLE_AMOUNT] = "amount of wax",
+    [LAVA_ROLE_SUBSTEPS] = "substeps",
+    [LAVA_ROLE_BOND_STRENGTH] = "bond strength",
+    [LAVA_ROLE_SPLIT_DISTANCE] = "split distance",
+};
+
+const char *lava_params_role_name(lava_param_role role)
 {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, n, fmt, ap);
-    va_end(ap);
-    return -1;
+    return (unsigned)role < LAVA_ROLE_COUNT ? role_names[role] : "unknown role";
+}
+
+int lava_params_role_index(const lava_backend *b, lava_param_role role)
+{
+    if (!b || !b->role_keys || (unsigned)role >= b->role_count || !b->role_keys[role])
+        return -1;
+    return lava_params_index(b->params, b->param_count, b->role_keys[role]);
 }
 
 int lava_params_index(const lava_param_desc *params, uint32_t count, const char *key)
@@ -42,15 +53,15 @@ static const char *type_name(lava_param_type t)
 int lava_params_check(const lava_param_desc *p, double v, char *why, size_t n)
 {
     if (!isfinite(v))
-        return fail(why, n, "must be a finite number");
+        return lava_fail(why, n, "must be a finite number");
     if (p->type == LAVA_PARAM_BOOL) {
         if (v != 0.0 && v != 1.0)
-            return fail(why, n, "must be 0 or 1, got %g", v);
+            return lava_fail(why, n, "must be 0 or 1, got %g", v);
         return 0;
     }
     int whole = p->type == LAVA_PARAM_INT;
     if ((whole && v != floor(v)) || v < p->min || v > p->max)
-        return fail(why, n, "must be %sbetween %g and %g, got %g", whole ? "a whole number " : "",
+        return lava_fail(why, n, "must be %sbetween %g and %g, got %g", whole ? "a whole number " : "",
                     p->min, p->max, v);
     return 0;
 }
@@ -116,7 +127,7 @@ int lava_params_resolve_quality(const lava_backend *b, lava_quality quality,
                                 lava_warn_fn *warn, void *warn_user)
 {
     if (b->param_count > LAVA_PARAMS_MAX)
-        return fail(err, n, "backend '%s' declares %u parameters; at most %d are supported",
+        return lava_fail(err, n, "backend '%s' declares %u parameters; at most %d are supported",
                     b->name, b->param_count, LAVA_PARAMS_MAX);
     for (uint32_t i = 0; i < b->param_count; i++)
         values->backend[i] = b->params[i].def;
@@ -130,10 +141,10 @@ int lava_params_resolve_quality(const lava_backend *b, lava_quality quality,
         const lava_param_desc *desc;
         double *slot = pv->key ? slot_for(b, values, pv->key, &desc) : NULL;
         if (!slot)
-            return fail(err, n, "backend '%s': quality '%s' sets '%s', which is no parameter",
+            return lava_fail(err, n, "backend '%s': quality '%s' sets '%s', which is no parameter",
                         b->name, preset->name, pv->key ? pv->key : "(null)");
         if (lava_params_check(desc, pv->value, why, sizeof why) != 0)
-            return fail(err, n, "backend '%s': quality '%s': %s %s", b->name, preset->name,
+            return lava_fail(err, n, "backend '%s': quality '%s': %s %s", b->name, preset->name,
                         pv->key, why);
         *slot = pv->value;
     }
@@ -153,18 +164,34 @@ int lava_params_resolve_quality(const lava_backend *b, lava_quality quality,
             continue;
         }
         if (lava_params_check(desc, tp->value, why, sizeof why) != 0)
-            return fail(err, n, "%s:%d: parameters.%s.%s %s", theme->path, tp->line, b->name,
+            return lava_fail(err, n, "%s:%d: parameters.%s.%s %s", theme->path, tp->line, b->name,
                         tp->key, why);
         *slot = tp->value;
     }
 
     for (int i = 0; i < set_count; i++) {
         const lava_param_desc *desc;
-        double *slot = slot_for(b, values, sets[i].key, &desc);
+        double *slot;
+        if (sets[i].by_role) {
+            int r = lava_params_role_index(b, sets[i].role);
+            if (r < 0) {
+                if (warn) {
+                    char msg[512];
+                    snprintf(msg, sizeof msg, "%s: backend '%s' has no %s parameter (ignored)",
+                             sets[i].origin, b->name, lava_params_role_name(sets[i].role));
+                    warn(warn_user, msg);
+                }
+                continue;
+            }
+            desc = &b->params[r];
+            slot = &values->backend[r];
+        } else {
+            slot = slot_for(b, values, sets[i].key, &desc);
+        }
         if (!slot) {
             char keys[1024];
             list_keys(b, keys, sizeof keys);
-            fail(err, n, "%s: backend '%s' has no parameter '%s' (it has: %s)",
+            lava_fail(err, n, "%s: backend '%s' has no parameter '%s' (it has: %s)",
                  sets[i].origin, b->name, sets[i].key, keys);
             return -2;
         }
@@ -172,11 +199,22 @@ int lava_params_resolve_quality(const lava_backend *b, lava_quality quality,
         errno = 0;
         double v = strtod(sets[i].value, &end);
         if (end == sets[i].value || *end || errno == ERANGE) {
-            fail(err, n, "%s: '%s' is not a number", sets[i].origin, sets[i].value);
+            lava_fail(err, n, "%s: '%s' is not a number", sets[i].origin, sets[i].value);
             return -2;
         }
+        if (sets[i].clamp && desc->type != LAVA_PARAM_BOOL && isfinite(v)) {
+            double c = fmin(desc->max, fmax(desc->min, desc->type == LAVA_PARAM_INT ? round(v)
+                                                                                     : v));
+            if (c != v && warn) {
+                char msg[512];
+                snprintf(msg, sizeof msg, "%s: %s takes %g..%g, using %g", sets[i].origin,
+                         desc->key, desc->min, desc->max, c);
+                warn(warn_user, msg);
+            }
+            v = c;
+        }
         if (lava_params_check(desc, v, why, sizeof why) != 0) {
-            fail(err, n, "%s: %s %s", sets[i].origin, desc->key, why);
+            lava_fail(err, n, "%s: %s %s", sets[i].origin, desc->key, why);
             return -2;
         }
         *slot = v;

@@ -23,6 +23,13 @@ typedef struct lava_param_values {
 /* Index of key in a parameter table, or -1. */
 int lava_params_index(const lava_param_desc *params, uint32_t count, const char *key);
 
+/* The index of the backend's parameter playing `role` (lava_backend.role_keys), or -1 if it
+   has none. */
+int lava_params_role_index(const lava_backend *backend, lava_param_role role);
+
+/* A role in words, for messages ("amount of wax", "bond strength"...). */
+const char *lava_params_role_name(lava_param_role role);
+
 /* Checks a value against a parameter's type and range; on failure writes e.g.
    "must be a whole number between 1 and 20000, got 2.5" into why and returns -1. */
 int lava_params_check(const lava_param_desc *param, double value, char *why, size_t why_size);

@@ -5,7 +5,6 @@
 #include <dirent.h>
 #include <dlfcn.h>
 #include <errno.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,30 +12,48 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "lavalamp/error.h"
+#include "params.h"
 #include "paths.h"
 
 /* The descriptor as ABI 1.0 defined it: anything smaller cannot be a backend. */
 #define LAVA_BACKEND_MIN_SIZE offsetof(lava_backend, get_stats)
 
-static int fail(char *err, size_t n, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, n, fmt, ap);
-    va_end(ap);
-    return -1;
-}
 
 /* Refuses a path whose mode lets someone else replace the code we are about to run. */
 static int check_not_writable_by_others(const char *path, const char *what, char *err, size_t n)
 {
     struct stat st;
     if (stat(path, &st) != 0)
-        return fail(err, n, "%s: %s", path, strerror(errno));
+        return lava_fail(err, n, "%s: %s", path, strerror(errno));
     if (st.st_mode & (S_IWGRP | S_IWOTH))
-        return fail(err, n, "%s: refused: the %s is writable by group or others (mode %04o)",
+        return lava_fail(err, n, "%s: refused: the %s is writable by group or others (mode %04o)",
                     path, what, (unsigned)(st.st_mode & 07777));
     return 0;
+}
+
+/* What is wrong with the descriptor's parameter roles, or NULL: each role names a parameter
+   of the table, the amount is whole, the substeps knob is live and not a switch. */
+static const char *roles_problem(const lava_backend *b, char *why, size_t n)
+{
+    for (uint32_t r = 0; b->role_keys && r < b->role_count && r < LAVA_ROLE_COUNT; r++) {
+        const char *key = b->role_keys[r];
+        if (!key)
+            continue;
+        const char *role = lava_params_role_name((lava_param_role)r);
+        int i = lava_params_index(b->params, b->param_count, key);
+        if (i < 0)
+            snprintf(why, n, "its %s role names '%.32s', which is no parameter", role, key);
+        else if (r == LAVA_ROLE_AMOUNT && b->params[i].type != LAVA_PARAM_INT)
+            snprintf(why, n, "its %s role names '%.32s', which is not an int", role, key);
+        else if (r == LAVA_ROLE_SUBSTEPS &&
+                 (!b->params[i].live || b->params[i].type == LAVA_PARAM_BOOL))
+            snprintf(why, n, "its %s role names '%.32s', which is not a live number", role, key);
+        else
+            continue;
+        return why;
+    }
+    return NULL;
 }
 
 /* Is name a --quality level for which the backend has a preset? */
@@ -55,16 +72,16 @@ int lava_plugin_open(const char *path, lava_plugin *plugin, char *err, size_t n)
 {
     memset(plugin, 0, sizeof *plugin);
     if (!path || path[0] != '/')
-        return fail(err, n, "%s: refused: backends are loaded from absolute paths only",
+        return lava_fail(err, n, "%s: refused: backends are loaded from absolute paths only",
                     path ? path : "(null)");
     if (strlen(path) >= sizeof plugin->path)
-        return fail(err, n, "%.64s...: path too long", path);
+        return lava_fail(err, n, "%.64s...: path too long", path);
 
     struct stat st;
     if (stat(path, &st) != 0)
-        return fail(err, n, "%s: %s", path, strerror(errno));
+        return lava_fail(err, n, "%s: %s", path, strerror(errno));
     if (!S_ISREG(st.st_mode))
-        return fail(err, n, "%s: not a regular file", path);
+        return lava_fail(err, n, "%s: not a regular file", path);
     char dir[4096];
     snprintf(dir, sizeof dir, "%s", path);
     char *slash = strrchr(dir, '/');
@@ -80,24 +97,24 @@ int lava_plugin_open(const char *path, lava_plugin *plugin, char *err, size_t n)
     void *handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!handle) {
         const char *why = dlerror();
-        return fail(err, n, "%s: cannot load: %s", path, why ? why : "unknown error");
+        return lava_fail(err, n, "%s: cannot load: %s", path, why ? why : "unknown error");
     }
     const lava_backend *desc = dlsym(handle, LAVA_BACKEND_SYMBOL);
     if (!desc) {
         dlclose(handle);
-        return fail(err, n, "%s: not a lavalamp backend: no '%s' symbol (this lavalamp "
+        return lava_fail(err, n, "%s: not a lavalamp backend: no '%s' symbol (this lavalamp "
                     "speaks backend ABI %d.%d)", path, LAVA_BACKEND_SYMBOL, LAVA_ABI_MAJOR,
                     LAVA_ABI_MINOR);
     }
     if (desc->abi_major != LAVA_ABI_MAJOR) {
-        fail(err, n, "%s: incompatible backend: built for ABI %u.%u, this lavalamp speaks "
+        lava_fail(err, n, "%s: incompatible backend: built for ABI %u.%u, this lavalamp speaks "
              "ABI %d.%d", path, desc->abi_major, desc->abi_minor, LAVA_ABI_MAJOR,
              LAVA_ABI_MINOR);
         dlclose(handle);
         return -1;
     }
     if (desc->struct_size < LAVA_BACKEND_MIN_SIZE) {
-        fail(err, n, "%s: broken backend: descriptor of %zu bytes, ABI %d.0 needs at least %zu",
+        lava_fail(err, n, "%s: broken backend: descriptor of %zu bytes, ABI %d.0 needs at least %zu",
              path, desc->struct_size, LAVA_ABI_MAJOR, (size_t)LAVA_BACKEND_MIN_SIZE);
         dlclose(handle);
         return -1;
@@ -111,22 +128,28 @@ int lava_plugin_open(const char *path, lava_plugin *plugin, char *err, size_t n)
                         : !b->fill_frame ? "fill_frame" : !b->destroy ? "destroy"
                         : (b->param_count && !b->params) ? "params" : NULL;
     if (missing) {
-        fail(err, n, "%s: broken backend: its descriptor has no %s", path, missing);
+        lava_fail(err, n, "%s: broken backend: its descriptor has no %s", path, missing);
         dlclose(handle);
         return -1;
     }
     for (uint32_t i = 0; i < b->param_count; i++) {
         const lava_param_desc *p = &b->params[i];
         if (!p->key || !(p->min <= p->def && p->def <= p->max)) {
-            fail(err, n, "%s: broken backend: parameter %u has no key or a default outside "
+            lava_fail(err, n, "%s: broken backend: parameter %u has no key or a default outside "
                  "its range", path, i);
             dlclose(handle);
             return -1;
         }
     }
     if (b->default_quality && !is_a_level(b, b->default_quality)) {
-        fail(err, n, "%s: broken backend: its default quality '%.32s' is not one of its "
+        lava_fail(err, n, "%s: broken backend: its default quality '%.32s' is not one of its "
              "levels (low, medium, high, ultra, each in its presets)", path, b->default_quality);
+        dlclose(handle);
+        return -1;
+    }
+    char why[160];
+    if (roles_problem(b, why, sizeof why)) {
+        lava_fail(err, n, "%s: broken backend: %s", path, why);
         dlclose(handle);
         return -1;
     }
@@ -160,7 +183,7 @@ int lava_plugin_find(const char *name, const char *extra_dir, lava_plugin *plugi
 {
     memset(plugin, 0, sizeof *plugin);
     if (!valid_name(name))
-        return fail(err, n, "backend '%s': a backend name has only letters, digits, '_' and '-'",
+        return lava_fail(err, n, "backend '%s': a backend name has only letters, digits, '_' and '-'",
                     name ? name : "");
     lava_path_list dirs;
     lava_paths_backends(&dirs, extra_dir);

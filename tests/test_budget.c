@@ -224,22 +224,27 @@ static void test_substep_values(void **state)
     assert_true(lava_budget_substeps(&b, 3, 1, 0) == 1.5);
 }
 
-/* The knob is found by name, only where it is live. */
+/* The knob is the one the descriptor gives the substeps role, whatever its key, and only
+   where it is live. */
 static void test_substep_param(void **state)
 {
     (void)state;
     lava_param_desc params[] = {
         {"particles", "", LAVA_PARAM_INT, 1, 10, 5, 0},
-        {"substeps", "", LAVA_PARAM_INT, 1, 1000, 1, 1},
+        {"work_per_tick", "", LAVA_PARAM_INT, 1, 1000, 1, 1},
     };
+    const char *roles[LAVA_ROLE_COUNT] = {[LAVA_ROLE_SUBSTEPS] = "work_per_tick"};
     lava_backend be;
     memset(&be, 0, sizeof be);
     be.params = params;
     be.param_count = 2;
+    assert_int_equal(lava_budget_substep_param(&be), -1); /* no roles: no knob */
+    be.role_keys = roles;
+    be.role_count = LAVA_ROLE_COUNT;
     assert_int_equal(lava_budget_substep_param(&be), 1);
     params[1].live = 0;
     assert_int_equal(lava_budget_substep_param(&be), -1);
-    params[1] = (lava_param_desc){"step_rate", "", LAVA_PARAM_INT, 20, 480, 40, 1};
+    params[1] = (lava_param_desc){"work_per_tick", "", LAVA_PARAM_INT, 20, 480, 40, 1};
     assert_int_equal(lava_budget_substep_param(&be), 1);
     params[1].type = LAVA_PARAM_BOOL;
     assert_int_equal(lava_budget_substep_param(&be), -1);

@@ -63,10 +63,11 @@ static void test_everything(void **state)
     assert_int_equal(o.set_count, 3);
     assert_string_equal(o.sets[0].key, "particles");
     assert_string_equal(o.sets[0].value, "900");
-    assert_string_equal(o.sets[1].key, "bond_strength");
+    assert_true(o.sets[1].by_role && o.sets[1].role == LAVA_ROLE_BOND_STRENGTH);
+    assert_string_equal(o.sets[1].key, "");
     assert_string_equal(o.sets[1].value, "3.5");
     assert_string_equal(o.sets[1].origin, "-B3.5");
-    assert_string_equal(o.sets[2].key, "particles");
+    assert_true(o.sets[2].by_role && o.sets[2].role == LAVA_ROLE_AMOUNT);
     assert_string_equal(o.sets[2].value, "1200");
 }
 
@@ -76,11 +77,18 @@ static void test_shorthands(void **state)
     lava_options o;
     char err[512];
     assert_int_equal(PARSE(&o, err, "-B1", "-D2", "-G0.3", "-P500", "-T0.4"), 0);
-    const char *keys[] = {"bond_strength", "split_distance", "grid_cell", "particles",
-                          "iso_threshold"};
+    /* -G and -T are the surface's own keys; -B -D -P name roles, whatever the backend's keys. */
+    const char *keys[] = {"", "", "grid_cell", "", "iso_threshold"};
+    const int by_role[] = {1, 1, 0, 1, 0};
+    const lava_param_role roles[] = {LAVA_ROLE_BOND_STRENGTH, LAVA_ROLE_SPLIT_DISTANCE, 0,
+                                     LAVA_ROLE_AMOUNT, 0};
     assert_int_equal(o.set_count, 5);
-    for (int i = 0; i < 5; i++)
+    for (int i = 0; i < 5; i++) {
         assert_string_equal(o.sets[i].key, keys[i]);
+        assert_int_equal(o.sets[i].by_role, by_role[i]);
+        if (by_role[i])
+            assert_int_equal(o.sets[i].role, roles[i]);
+    }
 }
 
 static void test_geometry(void **state)

@@ -510,6 +510,15 @@ static const lava_quality_preset box2d_presets[] = {
     {"low", box2d_low, 4}, {"medium", box2d_medium, 4}, {"high", box2d_high, 4},
     {"ultra", box2d_ultra, 4}};
 
+// Indexed by lava_param_role (C++ has no designated array initialisers): amount, substeps
+// (Box2D steps at a fixed rate, so its knob is the step rate), bond strength (none: a bond's
+// stiffness follows the body size), split distance.
+static const char *const box2d_roles[LAVA_ROLE_COUNT] = {"bodies", "step_rate", nullptr,
+                                                          "split_distance"};
+static_assert(LAVA_ROLE_AMOUNT == 0 && LAVA_ROLE_SUBSTEPS == 1 && LAVA_ROLE_BOND_STRENGTH == 2 &&
+                  LAVA_ROLE_SPLIT_DISTANCE == 3 && LAVA_ROLE_COUNT == 4,
+              "box2d_roles is in lava_param_role order");
+
 extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {
     LAVA_ABI_MAJOR,
     LAVA_ABI_MINOR,
@@ -530,4 +539,6 @@ extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {
     // The benchmark's pick: medium's 100 bodies at 30 Hz are within 10% of ultra at just
     // under a twentieth of its cost (docs/backend-box2d.md "Resolution", docs/BENCHMARKS.md).
     "medium",
+    box2d_roles,
+    LAVA_ROLE_COUNT,
 };

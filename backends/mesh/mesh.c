@@ -787,6 +787,11 @@ static const lava_quality_preset mesh_presets[] = {
     MESH_PRESET("low", mesh_low), MESH_PRESET("medium", mesh_medium),
     MESH_PRESET("high", mesh_high), MESH_PRESET("ultra", mesh_ultra)};
 
+static const char *const mesh_roles[LAVA_ROLE_COUNT] = {
+    [LAVA_ROLE_AMOUNT] = "blobs",
+    [LAVA_ROLE_SUBSTEPS] = "substeps",
+};
+
 LAVA_EXPORT const lava_backend lava_backend_entry = {
     .abi_major = LAVA_ABI_MAJOR,
     .abi_minor = LAVA_ABI_MINOR,
@@ -806,4 +811,6 @@ LAVA_EXPORT const lava_backend lava_backend_entry = {
     .preset_count = sizeof mesh_presets / sizeof mesh_presets[0],
     /* The benchmark's pick: within 10% of ultra at a twentieth of its cost. */
     .default_quality = "low",
+    .role_keys = mesh_roles,
+    .role_count = LAVA_ROLE_COUNT,
 };

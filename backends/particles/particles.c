@@ -496,6 +496,13 @@ static const lava_quality_preset particles_presets[] = {
     PRESET("low", particles_low), PRESET("medium", particles_medium),
     PRESET("high", particles_high), PRESET("ultra", particles_ultra)};
 
+static const char *const particles_roles[LAVA_ROLE_COUNT] = {
+    [LAVA_ROLE_AMOUNT] = "particles",
+    [LAVA_ROLE_SUBSTEPS] = "substeps",
+    [LAVA_ROLE_BOND_STRENGTH] = "bond_strength",
+    [LAVA_ROLE_SPLIT_DISTANCE] = "split_distance",
+};
+
 LAVA_EXPORT const lava_backend lava_backend_entry = {
     .abi_major = LAVA_ABI_MAJOR,
     .abi_minor = LAVA_ABI_MINOR,
@@ -518,4 +525,6 @@ LAVA_EXPORT const lava_backend lava_backend_entry = {
        wax's, so no level below ultra is within 10% yet (docs/BENCHMARKS.md); medium is the
        cheapest level whose lamp has the look. */
     .default_quality = "medium",
+    .role_keys = particles_roles,
+    .role_count = LAVA_ROLE_COUNT,
 };

@@ -13,7 +13,7 @@ extern "C" {
 /* ABI law: a new major breaks every plugin; a new minor only appends fields at the end of a
    struct (the host reads a field only when the plugin's struct_size covers it). */
 #define LAVA_ABI_MAJOR 1
-#define LAVA_ABI_MINOR 3
+#define LAVA_ABI_MINOR 4
 
 /* The one symbol a backend exports: `const lava_backend lava_backend_entry = {...};` */
 #define LAVA_BACKEND_SYMBOL "lava_backend_entry"
@@ -40,6 +40,20 @@ typedef struct lava_param_desc {
     double def;           /* default, inside the range */
     int live;             /* 1 if set_param may change it while running */
 } lava_param_desc;
+
+/* ---- Parameter roles (ABI 1.4) ------------------------------------------------------------ */
+
+/* What the host does with a parameter beyond --set and themes. The host names no backend
+   parameter itself: it finds the one playing a role through lava_backend.role_keys. */
+typedef enum lava_param_role {
+    LAVA_ROLE_AMOUNT = 0,          /* pieces of wax (an int): --count, and the report's -P */
+    LAVA_ROLE_SUBSTEPS = 1,        /* live, not bool: the least physics work per 1/120 s step
+                                      (substeps, or a fixed engine's step rate); the frame
+                                      budget lowers it toward its minimum when frames run late */
+    LAVA_ROLE_BOND_STRENGTH = 2,   /* the report's -B */
+    LAVA_ROLE_SPLIT_DISTANCE = 3,  /* the report's -D */
+    LAVA_ROLE_COUNT                /* appended to, never reordered */
+} lava_param_role;
 
 /* ---- The lamp as physics sees it (units: centimetres, seconds, watts) -------------------- */
 
@@ -155,6 +169,14 @@ typedef struct lava_sim lava_sim; /* opaque to the host */
 
 /* Running totals and a snapshot of the lamp, for --stats and tests. Counters count events
    since create; heights in cm. A backend sets what it can and leaves the rest at 0. */
+/* One named stage of a backend's step (its step file's pipeline, as Box2D's step is) and the
+   time spent in it since create. */
+#define LAVA_STATS_MAX_STAGES 12
+typedef struct lava_stage_time {
+    const char *name;         /* static, lower_snake_case: "neighbours", "forces"... */
+    double seconds;           /* monotonic wall time inside the stage */
+} lava_stage_time;
+
 typedef struct lava_stats {
     size_t struct_size;
     double sim_time;          /* simulated seconds since create */
@@ -176,6 +198,9 @@ typedef struct lava_stats {
     uint64_t substeps;        /* integrator substeps since create: each 1/120 s step takes one
                                  or more, as its stability bound needs, so cost per substep
                                  can be measured honestly */
+    /* ABI 1.4; an older plugin leaves the host's zero. */
+    uint32_t stage_count;     /* stages filled, at most LAVA_STATS_MAX_STAGES, in step order */
+    lava_stage_time stages[LAVA_STATS_MAX_STAGES];
 } lava_stats;
 
 /* ---- Quality levels (ABI 1.1) ---------------------------------------------------------------- */
@@ -236,6 +261,13 @@ typedef struct lava_backend {
        presets' names. It should be the benchmark's pick for this backend: the cheapest level
        close enough to ultra (docs/BENCHMARKS.md). */
     const char *default_quality;
+
+    /* ABI 1.4, optional (NULL/0: no roles): the key of the parameter playing each
+       lava_param_role, indexed by role; role_count entries, each NULL (no such parameter) or
+       a key of `params`. The loader refuses a key the table lacks, an amount that is not an
+       int and a substeps knob that is not live. */
+    const char *const *role_keys;
+    uint32_t role_count;
 } lava_backend;
 
 #ifdef __cplusplus

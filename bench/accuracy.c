@@ -161,9 +161,11 @@ static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max,
     return n;
 }
 
-static double surface_volume(lava_surface *surf, const bench_scene *s, const lava_frame *f,
-                             lava_geometry *g)
+/* The volume of the wax the program draws for s->frame, made by surf (not the session's own
+   extractor, whose blending follows the timed frames). */
+static double surface_volume(lava_surface *surf, const lava_session *s, lava_geometry *g)
 {
+    const lava_frame *f = &s->frame;
     if (f->mesh_count) {
         double v = 0;
         for (uint32_t m = 0; m < f->mesh_count; m++)
@@ -173,8 +175,10 @@ static double surface_volume(lava_surface *surf, const bench_scene *s, const lav
     }
     lava_demand d;
     bench_view_demand(s, LAVA_WANT_SURFACE, &d);
-    lava_surface_options so = bench_surface_options(s, &d);
-    if (lava_surface_build(surf, f->groups, f->group_count, &so, g, NULL) != 0)
+    lava_surface_options so;
+    lava_surface_report report;
+    lava_session_wax_into(s, surf, &d, 1.0, g, &so, &report);
+    if (report.flags & LAVA_SURFACE_OUT_OF_MEMORY)
         return NAN;
     return bench_geometry_volume(g->vertices, g->indices, g->index_count, NULL);
 }
@@ -185,7 +189,7 @@ static double surface_volume(lava_surface *surf, const bench_scene *s, const lav
 static void run_longrun(const bench_config *c, const char *name, longrun_job *j, double weight,
                         int timing_only)
 {
-    bench_scene s;
+    lava_session s;
     char err[8192];
     if (bench_scene_open(&s, name, (lava_quality)j->level, NULL, 0, j->seed, err,
                          sizeof err) != 0) {
@@ -197,15 +201,14 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
     hist_init(&j->fall, 0, SPEED_MAX, SPEED_BINS);
     enum { MAX_BLOBS = 1 << 16 };
     blob_sample *prev = malloc(MAX_BLOBS * sizeof *prev), *cur = malloc(MAX_BLOBS * sizeof *cur);
-    /* The timed frames' surface apart from the volume's: a surface keeps state between
-       builds, so each sees its own sequence of frames. */
-    lava_surface *surf = lava_surface_create(), *frame_surf = lava_surface_create();
+    /* The volume's surface apart from the timed frames' (the session's own): a surface keeps
+       state between builds, so each sees its own sequence of frames. */
+    lava_surface *surf = lava_surface_create();
     lava_geometry geo = {0};
-    if (!prev || !cur || !surf || !frame_surf) {
+    if (!prev || !cur || !surf) {
         free(prev);
         free(cur);
         lava_surface_destroy(surf);
-        lava_surface_destroy(frame_surf);
         bench_scene_close(&s);
         return;
     }
@@ -222,7 +225,6 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
         skip = timed_to + 1;
     long surface_from = skip > timed_to ? skip : timed_to + 1;
     bench_level_timing *timing = j->timed ? &j->timing : NULL;
-    lava_surface_options so = bench_surface_options(&s, &demand);
     /* A run planned to take minutes says how far it is, four times. */
     long quarter = weight > 120 ? samples / 4 : 0;
     double t0 = bench_cpu_now();
@@ -236,26 +238,19 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
             break;
         double step_cpu = time_physics ? bench_cpu_now() : 0;
         if (time_surface) {
-            /* A frame every 1/30 s, as the program draws them (a surface that keeps state from
-               frame to frame costs what it costs there): fill, then the wax's surface. */
+            /* A frame every 1/30 s, made as the program makes them (a surface that keeps state
+               from frame to frame costs what it costs there): fill, then the wax. */
             long steps = lround(c->sample_every / LAVA_PHYSICS_STEP);
             for (long i = 0; i < steps; i++) {
-                s.plugin.backend.step(s.sim, LAVA_PHYSICS_STEP);
+                lava_session_step(&s, LAVA_PHYSICS_STEP);
                 if (++frame_steps < STEPS_PER_FRAME)
                     continue;
                 frame_steps = 0;
-                lava_frame f;
-                memset(&f, 0, sizeof f);
-                f.struct_size = sizeof f;
+                lava_demand frame_demand = demand;
                 double fill_cpu = bench_cpu_now();
-                s.plugin.backend.fill_frame(s.sim, &demand, &f);
-                lava_geometry_clear(&geo);   /* a frame without groups builds nothing */
-                if (f.group_count)
-                    lava_surface_build(frame_surf, f.groups, f.group_count, &so, &geo, NULL);
+                bench_scene_frame(&s, &frame_demand);
                 timing->surface_cpu_s += bench_cpu_now() - fill_cpu;
-                timing->triangles += geo.index_count / 3.0;
-                for (uint32_t m = 0; m < f.mesh_count; m++)
-                    timing->triangles += f.meshes[m].index_count / 3.0;
+                timing->triangles += s.wax.index_count / 3.0;
                 timing->surface_frames++;
             }
         } else {
@@ -275,10 +270,8 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
             bench_poll();
             continue;
         }
-        lava_frame f;
-        memset(&f, 0, sizeof f);
-        f.struct_size = sizeof f;
-        s.plugin.backend.fill_frame(s.sim, &demand, &f);
+        lava_session_fill_frame(&s, &demand);
+        const lava_frame f = s.frame;
         uint32_t n = frame_blobs(&f, cur, MAX_BLOBS, &j->height);
         /* The pool (the largest blob) is not a rising or falling blob. */
         uint32_t pool = 0;
@@ -313,7 +306,7 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
             j->non_finite = st.non_finite;
         /* A planar backend's wax is a slab in z = 0: it has no volume to compare. */
         if ((k - skip) % VOLUME_EVERY == 0 && !(f.flags & LAVA_FRAME_PLANAR)) {
-            double v = surface_volume(surf, &s, &f, &geo);
+            double v = surface_volume(surf, &s, &geo);
             if (isfinite(v) && s.lamp.wax_volume > 0) {
                 j->volume_sum += v / s.lamp.wax_volume;
                 j->volume_samples++;
@@ -326,7 +319,6 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
         timing->done = timing->physics_sim_s > 0 && timing->surface_frames > 0;
     lava_geometry_free(&geo);
     lava_surface_destroy(surf);
-    lava_surface_destroy(frame_surf);
     free(prev);
     free(cur);
     bench_scene_close(&s);
@@ -350,7 +342,7 @@ int bench_time_level(const bench_config *c, const char *backend, lava_quality q,
 /* The parameter that forces a backend's step size: least substeps per 1/120 s, or a step
    rate; base: its value in the scene (opened at the default level). The name is the bench's
    own string: the scene's plugin, and its descriptor, go when the scene closes. */
-static const char *step_knob(const bench_scene *s, double *base, double *step_of_one)
+static const char *step_knob(const lava_session *s, double *base, double *step_of_one)
 {
     static const char *const knobs[] = {"substeps", "step_rate"};
     static const double step_of_one_of[] = {LAVA_PHYSICS_STEP, 1.0};
@@ -368,7 +360,7 @@ static const char *step_knob(const bench_scene *s, double *base, double *step_of
 
 static void run_conv(const bench_config *c, const char *name, conv_job *j)
 {
-    bench_scene s;
+    lava_session s;
     char err[8192];
     if (bench_scene_open(&s, name, LAVA_QUALITY_BACKEND_DEFAULT, NULL, 0, BENCH_SEED, err,
                          sizeof err) != 0)
@@ -601,7 +593,7 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
     for (int b = 0; b < backends && conv_runs; b++) {
         if (!selected[b])
             continue;
-        bench_scene s;
+        lava_session s;
         char err[8192];
         double base = 0, one = 0;
         const char *knob = NULL;

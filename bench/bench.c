@@ -67,105 +67,12 @@ void bench_progress(const char *fmt, ...)
     va_end(ap);
 }
 
-int bench_scene_open(bench_scene *s, const char *backend, lava_quality quality,
-                     const bench_set *sets, int set_count, uint64_t seed, char *err, size_t n)
-{
-    memset(s, 0, sizeof *s);
-    char path[4096];
-    lava_setting settings[LAVA_CLI_MAX_SETS];
-    for (int i = 0; i < set_count && i < LAVA_CLI_MAX_SETS; i++) {
-        memset(&settings[i], 0, sizeof settings[i]);
-        snprintf(settings[i].key, sizeof settings[i].key, "%s", sets[i].key);
-        snprintf(settings[i].value, sizeof settings[i].value, "%.17g", sets[i].value);
-        snprintf(settings[i].origin, sizeof settings[i].origin, "bench %s=%g", sets[i].key,
-                 sets[i].value);
-    }
-    if (lava_theme_find(LAVA_DEFAULT_THEME, path, sizeof path, err, n) != 0 ||
-        lava_theme_load(path, &s->theme, err, n, NULL, NULL) != 0 ||
-        lava_plugin_find(backend, NULL, &s->plugin, err, n) != 0)
-        return -1;
-    if (lava_params_resolve_quality(&s->plugin.backend, quality, &s->theme, settings,
-                                    set_count < LAVA_CLI_MAX_SETS ? set_count
-                                                                  : LAVA_CLI_MAX_SETS,
-                                    &s->values, err, n, NULL, NULL) != 0) {
-        lava_plugin_close(&s->plugin);
-        return -1;
-    }
-    lava_theme_lamp(&s->theme, &s->lamp);
-    lava_create_info info = {sizeof info, &s->lamp, s->values.backend, seed};
-    s->sim = s->plugin.backend.create(&info, err, n);
-    if (!s->sim) {
-        lava_plugin_close(&s->plugin);
-        return -1;
-    }
-    return 0;
-}
-
-void bench_scene_close(bench_scene *s)
-{
-    if (s->sim)
-        s->plugin.backend.destroy(s->sim);
-    s->sim = NULL;
-    lava_plugin_close(&s->plugin);
-}
-
-void bench_scene_run(bench_scene *s, double seconds)
-{
-    long steps = lround(seconds / LAVA_PHYSICS_STEP);
-    for (long i = 0; i < steps; i++) {
-        s->plugin.backend.step(s->sim, LAVA_PHYSICS_STEP);
-        /* Once a simulated second, so a finished accuracy run's core is soon given the next
-           (a wait4 that finds nothing costs microseconds). */
-        if (i % 120 == 119)
-            bench_poll();
-    }
-}
-
-int bench_scene_set(bench_scene *s, const char *key, double value)
-{
-    const lava_backend *b = &s->plugin.backend;
-    int i = lava_params_index(b->params, b->param_count, key);
-    char err[512];
-    if (i < 0 || !b->set_param || lava_params_check(&b->params[i], value, err, sizeof err) != 0)
-        return -1;
-    return b->set_param(s->sim, (uint32_t)i, value, err, sizeof err);
-}
-
 /* CPU seconds per simulated second of physics alone. */
-static double time_physics(bench_scene *s, double seconds)
+static double time_physics(lava_session *s, double seconds)
 {
     double t0 = bench_cpu_now();
     bench_scene_run(s, seconds);
     return (bench_cpu_now() - t0) / seconds;
-}
-
-void bench_view_demand(const bench_scene *s, uint32_t wants, lava_demand *demand)
-{
-    lava_camera cam;
-    double bottom, top, radius;
-    lava_lathe_bounds(&s->theme, &bottom, &top, &radius);
-    lava_camera_init(&cam, (float)bottom, (float)top, (float)radius, BENCH_FRAME_WIDTH,
-                     BENCH_FRAME_HEIGHT);
-    float p0[3] = {0, 0, 0}, p1[3] = {0, (float)s->theme.bottle.height, 0}, x, y0, y1;
-    lava_camera_project(&cam, p0, BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT, &x, &y0);
-    lava_camera_project(&cam, p1, BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT, &x, &y1);
-    *demand = (lava_demand){
-        .struct_size = sizeof *demand, .wants = wants,
-        .viewport_width = BENCH_FRAME_WIDTH, .viewport_height = BENCH_FRAME_HEIGHT,
-        .bottle_pixels = fabs((double)y0 - y1), .visible_y0 = 0,
-        .visible_y1 = s->theme.bottle.height, .frame_budget = 1.0 / BENCH_FRAME_RATE,
-    };
-}
-
-lava_surface_options bench_surface_options(const bench_scene *s, const lava_demand *demand)
-{
-    lava_surface_options so = lava_surface_options_default();
-    so.cell_size = s->values.host[LAVA_HOST_GRID_CELL] > 0
-                       ? s->values.host[LAVA_HOST_GRID_CELL]
-                       : lava_surface_cell_for_view(s->theme.bottle.height, demand->bottle_pixels,
-                                                    LAVA_SURFACE_PIXELS_PER_CELL);
-    so.threshold = s->values.host[LAVA_HOST_ISO_THRESHOLD];
-    return so;
 }
 
 int bench_run_program(char **argv, int argc, double *cpu_s, double *rss_mb)
@@ -301,7 +208,7 @@ static FILE *open_csv(const bench_config *c, const char *file)
     return f;
 }
 
-static uint64_t scene_substeps(bench_scene *s)
+static uint64_t scene_substeps(lava_session *s)
 {
     lava_stats st;
     memset(&st, 0, sizeof st);
@@ -326,7 +233,7 @@ static void particles_scaling(const bench_config *c)
                  "particle_substeps_per_s\n");
     for (size_t i = 0; i < sizeof counts / sizeof counts[0]; i++) {
         bench_set set = {"particles", counts[i]};
-        bench_scene s;
+        lava_session s;
         char err[8192];
         if (bench_scene_open(&s, "particles", LAVA_QUALITY_BACKEND_DEFAULT,
                              &set, 1, BENCH_SEED, err, sizeof err) != 0) {
@@ -359,7 +266,7 @@ static void particles_scaling(const bench_config *c)
 static void mesh_blobs(const bench_config *c)
 {
     const int blobs[] = {4, 10, 20}, levels[] = {2, 3};
-    bench_scene probe;
+    lava_session probe;
     char err[8192];
     if (bench_scene_open(&probe, "mesh", LAVA_QUALITY_BACKEND_DEFAULT, NULL, 0, BENCH_SEED, err,
                          sizeof err) != 0)
@@ -382,7 +289,7 @@ static void mesh_blobs(const bench_config *c)
         for (size_t i = 0; i < sizeof blobs / sizeof blobs[0]; i++) {
             bench_set sets[] = {{"blob_count", blobs[i]}, {"blobs", blobs[i]},
                                 {"level", levels[l]}};
-            bench_scene s;
+            lava_session s;
             if (bench_scene_open(&s, "mesh", LAVA_QUALITY_BACKEND_DEFAULT,
                                  sets, 3, BENCH_SEED, err, sizeof err) != 0) {
                 bench_progress("mesh blobs: %s", err);

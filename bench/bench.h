@@ -9,6 +9,7 @@
 #include "cli.h"
 #include "params.h"
 #include "plugin.h"
+#include "session.h"
 #include "surface.h"
 #include "theme.h"
 
@@ -59,14 +60,6 @@ lava_quality bench_default_level(const char *backend);
    where a second run adds nothing but two minutes of CPU to a run that must fit in 15. */
 int bench_ultra_runs(const char *backend);
 
-/* A running simulation of the default theme at one quality level. */
-typedef struct bench_scene {
-    lava_theme theme;
-    lava_lamp lamp;
-    lava_plugin plugin;
-    lava_param_values values;
-    lava_sim *sim;
-} bench_scene;
 
 /* A --set KEY=VALUE as the bench writes it. */
 typedef struct bench_set {
@@ -74,17 +67,23 @@ typedef struct bench_set {
     double value;
 } bench_set;
 
-int bench_scene_open(bench_scene *s, const char *backend, lava_quality quality,
+/* The bench's scene (bench/scene.c): the default theme opened as the program opens it
+   (session.h), at one quality level, with the given --set values and seed. 0, or -1 with err
+   set. */
+int bench_scene_open(lava_session *s, const char *backend, lava_quality quality,
                      const bench_set *sets, int set_count, uint64_t seed, char *err,
                      size_t err_size);
-void bench_scene_close(bench_scene *s);
-void bench_scene_run(bench_scene *s, double seconds);
-/* What the program asks of the backend for a 600x900 view of the whole lamp, and the surface
-   options it then uses (the level's grid_cell, or the cell sized to that view). */
-void bench_view_demand(const bench_scene *s, uint32_t wants, lava_demand *demand);
-lava_surface_options bench_surface_options(const bench_scene *s, const lava_demand *demand);
+void bench_scene_close(lava_session *s);
+/* Steps the physics for `seconds`, giving finished accuracy runs their next job meanwhile. */
+void bench_scene_run(lava_session *s, double seconds);
+/* What the program asks of the backend for its first frame of the whole lamp at
+   BENCH_FRAME_WIDTH x BENCH_FRAME_HEIGHT and BENCH_FRAME_RATE. */
+void bench_view_demand(const lava_session *s, uint32_t wants, lava_demand *demand);
+/* The program's frame of that view, into s->frame and s->wax, as the program makes its
+   first frame (a planar backend's turns the view square-on, and *demand follows). */
+void bench_scene_frame(lava_session *s, lava_demand *demand);
 /* Sets a live parameter of the running scene by key; 0 or -1. */
-int bench_scene_set(bench_scene *s, const char *key, double value);
+int bench_scene_set(lava_session *s, const char *key, double value);
 
 /* Runs lavalamp's main with argv in a child, stdout discarded: 0 and its CPU seconds (all
    threads) and, when rss_mb is not NULL, its peak resident memory; -1 if it failed. */

@@ -127,7 +127,7 @@ static int surface_difference(int frames, double every, double fine_cell, double
    in alternating chunks (so a busy machine slows both alike). */
 static double physics_only_ratio(const char *name, const bench_config *c)
 {
-    bench_scene with_frames, bare;
+    lava_session with_frames, bare;
     char err[8192];
     if (bench_scene_open(&with_frames, name, LAVA_QUALITY_BACKEND_DEFAULT,
                          NULL, 0, BENCH_SEED, err, sizeof err) != 0)

@@ -24,6 +24,7 @@
 #include "params.h"
 #include "paths.h"
 #include "plugin.h"
+#include "session.h"
 #include "stepper.h"
 #include "surface.h"
 #include "theme.h"
@@ -55,25 +56,16 @@ typedef struct app {
     const lava_options *opt;
     const char *program;
 
-    lava_theme theme;
-    lava_lamp lamp;
-    lava_lamp_geometry lamp_geometry;
-    unsigned lamp_serial;
-
-    lava_plugin plugin;
-    const lava_backend *backend;
-    lava_sim *sim;
-    lava_param_values values;
+    /* The lamp: theme, backend, simulation and the frame made from it (session.h). */
+    lava_session s;
+    lava_session_config session_config;
     /* Non-finite values: the scene restarts from its seed; the first is logged, the rest
        counted. restart_failed: the backend would not start again (the lamp goes on). */
     unsigned long restarts;
     int restart_failed;
     lava_watch theme_watch;     /* the theme's file: an edit reloads it */
 
-    lava_surface *surface;
-    lava_geometry wax;          /* the wax the last frame made */
-    float wax_cell_pixels;      /* its surface cells' size on screen (lava_scene) */
-    lava_frame frame;
+    float wax_cell_pixels;      /* the session's wax: its surface cells' size on screen */
     /* The window's pipelined frames (pipeline_frame) draw this while the worker makes the
        next into `wax`; valid for the simulation and lamp it was made from. */
     lava_geometry wax_shown;
@@ -92,7 +84,6 @@ typedef struct app {
     lava_camera camera;
 
     lava_stepper stepper;
-    double sim_time;            /* simulated seconds so far (host's count) */
     double next_stats_time;
     FILE *stats;
 
@@ -101,10 +92,7 @@ typedef struct app {
     int held[4];                /* arrow keys held: left, right, up, down */
     lava_framestats frame_stats;
     char overlay[64];
-    double surface_cell;        /* cm, last cell size used */
     double surface_scale;       /* the frame budget's widening of the view-sized cell (1 = none) */
-    uint32_t surface_said;      /* LAVA_SURFACE_* clamps and caps already reported */
-    uint32_t surface_first;     /* first index of the surface's triangles in `wax` */
     double presented_at;        /* when the last frame's work was done and present began */
     int show_grid;              /* G: the surface's cells drawn as wire lines */
     int grid_said;              /* "no surface grid" said for this backend */
@@ -131,6 +119,12 @@ static void warn_to_stderr(void *user, const char *message)
 {
     (void)user;
     fprintf(stderr, "lavalamp: warning: %s\n", message);
+}
+
+static void note_to_stderr(void *user, const char *message)
+{
+    (void)user;
+    fprintf(stderr, "lavalamp: %s\n", message);
 }
 
 static void error(const char *fmt, ...)
@@ -197,31 +191,14 @@ static int list_backends(const lava_options *opt)
 
 /* ---- Theme, backend, video ------------------------------------------------------------------ */
 
-static int load_theme(const char *name_or_path, lava_theme *theme)
+static int load_theme(app *a, const char *name_or_path)
 {
-    char path[4096], err[8192];
-    if (lava_theme_find(name_or_path, path, sizeof path, err, sizeof err) != 0 ||
-        lava_theme_load(path, theme, err, sizeof err, warn_to_stderr, NULL) != 0) {
+    char err[8192];
+    if (lava_session_load_theme(&a->s, name_or_path, err, sizeof err) != 0) {
         error("%s", err);
         return -1;
     }
     return 0;
-}
-
-/* --count as a setting of the backend's amount-of-wax parameter (LAVA_ROLE_AMOUNT), clamped
-   to its range (a screensaver slider must not stop the lamp when the backend changes).
-   Returns 1 if it was written into *s, 0 if there is no count. */
-static int count_setting(const app *a, lava_setting *s)
-{
-    if (a->opt->count <= 0)
-        return 0;
-    memset(s, 0, sizeof *s);
-    s->by_role = 1;
-    s->role = LAVA_ROLE_AMOUNT;
-    s->clamp = 1;
-    snprintf(s->value, sizeof s->value, "%ld", a->opt->count);
-    snprintf(s->origin, sizeof s->origin, "--count %ld", a->opt->count);
-    return 1;
 }
 
 /* The --quality level the running backend uses: the one asked for, or its own default. */
@@ -229,54 +206,20 @@ static const char *quality_in_use(const app *a)
 {
     lava_quality q = a->opt->quality;
     return lava_cli_quality_name(q == LAVA_QUALITY_BACKEND_DEFAULT
-                                     ? lava_params_default_quality(a->backend) : q);
-}
-
-/* A fresh simulation from the seed, with the lamp and parameters already resolved. */
-static lava_sim *new_sim(const app *a, char *err, size_t err_size)
-{
-    lava_create_info info = {
-        .struct_size = sizeof info,
-        .lamp = &a->lamp,
-        .params = a->values.backend,
-        .seed = a->opt->seed,
-    };
-    err[0] = '\0';
-    return a->backend->create(&info, err, err_size);
+                                     ? lava_params_default_quality(a->s.backend) : q);
 }
 
 /* Creates the simulation for the current theme and backend. Returns 0, 1 or 2 (exit status). */
 static int create_sim(app *a)
 {
     char err[8192];
-    /* --count first, so an explicit --set of the same key wins. */
-    static lava_setting sets[LAVA_CLI_MAX_SETS + 1];
-    int n = count_setting(a, &sets[0]);
-    memcpy(sets + n, a->opt->sets, (size_t)a->opt->set_count * sizeof sets[0]);
-    int r = lava_params_resolve_quality(a->backend, a->opt->quality, &a->theme, sets,
-                                        n + a->opt->set_count, &a->values, err, sizeof err,
-                                        warn_to_stderr, NULL);
+    int r = lava_session_start(&a->s, err, sizeof err);
     if (r != 0) {
         error("%s", err);
-        return r == -2 ? 2 : 1;
+        return r;
     }
-    lava_theme_lamp(&a->theme, &a->lamp);
-    a->sim = new_sim(a, err, sizeof err);
-    if (!a->sim) {
-        error("backend '%s' could not start: %s", a->backend->name,
-              err[0] ? err : "(no reason given)");
-        return 1;
-    }
-    a->sim_time = 0.0;
     a->next_stats_time = 1.0;
     return 0;
-}
-
-static void destroy_sim(app *a)
-{
-    if (a->sim)
-        a->backend->destroy(a->sim);
-    a->sim = NULL;
 }
 
 static int open_video(app *a, const char *name, const lava_video_config *config)
@@ -329,14 +272,11 @@ static int open_video(app *a, const char *name, const lava_video_config *config)
 
 static void rebuild_lamp(app *a)
 {
-    if (lava_lathe_build_lamp(&a->theme, &a->lamp_geometry) != 0)
+    if (lava_session_rebuild_lamp(&a->s) != 0)
         error("out of memory building the lamp's geometry");
-    a->lamp_serial++;
-    double bottom, top, radius;
-    lava_lathe_bounds(&a->theme, &bottom, &top, &radius);
     float yaw = a->camera.yaw, pitch = a->camera.pitch;
-    int keep_angles = a->lamp_serial > 1;
-    lava_camera_init(&a->camera, (float)bottom, (float)top, (float)radius, a->width, a->height);
+    int keep_angles = a->s.lamp_serial > 1;
+    lava_session_camera(&a->s, a->width, a->height, &a->camera);
     if (keep_angles)
         lava_camera_set_angles(&a->camera, yaw, pitch);
 }
@@ -344,147 +284,22 @@ static void rebuild_lamp(app *a)
 /* The part of the glass on screen and its projected height, for the frame's demand. */
 static void view_demand(const app *a, lava_demand *d)
 {
-    const double h = a->theme.bottle.height;
-    float lo = INFINITY, hi = -INFINITY, top_px = 0, bottom_px = 0;
-    enum { SAMPLES = 33 };
-    for (int i = 0; i < SAMPLES; i++) {
-        float y = (float)(h * i / (SAMPLES - 1));
-        float p[3] = {0.0f, y, 0.0f}, px, py;
-        if (lava_camera_project(&a->camera, p, a->width, a->height, &px, &py) != 0)
-            continue;
-        if (i == 0)
-            bottom_px = py;
-        if (i == SAMPLES - 1)
-            top_px = py;
-        if (py >= 0 && py <= a->height && px >= 0 && px <= a->width) {
-            lo = fminf(lo, y);
-            hi = fmaxf(hi, y);
-        }
-    }
-    d->struct_size = sizeof *d;
-    d->viewport_width = a->width;
-    d->viewport_height = a->height;
-    d->bottle_pixels = fabs((double)bottom_px - (double)top_px);
-    /* A margin of a few cm, so wax just off screen but reaching into it is still drawn. */
-    d->visible_y0 = lo <= hi ? lo - 3.0 : 0.0;
-    d->visible_y1 = lo <= hi ? hi + 3.0 : h;
-    d->frame_budget = 1.0 / a->opt->rate;
+    lava_session_view_demand(&a->s, &a->camera, a->width, a->height, a->opt->rate, d);
 }
 
-/* A blob's field reaches past its balls, so wax lying against the glass would be surfaced
-   through it (and show untinted, outside the liquid). Wax cannot pass the glass: vertices
-   beyond it are moved onto it, just inside, and the blob is drawn pressed flat there. */
-static void press_against_glass(lava_geometry *wax, uint32_t first_vertex, const lava_bottle *b)
-{
-    const float inset = 0.02f; /* cm, clear of the liquid's surface */
-    for (uint32_t v = first_vertex; v < wax->vertex_count; v++) {
-        float *p = wax->vertices[v].position;
-        if (p[1] < inset)
-            p[1] = inset;
-        if (p[1] > (float)b->height - inset)
-            p[1] = (float)b->height - inset;
-        float r = (float)lava_bottle_radius(b, p[1]) - inset;
-        float rho2 = p[0] * p[0] + p[2] * p[2];
-        if (rho2 > r * r && rho2 > 0.0f) {
-            float k = r > 0.0f ? r / sqrtf(rho2) : 0.0f;
-            p[0] *= k;
-            p[2] *= k;
-        }
-    }
-}
-
-static void build_wax(app *a, const lava_demand *demand)
-{
-    lava_geometry_clear(&a->wax);
-    a->wax_cell_pixels = 0.0f;
-    for (uint32_t i = 0; i < a->frame.mesh_count; i++) {
-        const lava_mesh *m = &a->frame.meshes[i];
-        if (m->index_count % 3 || lava_geometry_reserve(&a->wax, m->vertex_count,
-                                                         m->index_count) != 0)
-            continue;
-        uint32_t base = a->wax.vertex_count;
-        for (uint32_t v = 0; v < m->vertex_count; v++)
-            lava_geometry_push_vertex(&a->wax, m->vertices[v].position, m->vertices[v].normal,
-                                      m->vertices[v].temperature);
-        for (uint32_t t = 0; t + 2 < m->index_count; t += 3) {
-            uint32_t i0 = m->indices[t], i1 = m->indices[t + 1], i2 = m->indices[t + 2];
-            if (i0 < m->vertex_count && i1 < m->vertex_count && i2 < m->vertex_count)
-                lava_geometry_push_triangle(&a->wax, base + i0, base + i1, base + i2);
-        }
-    }
-    a->surface_first = a->wax.index_count;
-    uint32_t first_vertex = a->wax.vertex_count;
-    if (a->frame.group_count == 0)
-        return;
-    lava_surface_options so = lava_surface_options_default();
-    double cell = a->values.host[LAVA_HOST_GRID_CELL];
-    so.cell_size = cell > 0.0 ? cell
-                              : lava_surface_cell_for_view(a->theme.bottle.height,
-                                                           demand->bottle_pixels,
-                                                           LAVA_SURFACE_PIXELS_PER_CELL *
-                                                           a->surface_scale);
-    so.threshold = a->values.host[LAVA_HOST_ISO_THRESHOLD];
-    so.y_min = demand->visible_y0;
-    so.y_max = demand->visible_y1;
-    /* A blob joining or leaving another (the pool) grows or pinches its neck over 0.4
-       simulated seconds instead of in one frame; the surface follows blob_ids across frames. */
-    so.blend_time = 0.4;
-    so.time = a->sim_time;
-    /* Meshes from the backend come first in the list; the surface appends after them. */
-    so.append = 1;
-    lava_surface_report report;
-    lava_surface_build(a->surface, a->frame.groups, a->frame.group_count, &so, &a->wax, &report);
-    a->surface_cell = report.cell_size;
-    if (a->frame.mesh_count == 0 && a->theme.bottle.height > 0.0) {
-        /* Pixels per cm on screen: along the bottle's axis, or across the view at the
-           camera's target, whichever is more (seen from high above, the axis is short on
-           screen while the wax's cells across it are not). */
-        double along_axis = demand->bottle_pixels / a->theme.bottle.height;
-        double across = a->camera.distance > 0.0f && a->camera.fov_y > 0.0f
-                            ? a->height / (2.0 * a->camera.distance * tan(0.5 * a->camera.fov_y))
-                            : 0.0;
-        a->wax_cell_pixels = (float)(report.cell_size * fmax(along_axis, across));
-    }
-    press_against_glass(&a->wax, first_vertex, &a->lamp.bottle);
-    /* Each kind of clamp or cap is said once per run, not once per frame. */
-    uint32_t fresh = report.flags & ~a->surface_said;
-    if (fresh & LAVA_SURFACE_CELL_CLAMPED)
-        fprintf(stderr, "lavalamp: grid_cell %g cm is outside the surface's %g..%g cm; using "
-                "%g cm\n", so.cell_size, so.min_cell, so.max_cell, report.cell_size);
-    if (fresh & (LAVA_SURFACE_CAP_CELLS | LAVA_SURFACE_CAP_TRIANGLES))
-        fprintf(stderr, "lavalamp: the surface reached its %s cap at grid_cell %g cm; parts of "
-                "the wax are not drawn (use a larger grid_cell)\n",
-                fresh & LAVA_SURFACE_CAP_CELLS ? "cell" : "triangle", report.cell_size);
-    if (fresh & LAVA_SURFACE_OUT_OF_MEMORY)
-        fprintf(stderr, "lavalamp: out of memory for the surface; parts of the wax are not "
-                "drawn\n");
-    a->surface_said |= report.flags;
-}
-
-/* A 2D backend's wax lies in z = 0: the camera starts square-on to that plane (the user may
-   still turn the lamp and see the slab edge-on; nothing is hidden). Returns 1 if it turned. */
 static int turn_square_on(app *a)
 {
-    int planar = (a->frame.flags & LAVA_FRAME_PLANAR) != 0, turned = 0;
-    if (planar && !a->planar_view) {
-        lava_camera_set_angles(&a->camera, 0.0f, 0.0f);
-        turned = 1;
-    }
-    a->planar_view = planar;
-    return turned;
+    return lava_session_face_planar(&a->s, &a->camera, &a->planar_view);
 }
 
-/* The backend's frame and the wax surface for the current state of the simulation, into
-   a->wax. may_turn_camera: a planar frame may turn the camera square-on here (only while no
-   other thread reads the camera). */
+/* The backend's frame and the wax for the current state of the simulation, into a->s.wax.
+   may_turn_camera: a planar frame may turn the camera square-on here (only while no other
+   thread reads the camera). */
 static void make_frame(app *a, lava_demand *demand, int may_turn_camera)
 {
-    memset(&a->frame, 0, sizeof a->frame);
-    a->frame.struct_size = sizeof a->frame;
-    a->backend->fill_frame(a->sim, demand, &a->frame);
-    if (may_turn_camera && turn_square_on(a))
-        view_demand(a, demand);
-    build_wax(a, demand);
+    lava_session_make_view_frame(&a->s, &a->camera, may_turn_camera ? &a->planar_view : NULL,
+                                 a->width, a->height, a->opt->rate, demand, a->surface_scale);
+    a->wax_cell_pixels = lava_session_cell_pixels(&a->s, demand, &a->camera, a->height);
 }
 
 static void frame_demand(const app *a, lava_demand *demand)
@@ -496,54 +311,37 @@ static void frame_demand(const app *a, lava_demand *demand)
 }
 
 /* Draws and presents `wax` in the lamp. with_frame: the backend's diagnostics and the grid
-   view come from a->frame, which must then be the frame `wax` was built from. */
+   view come from a->s.frame, which must then be the frame `wax` was built from. */
 static int show_frame(app *a, const lava_geometry *wax, float wax_cell_pixels, int with_frame)
 {
-    const lava_diag_line *lines = with_frame ? a->frame.lines : NULL;
-    uint32_t line_count = with_frame ? a->frame.line_count : 0;
+    const lava_diag_line *lines = with_frame ? a->s.frame.lines : NULL;
+    uint32_t line_count = with_frame ? a->s.frame.line_count : 0;
     if (with_frame && a->show_grid) {
-        if (a->frame.group_count == 0 && a->frame.mesh_count > 0 && !a->grid_said) {
+        if (a->s.frame.group_count == 0 && a->s.frame.mesh_count > 0 && !a->grid_said) {
             fprintf(stderr, "lavalamp: backend %s draws its own meshes: there is no surface "
-                    "grid to show\n", a->backend->name);
+                    "grid to show\n", a->s.backend->name);
             a->grid_said = 1;
         }
         /* A cap keeps a far too fine grid from drawing millions of lines. */
-        if (lava_grid_view_build(&a->grid_view, wax, a->surface_first, a->surface_cell,
+        if (lava_grid_view_build(&a->grid_view, wax, a->s.surface_first, a->s.surface_cell,
                                  lines, line_count, 200000) == 0) {
             lines = a->grid_view.lines;
             line_count = a->grid_view.line_count;
         }
     }
 
-    const lava_theme *t = &a->theme;
-    lava_scene s = {
-        .lamp_serial = a->lamp_serial,
-        .base = &a->lamp_geometry.base,
-        .cap = &a->lamp_geometry.cap,
-        .glass = &a->lamp_geometry.glass,
-        .liquid = &a->lamp_geometry.liquid,
-        .table_y = (float)-lava_theme_base_height(t),
-        .table_radius = (float)(t->bottle.height * 3.0),
-        .wax = t->wax, .wax_hot = t->wax_hot, .liquid_colour = t->liquid,
-        .glass_colour = t->glass, .base_colour = t->base_colour, .cap_colour = t->cap_colour,
-        .background = t->background, .light = t->light,
-        .light_position = {0.0f, (float)(-0.25 * lava_theme_base_height(t)), 0.0f},
-        .light_power = (float)fmin(1.0, t->bulb_power / 40.0),
-        .glass_opacity = (float)t->glass_opacity,
-        .liquid_opacity = (float)t->liquid_opacity,
-        .wax_mesh = wax,
-        .wax_cell_pixels = wax_cell_pixels,
-        .points = with_frame ? a->frame.points : NULL,
-        .point_count = with_frame ? a->frame.point_count : 0,
-        .lines = lines, .line_count = line_count,
-        .boxes = with_frame ? a->frame.boxes : NULL,
-        .box_count = with_frame ? a->frame.box_count : 0,
-        .overlay_text = a->menu_open ? a->menu
-                      : a->opt->fps && a->opt->mode != LAVA_MODE_HEADLESS ? a->overlay : NULL,
-    };
-    memcpy(s.view, a->camera.view, sizeof s.view);
-    memcpy(s.projection, a->camera.projection, sizeof s.projection);
-    memcpy(s.eye, a->camera.eye, sizeof s.eye);
+    lava_scene s;
+    lava_session_scene(&a->s, &a->camera, wax, wax_cell_pixels, &s);
+    if (with_frame) {
+        s.points = a->s.frame.points;
+        s.point_count = a->s.frame.point_count;
+        s.boxes = a->s.frame.boxes;
+        s.box_count = a->s.frame.box_count;
+    }
+    s.lines = lines;
+    s.line_count = line_count;
+    s.overlay_text = a->menu_open ? a->menu
+                   : a->opt->fps && a->opt->mode != LAVA_MODE_HEADLESS ? a->overlay : NULL;
     char err[4096];
     if (a->vm->draw(a->video, &s, err, sizeof err) != 0) {
         error("rendering failed: %s", err);
@@ -560,7 +358,7 @@ static int draw_frame(app *a)
     lava_demand demand;
     frame_demand(a, &demand);
     make_frame(a, &demand, 1);
-    return show_frame(a, &a->wax, a->wax_cell_pixels, 1);
+    return show_frame(a, &a->s.wax, a->wax_cell_pixels, 1);
 }
 
 /* ---- Simulation time --------------------------------------------------------------------------- */
@@ -574,12 +372,9 @@ static void write_stats_header(FILE *f)
 static void write_stats_line(app *a)
 {
     lava_stats st;
-    memset(&st, 0, sizeof st);
-    st.struct_size = sizeof st;
-    if (a->backend->get_stats)
-        a->backend->get_stats(a->sim, &st);
+    lava_session_stats(&a->s, &st);
     fprintf(a->stats, "%.3f,%u,%llu,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%llu,%llu,%.4f,%llu\n",
-            a->sim_time, st.blob_count, (unsigned long long)st.splits,
+            a->s.sim_time, st.blob_count, (unsigned long long)st.splits,
             (unsigned long long)st.merges, (unsigned long long)st.collisions,
             st.wax_centre_height, st.pool_fraction, st.highest_wax, st.mean_speed,
             st.mean_temperature, (unsigned long long)st.outside_glass,
@@ -589,12 +384,9 @@ static void write_stats_line(app *a)
 /* What the backend's own count says (a backend without get_stats cannot be asked). */
 static int sim_is_finite(const app *a)
 {
-    if (!a->backend->get_stats)
-        return 1;
     lava_stats st;
-    memset(&st, 0, sizeof st);
-    st.struct_size = sizeof st;
-    a->backend->get_stats(a->sim, &st);
+    if (lava_session_stats(&a->s, &st) != 0)
+        return 1;
     return st.non_finite == 0 && isfinite(st.wax_centre_height) && isfinite(st.highest_wax) &&
            isfinite(st.mean_speed) && isfinite(st.mean_temperature);
 }
@@ -608,26 +400,25 @@ static void restart_if_non_finite(app *a)
     if (a->restarts == 0)
         error("backend '%s' produced a non-finite value after %.2f simulated seconds; "
               "restarting the scene from seed %llu (further restarts are only counted)",
-              a->backend->name, a->sim_time, (unsigned long long)a->opt->seed);
+              a->s.backend->name, a->s.sim_time, (unsigned long long)a->opt->seed);
     char err[8192];
-    lava_sim *fresh = new_sim(a, err, sizeof err);
+    lava_sim *fresh = lava_session_new_sim(&a->s, err, sizeof err);
     if (!fresh) {
         error("backend '%s' could not restart: %s; the lamp goes on as it is",
-              a->backend->name, err[0] ? err : "(no reason given)");
+              a->s.backend->name, err[0] ? err : "(no reason given)");
         a->restart_failed = 1;
         return;
     }
-    a->backend->destroy(a->sim);
-    a->sim = fresh;
+    a->s.backend->destroy(a->s.sim);
+    a->s.sim = fresh;
     a->restarts++;
 }
 
 static void run_steps(app *a, int steps)
 {
     for (int i = 0; i < steps && !quit_signal; i++) {
-        a->backend->step(a->sim, a->stepper.step);
-        a->sim_time += a->stepper.step;
-        if (a->stats && a->sim_time + 1e-9 >= a->next_stats_time) {
+        lava_session_step(&a->s, a->stepper.step);
+        if (a->stats && a->s.sim_time + 1e-9 >= a->next_stats_time) {
             write_stats_line(a);
             a->next_stats_time += 1.0;
             restart_if_non_finite(a);   /* so --stats shows a bad value at most once */
@@ -643,7 +434,7 @@ static void run_steps(app *a, int steps)
 static void set_host_param(app *a, int index, double value)
 {
     const lava_param_desc *p = &lava_host_params[index];
-    a->values.host[index] = fmin(p->max, fmax(p->min, value));
+    a->s.values.host[index] = fmin(p->max, fmax(p->min, value));
 }
 
 /* Widget: remember that the settings changed; they are written a moment later. */
@@ -695,11 +486,11 @@ static void handle_key(app *a, int key, int down)
             toggle_on_top(a);
         break;
     case 'a': set_host_param(a, LAVA_HOST_ISO_THRESHOLD,
-                             a->values.host[LAVA_HOST_ISO_THRESHOLD] + 0.05); break;
+                             a->s.values.host[LAVA_HOST_ISO_THRESHOLD] + 0.05); break;
     case 'z': set_host_param(a, LAVA_HOST_ISO_THRESHOLD,
-                             a->values.host[LAVA_HOST_ISO_THRESHOLD] - 0.05); break;
-    case 's': set_host_param(a, LAVA_HOST_GRID_CELL, a->surface_cell * 1.25); break;
-    case 'x': set_host_param(a, LAVA_HOST_GRID_CELL, a->surface_cell / 1.25); break;
+                             a->s.values.host[LAVA_HOST_ISO_THRESHOLD] - 0.05); break;
+    case 's': set_host_param(a, LAVA_HOST_GRID_CELL, a->s.surface_cell * 1.25); break;
+    case 'x': set_host_param(a, LAVA_HOST_GRID_CELL, a->s.surface_cell / 1.25); break;
     default: break;
     }
 }
@@ -835,11 +626,11 @@ static void collect_theme(void *user, const char *path)
 static void remember_theme(app *a)
 {
     char found[4096], err[256];
-    if (lava_theme_find(a->theme.name, found, sizeof found, err, sizeof err) == 0 &&
-        strcmp(found, a->theme.path) == 0)
-        snprintf(a->ws.theme, sizeof a->ws.theme, "%s", a->theme.name);
+    if (lava_theme_find(a->s.theme.name, found, sizeof found, err, sizeof err) == 0 &&
+        strcmp(found, a->s.theme.path) == 0)
+        snprintf(a->ws.theme, sizeof a->ws.theme, "%s", a->s.theme.name);
     else
-        snprintf(a->ws.theme, sizeof a->ws.theme, "%s", a->theme.path);
+        snprintf(a->ws.theme, sizeof a->ws.theme, "%s", a->s.theme.path);
 }
 
 /* Puts theme t in place, with a new simulation in its bottle, and watches its file.
@@ -847,25 +638,25 @@ static void remember_theme(app *a)
 static int switch_theme(app *a, const lava_theme *t)
 {
     static lava_theme previous; /* large: keep it off the stack */
-    previous = a->theme;
-    lava_sim *previous_sim = a->sim;
-    lava_param_values previous_values = a->values;
-    a->theme = *t;
-    a->sim = NULL;
+    previous = a->s.theme;
+    lava_sim *previous_sim = a->s.sim;
+    lava_param_values previous_values = a->s.values;
+    a->s.theme = *t;
+    a->s.sim = NULL;
     if (create_sim(a) != 0) {
-        a->theme = previous;
-        a->sim = previous_sim;
-        a->values = previous_values;
-        lava_theme_lamp(&a->theme, &a->lamp);
+        a->s.theme = previous;
+        a->s.sim = previous_sim;
+        a->s.values = previous_values;
+        lava_theme_lamp(&a->s.theme, &a->s.lamp);
         return -1;
     }
-    a->backend->destroy(previous_sim);
+    a->s.backend->destroy(previous_sim);
     rebuild_lamp(a);
-    fprintf(stderr, "lavalamp: theme %s (%s)\n", a->theme.name, a->theme.path);
+    fprintf(stderr, "lavalamp: theme %s (%s)\n", a->s.theme.name, a->s.theme.path);
     remember_theme(a);
     widget_changed(a);
-    if (strcmp(a->theme_watch.path, a->theme.path) != 0)
-        lava_watch_file(&a->theme_watch, a->theme.path);
+    if (strcmp(a->theme_watch.path, a->s.theme.path) != 0)
+        lava_watch_file(&a->theme_watch, a->s.theme.path);
     return 0;
 }
 
@@ -877,7 +668,7 @@ static void next_theme(app *a)
     lava_theme_list(collect_theme, &tp);
     int current = -1;
     for (int i = 0; i < tp.count; i++)
-        if (strcmp(tp.paths[i], a->theme.path) == 0)
+        if (strcmp(tp.paths[i], a->s.theme.path) == 0)
             current = i;
     static lava_theme candidate;
     for (int k = 1; k <= tp.count; k++) {
@@ -928,7 +719,7 @@ static void next_backend(app *a)
     lava_plugin_list(a->opt->backend_dir, collect_backend, NULL, &bn);
     int current = -1;
     for (int i = 0; i < bn.count; i++)
-        if (strcmp(bn.names[i], a->backend->name) == 0)
+        if (strcmp(bn.names[i], a->s.backend->name) == 0)
             current = i;
     int tries = current >= 0 ? bn.count - 1 : bn.count;
     for (int k = 1; k <= tries; k++) {
@@ -939,27 +730,27 @@ static void next_backend(app *a)
             error("%s", err);
             continue;
         }
-        lava_plugin previous = a->plugin;
-        lava_sim *previous_sim = a->sim;
-        lava_param_values previous_values = a->values;
-        a->plugin = candidate;
-        a->backend = &a->plugin.backend;
-        a->sim = NULL;
+        lava_plugin previous = a->s.plugin;
+        lava_sim *previous_sim = a->s.sim;
+        lava_param_values previous_values = a->s.values;
+        a->s.plugin = candidate;
+        a->s.backend = &a->s.plugin.backend;
+        a->s.sim = NULL;
         if (create_sim(a) != 0) {
-            lava_plugin_close(&a->plugin);
-            a->plugin = previous;
-            a->backend = &a->plugin.backend;
-            a->sim = previous_sim;
-            a->values = previous_values;
+            lava_plugin_close(&a->s.plugin);
+            a->s.plugin = previous;
+            a->s.backend = &a->s.plugin.backend;
+            a->s.sim = previous_sim;
+            a->s.values = previous_values;
             continue;
         }
         previous.backend.destroy(previous_sim);
         lava_plugin_close(&previous);
         a->planar_view = 0;
         a->grid_said = 0;
-        fprintf(stderr, "lavalamp: backend %s (%s), quality %s\n", a->backend->name,
-                a->plugin.path, quality_in_use(a));
-        snprintf(a->ws.backend, sizeof a->ws.backend, "%s", a->backend->name);
+        fprintf(stderr, "lavalamp: backend %s (%s), quality %s\n", a->s.backend->name,
+                a->s.plugin.path, quality_in_use(a));
+        snprintf(a->ws.backend, sizeof a->ws.backend, "%s", a->s.backend->name);
         widget_changed(a);
         break;
     }
@@ -1053,10 +844,7 @@ static int run_headless(app *a)
         double t0 = now_seconds();
         reload_theme_if_changed(a);
         /* Simulated time, not wall time, drives a headless run: steps are never dropped. */
-        a->stepper.accumulator += frame_sim;
-        int steps = (int)floor(a->stepper.accumulator / a->stepper.step + 1e-9);
-        a->stepper.accumulator -= steps * a->stepper.step;
-        run_steps(a, steps);
+        run_steps(a, lava_stepper_advance_simulated(&a->stepper, frame_sim));
         if (draw_frame(a) != 0) {
             status = 1;
             break;
@@ -1078,7 +866,7 @@ static int run_headless(app *a)
     free(rgb);
     if (status == 0 && !quit_signal)
         printf("lavalamp: wrote %s%s (%dx%d, %.2f simulated seconds)\n",
-               numbered ? "frames up to " : "", name, a->width, a->height, a->sim_time);
+               numbered ? "frames up to " : "", name, a->width, a->height, a->s.sim_time);
     return status;
 }
 
@@ -1110,20 +898,20 @@ static void next_frame_job(void *arg)
 static int pipeline_frame(app *a, lava_worker *worker, int steps, double *work_done)
 {
     int pipelined = worker && !a->diagnostics && !a->show_grid;
-    if (!pipelined || !a->wax_shown_valid || a->wax_shown_sim != a->sim ||
-        a->wax_shown_lamp != a->lamp_serial) {
+    if (!pipelined || !a->wax_shown_valid || a->wax_shown_sim != a->s.sim ||
+        a->wax_shown_lamp != a->s.lamp_serial) {
         /* Serial: this frame's state, made and drawn here. A pipelined frame next time
            starts from it. */
         run_steps(a, steps);
         int status = draw_frame(a);
         *work_done = a->presented_at;
         lava_geometry swap = a->wax_shown;
-        a->wax_shown = a->wax;
-        a->wax = swap;
+        a->wax_shown = a->s.wax;
+        a->s.wax = swap;
         a->wax_shown_cell_pixels = a->wax_cell_pixels;
         a->wax_shown_valid = pipelined && status == 0;
-        a->wax_shown_sim = a->sim;
-        a->wax_shown_lamp = a->lamp_serial;
+        a->wax_shown_sim = a->s.sim;
+        a->wax_shown_lamp = a->s.lamp_serial;
         return status;
     }
     a->job_steps = steps;
@@ -1134,10 +922,10 @@ static int pipeline_frame(app *a, lava_worker *worker, int steps, double *work_d
     *work_done = fmax(a->presented_at, a->job_done_at);
     turn_square_on(a);
     lava_geometry swap = a->wax_shown;
-    a->wax_shown = a->wax;
-    a->wax = swap;
+    a->wax_shown = a->s.wax;
+    a->s.wax = swap;
     a->wax_shown_cell_pixels = a->wax_cell_pixels;
-    a->wax_shown_sim = a->sim;
+    a->wax_shown_sim = a->s.sim;
     return status;
 }
 
@@ -1159,13 +947,13 @@ static int window_loop(app *a, lava_worker *worker)
     while (!a->quit && !quit_signal) {
         double t0 = now_seconds();
         handle_events(a);
-        if (a->sim != budgeted || a->lamp_serial != budgeted_lamp) {
-            budgeted = a->sim;
-            budgeted_lamp = a->lamp_serial;
-            substep_index = a->backend->set_param ? lava_budget_substep_param(a->backend) : -1;
-            const lava_param_desc *p = substep_index >= 0 ? &a->backend->params[substep_index]
+        if (a->s.sim != budgeted || a->s.lamp_serial != budgeted_lamp) {
+            budgeted = a->s.sim;
+            budgeted_lamp = a->s.lamp_serial;
+            substep_index = a->s.backend->set_param ? lava_budget_substep_param(a->s.backend) : -1;
+            const lava_param_desc *p = substep_index >= 0 ? &a->s.backend->params[substep_index]
                                                           : NULL;
-            substeps_full = substeps_now = p ? a->values.backend[substep_index] : 0.0;
+            substeps_full = substeps_now = p ? a->s.values.backend[substep_index] : 0.0;
             /* "As fast as possible" (--delay 0, --rate 1000) has no budget to keep: a
                budget of 1 ms would only coarsen the lamp to its floor. */
             lava_budget_init(&budget, o->rate >= LAVA_RATE_AS_FAST_AS_POSSIBLE ? 0.0 : frame_period,
@@ -1196,12 +984,12 @@ static int window_loop(app *a, lava_worker *worker)
             lava_framestats_add(&a->frame_stats, spent);
             if (lava_budget_frame(&budget, work_done - t0) != 0) {
                 if (substep_index >= 0) {
-                    const lava_param_desc *p = &a->backend->params[substep_index];
+                    const lava_param_desc *p = &a->s.backend->params[substep_index];
                     double v = lava_budget_substeps(&budget, substeps_full, p->min,
                                                     p->type == LAVA_PARAM_INT);
                     char err[256];
                     if (v != substeps_now &&
-                        a->backend->set_param(a->sim, (uint32_t)substep_index, v, err,
+                        a->s.backend->set_param(a->s.sim, (uint32_t)substep_index, v, err,
                                               sizeof err) == 0)
                         substeps_now = v;
                 }
@@ -1209,7 +997,7 @@ static int window_loop(app *a, lava_worker *worker)
                     fprintf(stderr, "lavalamp: frame budget %.1f ms: level %d, surface cells "
                             "x%.2f, least %s %g\n", frame_period * 1000.0, budget.level,
                             lava_budget_surface_scale(&budget),
-                            substep_index >= 0 ? a->backend->params[substep_index].key
+                            substep_index >= 0 ? a->s.backend->params[substep_index].key
                                                : "substeps", substeps_now);
             }
             shown_frames++;
@@ -1297,18 +1085,18 @@ static int fall_back_backend(app *a, const char *missing)
     for (int i = 0; i < bn.count; i++) {
         char err[16384];
         if (strcmp(bn.names[i], missing) == 0 ||
-            lava_plugin_find(bn.names[i], a->opt->backend_dir, &a->plugin, err, sizeof err) != 0)
+            lava_plugin_find(bn.names[i], a->opt->backend_dir, &a->s.plugin, err, sizeof err) != 0)
             continue;
-        a->backend = &a->plugin.backend;
+        a->s.backend = &a->s.plugin.backend;
         if (create_sim(a) == 0) {
             fprintf(stderr, "lavalamp: theme %s asks for backend '%s'; using '%s' (%s) instead\n",
-                    a->theme.name, missing, a->backend->name, a->plugin.path);
+                    a->s.theme.name, missing, a->s.backend->name, a->s.plugin.path);
             return 0;
         }
-        lava_plugin_close(&a->plugin);
-        a->backend = NULL;
+        lava_plugin_close(&a->s.plugin);
+        a->s.backend = NULL;
     }
-    error("no other backend could run theme %s either", a->theme.name);
+    error("no other backend could run theme %s either", a->s.theme.name);
     return -1;
 }
 
@@ -1322,39 +1110,37 @@ static int start(app *a)
        had any more (a deleted theme, a removed backend) falls back to the defaults. */
     const char *kept_theme = widget && !o->theme && a->ws.theme[0] ? a->ws.theme : NULL;
     if (kept_theme) {
-        char path[4096], err[8192];
-        if (lava_theme_find(kept_theme, path, sizeof path, err, sizeof err) != 0 ||
-            lava_theme_load(path, &a->theme, err, sizeof err, warn_to_stderr, NULL) != 0) {
+        char err[8192];
+        if (lava_session_load_theme(&a->s, kept_theme, err, sizeof err) != 0) {
             error("%s (widget: using the default theme)", err);
             kept_theme = NULL;
         }
     }
-    if (!kept_theme && load_theme(o->theme ? o->theme : LAVA_DEFAULT_THEME, &a->theme) != 0)
+    if (!kept_theme && load_theme(a, o->theme ? o->theme : LAVA_DEFAULT_THEME) != 0)
         return 1;
-    const char *name = o->backend ? o->backend : a->theme.backend;
+    const char *name = o->backend ? o->backend : a->s.theme.backend;
     char err[16384];
     int found = -1;
     if (widget && !o->backend && a->ws.backend[0]) {
-        found = lava_plugin_find(a->ws.backend, o->backend_dir, &a->plugin, err, sizeof err);
+        found = lava_plugin_find(a->ws.backend, o->backend_dir, &a->s.plugin, err, sizeof err);
         if (found != 0)
             error("%s (widget: using the theme's backend)", err);
     }
-    if (found != 0 && lava_plugin_find(name, o->backend_dir, &a->plugin, err, sizeof err) != 0) {
+    if (found != 0 && lava_plugin_find(name, o->backend_dir, &a->s.plugin, err, sizeof err) != 0) {
         error("%s", err);
         /* Asked for by name: that backend or nothing. */
         if (o->backend || fall_back_backend(a, name) != 0)
             return o->backend ? 2 : 1;
     } else {
-        a->backend = &a->plugin.backend;
+        a->s.backend = &a->s.plugin.backend;
         int status = create_sim(a);
         if (status != 0)
             return status;
     }
-    lava_watch_file(&a->theme_watch, a->theme.path);
+    lava_watch_file(&a->theme_watch, a->s.theme.path);
 
-    a->surface = lava_surface_create();
     a->surface_scale = 1.0;
-    if (!a->surface) {
+    if (lava_session_ensure_surface(&a->s) != 0) {
         error("out of memory");
         return 1;
     }
@@ -1404,7 +1190,7 @@ static int start(app *a)
         vc.on_top = a->on_top;
         /* What runs is what is kept: the command line's choices too. */
         remember_theme(a);
-        snprintf(a->ws.backend, sizeof a->ws.backend, "%s", a->backend->name);
+        snprintf(a->ws.backend, sizeof a->ws.backend, "%s", a->s.backend->name);
         a->ws.width = vc.width;
         a->ws.height = vc.height;
         a->ws.on_top = a->on_top;
@@ -1425,7 +1211,7 @@ static int start(app *a)
     rebuild_lamp(a);
     if (o->diagnostics)
         fprintf(stderr, "lavalamp: theme %s (%s), backend %s (%s), quality %s, GL %s\n",
-                a->theme.name, a->theme.path, a->backend->name, a->plugin.path,
+                a->s.theme.name, a->s.theme.path, a->s.backend->name, a->s.plugin.path,
                 quality_in_use(a), a->vm->gl_info(a->video));
     return 0;
 }
@@ -1439,14 +1225,9 @@ static void finish(app *a)
        threads and atexit handlers), and leak reports need their code to name it. */
     if (a->video)
         a->vm->close(a->video);
-    destroy_sim(a);
-    if (a->plugin.handle)
-        lava_plugin_close(&a->plugin);
-    lava_surface_destroy(a->surface);
+    lava_session_close(&a->s);
     lava_grid_view_free(&a->grid_view);
-    lava_geometry_free(&a->wax);
     lava_geometry_free(&a->wax_shown);
-    lava_lathe_free(&a->lamp_geometry);
     lava_watch_close(&a->theme_watch);
     if (a->stats)
         fclose(a->stats);
@@ -1505,6 +1286,17 @@ int lava_app_main(int argc, char **argv)
         setenv("DISPLAY", opt.display, 1);
     a.opt = &opt;
     a.program = program;
+    a.session_config = (lava_session_config){
+        .backend_dir = opt.backend_dir,
+        .quality = opt.quality,
+        .sets = opt.sets,
+        .set_count = opt.set_count,
+        .count = opt.count,
+        .seed = opt.seed,
+        .warn = warn_to_stderr,
+        .note = note_to_stderr,
+    };
+    lava_session_init(&a.s, &a.session_config);
     int status = start(&a);
     if (status == 0) {
         double t0 = now_seconds();

@@ -13,6 +13,14 @@ void lava_stepper_init(lava_stepper *s, double step, double max_frame, int max_s
     s->dropped = 0.0;
 }
 
+int lava_stepper_advance_simulated(lava_stepper *s, double simulated)
+{
+    s->accumulator += simulated;
+    int steps = (int)floor(s->accumulator / s->step + 1e-9);
+    s->accumulator -= steps * s->step;
+    return steps;
+}
+
 int lava_stepper_advance(lava_stepper *s, double wall, double time_scale)
 {
     if (!isfinite(wall) || wall < 0.0)

@@ -22,4 +22,8 @@ void lava_stepper_init(lava_stepper *s, double step, double max_frame, int max_s
    now. Negative or non-finite wall time counts as 0. */
 int lava_stepper_advance(lava_stepper *s, double wall_seconds, double time_scale);
 
+/* Adds simulated seconds (a headless frame's share) with neither limit: nothing is dropped.
+   Returns how many fixed steps to run now. */
+int lava_stepper_advance_simulated(lava_stepper *s, double simulated);
+
 #endif

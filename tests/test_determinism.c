@@ -16,6 +16,7 @@
 #include "geometry.h"
 #include "params.h"
 #include "plugin.h"
+#include "session.h"
 #include "stepper.h"
 #include "surface.h"
 #include "theme.h"
@@ -82,37 +83,33 @@ static void hash_geometry(uint64_t *h, const lava_geometry *g)
     hash_bytes(h, g->indices, g->index_count * sizeof(uint32_t));
 }
 
-/* One backend and seed: the lamp as the program opens it, stepped at the fixed physics rate. */
+/* One backend and seed: the lamp as the program opens it (session.h), stepped at the fixed
+   physics rate. The surface is hashed on a fixed grid of its own, not the view's, so the
+   reference moves only when the physics or the extractor does. */
 static void run_lamp(const char *name, uint64_t seed, checkpoint out[CHECKPOINTS])
 {
     char err[8192];
-    lava_theme theme;
-    lava_plugin plugin;
-    lava_param_values values;
-    lava_lamp lamp;
-    if (lava_theme_load(THEME_PATH, &theme, err, sizeof err, NULL, NULL) != 0 ||
-        lava_plugin_find(name, BACKEND_DIR, &plugin, err, sizeof err) != 0)
+    static lava_session session;
+    lava_session_config config = {
+        .backend_dir = BACKEND_DIR, .quality = LAVA_QUALITY_BACKEND_DEFAULT, .seed = seed,
+    };
+    if (lava_session_open(&session, &config, THEME_PATH, name, err, sizeof err) != 0)
         fail_msg("%s", err);
-    if (lava_params_resolve(&plugin.backend, &theme, NULL, 0, &values, err, sizeof err, NULL,
-                            NULL) != 0)
-        fail_msg("%s", err);
-    lava_theme_lamp(&theme, &lamp);
-    lava_create_info info = {sizeof info, &lamp, values.backend, seed};
-    const lava_backend *b = &plugin.backend;
-    lava_sim *sim = b->create(&info, err, sizeof err);
-    assert_non_null(sim);
+    const lava_backend *b = session.backend;
+    const lava_param_values *values = &session.values;
+    lava_sim *sim = session.sim;
     lava_surface *surface = lava_surface_create();
     assert_non_null(surface);
     lava_geometry wax = {0};
     lava_surface_options so = lava_surface_options_default();
-    so.cell_size = values.host[LAVA_HOST_GRID_CELL] > 0 ? values.host[LAVA_HOST_GRID_CELL]
+    so.cell_size = values->host[LAVA_HOST_GRID_CELL] > 0 ? values->host[LAVA_HOST_GRID_CELL]
                                                          : 0.25;
-    so.threshold = values.host[LAVA_HOST_ISO_THRESHOLD];
+    so.threshold = values->host[LAVA_HOST_ISO_THRESHOLD];
     so.blend_time = 0.4;
     lava_demand demand = {
         .struct_size = sizeof demand, .wants = LAVA_WANT_SURFACE,
         .viewport_width = 600, .viewport_height = 900, .bottle_pixels = 700,
-        .visible_y0 = 0, .visible_y1 = theme.bottle.height, .frame_budget = 1.0 / 30,
+        .visible_y0 = 0, .visible_y1 = session.theme.bottle.height, .frame_budget = 1.0 / 30,
     };
     long steps_done = 0;
     const long frame_steps = 4; /* 1/30 s at 120 Hz */
@@ -142,8 +139,7 @@ static void run_lamp(const char *name, uint64_t seed, checkpoint out[CHECKPOINTS
     }
     lava_geometry_free(&wax);
     lava_surface_destroy(surface);
-    b->destroy(sim);
-    lava_plugin_close(&plugin);
+    lava_session_close(&session);
 }
 
 static void format_line(char *line, size_t n, const char *name, uint64_t seed, int c,

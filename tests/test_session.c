@@ -1,0 +1,145 @@
+/* The session (src/session.c) is the one way to open a lamp and make a frame: the bench's frame
+   (bench/scene.c) drawn by the renderer is, byte for byte, the program's headless frame. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "app.h"
+#include "../bench/bench.h"
+#include "image.h"
+#include "session.h"
+#include "stepper.h"
+#include "video/video.h"
+
+#define VIDEO_MODULE LAVA_TEST_BUILD_DIR "/video/osmesa.so"
+#define SEED 3
+#define FRAMES 45             /* 1.5 simulated seconds: blobs move, the surface blends */
+
+/* The bench hands finished accuracy runs their next job between simulated seconds; this test
+   runs none. */
+void bench_poll(void) {}
+
+/* The program's last frame of a headless run, as its PNG holds it. */
+static unsigned char *program_frame(const char *backend, const char *png)
+{
+    char seed[16], frames[16], size[32];
+    snprintf(seed, sizeof seed, "%d", SEED);
+    snprintf(frames, sizeof frames, "%d", FRAMES);
+    snprintf(size, sizeof size, "%dx%d", BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT);
+    char *argv[] = {"lavalamp", "--headless", "--backend", (char *)backend, "--seed", seed,
+                    "--frames", frames, "--size", size, "--output", (char *)png, NULL};
+    assert_int_equal(lava_app_main((int)(sizeof argv / sizeof argv[0]) - 1, argv), 0);
+    unsigned char *rgb = NULL;
+    int w = 0, h = 0;
+    char err[4096];
+    assert_int_equal(lava_image_read_png(png, &rgb, &w, &h, err, sizeof err), 0);
+    assert_int_equal(w, BENCH_FRAME_WIDTH);
+    assert_int_equal(h, BENCH_FRAME_HEIGHT);
+    return rgb;
+}
+
+/* The bench's frames of the same lamp, stepped as the program steps a headless run, the last
+   one drawn by the program's renderer. */
+static unsigned char *bench_frame(const char *backend)
+{
+    lava_session s;
+    char err[8192];
+    if (bench_scene_open(&s, backend, LAVA_QUALITY_BACKEND_DEFAULT, NULL, 0, SEED, err,
+                         sizeof err) != 0)
+        fail_msg("%s", err);
+    lava_stepper stepper;
+    lava_stepper_init(&stepper, LAVA_PHYSICS_STEP, LAVA_MAX_FRAME_TIME,
+                      LAVA_MAX_STEPS_PER_FRAME);
+    lava_demand demand;
+    for (int f = 1; f <= FRAMES; f++) {
+        int steps = lava_stepper_advance_simulated(&stepper, 1.0 / BENCH_FRAME_RATE);
+        for (int i = 0; i < steps; i++)
+            lava_session_step(&s, stepper.step);
+        bench_view_demand(&s, LAVA_WANT_SURFACE, &demand);
+        bench_scene_frame(&s, &demand);
+    }
+    lava_camera cam;
+    lava_session_camera(&s, BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT, &cam);
+    int planar_view = 0;
+    lava_session_face_planar(&s, &cam, &planar_view);
+    lava_scene scene;
+    lava_session_scene(&s, &cam, &s.wax,
+                       lava_session_cell_pixels(&s, &demand, &cam, BENCH_FRAME_HEIGHT), &scene);
+    scene.points = s.frame.points;
+    scene.point_count = s.frame.point_count;
+    scene.lines = s.frame.lines;
+    scene.line_count = s.frame.line_count;
+    scene.boxes = s.frame.boxes;
+    scene.box_count = s.frame.box_count;
+
+    void *h = dlopen(VIDEO_MODULE, RTLD_NOW | RTLD_LOCAL);
+    if (!h)
+        fail_msg("%s", dlerror());
+    const lava_video_module *vm = dlsym(h, LAVA_VIDEO_SYMBOL);
+    assert_non_null(vm);
+    assert_int_equal(vm->abi, LAVA_VIDEO_ABI);
+    lava_video_config vc = {.width = BENCH_FRAME_WIDTH, .height = BENCH_FRAME_HEIGHT};
+    lava_video *video = vm->open(&vc, err, sizeof err);
+    if (!video)
+        fail_msg("%s", err);
+    unsigned char *rgb = malloc((size_t)BENCH_FRAME_WIDTH * BENCH_FRAME_HEIGHT * 3);
+    assert_non_null(rgb);
+    assert_int_equal(vm->draw(video, &scene, err, sizeof err), 0);
+    vm->present(video);
+    assert_int_equal(vm->read_rgb(video, rgb, BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT), 0);
+    vm->close(video);
+    /* Kept mapped, as the program keeps it: GL drivers are not written to be unloaded. */
+    bench_scene_close(&s);
+    return rgb;
+}
+
+static void check_backend(const char *backend)
+{
+    char png[] = "/tmp/lavalamp-session-XXXXXX.png";
+    int fd = mkstemps(png, 4);
+    assert_true(fd >= 0);
+    close(fd);
+    unsigned char *program = program_frame(backend, png);
+    unlink(png);
+    unsigned char *bench = bench_frame(backend);
+    size_t n = (size_t)BENCH_FRAME_WIDTH * BENCH_FRAME_HEIGHT * 3, differ = 0;
+    for (size_t i = 0; i < n; i++)
+        differ += program[i] != bench[i];
+    if (differ)
+        fail_msg("%s: the bench's frame differs from the program's in %zu of %zu bytes", backend,
+                 differ, n);
+    free(program);
+    free(bench);
+}
+
+static void test_particles(void **state) { (void)state; check_backend("particles"); }
+static void test_mesh(void **state) { (void)state; check_backend("mesh"); }
+static void test_box2d(void **state) { (void)state; check_backend("box2d"); }
+
+int main(void)
+{
+    /* The themes and backends of this tree, whatever is installed on the machine. */
+    char home[] = "/tmp/lavalamp-session-home-XXXXXX";
+    if (!mkdtemp(home))
+        return 1;
+    setenv("HOME", home, 1);
+    setenv("XDG_CONFIG_HOME", home, 1);
+    setenv("XDG_DATA_HOME", home, 1);
+    setenv("XDG_DATA_DIRS", home, 1);
+    unsetenv("LAVALAMP_BACKEND_PATH");
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_particles),
+        cmocka_unit_test(test_mesh),
+        cmocka_unit_test(test_box2d),
+    };
+    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    rmdir(home);
+    return failed;
+}

@@ -53,6 +53,8 @@ static void test_refusals(void **state)
     expect_refused(FIXTURES "/broken_hooks.so", "has no create", NULL);
     expect_refused(FIXTURES "/bad_default.so", "its default quality 'high' is not one of its "
                    "levels", NULL);
+    expect_refused(FIXTURES "/bad_roles.so", "its amount of wax role names 'pieces', which is "
+                   "no parameter", NULL);
     expect_refused(FIXTURES "/does_not_exist.so", "No such file", NULL);
     expect_refused(FIXTURES, "not a regular file", NULL);
 }

@@ -48,8 +48,9 @@ expect 2 "built for ABI 99.3, this lavalamp speaks ABI $abi" -- \
     "$lavalamp" --headless --backend wrong_abi --backend-dir "$fixtures"
 expect 2 "--set balls=1000: balls must be a whole number between 1 and 64, got 1000" -- \
     "$lavalamp" --headless --backend good --backend-dir "$fixtures" --set balls=1000
-expect 2 "has no parameter 'bond_strength'" -- \
-    "$lavalamp" --headless --backend good --backend-dir "$fixtures" -B 2
+# The report's -B names a role: a backend without a bond strength warns and runs.
+expect 0 "backend 'good' has no bond strength parameter (ignored)" -- \
+    "$lavalamp" --headless --backend good --backend-dir "$fixtures" -B 2 --output "$tmp/b.png"
 expect 0 "balls" -- "$lavalamp" --list-backends --backend-dir "$fixtures"
 grep -q "1\.\.64" "$tmp/out" || fail "--list-backends does not show the range"
 

@@ -1,4 +1,5 @@
-/* Command-line parsing with getopt_long. Values are checked here (ranges, formats); backend
+/* Command-line parsing with getopt_long, made from one option table (lava_cli_options; the
+   help is made from it in cli_help.c). Values are checked here (ranges, formats); backend
    parameters are only collected, since their ranges are known once the backend is loaded. */
 #include "cli.h"
 
@@ -7,11 +8,13 @@
 #include <getopt.h>
 #include <limits.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 
+#include "lavalamp/error.h"
+
+/* getopt_long's value for each option without a letter (the letters are their own). */
 enum {
     OPT_THEME = 256, OPT_LIST_THEMES, OPT_BACKEND, OPT_LIST_BACKENDS, OPT_BACKEND_DIR, OPT_SET,
     OPT_SEED, OPT_WINDOW, OPT_FULLSCREEN, OPT_GEOMETRY, OPT_HEADLESS, OPT_FRAMES, OPT_SIZE,
@@ -20,72 +23,30 @@ enum {
     OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY, OPT_COUNT
 };
 
-static const struct option long_options[] = {
-    {"help", no_argument, NULL, 'h'},
-    {"version", no_argument, NULL, 'V'},
-    {"theme", required_argument, NULL, OPT_THEME},
-    {"list-themes", no_argument, NULL, OPT_LIST_THEMES},
-    {"backend", required_argument, NULL, OPT_BACKEND},
-    {"list-backends", no_argument, NULL, OPT_LIST_BACKENDS},
-    {"backend-dir", required_argument, NULL, OPT_BACKEND_DIR},
-    {"set", required_argument, NULL, OPT_SET},
-    {"seed", required_argument, NULL, OPT_SEED},
-    {"window", no_argument, NULL, OPT_WINDOW},
-    {"fullscreen", no_argument, NULL, OPT_FULLSCREEN},
-    {"geometry", required_argument, NULL, OPT_GEOMETRY},
-    {"headless", no_argument, NULL, OPT_HEADLESS},
-    {"frames", required_argument, NULL, OPT_FRAMES},
-    {"size", required_argument, NULL, OPT_SIZE},
-    {"output", required_argument, NULL, OPT_OUTPUT},
-    {"fps", no_argument, NULL, OPT_FPS},
-    {"time-scale", required_argument, NULL, OPT_TIME_SCALE},
-    {"diagnostics", no_argument, NULL, OPT_DIAGNOSTICS},
-    {"rate", required_argument, NULL, OPT_RATE},
-    {"stats", required_argument, NULL, OPT_STATS},
-    {"root", no_argument, NULL, OPT_ROOT},
-    {"window-id", required_argument, NULL, OPT_WINDOW_ID},
-    {"saver", no_argument, NULL, OPT_SAVER},
-    {"widget", no_argument, NULL, OPT_WIDGET},
-    {"on-top", no_argument, NULL, OPT_ON_TOP},
-    {"delay", required_argument, NULL, OPT_DELAY},
-    {"install", no_argument, NULL, OPT_INSTALL},
-    {"visual", required_argument, NULL, OPT_VISUAL},
-    {"mono", no_argument, NULL, OPT_MONO},
-    {"quality", required_argument, NULL, OPT_QUALITY},
-    {"display", required_argument, NULL, OPT_DISPLAY},
-    {"count", required_argument, NULL, OPT_COUNT},
-    {NULL, 0, NULL, 0}
+/* The parse in progress, handed to each option's handler. */
+struct lava_cli_state {
+    lava_options *opt;
+    int mode_given;       /* a mode option was given (else --saver means fullscreen) */
+    char *err;
+    size_t n;
 };
 
-/* The single-dash long options every xscreensaver hack is given (by the daemon, its settings
-   GUI or a user copying their command lines), rewritten to ours before getopt_long sees them.
-   An exact-token list, so the -B -D -G -P -T shorthands keep their meaning. */
-static const struct { const char *single, *dashed; } xss_forms[] = {
-    {"-root", "--root"}, {"-window", "--window"}, {"-window-id", "--window-id"},
-    {"-fps", "--fps"}, {"-delay", "--delay"}, {"-install", "--install"},
-    {"-visual", "--visual"}, {"-mono", "--mono"}, {"-display", "--display"},
-    {"-geometry", "--geometry"},
+static const char *const lava_cli_quality_names[LAVA_QUALITY_COUNT] = {
+    "low", "medium", "high", "ultra"
 };
-
-static const char *const quality_names[LAVA_QUALITY_COUNT] = { "low", "medium", "high", "ultra" };
 
 /* The seed report's single-letter flags, kept as shorthands for --set: the surface's own
    keys, or the backend parameter playing a role (key NULL). */
-static const struct { char letter; const char *key; lava_param_role role; } shorthands[] = {
+static const struct {
+    char letter;
+    const char *key;
+    lava_param_role role;
+} lava_cli_shorthands[] = {
     {'B', NULL, LAVA_ROLE_BOND_STRENGTH}, {'D', NULL, LAVA_ROLE_SPLIT_DISTANCE},
     {'G', "grid_cell", 0}, {'P', NULL, LAVA_ROLE_AMOUNT}, {'T', "iso_threshold", 0},
 };
 
-static int fail(char *err, size_t n, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, n, fmt, ap);
-    va_end(ap);
-    return -1;
-}
-
-static int parse_double(const char *s, double *out)
+static int lava_cli_parse_double(const char *s, double *out)
 {
     char *end;
     errno = 0;
@@ -96,7 +57,7 @@ static int parse_double(const char *s, double *out)
     return 0;
 }
 
-static int parse_long(const char *s, long *out)
+static int lava_cli_parse_long(const char *s, long *out)
 {
     char *end;
     errno = 0;
@@ -108,7 +69,7 @@ static int parse_long(const char *s, long *out)
 }
 
 /* "WxH" with both in [16, 16384]; returns the rest of the string in *rest. */
-static int parse_size(const char *s, int *w, int *h, const char **rest)
+static int lava_cli_parse_size(const char *s, int *w, int *h, const char **rest)
 {
     char *end;
     if (!isdigit((unsigned char)s[0]))
@@ -129,7 +90,7 @@ static int parse_size(const char *s, int *w, int *h, const char **rest)
 }
 
 /* "+X+Y" (or with '-') after a geometry size. */
-static int parse_position(const char *s, int *x, int *y)
+static int lava_cli_parse_position(const char *s, int *x, int *y)
 {
     char *end;
     if ((s[0] != '+' && s[0] != '-') || !isdigit((unsigned char)s[1]))
@@ -164,76 +125,29 @@ int lava_cli_window_id(const char *s, unsigned long *id)
 
 const char *lava_cli_quality_name(lava_quality q)
 {
-    return (unsigned)q < LAVA_QUALITY_COUNT ? quality_names[q] : "default";
+    return (unsigned)q < LAVA_QUALITY_COUNT ? lava_cli_quality_names[q] : "default";
 }
 
-/* Does this long option take a value (so the next argument is not an option)? */
-static int takes_value(const char *arg)
-{
-    const char *name = arg + 2;
-    size_t n = strcspn(name, "=");
-    if (name[n] == '=')
-        return 0;
-    for (const struct option *o = long_options; o->name; o++)
-        if (strlen(o->name) == n && strncmp(o->name, name, n) == 0)
-            return o->has_arg == required_argument;
-    return 0;
-}
-
-/* Copies argv with the xscreensaver single-dash forms rewritten; values of options are
-   left alone. NULL when out of memory. */
-static char **rewrite_xss_forms(int argc, char **argv)
-{
-    char **args = calloc((size_t)argc + 1, sizeof *args);
-    if (!args)
-        return NULL;
-    int skip = 0;
-    for (int i = 0; i < argc; i++) {
-        args[i] = argv[i];
-        if (i == 0 || !argv[i])
-            continue;
-        if (skip) {
-            skip = 0;
-            continue;
-        }
-        const char *a = argv[i];
-        if (strcmp(a, "--") == 0) {
-            for (i++; i < argc; i++)
-                args[i] = argv[i];
-            break;
-        }
-        for (size_t k = 0; k < sizeof xss_forms / sizeof xss_forms[0]; k++)
-            if (strcmp(a, xss_forms[k].single) == 0) {
-                args[i] = (char *)xss_forms[k].dashed;
-                break;
-            }
-        if (args[i][0] == '-' && args[i][1] == '-')
-            skip = takes_value(args[i]);
-        else if (a[0] == '-' && a[1] && strchr("BDGPT", a[1]) && a[2] == '\0')
-            skip = 1;     /* "-P 9": the value follows */
-    }
-    return args;
-}
-
-static int add_setting(lava_options *opt, const char *key, size_t key_len, const char *value,
-                       const char *origin, char *err, size_t n)
+/* A --set (or -G, -T) of key to value, both checked: key a-z 0-9 _, value a number. */
+static int lava_cli_add_setting(lava_options *opt, const char *key, size_t key_len,
+                                const char *value, const char *origin, char *err, size_t n)
 {
     if (opt->set_count >= LAVA_CLI_MAX_SETS)
-        return fail(err, n, "%s: too many parameter settings (at most %d)", origin,
-                    LAVA_CLI_MAX_SETS);
+        return lava_fail(err, n, "%s: too many parameter settings (at most %d)", origin,
+                         LAVA_CLI_MAX_SETS);
     lava_setting *s = &opt->sets[opt->set_count];
     if (key_len == 0 || key_len >= sizeof s->key)
-        return fail(err, n, "%s: expected KEY=VALUE with a key of 1 to %zu characters",
-                    origin, sizeof s->key - 1);
+        return lava_fail(err, n, "%s: expected KEY=VALUE with a key of 1 to %zu characters",
+                         origin, sizeof s->key - 1);
     for (size_t i = 0; i < key_len; i++)
         if (!(islower((unsigned char)key[i]) || isdigit((unsigned char)key[i]) || key[i] == '_'))
-            return fail(err, n, "%s: a parameter key has only a-z, 0-9 and _", origin);
+            return lava_fail(err, n, "%s: a parameter key has only a-z, 0-9 and _", origin);
     if (value[0] == '\0' || strlen(value) >= sizeof s->value)
-        return fail(err, n, "%s: expected a value of 1 to %zu characters", origin,
-                    sizeof s->value - 1);
+        return lava_fail(err, n, "%s: expected a value of 1 to %zu characters", origin,
+                         sizeof s->value - 1);
     double unused;
-    if (parse_double(value, &unused) != 0)
-        return fail(err, n, "%s: '%s' is not a number", origin, value);
+    if (lava_cli_parse_double(value, &unused) != 0)
+        return lava_fail(err, n, "%s: '%s' is not a number", origin, value);
     memcpy(s->key, key, key_len);
     s->key[key_len] = '\0';
     snprintf(s->value, sizeof s->value, "%s", value);
@@ -245,11 +159,11 @@ static int add_setting(lava_options *opt, const char *key, size_t key_len, const
 }
 
 /* A setting of whichever parameter plays `role` in the backend (-B -D -P). */
-static int add_role_setting(lava_options *opt, lava_param_role role, const char *value,
-                            const char *origin, char *err, size_t n)
+static int lava_cli_add_role_setting(lava_options *opt, lava_param_role role,
+                                     const char *value, const char *origin, char *err, size_t n)
 {
-    /* Any valid key passes add_setting's checks; the key is then cleared for the role. */
-    if (add_setting(opt, "role", 4, value, origin, err, n) != 0)
+    /* Any valid key passes lava_cli_add_setting's checks; the key is then cleared for the role. */
+    if (lava_cli_add_setting(opt, "role", 4, value, origin, err, n) != 0)
         return -1;
     lava_setting *s = &opt->sets[opt->set_count - 1];
     s->key[0] = '\0';
@@ -259,16 +173,17 @@ static int add_role_setting(lava_options *opt, lava_param_role role, const char 
 }
 
 /* Widest %0Nd: a long has at most 20 characters, so wider only pads with zeros. */
-#define OUTPUT_WIDTH_MAX 20
+#define LAVA_CLI_OUTPUT_WIDTH_MAX 20
 
 /* Reads the N of a %0Nd at *p (which points past the '%'), saturating so that a long run of
-   digits cannot overflow; returns a value above OUTPUT_WIDTH_MAX for any too-wide field. */
-static int output_width(const char **p)
+   digits cannot overflow; returns a value above LAVA_CLI_OUTPUT_WIDTH_MAX for any too-wide
+   field. */
+static int lava_cli_output_width(const char **p)
 {
     int width = 0;
     if (**p == '0')
         while (isdigit((unsigned char)**p)) {
-            if (width <= OUTPUT_WIDTH_MAX)
+            if (width <= LAVA_CLI_OUTPUT_WIDTH_MAX)
                 width = width * 10 + (**p - '0');
             (*p)++;
         }
@@ -286,7 +201,7 @@ int lava_cli_output_conversions(const char *pattern)
             continue;
         /* Same rule as lava_cli_output_name, so the parser never accepts a pattern that
            fails only once the first frame is written. */
-        if (output_width(&p) > OUTPUT_WIDTH_MAX || *p != 'd')
+        if (lava_cli_output_width(&p) > LAVA_CLI_OUTPUT_WIDTH_MAX || *p != 'd')
             return -1;
         conversions++;
     }
@@ -309,8 +224,8 @@ int lava_cli_output_name(const char *pattern, long frame, char *out, size_t out_
             p++;
         } else {
             p++;
-            int width = output_width(&p);
-            if (*p != 'd' || width > OUTPUT_WIDTH_MAX)
+            int width = lava_cli_output_width(&p);
+            if (*p != 'd' || width > LAVA_CLI_OUTPUT_WIDTH_MAX)
                 return -1;
             int k = snprintf(piece, sizeof piece, "%0*ld", width, frame);
             if (k < 0)
@@ -328,13 +243,470 @@ int lava_cli_output_name(const char *pattern, long frame, char *out, size_t out_
     return 0;
 }
 
-static int ends_with_png(const char *s)
+static int lava_cli_ends_with_png(const char *s)
 {
     size_t n = strlen(s);
     return n > 4 && strcasecmp(s + n - 4, ".png") == 0;
 }
 
-static int parse_options(int argc, char **argv, lava_options *opt, char *err, size_t n);
+/* ---- One handler per group of options; each switches on the option's id. ---------------- */
+
+/* Options that only switch something on. */
+static int lava_cli_flag(struct lava_cli_state *st, const lava_cli_option *o, const char *arg)
+{
+    (void)arg;
+    lava_options *opt = st->opt;
+    switch (o->id) {
+    case 'h': opt->show_help = 1; break;
+    case 'V': opt->show_version = 1; break;
+    case OPT_LIST_THEMES: opt->list_themes = 1; break;
+    case OPT_LIST_BACKENDS: opt->list_backends = 1; break;
+    case OPT_SAVER: opt->saver = 1; break;
+    case OPT_ON_TOP: opt->on_top = 1; break;
+    case OPT_FPS: opt->fps = 1; break;
+    case OPT_DIAGNOSTICS: opt->diagnostics = 1; break;
+    }
+    return 0;
+}
+
+/* Colormap, monochrome and visual requests: nothing to do for a GL program, whose window's
+   own visual is always used. */
+static int lava_cli_ignore(struct lava_cli_state *st, const lava_cli_option *o, const char *arg)
+{
+    if (o->id == OPT_VISUAL && !arg[0])
+        return lava_fail(st->err, st->n, "--visual: expected a visual name or id");
+    return 0;
+}
+
+/* Where the lamp is drawn: the one mode, last given wins. */
+static int lava_cli_mode(struct lava_cli_state *st, const lava_cli_option *o, const char *arg)
+{
+    lava_options *opt = st->opt;
+    switch (o->id) {
+    case OPT_WINDOW: opt->mode = LAVA_MODE_WINDOW; break;
+    case OPT_FULLSCREEN: opt->mode = LAVA_MODE_FULLSCREEN; break;
+    case OPT_HEADLESS: opt->mode = LAVA_MODE_HEADLESS; break;
+    case OPT_WIDGET: opt->mode = LAVA_MODE_WIDGET; break;
+    case OPT_ROOT:
+        opt->mode = LAVA_MODE_FOREIGN;
+        opt->root = 1;
+        break;
+    case OPT_WINDOW_ID:
+        if (lava_cli_window_id(arg, &opt->window_id) != 0)
+            return lava_fail(st->err, st->n, "--window-id %s: expected an X window id, hex "
+                             "(0x1a00003) or decimal", arg);
+        opt->mode = LAVA_MODE_FOREIGN;
+        break;
+    }
+    st->mode_given = 1;
+    return 0;
+}
+
+/* -B -D -G -P -T: a --set of a surface key or of the parameter playing a role. */
+static int lava_cli_shorthand(struct lava_cli_state *st, const lava_cli_option *o,
+                              const char *arg)
+{
+    for (size_t i = 0; i < sizeof lava_cli_shorthands / sizeof lava_cli_shorthands[0]; i++) {
+        if (lava_cli_shorthands[i].letter != o->letter)
+            continue;
+        const char *key = lava_cli_shorthands[i].key;
+        char origin[80];
+        snprintf(origin, sizeof origin, "-%c%s", o->letter, arg);
+        return key ? lava_cli_add_setting(st->opt, key, strlen(key), arg, origin, st->err, st->n)
+                   : lava_cli_add_role_setting(st->opt, lava_cli_shorthands[i].role, arg, origin,
+                                               st->err, st->n);
+    }
+    return 0;
+}
+
+/* --backend NAME: a file name in the plugin directories, so no path. */
+static int lava_cli_backend_name(struct lava_cli_state *st, const char *arg)
+{
+    for (const char *p = arg; *p; p++)
+        if (!(isalnum((unsigned char)*p) || *p == '_' || *p == '-'))
+            return lava_fail(st->err, st->n, "--backend %s: a backend name has only letters, "
+                             "digits, '_' and '-' (see --list-backends)", arg);
+    if (!arg[0] || strlen(arg) > 63)
+        return lava_fail(st->err, st->n, "--backend: expected a name of 1 to 63 characters");
+    st->opt->backend = arg;
+    return 0;
+}
+
+/* --seed N: any 64-bit whole number. */
+static int lava_cli_seed(struct lava_cli_state *st, const char *arg)
+{
+    char *end = NULL;
+    unsigned long long v = 0;
+    errno = 0;
+    if (isdigit((unsigned char)arg[0]))
+        v = strtoull(arg, &end, 10);
+    if (!end || *end || errno == ERANGE)
+        return lava_fail(st->err, st->n, "--seed %s: expected a whole number from 0 to %llu",
+                         arg, (unsigned long long)UINT64_MAX);
+    st->opt->seed = v;
+    return 0;
+}
+
+/* What lamp: theme, backend and their parameters, seed, speed, quality. */
+static int lava_cli_lamp(struct lava_cli_state *st, const lava_cli_option *o, const char *arg)
+{
+    lava_options *opt = st->opt;
+    char *err = st->err;
+    size_t n = st->n;
+    long l;
+    double d;
+    switch (o->id) {
+    case OPT_THEME:
+        if (!arg[0])
+            return lava_fail(err, n, "--theme: expected a theme name or a path");
+        opt->theme = arg;
+        break;
+    case OPT_BACKEND:
+        return lava_cli_backend_name(st, arg);
+    case OPT_BACKEND_DIR:
+        if (!realpath(arg, opt->backend_dir_buf))
+            return lava_fail(err, n, "--backend-dir %s: %s", arg, strerror(errno));
+        opt->backend_dir = opt->backend_dir_buf;
+        break;
+    case OPT_SET: {
+        const char *eq = strchr(arg, '=');
+        char origin[80];
+        snprintf(origin, sizeof origin, "--set %s", arg);
+        if (!eq)
+            return lava_fail(err, n, "%s: expected KEY=VALUE", origin);
+        return lava_cli_add_setting(opt, arg, (size_t)(eq - arg), eq + 1, origin, err, n);
+    }
+    case OPT_SEED:
+        return lava_cli_seed(st, arg);
+    case OPT_COUNT:
+        if (lava_cli_parse_long(arg, &l) != 0 || l < 1 || l > 1000000)
+            return lava_fail(err, n, "--count %s: expected a whole number from 1 to 1000000",
+                             arg);
+        opt->count = l;
+        break;
+    case OPT_TIME_SCALE:
+        if (lava_cli_parse_double(arg, &d) != 0 || d < 0.01 || d > 1000.0)
+            return lava_fail(err, n, "--time-scale %s: expected a number from 0.01 to 1000",
+                             arg);
+        opt->time_scale = d;
+        break;
+    case OPT_QUALITY:
+        for (int i = 0; i < LAVA_QUALITY_COUNT; i++)
+            if (strcmp(arg, lava_cli_quality_names[i]) == 0) {
+                opt->quality = (lava_quality)i;
+                return 0;
+            }
+        return lava_fail(err, n, "--quality %s: expected low, medium, high or ultra", arg);
+    }
+    return 0;
+}
+
+/* How it is shown: window geometry, frame rate, X display. */
+static int lava_cli_display(struct lava_cli_state *st, const lava_cli_option *o,
+                            const char *arg)
+{
+    lava_options *opt = st->opt;
+    char *err = st->err;
+    size_t n = st->n;
+    long l;
+    double d;
+    const char *rest;
+    switch (o->id) {
+    case OPT_GEOMETRY:
+        if (lava_cli_parse_size(arg, &opt->width, &opt->height, &rest) != 0)
+            return lava_fail(err, n, "--geometry %s: expected WxH[+X+Y], W and H from 16 to "
+                             "16384", arg);
+        if (*rest) {
+            if (lava_cli_parse_position(rest, &opt->x, &opt->y) != 0)
+                return lava_fail(err, n, "--geometry %s: expected WxH[+X+Y], e.g. "
+                                 "600x900+40+40", arg);
+            opt->has_position = 1;
+        }
+        break;
+    case OPT_DELAY:
+        if (lava_cli_parse_long(arg, &l) != 0 || l < 0 || l > 10000000)
+            return lava_fail(err, n, "--delay %s: expected microseconds between frames, 0 to "
+                             "10000000", arg);
+        opt->delay_us = l;
+        /* The frame-rate cap it means; 0 (as fast as possible) is the cap's maximum. */
+        opt->rate = l == 0 ? LAVA_RATE_AS_FAST_AS_POSSIBLE
+                           : fmin(LAVA_RATE_AS_FAST_AS_POSSIBLE, fmax(1.0, 1e6 / (double)l));
+        opt->rate_given = 1;
+        break;
+    case OPT_RATE:
+        if (lava_cli_parse_double(arg, &d) != 0 || d < 1.0 || d > LAVA_RATE_AS_FAST_AS_POSSIBLE)
+            return lava_fail(err, n, "--rate %s: expected frames per second from 1 to 1000",
+                             arg);
+        opt->rate = d;
+        opt->rate_given = 1;
+        break;
+    case OPT_DISPLAY:
+        if (!arg[0])
+            return lava_fail(err, n, "--display: expected an X display name such as :0");
+        opt->display = arg;
+        break;
+    }
+    return 0;
+}
+
+/* What a headless run writes: frames, image size and names, statistics. */
+static int lava_cli_headless(struct lava_cli_state *st, const lava_cli_option *o,
+                             const char *arg)
+{
+    lava_options *opt = st->opt;
+    char *err = st->err;
+    size_t n = st->n;
+    long l;
+    const char *rest;
+    switch (o->id) {
+    case OPT_SIZE:
+        if (lava_cli_parse_size(arg, &opt->width, &opt->height, &rest) != 0 || *rest)
+            return lava_fail(err, n, "--size %s: expected WxH, W and H from 16 to 16384", arg);
+        break;
+    case OPT_FRAMES:
+        if (lava_cli_parse_long(arg, &l) != 0 || l < 1 || l > 100000000)
+            return lava_fail(err, n, "--frames %s: expected a whole number from 1 to "
+                             "100000000", arg);
+        opt->frames = l;
+        break;
+    case OPT_OUTPUT: {
+        if (!lava_cli_ends_with_png(arg))
+            return lava_fail(err, n, "--output %s: the file name must end in .png", arg);
+        int conversions = lava_cli_output_conversions(arg);
+        if (conversions < 0 || conversions > 1)
+            return lava_fail(err, n, "--output %s: at most one %%d (or %%0Nd, N up to 20) may "
+                             "appear, and a literal %% is written %%%%", arg);
+        opt->output = arg;
+        break;
+    }
+    case OPT_STATS:
+        if (!arg[0])
+            return lava_fail(err, n, "--stats: expected a file name");
+        opt->stats = arg;
+        break;
+    }
+    return 0;
+}
+
+/* ---- The option table ------------------------------------------------------------------- */
+
+#define LAVA_CLI_STR_(x) #x
+#define LAVA_CLI_STR(x) LAVA_CLI_STR_(x)     /* a number macro as a string, for the help */
+#define LAVA_CLI_SIZE(w, h) LAVA_CLI_STR(w) "x" LAVA_CLI_STR(h)
+#define LAMP LAVA_CLI_SECTION_LAMP
+#define DISPLAY LAVA_CLI_SECTION_DISPLAY
+#define XSS LAVA_CLI_XSS_FORM
+
+/* Every option, in the order of the help: long form, letter, value, section, flags, id,
+   handler, help. */
+static const lava_cli_option lava_cli_options[] = {
+    {"--theme", 0, "NAME|PATH", LAMP, 0, OPT_THEME, lava_cli_lamp,
+     "lamp theme (default \"" LAVA_DEFAULT_THEME "\"); a PATH contains '/' or ends in .cfg"},
+    {"--list-themes", 0, NULL, LAMP, 0, OPT_LIST_THEMES, lava_cli_flag,
+     "list themes: name, description, file"},
+    {"--backend", 0, "NAME", LAMP, 0, OPT_BACKEND, lava_cli_lamp,
+     "simulation backend (default: the theme's)"},
+    {"--list-backends", 0, NULL, LAMP, 0, OPT_LIST_BACKENDS, lava_cli_flag,
+     "list backends with their parameters, ranges and defaults"},
+    {"--backend-dir", 0, "DIR", LAMP, 0, OPT_BACKEND_DIR, lava_cli_lamp,
+     "search DIR for backends first"},
+    {"--set", 0, "KEY=VALUE", LAMP, 0, OPT_SET, lava_cli_lamp,
+     "set a backend or surface parameter (repeatable)"},
+    {NULL, 'B', "N", LAMP, 0, 'B', lava_cli_shorthand,
+     "set the backend's bond strength (particles: --set bond_strength=N)"},
+    {NULL, 'D', "N", LAMP, 0, 'D', lava_cli_shorthand,
+     "set the backend's split distance (particles: --set split_distance=N)"},
+    {NULL, 'G', "N", LAMP, 0, 'G', lava_cli_shorthand,
+     "set the surface grid cell (--set grid_cell=N)"},
+    {NULL, 'P', "N", LAMP, 0, 'P', lava_cli_shorthand,
+     "set the backend's amount of wax, unclamped (particles: --set particles=N)"},
+    {NULL, 'T', "N", LAMP, 0, 'T', lava_cli_shorthand,
+     "set the surface iso threshold (--set iso_threshold=N)"},
+    {"--count", 0, "N", LAMP, 0, OPT_COUNT, lava_cli_lamp,
+     "pieces of wax, whatever the backend calls them (particles:\n"
+     "particles, box2d: bodies, mesh: blobs), clamped to its range"},
+    {"--seed", 0, "N", LAMP, 0, OPT_SEED, lava_cli_lamp,
+     "random seed; the same seed gives the same lamp (default 1)"},
+    {"--time-scale", 0, "X", LAMP, 0, OPT_TIME_SCALE, lava_cli_lamp,
+     "simulated seconds per real second, 0.01..1000 (default 1)"},
+    {"--quality", 0, "LEVEL", LAMP, 0, OPT_QUALITY, lava_cli_lamp,
+     "low, medium, high or ultra: the backend's preset of particle count,\n"
+     "substeps, surface grid...; theme and --set override it (default:\n"
+     "each backend's own, the benchmark's pick; --list-backends shows it)"},
+
+    {"--window", 0, NULL, DISPLAY, XSS, OPT_WINDOW, lava_cli_mode, "in a window (default)"},
+    {"--fullscreen", 0, NULL, DISPLAY, 0, OPT_FULLSCREEN, lava_cli_mode, "fullscreen"},
+    {"--saver", 0, NULL, DISPLAY, 0, OPT_SAVER, lava_cli_flag,
+     "screensaver behaviour: no pointer, any key, button or pointer\n"
+     "motion quits (alone it means --fullscreen --saver)"},
+    {"--widget", 0, NULL, DISPLAY, 0, OPT_WIDGET, lava_cli_mode,
+     "desk widget: small borderless window (default "
+     LAVA_CLI_SIZE(LAVA_WIDGET_WIDTH, LAVA_WIDGET_HEIGHT) "), drag to\n"
+     "move; position, size, theme and backend kept in widget.cfg"},
+    {"--on-top", 0, NULL, DISPLAY, 0, OPT_ON_TOP, lava_cli_flag,
+     "widget: stay above other windows"},
+    {"--root", 0, NULL, DISPLAY, XSS, OPT_ROOT, lava_cli_mode,
+     "draw into $XSCREENSAVER_WINDOW (xscreensaver), else the root window"},
+    {"--window-id", 0, "ID", DISPLAY, XSS, OPT_WINDOW_ID, lava_cli_mode,
+     "draw into the X window ID (hex 0x... or decimal)"},
+    {"--geometry", 0, "WxH[+X+Y]", DISPLAY, XSS, OPT_GEOMETRY, lava_cli_display,
+     "window size and position (default "
+     LAVA_CLI_SIZE(LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT) ")"},
+    {"--headless", 0, NULL, DISPLAY, 0, OPT_HEADLESS, lava_cli_mode,
+     "render without a display into PNG files"},
+    {"--frames", 0, "N", DISPLAY, 0, OPT_FRAMES, lava_cli_headless,
+     "stop after N frames (headless default 1)"},
+    {"--size", 0, "WxH", DISPLAY, 0, OPT_SIZE, lava_cli_headless,
+     "headless image size (default " LAVA_CLI_SIZE(LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT)
+     ")"},
+    {"--output", 0, "FILE.png", DISPLAY, 0, OPT_OUTPUT, lava_cli_headless,
+     "headless image (default " LAVA_DEFAULT_OUTPUT "); a %d in the name\n"
+     "writes a numbered sequence, one file per frame"},
+    {"--rate", 0, "HZ", DISPLAY, 0, OPT_RATE, lava_cli_display,
+     "headless: frames per simulated second (default 30); on a display:\n"
+     "the frame-rate cap (default 30)"},
+    {"--delay", 0, "USEC", DISPLAY, XSS, OPT_DELAY, lava_cli_display,
+     "on a display: microseconds between frames (xscreensaver's\n"
+     "option; 0 = as fast as possible); the same as --rate 1000000/USEC"},
+    {"--fps", 0, NULL, DISPLAY, XSS, OPT_FPS, lava_cli_flag,
+     "print frame statistics on exit; show a counter on a display"},
+    {"--diagnostics", 0, NULL, DISPLAY, 0, OPT_DIAGNOSTICS, lava_cli_flag,
+     "start in the diagnostic view"},
+    {"--stats", 0, "FILE", DISPLAY, 0, OPT_STATS, lava_cli_headless,
+     "write one CSV line per simulated second (blobs, splits, merges...)"},
+    {"--display", 0, "NAME", DISPLAY, XSS, OPT_DISPLAY, lava_cli_display,
+     "the X display to use (default $DISPLAY)"},
+    {"--install", 0, NULL, DISPLAY, XSS, OPT_INSTALL, lava_cli_ignore,
+     "xscreensaver's colormap request: accepted and ignored"},
+    {"--mono", 0, NULL, DISPLAY, XSS, OPT_MONO, lava_cli_ignore,
+     "xscreensaver's monochrome request: accepted and ignored"},
+    {"--visual", 0, "V", DISPLAY, XSS, OPT_VISUAL, lava_cli_ignore,
+     "xscreensaver's visual request: accepted and ignored (the window's\n"
+     "own visual is used)"},
+    {"--help", 'h', NULL, DISPLAY, 0, 'h', lava_cli_flag, "this help"},
+    {"--version", 'V', NULL, DISPLAY, 0, 'V', lava_cli_flag, "version and ABI"},
+};
+
+#undef LAMP
+#undef DISPLAY
+#undef XSS
+
+#define LAVA_CLI_OPTION_COUNT (sizeof lava_cli_options / sizeof lava_cli_options[0])
+
+const lava_cli_option *lava_cli_option_table(size_t *count)
+{
+    if (count)
+        *count = LAVA_CLI_OPTION_COUNT;
+    return lava_cli_options;
+}
+
+const lava_cli_option *lava_cli_option_named(const char *word)
+{
+    if (!word || word[0] != '-' || !word[1])
+        return NULL;
+    for (size_t i = 0; i < LAVA_CLI_OPTION_COUNT; i++) {
+        const lava_cli_option *o = &lava_cli_options[i];
+        int xss = o->long_name && (o->flags & LAVA_CLI_XSS_FORM);
+        if ((o->long_name && strcmp(word, o->long_name) == 0) ||
+            (o->letter && word[1] == o->letter && !word[2]) ||
+            (xss && strcmp(word, o->long_name + 1) == 0))
+            return o;
+    }
+    return NULL;
+}
+
+/* Copies argv with the xscreensaver single-dash forms (LAVA_CLI_XSS_FORM: the words every
+   hack is given by the daemon, its settings GUI or a user copying their command lines)
+   rewritten to ours before getopt_long sees them. Exact words only, so the -B -D -G -P -T
+   shorthands keep their meaning, and the values of options are left alone. NULL when out of
+   memory. */
+static char **lava_cli_rewrite_xss_forms(int argc, char **argv)
+{
+    char **args = calloc((size_t)argc + 1, sizeof *args);
+    if (!args)
+        return NULL;
+    int skip = 0;
+    for (int i = 0; i < argc; i++) {
+        args[i] = argv[i];
+        if (i == 0 || !argv[i])
+            continue;
+        if (skip) {
+            skip = 0;
+            continue;
+        }
+        if (strcmp(argv[i], "--") == 0) {
+            for (i++; i < argc; i++)
+                args[i] = argv[i];
+            break;
+        }
+        const lava_cli_option *o = lava_cli_option_named(argv[i]);
+        if (o && o->long_name && argv[i][1] != '-')
+            args[i] = (char *)o->long_name;
+        skip = o && o->metavar;       /* "--theme -root", "-P 9": the value follows */
+    }
+    return args;
+}
+
+/* The getopt_long tables made from lava_cli_options: the long forms, and the letters with a
+   ':' after those that take a value (a leading ':' reports a missing value as ':'). */
+static void lava_cli_getopt_tables(struct option *longs, char *shorts)
+{
+    size_t k = 0;
+    *shorts++ = ':';
+    for (size_t i = 0; i < LAVA_CLI_OPTION_COUNT; i++) {
+        const lava_cli_option *o = &lava_cli_options[i];
+        int has_arg = o->metavar ? required_argument : no_argument;
+        if (o->long_name)
+            longs[k++] = (struct option){o->long_name + 2, has_arg, NULL, o->id};
+        if (o->letter) {
+            *shorts++ = o->letter;
+            if (o->metavar)
+                *shorts++ = ':';
+        }
+    }
+    longs[k] = (struct option){NULL, 0, NULL, 0};
+    *shorts = '\0';
+}
+
+static const lava_cli_option *lava_cli_option_by_id(int id)
+{
+    for (size_t i = 0; i < LAVA_CLI_OPTION_COUNT; i++)
+        if (lava_cli_options[i].id == id)
+            return &lava_cli_options[i];
+    return NULL;
+}
+
+static int lava_cli_parse_options(int argc, char **argv, struct lava_cli_state *st)
+{
+    struct option longs[LAVA_CLI_OPTION_COUNT + 1];
+    char shorts[2 * LAVA_CLI_OPTION_COUNT + 2];
+    lava_cli_getopt_tables(longs, shorts);
+    char *err = st->err;
+    size_t n = st->n;
+    opterr = 0;
+    optind = 0; /* glibc: 0 also resets its internal state, so parsing can be repeated */
+    int c;
+    while ((c = getopt_long(argc, argv, shorts, longs, NULL)) != -1) {
+        const lava_cli_option *o = c == ':' || c == '?' ? NULL : lava_cli_option_by_id(c);
+        if (o) {
+            if (o->handle(st, o, optarg) != 0)
+                return -1;
+            continue;
+        }
+        const char *what = c == ':' ? "expects a value" : "unknown option";
+        if (optopt > 0 && optopt < 256)
+            return lava_fail(err, n, "-%c: %s", optopt, what);
+        return lava_fail(err, n, "%s: %s", argv[optind - 1], what);
+    }
+    if (optind < argc)
+        return lava_fail(err, n, "%s: unexpected argument (options start with --)",
+                         argv[optind]);
+    /* "--saver" alone is the fullscreen saver; with --window it is a window that quits on
+       input, which is how it is tried out. */
+    if (st->opt->saver && !st->mode_given)
+        st->opt->mode = LAVA_MODE_FULLSCREEN;
+    return 0;
+}
 
 int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n)
 {
@@ -347,291 +719,11 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n
     opt->quality = LAVA_QUALITY_BACKEND_DEFAULT;
     if (argc < 1 || !argv)
         return 0;
-    char **args = rewrite_xss_forms(argc, argv);
+    char **args = lava_cli_rewrite_xss_forms(argc, argv);
     if (!args)
-        return fail(err, n, "out of memory");
-    int rc = parse_options(argc, args, opt, err, n);
+        return lava_fail(err, n, "out of memory");
+    struct lava_cli_state st = {opt, 0, err, n};
+    int rc = lava_cli_parse_options(argc, args, &st);
     free(args);
     return rc;
-}
-
-static int parse_options(int argc, char **argv, lava_options *opt, char *err, size_t n)
-{
-    int mode_given = 0;
-    opterr = 0;
-    optind = 0; /* glibc: 0 also resets its internal state, so parsing can be repeated */
-    int c;
-    while ((c = getopt_long(argc, argv, ":hVB:D:G:P:T:", long_options, NULL)) != -1) {
-        const char *arg = optarg;
-        long l;
-        double d;
-        const char *rest;
-        switch (c) {
-        case 'h': opt->show_help = 1; break;
-        case 'V': opt->show_version = 1; break;
-        case OPT_THEME:
-            if (!arg[0])
-                return fail(err, n, "--theme: expected a theme name or a path");
-            opt->theme = arg;
-            break;
-        case OPT_LIST_THEMES: opt->list_themes = 1; break;
-        case OPT_BACKEND:
-            for (const char *p = arg; *p; p++)
-                if (!(isalnum((unsigned char)*p) || *p == '_' || *p == '-'))
-                    return fail(err, n, "--backend %s: a backend name has only letters, digits, "
-                                "'_' and '-' (see --list-backends)", arg);
-            if (!arg[0] || strlen(arg) > 63)
-                return fail(err, n, "--backend: expected a name of 1 to 63 characters");
-            opt->backend = arg;
-            break;
-        case OPT_LIST_BACKENDS: opt->list_backends = 1; break;
-        case OPT_BACKEND_DIR:
-            if (!realpath(arg, opt->backend_dir_buf))
-                return fail(err, n, "--backend-dir %s: %s", arg, strerror(errno));
-            opt->backend_dir = opt->backend_dir_buf;
-            break;
-        case OPT_SET: {
-            const char *eq = strchr(arg, '=');
-            char origin[80];
-            snprintf(origin, sizeof origin, "--set %s", arg);
-            if (!eq)
-                return fail(err, n, "%s: expected KEY=VALUE", origin);
-            if (add_setting(opt, arg, (size_t)(eq - arg), eq + 1, origin, err, n) != 0)
-                return -1;
-            break;
-        }
-        case 'B': case 'D': case 'G': case 'P': case 'T':
-            for (size_t i = 0; i < sizeof shorthands / sizeof shorthands[0]; i++) {
-                if (shorthands[i].letter != c)
-                    continue;
-                char origin[80];
-                snprintf(origin, sizeof origin, "-%c%s", c, arg);
-                if (shorthands[i].key ? add_setting(opt, shorthands[i].key,
-                                                    strlen(shorthands[i].key), arg, origin,
-                                                    err, n)
-                                      : add_role_setting(opt, shorthands[i].role, arg, origin,
-                                                         err, n))
-                    return -1;
-            }
-            break;
-        case OPT_SEED: {
-            char *end;
-            errno = 0;
-            if (!isdigit((unsigned char)arg[0]))
-                return fail(err, n, "--seed %s: expected a whole number from 0 to %llu", arg,
-                            (unsigned long long)UINT64_MAX);
-            unsigned long long v = strtoull(arg, &end, 10);
-            if (*end || errno == ERANGE)
-                return fail(err, n, "--seed %s: expected a whole number from 0 to %llu", arg,
-                            (unsigned long long)UINT64_MAX);
-            opt->seed = v;
-            break;
-        }
-        case OPT_WINDOW: opt->mode = LAVA_MODE_WINDOW; mode_given = 1; break;
-        case OPT_FULLSCREEN: opt->mode = LAVA_MODE_FULLSCREEN; mode_given = 1; break;
-        case OPT_HEADLESS: opt->mode = LAVA_MODE_HEADLESS; mode_given = 1; break;
-        case OPT_WIDGET: opt->mode = LAVA_MODE_WIDGET; mode_given = 1; break;
-        case OPT_ROOT:
-            opt->mode = LAVA_MODE_FOREIGN;
-            opt->root = 1;
-            mode_given = 1;
-            break;
-        case OPT_WINDOW_ID:
-            if (lava_cli_window_id(arg, &opt->window_id) != 0)
-                return fail(err, n, "--window-id %s: expected an X window id, hex (0x1a00003) "
-                            "or decimal", arg);
-            opt->mode = LAVA_MODE_FOREIGN;
-            mode_given = 1;
-            break;
-        case OPT_SAVER: opt->saver = 1; break;
-        case OPT_ON_TOP: opt->on_top = 1; break;
-        case OPT_DELAY:
-            if (parse_long(arg, &l) != 0 || l < 0 || l > 10000000)
-                return fail(err, n, "--delay %s: expected microseconds between frames, 0 to "
-                            "10000000", arg);
-            opt->delay_us = l;
-            /* The frame-rate cap it means; 0 (as fast as possible) is the cap's maximum. */
-            opt->rate = l == 0 ? LAVA_RATE_AS_FAST_AS_POSSIBLE
-                               : fmin(LAVA_RATE_AS_FAST_AS_POSSIBLE, fmax(1.0, 1e6 / (double)l));
-            opt->rate_given = 1;
-            break;
-        case OPT_INSTALL: case OPT_MONO:
-            break;    /* colormap and monochrome requests: nothing to do for a GL program */
-        case OPT_VISUAL:
-            if (!arg[0])
-                return fail(err, n, "--visual: expected a visual name or id");
-            break;    /* the window's own visual is always used */
-        case OPT_QUALITY: {
-            int found = -1;
-            for (int i = 0; i < LAVA_QUALITY_COUNT; i++)
-                if (strcmp(arg, quality_names[i]) == 0)
-                    found = i;
-            if (found < 0)
-                return fail(err, n, "--quality %s: expected low, medium, high or ultra", arg);
-            opt->quality = (lava_quality)found;
-            break;
-        }
-        case OPT_COUNT:
-            if (parse_long(arg, &l) != 0 || l < 1 || l > 1000000)
-                return fail(err, n, "--count %s: expected a whole number from 1 to 1000000", arg);
-            opt->count = l;
-            break;
-        case OPT_DISPLAY:
-            if (!arg[0])
-                return fail(err, n, "--display: expected an X display name such as :0");
-            opt->display = arg;
-            break;
-        case OPT_GEOMETRY:
-            if (parse_size(arg, &opt->width, &opt->height, &rest) != 0)
-                return fail(err, n, "--geometry %s: expected WxH[+X+Y], W and H from 16 to "
-                            "16384", arg);
-            if (*rest) {
-                if (parse_position(rest, &opt->x, &opt->y) != 0)
-                    return fail(err, n, "--geometry %s: expected WxH[+X+Y], e.g. 600x900+40+40",
-                                arg);
-                opt->has_position = 1;
-            }
-            break;
-        case OPT_SIZE:
-            if (parse_size(arg, &opt->width, &opt->height, &rest) != 0 || *rest)
-                return fail(err, n, "--size %s: expected WxH, W and H from 16 to 16384", arg);
-            break;
-        case OPT_FRAMES:
-            if (parse_long(arg, &l) != 0 || l < 1 || l > 100000000)
-                return fail(err, n, "--frames %s: expected a whole number from 1 to 100000000",
-                            arg);
-            opt->frames = l;
-            break;
-        case OPT_OUTPUT: {
-            if (!ends_with_png(arg))
-                return fail(err, n, "--output %s: the file name must end in .png", arg);
-            int conversions = lava_cli_output_conversions(arg);
-            if (conversions < 0 || conversions > 1)
-                return fail(err, n, "--output %s: at most one %%d (or %%0Nd, N up to 20) may "
-                            "appear, and a literal %% is written %%%%", arg);
-            opt->output = arg;
-            break;
-        }
-        case OPT_STATS:
-            if (!arg[0])
-                return fail(err, n, "--stats: expected a file name");
-            opt->stats = arg;
-            break;
-        case OPT_FPS: opt->fps = 1; break;
-        case OPT_TIME_SCALE:
-            if (parse_double(arg, &d) != 0 || d < 0.01 || d > 1000.0)
-                return fail(err, n, "--time-scale %s: expected a number from 0.01 to 1000", arg);
-            opt->time_scale = d;
-            break;
-        case OPT_DIAGNOSTICS: opt->diagnostics = 1; break;
-        case OPT_RATE:
-            if (parse_double(arg, &d) != 0 || d < 1.0 || d > LAVA_RATE_AS_FAST_AS_POSSIBLE)
-                return fail(err, n, "--rate %s: expected frames per second from 1 to 1000", arg);
-            opt->rate = d;
-            opt->rate_given = 1;
-            break;
-        case ':':
-            if (optopt > 0 && optopt < 256)
-                return fail(err, n, "-%c: expects a value", optopt);
-            return fail(err, n, "%s: expects a value", argv[optind - 1]);
-        default:
-            if (optopt > 0 && optopt < 256)
-                return fail(err, n, "-%c: unknown option", optopt);
-            return fail(err, n, "%s: unknown option", argv[optind - 1]);
-        }
-    }
-    if (optind < argc)
-        return fail(err, n, "%s: unexpected argument (options start with --)", argv[optind]);
-    /* "--saver" alone is the fullscreen saver; with --window it is a window that quits on
-       input, which is how it is tried out. */
-    if (opt->saver && !mode_given)
-        opt->mode = LAVA_MODE_FULLSCREEN;
-    return 0;
-}
-
-void lava_cli_usage(FILE *out, const char *program)
-{
-    fprintf(out, "usage: %s [--theme NAME|PATH] [--backend NAME] [--set KEY=VALUE]... "
-            "[--window|--fullscreen|--widget|--root|--window-id ID|--headless] [options]   "
-            "(--help for all)\n", program);
-}
-
-void lava_cli_help(FILE *out, const char *program)
-{
-    lava_cli_usage(out, program);
-    fprintf(out,
-"\n"
-"A real-time 3D lava lamp: wax heated by the bulb rises, splits, collides, cools and sinks.\n"
-"\n"
-"Lamp:\n"
-"  --theme NAME|PATH    lamp theme (default \"" LAVA_DEFAULT_THEME "\"); a PATH contains '/' or ends in .cfg\n"
-"  --list-themes        list themes: name, description, file\n"
-"  --backend NAME       simulation backend (default: the theme's)\n"
-"  --list-backends      list backends with their parameters, ranges and defaults\n"
-"  --backend-dir DIR    search DIR for backends first\n"
-"  --set KEY=VALUE      set a backend or surface parameter (repeatable)\n"
-"  -B N -D N -G N -P N -T N\n"
-"                       the seed report's flags: bond_strength, split_distance, grid_cell,\n"
-"                       particles, iso_threshold (same as --set KEY=N)\n"
-"  --count N            pieces of wax, whatever the backend calls them (particles:\n"
-"                       particles, box2d: bodies, mesh: blobs), clamped to its range\n"
-"  --seed N             random seed; the same seed gives the same lamp (default 1)\n"
-"  --time-scale X       simulated seconds per real second, 0.01..1000 (default 1)\n"
-"  --quality LEVEL      low, medium, high or ultra: the backend's preset of particle count,\n"
-"                       substeps, surface grid...; theme and --set override it (default:\n"
-"                       each backend's own, the benchmark's pick; --list-backends shows it)\n"
-"\n"
-"Display:\n"
-"  --window             in a window (default)\n"
-"  --fullscreen         fullscreen\n"
-"  --saver              screensaver behaviour: no pointer, any key, button or pointer\n"
-"                       motion quits (alone it means --fullscreen --saver)\n"
-"  --widget             desk widget: small borderless window (default %dx%d), drag to\n"
-"                       move; position, size, theme and backend kept in widget.cfg\n"
-"  --on-top             widget: stay above other windows\n"
-"  --root               draw into $XSCREENSAVER_WINDOW (xscreensaver), else the root window\n"
-"  --window-id ID       draw into the X window ID (hex 0x... or decimal)\n"
-"  --geometry WxH[+X+Y] window size and position (default %dx%d)\n"
-"  --headless           render without a display into PNG files\n"
-"  --frames N           stop after N frames (headless default 1)\n"
-"  --size WxH           headless image size (default %dx%d)\n"
-"  --output FILE.png    headless image (default " LAVA_DEFAULT_OUTPUT "); a %%d in the name\n"
-"                       writes a numbered sequence, one file per frame\n"
-"  --rate HZ            headless: frames per simulated second (default 30); on a display:\n"
-"                       the frame-rate cap (default 30)\n"
-"  --delay USEC         on a display: microseconds between frames (xscreensaver's\n"
-"                       option; 0 = as fast as possible); the same as --rate 1000000/USEC\n"
-"  --fps                print frame statistics on exit; show a counter on a display\n"
-"  --diagnostics        start in the diagnostic view\n"
-"  --stats FILE         write one CSV line per simulated second (blobs, splits, merges...)\n"
-"  --display NAME       the X display to use (default $DISPLAY)\n"
-"  --install --mono --visual V\n"
-"                       accepted for xscreensaver and ignored (the window's visual is used)\n"
-"  -root -window -window-id -fps -delay -install -visual -mono -display -geometry\n"
-"                       single-dash forms, as xscreensaver writes them\n"
-"  -h, --help           this help\n"
-"  -V, --version        version and ABI\n"
-"\n"
-"Keys (window, fullscreen, widget):\n"
-"  left-drag, arrows    rotate around the lamp (widget: left-drag moves the window)\n"
-"  right-drag, wheel    zoom (widget: a right click, or M, opens its menu: next theme,\n"
-"                       next backend, always on top, quit)\n"
-"  P pause   R diagnostics   F fullscreen   T next theme   B next backend   Q or Esc quit\n"
-"  O (widget) always on top or not\n"
-"  A / Z raise / lower the iso threshold   S / X grow / shrink the surface grid cells\n"
-"  G show the surface grid (the cells the wax surface passes through)\n"
-"  With --saver any key, button or pointer motion quits; --root and --window-id read no\n"
-"  input at all (xscreensaver handles it).\n"
-"\n"
-"Files and environment:\n"
-"  $XDG_CONFIG_HOME/lavalamp/themes/*.cfg   your themes (default ~/.config/lavalamp/themes)\n"
-"  $XDG_CONFIG_HOME/lavalamp/widget.cfg     the widget's position, size, theme, backend\n"
-"  $XDG_DATA_DIRS/lavalamp/themes/*.cfg     system themes\n"
-"  $LAVALAMP_BACKEND_PATH                   colon-separated extra backend directories\n"
-"  $XSCREENSAVER_WINDOW                     the window --root draws into (set by xscreensaver)\n"
-"\n"
-"Exit status: 0 success (also when the window drawn into goes away), 1 failure, 2 bad\n"
-"command line or unusable backend.\n",
-            LAVA_WIDGET_WIDTH, LAVA_WIDGET_HEIGHT,
-            LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT, LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT);
 }

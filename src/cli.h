@@ -1,5 +1,6 @@
-/* Command-line options: parsed with getopt_long into lava_options, no side effects, so tests
-   can parse any argument vector. */
+/* Command-line options: one table (lava_cli_option_table) from which the getopt_long parser
+   and the help are made; parsed into lava_options, no side effects, so tests can parse any
+   argument vector. */
 #ifndef LAVA_CLI_H
 #define LAVA_CLI_H
 
@@ -90,6 +91,42 @@ typedef struct lava_options {
 #define LAVA_DEFAULT_OUTPUT "lavalamp.png"
 #define LAVA_WIDGET_WIDTH 200
 #define LAVA_WIDGET_HEIGHT 400
+
+/* Where an option is listed in the help (and the manual page's OPTIONS). */
+typedef enum lava_cli_section {
+    LAVA_CLI_SECTION_LAMP,
+    LAVA_CLI_SECTION_DISPLAY,
+    LAVA_CLI_SECTION_COUNT
+} lava_cli_section;
+
+/* lava_cli_option.flags */
+#define LAVA_CLI_XSS_FORM 1u  /* also taken as -NAME (one dash), as xscreensaver writes it */
+
+struct lava_cli_state;        /* the parse in progress (cli.c) */
+
+/* One command-line option: the parser, the short-options string, the xscreensaver rewrite
+   and the help are all made from the table of these; tests check the manual page and the
+   xscreensaver settings page against it. */
+typedef struct lava_cli_option {
+    const char *long_name;    /* as typed, "--theme"; NULL for a letter-only option (-B) */
+    char letter;              /* the short form's letter, 'h' for -h; 0 for none */
+    const char *metavar;      /* the value's name, "NAME|PATH"; NULL: the option takes none */
+    lava_cli_section section;
+    unsigned flags;           /* LAVA_CLI_XSS_FORM */
+    int id;                   /* what getopt_long returns for it: the letter, or above 255 */
+    /* Checks the value (arg: NULL when it takes none) and stores it; 0, or -1 with the
+       message in the state's error buffer. */
+    int (*handle)(struct lava_cli_state *st, const struct lava_cli_option *o, const char *arg);
+    const char *help;         /* the help text, '\n' between its lines */
+} lava_cli_option;
+
+/* Every option, in the order of the help; *count gets their number. */
+const lava_cli_option *lava_cli_option_table(size_t *count);
+
+/* The option a command-line word names exactly: "--theme", "-B", or a single-dash
+   xscreensaver form ("-root"); NULL for any other word (abbreviations and "--set=x"
+   included). */
+const lava_cli_option *lava_cli_option_named(const char *word);
 
 /* Parses argv into opt (defaults first). The single-dash long forms xscreensaver and its
    settings GUI pass (-root, -window, -window-id ID, -fps, -delay N, -install, -visual V,

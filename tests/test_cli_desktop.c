@@ -63,9 +63,10 @@ static void test_shorthands_untouched(void **state)
        looks like one of those forms is still a value. */
     assert_int_equal(PARSE(&o, err, "-root", "-P", "900", "-T0.5", "-B", "2"), 0);
     assert_int_equal(o.set_count, 3);
-    assert_string_equal(o.sets[0].key, "particles");
+    assert_true(o.sets[0].by_role && o.sets[0].role == LAVA_ROLE_AMOUNT);
+    assert_string_equal(o.sets[0].value, "900");
     assert_string_equal(o.sets[1].key, "iso_threshold");
-    assert_string_equal(o.sets[2].key, "bond_strength");
+    assert_true(o.sets[2].by_role && o.sets[2].role == LAVA_ROLE_BOND_STRENGTH);
     assert_int_equal(PARSE(&o, err, "--theme", "-root"), 0);
     assert_string_equal(o.theme, "-root");
     assert_int_equal(o.mode, LAVA_MODE_WINDOW);

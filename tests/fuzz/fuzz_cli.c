@@ -88,7 +88,11 @@ static void check_options(const lava_options *o)
         const lava_setting *s = &o->sets[i];
         EXPECT(terminated(s->key, sizeof s->key) && terminated(s->value, sizeof s->value) &&
                terminated(s->origin, sizeof s->origin), "setting %d unterminated", i);
-        EXPECT(s->key[0] != '\0', "setting %d: empty key", i);
+        /* -B -D -P name a role, not a key; everything else names a key. */
+        EXPECT(s->by_role == (s->key[0] == '\0'), "setting %d: key \"%s\" with by_role %d", i,
+               s->key, s->by_role);
+        EXPECT(!s->by_role || ((int)s->role >= 0 && s->role < LAVA_ROLE_COUNT),
+               "setting %d: role %d", i, (int)s->role);
         for (const char *p = s->key; *p; p++)
             EXPECT(islower((unsigned char)*p) || isdigit((unsigned char)*p) || *p == '_',
                    "setting %d: key \"%s\"", i, s->key);

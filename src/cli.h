@@ -129,8 +129,8 @@ const lava_cli_option *lava_cli_option_table(size_t *count);
 const lava_cli_option *lava_cli_option_named(const char *word);
 
 /* Parses argv into opt (defaults first). The single-dash long forms xscreensaver and its
-   settings GUI pass (-root, -window, -window-id ID, -fps, -delay N, -install, -visual V,
-   -mono, -display D, -geometry G) are taken as their -- forms. Returns 0, or -1 with a
+   settings GUI pass (the options flagged LAVA_CLI_XSS_FORM: -root, -window-id ID, -delay N,
+   ...) are taken as their -- forms. Returns 0, or -1 with a
    one-line message in err naming the bad option or value (the caller then prints it with the
    usage line, exit 2). */
 int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t err_size);
@@ -146,7 +146,8 @@ const char *lava_cli_quality_name(lava_quality q);
 /* The one-line usage. */
 void lava_cli_usage(FILE *out, const char *program);
 
-/* Every option, the keys while running, the files and environment variables. */
+/* Every option (from the table, by section), the keys while running, the files and
+   environment variables (cli_help.c). */
 void lava_cli_help(FILE *out, const char *program);
 
 /* Expands a %d in an --output pattern with the frame number (at most one %d, or %0Nd).

@@ -640,7 +640,7 @@ static char **lava_cli_rewrite_xss_forms(int argc, char **argv)
             break;
         }
         const lava_cli_option *o = lava_cli_option_named(argv[i]);
-        if (o && o->long_name && argv[i][1] != '-')
+        if (o && argv[i][1] != '-' && argv[i][2])     /* "-root", not "-h" */
             args[i] = (char *)o->long_name;
         skip = o && o->metavar;       /* "--theme -root", "-P 9": the value follows */
     }

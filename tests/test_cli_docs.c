@@ -278,6 +278,36 @@ static int check_xml(const char *xml, char *err)
 
 /* ---- Tests ----------------------------------------------------------------------------- */
 
+/* A copy of a page with `from` replaced by `to`, which the check must refuse with `needle`
+   in its reason: the checks can fail. */
+typedef struct {
+    const char *from, *to, *needle;
+} mutation;
+
+static void expect_refused(const char *text, int (*check)(const char *, char *),
+                           const mutation *m, size_t count)
+{
+    for (size_t i = 0; i < count; i++) {
+        char err[WHY_SIZE] = "";
+        char *bad = replaced(text, m[i].from, m[i].to);
+        if (check(bad, err) == 0 || !strstr(err, m[i].needle))
+            fail_msg("mutation %zu passed or gave \"%s\", not \"%s\"", i, err, m[i].needle);
+        free(bad);
+    }
+}
+
+/* The shipped page passes its check, and each mutated copy of it is refused. */
+static void check_page(const char *path, int (*check)(const char *, char *),
+                       const mutation *m, size_t count)
+{
+    char err[WHY_SIZE] = "";
+    char *text = read_text(path);
+    if (check(text, err) != 0)
+        fail_msg("%s: %s", path, err);
+    expect_refused(text, check, m, count);
+    free(text);
+}
+
 /* The table itself: distinct names, letters and ids; every option found by each of its
    forms, with a handler and help; the getopt tables made from it agree on values. */
 static void test_table(void **state)
@@ -351,12 +381,8 @@ static void test_help_lists_the_table(void **state)
 static void test_man_page(void **state)
 {
     (void)state;
-    char err[WHY_SIZE] = "";
-    char *page = read_text(MAN_PAGE);
-    if (check_man(page, err) != 0)
-        fail_msg("%s: %s", MAN_PAGE, err);
-    /* The check can fail: a heading removed, one added, a value dropped or renamed. */
-    struct { const char *from, *to, *needle; } broken[] = {
+    /* A heading removed, one added, a value dropped or renamed, a stale mention. */
+    static const mutation broken[] = {
         {".TP\n.B \\-\\-list\\-themes\n", "", "no heading for --list-themes"},
         {".TP\n.B \\-\\-fps\n", ".TP\n.B \\-\\-fps\n.TP\n.B \\-\\-fps\\-max\n", "--fps-max"},
         {".BI \\-\\-seed \" N\"", ".B \\-\\-seed", "--seed the value \"(none)\""},
@@ -365,24 +391,13 @@ static void test_man_page(void **state)
         {"\", \" \\-geometry", "", "single-dash form -geometry"},
         {"Shorthands.", "See \\-\\-sets.", "mentions --sets"},
     };
-    for (size_t i = 0; i < sizeof broken / sizeof broken[0]; i++) {
-        char *bad = replaced(page, broken[i].from, broken[i].to);
-        err[0] = '\0';
-        if (check_man(bad, err) == 0 || !strstr(err, broken[i].needle))
-            fail_msg("mutation %zu passed or gave \"%s\", not \"%s\"", i, err, broken[i].needle);
-        free(bad);
-    }
-    free(page);
+    check_page(MAN_PAGE, check_man, broken, sizeof broken / sizeof broken[0]);
 }
 
 static void test_xscreensaver_page(void **state)
 {
     (void)state;
-    char err[WHY_SIZE] = "";
-    char *xml = read_text(XML_PAGE);
-    if (check_xml(xml, err) != 0)
-        fail_msg("%s: %s", XML_PAGE, err);
-    struct { const char *from, *to, *needle; } broken[] = {
+    static const mutation broken[] = {
         {"arg-set=\"--fps\"", "arg-set=\"--fps 3\"", "\"3\" is no option"},
         {"arg=\"--delay %\"", "arg=\"--delay\"", "--delay takes a value"},
         {"arg-set=\"--theme jet\"", "arg-set=\"--theme\"", "--theme takes a value"},
@@ -390,14 +405,7 @@ static void test_xscreensaver_page(void **state)
         {"<command arg=\"--root\"/>", "<command arg=\"-root --no-such\"/>", "--no-such"},
         {"low=\"10\"", "low=\"0\"", "--count 0"},
     };
-    for (size_t i = 0; i < sizeof broken / sizeof broken[0]; i++) {
-        char *bad = replaced(xml, broken[i].from, broken[i].to);
-        err[0] = '\0';
-        if (check_xml(bad, err) == 0 || !strstr(err, broken[i].needle))
-            fail_msg("mutation %zu passed or gave \"%s\", not \"%s\"", i, err, broken[i].needle);
-        free(bad);
-    }
-    free(xml);
+    check_page(XML_PAGE, check_xml, broken, sizeof broken / sizeof broken[0]);
 }
 
 int main(void)

@@ -27,6 +27,9 @@ int lava_session_load_theme(lava_session *s, const char *name_or_path, char *err
 
 int lava_session_load_backend(lava_session *s, const char *name, char *err, size_t n)
 {
+    if (s->sim && s->backend)
+        s->backend->destroy(s->sim);
+    s->sim = NULL;
     if (s->plugin.handle)
         lava_plugin_close(&s->plugin);
     s->backend = NULL;
@@ -52,7 +55,7 @@ int lava_session_start(lava_session *s, char *err, size_t n)
 {
     const lava_session_config *c = &s->config;
     /* --count first, so an explicit --set of the same parameter wins. */
-    static lava_setting sets[LAVA_CLI_MAX_SETS + 1];
+    lava_setting sets[LAVA_CLI_MAX_SETS + 1];
     int count = 0;
     if (c->count > 0) {
         memset(&sets[0], 0, sizeof sets[0]);

@@ -59,8 +59,8 @@ void lava_session_init(lava_session *s, const lava_session_config *config);
 /* Finds and loads a theme by name or path into s->theme. Returns 0, or -1 with err set. */
 int lava_session_load_theme(lava_session *s, const char *name_or_path, char *err, size_t n);
 
-/* Finds and loads a backend by name into s->plugin (any loaded one is closed first). Returns
-   0, or -1 with err naming each path tried. */
+/* Finds and loads a backend by name into s->plugin (any loaded one is closed first, with its
+   simulation). Returns 0, or -1 with err naming each path tried. */
 int lava_session_load_backend(lava_session *s, const char *name, char *err, size_t n);
 
 /* Resolves the parameters (defaults < level < theme < --count < --set) for the loaded theme

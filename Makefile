@@ -185,10 +185,15 @@ $(BENCH_PROGRAM): $(BENCH_OBJS) $(CORE_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(CORE_LIBS)
 
-# BENCH=quick must fit CI's two minutes: its desktop lamps warm 5 s (a smoke test, not figures).
+# BENCH=quick must fit CI's two minutes: its desktop lamps warm 5 s (a smoke test, not figures),
+# and it writes under $(B)/bench/results-quick, never over the tracked bench/results and doc.
+# The lamps it runs see no user or installed themes (tests/lib/isolate.sh).
+BENCH_OUT = $(if $(filter quick,$(BENCH)),$(B)/bench/results-quick,bench/results)
 bench: all $(BENCH_PROGRAM)
-	$(BENCH_PROGRAM) $(if $(filter quick,$(BENCH)),--quick,--doc docs/BENCHMARKS.md) --out bench/results
-	@$(MAKE) --no-print-directory bench-desktop $(if $(filter quick,$(BENCH)),SECONDS_EACH=3 WARMUP=5)
+	@mkdir -p $(BENCH_OUT)
+	BUILD=$(B) sh tests/lib/run-isolated.sh $(BENCH_PROGRAM) \
+		$(if $(filter quick,$(BENCH)),--quick,--doc docs/BENCHMARKS.md) --out $(BENCH_OUT)
+	@$(MAKE) --no-print-directory bench-desktop OUT=$(BENCH_OUT) $(if $(filter quick,$(BENCH)),SECONDS_EACH=3 WARMUP=5)
 
 # Windowed frame rate and CPU against xscreensaver's lavalite in one private Xvfb; the shim
 # counts the peer's buffer swaps (bench/desktop.sh).
@@ -199,7 +204,8 @@ $(SWAPCOUNT): bench/swapcount.c
 	$(CC) $(WARN_C) -O2 -fPIC -shared $< -o $@ -ldl
 
 bench-desktop: all $(SWAPCOUNT)
-	@BUILD=$(B) SECONDS_EACH=$(or $(SECONDS_EACH),10) WARMUP=$(or $(WARMUP),20) sh bench/desktop.sh
+	@BUILD=$(B) OUT=$(or $(OUT),bench/results) SECONDS_EACH=$(or $(SECONDS_EACH),10) \
+		WARMUP=$(or $(WARMUP),20) sh bench/desktop.sh
 
 # ---- Install ------------------------------------------------------------------------------
 # Every file `make install` lays out, and nothing else: `make uninstall` removes exactly these

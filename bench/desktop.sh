@@ -4,9 +4,12 @@
 # (lavalite --delay 0, lavalamp --delay 0), and the CPU used capped (lavalite at its default
 # delay, lavalamp at 30 fps); and the box2d backend's CPU in a small window at 30 fps.
 # `make bench-desktop`; SECONDS_EACH= sets the measured time.
-# Writes $OUT/desktop.csv. Prints figures; asserts nothing (timings are not tests).
+# Writes $OUT/desktop.csv: bench/results by default (the tracked figures), and
+# $(B)/bench/results-quick for `make bench BENCH=quick`. Prints figures; asserts nothing
+# (timings are not tests).
 set -u
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 OUT=${OUT:-bench/results}
 SECONDS_EACH=${SECONDS_EACH:-10}
 # lavalamp warms up first: its first seconds are a cold pool, cheaper than its busy lamp, and
@@ -22,7 +25,7 @@ lavalite=/usr/libexec/xscreensaver/lavalite
 XVFB_SCREEN=1280x1024x24
 . tests/lib/xvfb.sh
 tmp=$(mktemp -d)
-trap 'stop_xvfb; rm -rf "$tmp"' EXIT
+isolate_trap 'stop_xvfb; rm -rf "$tmp"'
 start_xvfb
 hz=$(getconf CLK_TCK)
 

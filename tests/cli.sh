@@ -2,10 +2,11 @@
 # exit statuses for bad options, broken themes and unusable backends.
 set -u
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 lavalamp="$BUILD/lavalamp"
 fixtures="$BUILD/tests/fixtures"
 tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+isolate_trap 'rm -rf "$tmp"'
 fail() { echo "FAIL: $*"; exit 1; }
 
 # expect STATUS NEEDLE -- command...: the command exits with STATUS and prints NEEDLE.
@@ -48,8 +49,14 @@ expect 2 "built for ABI 99.3, this lavalamp speaks ABI $abi" -- \
     "$lavalamp" --headless --backend wrong_abi --backend-dir "$fixtures"
 expect 2 "--set balls=1000: balls must be a whole number between 1 and 64, got 1000" -- \
     "$lavalamp" --headless --backend good --backend-dir "$fixtures" --set balls=1000
-expect 2 "has no parameter 'bond_strength'" -- \
-    "$lavalamp" --headless --backend good --backend-dir "$fixtures" -B 2
+# -B -D -P set whichever parameter plays that role in the backend: none is a warning, -P out of
+# its range is refused with the range, --count is clamped to it.
+expect 0 "-B2: backend 'good' has no bond strength parameter (ignored)" -- \
+    "$lavalamp" --headless --backend good --backend-dir "$fixtures" -B 2 --size 64x96 --output "$tmp/x.png"
+expect 2 "-P100000: blobs must be a whole number between 1 and 32, got 100000" -- \
+    "$lavalamp" --headless --backend mesh -P 100000 --size 64x96 --output "$tmp/x.png"
+expect 0 "--count 100000: bodies takes 1..1000, using 1000" -- \
+    "$lavalamp" --headless --backend box2d --count 100000 --size 64x96 --output "$tmp/x.png"
 expect 0 "balls" -- "$lavalamp" --list-backends --backend-dir "$fixtures"
 grep -q "1\.\.64" "$tmp/out" || fail "--list-backends does not show the range"
 

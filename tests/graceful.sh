@@ -4,13 +4,14 @@
 # image whole; --output into a directory that cannot be written is refused.
 set -u
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 . tests/lib/poll.sh
 lavalamp="$BUILD/lavalamp"
 fixtures="$(cd "$BUILD/tests/fixtures" && pwd)"
 xtool="$BUILD/tests/support/xtool"
 tmp=$(mktemp -d)
 pid=""
-trap '[ -n "$pid" ] && kill -KILL $pid 2>/dev/null; rm -rf "$tmp"' EXIT
+isolate_trap '[ -n "$pid" ] && kill -KILL $pid 2>/dev/null; rm -rf "$tmp"'
 fail() { echo "FAIL: $*"; [ -f "$tmp/err" ] && sed 's/^/  lavalamp: /' "$tmp/err"; exit 1; }
 abi=$("$lavalamp" --version | sed -n 's/.*backend ABI \([0-9.]*\)).*/\1/p')
 # whole FILE: a PNG that decodes to the end (libpng refuses a cut-short one).

@@ -4,8 +4,9 @@
 # and renders a frame; `make uninstall` removes every file it installed.
 set -u
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+isolate_trap 'rm -rf "$tmp"'
 fail() { echo "FAIL: $*"; exit 1; }
 mk() { make --no-print-directory -s SANITIZE="${SANITIZE:-}" BUILD="$BUILD" DESTDIR="$tmp/root" "$@"; }
 
@@ -32,10 +33,8 @@ grep -q "^Exec=lavalamp --widget$" "$prefix/share/applications/lavalamp.desktop"
 grep -q '<screensaver name="lavalamp"' "$prefix/share/xscreensaver/config/lavalamp.xml" ||
     fail "the settings page"
 
-# Only installed files: no user or system theme directories, no backend path; both copies of
-# the program (the daemon runs the libexec one).
-export XDG_CONFIG_HOME="$tmp/config" XDG_DATA_DIRS="$tmp/none" HOME="$tmp/home"
-unset LAVALAMP_BACKEND_PATH
+# Only installed files (tests/lib/isolate.sh leaves no user or system theme directory and no
+# backend path); both copies of the program (the daemon runs the libexec one).
 for program in bin/lavalamp libexec/xscreensaver/lavalamp; do
     "$prefix/$program" --list-themes >"$tmp/themes" 2>&1 || { cat "$tmp/themes"; fail "$program --list-themes"; }
     grep -q "$prefix/share/lavalamp/themes/astro.cfg" "$tmp/themes" || { cat "$tmp/themes"; fail "$program: installed themes not found"; }

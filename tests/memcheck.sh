@@ -3,6 +3,7 @@
 # errors and no definite leaks. Third-party noise only is suppressed (tests/valgrind.supp).
 set -u
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 FRAMES=${MEMCHECK_FRAMES:-3}
 SIZE=${MEMCHECK_SIZE:-160x240}
 if [ "${MEMCHECK:-1}" = 0 ]; then
@@ -18,7 +19,7 @@ if ! command -v valgrind >/dev/null 2>&1; then
     exit 1
 fi
 tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+isolate_trap 'rm -rf "$tmp"'
 logs="$BUILD/tests/logs"
 mkdir -p "$logs"
 JOBS=${MEMCHECK_JOBS:-2}

@@ -3,9 +3,10 @@
 # offers every shipped theme and backend, and the options it can write all run together.
 set -u
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 lavalamp="$BUILD/lavalamp"
 tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+isolate_trap 'rm -rf "$tmp"'
 fail() { echo "FAIL: $*"; exit 1; }
 page=packaging/lavalamp.6
 xml=packaging/xscreensaver/lavalamp.xml

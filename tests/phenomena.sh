@@ -8,10 +8,11 @@
 # rim) must grow as the pool warms, before the first column.
 set -u
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 SECONDS_RUN=${PHENOMENA_SECONDS:-180}
 lavalamp="$BUILD/lavalamp"
 tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+isolate_trap 'rm -rf "$tmp"'
 height=$(sed -n 's/^ *height *= *\([0-9.]*\);.*/\1/p' themes/astro.cfg | head -n 1)
 [ -n "$height" ] || { echo "FAIL: no bottle height in themes/astro.cfg"; exit 1; }
 status=0

@@ -2,6 +2,7 @@
 # Runs every test program given as arguments, then every tests/*.sh script, and prints one
 # line per test and a summary; exits non-zero if any failed. Logs go to $BUILD/tests/logs/.
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 logs="$BUILD/tests/logs"
 # Sanitizer builds: any report fails the test; leaks inside the GL, X and D-Bus libraries
 # (not ours to fix) are suppressed by tests/lsan.supp.

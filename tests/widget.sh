@@ -4,7 +4,6 @@
 # reported with its line, left untouched, and the widget starts with its defaults. Under a
 # compositing manager (xcompmgr) the window is ARGB and the desktop shows through.
 . tests/lib/xtest.sh
-export XDG_CONFIG_HOME="$tmp/config"
 cfg="$XDG_CONFIG_HOME/lavalamp/widget.cfg"
 
 # widget_window: sets $win once the widget's window is mapped.

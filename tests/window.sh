@@ -2,10 +2,11 @@
 # --frames and --fps, and quits cleanly; without a display it says how to go headless.
 set -u
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 . tests/lib/xvfb.sh
 lavalamp="$BUILD/lavalamp"
 out=$(mktemp -d)
-trap 'stop_xvfb; rm -rf "$out"' EXIT
+isolate_trap 'stop_xvfb; rm -rf "$out"'
 
 # No display at all: a clear message and exit status 1.
 if env -u DISPLAY -u WAYLAND_DISPLAY "$lavalamp" --window --frames 1 2>"$out/err"; then

@@ -5,6 +5,7 @@
 # lavalamp-test (created if absent) with a private HOME under /tmp.
 set -u
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 . tests/lib/xvfb.sh
 . tests/lib/poll.sh
 fail() { echo "FAIL: $*"; [ -n "${home:-}" ] && [ -f "$home/log" ] && tail -n 30 "$home/log" | sed 's/^/  log: /'; exit 1; }
@@ -30,7 +31,10 @@ if [ "$(id -u)" -eq 0 ]; then
 fi
 home=$(mktemp -d /tmp/lavalamp-xss.XXXXXX)
 stage=""
-[ "$(id -u)" -eq 0 ] && chown "$user" "$home"
+# The daemon's user gets private XDG directories of its own in it (ours are root's).
+mkdir -p "$home/config" "$home/data" "$home/cache" "$home/runtime"
+chmod 700 "$home/runtime"
+[ "$(id -u)" -eq 0 ] && chown -R "$user" "$home"
 cleanup() {
     [ -n "$daemon" ] && kill "$daemon" 2>/dev/null
     [ -n "${hack:-}" ] && kill -KILL "$hack" 2>/dev/null
@@ -38,7 +42,7 @@ cleanup() {
     wait 2>/dev/null
     rm -rf "$tmp" "$home" "$stage"
 }
-trap cleanup EXIT
+isolate_trap cleanup
 
 # Sanitizer builds: the suppressions must be readable by the daemon's user too.
 case ${LSAN_OPTIONS:-} in
@@ -81,7 +85,8 @@ EOC
 "$lavalamp" --headless --size 1024x768 --output "$tmp/ref.png" >/dev/null || fail "reference frame"
 start_xvfb
 # The daemon hands its environment to the hack: sanitizer settings go along.
-env_vars="HOME=$home DISPLAY=$DISPLAY PATH=$PATH"
+env_vars="HOME=$home DISPLAY=$DISPLAY PATH=$PATH XDG_CONFIG_HOME=$home/config"
+env_vars="$env_vars XDG_DATA_HOME=$home/data XDG_CACHE_HOME=$home/cache XDG_RUNTIME_DIR=$home/runtime"
 for v in ASAN_OPTIONS UBSAN_OPTIONS LSAN_OPTIONS; do
     eval "val=\${$v:-}"
     [ -n "$val" ] && env_vars="$env_vars $v=$val"

@@ -2,6 +2,7 @@
 # xtool helper, a temporary directory, PIDs to kill on exit (add to $pids), and fail().
 set -u
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 . tests/lib/xvfb.sh
 . tests/lib/poll.sh
 lavalamp="$BUILD/lavalamp"
@@ -14,7 +15,7 @@ cleanup() {
     wait 2>/dev/null
     rm -rf "$tmp"
 }
-trap cleanup EXIT
+isolate_trap cleanup
 fail() {
     echo "FAIL: $*"
     [ -f "$tmp/err" ] && sed 's/^/  lavalamp: /' "$tmp/err"

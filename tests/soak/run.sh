@@ -8,6 +8,7 @@
 # Not part of `make test` (it is long); CI runs a short one. See docs/RELIABILITY.md.
 set -u
 BUILD=${BUILD:-build}
+. tests/lib/isolate.sh
 SOAK_SECONDS=${SOAK_SECONDS:-600}
 SOAK_RSS_KB=${SOAK_RSS_KB:-1024}
 SOAK_CREEP=${SOAK_CREEP:-1.5}
@@ -16,7 +17,7 @@ logs="$BUILD/tests/logs"
 mkdir -p "$logs"
 tmp=$(mktemp -d)
 pid=""
-trap '[ -n "$pid" ] && kill -KILL $pid 2>/dev/null; rm -rf "$tmp"' EXIT
+isolate_trap '[ -n "$pid" ] && kill -KILL $pid 2>/dev/null; rm -rf "$tmp"'
 tck=$(getconf CLK_TCK)
 
 names=""

@@ -25,7 +25,8 @@ int lava_session_load_theme(lava_session *s, const char *name_or_path, char *err
     return 0;
 }
 
-int lava_session_load_backend(lava_session *s, const char *name, char *err, size_t n)
+/* Ends the simulation and unloads its backend (nothing loaded is fine). */
+static void end_backend(lava_session *s)
 {
     if (s->sim && s->backend)
         s->backend->destroy(s->sim);
@@ -33,6 +34,11 @@ int lava_session_load_backend(lava_session *s, const char *name, char *err, size
     if (s->plugin.handle)
         lava_plugin_close(&s->plugin);
     s->backend = NULL;
+}
+
+int lava_session_load_backend(lava_session *s, const char *name, char *err, size_t n)
+{
+    end_backend(s);
     if (lava_plugin_find(name, s->config.backend_dir, &s->plugin, err, n) != 0)
         return -1;
     s->backend = &s->plugin.backend;
@@ -118,12 +124,7 @@ int lava_session_open(lava_session *s, const lava_session_config *config, const 
 
 void lava_session_close(lava_session *s)
 {
-    if (s->sim && s->backend)
-        s->backend->destroy(s->sim);
-    s->sim = NULL;
-    if (s->plugin.handle)
-        lava_plugin_close(&s->plugin);
-    s->backend = NULL;
+    end_backend(s);
     lava_surface_destroy(s->surface);
     s->surface = NULL;
     lava_geometry_free(&s->wax);

@@ -1,10 +1,10 @@
 /* PNG writing and reading with libpng. Errors inside libpng longjmp back here, so every
    resource is held in a variable the recovery path can release. */
 #include "image.h"
+#include "lavalamp/error.h"
 
 #include <errno.h>
 #include <png.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,16 +12,6 @@
 #include <unistd.h>
 
 #define IMAGE_MAX_SIDE 65536
-
-static void set_err(char *err, size_t err_size, const char *fmt, ...)
-{
-    if (!err || err_size == 0)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, err_size, fmt, ap);
-    va_end(ap);
-}
 
 /* libpng's messages go to err (the jump is made by png_jmpbuf's owner). */
 typedef struct png_msg {
@@ -67,18 +57,18 @@ static void explain_dir(const char *path, int error, char *err, size_t err_size)
     struct stat st;
     if (stat(dir, &st) != 0) {
         if (errno == ENOENT)
-            set_err(err, err_size, "cannot write %s: directory %s does not exist", path, dir);
+            lava_fail(err, err_size, "cannot write %s: directory %s does not exist", path, dir);
         else if (errno == ENOTDIR)
-            set_err(err, err_size, "cannot write %s: part of %s is not a directory", path, dir);
+            lava_fail(err, err_size, "cannot write %s: part of %s is not a directory", path, dir);
         else
-            set_err(err, err_size, "cannot write %s: %s: %s", path, dir, strerror(errno));
+            lava_fail(err, err_size, "cannot write %s: %s: %s", path, dir, strerror(errno));
     } else if (!S_ISDIR(st.st_mode)) {
-        set_err(err, err_size, "cannot write %s: %s is not a directory", path, dir);
+        lava_fail(err, err_size, "cannot write %s: %s is not a directory", path, dir);
     } else if (error == EACCES || error == EPERM || error == EROFS) {
-        set_err(err, err_size, "cannot write %s: directory %s is not writable (%s)", path, dir,
+        lava_fail(err, err_size, "cannot write %s: directory %s is not writable (%s)", path, dir,
                 strerror(error));
     } else {
-        set_err(err, err_size, "cannot write %s: cannot create a file in %s: %s", path, dir,
+        lava_fail(err, err_size, "cannot write %s: cannot create a file in %s: %s", path, dir,
                 strerror(error));
     }
 }
@@ -120,20 +110,20 @@ int lava_image_write_png(const char *path, const unsigned char *rgb, int width, 
                          char *err, size_t err_size)
 {
     if (!path || !*path || !rgb) {
-        set_err(err, err_size, "cannot write image: no %s given", rgb ? "path" : "pixels");
+        lava_fail(err, err_size, "cannot write image: no %s given", rgb ? "path" : "pixels");
         return -1;
     }
     if (width <= 0 || height <= 0 || width > IMAGE_MAX_SIDE || height > IMAGE_MAX_SIDE) {
-        set_err(err, err_size, "cannot write %s: bad image size %dx%d", path, width, height);
+        lava_fail(err, err_size, "cannot write %s: bad image size %dx%d", path, width, height);
         return -1;
     }
     size_t len = strlen(path);
     if (len > 4000) {
-        set_err(err, err_size, "cannot write %.64s...: path too long", path);
+        lava_fail(err, err_size, "cannot write %.64s...: path too long", path);
         return -1;
     }
     if (path[len - 1] == '/') {
-        set_err(err, err_size, "cannot write %s: it names a directory, not a file", path);
+        lava_fail(err, err_size, "cannot write %s: it names a directory, not a file", path);
         return -1;
     }
     /* The temporary file sits beside the target so that rename() stays within one file
@@ -156,7 +146,7 @@ int lava_image_write_png(const char *path, const unsigned char *rgb, int width, 
         int e = errno;
         close(fd);
         unlink(tmp);
-        set_err(err, err_size, "cannot write %s: %s", path, strerror(e));
+        lava_fail(err, err_size, "cannot write %s: %s", path, strerror(e));
         return -1;
     }
     png_msg msg = { "" };
@@ -169,9 +159,9 @@ int lava_image_write_png(const char *path, const unsigned char *rgb, int width, 
     if (rc != 0) {
         unlink(tmp);
         if (write_errno)
-            set_err(err, err_size, "cannot write %s: %s", path, strerror(write_errno));
+            lava_fail(err, err_size, "cannot write %s: %s", path, strerror(write_errno));
         else
-            set_err(err, err_size, "cannot write %s: %s", path,
+            lava_fail(err, err_size, "cannot write %s: %s", path,
                     msg.text[0] ? msg.text : "PNG encoder failed");
         return -1;
     }
@@ -179,9 +169,9 @@ int lava_image_write_png(const char *path, const unsigned char *rgb, int width, 
         int e = errno;
         unlink(tmp);
         if (e == EISDIR)
-            set_err(err, err_size, "cannot write %s: a directory has that name", path);
+            lava_fail(err, err_size, "cannot write %s: a directory has that name", path);
         else
-            set_err(err, err_size, "cannot write %s: rename failed: %s", path, strerror(e));
+            lava_fail(err, err_size, "cannot write %s: rename failed: %s", path, strerror(e));
         return -1;
     }
     return 0;
@@ -191,24 +181,24 @@ int lava_image_read_png(const char *path, unsigned char **rgb, int *width, int *
                         char *err, size_t err_size)
 {
     if (!rgb || !width || !height) {
-        set_err(err, err_size, "cannot read image: no output given");
+        lava_fail(err, err_size, "cannot read image: no output given");
         return -1;
     }
     *rgb = NULL;
     *width = *height = 0;
     if (!path) {
-        set_err(err, err_size, "cannot read image: no path given");
+        lava_fail(err, err_size, "cannot read image: no path given");
         return -1;
     }
     FILE *f = fopen(path, "rb");
     if (!f) {
-        set_err(err, err_size, "cannot read %s: %s", path, strerror(errno));
+        lava_fail(err, err_size, "cannot read %s: %s", path, strerror(errno));
         return -1;
     }
     unsigned char sig[8];
     if (fread(sig, 1, sizeof sig, f) != sizeof sig || png_sig_cmp(sig, 0, sizeof sig) != 0) {
         fclose(f);
-        set_err(err, err_size, "cannot read %s: not a PNG file", path);
+        lava_fail(err, err_size, "cannot read %s: not a PNG file", path);
         return -1;
     }
     png_msg msg = { "" };
@@ -218,7 +208,7 @@ int lava_image_read_png(const char *path, unsigned char **rgb, int *width, int *
     if (!png || !info) {
         png_destroy_read_struct(&png, NULL, NULL);
         fclose(f);
-        set_err(err, err_size, "cannot read %s: out of memory", path);
+        lava_fail(err, err_size, "cannot read %s: out of memory", path);
         return -1;
     }
     /* volatile: assigned after setjmp and needed on the error path. */
@@ -227,7 +217,7 @@ int lava_image_read_png(const char *path, unsigned char **rgb, int *width, int *
         png_destroy_read_struct(&png, &info, NULL);
         fclose(f);
         free(pixels);
-        set_err(err, err_size, "cannot read %s: %s", path,
+        lava_fail(err, err_size, "cannot read %s: %s", path,
                 msg.text[0] ? msg.text : "corrupt PNG");
         return -1;
     }

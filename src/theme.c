@@ -2,6 +2,7 @@
    "FILE:LINE: what is wrong"; unknown keys only warn; a theme can never make us read a file. */
 #include "theme.h"
 #include "paths.h"
+#include "lavalamp/error.h"
 
 #include <ctype.h>
 #include <dirent.h>
@@ -101,18 +102,6 @@ static void warnf(const theme_loader *ld, int line, const char *fmt, ...)
     vformat(msg, sizeof msg, ld->file, line, fmt, ap);
     va_end(ap);
     ld->warn(ld->warn_user, msg);
-}
-
-static void set_error(char *err, size_t err_size, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static void set_error(char *err, size_t err_size, const char *fmt, ...)
-{
-    if (!err || err_size == 0)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, err_size, fmt, ap);
-    va_end(ap);
 }
 
 /* ---- Polynomials ------------------------------------------------------------------------- */
@@ -1239,27 +1228,27 @@ int lava_theme_load(const char *path, lava_theme *theme, char *err, size_t err_s
     if (err && err_size)
         err[0] = '\0';
     if (!path || !path[0]) {
-        set_error(err, err_size, "no theme file given");
+        lava_fail(err, err_size, "no theme file given");
         return -1;
     }
     FILE *f = fopen(path, "rb");
     struct stat st;
     if (!f) {
-        set_error(err, err_size, "%s: cannot read: %s", path, strerror(errno));
+        lava_fail(err, err_size, "%s: cannot read: %s", path, strerror(errno));
         return -1;
     }
     int stat_failed = fstat(fileno(f), &st) != 0;
     if (stat_failed || S_ISDIR(st.st_mode)) {
         int e = stat_failed ? errno : EISDIR;
         fclose(f);
-        set_error(err, err_size, "%s: cannot read: %s", path, strerror(e));
+        lava_fail(err, err_size, "%s: cannot read: %s", path, strerror(e));
         return -1;
     }
     /* Read up to one byte past the limit so that an oversized file (or a pipe) is caught. */
     char *text = malloc(THEME_FILE_MAX + 2);
     if (!text) {
         fclose(f);
-        set_error(err, err_size, "%s: out of memory", path);
+        lava_fail(err, err_size, "%s: out of memory", path);
         return -1;
     }
     size_t n = fread(text, 1, THEME_FILE_MAX + 1, f);
@@ -1267,12 +1256,12 @@ int lava_theme_load(const char *path, lava_theme *theme, char *err, size_t err_s
     fclose(f);
     if (read_error) {
         free(text);
-        set_error(err, err_size, "%s: cannot read: %s", path, strerror(read_error));
+        lava_fail(err, err_size, "%s: cannot read: %s", path, strerror(read_error));
         return -1;
     }
     if (n > THEME_FILE_MAX) {
         free(text);
-        set_error(err, err_size, "%s: too large for a theme (at most %d bytes)", path,
+        lava_fail(err, err_size, "%s: too large for a theme (at most %d bytes)", path,
                   THEME_FILE_MAX);
         return -1;
     }
@@ -1284,7 +1273,7 @@ int lava_theme_load(const char *path, lava_theme *theme, char *err, size_t err_s
         for (const char *p = text; p < nul; p++)
             line += *p == '\n';
         free(text);
-        set_error(err, err_size, "%s:%d: contains a NUL byte (not a text file?)", path, line);
+        lava_fail(err, err_size, "%s:%d: contains a NUL byte (not a text file?)", path, line);
         return -1;
     }
     int rc = lava_theme_load_string(text, path, theme, err, err_size, warn, warn_user);
@@ -1312,25 +1301,25 @@ int lava_theme_find(const char *name_or_path, char *path, size_t path_size,
     if (err && err_size)
         err[0] = '\0';
     if (!name_or_path || !name_or_path[0]) {
-        set_error(err, err_size, "no theme name given");
+        lava_fail(err, err_size, "no theme name given");
         return -1;
     }
     if (!path || path_size == 0) {
-        set_error(err, err_size, "no room for the theme's path");
+        lava_fail(err, err_size, "no room for the theme's path");
         return -1;
     }
     if (strchr(name_or_path, '/') || ends_with(name_or_path, ".cfg")) {
         if (strlen(name_or_path) >= path_size) {
-            set_error(err, err_size, "%s: path too long", name_or_path);
+            lava_fail(err, err_size, "%s: path too long", name_or_path);
             return -1;
         }
         struct stat st;
         if (stat(name_or_path, &st) != 0 || access(name_or_path, R_OK) != 0) {
-            set_error(err, err_size, "%s: cannot read: %s", name_or_path, strerror(errno));
+            lava_fail(err, err_size, "%s: cannot read: %s", name_or_path, strerror(errno));
             return -1;
         }
         if (S_ISDIR(st.st_mode)) {
-            set_error(err, err_size, "%s: cannot read: %s", name_or_path, strerror(EISDIR));
+            lava_fail(err, err_size, "%s: cannot read: %s", name_or_path, strerror(EISDIR));
             return -1;
         }
         snprintf(path, path_size, "%s", name_or_path);
@@ -1344,7 +1333,7 @@ int lava_theme_find(const char *name_or_path, char *path, size_t path_size,
         if (n < 0 || (size_t)n >= sizeof candidate || !readable_file(candidate))
             continue;
         if ((size_t)n >= path_size) {
-            set_error(err, err_size, "%s: path too long", candidate);
+            lava_fail(err, err_size, "%s: path too long", candidate);
             return -1;
         }
         memcpy(path, candidate, (size_t)n + 1);

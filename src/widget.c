@@ -5,7 +5,6 @@
 #include <ctype.h>
 #include <errno.h>
 #include <libconfig.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,21 +12,11 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "lavalamp/error.h"
 
 #define WIDGET_MIN_SIDE 16
 #define WIDGET_MAX_SIDE 16384
 #define WIDGET_MAX_COORD 100000
-
-static int fail(char *err, size_t n, const char *fmt, ...)
-{
-    if (err && n) {
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(err, n, fmt, ap);
-        va_end(ap);
-    }
-    return -1;
-}
 
 void lava_widget_defaults(lava_widget_settings *s)
 {
@@ -60,10 +49,10 @@ static int read_int(config_t *cfg, const char *path, const char *key, int lo, in
         return 0;
     int line = config_setting_source_line(st);
     if (config_setting_type(st) != CONFIG_TYPE_INT && config_setting_type(st) != CONFIG_TYPE_INT64)
-        return fail(err, n, "%s:%d: %s must be a whole number", path, line, key);
+        return lava_fail(err, n, "%s:%d: %s must be a whole number", path, line, key);
     long long v = config_setting_get_int64(st);
     if (v < lo || v > hi)
-        return fail(err, n, "%s:%d: %s must be between %d and %d, got %lld", path, line, key,
+        return lava_fail(err, n, "%s:%d: %s must be between %d and %d, got %lld", path, line, key,
                     lo, hi, v);
     *out = (int)v;
     *found = 1;
@@ -79,9 +68,9 @@ static int read_string(config_t *cfg, const char *path, const char *key, char *o
     int line = config_setting_source_line(st);
     const char *v = config_setting_get_string(st);
     if (!v)
-        return fail(err, n, "%s:%d: %s must be a string in double quotes", path, line, key);
+        return lava_fail(err, n, "%s:%d: %s must be a string in double quotes", path, line, key);
     if (strlen(v) >= out_size)
-        return fail(err, n, "%s:%d: %s is longer than %zu characters", path, line, key,
+        return lava_fail(err, n, "%s:%d: %s is longer than %zu characters", path, line, key,
                     out_size - 1);
     snprintf(out, out_size, "%s", v);
     return 0;
@@ -103,13 +92,13 @@ static int read_settings(config_t *cfg, const char *path, lava_widget_settings *
     s->has_position = fx && fy;
     for (const char *p = s->backend; *p; p++)
         if (!(isalnum((unsigned char)*p) || *p == '_' || *p == '-'))
-            return fail(err, n, "%s:%d: backend \"%s\": a backend name has only letters, "
+            return lava_fail(err, n, "%s:%d: backend \"%s\": a backend name has only letters, "
                         "digits, '_' and '-'", path,
                         config_setting_source_line(config_lookup(cfg, "backend")), s->backend);
     config_setting_t *st = config_lookup(cfg, "on_top");
     if (st) {
         if (config_setting_type(st) != CONFIG_TYPE_BOOL)
-            return fail(err, n, "%s:%d: on_top must be true or false", path,
+            return lava_fail(err, n, "%s:%d: on_top must be true or false", path,
                         config_setting_source_line(st));
         s->on_top = config_setting_get_bool(st);
     }
@@ -123,13 +112,13 @@ int lava_widget_load(const char *path, lava_widget_settings *s, char *err, size_
     if (!f) {
         if (errno == ENOENT)
             return 0;
-        return fail(err, n, "%s: %s", path, strerror(errno));
+        return lava_fail(err, n, "%s: %s", path, strerror(errno));
     }
     config_t cfg;
     config_init(&cfg);
     int rc;
     if (config_read(&cfg, f) != CONFIG_TRUE) {
-        rc = fail(err, n, "%s:%d: %s", path, config_error_line(&cfg),
+        rc = lava_fail(err, n, "%s:%d: %s", path, config_error_line(&cfg),
                   config_error_text(&cfg) ? config_error_text(&cfg) : "unreadable");
     } else {
         lava_widget_settings read;
@@ -150,7 +139,7 @@ static int make_parents(const char *path, char *err, size_t n)
 {
     char dir[4096];
     if (snprintf(dir, sizeof dir, "%s", path) >= (int)sizeof dir)
-        return fail(err, n, "%s: path too long", path);
+        return lava_fail(err, n, "%s: path too long", path);
     char *slash = strrchr(dir, '/');
     if (!slash || slash == dir)
         return 0;
@@ -160,7 +149,7 @@ static int make_parents(const char *path, char *err, size_t n)
             char c = *p;
             *p = '\0';
             if (mkdir(dir, 0700) != 0 && errno != EEXIST)
-                return fail(err, n, "cannot create %s: %s", dir, strerror(errno));
+                return lava_fail(err, n, "cannot create %s: %s", dir, strerror(errno));
             *p = c;
             if (c == '\0')
                 break;
@@ -200,18 +189,18 @@ int lava_widget_save(const char *path, const lava_widget_settings *s, char *err,
     bad |= !top || config_setting_set_bool(top, s->on_top) != CONFIG_TRUE;
     if (bad) {
         config_destroy(&cfg);
-        return fail(err, n, "%s: out of memory", path);
+        return lava_fail(err, n, "%s: out of memory", path);
     }
 
     char tmp[4096 + 16];
     if (snprintf(tmp, sizeof tmp, "%s.XXXXXX", path) >= (int)sizeof tmp) {
         config_destroy(&cfg);
-        return fail(err, n, "%s: path too long", path);
+        return lava_fail(err, n, "%s: path too long", path);
     }
     int fd = mkstemp(tmp);
     if (fd < 0) {
         config_destroy(&cfg);
-        return fail(err, n, "cannot write %s: %s", path, strerror(errno));
+        return lava_fail(err, n, "cannot write %s: %s", path, strerror(errno));
     }
     FILE *f = fdopen(fd, "w");
     if (!f) {
@@ -219,7 +208,7 @@ int lava_widget_save(const char *path, const lava_widget_settings *s, char *err,
         close(fd);
         unlink(tmp);
         config_destroy(&cfg);
-        return fail(err, n, "cannot write %s: %s", path, strerror(e));
+        return lava_fail(err, n, "cannot write %s: %s", path, strerror(e));
     }
     fputs("# lavalamp --widget: where the widget stands, its size, theme and backend.\n"
           "# Written by the widget when they change; edit it while the widget is not running.\n",
@@ -233,7 +222,7 @@ int lava_widget_save(const char *path, const lava_widget_settings *s, char *err,
         if (ok)
             e = errno;
         unlink(tmp);
-        return fail(err, n, "cannot write %s: %s", path, strerror(e));
+        return lava_fail(err, n, "cannot write %s: %s", path, strerror(e));
     }
     return 0;
 }

@@ -3,9 +3,9 @@
 #include "video.h"
 #include "render.h"
 #include "gl.h"
+#include "lavalamp/error.h"
 
 #include <GL/osmesa.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,16 +19,6 @@ struct lava_video {
     lava_render *render;
     char profile[32];
 };
-
-static void set_err(char *err, size_t err_size, const char *fmt, ...)
-{
-    if (!err || err_size == 0)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, err_size, fmt, ap);
-    va_end(ap);
-}
 
 /* A 3.3 core context first; Mesa builds without core support get a compatibility one,
    which runs the same 3.3 shaders when its version is high enough. */
@@ -80,39 +70,39 @@ static lava_video *osm_open(const lava_video_config *config, char *err, size_t e
 {
     int w = config ? config->width : 0, h = config ? config->height : 0;
     if (w <= 0 || h <= 0 || w > OSM_MAX_SIDE || h > OSM_MAX_SIDE) {
-        set_err(err, err_size, "headless image size %dx%d is not in 1..%d", w, h,
+        lava_fail(err, err_size, "headless image size %dx%d is not in 1..%d", w, h,
                 OSM_MAX_SIDE);
         return NULL;
     }
     lava_video *v = calloc(1, sizeof *v);
     if (!v) {
-        set_err(err, err_size, "out of memory");
+        lava_fail(err, err_size, "out of memory");
         return NULL;
     }
     v->width = w;
     v->height = h;
     v->buffer = malloc((size_t)w * (size_t)h * 4);
     if (!v->buffer) {
-        set_err(err, err_size, "out of memory for a %dx%d image", w, h);
+        lava_fail(err, err_size, "out of memory for a %dx%d image", w, h);
         osm_close(v);
         return NULL;
     }
     v->ctx = create_context(v->profile, sizeof v->profile);
     if (!v->ctx) {
-        set_err(err, err_size, "OSMesa could not create a GL context (tried 3.3 core, "
+        lava_fail(err, err_size, "OSMesa could not create a GL context (tried 3.3 core, "
                 "compatibility and legacy)");
         osm_close(v);
         return NULL;
     }
     if (!OSMesaMakeCurrent(v->ctx, v->buffer, GL_UNSIGNED_BYTE, w, h)) {
-        set_err(err, err_size, "OSMesaMakeCurrent failed for a %dx%d buffer", w, h);
+        lava_fail(err, err_size, "OSMesaMakeCurrent failed for a %dx%d buffer", w, h);
         osm_close(v);
         return NULL;
     }
     char why[1024];
     v->render = lava_render_create(why, sizeof why);
     if (!v->render) {
-        set_err(err, err_size, "headless GL (%s profile): %s", v->profile, why);
+        lava_fail(err, err_size, "headless GL (%s profile): %s", v->profile, why);
         osm_close(v);
         return NULL;
     }
@@ -140,7 +130,7 @@ static void osm_get_size(lava_video *v, int *w, int *h)
 static int osm_draw(lava_video *v, const lava_scene *scene, char *err, size_t err_size)
 {
     if (!OSMesaMakeCurrent(v->ctx, v->buffer, GL_UNSIGNED_BYTE, v->width, v->height)) {
-        set_err(err, err_size, "OSMesaMakeCurrent failed");
+        lava_fail(err, err_size, "OSMesaMakeCurrent failed");
         return -1;
     }
     return lava_render_draw(v->render, scene, v->width, v->height, err, err_size);

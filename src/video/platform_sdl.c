@@ -4,6 +4,7 @@
 #include "video.h"
 #include "render.h"
 #include "gl.h"
+#include "lavalamp/error.h"
 
 #include <SDL.h>
 #include <SDL_syswm.h>
@@ -13,7 +14,6 @@
 #include <X11/Xproto.h>
 #include <X11/Xutil.h>
 #include <X11/extensions/shape.h>
-#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -79,16 +79,6 @@ struct lava_video {
     XRectangle *rects;
     size_t rect_capacity;
 };
-
-static void set_err(char *err, size_t err_size, const char *fmt, ...)
-{
-    if (!err || err_size == 0)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, err_size, fmt, ap);
-    va_end(ap);
-}
 
 /* ---- X errors ------------------------------------------------------------------------------ */
 
@@ -240,12 +230,12 @@ static int create_own(lava_video *v, const lava_video_config *config, int legacy
     base_attributes(v->argb);
     v->window = make_window(config);
     if (!v->window) {
-        set_err(err, err_size, "cannot create a window: %s", SDL_GetError());
+        lava_fail(err, err_size, "cannot create a window: %s", SDL_GetError());
         return -1;
     }
     v->gl = SDL_GL_CreateContext(v->window);
     if (!v->gl) {
-        set_err(err, err_size, "cannot create a GL context (3.3 core: %s; default: %s)",
+        lava_fail(err, err_size, "cannot create a GL context (3.3 core: %s; default: %s)",
                 first, SDL_GetError());
         SDL_DestroyWindow(v->window);
         v->window = NULL;
@@ -275,7 +265,7 @@ static int create_foreign(lava_video *v, const lava_video_config *config, char *
 {
     v->xdpy = XOpenDisplay(NULL);
     if (!v->xdpy) {
-        set_err(err, err_size, "cannot open the X display '%s'",
+        lava_fail(err, err_size, "cannot open the X display '%s'",
                 getenv("DISPLAY") ? getenv("DISPLAY") : "");
         return -1;
     }
@@ -284,7 +274,7 @@ static int create_foreign(lava_video *v, const lava_video_config *config, char *
     v->xwin = config->foreign_window ? (Window)config->foreign_window : virtual_root(v->xdpy);
     XWindowAttributes wa;
     if (!XGetWindowAttributes(v->xdpy, v->xwin, &wa)) {
-        set_err(err, err_size, "there is no X window 0x%lx", (unsigned long)v->xwin);
+        lava_fail(err, err_size, "there is no X window 0x%lx", (unsigned long)v->xwin);
         return -1;
     }
     v->foreign = 1;
@@ -298,7 +288,7 @@ static int create_foreign(lava_video *v, const lava_video_config *config, char *
     base_attributes(0);
     v->window = SDL_CreateWindowFrom((const void *)(uintptr_t)v->xwin);
     if (!v->window) {
-        set_err(err, err_size, "cannot use X window 0x%lx: %s", (unsigned long)v->xwin,
+        lava_fail(err, err_size, "cannot use X window 0x%lx: %s", (unsigned long)v->xwin,
                 SDL_GetError());
         return -1;
     }
@@ -306,7 +296,7 @@ static int create_foreign(lava_video *v, const lava_video_config *config, char *
     XSetErrorHandler(on_x_error);
     v->gl = SDL_GL_CreateContext(v->window);
     if (!v->gl) {
-        set_err(err, err_size, "cannot create a GL context for X window 0x%lx: %s",
+        lava_fail(err, err_size, "cannot create a GL context for X window 0x%lx: %s",
                 (unsigned long)v->xwin, SDL_GetError());
         return -1;
     }
@@ -421,7 +411,7 @@ static void present_by_copy(lava_video *v)
 static lava_video *sdl_open(const lava_video_config *config, char *err, size_t err_size)
 {
     if (!config || config->width <= 0 || config->height <= 0) {
-        set_err(err, err_size, "window size %dx%d is not usable",
+        lava_fail(err, err_size, "window size %dx%d is not usable",
                 config ? config->width : 0, config ? config->height : 0);
         return NULL;
     }
@@ -430,7 +420,7 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
     if (config->allow_screensaver || config->foreign_window || config->foreign_root)
         SDL_SetHint(SDL_HINT_VIDEO_ALLOW_SCREENSAVER, "1");
     if (SDL_InitSubSystem(SDL_INIT_VIDEO) != 0) {
-        set_err(err, err_size, "cannot open a window: %s", SDL_GetError());
+        lava_fail(err, err_size, "cannot open a window: %s", SDL_GetError());
         return NULL;
     }
     /* Without a display SDL falls back to drivers that draw nowhere; a window nobody sees
@@ -448,7 +438,7 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
                      SDL_GetError());
         else if (getenv("DISPLAY"))
             SDL_VideoQuit();
-        set_err(err, err_size, "cannot open a window: no display found (SDL fell back to its "
+        lava_fail(err, err_size, "cannot open a window: no display found (SDL fell back to its "
                 "'%s' video driver; %s)", fallback, why);
         return NULL;
     }
@@ -459,14 +449,14 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
     if (x11)
         XSetIOErrorHandler(on_x_io_error);
     if (foreign && !x11) {
-        set_err(err, err_size, "drawing into another window needs X11 (SDL's video driver "
+        lava_fail(err, err_size, "drawing into another window needs X11 (SDL's video driver "
                 "is '%s')", driver ? driver : "none");
         SDL_QuitSubSystem(SDL_INIT_VIDEO);
         return NULL;
     }
     lava_video *v = calloc(1, sizeof *v);
     if (!v) {
-        set_err(err, err_size, "out of memory");
+        lava_fail(err, err_size, "out of memory");
         SDL_QuitSubSystem(SDL_INIT_VIDEO);
         return NULL;
     }
@@ -520,12 +510,12 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
     glewExperimental = GL_TRUE;
     GLenum ge = glewInit();
     if (ge != GLEW_OK && ge != GLEW_ERROR_NO_GLX_DISPLAY) {
-        set_err(err, err_size, "GLEW could not load GL: %s", glewGetErrorString(ge));
+        lava_fail(err, err_size, "GLEW could not load GL: %s", glewGetErrorString(ge));
         sdl_close(v);
         return NULL;
     }
     if (!glGenVertexArrays || !glCreateShader) {
-        set_err(err, err_size, "GL 3.3 entry points are missing (context: %s)",
+        lava_fail(err, err_size, "GL 3.3 entry points are missing (context: %s)",
                 (const char *)glGetString(GL_VERSION));
         sdl_close(v);
         return NULL;
@@ -540,7 +530,7 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
     char why[1024];
     v->render = lava_render_create(why, sizeof why);
     if (!v->render) {
-        set_err(err, err_size, "window GL (%s profile): %s", v->profile, why);
+        lava_fail(err, err_size, "window GL (%s profile): %s", v->profile, why);
         sdl_close(v);
         return NULL;
     }

@@ -3,10 +3,10 @@
    streamed wax buffer, diagnostics as points/lines, bitmap text. */
 #include "render.h"
 #include "gl.h"
+#include "lavalamp/error.h"
 
 #include <assert.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -90,16 +90,6 @@ struct lava_render {
 
     char info[256];
 };
-
-static void set_err(char *err, size_t err_size, const char *fmt, ...)
-{
-    if (!err || err_size == 0)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, err_size, fmt, ap);
-    va_end(ap);
-}
 
 /* ---- Shaders ------------------------------------------------------------------------------ */
 
@@ -311,7 +301,7 @@ static GLuint compile(GLenum type, const char *prefix, const char *src, const ch
 {
     GLuint s = glCreateShader(type);
     if (!s) {
-        set_err(err, err_size, "glCreateShader failed for the %s shader", name);
+        lava_fail(err, err_size, "glCreateShader failed for the %s shader", name);
         return 0;
     }
     const char *parts[2] = { prefix ? prefix : "", src };
@@ -322,7 +312,7 @@ static GLuint compile(GLenum type, const char *prefix, const char *src, const ch
     if (!ok) {
         char log[1024] = "";
         glGetShaderInfoLog(s, sizeof log, NULL, log);
-        set_err(err, err_size, "the %s %s shader does not compile: %s", name,
+        lava_fail(err, err_size, "the %s %s shader does not compile: %s", name,
                 type == GL_VERTEX_SHADER ? "vertex" : "fragment", log);
         glDeleteShader(s);
         return 0;
@@ -352,7 +342,7 @@ static GLuint program(const char *prefix, const char *vs_src, const char *fs_src
     if (!ok) {
         char log[1024] = "";
         glGetProgramInfoLog(p, sizeof log, NULL, log);
-        set_err(err, err_size, "the %s shader program does not link: %s", name, log);
+        lava_fail(err, err_size, "the %s shader program does not link: %s", name, log);
         glDeleteProgram(p);
         return 0;
     }
@@ -421,7 +411,7 @@ static int geometry_ok(const lava_geometry *g, const char *name, char *err, size
     if (!g || g->index_count == 0)
         return 1;
     if (!g->vertices || !g->indices || g->index_count % 3 != 0) {
-        set_err(err, err_size, "%s geometry is malformed (%u indices)", name,
+        lava_fail(err, err_size, "%s geometry is malformed (%u indices)", name,
                 (unsigned)g->index_count);
         return 0;
     }
@@ -429,7 +419,7 @@ static int geometry_ok(const lava_geometry *g, const char *name, char *err, size
     for (uint32_t i = 0; i < g->index_count; i++)   /* written so that it vectorises */
         worst = g->indices[i] > worst ? g->indices[i] : worst;
     if (worst >= g->vertex_count) {
-        set_err(err, err_size, "%s geometry refers to vertex %u of %u", name,
+        lava_fail(err, err_size, "%s geometry refers to vertex %u of %u", name,
                 (unsigned)worst, (unsigned)g->vertex_count);
         return 0;
     }
@@ -558,7 +548,7 @@ static int check_version(char *err, size_t err_size, char *info, size_t info_siz
     const char *version = (const char *)glGetString(GL_VERSION);
     const char *renderer = (const char *)glGetString(GL_RENDERER);
     if (!version) {
-        set_err(err, err_size, "no current OpenGL context (glGetString(GL_VERSION) is NULL)");
+        lava_fail(err, err_size, "no current OpenGL context (glGetString(GL_VERSION) is NULL)");
         return -1;
     }
     snprintf(info, info_size, "%s / %s", version, renderer ? renderer : "unknown renderer");
@@ -567,7 +557,7 @@ static int check_version(char *err, size_t err_size, char *info, size_t info_siz
     while (*p && (*p < '0' || *p > '9'))  /* "OpenGL ES 3.2" style prefixes */
         p++;
     if (sscanf(p, "%d.%d", &major, &minor) != 2 || major < 3 || (major == 3 && minor < 3)) {
-        set_err(err, err_size, "OpenGL 3.3 is needed, but this context offers %s", info);
+        lava_fail(err, err_size, "OpenGL 3.3 is needed, but this context offers %s", info);
         return -1;
     }
     return 0;
@@ -577,7 +567,7 @@ lava_render *lava_render_create(char *err, size_t err_size)
 {
     lava_render *r = calloc(1, sizeof *r);
     if (!r) {
-        set_err(err, err_size, "out of memory for the renderer");
+        lava_fail(err, err_size, "out of memory for the renderer");
         return NULL;
     }
     if (check_version(err, err_size, r->info, sizeof r->info) != 0) {
@@ -590,7 +580,7 @@ lava_render *lava_render_create(char *err, size_t err_size)
         char prefix[4096];
         if (snprintf(prefix, sizeof prefix, "#version 330 core\n#define MODE %d\n%s", m,
                      lit_common) >= (int)sizeof prefix) {
-            set_err(err, err_size, "the %s shader's prefix is too long", mode_names[m]);
+            lava_fail(err, err_size, "the %s shader's prefix is too long", mode_names[m]);
             lava_render_destroy(r);
             return NULL;
         }
@@ -651,7 +641,7 @@ lava_render *lava_render_create(char *err, size_t err_size)
 
     GLenum e = glGetError();
     if (e != GL_NO_ERROR) {
-        set_err(err, err_size, "GL error 0x%04x while setting up the renderer on %s",
+        lava_fail(err, err_size, "GL error 0x%04x while setting up the renderer on %s",
                 (unsigned)e, r->info);
         lava_render_destroy(r);
         return NULL;
@@ -1094,7 +1084,7 @@ static int framebuffer_make(GLuint *fbo, GLuint *colour, GLuint *depth, int widt
                               *depth);
     GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
     if (status != GL_FRAMEBUFFER_COMPLETE) {
-        set_err(err, err_size, "cannot make a %dx%d framebuffer (status 0x%04x, GL error "
+        lava_fail(err, err_size, "cannot make a %dx%d framebuffer (status 0x%04x, GL error "
                 "0x%04x)", width, height, (unsigned)status, (unsigned)glGetError());
         return -1;
     }
@@ -1113,7 +1103,7 @@ static int view_cache_size(lava_render *r, int width, int height, char *err, siz
     GLint most = 0;
     glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &most);
     if (width > most || height > most) {
-        set_err(err, err_size, "a %dx%d image is larger than this GL's largest framebuffer "
+        lava_fail(err, err_size, "a %dx%d image is larger than this GL's largest framebuffer "
                 "(%d pixels a side)", width, height, (int)most);
         return -1;
     }
@@ -1333,7 +1323,7 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
                      char *err, size_t err_size)
 {
     if (!r || !s) {
-        set_err(err, err_size, "nothing to draw (no %s)", r ? "scene" : "renderer");
+        lava_fail(err, err_size, "nothing to draw (no %s)", r ? "scene" : "renderer");
         return -1;
     }
     if (width <= 0 || height <= 0)
@@ -1439,7 +1429,7 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
 
     GLenum e = glGetError();
     if (e != GL_NO_ERROR) {
-        set_err(err, err_size, "GL error 0x%04x while drawing", (unsigned)e);
+        lava_fail(err, err_size, "GL error 0x%04x while drawing", (unsigned)e);
         while (glGetError() != GL_NO_ERROR)
             ;
         return -1;

@@ -1,0 +1,392 @@
+/* The surface extractor's field: a group's balls sorted into a bucket grid, and dense 8^3
+   bricks of lattice corners (field, gradient, temperature) filled by splatting the balls near. */
+#include "surface_internal.h"
+
+/* Empties the brick table and the bricks for a new group. */
+void lava_surface_new_generation(lava_surface *s)
+{
+    s->gen++;
+    if (s->gen == 0) {
+        /* Wrapped after 2^32 groups: stale stamps could collide, so wipe once. */
+        if (s->bricks.slots)
+            memset(s->bricks.slots, 0, ((size_t)s->bricks.mask + 1) * sizeof *s->bricks.slots);
+        s->gen = 1;
+    }
+    s->bricks.count = 0;
+    s->brick_used = 0;
+    s->last = NULL;
+}
+
+static int surf_reserve_balls(lava_surface *s, uint32_t n)
+{
+    if (n <= s->ball_cap)
+        return 0;
+    uint32_t cap = s->ball_cap ? s->ball_cap : 64;
+    while (cap < n)
+        cap = cap > UINT32_MAX / 2 ? n : cap * 2;
+    float **fs[6] = {&s->bx, &s->by, &s->bz, &s->br2, &s->binv, &s->bt};
+    for (int i = 0; i < 6; i++) {
+        float *q = realloc(*fs[i], (size_t)cap * sizeof(float));
+        if (!q)
+            return -1;
+        *fs[i] = q;
+    }
+    lava_ball *t = realloc(s->tmp, (size_t)cap * sizeof *t);
+    if (!t)
+        return -1;
+    s->tmp = t;
+    uint32_t *tb = realloc(s->tmp_bucket, (size_t)cap * sizeof *tb);
+    if (!tb)
+        return -1;
+    s->tmp_bucket = tb;
+    s->ball_cap = cap;
+    return 0;
+}
+
+/* Filters the group's balls and sorts the usable ones into a uniform bucket grid (bucket = the
+   largest support radius, dimensions capped linear in the ball count) by counting sort.
+   Returns the number of usable balls, or -1 when out of memory. */
+int64_t lava_surface_load_group(lava_surface *s, const lava_metaball_group *g, double y_lo,
+                                double y_hi, float *centroid, uint32_t *bad)
+{
+    *bad = 0;
+    if (surf_reserve_balls(s, g->ball_count) != 0)
+        return -1;
+    uint32_t n = 0;
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double sum[3] = {0, 0, 0};
+    float rmax = 0.0f;
+    for (uint32_t i = 0; i < g->ball_count; i++) {
+        const lava_ball *b = &g->balls[i];
+        if (!surf_ball_ok(b)) {
+            (*bad)++;
+            continue;
+        }
+        if ((double)b->y + b->radius < y_lo || (double)b->y - b->radius > y_hi)
+            continue; /* cannot reach a visible cell */
+        lava_ball *t = &s->tmp[n++];
+        *t = *b;
+        t->temperature = surf_temperature(b->temperature);
+        const float c[3] = {b->x, b->y, b->z};
+        for (int k = 0; k < 3; k++) {
+            lo[k] = c[k] < lo[k] ? c[k] : lo[k];
+            hi[k] = c[k] > hi[k] ? c[k] : hi[k];
+            sum[k] += c[k];
+        }
+        rmax = b->radius > rmax ? b->radius : rmax;
+    }
+    s->ball_count = n;
+    if (n == 0)
+        return 0;
+    for (int k = 0; k < 3; k++)
+        centroid[k] = (float)(sum[k] / n);
+
+    float bs = rmax;
+    uint64_t limit = 8ull * n + 64;
+    int dim[3];
+    for (;;) {
+        double total = 1.0; /* in double: three spans of up to ~10^6 buckets overflow 64 bits */
+        for (int k = 0; k < 3; k++)
+            total *= floor((double)(hi[k] - lo[k]) / bs) + 1.0;
+        if (total <= (double)limit) {
+            for (int k = 0; k < 3; k++)
+                dim[k] = (int)((hi[k] - lo[k]) / bs) + 1;
+            break;
+        }
+        bs *= 1.25f; /* sparse group: coarser buckets keep the grid linear in n */
+    }
+    size_t nb = (size_t)dim[0] * dim[1] * dim[2];
+    if (nb + 1 > s->bucket_cap) {
+        size_t cap = s->bucket_cap;
+        void *p = s->bucket_start;
+        if (surf_grow(&p, &cap, nb + 1, sizeof(uint32_t)) != 0)
+            return -1;
+        s->bucket_start = p;
+        s->bucket_cap = (uint32_t)cap;
+    }
+    s->nx = dim[0];
+    s->ny = dim[1];
+    s->nz = dim[2];
+    s->ox = lo[0];
+    s->oy = lo[1];
+    s->oz = lo[2];
+    s->bs = bs;
+    s->inv_bs = 1.0f / bs;
+    s->rmax = rmax;
+    memcpy(s->lo, lo, sizeof lo);
+    memcpy(s->hi, hi, sizeof hi);
+
+    uint32_t *start = s->bucket_start;
+    memset(start, 0, (nb + 1) * sizeof *start);
+    for (uint32_t i = 0; i < n; i++) {
+        const lava_ball *b = &s->tmp[i];
+        int ix = (int)((b->x - lo[0]) * s->inv_bs), iy = (int)((b->y - lo[1]) * s->inv_bs),
+            iz = (int)((b->z - lo[2]) * s->inv_bs);
+        ix = ix < 0 ? 0 : ix >= dim[0] ? dim[0] - 1 : ix;
+        iy = iy < 0 ? 0 : iy >= dim[1] ? dim[1] - 1 : iy;
+        iz = iz < 0 ? 0 : iz >= dim[2] ? dim[2] - 1 : iz;
+        uint32_t bucket = (uint32_t)(((size_t)ix * dim[1] + iy) * dim[2] + iz);
+        s->tmp_bucket[i] = bucket;
+        start[bucket + 1]++;
+    }
+    for (size_t b = 0; b < nb; b++)
+        start[b + 1] += start[b];
+    /* Scatter, using start[] as running cursors, then shift them back. */
+    for (uint32_t i = 0; i < n; i++) {
+        const lava_ball *b = &s->tmp[i];
+        uint32_t j = start[s->tmp_bucket[i]]++;
+        s->bx[j] = b->x;
+        s->by[j] = b->y;
+        s->bz[j] = b->z;
+        s->br2[j] = b->radius * b->radius;
+        s->binv[j] = 1.0f / s->br2[j];
+        s->bt[j] = b->temperature;
+    }
+    for (size_t b = nb; b > 0; b--)
+        start[b] = start[b - 1];
+    start[0] = 0;
+    return n;
+}
+
+/* Bucket indices [lo, hi] along one axis that the interval [a - r, b + r] touches; 0 if none. */
+static inline int surf_range(float a, float b, float o, float r, float inv, int n, int *lo,
+                             int *hi)
+{
+    float u = (a - r - o) * inv, v = (b + r - o) * inv;
+    if (!(v >= 0.0f) || !(u < (float)n))
+        return 0;
+    *lo = u <= 0.0f ? 0 : (int)u; /* truncation is floor here: both are clamped >= 0 */
+    *hi = v >= (float)(n - 1) ? n - 1 : (int)v;
+    return 1;
+}
+
+/* Calls body with i0, i1 set to every z-run of sorted balls whose bucket column reaches within
+   rmax of the box [lo, hi] (a point when lo == hi). */
+#define SURF_FOR_RUNS(s, lo, hi, i0, i1, ...)                                                  \
+    do {                                                                                       \
+        int x0_, x1_, y0_, y1_, z0_, z1_;                                                      \
+        float r_ = (s)->rmax;                                                                  \
+        if (!surf_range((lo)[0], (hi)[0], (s)->ox, r_, (s)->inv_bs, (s)->nx, &x0_, &x1_) ||    \
+            !surf_range((lo)[1], (hi)[1], (s)->oy, r_, (s)->inv_bs, (s)->ny, &y0_, &y1_) ||    \
+            !surf_range((lo)[2], (hi)[2], (s)->oz, r_, (s)->inv_bs, (s)->nz, &z0_, &z1_))      \
+            break;                                                                             \
+        float rr_ = r_ * r_;                                                                   \
+        for (int ix_ = x0_; ix_ <= x1_; ix_++) {                                               \
+            float dx_ = surf_gap((lo)[0], (hi)[0], (s)->ox + ix_ * (s)->bs, (s)->bs);          \
+            for (int iy_ = y0_; iy_ <= y1_; iy_++) {                                           \
+                float dy_ = surf_gap((lo)[1], (hi)[1], (s)->oy + iy_ * (s)->bs, (s)->bs);      \
+                float dd_ = dx_ * dx_ + dy_ * dy_;                                             \
+                if (dd_ >= rr_)                                                                \
+                    continue; /* this column lies beyond every support */                      \
+                int za_, zb_; /* the part of the column within reach */                        \
+                if (!surf_range((lo)[2], (hi)[2], (s)->oz, sqrtf(rr_ - dd_), (s)->inv_bs,       \
+                                (s)->nz, &za_, &zb_))                                          \
+                    continue;                                                                  \
+                za_ = za_ < z0_ ? z0_ : za_;                                                   \
+                zb_ = zb_ > z1_ ? z1_ : zb_;                                                   \
+                size_t row_ = ((size_t)ix_ * (s)->ny + iy_) * (s)->nz;                         \
+                uint32_t i0 = (s)->bucket_start[row_ + za_];                                   \
+                uint32_t i1 = (s)->bucket_start[row_ + zb_ + 1];                               \
+                __VA_ARGS__                                                                    \
+            }                                                                                  \
+        }                                                                                      \
+    } while (0)
+
+/* Distance between the intervals [lo, hi] and [c, c + w] (0 when they overlap). */
+static inline float surf_gap(float lo, float hi, float c, float w)
+{
+    float d = c - hi > lo - (c + w) ? c - hi : lo - (c + w);
+    return d > 0.0f ? d : 0.0f;
+}
+
+/* The corner rows i0..i1 that a ball at c with reach r covers along one axis: ceil and floor
+   by truncation in double (exact here: |c|, r and 1/h keep the quotient far below 2^31),
+   cheaper than ceilf/floorf without SSE4.1. */
+static inline int surf_span_lo(float c, float r, float inv_h, int i0)
+{
+    double u = (double)((c - r) * inv_h);
+    int t = (int)u;
+    t += (double)t < u;
+    return t > i0 ? t : i0;
+}
+
+static inline int surf_span_hi(float c, float r, float inv_h, int i1)
+{
+    double u = (double)((c + r) * inv_h);
+    int t = (int)u;
+    t -= (double)t > u;
+    return t < i1 ? t : i1;
+}
+
+/* A ball's share along one brick row of corners (dx = corner x - ball x per lane, dy and dz
+   fixed): the kernel a^3 with a = 1 - d^2/R^2 where positive, its gradient -6/R^2 a^2 (p - c),
+   and both times the ball's temperature tb, added to the row's SURF_FIELDS arrays at `at`.
+   Lanes outside the support get a <= 0 and add nothing, so whole rows need no bounds. */
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(LAVA_SURFACE_SCALAR)
+#define SURF_LANES 4
+typedef float surf_v4 __attribute__((vector_size(16)));
+typedef int32_t surf_i4 __attribute__((vector_size(16)));
+
+static inline surf_v4 surf_ld(const float *p)
+{
+    surf_v4 v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+
+static inline void surf_add(float *p, surf_v4 d)
+{
+    surf_v4 v = surf_ld(p) + d;
+    memcpy(p, &v, sizeof v);
+}
+
+static inline void surf_row_add(surf_brick *b, uint32_t at, const float *xs, float cx,
+                                float dy, float dz, float dyz2, float inv, float tb)
+{
+    const surf_v4 zero = {0.0f, 0.0f, 0.0f, 0.0f};
+    surf_v4 dx = surf_ld(xs) - cx;
+    surf_v4 a = 1.0f - (dx * dx + dyz2) * inv;
+    a = (surf_v4)((surf_i4)a & (a > zero));
+    surf_v4 a2 = a * a, k = a2 * a, w = (-6.0f * inv) * a2;
+    surf_v4 gx = w * dx, gy = w * dy, gz = w * dz;
+    surf_add(b->v[at >> 2][SURF_F], k);
+    surf_add(b->v[at >> 2][SURF_GX], gx);
+    surf_add(b->v[at >> 2][SURF_GY], gy);
+    surf_add(b->v[at >> 2][SURF_GZ], gz);
+    surf_add(b->v[at >> 2][SURF_T], k * tb);
+    surf_add(b->v[at >> 2][SURF_TX], gx * tb);
+    surf_add(b->v[at >> 2][SURF_TY], gy * tb);
+    surf_add(b->v[at >> 2][SURF_TZ], gz * tb);
+}
+#else
+#define SURF_LANES 1
+static inline void surf_row_add(surf_brick *b, uint32_t at, const float *xs, float cx,
+                                float dy, float dz, float dyz2, float inv, float tb)
+{
+    float dx = xs[0] - cx, a = 1.0f - (dx * dx + dyz2) * inv;
+    if (!(a > 0.0f))
+        return;
+    float a2 = a * a, k = a2 * a, w = -6.0f * inv * a2;
+    float g[3] = {w * dx, w * dy, w * dz};
+    b->v[at >> 2][SURF_F][at & 3] += k;
+    b->v[at >> 2][SURF_T][at & 3] += k * tb;
+    for (int c = 0; c < 3; c++) {
+        b->v[at >> 2][SURF_GX + c][at & 3] += g[c];
+        b->v[at >> 2][SURF_TX + c][at & 3] += g[c] * tb;
+    }
+}
+#endif
+
+/* Adds ball m to the corners of brick b (corner box lo..hi, corner x coordinates xs) inside
+   its support: rows of the ball's box in y and z, lane blocks of its box in x. */
+static inline void surf_splat_ball(const lava_surface *s, surf_brick *b, uint32_t m,
+                                   const float lo[3], const float hi[3], const float *xs)
+{
+    const float h = s->h, inv_h = 1.0f / h;
+    const int n = SURF_BRICK - 1;
+    const float cx = s->bx[m], cy = s->by[m], cz = s->bz[m], r2 = s->br2[m];
+    const float inv = s->binv[m], tb = s->bt[m];
+    float gx = surf_gap(lo[0], hi[0], cx, 0.0f), gy = surf_gap(lo[1], hi[1], cy, 0.0f),
+          gz = surf_gap(lo[2], hi[2], cz, 0.0f);
+    if (!(gx * gx + gy * gy + gz * gz < r2))
+        return; /* the support misses the brick */
+    const float r = sqrtf(r2);
+    int ia = surf_span_lo(cx, r, inv_h, b->i0) - b->i0, ib = surf_span_hi(cx, r, inv_h, b->i0 + n) - b->i0;
+    int ja = surf_span_lo(cy, r, inv_h, b->j0), jb = surf_span_hi(cy, r, inv_h, b->j0 + n);
+    int ka = surf_span_lo(cz, r, inv_h, b->k0), kb = surf_span_hi(cz, r, inv_h, b->k0 + n);
+    int qa = ia / SURF_LANES * SURF_LANES;
+    for (int k = ka; k <= kb; k++) {
+        float dz = (float)(k * (double)h) - cz, rz = r2 - dz * dz;
+        if (!(rz > 0.0f))
+            continue;
+        for (int j = ja; j <= jb; j++) {
+            float dy = (float)(j * (double)h) - cy, ryz = rz - dy * dy;
+            if (!(ryz > 0.0f))
+                continue;
+            uint32_t row = (uint32_t)((k - b->k0) << (2 * SURF_BRICK_BITS) |
+                                      (j - b->j0) << SURF_BRICK_BITS);
+            float dyz2 = dy * dy + dz * dz;
+            for (int q = qa; q <= ib; q += SURF_LANES)
+                surf_row_add(b, row + (uint32_t)q, xs + q, cx, dy, dz, dyz2, inv, tb);
+        }
+    }
+}
+
+/* Fills brick b (lowest corner i0, j0, k0) from every ball of the group whose support reaches
+   it. Each ball touches only the rows its support covers, so a brick costs what its balls
+   cover, not balls x corners. */
+static void surf_brick_fill(lava_surface *s, surf_brick *b, int i0, int j0, int k0)
+{
+    memset(b->v, 0, sizeof b->v);
+    memset(b->vid, 0xFF, sizeof b->vid);
+    b->i0 = i0;
+    b->j0 = j0;
+    b->k0 = k0;
+    memset(b->visited, 0, sizeof b->visited);
+    const double h = s->h;
+    const int n = SURF_BRICK - 1;
+    float lo[3] = {(float)(i0 * h), (float)(j0 * h), (float)(k0 * h)};
+    float hi[3] = {(float)((i0 + n) * h), (float)((j0 + n) * h), (float)((k0 + n) * h)};
+    float xs[SURF_BRICK];
+    for (int q = 0; q < SURF_BRICK; q++)
+        xs[q] = (float)((i0 + q) * h);
+    SURF_FOR_RUNS(s, lo, hi, r0, r1, {
+        for (uint32_t m = r0; m < r1; m++)
+            surf_splat_ball(s, b, m, lo, hi, xs);
+    });
+    s->rep.field_samples += SURF_BRICK_CORNERS;
+}
+
+/* The brick holding lattice corner (i, j, k), filled on first use; NULL when out of memory or
+   over the brick cap (then s->stop is set). */
+surf_brick *lava_surface_brick_at(lava_surface *s, int i, int j, int k)
+{
+    uint32_t ui = (uint32_t)(i + LATTICE_HALF) >> SURF_BRICK_BITS;
+    uint32_t uj = (uint32_t)(j + LATTICE_HALF) >> SURF_BRICK_BITS;
+    uint32_t uk = (uint32_t)(k + LATTICE_HALF) >> SURF_BRICK_BITS;
+    uint64_t key = (uint64_t)ui | (uint64_t)uj << 20 | (uint64_t)uk << 40;
+    if (s->last && key == s->last_key)
+        return s->last;
+    if (surf_table_reserve(&s->bricks, s->gen) != 0) {
+        surf_fail_oom(s);
+        return NULL;
+    }
+    int found;
+    surf_slot *sl = surf_table_find(&s->bricks, s->gen, key, &found);
+    surf_brick *b;
+    if (found) {
+        b = s->brick[sl->val];
+    } else {
+        if (s->brick_used >= s->brick_limit) {
+            s->rep.flags |= LAVA_SURFACE_CAP_CELLS;
+            s->stop = 1;
+            return NULL;
+        }
+        if (s->brick_used == s->brick_slots) {
+            void *p = s->brick;
+            size_t cap = s->brick_slots;
+            if (surf_grow(&p, &cap, (size_t)s->brick_used + 1, sizeof *s->brick) != 0) {
+                surf_fail_oom(s);
+                return NULL;
+            }
+            s->brick = p;
+            s->brick_slots = (uint32_t)cap;
+        }
+        if (s->brick_used == s->brick_alloc) {
+            surf_brick *nb = malloc(sizeof *nb);
+            if (!nb) {
+                surf_fail_oom(s);
+                return NULL;
+            }
+            s->brick[s->brick_alloc++] = nb;
+        }
+        b = s->brick[s->brick_used];
+        surf_table_claim(&s->bricks, sl, s->gen, key, s->brick_used++);
+        surf_brick_fill(s, b, (int)(ui << SURF_BRICK_BITS) - LATTICE_HALF,
+                        (int)(uj << SURF_BRICK_BITS) - LATTICE_HALF,
+                        (int)(uk << SURF_BRICK_BITS) - LATTICE_HALF);
+    }
+    s->last_key = key;
+    s->last = b;
+    return b;
+}

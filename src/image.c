@@ -66,10 +66,10 @@ static void explain_dir(const char *path, int error, char *err, size_t err_size)
         lava_fail(err, err_size, "cannot write %s: %s is not a directory", path, dir);
     } else if (error == EACCES || error == EPERM || error == EROFS) {
         lava_fail(err, err_size, "cannot write %s: directory %s is not writable (%s)", path, dir,
-                strerror(error));
+                  strerror(error));
     } else {
         lava_fail(err, err_size, "cannot write %s: cannot create a file in %s: %s", path, dir,
-                strerror(error));
+                  strerror(error));
     }
 }
 
@@ -162,7 +162,7 @@ int lava_image_write_png(const char *path, const unsigned char *rgb, int width, 
             lava_fail(err, err_size, "cannot write %s: %s", path, strerror(write_errno));
         else
             lava_fail(err, err_size, "cannot write %s: %s", path,
-                    msg.text[0] ? msg.text : "PNG encoder failed");
+                      msg.text[0] ? msg.text : "PNG encoder failed");
         return -1;
     }
     if (rename(tmp, path) != 0) {
@@ -218,7 +218,7 @@ int lava_image_read_png(const char *path, unsigned char **rgb, int *width, int *
         fclose(f);
         free(pixels);
         lava_fail(err, err_size, "cannot read %s: %s", path,
-                msg.text[0] ? msg.text : "corrupt PNG");
+                  msg.text[0] ? msg.text : "corrupt PNG");
         return -1;
     }
     png_init_io(png, f);

@@ -53,7 +53,7 @@ static int read_int(config_t *cfg, const char *path, const char *key, int lo, in
     long long v = config_setting_get_int64(st);
     if (v < lo || v > hi)
         return lava_fail(err, n, "%s:%d: %s must be between %d and %d, got %lld", path, line, key,
-                    lo, hi, v);
+                         lo, hi, v);
     *out = (int)v;
     *found = 1;
     return 0;
@@ -71,7 +71,7 @@ static int read_string(config_t *cfg, const char *path, const char *key, char *o
         return lava_fail(err, n, "%s:%d: %s must be a string in double quotes", path, line, key);
     if (strlen(v) >= out_size)
         return lava_fail(err, n, "%s:%d: %s is longer than %zu characters", path, line, key,
-                    out_size - 1);
+                         out_size - 1);
     snprintf(out, out_size, "%s", v);
     return 0;
 }
@@ -93,13 +93,14 @@ static int read_settings(config_t *cfg, const char *path, lava_widget_settings *
     for (const char *p = s->backend; *p; p++)
         if (!(isalnum((unsigned char)*p) || *p == '_' || *p == '-'))
             return lava_fail(err, n, "%s:%d: backend \"%s\": a backend name has only letters, "
-                        "digits, '_' and '-'", path,
-                        config_setting_source_line(config_lookup(cfg, "backend")), s->backend);
+                             "digits, '_' and '-'",
+                             path, config_setting_source_line(config_lookup(cfg, "backend")),
+                             s->backend);
     config_setting_t *st = config_lookup(cfg, "on_top");
     if (st) {
         if (config_setting_type(st) != CONFIG_TYPE_BOOL)
             return lava_fail(err, n, "%s:%d: on_top must be true or false", path,
-                        config_setting_source_line(st));
+                             config_setting_source_line(st));
         s->on_top = config_setting_get_bool(st);
     }
     return 0;
@@ -119,7 +120,7 @@ int lava_widget_load(const char *path, lava_widget_settings *s, char *err, size_
     int rc;
     if (config_read(&cfg, f) != CONFIG_TRUE) {
         rc = lava_fail(err, n, "%s:%d: %s", path, config_error_line(&cfg),
-                  config_error_text(&cfg) ? config_error_text(&cfg) : "unreadable");
+                       config_error_text(&cfg) ? config_error_text(&cfg) : "unreadable");
     } else {
         lava_widget_settings read;
         lava_widget_defaults(&read);

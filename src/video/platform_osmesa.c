@@ -71,7 +71,7 @@ static lava_video *osm_open(const lava_video_config *config, char *err, size_t e
     int w = config ? config->width : 0, h = config ? config->height : 0;
     if (w <= 0 || h <= 0 || w > OSM_MAX_SIDE || h > OSM_MAX_SIDE) {
         lava_fail(err, err_size, "headless image size %dx%d is not in 1..%d", w, h,
-                OSM_MAX_SIDE);
+                  OSM_MAX_SIDE);
         return NULL;
     }
     lava_video *v = calloc(1, sizeof *v);
@@ -90,7 +90,7 @@ static lava_video *osm_open(const lava_video_config *config, char *err, size_t e
     v->ctx = create_context(v->profile, sizeof v->profile);
     if (!v->ctx) {
         lava_fail(err, err_size, "OSMesa could not create a GL context (tried 3.3 core, "
-                "compatibility and legacy)");
+                  "compatibility and legacy)");
         osm_close(v);
         return NULL;
     }

@@ -236,7 +236,7 @@ static int create_own(lava_video *v, const lava_video_config *config, int legacy
     v->gl = SDL_GL_CreateContext(v->window);
     if (!v->gl) {
         lava_fail(err, err_size, "cannot create a GL context (3.3 core: %s; default: %s)",
-                first, SDL_GetError());
+                  first, SDL_GetError());
         SDL_DestroyWindow(v->window);
         v->window = NULL;
         return -1;
@@ -266,7 +266,7 @@ static int create_foreign(lava_video *v, const lava_video_config *config, char *
     v->xdpy = XOpenDisplay(NULL);
     if (!v->xdpy) {
         lava_fail(err, err_size, "cannot open the X display '%s'",
-                getenv("DISPLAY") ? getenv("DISPLAY") : "");
+                  getenv("DISPLAY") ? getenv("DISPLAY") : "");
         return -1;
     }
     XSetErrorHandler(on_x_error);
@@ -289,7 +289,7 @@ static int create_foreign(lava_video *v, const lava_video_config *config, char *
     v->window = SDL_CreateWindowFrom((const void *)(uintptr_t)v->xwin);
     if (!v->window) {
         lava_fail(err, err_size, "cannot use X window 0x%lx: %s", (unsigned long)v->xwin,
-                SDL_GetError());
+                  SDL_GetError());
         return -1;
     }
     /* SDL installs its own X error handler when its video starts; ours must win. */
@@ -297,7 +297,7 @@ static int create_foreign(lava_video *v, const lava_video_config *config, char *
     v->gl = SDL_GL_CreateContext(v->window);
     if (!v->gl) {
         lava_fail(err, err_size, "cannot create a GL context for X window 0x%lx: %s",
-                (unsigned long)v->xwin, SDL_GetError());
+                  (unsigned long)v->xwin, SDL_GetError());
         return -1;
     }
     XSetErrorHandler(on_x_error);
@@ -412,7 +412,7 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
 {
     if (!config || config->width <= 0 || config->height <= 0) {
         lava_fail(err, err_size, "window size %dx%d is not usable",
-                config ? config->width : 0, config ? config->height : 0);
+                  config ? config->width : 0, config ? config->height : 0);
         return NULL;
     }
     /* SDL keeps the system screensaver off while a window is open; a saver, a hack or a
@@ -439,7 +439,7 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
         else if (getenv("DISPLAY"))
             SDL_VideoQuit();
         lava_fail(err, err_size, "cannot open a window: no display found (SDL fell back to its "
-                "'%s' video driver; %s)", fallback, why);
+                  "'%s' video driver; %s)", fallback, why);
         return NULL;
     }
     int x11 = driver && strcmp(driver, "x11") == 0;
@@ -450,7 +450,7 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
         XSetIOErrorHandler(on_x_io_error);
     if (foreign && !x11) {
         lava_fail(err, err_size, "drawing into another window needs X11 (SDL's video driver "
-                "is '%s')", driver ? driver : "none");
+                  "is '%s')", driver ? driver : "none");
         SDL_QuitSubSystem(SDL_INIT_VIDEO);
         return NULL;
     }
@@ -516,7 +516,7 @@ static lava_video *sdl_open(const lava_video_config *config, char *err, size_t e
     }
     if (!glGenVertexArrays || !glCreateShader) {
         lava_fail(err, err_size, "GL 3.3 entry points are missing (context: %s)",
-                (const char *)glGetString(GL_VERSION));
+                  (const char *)glGetString(GL_VERSION));
         sdl_close(v);
         return NULL;
     }

@@ -313,7 +313,7 @@ static GLuint compile(GLenum type, const char *prefix, const char *src, const ch
         char log[1024] = "";
         glGetShaderInfoLog(s, sizeof log, NULL, log);
         lava_fail(err, err_size, "the %s %s shader does not compile: %s", name,
-                type == GL_VERTEX_SHADER ? "vertex" : "fragment", log);
+                  type == GL_VERTEX_SHADER ? "vertex" : "fragment", log);
         glDeleteShader(s);
         return 0;
     }
@@ -412,7 +412,7 @@ static int geometry_ok(const lava_geometry *g, const char *name, char *err, size
         return 1;
     if (!g->vertices || !g->indices || g->index_count % 3 != 0) {
         lava_fail(err, err_size, "%s geometry is malformed (%u indices)", name,
-                (unsigned)g->index_count);
+                  (unsigned)g->index_count);
         return 0;
     }
     uint32_t worst = 0;
@@ -420,7 +420,7 @@ static int geometry_ok(const lava_geometry *g, const char *name, char *err, size
         worst = g->indices[i] > worst ? g->indices[i] : worst;
     if (worst >= g->vertex_count) {
         lava_fail(err, err_size, "%s geometry refers to vertex %u of %u", name,
-                (unsigned)worst, (unsigned)g->vertex_count);
+                  (unsigned)worst, (unsigned)g->vertex_count);
         return 0;
     }
     return 1;
@@ -642,7 +642,7 @@ lava_render *lava_render_create(char *err, size_t err_size)
     GLenum e = glGetError();
     if (e != GL_NO_ERROR) {
         lava_fail(err, err_size, "GL error 0x%04x while setting up the renderer on %s",
-                (unsigned)e, r->info);
+                  (unsigned)e, r->info);
         lava_render_destroy(r);
         return NULL;
     }
@@ -1085,7 +1085,7 @@ static int framebuffer_make(GLuint *fbo, GLuint *colour, GLuint *depth, int widt
     GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
     if (status != GL_FRAMEBUFFER_COMPLETE) {
         lava_fail(err, err_size, "cannot make a %dx%d framebuffer (status 0x%04x, GL error "
-                "0x%04x)", width, height, (unsigned)status, (unsigned)glGetError());
+                  "0x%04x)", width, height, (unsigned)status, (unsigned)glGetError());
         return -1;
     }
     return 0;
@@ -1104,7 +1104,7 @@ static int view_cache_size(lava_render *r, int width, int height, char *err, siz
     glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &most);
     if (width > most || height > most) {
         lava_fail(err, err_size, "a %dx%d image is larger than this GL's largest framebuffer "
-                "(%d pixels a side)", width, height, (int)most);
+                  "(%d pixels a side)", width, height, (int)most);
         return -1;
     }
     if (framebuffer_make(&c->lamp.fbo, &c->lamp.colour, &c->lamp.depth, width, height, err,

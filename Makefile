@@ -293,8 +293,8 @@ $(FUZZ_B)/obj/%.o: %.c
 	$(FUZZ_CC) $(WARN_C) -g -O1 $(FUZZ_SAN) -fsanitize=fuzzer-no-link -DLAVA_LIBFUZZER \
 		$(CPPFLAGS_ALL) $(PATH_DEFS) $(call pc_cflags,libconfig) -c $< -o $@
 
-$(FUZZ_B)/fuzz_theme: $(FUZZ_B)/obj/tests/fuzz/fuzz_theme.o $(FUZZ_B)/obj/src/theme.o \
-		$(FUZZ_B)/obj/src/paths.o
+$(FUZZ_B)/fuzz_theme: $(FUZZ_B)/obj/tests/fuzz/fuzz_theme.o \
+		$(patsubst %.c,$(FUZZ_B)/obj/%.o,$(wildcard src/theme*.c)) $(FUZZ_B)/obj/src/paths.o
 	$(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer $^ -o $@ $(call pc_libs,libconfig) -ldl -lm
 
 $(FUZZ_B)/fuzz_cli: $(FUZZ_B)/obj/tests/fuzz/fuzz_cli.o $(FUZZ_B)/obj/src/cli.o

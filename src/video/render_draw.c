@@ -1,0 +1,375 @@
+/* The renderer's frame: the lamp drawn into the view cache when the view changed, then the
+   wax, diagnostics and text over a copy of it, and what changed copied out. */
+#include "render_internal.h"
+#include "lavalamp/error.h"
+
+#include <math.h>
+#include <string.h>
+
+/* A direction given in view space (x right, y up, z towards the viewer) in world space. */
+static void view_dir_to_world(const float view[16], float x, float y, float z, float out[3])
+{
+    for (int i = 0; i < 3; i++)
+        out[i] = view[i * 4] * x + view[i * 4 + 1] * y + view[i * 4 + 2] * z;
+    float l = sqrtf(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
+    if (l > 1e-6f)
+        for (int i = 0; i < 3; i++)
+            out[i] /= l;
+}
+
+static void frame_lights_of(const lava_scene *s, frame_lights *fl)
+{
+    view_dir_to_world(s->view, -0.8f, 0.25f, 0.55f, fl->key);
+    view_dir_to_world(s->view, 0.7f, 0.1f, 0.7f, fl->fill);
+    fl->power = clamp01(s->light_power);
+    fl->light = (lava_rgb){ s->light.r * fl->power, s->light.g * fl->power,
+                            s->light.b * fl->power };
+}
+
+/* One side of the bottle: its far wall (glass, then the liquid in front of it) or its near
+   wall (liquid, then glass), in one pass. Depth-tested against the opaque parts but not
+   written; pushed back a little so that ends coplanar with the base or cap lose to them
+   without flicker. */
+static void draw_bottle_side(const lava_render *r, const lava_scene *s, const frame_lights *fl,
+                             int near)
+{
+    glEnable(GL_CULL_FACE);
+    glCullFace(near ? GL_BACK : GL_FRONT);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_POLYGON_OFFSET_FILL);
+    glPolygonOffset(1.0f, 4.0f);
+    float lo = clamp01(s->liquid_opacity);
+    float liquid_face = 1.0f - sqrtf(1.0f - lo);  /* two faces compose to liquid_opacity */
+    const lit_program *p =
+        lava_render_use_lit(r, near ? MODE_BOTTLE_NEAR : MODE_BOTTLE_FAR, s, fl, NULL);
+    uniform_rgb(p->colour, s->glass_colour);
+    uniform_rgb(p->colour2, s->liquid_colour);
+    glUniform1f(p->alpha, clamp01(s->glass_opacity));
+    glUniform1f(p->liquid_alpha, s->liquid ? liquid_face : 0.0f);
+    glUniform1f(p->thickness, r->glass_thickness);
+    lava_render_mesh_draw(&r->glass);
+    glDisable(GL_POLYGON_OFFSET_FILL);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+    glCullFace(GL_BACK);
+    glDisable(GL_CULL_FACE);
+}
+
+/* The lamp without wax, into the bound framebuffer: opaque parts front to back (base and cap
+   before the table they stand on, so the table's hidden pixels fail the depth test before
+   they are shaded), then the bottle's far side and its near side. */
+static void draw_lamp(const lava_render *r, const lava_scene *s, const frame_lights *fl)
+{
+    if (s->transparent)
+        glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+    else
+        glClearColor(clamp01(s->background.r), clamp01(s->background.g),
+                     clamp01(s->background.b), 1.0f);
+    glClearDepth(1.0);
+    glClearStencil(0);
+    glDepthMask(GL_TRUE);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+
+    glEnable(GL_CULL_FACE);
+    const lit_program *p = lava_render_use_lit(r, MODE_METAL, s, fl, NULL);
+    uniform_rgb(p->colour, s->base_colour);
+    lava_render_mesh_draw(&r->base);
+    uniform_rgb(p->colour, s->cap_colour);
+    lava_render_mesh_draw(&r->cap);
+    glDisable(GL_CULL_FACE);
+
+    /* Table: a dark surface under the lamp with a pool of its light, fading out. Seen from
+       below, it would hide the lamp (and fight with the base's bottom): then there is no
+       table, as if the lamp stood on glass. */
+    if (s->eye[1] > s->table_y && !s->transparent) {
+        float tr = s->table_radius > 0.0f ? s->table_radius : 4.0f * r->lamp_radius;
+        const float model[16] = { tr, 0, 0, 0, 0, 1, 0, 0, 0, 0, tr, 0, 0, s->table_y, 0, 1 };
+        lava_rgb table = { s->background.r * 0.6f + 0.06f, s->background.g * 0.6f + 0.055f,
+                           s->background.b * 0.6f + 0.05f };
+        float pw = fl->power;
+        lava_rgb pool = { 0.35f * (0.5f * fl->light.r + 0.5f * s->liquid_colour.r * pw),
+                          0.35f * (0.5f * fl->light.g + 0.5f * s->liquid_colour.g * pw),
+                          0.35f * (0.5f * fl->light.b + 0.5f * s->liquid_colour.b * pw) };
+        p = lava_render_use_lit(r, MODE_TABLE, s, fl, model);
+        uniform_rgb(p->colour, table);
+        uniform_rgb(p->colour2, pool);
+        glUniform1f(p->table_radius, tr);
+        glUniform1f(p->atten, 2.0f * r->lamp_radius);
+        lava_render_mesh_draw(&r->table);
+    }
+
+    draw_bottle_side(r, s, fl, 0);
+    draw_bottle_side(r, s, fl, 1);
+}
+
+/* The pixels the wax can cover, from its bounding box's corners (the whole image when a
+   corner lies behind the eye). Returns 0 when it is off the image. */
+static int wax_rect(const lava_render *r, const lava_scene *s, int width, int height,
+                    int rect[4])
+{
+    const lava_geometry *g = s->wax_mesh;
+    float lo[3], hi[3];
+    memcpy(lo, g->vertices[0].position, sizeof lo);
+    memcpy(hi, lo, sizeof hi);
+    for (uint32_t i = 1; i < g->vertex_count; i++)
+        for (int k = 0; k < 3; k++) {
+            float v = g->vertices[i].position[k];
+            lo[k] = v < lo[k] ? v : lo[k];
+            hi[k] = v > hi[k] ? v : hi[k];
+        }
+    float x0 = 1.0f, y0 = 1.0f, x1 = -1.0f, y1 = -1.0f;
+    for (int c = 0; c < 8; c++) {
+        float p[3] = { (c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1],
+                       (c & 4) ? hi[2] : lo[2] };
+        float e[4], clip[4];
+        for (int i = 0; i < 4; i++)
+            e[i] = s->view[i] * p[0] + s->view[4 + i] * p[1] + s->view[8 + i] * p[2] +
+                   s->view[12 + i];
+        for (int i = 0; i < 4; i++)
+            clip[i] = r->projection[i] * e[0] + r->projection[4 + i] * e[1] +
+                      r->projection[8 + i] * e[2] + r->projection[12 + i] * e[3];
+        if (!(clip[3] > 1e-6f) || !isfinite(clip[0]) || !isfinite(clip[1])) {
+            x0 = y0 = -1.0f;
+            x1 = y1 = 1.0f;
+            break;
+        }
+        float nx = clip[0] / clip[3], ny = clip[1] / clip[3];
+        x0 = nx < x0 ? nx : x0;
+        x1 = nx > x1 ? nx : x1;
+        y0 = ny < y0 ? ny : y0;
+        y1 = ny > y1 ? ny : y1;
+    }
+    /* To pixels, one of margin for rounding, clamped to the image. */
+    float px0 = floorf((x0 + 1.0f) * 0.5f * (float)width) - 1.0f;
+    float px1 = ceilf((x1 + 1.0f) * 0.5f * (float)width) + 1.0f;
+    float py0 = floorf((y0 + 1.0f) * 0.5f * (float)height) - 1.0f;
+    float py1 = ceilf((y1 + 1.0f) * 0.5f * (float)height) + 1.0f;
+    px0 = px0 < 0.0f ? 0.0f : px0;
+    py0 = py0 < 0.0f ? 0.0f : py0;
+    px1 = px1 > (float)width ? (float)width : px1;
+    py1 = py1 > (float)height ? (float)height : py1;
+    if (!(px1 > px0) || !(py1 > py0))
+        return 0;
+    rect[0] = (int)px0;
+    rect[1] = (int)py0;
+    rect[2] = (int)(px1 - px0);
+    rect[3] = (int)(py1 - py0);
+    return 1;
+}
+
+/* The wax over the copied lamp, marking its pixels in the stencil; then the bottle's near
+   side over those pixels only. Wax is opaque and lies inside the bottle, so a wax pixel is
+   the wax seen through the near side, and every other pixel is the lamp as cached: the
+   same image as drawing the whole lamp around the wax. The near side is not drawn again:
+   the view cache holds it alone, blended over nothing (premultiplied colour and coverage
+   as 8-bit texels), and blending that texel over the wax with the same blend function
+   gives the very bytes the glass pass gave (it was 2 ms a frame at 600x900 on llvmpipe:
+   the glass's thousands of triangles were set up and shaded again). Both passes are cut
+   to the wax's rectangle. */
+static void draw_wax(lava_render *r, const lava_scene *s, const frame_lights *fl,
+                     const int rect[4])
+{
+    lava_render_upload_stream(&r->wax, s->wax_mesh);
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(rect[0], rect[1], rect[2], rect[3]);
+    glEnable(GL_STENCIL_TEST);
+    glStencilFunc(GL_ALWAYS, 1, 0xff);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+    /* Closed and wound counter-clockwise seen from outside (the ABI's rule for meshes, and
+       the core's surfaces): back faces are hidden, and culling them halves the wax's cost. */
+    glEnable(GL_CULL_FACE);
+    /* Wax whose triangles span a few pixels is lit per vertex: the same lighting, and at the
+       surface's 8 pixels a cell it changes a 600x900 frame's pixels by more than 16/255 in
+       about 90 of 540 000 (highlights a little softer) for 0.9 ms less a frame on llvmpipe,
+       whose per-pixel work on so many small triangles was most of the wax's cost. */
+    int per_vertex = s->wax_cell_pixels > 0.0f &&
+                     s->wax_cell_pixels <= LAVA_RENDER_VERTEX_LIT_PIXELS;
+    const lit_program *p =
+        lava_render_use_lit(r, per_vertex ? MODE_WAX_VERTEX : MODE_WAX, s, fl, NULL);
+    uniform_rgb(p->colour, s->wax);
+    uniform_rgb(p->colour2, s->wax_hot);
+    glUniform1f(p->atten, 0.6f * r->glass_height);
+    lava_render_mesh_draw(&r->wax);
+    glDisable(GL_CULL_FACE);
+    glStencilFunc(GL_EQUAL, 1, 0xff);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+    glDisable(GL_DEPTH_TEST);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    glUseProgram(r->layer);
+    glUniform1i(r->layer_tex, 0);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, r->cache.glass);
+    glBindVertexArray(r->layer_vao);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glBindTexture(GL_TEXTURE_2D, 0);
+    glDisable(GL_BLEND);
+    glEnable(GL_DEPTH_TEST);
+    glDisable(GL_STENCIL_TEST);
+    glDisable(GL_SCISSOR_TEST);
+}
+
+/* Draws the lamp into the view cache again when what it depends on (lava_render_view_key)
+   changed since it was drawn: the lamp, and the near side of the bottle alone beside it. */
+static void draw_view_cache(lava_render *r, const lava_scene *s, const frame_lights *fl,
+                            int width, int height)
+{
+    view_cache *c = &r->cache;
+    float key[VIEW_KEY_FLOATS];
+    lava_render_view_key(r, s, width, height, key);
+    if (!c->valid || memcmp(key, c->key, sizeof key) != 0) {
+        glBindFramebuffer(GL_FRAMEBUFFER, c->lamp.fbo);
+        draw_lamp(r, s, fl);
+        /* The near side alone, over nothing, against the lamp's depth: what draw_wax lays
+           over the wax. */
+        glBindFramebuffer(GL_FRAMEBUFFER, c->glass_fbo);
+        glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+        glClear(GL_COLOR_BUFFER_BIT);
+        draw_bottle_side(r, s, fl, 1);
+        memcpy(c->key, key, sizeof key);
+        c->valid = 1;
+        lava_render_rects_all(&c->dirty, width, height);
+    }
+}
+
+/* Copies the work image into the caller's framebuffer `target`: what changed (this frame's
+   and the last frame's rectangles) or, unless that framebuffer still holds the last frame,
+   all of it; records what it copied in r->changed. */
+static void draw_copy_out(lava_render *r, rect_set *changed, GLint target, int width,
+                          int height)
+{
+    view_cache *c = &r->cache;
+    /* Into a framebuffer that still holds the last frame, only what changed is copied. */
+    for (int i = 0; i < c->dirty.n; i++)
+        lava_render_rects_add(changed, c->dirty.r[i]);
+    if (!(r->target_synced && target == 0 && r->target_w == width && r->target_h == height))
+        lava_render_rects_all(changed, width, height);
+    r->target_synced = 0;
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, c->work.fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)target);
+    r->changed.n = changed->n;
+    for (int i = 0; i < changed->n; i++) {
+        /* Upside down, work rows y..y+h are the target's height-y-h..height-y. */
+        const int *k = changed->r[i];
+        int ty = r->upside_down ? height - k[1] - k[3] : k[1];
+        glBlitFramebuffer(k[0], r->upside_down ? k[1] + k[3] : k[1], k[0] + k[2],
+                          r->upside_down ? k[1] : k[1] + k[3], k[0], ty, k[0] + k[2], ty + k[3],
+                          GL_COLOR_BUFFER_BIT, GL_NEAREST);
+        const int t[4] = { k[0], ty, k[2], k[3] };
+        memcpy(r->changed.r[i], t, sizeof t);
+    }
+    glFrontFace(GL_CCW);
+    glBindFramebuffer(GL_FRAMEBUFFER, (GLuint)target);
+}
+
+/* Each frame copies the cached lamp into the work framebuffer where the last frame drew,
+   draws what changes (wax, diagnostics, text) there and copies the result into the
+   caller's framebuffer: all of it, or, into a framebuffer that keeps its pixels
+   (lava_render_keep_target), only what changed. The lamp is drawn again only when the
+   view, the lamp or the image size changed: at 600x900 on llvmpipe it cost about 20 ms,
+   the copies cost about 1. */
+int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
+                     char *err, size_t err_size)
+{
+    if (!r || !s) {
+        lava_fail(err, err_size, "nothing to draw (no %s)", r ? "scene" : "renderer");
+        return -1;
+    }
+    if (width <= 0 || height <= 0)
+        return 0;   /* a zero-sized (minimised) drawable: nothing to do */
+    if (!r->have_lamp || s->lamp_serial != r->lamp_serial) {
+        if (lava_render_upload_lamp(r, s, err, err_size) != 0)
+            return -1;
+    }
+    const lava_geometry *wax = s->wax_mesh;
+    if (wax && wax->index_count > 0 && !lava_render_geometry_ok(wax, "wax", err, err_size))
+        return -1;
+
+    GLint target = 0;
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &target);
+    if (lava_render_cache_size(r, width, height, err, err_size) != 0) {
+        glBindFramebuffer(GL_FRAMEBUFFER, (GLuint)target);
+        return -1;
+    }
+    view_cache *c = &r->cache;
+    glViewport(0, 0, width, height);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
+    /* Into a window the frame is composed upside down and the copy into it turns it the
+       right way up: Mesa keeps a window's rows top first but an FBO's bottom first, so that
+       copy is a plain memory copy, and a straight one a full-screen draw (3.3 of the 4 ms it
+       took at 600x900 on llvmpipe). Into an FBO, the straight copy is the plain one. Turning
+       y turns the winding too. */
+    r->upside_down = target == 0;
+    memcpy(r->projection, s->projection, sizeof r->projection);
+    if (r->upside_down)
+        for (int col = 0; col < 4; col++)
+            r->projection[col * 4 + 1] = -r->projection[col * 4 + 1];
+    glFrontFace(r->upside_down ? GL_CW : GL_CCW);
+
+    frame_lights fl;
+    frame_lights_of(s, &fl);
+    draw_view_cache(r, s, &fl, width, height);
+    /* What changes in the work image: what the last frame drew on the lamp, put back now
+       (colour, depth, and the stencil's zeros), and what this one draws. */
+    rect_set changed = c->dirty;
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, c->lamp.fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, c->work.fbo);
+    for (int i = 0; i < c->dirty.n; i++) {
+        const int *d = c->dirty.r[i];
+        glBlitFramebuffer(d[0], d[1], d[0] + d[2], d[1] + d[3], d[0], d[1], d[0] + d[2],
+                          d[1] + d[3],
+                          GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT,
+                          GL_NEAREST);
+    }
+    c->dirty.n = 0;
+    glBindFramebuffer(GL_FRAMEBUFFER, c->work.fbo);
+    int rect[4];
+    if (wax && wax->index_count > 0 && wax_rect(r, s, width, height, rect)) {
+        draw_wax(r, s, &fl, rect);
+        lava_render_rects_add(&c->dirty, rect);
+    }
+    if ((s->points && s->point_count) || (s->lines && s->line_count) ||
+        (s->boxes && s->box_count)) {
+        lava_render_rects_all(&c->dirty, width, height);
+        lava_render_draw_diagnostics(r, s, height);
+    }
+    if (s->overlay_text && s->overlay_text[0])
+        lava_render_draw_text(r, s->overlay_text, width, height, &c->dirty);
+    glBindVertexArray(0);
+    glUseProgram(0);
+    draw_copy_out(r, &changed, target, width, height);
+
+    GLenum e = glGetError();
+    if (e != GL_NO_ERROR) {
+        lava_fail(err, err_size, "GL error 0x%04x while drawing", (unsigned)e);
+        while (glGetError() != GL_NO_ERROR)
+            ;
+        return -1;
+    }
+    r->target_synced = target == 0 && r->keep_target;
+    r->target_w = width;
+    r->target_h = height;
+    return 0;
+}
+
+void lava_render_keep_target(lava_render *r, int keeps)
+{
+    if (!r)
+        return;
+    r->keep_target = keeps;
+    if (!keeps)
+        r->target_synced = 0;
+}
+
+int lava_render_changed(const lava_render *r, int rects[LAVA_RENDER_RECTS][4])
+{
+    if (!r)
+        return 0;
+    memcpy(rects, r->changed.r, (size_t)r->changed.n * sizeof r->changed.r[0]);
+    return r->changed.n;
+}

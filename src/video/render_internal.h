@@ -1,0 +1,176 @@
+/* What the renderer's files share (private to src/video/render*.c): its GL objects, the view
+   cache, the materials' programs and the steps one file hands another. */
+#ifndef LAVA_VIDEO_RENDER_INTERNAL_H
+#define LAVA_VIDEO_RENDER_INTERNAL_H
+
+#include "render.h"
+#include "gl.h"
+
+#define TEXT_MAX_CHARS 256
+#define DIAG_MAX_VERTICES (1u << 22)   /* 4M: beyond this diagnostics are cut, not grown */
+#define DIAG_FLOATS 7                  /* position, rgb, size */
+#define TABLE_SEGMENTS 96
+
+enum { MODE_TABLE = 0, MODE_METAL = 1, MODE_WAX = 2, MODE_BOTTLE_FAR = 3, MODE_BOTTLE_NEAR = 4,
+       MODE_WAX_VERTEX = 5, MODE_COUNT };
+
+
+/* One material's program and its uniforms (-1 for those its MODE does not use). */
+typedef struct lit_program {
+    GLuint id;
+    GLint view, proj, model, eye, key, fill, colour, colour2, light, bulb, background, power,
+          alpha, table_radius, glass_h, atten, thickness, liquid_alpha;
+} lit_program;
+
+/* A framebuffer of the image's size: 8-bit RGBA colour (a texture), depth with stencil. */
+typedef struct render_target {
+    GLuint fbo, colour, depth;
+} render_target;
+
+#define VIEW_KEY_FLOATS 73
+
+/* A few rectangles (x, y, w, h) of the image: see rects_add. */
+typedef struct rect_set {
+    int n;
+    int r[LAVA_RENDER_RECTS][4];
+} rect_set;
+
+/* The lamp without wax as the camera sees it (colour and depth), kept while the view does not
+   change; and the framebuffer each frame is composed in. */
+typedef struct view_cache {
+    render_target lamp, work;
+    GLuint glass_fbo, glass;      /* the near side of the bottle alone: see draw_wax */
+    int width, height;
+    int valid;
+    float key[VIEW_KEY_FLOATS];   /* what the lamp image was drawn for (view_key) */
+    rect_set dirty;               /* where the work image differs from the lamp */
+} view_cache;
+
+typedef struct render_mesh {
+    GLuint vao, vbo, ibo;
+    GLsizeiptr vbo_cap, ibo_cap;  /* streamed meshes only */
+    GLsizei index_count;
+} render_mesh;
+
+struct lava_render {
+    lit_program lit[MODE_COUNT];
+    GLuint diag, text;
+    struct { GLint view, proj, scale, round; } du;
+    struct { GLint viewport, offset, colour, font, up; } tu;
+
+    render_mesh base, cap, glass, table, wax;
+    int have_lamp;
+    unsigned lamp_serial;
+    float glass_height, glass_thickness, lamp_radius;
+
+    GLuint diag_vao, diag_vbo;
+    GLsizeiptr diag_cap;
+    float *diag_data;             /* staging, grows only */
+    size_t diag_data_cap;         /* in vertices */
+
+    view_cache cache;
+    int keep_target;              /* framebuffer 0 keeps what is copied into it */
+    int target_synced;            /* ... and holds the work image as it is now */
+    int target_w, target_h;
+    rect_set changed;             /* what the last call changed in its framebuffer */
+    float projection[16];         /* this frame's, turned when upside_down */
+    int upside_down;              /* the frame is composed upside down: see lava_render_draw */
+
+    GLuint text_vao, text_vbo, font_tex;
+    GLuint layer, layer_vao;      /* draws a cached layer over the scissor box */
+    GLint layer_tex;
+    float text_data[TEXT_MAX_CHARS * 6 * 4];
+
+    char info[256];
+};
+
+/* Per-frame light set-up shared by the materials. */
+typedef struct frame_lights {
+    float key[3], fill[3];
+    float power;
+    lava_rgb light;       /* bulb colour times power */
+} frame_lights;
+
+/* ---- Across the files ----------------------------------------------------------------------- */
+
+/* Builds every material's program and the diagnostics, text and layer programs, with their
+   uniforms; -1 with a reason (render_shader.c). */
+int lava_render_programs(lava_render *r, char *err, size_t err_size);
+
+/* Binds a material's program with the frame's camera and lights; model NULL = identity
+   (render_shader.c). */
+const lit_program *lava_render_use_lit(const lava_render *r, int mode, const lava_scene *s,
+                                       const frame_lights *fl, const float model[16]);
+
+/* A mesh's VAO and buffers, laid out as lava_vertex (render_mesh.c). */
+void lava_render_mesh_init(render_mesh *m);
+
+/* Frees a mesh's GL objects (render_mesh.c). */
+void lava_render_mesh_free(render_mesh *m);
+
+/* Whether geometry g is safe to hand GL (its indices inside its vertices); else 0 with a
+   reason naming it (render_mesh.c). */
+int lava_render_geometry_ok(const lava_geometry *g, const char *name, char *err,
+                            size_t err_size);
+
+/* Refills a streamed buffer whose storage only grows (render_mesh.c). */
+void lava_render_stream(GLenum target, GLsizeiptr *cap, GLsizeiptr size, const void *data);
+
+/* Streams g into mesh m (render_mesh.c). */
+void lava_render_upload_stream(render_mesh *m, const lava_geometry *g);
+
+/* Draws mesh m's triangles (render_mesh.c). */
+void lava_render_mesh_draw(const render_mesh *m);
+
+/* Uploads the unit disc the table is drawn from (render_mesh.c). */
+void lava_render_build_table(render_mesh *m);
+
+/* Uploads the scene's lamp parts and measures them; -1 with a reason (render_mesh.c). */
+int lava_render_upload_lamp(lava_render *r, const lava_scene *s, char *err, size_t err_size);
+
+/* The diagnostics' VAO (render_diag.c). */
+void lava_render_diag_init(lava_render *r);
+
+/* Draws the scene's points, lines and boxes (render_diag.c). */
+void lava_render_draw_diagnostics(lava_render *r, const lava_scene *s, int height);
+
+/* The font texture and the text's VAO (render_text.c). */
+void lava_render_font_init(lava_render *r);
+
+/* Draws text from the top left with its shadow; adds the pixels it covers to dirty
+   (render_text.c). */
+void lava_render_draw_text(lava_render *r, const char *text, int width, int height,
+                           rect_set *dirty);
+
+/* Adds rectangle q to the set, merged where that costs nothing (render_cache.c). */
+void lava_render_rects_add(rect_set *s, const int q[4]);
+
+/* The set as the whole image (render_cache.c). */
+void lava_render_rects_all(rect_set *s, int width, int height);
+
+/* Everything the cached view of the lamp depends on (render_cache.c). */
+void lava_render_view_key(const lava_render *r, const lava_scene *s, int width, int height,
+                          float key[VIEW_KEY_FLOATS]);
+
+/* (Re)allocates the view cache's framebuffers for the image size; -1 with a reason
+   (render_cache.c). */
+int lava_render_cache_size(lava_render *r, int width, int height, char *err, size_t err_size);
+
+/* Frees the view cache's framebuffers (render_cache.c). */
+void lava_render_cache_free(view_cache *c);
+
+/* ---- Small helpers ------------------------------------------------------------------------- */
+
+static inline void uniform_rgb(GLint loc, lava_rgb c)
+{
+    glUniform3f(loc, c.r, c.g, c.b);
+}
+
+static inline float clamp01(float v)
+{
+    if (!(v > 0.0f))
+        return 0.0f;
+    return v > 1.0f ? 1.0f : v;
+}
+
+#endif

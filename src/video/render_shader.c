@@ -1,0 +1,328 @@
+/* The renderer's shaders: one lit program per material (MODE), the diagnostics', the text's
+   and the layer's, compiled and linked with their logs in the reason on failure. */
+#include "render_internal.h"
+#include "lavalamp/error.h"
+
+#include <stdio.h>
+
+static const char *const mode_names[MODE_COUNT] = { "table", "metal", "wax", "far bottle",
+                                                    "near bottle", "wax lit per vertex" };
+
+/* ---- Shaders ------------------------------------------------------------------------------ */
+
+/* Put before both stages of every material (after #version and MODE): the uniforms, and the
+   wax's lighting, which the wax runs per pixel (MODE_WAX) or per vertex (MODE_WAX_VERTEX).
+   u_light is the bulb colour times its power; u_key/u_fill are world directions to lights
+   fixed relative to the viewer (key upper left, fill right). */
+static const char *lit_common =
+    "uniform mat4 u_view, u_proj, u_model;\n"
+    "uniform vec3 u_eye, u_key, u_fill, u_colour, u_colour2, u_light, u_bulb, u_background;\n"
+    "uniform float u_power, u_alpha, u_table_radius, u_glass_h, u_atten, u_thickness;\n"
+    "uniform float u_liquid_alpha;\n"
+    /* wax at p (unit normal n, unit direction v to the eye): lit from the bulb below with
+       wrapped diffuse (wax scatters), light through thin edges, a faint glow of its own when
+       hot */
+    "vec3 wax_colour(vec3 n, vec3 v, vec3 p, float temp) {\n"
+    "    float ndv = max(dot(n, v), 0.0);\n"
+    "    float t = clamp(temp, 0.0, 1.0);\n"
+    "    vec3 base = mix(u_colour, u_colour2, t);\n"
+    "    vec3 tb = u_bulb - p;\n"
+    "    float d = length(tb);\n"
+    "    vec3 l = tb / max(d, 1e-4);\n"
+    "    float wrap = max((dot(n, l) + 0.5) / 1.5, 0.0);\n"
+    "    float att = 1.0 / (1.0 + (d / u_atten) * (d / u_atten));\n"
+    "    float key = max(dot(n, u_key), 0.0) * 0.3 + max(dot(n, u_fill), 0.0) * 0.12;\n"
+    "    float rim = (1.0 - ndv) * (1.0 - ndv);\n"
+    "    vec3 c = base * (0.14 + key);\n"
+    "    c += base * u_light * (1.8 * wrap * att + 0.5 * rim * att);\n"
+    "    c += u_colour2 * t * 0.2 * u_power;\n"
+    "    float s2 = max(dot(n, normalize(u_key + v)), 0.0); s2 *= s2;\n"
+    "    float s8 = s2 * s2; s8 *= s8;\n"
+    "    return c + vec3(s8 * s8 * s8 * s2 * s2 * s2 * 0.2);   /* ^30 by squaring: pow is slow */\n"
+    "}\n";
+
+static const char *lit_vs =
+    "layout(location = 0) in vec3 a_pos;\n"
+    "layout(location = 1) in vec3 a_normal;\n"
+    "layout(location = 2) in float a_temp;\n"
+    "out vec4 v_pos_temp;\n"
+    "out vec3 v_normal;\n"
+    "#if MODE == 5\n"
+    "out vec3 v_colour;\n"
+    "#endif\n"
+    "void main() {\n"
+    "    vec4 w = u_model * vec4(a_pos, 1.0);\n"
+    "    v_pos_temp = vec4(w.xyz, a_temp);\n"
+    "    v_normal = mat3(u_model) * a_normal;\n"
+    "    gl_Position = u_proj * u_view * w;\n"
+    "#if MODE == 5\n"
+    /*   the wax's back faces are culled: no side to choose */
+    "    v_colour = wax_colour(normalize(v_normal), normalize(u_eye - w.xyz), w.xyz, a_temp);\n"
+    "#endif\n"
+    "}\n";
+
+/* One source compiled once per material with MODE defined (a branch on a uniform would make
+   llvmpipe run every material's code for every pixel); see render.h for how the translucent
+   parts compose. */
+static const char *lit_fs =
+    "in vec4 v_pos_temp;\n"
+    "in vec3 v_normal;\n"
+    "#if MODE == 5\n"
+    "in vec3 v_colour;\n"
+    "#endif\n"
+    "out vec4 o_colour;\n"
+    "void main() {\n"
+    "#if MODE == 5\n"
+    "    o_colour = vec4(v_colour, 1.0);\n"
+    "#else\n"
+    "    vec3 v_pos = v_pos_temp.xyz;\n"
+    "    float v_temp = v_pos_temp.w;\n"
+    "    vec3 n = normalize(v_normal);\n"
+    "    if (!gl_FrontFacing) n = -n;\n"
+    "    vec3 v = normalize(u_eye - v_pos);\n"
+    "    float ndv = max(dot(n, v), 0.0);\n"
+    "#if MODE == 0\n"
+    /*       table: dark surface, a pool of the lamp's light, fading into the background */
+    "        float d = length(v_pos.xz);\n"
+    "        vec3 c = u_colour * (0.75 + 0.25 * max(u_key.y, 0.0));\n"
+    "        c += u_colour2 * exp(-d * d / (2.0 * u_atten * u_atten));\n"
+    "        float f = smoothstep(0.5 * u_table_radius, u_table_radius, d);\n"
+    "        o_colour = vec4(mix(c, u_background, f), 1.0);\n"
+    "#elif MODE == 1\n"
+    /*       base and cap: brushed metal, sky-and-floor reflection, specular */
+    "        vec3 h = normalize(u_key + v);\n"
+    "        float diff = max(dot(n, u_key), 0.0);\n"
+    "        float fill = max(dot(n, u_fill), 0.0);\n"
+    "        float env = 0.5 + 0.5 * reflect(-v, n).y;\n"
+    "        float spec = pow(max(dot(n, h), 0.0), 40.0);\n"
+    "        float rim = pow(1.0 - ndv, 4.0);\n"
+    "        vec3 c = u_colour * (0.18 + 0.62 * diff + 0.22 * fill + 0.25 * env + 0.25 * rim);\n"
+    "        c += mix(vec3(1.0), u_colour, 0.3) * spec * 0.6;\n"
+    "        c += u_light * v_temp * 1.2;\n"
+    "        o_colour = vec4(c, 1.0);\n"
+    "#elif MODE == 2\n"
+    "        o_colour = vec4(wax_colour(n, v, v_pos, v_temp), 1.0);\n"
+    "#else\n"
+    /*       the bottle, MODE 3 its far wall, MODE 4 its near wall: glass (thin tint face-on,
+             more opaque and bright towards the outline, a sharp key highlight on the near
+             side) composed with the liquid beside it, when the line of sight crosses the
+             liquid at all (not in the band of bare glass at the outline). One pass per side
+             instead of separate glass and liquid passes halves the blending work. */
+    "        float fr = 1.0 - ndv;\n"
+    "        float fres = fr * fr * fr;\n"
+    "        float ag = u_alpha + (1.0 - u_alpha) * 0.6 * fres;\n"
+    "        vec3 glass = u_colour * ag + vec3(0.25) * fres;\n"
+    "#if MODE == 4\n"
+    "        float hs = max(dot(n, normalize(u_key + v)), 0.0);\n"
+    "        float h16 = hs * hs; h16 *= h16; h16 *= h16; h16 *= h16;\n"
+    "        float h64 = h16 * h16; h64 *= h64;\n"
+    "        glass += vec3(h64 * h16 * 0.9);   /* hs^80 by squaring: pow is slow on llvmpipe */\n"
+    "#endif\n"
+    /*       closest approach of the sight line to the axis, against the inner radius here */
+    "        vec2 sxz = v.xz;\n"
+    "        float sl = length(sxz);\n"
+    "        float closest = sl > 1e-5 ? abs(v_pos.x * sxz.y - v_pos.z * sxz.x) / sl : 0.0;\n"
+    "        float inner = length(v_pos.xz) - u_thickness;\n"
+    "        float la = (closest < inner || abs(n.y) > 0.99) ? u_liquid_alpha : 0.0;\n"
+    "        float y = clamp(v_pos.y / max(u_glass_h, 1e-3), 0.0, 1.0);\n"
+    "        vec3 liquid = u_colour2 * (0.9 + 0.8 * u_power * exp(-2.5 * y)) * la;\n"
+    "        float a = 1.0 - (1.0 - ag) * (1.0 - la);\n"
+    "#if MODE == 3\n"
+    "        o_colour = vec4(glass * (1.0 - la) + liquid, a);\n"
+    "#else\n"
+    "        o_colour = vec4(liquid * (1.0 - ag) + glass, a);\n"
+    "#endif\n"
+    "#endif\n"
+    "#endif\n"
+    "}\n";
+
+static const char *diag_vs =
+    "#version 330 core\n"
+    "layout(location = 0) in vec3 a_pos;\n"
+    "layout(location = 1) in vec3 a_rgb;\n"
+    "layout(location = 2) in float a_size;\n"
+    "uniform mat4 u_view, u_proj;\n"
+    "uniform float u_scale;\n"
+    "out vec3 v_rgb;\n"
+    "void main() {\n"
+    "    vec4 c = u_proj * u_view * vec4(a_pos, 1.0);\n"
+    "    gl_Position = c;\n"
+    /*   size is a diameter in cm: perspective makes it pixels */
+    "    gl_PointSize = clamp(a_size * u_scale / max(c.w, 1e-3), 2.0, 64.0);\n"
+    "    v_rgb = a_rgb;\n"
+    "}\n";
+
+static const char *diag_fs =
+    "#version 330 core\n"
+    "in vec3 v_rgb;\n"
+    "out vec4 o_colour;\n"
+    "uniform int u_round;\n"
+    "void main() {\n"
+    "    vec3 c = v_rgb;\n"
+    "    if (u_round == 1) {\n"
+    "        vec2 q = gl_PointCoord * 2.0 - 1.0;\n"
+    "        float rr = dot(q, q);\n"
+    "        if (rr > 1.0) discard;\n"
+    "        c *= 0.6 + 0.4 * sqrt(1.0 - rr);\n"
+    "    }\n"
+    "    o_colour = vec4(c, 1.0);\n"
+    "}\n";
+
+static const char *text_vs =
+    "#version 330 core\n"
+    "layout(location = 0) in vec2 a_pos;\n"
+    "layout(location = 1) in vec2 a_uv;\n"
+    "uniform vec2 u_viewport, u_offset;\n"
+    "uniform float u_up;\n"
+    "out vec2 v_uv;\n"
+    "void main() {\n"
+    "    vec2 p = a_pos + u_offset;\n"
+    /*   pixels from the top left; u_up is -1 when the frame is composed upside down */
+    "    gl_Position = vec4(p.x / u_viewport.x * 2.0 - 1.0,"
+    " u_up * (1.0 - p.y / u_viewport.y * 2.0),"
+    " 0.0, 1.0);\n"
+    "    v_uv = a_uv;\n"
+    "}\n";
+
+/* One triangle over the whole image (the scissor box cuts it), each pixel the texel under
+   it: a layer cached at the image's size, composed as it was drawn. */
+static const char *layer_vs =
+    "#version 330 core\n"
+    "void main() {\n"
+    "    gl_Position = vec4(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0,"
+    " 0.0, 1.0);\n"
+    "}\n";
+
+static const char *layer_fs =
+    "#version 330 core\n"
+    "uniform sampler2D u_layer;\n"
+    "out vec4 o_colour;\n"
+    "void main() {\n"
+    "    o_colour = texelFetch(u_layer, ivec2(gl_FragCoord.xy), 0);\n"
+    "}\n";
+
+static const char *text_fs =
+    "#version 330 core\n"
+    "in vec2 v_uv;\n"
+    "out vec4 o_colour;\n"
+    "uniform sampler2D u_font;\n"
+    "uniform vec3 u_colour;\n"
+    "void main() {\n"
+    "    if (texture(u_font, v_uv).r < 0.5) discard;\n"
+    "    o_colour = vec4(u_colour, 1.0);\n"
+    "}\n";
+
+/* Compiles prefix + src (the prefix carries #version and defines; may be NULL). */
+static GLuint compile(GLenum type, const char *prefix, const char *src, const char *name,
+                      char *err, size_t err_size)
+{
+    GLuint s = glCreateShader(type);
+    if (!s) {
+        lava_fail(err, err_size, "glCreateShader failed for the %s shader", name);
+        return 0;
+    }
+    const char *parts[2] = { prefix ? prefix : "", src };
+    glShaderSource(s, 2, parts, NULL);
+    glCompileShader(s);
+    GLint ok = 0;
+    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[1024] = "";
+        glGetShaderInfoLog(s, sizeof log, NULL, log);
+        lava_fail(err, err_size, "the %s %s shader does not compile: %s", name,
+                  type == GL_VERTEX_SHADER ? "vertex" : "fragment", log);
+        glDeleteShader(s);
+        return 0;
+    }
+    return s;
+}
+
+static GLuint program(const char *prefix, const char *vs_src, const char *fs_src,
+                      const char *name, char *err, size_t err_size)
+{
+    GLuint vs = compile(GL_VERTEX_SHADER, prefix, vs_src, name, err, err_size);
+    if (!vs)
+        return 0;
+    GLuint fs = compile(GL_FRAGMENT_SHADER, prefix, fs_src, name, err, err_size);
+    if (!fs) {
+        glDeleteShader(vs);
+        return 0;
+    }
+    GLuint p = glCreateProgram();
+    glAttachShader(p, vs);
+    glAttachShader(p, fs);
+    glLinkProgram(p);
+    glDeleteShader(vs);
+    glDeleteShader(fs);
+    GLint ok = 0;
+    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[1024] = "";
+        glGetProgramInfoLog(p, sizeof log, NULL, log);
+        lava_fail(err, err_size, "the %s shader program does not link: %s", name, log);
+        glDeleteProgram(p);
+        return 0;
+    }
+    return p;
+}
+
+int lava_render_programs(lava_render *r, char *err, size_t err_size)
+{
+    for (int m = 0; m < MODE_COUNT; m++) {
+        char prefix[4096];
+        if (snprintf(prefix, sizeof prefix, "#version 330 core\n#define MODE %d\n%s", m,
+                     lit_common) >= (int)sizeof prefix) {
+            lava_fail(err, err_size, "the %s shader's prefix is too long", mode_names[m]);
+            return -1;
+        }
+        lit_program *lp = &r->lit[m];
+        lp->id = program(prefix, lit_vs, lit_fs, mode_names[m], err, err_size);
+        if (!lp->id)
+            return -1;
+#define LIT(name) lp->name = glGetUniformLocation(lp->id, "u_" #name)
+        LIT(view); LIT(proj); LIT(model); LIT(eye); LIT(key); LIT(fill); LIT(colour);
+        LIT(colour2); LIT(light); LIT(bulb); LIT(background); LIT(power); LIT(alpha);
+        LIT(table_radius); LIT(glass_h); LIT(atten); LIT(thickness); LIT(liquid_alpha);
+#undef LIT
+    }
+    r->diag = program(NULL, diag_vs, diag_fs, "diagnostics", err, err_size);
+    r->text = r->diag ? program(NULL, text_vs, text_fs, "text", err, err_size) : 0;
+    if (!r->text)
+        return -1;
+    r->du.view = glGetUniformLocation(r->diag, "u_view");
+    r->du.proj = glGetUniformLocation(r->diag, "u_proj");
+    r->du.scale = glGetUniformLocation(r->diag, "u_scale");
+    r->du.round = glGetUniformLocation(r->diag, "u_round");
+    r->tu.viewport = glGetUniformLocation(r->text, "u_viewport");
+    r->tu.offset = glGetUniformLocation(r->text, "u_offset");
+    r->tu.colour = glGetUniformLocation(r->text, "u_colour");
+    r->tu.font = glGetUniformLocation(r->text, "u_font");
+    r->tu.up = glGetUniformLocation(r->text, "u_up");
+    r->layer = program(NULL, layer_vs, layer_fs, "layer", err, err_size);
+    if (!r->layer)
+        return -1;
+    r->layer_tex = glGetUniformLocation(r->layer, "u_layer");
+    glGenVertexArrays(1, &r->layer_vao);
+    return 0;
+}
+
+/* Binds a material's program with the frame's camera and lights; model NULL = identity. */
+const lit_program *lava_render_use_lit(const lava_render *r, int mode, const lava_scene *s,
+                                              const frame_lights *fl, const float model[16])
+{
+    static const float identity[16] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1 };
+    const lit_program *p = &r->lit[mode];
+    glUseProgram(p->id);
+    glUniformMatrix4fv(p->view, 1, GL_FALSE, s->view);
+    glUniformMatrix4fv(p->proj, 1, GL_FALSE, r->projection);
+    glUniformMatrix4fv(p->model, 1, GL_FALSE, model ? model : identity);
+    glUniform3fv(p->eye, 1, s->eye);
+    glUniform3fv(p->key, 1, fl->key);
+    glUniform3fv(p->fill, 1, fl->fill);
+    glUniform3fv(p->bulb, 1, s->light_position);
+    uniform_rgb(p->light, fl->light);
+    uniform_rgb(p->background, s->background);
+    glUniform1f(p->power, fl->power);
+    glUniform1f(p->glass_h, r->glass_height);
+    return p;
+}

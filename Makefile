@@ -54,7 +54,8 @@ CORE_PKGS   := libconfig libpng
 CORE_LIBS    = $(call pc_libs,$(CORE_PKGS)) -ldl -lm -pthread
 
 RENDER_SRCS := $(wildcard src/video/render*.c)
-VIDEO_SDL_OBJS    := $(RENDER_SRCS:%.c=$(B)/obj/sdl/%.o) $(B)/obj/sdl/src/video/platform_sdl.o
+VIDEO_SDL_OBJS    := $(RENDER_SRCS:%.c=$(B)/obj/sdl/%.o) \
+                     $(patsubst %.c,$(B)/obj/sdl/%.o,$(wildcard src/video/platform_sdl*.c))
 VIDEO_OSMESA_OBJS := $(RENDER_SRCS:%.c=$(B)/obj/osmesa/%.o) $(B)/obj/osmesa/src/video/platform_osmesa.o
 VIDEO_MODULES := $(B)/video/sdl.so $(B)/video/osmesa.so
 

@@ -291,7 +291,8 @@ static inline void surf_splat_ball(const lava_surface *s, surf_brick *b, uint32_
     if (!(gx * gx + gy * gy + gz * gz < r2))
         return; /* the support misses the brick */
     const float r = sqrtf(r2);
-    int ia = surf_span_lo(cx, r, inv_h, b->i0) - b->i0, ib = surf_span_hi(cx, r, inv_h, b->i0 + n) - b->i0;
+    int ia = surf_span_lo(cx, r, inv_h, b->i0) - b->i0,
+        ib = surf_span_hi(cx, r, inv_h, b->i0 + n) - b->i0;
     int ja = surf_span_lo(cy, r, inv_h, b->j0), jb = surf_span_hi(cy, r, inv_h, b->j0 + n);
     int ka = surf_span_lo(cz, r, inv_h, b->k0), kb = surf_span_hi(cz, r, inv_h, b->k0 + n);
     int qa = ia / SURF_LANES * SURF_LANES;

@@ -29,7 +29,7 @@ typedef struct render_target {
 
 #define VIEW_KEY_FLOATS 73
 
-/* A few rectangles (x, y, w, h) of the image: see rects_add. */
+/* A few rectangles (x, y, w, h) of the image: see lava_render_rects_add. */
 typedef struct rect_set {
     int n;
     int r[LAVA_RENDER_RECTS][4];
@@ -39,10 +39,10 @@ typedef struct rect_set {
    change; and the framebuffer each frame is composed in. */
 typedef struct view_cache {
     render_target lamp, work;
-    GLuint glass_fbo, glass;      /* the near side of the bottle alone: see draw_wax */
+    GLuint glass_fbo, glass;      /* the near side of the bottle alone: see render_draw.c */
     int width, height;
     int valid;
-    float key[VIEW_KEY_FLOATS];   /* what the lamp image was drawn for (view_key) */
+    float key[VIEW_KEY_FLOATS];   /* what the lamp image was drawn for (lava_render_view_key) */
     rect_set dirty;               /* where the work image differs from the lamp */
 } view_cache;
 

@@ -1,0 +1,349 @@
+/* The SDL video module's X11 side: X errors, someone else's window (xscreensaver's, or the
+   root), the widget's see-through background (ARGB visual or XShape outline), showing frames
+   by copying on software GL, and visibility read from our own X connection. */
+#include "platform_sdl_internal.h"
+#include "lavalamp/error.h"
+
+/* ---- X errors ------------------------------------------------------------------------------ */
+
+/* Xlib's default handler exits on any error. Drawing into someone else's window, errors are
+   how we learn that it went away (BadWindow, BadDrawable from a swap): count them, and let
+   the next XGetWindowAttributes decide. The handler is process-wide, as Xlib's is. */
+static volatile int x_errors;
+
+/* lava_sdl_present_by_copy's: the handler it replaced, and a copy the X server refused. */
+static int (*x_error_before)(Display *, XErrorEvent *);
+static int copy_handler_set;
+static int shm_opcode = -1;
+static volatile int copy_failed;
+
+static int on_x_error(Display *d, XErrorEvent *e)
+{
+    (void)d;
+    (void)e;
+    x_errors++;
+    return 0;
+}
+
+/* The X server itself went away: as quiet as the window vanishing, with the status the core
+   asked for. Xlib ends the process if a handler returns, and nothing of the display can be
+   used any more, so it ends here. */
+static int x_lost_status;
+static int on_x_io_error(Display *d)
+{
+    (void)d;
+    _exit(x_lost_status);
+}
+
+/* The status on_x_io_error ends with; on X11 it becomes Xlib's I/O error handler. */
+void lava_sdl_x11_on_lost(int status, int x11)
+{
+    x_lost_status = status;
+    if (x11)
+        XSetIOErrorHandler(on_x_io_error);
+}
+
+/* The (virtual) root window: some desktops draw on a window marked __SWM_VROOT. */
+static Window virtual_root(Display *d)
+{
+    Window root = DefaultRootWindow(d), parent, *children = NULL;
+    unsigned n = 0;
+    Atom vroot = XInternAtom(d, "__SWM_VROOT", False);
+    Window found = root;
+    if (XQueryTree(d, root, &root, &parent, &children, &n)) {
+        for (unsigned i = 0; i < n && found == DefaultRootWindow(d); i++) {
+            Atom type;
+            int format;
+            unsigned long items, after;
+            unsigned char *data = NULL;
+            if (XGetWindowProperty(d, children[i], vroot, 0, 1, False, XA_WINDOW, &type,
+                                   &format, &items, &after, &data) == Success &&
+                type == XA_WINDOW && items == 1 && data)
+                found = *(Window *)data;
+            if (data)
+                XFree(data);
+        }
+        if (children)
+            XFree(children);
+    }
+    return found;
+}
+
+/* ---- Someone else's window ------------------------------------------------------------------ */
+
+/* Someone else's window. SDL must be told it is a GL window before it wraps it, and the
+   context must use the window's own visual: a core request picks an FBConfig that may not
+   match it (BadMatch), a legacy one does not (a 4.x compatibility context on Mesa). */
+int lava_sdl_create_foreign(lava_video *v, const lava_video_config *config, char *err,
+                                   size_t err_size)
+{
+    v->xdpy = XOpenDisplay(NULL);
+    if (!v->xdpy) {
+        lava_fail(err, err_size, "cannot open the X display '%s'",
+                  getenv("DISPLAY") ? getenv("DISPLAY") : "");
+        return -1;
+    }
+    XSetErrorHandler(on_x_error);
+    XSetIOErrorHandler(on_x_io_error);
+    v->xwin = config->foreign_window ? (Window)config->foreign_window : virtual_root(v->xdpy);
+    XWindowAttributes wa;
+    if (!XGetWindowAttributes(v->xdpy, v->xwin, &wa)) {
+        lava_fail(err, err_size, "there is no X window 0x%lx", (unsigned long)v->xwin);
+        return -1;
+    }
+    v->foreign = 1;
+    v->fw = wa.width;
+    v->fh = wa.height;
+    lava_sdl_fit_software_rasterizer(wa.width, wa.height);
+    v->shown = wa.map_state == IsViewable;
+
+    SDL_SetHint(SDL_HINT_VIDEO_FOREIGN_WINDOW_OPENGL, "1");
+    SDL_GL_ResetAttributes();
+    lava_sdl_base_attributes(0);
+    v->window = SDL_CreateWindowFrom((const void *)(uintptr_t)v->xwin);
+    if (!v->window) {
+        lava_fail(err, err_size, "cannot use X window 0x%lx: %s", (unsigned long)v->xwin,
+                  SDL_GetError());
+        return -1;
+    }
+    /* SDL installs its own X error handler when its video starts; ours must win. */
+    XSetErrorHandler(on_x_error);
+    v->gl = SDL_GL_CreateContext(v->window);
+    if (!v->gl) {
+        lava_fail(err, err_size, "cannot create a GL context for X window 0x%lx: %s",
+                  (unsigned long)v->xwin, SDL_GetError());
+        return -1;
+    }
+    XSetErrorHandler(on_x_error);
+    snprintf(v->profile, sizeof v->profile, "compatibility");
+    return 0;
+}
+
+/* ---- The widget's see-through background ---------------------------------------------------- */
+
+/* Is a compositing manager running (so an ARGB window shows the desktop through)? */
+static int have_compositor(Display *d)
+{
+    char name[32];
+    snprintf(name, sizeof name, "_NET_WM_CM_S%d", DefaultScreen(d));
+    return XGetSelectionOwner(d, XInternAtom(d, name, False)) != None;
+}
+
+/* Widget background: an ARGB visual under a compositor (SDL is told to use it), else the
+   window is shaped to the lamp once it exists. */
+void lava_sdl_choose_see_through(lava_video *v)
+{
+    if (!v->xdpy)
+        return;
+    XVisualInfo vi;
+    if (have_compositor(v->xdpy) &&
+        XMatchVisualInfo(v->xdpy, DefaultScreen(v->xdpy), 32, TrueColor, &vi)) {
+        char id[32];
+        snprintf(id, sizeof id, "0x%lx", (unsigned long)vi.visualid);
+        SDL_SetHint(SDL_HINT_VIDEO_X11_WINDOW_VISUALID, id);
+        v->argb = 1;
+    } else {
+        int event_base, error_base;
+        v->shaped = XShapeQueryExtension(v->xdpy, &event_base, &error_base);
+    }
+}
+
+/* SDL marks a borderless window for the window manager (Motif hints: no decorations) only
+   when the hints' atom already exists, as a running manager makes it; otherwise a manager
+   started later would decorate it. The atom is made first, so that SDL's hints are on the
+   window before it is mapped. */
+void lava_sdl_motif_hints_atom(Display *d)
+{
+    XInternAtom(d, "_MOTIF_WM_HINTS", False);
+    XSync(d, False);
+}
+
+Window lava_sdl_x11_window_of(SDL_Window *w)
+{
+    SDL_SysWMinfo info;
+    SDL_VERSION(&info.version);
+    if (SDL_GetWindowWMInfo(w, &info) && info.subsystem == SDL_SYSWM_X11)
+        return info.info.x11.window;
+    return None;
+}
+
+/* Does the lamp's outline need computing again (first frame, new size, theme or view)? */
+static int shape_stale(const lava_video *v, const lava_scene *s, int w, int h)
+{
+    int overlay = s->overlay_text && s->overlay_text[0];
+    return !v->shape_valid || v->shape_w != w || v->shape_h != h || v->shape_overlay != overlay ||
+           v->shape_serial != s->lamp_serial ||
+           memcmp(v->shape_view, s->view, sizeof v->shape_view) != 0 ||
+           memcmp(v->shape_proj, s->projection, sizeof v->shape_proj) != 0;
+}
+
+/* Cuts the window to the lamp: the scene drawn once with a transparent clear and no table,
+   its alpha read back and turned into one rectangle per run of covered pixels in each row.
+   Done only when the outline can have changed, not every frame. */
+void lava_sdl_update_shape(lava_video *v, const lava_scene *scene, int w, int h)
+{
+    if (!shape_stale(v, scene, w, h))
+        return;
+    v->shape_valid = 1;
+    v->shape_w = w;
+    v->shape_h = h;
+    v->shape_overlay = scene->overlay_text && scene->overlay_text[0];
+    v->shape_serial = scene->lamp_serial;
+    memcpy(v->shape_view, scene->view, sizeof v->shape_view);
+    memcpy(v->shape_proj, scene->projection, sizeof v->shape_proj);
+    if (v->shape_overlay) {
+        /* Text (a menu, the frame rate) sits outside the lamp: show the whole window. */
+        XShapeCombineMask(v->xdpy, v->xwin, ShapeBounding, 0, 0, None, ShapeSet);
+        XFlush(v->xdpy);
+        return;
+    }
+    if (!v->fbo)
+        return;
+    size_t need = (size_t)w * (size_t)h * 4;
+    if (need > v->shape_capacity) {
+        unsigned char *p = realloc(v->shape_pixels, need);
+        if (!p)
+            return;
+        v->shape_pixels = p;
+        v->shape_capacity = need;
+    }
+    lava_scene outline = *scene;
+    outline.transparent = 1;
+    outline.overlay_text = NULL;
+    char err[256];
+    glBindFramebuffer(GL_FRAMEBUFFER, v->fbo);
+    if (lava_render_draw(v->render, &outline, w, h, err, sizeof err) != 0) {
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        return;
+    }
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, v->shape_pixels);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    size_t count = 0;
+    for (int row = 0; row < h; row++) {
+        /* GL rows start at the bottom, X rows at the top. */
+        const unsigned char *px = v->shape_pixels + (size_t)(h - 1 - row) * (size_t)w * 4;
+        int x = 0;
+        while (x < w) {
+            while (x < w && px[(size_t)x * 4 + 3] < SHAPE_ALPHA_MIN)
+                x++;
+            int start = x;
+            while (x < w && px[(size_t)x * 4 + 3] >= SHAPE_ALPHA_MIN)
+                x++;
+            if (x == start)
+                break;
+            if (count == v->rect_capacity) {
+                size_t cap = v->rect_capacity ? v->rect_capacity * 2 : 1024;
+                XRectangle *r = realloc(v->rects, cap * sizeof *r);
+                if (!r)
+                    return;
+                v->rects = r;
+                v->rect_capacity = cap;
+            }
+            v->rects[count++] = (XRectangle){ (short)start, (short)row,
+                                              (unsigned short)(x - start), 1 };
+        }
+    }
+    XShapeCombineRectangles(v->xdpy, v->xwin, ShapeBounding, 0, 0, v->rects, (int)count,
+                            ShapeSet, YXBanded);
+    XFlush(v->xdpy);
+}
+
+/* ---- Showing frames by copying (software GL) ---------------------------------------------- */
+
+/* On a software rasteriser (Mesa's llvmpipe, softpipe) every pixel a swap shows is copied by
+   the CPU, a whole window each frame though only the wax moved. There, when GLX offers
+   glXCopySubBufferMESA, a frame is shown by copying only the rectangle the renderer changed
+   from the back buffer to the window; the back buffer is never swapped, so it keeps the
+   last frame (the extension leaves it as it was) and the renderer too copies only what
+   changed into it. Anything that may have cost the window its pixels (Expose, a change of
+   visibility) makes the next present copy all. Not for GPUs: a swap is no copy there, and
+   this one would not wait for the display's refresh.
+   Mesa's software GLX learns the window's size only at a swap, so around a change of size
+   frames are swapped (see sdl_present in platform_sdl.c); a copy that still missed the size
+   (a resize in flight) fails in the X server (BadValue), and that error is taken here
+   instead of ending the program: the next frames are swapped and copy everything. */
+
+static int on_copy_error(Display *d, XErrorEvent *e)
+{
+    int put = (e->request_code == shm_opcode && e->minor_code == 3 /* X_ShmPutImage */) ||
+              e->request_code == X_PutImage;
+    if (put && (e->error_code == BadValue || e->error_code == BadMatch)) {
+        copy_failed = 1;
+        return 0;
+    }
+    return x_error_before ? x_error_before(d, e) : 0;
+}
+
+void lava_sdl_present_by_copy(lava_video *v)
+{
+    if (v->single_buffer || !v->xdpy || !v->xwin)
+        return;
+    const char *renderer = (const char *)glGetString(GL_RENDERER);
+    if (!renderer || (strncmp(renderer, "llvmpipe", 8) != 0 &&
+                      strncmp(renderer, "softpipe", 8) != 0))
+        return;
+    Display *d = glXGetCurrentDisplay();
+    if (!d || !glXGetCurrentContext() || glXGetCurrentDrawable() != v->xwin)
+        return;
+    const char *ext = glXQueryExtensionsString(d, DefaultScreen(d));
+    if (!ext || !strstr(ext, "GLX_MESA_copy_sub_buffer"))
+        return;
+    void (*f)(void) = glXGetProcAddressARB((const GLubyte *)"glXCopySubBufferMESA");
+    if (!f)
+        return;
+    int event_base, error_base;
+    if (!XQueryExtension(d, "MIT-SHM", &shm_opcode, &event_base, &error_base))
+        shm_opcode = -1;
+    if (!copy_handler_set) {
+        /* Whichever handler was there (Xlib's, SDL's, ours for foreign windows) still hears
+           every other error. */
+        x_error_before = XSetErrorHandler(on_copy_error);
+        copy_handler_set = 1;
+    }
+    /* A function pointer converted back to its own type. */
+    v->copy_sub = (void (*)(Display *, GLXDrawable, int, int, int, int))f;
+    v->exposed = 1;
+    v->swaps_left = 2;
+    lava_render_keep_target(v->render, 1);
+}
+
+/* Present-by-copy: a change of size or a copy the server refused makes the next two
+   frames swapped (see sdl_present in platform_sdl.c). */
+void lava_sdl_copy_check(lava_video *v, int w, int h)
+{
+    if (v->copy_sub && (w != v->drawn_w || h != v->drawn_h || copy_failed)) {
+        copy_failed = 0;
+        v->swaps_left = 2;
+    }
+}
+
+/* On close: the X error handler present-by-copy replaced is put back. */
+void lava_sdl_copy_end(lava_video *v)
+{
+    if (v->copy_sub && copy_handler_set) {
+        XSetErrorHandler(x_error_before);
+        copy_handler_set = 0;
+        x_error_before = NULL;
+    }
+}
+
+/* ---- Visibility ----------------------------------------------------------------------------- */
+
+/* Takes the VisibilityNotify events waiting on our X connection. */
+void lava_sdl_read_visibility(lava_video *v)
+{
+    if (!v->xdpy || !v->xwin)
+        return;
+    while (XPending(v->xdpy)) {
+        XEvent ev;
+        XNextEvent(v->xdpy, &ev);
+        if (ev.type == VisibilityNotify && ev.xvisibility.window == v->xwin) {
+            v->obscured = ev.xvisibility.state == VisibilityFullyObscured;
+            v->exposed = 1;
+        }
+        if (ev.type == Expose && ev.xexpose.window == v->xwin)
+            v->exposed = 1;
+    }
+}

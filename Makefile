@@ -54,7 +54,8 @@ CORE_PKGS   := libconfig libpng
 CORE_LIBS    = $(call pc_libs,$(CORE_PKGS)) -ldl -lm -pthread
 
 RENDER_SRCS := $(wildcard src/video/render*.c)
-VIDEO_SDL_OBJS    := $(RENDER_SRCS:%.c=$(B)/obj/sdl/%.o) $(B)/obj/sdl/src/video/platform_sdl.o
+VIDEO_SDL_OBJS    := $(RENDER_SRCS:%.c=$(B)/obj/sdl/%.o) \
+                     $(patsubst %.c,$(B)/obj/sdl/%.o,$(wildcard src/video/platform_sdl*.c))
 VIDEO_OSMESA_OBJS := $(RENDER_SRCS:%.c=$(B)/obj/osmesa/%.o) $(B)/obj/osmesa/src/video/platform_osmesa.o
 VIDEO_MODULES := $(B)/video/sdl.so $(B)/video/osmesa.so
 
@@ -299,8 +300,8 @@ $(FUZZ_B)/obj/%.o: %.c
 	$(FUZZ_CC) $(WARN_C) -g -O1 $(FUZZ_SAN) -fsanitize=fuzzer-no-link -DLAVA_LIBFUZZER \
 		$(CPPFLAGS_ALL) $(PATH_DEFS) $(call pc_cflags,libconfig) -c $< -o $@
 
-$(FUZZ_B)/fuzz_theme: $(FUZZ_B)/obj/tests/fuzz/fuzz_theme.o $(FUZZ_B)/obj/src/theme.o \
-		$(FUZZ_B)/obj/src/paths.o
+$(FUZZ_B)/fuzz_theme: $(FUZZ_B)/obj/tests/fuzz/fuzz_theme.o \
+		$(patsubst %.c,$(FUZZ_B)/obj/%.o,$(wildcard src/theme*.c)) $(FUZZ_B)/obj/src/paths.o
 	$(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer $^ -o $@ $(call pc_libs,libconfig) -ldl -lm
 
 $(FUZZ_B)/fuzz_cli: $(FUZZ_B)/obj/tests/fuzz/fuzz_cli.o $(FUZZ_B)/obj/src/cli.o

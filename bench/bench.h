@@ -73,6 +73,7 @@ typedef struct bench_set {
 int bench_scene_open(lava_session *s, const char *backend, lava_quality quality,
                      const bench_set *sets, int set_count, uint64_t seed, char *err,
                      size_t err_size);
+/* Closes a scene bench_scene_open opened. */
 void bench_scene_close(lava_session *s);
 /* Steps the physics for `seconds`, giving finished accuracy runs their next job meanwhile. */
 void bench_scene_run(lava_session *s, double seconds);
@@ -101,7 +102,9 @@ int bench_frame_cpu(char **argv, int argc, int frames, int reps_min, int reps_ma
    between measurements of a few seconds. */
 void bench_poll(void);
 
+/* One line of progress on stderr, after "bench: ". */
 void bench_progress(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+/* This process's CPU seconds so far, all threads. */
 double bench_cpu_now(void);
 
 /* Accuracy against ultra, per backend and level (accuracy.c). */
@@ -121,8 +124,8 @@ typedef struct bench_accuracy {
    the run's own, not repeated for the timing): the physics over the simulated seconds
    [warmup, warmup + physics_time), then fill and surface at 600x900 of frames 1/30 s apart
    from the first counted sample after that (the full run's 90 s), at least surface_frames of
-   them and BENCH_SURFACE_CPU_MIN of CPU (more frames there cost only their surfaces). The statistics are the untimed run's, bit for
-   bit (filling a frame changes no backend's state). */
+   them and BENCH_SURFACE_CPU_MIN of CPU (more frames there cost only their surfaces). The
+   statistics are the untimed run's, bit for bit (filling a frame changes no backend's state). */
 typedef struct bench_level_timing {
     int done;
     double physics_cpu_s, physics_sim_s;
@@ -167,6 +170,7 @@ void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUN
 int bench_accuracy_tasks(const bench_config *c, char names[][64], int backends,
                          const int *selected, const double long_ms[][LAVA_QUALITY_COUNT],
                          const double *conv_ms, double *weights, int max);
+/* Simulated seconds the convergence study warms its shared initial state. */
 double bench_conv_warmup(const bench_config *c);
 
 /* The single analytic ball against grid size (surface_error.c). */
@@ -176,7 +180,10 @@ typedef struct bench_ball_error {
     double hausdorff;         /* cm, two-sided (sphere sampled) */
     uint32_t triangles;
 } bench_ball_error;
+/* The ball's errors at up to max cells, coarsest first, into out; how many. */
 int bench_ball_errors(bench_ball_error *out, int max);
+/* The signed volume a closed triangle mesh encloses, and (when centroid is not NULL) its
+   centroid. */
 double bench_geometry_volume(const lava_vertex *v, const uint32_t *idx, uint32_t index_count,
                              double centroid[3]);
 
@@ -184,6 +191,7 @@ double bench_geometry_volume(const lava_vertex *v, const uint32_t *idx, uint32_t
 typedef struct bench_plot_point {
     double cost, error;
 } bench_plot_point;
+/* pareto.png at path: one polyline of levels per backend; 0, or -1 with err set. */
 int bench_plot_write(const char *path, char names[][64], int backends,
                      bench_plot_point pts[][LAVA_QUALITY_COUNT], char *err, size_t err_size);
 

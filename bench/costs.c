@@ -1,0 +1,268 @@
+/* What each backend and level costs: physics and surface (here, or from its long run), whole
+   frames of the program in a child, and the particles and mesh scaling studies. */
+#include "bench_private.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "app.h"
+#include "stepper.h"
+
+/* CPU seconds per simulated second of physics alone. */
+static double time_physics(lava_session *s, double seconds)
+{
+    double t0 = bench_cpu_now();
+    bench_scene_run(s, seconds);
+    return (bench_cpu_now() - t0) / seconds;
+}
+
+int bench_run_program(char **argv, int argc, double *cpu_s, double *rss_mb)
+{
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid < 0)
+        return -1;
+    if (pid == 0) {
+        if (!freopen("/dev/null", "w", stdout))
+            _exit(1);
+        _exit(lava_app_main(argc, argv));
+    }
+    int status;
+    struct rusage ru;
+    if (wait4(pid, &status, 0, &ru) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+        return -1;
+    *cpu_s = (double)ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 +
+             (double)ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
+    if (rss_mb)
+        *rss_mb = ru.ru_maxrss / 1024.0;
+    return 0;
+}
+
+int bench_frame_cpu(char **argv, int argc, int frames, int reps_min, int reps_max,
+                    double *ms, double *noise_ms, double *rss_mb)
+{
+    int slot = -1;
+    for (int i = 0; i + 1 < argc; i++)
+        if (strcmp(argv[i], "--frames") == 0)
+            slot = i + 1;
+    if (slot < 0 || frames < 1)
+        return -1;
+    char count[32];
+    argv[slot] = count;
+    double lo_one = INFINITY, hi_one = 0, lo_many = INFINITY, hi_many = 0, rss = 0;
+    for (int r = 0; r < reps_max; r++) {
+        double cpu, mb;
+        snprintf(count, sizeof count, "1");
+        if (bench_run_program(argv, argc, &cpu, NULL) != 0)
+            return -1;
+        lo_one = fmin(lo_one, cpu);
+        hi_one = fmax(hi_one, cpu);
+        snprintf(count, sizeof count, "%d", 1 + frames);
+        if (bench_run_program(argv, argc, &cpu, &mb) != 0)
+            return -1;
+        lo_many = fmin(lo_many, cpu);
+        hi_many = fmax(hi_many, cpu);
+        rss = fmax(rss, mb);
+        bench_poll();
+        if (r + 1 >= reps_min && r >= 1 &&
+            fmax(hi_one - lo_one, hi_many - lo_many) < 0.03 * (lo_many - lo_one))
+            break;
+    }
+    /* Not clamped: a difference within the noise is reported as it is, with the noise. */
+    *ms = (lo_many - lo_one) * 1000.0 / frames;
+    *noise_ms = fmax(hi_one - lo_one, hi_many - lo_many) * 1000.0 / frames;
+    if (rss_mb)
+        *rss_mb = rss;
+    return 0;
+}
+
+/* Whole headless frames at 600x900 of one backend and level. */
+static int frame_cost(const char *backend, lava_quality q, int frames, int quick, double *ms,
+                      double *noise_ms, double *rss_mb)
+{
+    char out[] = "/tmp/lavabench-XXXXXX.png";
+    int fd = mkstemps(out, 4);
+    if (fd < 0)
+        return -1;
+    close(fd);
+    /* Frames from a cold start at 30 per simulated second: each one's cost is its 1/30 s of
+       physics, the surface and the rendering, as in a window. */
+    char *argv[] = {"lavalamp", "--headless", "--backend", (char *)backend, "--quality",
+                    (char *)lava_cli_quality_name(q), "--size", "600x900", "--frames",
+                    "1", "--rate", "30", "--output", out, NULL};
+    int rc = bench_frame_cpu(argv, 14, frames, 2, quick ? 2 : 4, ms, noise_ms, rss_mb);
+    unlink(out);
+    return rc;
+}
+
+/* Physics and surface per unit from a level's timing (bench_level_timing). */
+static void apply_timing(bench_level_cost *r, const bench_level_timing *t)
+{
+    r->physics_ms_per_sim_s = t->physics_cpu_s / t->physics_sim_s * 1000.0;
+    r->surface_ms_per_frame = t->surface_cpu_s / t->surface_frames * 1000.0;
+    r->triangles_per_frame = t->triangles / t->surface_frames;
+}
+
+/* A level's cost. Its physics and surface come from its long run when one goes on beside
+   (long_times_it: applied once the runs are done), else from a timing run of its own here. */
+static int measure_level(const char *name, lava_quality q, const bench_config *c,
+                         int long_times_it, bench_level_cost *r)
+{
+    memset(r, 0, sizeof *r);
+    const char *level = lava_cli_quality_name(q);
+    bench_level_timing t = {0};
+    if (!long_times_it) {
+        bench_progress("%s %s: warming up %.0f simulated s, physics for %.0f, surface %d frames",
+                       name, level, c->warmup, c->physics_time, c->surface_frames);
+        if (bench_time_level(c, name, q, &t) != 0 || !t.done) {
+            bench_progress("%s %s: skipped: the scene did not run", name, level);
+            return -1;
+        }
+        apply_timing(r, &t);
+        bench_poll();
+    }
+
+    /* Whole frames: the difference of a long and a one-frame run removes start-up cost. */
+    bench_progress("%s %s: %d whole headless frames at 600x900", name, level, c->whole_frames);
+    if (frame_cost(name, q, c->whole_frames, c->quick, &r->frame_cpu_ms, &r->frame_noise_ms,
+                   &r->peak_rss_mb) != 0) {
+        bench_progress("%s %s: the program failed", name, level);
+        return -1;
+    }
+    r->done = 1;
+    return 0;
+}
+
+double bench_level_cost_ms(const bench_level_cost *r)
+{
+    return r->done ? r->physics_ms_per_sim_s + r->surface_ms_per_frame * BENCH_FRAME_RATE : NAN;
+}
+
+/* The substeps the backend's integrator has taken so far (0 without get_stats). */
+static uint64_t scene_substeps(lava_session *s)
+{
+    lava_stats st;
+    memset(&st, 0, sizeof st);
+    st.struct_size = sizeof st;
+    if (s->plugin.backend.get_stats)
+        s->plugin.backend.get_stats(s->sim, &st);
+    return st.substeps;
+}
+
+/* The cell list should keep the cost per particle flat. */
+void bench_particles_scaling(const bench_config *c)
+{
+    const int counts[] = {250, 1000, 4000, 16000};
+    double seconds = c->quick ? 0.5 : 2.0;
+    FILE *csv = bench_open_csv(c, "particles_scaling.csv");
+    if (!csv)
+        return;
+    printf("\nparticles: physics cost against particle count (%.1f simulated s each)\n", seconds);
+    printf("  %8s %14s %15s %21s %20s\n", "N", "ms/sim s", "substeps/step",
+           "us/particle/substep", "particle-substeps/s");
+    fprintf(csv, "particles,ms_per_sim_s,substeps_per_step,us_per_particle_substep,"
+                 "particle_substeps_per_s\n");
+    for (size_t i = 0; i < sizeof counts / sizeof counts[0]; i++) {
+        bench_set set = {"particles", counts[i]};
+        lava_session s;
+        char err[8192];
+        if (bench_scene_open(&s, "particles", LAVA_QUALITY_BACKEND_DEFAULT,
+                             &set, 1, BENCH_SEED, err, sizeof err) != 0) {
+            bench_progress("particles scaling: %s", err);
+            break;
+        }
+        bench_poll();
+        bench_progress("particles: N = %d", counts[i]);
+        bench_scene_run(&s, c->quick ? 1.0 : 5.0);
+        /* Per substep the integrator really took: more particles weigh less each, so the
+           stiffness bound asks for more substeps per 1/120 s step. */
+        uint64_t before = scene_substeps(&s);
+        double per_sim_s = time_physics(&s, seconds);
+        double substeps_per_sim_s = (double)(scene_substeps(&s) - before) / seconds;
+        if (!(substeps_per_sim_s > 0.0))
+            substeps_per_sim_s = 1.0 / LAVA_PHYSICS_STEP;   /* a backend before ABI 1.2 */
+        double us = per_sim_s / substeps_per_sim_s / counts[i] * 1e6;
+        double per_step = substeps_per_sim_s * LAVA_PHYSICS_STEP;
+        printf("  %8d %14.1f %15.2f %21.3f %20.3g\n", counts[i], per_sim_s * 1000, per_step, us,
+               1e6 / us);
+        fprintf(csv, "%d,%.3f,%.3f,%.5f,%.0f\n", counts[i], per_sim_s * 1000, per_step, us,
+                1e6 / us);
+        bench_scene_close(&s);
+    }
+    fclose(csv);
+}
+
+/* Blobs out of the pool (issue 5), their count forced by the backend's `blob_count`
+   parameter. */
+void bench_mesh_blobs(const bench_config *c)
+{
+    const int blobs[] = {4, 10, 20}, levels[] = {2, 3};
+    lava_session probe;
+    char err[8192];
+    if (bench_scene_open(&probe, "mesh", LAVA_QUALITY_BACKEND_DEFAULT, NULL, 0, BENCH_SEED, err,
+                         sizeof err) != 0)
+        return;
+    int has = lava_params_index(probe.plugin.backend.params, probe.plugin.backend.param_count,
+                                "blob_count") >= 0;
+    bench_scene_close(&probe);
+    if (!has) {
+        printf("\nmesh: no blob_count parameter, so no cost-per-blob table\n");
+        return;
+    }
+    FILE *csv = bench_open_csv(c, "mesh_blobs.csv");
+    if (!csv)
+        return;
+    double seconds = c->quick ? 0.5 : 2.0;
+    printf("\nmesh: physics cost per 1/120 s step against blobs out of the pool\n");
+    printf("  %6s %6s %12s\n", "blobs", "level", "ms/step");
+    fprintf(csv, "blobs,level,ms_per_step\n");
+    for (size_t l = 0; l < sizeof levels / sizeof levels[0]; l++)
+        for (size_t i = 0; i < sizeof blobs / sizeof blobs[0]; i++) {
+            bench_set sets[] = {{"blob_count", blobs[i]}, {"blobs", blobs[i]},
+                                {"level", levels[l]}};
+            lava_session s;
+            if (bench_scene_open(&s, "mesh", LAVA_QUALITY_BACKEND_DEFAULT,
+                                 sets, 3, BENCH_SEED, err, sizeof err) != 0) {
+                bench_progress("mesh blobs: %s", err);
+                continue;
+            }
+            bench_poll();
+            bench_progress("mesh: %d blobs at level %d", blobs[i], levels[l]);
+            bench_scene_run(&s, c->quick ? 2.0 : 10.0);
+            double ms = time_physics(&s, seconds) * 1000.0 * LAVA_PHYSICS_STEP;
+            printf("  %6d %6d %12.3f\n", blobs[i], levels[l], ms);
+            fprintf(csv, "%d,%d,%.4f\n", blobs[i], levels[l], ms);
+            bench_scene_close(&s);
+        }
+    fclose(csv);
+}
+
+void bench_costs_measure(const bench_config *c, bench_figures *fig)
+{
+    for (int b = 0; b < fig->n; b++)
+        for (int q = 0; q < LAVA_QUALITY_COUNT && fig->selected[b]; q++)
+            measure_level(fig->names[b], (lava_quality)q, c, (c->sections & BENCH_LONG) != 0,
+                          &fig->cost[b][q]);
+}
+
+void bench_costs_from_long_runs(const bench_config *c, bench_figures *fig)
+{
+    /* None timed them, if the runs could not start. */
+    for (int b = 0; b < fig->n && (c->sections & BENCH_COSTS) && (c->sections & BENCH_LONG); b++)
+        for (int q = 0; q < LAVA_QUALITY_COUNT && fig->selected[b]; q++) {
+            bench_level_cost *r = &fig->cost[b][q];
+            if (!r->done)
+                continue;
+            if (fig->timing[b][q].done) {
+                apply_timing(r, &fig->timing[b][q]);
+            } else {
+                r->done = 0;
+                bench_progress("%s %s: no cost: its long run did not finish", fig->names[b],
+                               lava_cli_quality_name((lava_quality)q));
+            }
+        }
+}

@@ -183,38 +183,152 @@ static double surface_volume(lava_surface *surf, const lava_session *s, lava_geo
     return bench_geometry_volume(g->vertices, g->indices, g->index_count, NULL);
 }
 
+/* One long run's working state from sample to sample. */
+typedef struct longrun_state {
+    lava_session s;
+    longrun_job *j;
+    blob_sample *prev, *cur;   /* the last sample's blobs and this one's, by id */
+    uint32_t n_prev;
+    /* The volume's surface apart from the timed frames' (the session's own): a surface keeps
+       state between builds, so each sees its own sequence of frames. */
+    lava_surface *surf;
+    lava_geometry geo;
+    lava_demand demand;
+    int frame_steps;           /* physics steps since the last timed frame */
+} longrun_state;
+
+enum { LONGRUN_MAX_BLOBS = 1 << 16 };
+
+/* Opens the run's scene and what its samples need; 0, or -1 (nothing left open). */
+static int longrun_open(const char *name, longrun_job *j, longrun_state *r)
+{
+    char err[8192];
+    if (bench_scene_open(&r->s, name, (lava_quality)j->level, NULL, 0, j->seed, err,
+                         sizeof err) != 0) {
+        bench_progress("%s %s: %s", name, lava_cli_quality_name((lava_quality)j->level), err);
+        return -1;
+    }
+    r->j = j;
+    hist_init(&j->height, 0, r->s.theme.bottle.height, HEIGHT_BINS);
+    hist_init(&j->rise, 0, SPEED_MAX, SPEED_BINS);
+    hist_init(&j->fall, 0, SPEED_MAX, SPEED_BINS);
+    r->prev = malloc(LONGRUN_MAX_BLOBS * sizeof *r->prev);
+    r->cur = malloc(LONGRUN_MAX_BLOBS * sizeof *r->cur);
+    r->surf = lava_surface_create();
+    r->geo = (lava_geometry){0};
+    if (!r->prev || !r->cur || !r->surf) {
+        free(r->prev);
+        free(r->cur);
+        lava_surface_destroy(r->surf);
+        bench_scene_close(&r->s);
+        return -1;
+    }
+    r->n_prev = 0;
+    bench_view_demand(&r->s, LAVA_WANT_SURFACE, &r->demand);
+    r->frame_steps = 0;
+    return 0;
+}
+
+static void longrun_close(longrun_state *r)
+{
+    lava_geometry_free(&r->geo);
+    lava_surface_destroy(r->surf);
+    free(r->prev);
+    free(r->cur);
+    bench_scene_close(&r->s);
+}
+
+/* One sample's physics as timed frames: a frame every 1/30 s, made as the program makes them
+   (a surface that keeps state from frame to frame costs what it costs there): fill, then the
+   wax. */
+static void longrun_timed_frames(const bench_config *c, longrun_state *r,
+                                 bench_level_timing *timing)
+{
+    long steps = lround(c->sample_every / LAVA_PHYSICS_STEP);
+    for (long i = 0; i < steps; i++) {
+        lava_session_step(&r->s, LAVA_PHYSICS_STEP);
+        if (++r->frame_steps < STEPS_PER_FRAME)
+            continue;
+        r->frame_steps = 0;
+        lava_demand frame_demand = r->demand;
+        double fill_cpu = bench_cpu_now();
+        bench_scene_frame(&r->s, &frame_demand);
+        timing->surface_cpu_s += bench_cpu_now() - fill_cpu;
+        timing->triangles += r->s.wax.index_count / 3.0;
+        timing->surface_frames++;
+    }
+}
+
+/* The blobs' rise and fall speeds since the last sample (from the second counted sample on:
+   speeds), weighted by their share of the wax; the frame's blobs become the last sample's.
+   Returns how many blobs the frame has. */
+static uint32_t longrun_speeds(const bench_config *c, longrun_state *r, const lava_frame *f,
+                               int speeds)
+{
+    longrun_job *j = r->j;
+    blob_sample *cur = r->cur;
+    uint32_t n = frame_blobs(f, cur, LONGRUN_MAX_BLOBS, &j->height);
+    /* The pool (the largest blob) is not a rising or falling blob. */
+    uint32_t pool = 0;
+    for (uint32_t i = 1; i < n; i++)
+        if (cur[i].mass > cur[pool].mass)
+            pool = i;
+    if (n)
+        cur[pool].id = UINT32_MAX;
+    qsort(cur, n, sizeof *cur, by_id);
+    for (uint32_t i = 0; i < n && speeds; i++) {
+        if (cur[i].id == UINT32_MAX)
+            continue;
+        blob_sample *p = bsearch(&cur[i], r->prev, r->n_prev, sizeof *r->prev, by_id);
+        if (!p)
+            continue;
+        double v = (cur[i].y - p->y) / c->sample_every;
+        hist_add(v >= 0 ? &j->rise : &j->fall, fabs(v), cur[i].mass);
+    }
+    memcpy(r->prev, cur, n * sizeof *cur);
+    r->n_prev = n;
+    return n;
+}
+
+/* A counted sample's statistics: speeds, blob count, invariants and, every VOLUME_EVERY
+   samples (index: the sample's count from the first counted one), the enclosed volume. */
+static void longrun_sample(const bench_config *c, longrun_state *r, long index)
+{
+    longrun_job *j = r->j;
+    lava_session_fill_frame(&r->s, &r->demand);
+    const lava_frame f = r->s.frame;
+    uint32_t n = longrun_speeds(c, r, &f, index > 0);
+
+    lava_stats st;
+    memset(&st, 0, sizeof st);
+    st.struct_size = sizeof st;
+    if (r->s.plugin.backend.get_stats)
+        r->s.plugin.backend.get_stats(r->s.sim, &st);
+    j->blob_sum += r->s.plugin.backend.get_stats ? st.blob_count : n;
+    j->samples++;
+    if (st.outside_glass > j->outside)
+        j->outside = st.outside_glass;
+    if (st.non_finite > j->non_finite)
+        j->non_finite = st.non_finite;
+    /* A planar backend's wax is a slab in z = 0: it has no volume to compare. */
+    if (index % VOLUME_EVERY == 0 && !(f.flags & LAVA_FRAME_PLANAR)) {
+        double v = surface_volume(r->surf, &r->s, &r->geo);
+        if (isfinite(v) && r->s.lamp.wax_volume > 0) {
+            j->volume_sum += v / r->s.lamp.wax_volume;
+            j->volume_samples++;
+        }
+    }
+}
+
 /* One long run: its statistics, and the level's timing if j->timed. timing_only: no
    statistics, the counted samples start once the physics is timed, and the run stops when the
    surface is (bench_time_level). */
 static void run_longrun(const bench_config *c, const char *name, longrun_job *j, double weight,
                         int timing_only)
 {
-    lava_session s;
-    char err[8192];
-    if (bench_scene_open(&s, name, (lava_quality)j->level, NULL, 0, j->seed, err,
-                         sizeof err) != 0) {
-        bench_progress("%s %s: %s", name, lava_cli_quality_name((lava_quality)j->level), err);
+    longrun_state r;
+    if (longrun_open(name, j, &r) != 0)
         return;
-    }
-    hist_init(&j->height, 0, s.theme.bottle.height, HEIGHT_BINS);
-    hist_init(&j->rise, 0, SPEED_MAX, SPEED_BINS);
-    hist_init(&j->fall, 0, SPEED_MAX, SPEED_BINS);
-    enum { MAX_BLOBS = 1 << 16 };
-    blob_sample *prev = malloc(MAX_BLOBS * sizeof *prev), *cur = malloc(MAX_BLOBS * sizeof *cur);
-    /* The volume's surface apart from the timed frames' (the session's own): a surface keeps
-       state between builds, so each sees its own sequence of frames. */
-    lava_surface *surf = lava_surface_create();
-    lava_geometry geo = {0};
-    if (!prev || !cur || !surf) {
-        free(prev);
-        free(cur);
-        lava_surface_destroy(surf);
-        bench_scene_close(&s);
-        return;
-    }
-    uint32_t n_prev = 0;
-    lava_demand demand;
-    bench_view_demand(&s, LAVA_WANT_SURFACE, &demand);
     long samples = lround(c->long_run / c->sample_every), skip = lround(c->long_skip /
                                                                            c->sample_every);
     /* The samples whose steps time the physics, (timed_from, timed_to], and the first whose
@@ -228,7 +342,6 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
     /* A run planned to take minutes says how far it is, four times. */
     long quarter = weight > 120 ? samples / 4 : 0;
     double t0 = bench_cpu_now();
-    int frame_steps = 0;
     for (long k = 1; k <= samples; k++) {
         int time_physics = timing && k > timed_from && k <= timed_to;
         int time_surface = timing && k >= surface_from &&
@@ -237,25 +350,10 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
         if (timing_only && timing && k > surface_from && !time_surface)
             break;
         double step_cpu = time_physics ? bench_cpu_now() : 0;
-        if (time_surface) {
-            /* A frame every 1/30 s, made as the program makes them (a surface that keeps state
-               from frame to frame costs what it costs there): fill, then the wax. */
-            long steps = lround(c->sample_every / LAVA_PHYSICS_STEP);
-            for (long i = 0; i < steps; i++) {
-                lava_session_step(&s, LAVA_PHYSICS_STEP);
-                if (++frame_steps < STEPS_PER_FRAME)
-                    continue;
-                frame_steps = 0;
-                lava_demand frame_demand = demand;
-                double fill_cpu = bench_cpu_now();
-                bench_scene_frame(&s, &frame_demand);
-                timing->surface_cpu_s += bench_cpu_now() - fill_cpu;
-                timing->triangles += s.wax.index_count / 3.0;
-                timing->surface_frames++;
-            }
-        } else {
-            bench_scene_run(&s, c->sample_every);
-        }
+        if (time_surface)
+            longrun_timed_frames(c, &r, timing);
+        else
+            bench_scene_run(&r.s, c->sample_every);
         if (time_physics) {
             timing->physics_cpu_s += bench_cpu_now() - step_cpu;
             timing->physics_sim_s += c->sample_every;
@@ -266,62 +364,16 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
                            c->long_run, bench_cpu_now() - t0);
         if (k < skip)
             continue;
-        if (timing_only) {
+        if (timing_only)
             bench_poll();
-            continue;
-        }
-        lava_session_fill_frame(&s, &demand);
-        const lava_frame f = s.frame;
-        uint32_t n = frame_blobs(&f, cur, MAX_BLOBS, &j->height);
-        /* The pool (the largest blob) is not a rising or falling blob. */
-        uint32_t pool = 0;
-        for (uint32_t i = 1; i < n; i++)
-            if (cur[i].mass > cur[pool].mass)
-                pool = i;
-        if (n)
-            cur[pool].id = UINT32_MAX;
-        qsort(cur, n, sizeof *cur, by_id);
-        for (uint32_t i = 0; i < n && k > skip; i++) {
-            if (cur[i].id == UINT32_MAX)
-                continue;
-            blob_sample *p = bsearch(&cur[i], prev, n_prev, sizeof *prev, by_id);
-            if (!p)
-                continue;
-            double v = (cur[i].y - p->y) / c->sample_every;
-            hist_add(v >= 0 ? &j->rise : &j->fall, fabs(v), cur[i].mass);
-        }
-        memcpy(prev, cur, n * sizeof *cur);
-        n_prev = n;
-
-        lava_stats st;
-        memset(&st, 0, sizeof st);
-        st.struct_size = sizeof st;
-        if (s.plugin.backend.get_stats)
-            s.plugin.backend.get_stats(s.sim, &st);
-        j->blob_sum += s.plugin.backend.get_stats ? st.blob_count : n;
-        j->samples++;
-        if (st.outside_glass > j->outside)
-            j->outside = st.outside_glass;
-        if (st.non_finite > j->non_finite)
-            j->non_finite = st.non_finite;
-        /* A planar backend's wax is a slab in z = 0: it has no volume to compare. */
-        if ((k - skip) % VOLUME_EVERY == 0 && !(f.flags & LAVA_FRAME_PLANAR)) {
-            double v = surface_volume(surf, &s, &geo);
-            if (isfinite(v) && s.lamp.wax_volume > 0) {
-                j->volume_sum += v / s.lamp.wax_volume;
-                j->volume_samples++;
-            }
-        }
+        else
+            longrun_sample(c, &r, k - skip);
     }
     j->ok = 1;
     j->long_run = c->long_run;
     if (timing)
         timing->done = timing->physics_sim_s > 0 && timing->surface_frames > 0;
-    lava_geometry_free(&geo);
-    lava_surface_destroy(surf);
-    free(prev);
-    free(cur);
-    bench_scene_close(&s);
+    longrun_close(&r);
 }
 
 int bench_time_level(const bench_config *c, const char *backend, lava_quality q,

@@ -1,8 +1,5 @@
-/* lavabench: what each backend and quality level costs on the same seeded scene of the default
-   theme, and how far each level is from ultra (accuracy.c, surface_error.c), measured in one run
-   so the ratios compare like with like. Prints tables, writes bench/results/ and the plot, and
-   (with --doc) the generated section of docs/BENCHMARKS.md. Progress goes to stderr. This file
-   is its options, its stages in order (main) and the pool of accuracy runs beside them. */
+/* lavabench, the benchmark: its options, the stages of a run in order (main), and the pool of
+   accuracy runs that goes on beside this process's own measurements. */
 #include "bench_private.h"
 #include "demand.h"
 
@@ -242,6 +239,10 @@ static void finish_accuracy(const bench_config *c, bench_figures *fig)
     pool = NULL;
 }
 
+/* What each backend and quality level costs on the same seeded scene of the default theme, and
+   how far each level is from ultra (accuracy.c, surface_error.c), measured in one run so the
+   ratios compare like with like. Prints tables, writes bench/results/ and the plot, and (with
+   --doc) the generated section of docs/BENCHMARKS.md. Progress goes to stderr. */
 int main(int argc, char **argv)
 {
     bench_config c = {0, 2, BENCH_ALL, 30.0, 20.0, 60, 60, 600.0, 90.0, 0.25, 5,

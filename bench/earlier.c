@@ -1,5 +1,5 @@
-/* What earlier runs left in the output folder, read back so the sections not rerun keep their
-   figures and the plan knows what each part cost, and the sections and runs.csv this run writes. */
+/* The output folder's memory: what earlier runs left there, read back so the sections not rerun
+   keep their figures and the plan has costs; the sections by name, and runs.csv written. */
 #include "bench_private.h"
 
 #include <errno.h>

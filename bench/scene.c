@@ -1,5 +1,5 @@
 /* The bench's scene: the default theme opened through the program's own session (session.h),
-   stepped and drawn as the program steps and draws it, so the benchmarked frame is the one that ships. */
+   stepped and drawn as the program does it, so the benchmarked frame is the one that ships. */
 #include "bench.h"
 
 #include <math.h>

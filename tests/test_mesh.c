@@ -13,7 +13,7 @@
 
 /* The backend's internals, compiled in (its only export is the descriptor, renamed here so
    it cannot clash with the copy test_plugin loads from the shared object). */
-#define lava_backend_entry lava_mesh_test_entry
+#define lava_backend_entry lava_mh_test_entry
 #include "../backends/mesh/icosphere.c"
 #include "../backends/mesh/blob.c"
 #include "../backends/mesh/collide.c"
@@ -40,7 +40,7 @@ static lava_lamp make_lamp(const double *coeff, int degree, double height, doubl
         double r = lava_bottle_radius(&l.bottle, height * (i + 0.5) / 2000);
         lo = fmin(lo, r);
         hi = fmax(hi, r);
-        vol += LAVA_MESH_PI * r * r * height / 2000;
+        vol += LAVA_MH_PI * r * r * height / 2000;
     }
     l.bottle.min_radius = lo;
     l.bottle.max_radius = hi;
@@ -65,8 +65,8 @@ static lava_lamp cylinder(void)
 
 static void defaults(double *p)
 {
-    for (int i = 0; i < LAVA_MP_COUNT; i++)
-        p[i] = lava_mesh_params[i].def;
+    for (int i = 0; i < LAVA_MHP_COUNT; i++)
+        p[i] = lava_mh_params[i].def;
 }
 
 static lava_sim *make(const lava_lamp *lamp, const double *params, uint64_t seed)
@@ -80,20 +80,20 @@ static lava_sim *make(const lava_lamp *lamp, const double *params, uint64_t seed
 }
 
 /* Temperature at which wax is exactly as dense as the liquid (no buoyancy). */
-static const double NEUTRAL_T = LAVA_MESH_MELT_T;
+static const double NEUTRAL_T = LAVA_MH_MELT_T;
 
-static lava_mesh_blob *spawn_at(lava_sim *s, double x, double y, double z, double volume,
+static lava_mh_blob *spawn_at(lava_sim *s, double x, double y, double z, double volume,
                                 double temp)
 {
     double c[3] = {x, y, z};
-    lava_mesh_blob *b = lava_mesh_spawn(s, c, volume, temp, 0);
+    lava_mh_blob *b = lava_mh_spawn(s, c, volume, temp, 0);
     assert_non_null(b);
     return b;
 }
 
 /* ---- Geometry helpers --------------------------------------------------------------------- */
 
-static void centre_of(const lava_sim *s, const lava_mesh_blob *b, double c[3])
+static void centre_of(const lava_sim *s, const lava_mh_blob *b, double c[3])
 {
     c[0] = c[1] = c[2] = 0.0;
     for (uint32_t i = 0; i < s->tpl.vertex_count; i++)
@@ -102,7 +102,7 @@ static void centre_of(const lava_sim *s, const lava_mesh_blob *b, double c[3])
 }
 
 /* Standard deviation of the vertices' distance from the centre, over its mean. */
-static double sphere_deviation(const lava_sim *s, const lava_mesh_blob *b)
+static double sphere_deviation(const lava_sim *s, const lava_mh_blob *b)
 {
     double c[3], sum = 0.0, sum2 = 0.0;
     uint32_t n = s->tpl.vertex_count;
@@ -119,7 +119,7 @@ static double sphere_deviation(const lava_sim *s, const lava_mesh_blob *b)
 
 /* Extent along x minus the mean extent along y and z, over the mean radius: the l = 2 mode
    excited by a collision along x (negative: squashed along x). */
-static double squash_x(const lava_sim *s, const lava_mesh_blob *b)
+static double squash_x(const lava_sim *s, const lava_mh_blob *b)
 {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (uint32_t i = 0; i < s->tpl.vertex_count; i++)
@@ -149,7 +149,7 @@ static double winding(const double *p, const uint32_t *faces, uint32_t nf, const
         double den = la * lb * lc + col_dot(a, b) * lc + col_dot(a, c) * lb + col_dot(b, c) * la;
         sum += 2.0 * atan2(num, den);
     }
-    return sum / (4.0 * LAVA_MESH_PI);
+    return sum / (4.0 * LAVA_MH_PI);
 }
 
 /* Distance from x to triangle abc (Ericson, Real-Time Collision Detection 5.1.5). */
@@ -207,9 +207,9 @@ done:;
 }
 
 /* Deepest vertex of a inside b (0 if none), by winding number and distance to b's surface. */
-static double deepest_inside(const lava_sim *s, const lava_mesh_blob *a, const lava_mesh_blob *b)
+static double deepest_inside(const lava_sim *s, const lava_mh_blob *a, const lava_mh_blob *b)
 {
-    const lava_mesh_template *t = &s->tpl;
+    const lava_mh_template *t = &s->tpl;
     double worst = 0.0;
     for (uint32_t i = 0; i < t->vertex_count; i++) {
         const double *x = a->p + 3 * i;
@@ -247,8 +247,8 @@ static void test_template(void **state)
 {
     (void)state;
     for (int level = 0; level <= 3; level++) {
-        lava_mesh_template t;
-        assert_int_equal(lava_mesh_template_build(&t, level), 0);
+        lava_mh_template t;
+        assert_int_equal(lava_mh_template_build(&t, level), 0);
         uint32_t n = 1u << level;
         assert_int_equal(t.face_count, 20u << (2 * level));
         assert_int_equal(t.vertex_count, 10 * n * n + 2);
@@ -281,7 +281,7 @@ static void test_template(void **state)
             col_cross(nrm, u, v);
             assert_true(col_dot(nrm, a) > 0.0);
         }
-        double sphere = 4.0 / 3.0 * LAVA_MESH_PI;
+        double sphere = 4.0 / 3.0 * LAVA_MH_PI;
         assert_true(t.unit_volume > 0.6 * sphere && t.unit_volume < sphere);
         for (uint32_t v = 0; v < t.vertex_count; v++)
             assert_true(fabs(col_dot(t.rest + 3 * v, t.rest + 3 * v) - 1.0) < 1e-12);
@@ -300,11 +300,11 @@ static void test_template(void **state)
         for (int f = 0; f < 20; f++)
             for (int k = 0; k < 3; k++)
                 assert_true(t.ico_faces[f][k] < 12);
-        lava_mesh_template_free(&t);
+        lava_mh_template_free(&t);
     }
-    lava_mesh_template t;
-    assert_int_equal(lava_mesh_template_build(&t, 4), -1);
-    assert_int_equal(lava_mesh_template_build(&t, -1), -1);
+    lava_mh_template t;
+    assert_int_equal(lava_mh_template_build(&t, 4), -1);
+    assert_int_equal(lava_mh_template_build(&t, -1), -1);
 }
 
 /* The O(1) lookup finds a point just inside every fine face, and nothing just outside. */
@@ -312,12 +312,12 @@ static void test_inside_lookup(void **state)
 {
     (void)state;
     lava_lamp lamp = cylinder();
-    double p[LAVA_MP_COUNT];
+    double p[LAVA_MHP_COUNT];
     defaults(p);
-    p[LAVA_MP_HEAT] = 0.0;
+    p[LAVA_MHP_HEAT] = 0.0;
     lava_sim *s = make(&lamp, p, 1);
-    lava_mesh_blob *b = spawn_at(s, 0.0, 15.0, 0.0, 30.0, NEUTRAL_T);
-    const lava_mesh_template *t = &s->tpl;
+    lava_mh_blob *b = spawn_at(s, 0.0, 15.0, 0.0, 30.0, NEUTRAL_T);
+    const lava_mh_template *t = &s->tpl;
     b->frame_valid = 0;
     uint32_t found = 0;
     for (uint32_t f = 0; f < t->face_count; f++) {
@@ -330,10 +330,10 @@ static void test_inside_lookup(void **state)
             in[m] = 15.0 * (m == 1) + (c[m] - 15.0 * (m == 1)) * 0.97;
             out[m] = 15.0 * (m == 1) + (c[m] - 15.0 * (m == 1)) * 1.03;
         }
-        double d = lava_mesh_inside_depth(s, b, in, nrm, tri, w);
+        double d = lava_mh_inside_depth(s, b, in, nrm, tri, w);
         found += d > 0.0 && tri[0] == t->faces[3 * f] && tri[1] == t->faces[3 * f + 1];
         assert_true(d > 0.0);
-        assert_true(lava_mesh_inside_depth(s, b, out, nrm, tri, w) == 0.0);
+        assert_true(lava_mh_inside_depth(s, b, out, nrm, tri, w) == 0.0);
     }
     assert_int_equal(found, t->face_count);
     lava_backend_entry.destroy(s);
@@ -344,19 +344,19 @@ static void test_rest_sphere(void **state)
 {
     (void)state;
     lava_lamp lamp = cylinder();
-    double p[LAVA_MP_COUNT];
+    double p[LAVA_MHP_COUNT];
     defaults(p);
-    p[LAVA_MP_HEAT] = 0.0;
-    p[LAVA_MP_COOLING] = 0.0;
+    p[LAVA_MHP_HEAT] = 0.0;
+    p[LAVA_MHP_COOLING] = 0.0;
     lava_sim *s = make(&lamp, p, 2);
-    lava_mesh_blob *b = spawn_at(s, 0.0, 15.0, 0.0, 30.0, NEUTRAL_T);
+    lava_mh_blob *b = spawn_at(s, 0.0, 15.0, 0.0, 30.0, NEUTRAL_T);
     double c0[3], c1[3];
     centre_of(s, b, c0);
     for (int i = 0; i < 120 * 20; i++)
         lava_backend_entry.step(s, STEP);
     centre_of(s, b, c1);
     assert_true(sphere_deviation(s, b) < 1e-3);
-    assert_true(fabs(lava_mesh_volume(&s->tpl, b->p) / 30.0 - 1.0) < 0.01);
+    assert_true(fabs(lava_mh_volume(&s->tpl, b->p) / 30.0 - 1.0) < 0.01);
     assert_true(fabs(c1[0] - c0[0]) + fabs(c1[1] - c0[1]) + fabs(c1[2] - c0[2]) < 0.05);
     lava_backend_entry.destroy(s);
 }
@@ -367,13 +367,13 @@ static void test_collision_ripples(void **state)
 {
     (void)state;
     lava_lamp lamp = cylinder();
-    double p[LAVA_MP_COUNT];
+    double p[LAVA_MHP_COUNT];
     defaults(p);
-    p[LAVA_MP_HEAT] = 0.0;
-    p[LAVA_MP_COOLING] = 0.0;
+    p[LAVA_MHP_HEAT] = 0.0;
+    p[LAVA_MHP_COOLING] = 0.0;
     lava_sim *s = make(&lamp, p, 3);
-    lava_mesh_blob *a = spawn_at(s, -2.6, 15.0, 0.0, 20.0, NEUTRAL_T);
-    lava_mesh_blob *b = spawn_at(s, 2.6, 15.0, 0.0, 20.0, NEUTRAL_T);
+    lava_mh_blob *a = spawn_at(s, -2.6, 15.0, 0.0, 20.0, NEUTRAL_T);
+    lava_mh_blob *b = spawn_at(s, 2.6, 15.0, 0.0, 20.0, NEUTRAL_T);
     for (uint32_t i = 0; i < s->tpl.vertex_count; i++) {
         a->v[3 * i] = 12.0;
         b->v[3 * i] = -12.0;
@@ -405,7 +405,7 @@ static void test_collision_ripples(void **state)
     double ca[3], cb[3];
     centre_of(s, a, ca);
     centre_of(s, b, cb);
-    assert_true(cb[0] - ca[0] > 1.5 * lava_mesh_blob_radius(s, a));
+    assert_true(cb[0] - ca[0] > 1.5 * lava_mh_blob_radius(s, a));
     lava_backend_entry.destroy(s);
 }
 
@@ -420,15 +420,15 @@ static crush_result crush(double load)
 {
     const double narrow[] = {2.4};
     lava_lamp lamp = make_lamp(narrow, 0, 30.0, 0.08, 40.0);
-    double p[LAVA_MP_COUNT];
+    double p[LAVA_MHP_COUNT];
     defaults(p);
-    p[LAVA_MP_HEAT] = 0.0;
-    p[LAVA_MP_COOLING] = 0.0;
+    p[LAVA_MHP_HEAT] = 0.0;
+    p[LAVA_MHP_COOLING] = 0.0;
     lava_sim *s = make(&lamp, p, 4);
     double floor_y = s->pool.level, va = 25.0, vb = 25.0;
-    lava_mesh_blob *a = spawn_at(s, 0.0, floor_y + 2.0, 0.0, va, 0.1);
-    double ra = lava_mesh_blob_radius(s, a);
-    lava_mesh_blob *b = spawn_at(s, 0.1, floor_y + 2.0 + 2.0 * ra + 0.1, 0.2, vb, 0.1);
+    lava_mh_blob *a = spawn_at(s, 0.0, floor_y + 2.0, 0.0, va, 0.1);
+    double ra = lava_mh_blob_radius(s, a);
+    lava_mh_blob *b = spawn_at(s, 0.1, floor_y + 2.0 + 2.0 * ra + 0.1, 0.2, vb, 0.1);
     crush_result r = {ra, 0.0, 0.0, INFINITY, 0.0, 0.0};
     for (int i = 0; i < 120 * 12; i++) {
         int loaded = i < 120 * 5;
@@ -440,8 +440,8 @@ static crush_result crush(double load)
         lava_backend_entry.step(s, STEP);
         if (i % 6)
             continue;
-        r.volume = fmin(r.volume, fmin(lava_mesh_volume(&s->tpl, a->p) / va,
-                                       lava_mesh_volume(&s->tpl, b->p) / vb));
+        r.volume = fmin(r.volume, fmin(lava_mh_volume(&s->tpl, a->p) / va,
+                                       lava_mh_volume(&s->tpl, b->p) / vb));
         double depth = fmax(deepest_inside(s, a, b), deepest_inside(s, b, a));
         if (loaded)
             r.under = fmax(r.under, depth);
@@ -452,7 +452,7 @@ static crush_result crush(double load)
     centre_of(s, a, ca);
     centre_of(s, b, cb);
     r.gap = cb[1] - ca[1];
-    r.final_volume = lava_mesh_volume(&s->tpl, a->p) / va;
+    r.final_volume = lava_mh_volume(&s->tpl, a->p) / va;
     lava_backend_entry.destroy(s);
     return r;
 }
@@ -480,12 +480,12 @@ static void test_free_rotation(void **state)
 {
     (void)state;
     lava_lamp lamp = cylinder();
-    double p[LAVA_MP_COUNT];
+    double p[LAVA_MHP_COUNT];
     defaults(p);
-    p[LAVA_MP_HEAT] = 0.0;
-    p[LAVA_MP_COOLING] = 0.0;
+    p[LAVA_MHP_HEAT] = 0.0;
+    p[LAVA_MHP_COOLING] = 0.0;
     lava_sim *s = make(&lamp, p, 5);
-    lava_mesh_blob *b = spawn_at(s, 0.0, 15.0, 0.0, 20.0, NEUTRAL_T);
+    lava_mh_blob *b = spawn_at(s, 0.0, 15.0, 0.0, 20.0, NEUTRAL_T);
     for (uint32_t i = 0; i < s->tpl.vertex_count; i++) {
         double *x = b->p + 3 * i, *v = b->v + 3 * i;
         v[0] = -1.0 * x[2];
@@ -514,23 +514,23 @@ static void test_ten_minutes(void **state)
 {
     (void)state;
     lava_lamp lamp = astro();
-    double p[LAVA_MP_COUNT];
+    double p[LAVA_MHP_COUNT];
     defaults(p);
-    p[LAVA_MP_LEVEL] = 1;
+    p[LAVA_MHP_LEVEL] = 1;
     lava_sim *s = make(&lamp, p, 6);
     /* The pool's mesh (and its volume) is rebuilt by whoever reads it, as the stats do. */
-    lava_mesh_pool_mesh(s);
+    lava_mh_pool_mesh(s);
     double worst_blob = 0.0, worst_total = 0.0, worst_books = 0.0, worst_fill = 0.0;
     double worst_pool_jump = 0.0, last_pool = s->pool.volume;
     uint32_t most = 0;
-    double fill[LAVA_MESH_MAX_BLOBS] = {0};
-    uint32_t ids[LAVA_MESH_MAX_BLOBS] = {0};
+    double fill[LAVA_MH_MAX_BLOBS] = {0};
+    uint32_t ids[LAVA_MH_MAX_BLOBS] = {0};
     for (int i = 0; i < 120 * 600; i++) {
         lava_backend_entry.step(s, STEP);
-        lava_mesh_pool_mesh(s);
+        lava_mh_pool_mesh(s);
         double books = s->pool.volume_target;
         for (uint32_t k = 0; k < s->max_blobs; k++) {
-            lava_mesh_blob *b = &s->blobs[k];
+            lava_mh_blob *b = &s->blobs[k];
             if (!b->alive) {
                 ids[k] = 0;
                 continue;
@@ -549,13 +549,13 @@ static void test_ten_minutes(void **state)
         double total = s->pool.volume;
         uint32_t alive = 0;
         for (uint32_t k = 0; k < s->max_blobs; k++) {
-            lava_mesh_blob *b = &s->blobs[k];
+            lava_mh_blob *b = &s->blobs[k];
             if (!b->alive)
                 continue;
             alive++;
-            double v = lava_mesh_volume(&s->tpl, b->p);
+            double v = lava_mh_volume(&s->tpl, b->p);
             total += v;
-            if (b->state == LAVA_MESH_FREE)
+            if (b->state == LAVA_MH_FREE)
                 worst_blob = fmax(worst_blob, fabs(v / (b->volume_full * b->fill) - 1.0));
         }
         most = alive > most ? alive : most;
@@ -576,7 +576,7 @@ static void test_ten_minutes(void **state)
     assert_true(worst_blob < 0.05);
     assert_true(worst_total < 0.02);
     assert_true(worst_books < 1e-9);
-    assert_true(worst_fill <= STEP / LAVA_MESH_GROW_TIME * 1.001 + 1e-12);
+    assert_true(worst_fill <= STEP / LAVA_MH_GROW_TIME * 1.001 + 1e-12);
     assert_true(worst_pool_jump < 0.005);
     assert_true(st.splits >= 5 && st.merges >= 3 && st.collisions >= 3);
     assert_true(most >= 3);
@@ -591,16 +591,16 @@ static void test_blob_count(void **state)
     (void)state;
     lava_lamp lamp = astro();
     for (int spread = 0; spread <= 1; spread++) {
-        double p[LAVA_MP_COUNT];
+        double p[LAVA_MHP_COUNT];
         defaults(p);
-        p[LAVA_MP_LEVEL] = 2;
-        p[LAVA_MP_BLOB_COUNT] = 10;
-        p[LAVA_MP_START_SPREAD] = spread;
+        p[LAVA_MHP_LEVEL] = 2;
+        p[LAVA_MHP_BLOB_COUNT] = 10;
+        p[LAVA_MHP_START_SPREAD] = spread;
         lava_sim *s = make(&lamp, p, 5);
         assert_int_equal(s->max_blobs, 10);
         double apart = INFINITY, books = s->pool.volume_target;
         for (uint32_t i = 0; i < s->max_blobs; i++) {
-            assert_true(s->blobs[i].alive && s->blobs[i].state == LAVA_MESH_FREE);
+            assert_true(s->blobs[i].alive && s->blobs[i].state == LAVA_MH_FREE);
             books += s->blobs[i].volume_full * s->blobs[i].fill;
             for (uint32_t j = 0; j < i; j++) {
                 double d[3];
@@ -609,7 +609,7 @@ static void test_blob_count(void **state)
             }
         }
         assert_true(fabs(books - lamp.wax_volume) < 1e-9 * lamp.wax_volume);
-        assert_true(s->pool.volume_target >= LAVA_MESH_POOL_RESERVE * lamp.wax_volume * 0.999);
+        assert_true(s->pool.volume_target >= LAVA_MH_POOL_RESERVE * lamp.wax_volume * 0.999);
         /* Spread: side by side in layers; one point: every centre the same. */
         if (spread)
             assert_true(apart > s->blobs[0].radius_full);
@@ -652,23 +652,23 @@ static void test_extremes(void **state)
     (void)state;
     lava_lamp lamp = astro();
     struct { int index; double value; } cases[][4] = {
-        {{LAVA_MP_EDGE_STIFFNESS, 0}, {LAVA_MP_DIRECTION_STIFFNESS, 0}, {LAVA_MP_PRESSURE, 0},
-         {LAVA_MP_DAMPING, 0}},
-        {{LAVA_MP_EDGE_STIFFNESS, 1e4}, {LAVA_MP_DIRECTION_STIFFNESS, 1e4},
-         {LAVA_MP_PRESSURE, 1e4}, {LAVA_MP_DAMPING, 10}},
-        {{LAVA_MP_EDGE_STIFFNESS, 1e4}, {LAVA_MP_DIRECTION_STIFFNESS, 0}, {LAVA_MP_PRESSURE, 0},
-         {LAVA_MP_DAMPING, 0}},
-        {{LAVA_MP_HEAT, 0}, {LAVA_MP_COOLING, 0}, {-1, 0}, {-1, 0}},
-        {{LAVA_MP_HEAT, 100}, {LAVA_MP_COOLING, 0}, {-1, 0}, {-1, 0}},
-        {{LAVA_MP_HEAT, 100}, {LAVA_MP_COOLING, 100}, {-1, 0}, {-1, 0}},
-        {{LAVA_MP_HEAT, 0}, {LAVA_MP_COOLING, 100}, {LAVA_MP_SUBSTEPS, 1000}, {-1, 0}},
-        {{LAVA_MP_BLOBS, 1}, {LAVA_MP_LEVEL, 0}, {LAVA_MP_HEAT, 100}, {-1, 0}},
-        {{LAVA_MP_BLOBS, 32}, {LAVA_MP_LEVEL, 0}, {LAVA_MP_HEAT, 100}, {-1, 0}},
+        {{LAVA_MHP_EDGE_STIFFNESS, 0}, {LAVA_MHP_DIRECTION_STIFFNESS, 0}, {LAVA_MHP_PRESSURE, 0},
+         {LAVA_MHP_DAMPING, 0}},
+        {{LAVA_MHP_EDGE_STIFFNESS, 1e4}, {LAVA_MHP_DIRECTION_STIFFNESS, 1e4},
+         {LAVA_MHP_PRESSURE, 1e4}, {LAVA_MHP_DAMPING, 10}},
+        {{LAVA_MHP_EDGE_STIFFNESS, 1e4}, {LAVA_MHP_DIRECTION_STIFFNESS, 0}, {LAVA_MHP_PRESSURE, 0},
+         {LAVA_MHP_DAMPING, 0}},
+        {{LAVA_MHP_HEAT, 0}, {LAVA_MHP_COOLING, 0}, {-1, 0}, {-1, 0}},
+        {{LAVA_MHP_HEAT, 100}, {LAVA_MHP_COOLING, 0}, {-1, 0}, {-1, 0}},
+        {{LAVA_MHP_HEAT, 100}, {LAVA_MHP_COOLING, 100}, {-1, 0}, {-1, 0}},
+        {{LAVA_MHP_HEAT, 0}, {LAVA_MHP_COOLING, 100}, {LAVA_MHP_SUBSTEPS, 1000}, {-1, 0}},
+        {{LAVA_MHP_BLOBS, 1}, {LAVA_MHP_LEVEL, 0}, {LAVA_MHP_HEAT, 100}, {-1, 0}},
+        {{LAVA_MHP_BLOBS, 32}, {LAVA_MHP_LEVEL, 0}, {LAVA_MHP_HEAT, 100}, {-1, 0}},
     };
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
-        double p[LAVA_MP_COUNT];
+        double p[LAVA_MHP_COUNT];
         defaults(p);
-        p[LAVA_MP_LEVEL] = 1;
+        p[LAVA_MHP_LEVEL] = 1;
         for (int k = 0; k < 4; k++)
             if (cases[c][k].index >= 0)
                 p[cases[c][k].index] = cases[c][k].value;
@@ -690,26 +690,26 @@ static void test_extremes(void **state)
                              phase, i, (unsigned long long)st.outside_glass,
                              (unsigned long long)st.non_finite);
                 for (uint32_t k = 0; k < s->max_blobs; k++) {
-                    const lava_mesh_blob *b = &s->blobs[k];
+                    const lava_mh_blob *b = &s->blobs[k];
                     if (!b->alive)
                         continue;
                     for (uint32_t v = 0; v < s->tpl.vertex_count; v++)
                         assert_true(col_dot(b->v + 3 * v, b->v + 3 * v) <=
-                                    LAVA_MESH_MAX_SPEED * LAVA_MESH_MAX_SPEED * 1.0001);
-                    double vol = lava_mesh_volume(&s->tpl, b->p);
+                                    LAVA_MH_MAX_SPEED * LAVA_MH_MAX_SPEED * 1.0001);
+                    double vol = lava_mh_volume(&s->tpl, b->p);
                     assert_true(vol < 3.0 * b->volume_full);
                 }
             }
         lava_backend_entry.destroy(s);
     }
     /* The safety net: a substep ten times too long gets springs soft enough for it. */
-    double p[LAVA_MP_COUNT];
+    double p[LAVA_MHP_COUNT];
     defaults(p);
     lava_sim *s = make(&lamp, p, 9);
-    double h = 10.0 * s->stable_h, share = lava_mesh_clamp_share(s, h);
+    double h = 10.0 * s->stable_h, share = lava_mh_clamp_share(s, h);
     assert_true(share > 0.0 && share < 0.02);
     assert_true(blob_limit(s, share) >= h);
-    assert_true(lava_mesh_clamp_share(s, s->stable_h) == 1.0);
+    assert_true(lava_mh_clamp_share(s, s->stable_h) == 1.0);
     lava_backend_entry.destroy(s);
 }
 
@@ -719,24 +719,24 @@ static void test_params(void **state)
     (void)state;
     lava_lamp lamp = astro();
     char err[256];
-    for (int i = 0; i < LAVA_MP_COUNT; i++) {
-        const lava_param_desc *d = &lava_mesh_params[i];
+    for (int i = 0; i < LAVA_MHP_COUNT; i++) {
+        const lava_param_desc *d = &lava_mh_params[i];
         assert_true(d->def >= d->min && d->def <= d->max);
         assert_true(strlen(d->help) > 10);
         assert_true(strcmp(d->key, "time_scale") && strcmp(d->key, "grid_cell") &&
                     strcmp(d->key, "iso_threshold"));
         for (int j = 0; j < i; j++)
-            assert_true(strcmp(d->key, lava_mesh_params[j].key) != 0);
-        double p[LAVA_MP_COUNT];
+            assert_true(strcmp(d->key, lava_mh_params[j].key) != 0);
+        double p[LAVA_MHP_COUNT];
         defaults(p);
         p[i] = d->max + 1.0;
         lava_create_info info = {sizeof info, &lamp, p, 1};
         assert_null(lava_backend_entry.create(&info, err, sizeof err));
         assert_non_null(strstr(err, d->key));
     }
-    double p[LAVA_MP_COUNT];
+    double p[LAVA_MHP_COUNT];
     defaults(p);
-    p[LAVA_MP_LEVEL] = 1.5;
+    p[LAVA_MHP_LEVEL] = 1.5;
     lava_create_info info = {sizeof info, &lamp, p, 1};
     assert_null(lava_backend_entry.create(&info, err, sizeof err));
     assert_non_null(strstr(err, "level"));
@@ -752,17 +752,17 @@ static void test_params(void **state)
     info.struct_size = sizeof info;
     lava_sim *s = lava_backend_entry.create(&info, err, sizeof err);
     assert_non_null(s);
-    assert_int_equal(lava_backend_entry.set_param(s, LAVA_MP_LEVEL, 2, err, sizeof err), -1);
+    assert_int_equal(lava_backend_entry.set_param(s, LAVA_MHP_LEVEL, 2, err, sizeof err), -1);
     assert_non_null(strstr(err, "level"));
-    assert_int_equal(lava_backend_entry.set_param(s, LAVA_MP_BLOBS, 2, err, sizeof err), -1);
-    assert_int_equal(lava_backend_entry.set_param(s, LAVA_MP_COUNT, 2, err, sizeof err), -1);
-    assert_int_equal(lava_backend_entry.set_param(s, LAVA_MP_HEAT, 1e9, err, sizeof err), -1);
+    assert_int_equal(lava_backend_entry.set_param(s, LAVA_MHP_BLOBS, 2, err, sizeof err), -1);
+    assert_int_equal(lava_backend_entry.set_param(s, LAVA_MHP_COUNT, 2, err, sizeof err), -1);
+    assert_int_equal(lava_backend_entry.set_param(s, LAVA_MHP_HEAT, 1e9, err, sizeof err), -1);
     double h0 = s->stable_h;
     assert_int_equal(
-        lava_backend_entry.set_param(s, LAVA_MP_EDGE_STIFFNESS, 2000, err, sizeof err), 0);
+        lava_backend_entry.set_param(s, LAVA_MHP_EDGE_STIFFNESS, 2000, err, sizeof err), 0);
     assert_true(s->stable_h < 0.5 * h0);
-    assert_int_equal(lava_backend_entry.set_param(s, LAVA_MP_HEAT, 2.0, err, sizeof err), 0);
-    assert_true(s->param[LAVA_MP_HEAT] == 2.0);
+    assert_int_equal(lava_backend_entry.set_param(s, LAVA_MHP_HEAT, 2.0, err, sizeof err), 0);
+    assert_true(s->param[LAVA_MHP_HEAT] == 2.0);
     lava_backend_entry.destroy(s);
     lava_backend_entry.destroy(NULL);
 }
@@ -778,16 +778,16 @@ static const lava_backend *open_so(void **handle)
     assert_non_null(be);
     assert_int_equal(be->abi_major, LAVA_ABI_MAJOR);
     assert_string_equal(be->name, "mesh");
-    assert_int_equal(be->param_count, LAVA_MP_COUNT);
+    assert_int_equal(be->param_count, LAVA_MHP_COUNT);
     return be;
 }
 
 static lava_sim *so_make(const lava_backend *be, const lava_lamp *lamp, uint64_t seed, int level)
 {
-    double p[LAVA_MP_COUNT];
+    double p[LAVA_MHP_COUNT];
     for (uint32_t i = 0; i < be->param_count; i++)
         p[i] = be->params[i].def;
-    p[LAVA_MP_LEVEL] = level;
+    p[LAVA_MHP_LEVEL] = level;
     lava_create_info info = {sizeof info, lamp, p, seed};
     char err[256];
     lava_sim *s = be->create(&info, err, sizeof err);
@@ -872,9 +872,9 @@ static void test_plugin(void **state)
     void *handle;
     const lava_backend *be = open_so(&handle);
     for (uint32_t i = 0; i < be->param_count; i++)
-        assert_int_equal(be->params[i].live, i != LAVA_MP_BLOBS && i != LAVA_MP_LEVEL &&
-                                                 i != LAVA_MP_BLOB_COUNT &&
-                                                 i != LAVA_MP_START_SPREAD);
+        assert_int_equal(be->params[i].live, i != LAVA_MHP_BLOBS && i != LAVA_MHP_LEVEL &&
+                                                 i != LAVA_MHP_BLOB_COUNT &&
+                                                 i != LAVA_MHP_START_SPREAD);
     assert_non_null(be->set_param);
     assert_non_null(be->get_stats);
     lava_lamp lamp = astro();

@@ -72,7 +72,7 @@ static int param_index(const char *key)
     return -1;
 }
 
-typedef struct setup { double params[LAVA_PP_COUNT]; lava_lamp lamp; uint64_t seed; } setup;
+typedef struct setup { double params[LAVA_PTP_COUNT]; lava_lamp lamp; uint64_t seed; } setup;
 
 static setup defaults(void)
 {
@@ -140,7 +140,7 @@ static void test_descriptor(void **state)
     assert_int_equal(b->abi_major, LAVA_ABI_MAJOR);
     assert_int_equal(b->struct_size, sizeof(lava_backend));
     assert_string_equal(b->name, "particles");
-    assert_int_equal(b->param_count, LAVA_PP_COUNT);
+    assert_int_equal(b->param_count, LAVA_PTP_COUNT);
     const char *keys[] = {"particles", "bond_strength", "bond_length", "split_distance", "heat",
                           "cooling", "substeps", "start_spread"};
     for (uint32_t i = 0; i < b->param_count; i++) {
@@ -156,7 +156,7 @@ static void test_descriptor(void **state)
     assert_non_null(b->set_param);
     assert_non_null(b->get_stats);
     /* The symbol the host looks for is the only one exported. */
-    void *other = dlsym(handle, "lava_particles_advance");
+    void *other = dlsym(handle, "lava_pt_advance");
     assert_null(other);
 }
 
@@ -246,7 +246,7 @@ static void test_collision_conserves(void **state)
             e0 += 0.5 * m1 * v1[k] * v1[k] + 0.5 * m2 * v2[k] * v2[k];
         double approach = (v1[0] - v2[0]) * n[0] + (v1[1] - v2[1]) * n[1] + (v1[2] - v2[2]) * n[2];
         double w1[3] = {v1[0], v1[1], v1[2]}, w2[3] = {v2[0], v2[1], v2[2]};
-        int b = lava_pcollide_impulse(m1, m2, n, w1, w2);
+        int b = lava_pt_collide_impulse(m1, m2, n, w1, w2);
         assert_int_equal(b, approach > 0.0);
         if (!b) {
             assert_memory_equal(w1, v1, sizeof v1);
@@ -274,21 +274,21 @@ static void test_separation(void **state)
 {
     (void)state;
     double a[3] = {0.0, 0.0, 0.0}, b[3] = {0.3, 0.0, 0.0};
-    double ov = lava_pcollide_separate(1.0, 3.0, 1.0, a, b, 0, 1);
+    double ov = lava_pt_collide_separate(1.0, 3.0, 1.0, a, b, 0, 1);
     assert_true(fabs(ov - 0.7) < 1e-12);
     assert_true(fabs((b[0] - a[0]) - 1.0) < 1e-12);
     assert_true(fabs((1.0 * a[0] + 3.0 * b[0]) / 4.0 - 0.225) < 1e-12); /* mass centre kept */
     /* Coincident: pushed apart deterministically, to the contact distance. */
     double c[3] = {1, 1, 1}, d[3] = {1, 1, 1}, e[3] = {1, 1, 1}, f[3] = {1, 1, 1};
-    lava_pcollide_separate(1.0, 1.0, 0.5, c, d, 3, 7);
-    lava_pcollide_separate(1.0, 1.0, 0.5, e, f, 3, 7);
+    lava_pt_collide_separate(1.0, 1.0, 0.5, c, d, 3, 7);
+    lava_pt_collide_separate(1.0, 1.0, 0.5, e, f, 3, 7);
     double r = sqrt((d[0] - c[0]) * (d[0] - c[0]) + (d[1] - c[1]) * (d[1] - c[1]) +
                     (d[2] - c[2]) * (d[2] - c[2]));
     assert_true(fabs(r - 0.5) < 1e-12);
     assert_memory_equal(c, e, sizeof c);
     /* Apart already: untouched. */
     double g[3] = {0, 0, 0}, h[3] = {0, 2, 0};
-    assert_true(lava_pcollide_separate(1.0, 1.0, 1.0, g, h, 0, 1) == 0.0);
+    assert_true(lava_pt_collide_separate(1.0, 1.0, 1.0, g, h, 0, 1) == 0.0);
     assert_true(h[1] == 2.0);
 }
 
@@ -298,13 +298,13 @@ typedef struct config { float x[512], y[512], z[512]; uint32_t label[512], comp[
 
 static uint32_t components(config *c, double d)
 {
-    lava_pblobs b;
+    lava_pt_blobs b;
     memset(&b, 0, sizeof b);
-    assert_int_equal(lava_pblobs_reserve(&b, c->n), 0);
-    lava_pblobs_reset(&b, c->n);
-    assert_int_equal(lava_pblobs_connect(&b, c->x, c->y, c->z, c->label, c->n, d), 0);
-    uint32_t count = lava_pblobs_components(&b, c->n, c->comp);
-    lava_pblobs_free(&b);
+    assert_int_equal(lava_pt_blobs_reserve(&b, c->n), 0);
+    lava_pt_blobs_reset(&b, c->n);
+    assert_int_equal(lava_pt_blobs_connect(&b, c->x, c->y, c->z, c->label, c->n, d), 0);
+    uint32_t count = lava_pt_blobs_components(&b, c->n, c->comp);
+    lava_pt_blobs_free(&b);
     return count;
 }
 
@@ -669,7 +669,7 @@ static void test_frames(void **state)
     frame_of(s, LAVA_WANT_DIAGNOSTICS, &f);
     assert_int_equal(f.group_count, 0);
     assert_int_equal(f.point_count, 700);
-    assert_true(f.line_count > 700 && f.line_count <= LAVA_PP_LINES_PER_PARTICLE * 700);
+    assert_true(f.line_count > 700 && f.line_count <= LAVA_PT_LINES_PER_PARTICLE * 700);
     for (uint32_t k = 0; k < f.line_count; k++) {
         const lava_diag_line *l = &f.lines[k];
         double d2 = 0.0;
@@ -695,7 +695,7 @@ static void test_stats_and_params(void **state)
     char err[256];
     assert_int_equal(backend()->set_param(s, (uint32_t)param_index("bond_strength"), 400.0, err,
                                           sizeof err), 0);
-    assert_true(s->param[LAVA_PP_BOND_STRENGTH] == 400.0);
+    assert_true(s->param[LAVA_PTP_BOND_STRENGTH] == 400.0);
     double dt400 = s->stable_dt;
     assert_int_equal(backend()->set_param(s, (uint32_t)param_index("bond_strength"), 1600.0, err,
                                           sizeof err), 0);

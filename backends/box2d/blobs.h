@@ -1,7 +1,7 @@
 /* box2d backend: the pure logic its C++ files share with tests/test_box2d.c (a seeded PRNG,
    the bond-break rule, blobs as union-find components, blob ids across splits and merges). */
-#ifndef LAVA_BOX2D_BLOBS_H
-#define LAVA_BOX2D_BLOBS_H
+#ifndef LAVA_B2_BLOBS_H
+#define LAVA_B2_BLOBS_H
 
 /* Written in the common subset of C11 and C++17, static inline only, so the test compiles the
    very code the backend runs without the plugin exporting anything but its descriptor. */

@@ -9,7 +9,7 @@
 #include <cstring>
 #include <new>
 
-const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
+const lava_param_desc lava_b2_params[LAVA_B2P_COUNT] = {
     {"bodies", "wax bodies (circles) in the section (more: finer blobs; CPU grows about "
      "linearly)", LAVA_PARAM_INT, 1, 1000, 100, 0},
     {"cohesion", "bond spring frequency of cold wax, Hz (0 = none; hot wax is softer; capped "
@@ -103,12 +103,12 @@ static bool build_glass(lava_sim *s)
     v.reserve(2 * (m + 1));
     for (int k = 0; k <= m; k++) { // left wall, upwards
         double y = H * k / m;
-        v.push_back((float)s->k * b2Vec2((float)-std::max(lava_box2d_radius(s, y), floor_r),
+        v.push_back((float)s->k * b2Vec2((float)-std::max(lava_b2_radius(s, y), floor_r),
                                          (float)y));
     }
     for (int k = m; k >= 0; k--) { // right wall, downwards
         double y = H * k / m;
-        v.push_back((float)s->k * b2Vec2((float)std::max(lava_box2d_radius(s, y), floor_r),
+        v.push_back((float)s->k * b2Vec2((float)std::max(lava_b2_radius(s, y), floor_r),
                                          (float)y));
     }
     b2BodyDef bd;
@@ -139,10 +139,10 @@ static bool place_pool(lava_sim *s, std::vector<b2Vec2> &pos)
             double y = rb + k * dy;
             if (y > H - rb)
                 break;
-            double R = lava_box2d_radius(s, y) - rb - 0.01 * d;
+            double R = lava_b2_radius(s, y) - rb - 0.01 * d;
             // The row must clear the glass both at its centres and a radius above and below.
-            R = std::min(R, lava_box2d_radius(s, y + rb) - rb - 0.01 * d);
-            R = std::min(R, lava_box2d_radius(s, y - rb) - rb - 0.01 * d);
+            R = std::min(R, lava_b2_radius(s, y + rb) - rb - 0.01 * d);
+            R = std::min(R, lava_b2_radius(s, y - rb) - rb - 0.01 * d);
             if (R < 0.0)
                 continue;
             row.clear();
@@ -192,7 +192,7 @@ static bool build(lava_sim *s)
     const int m = 1024;
     double area = 0.0;
     for (int k = 0; k < m; k++)
-        area += 2.0 * lava_box2d_radius(s, s->height * (k + 0.5) / m) * s->height / m;
+        area += 2.0 * lava_b2_radius(s, s->height * (k + 0.5) / m) * s->height / m;
     s->section_area = area;
     if (!(area > 0.0) || !std::isfinite(area))
         return false;
@@ -205,14 +205,14 @@ static bool build(lava_sim *s)
         return false;
     s->bond_rest = LAVA_B2_BOND_REST * s->diameter;
     s->ground = s->radius + 0.25 * s->diameter;
-    double r0 = lava_box2d_radius(s, 0.0);
+    double r0 = lava_b2_radius(s, 0.0);
     if (!(r0 > 0.0))
         r0 = b->max_radius > 0.0 ? b->max_radius : 1.0;
     s->bulb_sigma = LAVA_B2_BULB_SPREAD * r0;
     // The heated region reaches up through the pool: the depth of the wax spread flat.
     s->bulb_depth = std::max(LAVA_B2_BULB_DEPTH * s->lamp.wax_fraction * area / (2.0 * r0),
                              0.5 * s->diameter);
-    lava_box2d_derive(s);
+    lava_b2_derive(s);
     s->k = s->scale;
 
     s->world = new b2World(b2Vec2(0.0f, 0.0f));
@@ -281,13 +281,13 @@ static bool build(lava_sim *s)
         for (uint32_t j = i + 1; j < n && pos[j].y - pos[i].y < reach; j++) {
             b2Vec2 d = pos[j] - pos[i];
             if ((double)d.x * d.x + (double)d.y * d.y < reach * reach)
-                lava_box2d_bond(s, i, j);
+                lava_b2_bond_add(s, i, j);
         }
     s->blob_count = 1;
     s->blob_size[0] = n;
     s->blob_id[0] = 1;
     s->next_blob_id = 2;
-    lava_box2d_blob_pass(s);
+    lava_b2_blob_pass(s);
     s->splits = s->merges = 0; // a pool that is born in pieces did not split
     return true;
 }
@@ -303,7 +303,7 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
     if (!check_lamp(info->lamp, err, err_size))
         return nullptr;
     for (int i = 0; i < LAVA_B2P_COUNT; i++) {
-        const lava_param_desc *d = &lava_box2d_params[i];
+        const lava_param_desc *d = &lava_b2_params[i];
         double v = info->params[i];
         if (!std::isfinite(v) || v < d->min || v > d->max ||
             (d->type != LAVA_PARAM_FLOAT && v != std::floor(v))) {
@@ -339,7 +339,7 @@ static void step(lava_sim *s, double dt)
     if (!s)
         return;
     try {
-        lava_box2d_advance(s, dt);
+        lava_b2_advance(s, dt);
     } catch (...) {
         // Only the bookkeeping vectors can throw (out of memory; they are reserved at create);
         // the bodies stay consistent, so the next step simply goes on.
@@ -352,7 +352,7 @@ static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_
         fail(err, err_size, "box2d: no parameter %u", index);
         return -1;
     }
-    const lava_param_desc *d = &lava_box2d_params[index];
+    const lava_param_desc *d = &lava_b2_params[index];
     if (!d->live) {
         fail(err, err_size, "box2d: %s is fixed at creation (restart to change it)", d->key);
         return -1;
@@ -363,7 +363,7 @@ static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_
         return -1;
     }
     s->param[index] = value;
-    lava_box2d_derive(s);
+    lava_b2_derive(s);
     return 0;
 }
 
@@ -380,7 +380,7 @@ static void fill_surface(lava_sim *s, lava_frame *frame)
                                            s->blob_id[c]};
     const float support = (float)(LAVA_B2_SUPPORT * s->radius);
     for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = lava_box2d_pos(s, i);
+        b2Vec2 p = lava_b2_pos(s, i);
         s->balls[start[s->blob[i]]++] = lava_ball{p.x, p.y, 0.0f, support, s->t[i]};
     }
     frame->groups = s->groups.data();
@@ -390,7 +390,7 @@ static void fill_surface(lava_sim *s, lava_frame *frame)
 static void fill_diagnostics(lava_sim *s, lava_frame *frame)
 {
     for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = lava_box2d_pos(s, i);
+        b2Vec2 p = lava_b2_pos(s, i);
         float t = s->t[i];
         s->points[i] = lava_diag_point{{p.x, p.y, 0.0f}, (float)s->radius,
                                        {0.2f + 0.8f * t, 0.25f * (1.0f - t), 1.0f - 0.9f * t}};
@@ -401,7 +401,7 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
     for (const lava_b2_bond &bd : s->bonds) {
         if (lines >= s->lines.size())
             break;
-        b2Vec2 a = lava_box2d_pos(s, bd.a), b = lava_box2d_pos(s, bd.b);
+        b2Vec2 a = lava_b2_pos(s, bd.a), b = lava_b2_pos(s, bd.b);
         float t = 0.5f * (s->t[bd.a] + s->t[bd.b]);
         s->lines[lines++] = lava_diag_line{{a.x, a.y, 0.0f}, {b.x, b.y, 0.0f},
                                            {0.5f + 0.5f * t, 0.5f, 0.5f - 0.3f * t}};
@@ -440,14 +440,14 @@ static void get_stats(lava_sim *s, lava_stats *st)
     uint8_t *grounded = s->grounded.data(); // scratch here; stage_contacts refills it
     std::fill(grounded, grounded + s->blob_count, 0);
     for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = lava_box2d_pos(s, i), v = lava_box2d_vel(s, i);
+        b2Vec2 p = lava_b2_pos(s, i), v = lava_b2_vel(s, i);
         double x = p.x, y = p.y, sp = std::sqrt((double)v.x * v.x + (double)v.y * v.y);
         if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(sp) ||
             !std::isfinite(s->t[i])) {
             bad++;
             continue;
         }
-        if (!(y >= 0.0 && y <= s->height && std::fabs(x) <= lava_box2d_radius(s, y)))
+        if (!(y >= 0.0 && y <= s->height && std::fabs(x) <= lava_b2_radius(s, y)))
             outside++;
         sum_y += y;
         top = std::max(top, y + s->radius);
@@ -466,11 +466,11 @@ static void get_stats(lava_sim *s, lava_stats *st)
     // (inner and outer thirds of the half-width at that height), as the other backends.
     double centre_top = -INFINITY, rim_top = -INFINITY;
     for (uint32_t i = 0; i < s->n && pool_blob != UINT32_MAX; i++) {
-        b2Vec2 p = lava_box2d_pos(s, i);
+        b2Vec2 p = lava_b2_pos(s, i);
         double x = std::fabs((double)p.x), y = p.y;
         if (s->blob[i] != pool_blob || !std::isfinite(x) || !std::isfinite(y))
             continue;
-        double r = lava_box2d_radius(s, y);
+        double r = lava_b2_radius(s, y);
         if (x < r / 3.0)
             centre_top = std::max(centre_top, y);
         else if (x > 2.0 * r / 3.0)
@@ -526,7 +526,7 @@ extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {
     "box2d",
     "lightweight 2D lamp on Box2D: bonded circle bodies in the plane through the axis "
     "(small windows, old machines, battery)",
-    lava_box2d_params,
+    lava_b2_params,
     LAVA_B2P_COUNT,
     create,
     step,

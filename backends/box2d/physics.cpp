@@ -6,13 +6,13 @@
 #include <cmath>
 #include <cstdio>
 
-double lava_box2d_radius(const lava_sim *s, double y)
+double lava_b2_radius(const lava_sim *s, double y)
 {
     double r = lava_bottle_radius(&s->lamp.bottle, y);
     return r > 0.0 ? r : 0.0;
 }
 
-void lava_box2d_derive(lava_sim *s)
+void lava_b2_derive(lava_sim *s)
 {
     // Smaller bodies need stiffer bonds for the same wax: a bond's pull per unit mass for a
     // given strain falls with the body's size, so the frequency grows as 1/diameter.
@@ -87,7 +87,7 @@ static bool bonded(const lava_sim *s, uint32_t a, uint32_t b)
     return false;
 }
 
-int lava_box2d_bond(lava_sim *s, uint32_t a, uint32_t b)
+int lava_b2_bond_add(lava_sim *s, uint32_t a, uint32_t b)
 {
     if (a == b || s->bonds_of[a] >= LAVA_B2_MAX_BONDS || s->bonds_of[b] >= LAVA_B2_MAX_BONDS ||
         bonded(s, a, b))
@@ -130,7 +130,7 @@ static void stage_bonds(lava_sim *s)
     for (size_t k = 0; k < s->bonds.size();) {
         lava_b2_bond &bd = s->bonds[k];
         b2Body *A = s->body[bd.a], *B = s->body[bd.b];
-        b2Vec2 d = lava_box2d_pos(s, bd.b) - lava_box2d_pos(s, bd.a);
+        b2Vec2 d = lava_b2_pos(s, bd.b) - lava_b2_pos(s, bd.a);
         double len = std::sqrt((double)d.x * d.x + (double)d.y * d.y);
         if (lava_b2_bond_breaks(len, rest, split)) {
             unpartner(s, bd.a, bd.b);
@@ -154,7 +154,7 @@ static void stage_bonds(lava_sim *s)
             continue;
         double ma = A->GetMass(), mb = B->GetMass(), m = ma * mb / (ma + mb), w = two_pi * f;
         double ux = d.x / len, uy = d.y / len;
-        b2Vec2 dv = lava_box2d_vel(s, bd.b) - lava_box2d_vel(s, bd.a);
+        b2Vec2 dv = lava_b2_vel(s, bd.b) - lava_b2_vel(s, bd.a);
         double F = s->k * m * w * (w * (len - bd.rest) + 2.0 * zeta * (ux * dv.x + uy * dv.y));
         b2Vec2 P((float)(F * ux), (float)(F * uy));
         A->ApplyForceToCenter(P, true);
@@ -229,7 +229,7 @@ static void stage_check(lava_sim *s)
     const double H = s->height, rb = s->radius, vmax = LAVA_B2_MAX_SPEED;
     for (uint32_t i = 0; i < s->n; i++) {
         b2Body *b = s->body[i];
-        b2Vec2 p = lava_box2d_pos(s, i), v = lava_box2d_vel(s, i);
+        b2Vec2 p = lava_b2_pos(s, i), v = lava_b2_vel(s, i);
         double x = p.x, y = p.y;
         if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(v.x) || !std::isfinite(v.y) ||
             !std::isfinite(b->GetAngle()) || !std::isfinite(b->GetAngularVelocity()) ||
@@ -242,10 +242,10 @@ static void stage_check(lava_sim *s)
                 s->t[i] = 0.0f;
             continue;
         }
-        if (!(y >= 0.0 && y <= H && std::fabs(x) <= lava_box2d_radius(s, y))) {
+        if (!(y >= 0.0 && y <= H && std::fabs(x) <= lava_b2_radius(s, y))) {
             s->outside_found++;
             double yc = H > 2.0 * rb ? std::min(std::max(y, rb), H - rb) : 0.5 * H;
-            double R = std::max(lava_box2d_radius(s, yc) - rb, 0.0);
+            double R = std::max(lava_b2_radius(s, yc) - rb, 0.0);
             b->SetTransform((float)s->k * b2Vec2((float)std::min(std::max(x, -R), R), (float)yc),
                             b->GetAngle());
             b->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
@@ -279,7 +279,7 @@ static void stage_heat(lava_sim *s)
     const double inv_s2 = 1.0 / (s->bulb_sigma * s->bulb_sigma);
     const double inv_d2 = 1.0 / (s->bulb_depth * s->bulb_depth);
     for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = lava_box2d_pos(s, i);
+        b2Vec2 p = lava_b2_pos(s, i);
         double T = s->t[i] + s->dt_heat[i] * h;
         double d2 = (double)p.x * p.x * inv_s2 + (double)p.y * p.y * inv_d2;
         double q = d2 < 16.0 ? qmax * std::exp(-d2) : 0.0;
@@ -317,9 +317,9 @@ static void stage_contacts(lava_sim *s)
     std::fill(s->grounded.begin(), s->grounded.begin() + s->blob_count, 0);
     std::fill(s->blob_vy.begin(), s->blob_vy.begin() + s->blob_count, 0.0f);
     for (uint32_t i = 0; i < s->n; i++) {
-        if (lava_box2d_pos(s, i).y < s->ground)
+        if (lava_b2_pos(s, i).y < s->ground)
             s->grounded[s->blob[i]] = 1;
-        s->blob_vy[s->blob[i]] += lava_box2d_vel(s, i).y;
+        s->blob_vy[s->blob[i]] += lava_b2_vel(s, i).y;
     }
     for (uint32_t c = 0; c < s->blob_count; c++)
         s->blob_vy[c] /= (float)s->blob_size[c];
@@ -333,9 +333,9 @@ static void stage_contacts(lava_sim *s)
             continue;
         uint32_t i = (uint32_t)(ua - 1), j = (uint32_t)(ub - 1), A = s->blob[i], B = s->blob[j];
         if (A == B) {
-            b2Vec2 d = lava_box2d_pos(s, j) - lava_box2d_pos(s, i);
+            b2Vec2 d = lava_b2_pos(s, j) - lava_b2_pos(s, i);
             if ((double)d.x * d.x + (double)d.y * d.y < reach2)
-                lava_box2d_bond(s, i, j);
+                lava_b2_bond_add(s, i, j);
             continue;
         }
         if (!c->IsTouching())
@@ -347,7 +347,7 @@ static void stage_contacts(lava_sim *s)
         bool ga = s->grounded[A], gb = s->grounded[B];
         bool settled = (ga && gb) || (ga && s->blob_vy[B] < LAVA_B2_SETTLED_SPEED) ||
                        (gb && s->blob_vy[A] < LAVA_B2_SETTLED_SPEED);
-        if (settled && lava_box2d_bond(s, i, j))
+        if (settled && lava_b2_bond_add(s, i, j))
             s->bonds_changed = 1;
     }
 }
@@ -385,7 +385,7 @@ static void count_collisions(lava_sim *s, bool count)
     s->memory_time.swap(s->memory_time_next);
 }
 
-void lava_box2d_blob_pass(lava_sim *s)
+void lava_b2_blob_pass(lava_sim *s)
 {
     lava_b2_uf_reset(s->parent.data(), s->n);
     for (const lava_b2_bond &bd : s->bonds)
@@ -419,11 +419,11 @@ void lava_box2d_blob_pass(lava_sim *s)
     s->bonds_changed = 0;
 }
 
-void lava_box2d_step_once(lava_sim *s)
+void lava_b2_step_once(lava_sim *s)
 {
     stage_bonds(s);
     if (s->bonds_changed)
-        lava_box2d_blob_pass(s); // splits
+        lava_b2_blob_pass(s); // splits
     stage_forces(s);
     stage_solve(s);
     stage_check(s);
@@ -431,12 +431,12 @@ void lava_box2d_step_once(lava_sim *s)
     stage_contacts(s);
     count_collisions(s, true);
     if (s->bonds_changed)
-        lava_box2d_blob_pass(s); // merges
+        lava_b2_blob_pass(s); // merges
     s->steps++;
     s->clock += s->step;
 }
 
-void lava_box2d_advance(lava_sim *s, double dt)
+void lava_b2_advance(lava_sim *s, double dt)
 {
     if (!(dt > 0.0))
         return; // also NaN
@@ -458,7 +458,7 @@ void lava_box2d_advance(lava_sim *s, double dt)
         want = cap;
     }
     for (double k = 0; k < want; k++) {
-        lava_box2d_step_once(s);
+        lava_b2_step_once(s);
         s->pending -= s->step;
     }
     if (s->pending < 0.0)

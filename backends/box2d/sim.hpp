@@ -1,7 +1,7 @@
 // box2d backend internals: the model's constants, the simulation state its two C++ files
 // share, and the stages physics.cpp provides. Not part of the ABI.
-#ifndef LAVA_BOX2D_SIM_HPP
-#define LAVA_BOX2D_SIM_HPP
+#ifndef LAVA_B2_SIM_HPP
+#define LAVA_B2_SIM_HPP
 
 #include <box2d/box2d.h>
 
@@ -26,7 +26,7 @@ enum {
     LAVA_B2P_COUNT
 };
 
-extern const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT];
+extern const lava_param_desc lava_b2_params[LAVA_B2P_COUNT];
 
 // ---- Model constants (docs/backend-box2d.md explains each) ---------------------------------
 constexpr double LAVA_B2_GRAVITY = 981.0;         // cm/s^2
@@ -165,33 +165,33 @@ struct lava_sim {
 };
 
 // Body i's centre (cm) and velocity (cm/s).
-inline b2Vec2 lava_box2d_pos(const lava_sim *s, uint32_t i)
+inline b2Vec2 lava_b2_pos(const lava_sim *s, uint32_t i)
 {
     return (float)(1.0 / s->k) * s->body[i]->GetPosition();
 }
-inline b2Vec2 lava_box2d_vel(const lava_sim *s, uint32_t i)
+inline b2Vec2 lava_b2_vel(const lava_sim *s, uint32_t i)
 {
     return (float)(1.0 / s->k) * s->body[i]->GetLinearVelocity();
 }
 
 // physics.cpp: advances by dt in fixed Box2D steps (the remainder waits for the next call).
-void lava_box2d_advance(lava_sim *s, double dt);
+void lava_b2_advance(lava_sim *s, double dt);
 
 // physics.cpp: recomputes the step and the effective bond frequency after a parameter change.
-void lava_box2d_derive(lava_sim *s);
+void lava_b2_derive(lava_sim *s);
 
 // physics.cpp: the stages of one Box2D step, in order: bonds (break, spring forces), splits,
 // buoyancy and drag, the Box2D step itself, the glass and finiteness check, heat, contacts (new
 // bonds, merges, collisions), merges.
-void lava_box2d_step_once(lava_sim *s);
+void lava_b2_step_once(lava_sim *s);
 
 // physics.cpp: recomputes blobs from the bonds and updates ids and the split/merge counters.
-void lava_box2d_blob_pass(lava_sim *s);
+void lava_b2_blob_pass(lava_sim *s);
 
 // physics.cpp: adds a bond between bodies a and b (if both have room). Returns 1 if added.
-int lava_box2d_bond(lava_sim *s, uint32_t a, uint32_t b);
+int lava_b2_bond_add(lava_sim *s, uint32_t a, uint32_t b);
 
 // physics.cpp: inner radius of the glass at height y (cm).
-double lava_box2d_radius(const lava_sim *s, double y);
+double lava_b2_radius(const lava_sim *s, double y);
 
 #endif

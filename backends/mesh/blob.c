@@ -9,7 +9,7 @@
 #include <emmintrin.h>
 #endif
 
-int lava_mesh_blob_alloc(lava_mesh_blob *b, const lava_mesh_template *t)
+int lava_mh_blob_alloc(lava_mh_blob *b, const lava_mh_template *t)
 {
     memset(b, 0, sizeof *b);
     size_t n = t->vertex_count;
@@ -19,13 +19,13 @@ int lava_mesh_blob_alloc(lava_mesh_blob *b, const lava_mesh_template *t)
     b->t = calloc(n, sizeof *b->t);
     b->buoy = calloc(n, sizeof *b->buoy);
     if (!b->p || !b->v || !b->g || !b->t || !b->buoy) {
-        lava_mesh_blob_free(b);
+        lava_mh_blob_free(b);
         return -1;
     }
     return 0;
 }
 
-void lava_mesh_blob_free(lava_mesh_blob *b)
+void lava_mh_blob_free(lava_mh_blob *b)
 {
     free(b->p);
     free(b->v);
@@ -35,16 +35,16 @@ void lava_mesh_blob_free(lava_mesh_blob *b)
     memset(b, 0, sizeof *b);
 }
 
-double lava_mesh_blob_radius(const lava_sim *s, const lava_mesh_blob *b)
+double lava_mh_blob_radius(const lava_sim *s, const lava_mh_blob *b)
 {
     (void)s;
     return b->radius_full * cbrt(b->fill > 0.0 ? b->fill : 0.0);
 }
 
-void lava_mesh_blob_place(lava_sim *s, lava_mesh_blob *b, const double centre[3])
+void lava_mh_blob_place(lava_sim *s, lava_mh_blob *b, const double centre[3])
 {
-    const lava_mesh_template *t = &s->tpl;
-    double r = lava_mesh_blob_radius(s, b);
+    const lava_mh_template *t = &s->tpl;
+    double r = lava_mh_blob_radius(s, b);
     for (uint32_t i = 0; i < t->vertex_count; i++)
         for (int c = 0; c < 3; c++) {
             b->p[3 * i + c] = centre[c] + r * t->rest[3 * i + c];
@@ -77,25 +77,25 @@ static double blob_limit(const lava_sim *s, double share)
     /* Gershgorin: a vertex has at most 6 edges, each adding twice its stiffness (the mesh's
        true top mode is 9/12 of this). Pressure is rank one (3 kp) plus the turning of its
        push as faces tilt (about kp more at the strains it meets). */
-    double w2 = share * (12.0 * (s->k_edge + s->k_dir) + 4.0 * s->k_pressure + LAVA_MESH_TETHER +
-                         LAVA_MESH_SHAPE_STIFFNESS);
-    return LAVA_MESH_SAFETY * blob_stable_step(w2, LAVA_MESH_FORM_DRAG);
+    double w2 = share * (12.0 * (s->k_edge + s->k_dir) + 4.0 * s->k_pressure + LAVA_MH_TETHER +
+                         LAVA_MH_SHAPE_STIFFNESS);
+    return LAVA_MH_SAFETY * blob_stable_step(w2, LAVA_MH_FORM_DRAG);
 }
 
-void lava_mesh_derive(lava_sim *s)
+void lava_mh_derive(lava_sim *s)
 {
     /* Springs act on edges of rest length R * mean_edge; scaling by 1/mean_edge^2 makes the
        waves' speed over the blob, and so its look, the same at every level. */
     double scale = 1.0 / (s->tpl.mean_edge * s->tpl.mean_edge);
-    s->k_edge = s->param[LAVA_MP_EDGE_STIFFNESS] * scale;
-    s->k_dir = s->param[LAVA_MP_DIRECTION_STIFFNESS] * scale;
-    s->k_damp = s->param[LAVA_MP_DAMPING] * scale;
-    s->k_pressure = s->param[LAVA_MP_PRESSURE];
+    s->k_edge = s->param[LAVA_MHP_EDGE_STIFFNESS] * scale;
+    s->k_dir = s->param[LAVA_MHP_DIRECTION_STIFFNESS] * scale;
+    s->k_damp = s->param[LAVA_MHP_DAMPING] * scale;
+    s->k_pressure = s->param[LAVA_MHP_PRESSURE];
     s->clamp_share = 1.0;
     s->stable_h = blob_limit(s, 1.0);
 }
 
-double lava_mesh_clamp_share(const lava_sim *s, double h)
+double lava_mh_clamp_share(const lava_sim *s, double h)
 {
     if (blob_limit(s, 1.0) >= h)
         return 1.0;
@@ -113,7 +113,7 @@ double lava_mesh_clamp_share(const lava_sim *s, double h)
 /* Bulb heating rate at a point, 1/s. */
 static double blob_heating(const lava_sim *s, double x, double y, double z)
 {
-    double rate = LAVA_MESH_BULB_RATE * s->param[LAVA_MP_HEAT] * s->lamp.bulb_power / 25.0;
+    double rate = LAVA_MH_BULB_RATE * s->param[LAVA_MHP_HEAT] * s->lamp.bulb_power / 25.0;
     if (rate <= 0.0)
         return 0.0;
     double rho2 = (x * x + z * z) / (s->bulb_sigma * s->bulb_sigma);
@@ -126,16 +126,16 @@ static double blob_heating(const lava_sim *s, double x, double y, double z)
 /* Buoyancy of wax at temperature t, cm/s^2 (up positive). */
 static double blob_buoyancy(double t)
 {
-    double x = (t - (LAVA_MESH_MELT_T - LAVA_MESH_MELT_RANGE)) / (2.0 * LAVA_MESH_MELT_RANGE);
+    double x = (t - (LAVA_MH_MELT_T - LAVA_MH_MELT_RANGE)) / (2.0 * LAVA_MH_MELT_RANGE);
     x = x < 0.0 ? 0.0 : x > 1.0 ? 1.0 : x;
-    double rho = LAVA_MESH_RHO_COLD - LAVA_MESH_EXPANSION * x * x * (3.0 - 2.0 * x);
-    return LAVA_MESH_GRAVITY * (1.0 / rho - 1.0);
+    double rho = LAVA_MH_RHO_COLD - LAVA_MH_EXPANSION * x * x * (3.0 - 2.0 * x);
+    return LAVA_MH_GRAVITY * (1.0 / rho - 1.0);
 }
 
-void lava_mesh_blob_heat(lava_sim *s, lava_mesh_blob *b, double dt)
+void lava_mh_blob_heat(lava_sim *s, lava_mh_blob *b, double dt)
 {
     const uint32_t n = s->tpl.vertex_count;
-    const double cool = s->param[LAVA_MP_COOLING];
+    const double cool = s->param[LAVA_MHP_COOLING];
     double mean = 0.0, cool_decay = exp(-cool * dt);
     for (uint32_t i = 0; i < n; i++) {
         const double *p = b->p + 3 * i;
@@ -143,14 +143,14 @@ void lava_mesh_blob_heat(lava_sim *s, lava_mesh_blob *b, double dt)
         double H = blob_heating(s, p[0], p[1], p[2]);
         double rate = H + cool, t = b->t[i];
         if (rate > 0.0) {
-            double target = (H + cool * lava_mesh_liquid_t(s, p[1])) / rate;
+            double target = (H + cool * lava_mh_liquid_t(s, p[1])) / rate;
             t = target + (t - target) * (H > 0.0 ? exp(-rate * dt) : cool_decay);
         }
         b->t[i] = t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t;
         mean += b->t[i];
     }
     mean /= n;
-    double mix = 1.0 - exp(-LAVA_MESH_MIX * dt);
+    double mix = 1.0 - exp(-LAVA_MH_MIX * dt);
     for (uint32_t i = 0; i < n; i++) {
         b->t[i] += (mean - b->t[i]) * mix;
         b->buoy[i] = blob_buoyancy(b->t[i]);
@@ -215,7 +215,7 @@ static inline __m128d blob_pair(const double *x, const double *y)
    volume's 6 V. Two faces per instruction where SSE2 is there, with the same operations in
    the same order as the scalar path (no fused multiply-add), so both give the same bits; the
    volume is summed face by face in order either way. */
-static double blob_face_normals(const lava_mesh_template *t, const double *restrict p,
+static double blob_face_normals(const lava_mh_template *t, const double *restrict p,
                                 const double c[3], double *restrict n4)
 {
     const uint32_t nf = t->face_count, *fc = t->faces;
@@ -269,7 +269,7 @@ static double blob_face_normals(const lava_mesh_template *t, const double *restr
 /* Both springs of edges k0 .. ne - 1 into f4 (4 per edge from k0: x, y, z, 0): the force on
    its b (its a gets minus that). M is r times the best-fit rotation. SSE2 as for the faces:
    the same bits as the scalar path. */
-static void blob_edge_forces(const lava_mesh_template *t, const double *restrict p,
+static void blob_edge_forces(const lava_mh_template *t, const double *restrict p,
                              const double M[9], double r, double ke, double kd, uint32_t k0,
                              uint32_t ne, double *restrict f4)
 {
@@ -334,7 +334,7 @@ static inline void blob_gather(const double *restrict rows, const uint32_t *id, 
 {
 #ifdef __SSE2__
     __m128d xy = _mm_setzero_pd(), zw = _mm_setzero_pd();
-    for (int m = 0; m < LAVA_MESH_RING; m++) {
+    for (int m = 0; m < LAVA_MH_RING; m++) {
         const double *r = rows + 3 * (size_t)id[m];
         xy = _mm_add_pd(xy, _mm_loadu_pd(r));
         zw = _mm_add_sd(zw, _mm_load_sd(r + 2));
@@ -344,7 +344,7 @@ static inline void blob_gather(const double *restrict rows, const uint32_t *id, 
     _mm_storel_pd(out + 2, zw);
 #else
     double x = 0.0, y = 0.0, z = 0.0;
-    for (int m = 0; m < LAVA_MESH_RING; m++) {
+    for (int m = 0; m < LAVA_MH_RING; m++) {
         const double *r = rows + 3 * (size_t)id[m];
         x += r[0];
         y += r[1];
@@ -358,7 +358,7 @@ static inline void blob_gather(const double *restrict rows, const uint32_t *id, 
 
 /* Centre, mean velocity and the shape-matching matrix A = sum x_i q_i^T in one pass (SSE2:
    the same sums element by element, so the same bits as the scalar loop). */
-static void blob_moments(const lava_mesh_template *t, const double *restrict p,
+static void blob_moments(const lava_mh_template *t, const double *restrict p,
                          const double *restrict v, double c[3], double vm[3], double A[9])
 {
     const uint32_t n = t->vertex_count;
@@ -412,9 +412,9 @@ static void blob_moments(const lava_mesh_template *t, const double *restrict p,
 
 /* The forces, and the kick v += h a with it; vk gets the summed velocity after the kick and
    *g2sum the summed |g|^2 (for the breathing dashpot). */
-static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], double *g2sum)
+static void blob_forces(lava_sim *s, lava_mh_blob *b, double h, double vk[3], double *g2sum)
 {
-    const lava_mesh_template *t = &s->tpl;
+    const lava_mh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
     /* restrict: the arrays never overlap, so stores into v and g need not reload p. */
     double *restrict p = b->p;
@@ -432,7 +432,7 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
     memcpy(b->centre, c, sizeof c);
     memcpy(b->vmean, vm, sizeof vm);
     blob_fit_rotation(b->q, A, 4);
-    double r = lava_mesh_blob_radius(s, b), M[9];
+    double r = lava_mh_blob_radius(s, b), M[9];
     blob_quat_matrix(b->q, M);
     for (int k = 0; k < 9; k++)
         M[k] *= r;
@@ -451,28 +451,28 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
     /* Beyond VOLUME_SLACK the volume is put back at once: every vertex moves along its
        volume gradient by the least that restores it (to first order), so no load, wall or
        contact can squeeze a blob smaller or blow it up, whatever the pressure setting. */
-    double excess = strain > LAVA_MESH_VOLUME_SLACK    ? strain - LAVA_MESH_VOLUME_SLACK
-                  : strain < -LAVA_MESH_VOLUME_SLACK ? strain + LAVA_MESH_VOLUME_SLACK
+    double excess = strain > LAVA_MH_VOLUME_SLACK    ? strain - LAVA_MH_VOLUME_SLACK
+                  : strain < -LAVA_MH_VOLUME_SLACK ? strain + LAVA_MH_VOLUME_SLACK
                                                      : 0.0;
     /* The gradient is gathered here only when that projection needs it first; otherwise
        in the vertex loop below (one pass less over the vertices). */
     const int gathered = excess != 0.0;
     if (gathered) {
         for (uint32_t i = 0; i < n; i++)
-            blob_gather(n4, t->vface + LAVA_MESH_RING * i, g + 3 * i);
+            blob_gather(n4, t->vface + LAVA_MH_RING * i, g + 3 * i);
         double g2 = 0.0;
         for (uint32_t i = 0; i < 3 * n; i++)
             g2 += g[i] * g[i];
-        if (excess > LAVA_MESH_VOLUME_STEP) excess = LAVA_MESH_VOLUME_STEP;
-        if (excess < -LAVA_MESH_VOLUME_STEP) excess = -LAVA_MESH_VOLUME_STEP;
+        if (excess > LAVA_MH_VOLUME_STEP) excess = LAVA_MH_VOLUME_STEP;
+        if (excess < -LAVA_MH_VOLUME_STEP) excess = -LAVA_MH_VOLUME_STEP;
         double lam = g2 > 0.0 ? 6.0 * excess * v0 / g2 : 0.0; /* g is 6 dV/dx */
         for (uint32_t i = 0; i < 3 * n; i++)
             p[i] += lam * g[i];
         b->volume += excess * v0;
         strain -= excess;
     }
-    if (strain > LAVA_MESH_VOLUME_CLAMP) strain = LAVA_MESH_VOLUME_CLAMP;
-    if (strain < -LAVA_MESH_VOLUME_CLAMP) strain = -LAVA_MESH_VOLUME_CLAMP;
+    if (strain > LAVA_MH_VOLUME_CLAMP) strain = LAVA_MH_VOLUME_CLAMP;
+    if (strain < -LAVA_MH_VOLUME_CLAMP) strain = -LAVA_MH_VOLUME_CLAMP;
     const double share = s->clamp_share;
     double pc = v0 > 0.0 ? share * s->k_pressure * strain * n * r * r / (3.0 * v0) / 6.0 : 0.0;
 
@@ -489,13 +489,13 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
     double speed = sqrt(vm[0] * vm[0] + vm[1] * vm[1] + vm[2] * vm[2]);
     /* Form drag only for a moving blob; 0 otherwise (no branch per vertex: which vertices
        lead changes from vertex to vertex, a branch the processor cannot predict). */
-    const double form = speed > 1e-6 ? LAVA_MESH_FORM_DRAG : 0.0;
+    const double form = speed > 1e-6 ? LAVA_MH_FORM_DRAG : 0.0;
     double tether[3] = {b->push[0], b->push[1], b->push[2]};
-    if (b->state != LAVA_MESH_FREE)
+    if (b->state != LAVA_MH_FREE)
         for (int k = 0; k < 3; k++)
-            tether[k] += share * LAVA_MESH_TETHER * (b->anchor[k] - c[k]);
-    const double lim = LAVA_MESH_SHAPE_LIMIT * r, lim2 = lim * lim;
-    const double kshape = share * LAVA_MESH_SHAPE_STIFFNESS;
+            tether[k] += share * LAVA_MH_TETHER * (b->anchor[k] - c[k]);
+    const double lim = LAVA_MH_SHAPE_LIMIT * r, lim2 = lim * lim;
+    const double kshape = share * LAVA_MH_SHAPE_STIFFNESS;
     double g2all = 0.0;
     uint32_t f4k0 = 0;
 #ifdef __SSE2__
@@ -510,8 +510,8 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
     for (uint32_t i = 0; i < n; i++) {
         double *gi = g + 3 * i;
         const double *xi = p + 3 * i;
-        if (i % LAVA_MESH_EDGE_BLOCK == 0) {
-            uint32_t i1 = i + LAVA_MESH_EDGE_BLOCK < n ? i + LAVA_MESH_EDGE_BLOCK : n;
+        if (i % LAVA_MH_EDGE_BLOCK == 0) {
+            uint32_t i1 = i + LAVA_MH_EDGE_BLOCK < n ? i + LAVA_MH_EDGE_BLOCK : n;
             blob_edge_forces(t, p, M, r, ke, kd, es[i], es[i1], f4);
             f4k0 = es[i];
         }
@@ -555,10 +555,10 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
         __m128d gxy, gz;
         if (!gathered) {
             /* The faces' normals summed in vface order (blob_gather's sums). */
-            const uint32_t *id = t->vface + LAVA_MESH_RING * i;
+            const uint32_t *id = t->vface + LAVA_MH_RING * i;
             __m128d zw = _mm_setzero_pd();
             gxy = zw;
-            for (int m = 0; m < LAVA_MESH_RING; m++) {
+            for (int m = 0; m < LAVA_MH_RING; m++) {
                 const double *rw = n4 + 3 * (size_t)id[m];
                 gxy = _mm_add_pd(gxy, _mm_loadu_pd(rw));
                 zw = _mm_add_sd(zw, _mm_load_sd(rw + 2));
@@ -592,7 +592,7 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
         kz = _mm_add_sd(kz, vz);
 #else
         if (!gathered)
-            blob_gather(n4, t->vface + LAVA_MESH_RING * i, gi);
+            blob_gather(n4, t->vface + LAVA_MH_RING * i, gi);
         double sx = ai[0], sy = ai[1], sz = ai[2];
         ai[0] = ai[1] = ai[2] = 0.0;
         for (uint32_t k = es[i]; k < es[i + 1]; k++) {
@@ -649,9 +649,9 @@ static void blob_forces(lava_sim *s, lava_mesh_blob *b, double h, double vk[3], 
 
 /* The rest of the step after the kick (vm: the mean velocity after it, summed; g2: the
    summed |g|^2). */
-static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3], double g2)
+static void blob_integrate(lava_sim *s, lava_mh_blob *b, double h, double vm[3], double g2)
 {
-    const lava_mesh_template *t = &s->tpl;
+    const lava_mh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
     double *restrict p = b->p, *restrict v = b->v;
     const double *restrict g = b->g;
@@ -691,8 +691,8 @@ static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3
         }
 #endif
     }
-    double drag = LAVA_MESH_DRAG + (b->state != LAVA_MESH_FREE ? LAVA_MESH_TETHER_DAMP : 0.0);
-    const double em = exp(-drag * h), es = exp(-LAVA_MESH_SURFACE_DRAG * h);
+    double drag = LAVA_MH_DRAG + (b->state != LAVA_MH_FREE ? LAVA_MH_TETHER_DAMP : 0.0);
+    const double em = exp(-drag * h), es = exp(-LAVA_MH_SURFACE_DRAG * h);
     /* The breathing rate g.v of the dragged velocities (computed, not stored: the final
        pass drags them again, the same operations, so the same values). */
     double rate = 0.0;
@@ -702,10 +702,10 @@ static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3
         double uz = vm[2] * em + (vi[2] - vm[2]) * es;
         rate += gi[0] * ux + gi[1] * uy + gi[2] * uz;
     }
-    double breath = 2.0 * LAVA_MESH_PRESSURE_DAMPING * sqrt(3.0 * s->k_pressure);
+    double breath = 2.0 * LAVA_MH_PRESSURE_DAMPING * sqrt(3.0 * s->k_pressure);
     double gamma = g2 > 0.0 ? (1.0 - exp(-breath * h)) * rate / g2 : 0.0;
 
-    const double vmax2 = LAVA_MESH_MAX_SPEED * LAVA_MESH_MAX_SPEED;
+    const double vmax2 = LAVA_MH_MAX_SPEED * LAVA_MH_MAX_SPEED;
 #ifdef __SSE2__
     const __m128d vmxy = _mm_loadu_pd(vm), vmz = _mm_load_sd(vm + 2);
     const __m128d vem = _mm_set1_pd(em), ves = _mm_set1_pd(es), vga = _mm_set1_pd(gamma);
@@ -724,7 +724,7 @@ static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3
         double s2 = _mm_cvtsd_f64(sq) + _mm_cvtsd_f64(_mm_unpackhi_pd(sq, sq)) +
                     _mm_cvtsd_f64(_mm_mul_sd(uz, uz));
         if (s2 > vmax2) {
-            __m128d f = _mm_set1_pd(LAVA_MESH_MAX_SPEED / sqrt(s2));
+            __m128d f = _mm_set1_pd(LAVA_MH_MAX_SPEED / sqrt(s2));
             uxy = _mm_mul_pd(uxy, f);
             uz = _mm_mul_sd(uz, f);
         }
@@ -752,7 +752,7 @@ static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3
             vi[k] = vm[k] * em + (vi[k] - vm[k]) * es - gamma * gi[k];
         double s2 = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2];
         if (s2 > vmax2) {
-            double f = LAVA_MESH_MAX_SPEED / sqrt(s2);
+            double f = LAVA_MH_MAX_SPEED / sqrt(s2);
             vi[0] *= f; vi[1] *= f; vi[2] *= f;
         }
         for (int k = 0; k < 3; k++) {
@@ -766,14 +766,14 @@ static void blob_integrate(lava_sim *s, lava_mesh_blob *b, double h, double vm[3
 #endif
 }
 
-void lava_mesh_blob_substep(lava_sim *s, lava_mesh_blob *b, double h)
+void lava_mh_blob_substep(lava_sim *s, lava_mh_blob *b, double h)
 {
     double vm[3] = {0.0, 0.0, 0.0}, g2 = 0.0;
     blob_forces(s, b, h, vm, &g2);
     blob_integrate(s, b, h, vm, g2);
 }
 
-void lava_mesh_glass_bounds(lava_sim *s)
+void lava_mh_glass_bounds(lava_sim *s)
 {
     /* Per band: the smaller radius at its two ends, less the most the radius can change
        over half a band (|dr/dy| <= sum i |c_i| / height, as t = y / height is in [0, 1]),
@@ -783,31 +783,31 @@ void lava_mesh_glass_bounds(lava_sim *s)
     for (int i = 1; i <= bot->degree; i++)
         slope += i * fabs(bot->coeff[i]);
     slope /= bot->height;
-    const double band = bot->height / LAVA_MESH_GLASS_BINS;
-    const double safe = bot->min_radius - LAVA_MESH_WALL_MARGIN;
+    const double band = bot->height / LAVA_MH_GLASS_BINS;
+    const double safe = bot->min_radius - LAVA_MH_WALL_MARGIN;
     const double safe2 = safe > 0.0 ? safe * safe : 0.0;
-    s->glass_bin_scale = LAVA_MESH_GLASS_BINS / bot->height;
-    for (int k = 0; k < LAVA_MESH_GLASS_BINS; k++) {
+    s->glass_bin_scale = LAVA_MH_GLASS_BINS / bot->height;
+    for (int k = 0; k < LAVA_MH_GLASS_BINS; k++) {
         double r0 = lava_bottle_radius(bot, k * band), r1 = lava_bottle_radius(bot, (k + 1) * band);
-        double lo = fmin(r0, r1) - 0.5 * slope * band - LAVA_MESH_WALL_MARGIN;
+        double lo = fmin(r0, r1) - 0.5 * slope * band - LAVA_MH_WALL_MARGIN;
         lo -= 1e-9 * (fabs(lo) + 1.0); /* rounding in the exact test */
         /* Never below the narrowest radius, the bound the test had before the bands. */
         s->glass_lo2[k] = fmax(lo > 0.0 ? lo * lo : 0.0, safe2);
     }
 }
 
-void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
+void lava_mh_blob_contain(lava_sim *s, lava_mh_blob *b, double h)
 {
     const uint32_t n = s->tpl.vertex_count;
     const lava_bottle *bot = &s->lamp.bottle;
-    const double m = LAVA_MESH_WALL_MARGIN, top = bot->height - m;
-    const double r = lava_mesh_blob_radius(s, b);
-    const double cap = fmax(LAVA_MESH_PUSH_CAP * r * s->tpl.mean_edge, 0.02);
-    const double slip = exp(-LAVA_MESH_FRICTION * h);
-    const double share_heat = 1.0 - exp(-LAVA_MESH_CONTACT_HEAT * h);
+    const double m = LAVA_MH_WALL_MARGIN, top = bot->height - m;
+    const double r = lava_mh_blob_radius(s, b);
+    const double cap = fmax(LAVA_MH_PUSH_CAP * r * s->tpl.mean_edge, 0.02);
+    const double slip = exp(-LAVA_MH_FRICTION * h);
+    const double share_heat = 1.0 - exp(-LAVA_MH_CONTACT_HEAT * h);
     const double vmass = b->volume_full * b->fill / n;
-    const double bin_scale = s->glass_bin_scale, last_bin = LAVA_MESH_GLASS_BINS - 1;
-    lava_mesh_pool *pool = &s->pool;
+    const double bin_scale = s->glass_bin_scale, last_bin = LAVA_MH_GLASS_BINS - 1;
+    lava_mh_pool *pool = &s->pool;
     const double pool_top = pool->top_max + m;
     /* The box in registers (min/max of the same values: the same box). */
     double lo0 = INFINITY, lo1 = INFINITY, lo2 = INFINITY;
@@ -818,7 +818,7 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
         if (b->pool_contact && x[1] < pool_top) {
             uint32_t col[4];
             double wt[4];
-            double hs = lava_mesh_pool_height(s, x[0], x[2], col, wt) + m;
+            double hs = lava_mh_pool_height(s, x[0], x[2], col, wt) + m;
             double depth = hs - x[1];
             if (depth > 0.0) {
                 x[1] += depth < cap ? depth : cap;
@@ -854,7 +854,7 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
         fb = fb > 0.0 ? fb : 0.0; /* also for NaN: repaired later, never a bad index */
         fb = fb < last_bin ? fb : last_bin;
         if (r2 > s->glass_lo2[(int)fb]) {
-            double R = lava_mesh_inner_radius(s, x[1]);
+            double R = lava_mh_inner_radius(s, x[1]);
             if (r2 > R * R) {
                 double rr = sqrt(r2), f = R / rr;
                 x[0] *= f;
@@ -868,8 +868,8 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
         }
         /* Contacts may have added speed: the clamp holds after them too. */
         double s2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-        if (s2 > LAVA_MESH_MAX_SPEED * LAVA_MESH_MAX_SPEED) {
-            double f = LAVA_MESH_MAX_SPEED / sqrt(s2);
+        if (s2 > LAVA_MH_MAX_SPEED * LAVA_MH_MAX_SPEED) {
+            double f = LAVA_MH_MAX_SPEED / sqrt(s2);
             v[0] *= f; v[1] *= f; v[2] *= f;
         }
         lo0 = x[0] < lo0 ? x[0] : lo0;
@@ -883,7 +883,7 @@ void lava_mesh_blob_contain(lava_sim *s, lava_mesh_blob *b, double h)
     b->bmax[0] = hi0; b->bmax[1] = hi1; b->bmax[2] = hi2;
 }
 
-int lava_mesh_blob_finite(const lava_sim *s, const lava_mesh_blob *b)
+int lava_mh_blob_finite(const lava_sim *s, const lava_mh_blob *b)
 {
     /* x * 0 is (+-)0 for a finite x and NaN otherwise; sums of those in several chains keep
        the loop free of one long dependency chain and, unlike a sum of the values, can never

@@ -31,7 +31,7 @@ static void col_cross(double *r, const double *a, const double *b)
    farthest vertex. Every fine face lies in that sphere, and so does every point the depth
    test finds inside (it is inside the cone from the centre to a face, nearer than the face,
    or nearer the centre than the face's mean radius), so a point outside it is outside. */
-static void col_sphere(const lava_sim *s, lava_mesh_blob *b)
+static void col_sphere(const lava_sim *s, lava_mh_blob *b)
 {
     const uint32_t n = s->tpl.vertex_count;
     const double *p = b->p;
@@ -78,9 +78,9 @@ static void col_sphere(const lava_sim *s, lava_mesh_blob *b)
 /* The blob's collision frame: its sphere (if not made yet), and per icosahedron face the plane
    through its three corners plus that plane pushed out to bound the face's whole patch of
    vertices. */
-static void col_frame(const lava_sim *s, lava_mesh_blob *b)
+static void col_frame(const lava_sim *s, lava_mh_blob *b)
 {
-    const lava_mesh_template *t = &s->tpl;
+    const lava_mh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
     if (b->frame_valid < 1)
         col_sphere(s, b);
@@ -161,14 +161,14 @@ static void col_frame(const lava_sim *s, lava_mesh_blob *b)
         b->fdi[f] = most[f];
 #endif
     for (int f = 0; f < 20; f++)
-        b->fdi[f] += LAVA_MESH_WALL_MARGIN;
+        b->fdi[f] += LAVA_MH_WALL_MARGIN;
     b->frame_valid = 2;
 }
 
-double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double x[3],
+double lava_mh_inside_depth(const lava_sim *s, lava_mh_blob *b, const double x[3],
                               double normal[3], uint32_t tri[3], double weight[3])
 {
-    const lava_mesh_template *t = &s->tpl;
+    const lava_mh_template *t = &s->tpl;
     if (b->frame_valid < 2)
         col_frame(s, b);
     double rel[3];
@@ -331,7 +331,7 @@ double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double
     return depth;
 }
 
-static int col_boxes_overlap(const lava_mesh_blob *a, const lava_mesh_blob *b, double pad)
+static int col_boxes_overlap(const lava_mh_blob *a, const lava_mh_blob *b, double pad)
 {
     for (int k = 0; k < 3; k++)
         if (a->bmin[k] > b->bmax[k] + pad || b->bmin[k] > a->bmax[k] + pad)
@@ -341,16 +341,16 @@ static int col_boxes_overlap(const lava_mesh_blob *a, const lava_mesh_blob *b, d
 
 /* Pushes the vertices of a that are inside b out along b's face normal (capped per pass) and
    stops their approach with an impulse shared with b's face (momentum kept). Returns the count. */
-static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b)
+static uint32_t col_push(const lava_sim *s, lava_mh_blob *a, lava_mh_blob *b)
 {
-    const lava_mesh_template *t = &s->tpl;
+    const lava_mh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
     double ma = a->volume_full * a->fill / n, mb = b->volume_full * b->fill / n;
     if (!(ma > 0.0) || !(mb > 0.0))
         return 0;
     double wa = 1.0 / ma, wb = 1.0 / mb;
-    double edge = fmin(lava_mesh_blob_radius(s, a), lava_mesh_blob_radius(s, b)) * t->mean_edge;
-    double cap = LAVA_MESH_PUSH_CAP * edge;
+    double edge = fmin(lava_mh_blob_radius(s, a), lava_mh_blob_radius(s, b)) * t->mean_edge;
+    double cap = LAVA_MH_PUSH_CAP * edge;
     /* b's sphere, grown by what pushes moved its vertices since it was made. */
     const double rb = b->fr + b->fpad, rb2 = rb * rb;
     uint32_t count = 0;
@@ -364,7 +364,7 @@ static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b
             continue;
         double nrm[3], w[3];
         uint32_t tri[3];
-        double depth = lava_mesh_inside_depth(s, b, x, nrm, tri, w);
+        double depth = lava_mh_inside_depth(s, b, x, nrm, tri, w);
         if (depth <= 0.0)
             continue;
         count++;
@@ -384,10 +384,10 @@ static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b
            parting at a speed that clears it over a few passes (the springs would pull a
            vertex moved alone straight back in). */
         double left = depth - push > 0.0 ? depth - push : 0.0;
-        double want = -LAVA_MESH_RESTITUTION * (vrel < 0.0 ? vrel : 0.0) +
-                      LAVA_MESH_SEPARATION * (left + 0.5 * push) / s->contact_dt;
-        if (want > LAVA_MESH_MAX_SEPARATION)
-            want = LAVA_MESH_MAX_SEPARATION;
+        double want = -LAVA_MH_RESTITUTION * (vrel < 0.0 ? vrel : 0.0) +
+                      LAVA_MH_SEPARATION * (left + 0.5 * push) / s->contact_dt;
+        if (want > LAVA_MH_MAX_SEPARATION)
+            want = LAVA_MH_MAX_SEPARATION;
         if (vrel < want) {
             double J = (want - vrel) / denom;
             for (int k = 0; k < 3; k++)
@@ -403,16 +403,16 @@ static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b
     return count;
 }
 
-void lava_mesh_collide(lava_sim *s)
+void lava_mh_collide(lava_sim *s)
 {
     for (uint32_t i = 0; i < s->max_blobs; i++)
         s->blobs[i].frame_valid = 0;
     for (uint32_t i = 0; i < s->max_blobs; i++) {
-        lava_mesh_blob *a = &s->blobs[i];
+        lava_mh_blob *a = &s->blobs[i];
         if (!a->alive)
             continue;
         for (uint32_t j = i + 1; j < s->max_blobs; j++) {
-            lava_mesh_blob *b = &s->blobs[j];
+            lava_mh_blob *b = &s->blobs[j];
             if (!b->alive || !col_boxes_overlap(a, b, 0.0))
                 continue;
             /* Both ways, each against the other's frame (built once per substep: the pushes
@@ -436,7 +436,7 @@ void lava_mesh_collide(lava_sim *s)
                 continue;
             a->contact_vertices += hits;
             b->contact_vertices += hits;
-            if (s->sim_time - s->touch_time[i][j] > LAVA_MESH_RECONTACT)
+            if (s->sim_time - s->touch_time[i][j] > LAVA_MH_RECONTACT)
                 s->collisions++;
             s->touch_time[i][j] = s->touch_time[j][i] = s->sim_time;
         }

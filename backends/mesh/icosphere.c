@@ -35,7 +35,7 @@ static void ico_normalise(double *v)
 }
 
 /* The 12 vertices, 30 edges and 20 outward faces of the unit icosahedron. */
-static void ico_base(lava_mesh_template *t, double corner[12][3], int edge_id[12][12])
+static void ico_base(lava_mh_template *t, double corner[12][3], int edge_id[12][12])
 {
     const double phi = (1.0 + sqrt(5.0)) / 2.0;
     const double base[12][3] = {{-1, phi, 0}, {1, phi, 0}, {-1, -phi, 0}, {1, -phi, 0},
@@ -84,7 +84,7 @@ static void ico_base(lava_mesh_template *t, double corner[12][3], int edge_id[12
 
 /* Id of the vertex k divisions from corner x towards corner y along their ico edge, and its
    position (always computed from the lower corner, so both faces agree bit for bit). */
-static uint32_t ico_edge_vertex(const lava_mesh_template *t, int edge_id[12][12],
+static uint32_t ico_edge_vertex(const lava_mh_template *t, int edge_id[12][12],
                                 double corner[12][3], uint32_t x, uint32_t y, int k)
 {
     int n = t->n;
@@ -100,7 +100,7 @@ static uint32_t ico_edge_vertex(const lava_mesh_template *t, int edge_id[12][12]
 
 /* Sorts the edges into the dashpot's waves (sim.h): wave of an edge = 1 + the latest wave of
    an earlier edge at either of its vertices. Returns 0 or -1. */
-static int ico_waves(lava_mesh_template *t)
+static int ico_waves(lava_mh_template *t)
 {
     const uint32_t ne = t->edge_count, nv = t->vertex_count;
     uint32_t *last = calloc(nv, sizeof *last), *wave = malloc(ne * sizeof *wave);
@@ -149,7 +149,7 @@ static int ico_waves(lava_mesh_template *t)
     return 0;
 }
 
-int lava_mesh_template_build(lava_mesh_template *t, int level)
+int lava_mh_template_build(lava_mh_template *t, int level)
 {
     memset(t, 0, sizeof *t);
     if (level < 0 || level > 3)
@@ -169,12 +169,12 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
     t->edge_len = calloc(t->edge_count, sizeof *t->edge_len);
     t->edge_rest_soa = calloc(3 * (size_t)t->edge_count, sizeof *t->edge_rest_soa);
     t->edge_start = calloc((size_t)t->vertex_count + 1, sizeof *t->edge_start);
-    t->vface = calloc(LAVA_MESH_RING * (size_t)t->vertex_count, sizeof *t->vface);
+    t->vface = calloc(LAVA_MH_RING * (size_t)t->vertex_count, sizeof *t->vface);
     t->grid = calloc(20 * (size_t)t->grid_stride, sizeof *t->grid);
     t->cell = calloc(20 * (size_t)n * n * 2, sizeof *t->cell);
     if (!t->rest || !t->faces || !t->edges || !t->face_adj || !t->edge_rest || !t->edge_len ||
         !t->grid || !t->cell || !t->edge_rest_soa || !t->edge_start || !t->vface) {
-        lava_mesh_template_free(t);
+        lava_mh_template_free(t);
         return -1;
     }
     double corner[12][3];
@@ -251,7 +251,7 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
             }
         }
     if (ne != t->edge_count) {
-        lava_mesh_template_free(t);
+        lava_mh_template_free(t);
         return -1;
     }
     qsort(t->edges, ne, 2 * sizeof *t->edges, ico_cmp_edge);
@@ -259,7 +259,7 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
     size_t nd = 3 * (size_t)t->face_count;
     uint64_t *keys = malloc(nd * sizeof *keys);
     if (!keys) {
-        lava_mesh_template_free(t);
+        lava_mh_template_free(t);
         return -1;
     }
     for (uint32_t f = 0; f < t->face_count; f++)
@@ -282,7 +282,7 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
             }
             if (lo >= nd || (keys[lo] & ~0xffffffull) != want) {
                 free(keys);
-                lava_mesh_template_free(t);
+                lava_mh_template_free(t);
                 return -1;
             }
             t->face_adj[3 * f + k] = (uint32_t)((keys[lo] & 0xffffffull) / 3);
@@ -302,19 +302,19 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
         for (int c = 0; c < 3; c++)
             t->edge_rest_soa[(size_t)c * ne + e] = t->edge_rest[3 * e + c];
     /* Each vertex's run of edges it is the a of (the edges are sorted by a), and its faces,
-       ascending, padded to LAVA_MESH_RING. */
+       ascending, padded to LAVA_MH_RING. */
     uint32_t nv = t->vertex_count, *fill = calloc(2 * (size_t)nv, sizeof *fill);
     if (!fill) {
-        lava_mesh_template_free(t);
+        lava_mh_template_free(t);
         return -1;
     }
-    for (size_t m = 0; m < LAVA_MESH_RING * (size_t)nv; m++)
+    for (size_t m = 0; m < LAVA_MH_RING * (size_t)nv; m++)
         t->vface[m] = t->face_count;
     int ok = 1;
     for (uint32_t e = 0; e < ne; e++) {
         t->edge_start[t->edges[2 * e] + 1]++;
         for (int k = 0; k < 2; k++)
-            if (++fill[t->edges[2 * e + k]] > LAVA_MESH_RING)
+            if (++fill[t->edges[2 * e + k]] > LAVA_MH_RING)
                 ok = 0;
     }
     for (uint32_t v = 0; v < nv; v++)
@@ -322,25 +322,25 @@ int lava_mesh_template_build(lava_mesh_template *t, int level)
     for (uint32_t f = 0; f < t->face_count; f++)
         for (int k = 0; k < 3; k++) {
             uint32_t v = t->faces[3 * f + k];
-            if (fill[nv + v] >= LAVA_MESH_RING) {
+            if (fill[nv + v] >= LAVA_MH_RING) {
                 ok = 0;
                 continue;
             }
-            t->vface[LAVA_MESH_RING * v + fill[nv + v]++] = f;
+            t->vface[LAVA_MH_RING * v + fill[nv + v]++] = f;
         }
     free(fill);
     if (!ok || ico_waves(t) != 0) {
-        lava_mesh_template_free(t);
+        lava_mh_template_free(t);
         return -1;
     }
     for (uint32_t v = 0; v < t->vertex_count; v++)
         for (int c = 0; c < 3; c++)
             t->rest_mean[c] += t->rest[3 * v + c] / t->vertex_count;
-    t->unit_volume = lava_mesh_volume(t, t->rest);
+    t->unit_volume = lava_mh_volume(t, t->rest);
     return 0;
 }
 
-void lava_mesh_template_free(lava_mesh_template *t)
+void lava_mh_template_free(lava_mh_template *t)
 {
     free(t->rest);
     free(t->faces);
@@ -359,7 +359,7 @@ void lava_mesh_template_free(lava_mesh_template *t)
     memset(t, 0, sizeof *t);
 }
 
-double lava_mesh_volume(const lava_mesh_template *t, const double *p)
+double lava_mh_volume(const lava_mh_template *t, const double *p)
 {
     /* Relative to the first vertex, so large coordinates lose no precision. */
     const double *o = p;

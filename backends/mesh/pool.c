@@ -22,14 +22,14 @@ static void pool_tri(uint32_t *idx, uint32_t *count, const double *pos, uint32_t
     idx[(*count)++] = flip ? b : c;
 }
 
-int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
+int lava_mh_pool_alloc(lava_mh_pool *p, int rings)
 {
     memset(p, 0, sizeof *p);
     if (rings < 1)
         return -1;
     p->rings = rings;
     p->top_count = 1u + 3u * (uint32_t)rings * (uint32_t)(rings + 1);
-    uint32_t rim = pool_ring_size(rings), rows = LAVA_MESH_POOL_SIDE_ROWS;
+    uint32_t rim = pool_ring_size(rings), rows = LAVA_MH_POOL_SIDE_ROWS;
     p->vertex_count = p->top_count + (rows + 1) * rim + 1 + rim;
     uint32_t tris = 6u * (uint32_t)rings * (uint32_t)rings + 2 * rows * rim + rim;
     p->index_count = 3 * tris;
@@ -55,7 +55,7 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
     if (!p->ring_start || !p->u || !p->theta || !p->cs || !p->sn || !p->heat_target ||
         !p->heat_decay || !p->heat_decay_melting || !p->h || !p->w || !p->t || !p->h_rest ||
         !p->acc || !p->tmp || !p->nbr_start || !p->nbr || !p->indices || !p->pos) {
-        lava_mesh_pool_free(p);
+        lava_mh_pool_free(p);
         return -1;
     }
     for (int i = 0; i <= rings; i++) {
@@ -63,7 +63,7 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
         for (uint32_t k = 0; k < pool_ring_size(i); k++) {
             uint32_t id = p->ring_start[i] + k;
             p->u[id] = (double)i / rings;
-            p->theta[id] = 2.0 * LAVA_MESH_PI * k / pool_ring_size(i);
+            p->theta[id] = 2.0 * LAVA_MH_PI * k / pool_ring_size(i);
             p->cs[id] = cos(p->theta[id]);
             p->sn[id] = sin(p->theta[id]);
         }
@@ -96,7 +96,7 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
     uint32_t *deg = p->nbr_start;
     uint32_t *pairs = malloc(6 * (size_t)top_tris * sizeof *pairs);
     if (!pairs) {
-        lava_mesh_pool_free(p);
+        lava_mh_pool_free(p);
         return -1;
     }
     uint32_t np = 0;
@@ -115,7 +115,7 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
         free(pairs);
         free(tmpdeg);
         free(tmplist);
-        lava_mesh_pool_free(p);
+        lava_mh_pool_free(p);
         return -1;
     }
     for (uint32_t k = 0; k < np; k++)
@@ -139,7 +139,7 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
     uint32_t side = p->top_count;
     for (uint32_t r = 0; r <= rows; r++)
         for (uint32_t k = 0; k < rim; k++) {
-            double th = 2.0 * LAVA_MESH_PI * k / rim;
+            double th = 2.0 * LAVA_MH_PI * k / rim;
             double *x = pos + 3 * (side + r * rim + k);
             x[0] = cos(th);
             x[1] = 1.0 - (double)r / rows;
@@ -149,14 +149,14 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
         for (uint32_t k = 0; k < rim; k++) {
             uint32_t a = side + r * rim + k, b = side + r * rim + (k + 1) % rim;
             uint32_t c = a + rim, d = b + rim;
-            double th = 2.0 * LAVA_MESH_PI * (k + 0.5) / rim, out[3] = {cos(th), 0, sin(th)};
+            double th = 2.0 * LAVA_MH_PI * (k + 0.5) / rim, out[3] = {cos(th), 0, sin(th)};
             pool_tri(p->indices, &count, pos, a, b, d, out);
             pool_tri(p->indices, &count, pos, a, d, c, out);
         }
     uint32_t centre = side + (rows + 1) * rim, ring = centre + 1;
     pos[3 * centre] = pos[3 * centre + 1] = pos[3 * centre + 2] = 0.0;
     for (uint32_t k = 0; k < rim; k++) {
-        double th = 2.0 * LAVA_MESH_PI * k / rim;
+        double th = 2.0 * LAVA_MH_PI * k / rim;
         pos[3 * (ring + k)] = cos(th);
         pos[3 * (ring + k) + 1] = 0.0;
         pos[3 * (ring + k) + 2] = sin(th);
@@ -166,7 +166,7 @@ int lava_mesh_pool_alloc(lava_mesh_pool *p, int rings)
     return count == p->index_count ? 0 : -1;
 }
 
-void lava_mesh_pool_free(lava_mesh_pool *p)
+void lava_mh_pool_free(lava_mh_pool *p)
 {
     free(p->ring_start);
     free(p->u);
@@ -192,8 +192,8 @@ void lava_mesh_pool_free(lava_mesh_pool *p)
 /* Moves the whole surface and its rest shape up by dy (clamped to the glass). */
 static void pool_shift(lava_sim *s, double dy)
 {
-    lava_mesh_pool *p = &s->pool;
-    double lo = LAVA_MESH_WALL_MARGIN, hi = s->lamp.bottle.height - LAVA_MESH_WALL_MARGIN;
+    lava_mh_pool *p = &s->pool;
+    double lo = LAVA_MH_WALL_MARGIN, hi = s->lamp.bottle.height - LAVA_MH_WALL_MARGIN;
     p->level += dy;
     for (uint32_t k = 0; k < p->top_count; k++) {
         p->h[k] = fmin(hi, fmax(lo, p->h[k] + dy));
@@ -205,10 +205,10 @@ static void pool_shift(lava_sim *s, double dy)
    surface's area (wax is incompressible, so the pool's level follows its volume at once). */
 static void pool_correct(lava_sim *s)
 {
-    lava_mesh_pool *p = &s->pool;
-    lava_mesh_pool_mesh(s);
-    double r = lava_mesh_inner_radius(s, p->level);
-    double area = LAVA_MESH_PI * fmax(r * r, 1e-6);
+    lava_mh_pool *p = &s->pool;
+    lava_mh_pool_mesh(s);
+    double r = lava_mh_inner_radius(s, p->level);
+    double area = LAVA_MH_PI * fmax(r * r, 1e-6);
     double dy = (p->volume_target - p->volume) / area;
     /* A large miss (a neck, a clamped surface) is closed over several steps, not at once. */
     double most = 0.05 * s->lamp.bottle.height;
@@ -225,15 +225,15 @@ static double pool_glass_volume(const lava_sim *s, double y)
     const int n = 64;
     double sum = 0.0, h = y / n;
     for (int i = 0; i <= n; i++) {
-        double r = lava_mesh_inner_radius(s, i * h);
+        double r = lava_mh_inner_radius(s, i * h);
         sum += (i == 0 || i == n ? 1.0 : (i & 1) ? 4.0 : 2.0) * r * r;
     }
-    return LAVA_MESH_PI * sum * h / 3.0;
+    return LAVA_MH_PI * sum * h / 3.0;
 }
 
-void lava_mesh_pool_init(lava_sim *s, double volume)
+void lava_mh_pool_init(lava_sim *s, double volume)
 {
-    lava_mesh_pool *p = &s->pool;
+    lava_mh_pool *p = &s->pool;
     p->volume_target = volume;
     /* The flat level holding `volume`: bisection (the glass volume grows with height; a
        fixed point could settle on a neck of the same radius higher up). */
@@ -247,22 +247,22 @@ void lava_mesh_pool_init(lava_sim *s, double volume)
     }
     p->level = 0.5 * (lo + hi);
     double top = s->lamp.bottle.height * 0.9;
-    p->level = fmin(fmax(p->level, LAVA_MESH_WALL_MARGIN), top);
+    p->level = fmin(fmax(p->level, LAVA_MH_WALL_MARGIN), top);
     for (uint32_t k = 0; k < p->top_count; k++) {
         p->h[k] = p->h_rest[k] = p->level;
         p->w[k] = 0.0;
-        p->t[k] = lava_mesh_liquid_t(s, 0.0);
+        p->t[k] = lava_mh_liquid_t(s, 0.0);
     }
-    p->ref_radius = lava_mesh_inner_radius(s, p->level);
+    p->ref_radius = lava_mh_inner_radius(s, p->level);
     /* Ripple coupling from the ripple speed over the ring spacing. */
     double dx = fmax(p->ref_radius / p->rings, 1e-3);
-    p->wave = (LAVA_MESH_POOL_WAVE / dx) * (LAVA_MESH_POOL_WAVE / dx);
+    p->wave = (LAVA_MH_POOL_WAVE / dx) * (LAVA_MH_POOL_WAVE / dx);
     /* The surface steps once per contact pass: keep it stable there (6 neighbours a column;
        only a glass narrower than a few mm would need this). */
-    double limit = 2.0 * LAVA_MESH_SAFETY / LAVA_MESH_H_OUTER;
-    p->wave = fmin(p->wave, (limit * limit - LAVA_MESH_POOL_RESTORE) / 12.0);
-    p->column_mass = LAVA_MESH_PI * p->ref_radius * p->ref_radius / p->top_count *
-                     LAVA_MESH_POOL_LAYER;
+    double limit = 2.0 * LAVA_MH_SAFETY / LAVA_MH_H_OUTER;
+    p->wave = fmin(p->wave, (limit * limit - LAVA_MH_POOL_RESTORE) / 12.0);
+    p->column_mass = LAVA_MH_PI * p->ref_radius * p->ref_radius / p->top_count *
+                     LAVA_MH_POOL_LAYER;
     for (int it = 0; it < 8; it++)
         pool_correct(s);
     p->top_max = p->level;
@@ -271,17 +271,17 @@ void lava_mesh_pool_init(lava_sim *s, double volume)
 /* Smooth 0..1 step of the wax's melt over its melting range. */
 static double pool_melt(double t)
 {
-    double x = (t - (LAVA_MESH_MELT_T - LAVA_MESH_MELT_RANGE)) / (2.0 * LAVA_MESH_MELT_RANGE);
+    double x = (t - (LAVA_MH_MELT_T - LAVA_MH_MELT_RANGE)) / (2.0 * LAVA_MH_MELT_RANGE);
     x = x < 0.0 ? 0.0 : x > 1.0 ? 1.0 : x;
     return x * x * (3.0 - 2.0 * x);
 }
 
-void lava_mesh_pool_heat(lava_sim *s, double dt)
+void lava_mh_pool_heat(lava_sim *s, double dt)
 {
-    lava_mesh_pool *p = &s->pool;
-    const double rate0 = LAVA_MESH_BULB_RATE * s->param[LAVA_MP_HEAT] * s->lamp.bulb_power / 25.0;
-    const double cool = s->param[LAVA_MP_COOLING] * LAVA_MESH_POOL_COOL;
-    const double tl = lava_mesh_liquid_t(s, 0.0);
+    lava_mh_pool *p = &s->pool;
+    const double rate0 = LAVA_MH_BULB_RATE * s->param[LAVA_MHP_HEAT] * s->lamp.bulb_power / 25.0;
+    const double cool = s->param[LAVA_MHP_COOLING] * LAVA_MH_POOL_COOL;
+    const double tl = lava_mh_liquid_t(s, 0.0);
     const double sig2 = s->bulb_sigma * s->bulb_sigma;
     /* Heating and its exact decay per column depend only on these: cached (the host's step
        is fixed, so this is computed once, not every step). */
@@ -294,20 +294,20 @@ void lava_mesh_pool_heat(lava_sim *s, double dt)
             p->heat_target[k] = rate > 0.0 ? (H + cool * tl) / rate : 0.0;
             p->heat_decay[k] = rate > 0.0 ? exp(-rate * dt) : 1.0;
             p->heat_decay_melting[k] =
-                rate > 0.0 ? exp(-rate * dt / (1.0 + LAVA_MESH_LATENT)) : 1.0;
+                rate > 0.0 ? exp(-rate * dt / (1.0 + LAVA_MH_LATENT)) : 1.0;
         }
     }
     /* Inside the melting range the latent heat makes the pool's wax take 1 + LATENT times as
        long to change temperature: a cold pool melts through before the first blob rises. */
-    const double melt_lo = LAVA_MESH_MELT_T - LAVA_MESH_MELT_RANGE;
-    const double melt_hi = LAVA_MESH_MELT_T + LAVA_MESH_MELT_RANGE;
+    const double melt_lo = LAVA_MH_MELT_T - LAVA_MH_MELT_RANGE;
+    const double melt_hi = LAVA_MH_MELT_T + LAVA_MH_MELT_RANGE;
     for (uint32_t k = 0; k < p->top_count; k++) {
         double t = p->t[k];
         double decay = t > melt_lo && t < melt_hi ? p->heat_decay_melting[k] : p->heat_decay[k];
         p->t[k] = p->heat_target[k] + (t - p->heat_target[k]) * decay;
     }
     /* Conduction between neighbouring columns: a convex blend, so it stays in range. */
-    double mix = 1.0 - exp(-LAVA_MESH_POOL_CONDUCT * dt);
+    double mix = 1.0 - exp(-LAVA_MH_POOL_CONDUCT * dt);
     for (uint32_t k = 0; k < p->top_count; k++) {
         double sum = 0.0;
         uint32_t d = p->nbr_start[k + 1] - p->nbr_start[k];
@@ -320,33 +320,33 @@ void lava_mesh_pool_heat(lava_sim *s, double dt)
         p->t[k] = t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t;
     }
     /* The rest shape: level plus a bulge where the wax is molten, none at the glass. */
-    double r = lava_mesh_inner_radius(s, p->level);
+    double r = lava_mh_inner_radius(s, p->level);
     p->ref_radius = r > 1e-3 ? r : 1e-3;
-    double depth = p->volume_target / (LAVA_MESH_PI * p->ref_radius * p->ref_radius);
+    double depth = p->volume_target / (LAVA_MH_PI * p->ref_radius * p->ref_radius);
     p->bulge_scale =
-        fmin(LAVA_MESH_POOL_BULGE * depth, LAVA_MESH_POOL_BULGE_MAX * s->bottom_radius);
+        fmin(LAVA_MH_POOL_BULGE * depth, LAVA_MH_POOL_BULGE_MAX * s->bottom_radius);
     for (uint32_t k = 0; k < p->top_count; k++) {
         double edge = 1.0 - p->u[k] * p->u[k];
         p->h_rest[k] = p->level + p->bulge_scale * pool_melt(p->t[k]) * edge * edge;
     }
 }
 
-void lava_mesh_pool_substep(lava_sim *s, double h)
+void lava_mh_pool_substep(lava_sim *s, double h)
 {
-    lava_mesh_pool *p = &s->pool;
-    const double lo = LAVA_MESH_WALL_MARGIN, hi = s->lamp.bottle.height - LAVA_MESH_WALL_MARGIN;
+    lava_mh_pool *p = &s->pool;
+    const double lo = LAVA_MH_WALL_MARGIN, hi = s->lamp.bottle.height - LAVA_MH_WALL_MARGIN;
     for (uint32_t k = 0; k < p->top_count; k++) {
         double lap = 0.0;
         for (uint32_t m = p->nbr_start[k]; m < p->nbr_start[k + 1]; m++)
             lap += p->h[p->nbr[m]] - p->h[k];
-        p->acc[k] = p->wave * lap + LAVA_MESH_POOL_RESTORE * (p->h_rest[k] - p->h[k]) -
-                    LAVA_MESH_POOL_DAMP * p->w[k];
+        p->acc[k] = p->wave * lap + LAVA_MH_POOL_RESTORE * (p->h_rest[k] - p->h[k]) -
+                    LAVA_MH_POOL_DAMP * p->w[k];
     }
     double top = -INFINITY;
     for (uint32_t k = 0; k < p->top_count; k++) {
         p->w[k] += h * p->acc[k];
-        if (p->w[k] > LAVA_MESH_MAX_SPEED) p->w[k] = LAVA_MESH_MAX_SPEED;
-        if (p->w[k] < -LAVA_MESH_MAX_SPEED) p->w[k] = -LAVA_MESH_MAX_SPEED;
+        if (p->w[k] > LAVA_MH_MAX_SPEED) p->w[k] = LAVA_MH_MAX_SPEED;
+        if (p->w[k] < -LAVA_MH_MAX_SPEED) p->w[k] = -LAVA_MH_MAX_SPEED;
         p->h[k] += h * p->w[k];
         if (p->h[k] < lo || p->h[k] > hi) {
             p->h[k] = p->h[k] < lo ? lo : hi;
@@ -358,7 +358,7 @@ void lava_mesh_pool_substep(lava_sim *s, double h)
 }
 
 /* Value weights of ring i at angle th (radians in [0, 2 pi)): up to two columns. */
-static int pool_ring_weights(const lava_mesh_pool *p, int i, double th, double f, uint32_t *col,
+static int pool_ring_weights(const lava_mh_pool *p, int i, double th, double f, uint32_t *col,
                              double *wt)
 {
     if (i == 0) {
@@ -367,7 +367,7 @@ static int pool_ring_weights(const lava_mesh_pool *p, int i, double th, double f
         return 1;
     }
     uint32_t n = pool_ring_size(i);
-    double x = th / (2.0 * LAVA_MESH_PI) * n;
+    double x = th / (2.0 * LAVA_MH_PI) * n;
     uint32_t k = (uint32_t)x;
     double g = x - k;
     k %= n;
@@ -378,10 +378,10 @@ static int pool_ring_weights(const lava_mesh_pool *p, int i, double th, double f
     return 2;
 }
 
-double lava_mesh_pool_height(const lava_sim *s, double x, double z, uint32_t col[4],
+double lava_mh_pool_height(const lava_sim *s, double x, double z, uint32_t col[4],
                              double wt[4])
 {
-    const lava_mesh_pool *p = &s->pool;
+    const lava_mh_pool *p = &s->pool;
     double rho = sqrt(x * x + z * z), u = rho / p->ref_radius * p->rings;
     if (!(u >= 0.0))
         u = 0.0;
@@ -393,8 +393,8 @@ double lava_mesh_pool_height(const lava_sim *s, double x, double z, uint32_t col
     }
     double th = atan2(z, x);
     if (th < 0.0)
-        th += 2.0 * LAVA_MESH_PI;
-    if (!(th >= 0.0 && th < 2.0 * LAVA_MESH_PI))
+        th += 2.0 * LAVA_MH_PI;
+    if (!(th >= 0.0 && th < 2.0 * LAVA_MH_PI))
         th = 0.0;
     for (int k = 0; k < 4; k++) {
         col[k] = 0;
@@ -408,23 +408,23 @@ double lava_mesh_pool_height(const lava_sim *s, double x, double z, uint32_t col
     return hgt;
 }
 
-void lava_mesh_pool_mesh(lava_sim *s)
+void lava_mh_pool_mesh(lava_sim *s)
 {
-    lava_mesh_pool *p = &s->pool;
+    lava_mh_pool *p = &s->pool;
     double *pos = p->pos;
     for (uint32_t k = 0; k < p->top_count; k++) {
-        double r = p->u[k] * lava_mesh_inner_radius(s, p->h[k]);
+        double r = p->u[k] * lava_mh_inner_radius(s, p->h[k]);
         pos[3 * k] = r * p->cs[k];
         pos[3 * k + 1] = p->h[k];
         pos[3 * k + 2] = r * p->sn[k];
     }
-    uint32_t rim = pool_ring_size(p->rings), rows = LAVA_MESH_POOL_SIDE_ROWS;
+    uint32_t rim = pool_ring_size(p->rings), rows = LAVA_MH_POOL_SIDE_ROWS;
     uint32_t rim0 = p->ring_start[p->rings], side = p->top_count;
     for (uint32_t r = 0; r <= rows; r++)
         for (uint32_t k = 0; k < rim; k++) {
             double y = p->h[rim0 + k] * (1.0 - (double)r / rows);
-            y = fmax(y, r == rows ? 0.0 : LAVA_MESH_WALL_MARGIN);
-            double R = lava_mesh_inner_radius(s, y);
+            y = fmax(y, r == rows ? 0.0 : LAVA_MH_WALL_MARGIN);
+            double R = lava_mh_inner_radius(s, y);
             double *x = pos + 3 * (side + r * rim + k);
             x[0] = R * p->cs[rim0 + k];
             x[1] = r == rows ? 0.0 : y;
@@ -447,14 +447,14 @@ void lava_mesh_pool_mesh(lava_sim *s)
     p->centroid_y = v6 != 0.0 ? my / v6 : p->level * 0.5;
 }
 
-void lava_mesh_pool_volume_fix(lava_sim *s) { pool_correct(s); }
+void lava_mh_pool_volume_fix(lava_sim *s) { pool_correct(s); }
 
-void lava_mesh_pool_drain(lava_sim *s, double x, double z, double radius, double rate, double dt)
+void lava_mh_pool_drain(lava_sim *s, double x, double z, double radius, double rate, double dt)
 {
-    lava_mesh_pool *p = &s->pool;
+    lava_mh_pool *p = &s->pool;
     if (!(radius > 0.0) || !(rate > 0.0))
         return;
-    double tl = lava_mesh_liquid_t(s, 0.0);
+    double tl = lava_mh_liquid_t(s, 0.0);
     for (uint32_t k = 0; k < p->top_count; k++) {
         double r = p->u[k] * p->ref_radius;
         double dx = r * p->cs[k] - x, dz = r * p->sn[k] - z;
@@ -467,9 +467,9 @@ void lava_mesh_pool_drain(lava_sim *s, double x, double z, double radius, double
     }
 }
 
-double lava_mesh_pool_centre_temperature(const lava_sim *s, double radius)
+double lava_mh_pool_centre_temperature(const lava_sim *s, double radius)
 {
-    const lava_mesh_pool *p = &s->pool;
+    const lava_mh_pool *p = &s->pool;
     double sum = 0.0;
     uint32_t n = 0;
     for (uint32_t k = 0; k < p->top_count; k++)

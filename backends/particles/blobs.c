@@ -6,11 +6,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-int lava_pblobs_reserve(lava_pblobs *b, uint32_t n)
+int lava_pt_blobs_reserve(lava_pt_blobs *b, uint32_t n)
 {
     if (n < 1)
         n = 1;
-    if (lava_pgrid_reserve(&b->grid, n) != 0)
+    if (lava_pt_grid_reserve(&b->grid, n) != 0)
         return -1;
     if (n <= b->cap)
         return 0;
@@ -30,13 +30,13 @@ int lava_pblobs_reserve(lava_pblobs *b, uint32_t n)
     return 0;
 }
 
-void lava_pblobs_reset(lava_pblobs *b, uint32_t n)
+void lava_pt_blobs_reset(lava_pt_blobs *b, uint32_t n)
 {
     for (uint32_t i = 0; i < n; i++)
         b->parent[i] = i;
 }
 
-uint32_t lava_pblobs_find(lava_pblobs *b, uint32_t i)
+uint32_t lava_pt_blobs_find(lava_pt_blobs *b, uint32_t i)
 {
     uint32_t *p = b->parent;
     while (p[i] != i) {
@@ -46,9 +46,9 @@ uint32_t lava_pblobs_find(lava_pblobs *b, uint32_t i)
     return i;
 }
 
-int lava_pblobs_union(lava_pblobs *b, uint32_t i, uint32_t j)
+int lava_pt_blobs_union(lava_pt_blobs *b, uint32_t i, uint32_t j)
 {
-    uint32_t ri = lava_pblobs_find(b, i), rj = lava_pblobs_find(b, j);
+    uint32_t ri = lava_pt_blobs_find(b, i), rj = lava_pt_blobs_find(b, j);
     if (ri == rj)
         return 0;
     /* The smaller index becomes the root: deterministic, and components() relies on it. */
@@ -67,34 +67,34 @@ static inline double dist2(const float *x, const float *y, const float *z, uint3
 
 /* Joins pairs between two runs of one label: when both runs are already joined internally
    one hit is enough; otherwise every pair is looked at. */
-static void join_runs(lava_pblobs *b, const float *x, const float *y, const float *z,
+static void join_runs(lava_pt_blobs *b, const float *x, const float *y, const float *z,
                       const uint32_t *ra, uint32_t na, const uint32_t *rb, uint32_t nb,
                       double d2, int unified)
 {
     if (unified) {
-        if (lava_pblobs_find(b, ra[0]) == lava_pblobs_find(b, rb[0]))
+        if (lava_pt_blobs_find(b, ra[0]) == lava_pt_blobs_find(b, rb[0]))
             return;
         for (uint32_t p = 0; p < na; p++)
             for (uint32_t q = 0; q < nb; q++)
                 if (dist2(x, y, z, ra[p], rb[q]) < d2) {
-                    lava_pblobs_union(b, ra[p], rb[q]);
+                    lava_pt_blobs_union(b, ra[p], rb[q]);
                     return;
                 }
         return;
     }
     for (uint32_t p = 0; p < na; p++)
         for (uint32_t q = 0; q < nb; q++)
-            if (lava_pblobs_find(b, ra[p]) != lava_pblobs_find(b, rb[q]) &&
+            if (lava_pt_blobs_find(b, ra[p]) != lava_pt_blobs_find(b, rb[q]) &&
                 dist2(x, y, z, ra[p], rb[q]) < d2)
-                lava_pblobs_union(b, ra[p], rb[q]);
+                lava_pt_blobs_union(b, ra[p], rb[q]);
 }
 
-int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const float *z,
+int lava_pt_blobs_connect(lava_pt_blobs *b, const float *x, const float *y, const float *z,
                         const uint32_t *label, uint32_t n, double d)
 {
     if (n < 2 || !(d > 0.0))
         return 0;
-    if (lava_pblobs_reserve(b, n) != 0)
+    if (lava_pt_blobs_reserve(b, n) != 0)
         return -1;
 
     /* Bounding box of the particles (non-finite coordinates are left out of it). */
@@ -129,7 +129,7 @@ int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const fl
         /* Every pair is closer than d: each label is one set. */
         for (uint32_t k = 1; k < n; k++)
             if (label[b->by_label[k]] == label[b->by_label[k - 1]])
-                lava_pblobs_union(b, b->by_label[k - 1], b->by_label[k]);
+                lava_pt_blobs_union(b, b->by_label[k - 1], b->by_label[k]);
         return 0;
     }
 
@@ -143,10 +143,10 @@ int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const fl
     for (int k = 0; k < 3; k++)
         volume *= fmax(hi_pad[k] - lo[k], 1e-6);
     double cell = 0.5 * d >= 2.0 * cbrt(volume / n) ? 0.5 * d : d;
-    if (lava_pgrid_setup(&b->grid, lo, hi_pad, cell, max_cells) != 0)
+    if (lava_pt_grid_setup(&b->grid, lo, hi_pad, cell, max_cells) != 0)
         return -1;
-    lava_pgrid *g = &b->grid;
-    lava_pgrid_build(g, x, y, z, n, b->by_label);
+    lava_pt_grid *g = &b->grid;
+    lava_pt_grid_build(g, x, y, z, n, b->by_label);
     int reach = (int)ceil(d * g->inv_cell);
     if (reach < 1)
         reach = 1;
@@ -168,13 +168,13 @@ int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const fl
                 r1++;
             if (unified) {
                 for (uint32_t k = r0 + 1; k < r1; k++)
-                    lava_pblobs_union(b, A[r0], A[k]);
+                    lava_pt_blobs_union(b, A[r0], A[k]);
             } else {
                 for (uint32_t p = r0; p < r1; p++)
                     for (uint32_t q = p + 1; q < r1; q++)
-                        if (lava_pblobs_find(b, A[p]) != lava_pblobs_find(b, A[q]) &&
+                        if (lava_pt_blobs_find(b, A[p]) != lava_pt_blobs_find(b, A[q]) &&
                             dist2(x, y, z, A[p], A[q]) < d2)
-                            lava_pblobs_union(b, A[p], A[q]);
+                            lava_pt_blobs_union(b, A[p], A[q]);
             }
             r0 = r1;
         }
@@ -218,22 +218,22 @@ int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const fl
     return 0;
 }
 
-uint32_t lava_pblobs_components(lava_pblobs *b, uint32_t n, uint32_t *comp)
+uint32_t lava_pt_blobs_components(lava_pt_blobs *b, uint32_t n, uint32_t *comp)
 {
     uint32_t count = 0;
     for (uint32_t i = 0; i < n; i++) {
-        uint32_t r = lava_pblobs_find(b, i);
+        uint32_t r = lava_pt_blobs_find(b, i);
         /* Roots are their set's smallest index, so a root is met before its members. */
         comp[i] = r == i ? count++ : comp[r];
     }
     return count;
 }
 
-void lava_pblobs_free(lava_pblobs *b)
+void lava_pt_blobs_free(lava_pt_blobs *b)
 {
     free(b->parent);
     free(b->by_label);
     free(b->count);
-    lava_pgrid_free(&b->grid);
+    lava_pt_grid_free(&b->grid);
     memset(b, 0, sizeof *b);
 }

@@ -22,7 +22,7 @@ static void check_particles(lava_sim *s)
             s->non_finite_found++;
             s->t[i] = 0.0f;
         }
-        if (lava_particles_clear_of_glass(s, i))
+        if (lava_pt_clear_of_glass(s, i))
             continue; /* inside, finite: nothing to count or repair */
         double x = s->x[i], y = s->y[i], z = s->z[i];
         if (isfinite(x) && isfinite(y) && isfinite(z)) {
@@ -30,12 +30,12 @@ static void check_particles(lava_sim *s)
             if (y < 0.0 || y > b->height || x * x + z * z > r * r)
                 s->outside_found++;
         }
-        lava_particles_contain(s, i); /* counts and repairs non-finite positions */
+        lava_pt_contain(s, i); /* counts and repairs non-finite positions */
     }
 }
 
 /* Counts blob pairs that started touching: pairs are remembered by id (so relabelling does
-   not make an old contact look new) for LAVA_PP_RECONTACT seconds after they last touched, so a
+   not make an old contact look new) for LAVA_PT_RECONTACT seconds after they last touched, so a
    resting contact that flickers counts once. */
 static void count_collisions(lava_sim *s, int count_events)
 {
@@ -62,7 +62,7 @@ static void count_collisions(lava_sim *s, int count_events)
         if (u == 0 || s->cur_pairs[k] != s->cur_pairs[u - 1])
             s->cur_pairs[u++] = s->cur_pairs[k];
     /* Merge the remembered pairs (prev, sorted) with this pass's into mem, then swap. */
-    uint32_t p = 0, q = 0, out = 0, cap = LAVA_PP_CONTACT_SET;
+    uint32_t p = 0, q = 0, out = 0, cap = LAVA_PT_CONTACT_SET;
     double now = s->sim_time;
     while ((p < s->prev_pair_count || q < u) && out < cap) {
         if (q < u && (p >= s->prev_pair_count || s->cur_pairs[q] < s->prev_pairs[p])) {
@@ -71,13 +71,13 @@ static void count_collisions(lava_sim *s, int count_events)
             s->mem_pairs[out] = s->cur_pairs[q++];
             s->mem_time[out++] = now;
         } else if (q < u && s->cur_pairs[q] == s->prev_pairs[p]) {
-            if (count_events && now - s->prev_time[p] > LAVA_PP_RECONTACT)
+            if (count_events && now - s->prev_time[p] > LAVA_PT_RECONTACT)
                 s->collisions++;
             s->mem_pairs[out] = s->cur_pairs[q++];
             s->mem_time[out++] = now;
             p++;
         } else {
-            if (now - s->prev_time[p] <= LAVA_PP_RECONTACT) {
+            if (now - s->prev_time[p] <= LAVA_PT_RECONTACT) {
                 s->mem_pairs[out] = s->prev_pairs[p];
                 s->mem_time[out++] = s->prev_time[p];
             }
@@ -99,7 +99,7 @@ static void count_collisions(lava_sim *s, int count_events)
    Returns 1 if it did, 0 if the cell-list search must do it. */
 static int list_connect(lava_sim *s)
 {
-    if (!(s->split <= fmax(s->cutoff, s->contact)) || lava_particles_fresh_neighbours(s) != 0)
+    if (!(s->split <= fmax(s->cutoff, s->contact)) || lava_pt_fresh_neighbours(s) != 0)
         return 0;
     const float d2 = (float)(s->split * s->split);
     for (uint32_t i = 0; i < s->n; i++)
@@ -109,12 +109,12 @@ static int list_connect(lava_sim *s)
                 continue;
             float dx = s->x[j] - s->x[i], dy = s->y[j] - s->y[i], dz = s->z[j] - s->z[i];
             if (dx * dx + dy * dy + dz * dz < d2)
-                lava_pblobs_union(&s->uf, i, j);
+                lava_pt_blobs_union(&s->uf, i, j);
         }
     return 1;
 }
 
-int lava_particles_blob_pass(lava_sim *s, int count_events)
+int lava_pt_blob_pass(lava_sim *s, int count_events)
 {
     const uint32_t n = s->n;
     if (s->blob_count == 0) {
@@ -130,9 +130,9 @@ int lava_particles_blob_pass(lava_sim *s, int count_events)
     count_collisions(s, count_events);
 
     /* Components: same-blob pairs closer than D, plus hot contacts with the pool. */
-    lava_pblobs_reset(&s->uf, n);
+    lava_pt_blobs_reset(&s->uf, n);
     if (!list_connect(s) &&
-        lava_pblobs_connect(&s->uf, s->x, s->y, s->z, s->blob, n, s->split) != 0)
+        lava_pt_blobs_connect(&s->uf, s->x, s->y, s->z, s->blob, n, s->split) != 0)
         return -1;
     /* Merges: a blob that has settled on the pool (not rising away from it, as one that has
        just split off is) joins it where they touch, once both sides are warm. */
@@ -145,14 +145,14 @@ int lava_particles_blob_pass(lava_sim *s, int count_events)
     for (uint32_t k = 0; k < s->contact_count; k++) {
         uint32_t i = s->contacts[2 * k], j = s->contacts[2 * k + 1];
         uint32_t bi = s->blob[i], bj = s->blob[j];
-        if (s->t[i] < LAVA_PP_MERGE_T || s->t[j] < LAVA_PP_MERGE_T)
+        if (s->t[i] < LAVA_PT_MERGE_T || s->t[j] < LAVA_PT_MERGE_T)
             continue;
-        if ((s->blob_grounded[bi] && s->blob_vy[bj] <= LAVA_PP_SETTLED_SPEED) ||
-            (s->blob_grounded[bj] && s->blob_vy[bi] <= LAVA_PP_SETTLED_SPEED))
-            lava_pblobs_union(&s->uf, i, j);
+        if ((s->blob_grounded[bi] && s->blob_vy[bj] <= LAVA_PT_SETTLED_SPEED) ||
+            (s->blob_grounded[bj] && s->blob_vy[bi] <= LAVA_PT_SETTLED_SPEED))
+            lava_pt_blobs_union(&s->uf, i, j);
     }
     uint32_t *comp = s->comp;
-    uint32_t count = lava_pblobs_components(&s->uf, n, comp);
+    uint32_t count = lava_pt_blobs_components(&s->uf, n, comp);
 
     /* Particles by component (counting sort). */
     uint32_t *start = s->tmp_a, *order = s->tmp_b;

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-int lava_pgrid_setup(lava_pgrid *g, const double lo[3], const double hi[3], double min_cell,
+int lava_pt_grid_setup(lava_pt_grid *g, const double lo[3], const double hi[3], double min_cell,
                      uint32_t max_cells)
 {
     double size[3];
@@ -59,7 +59,7 @@ int lava_pgrid_setup(lava_pgrid *g, const double lo[3], const double hi[3], doub
     return 0;
 }
 
-int lava_pgrid_reserve(lava_pgrid *g, uint32_t n)
+int lava_pt_grid_reserve(lava_pt_grid *g, uint32_t n)
 {
     if (n <= g->cap_n)
         return 0;
@@ -75,13 +75,13 @@ int lava_pgrid_reserve(lava_pgrid *g, uint32_t n)
     return 0;
 }
 
-void lava_pgrid_build(lava_pgrid *g, const float *x, const float *y, const float *z, uint32_t n,
+void lava_pt_grid_build(lava_pt_grid *g, const float *x, const float *y, const float *z, uint32_t n,
                       const uint32_t *pre)
 {
     uint32_t *start = g->start;
     memset(start, 0, (size_t)(g->cells + 1) * sizeof *start);
     for (uint32_t i = 0; i < n; i++) {
-        uint32_t c = lava_pgrid_cell(g, x[i], y[i], z[i]);
+        uint32_t c = lava_pt_grid_cell(g, x[i], y[i], z[i]);
         g->cell_of[i] = c;
         start[c + 1]++;
     }
@@ -98,7 +98,7 @@ void lava_pgrid_build(lava_pgrid *g, const float *x, const float *y, const float
     start[0] = 0;
 }
 
-void lava_pgrid_free(lava_pgrid *g)
+void lava_pt_grid_free(lava_pt_grid *g)
 {
     free(g->start);
     free(g->order);

@@ -8,30 +8,30 @@
 #include <stdlib.h>
 #include <string.h>
 
-const lava_param_desc lava_particles_params[LAVA_PP_COUNT] = {
-    [LAVA_PP_PARTICLES] = {"particles",
+const lava_param_desc lava_pt_params[LAVA_PTP_COUNT] = {
+    [LAVA_PTP_PARTICLES] = {"particles",
         "wax particles (more: finer blobs, more CPU; cost grows linearly)",
         LAVA_PARAM_INT, 1, 20000, 1500, 0},
-    [LAVA_PP_BOND_STRENGTH] = {"bond_strength",
+    [LAVA_PTP_BOND_STRENGTH] = {"bond_strength",
         "cohesion B, cm^2/s^2: a bond pulls B/h*(0.283 cm/h)^0.4*((r/L)^-2-(r/L)^-4) per unit "
         "mass, h = spacing",
         LAVA_PARAM_FLOAT, 0, 1e6, 200, 1},
-    [LAVA_PP_BOND_LENGTH] = {"bond_length",
+    [LAVA_PTP_BOND_LENGTH] = {"bond_length",
         "bond rest length L, in relaxed spacings (1 = the wax fills its own volume at rest)",
         LAVA_PARAM_FLOAT, 0.5, 2.0, 1.0, 1},
-    [LAVA_PP_SPLIT_DISTANCE] = {"split_distance",
+    [LAVA_PTP_SPLIT_DISTANCE] = {"split_distance",
         "split distance D, in bond lengths: a blob splits where no chain of closer pairs joins it",
         LAVA_PARAM_FLOAT, 0, 1e6, 1.3, 1},
-    [LAVA_PP_HEAT] = {"heat",
+    [LAVA_PTP_HEAT] = {"heat",
         "bulb heating scale (1 = 1.5/s towards full heat at the bulb's focus, at 25 W)",
         LAVA_PARAM_FLOAT, 0, 1e6, 1.0, 1},
-    [LAVA_PP_COOLING] = {"cooling",
+    [LAVA_PTP_COOLING] = {"cooling",
         "rate at which exposed wax cools towards the liquid's temperature, 1/s",
         LAVA_PARAM_FLOAT, 0, 1000, 0.2, 1},
-    [LAVA_PP_SUBSTEPS] = {"substeps",
+    [LAVA_PTP_SUBSTEPS] = {"substeps",
         "least physics substeps per step (more are taken when the bond stiffness needs them)",
         LAVA_PARAM_INT, 1, 1000, 1, 1},
-    [LAVA_PP_START_SPREAD] = {"start_spread",
+    [LAVA_PTP_START_SPREAD] = {"start_spread",
         "how far the cold pool starts spread out: 1 = relaxed, 0 = every particle at its centre "
         "(a stress test)",
         LAVA_PARAM_FLOAT, 0, 1, 1, 0},
@@ -66,8 +66,8 @@ static void destroy(lava_sim *s)
     free(s->groups);
     free(s->points);
     free(s->lines);
-    lava_pgrid_free(&s->grid);
-    lava_pblobs_free(&s->uf);
+    lava_pt_grid_free(&s->grid);
+    lava_pt_blobs_free(&s->uf);
     free(s);
 }
 
@@ -128,15 +128,15 @@ static int alloc_all(lava_sim *s)
     if (!(s->nbr_start = calloc(n + 1, sizeof *s->nbr_start)) ||
         !(s->body = calloc(n + 1, sizeof *s->body)) || !(s->acc = calloc(n + 1, sizeof *s->acc)) ||
         !(s->blob_grounded = calloc(n, 1)) ||
-        !(s->pair_table = calloc(LAVA_PP_CONTACT_SET, sizeof *s->pair_table)) ||
-        !(s->pair_list = calloc(LAVA_PP_CONTACT_SET, sizeof *s->pair_list)) ||
-        !(s->prev_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->prev_pairs)) ||
-        !(s->cur_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->cur_pairs)) ||
-        !(s->mem_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->mem_pairs)) ||
-        !(s->prev_time = calloc(LAVA_PP_CONTACT_SET, sizeof *s->prev_time)) ||
-        !(s->mem_time = calloc(LAVA_PP_CONTACT_SET, sizeof *s->mem_time)))
+        !(s->pair_table = calloc(LAVA_PT_CONTACT_SET, sizeof *s->pair_table)) ||
+        !(s->pair_list = calloc(LAVA_PT_CONTACT_SET, sizeof *s->pair_list)) ||
+        !(s->prev_pairs = calloc(LAVA_PT_CONTACT_SET, sizeof *s->prev_pairs)) ||
+        !(s->cur_pairs = calloc(LAVA_PT_CONTACT_SET, sizeof *s->cur_pairs)) ||
+        !(s->mem_pairs = calloc(LAVA_PT_CONTACT_SET, sizeof *s->mem_pairs)) ||
+        !(s->prev_time = calloc(LAVA_PT_CONTACT_SET, sizeof *s->prev_time)) ||
+        !(s->mem_time = calloc(LAVA_PT_CONTACT_SET, sizeof *s->mem_time)))
         return -1;
-    if (lava_pblobs_reserve(&s->uf, s->n) != 0)
+    if (lava_pt_blobs_reserve(&s->uf, s->n) != 0)
         return -1;
     return 0;
 }
@@ -204,7 +204,7 @@ static int place_pool(lava_sim *s)
         s->z[i] += (float)((lava_prng_uniform(&s->rng) - 0.5) * 0.01 * a);
     }
     /* start_spread < 1 draws the pool towards its centre (0: all at one point). */
-    double spread = s->param[LAVA_PP_START_SPREAD];
+    double spread = s->param[LAVA_PTP_START_SPREAD];
     if (spread < 1.0) {
         double c[3] = {0.0, 0.0, 0.0};
         for (uint32_t i = 0; i < s->n; i++) {
@@ -221,7 +221,7 @@ static int place_pool(lava_sim *s)
         }
     }
     for (uint32_t i = 0; i < s->n; i++)
-        lava_particles_contain(s, i);
+        lava_pt_contain(s, i);
     return 0;
 }
 
@@ -242,8 +242,8 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
     }
     memcpy(&s->lamp, info->lamp, sizeof s->lamp);
     s->lamp.struct_size = sizeof s->lamp;
-    for (int i = 0; i < LAVA_PP_COUNT; i++) {
-        const lava_param_desc *d = &lava_particles_params[i];
+    for (int i = 0; i < LAVA_PTP_COUNT; i++) {
+        const lava_param_desc *d = &lava_pt_params[i];
         double v = info->params[i];
         if (!isfinite(v) || v < d->min || v > d->max || (d->type == LAVA_PARAM_INT && v != floor(v))) {
             fail(err, err_size, "particles: %s must be %s between %g and %g", d->key,
@@ -253,7 +253,7 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
         }
         s->param[i] = v;
     }
-    s->n = (uint32_t)s->param[LAVA_PP_PARTICLES];
+    s->n = (uint32_t)s->param[LAVA_PTP_PARTICLES];
     s->seed = info->seed;
     lava_prng_seed(&s->rng, info->seed);
     if (alloc_all(s) != 0) {
@@ -261,10 +261,10 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
         destroy(s);
         return NULL;
     }
-    lava_particles_derive(s);
-    int placed = lava_particles_grid(s, fmax(s->cutoff, s->contact) + s->skin) != 0 ? -1
+    lava_pt_derive(s);
+    int placed = lava_pt_grid_lay(s, fmax(s->cutoff, s->contact) + s->skin) != 0 ? -1
                  : place_pool(s);
-    if (placed == 0 && lava_particles_blob_pass(s, 0) != 0)
+    if (placed == 0 && lava_pt_blob_pass(s, 0) != 0)
         placed = -1;
     if (placed != 0) {
         if (placed > 0)
@@ -282,14 +282,14 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
 static void step(lava_sim *s, double dt)
 {
     if (s)
-        lava_particles_advance(s, dt);
+        lava_pt_advance(s, dt);
 }
 
 static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
 {
-    if (!s || index >= LAVA_PP_COUNT)
+    if (!s || index >= LAVA_PTP_COUNT)
         return fail(err, err_size, "particles: no parameter %u", index);
-    const lava_param_desc *d = &lava_particles_params[index];
+    const lava_param_desc *d = &lava_pt_params[index];
     if (!d->live) {
         return fail(err, err_size, "particles: %s is fixed at creation (restart to change it)",
                     d->key);
@@ -300,11 +300,11 @@ static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_
     }
     double old = s->param[index];
     s->param[index] = value;
-    lava_particles_derive(s);
-    if (lava_particles_grid(s, fmax(s->cutoff, s->contact) + s->skin) != 0) {
+    lava_pt_derive(s);
+    if (lava_pt_grid_lay(s, fmax(s->cutoff, s->contact) + s->skin) != 0) {
         s->param[index] = old;
-        lava_particles_derive(s);
-        lava_particles_grid(s, fmax(s->cutoff, s->contact) + s->skin);
+        lava_pt_derive(s);
+        lava_pt_grid_lay(s, fmax(s->cutoff, s->contact) + s->skin);
         return fail(err, err_size, "particles: out of memory for %s = %g", d->key, value);
     }
     return 0;
@@ -333,7 +333,7 @@ static void fill_surface(lava_sim *s, lava_frame *frame)
     for (uint32_t c = 0; c < count; c++)
         s->groups[c] = (lava_metaball_group){s->balls + start[c], start[c + 1] - start[c],
                                              s->blob_id[c]};
-    float support = (float)(LAVA_PP_BALL_SUPPORT * s->spacing);
+    float support = (float)(LAVA_PT_BALL_SUPPORT * s->spacing);
     for (uint32_t i = 0; i < s->n; i++)
         s->balls[start[s->blob[i]]++] = (lava_ball){s->x[i], s->y[i], s->z[i], support, s->t[i]};
     frame->groups = s->groups;
@@ -353,11 +353,11 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
     frame->point_count = s->n;
 
     /* Bonds: same-blob pairs inside the cutoff, from a fresh cell list. */
-    s->line_cap = LAVA_PP_LINES_PER_PARTICLE * s->n;
+    s->line_cap = LAVA_PT_LINES_PER_PARTICLE * s->n;
     if (ensure((void **)&s->lines, s->line_cap, sizeof *s->lines) != 0)
         return;
-    lava_pgrid *g = &s->grid;
-    lava_pgrid_build(g, s->x, s->y, s->z, s->n, NULL);
+    lava_pt_grid *g = &s->grid;
+    lava_pt_grid_build(g, s->x, s->y, s->z, s->n, NULL);
     float cut2 = (float)(s->cutoff * s->cutoff);
     uint32_t lines = 0;
     for (uint32_t c = 0; c < g->cells && lines < s->line_cap; c++) {
@@ -510,8 +510,8 @@ LAVA_EXPORT const lava_backend lava_backend_entry = {
     .name = "particles",
     .description = "3D wax particles with bonds, grouped into blobs that split and merge "
                    "(the reference)",
-    .params = lava_particles_params,
-    .param_count = LAVA_PP_COUNT,
+    .params = lava_pt_params,
+    .param_count = LAVA_PTP_COUNT,
     .create = create,
     .step = step,
     .fill_frame = fill_frame,

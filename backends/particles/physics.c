@@ -7,9 +7,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#if defined(__SSE2__) && !defined(LAVA_PP_SCALAR)
+#if defined(__SSE2__) && !defined(LAVA_PT_SCALAR)
 #include <emmintrin.h>
-#define LAVA_PP_SSE 1
+#define LAVA_PT_SSE 1
 #endif
 
 /* ---- Derived quantities --------------------------------------------------------------------- */
@@ -19,7 +19,7 @@ static double bond_law(double r, double taper, double cutoff)
 {
     if (r >= cutoff)
         return 0.0;
-    double re = r < LAVA_PP_R_MIN ? LAVA_PP_R_MIN : r;
+    double re = r < LAVA_PT_R_MIN ? LAVA_PT_R_MIN : r;
     double s2 = 1.0 / (re * re);
     double f = s2 - s2 * s2;
     if (r > taper) {
@@ -34,7 +34,7 @@ static double bond_law(double r, double taper, double cutoff)
 static double fcc_relaxed_ratio(void)
 {
     static const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
-    double lo = LAVA_PP_R_MIN, hi = 1.0;
+    double lo = LAVA_PT_R_MIN, hi = 1.0;
     for (int it = 0; it < 60; it++) {
         double a = 0.5 * (lo + hi), cube = a * sqrt(2.0), virial = 0.0;
         for (int i = -3; i <= 3; i++)
@@ -45,7 +45,7 @@ static double fcc_relaxed_ratio(void)
                         double pz = (k + basis[q][2]) * cube;
                         double r = sqrt(px * px + py * py + pz * pz);
                         if (r > 0.0)
-                            virial += r * bond_law(r, LAVA_PP_TAPER, LAVA_PP_CUTOFF);
+                            virial += r * bond_law(r, LAVA_PT_TAPER, LAVA_PT_CUTOFF);
                     }
         /* Net attraction (virial > 0) means the lattice would shrink: the root is below. */
         if (virial > 0.0)
@@ -56,15 +56,15 @@ static double fcc_relaxed_ratio(void)
     return 0.5 * (lo + hi);
 }
 
-int lava_particles_grid(lava_sim *s, double range)
+int lava_pt_grid_lay(lava_sim *s, double range)
 {
     const lava_bottle *b = &s->lamp.bottle;
     double r = b->max_radius + range, lo[3] = {-r, -range, -r};
     double hi[3] = {r, b->height + range, r};
-    if (lava_pgrid_reserve(&s->grid, s->n) != 0)
+    if (lava_pt_grid_reserve(&s->grid, s->n) != 0)
         return -1;
     s->nbr_valid = 0;
-    return lava_pgrid_setup(&s->grid, lo, hi, range, 4u * s->n + 1024u);
+    return lava_pt_grid_setup(&s->grid, lo, hi, range, 4u * s->n + 1024u);
 }
 
 static double bottle_slope(const lava_bottle *b, double y);
@@ -76,9 +76,9 @@ static void wall_bands(lava_sim *s)
 {
     const lava_bottle *b = &s->lamp.bottle;
     const int samples = 16;
-    double dy = b->height / (LAVA_PP_WALL_BANDS * samples);
-    s->wall_band_scale = LAVA_PP_WALL_BANDS / b->height;
-    for (int k = 0; k < LAVA_PP_WALL_BANDS; k++) {
+    double dy = b->height / (LAVA_PT_WALL_BANDS * samples);
+    s->wall_band_scale = LAVA_PT_WALL_BANDS / b->height;
+    for (int k = 0; k < LAVA_PT_WALL_BANDS; k++) {
         double rmin = INFINITY, slope = 0.0;
         for (int q = 0; q <= samples; q++) {
             double y = (k * samples + q) * dy;
@@ -90,7 +90,7 @@ static void wall_bands(lava_sim *s)
     }
 }
 
-void lava_particles_derive(lava_sim *s)
+void lava_pt_derive(lava_sim *s)
 {
     if (!(s->lattice_ratio > 0.0))
         s->lattice_ratio = fcc_relaxed_ratio();
@@ -98,45 +98,45 @@ void lava_particles_derive(lava_sim *s)
     s->spacing = cbrt(volume / (double)s->n);
     /* bond_length 1 is the length whose relaxed fcc lattice holds exactly the wax volume:
        fcc volume per particle a^3 / sqrt(2) = h^3, i.e. a = 2^(1/6) h. */
-    s->bond_length = s->param[LAVA_PP_BOND_LENGTH] * pow(2.0, 1.0 / 6.0) * s->spacing /
+    s->bond_length = s->param[LAVA_PTP_BOND_LENGTH] * pow(2.0, 1.0 / 6.0) * s->spacing /
                      s->lattice_ratio;
-    s->cutoff = LAVA_PP_CUTOFF * s->bond_length;
-    s->taper = LAVA_PP_TAPER * s->bond_length;
-    s->split = s->param[LAVA_PP_SPLIT_DISTANCE] * s->bond_length;
-    s->radius = LAVA_PP_RADIUS * s->spacing;
+    s->cutoff = LAVA_PT_CUTOFF * s->bond_length;
+    s->taper = LAVA_PT_TAPER * s->bond_length;
+    s->split = s->param[LAVA_PTP_SPLIT_DISTANCE] * s->bond_length;
+    s->radius = LAVA_PT_RADIUS * s->spacing;
     s->contact = 2.0 * s->radius;
-    s->skin = LAVA_PP_SKIN * fmax(s->cutoff, s->contact);
+    s->skin = LAVA_PT_SKIN * fmax(s->cutoff, s->contact);
     /* Resolution corrections, fitted by the benchmark (docs/backend-particles.md): a bond
        law whose range is the spacing gives coarse wax more surface energy (~ B h) and blobs
        that rise faster, so medium's pool lifted whole into a tower for minutes at a time. */
-    double coarseness = s->spacing / LAVA_PP_REFERENCE_SPACING;
-    s->bond_accel = s->param[LAVA_PP_BOND_STRENGTH] / s->spacing *
-                    pow(coarseness, -LAVA_PP_COHESION_EXPONENT);
-    s->drag_scale = pow(coarseness, LAVA_PP_DRAG_EXPONENT);
+    double coarseness = s->spacing / LAVA_PT_REFERENCE_SPACING;
+    s->bond_accel = s->param[LAVA_PTP_BOND_STRENGTH] / s->spacing *
+                    pow(coarseness, -LAVA_PT_COHESION_EXPONENT);
+    s->drag_scale = pow(coarseness, LAVA_PT_DRAG_EXPONENT);
     /* What the liquid does to a blob (drag, cooling) acts through its surface: per exposed
        particle it scales as area / mass ~ 1 / spacing, so blobs behave alike at any count. */
-    s->surface_scale = LAVA_PP_SURFACE_DEPTH / s->spacing;
+    s->surface_scale = LAVA_PT_SURFACE_DEPTH / s->spacing;
 
     /* Stiffness of one bond at rest: d/dr of B/m ((r/L)^-2 - (r/L)^-4) at r = L is 2 (B/m) / L.
        z such springs per particle give omega_max^2 <= 2 z k/m (Gershgorin), and symplectic
        Euler is stable for omega dt < 2: dt < 2 / sqrt(2 z k/m). */
     double k = 2.0 * s->bond_accel / s->bond_length;
-    double omega = sqrt(2.0 * LAVA_PP_COORDINATION * k);
-    s->stable_dt = omega > 0.0 ? LAVA_PP_SAFETY * 2.0 / omega : 0.01;
+    double omega = sqrt(2.0 * LAVA_PT_COORDINATION * k);
+    s->stable_dt = omega > 0.0 ? LAVA_PT_SAFETY * 2.0 / omega : 0.01;
     if (s->stable_dt > 0.01)
         s->stable_dt = 0.01;
-    s->damping = LAVA_PP_DAMPING * 2.0 * sqrt(k);
+    s->damping = LAVA_PT_DAMPING * 2.0 * sqrt(k);
 
     wall_bands(s);
 
     double r0 = lava_bottle_radius(&s->lamp.bottle, 0.0);
-    s->bulb_sigma = LAVA_PP_BULB_SPREAD * (r0 > 0.0 ? r0 : s->lamp.bottle.max_radius);
+    s->bulb_sigma = LAVA_PT_BULB_SPREAD * (r0 > 0.0 ? r0 : s->lamp.bottle.max_radius);
     if (!(s->bulb_sigma > 0.0))
         s->bulb_sigma = 1.0;
     /* The heated region reaches up through the pool: its depth is that of the wax spread
        over the glass bottom. */
     double r0sq = r0 > 0.0 ? r0 * r0 : s->lamp.bottle.max_radius * s->lamp.bottle.max_radius;
-    s->bulb_depth = LAVA_PP_BULB_DEPTH * s->lamp.wax_volume / (3.14159265358979 * r0sq);
+    s->bulb_depth = LAVA_PT_BULB_DEPTH * s->lamp.wax_volume / (3.14159265358979 * r0sq);
     if (!(s->bulb_depth > 0.5 * s->spacing))
         s->bulb_depth = 0.5 * s->spacing;
 }
@@ -157,10 +157,10 @@ static double bottle_slope(const lava_bottle *b, double y)
     return d / b->height;
 }
 
-void lava_particles_contain(lava_sim *s, uint32_t i)
+void lava_pt_contain(lava_sim *s, uint32_t i)
 {
     const lava_bottle *b = &s->lamp.bottle;
-    const double e = LAVA_PP_RESTITUTION, rp = s->radius;
+    const double e = LAVA_PT_RESTITUTION, rp = s->radius;
     double x = s->x[i], y = s->y[i], z = s->z[i];
     double vx = s->vx[i], vy = s->vy[i], vz = s->vz[i];
     if (!isfinite(x) || !isfinite(y) || !isfinite(z) || !isfinite(vx) || !isfinite(vy) ||
@@ -220,8 +220,8 @@ void lava_particles_contain(lava_sim *s, uint32_t i)
    20 % more than at 1500, and the lamp went sluggish. */
 static inline float exposure_weight(float nb, float skin)
 {
-    const float bulk = (float)LAVA_PP_EXPOSURE_BULK;
-    float e = 1.0f - nb * (float)(1.0 / LAVA_PP_NEIGHBOURS_FULL);
+    const float bulk = (float)LAVA_PT_EXPOSURE_BULK;
+    float e = 1.0f - nb * (float)(1.0 / LAVA_PT_NEIGHBOURS_FULL);
     e = e < 0.0f ? 0.0f : e;
     return e <= bulk ? e : bulk + (e - bulk) * skin;
 }
@@ -229,8 +229,8 @@ static inline float exposure_weight(float nb, float skin)
 /* ---- Substep stages ------------------------------------------------------------------------- */
 
 typedef struct pair_ctx {
-    const lava_pbody *restrict body;
-    lava_pacc *restrict acc;
+    const lava_pt_body *restrict body;
+    lava_pt_acc *restrict acc;
     float reach2, cut2, contact2, taper, inv_taper_span, length, rmin2, inv_rmin2, tiny, tiny2;
     float expansion, softening, bond, damping, conduction;
 } pair_ctx;
@@ -245,7 +245,7 @@ typedef struct pair_i {
 static void add_contact(lava_sim *s, uint32_t i, uint32_t j)
 {
     if (s->contact_count == s->contact_cap) {
-        uint32_t hard = LAVA_PP_CONTACTS_PER_PARTICLE * s->n + 64u;
+        uint32_t hard = LAVA_PT_CONTACTS_PER_PARTICLE * s->n + 64u;
         if (s->contact_cap >= hard)
             return; /* pathological packing: the rest go unresolved this substep */
         uint32_t cap = s->contact_cap ? 2 * s->contact_cap : 1024u;
@@ -262,18 +262,18 @@ static void add_contact(lava_sim *s, uint32_t i, uint32_t j)
     s->contact_count++;
 }
 
-#define LAVA_PP_INLINE static inline __attribute__((always_inline))
+#define LAVA_PT_INLINE static inline __attribute__((always_inline))
 
-LAVA_PP_INLINE void pair_load(const pair_ctx *c, uint32_t i, pair_i *a)
+LAVA_PT_INLINE void pair_load(const pair_ctx *c, uint32_t i, pair_i *a)
 {
-    const lava_pbody *b = &c->body[i];
+    const lava_pt_body *b = &c->body[i];
     *a = (pair_i){b->x, b->y, b->z, b->vx, b->vy, b->vz, b->t, b->blob, i,
                   0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
 }
 
-LAVA_PP_INLINE void pair_store(const pair_ctx *c, const pair_i *a)
+LAVA_PT_INLINE void pair_store(const pair_ctx *c, const pair_i *a)
 {
-    lava_pacc *o = &c->acc[a->index];
+    lava_pt_acc *o = &c->acc[a->index];
     o->ax += a->ax;
     o->ay += a->ay;
     o->az += a->az;
@@ -283,9 +283,9 @@ LAVA_PP_INLINE void pair_store(const pair_ctx *c, const pair_i *a)
 
 /* One pair (i, j): bond force, dashpot and heat flow within a blob; a contact between blobs.
    i's sums go to a, j's straight to the arrays. */
-LAVA_PP_INLINE void pair_one(lava_sim *s, const pair_ctx *c, pair_i *a, uint32_t j)
+LAVA_PT_INLINE void pair_one(lava_sim *s, const pair_ctx *c, pair_i *a, uint32_t j)
 {
-    const lava_pbody *b = &c->body[j];
+    const lava_pt_body *b = &c->body[j];
     float dx = b->x - a->x, dy = b->y - a->y, dz = b->z - a->z;
     float r2 = dx * dx + dy * dy + dz * dz;
     /* Beyond both the bond cutoff and contact nothing happens: the commonest case (the
@@ -308,7 +308,7 @@ LAVA_PP_INLINE void pair_one(lava_sim *s, const pair_ctx *c, pair_i *a, uint32_t
         nz = dz * inv_r;
     } else {
         double n[3];
-        lava_pcollide_fallback_normal(a->index, j, n);
+        lava_pt_collide_fallback_normal(a->index, j, n);
         nx = (float)n[0];
         ny = (float)n[1];
         nz = (float)n[2];
@@ -335,7 +335,7 @@ LAVA_PP_INLINE void pair_one(lava_sim *s, const pair_ctx *c, pair_i *a, uint32_t
     a->ax += f * nx;
     a->ay += f * ny;
     a->az += f * nz;
-    lava_pacc *o = &c->acc[j];
+    lava_pt_acc *o = &c->acc[j];
     o->ax -= f * nx;
     o->ay -= f * ny;
     o->az -= f * nz;
@@ -346,7 +346,7 @@ LAVA_PP_INLINE void pair_one(lava_sim *s, const pair_ctx *c, pair_i *a, uint32_t
     o->nb += w;
 }
 
-#ifdef LAVA_PP_SSE
+#ifdef LAVA_PT_SSE
 /* Four list entries of particle a at once (SSE): the same arithmetic as pair_one lane by
    lane, a's sums kept per lane (summed once at the end), j's added in list order. A block
    with a pair closer than `tiny` goes through pair_one. */
@@ -355,10 +355,10 @@ static inline __m128 pp_sel(__m128 m, __m128 v)
     return _mm_and_ps(m, v);
 }
 
-LAVA_PP_INLINE void pair_four(lava_sim *s, const pair_ctx *c, pair_i *a, __m128 sum[5],
+LAVA_PT_INLINE void pair_four(lava_sim *s, const pair_ctx *c, pair_i *a, __m128 sum[5],
                               const uint32_t *js)
 {
-    const lava_pbody *b[4] = {&c->body[js[0]], &c->body[js[1]], &c->body[js[2]],
+    const lava_pt_body *b[4] = {&c->body[js[0]], &c->body[js[1]], &c->body[js[2]],
                               &c->body[js[3]]};
     /* Each record is x y z blob | vx vy vz t: two 4-wide loads, then a transpose. */
     __m128 p0 = _mm_loadu_ps(&b[0]->x), p1 = _mm_loadu_ps(&b[1]->x),
@@ -439,7 +439,7 @@ LAVA_PP_INLINE void pair_four(lava_sim *s, const pair_ctx *c, pair_i *a, __m128 
     /* Every lane, bonded or not (a lane without a bond adds zeros, which changes nothing,
        and the padding's sentinel has its own record): no branch to mispredict. */
     for (int l = 0; l < 4; l++) {
-        lava_pacc *o = &c->acc[js[l]];
+        lava_pt_acc *o = &c->acc[js[l]];
         o->ax -= ox[l];
         o->ay -= oy[l];
         o->az -= oz[l];
@@ -449,7 +449,7 @@ LAVA_PP_INLINE void pair_four(lava_sim *s, const pair_ctx *c, pair_i *a, __m128 
 }
 
 /* All of particle a's list entries: blocks of four, the rest one by one. */
-LAVA_PP_INLINE void pair_list(lava_sim *s, const pair_ctx *c, pair_i *a, const uint32_t *js,
+LAVA_PT_INLINE void pair_list(lava_sim *s, const pair_ctx *c, pair_i *a, const uint32_t *js,
                               uint32_t count)
 {
     __m128 sum[5];
@@ -470,7 +470,7 @@ LAVA_PP_INLINE void pair_list(lava_sim *s, const pair_ctx *c, pair_i *a, const u
         pair_one(s, c, a, js[k]);
 }
 #else
-LAVA_PP_INLINE void pair_list(lava_sim *s, const pair_ctx *c, pair_i *a, const uint32_t *js,
+LAVA_PT_INLINE void pair_list(lava_sim *s, const pair_ctx *c, pair_i *a, const uint32_t *js,
                               uint32_t count)
 {
     for (uint32_t k = 0; k < count; k++)
@@ -481,7 +481,7 @@ LAVA_PP_INLINE void pair_list(lava_sim *s, const pair_ctx *c, pair_i *a, const u
 /* The contiguous neighbour ranges of a cell that make each pair appear once: its +x neighbour
    (if inside the row) and the three-cell rows at (dy, dz) = (1, 0), (-1..1, 1) -- 13 of the 26
    neighbours. Returns how many ranges it wrote into r0/r1 (at most 5). */
-static int forward_ranges(const lava_pgrid *g, int cx, int cy, int cz, uint32_t r0[5],
+static int forward_ranges(const lava_pt_grid *g, int cx, int cy, int cz, uint32_t r0[5],
                           uint32_t r1[5])
 {
     static const int rows[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}}; /* (dy, dz) */
@@ -508,9 +508,9 @@ static int forward_ranges(const lava_pgrid *g, int cx, int cy, int cz, uint32_t 
    contiguous run of memory), through the spares: pointer swaps, no copies back. */
 static void sort_by_cell(lava_sim *s)
 {
-    lava_pgrid *g = &s->grid;
+    lava_pt_grid *g = &s->grid;
     uint32_t n = s->n;
-    lava_pgrid_build(g, s->x, s->y, s->z, n, NULL);
+    lava_pt_grid_build(g, s->x, s->y, s->z, n, NULL);
     const uint32_t *order = g->order;
     float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->t};
     for (size_t k = 0; k < sizeof f / sizeof f[0]; k++) {
@@ -530,7 +530,7 @@ static void sort_by_cell(lava_sim *s)
 /* Grows the neighbour list (doubling, up to its hard cap). Returns 0, or -1 when it cannot. */
 static int grow_neighbours(lava_sim *s)
 {
-    uint64_t hard = (uint64_t)LAVA_PP_NEIGHBOURS_MAX * s->n + 1024u;
+    uint64_t hard = (uint64_t)LAVA_PT_NEIGHBOURS_MAX * s->n + 1024u;
     if (s->nbr_cap >= hard)
         return -1;
     uint64_t cap = s->nbr_cap ? 2 * (uint64_t)s->nbr_cap : 16u * (uint64_t)s->n + 1024u;
@@ -549,7 +549,7 @@ static int grow_neighbours(lava_sim *s)
    the scalar loop for a remainder. */
 static uint32_t pad_entries(uint32_t *list, uint32_t count, uint32_t first, uint32_t n)
 {
-    while ((count - first) % LAVA_PP_PAD)
+    while ((count - first) % LAVA_PT_PAD)
         list[count++] = n;
     return count;
 }
@@ -580,7 +580,7 @@ static void stage_neighbours(lava_sim *s)
         build_neighbours(s);
 }
 
-int lava_particles_fresh_neighbours(lava_sim *s)
+int lava_pt_fresh_neighbours(lava_sim *s)
 {
     if (!neighbours_stale(s))
         return 0;
@@ -603,7 +603,7 @@ static uint32_t keep_in_reach(uint32_t *list, uint32_t count, const float *x, co
                               float zp, float reach2)
 {
     uint32_t q = q0;
-#ifdef LAVA_PP_SSE
+#ifdef LAVA_PT_SSE
     /* Lane numbers of each 4-bit mask's set bits, first set bit first. */
     static const int32_t packed[16][4] = {
         {0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0},
@@ -647,7 +647,7 @@ static void build_neighbours(lava_sim *s)
     s->nbr_builds++;
     double reach = fmax(s->cutoff, s->contact) + s->skin;
     const float reach2 = (float)(reach * reach);
-    const lava_pgrid *g = &s->grid;
+    const lava_pt_grid *g = &s->grid;
     const float *x = s->x, *y = s->y, *z = s->z;
     uint32_t count = 0, cap = s->nbr_cap, *list = s->nbr, *first = s->nbr_start;
     for (int cz = 0; cz < g->dim[2]; cz++)
@@ -664,7 +664,7 @@ static void build_neighbours(lava_sim *s)
             first[p] = count;
             r0[0] = p + 1; /* own cell: the particles after p */
             r1[0] = a1;
-            uint64_t want = LAVA_PP_PAD - 1; /* room for the padding too */
+            uint64_t want = LAVA_PT_PAD - 1; /* room for the padding too */
             for (int k = 0; k < nr; k++)
                 want += r1[k] - r0[k];
             while (cap - count < want) {
@@ -697,7 +697,7 @@ static void build_neighbours(lava_sim *s)
                     }
                     list[count++] = q;
                 }
-            if (cap - count < LAVA_PP_PAD - 1) {
+            if (cap - count < LAVA_PT_PAD - 1) {
                 s->nbr_count = count;
                 if (grow_neighbours(s) != 0) {
                     s->nbr_valid = 0;
@@ -724,28 +724,28 @@ static void stage_pairs(lava_sim *s, double h)
     /* Pack what a pair reads into one 32-byte record per particle, and what it writes into
        another: a neighbour costs one cache line each way instead of eight and five. */
     for (uint32_t i = 0; i < n; i++)
-        s->body[i] = (lava_pbody){s->x[i], s->y[i], s->z[i], s->blob[i],
+        s->body[i] = (lava_pt_body){s->x[i], s->y[i], s->z[i], s->blob[i],
                                   s->vx[i], s->vy[i], s->vz[i], s->t[i]};
     /* The padding's sentinel: far from everything (its squared distance stays finite in
        float), in no blob, so it never touches or bonds. */
-    s->body[n] = (lava_pbody){1e18f, 1e18f, 1e18f, UINT32_MAX, 0.0f, 0.0f, 0.0f, 0.0f};
+    s->body[n] = (lava_pt_body){1e18f, 1e18f, 1e18f, UINT32_MAX, 0.0f, 0.0f, 0.0f, 0.0f};
     memset(s->acc, 0, n * sizeof *s->acc);
 
     /* Explicit heat flow stays stable while (rate * neighbours * h) < 1. */
-    double conduction = LAVA_PP_CONDUCTION * s->surface_scale * s->surface_scale;
-    if (conduction * 2.0 * LAVA_PP_NEIGHBOURS_FULL * h > 0.5)
-        conduction = 0.5 / (2.0 * LAVA_PP_NEIGHBOURS_FULL * h);
+    double conduction = LAVA_PT_CONDUCTION * s->surface_scale * s->surface_scale;
+    if (conduction * 2.0 * LAVA_PT_NEIGHBOURS_FULL * h > 0.5)
+        conduction = 0.5 / (2.0 * LAVA_PT_NEIGHBOURS_FULL * h);
     const pair_ctx c = {
         .body = s->body, .acc = s->acc,
         .contact2 = (float)(s->contact * s->contact), .cut2 = (float)(s->cutoff * s->cutoff),
         .reach2 = (float)(fmax(s->contact, s->cutoff) * fmax(s->contact, s->cutoff)),
         .taper = (float)s->taper, .inv_taper_span = (float)(1.0 / (s->cutoff - s->taper)),
         .length = (float)s->bond_length,
-        .rmin2 = (float)(LAVA_PP_R_MIN * LAVA_PP_R_MIN),
-        .inv_rmin2 = (float)(1.0 / (LAVA_PP_R_MIN * LAVA_PP_R_MIN)),
+        .rmin2 = (float)(LAVA_PT_R_MIN * LAVA_PT_R_MIN),
+        .inv_rmin2 = (float)(1.0 / (LAVA_PT_R_MIN * LAVA_PT_R_MIN)),
         .tiny = (float)(1e-6 * s->bond_length), .tiny2 = (float)(1e-12 * s->bond_length * s->bond_length),
-        .expansion = (float)(LAVA_PP_EXPANSION / 6.0), /* cube root of 1/(1 - a T), per end */
-        .softening = (float)(0.5 * LAVA_PP_BOND_SOFTENING),
+        .expansion = (float)(LAVA_PT_EXPANSION / 6.0), /* cube root of 1/(1 - a T), per end */
+        .softening = (float)(0.5 * LAVA_PT_BOND_SOFTENING),
         .bond = (float)s->bond_accel, .damping = (float)s->damping,
         .conduction = (float)conduction,
     };
@@ -767,8 +767,8 @@ static void pairs_from_cells(lava_sim *s, const pair_ctx *cp)
 {
     const pair_ctx c = *cp;
     uint32_t n = s->n;
-    const lava_pgrid *g = &s->grid;
-    lava_pgrid_build(&s->grid, s->x, s->y, s->z, n, NULL);
+    const lava_pt_grid *g = &s->grid;
+    lava_pt_grid_build(&s->grid, s->x, s->y, s->z, n, NULL);
     for (int cz = 0; cz < g->dim[2]; cz++)
     for (int cy = 0; cy < g->dim[1]; cy++)
     for (int cx = 0; cx < g->dim[0]; cx++) {
@@ -798,14 +798,14 @@ static void pairs_from_cells(lava_sim *s, const pair_ctx *cp)
    is implicit, so any rate and step are stable. */
 static void stage_body(lava_sim *s, double h)
 {
-    const float g = (float)LAVA_PP_GRAVITY, rho0 = (float)LAVA_PP_RHO_COLD;
-    const float alpha = (float)LAVA_PP_EXPANSION, hf = (float)h;
-    const float melt_lo = (float)(LAVA_PP_MELT_T - LAVA_PP_MELT_RANGE);
-    const float inv_melt = (float)(1.0 / (2.0 * LAVA_PP_MELT_RANGE));
-    const float drag = (float)(LAVA_PP_DRAG * s->drag_scale), inner = (float)LAVA_PP_DRAG_INTERIOR;
+    const float g = (float)LAVA_PT_GRAVITY, rho0 = (float)LAVA_PT_RHO_COLD;
+    const float alpha = (float)LAVA_PT_EXPANSION, hf = (float)h;
+    const float melt_lo = (float)(LAVA_PT_MELT_T - LAVA_PT_MELT_RANGE);
+    const float inv_melt = (float)(1.0 / (2.0 * LAVA_PT_MELT_RANGE));
+    const float drag = (float)(LAVA_PT_DRAG * s->drag_scale), inner = (float)LAVA_PT_DRAG_INTERIOR;
     const float skin = (float)s->surface_scale;
-    const float agitation = (float)LAVA_PP_AGITATION;
-    const float vmax2 = (float)(LAVA_PP_MAX_SPEED * LAVA_PP_MAX_SPEED);
+    const float agitation = (float)LAVA_PT_AGITATION;
+    const float vmax2 = (float)(LAVA_PT_MAX_SPEED * LAVA_PT_MAX_SPEED);
     for (uint32_t i = 0; i < s->n; i++) {
         /* Wax expands most as it melts: density falls along a smooth step around the
            melting temperature (plus nothing outside it), so wax is clearly heavy or light. */
@@ -813,7 +813,7 @@ static void stage_body(lava_sim *s, double h)
         m = m < 0.0f ? 0.0f : m > 1.0f ? 1.0f : m;
         float rho = rho0 * (1.0f - alpha * m * m * (3.0f - 2.0f * m));
         float buoy = g * (1.0f - rho) / rho;
-        const lava_pacc *acc = &s->acc[i];
+        const lava_pt_acc *acc = &s->acc[i];
         float c = drag * (inner + (1.0f - inner) * exposure_weight(acc->nb, skin));
         float keep = 1.0f / (1.0f + c * hf);
         /* Molten wax is agitated: a random kick whose spread balances this drag at a thermal
@@ -852,13 +852,13 @@ static void stage_collide(lava_sim *s)
             for (int q = 0; q < 3; q++)
                 n[q] = d[q] / r;
         } else {
-            lava_pcollide_fallback_normal(i, j, n);
+            lava_pt_collide_fallback_normal(i, j, n);
         }
         double v1[3] = {s->vx[i], s->vy[i], s->vz[i]}, v2[3] = {s->vx[j], s->vy[j], s->vz[j]};
-        if (lava_pcollide_impulse(1.0, 1.0, n, v1, v2)) {
+        if (lava_pt_collide_impulse(1.0, 1.0, n, v1, v2)) {
             s->vx[i] = (float)v1[0]; s->vy[i] = (float)v1[1]; s->vz[i] = (float)v1[2];
             s->vx[j] = (float)v2[0]; s->vy[j] = (float)v2[1]; s->vz[j] = (float)v2[2];
-            lava_particles_note_bounce(s, i, j);
+            lava_pt_note_bounce(s, i, j);
         }
     }
 }
@@ -880,14 +880,14 @@ static void stage_separate(lava_sim *s)
     for (uint32_t k = 0; k < s->contact_count; k++) {
         uint32_t i = s->contacts[2 * k], j = s->contacts[2 * k + 1];
         double p1[3] = {s->x[i], s->y[i], s->z[i]}, p2[3] = {s->x[j], s->y[j], s->z[j]};
-        if (lava_pcollide_separate(1.0, 1.0, s->contact, p1, p2, i, j) > 0.0) {
+        if (lava_pt_collide_separate(1.0, 1.0, s->contact, p1, p2, i, j) > 0.0) {
             s->x[i] = (float)p1[0]; s->y[i] = (float)p1[1]; s->z[i] = (float)p1[2];
             s->x[j] = (float)p2[0]; s->y[j] = (float)p2[1]; s->z[j] = (float)p2[2];
         }
     }
 }
 
-int lava_particles_clear_of_glass(const lava_sim *s, uint32_t i)
+int lava_pt_clear_of_glass(const lava_sim *s, uint32_t i)
 {
     const lava_bottle *b = &s->lamp.bottle;
     double x = s->x[i], y = s->y[i], z = s->z[i];
@@ -895,7 +895,7 @@ int lava_particles_clear_of_glass(const lava_sim *s, uint32_t i)
         !isfinite(s->vy[i]) || !isfinite(s->vz[i]))
         return 0;
     int k = (int)(y * s->wall_band_scale);
-    k = k < 0 ? 0 : k >= LAVA_PP_WALL_BANDS ? LAVA_PP_WALL_BANDS - 1 : k;
+    k = k < 0 ? 0 : k >= LAVA_PT_WALL_BANDS ? LAVA_PT_WALL_BANDS - 1 : k;
     return x * x + z * z <= s->wall_clear2[k];
 }
 
@@ -903,8 +903,8 @@ int lava_particles_clear_of_glass(const lava_sim *s, uint32_t i)
 static void stage_walls(lava_sim *s)
 {
     for (uint32_t i = 0; i < s->n; i++)
-        if (!lava_particles_clear_of_glass(s, i))
-            lava_particles_contain(s, i);
+        if (!lava_pt_clear_of_glass(s, i))
+            lava_pt_contain(s, i);
 }
 
 /* Stage 8: temperature: heat shared with bonded neighbours, the bulb's heating near the bottom
@@ -915,10 +915,10 @@ static void stage_heat(lava_sim *s, double h)
     /* The bulb's power is shared by the wax it heats (a region that scales with the wax
        volume), so the rate goes as power per wax volume; and the bulb and its base warm up
        from cold before they heat fully. */
-    double qmax = LAVA_PP_BULB_RATE * s->param[LAVA_PP_HEAT] *
-                  (s->lamp.bulb_power / s->lamp.wax_volume) / LAVA_PP_BULB_REFERENCE *
-                  (1.0 - exp(-s->sim_time / LAVA_PP_BULB_WARMUP));
-    double cool = s->param[LAVA_PP_COOLING];
+    double qmax = LAVA_PT_BULB_RATE * s->param[LAVA_PTP_HEAT] *
+                  (s->lamp.bulb_power / s->lamp.wax_volume) / LAVA_PT_BULB_REFERENCE *
+                  (1.0 - exp(-s->sim_time / LAVA_PT_BULB_WARMUP));
+    double cool = s->param[LAVA_PTP_COOLING];
     const float inv_s2 = (float)(1.0 / (s->bulb_sigma * s->bulb_sigma));
     const float inv_d2 = (float)(1.0 / (s->bulb_depth * s->bulb_depth));
     const float inv_h = (float)(b->height > 0.0 ? 1.0 / b->height : 0.0);
@@ -930,10 +930,10 @@ static void stage_heat(lava_sim *s, double h)
         float q = d2 < 16.0f ? (float)qmax * expf(-d2) : 0.0f;
         float ty = s->y[i] * inv_h;
         ty = ty < 0.0f ? 0.0f : ty > 1.0f ? 1.0f : ty;
-        float tl = (float)LAVA_PP_LIQUID_T_BOTTOM +
-                   (float)(LAVA_PP_LIQUID_T_TOP - LAVA_PP_LIQUID_T_BOTTOM) * ty;
-        float c = (float)cool * ((float)LAVA_PP_COOL_INTERIOR +
-                                 (float)(1.0 - LAVA_PP_COOL_INTERIOR) *
+        float tl = (float)LAVA_PT_LIQUID_T_BOTTOM +
+                   (float)(LAVA_PT_LIQUID_T_TOP - LAVA_PT_LIQUID_T_BOTTOM) * ty;
+        float c = (float)cool * ((float)LAVA_PT_COOL_INTERIOR +
+                                 (float)(1.0 - LAVA_PT_COOL_INTERIOR) *
                                      exposure_weight(s->acc[i].nb, skin));
         float k = q + c;
         if (k > 0.0f) {
@@ -953,7 +953,7 @@ static void stage_heat(lava_sim *s, double h)
     }
 }
 
-void lava_particles_substep(lava_sim *s, double h)
+void lava_pt_substep(lava_sim *s, double h)
 {
     stage_neighbours(s);
     stage_pairs(s, h);
@@ -966,7 +966,7 @@ void lava_particles_substep(lava_sim *s, double h)
     s->substeps_done++;
 }
 
-void lava_particles_note_bounce(lava_sim *s, uint32_t i, uint32_t j)
+void lava_pt_note_bounce(lava_sim *s, uint32_t i, uint32_t j)
 {
     uint32_t a = s->blob[i], b = s->blob[j];
     if (a > b) {
@@ -975,28 +975,28 @@ void lava_particles_note_bounce(lava_sim *s, uint32_t i, uint32_t j)
         b = t;
     }
     uint64_t key = ((uint64_t)(a + 1) << 32) | (uint64_t)(b + 1);
-    uint32_t mask = LAVA_PP_CONTACT_SET - 1;
+    uint32_t mask = LAVA_PT_CONTACT_SET - 1;
     uint32_t slot = (uint32_t)((key * 0x9e3779b97f4a7c15ull) >> 40) & mask;
     while (s->pair_table[slot]) {
         if (s->pair_table[slot] == key)
             return;
         slot = (slot + 1) & mask;
     }
-    if (s->pair_count >= LAVA_PP_CONTACT_SET / 2)
+    if (s->pair_count >= LAVA_PT_CONTACT_SET / 2)
         return; /* full: further pairs this pass go uncounted */
     s->pair_table[slot] = key;
     s->pair_list[s->pair_count++] = slot;
 }
 
-void lava_particles_advance(lava_sim *s, double dt)
+void lava_pt_advance(lava_sim *s, double dt)
 {
     if (!(dt > 0.0))
         return; /* also NaN */
     if (dt > 1e6)
         dt = 1e6;
-    double min_sub = s->param[LAVA_PP_SUBSTEPS];
-    double cap = floor(LAVA_PP_MAX_WORK / (double)s->n);
-    if (cap > LAVA_PP_MAX_SUBSTEPS) cap = LAVA_PP_MAX_SUBSTEPS;
+    double min_sub = s->param[LAVA_PTP_SUBSTEPS];
+    double cap = floor(LAVA_PT_MAX_WORK / (double)s->n);
+    if (cap > LAVA_PT_MAX_SUBSTEPS) cap = LAVA_PT_MAX_SUBSTEPS;
     if (cap < 8.0) cap = 8.0;
     if (cap < min_sub) cap = min_sub;
     double need = ceil(dt / s->stable_dt);
@@ -1020,12 +1020,12 @@ void lava_particles_advance(lava_sim *s, double dt)
         h = dt / count;
     }
     for (uint32_t k = 0; k < count; k++) {
-        lava_particles_substep(s, h);
+        lava_pt_substep(s, h);
         s->sim_time += h;
         s->since_pass += h;
-        if (s->since_pass >= LAVA_PP_BLOB_INTERVAL) {
+        if (s->since_pass >= LAVA_PT_BLOB_INTERVAL) {
             s->since_pass = 0.0;
-            lava_particles_blob_pass(s, 1);
+            lava_pt_blob_pass(s, 1);
         }
     }
 }

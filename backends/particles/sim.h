@@ -1,7 +1,7 @@
 /* Particle backend internals: the model's constants, the simulation state shared by its files
    (and by tests/test_particles.c), and the stages each file provides. Not part of the ABI. */
-#ifndef LAVA_PARTICLES_SIM_H
-#define LAVA_PARTICLES_SIM_H
+#ifndef LAVA_PT_SIM_H
+#define LAVA_PT_SIM_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -12,88 +12,88 @@
 
 /* Parameter indices, in descriptor order. */
 enum {
-    LAVA_PP_PARTICLES,
-    LAVA_PP_BOND_STRENGTH,
-    LAVA_PP_BOND_LENGTH,
-    LAVA_PP_SPLIT_DISTANCE,
-    LAVA_PP_HEAT,
-    LAVA_PP_COOLING,
-    LAVA_PP_SUBSTEPS,
-    LAVA_PP_START_SPREAD,
-    LAVA_PP_COUNT
+    LAVA_PTP_PARTICLES,
+    LAVA_PTP_BOND_STRENGTH,
+    LAVA_PTP_BOND_LENGTH,
+    LAVA_PTP_SPLIT_DISTANCE,
+    LAVA_PTP_HEAT,
+    LAVA_PTP_COOLING,
+    LAVA_PTP_SUBSTEPS,
+    LAVA_PTP_START_SPREAD,
+    LAVA_PTP_COUNT
 };
 
-extern const lava_param_desc lava_particles_params[LAVA_PP_COUNT];
+extern const lava_param_desc lava_pt_params[LAVA_PTP_COUNT];
 
 /* ---- Model constants (docs/backend-particles.md explains each) -------------------------- */
-#define LAVA_PP_GRAVITY 981.0          /* cm/s^2 */
-#define LAVA_PP_RHO_COLD 1.02          /* cold wax density / liquid density */
-#define LAVA_PP_EXPANSION 0.04         /* molten wax is this much less dense than cold wax */
-#define LAVA_PP_MELT_T 0.4             /* the density falls around this temperature ... */
-#define LAVA_PP_MELT_RANGE 0.15        /* ... over +-this (a smooth step) */
-#define LAVA_PP_DRAG 5.0               /* 1/s, linear drag towards the liquid's velocity */
-#define LAVA_PP_DRAG_INTERIOR 0.25     /* share of the drag a fully buried particle feels */
-#define LAVA_PP_AGITATION 1.0          /* cm^2/s^2: thermal speed^2 per axis of wax at T = 1 */
-#define LAVA_PP_LIQUID_T_BOTTOM 0.12   /* liquid temperature at the bottom of the glass */
-#define LAVA_PP_LIQUID_T_TOP 0.0       /* ... and at the top (linear in between) */
-#define LAVA_PP_MERGE_T 0.1            /* both touching particles this warm: blobs may merge */
-#define LAVA_PP_SETTLED_SPEED 0.2      /* cm/s: a blob rising slower than this has settled */
-#define LAVA_PP_CONDUCTION 0.1         /* 1/s per bonded neighbour at a spacing of SURFACE_DEPTH */
-#define LAVA_PP_SURFACE_DEPTH 0.5      /* cm: surface drag and cooling per exposed particle, and
+#define LAVA_PT_GRAVITY 981.0          /* cm/s^2 */
+#define LAVA_PT_RHO_COLD 1.02          /* cold wax density / liquid density */
+#define LAVA_PT_EXPANSION 0.04         /* molten wax is this much less dense than cold wax */
+#define LAVA_PT_MELT_T 0.4             /* the density falls around this temperature ... */
+#define LAVA_PT_MELT_RANGE 0.15        /* ... over +-this (a smooth step) */
+#define LAVA_PT_DRAG 5.0               /* 1/s, linear drag towards the liquid's velocity */
+#define LAVA_PT_DRAG_INTERIOR 0.25     /* share of the drag a fully buried particle feels */
+#define LAVA_PT_AGITATION 1.0          /* cm^2/s^2: thermal speed^2 per axis of wax at T = 1 */
+#define LAVA_PT_LIQUID_T_BOTTOM 0.12   /* liquid temperature at the bottom of the glass */
+#define LAVA_PT_LIQUID_T_TOP 0.0       /* ... and at the top (linear in between) */
+#define LAVA_PT_MERGE_T 0.1            /* both touching particles this warm: blobs may merge */
+#define LAVA_PT_SETTLED_SPEED 0.2      /* cm/s: a blob rising slower than this has settled */
+#define LAVA_PT_CONDUCTION 0.1         /* 1/s per bonded neighbour at a spacing of SURFACE_DEPTH */
+#define LAVA_PT_SURFACE_DEPTH 0.5      /* cm: surface drag and cooling per exposed particle, and
                                           conduction, are scaled to this spacing */
-#define LAVA_PP_EXPOSURE_BULK 0.12     /* exposure of wax inside a blob: a disordered packing has
+#define LAVA_PT_EXPOSURE_BULK 0.12     /* exposure of wax inside a blob: a disordered packing has
                                           fewer than 12 bonded neighbours; only the excess over
                                           this is surface */
-#define LAVA_PP_COOL_INTERIOR 0.2      /* share of the cooling rate a fully buried particle gets */
-#define LAVA_PP_REFERENCE_SPACING 0.283 /* cm: the spacing the two corrections below are 1 at
+#define LAVA_PT_COOL_INTERIOR 0.2      /* share of the cooling rate a fully buried particle gets */
+#define LAVA_PT_REFERENCE_SPACING 0.283 /* cm: the spacing the two corrections below are 1 at
                                            (ultra's 10000 particles in the default lamp) */
-#define LAVA_PP_COHESION_EXPONENT 0.4  /* cohesion scales as (reference / h)^this ... */
-#define LAVA_PP_DRAG_EXPONENT 0.12     /* ... and drag as (h / reference)^this, so coarse wax
+#define LAVA_PT_COHESION_EXPONENT 0.4  /* cohesion scales as (reference / h)^this ... */
+#define LAVA_PT_DRAG_EXPONENT 0.12     /* ... and drag as (h / reference)^this, so coarse wax
                                           towers, splits and moves as fine wax does */
-#define LAVA_PP_NEIGHBOURS_FULL 12.0   /* bonded neighbours of a buried particle */
-#define LAVA_PP_BULB_WARMUP 30.0       /* s: time constant of the bulb and base warming up */
-#define LAVA_PP_BULB_RATE 1.5          /* 1/s heating at the bulb's focus at heat 1 ... */
-#define LAVA_PP_BULB_REFERENCE (25.0 / 150.0) /* ... and this bulb power per wax volume, W/cm^3 */
-#define LAVA_PP_BULB_SPREAD 0.3        /* radial width of the heated region / bottom radius */
-#define LAVA_PP_BULB_DEPTH 1.0         /* its vertical reach / depth of the wax spread flat */
-#define LAVA_PP_BOND_SOFTENING 0.8     /* attraction of wax at T = 1 is this much weaker */
-#define LAVA_PP_CUTOFF 1.3             /* bond cutoff, in bond lengths */
-#define LAVA_PP_TAPER 1.1              /* bonds taper smoothly to 0 from here to the cutoff */
-#define LAVA_PP_R_MIN 0.5              /* bond law evaluated at no less than this * L */
-#define LAVA_PP_DAMPING 0.1            /* bond dashpot, as a fraction of critical damping */
-#define LAVA_PP_RESTITUTION 0.5        /* normal velocity kept after bouncing off the glass */
-#define LAVA_PP_MAX_SPEED 50.0         /* cm/s: faster particles are slowed to this */
-#define LAVA_PP_COORDINATION 12.0      /* stiff neighbours per particle, in the step bound */
-#define LAVA_PP_SAFETY 0.8             /* substep = SAFETY * the (Gershgorin) stability limit */
-#define LAVA_PP_BLOB_INTERVAL (1.0 / 30.0) /* simulated seconds between blob passes */
-#define LAVA_PP_MAX_WORK 4.0e6         /* particle-substeps one step() call may spend */
-#define LAVA_PP_MAX_SUBSTEPS 20000     /* substeps one step() call may take */
-#define LAVA_PP_RADIUS 0.6204          /* particle radius / spacing: a sphere of its volume */
-#define LAVA_PP_BALL_SUPPORT 2.2       /* reported ball support radius / spacing */
-#define LAVA_PP_LINES_PER_PARTICLE 4   /* cap on diagnostic bond lines */
-#define LAVA_PP_CONTACTS_PER_PARTICLE 16 /* hard cap on the contact list */
-#define LAVA_PP_NEIGHBOURS_MAX 64      /* hard cap on listed neighbours per particle (mean) */
-#define LAVA_PP_SKIN 0.25              /* neighbour list skin / interaction range */
-#define LAVA_PP_PAD 4                  /* neighbour entries per particle: a multiple of this
+#define LAVA_PT_NEIGHBOURS_FULL 12.0   /* bonded neighbours of a buried particle */
+#define LAVA_PT_BULB_WARMUP 30.0       /* s: time constant of the bulb and base warming up */
+#define LAVA_PT_BULB_RATE 1.5          /* 1/s heating at the bulb's focus at heat 1 ... */
+#define LAVA_PT_BULB_REFERENCE (25.0 / 150.0) /* ... and this bulb power per wax volume, W/cm^3 */
+#define LAVA_PT_BULB_SPREAD 0.3        /* radial width of the heated region / bottom radius */
+#define LAVA_PT_BULB_DEPTH 1.0         /* its vertical reach / depth of the wax spread flat */
+#define LAVA_PT_BOND_SOFTENING 0.8     /* attraction of wax at T = 1 is this much weaker */
+#define LAVA_PT_CUTOFF 1.3             /* bond cutoff, in bond lengths */
+#define LAVA_PT_TAPER 1.1              /* bonds taper smoothly to 0 from here to the cutoff */
+#define LAVA_PT_R_MIN 0.5              /* bond law evaluated at no less than this * L */
+#define LAVA_PT_DAMPING 0.1            /* bond dashpot, as a fraction of critical damping */
+#define LAVA_PT_RESTITUTION 0.5        /* normal velocity kept after bouncing off the glass */
+#define LAVA_PT_MAX_SPEED 50.0         /* cm/s: faster particles are slowed to this */
+#define LAVA_PT_COORDINATION 12.0      /* stiff neighbours per particle, in the step bound */
+#define LAVA_PT_SAFETY 0.8             /* substep = SAFETY * the (Gershgorin) stability limit */
+#define LAVA_PT_BLOB_INTERVAL (1.0 / 30.0) /* simulated seconds between blob passes */
+#define LAVA_PT_MAX_WORK 4.0e6         /* particle-substeps one step() call may spend */
+#define LAVA_PT_MAX_SUBSTEPS 20000     /* substeps one step() call may take */
+#define LAVA_PT_RADIUS 0.6204          /* particle radius / spacing: a sphere of its volume */
+#define LAVA_PT_BALL_SUPPORT 2.2       /* reported ball support radius / spacing */
+#define LAVA_PT_LINES_PER_PARTICLE 4   /* cap on diagnostic bond lines */
+#define LAVA_PT_CONTACTS_PER_PARTICLE 16 /* hard cap on the contact list */
+#define LAVA_PT_NEIGHBOURS_MAX 64      /* hard cap on listed neighbours per particle (mean) */
+#define LAVA_PT_SKIN 0.25              /* neighbour list skin / interaction range */
+#define LAVA_PT_PAD 4                  /* neighbour entries per particle: a multiple of this
                                           (the SIMD block), padded with the sentinel n */
-#define LAVA_PP_CONTACT_SET 2048       /* blob pairs remembered per pass (power of two) */
-#define LAVA_PP_RECONTACT 0.5          /* s apart before the same two blobs collide anew */
-#define LAVA_PP_WALL_BANDS 64          /* height bands of the glass's inner radius bound */
+#define LAVA_PT_CONTACT_SET 2048       /* blob pairs remembered per pass (power of two) */
+#define LAVA_PT_RECONTACT 0.5          /* s apart before the same two blobs collide anew */
+#define LAVA_PT_WALL_BANDS 64          /* height bands of the glass's inner radius bound */
 
 /* What a pair reads of a particle, and what it adds to it (one cache line half each). */
-typedef struct lava_pbody { float x, y, z; uint32_t blob; float vx, vy, vz, t; } lava_pbody;
-typedef struct lava_pacc { float ax, ay, az, heat, nb, pad[3]; } lava_pacc;
+typedef struct lava_pt_body { float x, y, z; uint32_t blob; float vx, vy, vz, t; } lava_pt_body;
+typedef struct lava_pt_acc { float ax, ay, az, heat, nb, pad[3]; } lava_pt_acc;
 
 struct lava_sim {
     lava_lamp lamp;
-    double param[LAVA_PP_COUNT];
+    double param[LAVA_PTP_COUNT];
     uint64_t seed;
     uint32_t n;
 
     /* Lengths derived from the lamp and parameters (cm) and rates. */
     double spacing;        /* h: cube root of wax volume per particle */
     double bond_length;    /* L */
-    double cutoff;         /* bond cutoff, LAVA_PP_CUTOFF * L */
+    double cutoff;         /* bond cutoff, LAVA_PT_CUTOFF * L */
     double taper;          /* taper start */
     double split;          /* split distance D, cm */
     double radius;         /* particle radius (walls, collisions) */
@@ -109,7 +109,7 @@ struct lava_sim {
     double drag_scale;     /* (spacing / REFERENCE_SPACING)^DRAG_EXPONENT */
     /* Per height band, the square of a radius no particle centre within it can reach the
        glass from (below min r - rp over the band): particles inside it skip the wall test. */
-    double wall_clear2[LAVA_PP_WALL_BANDS];
+    double wall_clear2[LAVA_PT_WALL_BANDS];
     double wall_band_scale; /* bands per cm of height */
 
     /* Particles, structure of arrays (their pair sums, acceleration, heat flow and bonded
@@ -128,20 +128,20 @@ struct lava_sim {
     uint32_t next_blob_id;
 
     /* Work buffers. */
-    lava_pgrid grid;       /* physics cell list */
+    lava_pt_grid grid;       /* physics cell list */
     uint32_t *nbr_start;   /* n + 1: neighbour list (CSR), each pair once */
     uint32_t *nbr;
     uint32_t nbr_count, nbr_cap;
     int nbr_valid;
     uint64_t nbr_builds;
     float *x0, *y0, *z0;   /* positions at the last build */
-    lava_pbody *body;      /* packed copies for the pair sweep, n + 1 (the sentinel) */
-    lava_pacc *acc;
-    lava_pblobs uf;
+    lava_pt_body *body;      /* packed copies for the pair sweep, n + 1 (the sentinel) */
+    lava_pt_acc *acc;
+    lava_pt_blobs uf;
     uint32_t *comp, *tmp_a, *tmp_b, *tmp_c, *tmp_d;
     uint32_t *contacts;    /* pairs (i, j) of touching particles of different blobs */
     uint32_t contact_count, contact_cap;
-    uint64_t *pair_table;  /* LAVA_PP_CONTACT_SET slots: blob pairs that bounced this pass */
+    uint64_t *pair_table;  /* LAVA_PT_CONTACT_SET slots: blob pairs that bounced this pass */
     uint32_t *pair_list;   /* the filled slots, in insertion order */
     uint32_t pair_count;
     uint64_t *prev_pairs;  /* sorted blob-id pairs remembered as touching, and when last */
@@ -169,37 +169,37 @@ struct lava_sim {
 };
 
 /* physics.c: advances by dt (the host's step), in stable substeps. */
-void lava_particles_advance(lava_sim *s, double dt);
+void lava_pt_advance(lava_sim *s, double dt);
 
 /* physics.c: one substep of h seconds: grid, pairs, body forces, collisions, move, separate,
    walls, heat. */
-void lava_particles_substep(lava_sim *s, double h);
+void lava_pt_substep(lava_sim *s, double h);
 
 /* physics.c: recomputes lengths, rates and the stable substep after a parameter change. */
-void lava_particles_derive(lava_sim *s);
+void lava_pt_derive(lava_sim *s);
 
 /* physics.c: puts particle i strictly inside the glass, bouncing its velocity off the wall. */
-void lava_particles_contain(lava_sim *s, uint32_t i);
+void lava_pt_contain(lava_sim *s, uint32_t i);
 
 /* physics.c: the neighbour cell list over the bottle, with cells no smaller than `range`
    (which must cover the interaction range plus the skin); invalidates the neighbour list. */
-int lava_particles_grid(lava_sim *s, double range);
+int lava_pt_grid_lay(lava_sim *s, double range);
 
 /* physics.c: makes the neighbour list hold every pair within the interaction range now,
    rebuilding it (which re-sorts the particles; the contact list is renumbered to match) if
    particles moved too far since the last build. Uses tmp_a. Returns 0, or -1 when the list
    cannot be built (too dense). */
-int lava_particles_fresh_neighbours(lava_sim *s);
+int lava_pt_fresh_neighbours(lava_sim *s);
 
 /* physics.c: 1 if particle i is finite and so far inside the glass (within its height band's
    wall_clear2) that contain() would leave it as it is: most particles; else 0. */
-int lava_particles_clear_of_glass(const lava_sim *s, uint32_t i);
+int lava_pt_clear_of_glass(const lava_sim *s, uint32_t i);
 
 /* events.c: recomputes blobs (splits under the split distance, merges of hot touching blobs),
    updates the counters and repairs non-finite particles. Returns 0, or -1 if out of memory. */
-int lava_particles_blob_pass(lava_sim *s, int count_events);
+int lava_pt_blob_pass(lava_sim *s, int count_events);
 
 /* physics.c: records that particles i and j of different blobs bounced (for collisions). */
-void lava_particles_note_bounce(lava_sim *s, uint32_t i, uint32_t j);
+void lava_pt_note_bounce(lava_sim *s, uint32_t i, uint32_t j);
 
 #endif

@@ -1,5 +1,5 @@
-/* box2d backend: the pure logic its C++ files share with tests/test_box2d.c (a seeded PRNG,
-   the bond-break rule, blobs as union-find components, blob ids across splits and merges). */
+/* box2d backend: the pure logic its C++ files share with tests/test_box2d.c (the bond-break
+   rule, blobs as union-find components, blob ids across splits and merges). */
 #ifndef LAVA_B2_BLOBS_H
 #define LAVA_B2_BLOBS_H
 
@@ -11,23 +11,6 @@
 /* Support radius of a reported ball / body radius: large enough that the surface the core
    draws around a blob's balls is smooth rather than beaded (tests use it to tell touching). */
 #define LAVA_B2_BALL_SUPPORT 3.5
-
-/* ---- PRNG: splitmix64, enough for the pool's initial jitter ------------------------------ */
-
-/* Next 64 bits; every state (0 included) is valid. */
-static inline uint64_t lava_b2_rng_next(uint64_t *state)
-{
-    uint64_t z = (*state += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-}
-
-/* Uniform double in [0, 1). */
-static inline double lava_b2_rng_uniform(uint64_t *state)
-{
-    return (double)(lava_b2_rng_next(state) >> 11) * (1.0 / 9007199254740992.0);
-}
 
 /* ---- Bonds ------------------------------------------------------------------------------- */
 

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <new>
@@ -34,61 +33,12 @@ const lava_param_desc lava_b2_params[LAVA_B2P_COUNT] = {
      "its centre (a stress test)", LAVA_PARAM_FLOAT, 0, 1, 1, 0},
 };
 
-// Does a struct the host sized with struct_size cover `field`?
-#define LAVA_COVERS(ptr, type, field) \
-    ((ptr)->struct_size >= offsetof(type, field) + sizeof((ptr)->field))
-
-// Writes a one-line reason into err (if there is room).
-static void fail(char *err, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static void fail(char *err, size_t n, const char *fmt, ...)
-{
-    if (err && n) {
-        va_list ap;
-        va_start(ap, fmt);
-        std::vsnprintf(err, n, fmt, ap);
-        va_end(ap);
-    }
-}
-
 static void destroy(lava_sim *s)
 {
     if (!s)
         return;
     delete s->world; // frees bodies, fixtures and contacts
     delete s;
-}
-
-// Checks what the host hands over, beyond what it promises to have validated.
-static bool check_lamp(const lava_lamp *lamp, char *err, size_t n)
-{
-    if (!lamp || !LAVA_COVERS(lamp, lava_lamp, bulb_power)) {
-        fail(err, n, "box2d: no lamp, or an older lamp struct than this backend knows");
-        return false;
-    }
-    const lava_bottle *b = &lamp->bottle;
-    if (!(b->height > 0.0) || !std::isfinite(b->height) || b->height > 1e4) {
-        fail(err, n, "box2d: bottle height must be in (0, 1e4] cm, got %g", b->height);
-        return false;
-    }
-    if (b->degree < 0 || b->degree > LAVA_BOTTLE_MAX_DEGREE) {
-        fail(err, n, "box2d: bottle degree must be 0..%d, got %d", LAVA_BOTTLE_MAX_DEGREE,
-             b->degree);
-        return false;
-    }
-    for (int i = 0; i <= b->degree; i++)
-        if (!std::isfinite(b->coeff[i])) {
-            fail(err, n, "box2d: bottle coefficient %d is not finite", i);
-            return false;
-        }
-    if (!(lamp->wax_fraction > 0.0) || !(lamp->wax_fraction <= 0.5)) {
-        fail(err, n, "box2d: wax_fraction must be in (0, 0.5], got %g", lamp->wax_fraction);
-        return false;
-    }
-    if (!(lamp->bulb_power >= 0.0) || !std::isfinite(lamp->bulb_power)) {
-        fail(err, n, "box2d: bulb_power must be >= 0 W, got %g", lamp->bulb_power);
-        return false;
-    }
-    return true;
 }
 
 // The section through the axis, x = +-r(y), as a closed chain wound clockwise: Box2D's chain
@@ -168,8 +118,8 @@ static bool place_pool(lava_sim *s, std::vector<b2Vec2> &pos)
         return false;
     uint64_t rng = s->seed;
     for (b2Vec2 &p : pos) {
-        p.x += (float)((lava_b2_rng_uniform(&rng) - 0.5) * 0.01 * s->diameter);
-        p.y += (float)((lava_b2_rng_uniform(&rng) - 0.5) * 0.01 * s->diameter);
+        p.x += (float)((lava_prng_splitmix_uniform(&rng) - 0.5) * 0.01 * s->diameter);
+        p.y += (float)((lava_prng_splitmix_uniform(&rng) - 0.5) * 0.01 * s->diameter);
     }
     // start_spread < 1 draws the pool towards its centre (0: all at one point).
     const double spread = s->param[LAVA_B2P_START_SPREAD];
@@ -294,24 +244,9 @@ static bool build(lava_sim *s)
 
 static lava_sim *create(const lava_create_info *info, char *err, size_t err_size)
 {
-    if (err && err_size)
-        err[0] = '\0';
-    if (!info || !LAVA_COVERS(info, lava_create_info, seed) || !info->params) {
-        fail(err, err_size, "box2d: incomplete create info");
+    if (lava_kit_check_create(info, "box2d", LAVA_KIT_LAMP_WAX_FRACTION, lava_b2_params,
+                              LAVA_B2P_COUNT, err, err_size) != 0)
         return nullptr;
-    }
-    if (!check_lamp(info->lamp, err, err_size))
-        return nullptr;
-    for (int i = 0; i < LAVA_B2P_COUNT; i++) {
-        const lava_param_desc *d = &lava_b2_params[i];
-        double v = info->params[i];
-        if (!std::isfinite(v) || v < d->min || v > d->max ||
-            (d->type != LAVA_PARAM_FLOAT && v != std::floor(v))) {
-            fail(err, err_size, "box2d: %s must be %s between %g and %g, got %g", d->key,
-                 d->type == LAVA_PARAM_FLOAT ? "a number" : "a whole number", d->min, d->max, v);
-            return nullptr;
-        }
-    }
     lava_sim *s = nullptr;
     try {
         s = new lava_sim();
@@ -321,13 +256,13 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
         s->n = (uint32_t)s->param[LAVA_B2P_BODIES];
         s->seed = info->seed;
         if (!build(s)) {
-            fail(err, err_size, "box2d: the glass cannot hold %u bodies (is it pinched shut?)",
-                 s->n);
+            lava_fail(err, err_size, "box2d: the glass cannot hold %u bodies (is it pinched shut?)",
+                      s->n);
             destroy(s);
             return nullptr;
         }
     } catch (...) { // nothing may cross the C ABI; only allocation can throw here
-        fail(err, err_size, "box2d: out of memory for %u bodies", (unsigned)info->params[0]);
+        lava_fail(err, err_size, "box2d: out of memory for %u bodies", (unsigned)info->params[0]);
         destroy(s);
         return nullptr;
     }
@@ -348,20 +283,11 @@ static void step(lava_sim *s, double dt)
 
 static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
 {
-    if (!s || index >= LAVA_B2P_COUNT) {
-        fail(err, err_size, "box2d: no parameter %u", index);
+    if (!s)
+        return lava_fail(err, err_size, "box2d: no parameter %u", index);
+    if (lava_kit_check_set_param("box2d", lava_b2_params, LAVA_B2P_COUNT, index, value, err,
+                                 err_size) != 0)
         return -1;
-    }
-    const lava_param_desc *d = &lava_b2_params[index];
-    if (!d->live) {
-        fail(err, err_size, "box2d: %s is fixed at creation (restart to change it)", d->key);
-        return -1;
-    }
-    if (!std::isfinite(value) || value < d->min || value > d->max ||
-        (d->type != LAVA_PARAM_FLOAT && value != std::floor(value))) {
-        fail(err, err_size, "box2d: %s must be between %g and %g", d->key, d->min, d->max);
-        return -1;
-    }
     s->param[index] = value;
     lava_b2_derive(s);
     return 0;
@@ -392,8 +318,8 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
     for (uint32_t i = 0; i < s->n; i++) {
         b2Vec2 p = lava_b2_pos(s, i);
         float t = s->t[i];
-        s->points[i] = lava_diag_point{{p.x, p.y, 0.0f}, (float)s->radius,
-                                       {0.2f + 0.8f * t, 0.25f * (1.0f - t), 1.0f - 0.9f * t}};
+        s->points[i] = lava_diag_point{{p.x, p.y, 0.0f}, (float)s->radius, {0.0f, 0.0f, 0.0f}};
+        lava_kit_point_rgb(s->points[i].rgb, t);
     }
     frame->points = s->points.data();
     frame->point_count = s->n;
@@ -403,8 +329,9 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
             break;
         b2Vec2 a = lava_b2_pos(s, bd.a), b = lava_b2_pos(s, bd.b);
         float t = 0.5f * (s->t[bd.a] + s->t[bd.b]);
-        s->lines[lines++] = lava_diag_line{{a.x, a.y, 0.0f}, {b.x, b.y, 0.0f},
-                                           {0.5f + 0.5f * t, 0.5f, 0.5f - 0.3f * t}};
+        lava_diag_line *l = &s->lines[lines++];
+        *l = lava_diag_line{{a.x, a.y, 0.0f}, {b.x, b.y, 0.0f}, {0.0f, 0.0f, 0.0f}};
+        lava_kit_bond_rgb(l->rgb, t);
     }
     frame->lines = s->lines.data();
     frame->line_count = lines;
@@ -412,19 +339,11 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
 
 static void fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame)
 {
-    if (!frame || frame->struct_size < offsetof(lava_frame, sim_time) + sizeof(double))
-        return;
-    frame->flags = 0;
-    frame->groups = nullptr; frame->group_count = 0;
-    frame->meshes = nullptr; frame->mesh_count = 0;
-    frame->points = nullptr; frame->point_count = 0;
-    frame->lines = nullptr; frame->line_count = 0;
-    frame->boxes = nullptr; frame->box_count = 0;
-    if (!s)
+    if (!lava_kit_frame_begin(frame) || !s)
         return;
     frame->sim_time = s->sim_time;
     frame->flags = LAVA_FRAME_PLANAR;
-    uint32_t wants = demand && LAVA_COVERS(demand, lava_demand, wants) ? demand->wants : 0;
+    uint32_t wants = lava_kit_wants(demand);
     if (wants & LAVA_WANT_SURFACE)
         fill_surface(s, frame);
     if (wants & LAVA_WANT_DIAGNOSTICS)
@@ -433,7 +352,7 @@ static void fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame
 
 static void get_stats(lava_sim *s, lava_stats *st)
 {
-    if (!s || !st || !LAVA_COVERS(st, lava_stats, non_finite))
+    if (!s || !st || !LAVA_KIT_COVERS(st, lava_stats, non_finite))
         return;
     double sum_y = 0.0, top = 0.0, speed = 0.0, temp = 0.0;
     uint64_t outside = 0, bad = 0;
@@ -489,10 +408,10 @@ static void get_stats(lava_sim *s, lava_stats *st)
     st->mean_temperature = temp / n;
     st->outside_glass = s->outside_found + outside;
     st->non_finite = s->non_finite_found + bad;
-    if (LAVA_COVERS(st, lava_stats, pool_dome) && std::isfinite(centre_top) &&
+    if (LAVA_KIT_COVERS(st, lava_stats, pool_dome) && std::isfinite(centre_top) &&
         std::isfinite(rim_top))
         st->pool_dome = centre_top - rim_top;
-    if (LAVA_COVERS(st, lava_stats, substeps))
+    if (LAVA_KIT_COVERS(st, lava_stats, substeps))
         st->substeps = s->steps;
 }
 
@@ -507,8 +426,8 @@ static const lava_preset_value box2d_high[] = {
 static const lava_preset_value box2d_ultra[] = {
     {"bodies", 480}, {"velocity_iterations", 10}, {"position_iterations", 4}, {"step_rate", 480}};
 static const lava_quality_preset box2d_presets[] = {
-    {"low", box2d_low, 4}, {"medium", box2d_medium, 4}, {"high", box2d_high, 4},
-    {"ultra", box2d_ultra, 4}};
+    LAVA_KIT_PRESET("low", box2d_low), LAVA_KIT_PRESET("medium", box2d_medium),
+    LAVA_KIT_PRESET("high", box2d_high), LAVA_KIT_PRESET("ultra", box2d_ultra)};
 
 // Indexed by lava_param_role (C++ has no designated array initialisers): amount, substeps
 // (Box2D steps at a fixed rate, so its knob is the step rate), bond strength (none: a bond's

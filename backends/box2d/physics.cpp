@@ -168,7 +168,8 @@ static void stage_bonds(lava_sim *s)
 // implicitly, so any rate is stable.
 static void stage_forces(lava_sim *s)
 {
-    const double lo = LAVA_B2_MELT_T - LAVA_B2_MELT_RANGE, inv = 1.0 / (2.0 * LAVA_B2_MELT_RANGE);
+    const double lo = LAVA_KIT_MELT_T - LAVA_KIT_MELT_RANGE;
+    const double inv = 1.0 / (2.0 * LAVA_KIT_MELT_RANGE);
     const double tension = LAVA_B2_TENSION * s->scale * s->scale, h = s->step;
     // Surface tension: each body is drawn towards the centre of its bonded neighbours (zero
     // inside a blob, inwards at its surface, most at corners); the blob's net pull is taken
@@ -194,8 +195,8 @@ static void stage_forces(lava_sim *s)
         double ax = s->lap_x[i] - s->net_x[s->blob[i]], ay = s->lap_y[i] - s->net_y[s->blob[i]];
         double m = (s->t[i] - lo) * inv;
         m = m < 0.0 ? 0.0 : m > 1.0 ? 1.0 : m;
-        double rho = LAVA_B2_RHO_COLD * (1.0 - LAVA_B2_EXPANSION * m * m * (3.0 - 2.0 * m));
-        double lift = LAVA_B2_GRAVITY * (1.0 - rho) / rho;
+        double rho = LAVA_KIT_RHO_COLD * (1.0 - LAVA_KIT_EXPANSION * m * m * (3.0 - 2.0 * m));
+        double lift = LAVA_KIT_GRAVITY * (1.0 - rho) / rho;
         b->ApplyForceToCenter(b2Vec2((float)(s->k * mass * ax),
                                      (float)(s->k * mass * (ay + lift))), true);
         double expo = 1.0 - (double)s->bonds_of[i] / LAVA_B2_MAX_BONDS;
@@ -206,7 +207,7 @@ static void stage_forces(lava_sim *s)
         // speed^2 of AGITATION * T per axis, so hot wax flows while cold wax sets.
         double kick = s->k * std::sqrt(6.0 * c * LAVA_B2_AGITATION * s->t[i] * h);
         if (kick > 0.0) {
-            uint64_t r = lava_b2_rng_next(&s->rng);
+            uint64_t r = lava_prng_splitmix(&s->rng);
             double kx = (double)(r & 0xffffffffu) * (2.0 / 4294967296.0) - 1.0;
             double ky = (double)(r >> 32) * (2.0 / 4294967296.0) - 1.0;
             b->ApplyLinearImpulseToCenter(b2Vec2((float)(mass * kick * kx),
@@ -272,9 +273,9 @@ static void stage_heat(lava_sim *s)
         s->dt_heat[bd.b] -= flow;
     }
     // The lamp is switched on at t = 0: bulb and liquid warm up with one time constant.
-    const double warm = 1.0 - std::exp(-s->clock / LAVA_B2_WARMUP);
+    const double warm = 1.0 - std::exp(-s->clock / LAVA_KIT_BULB_WARMUP);
     const double qmax = warm * LAVA_B2_BULB_RATE * s->param[LAVA_B2P_HEAT] *
-                        s->lamp.bulb_power / 25.0;
+                        s->lamp.bulb_power / LAVA_KIT_BULB_POWER;
     const double cool = s->param[LAVA_B2P_COOLING];
     const double inv_s2 = 1.0 / (s->bulb_sigma * s->bulb_sigma);
     const double inv_d2 = 1.0 / (s->bulb_depth * s->bulb_depth);
@@ -345,14 +346,14 @@ static void stage_contacts(lava_sim *s)
             continue;
         // Only at the pool: one of them rests on the bottom, the other is not rising away.
         bool ga = s->grounded[A], gb = s->grounded[B];
-        bool settled = (ga && gb) || (ga && s->blob_vy[B] < LAVA_B2_SETTLED_SPEED) ||
-                       (gb && s->blob_vy[A] < LAVA_B2_SETTLED_SPEED);
+        bool settled = (ga && gb) || (ga && s->blob_vy[B] < LAVA_KIT_SETTLED_SPEED) ||
+                       (gb && s->blob_vy[A] < LAVA_KIT_SETTLED_SPEED);
         if (settled && lava_b2_bond_add(s, i, j))
             s->bonds_changed = 1;
     }
 }
 
-// Collisions: a blob pair that touches now and did not within the last LAVA_B2_RECONTACT s.
+// Collisions: a blob pair that touches now and did not within the last LAVA_KIT_RECONTACT s.
 // Both lists are sorted; pairs not touching for longer than that are forgotten.
 static void count_collisions(lava_sim *s, bool count)
 {
@@ -364,14 +365,14 @@ static void count_collisions(lava_sim *s, bool count)
     double now = s->clock;
     while (a < na || b < nb) {
         if (b >= nb || (a < na && s->memory[a] < s->touching[b])) {
-            if (now - s->memory_time[a] <= LAVA_B2_RECONTACT) {
+            if (now - s->memory_time[a] <= LAVA_KIT_RECONTACT) {
                 s->memory_next.push_back(s->memory[a]);
                 s->memory_time_next.push_back(s->memory_time[a]);
             }
             a++;
         } else {
             bool known = a < na && s->memory[a] == s->touching[b] &&
-                         now - s->memory_time[a] <= LAVA_B2_RECONTACT;
+                         now - s->memory_time[a] <= LAVA_KIT_RECONTACT;
             if (!known && count)
                 s->collisions++;
             s->memory_next.push_back(s->touching[b]);

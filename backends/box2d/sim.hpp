@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "lavalamp/backend.h"
+#include "lavalamp/kit.h"
+#include "lavalamp/prng.h"
 #include "blobs.h"
 
 // Parameter indices, in descriptor order.
@@ -29,24 +31,17 @@ enum {
 extern const lava_param_desc lava_b2_params[LAVA_B2P_COUNT];
 
 // ---- Model constants (docs/backend-box2d.md explains each) ---------------------------------
-constexpr double LAVA_B2_GRAVITY = 981.0;         // cm/s^2
-constexpr double LAVA_B2_RHO_COLD = 1.02;         // cold wax density / liquid density
-constexpr double LAVA_B2_EXPANSION = 0.04;        // molten wax is this much less dense
-constexpr double LAVA_B2_MELT_T = 0.4;            // the density falls around this temperature
-constexpr double LAVA_B2_MELT_RANGE = 0.15;       // ... over +-this (a smooth step)
 constexpr double LAVA_B2_DRAG = 5.0;              // 1/s, linear drag of an exposed body
 constexpr double LAVA_B2_DRAG_INTERIOR = 0.25;    // share of it a fully bonded body feels
 constexpr double LAVA_B2_ANGULAR_DRAG = 5.0;      // 1/s
 constexpr double LAVA_B2_LIQUID_T_BOTTOM = 0.20;  // liquid temperature at the bottom
 constexpr double LAVA_B2_LIQUID_T_TOP = 0.05;     // ... and at the top (linear between)
-constexpr double LAVA_B2_WARMUP = 30.0;           // s: bulb and liquid warm up from cold
 constexpr double LAVA_B2_BULB_RATE = 0.8;         // 1/s at the bulb's focus, heat 1, 25 W
 constexpr double LAVA_B2_BULB_SPREAD = 0.2;       // heated half-width / bottom radius
 constexpr double LAVA_B2_BULB_DEPTH = 1.0;        // its reach / depth of the wax spread flat
 constexpr double LAVA_B2_CONDUCTION = 0.5;        // 1/s per bond (reference size): heat sharing
 constexpr double LAVA_B2_COOL_INTERIOR = 0.2;     // share of the cooling a bonded body gets
 constexpr double LAVA_B2_MERGE_T = 0.25;          // both touching bodies this warm may merge
-constexpr double LAVA_B2_SETTLED_SPEED = 0.2;     // cm/s: a blob rising slower has settled
 constexpr double LAVA_B2_REFERENCE_DIAMETER = 0.54; // cm: bodies this size take the rates as given
 constexpr double LAVA_B2_SURFACE_DIAMETER = 0.271; // cm: bodies this size (480 in astro, ultra)
                                                     // take the exposed drag and cooling and the
@@ -73,7 +68,6 @@ constexpr double LAVA_B2_GLASS_RESTITUTION = 0.1;
 constexpr double LAVA_B2_RESTITUTION_SPEED = 0.1; // cm/s: slower approaches do not bounce
 constexpr double LAVA_B2_MAX_SPEED = 50.0;        // cm/s: faster bodies are slowed to this
 constexpr double LAVA_B2_SUPPORT = LAVA_B2_BALL_SUPPORT; // ball support / body radius
-constexpr double LAVA_B2_RECONTACT = 0.5;         // s apart before two blobs collide anew
 constexpr double LAVA_B2_MAX_WORK = 4.0e6;        // body-steps one step() call may spend
 constexpr int LAVA_B2_WALL_SEGMENTS = 96;         // chain segments per wall
 

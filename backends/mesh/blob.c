@@ -113,7 +113,8 @@ double lava_mh_clamp_share(const lava_sim *s, double h)
 /* Bulb heating rate at a point, 1/s. */
 static double blob_heating(const lava_sim *s, double x, double y, double z)
 {
-    double rate = LAVA_MH_BULB_RATE * s->param[LAVA_MHP_HEAT] * s->lamp.bulb_power / 25.0;
+    double rate = LAVA_MH_BULB_RATE * s->param[LAVA_MHP_HEAT] * s->lamp.bulb_power /
+                  LAVA_KIT_BULB_POWER;
     if (rate <= 0.0)
         return 0.0;
     double rho2 = (x * x + z * z) / (s->bulb_sigma * s->bulb_sigma);
@@ -128,8 +129,8 @@ static double blob_buoyancy(double t)
 {
     double x = (t - (LAVA_MH_MELT_T - LAVA_MH_MELT_RANGE)) / (2.0 * LAVA_MH_MELT_RANGE);
     x = x < 0.0 ? 0.0 : x > 1.0 ? 1.0 : x;
-    double rho = LAVA_MH_RHO_COLD - LAVA_MH_EXPANSION * x * x * (3.0 - 2.0 * x);
-    return LAVA_MH_GRAVITY * (1.0 / rho - 1.0);
+    double rho = LAVA_KIT_RHO_COLD - LAVA_KIT_EXPANSION * x * x * (3.0 - 2.0 * x);
+    return LAVA_KIT_GRAVITY * (1.0 / rho - 1.0);
 }
 
 void lava_mh_blob_heat(lava_sim *s, lava_mh_blob *b, double dt)

@@ -436,7 +436,7 @@ void lava_mh_collide(lava_sim *s)
                 continue;
             a->contact_vertices += hits;
             b->contact_vertices += hits;
-            if (s->sim_time - s->touch_time[i][j] > LAVA_MH_RECONTACT)
+            if (s->sim_time - s->touch_time[i][j] > LAVA_KIT_RECONTACT)
                 s->collisions++;
             s->touch_time[i][j] = s->touch_time[j][i] = s->sim_time;
         }

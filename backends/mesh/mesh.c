@@ -3,7 +3,6 @@
 #include "sim.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -46,10 +45,6 @@ const lava_param_desc lava_mh_params[LAVA_MHP_COUNT] = {
         LAVA_PARAM_FLOAT, 0, 1, 1, 0},
 };
 
-/* Does a struct the host sized with struct_size cover `field`? */
-#define LAVA_MH_COVERS(ptr, type, field) \
-    ((ptr)->struct_size >= offsetof(type, field) + sizeof((ptr)->field))
-
 static void mm_destroy(lava_sim *s)
 {
     if (!s)
@@ -66,40 +61,6 @@ static void mm_destroy(lava_sim *s)
     free(s->fnormals);
     free(s->work);
     free(s);
-}
-
-/* Writes a one-line reason into err (if there is room) and returns -1. */
-static int mm_fail(char *err, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static int mm_fail(char *err, size_t n, const char *fmt, ...)
-{
-    if (err && n) {
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(err, n, fmt, ap);
-        va_end(ap);
-    }
-    return -1;
-}
-
-/* Checks what the host hands over, beyond what it promises to have validated. */
-static int mm_check_lamp(const lava_lamp *lamp, char *err, size_t n)
-{
-    if (!lamp || !LAVA_MH_COVERS(lamp, lava_lamp, bulb_power))
-        return mm_fail(err, n, "mesh: no lamp, or an older lamp struct than this backend knows");
-    const lava_bottle *b = &lamp->bottle;
-    if (!(b->height > 0.0) || !isfinite(b->height) || b->height > 1e4)
-        return mm_fail(err, n, "mesh: bottle height must be in (0, 1e4] cm, got %g", b->height);
-    if (b->degree < 0 || b->degree > LAVA_BOTTLE_MAX_DEGREE)
-        return mm_fail(err, n, "mesh: bottle degree must be 0..%d, got %d",
-                       LAVA_BOTTLE_MAX_DEGREE, b->degree);
-    for (int i = 0; i <= b->degree; i++)
-        if (!isfinite(b->coeff[i]))
-            return mm_fail(err, n, "mesh: bottle coefficient %d is not finite", i);
-    if (!(lamp->wax_volume > 0.0) || !isfinite(lamp->wax_volume))
-        return mm_fail(err, n, "mesh: wax_volume must be positive, got %g cm^3", lamp->wax_volume);
-    if (!(lamp->bulb_power >= 0.0) || !isfinite(lamp->bulb_power))
-        return mm_fail(err, n, "mesh: bulb_power must be >= 0 W, got %g", lamp->bulb_power);
-    return 0;
 }
 
 /* blob_count > 0: the pool gives that many blobs their wax (keeping its reserve) and they start
@@ -132,33 +93,17 @@ static void mm_place_forced(lava_sim *s)
 
 static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_size)
 {
-    if (err && err_size)
-        err[0] = '\0';
-    if (!info || !LAVA_MH_COVERS(info, lava_create_info, seed) || !info->params) {
-        mm_fail(err, err_size, "mesh: incomplete create info");
-        return NULL;
-    }
-    if (mm_check_lamp(info->lamp, err, err_size) != 0)
+    if (lava_kit_check_create(info, "mesh", LAVA_KIT_LAMP_WAX_VOLUME, lava_mh_params,
+                              LAVA_MHP_COUNT, err, err_size) != 0)
         return NULL;
     lava_sim *s = calloc(1, sizeof *s);
     if (!s) {
-        mm_fail(err, err_size, "mesh: out of memory");
+        lava_fail(err, err_size, "mesh: out of memory");
         return NULL;
     }
     memcpy(&s->lamp, info->lamp, sizeof s->lamp);
     s->lamp.struct_size = sizeof s->lamp;
-    for (int i = 0; i < LAVA_MHP_COUNT; i++) {
-        const lava_param_desc *d = &lava_mh_params[i];
-        double v = info->params[i];
-        if (!isfinite(v) || v < d->min || v > d->max ||
-            (d->type != LAVA_PARAM_FLOAT && v != floor(v))) {
-            mm_fail(err, err_size, "mesh: %s must be %s between %g and %g", d->key,
-                    d->type == LAVA_PARAM_FLOAT ? "a number" : "a whole number", d->min, d->max);
-            free(s);
-            return NULL;
-        }
-        s->param[i] = v;
-    }
+    memcpy(s->param, info->params, sizeof s->param);
     /* The narrowest glass, sampled here too: the host's figure is trusted only if smaller. */
     lava_bottle *bot = &s->lamp.bottle;
     double rmin = INFINITY, rmax = 0.0;
@@ -174,7 +119,7 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
     s->bottom_radius = lava_bottle_radius(bot, 0.0);
     if (!(rmin > 4.0 * LAVA_MH_WALL_MARGIN) ||
         !(s->bottom_radius > 4.0 * LAVA_MH_WALL_MARGIN)) {
-        mm_fail(err, err_size, "mesh: the glass is too narrow (%g cm at its narrowest)", rmin);
+        lava_fail(err, err_size, "mesh: the glass is too narrow (%g cm at its narrowest)", rmin);
         free(s);
         return NULL;
     }
@@ -187,13 +132,13 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
     int level = (int)s->param[LAVA_MHP_LEVEL];
     if (lava_mh_template_build(&s->tpl, level) != 0 ||
         lava_mh_pool_alloc(&s->pool, 6 + 2 * level) != 0) {
-        mm_fail(err, err_size, "mesh: out of memory for level %d", level);
+        lava_fail(err, err_size, "mesh: out of memory for level %d", level);
         mm_destroy(s);
         return NULL;
     }
     for (uint32_t i = 0; i < s->max_blobs; i++)
         if (lava_mh_blob_alloc(&s->blobs[i], &s->tpl) != 0) {
-            mm_fail(err, err_size, "mesh: out of memory for %u blobs", s->max_blobs);
+            lava_fail(err, err_size, "mesh: out of memory for %u blobs", s->max_blobs);
             mm_destroy(s);
             return NULL;
         }
@@ -208,7 +153,7 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
                      sizeof *s->work);
     if (!s->fverts || !s->fmeshes || !s->fpoints || !s->flines || !s->fboxes || !s->fnormals ||
         !s->work) {
-        mm_fail(err, err_size, "mesh: out of memory for frame buffers");
+        lava_fail(err, err_size, "mesh: out of memory for frame buffers");
         mm_destroy(s);
         return NULL;
     }
@@ -505,16 +450,11 @@ static void mm_step(lava_sim *s, double dt) { lava_mh_advance(s, dt); }
 
 static int mm_set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
 {
-    if (!s || index >= LAVA_MHP_COUNT)
-        return mm_fail(err, err_size, "mesh: no parameter %u", index);
-    const lava_param_desc *d = &lava_mh_params[index];
-    if (!d->live)
-        return mm_fail(err, err_size, "mesh: %s is fixed at creation (restart to change it)",
-                       d->key);
-    if (!isfinite(value) || value < d->min || value > d->max ||
-        (d->type != LAVA_PARAM_FLOAT && value != floor(value)))
-        return mm_fail(err, err_size, "mesh: %s must be between %g and %g", d->key, d->min,
-                       d->max);
+    if (!s)
+        return lava_fail(err, err_size, "mesh: no parameter %u", index);
+    if (lava_kit_check_set_param("mesh", lava_mh_params, LAVA_MHP_COUNT, index, value, err,
+                                 err_size) != 0)
+        return -1;
     s->param[index] = value;
     lava_mh_derive(s);
     return 0;
@@ -579,7 +519,7 @@ static void mm_fill_surface(lava_sim *s, const lava_demand *demand, lava_frame *
     s->fmeshes[meshes++] = (lava_mesh){out, p->vertex_count, p->indices, p->index_count, 1};
     out += p->vertex_count;
     double y0 = -INFINITY, y1 = INFINITY;
-    if (demand && LAVA_MH_COVERS(demand, lava_demand, visible_y1) &&
+    if (demand && LAVA_KIT_COVERS(demand, lava_demand, visible_y1) &&
         demand->visible_y1 > demand->visible_y0) {
         y0 = demand->visible_y0;
         y1 = demand->visible_y1;
@@ -598,13 +538,6 @@ static void mm_fill_surface(lava_sim *s, const lava_demand *demand, lava_frame *
     }
     frame->meshes = s->fmeshes;
     frame->mesh_count = meshes;
-}
-
-static void mm_colour(float rgb[3], double t)
-{
-    rgb[0] = (float)(0.25 + 0.75 * t);
-    rgb[1] = (float)(0.3 * (1.0 - t) + 0.2 * t);
-    rgb[2] = (float)(1.0 - 0.85 * t);
 }
 
 static void mm_fill_diagnostics(lava_sim *s, lava_frame *frame)
@@ -644,7 +577,7 @@ static void mm_fill_diagnostics(lava_sim *s, lava_frame *frame)
             for (int c = 0; c < 3; c++)
                 pt->position[c] = (float)b->p[3 * k + c];
             pt->size = size;
-            mm_colour(pt->rgb, b->t[k]);
+            lava_kit_vertex_rgb(pt->rgb, b->t[k]);
         }
     }
     lava_mh_pool *p = &s->pool;
@@ -655,7 +588,7 @@ static void mm_fill_diagnostics(lava_sim *s, lava_frame *frame)
         for (int c = 0; c < 3; c++)
             pt->position[c] = (float)p->pos[3 * k + c];
         pt->size = psize;
-        mm_colour(pt->rgb, p->t[k]);
+        lava_kit_vertex_rgb(pt->rgb, p->t[k]);
     }
     frame->boxes = s->fboxes;
     frame->box_count = boxes;
@@ -667,18 +600,10 @@ static void mm_fill_diagnostics(lava_sim *s, lava_frame *frame)
 
 static void mm_fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame)
 {
-    if (!frame || frame->struct_size < offsetof(lava_frame, sim_time) + sizeof(double))
-        return;
-    frame->flags = 0;
-    frame->groups = NULL; frame->group_count = 0;
-    frame->meshes = NULL; frame->mesh_count = 0;
-    frame->points = NULL; frame->point_count = 0;
-    frame->lines = NULL; frame->line_count = 0;
-    frame->boxes = NULL; frame->box_count = 0;
-    if (!s)
+    if (!lava_kit_frame_begin(frame) || !s)
         return;
     frame->sim_time = s->sim_time;
-    uint32_t wants = demand && LAVA_MH_COVERS(demand, lava_demand, wants) ? demand->wants : 0;
+    uint32_t wants = lava_kit_wants(demand);
     if (wants & LAVA_WANT_SURFACE)
         mm_fill_surface(s, demand, frame);
     if (wants & LAVA_WANT_DIAGNOSTICS)
@@ -697,7 +622,7 @@ static int mm_outside(const lava_sim *s, const double *x)
 
 static void mm_get_stats(lava_sim *s, lava_stats *st)
 {
-    if (!s || !st || !LAVA_MH_COVERS(st, lava_stats, non_finite))
+    if (!s || !st || !LAVA_KIT_COVERS(st, lava_stats, non_finite))
         return;
     const lava_mh_template *t = &s->tpl;
     lava_mh_pool *p = &s->pool;
@@ -755,7 +680,7 @@ static void mm_get_stats(lava_sim *s, lava_stats *st)
     st->mean_temperature = total > 0.0 ? temp / total : 0.0;
     st->outside_glass = s->outside_found + outside;
     st->non_finite = s->non_finite_found + bad;
-    if (LAVA_MH_COVERS(st, lava_stats, pool_dome)) {
+    if (LAVA_KIT_COVERS(st, lava_stats, pool_dome)) {
         /* The pool's surface near the axis against near the glass (inner and outer thirds). */
         double centre = 0.0, rim = 0.0;
         uint32_t nc = 0, nr = 0;
@@ -771,7 +696,7 @@ static void mm_get_stats(lava_sim *s, lava_stats *st)
         if (nc && nr && isfinite(centre + rim))
             st->pool_dome = centre / nc - rim / nr;
     }
-    if (LAVA_MH_COVERS(st, lava_stats, substeps))
+    if (LAVA_KIT_COVERS(st, lava_stats, substeps))
         st->substeps = s->substeps_done;
 }
 
@@ -782,10 +707,9 @@ static const lava_preset_value mesh_low[] = {{"level", 2}, {"substeps", 1}};
 static const lava_preset_value mesh_medium[] = {{"level", 3}, {"substeps", 1}};
 static const lava_preset_value mesh_high[] = {{"level", 3}, {"substeps", 4}};
 static const lava_preset_value mesh_ultra[] = {{"level", 3}, {"substeps", 16}};
-#define MESH_PRESET(name, v) {name, v, sizeof v / sizeof v[0]}
 static const lava_quality_preset mesh_presets[] = {
-    MESH_PRESET("low", mesh_low), MESH_PRESET("medium", mesh_medium),
-    MESH_PRESET("high", mesh_high), MESH_PRESET("ultra", mesh_ultra)};
+    LAVA_KIT_PRESET("low", mesh_low), LAVA_KIT_PRESET("medium", mesh_medium),
+    LAVA_KIT_PRESET("high", mesh_high), LAVA_KIT_PRESET("ultra", mesh_ultra)};
 
 static const char *const mesh_roles[LAVA_ROLE_COUNT] = {
     [LAVA_ROLE_AMOUNT] = "blobs",

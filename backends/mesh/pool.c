@@ -279,7 +279,8 @@ static double pool_melt(double t)
 void lava_mh_pool_heat(lava_sim *s, double dt)
 {
     lava_mh_pool *p = &s->pool;
-    const double rate0 = LAVA_MH_BULB_RATE * s->param[LAVA_MHP_HEAT] * s->lamp.bulb_power / 25.0;
+    const double rate0 = LAVA_MH_BULB_RATE * s->param[LAVA_MHP_HEAT] * s->lamp.bulb_power /
+                         LAVA_KIT_BULB_POWER;
     const double cool = s->param[LAVA_MHP_COOLING] * LAVA_MH_POOL_COOL;
     const double tl = lava_mh_liquid_t(s, 0.0);
     const double sig2 = s->bulb_sigma * s->bulb_sigma;

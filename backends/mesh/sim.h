@@ -6,6 +6,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "lavalamp/backend.h"
+#include "lavalamp/kit.h"
 #include "lavalamp/prng.h"
 
 /* Parameter indices, in descriptor order. */
@@ -29,9 +30,6 @@ extern const lava_param_desc lava_mh_params[LAVA_MHP_COUNT];
 /* ---- Model constants (docs/backend-mesh.md explains each) ------------------------------- */
 #define LAVA_MH_PI 3.14159265358979323846
 #define LAVA_MH_MAX_BLOBS 32         /* the `blobs` parameter's upper bound */
-#define LAVA_MH_GRAVITY 981.0        /* cm/s^2 */
-#define LAVA_MH_RHO_COLD 1.02        /* cold wax density / liquid density */
-#define LAVA_MH_EXPANSION 0.04       /* molten wax is this much less dense than cold wax */
 #define LAVA_MH_MELT_T 0.45          /* the density falls around this temperature ... */
 #define LAVA_MH_MELT_RANGE 0.2       /* ... over +-this (a smooth step) */
 #define LAVA_MH_DRAG 4.0             /* 1/s: liquid drag on a blob's mean velocity */
@@ -61,7 +59,6 @@ extern const lava_param_desc lava_mh_params[LAVA_MHP_COUNT];
 #define LAVA_MH_PRESSURE_DAMPING 0.5 /* breathing-mode damping, a fraction of critical */
 #define LAVA_MH_SHAPE_LIMIT 0.12     /* a vertex may stray this * radius from its sphere ... */
 #define LAVA_MH_SHAPE_STIFFNESS 800.0/* ... beyond it, pulled back at this rate, 1/s^2 */
-#define LAVA_MH_RECONTACT 0.5        /* s apart before the same two blobs collide anew */
 #define LAVA_MH_SEED_SCALE 0.2       /* a newborn blob starts at this share of its radius */
 #define LAVA_MH_GROW_TIME 3.0        /* s: a blob grows out of the pool over this */
 #define LAVA_MH_ABSORB_TIME 3.0      /* s: a landed blob melts into the pool over this */

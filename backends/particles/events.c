@@ -35,7 +35,7 @@ static void check_particles(lava_sim *s)
 }
 
 /* Counts blob pairs that started touching: pairs are remembered by id (so relabelling does
-   not make an old contact look new) for LAVA_PT_RECONTACT seconds after they last touched, so a
+   not make an old contact look new) for LAVA_KIT_RECONTACT seconds after they last touched, so a
    resting contact that flickers counts once. */
 static void count_collisions(lava_sim *s, int count_events)
 {
@@ -71,13 +71,13 @@ static void count_collisions(lava_sim *s, int count_events)
             s->mem_pairs[out] = s->cur_pairs[q++];
             s->mem_time[out++] = now;
         } else if (q < u && s->cur_pairs[q] == s->prev_pairs[p]) {
-            if (count_events && now - s->prev_time[p] > LAVA_PT_RECONTACT)
+            if (count_events && now - s->prev_time[p] > LAVA_KIT_RECONTACT)
                 s->collisions++;
             s->mem_pairs[out] = s->cur_pairs[q++];
             s->mem_time[out++] = now;
             p++;
         } else {
-            if (now - s->prev_time[p] <= LAVA_PT_RECONTACT) {
+            if (now - s->prev_time[p] <= LAVA_KIT_RECONTACT) {
                 s->mem_pairs[out] = s->prev_pairs[p];
                 s->mem_time[out++] = s->prev_time[p];
             }
@@ -147,8 +147,8 @@ int lava_pt_blob_pass(lava_sim *s, int count_events)
         uint32_t bi = s->blob[i], bj = s->blob[j];
         if (s->t[i] < LAVA_PT_MERGE_T || s->t[j] < LAVA_PT_MERGE_T)
             continue;
-        if ((s->blob_grounded[bi] && s->blob_vy[bj] <= LAVA_PT_SETTLED_SPEED) ||
-            (s->blob_grounded[bj] && s->blob_vy[bi] <= LAVA_PT_SETTLED_SPEED))
+        if ((s->blob_grounded[bi] && s->blob_vy[bj] <= LAVA_KIT_SETTLED_SPEED) ||
+            (s->blob_grounded[bj] && s->blob_vy[bi] <= LAVA_KIT_SETTLED_SPEED))
             lava_pt_blobs_union(&s->uf, i, j);
     }
     uint32_t *comp = s->comp;

@@ -3,7 +3,6 @@
 #include "sim.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,10 +36,6 @@ const lava_param_desc lava_pt_params[LAVA_PTP_COUNT] = {
         LAVA_PARAM_FLOAT, 0, 1, 1, 0},
 };
 
-/* Does a struct the host sized with struct_size cover `field`? */
-#define LAVA_COVERS(ptr, type, field) \
-    ((ptr)->struct_size >= offsetof(type, field) + sizeof((ptr)->field))
-
 static void destroy(lava_sim *s)
 {
     if (!s)
@@ -69,44 +64,6 @@ static void destroy(lava_sim *s)
     lava_pt_grid_free(&s->grid);
     lava_pt_blobs_free(&s->uf);
     free(s);
-}
-
-/* Writes a one-line reason into err (if there is room) and returns -1. */
-static int fail(char *err, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static int fail(char *err, size_t n, const char *fmt, ...)
-{
-    if (err && n) {
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(err, n, fmt, ap);
-        va_end(ap);
-    }
-    return -1;
-}
-
-/* Checks what the host hands over, beyond what it promises to have validated. */
-static int check_lamp(const lava_lamp *lamp, char *err, size_t n)
-{
-    if (!lamp || !LAVA_COVERS(lamp, lava_lamp, bulb_power))
-        return fail(err, n, "particles: no lamp, or an older lamp struct than this backend knows");
-    const lava_bottle *b = &lamp->bottle;
-    if (!(b->height > 0.0) || !isfinite(b->height) || b->height > 1e4)
-        return fail(err, n, "particles: bottle height must be in (0, 1e4] cm, got %g", b->height);
-    if (b->degree < 0 || b->degree > LAVA_BOTTLE_MAX_DEGREE)
-        return fail(err, n, "particles: bottle degree must be 0..%d, got %d",
-                    LAVA_BOTTLE_MAX_DEGREE, b->degree);
-    for (int i = 0; i <= b->degree; i++)
-        if (!isfinite(b->coeff[i]))
-            return fail(err, n, "particles: bottle coefficient %d is not finite", i);
-    if (!(b->max_radius > 0.0) || !isfinite(b->max_radius) || b->max_radius > 1e4)
-        return fail(err, n, "particles: bottle max_radius must be in (0, 1e4] cm, got %g",
-                    b->max_radius);
-    if (!(lamp->wax_volume > 0.0) || !isfinite(lamp->wax_volume))
-        return fail(err, n, "particles: wax_volume must be positive, got %g cm^3",
-                    lamp->wax_volume);
-    if (!(lamp->bulb_power >= 0.0) || !isfinite(lamp->bulb_power))
-        return fail(err, n, "particles: bulb_power must be >= 0 W, got %g", lamp->bulb_power);
-    return 0;
 }
 
 static int alloc_all(lava_sim *s)
@@ -227,37 +184,23 @@ static int place_pool(lava_sim *s)
 
 static lava_sim *create(const lava_create_info *info, char *err, size_t err_size)
 {
-    if (err && err_size)
-        err[0] = '\0';
-    if (!info || !LAVA_COVERS(info, lava_create_info, seed) || !info->params) {
-        fail(err, err_size, "particles: incomplete create info");
-        return NULL;
-    }
-    if (check_lamp(info->lamp, err, err_size) != 0)
+    const unsigned lamp_checks = LAVA_KIT_LAMP_MAX_RADIUS | LAVA_KIT_LAMP_WAX_VOLUME;
+    if (lava_kit_check_create(info, "particles", lamp_checks, lava_pt_params, LAVA_PTP_COUNT, err,
+                              err_size) != 0)
         return NULL;
     lava_sim *s = calloc(1, sizeof *s);
     if (!s) {
-        fail(err, err_size, "particles: out of memory");
+        lava_fail(err, err_size, "particles: out of memory");
         return NULL;
     }
     memcpy(&s->lamp, info->lamp, sizeof s->lamp);
     s->lamp.struct_size = sizeof s->lamp;
-    for (int i = 0; i < LAVA_PTP_COUNT; i++) {
-        const lava_param_desc *d = &lava_pt_params[i];
-        double v = info->params[i];
-        if (!isfinite(v) || v < d->min || v > d->max || (d->type == LAVA_PARAM_INT && v != floor(v))) {
-            fail(err, err_size, "particles: %s must be %s between %g and %g", d->key,
-                 d->type == LAVA_PARAM_INT ? "a whole number" : "a number", d->min, d->max);
-            free(s);
-            return NULL;
-        }
-        s->param[i] = v;
-    }
+    memcpy(s->param, info->params, sizeof s->param);
     s->n = (uint32_t)s->param[LAVA_PTP_PARTICLES];
     s->seed = info->seed;
     lava_prng_seed(&s->rng, info->seed);
     if (alloc_all(s) != 0) {
-        fail(err, err_size, "particles: out of memory for %u particles", s->n);
+        lava_fail(err, err_size, "particles: out of memory for %u particles", s->n);
         destroy(s);
         return NULL;
     }
@@ -268,11 +211,11 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
         placed = -1;
     if (placed != 0) {
         if (placed > 0)
-            fail(err, err_size, "particles: a glass %g cm wide is too wide for %u particles of "
+            lava_fail(err, err_size, "particles: a glass %g cm wide is too wide for %u particles of "
                  "%g cm (more wax or more particles)", 2.0 * s->lamp.bottle.max_radius, s->n,
                  s->spacing);
         else
-            fail(err, err_size, "particles: out of memory for %u particles", s->n);
+            lava_fail(err, err_size, "particles: out of memory for %u particles", s->n);
         destroy(s);
         return NULL;
     }
@@ -287,17 +230,12 @@ static void step(lava_sim *s, double dt)
 
 static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
 {
-    if (!s || index >= LAVA_PTP_COUNT)
-        return fail(err, err_size, "particles: no parameter %u", index);
+    if (!s)
+        return lava_fail(err, err_size, "particles: no parameter %u", index);
+    if (lava_kit_check_set_param("particles", lava_pt_params, LAVA_PTP_COUNT, index, value, err,
+                                 err_size) != 0)
+        return -1;
     const lava_param_desc *d = &lava_pt_params[index];
-    if (!d->live) {
-        return fail(err, err_size, "particles: %s is fixed at creation (restart to change it)",
-                    d->key);
-    }
-    if (!isfinite(value) || value < d->min || value > d->max) {
-        return fail(err, err_size, "particles: %s must be between %g and %g", d->key, d->min,
-                    d->max);
-    }
     double old = s->param[index];
     s->param[index] = value;
     lava_pt_derive(s);
@@ -305,7 +243,7 @@ static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_
         s->param[index] = old;
         lava_pt_derive(s);
         lava_pt_grid_lay(s, fmax(s->cutoff, s->contact) + s->skin);
-        return fail(err, err_size, "particles: out of memory for %s = %g", d->key, value);
+        return lava_fail(err, err_size, "particles: out of memory for %s = %g", d->key, value);
     }
     return 0;
 }
@@ -346,8 +284,8 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
         return;
     for (uint32_t i = 0; i < s->n; i++) {
         float t = s->t[i];
-        s->points[i] = (lava_diag_point){{s->x[i], s->y[i], s->z[i]}, (float)s->radius,
-                                         {0.2f + 0.8f * t, 0.25f * (1.0f - t), 1.0f - 0.9f * t}};
+        s->points[i] = (lava_diag_point){{s->x[i], s->y[i], s->z[i]}, (float)s->radius, {0}};
+        lava_kit_point_rgb(s->points[i].rgb, t);
     }
     frame->points = s->points;
     frame->point_count = s->n;
@@ -380,9 +318,10 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
                     if (dxf * dxf + dyf * dyf + dzf * dzf >= cut2)
                         continue;
                     float t = 0.5f * (s->t[i] + s->t[j]);
-                    s->lines[lines++] = (lava_diag_line){{s->x[i], s->y[i], s->z[i]},
-                                                         {s->x[j], s->y[j], s->z[j]},
-                                                         {0.5f + 0.5f * t, 0.5f, 0.5f - 0.3f * t}};
+                    lava_diag_line *l = &s->lines[lines++];
+                    *l = (lava_diag_line){{s->x[i], s->y[i], s->z[i]},
+                                          {s->x[j], s->y[j], s->z[j]}, {0}};
+                    lava_kit_bond_rgb(l->rgb, t);
                 }
             }
         }
@@ -393,18 +332,10 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
 
 static void fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame)
 {
-    if (!frame || frame->struct_size < offsetof(lava_frame, sim_time) + sizeof(double))
-        return;
-    frame->flags = 0;
-    frame->groups = NULL; frame->group_count = 0;
-    frame->meshes = NULL; frame->mesh_count = 0;
-    frame->points = NULL; frame->point_count = 0;
-    frame->lines = NULL; frame->line_count = 0;
-    frame->boxes = NULL; frame->box_count = 0;
-    if (!s)
+    if (!lava_kit_frame_begin(frame) || !s)
         return;
     frame->sim_time = s->sim_time;
-    uint32_t wants = demand && LAVA_COVERS(demand, lava_demand, wants) ? demand->wants : 0;
+    uint32_t wants = lava_kit_wants(demand);
     if (wants & LAVA_WANT_SURFACE)
         fill_surface(s, frame);
     if (wants & LAVA_WANT_DIAGNOSTICS)
@@ -413,7 +344,7 @@ static void fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame
 
 static void get_stats(lava_sim *s, lava_stats *st)
 {
-    if (!s || !st || !LAVA_COVERS(st, lava_stats, non_finite))
+    if (!s || !st || !LAVA_KIT_COVERS(st, lava_stats, non_finite))
         return;
     const lava_bottle *b = &s->lamp.bottle;
     double sum_y = 0.0, top = 0.0, speed = 0.0, temp = 0.0;
@@ -472,9 +403,9 @@ static void get_stats(lava_sim *s, lava_stats *st)
     st->mean_temperature = temp / n;
     st->outside_glass = s->outside_found + outside;
     st->non_finite = s->non_finite_found + bad;
-    if (LAVA_COVERS(st, lava_stats, pool_dome) && isfinite(centre_top) && isfinite(rim_top))
+    if (LAVA_KIT_COVERS(st, lava_stats, pool_dome) && isfinite(centre_top) && isfinite(rim_top))
         st->pool_dome = centre_top - rim_top;
-    if (LAVA_COVERS(st, lava_stats, substeps))
+    if (LAVA_KIT_COVERS(st, lava_stats, substeps))
         st->substeps = s->substeps_done;
 }
 
@@ -491,10 +422,9 @@ static const lava_preset_value particles_high[] = {
     {"particles", 4000}, {"substeps", 2}, {"grid_cell", 0}};
 static const lava_preset_value particles_ultra[] = {
     {"particles", 10000}, {"substeps", 3}, {"grid_cell", 0.1}};
-#define PRESET(name, v) {name, v, sizeof v / sizeof v[0]}
 static const lava_quality_preset particles_presets[] = {
-    PRESET("low", particles_low), PRESET("medium", particles_medium),
-    PRESET("high", particles_high), PRESET("ultra", particles_ultra)};
+    LAVA_KIT_PRESET("low", particles_low), LAVA_KIT_PRESET("medium", particles_medium),
+    LAVA_KIT_PRESET("high", particles_high), LAVA_KIT_PRESET("ultra", particles_ultra)};
 
 static const char *const particles_roles[LAVA_ROLE_COUNT] = {
     [LAVA_ROLE_AMOUNT] = "particles",

@@ -744,7 +744,7 @@ static void stage_pairs(lava_sim *s, double h)
         .rmin2 = (float)(LAVA_PT_R_MIN * LAVA_PT_R_MIN),
         .inv_rmin2 = (float)(1.0 / (LAVA_PT_R_MIN * LAVA_PT_R_MIN)),
         .tiny = (float)(1e-6 * s->bond_length), .tiny2 = (float)(1e-12 * s->bond_length * s->bond_length),
-        .expansion = (float)(LAVA_PT_EXPANSION / 6.0), /* cube root of 1/(1 - a T), per end */
+        .expansion = (float)(LAVA_KIT_EXPANSION / 6.0), /* cube root of 1/(1 - a T), per end */
         .softening = (float)(0.5 * LAVA_PT_BOND_SOFTENING),
         .bond = (float)s->bond_accel, .damping = (float)s->damping,
         .conduction = (float)conduction,
@@ -798,10 +798,10 @@ static void pairs_from_cells(lava_sim *s, const pair_ctx *cp)
    is implicit, so any rate and step are stable. */
 static void stage_body(lava_sim *s, double h)
 {
-    const float g = (float)LAVA_PT_GRAVITY, rho0 = (float)LAVA_PT_RHO_COLD;
-    const float alpha = (float)LAVA_PT_EXPANSION, hf = (float)h;
-    const float melt_lo = (float)(LAVA_PT_MELT_T - LAVA_PT_MELT_RANGE);
-    const float inv_melt = (float)(1.0 / (2.0 * LAVA_PT_MELT_RANGE));
+    const float g = (float)LAVA_KIT_GRAVITY, rho0 = (float)LAVA_KIT_RHO_COLD;
+    const float alpha = (float)LAVA_KIT_EXPANSION, hf = (float)h;
+    const float melt_lo = (float)(LAVA_KIT_MELT_T - LAVA_KIT_MELT_RANGE);
+    const float inv_melt = (float)(1.0 / (2.0 * LAVA_KIT_MELT_RANGE));
     const float drag = (float)(LAVA_PT_DRAG * s->drag_scale), inner = (float)LAVA_PT_DRAG_INTERIOR;
     const float skin = (float)s->surface_scale;
     const float agitation = (float)LAVA_PT_AGITATION;
@@ -917,7 +917,7 @@ static void stage_heat(lava_sim *s, double h)
        from cold before they heat fully. */
     double qmax = LAVA_PT_BULB_RATE * s->param[LAVA_PTP_HEAT] *
                   (s->lamp.bulb_power / s->lamp.wax_volume) / LAVA_PT_BULB_REFERENCE *
-                  (1.0 - exp(-s->sim_time / LAVA_PT_BULB_WARMUP));
+                  (1.0 - exp(-s->sim_time / LAVA_KIT_BULB_WARMUP));
     double cool = s->param[LAVA_PTP_COOLING];
     const float inv_s2 = (float)(1.0 / (s->bulb_sigma * s->bulb_sigma));
     const float inv_d2 = (float)(1.0 / (s->bulb_depth * s->bulb_depth));

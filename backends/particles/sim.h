@@ -6,6 +6,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "lavalamp/backend.h"
+#include "lavalamp/kit.h"
 #include "blobs.h"
 #include "grid.h"
 #include "lavalamp/prng.h"
@@ -26,18 +27,12 @@ enum {
 extern const lava_param_desc lava_pt_params[LAVA_PTP_COUNT];
 
 /* ---- Model constants (docs/backend-particles.md explains each) -------------------------- */
-#define LAVA_PT_GRAVITY 981.0          /* cm/s^2 */
-#define LAVA_PT_RHO_COLD 1.02          /* cold wax density / liquid density */
-#define LAVA_PT_EXPANSION 0.04         /* molten wax is this much less dense than cold wax */
-#define LAVA_PT_MELT_T 0.4             /* the density falls around this temperature ... */
-#define LAVA_PT_MELT_RANGE 0.15        /* ... over +-this (a smooth step) */
 #define LAVA_PT_DRAG 5.0               /* 1/s, linear drag towards the liquid's velocity */
 #define LAVA_PT_DRAG_INTERIOR 0.25     /* share of the drag a fully buried particle feels */
 #define LAVA_PT_AGITATION 1.0          /* cm^2/s^2: thermal speed^2 per axis of wax at T = 1 */
 #define LAVA_PT_LIQUID_T_BOTTOM 0.12   /* liquid temperature at the bottom of the glass */
 #define LAVA_PT_LIQUID_T_TOP 0.0       /* ... and at the top (linear in between) */
 #define LAVA_PT_MERGE_T 0.1            /* both touching particles this warm: blobs may merge */
-#define LAVA_PT_SETTLED_SPEED 0.2      /* cm/s: a blob rising slower than this has settled */
 #define LAVA_PT_CONDUCTION 0.1         /* 1/s per bonded neighbour at a spacing of SURFACE_DEPTH */
 #define LAVA_PT_SURFACE_DEPTH 0.5      /* cm: surface drag and cooling per exposed particle, and
                                           conduction, are scaled to this spacing */
@@ -51,9 +46,9 @@ extern const lava_param_desc lava_pt_params[LAVA_PTP_COUNT];
 #define LAVA_PT_DRAG_EXPONENT 0.12     /* ... and drag as (h / reference)^this, so coarse wax
                                           towers, splits and moves as fine wax does */
 #define LAVA_PT_NEIGHBOURS_FULL 12.0   /* bonded neighbours of a buried particle */
-#define LAVA_PT_BULB_WARMUP 30.0       /* s: time constant of the bulb and base warming up */
 #define LAVA_PT_BULB_RATE 1.5          /* 1/s heating at the bulb's focus at heat 1 ... */
-#define LAVA_PT_BULB_REFERENCE (25.0 / 150.0) /* ... and this bulb power per wax volume, W/cm^3 */
+#define LAVA_PT_BULB_REFERENCE (LAVA_KIT_BULB_POWER / 150.0) /* ... and this bulb power per wax
+                                                             volume, W/cm^3 */
 #define LAVA_PT_BULB_SPREAD 0.3        /* radial width of the heated region / bottom radius */
 #define LAVA_PT_BULB_DEPTH 1.0         /* its vertical reach / depth of the wax spread flat */
 #define LAVA_PT_BOND_SOFTENING 0.8     /* attraction of wax at T = 1 is this much weaker */
@@ -77,7 +72,6 @@ extern const lava_param_desc lava_pt_params[LAVA_PTP_COUNT];
 #define LAVA_PT_PAD 4                  /* neighbour entries per particle: a multiple of this
                                           (the SIMD block), padded with the sentinel n */
 #define LAVA_PT_CONTACT_SET 2048       /* blob pairs remembered per pass (power of two) */
-#define LAVA_PT_RECONTACT 0.5          /* s apart before the same two blobs collide anew */
 #define LAVA_PT_WALL_BANDS 64          /* height bands of the glass's inner radius bound */
 
 /* What a pair reads of a particle, and what it adds to it (one cache line half each). */

@@ -1,5 +1,5 @@
-/* A small deterministic PRNG for backends (splitmix64 seeding xoshiro256**), header-only, so a
-   seed gives the same lamp on every machine and no libc rand() state is shared. */
+/* A small deterministic PRNG for backends (splitmix64 seeding xoshiro256**), header-only and
+   C11/C++17, so a seed gives the same lamp on every machine and no libc rand() state is shared. */
 #ifndef LAVALAMP_PRNG_H
 #define LAVALAMP_PRNG_H
 
@@ -14,6 +14,13 @@ static inline uint64_t lava_prng_splitmix(uint64_t *x)
     z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
     return z ^ (z >> 31);
+}
+
+/* Uniform double in [0, 1) from one splitmix64 step of *x: a generator whose whole state is
+   one counter, for a stream too small to want xoshiro's (box2d's jitter and agitation). */
+static inline double lava_prng_splitmix_uniform(uint64_t *x)
+{
+    return (double)(lava_prng_splitmix(x) >> 11) * 0x1.0p-53;
 }
 
 /* Seeds the generator; every seed (0 included) gives a valid, distinct state. */

@@ -550,7 +550,14 @@ static void test_determinism(void **state)
     run(b, 40.0, HOST_DT);
     run(c, 40.0, HOST_DT);
     lava_stats sa = stats_of(a), sb = stats_of(b);
-    assert_memory_equal(&sa, &sb, sizeof sa);
+    /* Everything but the stage times, which are wall clock, not physics. */
+    assert_memory_equal(&sa, &sb, offsetof(lava_stats, stage_count));
+    assert_int_equal(sa.stage_count, sb.stage_count);
+    assert_true(sa.stage_count > 0 && sa.stage_count <= LAVA_STATS_MAX_STAGES);
+    for (uint32_t k = 0; k < sa.stage_count; k++) {
+        assert_string_equal(sa.stages[k].name, sb.stages[k].name);
+        assert_true(sa.stages[k].seconds >= 0.0);
+    }
     lava_frame fa = frame_of(a, LAVA_WANT_SURFACE | LAVA_WANT_DIAGNOSTICS);
     lava_frame fb = frame_of(b, LAVA_WANT_SURFACE | LAVA_WANT_DIAGNOSTICS);
     lava_frame fc = frame_of(c, LAVA_WANT_SURFACE);

@@ -156,7 +156,7 @@ int lava_pt_blobs_connect(lava_pt_blobs *b, const float *x, const float *y, cons
     for (int cz = 0; cz < g->dim[2]; cz++)
     for (int cy = 0; cy < g->dim[1]; cy++)
     for (int cx = 0; cx < g->dim[0]; cx++) {
-        uint32_t c = (uint32_t)cx + (uint32_t)g->dim[0] * ((uint32_t)cy + (uint32_t)g->dim[1] * (uint32_t)cz);
+        uint32_t c = lava_pt_grid_index(g, cx, cy, cz);
         uint32_t a0 = g->start[c], a1 = g->start[c + 1];
         if (a0 == a1)
             continue;
@@ -194,7 +194,7 @@ int lava_pt_blobs_connect(lava_pt_blobs *b, const float *x, const float *y, cons
             }
             if (gap2 >= d2)
                 continue;
-            uint32_t nc = (uint32_t)nx + (uint32_t)g->dim[0] * ((uint32_t)ny + (uint32_t)g->dim[1] * (uint32_t)nz);
+            uint32_t nc = lava_pt_grid_index(g, nx, ny, nz);
             uint32_t b0 = g->start[nc], b1 = g->start[nc + 1];
             /* Walk both cells' runs in label order, pairing equal labels. */
             uint32_t p = a0, q = b0;

@@ -25,6 +25,12 @@ int lava_pt_grid_setup(lava_pt_grid *g, const double lo[3], const double hi[3], 
 /* Reserves room for n particles. Returns 0 or -1. */
 int lava_pt_grid_reserve(lava_pt_grid *g, uint32_t n);
 
+/* Index of the cell at (cx, cy, cz), each inside the grid's dimensions. */
+static inline uint32_t lava_pt_grid_index(const lava_pt_grid *g, int cx, int cy, int cz)
+{
+    return (uint32_t)cx + (uint32_t)g->dim[0] * ((uint32_t)cy + (uint32_t)g->dim[1] * (uint32_t)cz);
+}
+
 /* Cell index of a point (points outside the box, or not finite, go to the nearest cell). */
 static inline uint32_t lava_pt_grid_cell(const lava_pt_grid *g, double x, double y, double z)
 {
@@ -39,6 +45,32 @@ static inline uint32_t lava_pt_grid_cell(const lava_pt_grid *g, double x, double
         c[k] = (int)f;
     }
     return (uint32_t)c[0] + (uint32_t)g->dim[0] * ((uint32_t)c[1] + (uint32_t)g->dim[1] * (uint32_t)c[2]);
+}
+
+/* The contiguous neighbour ranges of a cell that make each pair appear once: its +x neighbour
+   (if inside the row) and the three-cell rows at (dy, dz) = (1, 0), (-1..1, 1) -- 13 of the 26
+   neighbours. Returns how many ranges it wrote into r0/r1 (at most 5). */
+static inline int lava_pt_grid_forward_ranges(const lava_pt_grid *g, int cx, int cy, int cz,
+                                              uint32_t r0[5], uint32_t r1[5])
+{
+    static const int rows[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}}; /* (dy, dz) */
+    const int nxc = g->dim[0], nyc = g->dim[1], nzc = g->dim[2];
+    uint32_t cell = (uint32_t)cx + (uint32_t)nxc * ((uint32_t)cy + (uint32_t)nyc * (uint32_t)cz);
+    int nr = 0;
+    if (cx + 1 < nxc) {
+        r0[nr] = g->start[cell + 1];
+        r1[nr++] = g->start[cell + 2];
+    }
+    for (int k = 0; k < 4; k++) {
+        int ny = cy + rows[k][0], nz = cz + rows[k][1];
+        if (ny < 0 || ny >= nyc || nz >= nzc)
+            continue;
+        uint32_t row = (uint32_t)nxc * ((uint32_t)ny + (uint32_t)nyc * (uint32_t)nz);
+        int lo = cx > 0 ? cx - 1 : 0, hi = cx + 1 < nxc ? cx + 1 : nxc - 1;
+        r0[nr] = g->start[row + (uint32_t)lo];
+        r1[nr++] = g->start[row + (uint32_t)hi + 1];
+    }
+    return nr;
 }
 
 /* Sorts n particles into cells. If pre is not NULL the particles are taken in that order

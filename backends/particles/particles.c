@@ -309,7 +309,7 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
                 int nx = cx + dx, ny = cy + dy, nz = cz + dz;
                 if (nx < 0 || ny < 0 || nz < 0 || nx >= g->dim[0] || ny >= g->dim[1] || nz >= g->dim[2])
                     continue;
-                uint32_t nc = (uint32_t)nx + (uint32_t)g->dim[0] * ((uint32_t)ny + (uint32_t)g->dim[1] * (uint32_t)nz);
+                uint32_t nc = lava_pt_grid_index(g, nx, ny, nz);
                 for (uint32_t q = g->start[nc]; q < g->start[nc + 1] && lines < s->line_cap; q++) {
                     uint32_t j = g->order[q];
                     if (j <= i || s->blob[i] != s->blob[j])
@@ -407,6 +407,7 @@ static void get_stats(lava_sim *s, lava_stats *st)
         st->pool_dome = centre_top - rim_top;
     if (LAVA_KIT_COVERS(st, lava_stats, substeps))
         st->substeps = s->substeps_done;
+    lava_kit_report_stages(&s->profile, lava_pt_stage_names, LAVA_PT_STAGE_COUNT, st);
 }
 
 /* --quality: particle count, least substeps and the surface grid (docs/BACKENDS.md). medium

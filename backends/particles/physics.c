@@ -1,5 +1,5 @@
-/* Particle backend physics: the substep pipeline (cell list, bond and contact pairs, buoyancy
-   and drag, elastic collisions, motion, separation, walls, heat) and the stable step. */
+/* Particle backend physics: derived lengths and rates, the glass, and the substep stages past
+   the pair sweep (buoyancy and drag, collisions, motion, separation, walls, heat). */
 #include "sim.h"
 #include "collide.h"
 
@@ -7,10 +7,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#if defined(__SSE2__) && !defined(LAVA_PT_SCALAR)
-#include <emmintrin.h>
-#define LAVA_PT_SSE 1
-#endif
 
 /* ---- Derived quantities --------------------------------------------------------------------- */
 
@@ -226,577 +222,14 @@ static inline float exposure_weight(float nb, float skin)
     return e <= bulk ? e : bulk + (e - bulk) * skin;
 }
 
-/* ---- Substep stages ------------------------------------------------------------------------- */
 
-typedef struct pair_ctx {
-    const lava_pt_body *restrict body;
-    lava_pt_acc *restrict acc;
-    float reach2, cut2, contact2, taper, inv_taper_span, length, rmin2, inv_rmin2, tiny, tiny2;
-    float expansion, softening, bond, damping, conduction;
-} pair_ctx;
+/* ---- Substep stages (step.c runs them in order) -------------------------------------------- */
 
-/* Particle i's values and sums while its pairs are summed. */
-typedef struct pair_i {
-    float x, y, z, vx, vy, vz, t;
-    uint32_t blob, index;
-    float ax, ay, az, heat, nb;
-} pair_i;
-
-static void add_contact(lava_sim *s, uint32_t i, uint32_t j)
-{
-    if (s->contact_count == s->contact_cap) {
-        uint32_t hard = LAVA_PT_CONTACTS_PER_PARTICLE * s->n + 64u;
-        if (s->contact_cap >= hard)
-            return; /* pathological packing: the rest go unresolved this substep */
-        uint32_t cap = s->contact_cap ? 2 * s->contact_cap : 1024u;
-        if (cap > hard)
-            cap = hard;
-        uint32_t *c = realloc(s->contacts, (size_t)cap * 2 * sizeof *c);
-        if (!c)
-            return;
-        s->contacts = c;
-        s->contact_cap = cap;
-    }
-    s->contacts[2 * s->contact_count] = i;
-    s->contacts[2 * s->contact_count + 1] = j;
-    s->contact_count++;
-}
-
-#define LAVA_PT_INLINE static inline __attribute__((always_inline))
-
-LAVA_PT_INLINE void pair_load(const pair_ctx *c, uint32_t i, pair_i *a)
-{
-    const lava_pt_body *b = &c->body[i];
-    *a = (pair_i){b->x, b->y, b->z, b->vx, b->vy, b->vz, b->t, b->blob, i,
-                  0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-}
-
-LAVA_PT_INLINE void pair_store(const pair_ctx *c, const pair_i *a)
-{
-    lava_pt_acc *o = &c->acc[a->index];
-    o->ax += a->ax;
-    o->ay += a->ay;
-    o->az += a->az;
-    o->heat += a->heat;
-    o->nb += a->nb;
-}
-
-/* One pair (i, j): bond force, dashpot and heat flow within a blob; a contact between blobs.
-   i's sums go to a, j's straight to the arrays. */
-LAVA_PT_INLINE void pair_one(lava_sim *s, const pair_ctx *c, pair_i *a, uint32_t j)
-{
-    const lava_pt_body *b = &c->body[j];
-    float dx = b->x - a->x, dy = b->y - a->y, dz = b->z - a->z;
-    float r2 = dx * dx + dy * dy + dz * dz;
-    /* Beyond both the bond cutoff and contact nothing happens: the commonest case (the
-       list's skin), decided first. */
-    if (r2 >= c->reach2)
-        return;
-    if (b->blob != a->blob) {
-        if (r2 < c->contact2)
-            add_contact(s, a->index, j);
-        return;
-    }
-    if (r2 >= c->cut2)
-        return;
-    /* Branch-free from here: pairs beyond the cutoff get weight 0 (the list holds a few). */
-    float inv_r, nx, ny, nz;
-    if (r2 > c->tiny2) {
-        inv_r = 1.0f / sqrtf(r2);
-        nx = dx * inv_r;
-        ny = dy * inv_r;
-        nz = dz * inv_r;
-    } else {
-        double n[3];
-        lava_pt_collide_fallback_normal(a->index, j, n);
-        nx = (float)n[0];
-        ny = (float)n[1];
-        nz = (float)n[2];
-        inv_r = 1.0f / c->tiny;
-        r2 = 0.0f;
-    }
-    float r = r2 * inv_r;
-    /* Hot wax expands: the rest length grows with the pair's mean temperature. */
-    float tsum = a->t + b->t;
-    float len = c->length * (1.0f + c->expansion * tsum);
-    float len2 = len * len;
-    /* (L/r)^2, with r held at no less than R_MIN * L. */
-    float q2 = r2 > c->rmin2 * len2 ? len2 * inv_r * inv_r : c->inv_rmin2;
-    float u = (r - c->taper) * c->inv_taper_span;
-    u = u < 0.0f ? 0.0f : u > 1.0f ? 1.0f : u;
-    float w = 1.0f - u * u * (3.0f - 2.0f * u);
-    float dv = (b->vx - a->vx) * nx + (b->vy - a->vy) * ny + (b->vz - a->vz) * nz;
-    /* Molten wax holds together less: the attraction (r > L) weakens with the pair's
-       temperature, while the repulsion that keeps wax from being squeezed does not. */
-    float law = q2 - q2 * q2;
-    if (law > 0.0f)
-        law *= 1.0f - c->softening * tsum;
-    float f = (c->bond * law + c->damping * dv) * w; /* > 0 pulls together */
-    a->ax += f * nx;
-    a->ay += f * ny;
-    a->az += f * nz;
-    lava_pt_acc *o = &c->acc[j];
-    o->ax -= f * nx;
-    o->ay -= f * ny;
-    o->az -= f * nz;
-    float flow = c->conduction * w * (b->t - a->t);
-    a->heat += flow;
-    o->heat -= flow;
-    a->nb += w;
-    o->nb += w;
-}
-
-#ifdef LAVA_PT_SSE
-/* Four list entries of particle a at once (SSE): the same arithmetic as pair_one lane by
-   lane, a's sums kept per lane (summed once at the end), j's added in list order. A block
-   with a pair closer than `tiny` goes through pair_one. */
-static inline __m128 pp_sel(__m128 m, __m128 v)
-{
-    return _mm_and_ps(m, v);
-}
-
-LAVA_PT_INLINE void pair_four(lava_sim *s, const pair_ctx *c, pair_i *a, __m128 sum[5],
-                              const uint32_t *js)
-{
-    const lava_pt_body *b[4] = {&c->body[js[0]], &c->body[js[1]], &c->body[js[2]],
-                              &c->body[js[3]]};
-    /* Each record is x y z blob | vx vy vz t: two 4-wide loads, then a transpose. */
-    __m128 p0 = _mm_loadu_ps(&b[0]->x), p1 = _mm_loadu_ps(&b[1]->x),
-           p2 = _mm_loadu_ps(&b[2]->x), p3 = _mm_loadu_ps(&b[3]->x);
-    __m128 v0 = _mm_loadu_ps(&b[0]->vx), v1 = _mm_loadu_ps(&b[1]->vx),
-           v2 = _mm_loadu_ps(&b[2]->vx), v3 = _mm_loadu_ps(&b[3]->vx);
-    _MM_TRANSPOSE4_PS(p0, p1, p2, p3); /* bx, by, bz, blob bits */
-    _MM_TRANSPOSE4_PS(v0, v1, v2, v3); /* bvx, bvy, bvz, bt */
-    __m128 dx = _mm_sub_ps(p0, _mm_set1_ps(a->x)), dy = _mm_sub_ps(p1, _mm_set1_ps(a->y)),
-           dz = _mm_sub_ps(p2, _mm_set1_ps(a->z));
-    __m128 r2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),
-                           _mm_mul_ps(dz, dz));
-    __m128 reach = _mm_cmplt_ps(r2, _mm_set1_ps(c->reach2));
-    if (_mm_movemask_ps(reach) == 0)
-        return;
-    __m128 same = _mm_castsi128_ps(
-        _mm_cmpeq_epi32(_mm_castps_si128(p3), _mm_set1_epi32((int32_t)a->blob)));
-    __m128 bond = _mm_and_ps(same, _mm_cmplt_ps(r2, _mm_set1_ps(c->cut2)));
-    int bonds = _mm_movemask_ps(bond);
-    if (_mm_movemask_ps(_mm_and_ps(bond, _mm_cmple_ps(r2, _mm_set1_ps(c->tiny2))))) {
-        for (int l = 0; l < 4; l++)
-            pair_one(s, c, a, js[l]);
-        return;
-    }
-    int touch = _mm_movemask_ps(_mm_andnot_ps(same, _mm_and_ps(reach,
-                                _mm_cmplt_ps(r2, _mm_set1_ps(c->contact2)))));
-    if (touch)
-        for (int l = 0; l < 4; l++)
-            if (touch & (1 << l))
-                add_contact(s, a->index, js[l]);
-    if (!bonds)
-        return;
-    const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps();
-    __m128 inv_r = _mm_div_ps(one, _mm_sqrt_ps(_mm_or_ps(pp_sel(bond, r2),
-                                                          _mm_andnot_ps(bond, one))));
-    __m128 nx = _mm_mul_ps(dx, inv_r), ny = _mm_mul_ps(dy, inv_r), nz = _mm_mul_ps(dz, inv_r);
-    __m128 r = _mm_mul_ps(r2, inv_r);
-    __m128 tsum = _mm_add_ps(_mm_set1_ps(a->t), v3);
-    __m128 len = _mm_mul_ps(_mm_set1_ps(c->length),
-                            _mm_add_ps(one, _mm_mul_ps(_mm_set1_ps(c->expansion), tsum)));
-    __m128 len2 = _mm_mul_ps(len, len);
-    __m128 far = _mm_cmpgt_ps(r2, _mm_mul_ps(_mm_set1_ps(c->rmin2), len2));
-    __m128 q2 = _mm_or_ps(pp_sel(far, _mm_mul_ps(len2, _mm_mul_ps(inv_r, inv_r))),
-                          _mm_andnot_ps(far, _mm_set1_ps(c->inv_rmin2)));
-    __m128 u = _mm_mul_ps(_mm_sub_ps(r, _mm_set1_ps(c->taper)), _mm_set1_ps(c->inv_taper_span));
-    u = _mm_min_ps(_mm_max_ps(u, zero), one);
-    __m128 w = _mm_sub_ps(one, _mm_mul_ps(_mm_mul_ps(u, u),
-                                          _mm_sub_ps(_mm_set1_ps(3.0f), _mm_add_ps(u, u))));
-    __m128 dv = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_sub_ps(v0, _mm_set1_ps(a->vx)), nx),
-                                      _mm_mul_ps(_mm_sub_ps(v1, _mm_set1_ps(a->vy)), ny)),
-                           _mm_mul_ps(_mm_sub_ps(v2, _mm_set1_ps(a->vz)), nz));
-    __m128 law = _mm_sub_ps(q2, _mm_mul_ps(q2, q2));
-    __m128 soft = _mm_sub_ps(one, _mm_mul_ps(_mm_set1_ps(c->softening), tsum));
-    __m128 pull = _mm_cmpgt_ps(law, zero);
-    law = _mm_or_ps(pp_sel(pull, _mm_mul_ps(law, soft)), _mm_andnot_ps(pull, law));
-    w = pp_sel(bond, w);
-    __m128 f = _mm_mul_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(c->bond), law),
-                                     _mm_mul_ps(_mm_set1_ps(c->damping), dv)), w);
-    f = pp_sel(bond, f);
-    __m128 fx = _mm_mul_ps(f, nx), fy = _mm_mul_ps(f, ny), fz = _mm_mul_ps(f, nz);
-    __m128 flow = _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(c->conduction), w),
-                             _mm_sub_ps(v3, _mm_set1_ps(a->t)));
-    fx = pp_sel(bond, fx);
-    fy = pp_sel(bond, fy);
-    fz = pp_sel(bond, fz);
-    flow = pp_sel(bond, flow);
-    sum[0] = _mm_add_ps(sum[0], fx);
-    sum[1] = _mm_add_ps(sum[1], fy);
-    sum[2] = _mm_add_ps(sum[2], fz);
-    sum[3] = _mm_add_ps(sum[3], flow);
-    sum[4] = _mm_add_ps(sum[4], w);
-    float ox[4], oy[4], oz[4], of[4], ow[4];
-    _mm_storeu_ps(ox, fx);
-    _mm_storeu_ps(oy, fy);
-    _mm_storeu_ps(oz, fz);
-    _mm_storeu_ps(of, flow);
-    _mm_storeu_ps(ow, w);
-    /* Every lane, bonded or not (a lane without a bond adds zeros, which changes nothing,
-       and the padding's sentinel has its own record): no branch to mispredict. */
-    for (int l = 0; l < 4; l++) {
-        lava_pt_acc *o = &c->acc[js[l]];
-        o->ax -= ox[l];
-        o->ay -= oy[l];
-        o->az -= oz[l];
-        o->heat -= of[l];
-        o->nb += ow[l];
-    }
-}
-
-/* All of particle a's list entries: blocks of four, the rest one by one. */
-LAVA_PT_INLINE void pair_list(lava_sim *s, const pair_ctx *c, pair_i *a, const uint32_t *js,
-                              uint32_t count)
-{
-    __m128 sum[5];
-    for (int q = 0; q < 5; q++)
-        sum[q] = _mm_setzero_ps();
-    uint32_t k = 0;
-    for (; k + 4 <= count; k += 4)
-        pair_four(s, c, a, sum, js + k);
-    float t[5][4];
-    for (int q = 0; q < 5; q++)
-        _mm_storeu_ps(t[q], sum[q]);
-    a->ax += (t[0][0] + t[0][1]) + (t[0][2] + t[0][3]);
-    a->ay += (t[1][0] + t[1][1]) + (t[1][2] + t[1][3]);
-    a->az += (t[2][0] + t[2][1]) + (t[2][2] + t[2][3]);
-    a->heat += (t[3][0] + t[3][1]) + (t[3][2] + t[3][3]);
-    a->nb += (t[4][0] + t[4][1]) + (t[4][2] + t[4][3]);
-    for (; k < count; k++)
-        pair_one(s, c, a, js[k]);
-}
-#else
-LAVA_PT_INLINE void pair_list(lava_sim *s, const pair_ctx *c, pair_i *a, const uint32_t *js,
-                              uint32_t count)
-{
-    for (uint32_t k = 0; k < count; k++)
-        pair_one(s, c, a, js[k]);
-}
-#endif
-
-/* The contiguous neighbour ranges of a cell that make each pair appear once: its +x neighbour
-   (if inside the row) and the three-cell rows at (dy, dz) = (1, 0), (-1..1, 1) -- 13 of the 26
-   neighbours. Returns how many ranges it wrote into r0/r1 (at most 5). */
-static int forward_ranges(const lava_pt_grid *g, int cx, int cy, int cz, uint32_t r0[5],
-                          uint32_t r1[5])
-{
-    static const int rows[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}}; /* (dy, dz) */
-    const int nxc = g->dim[0], nyc = g->dim[1], nzc = g->dim[2];
-    uint32_t cell = (uint32_t)cx + (uint32_t)nxc * ((uint32_t)cy + (uint32_t)nyc * (uint32_t)cz);
-    int nr = 0;
-    if (cx + 1 < nxc) {
-        r0[nr] = g->start[cell + 1];
-        r1[nr++] = g->start[cell + 2];
-    }
-    for (int k = 0; k < 4; k++) {
-        int ny = cy + rows[k][0], nz = cz + rows[k][1];
-        if (ny < 0 || ny >= nyc || nz >= nzc)
-            continue;
-        uint32_t row = (uint32_t)nxc * ((uint32_t)ny + (uint32_t)nyc * (uint32_t)nz);
-        int lo = cx > 0 ? cx - 1 : 0, hi = cx + 1 < nxc ? cx + 1 : nxc - 1;
-        r0[nr] = g->start[row + (uint32_t)lo];
-        r1[nr++] = g->start[row + (uint32_t)hi + 1];
-    }
-    return nr;
-}
-
-/* Re-sorts the particle arrays into cell order (each cell, and each row of three cells, one
-   contiguous run of memory), through the spares: pointer swaps, no copies back. */
-static void sort_by_cell(lava_sim *s)
-{
-    lava_pt_grid *g = &s->grid;
-    uint32_t n = s->n;
-    lava_pt_grid_build(g, s->x, s->y, s->z, n, NULL);
-    const uint32_t *order = g->order;
-    float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->t};
-    for (size_t k = 0; k < sizeof f / sizeof f[0]; k++) {
-        float *src = *f[k], *dst = s->spare_f;
-        for (uint32_t p = 0; p < n; p++)
-            dst[p] = src[order[p]];
-        s->spare_f = src;
-        *f[k] = dst;
-    }
-    uint32_t *src = s->blob, *dst = s->spare_u;
-    for (uint32_t p = 0; p < n; p++)
-        dst[p] = src[order[p]];
-    s->spare_u = src;
-    s->blob = dst;
-}
-
-/* Grows the neighbour list (doubling, up to its hard cap). Returns 0, or -1 when it cannot. */
-static int grow_neighbours(lava_sim *s)
-{
-    uint64_t hard = (uint64_t)LAVA_PT_NEIGHBOURS_MAX * s->n + 1024u;
-    if (s->nbr_cap >= hard)
-        return -1;
-    uint64_t cap = s->nbr_cap ? 2 * (uint64_t)s->nbr_cap : 16u * (uint64_t)s->n + 1024u;
-    if (cap > hard)
-        cap = hard;
-    uint32_t *b = realloc(s->nbr, (size_t)cap * sizeof *b);
-    if (!b)
-        return -1;
-    s->nbr = b;
-    s->nbr_cap = (uint32_t)cap;
-    return 0;
-}
-
-/* Pads particle p's entries (from `first`) to a whole number of SIMD blocks with the
-   sentinel n, a particle far outside everything's reach: the sweep then never falls back to
-   the scalar loop for a remainder. */
-static uint32_t pad_entries(uint32_t *list, uint32_t count, uint32_t first, uint32_t n)
-{
-    while ((count - first) % LAVA_PT_PAD)
-        list[count++] = n;
-    return count;
-}
-
-/* Has anyone moved more than half the skin since the last build (so a pair missing from the
-   list may have come within range)? */
-static int neighbours_stale(const lava_sim *s)
-{
-    if (!s->nbr_valid)
-        return 1;
-    const float lim2 = (float)(0.25 * s->skin * s->skin);
-    for (uint32_t i = 0; i < s->n; i++) {
-        float dx = s->x[i] - s->x0[i], dy = s->y[i] - s->y0[i], dz = s->z[i] - s->z0[i];
-        if (!(dx * dx + dy * dy + dz * dz <= lim2))
-            return 1;
-    }
-    return 0;
-}
-
-static void build_neighbours(lava_sim *s);
-
-/* Stage 1: the Verlet neighbour list. Rebuilt (cell sort + one cell-list sweep with the range
-   widened by a skin) only when some particle has moved more than half the skin since the last
-   build: every 3 to 5 substeps in a busy lamp (blobs rising at cm/s move as a whole). */
-static void stage_neighbours(lava_sim *s)
-{
-    if (neighbours_stale(s))
-        build_neighbours(s);
-}
-
-int lava_pt_fresh_neighbours(lava_sim *s)
-{
-    if (!neighbours_stale(s))
-        return 0;
-    build_neighbours(s);
-    /* The sort moved the particles: the contact list names them by their old indices. */
-    uint32_t *where = s->tmp_a;
-    for (uint32_t p = 0; p < s->n; p++)
-        where[s->grid.order[p]] = p;
-    for (uint32_t k = 0; k < 2 * s->contact_count; k++)
-        s->contacts[k] = where[s->contacts[k]];
-    return s->nbr_valid ? 0 : -1;
-}
-
-/* Appends to list[count...] the particles q in [q0, q1) closer to (xp, yp, zp) than reach
-   (squared: reach2), in order, and returns the new count. The caller has room for all of
-   them: each candidate is stored and kept only if in reach (no branch on the distance, which
-   would mispredict); with SSE four at a time, compacted through a table. */
-static uint32_t keep_in_reach(uint32_t *list, uint32_t count, const float *x, const float *y,
-                              const float *z, uint32_t q0, uint32_t q1, float xp, float yp,
-                              float zp, float reach2)
-{
-    uint32_t q = q0;
-#ifdef LAVA_PT_SSE
-    /* Lane numbers of each 4-bit mask's set bits, first set bit first. */
-    static const int32_t packed[16][4] = {
-        {0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0},
-        {1, 2, 0, 0}, {0, 1, 2, 0}, {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
-        {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
-    static const uint8_t kept[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
-    const __m128 px = _mm_set1_ps(xp), py = _mm_set1_ps(yp), pz = _mm_set1_ps(zp),
-                 r2 = _mm_set1_ps(reach2);
-    for (; q + 4 <= q1; q += 4) {
-        __m128 dx = _mm_sub_ps(_mm_loadu_ps(x + q), px),
-               dy = _mm_sub_ps(_mm_loadu_ps(y + q), py),
-               dz = _mm_sub_ps(_mm_loadu_ps(z + q), pz);
-        /* The same sum, in the same order, as the scalar loop below. */
-        __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)),
-                               _mm_mul_ps(dz, dz));
-        int mask = _mm_movemask_ps(_mm_cmplt_ps(d2, r2));
-        /* Four entries written, kept[mask] of them counted: the room for every candidate
-           covers the ones past the count. */
-        _mm_storeu_si128((__m128i *)(list + count),
-                         _mm_add_epi32(_mm_set1_epi32((int32_t)q),
-                                       _mm_loadu_si128((const __m128i *)packed[mask])));
-        count += kept[mask];
-    }
-#endif
-    for (; q < q1; q++) {
-        float dx = x[q] - xp, dy = y[q] - yp, dz = z[q] - zp;
-        list[count] = q;
-        count += dx * dx + dy * dy + dz * dz < reach2;
-    }
-    return count;
-}
-
-static void build_neighbours(lava_sim *s)
-{
-    uint32_t n = s->n;
-    sort_by_cell(s);
-    memcpy(s->x0, s->x, n * sizeof *s->x0);
-    memcpy(s->y0, s->y, n * sizeof *s->y0);
-    memcpy(s->z0, s->z, n * sizeof *s->z0);
-    s->nbr_valid = 1;
-    s->nbr_builds++;
-    double reach = fmax(s->cutoff, s->contact) + s->skin;
-    const float reach2 = (float)(reach * reach);
-    const lava_pt_grid *g = &s->grid;
-    const float *x = s->x, *y = s->y, *z = s->z;
-    uint32_t count = 0, cap = s->nbr_cap, *list = s->nbr, *first = s->nbr_start;
-    for (int cz = 0; cz < g->dim[2]; cz++)
-    for (int cy = 0; cy < g->dim[1]; cy++)
-    for (int cx = 0; cx < g->dim[0]; cx++) {
-        uint32_t cell = (uint32_t)cx + (uint32_t)g->dim[0] * ((uint32_t)cy + (uint32_t)g->dim[1] * (uint32_t)cz);
-        uint32_t a0 = g->start[cell], a1 = g->start[cell + 1];
-        if (a0 == a1)
-            continue;
-        uint32_t r0[6], r1[6];
-        int nr = forward_ranges(g, cx, cy, cz, r0 + 1, r1 + 1) + 1;
-        for (uint32_t p = a0; p < a1; p++) {
-            const float xp = x[p], yp = y[p], zp = z[p];
-            first[p] = count;
-            r0[0] = p + 1; /* own cell: the particles after p */
-            r1[0] = a1;
-            uint64_t want = LAVA_PT_PAD - 1; /* room for the padding too */
-            for (int k = 0; k < nr; k++)
-                want += r1[k] - r0[k];
-            while (cap - count < want) {
-                s->nbr_count = count;
-                if (grow_neighbours(s) != 0)
-                    break;
-                cap = s->nbr_cap;
-                list = s->nbr;
-            }
-            if (cap - count >= want) {
-                for (int k = 0; k < nr; k++)
-                    count = keep_in_reach(list, count, x, y, z, r0[k], r1[k], xp, yp, zp,
-                                          reach2);
-                count = pad_entries(list, count, first[p], n);
-                continue;
-            }
-            for (int k = 0; k < nr; k++)
-                for (uint32_t q = r0[k]; q < r1[k]; q++) {
-                    float dx = x[q] - xp, dy = y[q] - yp, dz = z[q] - zp;
-                    if (dx * dx + dy * dy + dz * dz >= reach2)
-                        continue;
-                    if (count == cap) {
-                        s->nbr_count = count;
-                        if (grow_neighbours(s) != 0) {
-                            s->nbr_valid = 0; /* too dense to list: sweep cells this substep */
-                            return;
-                        }
-                        cap = s->nbr_cap;
-                        list = s->nbr;
-                    }
-                    list[count++] = q;
-                }
-            if (cap - count < LAVA_PT_PAD - 1) {
-                s->nbr_count = count;
-                if (grow_neighbours(s) != 0) {
-                    s->nbr_valid = 0;
-                    return;
-                }
-                cap = s->nbr_cap;
-                list = s->nbr;
-            }
-            count = pad_entries(list, count, first[p], n);
-        }
-    }
-    s->nbr_count = count;
-    first[n] = count;
-}
-
-static void pairs_from_cells(lava_sim *s, const pair_ctx *cp);
-
-/* Stage 2: forces, heat flow and contacts of every pair closer than the interaction range,
-   from the neighbour list (or, if it could not be built, straight from the cell list). */
-static void stage_pairs(lava_sim *s, double h)
-{
-    uint32_t n = s->n;
-    s->contact_count = 0;
-    /* Pack what a pair reads into one 32-byte record per particle, and what it writes into
-       another: a neighbour costs one cache line each way instead of eight and five. */
-    for (uint32_t i = 0; i < n; i++)
-        s->body[i] = (lava_pt_body){s->x[i], s->y[i], s->z[i], s->blob[i],
-                                  s->vx[i], s->vy[i], s->vz[i], s->t[i]};
-    /* The padding's sentinel: far from everything (its squared distance stays finite in
-       float), in no blob, so it never touches or bonds. */
-    s->body[n] = (lava_pt_body){1e18f, 1e18f, 1e18f, UINT32_MAX, 0.0f, 0.0f, 0.0f, 0.0f};
-    memset(s->acc, 0, n * sizeof *s->acc);
-
-    /* Explicit heat flow stays stable while (rate * neighbours * h) < 1. */
-    double conduction = LAVA_PT_CONDUCTION * s->surface_scale * s->surface_scale;
-    if (conduction * 2.0 * LAVA_PT_NEIGHBOURS_FULL * h > 0.5)
-        conduction = 0.5 / (2.0 * LAVA_PT_NEIGHBOURS_FULL * h);
-    const pair_ctx c = {
-        .body = s->body, .acc = s->acc,
-        .contact2 = (float)(s->contact * s->contact), .cut2 = (float)(s->cutoff * s->cutoff),
-        .reach2 = (float)(fmax(s->contact, s->cutoff) * fmax(s->contact, s->cutoff)),
-        .taper = (float)s->taper, .inv_taper_span = (float)(1.0 / (s->cutoff - s->taper)),
-        .length = (float)s->bond_length,
-        .rmin2 = (float)(LAVA_PT_R_MIN * LAVA_PT_R_MIN),
-        .inv_rmin2 = (float)(1.0 / (LAVA_PT_R_MIN * LAVA_PT_R_MIN)),
-        .tiny = (float)(1e-6 * s->bond_length), .tiny2 = (float)(1e-12 * s->bond_length * s->bond_length),
-        .expansion = (float)(LAVA_KIT_EXPANSION / 6.0), /* cube root of 1/(1 - a T), per end */
-        .softening = (float)(0.5 * LAVA_PT_BOND_SOFTENING),
-        .bond = (float)s->bond_accel, .damping = (float)s->damping,
-        .conduction = (float)conduction,
-    };
-    if (s->nbr_valid) {
-        const uint32_t *start = s->nbr_start, *list = s->nbr;
-        for (uint32_t i = 0; i < n; i++) {
-            pair_i a;
-            pair_load(&c, i, &a);
-            pair_list(s, &c, &a, list + start[i], start[i + 1] - start[i]);
-            pair_store(&c, &a);
-        }
-    } else {
-        pairs_from_cells(s, &c);
-    }
-}
-
-/* The pair sweep straight from the cell list, for when the neighbour list overflowed. */
-static void pairs_from_cells(lava_sim *s, const pair_ctx *cp)
-{
-    const pair_ctx c = *cp;
-    uint32_t n = s->n;
-    const lava_pt_grid *g = &s->grid;
-    lava_pt_grid_build(&s->grid, s->x, s->y, s->z, n, NULL);
-    for (int cz = 0; cz < g->dim[2]; cz++)
-    for (int cy = 0; cy < g->dim[1]; cy++)
-    for (int cx = 0; cx < g->dim[0]; cx++) {
-        uint32_t cell = (uint32_t)cx + (uint32_t)g->dim[0] * ((uint32_t)cy + (uint32_t)g->dim[1] * (uint32_t)cz);
-        uint32_t a0 = g->start[cell], a1 = g->start[cell + 1];
-        if (a0 == a1)
-            continue;
-        uint32_t r0[5], r1[5];
-        int nr = forward_ranges(g, cx, cy, cz, r0, r1);
-        for (uint32_t p = a0; p < a1; p++) {
-            pair_i a;
-            uint32_t i = g->order[p];
-            pair_load(&c, i, &a);
-            for (uint32_t q = p + 1; q < a1; q++)
-                pair_one(s, &c, &a, g->order[q]);
-            for (int k = 0; k < nr; k++)
-                for (uint32_t q = r0[k]; q < r1[k]; q++)
-                    pair_one(s, &c, &a, g->order[q]);
-            pair_store(&c, &a);
-        }
-    }
-}
-
-/* Stage 3: buoyancy (density falls with temperature), the velocity update, drag towards the
+/* buoyancy (density falls with temperature), the velocity update, drag towards the
    still liquid and the speed cap. The liquid drags on a blob's surface, so a buried particle
    feels only part of it (big blobs move faster than small ones, as in a real lamp); the drag
    is implicit, so any rate and step are stable. */
-static void stage_body(lava_sim *s, double h)
+void lava_pt_stage_body(lava_sim *s, double h)
 {
     const float g = (float)LAVA_KIT_GRAVITY, rho0 = (float)LAVA_KIT_RHO_COLD;
     const float alpha = (float)LAVA_KIT_EXPANSION, hf = (float)h;
@@ -840,8 +273,8 @@ static void stage_body(lava_sim *s, double h)
     }
 }
 
-/* Stage 4: elastic impulses between touching particles of different blobs. */
-static void stage_collide(lava_sim *s)
+/* elastic impulses between touching particles of different blobs. */
+void lava_pt_stage_collide(lava_sim *s)
 {
     for (uint32_t k = 0; k < s->contact_count; k++) {
         uint32_t i = s->contacts[2 * k], j = s->contacts[2 * k + 1];
@@ -863,8 +296,8 @@ static void stage_collide(lava_sim *s)
     }
 }
 
-/* Stage 5: positions from the new velocities (symplectic Euler). */
-static void stage_move(lava_sim *s, double h)
+/* positions from the new velocities (symplectic Euler). */
+void lava_pt_stage_move(lava_sim *s, double h)
 {
     const float hf = (float)h;
     for (uint32_t i = 0; i < s->n; i++) {
@@ -874,8 +307,8 @@ static void stage_move(lava_sim *s, double h)
     }
 }
 
-/* Stage 6: pushes touching particles of different blobs apart so blobs do not interpenetrate. */
-static void stage_separate(lava_sim *s)
+/* pushes touching particles of different blobs apart so blobs do not interpenetrate. */
+void lava_pt_stage_separate(lava_sim *s)
 {
     for (uint32_t k = 0; k < s->contact_count; k++) {
         uint32_t i = s->contacts[2 * k], j = s->contacts[2 * k + 1];
@@ -899,17 +332,17 @@ int lava_pt_clear_of_glass(const lava_sim *s, uint32_t i)
     return x * x + z * z <= s->wall_clear2[k];
 }
 
-/* Stage 7: the glass. */
-static void stage_walls(lava_sim *s)
+/* the glass. */
+void lava_pt_stage_walls(lava_sim *s)
 {
     for (uint32_t i = 0; i < s->n; i++)
         if (!lava_pt_clear_of_glass(s, i))
             lava_pt_contain(s, i);
 }
 
-/* Stage 8: temperature: heat shared with bonded neighbours, the bulb's heating near the bottom
+/* temperature: heat shared with bonded neighbours, the bulb's heating near the bottom
    centre and cooling towards the liquid (both exact for the step), clamped to [0, 1]. */
-static void stage_heat(lava_sim *s, double h)
+void lava_pt_stage_heat(lava_sim *s, double h)
 {
     const lava_bottle *b = &s->lamp.bottle;
     /* The bulb's power is shared by the wax it heats (a region that scales with the wax
@@ -953,19 +386,6 @@ static void stage_heat(lava_sim *s, double h)
     }
 }
 
-void lava_pt_substep(lava_sim *s, double h)
-{
-    stage_neighbours(s);
-    stage_pairs(s, h);
-    stage_body(s, h);
-    stage_collide(s);
-    stage_move(s, h);
-    stage_separate(s);
-    stage_walls(s);
-    stage_heat(s, h);
-    s->substeps_done++;
-}
-
 void lava_pt_note_bounce(lava_sim *s, uint32_t i, uint32_t j)
 {
     uint32_t a = s->blob[i], b = s->blob[j];
@@ -986,46 +406,4 @@ void lava_pt_note_bounce(lava_sim *s, uint32_t i, uint32_t j)
         return; /* full: further pairs this pass go uncounted */
     s->pair_table[slot] = key;
     s->pair_list[s->pair_count++] = slot;
-}
-
-void lava_pt_advance(lava_sim *s, double dt)
-{
-    if (!(dt > 0.0))
-        return; /* also NaN */
-    if (dt > 1e6)
-        dt = 1e6;
-    double min_sub = s->param[LAVA_PTP_SUBSTEPS];
-    double cap = floor(LAVA_PT_MAX_WORK / (double)s->n);
-    if (cap > LAVA_PT_MAX_SUBSTEPS) cap = LAVA_PT_MAX_SUBSTEPS;
-    if (cap < 8.0) cap = 8.0;
-    if (cap < min_sub) cap = min_sub;
-    double need = ceil(dt / s->stable_dt);
-    if (need < min_sub)
-        need = min_sub;
-    double h;
-    uint32_t count;
-    if (need > cap) {
-        count = (uint32_t)cap;
-        h = s->stable_dt;
-        double lost = dt - h * count;
-        s->dropped_time += lost;
-        if (!s->warned_dropped) {
-            s->warned_dropped = 1;
-            fprintf(stderr, "particles: a step of %g s needs %.0f substeps of %g s; taking %u "
-                    "and not simulating %g s (said once; see docs/backend-particles.md)\n",
-                    dt, need, s->stable_dt, count, lost);
-        }
-    } else {
-        count = (uint32_t)need;
-        h = dt / count;
-    }
-    for (uint32_t k = 0; k < count; k++) {
-        lava_pt_substep(s, h);
-        s->sim_time += h;
-        s->since_pass += h;
-        if (s->since_pass >= LAVA_PT_BLOB_INTERVAL) {
-            s->since_pass = 0.0;
-            lava_pt_blob_pass(s, 1);
-        }
-    }
 }

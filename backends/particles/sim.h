@@ -11,6 +11,27 @@
 #include "grid.h"
 #include "lavalamp/prng.h"
 
+/* The pair sweep and the neighbour search use SSE2 where the compiler has it (-DLAVA_PT_SCALAR:
+   the scalar loops, the same bits). */
+#if defined(__SSE2__) && !defined(LAVA_PT_SCALAR)
+#include <emmintrin.h>
+#define LAVA_PT_SSE 1
+#endif
+
+/* The step's stages, in order (step.c names and times them; get_stats reports them). */
+enum {
+    LAVA_PT_STAGE_NEIGHBOURS,
+    LAVA_PT_STAGE_PAIRS,
+    LAVA_PT_STAGE_BODY,
+    LAVA_PT_STAGE_COLLIDE,
+    LAVA_PT_STAGE_MOVE,
+    LAVA_PT_STAGE_SEPARATE,
+    LAVA_PT_STAGE_WALLS,
+    LAVA_PT_STAGE_HEAT,
+    LAVA_PT_STAGE_BLOBS,
+    LAVA_PT_STAGE_COUNT
+};
+
 /* Parameter indices, in descriptor order. */
 enum {
     LAVA_PTP_PARTICLES,
@@ -160,14 +181,46 @@ struct lava_sim {
     uint32_t line_cap;
 
     lava_prng rng;
+    lava_kit_profile profile; /* time in each stage since create (step.c) */
 };
 
-/* physics.c: advances by dt (the host's step), in stable substeps. */
+/* step.c: advances by dt (the host's step), in stable substeps, with a blob pass every
+   LAVA_PT_BLOB_INTERVAL simulated seconds. */
 void lava_pt_advance(lava_sim *s, double dt);
 
-/* physics.c: one substep of h seconds: grid, pairs, body forces, collisions, move, separate,
-   walls, heat. */
+/* step.c: one substep of h seconds: the stages below, in order, each timed. */
 void lava_pt_substep(lava_sim *s, double h);
+
+/* step.c: the stages' names, indexed by LAVA_PT_STAGE_* (get_stats reports them). */
+extern const char *const lava_pt_stage_names[LAVA_PT_STAGE_COUNT];
+
+/* neighbours.c: stage 1: the Verlet neighbour list. Rebuilt (cell sort + one cell-list sweep
+   with the range widened by a skin) only when some particle has moved more than half the skin
+   since the last build: every 3 to 5 substeps in a busy lamp. */
+void lava_pt_stage_neighbours(lava_sim *s);
+
+/* neighbours.c: makes the neighbour list hold every pair within the interaction range now,
+   rebuilding it (which re-sorts the particles; the contact list is renumbered to match) if
+   particles moved too far since the last build. Uses tmp_a. Returns 0, or -1 when the list
+   cannot be built (too dense). */
+int lava_pt_fresh_neighbours(lava_sim *s);
+
+/* pairs.c: stage 2: forces, heat flow and contacts of every pair closer than the interaction
+   range, into acc[] and the contact list. */
+void lava_pt_stage_pairs(lava_sim *s, double h);
+
+/* physics.c: stage 3: buoyancy, the velocity update, drag and the speed cap. */
+void lava_pt_stage_body(lava_sim *s, double h);
+/* physics.c: stage 4: elastic impulses between touching particles of different blobs. */
+void lava_pt_stage_collide(lava_sim *s);
+/* physics.c: stage 5: positions from the new velocities (symplectic Euler). */
+void lava_pt_stage_move(lava_sim *s, double h);
+/* physics.c: stage 6: touching particles of different blobs pushed apart. */
+void lava_pt_stage_separate(lava_sim *s);
+/* physics.c: stage 7: the glass. */
+void lava_pt_stage_walls(lava_sim *s);
+/* physics.c: stage 8: temperature (conduction, the bulb, cooling). */
+void lava_pt_stage_heat(lava_sim *s, double h);
 
 /* physics.c: recomputes lengths, rates and the stable substep after a parameter change. */
 void lava_pt_derive(lava_sim *s);
@@ -179,21 +232,17 @@ void lava_pt_contain(lava_sim *s, uint32_t i);
    (which must cover the interaction range plus the skin); invalidates the neighbour list. */
 int lava_pt_grid_lay(lava_sim *s, double range);
 
-/* physics.c: makes the neighbour list hold every pair within the interaction range now,
-   rebuilding it (which re-sorts the particles; the contact list is renumbered to match) if
-   particles moved too far since the last build. Uses tmp_a. Returns 0, or -1 when the list
-   cannot be built (too dense). */
-int lava_pt_fresh_neighbours(lava_sim *s);
-
 /* physics.c: 1 if particle i is finite and so far inside the glass (within its height band's
    wall_clear2) that contain() would leave it as it is: most particles; else 0. */
 int lava_pt_clear_of_glass(const lava_sim *s, uint32_t i);
 
-/* events.c: recomputes blobs (splits under the split distance, merges of hot touching blobs),
-   updates the counters and repairs non-finite particles. Returns 0, or -1 if out of memory. */
-int lava_pt_blob_pass(lava_sim *s, int count_events);
-
 /* physics.c: records that particles i and j of different blobs bounced (for collisions). */
 void lava_pt_note_bounce(lava_sim *s, uint32_t i, uint32_t j);
+
+/* events.c: recomputes blobs (splits under the split distance, merges of hot touching blobs),
+   updates the counters and repairs non-finite particles. Returns 0, or -1 if out of memory.
+   The blob pass is the last stage (step.c calls it; it calls physics.c and neighbours.c, and
+   they never call it). */
+int lava_pt_blob_pass(lava_sim *s, int count_events);
 
 #endif

@@ -293,63 +293,6 @@ static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_
     return 0;
 }
 
-static void fill_surface(lava_sim *s, lava_frame *frame)
-{
-    uint32_t *start = s->start.data(), count = s->blob_count;
-    std::memset(start, 0, ((size_t)count + 1) * sizeof *start);
-    for (uint32_t i = 0; i < s->n; i++)
-        start[s->blob[i] + 1]++;
-    for (uint32_t c = 0; c < count; c++)
-        start[c + 1] += start[c];
-    for (uint32_t c = 0; c < count; c++)
-        s->groups[c] = lava_metaball_group{s->balls.data() + start[c], start[c + 1] - start[c],
-                                           s->blob_id[c]};
-    const float support = (float)(LAVA_B2_SUPPORT * s->radius);
-    for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = lava_b2_pos(s, i);
-        s->balls[start[s->blob[i]]++] = lava_ball{p.x, p.y, 0.0f, support, s->t[i]};
-    }
-    frame->groups = s->groups.data();
-    frame->group_count = count;
-}
-
-static void fill_diagnostics(lava_sim *s, lava_frame *frame)
-{
-    for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = lava_b2_pos(s, i);
-        float t = s->t[i];
-        s->points[i] = lava_diag_point{{p.x, p.y, 0.0f}, (float)s->radius, {0.0f, 0.0f, 0.0f}};
-        lava_kit_point_rgb(s->points[i].rgb, t);
-    }
-    frame->points = s->points.data();
-    frame->point_count = s->n;
-    uint32_t lines = 0;
-    for (const lava_b2_bond &bd : s->bonds) {
-        if (lines >= s->lines.size())
-            break;
-        b2Vec2 a = lava_b2_pos(s, bd.a), b = lava_b2_pos(s, bd.b);
-        float t = 0.5f * (s->t[bd.a] + s->t[bd.b]);
-        lava_diag_line *l = &s->lines[lines++];
-        *l = lava_diag_line{{a.x, a.y, 0.0f}, {b.x, b.y, 0.0f}, {0.0f, 0.0f, 0.0f}};
-        lava_kit_bond_rgb(l->rgb, t);
-    }
-    frame->lines = s->lines.data();
-    frame->line_count = lines;
-}
-
-static void fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame)
-{
-    if (!lava_kit_frame_begin(frame) || !s)
-        return;
-    frame->sim_time = s->sim_time;
-    frame->flags = LAVA_FRAME_PLANAR;
-    uint32_t wants = lava_kit_wants(demand);
-    if (wants & LAVA_WANT_SURFACE)
-        fill_surface(s, frame);
-    if (wants & LAVA_WANT_DIAGNOSTICS)
-        fill_diagnostics(s, frame);
-}
-
 static void get_stats(lava_sim *s, lava_stats *st)
 {
     if (!s || !st || !LAVA_KIT_COVERS(st, lava_stats, non_finite))
@@ -413,6 +356,7 @@ static void get_stats(lava_sim *s, lava_stats *st)
         st->pool_dome = centre_top - rim_top;
     if (LAVA_KIT_COVERS(st, lava_stats, substeps))
         st->substeps = s->steps;
+    lava_kit_report_stages(&s->profile, lava_b2_stage_names, LAVA_B2_STAGE_COUNT, st);
 }
 
 // --quality: bodies, solver iterations and step rate (docs/BACKENDS.md). medium is the
@@ -449,7 +393,7 @@ extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {
     LAVA_B2P_COUNT,
     create,
     step,
-    fill_frame,
+    lava_b2_fill_frame,
     set_param,
     destroy,
     get_stats,

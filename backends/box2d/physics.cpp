@@ -1,5 +1,5 @@
-// box2d backend physics: one fixed Box2D step as named stages (bonds, buoyancy and drag, the
-// Box2D solve, glass check, heat, contacts, blobs) and the clock that takes whole steps.
+// box2d backend physics: the stages of one fixed Box2D step (bonds, buoyancy and drag, the
+// Box2D solve, glass check, heat, contacts) and the blob pass; step.cpp runs them in order.
 #include "sim.hpp"
 
 #include <algorithm>
@@ -111,11 +111,11 @@ static void unpartner(lava_sim *s, uint32_t a, uint32_t b)
         s->bonds_of[a]--;
 }
 
-// Stage 1: bonds. One stretched past the split distance (scaled with the body size, see
+// bonds. One stretched past the split distance (scaled with the body size, see
 // derive) breaks; the others pull and push their bodies towards the rest length as damped
 // springs (softer as the wax warms), applied as forces: a joint per bond costs Box2D's solver
 // far more, and the frequency cap keeps these explicit springs stable.
-static void stage_bonds(lava_sim *s)
+void lava_b2_stage_bonds(lava_sim *s)
 {
     const double split = s->split, rest = s->bond_rest;
     const double zeta = LAVA_B2_BOND_DAMPING, two_pi = 6.283185307179586;
@@ -162,11 +162,11 @@ static void stage_bonds(lava_sim *s)
     }
 }
 
-// Stage 2: buoyancy (density falls with temperature, most around melting) as a force on each
+// buoyancy (density falls with temperature, most around melting) as a force on each
 // body, and the liquid's drag, which a bonded body, shielded by its neighbours, feels less of
 // (so big blobs move faster than small ones, as in a real lamp). Box2D applies the damping
 // implicitly, so any rate is stable.
-static void stage_forces(lava_sim *s)
+void lava_b2_stage_forces(lava_sim *s)
 {
     const double lo = LAVA_KIT_MELT_T - LAVA_KIT_MELT_RANGE;
     const double inv = 1.0 / (2.0 * LAVA_KIT_MELT_RANGE);
@@ -216,16 +216,16 @@ static void stage_forces(lava_sim *s)
     }
 }
 
-// Stage 3: Box2D's own step: contacts between bodies and with the glass, motion.
-static void stage_solve(lava_sim *s)
+// Box2D's own step: contacts between bodies and with the glass, motion.
+void lava_b2_stage_solve(lava_sim *s)
 {
     s->world->Step((float)s->step, (int32)s->param[LAVA_B2P_VELOCITY_ITERATIONS],
                    (int32)s->param[LAVA_B2P_POSITION_ITERATIONS]);
 }
 
-// Stage 4: every body finite, inside the glass and under the speed cap. Box2D's chain keeps
+// every body finite, inside the glass and under the speed cap. Box2D's chain keeps
 // them in; what it let through is counted (outside_glass must stay 0) and put back.
-static void stage_check(lava_sim *s)
+void lava_b2_stage_check(lava_sim *s)
 {
     const double H = s->height, rb = s->radius, vmax = LAVA_B2_MAX_SPEED;
     for (uint32_t i = 0; i < s->n; i++) {
@@ -258,10 +258,10 @@ static void stage_check(lava_sim *s)
     }
 }
 
-// Stage 5: temperature: heat shared along bonds, the bulb's heating near the bottom centre and
+// temperature: heat shared along bonds, the bulb's heating near the bottom centre and
 // cooling towards the liquid (warmer low than high), the last two exact for the step; a bonded
 // body is shielded from the liquid by its neighbours. Clamped to [0, 1].
-static void stage_heat(lava_sim *s)
+void lava_b2_stage_heat(lava_sim *s)
 {
     const double h = s->step;
     std::fill(s->dt_heat.begin(), s->dt_heat.end(), 0.0f);
@@ -309,11 +309,44 @@ static void note_touch(lava_sim *s, uint32_t a, uint32_t b)
     s->touching.push_back(((uint64_t)a << 32) | b);
 }
 
-// Stage 6: Box2D's contact list serves as the neighbour list. Bodies of one blob that come
+// Collisions: a blob pair that touches now and did not within the last LAVA_KIT_RECONTACT s.
+// Both lists are sorted; pairs not touching for longer than that are forgotten.
+static void count_collisions(lava_sim *s, bool count)
+{
+    std::sort(s->touching.begin(), s->touching.end());
+    s->touching.erase(std::unique(s->touching.begin(), s->touching.end()), s->touching.end());
+    s->memory_next.clear();
+    s->memory_time_next.clear();
+    size_t a = 0, b = 0, na = s->memory.size(), nb = s->touching.size();
+    double now = s->clock;
+    while (a < na || b < nb) {
+        if (b >= nb || (a < na && s->memory[a] < s->touching[b])) {
+            if (now - s->memory_time[a] <= LAVA_KIT_RECONTACT) {
+                s->memory_next.push_back(s->memory[a]);
+                s->memory_time_next.push_back(s->memory_time[a]);
+            }
+            a++;
+        } else {
+            bool known = a < na && s->memory[a] == s->touching[b] &&
+                         now - s->memory_time[a] <= LAVA_KIT_RECONTACT;
+            if (!known && count)
+                s->collisions++;
+            s->memory_next.push_back(s->touching[b]);
+            s->memory_time_next.push_back(now);
+            if (a < na && s->memory[a] == s->touching[b])
+                a++;
+            b++;
+        }
+    }
+    s->memory.swap(s->memory_next);
+    s->memory_time.swap(s->memory_time_next);
+}
+
+// Box2D's contact list serves as the neighbour list. Bodies of one blob that come
 // close bond (so a blob flows: it loses bonds where it stretches and gains them where it
 // folds); warm bodies of two blobs touching at the pool bond and so merge; blobs in touch are
-// noted for the collision count.
-static void stage_contacts(lava_sim *s)
+// counted as collisions when they did not touch lately.
+void lava_b2_stage_contacts(lava_sim *s)
 {
     std::fill(s->grounded.begin(), s->grounded.begin() + s->blob_count, 0);
     std::fill(s->blob_vy.begin(), s->blob_vy.begin() + s->blob_count, 0.0f);
@@ -351,39 +384,7 @@ static void stage_contacts(lava_sim *s)
         if (settled && lava_b2_bond_add(s, i, j))
             s->bonds_changed = 1;
     }
-}
-
-// Collisions: a blob pair that touches now and did not within the last LAVA_KIT_RECONTACT s.
-// Both lists are sorted; pairs not touching for longer than that are forgotten.
-static void count_collisions(lava_sim *s, bool count)
-{
-    std::sort(s->touching.begin(), s->touching.end());
-    s->touching.erase(std::unique(s->touching.begin(), s->touching.end()), s->touching.end());
-    s->memory_next.clear();
-    s->memory_time_next.clear();
-    size_t a = 0, b = 0, na = s->memory.size(), nb = s->touching.size();
-    double now = s->clock;
-    while (a < na || b < nb) {
-        if (b >= nb || (a < na && s->memory[a] < s->touching[b])) {
-            if (now - s->memory_time[a] <= LAVA_KIT_RECONTACT) {
-                s->memory_next.push_back(s->memory[a]);
-                s->memory_time_next.push_back(s->memory_time[a]);
-            }
-            a++;
-        } else {
-            bool known = a < na && s->memory[a] == s->touching[b] &&
-                         now - s->memory_time[a] <= LAVA_KIT_RECONTACT;
-            if (!known && count)
-                s->collisions++;
-            s->memory_next.push_back(s->touching[b]);
-            s->memory_time_next.push_back(now);
-            if (a < na && s->memory[a] == s->touching[b])
-                a++;
-            b++;
-        }
-    }
-    s->memory.swap(s->memory_next);
-    s->memory_time.swap(s->memory_time_next);
+    count_collisions(s, true);
 }
 
 void lava_b2_blob_pass(lava_sim *s)
@@ -419,50 +420,3 @@ void lava_b2_blob_pass(lava_sim *s)
     s->blob_count = count;
     s->bonds_changed = 0;
 }
-
-void lava_b2_step_once(lava_sim *s)
-{
-    stage_bonds(s);
-    if (s->bonds_changed)
-        lava_b2_blob_pass(s); // splits
-    stage_forces(s);
-    stage_solve(s);
-    stage_check(s);
-    stage_heat(s);
-    stage_contacts(s);
-    count_collisions(s, true);
-    if (s->bonds_changed)
-        lava_b2_blob_pass(s); // merges
-    s->steps++;
-    s->clock += s->step;
-}
-
-void lava_b2_advance(lava_sim *s, double dt)
-{
-    if (!(dt > 0.0))
-        return; // also NaN
-    if (dt > 1e6)
-        dt = 1e6;
-    s->sim_time += dt;
-    s->pending += dt;
-    double want = std::floor(s->pending / s->step + 1e-6);
-    double cap = std::max(1.0, std::floor(LAVA_B2_MAX_WORK / s->n));
-    if (want > cap) {
-        double lost = (want - cap) * s->step;
-        s->dropped += lost;
-        s->pending -= lost;
-        if (!s->warned_dropped) {
-            s->warned_dropped = 1;
-            std::fprintf(stderr, "box2d: a step of %g s needs %.0f Box2D steps; taking %.0f and "
-                         "not simulating %g s (said once)\n", dt, want, cap, lost);
-        }
-        want = cap;
-    }
-    for (double k = 0; k < want; k++) {
-        lava_b2_step_once(s);
-        s->pending -= s->step;
-    }
-    if (s->pending < 0.0)
-        s->pending = 0.0;
-}
-

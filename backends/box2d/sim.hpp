@@ -1,5 +1,5 @@
-// box2d backend internals: the model's constants, the simulation state its two C++ files
-// share, and the stages physics.cpp provides. Not part of the ABI.
+// box2d backend internals: the model's constants, the simulation state its C++ files share,
+// and the stages physics.cpp provides to step.cpp. Not part of the ABI.
 #ifndef LAVA_B2_SIM_HPP
 #define LAVA_B2_SIM_HPP
 
@@ -12,6 +12,19 @@
 #include "lavalamp/kit.h"
 #include "lavalamp/prng.h"
 #include "blobs.h"
+
+// The step's stages, in order (step.cpp names and times them; get_stats reports them).
+enum {
+    LAVA_B2_STAGE_BONDS,
+    LAVA_B2_STAGE_SPLITS,
+    LAVA_B2_STAGE_FORCES,
+    LAVA_B2_STAGE_SOLVE,
+    LAVA_B2_STAGE_CHECK,
+    LAVA_B2_STAGE_HEAT,
+    LAVA_B2_STAGE_CONTACTS,
+    LAVA_B2_STAGE_MERGES,
+    LAVA_B2_STAGE_COUNT
+};
 
 // Parameter indices, in descriptor order.
 enum {
@@ -156,6 +169,8 @@ struct lava_sim {
     std::vector<lava_diag_point> points;
     std::vector<lava_diag_line> lines;
     std::vector<uint32_t> start;
+
+    lava_kit_profile profile; // time in each stage since create (step.cpp)
 };
 
 // Body i's centre (cm) and velocity (cm/s).
@@ -168,16 +183,31 @@ inline b2Vec2 lava_b2_vel(const lava_sim *s, uint32_t i)
     return (float)(1.0 / s->k) * s->body[i]->GetLinearVelocity();
 }
 
-// physics.cpp: advances by dt in fixed Box2D steps (the remainder waits for the next call).
+// step.cpp: advances by dt in fixed Box2D steps (the remainder waits for the next call).
 void lava_b2_advance(lava_sim *s, double dt);
+
+// step.cpp: one Box2D step: the stages below in order, each timed into s->profile, with a blob
+// pass after the bonds (splits) and after the contacts (merges) when bonds changed.
+void lava_b2_step_once(lava_sim *s);
+
+// step.cpp: the stages' names, indexed by LAVA_B2_STAGE_* (get_stats reports them).
+extern const char *const lava_b2_stage_names[LAVA_B2_STAGE_COUNT];
+
+// frame.cpp: the descriptor's fill_frame (planar: everything at z = 0).
+void lava_b2_fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame);
 
 // physics.cpp: recomputes the step and the effective bond frequency after a parameter change.
 void lava_b2_derive(lava_sim *s);
 
-// physics.cpp: the stages of one Box2D step, in order: bonds (break, spring forces), splits,
-// buoyancy and drag, the Box2D step itself, the glass and finiteness check, heat, contacts (new
-// bonds, merges, collisions), merges.
-void lava_b2_step_once(lava_sim *s);
+// physics.cpp, the stages: bonds (break, spring forces), buoyancy and drag with surface tension
+// and agitation, Box2D's own step, the glass and finiteness check, heat, and contacts (new bonds,
+// merge bonds, the collision count).
+void lava_b2_stage_bonds(lava_sim *s);
+void lava_b2_stage_forces(lava_sim *s);
+void lava_b2_stage_solve(lava_sim *s);
+void lava_b2_stage_check(lava_sim *s);
+void lava_b2_stage_heat(lava_sim *s);
+void lava_b2_stage_contacts(lava_sim *s);
 
 // physics.cpp: recomputes blobs from the bonds and updates ids and the split/merge counters.
 void lava_b2_blob_pass(lava_sim *s);

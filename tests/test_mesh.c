@@ -18,6 +18,10 @@
 #include "../backends/mesh/blob.c"
 #include "../backends/mesh/collide.c"
 #include "../backends/mesh/pool.c"
+#include "../backends/mesh/forces.c"
+#include "../backends/mesh/events.c"
+#include "../backends/mesh/step.c"
+#include "../backends/mesh/frame.c"
 #include "../backends/mesh/mesh.c"
 
 #define MESH_SO LAVA_TEST_BUILD_DIR "/backends/mesh.so"

@@ -9,6 +9,19 @@
 #include "lavalamp/kit.h"
 #include "lavalamp/prng.h"
 
+/* The step's stages, in order (step.c names and times them; get_stats reports them). */
+enum {
+    LAVA_MH_STAGE_POOL_HEAT,
+    LAVA_MH_STAGE_BLOB_HEAT,
+    LAVA_MH_STAGE_EVENTS,
+    LAVA_MH_STAGE_SPRINGS,
+    LAVA_MH_STAGE_RIPPLES,
+    LAVA_MH_STAGE_COLLIDE,
+    LAVA_MH_STAGE_CONTAIN,
+    LAVA_MH_STAGE_REPAIR,
+    LAVA_MH_STAGE_COUNT
+};
+
 /* Parameter indices, in descriptor order. */
 enum {
     LAVA_MHP_BLOBS,
@@ -252,6 +265,7 @@ struct lava_sim {
     lava_diag_line *flines;
     lava_diag_box *fboxes;
     double *fnormals;         /* 3 per vertex scratch (largest of blob and pool) */
+    lava_kit_profile profile; /* time in each stage since create (step.c) */
     double *work;             /* force pass scratch: 4 per face (+1 zero slot), 4 per vertex
                                  (kept zero between passes), 4 per edge of an edge block */
 };
@@ -276,7 +290,7 @@ void lava_mh_derive(lava_sim *s);
 double lava_mh_clamp_share(const lava_sim *s, double h);
 /* blob.c: per step: one blob's temperatures (bulb, liquid, sharing) and buoyancy. */
 void lava_mh_blob_heat(lava_sim *s, lava_mh_blob *b, double dt);
-/* blob.c: one substep of h: restores the blob's volume beyond the slack, finds its vertices'
+/* forces.c: one substep of h: restores the blob's volume beyond the slack, finds its vertices'
    accelerations (the two edge springs, pressure, shape limiter, buoyancy, form drag, anchor)
    and moves them (symplectic Euler with exact drag and damping), clamps their speed and
    updates the box. */
@@ -321,13 +335,25 @@ void lava_mh_pool_drain(lava_sim *s, double x, double z, double radius, double r
 /* pool.c: mean temperature of the columns within `radius` of the axis. */
 double lava_mh_pool_centre_temperature(const lava_sim *s, double radius);
 
-/* mesh.c: advances the lamp by dt: heat, births and melting, then contact passes of at most
-   1/120 s, each with the stable spring substeps it needs. */
+/* step.c: advances the lamp by dt (the descriptor's step): chunks of at most 0.1 s, each heat,
+   births and melting, then contact passes of at most 1/120 s, each with the stable spring
+   substeps it needs; every stage timed into s->profile. */
 void lava_mh_advance(lava_sim *s, double dt);
-/* mesh.c: starts a blob of `volume` cm^3 at `centre` (growing when `grow`, else full size,
+/* step.c: the stages' names, indexed by LAVA_MH_STAGE_* (get_stats reports them). */
+extern const char *const lava_mh_stage_names[LAVA_MH_STAGE_COUNT];
+
+/* events.c: growth, landing and melting of each blob over dt (volume moving between it and
+   the pool), then a birth if the pool's centre is hot enough. */
+void lava_mh_events(lava_sim *s, double dt);
+/* events.c: finds and repairs non-finite state (counted; must never happen). */
+void lava_mh_repair(lava_sim *s);
+/* events.c: starts a blob of `volume` cm^3 at `centre` (growing when `grow`, else full size,
    free, at temperature `temp`). Returns the slot, or NULL if none is free. */
 lava_mh_blob *lava_mh_spawn(lava_sim *s, const double centre[3], double volume, double temp,
-                                int grow);
+                            int grow);
+
+/* frame.c: the descriptor's fill_frame: meshes of the pool and the visible blobs, diagnostics. */
+void lava_mh_fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame);
 
 /* Bottle radius at height y minus the wall margin, never below 0. */
 static inline double lava_mh_inner_radius(const lava_sim *s, double y)

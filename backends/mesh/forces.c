@@ -262,18 +262,15 @@ static void blob_moments(const lava_mh_template *t, const double *restrict p,
 #endif
 }
 
-/* The forces, and the kick v += h a with it; vk gets the summed velocity after the kick and
-   *g2sum the summed |g|^2 (for the breathing dashpot). */
-static void blob_forces(lava_sim *s, lava_mh_blob *b, double h, double vk[3], double *g2sum)
+/* The blob's fit for this substep: centre c and mean velocity vm (kept in b too), the best-fit
+   rotation from rest (b->q) and M, that rotation scaled by the rest radius *r. */
+static void blob_fit(lava_sim *s, lava_mh_blob *b, double c[3], double vm[3], double M[9],
+                     double *r)
 {
     const lava_mh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
-    /* restrict: the arrays never overlap, so stores into v and g need not reload p. */
-    double *restrict p = b->p;
-    double *restrict g = b->g, *restrict vw = b->v;
-
-    double c[3], vm[3], A[9];
-    blob_moments(t, p, vw, c, vm, A);
+    double A[9];
+    blob_moments(t, b->p, b->v, c, vm, A);
     for (int k = 0; k < 3; k++) {
         c[k] /= n;
         vm[k] /= n;
@@ -281,19 +278,27 @@ static void blob_forces(lava_sim *s, lava_mh_blob *b, double h, double vk[3], do
     for (int k = 0; k < 3; k++)
         for (int j = 0; j < 3; j++)
             A[3 * k + j] -= n * c[k] * t->rest_mean[j];
-    memcpy(b->centre, c, sizeof c);
-    memcpy(b->vmean, vm, sizeof vm);
+    memcpy(b->centre, c, 3 * sizeof *c);
+    memcpy(b->vmean, vm, 3 * sizeof *vm);
     blob_fit_rotation(b->q, A, 4);
-    double r = lava_mh_blob_radius(s, b), M[9];
+    *r = lava_mh_blob_radius(s, b);
     blob_quat_matrix(b->q, M);
     for (int k = 0; k < 9; k++)
-        M[k] *= r;
+        M[k] *= *r;
+}
 
-    /* Volume and its gradient: dV/dx_i = 1/6 sum over i's faces of (b - a) x (c - a) (the
-       origin terms cancel around a closed ring), one cross product per face, kept per face
-       and then summed per vertex (t->vface) in the order the faces come. */
-    double *restrict n4 = s->work, *restrict acc = n4 + 4 * ((size_t)t->face_count + 1);
-    double *restrict f4 = acc + 4 * (size_t)n;
+/* Volume and its gradient: dV/dx_i = 1/6 sum over i's faces of (b - a) x (c - a) (the origin
+   terms cancel around a closed ring), one cross product per face, kept per face in n4 and then
+   summed per vertex (t->vface) in the order the faces come. Sets b->volume, puts the volume
+   back beyond VOLUME_SLACK (gathering g first: *gathered = 1) and returns the pressure
+   coefficient on g. */
+static double blob_pressure(lava_sim *s, lava_mh_blob *b, const double c[3], double r,
+                            double *restrict n4, int *gathered)
+{
+    const lava_mh_template *t = &s->tpl;
+    const uint32_t n = t->vertex_count;
+    double *restrict p = b->p;
+    double *restrict g = b->g;
     double vol6 = blob_face_normals(t, p, c, n4);
     b->volume = vol6 / 6.0;
     double v0 = b->volume_full * b->fill;
@@ -307,9 +312,9 @@ static void blob_forces(lava_sim *s, lava_mh_blob *b, double h, double vk[3], do
                   : strain < -LAVA_MH_VOLUME_SLACK ? strain + LAVA_MH_VOLUME_SLACK
                                                      : 0.0;
     /* The gradient is gathered here only when that projection needs it first; otherwise
-       in the vertex loop below (one pass less over the vertices). */
-    const int gathered = excess != 0.0;
-    if (gathered) {
+       in the vertex loop (one pass less over the vertices). */
+    *gathered = excess != 0.0;
+    if (*gathered) {
         for (uint32_t i = 0; i < n; i++)
             blob_gather(n4, t->vface + LAVA_MH_RING * i, g + 3 * i);
         double g2 = 0.0;
@@ -326,170 +331,262 @@ static void blob_forces(lava_sim *s, lava_mh_blob *b, double h, double vk[3], do
     if (strain > LAVA_MH_VOLUME_CLAMP) strain = LAVA_MH_VOLUME_CLAMP;
     if (strain < -LAVA_MH_VOLUME_CLAMP) strain = -LAVA_MH_VOLUME_CLAMP;
     const double share = s->clamp_share;
-    double pc = v0 > 0.0 ? share * s->k_pressure * strain * n * r * r / (3.0 * v0) / 6.0 : 0.0;
+    return v0 > 0.0 ? share * s->k_pressure * strain * n * r * r / (3.0 * v0) / 6.0 : 0.0;
+}
 
-    /* The report's two springs per edge: lengthwise, and towards the rest vector turned with
-       the blob's best-fit rotation (so a spinning blob is not forced back). Computed in
-       the vertex loop a block of vertices' edges at a time (a scratch that stays in the
-       cache), each taken from its a at once and added to its b ahead (acc, 4 per vertex,
-       zero again once its vertex has read it). */
-    const double ke = s->k_edge * share, kd = s->k_dir * share;
-    const uint32_t *es = t->edge_start, *eb = t->edges + 1;
+/* What every vertex of one kick reads (blob_forces fills it once per substep). */
+typedef struct blob_kick {
+    const lava_mh_template *t;
+    double *p, *g, *v;       /* the blob's positions, gradient (6 dV/dx) and velocities */
+    const double *n4;        /* per face volume gradient */
+    double *acc, *f4;        /* spring sums ahead (4 per vertex), an edge block's forces */
+    const double *buoy;
+    double c[3], vm[3], M[9], tether[3];
+    double h, r, pc, ke, kd, form, lim, lim2, kshape;
+    int gathered;            /* g gathered already (blob_pressure) */
+} blob_kick;
 
-    /* Body forces: buoyancy, the leading face's extra drag, the anchor of a growing or
-       melting blob (its pull; drag and damping come in integrate). */
+/* The per-substep constants of the kick: the report's two springs per edge (lengthwise, and
+   towards the rest vector turned with the blob's best-fit rotation, so a spinning blob is not
+   forced back), and the body forces: buoyancy, the leading face's extra drag, the anchor of a
+   growing or melting blob (its pull; drag and damping come in integrate). */
+static void blob_kick_setup(const lava_sim *s, const lava_mh_blob *b, blob_kick *k)
+{
+    const double share = s->clamp_share;
+    k->ke = s->k_edge * share;
+    k->kd = s->k_dir * share;
+    const double *vm = k->vm;
     double speed = sqrt(vm[0] * vm[0] + vm[1] * vm[1] + vm[2] * vm[2]);
     /* Form drag only for a moving blob; 0 otherwise (no branch per vertex: which vertices
        lead changes from vertex to vertex, a branch the processor cannot predict). */
-    const double form = speed > 1e-6 ? LAVA_MH_FORM_DRAG : 0.0;
-    double tether[3] = {b->push[0], b->push[1], b->push[2]};
+    k->form = speed > 1e-6 ? LAVA_MH_FORM_DRAG : 0.0;
+    for (int q = 0; q < 3; q++)
+        k->tether[q] = b->push[q];
     if (b->state != LAVA_MH_FREE)
-        for (int k = 0; k < 3; k++)
-            tether[k] += share * LAVA_MH_TETHER * (b->anchor[k] - c[k]);
-    const double lim = LAVA_MH_SHAPE_LIMIT * r, lim2 = lim * lim;
-    const double kshape = share * LAVA_MH_SHAPE_STIFFNESS;
+        for (int q = 0; q < 3; q++)
+            k->tether[q] += share * LAVA_MH_TETHER * (b->anchor[q] - k->c[q]);
+    k->lim = LAVA_MH_SHAPE_LIMIT * k->r;
+    k->lim2 = k->lim * k->lim;
+    k->kshape = share * LAVA_MH_SHAPE_STIFFNESS;
+}
+
+#define LAVA_MH_INLINE static inline __attribute__((always_inline))
+
+#ifdef __SSE2__
+/* The kick's constants in SSE2 lanes: (x, y) pairs and z alone. */
+typedef struct blob_kick_sse {
+    __m128d cxy, cz, m03, m14, m25, m6, m7, m8, vpc, vh, txy, tz, vmxy, vmz;
+} blob_kick_sse;
+
+static blob_kick_sse blob_kick_lanes(const blob_kick *k)
+{
+    const double *M = k->M;
+    blob_kick_sse w;
+    w.cxy = _mm_loadu_pd(k->c);
+    w.cz = _mm_load_sd(k->c + 2);
+    w.m03 = _mm_set_pd(M[3], M[0]);
+    w.m14 = _mm_set_pd(M[4], M[1]);
+    w.m25 = _mm_set_pd(M[5], M[2]);
+    w.m6 = _mm_set_sd(M[6]);
+    w.m7 = _mm_set_sd(M[7]);
+    w.m8 = _mm_set_sd(M[8]);
+    w.vpc = _mm_set1_pd(k->pc);
+    w.vh = _mm_set1_pd(k->h);
+    w.txy = _mm_loadu_pd(k->tether);
+    w.tz = _mm_load_sd(k->tether + 2);
+    w.vmxy = _mm_loadu_pd(k->vm);
+    w.vmz = _mm_load_sd(k->vm + 2);
+    return w;
+}
+
+/* Vertex i's kick in two lanes (x, y) and z: each component gets the scalar path's operations
+   (blob_kick_vertex, with the why of each term) in its order, so the same bits. f4 holds the
+   forces of the edge block from edge f4k0; the new velocity is added to (kxy, kz). Returns
+   |g_i|^2. */
+LAVA_MH_INLINE double blob_kick_vertex_sse(const blob_kick *k, const blob_kick_sse *w,
+                                           uint32_t i, uint32_t f4k0, __m128d *kxy, __m128d *kz)
+{
+    const lava_mh_template *t = k->t;
+    const uint32_t *es = t->edge_start, *eb = t->edges + 1;
+    double *restrict acc = k->acc;
+    const double *restrict f4 = k->f4;
+    double *gi = k->g + 3 * i;
+    const double *xi = k->p + 3 * i;
+    double *ai = acc + 4 * (size_t)i;
+    __m128d sxy = _mm_loadu_pd(ai), sz = _mm_load_sd(ai + 2);
+    _mm_storeu_pd(ai, _mm_setzero_pd());
+    _mm_storeu_pd(ai + 2, _mm_setzero_pd());
+    for (uint32_t e = es[i]; e < es[i + 1]; e++) {
+        const double *fk = f4 + 4 * (size_t)(e - f4k0);
+        double *aj = acc + 4 * (size_t)eb[2 * e];
+        __m128d fxy = _mm_loadu_pd(fk), fzw = _mm_loadu_pd(fk + 2);
+        sxy = _mm_sub_pd(sxy, fxy);
+        sz = _mm_sub_sd(sz, fzw);
+        _mm_storeu_pd(aj, _mm_add_pd(_mm_loadu_pd(aj), fxy));
+        _mm_storeu_pd(aj + 2, _mm_add_pd(_mm_loadu_pd(aj + 2), fzw));
+    }
+    const double *q = t->rest + 3 * i;
+    const __m128d q0 = _mm_set1_pd(q[0]), q1 = _mm_set1_pd(q[1]), q2 = _mm_set1_pd(q[2]);
+    __m128d dxy = _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_add_pd(w->cxy, _mm_mul_pd(w->m03, q0)),
+                                                   _mm_mul_pd(w->m14, q1)),
+                                        _mm_mul_pd(w->m25, q2)),
+                             _mm_loadu_pd(xi));
+    __m128d dz = _mm_sub_sd(_mm_add_sd(_mm_add_sd(_mm_add_sd(w->cz, _mm_mul_sd(w->m6, q0)),
+                                                  _mm_mul_sd(w->m7, q1)),
+                                       _mm_mul_sd(w->m8, q2)),
+                            _mm_load_sd(xi + 2));
+    __m128d dsq = _mm_mul_pd(dxy, dxy);
+    double d2 = _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(dsq, _mm_unpackhi_pd(dsq, dsq)),
+                                         _mm_mul_sd(dz, dz)));
+    if (d2 > k->lim2) {
+        double d = sqrt(d2);
+        __m128d f = _mm_set1_pd(k->kshape * (d - k->lim) / d);
+        sxy = _mm_add_pd(sxy, _mm_mul_pd(f, dxy));
+        sz = _mm_add_sd(sz, _mm_mul_sd(f, dz));
+    }
+    __m128d gxy, gz;
+    if (!k->gathered) {
+        /* The faces' normals summed in vface order (blob_gather's sums). */
+        const uint32_t *id = t->vface + LAVA_MH_RING * i;
+        __m128d zw = _mm_setzero_pd();
+        gxy = zw;
+        for (int m = 0; m < LAVA_MH_RING; m++) {
+            const double *rw = k->n4 + 3 * (size_t)id[m];
+            gxy = _mm_add_pd(gxy, _mm_loadu_pd(rw));
+            zw = _mm_add_sd(zw, _mm_load_sd(rw + 2));
+        }
+        gz = zw;
+        _mm_storeu_pd(gi, gxy);
+        _mm_store_sd(gi + 2, gz);
+    } else {
+        gxy = _mm_loadu_pd(gi);
+        gz = _mm_load_sd(gi + 2);
+    }
+    /* x lane + -0 (the identity, also for -0) where y gets the buoyancy. */
+    sxy = _mm_add_pd(sxy, _mm_add_pd(_mm_add_pd(_mm_mul_pd(w->vpc, gxy), w->txy),
+                                     _mm_set_pd(k->buoy[i], -0.0)));
+    sz = _mm_add_sd(sz, _mm_add_sd(_mm_mul_sd(w->vpc, gz), w->tz));
+    __m128d gsq = _mm_mul_pd(gxy, gxy), gvm = _mm_mul_pd(gxy, w->vmxy);
+    double g2 = _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(gsq, _mm_unpackhi_pd(gsq, gsq)),
+                                         _mm_mul_sd(gz, gz)));
+    double gv = _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(gvm, _mm_unpackhi_pd(gvm, gvm)),
+                                         _mm_mul_sd(gz, w->vmz)));
+    __m128d f = _mm_set1_pd(k->form * (gv > 0.0 ? gv : 0.0) / (g2 > 0.0 ? g2 : 1.0));
+    sxy = _mm_sub_pd(sxy, _mm_mul_pd(f, gxy));
+    sz = _mm_sub_sd(sz, _mm_mul_sd(f, gz));
+    double *vi = k->v + 3 * i;
+    __m128d vxy = _mm_add_pd(_mm_loadu_pd(vi), _mm_mul_pd(w->vh, sxy));
+    __m128d vz = _mm_add_sd(_mm_load_sd(vi + 2), _mm_mul_sd(w->vh, sz));
+    _mm_storeu_pd(vi, vxy);
+    _mm_store_sd(vi + 2, vz);
+    *kxy = _mm_add_pd(*kxy, vxy);
+    *kz = _mm_add_sd(*kz, vz);
+    return g2;
+}
+#else
+/* Vertex i's kick: its springs (this vertex's edges in ascending order, + at an edge's b in
+   acc, then - at its a; f4 holds the forces of the edge block from edge f4k0), the shape
+   limiter, pressure, body forces and form drag, then v += h a, added to vk. Returns |g_i|^2. */
+LAVA_MH_INLINE double blob_kick_vertex(const blob_kick *k, uint32_t i, uint32_t f4k0,
+                                       double vk[3])
+{
+    const lava_mh_template *t = k->t;
+    const uint32_t *es = t->edge_start, *eb = t->edges + 1;
+    double *restrict acc = k->acc;
+    const double *restrict f4 = k->f4;
+    const double *c = k->c, *M = k->M, *vm = k->vm, *tether = k->tether;
+    double *gi = k->g + 3 * i;
+    const double *xi = k->p + 3 * i;
+    double *ai = acc + 4 * (size_t)i;
+    if (!k->gathered)
+        blob_gather(k->n4, t->vface + LAVA_MH_RING * i, gi);
+    double sx = ai[0], sy = ai[1], sz = ai[2];
+    ai[0] = ai[1] = ai[2] = 0.0;
+    for (uint32_t e = es[i]; e < es[i + 1]; e++) {
+        const double *fk = f4 + 4 * (size_t)(e - f4k0);
+        double *aj = acc + 4 * (size_t)eb[2 * e];
+        sx -= fk[0];
+        sy -= fk[1];
+        sz -= fk[2];
+        aj[0] += fk[0];
+        aj[1] += fk[1];
+        aj[2] += fk[2];
+    }
+    /* Shape limiter: free within LIMIT of the blob's best-fit sphere (ripples, squash),
+       pulled back beyond it, so the blob stays a star-shaped squashed sphere however it
+       is loaded (the collision test relies on that). */
+    const double *q = t->rest + 3 * i;
+    double dx = c[0] + M[0] * q[0] + M[1] * q[1] + M[2] * q[2] - xi[0];
+    double dy = c[1] + M[3] * q[0] + M[4] * q[1] + M[5] * q[2] - xi[1];
+    double dz = c[2] + M[6] * q[0] + M[7] * q[1] + M[8] * q[2] - xi[2];
+    double d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 > k->lim2) {
+        double d = sqrt(d2), f = k->kshape * (d - k->lim) / d;
+        sx += f * dx;
+        sy += f * dy;
+        sz += f * dz;
+    }
+    sx += k->pc * gi[0] + tether[0];
+    sy += k->pc * gi[1] + tether[1] + k->buoy[i];
+    sz += k->pc * gi[2] + tether[2];
+    /* Drag on the mean velocity's component along the unit normal g/|g|, pushed along
+       that normal: FORM_DRAG (g.vm) g / |g|^2 where g.vm > 0 (no square root needed). */
+    double g2 = gi[0] * gi[0] + gi[1] * gi[1] + gi[2] * gi[2];
+    double gv = gi[0] * vm[0] + gi[1] * vm[1] + gi[2] * vm[2];
+    double f = k->form * (gv > 0.0 ? gv : 0.0) / (g2 > 0.0 ? g2 : 1.0);
+    sx -= f * gi[0];
+    sy -= f * gi[1];
+    sz -= f * gi[2];
+    double *vi = k->v + 3 * i;
+    vi[0] += k->h * sx;
+    vi[1] += k->h * sy;
+    vi[2] += k->h * sz;
+    vk[0] += vi[0];
+    vk[1] += vi[1];
+    vk[2] += vi[2];
+    return g2;
+}
+#endif
+
+/* The forces, and the kick v += h a with it, in named steps: fit, pressure, the kick's
+   constants, then vertex by vertex (edge forces a block of vertices' edges at a time, a
+   scratch that stays in the cache). vk gets the summed velocity after the kick and *g2sum the
+   summed |g|^2 (for the breathing dashpot). */
+static void blob_forces(lava_sim *s, lava_mh_blob *b, double h, double vk[3], double *g2sum)
+{
+    const lava_mh_template *t = &s->tpl;
+    const uint32_t n = t->vertex_count;
+    blob_kick k;
+    k.t = t;
+    k.p = b->p;
+    k.g = b->g;
+    k.v = b->v;
+    k.buoy = b->buoy;
+    k.h = h;
+    double *n4 = s->work;
+    k.n4 = n4;
+    k.acc = n4 + 4 * ((size_t)t->face_count + 1);
+    k.f4 = k.acc + 4 * (size_t)n;
+    blob_fit(s, b, k.c, k.vm, k.M, &k.r);
+    k.pc = blob_pressure(s, b, k.c, k.r, n4, &k.gathered);
+    blob_kick_setup(s, b, &k);
+    const uint32_t *es = t->edge_start;
     double g2all = 0.0;
     uint32_t f4k0 = 0;
 #ifdef __SSE2__
-    const __m128d cxy = _mm_loadu_pd(c), cz = _mm_load_sd(c + 2);
-    const __m128d m03 = _mm_set_pd(M[3], M[0]), m14 = _mm_set_pd(M[4], M[1]);
-    const __m128d m25 = _mm_set_pd(M[5], M[2]), m6 = _mm_set_sd(M[6]), m7 = _mm_set_sd(M[7]);
-    const __m128d m8 = _mm_set_sd(M[8]), vpc = _mm_set1_pd(pc), vh = _mm_set1_pd(h);
-    const __m128d txy = _mm_loadu_pd(tether), tz = _mm_load_sd(tether + 2);
-    const __m128d vmxy = _mm_loadu_pd(vm), vmz = _mm_load_sd(vm + 2);
+    const blob_kick_sse w = blob_kick_lanes(&k);
     __m128d kxy = _mm_loadu_pd(vk), kz = _mm_load_sd(vk + 2);
 #endif
     for (uint32_t i = 0; i < n; i++) {
-        double *gi = g + 3 * i;
-        const double *xi = p + 3 * i;
         if (i % LAVA_MH_EDGE_BLOCK == 0) {
             uint32_t i1 = i + LAVA_MH_EDGE_BLOCK < n ? i + LAVA_MH_EDGE_BLOCK : n;
-            blob_edge_forces(t, p, M, r, ke, kd, es[i], es[i1], f4);
+            blob_edge_forces(t, k.p, k.M, k.r, k.ke, k.kd, es[i], es[i1], k.f4);
             f4k0 = es[i];
         }
-        /* The springs: this vertex's edges in ascending order, + at an edge's b (acc), then
-           - at its a. */
-        double *ai = acc + 4 * (size_t)i;
 #ifdef __SSE2__
-        /* Two lanes (x, y) and z: each component gets the scalar path's operations (below,
-           with the why of each term) in its order, so the same bits. */
-        __m128d sxy = _mm_loadu_pd(ai), sz = _mm_load_sd(ai + 2);
-        _mm_storeu_pd(ai, _mm_setzero_pd());
-        _mm_storeu_pd(ai + 2, _mm_setzero_pd());
-        for (uint32_t k = es[i]; k < es[i + 1]; k++) {
-            const double *fk = f4 + 4 * (size_t)(k - f4k0);
-            double *aj = acc + 4 * (size_t)eb[2 * k];
-            __m128d fxy = _mm_loadu_pd(fk), fzw = _mm_loadu_pd(fk + 2);
-            sxy = _mm_sub_pd(sxy, fxy);
-            sz = _mm_sub_sd(sz, fzw);
-            _mm_storeu_pd(aj, _mm_add_pd(_mm_loadu_pd(aj), fxy));
-            _mm_storeu_pd(aj + 2, _mm_add_pd(_mm_loadu_pd(aj + 2), fzw));
-        }
-        const double *q = t->rest + 3 * i;
-        const __m128d q0 = _mm_set1_pd(q[0]), q1 = _mm_set1_pd(q[1]), q2 = _mm_set1_pd(q[2]);
-        __m128d dxy = _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_add_pd(cxy, _mm_mul_pd(m03, q0)),
-                                                       _mm_mul_pd(m14, q1)),
-                                            _mm_mul_pd(m25, q2)),
-                                 _mm_loadu_pd(xi));
-        __m128d dz = _mm_sub_sd(_mm_add_sd(_mm_add_sd(_mm_add_sd(cz, _mm_mul_sd(m6, q0)),
-                                                      _mm_mul_sd(m7, q1)),
-                                           _mm_mul_sd(m8, q2)),
-                                _mm_load_sd(xi + 2));
-        __m128d dsq = _mm_mul_pd(dxy, dxy);
-        double d2 = _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(dsq, _mm_unpackhi_pd(dsq, dsq)),
-                                             _mm_mul_sd(dz, dz)));
-        if (d2 > lim2) {
-            double d = sqrt(d2);
-            __m128d f = _mm_set1_pd(kshape * (d - lim) / d);
-            sxy = _mm_add_pd(sxy, _mm_mul_pd(f, dxy));
-            sz = _mm_add_sd(sz, _mm_mul_sd(f, dz));
-        }
-        __m128d gxy, gz;
-        if (!gathered) {
-            /* The faces' normals summed in vface order (blob_gather's sums). */
-            const uint32_t *id = t->vface + LAVA_MH_RING * i;
-            __m128d zw = _mm_setzero_pd();
-            gxy = zw;
-            for (int m = 0; m < LAVA_MH_RING; m++) {
-                const double *rw = n4 + 3 * (size_t)id[m];
-                gxy = _mm_add_pd(gxy, _mm_loadu_pd(rw));
-                zw = _mm_add_sd(zw, _mm_load_sd(rw + 2));
-            }
-            gz = zw;
-            _mm_storeu_pd(gi, gxy);
-            _mm_store_sd(gi + 2, gz);
-        } else {
-            gxy = _mm_loadu_pd(gi);
-            gz = _mm_load_sd(gi + 2);
-        }
-        /* x lane + -0 (the identity, also for -0) where y gets the buoyancy. */
-        sxy = _mm_add_pd(sxy, _mm_add_pd(_mm_add_pd(_mm_mul_pd(vpc, gxy), txy),
-                                         _mm_set_pd(b->buoy[i], -0.0)));
-        sz = _mm_add_sd(sz, _mm_add_sd(_mm_mul_sd(vpc, gz), tz));
-        __m128d gsq = _mm_mul_pd(gxy, gxy), gvm = _mm_mul_pd(gxy, vmxy);
-        double g2 = _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(gsq, _mm_unpackhi_pd(gsq, gsq)),
-                                             _mm_mul_sd(gz, gz)));
-        double gv = _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(gvm, _mm_unpackhi_pd(gvm, gvm)),
-                                             _mm_mul_sd(gz, vmz)));
-        g2all += g2;
-        __m128d f = _mm_set1_pd(form * (gv > 0.0 ? gv : 0.0) / (g2 > 0.0 ? g2 : 1.0));
-        sxy = _mm_sub_pd(sxy, _mm_mul_pd(f, gxy));
-        sz = _mm_sub_sd(sz, _mm_mul_sd(f, gz));
-        double *vi = vw + 3 * i;
-        __m128d vxy = _mm_add_pd(_mm_loadu_pd(vi), _mm_mul_pd(vh, sxy));
-        __m128d vz = _mm_add_sd(_mm_load_sd(vi + 2), _mm_mul_sd(vh, sz));
-        _mm_storeu_pd(vi, vxy);
-        _mm_store_sd(vi + 2, vz);
-        kxy = _mm_add_pd(kxy, vxy);
-        kz = _mm_add_sd(kz, vz);
+        g2all += blob_kick_vertex_sse(&k, &w, i, f4k0, &kxy, &kz);
 #else
-        if (!gathered)
-            blob_gather(n4, t->vface + LAVA_MH_RING * i, gi);
-        double sx = ai[0], sy = ai[1], sz = ai[2];
-        ai[0] = ai[1] = ai[2] = 0.0;
-        for (uint32_t k = es[i]; k < es[i + 1]; k++) {
-            const double *fk = f4 + 4 * (size_t)(k - f4k0);
-            double *aj = acc + 4 * (size_t)eb[2 * k];
-            sx -= fk[0];
-            sy -= fk[1];
-            sz -= fk[2];
-            aj[0] += fk[0];
-            aj[1] += fk[1];
-            aj[2] += fk[2];
-        }
-        /* Shape limiter: free within LIMIT of the blob's best-fit sphere (ripples, squash),
-           pulled back beyond it, so the blob stays a star-shaped squashed sphere however it
-           is loaded (the collision test relies on that). */
-        const double *q = t->rest + 3 * i;
-        double dx = c[0] + M[0] * q[0] + M[1] * q[1] + M[2] * q[2] - xi[0];
-        double dy = c[1] + M[3] * q[0] + M[4] * q[1] + M[5] * q[2] - xi[1];
-        double dz = c[2] + M[6] * q[0] + M[7] * q[1] + M[8] * q[2] - xi[2];
-        double d2 = dx * dx + dy * dy + dz * dz;
-        if (d2 > lim2) {
-            double d = sqrt(d2), f = kshape * (d - lim) / d;
-            sx += f * dx;
-            sy += f * dy;
-            sz += f * dz;
-        }
-        sx += pc * gi[0] + tether[0];
-        sy += pc * gi[1] + tether[1] + b->buoy[i];
-        sz += pc * gi[2] + tether[2];
-        /* Drag on the mean velocity's component along the unit normal g/|g|, pushed along
-           that normal: FORM_DRAG (g.vm) g / |g|^2 where g.vm > 0 (no square root needed). */
-        double g2 = gi[0] * gi[0] + gi[1] * gi[1] + gi[2] * gi[2];
-        double gv = gi[0] * vm[0] + gi[1] * vm[1] + gi[2] * vm[2];
-        g2all += g2;
-        double f = form * (gv > 0.0 ? gv : 0.0) / (g2 > 0.0 ? g2 : 1.0);
-        sx -= f * gi[0];
-        sy -= f * gi[1];
-        sz -= f * gi[2];
-        double *vi = vw + 3 * i;
-        vi[0] += h * sx;
-        vi[1] += h * sy;
-        vi[2] += h * sz;
-        vk[0] += vi[0];
-        vk[1] += vi[1];
-        vk[2] += vi[2];
+        g2all += blob_kick_vertex(&k, i, f4k0, vk);
 #endif
     }
 #ifdef __SSE2__

@@ -165,16 +165,11 @@ static void col_frame(const lava_sim *s, lava_mh_blob *b)
     b->frame_valid = 2;
 }
 
-double lava_mh_inside_depth(const lava_sim *s, lava_mh_blob *b, const double x[3],
-                              double normal[3], uint32_t tri[3], double weight[3])
+/* The 20 planes: outside any (pushed out to bound its patch) means outside the blob. The face
+   the ray from the centre (rel, from fc) leaves the icosahedron through names the patch.
+   Returns that face, or -1 when the point is outside or no face is in front of the centre. */
+static int col_patch(const lava_mh_blob *b, const double rel[3])
 {
-    const lava_mh_template *t = &s->tpl;
-    if (b->frame_valid < 2)
-        col_frame(s, b);
-    double rel[3];
-    col_sub(rel, x, b->fc);
-    /* The 20 planes: outside any (pushed out to bound its patch) means outside the blob. The
-       face the ray from the centre leaves the icosahedron through names the patch. */
     int best = -1;
 #ifdef __SSE2__
     {
@@ -197,7 +192,7 @@ double lava_mh_inside_depth(const lava_sim *s, lava_mh_blob *b, const double x[3
             idx = _mm_add_pd(idx, two);
         }
         if (_mm_movemask_pd(out))
-            return 0.0;
+            return -1;
         double r2[2], i2[2];
         _mm_storeu_pd(r2, br);
         _mm_storeu_pd(i2, bi);
@@ -212,7 +207,7 @@ double lava_mh_inside_depth(const lava_sim *s, lava_mh_blob *b, const double x[3
     for (int f = 0; f < 20; f++) {
         double sf = col_dot(b->fn[f], rel);
         if (sf > b->fdi[f])
-            return 0.0;
+            return -1;
         if (b->fd[f] > 0.0) {
             double ratio = sf / b->fd[f];
             if (ratio > best_ratio) {
@@ -222,9 +217,15 @@ double lava_mh_inside_depth(const lava_sim *s, lava_mh_blob *b, const double x[3
         }
     }
 #endif
-    if (best < 0)
-        return 0.0; /* a frame with no face in front of its centre: no trustworthy answer */
-    int f = best, n = t->n;
+    return best;
+}
+
+/* The fine face of patch f under the ray through rel, a first guess: where the ray meets the
+   face's plane, in the face's barycentric coordinates, looked up in the template's grid. */
+static uint32_t col_first_face(const lava_mh_template *t, const lava_mh_blob *b, int f,
+                               const double rel[3])
+{
+    int n = t->n;
     /* Where the ray meets the face's plane, in the face's barycentric coordinates. */
     double X[3];
     double sf = col_dot(b->fn[f], rel);
@@ -253,12 +254,20 @@ double lava_mh_inside_depth(const lava_sim *s, lava_mh_blob *b, const double x[3
     double fu = fi - i, fv = fj - j;
     int down = fu + fv > 1.0 && i + j <= n - 2;
     uint32_t face = t->cell[((size_t)f * n * n + (size_t)(i * n + j)) * 2 + (down ? 1 : 0)];
-    /* Walk from that first guess to the fine face the ray really pierces (the surface seen
-       from the centre is star-shaped; a deformed patch only shifts which face that is):
-       rel = a x0 + b x1 + c x2 with all of a, b, c >= 0. */
-    double rl = sqrt(col_dot(rel, rel)), co[3] = {1.0 / 3, 1.0 / 3, 1.0 / 3}, vol = 0.0;
+    return face;
+}
+
+/* Walks from that first guess to the fine face the ray really pierces (the surface seen from
+   the centre is star-shaped; a deformed patch only shifts which face that is): rel = a x0 +
+   b x1 + c x2 with all of a, b, c >= 0. Leaves the face's corners relative to fc in r0..r2,
+   the ray's coordinates in co and their triple product in *vol_out; returns its vertices. */
+static const uint32_t *col_walk(const lava_mh_template *t, const lava_mh_blob *b,
+                                uint32_t face, const double rel[3], double co[3],
+                                double *vol_out, double r0[3], double r1[3], double r2[3])
+{
+    int n = t->n;
+    double vol = 0.0;
     const uint32_t *vt = t->faces + 3 * face;
-    double r0[3] = {0, 0, 0}, r1[3] = {0, 0, 0}, r2[3] = {0, 0, 0};
     for (int step = 0; step < 2 * n + 2; step++) {
         vt = t->faces + 3 * face;
         col_sub(r0, b->p + 3 * vt[0], b->fc);
@@ -279,6 +288,48 @@ double lava_mh_inside_depth(const lava_sim *s, lava_mh_blob *b, const double x[3
             break;
         face = t->face_adj[3 * face + (m + 1) % 3];
     }
+    *vol_out = vol;
+    return vt;
+}
+
+/* Barycentric weights of the foot of x on the fine face (corner x0, edges e0 and e1), for the
+   reaction. */
+static void col_foot_weights(const double x[3], const double x0[3], const double e0[3],
+                             const double e1[3], double weight[3])
+{
+    double wp[3];
+    col_sub(wp, x, x0);
+    double a00 = col_dot(e0, e0), a01 = col_dot(e0, e1), a11 = col_dot(e1, e1);
+    double b0 = col_dot(wp, e0), b1 = col_dot(wp, e1), det = a00 * a11 - a01 * a01;
+    double wb = fabs(det) > 1e-30 ? (a11 * b0 - a01 * b1) / det : 1.0 / 3.0;
+    double wc = fabs(det) > 1e-30 ? (a00 * b1 - a01 * b0) / det : 1.0 / 3.0;
+    wb = wb < 0.0 ? 0.0 : wb;
+    wc = wc < 0.0 ? 0.0 : wc;
+    if (wb + wc > 1.0) {
+        double sum = wb + wc;
+        wb /= sum;
+        wc /= sum;
+    }
+    weight[0] = 1.0 - wb - wc;
+    weight[1] = wb;
+    weight[2] = wc;
+}
+
+double lava_mh_inside_depth(const lava_sim *s, lava_mh_blob *b, const double x[3],
+                              double normal[3], uint32_t tri[3], double weight[3])
+{
+    const lava_mh_template *t = &s->tpl;
+    if (b->frame_valid < 2)
+        col_frame(s, b);
+    double rel[3];
+    col_sub(rel, x, b->fc);
+    int f = col_patch(b, rel);
+    if (f < 0)
+        return 0.0; /* outside, or a frame with no face in front of its centre */
+    uint32_t face = col_first_face(t, b, f, rel);
+    double rl = sqrt(col_dot(rel, rel)), co[3] = {1.0 / 3, 1.0 / 3, 1.0 / 3}, vol = 0.0;
+    double r0[3] = {0, 0, 0}, r1[3] = {0, 0, 0}, r2[3] = {0, 0, 0};
+    const uint32_t *vt = col_walk(t, b, face, rel, co, &vol, r0, r1, r2);
     const double *x0 = b->p + 3 * vt[0], *x1 = b->p + 3 * vt[1], *x2 = b->p + 3 * vt[2];
     double e0[3], e1[3], nt[3];
     col_sub(e0, x1, x0);
@@ -308,23 +359,7 @@ double lava_mh_inside_depth(const lava_sim *s, lava_mh_blob *b, const double x[3
     }
     if (!(depth > 0.0))
         return 0.0;
-    /* Barycentric weights of the point's foot on the fine face, for the reaction. */
-    double wp[3];
-    col_sub(wp, x, x0);
-    double a00 = col_dot(e0, e0), a01 = col_dot(e0, e1), a11 = col_dot(e1, e1);
-    double b0 = col_dot(wp, e0), b1 = col_dot(wp, e1), det = a00 * a11 - a01 * a01;
-    double wb = fabs(det) > 1e-30 ? (a11 * b0 - a01 * b1) / det : 1.0 / 3.0;
-    double wc = fabs(det) > 1e-30 ? (a00 * b1 - a01 * b0) / det : 1.0 / 3.0;
-    wb = wb < 0.0 ? 0.0 : wb;
-    wc = wc < 0.0 ? 0.0 : wc;
-    if (wb + wc > 1.0) {
-        double sum = wb + wc;
-        wb /= sum;
-        wc /= sum;
-    }
-    weight[0] = 1.0 - wb - wc;
-    weight[1] = wb;
-    weight[2] = wc;
+    col_foot_weights(x, x0, e0, e1, weight);
     tri[0] = vt[0];
     tri[1] = vt[1];
     tri[2] = vt[2];

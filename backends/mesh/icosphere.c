@@ -149,18 +149,9 @@ static int ico_waves(lava_mh_template *t)
     return 0;
 }
 
-int lava_mh_template_build(lava_mh_template *t, int level)
+/* The template's arrays, zeroed. Returns 0 or -1 (out of memory; the caller frees). */
+static int ico_alloc(lava_mh_template *t, int n)
 {
-    memset(t, 0, sizeof *t);
-    if (level < 0 || level > 3)
-        return -1;
-    int n = 1 << level;
-    t->level = level;
-    t->n = n;
-    t->vertex_count = (uint32_t)(10 * n * n + 2);
-    t->face_count = (uint32_t)(20 * n * n);
-    t->edge_count = (uint32_t)(30 * n * n);
-    t->grid_stride = (uint32_t)((n + 1) * (n + 2) / 2);
     t->rest = calloc(3 * (size_t)t->vertex_count, sizeof *t->rest);
     t->faces = calloc(3 * (size_t)t->face_count, sizeof *t->faces);
     t->edges = calloc(6 * (size_t)t->face_count, sizeof *t->edges);
@@ -173,16 +164,16 @@ int lava_mh_template_build(lava_mh_template *t, int level)
     t->grid = calloc(20 * (size_t)t->grid_stride, sizeof *t->grid);
     t->cell = calloc(20 * (size_t)n * n * 2, sizeof *t->cell);
     if (!t->rest || !t->faces || !t->edges || !t->face_adj || !t->edge_rest || !t->edge_len ||
-        !t->grid || !t->cell || !t->edge_rest_soa || !t->edge_start || !t->vface) {
-        lava_mh_template_free(t);
+        !t->grid || !t->cell || !t->edge_rest_soa || !t->edge_start || !t->vface)
         return -1;
-    }
-    double corner[12][3];
-    int edge_id[12][12];
-    ico_base(t, corner, edge_id);
-    memcpy(t->rest, corner, sizeof corner);
+    return 0;
+}
 
-    /* Vertices: corners, then (n-1) per ico edge, then each face's interior points. */
+/* Vertices: corners, then (n-1) per ico edge, then each face's interior points, each named in
+   its ico face's grid. */
+static void ico_vertices(lava_mh_template *t, double corner[12][3], int edge_id[12][12])
+{
+    int n = t->n;
     uint32_t interior = (uint32_t)((n - 1) * (n - 2) / 2);
     for (int f = 0; f < 20; f++) {
         uint32_t A = t->ico_faces[f][0], B = t->ico_faces[f][1], C = t->ico_faces[f][2];
@@ -214,8 +205,13 @@ int lava_mh_template_build(lava_mh_template *t, int level)
             }
     }
 
-    /* Faces: per ico face, an "up" and (but on the last diagonal) a "down" triangle per cell,
-       both with the ico face's orientation. */
+}
+
+/* Faces: per ico face, an "up" and (but on the last diagonal) a "down" triangle per cell,
+   both with the ico face's orientation. */
+static void ico_fine_faces(lava_mh_template *t)
+{
+    int n = t->n;
     uint32_t nf = 0;
     memset(t->cell, 0xff, 20 * (size_t)n * n * 2 * sizeof *t->cell);
     for (int f = 0; f < 20; f++) {
@@ -238,8 +234,12 @@ int lava_mh_template_build(lava_mh_template *t, int level)
             }
     }
 
-    /* Edges: each face's directed edges a -> b with a < b; a closed, consistently oriented
-       surface lists every undirected edge exactly once this way. */
+}
+
+/* Edges: each face's directed edges a -> b with a < b; a closed, consistently oriented
+   surface lists every undirected edge exactly once this way. Sorted. Returns 0 or -1. */
+static int ico_edge_list(lava_mh_template *t)
+{
     uint32_t ne = 0;
     for (uint32_t f = 0; f < t->face_count; f++)
         for (int k = 0; k < 3; k++) {
@@ -250,18 +250,20 @@ int lava_mh_template_build(lava_mh_template *t, int level)
                 ne++;
             }
         }
-    if (ne != t->edge_count) {
-        lava_mh_template_free(t);
+    if (ne != t->edge_count)
         return -1;
-    }
     qsort(t->edges, ne, 2 * sizeof *t->edges, ico_cmp_edge);
-    /* Face adjacency: the face across a -> b holds b -> a. Keys (a, b, face * 3 + k) sorted. */
+    return 0;
+}
+
+/* Face adjacency: the face across a -> b holds b -> a. Keys (a, b, face * 3 + k) sorted.
+   Returns 0 or -1. */
+static int ico_adjacency(lava_mh_template *t)
+{
     size_t nd = 3 * (size_t)t->face_count;
     uint64_t *keys = malloc(nd * sizeof *keys);
-    if (!keys) {
-        lava_mh_template_free(t);
+    if (!keys)
         return -1;
-    }
     for (uint32_t f = 0; f < t->face_count; f++)
         for (int k = 0; k < 3; k++) {
             uint64_t a = t->faces[3 * f + k], b = t->faces[3 * f + (k + 1) % 3];
@@ -282,12 +284,18 @@ int lava_mh_template_build(lava_mh_template *t, int level)
             }
             if (lo >= nd || (keys[lo] & ~0xffffffull) != want) {
                 free(keys);
-                lava_mh_template_free(t);
                 return -1;
             }
             t->face_adj[3 * f + k] = (uint32_t)((keys[lo] & 0xffffffull) / 3);
         }
     free(keys);
+    return 0;
+}
+
+/* Each edge's rest vector and length (and the vectors again by component), the mean edge. */
+static void ico_edge_rest(lava_mh_template *t)
+{
+    uint32_t ne = t->edge_count;
     double sum = 0.0;
     for (uint32_t e = 0; e < ne; e++) {
         const double *a = t->rest + 3 * t->edges[2 * e], *b = t->rest + 3 * t->edges[2 * e + 1];
@@ -301,13 +309,16 @@ int lava_mh_template_build(lava_mh_template *t, int level)
     for (uint32_t e = 0; e < ne; e++)
         for (int c = 0; c < 3; c++)
             t->edge_rest_soa[(size_t)c * ne + e] = t->edge_rest[3 * e + c];
-    /* Each vertex's run of edges it is the a of (the edges are sorted by a), and its faces,
-       ascending, padded to LAVA_MH_RING. */
+}
+
+/* Each vertex's run of edges it is the a of (the edges are sorted by a), and its faces,
+   ascending, padded to LAVA_MH_RING. Returns 0, or -1 (out of memory, or a ring too big). */
+static int ico_rings(lava_mh_template *t)
+{
+    uint32_t ne = t->edge_count;
     uint32_t nv = t->vertex_count, *fill = calloc(2 * (size_t)nv, sizeof *fill);
-    if (!fill) {
-        lava_mh_template_free(t);
+    if (!fill)
         return -1;
-    }
     for (size_t m = 0; m < LAVA_MH_RING * (size_t)nv; m++)
         t->vface[m] = t->face_count;
     int ok = 1;
@@ -329,15 +340,42 @@ int lava_mh_template_build(lava_mh_template *t, int level)
             t->vface[LAVA_MH_RING * v + fill[nv + v]++] = f;
         }
     free(fill);
-    if (!ok || ico_waves(t) != 0) {
-        lava_mh_template_free(t);
+    return ok ? 0 : -1;
+}
+
+int lava_mh_template_build(lava_mh_template *t, int level)
+{
+    memset(t, 0, sizeof *t);
+    if (level < 0 || level > 3)
         return -1;
-    }
+    int n = 1 << level;
+    t->level = level;
+    t->n = n;
+    t->vertex_count = (uint32_t)(10 * n * n + 2);
+    t->face_count = (uint32_t)(20 * n * n);
+    t->edge_count = (uint32_t)(30 * n * n);
+    t->grid_stride = (uint32_t)((n + 1) * (n + 2) / 2);
+    double corner[12][3];
+    int edge_id[12][12];
+    if (ico_alloc(t, n) != 0)
+        goto fail;
+    ico_base(t, corner, edge_id);
+    memcpy(t->rest, corner, sizeof corner);
+    ico_vertices(t, corner, edge_id);
+    ico_fine_faces(t);
+    if (ico_edge_list(t) != 0 || ico_adjacency(t) != 0)
+        goto fail;
+    ico_edge_rest(t);
+    if (ico_rings(t) != 0 || ico_waves(t) != 0)
+        goto fail;
     for (uint32_t v = 0; v < t->vertex_count; v++)
         for (int c = 0; c < 3; c++)
             t->rest_mean[c] += t->rest[3 * v + c] / t->vertex_count;
     t->unit_volume = lava_mh_volume(t, t->rest);
     return 0;
+fail:
+    lava_mh_template_free(t);
+    return -1;
 }
 
 void lava_mh_template_free(lava_mh_template *t)

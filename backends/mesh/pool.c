@@ -22,6 +22,136 @@ static void pool_tri(uint32_t *idx, uint32_t *count, const double *pos, uint32_t
     idx[(*count)++] = flip ? b : c;
 }
 
+/* Each column's ring, radial fraction and angle. */
+static void pool_columns(lava_mh_pool *p)
+{
+    int rings = p->rings;
+    for (int i = 0; i <= rings; i++) {
+        p->ring_start[i + 1] = p->ring_start[i] + pool_ring_size(i);
+        for (uint32_t k = 0; k < pool_ring_size(i); k++) {
+            uint32_t id = p->ring_start[i] + k;
+            p->u[id] = (double)i / rings;
+            p->theta[id] = 2.0 * LAVA_MH_PI * k / pool_ring_size(i);
+            p->cs[id] = cos(p->theta[id]);
+            p->sn[id] = sin(p->theta[id]);
+        }
+    }
+}
+
+/* The top's topology on a flat unit disc: rings zipped together by angle. Returns the index
+   count written. */
+static uint32_t pool_top(lava_mh_pool *p)
+{
+    int rings = p->rings;
+    double *pos = p->pos;
+    for (uint32_t k = 0; k < p->top_count; k++) {
+        pos[3 * k] = p->u[k] * cos(p->theta[k]);
+        pos[3 * k + 1] = 0.0;
+        pos[3 * k + 2] = p->u[k] * sin(p->theta[k]);
+    }
+    const double up[3] = {0, 1, 0};
+    uint32_t count = 0;
+    for (int i = 0; i < rings; i++) {
+        uint32_t ni = pool_ring_size(i), no = pool_ring_size(i + 1);
+        uint32_t si = p->ring_start[i], so = p->ring_start[i + 1], a = 0, b = 0;
+        while (a < (i == 0 ? 0u : ni) || b < no) {
+            double next_a = (double)(a + 1) / ni, next_b = (double)(b + 1) / no;
+            if (b < no && (i == 0 || a >= ni || next_b <= next_a)) {
+                pool_tri(p->indices, &count, pos, si + a % ni, so + b % no, so + (b + 1) % no, up);
+                b++;
+            } else {
+                pool_tri(p->indices, &count, pos, si + a % ni, so + b % no, si + (a + 1) % ni, up);
+                a++;
+            }
+        }
+    }
+    return count;
+}
+
+/* Neighbours from the top triangles, each pair once per direction (CSR in nbr_start, nbr).
+   Returns 0 or -1 (out of memory). */
+static int pool_neighbours(lava_mh_pool *p, uint32_t top_tris)
+{
+    size_t n = p->top_count;
+    uint32_t *deg = p->nbr_start;
+    uint32_t *pairs = malloc(6 * (size_t)top_tris * sizeof *pairs);
+    if (!pairs)
+        return -1;
+    uint32_t np = 0;
+    for (uint32_t t = 0; t < top_tris; t++)
+        for (int e = 0; e < 3; e++) {
+            uint32_t a = p->indices[3 * t + e], b = p->indices[3 * t + (e + 1) % 3];
+            pairs[2 * np] = a;
+            pairs[2 * np + 1] = b;
+            np++;
+        }
+    /* Each interior edge appears twice (once per direction), a rim edge once: add both
+       directions of every a -> b, skipping duplicates by a linear check (degree <= ~8). */
+    uint32_t *list = p->nbr, stride = 12;
+    uint32_t *tmpdeg = calloc(n, sizeof *tmpdeg), *tmplist = malloc(n * stride * sizeof *tmplist);
+    if (!tmpdeg || !tmplist) {
+        free(pairs);
+        free(tmpdeg);
+        free(tmplist);
+        return -1;
+    }
+    for (uint32_t k = 0; k < np; k++)
+        for (int dir = 0; dir < 2; dir++) {
+            uint32_t a = pairs[2 * k + dir], b = pairs[2 * k + 1 - dir];
+            int found = 0;
+            for (uint32_t m = 0; m < tmpdeg[a]; m++)
+                found |= tmplist[a * stride + m] == b;
+            if (!found && tmpdeg[a] < stride)
+                tmplist[a * stride + tmpdeg[a]++] = b;
+        }
+    deg[0] = 0;
+    for (uint32_t k = 0; k < n; k++) {
+        deg[k + 1] = deg[k] + tmpdeg[k];
+        memcpy(list + deg[k], tmplist + k * stride, tmpdeg[k] * sizeof *list);
+    }
+    free(pairs);
+    free(tmpdeg);
+    free(tmplist);
+    return 0;
+}
+
+/* The side rows along the glass (row 0 repeats the rim so the crease stays sharp) and the
+   bottom disc, from index *count on. */
+static void pool_side_and_bottom(lava_mh_pool *p, uint32_t *count_io)
+{
+    double *pos = p->pos;
+    uint32_t rim = pool_ring_size(p->rings), rows = LAVA_MH_POOL_SIDE_ROWS, count = *count_io;
+    const double down[3] = {0, -1, 0};
+    uint32_t side = p->top_count;
+    for (uint32_t r = 0; r <= rows; r++)
+        for (uint32_t k = 0; k < rim; k++) {
+            double th = 2.0 * LAVA_MH_PI * k / rim;
+            double *x = pos + 3 * (side + r * rim + k);
+            x[0] = cos(th);
+            x[1] = 1.0 - (double)r / rows;
+            x[2] = sin(th);
+        }
+    for (uint32_t r = 0; r < rows; r++)
+        for (uint32_t k = 0; k < rim; k++) {
+            uint32_t a = side + r * rim + k, b = side + r * rim + (k + 1) % rim;
+            uint32_t c = a + rim, d = b + rim;
+            double th = 2.0 * LAVA_MH_PI * (k + 0.5) / rim, out[3] = {cos(th), 0, sin(th)};
+            pool_tri(p->indices, &count, pos, a, b, d, out);
+            pool_tri(p->indices, &count, pos, a, d, c, out);
+        }
+    uint32_t centre = side + (rows + 1) * rim, ring = centre + 1;
+    pos[3 * centre] = pos[3 * centre + 1] = pos[3 * centre + 2] = 0.0;
+    for (uint32_t k = 0; k < rim; k++) {
+        double th = 2.0 * LAVA_MH_PI * k / rim;
+        pos[3 * (ring + k)] = cos(th);
+        pos[3 * (ring + k) + 1] = 0.0;
+        pos[3 * (ring + k) + 2] = sin(th);
+    }
+    for (uint32_t k = 0; k < rim; k++)
+        pool_tri(p->indices, &count, pos, centre, ring + k, ring + (k + 1) % rim, down);
+    *count_io = count;
+}
+
 int lava_mh_pool_alloc(lava_mh_pool *p, int rings)
 {
     memset(p, 0, sizeof *p);
@@ -58,111 +188,13 @@ int lava_mh_pool_alloc(lava_mh_pool *p, int rings)
         lava_mh_pool_free(p);
         return -1;
     }
-    for (int i = 0; i <= rings; i++) {
-        p->ring_start[i + 1] = p->ring_start[i] + pool_ring_size(i);
-        for (uint32_t k = 0; k < pool_ring_size(i); k++) {
-            uint32_t id = p->ring_start[i] + k;
-            p->u[id] = (double)i / rings;
-            p->theta[id] = 2.0 * LAVA_MH_PI * k / pool_ring_size(i);
-            p->cs[id] = cos(p->theta[id]);
-            p->sn[id] = sin(p->theta[id]);
-        }
-    }
-    /* Topology on a flat unit disc: rings zipped together by angle, then the side and bottom. */
-    double *pos = p->pos;
-    for (uint32_t k = 0; k < p->top_count; k++) {
-        pos[3 * k] = p->u[k] * cos(p->theta[k]);
-        pos[3 * k + 1] = 0.0;
-        pos[3 * k + 2] = p->u[k] * sin(p->theta[k]);
-    }
-    const double up[3] = {0, 1, 0}, down[3] = {0, -1, 0};
-    uint32_t count = 0;
-    for (int i = 0; i < rings; i++) {
-        uint32_t ni = pool_ring_size(i), no = pool_ring_size(i + 1);
-        uint32_t si = p->ring_start[i], so = p->ring_start[i + 1], a = 0, b = 0;
-        while (a < (i == 0 ? 0u : ni) || b < no) {
-            double next_a = (double)(a + 1) / ni, next_b = (double)(b + 1) / no;
-            if (b < no && (i == 0 || a >= ni || next_b <= next_a)) {
-                pool_tri(p->indices, &count, pos, si + a % ni, so + b % no, so + (b + 1) % no, up);
-                b++;
-            } else {
-                pool_tri(p->indices, &count, pos, si + a % ni, so + b % no, si + (a + 1) % ni, up);
-                a++;
-            }
-        }
-    }
-    uint32_t top_tris = count / 3;
-    /* Neighbours from the top triangles, each pair once per direction. */
-    uint32_t *deg = p->nbr_start;
-    uint32_t *pairs = malloc(6 * (size_t)top_tris * sizeof *pairs);
-    if (!pairs) {
+    pool_columns(p);
+    uint32_t count = pool_top(p);
+    if (pool_neighbours(p, count / 3) != 0) {
         lava_mh_pool_free(p);
         return -1;
     }
-    uint32_t np = 0;
-    for (uint32_t t = 0; t < top_tris; t++)
-        for (int e = 0; e < 3; e++) {
-            uint32_t a = p->indices[3 * t + e], b = p->indices[3 * t + (e + 1) % 3];
-            pairs[2 * np] = a;
-            pairs[2 * np + 1] = b;
-            np++;
-        }
-    /* Each interior edge appears twice (once per direction), a rim edge once: add both
-       directions of every a -> b, skipping duplicates by a linear check (degree <= ~8). */
-    uint32_t *list = p->nbr, stride = 12;
-    uint32_t *tmpdeg = calloc(n, sizeof *tmpdeg), *tmplist = malloc(n * stride * sizeof *tmplist);
-    if (!tmpdeg || !tmplist) {
-        free(pairs);
-        free(tmpdeg);
-        free(tmplist);
-        lava_mh_pool_free(p);
-        return -1;
-    }
-    for (uint32_t k = 0; k < np; k++)
-        for (int dir = 0; dir < 2; dir++) {
-            uint32_t a = pairs[2 * k + dir], b = pairs[2 * k + 1 - dir];
-            int found = 0;
-            for (uint32_t m = 0; m < tmpdeg[a]; m++)
-                found |= tmplist[a * stride + m] == b;
-            if (!found && tmpdeg[a] < stride)
-                tmplist[a * stride + tmpdeg[a]++] = b;
-        }
-    deg[0] = 0;
-    for (uint32_t k = 0; k < n; k++) {
-        deg[k + 1] = deg[k] + tmpdeg[k];
-        memcpy(list + deg[k], tmplist + k * stride, tmpdeg[k] * sizeof *list);
-    }
-    free(pairs);
-    free(tmpdeg);
-    free(tmplist);
-    /* Side rows along the glass (row 0 repeats the rim so the crease stays sharp). */
-    uint32_t side = p->top_count;
-    for (uint32_t r = 0; r <= rows; r++)
-        for (uint32_t k = 0; k < rim; k++) {
-            double th = 2.0 * LAVA_MH_PI * k / rim;
-            double *x = pos + 3 * (side + r * rim + k);
-            x[0] = cos(th);
-            x[1] = 1.0 - (double)r / rows;
-            x[2] = sin(th);
-        }
-    for (uint32_t r = 0; r < rows; r++)
-        for (uint32_t k = 0; k < rim; k++) {
-            uint32_t a = side + r * rim + k, b = side + r * rim + (k + 1) % rim;
-            uint32_t c = a + rim, d = b + rim;
-            double th = 2.0 * LAVA_MH_PI * (k + 0.5) / rim, out[3] = {cos(th), 0, sin(th)};
-            pool_tri(p->indices, &count, pos, a, b, d, out);
-            pool_tri(p->indices, &count, pos, a, d, c, out);
-        }
-    uint32_t centre = side + (rows + 1) * rim, ring = centre + 1;
-    pos[3 * centre] = pos[3 * centre + 1] = pos[3 * centre + 2] = 0.0;
-    for (uint32_t k = 0; k < rim; k++) {
-        double th = 2.0 * LAVA_MH_PI * k / rim;
-        pos[3 * (ring + k)] = cos(th);
-        pos[3 * (ring + k) + 1] = 0.0;
-        pos[3 * (ring + k) + 2] = sin(th);
-    }
-    for (uint32_t k = 0; k < rim; k++)
-        pool_tri(p->indices, &count, pos, centre, ring + k, ring + (k + 1) % rim, down);
+    pool_side_and_bottom(p, &count);
     return count == p->index_count ? 0 : -1;
 }
 

@@ -65,6 +65,33 @@ static inline double dist2(const float *x, const float *y, const float *z, uint3
     return dx * dx + dy * dy + dz * dz;
 }
 
+/* Bounding box [lo, hi] of the particles (non-finite coordinates are left out of it; an empty
+   extent is 0); returns its diagonal squared. */
+static double blobs_box(const float *x, const float *y, const float *z, uint32_t n, double lo[3],
+                        double hi[3])
+{
+    for (int k = 0; k < 3; k++) {
+        lo[k] = INFINITY;
+        hi[k] = -INFINITY;
+    }
+    for (uint32_t i = 0; i < n; i++) {
+        const double p[3] = {x[i], y[i], z[i]};
+        for (int k = 0; k < 3; k++) {
+            if (p[k] < lo[k]) lo[k] = p[k];
+            if (p[k] > hi[k]) hi[k] = p[k];
+        }
+    }
+    double diag2 = 0.0;
+    for (int k = 0; k < 3; k++) {
+        if (!(hi[k] >= lo[k])) {
+            lo[k] = 0.0;
+            hi[k] = 0.0;
+        }
+        diag2 += (hi[k] - lo[k]) * (hi[k] - lo[k]);
+    }
+    return diag2;
+}
+
 /* Joins pairs between two runs of one label: when both runs are already joined internally
    one hit is enough; otherwise every pair is looked at. */
 static void join_runs(lava_pt_blobs *b, const float *x, const float *y, const float *z,
@@ -97,23 +124,7 @@ int lava_pt_blobs_connect(lava_pt_blobs *b, const float *x, const float *y, cons
     if (lava_pt_blobs_reserve(b, n) != 0)
         return -1;
 
-    /* Bounding box of the particles (non-finite coordinates are left out of it). */
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (uint32_t i = 0; i < n; i++) {
-        const double p[3] = {x[i], y[i], z[i]};
-        for (int k = 0; k < 3; k++) {
-            if (p[k] < lo[k]) lo[k] = p[k];
-            if (p[k] > hi[k]) hi[k] = p[k];
-        }
-    }
-    double diag2 = 0.0;
-    for (int k = 0; k < 3; k++) {
-        if (!(hi[k] >= lo[k])) {
-            lo[k] = 0.0;
-            hi[k] = 0.0;
-        }
-        diag2 += (hi[k] - lo[k]) * (hi[k] - lo[k]);
-    }
+    double lo[3], hi[3], diag2 = blobs_box(x, y, z, n, lo, hi);
 
     /* Counting sort by label, so that within each cell one label's particles are a run. */
     uint32_t *count = b->count;

@@ -283,9 +283,7 @@ static void step(lava_sim *s, double dt)
 
 static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
 {
-    if (!s)
-        return lava_fail(err, err_size, "box2d: no parameter %u", index);
-    if (lava_kit_check_set_param("box2d", lava_b2_params, LAVA_B2P_COUNT, index, value, err,
+    if (lava_kit_check_set_param(s, "box2d", lava_b2_params, LAVA_B2P_COUNT, index, value, err,
                                  err_size) != 0)
         return -1;
     s->param[index] = value;
@@ -297,8 +295,7 @@ static void get_stats(lava_sim *s, lava_stats *st)
 {
     if (!s || !st || !LAVA_KIT_COVERS(st, lava_stats, non_finite))
         return;
-    double sum_y = 0.0, top = 0.0, speed = 0.0, temp = 0.0;
-    uint64_t outside = 0, bad = 0;
+    lava_kit_tally t = lava_kit_tally_begin();
     uint8_t *grounded = s->grounded.data(); // scratch here; stage_contacts refills it
     std::fill(grounded, grounded + s->blob_count, 0);
     for (uint32_t i = 0; i < s->n; i++) {
@@ -306,27 +303,21 @@ static void get_stats(lava_sim *s, lava_stats *st)
         double x = p.x, y = p.y, sp = std::sqrt((double)v.x * v.x + (double)v.y * v.y);
         if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(sp) ||
             !std::isfinite(s->t[i])) {
-            bad++;
+            t.bad++;
             continue;
         }
         if (!(y >= 0.0 && y <= s->height && std::fabs(x) <= lava_b2_radius(s, y)))
-            outside++;
-        sum_y += y;
-        top = std::max(top, y + s->radius);
-        speed += sp;
-        temp += s->t[i];
+            t.outside++;
+        t.sum_y += y;
+        t.top = std::max(t.top, y + s->radius);
+        t.speed += sp;
+        t.temp += s->t[i];
         if (y < s->ground)
             grounded[s->blob[i]] = 1;
     }
-    uint32_t pool = 0, pool_blob = UINT32_MAX;
-    for (uint32_t c = 0; c < s->blob_count; c++)
-        if (grounded[c] && s->blob_size[c] > pool) {
-            pool = s->blob_size[c];
-            pool_blob = c;
-        }
+    uint32_t pool_blob = lava_kit_pool_blob(grounded, s->blob_size.data(), s->blob_count, &t.pool);
     // The pool's dome: its highest body near the axis against its highest near the glass
     // (inner and outer thirds of the half-width at that height), as the other backends.
-    double centre_top = -INFINITY, rim_top = -INFINITY;
     for (uint32_t i = 0; i < s->n && pool_blob != UINT32_MAX; i++) {
         b2Vec2 p = lava_b2_pos(s, i);
         double x = std::fabs((double)p.x), y = p.y;
@@ -334,28 +325,13 @@ static void get_stats(lava_sim *s, lava_stats *st)
             continue;
         double r = lava_b2_radius(s, y);
         if (x < r / 3.0)
-            centre_top = std::max(centre_top, y);
+            t.centre_top = std::max(t.centre_top, y);
         else if (x > 2.0 * r / 3.0)
-            rim_top = std::max(rim_top, y);
+            t.rim_top = std::max(t.rim_top, y);
     }
-    double n = (double)s->n;
-    st->sim_time = s->sim_time;
-    st->blob_count = s->blob_count;
-    st->splits = s->splits;
-    st->merges = s->merges;
-    st->collisions = s->collisions;
-    st->wax_centre_height = sum_y / n;
-    st->pool_fraction = pool / n;
-    st->highest_wax = std::min(top, s->height);
-    st->mean_speed = speed / n;
-    st->mean_temperature = temp / n;
-    st->outside_glass = s->outside_found + outside;
-    st->non_finite = s->non_finite_found + bad;
-    if (LAVA_KIT_COVERS(st, lava_stats, pool_dome) && std::isfinite(centre_top) &&
-        std::isfinite(rim_top))
-        st->pool_dome = centre_top - rim_top;
-    if (LAVA_KIT_COVERS(st, lava_stats, substeps))
-        st->substeps = s->steps;
+    lava_kit_stats_counters(st, s->sim_time, s->blob_count, s->splits, s->merges, s->collisions,
+                            s->outside_found + t.outside, s->non_finite_found + t.bad, s->steps);
+    lava_kit_stats_means(st, &t, s->n, s->height);
     lava_kit_report_stages(&s->profile, lava_b2_stage_names, LAVA_B2_STAGE_COUNT, st);
 }
 

@@ -2,19 +2,11 @@
 // the diagnostic view's bodies coloured by temperature and bonds as lines.
 #include "sim.hpp"
 
-#include <cstring>
-
 static void fill_surface(lava_sim *s, lava_frame *frame)
 {
     uint32_t *start = s->start.data(), count = s->blob_count;
-    std::memset(start, 0, ((size_t)count + 1) * sizeof *start);
-    for (uint32_t i = 0; i < s->n; i++)
-        start[s->blob[i] + 1]++;
-    for (uint32_t c = 0; c < count; c++)
-        start[c + 1] += start[c];
-    for (uint32_t c = 0; c < count; c++)
-        s->groups[c] = lava_metaball_group{s->balls.data() + start[c], start[c + 1] - start[c],
-                                           s->blob_id[c]};
+    lava_kit_group_balls(start, s->blob.data(), s->n, s->blob_id.data(), count, s->balls.data(),
+                         s->groups.data());
     const float support = (float)(LAVA_B2_SUPPORT * s->radius);
     for (uint32_t i = 0; i < s->n; i++) {
         b2Vec2 p = lava_b2_pos(s, i);

@@ -177,9 +177,7 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
 
 static int mm_set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
 {
-    if (!s)
-        return lava_fail(err, err_size, "mesh: no parameter %u", index);
-    if (lava_kit_check_set_param("mesh", lava_mh_params, LAVA_MHP_COUNT, index, value, err,
+    if (lava_kit_check_set_param(s, "mesh", lava_mh_params, LAVA_MHP_COUNT, index, value, err,
                                  err_size) != 0)
         return -1;
     s->param[index] = value;
@@ -245,18 +243,14 @@ static void mm_get_stats(lava_sim *s, lava_stats *st)
         speed += vb * sp / t->vertex_count;
         temp += vb * tm / t->vertex_count;
     }
-    st->sim_time = s->sim_time;
-    st->blob_count = count;
-    st->splits = s->births;
-    st->merges = s->absorptions;
-    st->collisions = s->collisions;
+    lava_kit_stats_counters(st, s->sim_time, count, s->births, s->absorptions, s->collisions,
+                            s->outside_found + outside, s->non_finite_found + bad,
+                            s->substeps_done);
     st->wax_centre_height = total > 0.0 ? ysum / total : 0.0;
     st->pool_fraction = total > 0.0 ? vp / total : 1.0;
     st->highest_wax = fmin(top, s->lamp.bottle.height);
     st->mean_speed = total > 0.0 ? speed / total : 0.0;
     st->mean_temperature = total > 0.0 ? temp / total : 0.0;
-    st->outside_glass = s->outside_found + outside;
-    st->non_finite = s->non_finite_found + bad;
     if (LAVA_KIT_COVERS(st, lava_stats, pool_dome)) {
         /* The pool's surface near the axis against near the glass (inner and outer thirds). */
         double centre = 0.0, rim = 0.0;
@@ -273,8 +267,6 @@ static void mm_get_stats(lava_sim *s, lava_stats *st)
         if (nc && nr && isfinite(centre + rim))
             st->pool_dome = centre / nc - rim / nr;
     }
-    if (LAVA_KIT_COVERS(st, lava_stats, substeps))
-        st->substeps = s->substeps_done;
     lava_kit_report_stages(&s->profile, lava_mh_stage_names, LAVA_MH_STAGE_COUNT, st);
 }
 

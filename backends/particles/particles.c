@@ -211,9 +211,9 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
         placed = -1;
     if (placed != 0) {
         if (placed > 0)
-            lava_fail(err, err_size, "particles: a glass %g cm wide is too wide for %u particles of "
-                 "%g cm (more wax or more particles)", 2.0 * s->lamp.bottle.max_radius, s->n,
-                 s->spacing);
+            lava_fail(err, err_size, "particles: a glass %g cm wide is too wide for %u "
+                      "particles of %g cm (more wax or more particles)",
+                      2.0 * s->lamp.bottle.max_radius, s->n, s->spacing);
         else
             lava_fail(err, err_size, "particles: out of memory for %u particles", s->n);
         destroy(s);
@@ -230,10 +230,8 @@ static void step(lava_sim *s, double dt)
 
 static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
 {
-    if (!s)
-        return lava_fail(err, err_size, "particles: no parameter %u", index);
-    if (lava_kit_check_set_param("particles", lava_pt_params, LAVA_PTP_COUNT, index, value, err,
-                                 err_size) != 0)
+    if (lava_kit_check_set_param(s, "particles", lava_pt_params, LAVA_PTP_COUNT, index, value,
+                                 err, err_size) != 0)
         return -1;
     const lava_param_desc *d = &lava_pt_params[index];
     double old = s->param[index];
@@ -263,14 +261,7 @@ static void fill_surface(lava_sim *s, lava_frame *frame)
         ensure((void **)&s->groups, s->n, sizeof *s->groups) != 0)
         return;
     uint32_t *start = s->tmp_a, count = s->blob_count;
-    memset(start, 0, ((size_t)count + 1) * sizeof *start);
-    for (uint32_t i = 0; i < s->n; i++)
-        start[s->blob[i] + 1]++;
-    for (uint32_t c = 0; c < count; c++)
-        start[c + 1] += start[c];
-    for (uint32_t c = 0; c < count; c++)
-        s->groups[c] = (lava_metaball_group){s->balls + start[c], start[c + 1] - start[c],
-                                             s->blob_id[c]};
+    lava_kit_group_balls(start, s->blob, s->n, s->blob_id, count, s->balls, s->groups);
     float support = (float)(LAVA_PT_BALL_SUPPORT * s->spacing);
     for (uint32_t i = 0; i < s->n; i++)
         s->balls[start[s->blob[i]]++] = (lava_ball){s->x[i], s->y[i], s->z[i], support, s->t[i]};
@@ -347,8 +338,7 @@ static void get_stats(lava_sim *s, lava_stats *st)
     if (!s || !st || !LAVA_KIT_COVERS(st, lava_stats, non_finite))
         return;
     const lava_bottle *b = &s->lamp.bottle;
-    double sum_y = 0.0, top = 0.0, speed = 0.0, temp = 0.0;
-    uint64_t outside = 0, bad = 0;
+    lava_kit_tally t = lava_kit_tally_begin();
     uint8_t *grounded = (uint8_t *)s->tmp_c; /* scratch, blob_count bytes */
     memset(grounded, 0, s->blob_count);
     double ground = s->radius + 0.25 * s->spacing;
@@ -357,56 +347,37 @@ static void get_stats(lava_sim *s, lava_stats *st)
         double v = sqrt((double)s->vx[i] * s->vx[i] + (double)s->vy[i] * s->vy[i] +
                         (double)s->vz[i] * s->vz[i]);
         if (!isfinite(x) || !isfinite(y) || !isfinite(z) || !isfinite(v) || !isfinite(s->t[i])) {
-            bad++;
+            t.bad++;
             continue;
         }
         double r = lava_bottle_radius(b, y);
         if (y < 0.0 || y > b->height || x * x + z * z > r * r)
-            outside++;
-        sum_y += y;
-        if (y + s->radius > top)
-            top = y + s->radius;
-        speed += v;
-        temp += s->t[i];
+            t.outside++;
+        t.sum_y += y;
+        if (y + s->radius > t.top)
+            t.top = y + s->radius;
+        t.speed += v;
+        t.temp += s->t[i];
         if (y < ground)
             grounded[s->blob[i]] = 1;
     }
-    uint32_t pool = 0, pool_blob = UINT32_MAX;
-    for (uint32_t c = 0; c < s->blob_count; c++)
-        if (grounded[c] && s->blob_size[c] > pool) {
-            pool = s->blob_size[c];
-            pool_blob = c;
-        }
+    uint32_t pool_blob = lava_kit_pool_blob(grounded, s->blob_size, s->blob_count, &t.pool);
     /* The pool's dome: its highest particle near the axis against its highest near the
        glass (inner and outer thirds of the radius at that height). */
-    double centre_top = -INFINITY, rim_top = -INFINITY;
     for (uint32_t i = 0; i < s->n && pool_blob != UINT32_MAX; i++) {
         if (s->blob[i] != pool_blob || !isfinite(s->x[i] + s->y[i] + s->z[i]))
             continue;
         double y = s->y[i], r = lava_bottle_radius(b, y);
         double rho = sqrt((double)s->x[i] * s->x[i] + (double)s->z[i] * s->z[i]);
-        if (rho < r / 3.0 && y > centre_top)
-            centre_top = y;
-        else if (rho > 2.0 * r / 3.0 && y > rim_top)
-            rim_top = y;
+        if (rho < r / 3.0 && y > t.centre_top)
+            t.centre_top = y;
+        else if (rho > 2.0 * r / 3.0 && y > t.rim_top)
+            t.rim_top = y;
     }
-    double n = (double)s->n;
-    st->sim_time = s->sim_time;
-    st->blob_count = s->blob_count;
-    st->splits = s->splits;
-    st->merges = s->merges;
-    st->collisions = s->collisions;
-    st->wax_centre_height = sum_y / n;
-    st->pool_fraction = pool / n;
-    st->highest_wax = top > b->height ? b->height : top;
-    st->mean_speed = speed / n;
-    st->mean_temperature = temp / n;
-    st->outside_glass = s->outside_found + outside;
-    st->non_finite = s->non_finite_found + bad;
-    if (LAVA_KIT_COVERS(st, lava_stats, pool_dome) && isfinite(centre_top) && isfinite(rim_top))
-        st->pool_dome = centre_top - rim_top;
-    if (LAVA_KIT_COVERS(st, lava_stats, substeps))
-        st->substeps = s->substeps_done;
+    lava_kit_stats_counters(st, s->sim_time, s->blob_count, s->splits, s->merges, s->collisions,
+                            s->outside_found + t.outside, s->non_finite_found + t.bad,
+                            s->substeps_done);
+    lava_kit_stats_means(st, &t, s->n, b->height);
     lava_kit_report_stages(&s->profile, lava_pt_stage_names, LAVA_PT_STAGE_COUNT, st);
 }
 

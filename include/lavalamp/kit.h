@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 #include <time.h>
 
 #include "lavalamp/backend.h"
@@ -120,13 +121,13 @@ static inline int lava_kit_check_create(const lava_create_info *info, const char
     return 0;
 }
 
-/* Checks a set_param call: a parameter of the table, live, and a value it accepts. Returns 0,
-   or -1 with the reason. */
-static inline int lava_kit_check_set_param(const char *name, const lava_param_desc *params,
-                                           uint32_t count, uint32_t index, double value,
-                                           char *err, size_t n)
+/* Checks a set_param call: a sim, a parameter of the table, live, and a value it accepts.
+   Returns 0, or -1 with the reason. */
+static inline int lava_kit_check_set_param(const void *sim, const char *name,
+                                           const lava_param_desc *params, uint32_t count,
+                                           uint32_t index, double value, char *err, size_t n)
 {
-    if (index >= count)
+    if (!sim || index >= count)
         return lava_fail(err, n, "%s: no parameter %u", name, index);
     const lava_param_desc *d = &params[index];
     if (!d->live)
@@ -161,6 +162,25 @@ static inline uint32_t lava_kit_wants(const lava_demand *demand)
     return demand && LAVA_KIT_COVERS(demand, lava_demand, wants) ? demand->wants : 0;
 }
 
+/* Lays out a frame's metaball groups, one per blob, for n elements in blobs blob[i] < count:
+   start (count + 1 entries of scratch) becomes each blob's first slot in balls, and groups[c]
+   blob c's run with its id. The caller then writes element i at balls[start[blob[i]]++]. */
+static inline void lava_kit_group_balls(uint32_t *start, const uint32_t *blob, uint32_t n,
+                                        const uint32_t *blob_id, uint32_t count,
+                                        const lava_ball *balls, lava_metaball_group *groups)
+{
+    memset(start, 0, ((size_t)count + 1) * sizeof *start);
+    for (uint32_t i = 0; i < n; i++)
+        start[blob[i] + 1]++;
+    for (uint32_t c = 0; c < count; c++)
+        start[c + 1] += start[c];
+    for (uint32_t c = 0; c < count; c++) {
+        groups[c].balls = balls + start[c];
+        groups[c].ball_count = start[c + 1] - start[c];
+        groups[c].blob_id = blob_id[c];
+    }
+}
+
 /* Diagnostic colour of a wax element at temperature t (0..1): blue when cold, red when hot. */
 static inline void lava_kit_point_rgb(float rgb[3], float t)
 {
@@ -184,6 +204,75 @@ static inline void lava_kit_vertex_rgb(float rgb[3], double t)
     rgb[0] = (float)(0.25 + 0.75 * t);
     rgb[1] = (float)(0.3 * (1.0 - t) + 0.2 * t);
     rgb[2] = (float)(1.0 - 0.85 * t);
+}
+
+/* ---- Stats -------------------------------------------------------------------------------- */
+
+/* Writes the counters every backend keeps (substeps only where the host's struct has them). */
+static inline void lava_kit_stats_counters(lava_stats *st, double sim_time, uint32_t blob_count,
+                                           uint64_t splits, uint64_t merges, uint64_t collisions,
+                                           uint64_t outside, uint64_t non_finite,
+                                           uint64_t substeps)
+{
+    st->sim_time = sim_time;
+    st->blob_count = blob_count;
+    st->splits = splits;
+    st->merges = merges;
+    st->collisions = collisions;
+    st->outside_glass = outside;
+    st->non_finite = non_finite;
+    if (LAVA_KIT_COVERS(st, lava_stats, substeps))
+        st->substeps = substeps;
+}
+
+/* What a backend of equal wax elements (particles, bodies) sums over them for get_stats. */
+typedef struct lava_kit_tally {
+    double sum_y, top, speed, temp; /* over the finite elements: heights, top, speeds, T */
+    uint64_t outside, bad;          /* elements outside the glass, not finite */
+    uint32_t pool;                  /* elements of the pool (the largest grounded blob) */
+    double centre_top, rim_top;     /* the pool's highest element near the axis, near the glass */
+} lava_kit_tally;
+
+/* An empty tally: no top yet (0) and no pool element seen (-inf). */
+static inline lava_kit_tally lava_kit_tally_begin(void)
+{
+    lava_kit_tally t;
+    t.sum_y = t.top = t.speed = t.temp = 0.0;
+    t.outside = t.bad = 0;
+    t.pool = 0;
+    t.centre_top = t.rim_top = -INFINITY;
+    return t;
+}
+
+/* The pool: the largest blob with an element on the bottom (grounded[c] != 0), its size in
+   *size. Returns its index, or UINT32_MAX when no blob is grounded. */
+static inline uint32_t lava_kit_pool_blob(const uint8_t *grounded, const uint32_t *blob_size,
+                                          uint32_t blob_count, uint32_t *size)
+{
+    uint32_t pool = 0, pool_blob = UINT32_MAX;
+    for (uint32_t c = 0; c < blob_count; c++)
+        if (grounded[c] && blob_size[c] > pool) {
+            pool = blob_size[c];
+            pool_blob = c;
+        }
+    *size = pool;
+    return pool_blob;
+}
+
+/* Writes the means of n equal elements from their tally (the top capped at the glass's height)
+   and the pool's dome where both its parts were seen. */
+static inline void lava_kit_stats_means(lava_stats *st, const lava_kit_tally *t, uint32_t n,
+                                        double height)
+{
+    double dn = (double)n;
+    st->wax_centre_height = t->sum_y / dn;
+    st->pool_fraction = t->pool / dn;
+    st->highest_wax = t->top > height ? height : t->top;
+    st->mean_speed = t->speed / dn;
+    st->mean_temperature = t->temp / dn;
+    if (LAVA_KIT_COVERS(st, lava_stats, pool_dome) && LAVA_KIT_ISFINITE(t->centre_top) &&
+        LAVA_KIT_ISFINITE(t->rim_top))
+        st->pool_dome = t->centre_top - t->rim_top;
 }
 
 /* ---- Stage timing ---------------------------------------------------------------------------- */

@@ -571,6 +571,12 @@ static void test_ten_minutes(void **state)
     }
     lava_stats st;
     stats_of(s, &st);
+    /* The step's stages, named in step order and timed (wall clock, never the physics). */
+    assert_int_equal(st.stage_count, LAVA_MH_STAGE_COUNT);
+    for (uint32_t k = 0; k < st.stage_count; k++) {
+        assert_string_equal(st.stages[k].name, lava_mh_stage_names[k]);
+        assert_true(st.stages[k].seconds >= 0.0);
+    }
     print_message("ten minutes: %llu births, %llu melted back, %llu collisions, up to %u blobs; "
                   "worst blob volume %.2f%%, all wax %.2f%%, books %.1e, fill step %.4f, "
                   "pool step %.4f%%\n",

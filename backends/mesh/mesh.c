@@ -174,7 +174,6 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
     return s;
 }
 
-
 static int mm_set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
 {
     if (lava_kit_check_set_param(s, "mesh", lava_mh_params, LAVA_MHP_COUNT, index, value, err,

@@ -699,6 +699,22 @@ static void test_stats_and_params(void **state)
     setup u = defaults();
     set(&u, "particles", 500);
     lava_sim *s = make(&u);
+    /* The stages (ABI 1.4) in step order, and only for a host whose stats struct has them. */
+    static const char *const stages[] = {"neighbours", "pairs", "body", "collide", "move",
+                                         "separate", "walls", "heat", "blobs"};
+    lava_stats full = stats_of(s);
+    assert_int_equal(full.stage_count, sizeof stages / sizeof stages[0]);
+    for (uint32_t k = 0; k < full.stage_count; k++) {
+        assert_string_equal(full.stages[k].name, stages[k]);
+        assert_true(full.stages[k].seconds >= 0.0);
+    }
+    lava_stats old;
+    memset(&old, 0xab, sizeof old);
+    old.struct_size = offsetof(lava_stats, stage_count);
+    backend()->get_stats(s, &old);
+    const unsigned char *tail = (const unsigned char *)&old + offsetof(lava_stats, stage_count);
+    for (size_t k = 0; k < sizeof old - offsetof(lava_stats, stage_count); k++)
+        assert_int_equal(tail[k], 0xab);
     char err[256];
     assert_int_equal(backend()->set_param(s, (uint32_t)param_index("bond_strength"), 400.0, err,
                                           sizeof err), 0);

@@ -1,5 +1,5 @@
-/* lavalamp backend kit: what every backend's lifecycle shares (struct-size guard, create-time
-   checks, frame zeroing, wax constants, diagnostic colours, stage timing); C11 and C++17. */
+/* lavalamp backend kit: what every backend shares (struct-size guard, create-time checks, frame
+   and stats helpers, wax constants, diagnostic colours, stage timing); C11 and C++17. */
 #ifndef LAVALAMP_KIT_H
 #define LAVALAMP_KIT_H
 

@@ -8,6 +8,8 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "lavalamp/kit.h"
+
 /* Support radius of a reported ball / body radius: large enough that the surface the core
    draws around a blob's balls is smooth rather than beaded (tests use it to tell touching). */
 #define LAVA_B2_BALL_SUPPORT 3.5
@@ -21,63 +23,18 @@ static inline int lava_b2_bond_breaks(double length, double rest, double split)
     return !(length <= split * rest);
 }
 
-/* ---- Union-find ---------------------------------------------------------------------------- */
-
-/* Puts each of n nodes in a set of its own. */
-static inline void lava_b2_uf_reset(uint32_t *parent, uint32_t n)
-{
-    for (uint32_t i = 0; i < n; i++)
-        parent[i] = i;
-}
-
-/* Root of i's set, halving the path on the way. */
-static inline uint32_t lava_b2_uf_find(uint32_t *parent, uint32_t i)
-{
-    while (parent[i] != i) {
-        parent[i] = parent[parent[i]];
-        i = parent[i];
-    }
-    return i;
-}
-
-/* Joins the sets of a and b; the root is the smaller index, so the forest does not depend on
-   the order of the calls' arguments. Returns 1 if they were apart. */
-static inline int lava_b2_uf_unite(uint32_t *parent, uint32_t a, uint32_t b)
-{
-    a = lava_b2_uf_find(parent, a);
-    b = lava_b2_uf_find(parent, b);
-    if (a == b)
-        return 0;
-    if (a < b)
-        parent[b] = a;
-    else
-        parent[a] = b;
-    return 1;
-}
-
-/* Writes each node's component, numbered 0, 1, ... in order of each component's smallest node
-   (so the numbering is deterministic), and returns the number of components. */
-static inline uint32_t lava_b2_uf_label(uint32_t *parent, uint32_t n, uint32_t *comp)
-{
-    uint32_t count = 0;
-    for (uint32_t i = 0; i < n; i++) {
-        uint32_t r = lava_b2_uf_find(parent, i);
-        /* Roots are the smallest index of their set, so a root is met before its members. */
-        comp[i] = r == i ? count++ : comp[r];
-    }
-    return count;
-}
+/* ---- Union-find (the kit's, lavalamp/kit.h) ----------------------------------------------- */
 
 /* Components of n nodes joined by `count` pairs (pairs[2k], pairs[2k + 1]); pairs naming a
    node >= n are ignored. parent: n entries of scratch. Returns the number of components. */
 static inline uint32_t lava_b2_components(uint32_t n, const uint32_t *pairs, uint32_t count,
                                           uint32_t *parent, uint32_t *comp)
 {
-    lava_b2_uf_reset(parent, n);
+    lava_kit_uf_reset(parent, n);
     for (uint32_t k = 0; k < count; k++)
         if (pairs[2 * k] < n && pairs[2 * k + 1] < n)
-            lava_b2_uf_unite(parent, pairs[2 * k], pairs[2 * k + 1]);
-    return lava_b2_uf_label(parent, n, comp);
+            lava_kit_uf_unite(parent, pairs[2 * k], pairs[2 * k + 1]);
+    return lava_kit_uf_label(parent, n, comp);
 }
 
 /* ---- Blob ids across a pass ---------------------------------------------------------------- */

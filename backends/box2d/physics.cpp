@@ -389,10 +389,10 @@ void lava_b2_stage_contacts(lava_sim *s)
 
 void lava_b2_blob_pass(lava_sim *s)
 {
-    lava_b2_uf_reset(s->parent.data(), s->n);
+    lava_kit_uf_reset(s->parent.data(), s->n);
     for (const lava_b2_bond &bd : s->bonds)
-        lava_b2_uf_unite(s->parent.data(), bd.a, bd.b);
-    uint32_t count = lava_b2_uf_label(s->parent.data(), s->n, s->comp.data());
+        lava_kit_uf_unite(s->parent.data(), bd.a, bd.b);
+    uint32_t count = lava_kit_uf_label(s->parent.data(), s->n, s->comp.data());
     uint64_t splits = 0, merges = 0;
     lava_b2_relabel(s->n, s->blob.data(), s->blob_id.data(), s->blob_count, s->comp.data(), count,
                     s->new_id.data(), &s->next_blob_id, &splits, &merges, &s->relabel);

@@ -1,6 +1,7 @@
 /* Particle backend: union-find components under the split distance with a cell list,
    replacing the seed report's O(n^3) transitive closure. Self-contained (tests include it). */
 #include "blobs.h"
+#include "lavalamp/kit.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -32,31 +33,17 @@ int lava_pt_blobs_reserve(lava_pt_blobs *b, uint32_t n)
 
 void lava_pt_blobs_reset(lava_pt_blobs *b, uint32_t n)
 {
-    for (uint32_t i = 0; i < n; i++)
-        b->parent[i] = i;
+    lava_kit_uf_reset(b->parent, n);
 }
 
 uint32_t lava_pt_blobs_find(lava_pt_blobs *b, uint32_t i)
 {
-    uint32_t *p = b->parent;
-    while (p[i] != i) {
-        p[i] = p[p[i]];
-        i = p[i];
-    }
-    return i;
+    return lava_kit_uf_find(b->parent, i);
 }
 
 int lava_pt_blobs_union(lava_pt_blobs *b, uint32_t i, uint32_t j)
 {
-    uint32_t ri = lava_pt_blobs_find(b, i), rj = lava_pt_blobs_find(b, j);
-    if (ri == rj)
-        return 0;
-    /* The smaller index becomes the root: deterministic, and components() relies on it. */
-    if (ri < rj)
-        b->parent[rj] = ri;
-    else
-        b->parent[ri] = rj;
-    return 1;
+    return lava_kit_uf_unite(b->parent, i, j);
 }
 
 static inline double dist2(const float *x, const float *y, const float *z, uint32_t i, uint32_t j)
@@ -231,13 +218,7 @@ int lava_pt_blobs_connect(lava_pt_blobs *b, const float *x, const float *y, cons
 
 uint32_t lava_pt_blobs_components(lava_pt_blobs *b, uint32_t n, uint32_t *comp)
 {
-    uint32_t count = 0;
-    for (uint32_t i = 0; i < n; i++) {
-        uint32_t r = lava_pt_blobs_find(b, i);
-        /* Roots are their set's smallest index, so a root is met before its members. */
-        comp[i] = r == i ? count++ : comp[r];
-    }
-    return count;
+    return lava_kit_uf_label(b->parent, n, comp);
 }
 
 void lava_pt_blobs_free(lava_pt_blobs *b)

@@ -206,6 +206,53 @@ static inline void lava_kit_vertex_rgb(float rgb[3], double t)
     rgb[2] = (float)(1.0 - 0.85 * t);
 }
 
+/* ---- Blobs as union-find components ------------------------------------------------------- */
+
+/* Puts each of n nodes in a set of its own. */
+static inline void lava_kit_uf_reset(uint32_t *parent, uint32_t n)
+{
+    for (uint32_t i = 0; i < n; i++)
+        parent[i] = i;
+}
+
+/* Root of i's set, halving the path on the way. */
+static inline uint32_t lava_kit_uf_find(uint32_t *parent, uint32_t i)
+{
+    while (parent[i] != i) {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    return i;
+}
+
+/* Joins the sets of a and b; the root is the smaller index, so the forest does not depend on
+   the order of the calls' arguments. Returns 1 if they were apart. */
+static inline int lava_kit_uf_unite(uint32_t *parent, uint32_t a, uint32_t b)
+{
+    a = lava_kit_uf_find(parent, a);
+    b = lava_kit_uf_find(parent, b);
+    if (a == b)
+        return 0;
+    if (a < b)
+        parent[b] = a;
+    else
+        parent[a] = b;
+    return 1;
+}
+
+/* Writes each node's component, numbered 0, 1, ... in order of each component's smallest node
+   (so the numbering is deterministic), and returns the number of components. */
+static inline uint32_t lava_kit_uf_label(uint32_t *parent, uint32_t n, uint32_t *comp)
+{
+    uint32_t count = 0;
+    for (uint32_t i = 0; i < n; i++) {
+        uint32_t r = lava_kit_uf_find(parent, i);
+        /* Roots are the smallest index of their set, so a root is met before its members. */
+        comp[i] = r == i ? count++ : comp[r];
+    }
+    return count;
+}
+
 /* ---- Stats -------------------------------------------------------------------------------- */
 
 /* Writes the counters every backend keeps (substeps only where the host's struct has them). */

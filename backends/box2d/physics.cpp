@@ -315,29 +315,18 @@ static void count_collisions(lava_sim *s, bool count)
 {
     std::sort(s->touching.begin(), s->touching.end());
     s->touching.erase(std::unique(s->touching.begin(), s->touching.end()), s->touching.end());
-    s->memory_next.clear();
-    s->memory_time_next.clear();
-    size_t a = 0, b = 0, na = s->memory.size(), nb = s->touching.size();
-    double now = s->clock;
-    while (a < na || b < nb) {
-        if (b >= nb || (a < na && s->memory[a] < s->touching[b])) {
-            if (now - s->memory_time[a] <= LAVA_KIT_RECONTACT) {
-                s->memory_next.push_back(s->memory[a]);
-                s->memory_time_next.push_back(s->memory_time[a]);
-            }
-            a++;
-        } else {
-            bool known = a < na && s->memory[a] == s->touching[b] &&
-                         now - s->memory_time[a] <= LAVA_KIT_RECONTACT;
-            if (!known && count)
-                s->collisions++;
-            s->memory_next.push_back(s->touching[b]);
-            s->memory_time_next.push_back(now);
-            if (a < na && s->memory[a] == s->touching[b])
-                a++;
-            b++;
-        }
-    }
+    const size_t na = s->memory.size(), nb = s->touching.size();
+    s->memory_next.resize(na + nb);
+    s->memory_time_next.resize(na + nb);
+    uint64_t fresh = 0;
+    uint32_t out = lava_kit_contacts_merge(s->memory.data(), s->memory_time.data(), (uint32_t)na,
+                                           s->touching.data(), (uint32_t)nb, s->clock,
+                                           s->memory_next.data(), s->memory_time_next.data(),
+                                           (uint32_t)(na + nb), &fresh);
+    s->memory_next.resize(out);
+    s->memory_time_next.resize(out);
+    if (count)
+        s->collisions += fresh;
     s->memory.swap(s->memory_next);
     s->memory_time.swap(s->memory_time_next);
 }

@@ -62,28 +62,12 @@ static void count_collisions(lava_sim *s, int count_events)
         if (u == 0 || s->cur_pairs[k] != s->cur_pairs[u - 1])
             s->cur_pairs[u++] = s->cur_pairs[k];
     /* Merge the remembered pairs (prev, sorted) with this pass's into mem, then swap. */
-    uint32_t p = 0, q = 0, out = 0, cap = LAVA_PT_CONTACT_SET;
-    double now = s->sim_time;
-    while ((p < s->prev_pair_count || q < u) && out < cap) {
-        if (q < u && (p >= s->prev_pair_count || s->cur_pairs[q] < s->prev_pairs[p])) {
-            if (count_events)
-                s->collisions++;
-            s->mem_pairs[out] = s->cur_pairs[q++];
-            s->mem_time[out++] = now;
-        } else if (q < u && s->cur_pairs[q] == s->prev_pairs[p]) {
-            if (count_events && now - s->prev_time[p] > LAVA_KIT_RECONTACT)
-                s->collisions++;
-            s->mem_pairs[out] = s->cur_pairs[q++];
-            s->mem_time[out++] = now;
-            p++;
-        } else {
-            if (now - s->prev_time[p] <= LAVA_KIT_RECONTACT) {
-                s->mem_pairs[out] = s->prev_pairs[p];
-                s->mem_time[out++] = s->prev_time[p];
-            }
-            p++;
-        }
-    }
+    uint64_t fresh = 0;
+    uint32_t out = lava_kit_contacts_merge(s->prev_pairs, s->prev_time, s->prev_pair_count,
+                                           s->cur_pairs, u, s->sim_time, s->mem_pairs,
+                                           s->mem_time, LAVA_PT_CONTACT_SET, &fresh);
+    if (count_events)
+        s->collisions += fresh;
     uint64_t *t = s->prev_pairs;
     s->prev_pairs = s->mem_pairs;
     s->mem_pairs = t;

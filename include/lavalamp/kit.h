@@ -253,6 +253,42 @@ static inline uint32_t lava_kit_uf_label(uint32_t *parent, uint32_t n, uint32_t 
     return count;
 }
 
+/* ---- Collisions -------------------------------------------------------------------------- */
+
+/* The collision memory: blob pairs (ids, lower first, as one key) remembered as touching, and
+   when they last did. Merges this pass's touching pairs cur[0..nc) (sorted, unique) at time now
+   into the remembered prev/prev_time[0..np) (sorted), writing the new memory (sorted, at most
+   cap) into mem/mem_time: a pair touching now is remembered from now, one not touching is
+   forgotten once LAVA_KIT_RECONTACT has passed. Adds to *fresh the pairs touching now that
+   did not within LAVA_KIT_RECONTACT (collisions) and returns the new memory's size. */
+static inline uint32_t lava_kit_contacts_merge(const uint64_t *prev, const double *prev_time,
+                                               uint32_t np, const uint64_t *cur, uint32_t nc,
+                                               double now, uint64_t *mem, double *mem_time,
+                                               uint32_t cap, uint64_t *fresh)
+{
+    uint32_t p = 0, q = 0, out = 0;
+    while ((p < np || q < nc) && out < cap) {
+        if (q < nc && (p >= np || cur[q] < prev[p])) {
+            (*fresh)++;
+            mem[out] = cur[q++];
+            mem_time[out++] = now;
+        } else if (q < nc && cur[q] == prev[p]) {
+            if (now - prev_time[p] > LAVA_KIT_RECONTACT)
+                (*fresh)++;
+            mem[out] = cur[q++];
+            mem_time[out++] = now;
+            p++;
+        } else {
+            if (now - prev_time[p] <= LAVA_KIT_RECONTACT) {
+                mem[out] = prev[p];
+                mem_time[out++] = prev_time[p];
+            }
+            p++;
+        }
+    }
+    return out;
+}
+
 /* ---- Stats -------------------------------------------------------------------------------- */
 
 /* Writes the counters every backend keeps (substeps only where the host's struct has them). */

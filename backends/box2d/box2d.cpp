@@ -4,12 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <new>
 
-const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
+const lava_param_desc lava_b2_params[LAVA_B2P_COUNT] = {
     {"bodies", "wax bodies (circles) in the section (more: finer blobs; CPU grows about "
      "linearly)", LAVA_PARAM_INT, 1, 1000, 100, 0},
     {"cohesion", "bond spring frequency of cold wax, Hz (0 = none; hot wax is softer; capped "
@@ -34,61 +33,12 @@ const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT] = {
      "its centre (a stress test)", LAVA_PARAM_FLOAT, 0, 1, 1, 0},
 };
 
-// Does a struct the host sized with struct_size cover `field`?
-#define LAVA_COVERS(ptr, type, field) \
-    ((ptr)->struct_size >= offsetof(type, field) + sizeof((ptr)->field))
-
-// Writes a one-line reason into err (if there is room).
-static void fail(char *err, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static void fail(char *err, size_t n, const char *fmt, ...)
-{
-    if (err && n) {
-        va_list ap;
-        va_start(ap, fmt);
-        std::vsnprintf(err, n, fmt, ap);
-        va_end(ap);
-    }
-}
-
 static void destroy(lava_sim *s)
 {
     if (!s)
         return;
     delete s->world; // frees bodies, fixtures and contacts
     delete s;
-}
-
-// Checks what the host hands over, beyond what it promises to have validated.
-static bool check_lamp(const lava_lamp *lamp, char *err, size_t n)
-{
-    if (!lamp || !LAVA_COVERS(lamp, lava_lamp, bulb_power)) {
-        fail(err, n, "box2d: no lamp, or an older lamp struct than this backend knows");
-        return false;
-    }
-    const lava_bottle *b = &lamp->bottle;
-    if (!(b->height > 0.0) || !std::isfinite(b->height) || b->height > 1e4) {
-        fail(err, n, "box2d: bottle height must be in (0, 1e4] cm, got %g", b->height);
-        return false;
-    }
-    if (b->degree < 0 || b->degree > LAVA_BOTTLE_MAX_DEGREE) {
-        fail(err, n, "box2d: bottle degree must be 0..%d, got %d", LAVA_BOTTLE_MAX_DEGREE,
-             b->degree);
-        return false;
-    }
-    for (int i = 0; i <= b->degree; i++)
-        if (!std::isfinite(b->coeff[i])) {
-            fail(err, n, "box2d: bottle coefficient %d is not finite", i);
-            return false;
-        }
-    if (!(lamp->wax_fraction > 0.0) || !(lamp->wax_fraction <= 0.5)) {
-        fail(err, n, "box2d: wax_fraction must be in (0, 0.5], got %g", lamp->wax_fraction);
-        return false;
-    }
-    if (!(lamp->bulb_power >= 0.0) || !std::isfinite(lamp->bulb_power)) {
-        fail(err, n, "box2d: bulb_power must be >= 0 W, got %g", lamp->bulb_power);
-        return false;
-    }
-    return true;
 }
 
 // The section through the axis, x = +-r(y), as a closed chain wound clockwise: Box2D's chain
@@ -103,12 +53,12 @@ static bool build_glass(lava_sim *s)
     v.reserve(2 * (m + 1));
     for (int k = 0; k <= m; k++) { // left wall, upwards
         double y = H * k / m;
-        v.push_back((float)s->k * b2Vec2((float)-std::max(lava_box2d_radius(s, y), floor_r),
+        v.push_back((float)s->k * b2Vec2((float)-std::max(lava_b2_radius(s, y), floor_r),
                                          (float)y));
     }
     for (int k = m; k >= 0; k--) { // right wall, downwards
         double y = H * k / m;
-        v.push_back((float)s->k * b2Vec2((float)std::max(lava_box2d_radius(s, y), floor_r),
+        v.push_back((float)s->k * b2Vec2((float)std::max(lava_b2_radius(s, y), floor_r),
                                          (float)y));
     }
     b2BodyDef bd;
@@ -139,10 +89,10 @@ static bool place_pool(lava_sim *s, std::vector<b2Vec2> &pos)
             double y = rb + k * dy;
             if (y > H - rb)
                 break;
-            double R = lava_box2d_radius(s, y) - rb - 0.01 * d;
+            double R = lava_b2_radius(s, y) - rb - 0.01 * d;
             // The row must clear the glass both at its centres and a radius above and below.
-            R = std::min(R, lava_box2d_radius(s, y + rb) - rb - 0.01 * d);
-            R = std::min(R, lava_box2d_radius(s, y - rb) - rb - 0.01 * d);
+            R = std::min(R, lava_b2_radius(s, y + rb) - rb - 0.01 * d);
+            R = std::min(R, lava_b2_radius(s, y - rb) - rb - 0.01 * d);
             if (R < 0.0)
                 continue;
             row.clear();
@@ -168,8 +118,8 @@ static bool place_pool(lava_sim *s, std::vector<b2Vec2> &pos)
         return false;
     uint64_t rng = s->seed;
     for (b2Vec2 &p : pos) {
-        p.x += (float)((lava_b2_rng_uniform(&rng) - 0.5) * 0.01 * s->diameter);
-        p.y += (float)((lava_b2_rng_uniform(&rng) - 0.5) * 0.01 * s->diameter);
+        p.x += (float)((lava_prng_splitmix_uniform(&rng) - 0.5) * 0.01 * s->diameter);
+        p.y += (float)((lava_prng_splitmix_uniform(&rng) - 0.5) * 0.01 * s->diameter);
     }
     // start_spread < 1 draws the pool towards its centre (0: all at one point).
     const double spread = s->param[LAVA_B2P_START_SPREAD];
@@ -192,7 +142,7 @@ static bool build(lava_sim *s)
     const int m = 1024;
     double area = 0.0;
     for (int k = 0; k < m; k++)
-        area += 2.0 * lava_box2d_radius(s, s->height * (k + 0.5) / m) * s->height / m;
+        area += 2.0 * lava_b2_radius(s, s->height * (k + 0.5) / m) * s->height / m;
     s->section_area = area;
     if (!(area > 0.0) || !std::isfinite(area))
         return false;
@@ -205,14 +155,14 @@ static bool build(lava_sim *s)
         return false;
     s->bond_rest = LAVA_B2_BOND_REST * s->diameter;
     s->ground = s->radius + 0.25 * s->diameter;
-    double r0 = lava_box2d_radius(s, 0.0);
+    double r0 = lava_b2_radius(s, 0.0);
     if (!(r0 > 0.0))
         r0 = b->max_radius > 0.0 ? b->max_radius : 1.0;
     s->bulb_sigma = LAVA_B2_BULB_SPREAD * r0;
     // The heated region reaches up through the pool: the depth of the wax spread flat.
     s->bulb_depth = std::max(LAVA_B2_BULB_DEPTH * s->lamp.wax_fraction * area / (2.0 * r0),
                              0.5 * s->diameter);
-    lava_box2d_derive(s);
+    lava_b2_derive(s);
     s->k = s->scale;
 
     s->world = new b2World(b2Vec2(0.0f, 0.0f));
@@ -281,37 +231,22 @@ static bool build(lava_sim *s)
         for (uint32_t j = i + 1; j < n && pos[j].y - pos[i].y < reach; j++) {
             b2Vec2 d = pos[j] - pos[i];
             if ((double)d.x * d.x + (double)d.y * d.y < reach * reach)
-                lava_box2d_bond(s, i, j);
+                lava_b2_bond_add(s, i, j);
         }
     s->blob_count = 1;
     s->blob_size[0] = n;
     s->blob_id[0] = 1;
     s->next_blob_id = 2;
-    lava_box2d_blob_pass(s);
+    lava_b2_blob_pass(s);
     s->splits = s->merges = 0; // a pool that is born in pieces did not split
     return true;
 }
 
 static lava_sim *create(const lava_create_info *info, char *err, size_t err_size)
 {
-    if (err && err_size)
-        err[0] = '\0';
-    if (!info || !LAVA_COVERS(info, lava_create_info, seed) || !info->params) {
-        fail(err, err_size, "box2d: incomplete create info");
+    if (lava_kit_check_create(info, "box2d", LAVA_KIT_LAMP_WAX_FRACTION, lava_b2_params,
+                              LAVA_B2P_COUNT, err, err_size) != 0)
         return nullptr;
-    }
-    if (!check_lamp(info->lamp, err, err_size))
-        return nullptr;
-    for (int i = 0; i < LAVA_B2P_COUNT; i++) {
-        const lava_param_desc *d = &lava_box2d_params[i];
-        double v = info->params[i];
-        if (!std::isfinite(v) || v < d->min || v > d->max ||
-            (d->type != LAVA_PARAM_FLOAT && v != std::floor(v))) {
-            fail(err, err_size, "box2d: %s must be %s between %g and %g, got %g", d->key,
-                 d->type == LAVA_PARAM_FLOAT ? "a number" : "a whole number", d->min, d->max, v);
-            return nullptr;
-        }
-    }
     lava_sim *s = nullptr;
     try {
         s = new lava_sim();
@@ -321,13 +256,13 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
         s->n = (uint32_t)s->param[LAVA_B2P_BODIES];
         s->seed = info->seed;
         if (!build(s)) {
-            fail(err, err_size, "box2d: the glass cannot hold %u bodies (is it pinched shut?)",
-                 s->n);
+            lava_fail(err, err_size, "box2d: the glass cannot hold %u bodies (is it pinched shut?)",
+                      s->n);
             destroy(s);
             return nullptr;
         }
     } catch (...) { // nothing may cross the C ABI; only allocation can throw here
-        fail(err, err_size, "box2d: out of memory for %u bodies", (unsigned)info->params[0]);
+        lava_fail(err, err_size, "box2d: out of memory for %u bodies", (unsigned)info->params[0]);
         destroy(s);
         return nullptr;
     }
@@ -339,7 +274,7 @@ static void step(lava_sim *s, double dt)
     if (!s)
         return;
     try {
-        lava_box2d_advance(s, dt);
+        lava_b2_advance(s, dt);
     } catch (...) {
         // Only the bookkeeping vectors can throw (out of memory; they are reserved at create);
         // the bodies stay consistent, so the next step simply goes on.
@@ -348,152 +283,56 @@ static void step(lava_sim *s, double dt)
 
 static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
 {
-    if (!s || index >= LAVA_B2P_COUNT) {
-        fail(err, err_size, "box2d: no parameter %u", index);
+    if (lava_kit_check_set_param(s, "box2d", lava_b2_params, LAVA_B2P_COUNT, index, value, err,
+                                 err_size) != 0)
         return -1;
-    }
-    const lava_param_desc *d = &lava_box2d_params[index];
-    if (!d->live) {
-        fail(err, err_size, "box2d: %s is fixed at creation (restart to change it)", d->key);
-        return -1;
-    }
-    if (!std::isfinite(value) || value < d->min || value > d->max ||
-        (d->type != LAVA_PARAM_FLOAT && value != std::floor(value))) {
-        fail(err, err_size, "box2d: %s must be between %g and %g", d->key, d->min, d->max);
-        return -1;
-    }
     s->param[index] = value;
-    lava_box2d_derive(s);
+    lava_b2_derive(s);
     return 0;
-}
-
-static void fill_surface(lava_sim *s, lava_frame *frame)
-{
-    uint32_t *start = s->start.data(), count = s->blob_count;
-    std::memset(start, 0, ((size_t)count + 1) * sizeof *start);
-    for (uint32_t i = 0; i < s->n; i++)
-        start[s->blob[i] + 1]++;
-    for (uint32_t c = 0; c < count; c++)
-        start[c + 1] += start[c];
-    for (uint32_t c = 0; c < count; c++)
-        s->groups[c] = lava_metaball_group{s->balls.data() + start[c], start[c + 1] - start[c],
-                                           s->blob_id[c]};
-    const float support = (float)(LAVA_B2_SUPPORT * s->radius);
-    for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = lava_box2d_pos(s, i);
-        s->balls[start[s->blob[i]]++] = lava_ball{p.x, p.y, 0.0f, support, s->t[i]};
-    }
-    frame->groups = s->groups.data();
-    frame->group_count = count;
-}
-
-static void fill_diagnostics(lava_sim *s, lava_frame *frame)
-{
-    for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = lava_box2d_pos(s, i);
-        float t = s->t[i];
-        s->points[i] = lava_diag_point{{p.x, p.y, 0.0f}, (float)s->radius,
-                                       {0.2f + 0.8f * t, 0.25f * (1.0f - t), 1.0f - 0.9f * t}};
-    }
-    frame->points = s->points.data();
-    frame->point_count = s->n;
-    uint32_t lines = 0;
-    for (const lava_b2_bond &bd : s->bonds) {
-        if (lines >= s->lines.size())
-            break;
-        b2Vec2 a = lava_box2d_pos(s, bd.a), b = lava_box2d_pos(s, bd.b);
-        float t = 0.5f * (s->t[bd.a] + s->t[bd.b]);
-        s->lines[lines++] = lava_diag_line{{a.x, a.y, 0.0f}, {b.x, b.y, 0.0f},
-                                           {0.5f + 0.5f * t, 0.5f, 0.5f - 0.3f * t}};
-    }
-    frame->lines = s->lines.data();
-    frame->line_count = lines;
-}
-
-static void fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame)
-{
-    if (!frame || frame->struct_size < offsetof(lava_frame, sim_time) + sizeof(double))
-        return;
-    frame->flags = 0;
-    frame->groups = nullptr; frame->group_count = 0;
-    frame->meshes = nullptr; frame->mesh_count = 0;
-    frame->points = nullptr; frame->point_count = 0;
-    frame->lines = nullptr; frame->line_count = 0;
-    frame->boxes = nullptr; frame->box_count = 0;
-    if (!s)
-        return;
-    frame->sim_time = s->sim_time;
-    frame->flags = LAVA_FRAME_PLANAR;
-    uint32_t wants = demand && LAVA_COVERS(demand, lava_demand, wants) ? demand->wants : 0;
-    if (wants & LAVA_WANT_SURFACE)
-        fill_surface(s, frame);
-    if (wants & LAVA_WANT_DIAGNOSTICS)
-        fill_diagnostics(s, frame);
 }
 
 static void get_stats(lava_sim *s, lava_stats *st)
 {
-    if (!s || !st || !LAVA_COVERS(st, lava_stats, non_finite))
+    if (!s || !st || !LAVA_KIT_COVERS(st, lava_stats, non_finite))
         return;
-    double sum_y = 0.0, top = 0.0, speed = 0.0, temp = 0.0;
-    uint64_t outside = 0, bad = 0;
+    lava_kit_tally t = lava_kit_tally_begin();
     uint8_t *grounded = s->grounded.data(); // scratch here; stage_contacts refills it
     std::fill(grounded, grounded + s->blob_count, 0);
     for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = lava_box2d_pos(s, i), v = lava_box2d_vel(s, i);
+        b2Vec2 p = lava_b2_pos(s, i), v = lava_b2_vel(s, i);
         double x = p.x, y = p.y, sp = std::sqrt((double)v.x * v.x + (double)v.y * v.y);
         if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(sp) ||
             !std::isfinite(s->t[i])) {
-            bad++;
+            t.bad++;
             continue;
         }
-        if (!(y >= 0.0 && y <= s->height && std::fabs(x) <= lava_box2d_radius(s, y)))
-            outside++;
-        sum_y += y;
-        top = std::max(top, y + s->radius);
-        speed += sp;
-        temp += s->t[i];
+        if (!(y >= 0.0 && y <= s->height && std::fabs(x) <= lava_b2_radius(s, y)))
+            t.outside++;
+        t.sum_y += y;
+        t.top = std::max(t.top, y + s->radius);
+        t.speed += sp;
+        t.temp += s->t[i];
         if (y < s->ground)
             grounded[s->blob[i]] = 1;
     }
-    uint32_t pool = 0, pool_blob = UINT32_MAX;
-    for (uint32_t c = 0; c < s->blob_count; c++)
-        if (grounded[c] && s->blob_size[c] > pool) {
-            pool = s->blob_size[c];
-            pool_blob = c;
-        }
+    uint32_t pool_blob = lava_kit_pool_blob(grounded, s->blob_size.data(), s->blob_count, &t.pool);
     // The pool's dome: its highest body near the axis against its highest near the glass
     // (inner and outer thirds of the half-width at that height), as the other backends.
-    double centre_top = -INFINITY, rim_top = -INFINITY;
     for (uint32_t i = 0; i < s->n && pool_blob != UINT32_MAX; i++) {
-        b2Vec2 p = lava_box2d_pos(s, i);
+        b2Vec2 p = lava_b2_pos(s, i);
         double x = std::fabs((double)p.x), y = p.y;
         if (s->blob[i] != pool_blob || !std::isfinite(x) || !std::isfinite(y))
             continue;
-        double r = lava_box2d_radius(s, y);
+        double r = lava_b2_radius(s, y);
         if (x < r / 3.0)
-            centre_top = std::max(centre_top, y);
+            t.centre_top = std::max(t.centre_top, y);
         else if (x > 2.0 * r / 3.0)
-            rim_top = std::max(rim_top, y);
+            t.rim_top = std::max(t.rim_top, y);
     }
-    double n = (double)s->n;
-    st->sim_time = s->sim_time;
-    st->blob_count = s->blob_count;
-    st->splits = s->splits;
-    st->merges = s->merges;
-    st->collisions = s->collisions;
-    st->wax_centre_height = sum_y / n;
-    st->pool_fraction = pool / n;
-    st->highest_wax = std::min(top, s->height);
-    st->mean_speed = speed / n;
-    st->mean_temperature = temp / n;
-    st->outside_glass = s->outside_found + outside;
-    st->non_finite = s->non_finite_found + bad;
-    if (LAVA_COVERS(st, lava_stats, pool_dome) && std::isfinite(centre_top) &&
-        std::isfinite(rim_top))
-        st->pool_dome = centre_top - rim_top;
-    if (LAVA_COVERS(st, lava_stats, substeps))
-        st->substeps = s->steps;
+    lava_kit_stats_counters(st, s->sim_time, s->blob_count, s->splits, s->merges, s->collisions,
+                            s->outside_found + t.outside, s->non_finite_found + t.bad, s->steps);
+    lava_kit_stats_means(st, &t, s->n, s->height);
+    lava_kit_report_stages(&s->profile, lava_b2_stage_names, LAVA_B2_STAGE_COUNT, st);
 }
 
 // --quality: bodies, solver iterations and step rate (docs/BACKENDS.md). medium is the
@@ -507,8 +346,8 @@ static const lava_preset_value box2d_high[] = {
 static const lava_preset_value box2d_ultra[] = {
     {"bodies", 480}, {"velocity_iterations", 10}, {"position_iterations", 4}, {"step_rate", 480}};
 static const lava_quality_preset box2d_presets[] = {
-    {"low", box2d_low, 4}, {"medium", box2d_medium, 4}, {"high", box2d_high, 4},
-    {"ultra", box2d_ultra, 4}};
+    LAVA_KIT_PRESET("low", box2d_low), LAVA_KIT_PRESET("medium", box2d_medium),
+    LAVA_KIT_PRESET("high", box2d_high), LAVA_KIT_PRESET("ultra", box2d_ultra)};
 
 // Indexed by lava_param_role (C++ has no designated array initialisers): amount, substeps
 // (Box2D steps at a fixed rate, so its knob is the step rate), bond strength (none: a bond's
@@ -526,11 +365,11 @@ extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {
     "box2d",
     "lightweight 2D lamp on Box2D: bonded circle bodies in the plane through the axis "
     "(small windows, old machines, battery)",
-    lava_box2d_params,
+    lava_b2_params,
     LAVA_B2P_COUNT,
     create,
     step,
-    fill_frame,
+    lava_b2_fill_frame,
     set_param,
     destroy,
     get_stats,

@@ -1,18 +1,18 @@
-// box2d backend physics: one fixed Box2D step as named stages (bonds, buoyancy and drag, the
-// Box2D solve, glass check, heat, contacts, blobs) and the clock that takes whole steps.
+// box2d backend physics: the stages of one fixed Box2D step (bonds, buoyancy and drag, the
+// Box2D solve, glass check, heat, contacts) and the blob pass; step.cpp runs them in order.
 #include "sim.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-double lava_box2d_radius(const lava_sim *s, double y)
+double lava_b2_radius(const lava_sim *s, double y)
 {
     double r = lava_bottle_radius(&s->lamp.bottle, y);
     return r > 0.0 ? r : 0.0;
 }
 
-void lava_box2d_derive(lava_sim *s)
+void lava_b2_derive(lava_sim *s)
 {
     // Smaller bodies need stiffer bonds for the same wax: a bond's pull per unit mass for a
     // given strain falls with the body's size, so the frequency grows as 1/diameter.
@@ -87,7 +87,7 @@ static bool bonded(const lava_sim *s, uint32_t a, uint32_t b)
     return false;
 }
 
-int lava_box2d_bond(lava_sim *s, uint32_t a, uint32_t b)
+int lava_b2_bond_add(lava_sim *s, uint32_t a, uint32_t b)
 {
     if (a == b || s->bonds_of[a] >= LAVA_B2_MAX_BONDS || s->bonds_of[b] >= LAVA_B2_MAX_BONDS ||
         bonded(s, a, b))
@@ -111,11 +111,11 @@ static void unpartner(lava_sim *s, uint32_t a, uint32_t b)
         s->bonds_of[a]--;
 }
 
-// Stage 1: bonds. One stretched past the split distance (scaled with the body size, see
+// bonds. One stretched past the split distance (scaled with the body size, see
 // derive) breaks; the others pull and push their bodies towards the rest length as damped
 // springs (softer as the wax warms), applied as forces: a joint per bond costs Box2D's solver
 // far more, and the frequency cap keeps these explicit springs stable.
-static void stage_bonds(lava_sim *s)
+void lava_b2_stage_bonds(lava_sim *s)
 {
     const double split = s->split, rest = s->bond_rest;
     const double zeta = LAVA_B2_BOND_DAMPING, two_pi = 6.283185307179586;
@@ -130,7 +130,7 @@ static void stage_bonds(lava_sim *s)
     for (size_t k = 0; k < s->bonds.size();) {
         lava_b2_bond &bd = s->bonds[k];
         b2Body *A = s->body[bd.a], *B = s->body[bd.b];
-        b2Vec2 d = lava_box2d_pos(s, bd.b) - lava_box2d_pos(s, bd.a);
+        b2Vec2 d = lava_b2_pos(s, bd.b) - lava_b2_pos(s, bd.a);
         double len = std::sqrt((double)d.x * d.x + (double)d.y * d.y);
         if (lava_b2_bond_breaks(len, rest, split)) {
             unpartner(s, bd.a, bd.b);
@@ -154,7 +154,7 @@ static void stage_bonds(lava_sim *s)
             continue;
         double ma = A->GetMass(), mb = B->GetMass(), m = ma * mb / (ma + mb), w = two_pi * f;
         double ux = d.x / len, uy = d.y / len;
-        b2Vec2 dv = lava_box2d_vel(s, bd.b) - lava_box2d_vel(s, bd.a);
+        b2Vec2 dv = lava_b2_vel(s, bd.b) - lava_b2_vel(s, bd.a);
         double F = s->k * m * w * (w * (len - bd.rest) + 2.0 * zeta * (ux * dv.x + uy * dv.y));
         b2Vec2 P((float)(F * ux), (float)(F * uy));
         A->ApplyForceToCenter(P, true);
@@ -162,13 +162,14 @@ static void stage_bonds(lava_sim *s)
     }
 }
 
-// Stage 2: buoyancy (density falls with temperature, most around melting) as a force on each
+// buoyancy (density falls with temperature, most around melting) as a force on each
 // body, and the liquid's drag, which a bonded body, shielded by its neighbours, feels less of
 // (so big blobs move faster than small ones, as in a real lamp). Box2D applies the damping
 // implicitly, so any rate is stable.
-static void stage_forces(lava_sim *s)
+void lava_b2_stage_forces(lava_sim *s)
 {
-    const double lo = LAVA_B2_MELT_T - LAVA_B2_MELT_RANGE, inv = 1.0 / (2.0 * LAVA_B2_MELT_RANGE);
+    const double lo = LAVA_KIT_MELT_T - LAVA_KIT_MELT_RANGE;
+    const double inv = 1.0 / (2.0 * LAVA_KIT_MELT_RANGE);
     const double tension = LAVA_B2_TENSION * s->scale * s->scale, h = s->step;
     // Surface tension: each body is drawn towards the centre of its bonded neighbours (zero
     // inside a blob, inwards at its surface, most at corners); the blob's net pull is taken
@@ -194,8 +195,8 @@ static void stage_forces(lava_sim *s)
         double ax = s->lap_x[i] - s->net_x[s->blob[i]], ay = s->lap_y[i] - s->net_y[s->blob[i]];
         double m = (s->t[i] - lo) * inv;
         m = m < 0.0 ? 0.0 : m > 1.0 ? 1.0 : m;
-        double rho = LAVA_B2_RHO_COLD * (1.0 - LAVA_B2_EXPANSION * m * m * (3.0 - 2.0 * m));
-        double lift = LAVA_B2_GRAVITY * (1.0 - rho) / rho;
+        double rho = LAVA_KIT_RHO_COLD * (1.0 - LAVA_KIT_EXPANSION * m * m * (3.0 - 2.0 * m));
+        double lift = LAVA_KIT_GRAVITY * (1.0 - rho) / rho;
         b->ApplyForceToCenter(b2Vec2((float)(s->k * mass * ax),
                                      (float)(s->k * mass * (ay + lift))), true);
         double expo = 1.0 - (double)s->bonds_of[i] / LAVA_B2_MAX_BONDS;
@@ -206,7 +207,7 @@ static void stage_forces(lava_sim *s)
         // speed^2 of AGITATION * T per axis, so hot wax flows while cold wax sets.
         double kick = s->k * std::sqrt(6.0 * c * LAVA_B2_AGITATION * s->t[i] * h);
         if (kick > 0.0) {
-            uint64_t r = lava_b2_rng_next(&s->rng);
+            uint64_t r = lava_prng_splitmix(&s->rng);
             double kx = (double)(r & 0xffffffffu) * (2.0 / 4294967296.0) - 1.0;
             double ky = (double)(r >> 32) * (2.0 / 4294967296.0) - 1.0;
             b->ApplyLinearImpulseToCenter(b2Vec2((float)(mass * kick * kx),
@@ -215,21 +216,21 @@ static void stage_forces(lava_sim *s)
     }
 }
 
-// Stage 3: Box2D's own step: contacts between bodies and with the glass, motion.
-static void stage_solve(lava_sim *s)
+// Box2D's own step: contacts between bodies and with the glass, motion.
+void lava_b2_stage_solve(lava_sim *s)
 {
     s->world->Step((float)s->step, (int32)s->param[LAVA_B2P_VELOCITY_ITERATIONS],
                    (int32)s->param[LAVA_B2P_POSITION_ITERATIONS]);
 }
 
-// Stage 4: every body finite, inside the glass and under the speed cap. Box2D's chain keeps
+// every body finite, inside the glass and under the speed cap. Box2D's chain keeps
 // them in; what it let through is counted (outside_glass must stay 0) and put back.
-static void stage_check(lava_sim *s)
+void lava_b2_stage_check(lava_sim *s)
 {
     const double H = s->height, rb = s->radius, vmax = LAVA_B2_MAX_SPEED;
     for (uint32_t i = 0; i < s->n; i++) {
         b2Body *b = s->body[i];
-        b2Vec2 p = lava_box2d_pos(s, i), v = lava_box2d_vel(s, i);
+        b2Vec2 p = lava_b2_pos(s, i), v = lava_b2_vel(s, i);
         double x = p.x, y = p.y;
         if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(v.x) || !std::isfinite(v.y) ||
             !std::isfinite(b->GetAngle()) || !std::isfinite(b->GetAngularVelocity()) ||
@@ -242,10 +243,10 @@ static void stage_check(lava_sim *s)
                 s->t[i] = 0.0f;
             continue;
         }
-        if (!(y >= 0.0 && y <= H && std::fabs(x) <= lava_box2d_radius(s, y))) {
+        if (!(y >= 0.0 && y <= H && std::fabs(x) <= lava_b2_radius(s, y))) {
             s->outside_found++;
             double yc = H > 2.0 * rb ? std::min(std::max(y, rb), H - rb) : 0.5 * H;
-            double R = std::max(lava_box2d_radius(s, yc) - rb, 0.0);
+            double R = std::max(lava_b2_radius(s, yc) - rb, 0.0);
             b->SetTransform((float)s->k * b2Vec2((float)std::min(std::max(x, -R), R), (float)yc),
                             b->GetAngle());
             b->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
@@ -257,10 +258,10 @@ static void stage_check(lava_sim *s)
     }
 }
 
-// Stage 5: temperature: heat shared along bonds, the bulb's heating near the bottom centre and
+// temperature: heat shared along bonds, the bulb's heating near the bottom centre and
 // cooling towards the liquid (warmer low than high), the last two exact for the step; a bonded
 // body is shielded from the liquid by its neighbours. Clamped to [0, 1].
-static void stage_heat(lava_sim *s)
+void lava_b2_stage_heat(lava_sim *s)
 {
     const double h = s->step;
     std::fill(s->dt_heat.begin(), s->dt_heat.end(), 0.0f);
@@ -272,14 +273,14 @@ static void stage_heat(lava_sim *s)
         s->dt_heat[bd.b] -= flow;
     }
     // The lamp is switched on at t = 0: bulb and liquid warm up with one time constant.
-    const double warm = 1.0 - std::exp(-s->clock / LAVA_B2_WARMUP);
+    const double warm = 1.0 - std::exp(-s->clock / LAVA_KIT_BULB_WARMUP);
     const double qmax = warm * LAVA_B2_BULB_RATE * s->param[LAVA_B2P_HEAT] *
-                        s->lamp.bulb_power / 25.0;
+                        s->lamp.bulb_power / LAVA_KIT_BULB_POWER;
     const double cool = s->param[LAVA_B2P_COOLING];
     const double inv_s2 = 1.0 / (s->bulb_sigma * s->bulb_sigma);
     const double inv_d2 = 1.0 / (s->bulb_depth * s->bulb_depth);
     for (uint32_t i = 0; i < s->n; i++) {
-        b2Vec2 p = lava_box2d_pos(s, i);
+        b2Vec2 p = lava_b2_pos(s, i);
         double T = s->t[i] + s->dt_heat[i] * h;
         double d2 = (double)p.x * p.x * inv_s2 + (double)p.y * p.y * inv_d2;
         double q = d2 < 16.0 ? qmax * std::exp(-d2) : 0.0;
@@ -308,18 +309,40 @@ static void note_touch(lava_sim *s, uint32_t a, uint32_t b)
     s->touching.push_back(((uint64_t)a << 32) | b);
 }
 
-// Stage 6: Box2D's contact list serves as the neighbour list. Bodies of one blob that come
+// Collisions: a blob pair that touches now and did not within the last LAVA_KIT_RECONTACT s.
+// Both lists are sorted; pairs not touching for longer than that are forgotten.
+static void count_collisions(lava_sim *s, bool count)
+{
+    std::sort(s->touching.begin(), s->touching.end());
+    s->touching.erase(std::unique(s->touching.begin(), s->touching.end()), s->touching.end());
+    const size_t na = s->memory.size(), nb = s->touching.size();
+    s->memory_next.resize(na + nb);
+    s->memory_time_next.resize(na + nb);
+    uint64_t fresh = 0;
+    uint32_t out = lava_kit_contacts_merge(s->memory.data(), s->memory_time.data(), (uint32_t)na,
+                                           s->touching.data(), (uint32_t)nb, s->clock,
+                                           s->memory_next.data(), s->memory_time_next.data(),
+                                           (uint32_t)(na + nb), &fresh);
+    s->memory_next.resize(out);
+    s->memory_time_next.resize(out);
+    if (count)
+        s->collisions += fresh;
+    s->memory.swap(s->memory_next);
+    s->memory_time.swap(s->memory_time_next);
+}
+
+// Box2D's contact list serves as the neighbour list. Bodies of one blob that come
 // close bond (so a blob flows: it loses bonds where it stretches and gains them where it
 // folds); warm bodies of two blobs touching at the pool bond and so merge; blobs in touch are
-// noted for the collision count.
-static void stage_contacts(lava_sim *s)
+// counted as collisions when they did not touch lately.
+void lava_b2_stage_contacts(lava_sim *s)
 {
     std::fill(s->grounded.begin(), s->grounded.begin() + s->blob_count, 0);
     std::fill(s->blob_vy.begin(), s->blob_vy.begin() + s->blob_count, 0.0f);
     for (uint32_t i = 0; i < s->n; i++) {
-        if (lava_box2d_pos(s, i).y < s->ground)
+        if (lava_b2_pos(s, i).y < s->ground)
             s->grounded[s->blob[i]] = 1;
-        s->blob_vy[s->blob[i]] += lava_box2d_vel(s, i).y;
+        s->blob_vy[s->blob[i]] += lava_b2_vel(s, i).y;
     }
     for (uint32_t c = 0; c < s->blob_count; c++)
         s->blob_vy[c] /= (float)s->blob_size[c];
@@ -333,9 +356,9 @@ static void stage_contacts(lava_sim *s)
             continue;
         uint32_t i = (uint32_t)(ua - 1), j = (uint32_t)(ub - 1), A = s->blob[i], B = s->blob[j];
         if (A == B) {
-            b2Vec2 d = lava_box2d_pos(s, j) - lava_box2d_pos(s, i);
+            b2Vec2 d = lava_b2_pos(s, j) - lava_b2_pos(s, i);
             if ((double)d.x * d.x + (double)d.y * d.y < reach2)
-                lava_box2d_bond(s, i, j);
+                lava_b2_bond_add(s, i, j);
             continue;
         }
         if (!c->IsTouching())
@@ -345,52 +368,20 @@ static void stage_contacts(lava_sim *s)
             continue;
         // Only at the pool: one of them rests on the bottom, the other is not rising away.
         bool ga = s->grounded[A], gb = s->grounded[B];
-        bool settled = (ga && gb) || (ga && s->blob_vy[B] < LAVA_B2_SETTLED_SPEED) ||
-                       (gb && s->blob_vy[A] < LAVA_B2_SETTLED_SPEED);
-        if (settled && lava_box2d_bond(s, i, j))
+        bool settled = (ga && gb) || (ga && s->blob_vy[B] < LAVA_KIT_SETTLED_SPEED) ||
+                       (gb && s->blob_vy[A] < LAVA_KIT_SETTLED_SPEED);
+        if (settled && lava_b2_bond_add(s, i, j))
             s->bonds_changed = 1;
     }
+    count_collisions(s, true);
 }
 
-// Collisions: a blob pair that touches now and did not within the last LAVA_B2_RECONTACT s.
-// Both lists are sorted; pairs not touching for longer than that are forgotten.
-static void count_collisions(lava_sim *s, bool count)
+void lava_b2_blob_pass(lava_sim *s)
 {
-    std::sort(s->touching.begin(), s->touching.end());
-    s->touching.erase(std::unique(s->touching.begin(), s->touching.end()), s->touching.end());
-    s->memory_next.clear();
-    s->memory_time_next.clear();
-    size_t a = 0, b = 0, na = s->memory.size(), nb = s->touching.size();
-    double now = s->clock;
-    while (a < na || b < nb) {
-        if (b >= nb || (a < na && s->memory[a] < s->touching[b])) {
-            if (now - s->memory_time[a] <= LAVA_B2_RECONTACT) {
-                s->memory_next.push_back(s->memory[a]);
-                s->memory_time_next.push_back(s->memory_time[a]);
-            }
-            a++;
-        } else {
-            bool known = a < na && s->memory[a] == s->touching[b] &&
-                         now - s->memory_time[a] <= LAVA_B2_RECONTACT;
-            if (!known && count)
-                s->collisions++;
-            s->memory_next.push_back(s->touching[b]);
-            s->memory_time_next.push_back(now);
-            if (a < na && s->memory[a] == s->touching[b])
-                a++;
-            b++;
-        }
-    }
-    s->memory.swap(s->memory_next);
-    s->memory_time.swap(s->memory_time_next);
-}
-
-void lava_box2d_blob_pass(lava_sim *s)
-{
-    lava_b2_uf_reset(s->parent.data(), s->n);
+    lava_kit_uf_reset(s->parent.data(), s->n);
     for (const lava_b2_bond &bd : s->bonds)
-        lava_b2_uf_unite(s->parent.data(), bd.a, bd.b);
-    uint32_t count = lava_b2_uf_label(s->parent.data(), s->n, s->comp.data());
+        lava_kit_uf_unite(s->parent.data(), bd.a, bd.b);
+    uint32_t count = lava_kit_uf_label(s->parent.data(), s->n, s->comp.data());
     uint64_t splits = 0, merges = 0;
     lava_b2_relabel(s->n, s->blob.data(), s->blob_id.data(), s->blob_count, s->comp.data(), count,
                     s->new_id.data(), &s->next_blob_id, &splits, &merges, &s->relabel);
@@ -418,50 +409,3 @@ void lava_box2d_blob_pass(lava_sim *s)
     s->blob_count = count;
     s->bonds_changed = 0;
 }
-
-void lava_box2d_step_once(lava_sim *s)
-{
-    stage_bonds(s);
-    if (s->bonds_changed)
-        lava_box2d_blob_pass(s); // splits
-    stage_forces(s);
-    stage_solve(s);
-    stage_check(s);
-    stage_heat(s);
-    stage_contacts(s);
-    count_collisions(s, true);
-    if (s->bonds_changed)
-        lava_box2d_blob_pass(s); // merges
-    s->steps++;
-    s->clock += s->step;
-}
-
-void lava_box2d_advance(lava_sim *s, double dt)
-{
-    if (!(dt > 0.0))
-        return; // also NaN
-    if (dt > 1e6)
-        dt = 1e6;
-    s->sim_time += dt;
-    s->pending += dt;
-    double want = std::floor(s->pending / s->step + 1e-6);
-    double cap = std::max(1.0, std::floor(LAVA_B2_MAX_WORK / s->n));
-    if (want > cap) {
-        double lost = (want - cap) * s->step;
-        s->dropped += lost;
-        s->pending -= lost;
-        if (!s->warned_dropped) {
-            s->warned_dropped = 1;
-            std::fprintf(stderr, "box2d: a step of %g s needs %.0f Box2D steps; taking %.0f and "
-                         "not simulating %g s (said once)\n", dt, want, cap, lost);
-        }
-        want = cap;
-    }
-    for (double k = 0; k < want; k++) {
-        lava_box2d_step_once(s);
-        s->pending -= s->step;
-    }
-    if (s->pending < 0.0)
-        s->pending = 0.0;
-}
-

@@ -1,7 +1,7 @@
-// box2d backend internals: the model's constants, the simulation state its two C++ files
-// share, and the stages physics.cpp provides. Not part of the ABI.
-#ifndef LAVA_BOX2D_SIM_HPP
-#define LAVA_BOX2D_SIM_HPP
+// box2d backend internals: the model's constants, the simulation state its C++ files share,
+// and the stages physics.cpp provides to step.cpp. Not part of the ABI.
+#ifndef LAVA_B2_SIM_HPP
+#define LAVA_B2_SIM_HPP
 
 #include <box2d/box2d.h>
 
@@ -9,7 +9,22 @@
 #include <vector>
 
 #include "lavalamp/backend.h"
+#include "lavalamp/kit.h"
+#include "lavalamp/prng.h"
 #include "blobs.h"
+
+// The step's stages, in order (step.cpp names and times them; get_stats reports them).
+enum {
+    LAVA_B2_STAGE_BONDS,
+    LAVA_B2_STAGE_SPLITS,
+    LAVA_B2_STAGE_FORCES,
+    LAVA_B2_STAGE_SOLVE,
+    LAVA_B2_STAGE_CHECK,
+    LAVA_B2_STAGE_HEAT,
+    LAVA_B2_STAGE_CONTACTS,
+    LAVA_B2_STAGE_MERGES,
+    LAVA_B2_STAGE_COUNT
+};
 
 // Parameter indices, in descriptor order.
 enum {
@@ -26,27 +41,20 @@ enum {
     LAVA_B2P_COUNT
 };
 
-extern const lava_param_desc lava_box2d_params[LAVA_B2P_COUNT];
+extern const lava_param_desc lava_b2_params[LAVA_B2P_COUNT];
 
 // ---- Model constants (docs/backend-box2d.md explains each) ---------------------------------
-constexpr double LAVA_B2_GRAVITY = 981.0;         // cm/s^2
-constexpr double LAVA_B2_RHO_COLD = 1.02;         // cold wax density / liquid density
-constexpr double LAVA_B2_EXPANSION = 0.04;        // molten wax is this much less dense
-constexpr double LAVA_B2_MELT_T = 0.4;            // the density falls around this temperature
-constexpr double LAVA_B2_MELT_RANGE = 0.15;       // ... over +-this (a smooth step)
 constexpr double LAVA_B2_DRAG = 5.0;              // 1/s, linear drag of an exposed body
 constexpr double LAVA_B2_DRAG_INTERIOR = 0.25;    // share of it a fully bonded body feels
 constexpr double LAVA_B2_ANGULAR_DRAG = 5.0;      // 1/s
 constexpr double LAVA_B2_LIQUID_T_BOTTOM = 0.20;  // liquid temperature at the bottom
 constexpr double LAVA_B2_LIQUID_T_TOP = 0.05;     // ... and at the top (linear between)
-constexpr double LAVA_B2_WARMUP = 30.0;           // s: bulb and liquid warm up from cold
 constexpr double LAVA_B2_BULB_RATE = 0.8;         // 1/s at the bulb's focus, heat 1, 25 W
 constexpr double LAVA_B2_BULB_SPREAD = 0.2;       // heated half-width / bottom radius
 constexpr double LAVA_B2_BULB_DEPTH = 1.0;        // its reach / depth of the wax spread flat
 constexpr double LAVA_B2_CONDUCTION = 0.5;        // 1/s per bond (reference size): heat sharing
 constexpr double LAVA_B2_COOL_INTERIOR = 0.2;     // share of the cooling a bonded body gets
 constexpr double LAVA_B2_MERGE_T = 0.25;          // both touching bodies this warm may merge
-constexpr double LAVA_B2_SETTLED_SPEED = 0.2;     // cm/s: a blob rising slower has settled
 constexpr double LAVA_B2_REFERENCE_DIAMETER = 0.54; // cm: bodies this size take the rates as given
 constexpr double LAVA_B2_SURFACE_DIAMETER = 0.271; // cm: bodies this size (480 in astro, ultra)
                                                     // take the exposed drag and cooling and the
@@ -73,7 +81,6 @@ constexpr double LAVA_B2_GLASS_RESTITUTION = 0.1;
 constexpr double LAVA_B2_RESTITUTION_SPEED = 0.1; // cm/s: slower approaches do not bounce
 constexpr double LAVA_B2_MAX_SPEED = 50.0;        // cm/s: faster bodies are slowed to this
 constexpr double LAVA_B2_SUPPORT = LAVA_B2_BALL_SUPPORT; // ball support / body radius
-constexpr double LAVA_B2_RECONTACT = 0.5;         // s apart before two blobs collide anew
 constexpr double LAVA_B2_MAX_WORK = 4.0e6;        // body-steps one step() call may spend
 constexpr int LAVA_B2_WALL_SEGMENTS = 96;         // chain segments per wall
 
@@ -162,36 +169,53 @@ struct lava_sim {
     std::vector<lava_diag_point> points;
     std::vector<lava_diag_line> lines;
     std::vector<uint32_t> start;
+
+    lava_kit_profile profile; // time in each stage since create (step.cpp)
 };
 
 // Body i's centre (cm) and velocity (cm/s).
-inline b2Vec2 lava_box2d_pos(const lava_sim *s, uint32_t i)
+inline b2Vec2 lava_b2_pos(const lava_sim *s, uint32_t i)
 {
     return (float)(1.0 / s->k) * s->body[i]->GetPosition();
 }
-inline b2Vec2 lava_box2d_vel(const lava_sim *s, uint32_t i)
+inline b2Vec2 lava_b2_vel(const lava_sim *s, uint32_t i)
 {
     return (float)(1.0 / s->k) * s->body[i]->GetLinearVelocity();
 }
 
-// physics.cpp: advances by dt in fixed Box2D steps (the remainder waits for the next call).
-void lava_box2d_advance(lava_sim *s, double dt);
+// step.cpp: advances by dt in fixed Box2D steps (the remainder waits for the next call).
+void lava_b2_advance(lava_sim *s, double dt);
+
+// step.cpp: one Box2D step: the stages below in order, each timed into s->profile, with a blob
+// pass after the bonds (splits) and after the contacts (merges) when bonds changed.
+void lava_b2_step_once(lava_sim *s);
+
+// step.cpp: the stages' names, indexed by LAVA_B2_STAGE_* (get_stats reports them).
+extern const char *const lava_b2_stage_names[LAVA_B2_STAGE_COUNT];
+
+// frame.cpp: the descriptor's fill_frame (planar: everything at z = 0).
+void lava_b2_fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame);
 
 // physics.cpp: recomputes the step and the effective bond frequency after a parameter change.
-void lava_box2d_derive(lava_sim *s);
+void lava_b2_derive(lava_sim *s);
 
-// physics.cpp: the stages of one Box2D step, in order: bonds (break, spring forces), splits,
-// buoyancy and drag, the Box2D step itself, the glass and finiteness check, heat, contacts (new
-// bonds, merges, collisions), merges.
-void lava_box2d_step_once(lava_sim *s);
+// physics.cpp, the stages: bonds (break, spring forces), buoyancy and drag with surface tension
+// and agitation, Box2D's own step, the glass and finiteness check, heat, and contacts (new bonds,
+// merge bonds, the collision count).
+void lava_b2_stage_bonds(lava_sim *s);
+void lava_b2_stage_forces(lava_sim *s);
+void lava_b2_stage_solve(lava_sim *s);
+void lava_b2_stage_check(lava_sim *s);
+void lava_b2_stage_heat(lava_sim *s);
+void lava_b2_stage_contacts(lava_sim *s);
 
 // physics.cpp: recomputes blobs from the bonds and updates ids and the split/merge counters.
-void lava_box2d_blob_pass(lava_sim *s);
+void lava_b2_blob_pass(lava_sim *s);
 
 // physics.cpp: adds a bond between bodies a and b (if both have room). Returns 1 if added.
-int lava_box2d_bond(lava_sim *s, uint32_t a, uint32_t b);
+int lava_b2_bond_add(lava_sim *s, uint32_t a, uint32_t b);
 
 // physics.cpp: inner radius of the glass at height y (cm).
-double lava_box2d_radius(const lava_sim *s, double y);
+double lava_b2_radius(const lava_sim *s, double y);
 
 #endif

@@ -31,7 +31,7 @@ static void col_cross(double *r, const double *a, const double *b)
    farthest vertex. Every fine face lies in that sphere, and so does every point the depth
    test finds inside (it is inside the cone from the centre to a face, nearer than the face,
    or nearer the centre than the face's mean radius), so a point outside it is outside. */
-static void col_sphere(const lava_sim *s, lava_mesh_blob *b)
+static void col_sphere(const lava_sim *s, lava_mh_blob *b)
 {
     const uint32_t n = s->tpl.vertex_count;
     const double *p = b->p;
@@ -78,9 +78,9 @@ static void col_sphere(const lava_sim *s, lava_mesh_blob *b)
 /* The blob's collision frame: its sphere (if not made yet), and per icosahedron face the plane
    through its three corners plus that plane pushed out to bound the face's whole patch of
    vertices. */
-static void col_frame(const lava_sim *s, lava_mesh_blob *b)
+static void col_frame(const lava_sim *s, lava_mh_blob *b)
 {
-    const lava_mesh_template *t = &s->tpl;
+    const lava_mh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
     if (b->frame_valid < 1)
         col_sphere(s, b);
@@ -161,20 +161,15 @@ static void col_frame(const lava_sim *s, lava_mesh_blob *b)
         b->fdi[f] = most[f];
 #endif
     for (int f = 0; f < 20; f++)
-        b->fdi[f] += LAVA_MESH_WALL_MARGIN;
+        b->fdi[f] += LAVA_MH_WALL_MARGIN;
     b->frame_valid = 2;
 }
 
-double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double x[3],
-                              double normal[3], uint32_t tri[3], double weight[3])
+/* The 20 planes: outside any (pushed out to bound its patch) means outside the blob. The face
+   the ray from the centre (rel, from fc) leaves the icosahedron through names the patch.
+   Returns that face, or -1 when the point is outside or no face is in front of the centre. */
+static int col_patch(const lava_mh_blob *b, const double rel[3])
 {
-    const lava_mesh_template *t = &s->tpl;
-    if (b->frame_valid < 2)
-        col_frame(s, b);
-    double rel[3];
-    col_sub(rel, x, b->fc);
-    /* The 20 planes: outside any (pushed out to bound its patch) means outside the blob. The
-       face the ray from the centre leaves the icosahedron through names the patch. */
     int best = -1;
 #ifdef __SSE2__
     {
@@ -197,7 +192,7 @@ double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double
             idx = _mm_add_pd(idx, two);
         }
         if (_mm_movemask_pd(out))
-            return 0.0;
+            return -1;
         double r2[2], i2[2];
         _mm_storeu_pd(r2, br);
         _mm_storeu_pd(i2, bi);
@@ -212,7 +207,7 @@ double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double
     for (int f = 0; f < 20; f++) {
         double sf = col_dot(b->fn[f], rel);
         if (sf > b->fdi[f])
-            return 0.0;
+            return -1;
         if (b->fd[f] > 0.0) {
             double ratio = sf / b->fd[f];
             if (ratio > best_ratio) {
@@ -222,9 +217,15 @@ double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double
         }
     }
 #endif
-    if (best < 0)
-        return 0.0; /* a frame with no face in front of its centre: no trustworthy answer */
-    int f = best, n = t->n;
+    return best;
+}
+
+/* The fine face of patch f under the ray through rel, a first guess: where the ray meets the
+   face's plane, in the face's barycentric coordinates, looked up in the template's grid. */
+static uint32_t col_first_face(const lava_mh_template *t, const lava_mh_blob *b, int f,
+                               const double rel[3])
+{
+    int n = t->n;
     /* Where the ray meets the face's plane, in the face's barycentric coordinates. */
     double X[3];
     double sf = col_dot(b->fn[f], rel);
@@ -253,12 +254,20 @@ double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double
     double fu = fi - i, fv = fj - j;
     int down = fu + fv > 1.0 && i + j <= n - 2;
     uint32_t face = t->cell[((size_t)f * n * n + (size_t)(i * n + j)) * 2 + (down ? 1 : 0)];
-    /* Walk from that first guess to the fine face the ray really pierces (the surface seen
-       from the centre is star-shaped; a deformed patch only shifts which face that is):
-       rel = a x0 + b x1 + c x2 with all of a, b, c >= 0. */
-    double rl = sqrt(col_dot(rel, rel)), co[3] = {1.0 / 3, 1.0 / 3, 1.0 / 3}, vol = 0.0;
+    return face;
+}
+
+/* Walks from that first guess to the fine face the ray really pierces (the surface seen from
+   the centre is star-shaped; a deformed patch only shifts which face that is): rel = a x0 +
+   b x1 + c x2 with all of a, b, c >= 0. Leaves the face's corners relative to fc in r0..r2,
+   the ray's coordinates in co and their triple product in *vol_out; returns its vertices. */
+static const uint32_t *col_walk(const lava_mh_template *t, const lava_mh_blob *b,
+                                uint32_t face, const double rel[3], double co[3],
+                                double *vol_out, double r0[3], double r1[3], double r2[3])
+{
+    int n = t->n;
+    double vol = 0.0;
     const uint32_t *vt = t->faces + 3 * face;
-    double r0[3] = {0, 0, 0}, r1[3] = {0, 0, 0}, r2[3] = {0, 0, 0};
     for (int step = 0; step < 2 * n + 2; step++) {
         vt = t->faces + 3 * face;
         col_sub(r0, b->p + 3 * vt[0], b->fc);
@@ -279,6 +288,48 @@ double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double
             break;
         face = t->face_adj[3 * face + (m + 1) % 3];
     }
+    *vol_out = vol;
+    return vt;
+}
+
+/* Barycentric weights of the foot of x on the fine face (corner x0, edges e0 and e1), for the
+   reaction. */
+static void col_foot_weights(const double x[3], const double x0[3], const double e0[3],
+                             const double e1[3], double weight[3])
+{
+    double wp[3];
+    col_sub(wp, x, x0);
+    double a00 = col_dot(e0, e0), a01 = col_dot(e0, e1), a11 = col_dot(e1, e1);
+    double b0 = col_dot(wp, e0), b1 = col_dot(wp, e1), det = a00 * a11 - a01 * a01;
+    double wb = fabs(det) > 1e-30 ? (a11 * b0 - a01 * b1) / det : 1.0 / 3.0;
+    double wc = fabs(det) > 1e-30 ? (a00 * b1 - a01 * b0) / det : 1.0 / 3.0;
+    wb = wb < 0.0 ? 0.0 : wb;
+    wc = wc < 0.0 ? 0.0 : wc;
+    if (wb + wc > 1.0) {
+        double sum = wb + wc;
+        wb /= sum;
+        wc /= sum;
+    }
+    weight[0] = 1.0 - wb - wc;
+    weight[1] = wb;
+    weight[2] = wc;
+}
+
+double lava_mh_inside_depth(const lava_sim *s, lava_mh_blob *b, const double x[3],
+                              double normal[3], uint32_t tri[3], double weight[3])
+{
+    const lava_mh_template *t = &s->tpl;
+    if (b->frame_valid < 2)
+        col_frame(s, b);
+    double rel[3];
+    col_sub(rel, x, b->fc);
+    int f = col_patch(b, rel);
+    if (f < 0)
+        return 0.0; /* outside, or a frame with no face in front of its centre */
+    uint32_t face = col_first_face(t, b, f, rel);
+    double rl = sqrt(col_dot(rel, rel)), co[3] = {1.0 / 3, 1.0 / 3, 1.0 / 3}, vol = 0.0;
+    double r0[3] = {0, 0, 0}, r1[3] = {0, 0, 0}, r2[3] = {0, 0, 0};
+    const uint32_t *vt = col_walk(t, b, face, rel, co, &vol, r0, r1, r2);
     const double *x0 = b->p + 3 * vt[0], *x1 = b->p + 3 * vt[1], *x2 = b->p + 3 * vt[2];
     double e0[3], e1[3], nt[3];
     col_sub(e0, x1, x0);
@@ -308,30 +359,14 @@ double lava_mesh_inside_depth(const lava_sim *s, lava_mesh_blob *b, const double
     }
     if (!(depth > 0.0))
         return 0.0;
-    /* Barycentric weights of the point's foot on the fine face, for the reaction. */
-    double wp[3];
-    col_sub(wp, x, x0);
-    double a00 = col_dot(e0, e0), a01 = col_dot(e0, e1), a11 = col_dot(e1, e1);
-    double b0 = col_dot(wp, e0), b1 = col_dot(wp, e1), det = a00 * a11 - a01 * a01;
-    double wb = fabs(det) > 1e-30 ? (a11 * b0 - a01 * b1) / det : 1.0 / 3.0;
-    double wc = fabs(det) > 1e-30 ? (a00 * b1 - a01 * b0) / det : 1.0 / 3.0;
-    wb = wb < 0.0 ? 0.0 : wb;
-    wc = wc < 0.0 ? 0.0 : wc;
-    if (wb + wc > 1.0) {
-        double sum = wb + wc;
-        wb /= sum;
-        wc /= sum;
-    }
-    weight[0] = 1.0 - wb - wc;
-    weight[1] = wb;
-    weight[2] = wc;
+    col_foot_weights(x, x0, e0, e1, weight);
     tri[0] = vt[0];
     tri[1] = vt[1];
     tri[2] = vt[2];
     return depth;
 }
 
-static int col_boxes_overlap(const lava_mesh_blob *a, const lava_mesh_blob *b, double pad)
+static int col_boxes_overlap(const lava_mh_blob *a, const lava_mh_blob *b, double pad)
 {
     for (int k = 0; k < 3; k++)
         if (a->bmin[k] > b->bmax[k] + pad || b->bmin[k] > a->bmax[k] + pad)
@@ -341,16 +376,16 @@ static int col_boxes_overlap(const lava_mesh_blob *a, const lava_mesh_blob *b, d
 
 /* Pushes the vertices of a that are inside b out along b's face normal (capped per pass) and
    stops their approach with an impulse shared with b's face (momentum kept). Returns the count. */
-static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b)
+static uint32_t col_push(const lava_sim *s, lava_mh_blob *a, lava_mh_blob *b)
 {
-    const lava_mesh_template *t = &s->tpl;
+    const lava_mh_template *t = &s->tpl;
     const uint32_t n = t->vertex_count;
     double ma = a->volume_full * a->fill / n, mb = b->volume_full * b->fill / n;
     if (!(ma > 0.0) || !(mb > 0.0))
         return 0;
     double wa = 1.0 / ma, wb = 1.0 / mb;
-    double edge = fmin(lava_mesh_blob_radius(s, a), lava_mesh_blob_radius(s, b)) * t->mean_edge;
-    double cap = LAVA_MESH_PUSH_CAP * edge;
+    double edge = fmin(lava_mh_blob_radius(s, a), lava_mh_blob_radius(s, b)) * t->mean_edge;
+    double cap = LAVA_MH_PUSH_CAP * edge;
     /* b's sphere, grown by what pushes moved its vertices since it was made. */
     const double rb = b->fr + b->fpad, rb2 = rb * rb;
     uint32_t count = 0;
@@ -364,7 +399,7 @@ static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b
             continue;
         double nrm[3], w[3];
         uint32_t tri[3];
-        double depth = lava_mesh_inside_depth(s, b, x, nrm, tri, w);
+        double depth = lava_mh_inside_depth(s, b, x, nrm, tri, w);
         if (depth <= 0.0)
             continue;
         count++;
@@ -384,10 +419,10 @@ static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b
            parting at a speed that clears it over a few passes (the springs would pull a
            vertex moved alone straight back in). */
         double left = depth - push > 0.0 ? depth - push : 0.0;
-        double want = -LAVA_MESH_RESTITUTION * (vrel < 0.0 ? vrel : 0.0) +
-                      LAVA_MESH_SEPARATION * (left + 0.5 * push) / s->contact_dt;
-        if (want > LAVA_MESH_MAX_SEPARATION)
-            want = LAVA_MESH_MAX_SEPARATION;
+        double want = -LAVA_MH_RESTITUTION * (vrel < 0.0 ? vrel : 0.0) +
+                      LAVA_MH_SEPARATION * (left + 0.5 * push) / s->contact_dt;
+        if (want > LAVA_MH_MAX_SEPARATION)
+            want = LAVA_MH_MAX_SEPARATION;
         if (vrel < want) {
             double J = (want - vrel) / denom;
             for (int k = 0; k < 3; k++)
@@ -403,16 +438,16 @@ static uint32_t col_push(const lava_sim *s, lava_mesh_blob *a, lava_mesh_blob *b
     return count;
 }
 
-void lava_mesh_collide(lava_sim *s)
+void lava_mh_collide(lava_sim *s)
 {
     for (uint32_t i = 0; i < s->max_blobs; i++)
         s->blobs[i].frame_valid = 0;
     for (uint32_t i = 0; i < s->max_blobs; i++) {
-        lava_mesh_blob *a = &s->blobs[i];
+        lava_mh_blob *a = &s->blobs[i];
         if (!a->alive)
             continue;
         for (uint32_t j = i + 1; j < s->max_blobs; j++) {
-            lava_mesh_blob *b = &s->blobs[j];
+            lava_mh_blob *b = &s->blobs[j];
             if (!b->alive || !col_boxes_overlap(a, b, 0.0))
                 continue;
             /* Both ways, each against the other's frame (built once per substep: the pushes
@@ -436,7 +471,7 @@ void lava_mesh_collide(lava_sim *s)
                 continue;
             a->contact_vertices += hits;
             b->contact_vertices += hits;
-            if (s->sim_time - s->touch_time[i][j] > LAVA_MESH_RECONTACT)
+            if (s->sim_time - s->touch_time[i][j] > LAVA_KIT_RECONTACT)
                 s->collisions++;
             s->touch_time[i][j] = s->touch_time[j][i] = s->sim_time;
         }

@@ -1,16 +1,17 @@
 /* Particle backend: union-find components under the split distance with a cell list,
    replacing the seed report's O(n^3) transitive closure. Self-contained (tests include it). */
 #include "blobs.h"
+#include "lavalamp/kit.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-int lava_pblobs_reserve(lava_pblobs *b, uint32_t n)
+int lava_pt_blobs_reserve(lava_pt_blobs *b, uint32_t n)
 {
     if (n < 1)
         n = 1;
-    if (lava_pgrid_reserve(&b->grid, n) != 0)
+    if (lava_pt_grid_reserve(&b->grid, n) != 0)
         return -1;
     if (n <= b->cap)
         return 0;
@@ -30,33 +31,19 @@ int lava_pblobs_reserve(lava_pblobs *b, uint32_t n)
     return 0;
 }
 
-void lava_pblobs_reset(lava_pblobs *b, uint32_t n)
+void lava_pt_blobs_reset(lava_pt_blobs *b, uint32_t n)
 {
-    for (uint32_t i = 0; i < n; i++)
-        b->parent[i] = i;
+    lava_kit_uf_reset(b->parent, n);
 }
 
-uint32_t lava_pblobs_find(lava_pblobs *b, uint32_t i)
+uint32_t lava_pt_blobs_find(lava_pt_blobs *b, uint32_t i)
 {
-    uint32_t *p = b->parent;
-    while (p[i] != i) {
-        p[i] = p[p[i]];
-        i = p[i];
-    }
-    return i;
+    return lava_kit_uf_find(b->parent, i);
 }
 
-int lava_pblobs_union(lava_pblobs *b, uint32_t i, uint32_t j)
+int lava_pt_blobs_union(lava_pt_blobs *b, uint32_t i, uint32_t j)
 {
-    uint32_t ri = lava_pblobs_find(b, i), rj = lava_pblobs_find(b, j);
-    if (ri == rj)
-        return 0;
-    /* The smaller index becomes the root: deterministic, and components() relies on it. */
-    if (ri < rj)
-        b->parent[rj] = ri;
-    else
-        b->parent[ri] = rj;
-    return 1;
+    return lava_kit_uf_unite(b->parent, i, j);
 }
 
 static inline double dist2(const float *x, const float *y, const float *z, uint32_t i, uint32_t j)
@@ -65,40 +52,15 @@ static inline double dist2(const float *x, const float *y, const float *z, uint3
     return dx * dx + dy * dy + dz * dz;
 }
 
-/* Joins pairs between two runs of one label: when both runs are already joined internally
-   one hit is enough; otherwise every pair is looked at. */
-static void join_runs(lava_pblobs *b, const float *x, const float *y, const float *z,
-                      const uint32_t *ra, uint32_t na, const uint32_t *rb, uint32_t nb,
-                      double d2, int unified)
+/* Bounding box [lo, hi] of the particles (non-finite coordinates are left out of it; an empty
+   extent is 0); returns its diagonal squared. */
+static double blobs_box(const float *x, const float *y, const float *z, uint32_t n, double lo[3],
+                        double hi[3])
 {
-    if (unified) {
-        if (lava_pblobs_find(b, ra[0]) == lava_pblobs_find(b, rb[0]))
-            return;
-        for (uint32_t p = 0; p < na; p++)
-            for (uint32_t q = 0; q < nb; q++)
-                if (dist2(x, y, z, ra[p], rb[q]) < d2) {
-                    lava_pblobs_union(b, ra[p], rb[q]);
-                    return;
-                }
-        return;
+    for (int k = 0; k < 3; k++) {
+        lo[k] = INFINITY;
+        hi[k] = -INFINITY;
     }
-    for (uint32_t p = 0; p < na; p++)
-        for (uint32_t q = 0; q < nb; q++)
-            if (lava_pblobs_find(b, ra[p]) != lava_pblobs_find(b, rb[q]) &&
-                dist2(x, y, z, ra[p], rb[q]) < d2)
-                lava_pblobs_union(b, ra[p], rb[q]);
-}
-
-int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const float *z,
-                        const uint32_t *label, uint32_t n, double d)
-{
-    if (n < 2 || !(d > 0.0))
-        return 0;
-    if (lava_pblobs_reserve(b, n) != 0)
-        return -1;
-
-    /* Bounding box of the particles (non-finite coordinates are left out of it). */
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (uint32_t i = 0; i < n; i++) {
         const double p[3] = {x[i], y[i], z[i]};
         for (int k = 0; k < 3; k++) {
@@ -114,6 +76,42 @@ int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const fl
         }
         diag2 += (hi[k] - lo[k]) * (hi[k] - lo[k]);
     }
+    return diag2;
+}
+
+/* Joins pairs between two runs of one label: when both runs are already joined internally
+   one hit is enough; otherwise every pair is looked at. */
+static void join_runs(lava_pt_blobs *b, const float *x, const float *y, const float *z,
+                      const uint32_t *ra, uint32_t na, const uint32_t *rb, uint32_t nb,
+                      double d2, int unified)
+{
+    if (unified) {
+        if (lava_pt_blobs_find(b, ra[0]) == lava_pt_blobs_find(b, rb[0]))
+            return;
+        for (uint32_t p = 0; p < na; p++)
+            for (uint32_t q = 0; q < nb; q++)
+                if (dist2(x, y, z, ra[p], rb[q]) < d2) {
+                    lava_pt_blobs_union(b, ra[p], rb[q]);
+                    return;
+                }
+        return;
+    }
+    for (uint32_t p = 0; p < na; p++)
+        for (uint32_t q = 0; q < nb; q++)
+            if (lava_pt_blobs_find(b, ra[p]) != lava_pt_blobs_find(b, rb[q]) &&
+                dist2(x, y, z, ra[p], rb[q]) < d2)
+                lava_pt_blobs_union(b, ra[p], rb[q]);
+}
+
+int lava_pt_blobs_connect(lava_pt_blobs *b, const float *x, const float *y, const float *z,
+                        const uint32_t *label, uint32_t n, double d)
+{
+    if (n < 2 || !(d > 0.0))
+        return 0;
+    if (lava_pt_blobs_reserve(b, n) != 0)
+        return -1;
+
+    double lo[3], hi[3], diag2 = blobs_box(x, y, z, n, lo, hi);
 
     /* Counting sort by label, so that within each cell one label's particles are a run. */
     uint32_t *count = b->count;
@@ -129,7 +127,7 @@ int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const fl
         /* Every pair is closer than d: each label is one set. */
         for (uint32_t k = 1; k < n; k++)
             if (label[b->by_label[k]] == label[b->by_label[k - 1]])
-                lava_pblobs_union(b, b->by_label[k - 1], b->by_label[k]);
+                lava_pt_blobs_union(b, b->by_label[k - 1], b->by_label[k]);
         return 0;
     }
 
@@ -143,10 +141,10 @@ int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const fl
     for (int k = 0; k < 3; k++)
         volume *= fmax(hi_pad[k] - lo[k], 1e-6);
     double cell = 0.5 * d >= 2.0 * cbrt(volume / n) ? 0.5 * d : d;
-    if (lava_pgrid_setup(&b->grid, lo, hi_pad, cell, max_cells) != 0)
+    if (lava_pt_grid_setup(&b->grid, lo, hi_pad, cell, max_cells) != 0)
         return -1;
-    lava_pgrid *g = &b->grid;
-    lava_pgrid_build(g, x, y, z, n, b->by_label);
+    lava_pt_grid *g = &b->grid;
+    lava_pt_grid_build(g, x, y, z, n, b->by_label);
     int reach = (int)ceil(d * g->inv_cell);
     if (reach < 1)
         reach = 1;
@@ -156,7 +154,7 @@ int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const fl
     for (int cz = 0; cz < g->dim[2]; cz++)
     for (int cy = 0; cy < g->dim[1]; cy++)
     for (int cx = 0; cx < g->dim[0]; cx++) {
-        uint32_t c = (uint32_t)cx + (uint32_t)g->dim[0] * ((uint32_t)cy + (uint32_t)g->dim[1] * (uint32_t)cz);
+        uint32_t c = lava_pt_grid_index(g, cx, cy, cz);
         uint32_t a0 = g->start[c], a1 = g->start[c + 1];
         if (a0 == a1)
             continue;
@@ -168,13 +166,13 @@ int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const fl
                 r1++;
             if (unified) {
                 for (uint32_t k = r0 + 1; k < r1; k++)
-                    lava_pblobs_union(b, A[r0], A[k]);
+                    lava_pt_blobs_union(b, A[r0], A[k]);
             } else {
                 for (uint32_t p = r0; p < r1; p++)
                     for (uint32_t q = p + 1; q < r1; q++)
-                        if (lava_pblobs_find(b, A[p]) != lava_pblobs_find(b, A[q]) &&
+                        if (lava_pt_blobs_find(b, A[p]) != lava_pt_blobs_find(b, A[q]) &&
                             dist2(x, y, z, A[p], A[q]) < d2)
-                            lava_pblobs_union(b, A[p], A[q]);
+                            lava_pt_blobs_union(b, A[p], A[q]);
             }
             r0 = r1;
         }
@@ -194,7 +192,7 @@ int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const fl
             }
             if (gap2 >= d2)
                 continue;
-            uint32_t nc = (uint32_t)nx + (uint32_t)g->dim[0] * ((uint32_t)ny + (uint32_t)g->dim[1] * (uint32_t)nz);
+            uint32_t nc = lava_pt_grid_index(g, nx, ny, nz);
             uint32_t b0 = g->start[nc], b1 = g->start[nc + 1];
             /* Walk both cells' runs in label order, pairing equal labels. */
             uint32_t p = a0, q = b0;
@@ -218,22 +216,16 @@ int lava_pblobs_connect(lava_pblobs *b, const float *x, const float *y, const fl
     return 0;
 }
 
-uint32_t lava_pblobs_components(lava_pblobs *b, uint32_t n, uint32_t *comp)
+uint32_t lava_pt_blobs_components(lava_pt_blobs *b, uint32_t n, uint32_t *comp)
 {
-    uint32_t count = 0;
-    for (uint32_t i = 0; i < n; i++) {
-        uint32_t r = lava_pblobs_find(b, i);
-        /* Roots are their set's smallest index, so a root is met before its members. */
-        comp[i] = r == i ? count++ : comp[r];
-    }
-    return count;
+    return lava_kit_uf_label(b->parent, n, comp);
 }
 
-void lava_pblobs_free(lava_pblobs *b)
+void lava_pt_blobs_free(lava_pt_blobs *b)
 {
     free(b->parent);
     free(b->by_label);
     free(b->count);
-    lava_pgrid_free(&b->grid);
+    lava_pt_grid_free(&b->grid);
     memset(b, 0, sizeof *b);
 }

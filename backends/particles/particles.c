@@ -3,43 +3,38 @@
 #include "sim.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-const lava_param_desc lava_particles_params[LAVA_PP_COUNT] = {
-    [LAVA_PP_PARTICLES] = {"particles",
+const lava_param_desc lava_pt_params[LAVA_PTP_COUNT] = {
+    [LAVA_PTP_PARTICLES] = {"particles",
         "wax particles (more: finer blobs, more CPU; cost grows linearly)",
         LAVA_PARAM_INT, 1, 20000, 1500, 0},
-    [LAVA_PP_BOND_STRENGTH] = {"bond_strength",
+    [LAVA_PTP_BOND_STRENGTH] = {"bond_strength",
         "cohesion B, cm^2/s^2: a bond pulls B/h*(0.283 cm/h)^0.4*((r/L)^-2-(r/L)^-4) per unit "
         "mass, h = spacing",
         LAVA_PARAM_FLOAT, 0, 1e6, 200, 1},
-    [LAVA_PP_BOND_LENGTH] = {"bond_length",
+    [LAVA_PTP_BOND_LENGTH] = {"bond_length",
         "bond rest length L, in relaxed spacings (1 = the wax fills its own volume at rest)",
         LAVA_PARAM_FLOAT, 0.5, 2.0, 1.0, 1},
-    [LAVA_PP_SPLIT_DISTANCE] = {"split_distance",
+    [LAVA_PTP_SPLIT_DISTANCE] = {"split_distance",
         "split distance D, in bond lengths: a blob splits where no chain of closer pairs joins it",
         LAVA_PARAM_FLOAT, 0, 1e6, 1.3, 1},
-    [LAVA_PP_HEAT] = {"heat",
+    [LAVA_PTP_HEAT] = {"heat",
         "bulb heating scale (1 = 1.5/s towards full heat at the bulb's focus, at 25 W)",
         LAVA_PARAM_FLOAT, 0, 1e6, 1.0, 1},
-    [LAVA_PP_COOLING] = {"cooling",
+    [LAVA_PTP_COOLING] = {"cooling",
         "rate at which exposed wax cools towards the liquid's temperature, 1/s",
         LAVA_PARAM_FLOAT, 0, 1000, 0.2, 1},
-    [LAVA_PP_SUBSTEPS] = {"substeps",
+    [LAVA_PTP_SUBSTEPS] = {"substeps",
         "least physics substeps per step (more are taken when the bond stiffness needs them)",
         LAVA_PARAM_INT, 1, 1000, 1, 1},
-    [LAVA_PP_START_SPREAD] = {"start_spread",
+    [LAVA_PTP_START_SPREAD] = {"start_spread",
         "how far the cold pool starts spread out: 1 = relaxed, 0 = every particle at its centre "
         "(a stress test)",
         LAVA_PARAM_FLOAT, 0, 1, 1, 0},
 };
-
-/* Does a struct the host sized with struct_size cover `field`? */
-#define LAVA_COVERS(ptr, type, field) \
-    ((ptr)->struct_size >= offsetof(type, field) + sizeof((ptr)->field))
 
 static void destroy(lava_sim *s)
 {
@@ -66,47 +61,9 @@ static void destroy(lava_sim *s)
     free(s->groups);
     free(s->points);
     free(s->lines);
-    lava_pgrid_free(&s->grid);
-    lava_pblobs_free(&s->uf);
+    lava_pt_grid_free(&s->grid);
+    lava_pt_blobs_free(&s->uf);
     free(s);
-}
-
-/* Writes a one-line reason into err (if there is room) and returns -1. */
-static int fail(char *err, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static int fail(char *err, size_t n, const char *fmt, ...)
-{
-    if (err && n) {
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(err, n, fmt, ap);
-        va_end(ap);
-    }
-    return -1;
-}
-
-/* Checks what the host hands over, beyond what it promises to have validated. */
-static int check_lamp(const lava_lamp *lamp, char *err, size_t n)
-{
-    if (!lamp || !LAVA_COVERS(lamp, lava_lamp, bulb_power))
-        return fail(err, n, "particles: no lamp, or an older lamp struct than this backend knows");
-    const lava_bottle *b = &lamp->bottle;
-    if (!(b->height > 0.0) || !isfinite(b->height) || b->height > 1e4)
-        return fail(err, n, "particles: bottle height must be in (0, 1e4] cm, got %g", b->height);
-    if (b->degree < 0 || b->degree > LAVA_BOTTLE_MAX_DEGREE)
-        return fail(err, n, "particles: bottle degree must be 0..%d, got %d",
-                    LAVA_BOTTLE_MAX_DEGREE, b->degree);
-    for (int i = 0; i <= b->degree; i++)
-        if (!isfinite(b->coeff[i]))
-            return fail(err, n, "particles: bottle coefficient %d is not finite", i);
-    if (!(b->max_radius > 0.0) || !isfinite(b->max_radius) || b->max_radius > 1e4)
-        return fail(err, n, "particles: bottle max_radius must be in (0, 1e4] cm, got %g",
-                    b->max_radius);
-    if (!(lamp->wax_volume > 0.0) || !isfinite(lamp->wax_volume))
-        return fail(err, n, "particles: wax_volume must be positive, got %g cm^3",
-                    lamp->wax_volume);
-    if (!(lamp->bulb_power >= 0.0) || !isfinite(lamp->bulb_power))
-        return fail(err, n, "particles: bulb_power must be >= 0 W, got %g", lamp->bulb_power);
-    return 0;
 }
 
 static int alloc_all(lava_sim *s)
@@ -128,15 +85,15 @@ static int alloc_all(lava_sim *s)
     if (!(s->nbr_start = calloc(n + 1, sizeof *s->nbr_start)) ||
         !(s->body = calloc(n + 1, sizeof *s->body)) || !(s->acc = calloc(n + 1, sizeof *s->acc)) ||
         !(s->blob_grounded = calloc(n, 1)) ||
-        !(s->pair_table = calloc(LAVA_PP_CONTACT_SET, sizeof *s->pair_table)) ||
-        !(s->pair_list = calloc(LAVA_PP_CONTACT_SET, sizeof *s->pair_list)) ||
-        !(s->prev_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->prev_pairs)) ||
-        !(s->cur_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->cur_pairs)) ||
-        !(s->mem_pairs = calloc(LAVA_PP_CONTACT_SET, sizeof *s->mem_pairs)) ||
-        !(s->prev_time = calloc(LAVA_PP_CONTACT_SET, sizeof *s->prev_time)) ||
-        !(s->mem_time = calloc(LAVA_PP_CONTACT_SET, sizeof *s->mem_time)))
+        !(s->pair_table = calloc(LAVA_PT_CONTACT_SET, sizeof *s->pair_table)) ||
+        !(s->pair_list = calloc(LAVA_PT_CONTACT_SET, sizeof *s->pair_list)) ||
+        !(s->prev_pairs = calloc(LAVA_PT_CONTACT_SET, sizeof *s->prev_pairs)) ||
+        !(s->cur_pairs = calloc(LAVA_PT_CONTACT_SET, sizeof *s->cur_pairs)) ||
+        !(s->mem_pairs = calloc(LAVA_PT_CONTACT_SET, sizeof *s->mem_pairs)) ||
+        !(s->prev_time = calloc(LAVA_PT_CONTACT_SET, sizeof *s->prev_time)) ||
+        !(s->mem_time = calloc(LAVA_PT_CONTACT_SET, sizeof *s->mem_time)))
         return -1;
-    if (lava_pblobs_reserve(&s->uf, s->n) != 0)
+    if (lava_pt_blobs_reserve(&s->uf, s->n) != 0)
         return -1;
     return 0;
 }
@@ -204,7 +161,7 @@ static int place_pool(lava_sim *s)
         s->z[i] += (float)((lava_prng_uniform(&s->rng) - 0.5) * 0.01 * a);
     }
     /* start_spread < 1 draws the pool towards its centre (0: all at one point). */
-    double spread = s->param[LAVA_PP_START_SPREAD];
+    double spread = s->param[LAVA_PTP_START_SPREAD];
     if (spread < 1.0) {
         double c[3] = {0.0, 0.0, 0.0};
         for (uint32_t i = 0; i < s->n; i++) {
@@ -221,58 +178,44 @@ static int place_pool(lava_sim *s)
         }
     }
     for (uint32_t i = 0; i < s->n; i++)
-        lava_particles_contain(s, i);
+        lava_pt_contain(s, i);
     return 0;
 }
 
 static lava_sim *create(const lava_create_info *info, char *err, size_t err_size)
 {
-    if (err && err_size)
-        err[0] = '\0';
-    if (!info || !LAVA_COVERS(info, lava_create_info, seed) || !info->params) {
-        fail(err, err_size, "particles: incomplete create info");
-        return NULL;
-    }
-    if (check_lamp(info->lamp, err, err_size) != 0)
+    const unsigned lamp_checks = LAVA_KIT_LAMP_MAX_RADIUS | LAVA_KIT_LAMP_WAX_VOLUME;
+    if (lava_kit_check_create(info, "particles", lamp_checks, lava_pt_params, LAVA_PTP_COUNT, err,
+                              err_size) != 0)
         return NULL;
     lava_sim *s = calloc(1, sizeof *s);
     if (!s) {
-        fail(err, err_size, "particles: out of memory");
+        lava_fail(err, err_size, "particles: out of memory");
         return NULL;
     }
     memcpy(&s->lamp, info->lamp, sizeof s->lamp);
     s->lamp.struct_size = sizeof s->lamp;
-    for (int i = 0; i < LAVA_PP_COUNT; i++) {
-        const lava_param_desc *d = &lava_particles_params[i];
-        double v = info->params[i];
-        if (!isfinite(v) || v < d->min || v > d->max || (d->type == LAVA_PARAM_INT && v != floor(v))) {
-            fail(err, err_size, "particles: %s must be %s between %g and %g", d->key,
-                 d->type == LAVA_PARAM_INT ? "a whole number" : "a number", d->min, d->max);
-            free(s);
-            return NULL;
-        }
-        s->param[i] = v;
-    }
-    s->n = (uint32_t)s->param[LAVA_PP_PARTICLES];
+    memcpy(s->param, info->params, sizeof s->param);
+    s->n = (uint32_t)s->param[LAVA_PTP_PARTICLES];
     s->seed = info->seed;
     lava_prng_seed(&s->rng, info->seed);
     if (alloc_all(s) != 0) {
-        fail(err, err_size, "particles: out of memory for %u particles", s->n);
+        lava_fail(err, err_size, "particles: out of memory for %u particles", s->n);
         destroy(s);
         return NULL;
     }
-    lava_particles_derive(s);
-    int placed = lava_particles_grid(s, fmax(s->cutoff, s->contact) + s->skin) != 0 ? -1
+    lava_pt_derive(s);
+    int placed = lava_pt_grid_lay(s, fmax(s->cutoff, s->contact) + s->skin) != 0 ? -1
                  : place_pool(s);
-    if (placed == 0 && lava_particles_blob_pass(s, 0) != 0)
+    if (placed == 0 && lava_pt_blob_pass(s, 0) != 0)
         placed = -1;
     if (placed != 0) {
         if (placed > 0)
-            fail(err, err_size, "particles: a glass %g cm wide is too wide for %u particles of "
-                 "%g cm (more wax or more particles)", 2.0 * s->lamp.bottle.max_radius, s->n,
-                 s->spacing);
+            lava_fail(err, err_size, "particles: a glass %g cm wide is too wide for %u "
+                      "particles of %g cm (more wax or more particles)",
+                      2.0 * s->lamp.bottle.max_radius, s->n, s->spacing);
         else
-            fail(err, err_size, "particles: out of memory for %u particles", s->n);
+            lava_fail(err, err_size, "particles: out of memory for %u particles", s->n);
         destroy(s);
         return NULL;
     }
@@ -282,30 +225,23 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
 static void step(lava_sim *s, double dt)
 {
     if (s)
-        lava_particles_advance(s, dt);
+        lava_pt_advance(s, dt);
 }
 
 static int set_param(lava_sim *s, uint32_t index, double value, char *err, size_t err_size)
 {
-    if (!s || index >= LAVA_PP_COUNT)
-        return fail(err, err_size, "particles: no parameter %u", index);
-    const lava_param_desc *d = &lava_particles_params[index];
-    if (!d->live) {
-        return fail(err, err_size, "particles: %s is fixed at creation (restart to change it)",
-                    d->key);
-    }
-    if (!isfinite(value) || value < d->min || value > d->max) {
-        return fail(err, err_size, "particles: %s must be between %g and %g", d->key, d->min,
-                    d->max);
-    }
+    if (lava_kit_check_set_param(s, "particles", lava_pt_params, LAVA_PTP_COUNT, index, value,
+                                 err, err_size) != 0)
+        return -1;
+    const lava_param_desc *d = &lava_pt_params[index];
     double old = s->param[index];
     s->param[index] = value;
-    lava_particles_derive(s);
-    if (lava_particles_grid(s, fmax(s->cutoff, s->contact) + s->skin) != 0) {
+    lava_pt_derive(s);
+    if (lava_pt_grid_lay(s, fmax(s->cutoff, s->contact) + s->skin) != 0) {
         s->param[index] = old;
-        lava_particles_derive(s);
-        lava_particles_grid(s, fmax(s->cutoff, s->contact) + s->skin);
-        return fail(err, err_size, "particles: out of memory for %s = %g", d->key, value);
+        lava_pt_derive(s);
+        lava_pt_grid_lay(s, fmax(s->cutoff, s->contact) + s->skin);
+        return lava_fail(err, err_size, "particles: out of memory for %s = %g", d->key, value);
     }
     return 0;
 }
@@ -325,15 +261,8 @@ static void fill_surface(lava_sim *s, lava_frame *frame)
         ensure((void **)&s->groups, s->n, sizeof *s->groups) != 0)
         return;
     uint32_t *start = s->tmp_a, count = s->blob_count;
-    memset(start, 0, ((size_t)count + 1) * sizeof *start);
-    for (uint32_t i = 0; i < s->n; i++)
-        start[s->blob[i] + 1]++;
-    for (uint32_t c = 0; c < count; c++)
-        start[c + 1] += start[c];
-    for (uint32_t c = 0; c < count; c++)
-        s->groups[c] = (lava_metaball_group){s->balls + start[c], start[c + 1] - start[c],
-                                             s->blob_id[c]};
-    float support = (float)(LAVA_PP_BALL_SUPPORT * s->spacing);
+    lava_kit_group_balls(start, s->blob, s->n, s->blob_id, count, s->balls, s->groups);
+    float support = (float)(LAVA_PT_BALL_SUPPORT * s->spacing);
     for (uint32_t i = 0; i < s->n; i++)
         s->balls[start[s->blob[i]]++] = (lava_ball){s->x[i], s->y[i], s->z[i], support, s->t[i]};
     frame->groups = s->groups;
@@ -346,18 +275,18 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
         return;
     for (uint32_t i = 0; i < s->n; i++) {
         float t = s->t[i];
-        s->points[i] = (lava_diag_point){{s->x[i], s->y[i], s->z[i]}, (float)s->radius,
-                                         {0.2f + 0.8f * t, 0.25f * (1.0f - t), 1.0f - 0.9f * t}};
+        s->points[i] = (lava_diag_point){{s->x[i], s->y[i], s->z[i]}, (float)s->radius, {0}};
+        lava_kit_point_rgb(s->points[i].rgb, t);
     }
     frame->points = s->points;
     frame->point_count = s->n;
 
     /* Bonds: same-blob pairs inside the cutoff, from a fresh cell list. */
-    s->line_cap = LAVA_PP_LINES_PER_PARTICLE * s->n;
+    s->line_cap = LAVA_PT_LINES_PER_PARTICLE * s->n;
     if (ensure((void **)&s->lines, s->line_cap, sizeof *s->lines) != 0)
         return;
-    lava_pgrid *g = &s->grid;
-    lava_pgrid_build(g, s->x, s->y, s->z, s->n, NULL);
+    lava_pt_grid *g = &s->grid;
+    lava_pt_grid_build(g, s->x, s->y, s->z, s->n, NULL);
     float cut2 = (float)(s->cutoff * s->cutoff);
     uint32_t lines = 0;
     for (uint32_t c = 0; c < g->cells && lines < s->line_cap; c++) {
@@ -371,7 +300,7 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
                 int nx = cx + dx, ny = cy + dy, nz = cz + dz;
                 if (nx < 0 || ny < 0 || nz < 0 || nx >= g->dim[0] || ny >= g->dim[1] || nz >= g->dim[2])
                     continue;
-                uint32_t nc = (uint32_t)nx + (uint32_t)g->dim[0] * ((uint32_t)ny + (uint32_t)g->dim[1] * (uint32_t)nz);
+                uint32_t nc = lava_pt_grid_index(g, nx, ny, nz);
                 for (uint32_t q = g->start[nc]; q < g->start[nc + 1] && lines < s->line_cap; q++) {
                     uint32_t j = g->order[q];
                     if (j <= i || s->blob[i] != s->blob[j])
@@ -380,9 +309,10 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
                     if (dxf * dxf + dyf * dyf + dzf * dzf >= cut2)
                         continue;
                     float t = 0.5f * (s->t[i] + s->t[j]);
-                    s->lines[lines++] = (lava_diag_line){{s->x[i], s->y[i], s->z[i]},
-                                                         {s->x[j], s->y[j], s->z[j]},
-                                                         {0.5f + 0.5f * t, 0.5f, 0.5f - 0.3f * t}};
+                    lava_diag_line *l = &s->lines[lines++];
+                    *l = (lava_diag_line){{s->x[i], s->y[i], s->z[i]},
+                                          {s->x[j], s->y[j], s->z[j]}, {0}};
+                    lava_kit_bond_rgb(l->rgb, t);
                 }
             }
         }
@@ -393,18 +323,10 @@ static void fill_diagnostics(lava_sim *s, lava_frame *frame)
 
 static void fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame)
 {
-    if (!frame || frame->struct_size < offsetof(lava_frame, sim_time) + sizeof(double))
-        return;
-    frame->flags = 0;
-    frame->groups = NULL; frame->group_count = 0;
-    frame->meshes = NULL; frame->mesh_count = 0;
-    frame->points = NULL; frame->point_count = 0;
-    frame->lines = NULL; frame->line_count = 0;
-    frame->boxes = NULL; frame->box_count = 0;
-    if (!s)
+    if (!lava_kit_frame_begin(frame) || !s)
         return;
     frame->sim_time = s->sim_time;
-    uint32_t wants = demand && LAVA_COVERS(demand, lava_demand, wants) ? demand->wants : 0;
+    uint32_t wants = lava_kit_wants(demand);
     if (wants & LAVA_WANT_SURFACE)
         fill_surface(s, frame);
     if (wants & LAVA_WANT_DIAGNOSTICS)
@@ -413,11 +335,10 @@ static void fill_frame(lava_sim *s, const lava_demand *demand, lava_frame *frame
 
 static void get_stats(lava_sim *s, lava_stats *st)
 {
-    if (!s || !st || !LAVA_COVERS(st, lava_stats, non_finite))
+    if (!s || !st || !LAVA_KIT_COVERS(st, lava_stats, non_finite))
         return;
     const lava_bottle *b = &s->lamp.bottle;
-    double sum_y = 0.0, top = 0.0, speed = 0.0, temp = 0.0;
-    uint64_t outside = 0, bad = 0;
+    lava_kit_tally t = lava_kit_tally_begin();
     uint8_t *grounded = (uint8_t *)s->tmp_c; /* scratch, blob_count bytes */
     memset(grounded, 0, s->blob_count);
     double ground = s->radius + 0.25 * s->spacing;
@@ -426,56 +347,38 @@ static void get_stats(lava_sim *s, lava_stats *st)
         double v = sqrt((double)s->vx[i] * s->vx[i] + (double)s->vy[i] * s->vy[i] +
                         (double)s->vz[i] * s->vz[i]);
         if (!isfinite(x) || !isfinite(y) || !isfinite(z) || !isfinite(v) || !isfinite(s->t[i])) {
-            bad++;
+            t.bad++;
             continue;
         }
         double r = lava_bottle_radius(b, y);
         if (y < 0.0 || y > b->height || x * x + z * z > r * r)
-            outside++;
-        sum_y += y;
-        if (y + s->radius > top)
-            top = y + s->radius;
-        speed += v;
-        temp += s->t[i];
+            t.outside++;
+        t.sum_y += y;
+        if (y + s->radius > t.top)
+            t.top = y + s->radius;
+        t.speed += v;
+        t.temp += s->t[i];
         if (y < ground)
             grounded[s->blob[i]] = 1;
     }
-    uint32_t pool = 0, pool_blob = UINT32_MAX;
-    for (uint32_t c = 0; c < s->blob_count; c++)
-        if (grounded[c] && s->blob_size[c] > pool) {
-            pool = s->blob_size[c];
-            pool_blob = c;
-        }
+    uint32_t pool_blob = lava_kit_pool_blob(grounded, s->blob_size, s->blob_count, &t.pool);
     /* The pool's dome: its highest particle near the axis against its highest near the
        glass (inner and outer thirds of the radius at that height). */
-    double centre_top = -INFINITY, rim_top = -INFINITY;
     for (uint32_t i = 0; i < s->n && pool_blob != UINT32_MAX; i++) {
         if (s->blob[i] != pool_blob || !isfinite(s->x[i] + s->y[i] + s->z[i]))
             continue;
         double y = s->y[i], r = lava_bottle_radius(b, y);
         double rho = sqrt((double)s->x[i] * s->x[i] + (double)s->z[i] * s->z[i]);
-        if (rho < r / 3.0 && y > centre_top)
-            centre_top = y;
-        else if (rho > 2.0 * r / 3.0 && y > rim_top)
-            rim_top = y;
+        if (rho < r / 3.0 && y > t.centre_top)
+            t.centre_top = y;
+        else if (rho > 2.0 * r / 3.0 && y > t.rim_top)
+            t.rim_top = y;
     }
-    double n = (double)s->n;
-    st->sim_time = s->sim_time;
-    st->blob_count = s->blob_count;
-    st->splits = s->splits;
-    st->merges = s->merges;
-    st->collisions = s->collisions;
-    st->wax_centre_height = sum_y / n;
-    st->pool_fraction = pool / n;
-    st->highest_wax = top > b->height ? b->height : top;
-    st->mean_speed = speed / n;
-    st->mean_temperature = temp / n;
-    st->outside_glass = s->outside_found + outside;
-    st->non_finite = s->non_finite_found + bad;
-    if (LAVA_COVERS(st, lava_stats, pool_dome) && isfinite(centre_top) && isfinite(rim_top))
-        st->pool_dome = centre_top - rim_top;
-    if (LAVA_COVERS(st, lava_stats, substeps))
-        st->substeps = s->substeps_done;
+    lava_kit_stats_counters(st, s->sim_time, s->blob_count, s->splits, s->merges, s->collisions,
+                            s->outside_found + t.outside, s->non_finite_found + t.bad,
+                            s->substeps_done);
+    lava_kit_stats_means(st, &t, s->n, b->height);
+    lava_kit_report_stages(&s->profile, lava_pt_stage_names, LAVA_PT_STAGE_COUNT, st);
 }
 
 /* --quality: particle count, least substeps and the surface grid (docs/BACKENDS.md). medium
@@ -491,10 +394,9 @@ static const lava_preset_value particles_high[] = {
     {"particles", 4000}, {"substeps", 2}, {"grid_cell", 0}};
 static const lava_preset_value particles_ultra[] = {
     {"particles", 10000}, {"substeps", 3}, {"grid_cell", 0.1}};
-#define PRESET(name, v) {name, v, sizeof v / sizeof v[0]}
 static const lava_quality_preset particles_presets[] = {
-    PRESET("low", particles_low), PRESET("medium", particles_medium),
-    PRESET("high", particles_high), PRESET("ultra", particles_ultra)};
+    LAVA_KIT_PRESET("low", particles_low), LAVA_KIT_PRESET("medium", particles_medium),
+    LAVA_KIT_PRESET("high", particles_high), LAVA_KIT_PRESET("ultra", particles_ultra)};
 
 static const char *const particles_roles[LAVA_ROLE_COUNT] = {
     [LAVA_ROLE_AMOUNT] = "particles",
@@ -510,8 +412,8 @@ LAVA_EXPORT const lava_backend lava_backend_entry = {
     .name = "particles",
     .description = "3D wax particles with bonds, grouped into blobs that split and merge "
                    "(the reference)",
-    .params = lava_particles_params,
-    .param_count = LAVA_PP_COUNT,
+    .params = lava_pt_params,
+    .param_count = LAVA_PTP_COUNT,
     .create = create,
     .step = step,
     .fill_frame = fill_frame,

@@ -391,23 +391,21 @@ int bench_time_level(const bench_config *c, const char *backend, lava_quality q,
 
 /* ---- Convergence ---------------------------------------------------------------------------- */
 
-/* The parameter that forces a backend's step size: least substeps per 1/120 s, or a step
-   rate; base: its value in the scene (opened at the default level). The name is the bench's
-   own string: the scene's plugin, and its descriptor, go when the scene closes. */
-static const char *step_knob(const lava_session *s, double *base, double *step_of_one)
+/* The parameter that forces a backend's step size, by its role: least substeps per 1/120 s
+   (step = 1/120 s / value), or a step rate (step = 1 s / value). Writes its key into knob
+   (the scene's descriptor goes when the scene closes), base: its value in the scene (opened
+   at the default level), and *substeps whether it counts substeps; 0, or -1 if it has none. */
+static int step_knob(const lava_session *s, char knob[32], double *base, int *substeps)
 {
-    static const char *const knobs[] = {"substeps", "step_rate"};
-    static const double step_of_one_of[] = {LAVA_PHYSICS_STEP, 1.0};
-    const lava_backend *b = &s->plugin.backend;
-    for (int i = 0; i < 2; i++) {
-        int k = lava_params_index(b->params, b->param_count, knobs[i]);
-        if (k >= 0) {
-            *base = s->values.backend[k];
-            *step_of_one = step_of_one_of[i];
-            return knobs[i];
-        }
-    }
-    return NULL;
+    int k = lava_params_role_index(s->backend, LAVA_ROLE_SUBSTEPS);
+    *substeps = k >= 0;
+    if (k < 0)
+        k = lava_params_role_index(s->backend, LAVA_ROLE_STEP_RATE);
+    if (k < 0)
+        return -1;
+    snprintf(knob, 32, "%s", s->backend->params[k].key);
+    *base = s->values.backend[k];
+    return 0;
 }
 
 static void run_conv(const bench_config *c, const char *name, conv_job *j)
@@ -417,11 +415,13 @@ static void run_conv(const bench_config *c, const char *name, conv_job *j)
     if (bench_scene_open(&s, name, LAVA_QUALITY_BACKEND_DEFAULT, NULL, 0, BENCH_SEED, err,
                          sizeof err) != 0)
         return;
-    double base, one;
-    const char *knob = step_knob(&s, &base, &one);
+    double base;
+    char knob[32];
+    int substeps;
+    int found = step_knob(&s, knob, &base, &substeps) == 0;
     /* Every run shares the warm-up, at the default step; only the last second differs. */
     bench_scene_run(&s, bench_conv_warmup(c));
-    if (!knob || bench_scene_set(&s, knob, j->knob_value) != 0) {
+    if (!found || bench_scene_set(&s, knob, j->knob_value) != 0) {
         bench_scene_close(&s);
         return;
     }
@@ -647,14 +647,15 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
             continue;
         lava_session s;
         char err[8192];
-        double base = 0, one = 0;
-        const char *knob = NULL;
+        double base = 0;
+        char knob[32];
+        int substeps = 0, found = 0;
         if (bench_scene_open(&s, names[b], LAVA_QUALITY_BACKEND_DEFAULT,
                              NULL, 0, BENCH_SEED, err, sizeof err) == 0) {
-            knob = step_knob(&s, &base, &one);
+            found = step_knob(&s, knob, &base, &substeps) == 0;
             bench_scene_close(&s);
         }
-        if (!knob)
+        if (!found)
             continue;
         for (int k = 0; k < p->per_conv; k++) {
             conv_job *j = &p->cj[b * p->per_conv + k];
@@ -662,10 +663,9 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
             j->index = k;
             /* The reference is four times finer than the finest tested step. */
             j->knob_value = base * pow(2.0, k < c->halvings ? k : c->halvings + 1);
-            j->step = strcmp(knob, "substeps") == 0 ? one / j->knob_value : 1.0 / j->knob_value;
+            j->step = substeps ? LAVA_PHYSICS_STEP / j->knob_value : 1.0 / j->knob_value;
             /* Its cost grows with the step count, from the default level's. */
-            double steps = strcmp(knob, "substeps") == 0 ? j->knob_value
-                                                         : j->knob_value * LAVA_PHYSICS_STEP;
+            double steps = substeps ? j->knob_value : j->knob_value * LAVA_PHYSICS_STEP;
             task *t = &p->tasks[p->nt++];
             *t = (task){1, b * p->per_conv + k,
                         conv_ms[b] / 1000.0 * (bench_conv_warmup(c) + CONV_HORIZON * steps),

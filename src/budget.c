@@ -111,6 +111,8 @@ int lava_budget_substep_levels(double full, double least)
 int lava_budget_substep_param(const lava_backend *backend)
 {
     int i = lava_params_role_index(backend, LAVA_ROLE_SUBSTEPS);
+    if (i < 0)
+        i = lava_params_role_index(backend, LAVA_ROLE_STEP_RATE);
     if (i < 0 || !backend->params[i].live || backend->params[i].type == LAVA_PARAM_BOOL)
         return -1;
     return i;

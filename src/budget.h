@@ -55,8 +55,8 @@ double lava_budget_substeps(const lava_budget *b, double full, double least, int
    LAVA_BUDGET_MAX_SUBSTEP_LEVELS). */
 int lava_budget_substep_levels(double full, double least);
 
-/* The backend's live least-substeps knob (the parameter in its LAVA_ROLE_SUBSTEPS: substeps,
-   or a fixed-rate engine's step rate), as a parameter index, or -1 if it has none. */
+/* The backend's live least-substeps knob (the parameter in its substeps role, else in its
+   step-rate role), as a parameter index, or -1 if it has none. */
 int lava_budget_substep_param(const lava_backend *backend);
 
 #endif

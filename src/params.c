@@ -23,6 +23,7 @@ static const char *const role_names[LAVA_ROLE_COUNT] = {
     [LAVA_ROLE_SUBSTEPS] = "substeps",
     [LAVA_ROLE_BOND_STRENGTH] = "bond strength",
     [LAVA_ROLE_SPLIT_DISTANCE] = "split distance",
+    [LAVA_ROLE_STEP_RATE] = "step rate",
 };
 
 const char *lava_params_role_name(lava_param_role role)

@@ -46,7 +46,7 @@ static const char *roles_problem(const lava_backend *b, char *why, size_t n)
             snprintf(why, n, "its %s role names '%.32s', which is no parameter", role, key);
         else if (r == LAVA_ROLE_AMOUNT && b->params[i].type != LAVA_PARAM_INT)
             snprintf(why, n, "its %s role names '%.32s', which is not an int", role, key);
-        else if (r == LAVA_ROLE_SUBSTEPS &&
+        else if ((r == LAVA_ROLE_SUBSTEPS || r == LAVA_ROLE_STEP_RATE) &&
                  (!b->params[i].live || b->params[i].type == LAVA_PARAM_BOOL))
             snprintf(why, n, "its %s role names '%.32s', which is not a live number", role, key);
         else

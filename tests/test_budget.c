@@ -244,7 +244,10 @@ static void test_substep_param(void **state)
     assert_int_equal(lava_budget_substep_param(&be), 1);
     params[1].live = 0;
     assert_int_equal(lava_budget_substep_param(&be), -1);
-    params[1] = (lava_param_desc){"work_per_tick", "", LAVA_PARAM_INT, 20, 480, 40, 1};
+    /* A fixed-rate engine's knob is its step rate, in the role of that name. */
+    params[1] = (lava_param_desc){"ticks", "", LAVA_PARAM_INT, 20, 480, 40, 1};
+    const char *rate_roles[LAVA_ROLE_COUNT] = {[LAVA_ROLE_STEP_RATE] = "ticks"};
+    be.role_keys = rate_roles;
     assert_int_equal(lava_budget_substep_param(&be), 1);
     params[1].type = LAVA_PARAM_BOOL;
     assert_int_equal(lava_budget_substep_param(&be), -1);

@@ -350,12 +350,13 @@ static const lava_quality_preset box2d_presets[] = {
     LAVA_KIT_PRESET("high", box2d_high), LAVA_KIT_PRESET("ultra", box2d_ultra)};
 
 // Indexed by lava_param_role (C++ has no designated array initialisers): amount, substeps
-// (Box2D steps at a fixed rate, so its knob is the step rate), bond strength (none: a bond's
-// stiffness follows the body size), split distance.
-static const char *const box2d_roles[LAVA_ROLE_COUNT] = {"bodies", "step_rate", nullptr,
-                                                          "split_distance"};
+// (none: Box2D steps at a fixed rate, so its knob is the step rate), bond strength (none: a
+// bond's stiffness follows the body size), split distance, step rate.
+static const char *const box2d_roles[LAVA_ROLE_COUNT] = {"bodies", nullptr, nullptr,
+                                                          "split_distance", "step_rate"};
 static_assert(LAVA_ROLE_AMOUNT == 0 && LAVA_ROLE_SUBSTEPS == 1 && LAVA_ROLE_BOND_STRENGTH == 2 &&
-                  LAVA_ROLE_SPLIT_DISTANCE == 3 && LAVA_ROLE_COUNT == 4,
+                  LAVA_ROLE_SPLIT_DISTANCE == 3 && LAVA_ROLE_STEP_RATE == 4 &&
+                  LAVA_ROLE_COUNT == 5,
               "box2d_roles is in lava_param_role order");
 
 extern "C" LAVA_EXPORT const lava_backend lava_backend_entry = {

@@ -47,11 +47,16 @@ typedef struct lava_param_desc {
    parameter itself: it finds the one playing a role through lava_backend.role_keys. */
 typedef enum lava_param_role {
     LAVA_ROLE_AMOUNT = 0,          /* pieces of wax (an int): --count, and the report's -P */
-    LAVA_ROLE_SUBSTEPS = 1,        /* live, not bool: the least physics work per 1/120 s step
-                                      (substeps, or a fixed engine's step rate); the frame
-                                      budget lowers it toward its minimum when frames run late */
+    LAVA_ROLE_SUBSTEPS = 1,        /* live, not bool: the least substeps each 1/120 s step
+                                      takes; the frame budget lowers it toward its minimum
+                                      when frames run late, and the benchmark's convergence
+                                      study raises it (step = 1/120 s / value) */
     LAVA_ROLE_BOND_STRENGTH = 2,   /* the report's -B */
     LAVA_ROLE_SPLIT_DISTANCE = 3,  /* the report's -D */
+    LAVA_ROLE_STEP_RATE = 4,       /* live, not bool: for an engine that steps at a fixed rate
+                                      of its own, the least steps per simulated second, Hz
+                                      (step = 1 / value); the budget and the benchmark use it
+                                      as they use substeps. A backend gives one of the two */
     LAVA_ROLE_COUNT                /* appended to, never reordered */
 } lava_param_role;
 

@@ -78,6 +78,10 @@ int bench_section_runs(const bench_config *c, const bench_figures *fig, int i);
 int bench_backend_index(char names[][64], int n, const char *name);
 /* A file in the output folder, open for writing; NULL (said on stderr) if it cannot be. */
 FILE *bench_open_csv(const bench_config *c, const char *file);
+
+/* Each selected backend's default level from rest for c->warmup simulated seconds: the share
+   of its step's time in each named stage (lava_stats.stages), printed and in stages.csv. */
+void bench_stage_profile(const bench_config *c, const bench_figures *fig);
 /* What earlier runs left in the output folder: quality.csv, convergence.csv,
    surface_ball.csv and runs.csv, into fig (the sections not rerun keep their figures). */
 void bench_load_earlier(const bench_config *c, bench_figures *fig);

@@ -196,7 +196,7 @@ void bench_particles_scaling(const bench_config *c)
     fclose(csv);
 }
 
-/* Blobs out of the pool (issue 5), their count forced by the backend's `blob_count`
+/* Blobs out of the pool, their count forced by the backend's `blob_count`
    parameter. */
 void bench_mesh_blobs(const bench_config *c)
 {
@@ -247,6 +247,44 @@ void bench_costs_measure(const bench_config *c, bench_figures *fig)
         for (int q = 0; q < LAVA_QUALITY_COUNT && fig->selected[b]; q++)
             measure_level(fig->names[b], (lava_quality)q, c, (c->sections & BENCH_LONG) != 0,
                           &fig->cost[b][q]);
+    bench_stage_profile(c, fig);
+}
+
+void bench_stage_profile(const bench_config *c, const bench_figures *fig)
+{
+    FILE *csv = bench_open_csv(c, "stages.csv");
+    if (!csv)
+        return;
+    fprintf(csv, "backend,level,stage,share\n");
+    printf("\nwhere each default level's physics time goes (its step's stages, %.0f simulated s "
+           "from rest)\n", c->warmup);
+    for (int b = 0; b < fig->n; b++) {
+        if (!fig->selected[b])
+            continue;
+        lava_session s;
+        char err[8192];
+        if (bench_scene_open(&s, fig->names[b], LAVA_QUALITY_BACKEND_DEFAULT, NULL, 0,
+                             BENCH_SEED, err, sizeof err) != 0) {
+            bench_progress("%s stages: %s", fig->names[b], err);
+            continue;
+        }
+        bench_scene_run(&s, c->warmup);
+        lava_stats st;
+        lava_session_stats(&s, &st);
+        double total = 0;
+        for (uint32_t i = 0; i < st.stage_count; i++)
+            total += st.stages[i].seconds;
+        const char *level = lava_cli_quality_name(bench_default_level(fig->names[b]));
+        printf("  %-10s %-7s", fig->names[b], level);
+        for (uint32_t i = 0; i < st.stage_count && total > 0; i++) {
+            double share = st.stages[i].seconds / total;
+            printf(" %s %.0f%%", st.stages[i].name, 100.0 * share);
+            fprintf(csv, "%s,%s,%s,%.4f\n", fig->names[b], level, st.stages[i].name, share);
+        }
+        printf(st.stage_count ? "\n" : " (no stages reported)\n");
+        bench_scene_close(&s);
+    }
+    fclose(csv);
 }
 
 void bench_costs_from_long_runs(const bench_config *c, bench_figures *fig)

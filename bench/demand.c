@@ -1,4 +1,4 @@
-/* The view sizes the work (issue 8). Three measurements on the default theme, seed 1:
+/* The view sizes the work. Three measurements on the default theme, seed 1:
    - CPU per whole headless frame at 200x300 and at 1920x1080, the same physics (the program
      in a child, the difference of a long and a one-frame run);
    - the view-sized surface (the program's own cell) against a fixed cell three times finer, both in

@@ -1,4 +1,4 @@
-/* The view sizes the work (issue 8), measured: a preview against a full-HD frame, the
+/* The view sizes the work, measured: a preview against a full-HD frame, the
    view-sized surface against a fixed fine one, and a physics-only run against the physics. */
 #ifndef LAVA_BENCH_DEMAND_H
 #define LAVA_BENCH_DEMAND_H

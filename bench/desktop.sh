@@ -58,7 +58,7 @@ measure lavalite_capped "$LAVALITE_WARMUP" env LD_PRELOAD="$shim" "$lavalite" --
 lavalite_capped_fps=$(swap_fps lavalite_capped); lavalite_capped_cpu=$cpu
 measure lavalamp_capped "$WARMUP" "$lavalamp" --window --geometry "$SIZE" --rate 30 --fps --seed 1
 lavalamp_capped_fps=$(own_fps lavalamp_capped); lavalamp_capped_cpu=$cpu
-# The 2D backend's own goal (issue 4): under 5% of one core at 30 fps in a 320x480 window.
+# The 2D backend's own goal: under 5% of one core at 30 fps in a 320x480 window.
 measure box2d_small "$WARMUP" "$lavalamp" --window --geometry 320x480 --rate 30 --fps --seed 1 --backend box2d
 box2d_small_fps=$(own_fps box2d_small); box2d_small_cpu=$cpu
 

@@ -119,6 +119,24 @@ int lava_app_pipeline_frame(lava_app *a, lava_worker *worker, int steps, double 
     return status;
 }
 
+/* --fps: what the frame budget now does. A cell the user fixed (--set grid_cell, S/X) is not
+   widened, so the line says so instead of a scale that is not applied. */
+static void print_budget(const lava_app *a, const lava_budget *budget, double frame_period,
+                         const char *knob, double knob_value)
+{
+    char cells[64];
+    double fixed = a->s.values.host[LAVA_HOST_GRID_CELL];
+    if (fixed > 0.0)
+        snprintf(cells, sizeof cells, "fixed at %g cm", fixed);
+    else
+        snprintf(cells, sizeof cells, "x%.2f", lava_budget_surface_scale(budget));
+    fprintf(stderr, "lavalamp: frame budget %.1f ms: level %d, surface cells %s",
+            frame_period * 1000.0, budget->level, cells);
+    if (knob)
+        fprintf(stderr, ", least %s %g", knob, knob_value);
+    fputc('\n', stderr);
+}
+
 static int window_loop(lava_app *a, lava_worker *worker)
 {
     const lava_options *o = a->opt;
@@ -180,15 +198,13 @@ static int window_loop(lava_app *a, lava_worker *worker)
                     char err[256];
                     if (v != substeps_now &&
                         a->s.backend->set_param(a->s.sim, (uint32_t)substep_index, v, err,
-                                              sizeof err) == 0)
+                                                sizeof err) == 0)
                         substeps_now = v;
                 }
                 if (o->fps)
-                    fprintf(stderr, "lavalamp: frame budget %.1f ms: level %d, surface cells "
-                            "x%.2f, least %s %g\n", frame_period * 1000.0, budget.level,
-                            lava_budget_surface_scale(&budget),
-                            substep_index >= 0 ? a->s.backend->params[substep_index].key
-                                               : "substeps", substeps_now);
+                    print_budget(a, &budget, frame_period,
+                                 substep_index >= 0 ? a->s.backend->params[substep_index].key
+                                                    : NULL, substeps_now);
             }
             shown_frames++;
             if (t0 - shown >= 0.5) {

@@ -72,6 +72,12 @@ grep -q "level 4, surface cells x4.00, least substeps 16" "$tmp/err" ||
     fail "the surface did not reach its coarsest before the substeps changed"
 grep -q "surface cells x4.00, least substeps [1248]\$" "$tmp/err" ||
     fail "the substeps were not lowered"
+# A cell the user fixed is never widened, and --fps says so rather than quoting a scale.
+"$lavalamp" --window --geometry 300x450 --rate 999 --frames 100 --fps --time-scale 20 \
+    --set substeps=16 --set grid_cell=0.3 2>"$tmp/err" || fail "fixed-cell budget run"
+grep -q "level 1, surface cells fixed at 0.3 cm, least substeps 16" "$tmp/err" ||
+    fail "the budget did not report the fixed cell: $(grep "frame budget" "$tmp/err" | head -n 1)"
+! grep -q "surface cells x" "$tmp/err" || fail "a fixed cell was reported as widened"
 # As fast as possible (--rate 1000, as --delay 0 gives): no budget, full detail throughout.
 "$lavalamp" --window --geometry 300x450 --rate 1000 --frames 200 --fps --set substeps=4 \
     2>"$tmp/err" || fail "uncapped run"

@@ -193,7 +193,8 @@ typedef struct longrun_state {
        state between builds, so each sees its own sequence of frames. */
     lava_surface *surf;
     lava_geometry geo;
-    lava_demand demand;
+    lava_demand demand;        /* the samples' fills */
+    bench_view view;           /* the timed frames' view, as a window keeps it */
     int frame_steps;           /* physics steps since the last timed frame */
 } longrun_state;
 
@@ -225,6 +226,7 @@ static int longrun_open(const char *name, longrun_job *j, longrun_state *r)
     }
     r->n_prev = 0;
     bench_view_demand(&r->s, LAVA_WANT_SURFACE, &r->demand);
+    bench_view_init(&r->s, &r->view);
     r->frame_steps = 0;
     return 0;
 }
@@ -250,9 +252,8 @@ static void longrun_timed_frames(const bench_config *c, longrun_state *r,
         if (++r->frame_steps < STEPS_PER_FRAME)
             continue;
         r->frame_steps = 0;
-        lava_demand frame_demand = r->demand;
         double fill_cpu = bench_cpu_now();
-        bench_scene_frame(&r->s, &frame_demand);
+        bench_scene_frame(&r->s, &r->view);
         timing->surface_cpu_s += bench_cpu_now() - fill_cpu;
         timing->triangles += r->s.wax.index_count / 3.0;
         timing->surface_frames++;

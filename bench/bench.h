@@ -8,6 +8,7 @@
 
 #include "cli.h"
 #include "params.h"
+#include "camera.h"
 #include "plugin.h"
 #include "session.h"
 #include "surface.h"
@@ -80,9 +81,17 @@ void bench_scene_run(lava_session *s, double seconds);
 /* What the program asks of the backend for its first frame of the whole lamp at
    BENCH_FRAME_WIDTH x BENCH_FRAME_HEIGHT and BENCH_FRAME_RATE. */
 void bench_view_demand(const lava_session *s, uint32_t wants, lava_demand *demand);
-/* The program's frame of that view, into s->frame and s->wax, as the program makes its
-   first frame (a planar backend's turns the view square-on, and *demand follows). */
-void bench_scene_frame(lava_session *s, lava_demand *demand);
+/* The program's view of a fresh window of that size, kept from frame to frame as the program
+   keeps it: the camera, whether it has turned square-on to a planar frame, the demand. */
+typedef struct bench_view {
+    lava_camera camera;
+    int planar_view;
+    lava_demand demand;           /* wants the surface */
+} bench_view;
+void bench_view_init(const lava_session *s, bench_view *v);
+/* The program's next frame of that view, into s->frame and s->wax (the first planar frame
+   turns the view square-on, and its demand follows). */
+void bench_scene_frame(lava_session *s, bench_view *v);
 /* Sets a live parameter of the running scene by key; 0 or -1. */
 int bench_scene_set(lava_session *s, const char *key, double value);
 

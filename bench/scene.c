@@ -71,11 +71,17 @@ void bench_view_demand(const lava_session *s, uint32_t wants, lava_demand *deman
     demand->wants = wants;
 }
 
-void bench_scene_frame(lava_session *s, lava_demand *demand)
+void bench_view_init(const lava_session *s, bench_view *v)
 {
-    lava_camera cam;
-    lava_session_camera(s, BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT, &cam);
-    int planar_view = 0;
-    lava_session_make_view_frame(s, &cam, &planar_view, BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT,
-                                 BENCH_FRAME_RATE, demand, 1.0);
+    lava_session_camera(s, BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT, &v->camera);
+    v->planar_view = 0;
+    lava_session_view_demand(s, &v->camera, BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT,
+                             BENCH_FRAME_RATE, &v->demand);
+    v->demand.wants = LAVA_WANT_SURFACE;
+}
+
+void bench_scene_frame(lava_session *s, bench_view *v)
+{
+    lava_session_make_view_frame(s, &v->camera, &v->planar_view, BENCH_FRAME_WIDTH,
+                                 BENCH_FRAME_HEIGHT, BENCH_FRAME_RATE, &v->demand, 1.0);
 }

@@ -62,8 +62,8 @@ int lava_params_check(const lava_param_desc *p, double v, char *why, size_t n)
     }
     int whole = p->type == LAVA_PARAM_INT;
     if ((whole && v != floor(v)) || v < p->min || v > p->max)
-        return lava_fail(why, n, "must be %sbetween %g and %g, got %g", whole ? "a whole number " : "",
-                    p->min, p->max, v);
+        return lava_fail(why, n, "must be %sbetween %g and %g, got %g",
+                         whole ? "a whole number " : "", p->min, p->max, v);
     return 0;
 }
 
@@ -129,7 +129,7 @@ int lava_params_resolve_quality(const lava_backend *b, lava_quality quality,
 {
     if (b->param_count > LAVA_PARAMS_MAX)
         return lava_fail(err, n, "backend '%s' declares %u parameters; at most %d are supported",
-                    b->name, b->param_count, LAVA_PARAMS_MAX);
+                         b->name, b->param_count, LAVA_PARAMS_MAX);
     for (uint32_t i = 0; i < b->param_count; i++)
         values->backend[i] = b->params[i].def;
     for (int i = 0; i < LAVA_HOST_PARAM_COUNT; i++)
@@ -143,10 +143,10 @@ int lava_params_resolve_quality(const lava_backend *b, lava_quality quality,
         double *slot = pv->key ? slot_for(b, values, pv->key, &desc) : NULL;
         if (!slot)
             return lava_fail(err, n, "backend '%s': quality '%s' sets '%s', which is no parameter",
-                        b->name, preset->name, pv->key ? pv->key : "(null)");
+                             b->name, preset->name, pv->key ? pv->key : "(null)");
         if (lava_params_check(desc, pv->value, why, sizeof why) != 0)
             return lava_fail(err, n, "backend '%s': quality '%s': %s %s", b->name, preset->name,
-                        pv->key, why);
+                             pv->key, why);
         *slot = pv->value;
     }
 
@@ -166,7 +166,7 @@ int lava_params_resolve_quality(const lava_backend *b, lava_quality quality,
         }
         if (lava_params_check(desc, tp->value, why, sizeof why) != 0)
             return lava_fail(err, n, "%s:%d: parameters.%s.%s %s", theme->path, tp->line, b->name,
-                        tp->key, why);
+                             tp->key, why);
         *slot = tp->value;
     }
 
@@ -193,7 +193,7 @@ int lava_params_resolve_quality(const lava_backend *b, lava_quality quality,
             char keys[1024];
             list_keys(b, keys, sizeof keys);
             lava_fail(err, n, "%s: backend '%s' has no parameter '%s' (it has: %s)",
-                 sets[i].origin, b->name, sets[i].key, keys);
+                      sets[i].origin, b->name, sets[i].key, keys);
             return -2;
         }
         char *end;

@@ -28,7 +28,7 @@ static int check_not_writable_by_others(const char *path, const char *what, char
         return lava_fail(err, n, "%s: %s", path, strerror(errno));
     if (st.st_mode & (S_IWGRP | S_IWOTH))
         return lava_fail(err, n, "%s: refused: the %s is writable by group or others (mode %04o)",
-                    path, what, (unsigned)(st.st_mode & 07777));
+                         path, what, (unsigned)(st.st_mode & 07777));
     return 0;
 }
 
@@ -73,7 +73,7 @@ int lava_plugin_open(const char *path, lava_plugin *plugin, char *err, size_t n)
     memset(plugin, 0, sizeof *plugin);
     if (!path || path[0] != '/')
         return lava_fail(err, n, "%s: refused: backends are loaded from absolute paths only",
-                    path ? path : "(null)");
+                         path ? path : "(null)");
     if (strlen(path) >= sizeof plugin->path)
         return lava_fail(err, n, "%.64s...: path too long", path);
 
@@ -103,19 +103,20 @@ int lava_plugin_open(const char *path, lava_plugin *plugin, char *err, size_t n)
     if (!desc) {
         dlclose(handle);
         return lava_fail(err, n, "%s: not a lavalamp backend: no '%s' symbol (this lavalamp "
-                    "speaks backend ABI %d.%d)", path, LAVA_BACKEND_SYMBOL, LAVA_ABI_MAJOR,
-                    LAVA_ABI_MINOR);
+                         "speaks backend ABI %d.%d)", path, LAVA_BACKEND_SYMBOL, LAVA_ABI_MAJOR,
+                         LAVA_ABI_MINOR);
     }
     if (desc->abi_major != LAVA_ABI_MAJOR) {
         lava_fail(err, n, "%s: incompatible backend: built for ABI %u.%u, this lavalamp speaks "
-             "ABI %d.%d", path, desc->abi_major, desc->abi_minor, LAVA_ABI_MAJOR,
-             LAVA_ABI_MINOR);
+                  "ABI %d.%d", path, desc->abi_major, desc->abi_minor, LAVA_ABI_MAJOR,
+                  LAVA_ABI_MINOR);
         dlclose(handle);
         return -1;
     }
     if (desc->struct_size < LAVA_BACKEND_MIN_SIZE) {
-        lava_fail(err, n, "%s: broken backend: descriptor of %zu bytes, ABI %d.0 needs at least %zu",
-             path, desc->struct_size, LAVA_ABI_MAJOR, (size_t)LAVA_BACKEND_MIN_SIZE);
+        lava_fail(err, n, "%s: broken backend: descriptor of %zu bytes, ABI %d.0 needs at least "
+                  "%zu",
+                  path, desc->struct_size, LAVA_ABI_MAJOR, (size_t)LAVA_BACKEND_MIN_SIZE);
         dlclose(handle);
         return -1;
     }
@@ -136,14 +137,14 @@ int lava_plugin_open(const char *path, lava_plugin *plugin, char *err, size_t n)
         const lava_param_desc *p = &b->params[i];
         if (!p->key || !(p->min <= p->def && p->def <= p->max)) {
             lava_fail(err, n, "%s: broken backend: parameter %u has no key or a default outside "
-                 "its range", path, i);
+                      "its range", path, i);
             dlclose(handle);
             return -1;
         }
     }
     if (b->default_quality && !is_a_level(b, b->default_quality)) {
         lava_fail(err, n, "%s: broken backend: its default quality '%.32s' is not one of its "
-             "levels (low, medium, high, ultra, each in its presets)", path, b->default_quality);
+                  "levels (low, medium, high, ultra, each in its presets)", path, b->default_quality);
         dlclose(handle);
         return -1;
     }
@@ -183,8 +184,9 @@ int lava_plugin_find(const char *name, const char *extra_dir, lava_plugin *plugi
 {
     memset(plugin, 0, sizeof *plugin);
     if (!valid_name(name))
-        return lava_fail(err, n, "backend '%s': a backend name has only letters, digits, '_' and '-'",
-                    name ? name : "");
+        return lava_fail(err, n, "backend '%s': a backend name has only letters, digits, '_' "
+                         "and '-'",
+                         name ? name : "");
     lava_path_list dirs;
     lava_paths_backends(&dirs, extra_dir);
     size_t used = (size_t)snprintf(err, n, "backend '%s' not found or unusable; searched:", name);

@@ -113,7 +113,8 @@ int lava_session_open(lava_session *s, const lava_session_config *config, const 
     if (lava_session_load_theme(s, theme, err, n) == 0 &&
         lava_session_load_backend(s, backend ? backend : s->theme.backend, err, n) == 0)
         status = lava_session_start(s, err, n);
-    if (status == 0 && (lava_session_ensure_surface(s) != 0 || lava_session_rebuild_lamp(s) != 0)) {
+    if (status == 0 &&
+        (lava_session_ensure_surface(s) != 0 || lava_session_rebuild_lamp(s) != 0)) {
         lava_fail(err, n, "out of memory");
         status = 1;
     }

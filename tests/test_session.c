@@ -57,21 +57,18 @@ static unsigned char *bench_frame(const char *backend)
     lava_stepper stepper;
     lava_stepper_init(&stepper, LAVA_PHYSICS_STEP, LAVA_MAX_FRAME_TIME,
                       LAVA_MAX_STEPS_PER_FRAME);
-    lava_demand demand;
+    bench_view view;
+    bench_view_init(&s, &view);
     for (int f = 1; f <= FRAMES; f++) {
         int steps = lava_stepper_advance_simulated(&stepper, 1.0 / BENCH_FRAME_RATE);
         for (int i = 0; i < steps; i++)
             lava_session_step(&s, stepper.step);
-        bench_view_demand(&s, LAVA_WANT_SURFACE, &demand);
-        bench_scene_frame(&s, &demand);
+        bench_scene_frame(&s, &view);
     }
-    lava_camera cam;
-    lava_session_camera(&s, BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT, &cam);
-    int planar_view = 0;
-    lava_session_face_planar(&s, &cam, &planar_view);
     lava_scene scene;
-    lava_session_scene(&s, &cam, &s.wax,
-                       lava_session_cell_pixels(&s, &demand, &cam, BENCH_FRAME_HEIGHT), &scene);
+    lava_session_scene(&s, &view.camera, &s.wax,
+                       lava_session_cell_pixels(&s, &view.demand, &view.camera,
+                                                BENCH_FRAME_HEIGHT), &scene);
     scene.points = s.frame.points;
     scene.point_count = s.frame.point_count;
     scene.lines = s.frame.lines;

@@ -378,7 +378,7 @@ typedef struct blob_kick_sse {
     __m128d cxy, cz, m03, m14, m25, m6, m7, m8, vpc, vh, txy, tz, vmxy, vmz;
 } blob_kick_sse;
 
-static blob_kick_sse blob_kick_lanes(const blob_kick *k)
+LAVA_MH_INLINE blob_kick_sse blob_kick_lanes(const blob_kick *k)
 {
     const double *M = k->M;
     blob_kick_sse w;
@@ -570,23 +570,27 @@ static void blob_forces(lava_sim *s, lava_mh_blob *b, double h, double vk[3], do
     blob_fit(s, b, k.c, k.vm, k.M, &k.r);
     k.pc = blob_pressure(s, b, k.c, k.r, n4, &k.gathered);
     blob_kick_setup(s, b, &k);
+    /* A copy whose address never leaves this function: the calls above were handed pointers
+       into k, so the compiler must assume every store through acc or v may change it, and
+       reload its fields in the vertex loop; the copy's stay in registers. */
+    const blob_kick kc = k;
     const uint32_t *es = t->edge_start;
     double g2all = 0.0;
     uint32_t f4k0 = 0;
 #ifdef __SSE2__
-    const blob_kick_sse w = blob_kick_lanes(&k);
+    const blob_kick_sse w = blob_kick_lanes(&kc);
     __m128d kxy = _mm_loadu_pd(vk), kz = _mm_load_sd(vk + 2);
 #endif
     for (uint32_t i = 0; i < n; i++) {
         if (i % LAVA_MH_EDGE_BLOCK == 0) {
             uint32_t i1 = i + LAVA_MH_EDGE_BLOCK < n ? i + LAVA_MH_EDGE_BLOCK : n;
-            blob_edge_forces(t, k.p, k.M, k.r, k.ke, k.kd, es[i], es[i1], k.f4);
+            blob_edge_forces(t, kc.p, kc.M, kc.r, kc.ke, kc.kd, es[i], es[i1], kc.f4);
             f4k0 = es[i];
         }
 #ifdef __SSE2__
-        g2all += blob_kick_vertex_sse(&k, &w, i, f4k0, &kxy, &kz);
+        g2all += blob_kick_vertex_sse(&kc, &w, i, f4k0, &kxy, &kz);
 #else
-        g2all += blob_kick_vertex(&k, i, f4k0, vk);
+        g2all += blob_kick_vertex(&kc, i, f4k0, vk);
 #endif
     }
 #ifdef __SSE2__

@@ -250,12 +250,37 @@ void bench_costs_measure(const bench_config *c, bench_figures *fig)
     bench_stage_profile(c, fig);
 }
 
+/* The rows an earlier run left for backends this run does not measure (--backend), so a
+   partial run keeps every backend's profile, as the other CSVs do. */
+static void earlier_stage_rows(const bench_config *c, const bench_figures *fig, char *rows,
+                              size_t size)
+{
+    char path[4096 + 64], line[256];
+    snprintf(path, sizeof path, "%s/stages.csv", c->out_dir);
+    FILE *f = fopen(path, "r");
+    size_t used = 0;
+    rows[0] = '\0';
+    while (f && fgets(line, sizeof line, f)) {
+        char name[64] = "";
+        sscanf(line, "%63[^,]", name);
+        int b = bench_backend_index((char (*)[64])fig->names, fig->n, name);
+        if (b < 0 || fig->selected[b] || used + strlen(line) >= size)
+            continue;
+        memcpy(rows + used, line, strlen(line) + 1);
+        used += strlen(line);
+    }
+    if (f)
+        fclose(f);
+}
+
 void bench_stage_profile(const bench_config *c, const bench_figures *fig)
 {
+    static char earlier[1 << 16];
+    earlier_stage_rows(c, fig, earlier, sizeof earlier);
     FILE *csv = bench_open_csv(c, "stages.csv");
     if (!csv)
         return;
-    fprintf(csv, "backend,level,stage,share\n");
+    fprintf(csv, "backend,level,stage,share\n%s", earlier);
     printf("\nwhere each default level's physics time goes (its step's stages, %.0f simulated s "
            "from rest)\n", c->warmup);
     for (int b = 0; b < fig->n; b++) {

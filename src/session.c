@@ -255,8 +255,11 @@ static void note_surface(lava_session *s, const lava_surface_options *so,
     s->surface_said |= report->flags;
 }
 
-void lava_session_surface_options(const lava_session *s, const lava_demand *demand,
-                                  double surface_scale, lava_surface_options *so)
+/* The options of this view's frames: the level's grid_cell, or the view's cell widened by
+   surface_scale; the iso level; the visible y range; the blend at the session's time;
+   appended behind the backend's meshes. */
+static void surface_options(const lava_session *s, const lava_demand *demand,
+                            double surface_scale, lava_surface_options *so)
 {
     *so = lava_surface_options_default();
     double cell = s->values.host[LAVA_HOST_GRID_CELL];
@@ -284,7 +287,7 @@ uint32_t lava_session_wax_into(const lava_session *s, lava_surface *surface,
     lava_geometry_clear(out);
     copy_meshes(&s->frame, out);
     uint32_t surface_first = out->index_count, first_vertex = out->vertex_count;
-    lava_session_surface_options(s, demand, surface_scale, so);
+    surface_options(s, demand, surface_scale, so);
     memset(report, 0, sizeof *report);
     if (s->frame.group_count == 0 || !surface)
         return surface_first;
@@ -293,7 +296,7 @@ uint32_t lava_session_wax_into(const lava_session *s, lava_surface *surface,
     return surface_first;
 }
 
-void lava_session_build_wax(lava_session *s, const lava_demand *demand, double surface_scale)
+static void build_wax(lava_session *s, const lava_demand *demand, double surface_scale)
 {
     lava_surface_options so;
     lava_surface_report report;
@@ -312,11 +315,6 @@ void lava_session_fill_frame(lava_session *s, const lava_demand *demand)
     s->backend->fill_frame(s->sim, demand, &s->frame);
 }
 
-void lava_session_make_frame(lava_session *s, const lava_demand *demand, double surface_scale)
-{
-    lava_session_fill_frame(s, demand);
-    lava_session_build_wax(s, demand, surface_scale);
-}
 
 int lava_session_face_planar(const lava_session *s, lava_camera *cam, int *planar_view)
 {
@@ -336,7 +334,7 @@ void lava_session_make_view_frame(lava_session *s, lava_camera *cam, int *planar
     lava_session_fill_frame(s, demand);
     if (planar_view && lava_session_face_planar(s, cam, planar_view))
         lava_session_view_demand(s, cam, width, height, rate, demand);
-    lava_session_build_wax(s, demand, surface_scale);
+    build_wax(s, demand, surface_scale);
 }
 
 float lava_session_cell_pixels(const lava_session *s, const lava_demand *demand,

@@ -104,20 +104,8 @@ void lava_session_camera(const lava_session *s, int width, int height, lava_came
 void lava_session_view_demand(const lava_session *s, const lava_camera *cam, int width,
                               int height, double rate, lava_demand *demand);
 
-/* The backend's frame for demand and the wax it makes, into s->frame and s->wax: the
-   backend's meshes, then the surface of its metaball groups at the view's cell (widened by
-   surface_scale unless grid_cell is set), blended across frames and pressed against the
-   glass. The same as lava_session_fill_frame, then lava_session_build_wax. */
-void lava_session_make_frame(lava_session *s, const lava_demand *demand, double surface_scale);
-
-/* The surface options of this view's frames: the level's grid_cell, or the cell sized to the
-   view and widened by surface_scale; the iso level; the visible y range; the blend across
-   frames at the session's time; appended behind the backend's meshes. */
-void lava_session_surface_options(const lava_session *s, const lava_demand *demand,
-                                  double surface_scale, lava_surface_options *so);
-
-/* The wax of s->frame made with another extractor into another list, as
-   lava_session_build_wax makes it (the benchmark keeps a second surface for its volume
+/* The wax of s->frame made with another extractor into another list, as the session's own
+   frames make it (the benchmark keeps a second surface for its volume
    samples, whose blending must not disturb the frames'). Writes the options used and the
    report, and returns the index where the surface's triangles start in out. */
 uint32_t lava_session_wax_into(const lava_session *s, lava_surface *surface,
@@ -125,12 +113,9 @@ uint32_t lava_session_wax_into(const lava_session *s, lava_surface *surface,
                                lava_geometry *out, lava_surface_options *so,
                                lava_surface_report *report);
 
-/* The first half: the backend's frame, into s->frame. */
+/* The backend's frame for demand, into s->frame, without its wax (the bench's statistics
+   samples; lava_session_make_view_frame makes both). */
 void lava_session_fill_frame(lava_session *s, const lava_demand *demand);
-
-/* The second half: the wax of s->frame, into s->wax. A caller may change the demand between
-   the two (the program turns a planar frame's camera square-on, which moves the view). */
-void lava_session_build_wax(lava_session *s, const lava_demand *demand, double surface_scale);
 
 /* A 2D backend's wax lies in z = 0: a view starts square-on to that plane (the user may still
    turn the lamp and see the slab edge-on; nothing is hidden). Turns cam when s->frame is
@@ -140,7 +125,10 @@ int lava_session_face_planar(const lava_session *s, lava_camera *cam, int *plana
 
 /* The program's frame of a view: the backend's frame for demand; when planar_view is not
    NULL, a planar frame may turn cam square-on (lava_session_face_planar) and the demand is
-   then taken again for the turned view (its wants kept); then the wax. */
+   then taken again for the turned view (its wants kept); then the wax, into s->wax: the
+   backend's meshes, then the surface of its metaball groups at the view's cell (widened by
+   surface_scale unless grid_cell is set), blended across frames and pressed against the
+   glass. */
 void lava_session_make_view_frame(lava_session *s, lava_camera *cam, int *planar_view,
                                   int width, int height, double rate, lava_demand *demand,
                                   double surface_scale);

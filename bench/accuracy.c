@@ -180,6 +180,10 @@ static double surface_volume(lava_surface *surf, const lava_session *s, lava_geo
     lava_session_wax_into(s, surf, &d, 1.0, g, &so, &report);
     if (report.flags & LAVA_SURFACE_OUT_OF_MEMORY)
         return NAN;
+    /* Wax drawn true to its volume: the blobs' own surfaces against their wax, scaled to the
+       lamp's (the bridges that grow a merging pair's neck overlap the two and are left out). */
+    if (report.volume_wax > 0)
+        return report.volume_enclosed / report.volume_wax * s->lamp.wax_volume;
     return bench_geometry_volume(g->vertices, g->indices, g->index_count, NULL);
 }
 

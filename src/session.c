@@ -277,6 +277,15 @@ static void surface_options(const lava_session *s, const lava_demand *demand,
     so->time = s->sim_time;
     /* Meshes from the backend come first in the list; the surface appends after them. */
     so->append = 1;
+    /* Wax as smooth as the wax and as big as it: every ball of a frame stands for an equal
+       share of the lamp's wax. A planar backend's slab has no volume to keep. */
+    uint32_t balls = 0;
+    for (uint32_t g = 0; g < s->frame.group_count; g++)
+        balls += s->frame.groups[g].ball_count;
+    if (balls > 0 && !(s->frame.flags & LAVA_FRAME_PLANAR) && s->lamp.wax_volume > 0.0) {
+        so->support_scale = LAVA_SESSION_WAX_SUPPORT;
+        so->ball_volume = s->lamp.wax_volume / balls;
+    }
 }
 
 uint32_t lava_session_wax_into(const lava_session *s, lava_surface *surface,

@@ -16,6 +16,12 @@
 #include "surface.h"
 #include "theme.h"
 
+/* How much wider than a backend's ball the wax's field reaches (lava_surface_options.
+   support_scale): 2.4 balls' supports (5.3 particle spacings for the particles backend) is
+   where single particles stop showing as bumps in a 600x900 frame; wider rounds off the
+   wax's own shapes (a neck, a column's head) and costs more. */
+#define LAVA_SESSION_WAX_SUPPORT 2.4
+
 /* What the user asked of the lamp beyond the theme and the backend. */
 typedef struct lava_session_config {
     const char *backend_dir;       /* searched first for backends; NULL: the usual places */

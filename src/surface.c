@@ -45,16 +45,25 @@ void lava_surface_destroy(lava_surface *s)
     free(s->br2);
     free(s->binv);
     free(s->bt);
+    free(s->bw);
+    free(s->tmp_w);
+    free(s->node_acc);
     free(s->tmp);
     free(s->tmp_bucket);
     free(s->bucket_start);
     free(s->stack);
     free(s->sag);
+    free(s->grad_len);
+    for (int k = 0; k < 2; k++) {
+        free(s->level_id[k]);
+        free(s->level_val[k]);
+    }
     while (s->fade_count)
         free(s->fade[--s->fade_count].part);
     void *blend[] = {s->prev_balls, s->prev_flat, s->flat, s->prev_id, s->prev_first, s->prev_n,
                      s->prev_sorted, s->cur_sorted, s->cur_ids, s->grid.slots, s->grid_next,
-                     s->taken, s->mix_groups, s->mix_weights, s->mix_at, s->mix_balls};
+                     s->taken, s->mix_groups, s->mix_weights, s->mix_at, s->mix_balls,
+                     s->mix_partner};
     for (size_t i = 0; i < sizeof blend / sizeof blend[0]; i++)
         free(blend[i]);
     free(s);
@@ -63,6 +72,18 @@ void lava_surface_destroy(lava_surface *s)
 static double surf_clamp(double v, double lo, double hi)
 {
     return v < lo ? lo : v > hi ? hi : v;
+}
+
+/* The lattice of the groups that follow: cell h, and the visible cell rows, j*h < y_hi and
+   (j+1)*h > y_lo. */
+static void surf_set_cell(lava_surface *s, double h)
+{
+    s->h = (float)h;
+    for (int d = 1; d < 8; d++)
+        s->inv_edge2[d] = 1.0f / (s->h * s->h * (float)((d & 1) + ((d >> 1) & 1) + (d >> 2)));
+    double jl = floor(s->y_lo / h), jh = ceil(s->y_hi / h) - 1.0;
+    s->j_min = (int)surf_clamp(jl, -LATTICE_SAFE, LATTICE_SAFE);
+    s->j_max = (int)surf_clamp(jh, -LATTICE_SAFE, LATTICE_SAFE);
 }
 
 /* Takes the call's options into s: the cell bounds and cell, the threshold and the visible
@@ -102,9 +123,10 @@ static void surf_setup(lava_surface *s, const lava_surface_options *o, lava_geom
     if (isnan(o->y_min) || isnan(o->y_max))
         s->rep.flags |= LAVA_SURFACE_OPTIONS_CLAMPED;
 
-    s->h = (float)cell;
-    for (int d = 1; d < 8; d++)
-        s->inv_edge2[d] = 1.0f / (s->h * s->h * (float)((d & 1) + ((d >> 1) & 1) + (d >> 2)));
+    s->y_lo = y0;
+    s->y_hi = y1;
+    s->cell_min = lo;
+    surf_set_cell(s, cell);
     s->max_triangles = o->max_triangles ? o->max_triangles : LAVA_SURFACE_DEFAULT_MAX_TRIANGLES;
     if (s->max_triangles > LAVA_SURFACE_HARD_MAX_TRIANGLES)
         s->max_triangles = LAVA_SURFACE_HARD_MAX_TRIANGLES;
@@ -112,10 +134,17 @@ static void surf_setup(lava_surface *s, const lava_surface_options *o, lava_geom
     if (s->max_cells > LAVA_SURFACE_HARD_MAX_CELLS)
         s->max_cells = LAVA_SURFACE_HARD_MAX_CELLS;
     s->brick_limit = (uint32_t)(s->max_cells / SURF_CELLS_PER_BRICK) + SURF_MIN_BRICKS;
-    /* Visible cell rows: j*h < y1 and (j+1)*h > y0. */
-    double jl = floor(y0 / cell), jh = ceil(y1 / cell) - 1.0;
-    s->j_min = (int)surf_clamp(jl, -LATTICE_SAFE, LATTICE_SAFE);
-    s->j_max = (int)surf_clamp(jh, -LATTICE_SAFE, LATTICE_SAFE);
+    double scale = o->support_scale, vb = o->ball_volume;
+    if (scale == 0.0)
+        scale = 1.0;
+    if (!(scale >= 1.0 && scale <= LAVA_SURFACE_MAX_SUPPORT_SCALE) ||
+        !(vb >= 0.0 && vb < INFINITY)) {
+        s->rep.flags |= LAVA_SURFACE_OPTIONS_CLAMPED;
+        scale = isnan(scale) ? 1.0 : surf_clamp(scale, 1.0, LAVA_SURFACE_MAX_SUPPORT_SCALE);
+        vb = vb > 0.0 && vb < INFINITY ? vb : 0.0;
+    }
+    s->support_scale = (float)scale;
+    s->ball_volume = vb;
     s->out = out;
     s->stop = 0;
     s->rep.cell_size = cell;
@@ -126,10 +155,47 @@ static void surf_setup(lava_surface *s, const lava_surface_options *o, lava_geom
     *y1_out = y1;
 }
 
-/* Surfaces one group of weight w in (0, 1] whose balls may reach the rows [y_lo, y_hi]; -1
-   when out of memory. */
+/* Forgets the group's vertices from v0 and triangles from i0 on (a pass to be redone at
+   another level): the bricks keep their field, lose their vertices and visits. */
+static void surf_group_undo(lava_surface *s, uint32_t v0, uint32_t i0, uint32_t vertices,
+                            uint32_t triangles)
+{
+    s->out->vertex_count = v0;
+    s->out->index_count = i0;
+    s->rep.vertices = vertices;
+    s->rep.triangles = triangles;
+    for (uint32_t u = 0; u < s->brick_used; u++) {
+        memset(s->brick[u]->vid, 0xFF, sizeof s->brick[u]->vid);
+        memset(s->brick[u]->visited, 0, sizeof s->brick[u]->visited);
+    }
+}
+
+/* Whether the group's vertices from v0 on keep clear of the visible rows' ends (a surface
+   the y range cuts is open there). */
+static int surf_group_closed(const lava_surface *s, uint32_t v0)
+{
+    const float y_lo = (float)((s->j_min + 1) * (double)s->h),
+                y_hi = (float)(s->j_max * (double)s->h);
+    for (uint32_t v = v0; v < s->out->vertex_count; v++) {
+        float y = s->out->vertices[v].position[1];
+        if (!(y > y_lo && y < y_hi))
+            return 0;
+    }
+    return s->out->vertex_count > v0;
+}
+
+/* Newton passes over one group before its volume counts as its wax's: a blob seen last call
+   starts at its kept level and is redone only when that is off by more than the first of
+   these; a new one is solved to the second. */
+#define SURF_VOLUME_KEPT_TOLERANCE 0.03
+#define SURF_VOLUME_NEW_TOLERANCE 0.01
+#define SURF_VOLUME_MAX_PASSES 4
+
+/* Surfaces one group of weight w in (0, 1] whose balls may reach the rows [y_lo, y_hi]
+   (partner: for a blending bridge, the blob_id of the blob it joins g's to, else
+   UINT32_MAX); -1 when out of memory. */
 static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, double thr,
-                      double y_lo, double y_hi)
+                      double y_lo, double y_hi, uint32_t partner)
 {
     float centroid[3];
     uint32_t bad;
@@ -143,9 +209,18 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
         s->rep.groups_skipped++;
         return 0;
     }
-    s->rep.balls_used += (uint32_t)n;
+    s->rep.balls_used += s->group_balls;
     s->rep.groups_surfaced++;
-    s->level = (float)(thr / w);
+    int volume_true = s->ball_volume > 0.0, bridge = partner != UINT32_MAX;
+    const double target = (double)s->group_balls * s->ball_volume;
+    const double radius = cbrt(target * 3.0 / (4.0 * M_PI)); /* of a sphere of its wax */
+    if (volume_true) {
+        /* A blob a few cells across would be a faceted lump, and its volume a poor match:
+           small blobs get cells a fraction of their radius. */
+        double h = radius / SURF_CELLS_PER_RADIUS;
+        h = h < s->cell_min ? s->cell_min : h;
+        surf_set_cell(s, h < s->rep.cell_size ? h : s->rep.cell_size);
+    }
     lava_surface_new_generation(s);
     float extent = 0.0f;
     for (uint32_t i = 0; i < (uint32_t)n; i++) {
@@ -154,10 +229,74 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
         float d = sqrtf(dx * dx + dy * dy + dz * dz);
         extent = d > extent ? d : extent;
     }
-    uint32_t v0 = s->out->vertex_count, i0 = s->out->index_count;
-    for (uint32_t i = 0; i < (uint32_t)n && !s->stop; i++)
-        lava_surface_seed(s, i, 2.0f * extent);
-    lava_surface_settle(s, v0, i0);
+
+    double level = thr / w, kept = 0.0, tolerance = SURF_VOLUME_NEW_TOLERANCE;
+    int solve = 0;
+    if (volume_true) {
+        /* The field at the balls' centres (bricks the seeds' walks start in anyway). */
+        s->peak = 0.0f;
+        for (uint32_t i = 0; i < (uint32_t)n && !s->stop; i++) {
+            float f = surf_corner(s, (int)floorf(s->bx[i] / s->h + 0.5f),
+                                  (int)floorf(s->by[i] / s->h + 0.5f),
+                                  (int)floorf(s->bz[i] / s->h + 0.5f));
+            s->peak = f > s->peak ? f : s->peak;
+        }
+        kept = lava_surface_level_recall(s, g->blob_id);
+        if (bridge) {
+            /* The higher of the pair's levels keeps the bridge inside both surfaces until
+               its weight makes it their joint surface. */
+            double other = lava_surface_level_recall(s, partner);
+            kept = other > kept ? other : kept;
+        }
+        if (kept > 0.0) {
+            tolerance = SURF_VOLUME_KEPT_TOLERANCE;
+        } else {
+            /* A blob much smaller than the support is one ball's field, whose level at the
+               blob's radius r is (1 - r^2/R^2)^3 of its peak; a large one's edge is where
+               the field is about half its interior's (threshold's default 0.5). */
+            double a = 1.0 - radius * radius / ((double)s->rmax * s->rmax);
+            double lone = a > 0.0 ? a * a * a : 0.0;
+            kept = (lone > thr ? lone : thr) * s->peak;
+        }
+        level = kept / w;
+        solve = !bridge && w >= 1.0;
+    }
+    for (int pass = 1;; pass++) {
+        uint32_t v0 = s->out->vertex_count, i0 = s->out->index_count;
+        uint32_t vertices = s->rep.vertices, triangles = s->rep.triangles;
+        s->level = (float)level;
+        s->group_v0 = v0;
+        for (uint32_t i = 0; i < (uint32_t)n && !s->stop; i++)
+            lava_surface_seed(s, i, 2.0f * extent);
+        lava_surface_settle(s, v0, i0);
+        if (!solve || s->stop || !surf_group_closed(s, v0))
+            break; /* only a whole group's closed surface has a volume to match */
+        s->rep.passes++;
+        double slope;
+        double v = lava_surface_group_volume(s, i0, &slope), err = v / target - 1.0;
+        double next = level;
+        if (slope < 0.0 && isfinite(slope) && isfinite(v))
+            next = level + (v - target) / -slope;
+        /* Newton's step stays within a factor 2 and below the group's peak. */
+        double top = 0.999 * s->peak, bottom = 0.02 * s->peak;
+        next = surf_clamp(next, 0.5 * level, 2.0 * level);
+        next = surf_clamp(next, bottom, top > bottom ? top : bottom);
+        kept = next;
+        if (fabs(err) <= tolerance || pass == SURF_VOLUME_MAX_PASSES) {
+            s->rep.groups_volume_true++;
+            s->rep.volume_enclosed += v;
+            s->rep.volume_wax += target;
+            if (fabs(err) > s->rep.volume_error_max)
+                s->rep.volume_error_max = fabs(err);
+            break;
+        }
+        surf_group_undo(s, v0, i0, vertices, triangles);
+        level = next;
+    }
+    if (volume_true && !bridge && lava_surface_level_keep(s, g->blob_id, (float)kept) != 0) {
+        surf_fail_oom(s);
+        return -1;
+    }
     return 0;
 }
 
@@ -211,9 +350,12 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
             r->groups_skipped++;
             continue;
         }
-        if (surf_group(s, g, w, thr, y0 - cell, y1 + cell) != 0)
+        uint32_t partner = blending && all == s->mix_groups ? s->mix_partner[gi] : UINT32_MAX;
+        if (surf_group(s, g, w, thr, y0 - cell, y1 + cell, partner) != 0)
             break;
     }
+    if (s->ball_volume > 0.0)
+        lava_surface_level_turn(s);
     if (blending && lava_surface_blend_remember(s, groups, count, o.time) != 0)
         r->flags |= LAVA_SURFACE_OUT_OF_MEMORY;
     if (report)

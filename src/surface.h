@@ -39,6 +39,7 @@
 #define LAVA_SURFACE_MAX_COORD 1000.0        /* cm from the origin, any axis */
 #define LAVA_SURFACE_MIN_RADIUS 1e-3         /* cm */
 #define LAVA_SURFACE_MAX_RADIUS 100.0        /* cm */
+#define LAVA_SURFACE_MAX_SUPPORT_SCALE 4.0
 
 typedef struct lava_surface lava_surface;
 
@@ -70,6 +71,20 @@ typedef struct lava_surface_options {
        position (within a quarter of their radius). `time` going backwards starts afresh. */
     double blend_time;           /* seconds; 0 = off */
     double time;                 /* this call's time, seconds (simulated time suits) */
+    /* Wax as smooth and as big as the wax (both 0 = off: the field as above).
+       support_scale in [1, LAVA_SURFACE_MAX_SUPPORT_SCALE] draws every ball's support that
+       much wider; above 1 a group's balls are first gathered onto lattice nodes a third of
+       the widened support apart (each ball shared by trilinear weights among its eight
+       nearest, so the field moves continuously with the balls), for less splatting. A
+       support wider than the spacing of the balls averages them: the surface is that of
+       the wax, not of each ball in it. ball_volume > 0 is the wax each ball stands for
+       (cm^3): each whole group whose surface is closed is then drawn at the level where it
+       encloses ball_count * ball_volume, found by Newton's method on the mesh's volume (a
+       blob's level is kept by blob_id for the next call, so one pass usually suffices), and
+       threshold is only the first guess, as a fraction of the field at the group's
+       centres. Blending bridges and part-visible groups take their blob's last level. */
+    double support_scale;
+    double ball_volume;
 } lava_surface_options;
 
 enum {
@@ -95,6 +110,13 @@ typedef struct lava_surface_report {
     uint64_t cells_visited;      /* cells whose corners were examined (seed walks + flood) */
     uint64_t field_samples;      /* lattice corners evaluated (whole bricks, once each) */
     uint32_t vertices, triangles;
+    uint32_t groups_volume_true; /* groups drawn at the level that encloses their wax */
+    uint32_t passes;             /* surface passes over those groups (1 each when the kept
+                                    levels still held) */
+    double volume_error_max;     /* the largest |enclosed / wax - 1| among them */
+    double volume_enclosed;      /* cm^3 their surfaces enclose (blending bridges, which
+                                    overlap the blobs they join, are not among them) */
+    double volume_wax;           /* cm^3 of wax their balls stand for */
 } lava_surface_report;
 
 /* Options with every default filled in (threshold 0.5, cell 0.25 cm, no y range, default

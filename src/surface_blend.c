@@ -199,6 +199,11 @@ static int surf_mix_group(lava_surface *s, const lava_ball *direct, size_t at, u
     g->balls = direct;
     g->ball_count = n;
     g->blob_id = id;
+    p = s->mix_partner;
+    if (surf_grow(&p, &s->mix_partner_cap, (size_t)s->mix_count + 1, sizeof *s->mix_partner) != 0)
+        return -1;
+    s->mix_partner = p;
+    s->mix_partner[s->mix_count] = UINT32_MAX;
     s->mix_at[s->mix_count] = direct ? SIZE_MAX : at;
     s->mix_weights[s->mix_count++] = w;
     return 0;
@@ -403,6 +408,7 @@ static int surf_blend_bridge(lava_surface *s, uint32_t i, uint32_t count, const 
             if (surf_mix_group(s, NULL, (size_t)at, (uint32_t)total, f->small,
                                (float)(bridge * w)) != 0)
                 return -1;
+            s->mix_partner[s->mix_count - 1] = f->big;
         }
     }
     return 0;

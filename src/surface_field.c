@@ -24,8 +24,8 @@ static int surf_reserve_balls(lava_surface *s, uint32_t n)
     uint32_t cap = s->ball_cap ? s->ball_cap : 64;
     while (cap < n)
         cap = cap > UINT32_MAX / 2 ? n : cap * 2;
-    float **fs[6] = {&s->bx, &s->by, &s->bz, &s->br2, &s->binv, &s->bt};
-    for (int i = 0; i < 6; i++) {
+    float **fs[8] = {&s->bx, &s->by, &s->bz, &s->br2, &s->binv, &s->bt, &s->bw, &s->tmp_w};
+    for (int i = 0; i < 8; i++) {
         float *q = realloc(*fs[i], (size_t)cap * sizeof(float));
         if (!q)
             return -1;
@@ -43,44 +43,12 @@ static int surf_reserve_balls(lava_surface *s, uint32_t n)
     return 0;
 }
 
-/* Filters the group's balls and sorts the usable ones into a uniform bucket grid (bucket = the
-   largest support radius, dimensions capped linear in the ball count) by counting sort.
-   Returns the number of usable balls, or -1 when out of memory. */
-int64_t lava_surface_load_group(lava_surface *s, const lava_metaball_group *g, double y_lo,
-                                double y_hi, float *centroid, uint32_t *bad)
+/* Sorts balls src[0, n) (centres within lo..hi, largest radius rmax; weights w, NULL = 1)
+   into a uniform bucket grid (bucket = rmax, dimensions capped linear in n) by counting
+   sort, into the structure of arrays the splat reads. -1 when out of memory. */
+static int surf_bucket(lava_surface *s, const lava_ball *src, const float *w, uint32_t n,
+                       const float lo[3], const float hi[3], float rmax)
 {
-    *bad = 0;
-    if (surf_reserve_balls(s, g->ball_count) != 0)
-        return -1;
-    uint32_t n = 0;
-    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    double sum[3] = {0, 0, 0};
-    float rmax = 0.0f;
-    for (uint32_t i = 0; i < g->ball_count; i++) {
-        const lava_ball *b = &g->balls[i];
-        if (!surf_ball_ok(b)) {
-            (*bad)++;
-            continue;
-        }
-        if ((double)b->y + b->radius < y_lo || (double)b->y - b->radius > y_hi)
-            continue; /* cannot reach a visible cell */
-        lava_ball *t = &s->tmp[n++];
-        *t = *b;
-        t->temperature = surf_temperature(b->temperature);
-        const float c[3] = {b->x, b->y, b->z};
-        for (int k = 0; k < 3; k++) {
-            lo[k] = c[k] < lo[k] ? c[k] : lo[k];
-            hi[k] = c[k] > hi[k] ? c[k] : hi[k];
-            sum[k] += c[k];
-        }
-        rmax = b->radius > rmax ? b->radius : rmax;
-    }
-    s->ball_count = n;
-    if (n == 0)
-        return 0;
-    for (int k = 0; k < 3; k++)
-        centroid[k] = (float)(sum[k] / n);
-
     float bs = rmax;
     uint64_t limit = 8ull * n + 64;
     int dim[3];
@@ -113,13 +81,14 @@ int64_t lava_surface_load_group(lava_surface *s, const lava_metaball_group *g, d
     s->bs = bs;
     s->inv_bs = 1.0f / bs;
     s->rmax = rmax;
-    memcpy(s->lo, lo, sizeof lo);
-    memcpy(s->hi, hi, sizeof hi);
+    memcpy(s->lo, lo, 3 * sizeof *lo);
+    memcpy(s->hi, hi, 3 * sizeof *hi);
+    s->ball_count = n;
 
     uint32_t *start = s->bucket_start;
     memset(start, 0, (nb + 1) * sizeof *start);
     for (uint32_t i = 0; i < n; i++) {
-        const lava_ball *b = &s->tmp[i];
+        const lava_ball *b = &src[i];
         int ix = (int)((b->x - lo[0]) * s->inv_bs), iy = (int)((b->y - lo[1]) * s->inv_bs),
             iz = (int)((b->z - lo[2]) * s->inv_bs);
         ix = ix < 0 ? 0 : ix >= dim[0] ? dim[0] - 1 : ix;
@@ -133,7 +102,7 @@ int64_t lava_surface_load_group(lava_surface *s, const lava_metaball_group *g, d
         start[b + 1] += start[b];
     /* Scatter, using start[] as running cursors, then shift them back. */
     for (uint32_t i = 0; i < n; i++) {
-        const lava_ball *b = &s->tmp[i];
+        const lava_ball *b = &src[i];
         uint32_t j = start[s->tmp_bucket[i]]++;
         s->bx[j] = b->x;
         s->by[j] = b->y;
@@ -141,10 +110,154 @@ int64_t lava_surface_load_group(lava_surface *s, const lava_metaball_group *g, d
         s->br2[j] = b->radius * b->radius;
         s->binv[j] = 1.0f / s->br2[j];
         s->bt[j] = b->temperature;
+        s->bw[j] = w ? w[i] : 1.0f;
     }
     for (size_t b = nb; b > 0; b--)
         start[b] = start[b - 1];
     start[0] = 0;
+    return 0;
+}
+
+/* Gathers the loaded balls onto the nodes of a lattice `cell` wide, each ball shared among
+   its eight nearest nodes by trilinear weights (cloud in cell); a node becomes one ball of
+   the summed weight at the weighted mean of its balls' centres and temperatures, with
+   support `radius`. The weights move continuously with the balls, so the field does too (no
+   ball ever hops from one cluster to another), and the centres are the balls' own, so the
+   lattice leaves no imprint. Under a support three nodes wide the field is the balls' but
+   for ripples far finer than the support, for half the splatting or less. Writes s->tmp and s->tmp_w and their box; returns the node count, or -1 when
+   the lattice would be too large for the group (then nothing is merged) or out of memory. */
+static int64_t surf_cluster(lava_surface *s, float cell, float radius, float lo[3], float hi[3])
+{
+    const uint32_t n = s->ball_count;
+    float o[3];
+    int dim[3];
+    double total = 1.0;
+    for (int k = 0; k < 3; k++) {
+        o[k] = floorf(s->lo[k] / cell) * cell - cell;
+        dim[k] = (int)((s->hi[k] - o[k]) / cell) + 3;
+        total *= dim[k];
+    }
+    if (total > 8.0 * n + 4096.0)
+        return -1; /* a sparse group: a dense lattice would outgrow its balls */
+    size_t nodes = (size_t)total;
+    void *p = s->node_acc;
+    if (surf_grow(&p, &s->node_cap, nodes * 5, sizeof(double)) != 0)
+        return -1;
+    s->node_acc = p;
+    double *acc = s->node_acc;
+    memset(acc, 0, nodes * 5 * sizeof *acc);
+    const float inv = 1.0f / cell;
+    for (uint32_t i = 0; i < n; i++) {
+        const float p3[3] = {s->bx[i], s->by[i], s->bz[i]};
+        int c[3];
+        float f[3];
+        for (int k = 0; k < 3; k++) {
+            float u = (p3[k] - o[k]) * inv;
+            c[k] = (int)u; /* u > 0: truncation is floor */
+            f[k] = u - (float)c[k];
+        }
+        for (int corner = 0; corner < 8; corner++) {
+            int dx = corner & 1, dy = (corner >> 1) & 1, dz = corner >> 2;
+            double w = (dx ? f[0] : 1.0f - f[0]) * (dy ? f[1] : 1.0f - f[1]) *
+                       (dz ? f[2] : 1.0f - f[2]) * (double)s->bw[i];
+            double *a = &acc[(((size_t)(c[0] + dx) * dim[1] + (size_t)(c[1] + dy)) * dim[2] +
+                              (size_t)(c[2] + dz)) * 5];
+            a[0] += w;
+            a[1] += w * p3[0];
+            a[2] += w * p3[1];
+            a[3] += w * p3[2];
+            a[4] += w * s->bt[i];
+        }
+    }
+    for (int k = 0; k < 3; k++) {
+        lo[k] = INFINITY;
+        hi[k] = -INFINITY;
+    }
+    uint32_t nc = 0;
+    for (size_t q = 0; q < nodes; q++) {
+        const double *a = &acc[q * 5];
+        if (!(a[0] > 1e-4))
+            continue; /* a ball barely reaching this node: its weight lives on the others */
+        if (nc == s->ball_cap)
+            break; /* cannot happen: a node holds at least 1e-4 of a ball, 8 nodes a ball */
+        lava_ball *t = &s->tmp[nc];
+        t->x = (float)(a[1] / a[0]);
+        t->y = (float)(a[2] / a[0]);
+        t->z = (float)(a[3] / a[0]);
+        t->radius = radius;
+        t->temperature = (float)(a[4] / a[0]);
+        s->tmp_w[nc++] = (float)a[0];
+        const float c[3] = {t->x, t->y, t->z};
+        for (int k = 0; k < 3; k++) {
+            lo[k] = c[k] < lo[k] ? c[k] : lo[k];
+            hi[k] = c[k] > hi[k] ? c[k] : hi[k];
+        }
+    }
+    return nc;
+}
+
+/* Filters the group's balls and sorts the usable ones into the bucket grid; with a
+   support_scale above 1 they are gathered onto lattice nodes and drawn with supports that
+   much wider. Returns the number of balls (or nodes) loaded, or -1 when out of memory. */
+int64_t lava_surface_load_group(lava_surface *s, const lava_metaball_group *g, double y_lo,
+                                double y_hi, float *centroid, uint32_t *bad)
+{
+    *bad = 0;
+    if (surf_reserve_balls(s, g->ball_count) != 0)
+        return -1;
+    uint32_t n = 0;
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double sum[3] = {0, 0, 0};
+    float rmax = 0.0f;
+    const float scale = s->support_scale;
+    for (uint32_t i = 0; i < g->ball_count; i++) {
+        const lava_ball *b = &g->balls[i];
+        if (!surf_ball_ok(b)) {
+            (*bad)++;
+            continue;
+        }
+        double reach = (double)b->radius * scale;
+        if ((double)b->y + reach < y_lo || (double)b->y - reach > y_hi)
+            continue; /* cannot reach a visible cell */
+        lava_ball *t = &s->tmp[n++];
+        *t = *b;
+        t->temperature = surf_temperature(b->temperature);
+        const float c[3] = {b->x, b->y, b->z};
+        for (int k = 0; k < 3; k++) {
+            lo[k] = c[k] < lo[k] ? c[k] : lo[k];
+            hi[k] = c[k] > hi[k] ? c[k] : hi[k];
+            sum[k] += c[k];
+        }
+        rmax = b->radius > rmax ? b->radius : rmax;
+    }
+    s->ball_count = n;
+    s->group_balls = n;
+    if (n == 0)
+        return 0;
+    for (int k = 0; k < 3; k++)
+        centroid[k] = (float)(sum[k] / n);
+    if (surf_bucket(s, s->tmp, NULL, n, lo, hi, rmax) != 0)
+        return -1;
+    if (scale > 1.0f) {
+        /* Wider supports: merged onto a lattice when that is smaller, else widened as they
+           are. */
+        float wide = rmax * scale;
+        int64_t nc = surf_cluster(s, wide / SURF_CLUSTERS_PER_SUPPORT, wide, lo, hi);
+        if (nc > 0 && nc < n)
+            return surf_bucket(s, s->tmp, s->tmp_w, (uint32_t)nc, lo, hi, wide) != 0 ? -1 : nc;
+        for (uint32_t i = 0; i < n; i++) {
+            lava_ball *t = &s->tmp[i];
+            *t = (lava_ball){s->bx[i], s->by[i], s->bz[i], wide, s->bt[i]};
+            s->tmp_w[i] = s->bw[i];
+            const float c[3] = {t->x, t->y, t->z};
+            for (int k = 0; k < 3; k++) {
+                lo[k] = i == 0 || c[k] < lo[k] ? c[k] : lo[k];
+                hi[k] = i == 0 || c[k] > hi[k] ? c[k] : hi[k];
+            }
+        }
+        if (surf_bucket(s, s->tmp, s->tmp_w, n, lo, hi, wide) != 0)
+            return -1;
+    }
     return n;
 }
 
@@ -241,13 +354,13 @@ static inline void surf_add(float *p, surf_v4 d)
 }
 
 static inline void surf_row_add(surf_brick *b, uint32_t at, const float *xs, float cx,
-                                float dy, float dz, float dyz2, float inv, float tb)
+                                float dy, float dz, float dyz2, float inv, float tb, float wt)
 {
     const surf_v4 zero = {0.0f, 0.0f, 0.0f, 0.0f};
     surf_v4 dx = surf_ld(xs) - cx;
     surf_v4 a = 1.0f - (dx * dx + dyz2) * inv;
     a = (surf_v4)((surf_i4)a & (a > zero));
-    surf_v4 a2 = a * a, k = a2 * a, w = (-6.0f * inv) * a2;
+    surf_v4 a2 = a * a, k = (a2 * a) * wt, w = (-6.0f * inv * wt) * a2;
     surf_v4 gx = w * dx, gy = w * dy, gz = w * dz;
     surf_add(b->v[at >> 2][SURF_F], k);
     surf_add(b->v[at >> 2][SURF_GX], gx);
@@ -261,12 +374,12 @@ static inline void surf_row_add(surf_brick *b, uint32_t at, const float *xs, flo
 #else
 #define SURF_LANES 1
 static inline void surf_row_add(surf_brick *b, uint32_t at, const float *xs, float cx,
-                                float dy, float dz, float dyz2, float inv, float tb)
+                                float dy, float dz, float dyz2, float inv, float tb, float wt)
 {
     float dx = xs[0] - cx, a = 1.0f - (dx * dx + dyz2) * inv;
     if (!(a > 0.0f))
         return;
-    float a2 = a * a, k = a2 * a, w = -6.0f * inv * a2;
+    float a2 = a * a, k = a2 * a * wt, w = -6.0f * inv * wt * a2;
     float g[3] = {w * dx, w * dy, w * dz};
     b->v[at >> 2][SURF_F][at & 3] += k;
     b->v[at >> 2][SURF_T][at & 3] += k * tb;
@@ -285,7 +398,7 @@ static inline void surf_splat_ball(const lava_surface *s, surf_brick *b, uint32_
     const float h = s->h, inv_h = 1.0f / h;
     const int n = SURF_BRICK - 1;
     const float cx = s->bx[m], cy = s->by[m], cz = s->bz[m], r2 = s->br2[m];
-    const float inv = s->binv[m], tb = s->bt[m];
+    const float inv = s->binv[m], tb = s->bt[m], wt = s->bw[m];
     float gx = surf_gap(lo[0], hi[0], cx, 0.0f), gy = surf_gap(lo[1], hi[1], cy, 0.0f),
           gz = surf_gap(lo[2], hi[2], cz, 0.0f);
     if (!(gx * gx + gy * gy + gz * gz < r2))
@@ -308,7 +421,7 @@ static inline void surf_splat_ball(const lava_surface *s, surf_brick *b, uint32_
                                       (j - b->j0) << SURF_BRICK_BITS);
             float dyz2 = dy * dy + dz * dz;
             for (int q = qa; q <= ib; q += SURF_LANES)
-                surf_row_add(b, row + (uint32_t)q, xs + q, cx, dy, dz, dyz2, inv, tb);
+                surf_row_add(b, row + (uint32_t)q, xs + q, cx, dy, dz, dyz2, inv, tb, wt);
         }
     }
 }

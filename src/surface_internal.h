@@ -93,6 +93,11 @@ static inline void surf_table_claim(surf_table *t, surf_slot *sl, uint32_t gen, 
    about 130 MB at the default cap); a real surface passes through hundreds of cells of each
    brick it touches. */
 #define SURF_CELLS_PER_BRICK 256
+/* Lattice nodes the balls are gathered onto across one widened support
+   (options.support_scale; surface_field.c, surf_cluster). */
+#define SURF_CLUSTERS_PER_SUPPORT 3.0f
+/* With ball_volume, no group is drawn with cells coarser than its radius over this. */
+#define SURF_CELLS_PER_RADIUS 3.0
 #define SURF_MIN_BRICKS 64
 
 /* What a brick holds per corner (in blocks of four corners along x, each channel one vector):
@@ -155,8 +160,11 @@ struct lava_surface {
     surf_brick *last;
 
     /* Current group's balls, sorted by bucket, structure of arrays. */
-    float *bx, *by, *bz, *br2, *binv, *bt;
+    float *bx, *by, *bz, *br2, *binv, *bt, *bw; /* bw: weight (balls in a cluster) */
     lava_ball *tmp;
+    float *tmp_w;
+    double *node_acc;   /* the lattice the balls are gathered onto (5 sums per node) */
+    size_t node_cap;
     uint32_t *tmp_bucket;
     uint32_t ball_cap, ball_count;
     uint32_t *bucket_start; /* nb + 1 prefix sums */
@@ -165,6 +173,22 @@ struct lava_surface {
     float ox, oy, oz, inv_bs, bs, rmax;
     float lo[3], hi[3]; /* bounding box of the group's centres */
 
+    uint32_t group_balls; /* the group's usable balls (ball_count counts its clusters) */
+    float peak;         /* the group's largest field at a ball's centre (its interior) */
+
+    /* Wax that keeps its volume (options.support_scale, options.ball_volume): the gradient's
+       length at each vertex of the group (for the volume's slope), and each blob's solved
+       level, sorted by blob id, from the last call ([0]) and for the next one ([1]). */
+    float *grad_len;
+    size_t grad_len_cap;
+    uint32_t group_v0;  /* the group's first vertex in out */
+    float support_scale; /* each ball's support radius is drawn this much wider */
+    double ball_volume;
+    uint32_t *level_id[2];
+    float *level_val[2];
+    size_t level_cap[2];
+    uint32_t level_count[2];
+
     int32_t *stack;     /* cells to visit, 3 ints each */
     float *sag;         /* per vertex of the group: summed chord sag, edges counted */
     size_t sag_cap;
@@ -172,6 +196,8 @@ struct lava_surface {
 
     /* Per call. */
     float h, level;
+    double y_lo, y_hi;  /* the visible range (cm) */
+    double cell_min;    /* the call's smallest allowed cell */
     float inv_edge2[8]; /* 1 / |edge|^2 by direction bits */
     int j_min, j_max; /* visible cell rows */
     uint32_t max_triangles;
@@ -205,6 +231,8 @@ struct lava_surface {
     size_t mix_cap, mix_at_cap, mix_ball_cap, mix_ball_count;
     uint32_t mix_count;
     lava_ball *mix_balls;
+    uint32_t *mix_partner; /* per mix group: a bridge's big blob_id, else UINT32_MAX */
+    size_t mix_partner_cap;
 
     /* Cube tables built once at create: the edges (lowest corner, direction bit), and each
        face's corners and edges in order counter-clockwise seen from outside the cube, with
@@ -230,6 +258,19 @@ int64_t lava_surface_load_group(lava_surface *s, const lava_metaball_group *g, d
 /* The brick holding lattice corner (i, j, k), filled on first use; NULL when out of memory or
    over the brick cap, then s->stop is set (surface_field.c). */
 surf_brick *lava_surface_brick_at(lava_surface *s, int i, int j, int k);
+
+/* The enclosed volume (cm^3) of the group's triangles from index i0 on, and its slope with
+   the level, -sum(area / |gradient|) (surface_volume.c). */
+double lava_surface_group_volume(const lava_surface *s, uint32_t i0, double *slope);
+
+/* The level blob `id` was drawn at in the last call, or 0 when it was not (surface_volume.c). */
+float lava_surface_level_recall(const lava_surface *s, uint32_t id);
+
+/* Keeps blob `id`'s level for the next call; -1 when out of memory (surface_volume.c). */
+int lava_surface_level_keep(lava_surface *s, uint32_t id, float level);
+
+/* Makes the levels kept in this call the ones the next call recalls (surface_volume.c). */
+void lava_surface_level_turn(lava_surface *s);
 
 /* Walks from ball bi's centre to the surface and floods it from there (surface_march.c). */
 void lava_surface_seed(lava_surface *s, uint32_t bi, float extent);

@@ -100,6 +100,7 @@ static uint32_t surf_edge_vertex(lava_surface *s, int e, const surf_ref pc[8])
     float f = s->level + ya + t * (sa + t * (c2 + t * c3));
     float n[3] = {-g[0], -g[1], -g[2]};
     float len = sqrtf(surf_dot(n, n));
+    float grad_len = isfinite(len) ? len : 0.0f;
     if (!(len > 1e-20f) || !isfinite(len)) {
         /* Flat field (a saddle exactly on the lattice): fall back to the edge, inside to out. */
         float sgn = ya > 0.0f ? 1.0f : -1.0f;
@@ -113,6 +114,17 @@ static uint32_t surf_edge_vertex(lava_surface *s, int e, const surf_ref pc[8])
     n[2] *= inv;
     float temp = f > 0.0f ? surf_temperature(tsum / f) : 0.0f;
     uint32_t idx = lava_geometry_push_vertex(s->out, x, n, temp);
+    if (s->ball_volume > 0.0) {
+        /* The volume's slope with the level needs each vertex's gradient length. */
+        size_t at = (size_t)(idx - s->group_v0);
+        void *p = s->grad_len;
+        if (surf_grow(&p, &s->grad_len_cap, at + 1, sizeof(float)) != 0) {
+            surf_fail_oom(s);
+        } else {
+            s->grad_len = p;
+            s->grad_len[at] = grad_len;
+        }
+    }
     *slot = idx;
     s->rep.vertices++;
     return idx;

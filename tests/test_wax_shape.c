@@ -1,0 +1,239 @@
+/* The wax as the program draws it (src/session.c's surface options, src/surface.c): each blob
+   encloses its own wax's volume, a blob at rest is as smooth as an ellipsoid, a small drop is
+   round, and the default lamp's blobs keep their volumes frame after frame. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lavalamp/prng.h"
+#include "session.h"
+#include "shape.h"
+#include "stepper.h"
+#include "surface.h"
+
+/* The particles backend's default lamp: 1500 particles in astro's wax, spacing h, each
+   reported as a ball of support 2.2 h (backends/particles/sim.h). */
+#define SPACING 0.53
+#define SUPPORT (2.2 * SPACING)
+
+/* A blob at rest: particles on a face-centred cubic lattice (as relaxed wax packs) at number
+   density 1 / h^3, inside a sphere of `radius` at `centre`, each nudged by up to 0.1 h (the
+   disorder of settled wax). Returns the count. */
+static uint32_t resting_blob(lava_ball *out, uint32_t max, double radius, const double c[3],
+                             uint64_t seed)
+{
+    const double a = cbrt(4.0) * SPACING; /* the cube of an fcc cell holds 4 particles */
+    static const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+    lava_prng rng;
+    lava_prng_seed(&rng, seed);
+    uint32_t n = 0;
+    int span = (int)(radius / a) + 2;
+    for (int i = -span; i <= span; i++)
+        for (int j = -span; j <= span; j++)
+            for (int k = -span; k <= span; k++)
+                for (int b = 0; b < 4 && n < max; b++) {
+                    double p[3] = {(i + basis[b][0]) * a, (j + basis[b][1]) * a,
+                                   (k + basis[b][2]) * a};
+                    if (p[0] * p[0] + p[1] * p[1] + p[2] * p[2] > radius * radius)
+                        continue;
+                    for (int q = 0; q < 3; q++)
+                        p[q] += c[q] + 0.1 * SPACING * (2.0 * lava_prng_uniform(&rng) - 1.0);
+                    out[n++] = (lava_ball){(float)p[0], (float)p[1], (float)p[2],
+                                           (float)SUPPORT, 0.5f};
+                }
+    return n;
+}
+
+/* The session's surface options for balls of wax h^3 each at the default 600x900 view's
+   cell. */
+static lava_surface_options wax_options(void)
+{
+    lava_surface_options o = lava_surface_options_default();
+    o.cell_size = 0.49;
+    o.support_scale = LAVA_SESSION_WAX_SUPPORT;
+    o.ball_volume = SPACING * SPACING * SPACING;
+    return o;
+}
+
+/* Measures the one piece `g` holds. */
+static void measure_one(const lava_geometry *g, lava_shape *sh)
+{
+    uint32_t *piece = malloc((g->index_count / 3 + 1) * sizeof *piece);
+    uint32_t *scratch = malloc((2 * (size_t)g->vertex_count + 1) * sizeof *scratch);
+    assert_non_null(piece);
+    assert_non_null(scratch);
+    assert_int_equal(lava_shape_pieces(g->indices, g->index_count, g->vertex_count, piece,
+                                       scratch), 1);
+    assert_int_equal(lava_shape_measure(g->vertices, g->indices, g->index_count, piece, 0, sh),
+                     0);
+    free(piece);
+    free(scratch);
+}
+
+/* A blob settled mid-bottle is smooth: its surface strays from its moment ellipsoid by under
+   1% of its mean radius, and encloses its wax to 5%. The same particles drawn as one bump
+   each (the field of the balls as reported) stray several times as far and enclose twice
+   the wax: what the wide support and the solved level take away. */
+static void test_resting_blob_is_smooth_and_true_to_volume(void **state)
+{
+    (void)state;
+    enum { MAX = 4096 };
+    lava_ball *balls = malloc(MAX * sizeof *balls);
+    assert_non_null(balls);
+    const double centre[3] = {0.3, 20.0, -0.2};
+    uint32_t n = resting_blob(balls, MAX, 2.5, centre, 7);
+    assert_true(n > 200);
+    lava_metaball_group grp = {balls, n, 1};
+    lava_surface *s = lava_surface_create();
+    lava_geometry g;
+    memset(&g, 0, sizeof g);
+    lava_surface_options o = wax_options();
+    lava_surface_report rep;
+    assert_int_equal(lava_surface_build(s, &grp, 1, &o, &g, &rep), 0);
+    assert_int_equal(rep.groups_volume_true, 1);
+    lava_shape sh;
+    measure_one(&g, &sh);
+    double wax = n * o.ball_volume;
+    assert_true(fabs(sh.volume / wax - 1.0) < 0.05);
+    double smooth = sh.rms / sh.mean_radius;
+    assert_true(smooth < 0.01);
+
+    lava_surface_options bumps = lava_surface_options_default();
+    bumps.cell_size = o.cell_size;
+    assert_int_equal(lava_surface_build(s, &grp, 1, &bumps, &g, &rep), 0);
+    lava_shape raw;
+    measure_one(&g, &raw);
+    print_message("resting blob of %u particles: surface %.2f%% of its mean radius from its "
+                  "ellipsoid, %.3f of its wax (one bump each: %.2f%%, %.3f)\n", n,
+                  100.0 * smooth, sh.volume / wax, 100.0 * raw.rms / raw.mean_radius,
+                  raw.volume / wax);
+    assert_true(raw.volume / wax > 1.5);
+    assert_true(raw.rms / raw.mean_radius > 2.0 * smooth);
+
+    lava_geometry_free(&g);
+    lava_surface_destroy(s);
+    free(balls);
+}
+
+/* Drops of one, two and five particles are round and hold their wax: the widened support
+   would otherwise draw each particle as a ball 2.4 supports wide. */
+static void test_small_drops_hold_their_wax(void **state)
+{
+    (void)state;
+    lava_surface *s = lava_surface_create();
+    lava_geometry g;
+    memset(&g, 0, sizeof g);
+    lava_surface_options o = wax_options();
+    const uint32_t sizes[] = {1, 2, 5};
+    for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++) {
+        lava_ball balls[5];
+        for (uint32_t k = 0; k < sizes[i]; k++)
+            balls[k] = (lava_ball){(float)(0.6 * SPACING * (k % 2)),
+                                   (float)(15.0 + 0.6 * SPACING * (k / 2)), 0.0f,
+                                   (float)SUPPORT, 0.3f};
+        lava_metaball_group grp = {balls, sizes[i], 10 + (uint32_t)i};
+        lava_surface_report rep;
+        assert_int_equal(lava_surface_build(s, &grp, 1, &o, &g, &rep), 0);
+        lava_shape sh;
+        measure_one(&g, &sh);
+        double wax = sizes[i] * o.ball_volume;
+        assert_true(fabs(sh.volume / wax - 1.0) < 0.05);
+        assert_true(sh.height / sh.width < 1.5 && sh.height / sh.width > 0.67);
+        assert_true(rep.cell_size <= o.cell_size);
+    }
+    lava_geometry_free(&g);
+    lava_surface_destroy(s);
+}
+
+/* A blob's level is kept from call to call: the next frame of a barely moved blob needs one
+   pass, not a new solve. */
+static void test_kept_level_needs_one_pass(void **state)
+{
+    (void)state;
+    enum { MAX = 4096 };
+    lava_ball *balls = malloc(MAX * sizeof *balls);
+    assert_non_null(balls);
+    const double centre[3] = {0.0, 12.0, 0.0};
+    uint32_t n = resting_blob(balls, MAX, 2.0, centre, 3);
+    lava_metaball_group grp = {balls, n, 4};
+    lava_surface *s = lava_surface_create();
+    lava_geometry g;
+    memset(&g, 0, sizeof g);
+    lava_surface_options o = wax_options();
+    lava_surface_report first, next;
+    assert_int_equal(lava_surface_build(s, &grp, 1, &o, &g, &first), 0);
+    assert_true(first.passes >= 1);
+    for (uint32_t i = 0; i < n; i++)
+        balls[i].y += 0.02f; /* rising a little */
+    assert_int_equal(lava_surface_build(s, &grp, 1, &o, &g, &next), 0);
+    assert_int_equal(next.passes, 1);
+    assert_true(next.volume_error_max < 0.03);
+    lava_geometry_free(&g);
+    lava_surface_destroy(s);
+    free(balls);
+}
+
+/* The default lamp, as the program makes its frames: after 20 simulated seconds every blob
+   is drawn at its wax's volume, and so is the whole lamp. */
+static void test_default_lamp_keeps_its_volume(void **state)
+{
+    (void)state;
+    lava_session s;
+    lava_session_config cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.quality = LAVA_QUALITY_BACKEND_DEFAULT;
+    cfg.seed = 1;
+    char err[4096];
+    if (lava_session_open(&s, &cfg, "astro", "particles", err, sizeof err) != 0)
+        fail_msg("%s", err);
+    lava_camera cam;
+    lava_session_camera(&s, 600, 900, &cam);
+    lava_demand d;
+    lava_session_view_demand(&s, &cam, 600, 900, 30.0, &d);
+    d.wants = LAVA_WANT_SURFACE;
+    lava_surface *fresh = lava_surface_create();
+    lava_geometry g;
+    memset(&g, 0, sizeof g);
+    int planar = 0;
+    for (int frame = 1; frame <= 600; frame++) {
+        for (int i = 0; i < (int)lround(1.0 / 30.0 / LAVA_PHYSICS_STEP); i++)
+            lava_session_step(&s, LAVA_PHYSICS_STEP);
+        lava_session_make_view_frame(&s, &cam, &planar, 600, 900, 30.0, &d, 1.0);
+    }
+    lava_surface_options so;
+    lava_surface_report rep;
+    lava_session_wax_into(&s, fresh, &d, 1.0, &g, &so, &rep);
+    assert_true(rep.groups_surfaced > 0);
+    assert_int_equal(rep.groups_volume_true, rep.groups_surfaced);
+    assert_true(rep.volume_error_max < 0.05);
+    lava_shape sh;
+    double total = 0;
+    uint32_t *piece = malloc((g.index_count / 3 + 1) * sizeof *piece);
+    uint32_t *scratch = malloc((2 * (size_t)g.vertex_count + 1) * sizeof *scratch);
+    uint32_t pieces = lava_shape_pieces(g.indices, g.index_count, g.vertex_count, piece, scratch);
+    for (uint32_t p = 0; p < pieces; p++)
+        if (lava_shape_measure(g.vertices, g.indices, g.index_count, piece, p, &sh) == 0)
+            total += sh.volume;
+    assert_true(fabs(total / s.lamp.wax_volume - 1.0) < 0.05);
+    free(piece);
+    free(scratch);
+    lava_geometry_free(&g);
+    lava_surface_destroy(fresh);
+    lava_session_close(&s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_resting_blob_is_smooth_and_true_to_volume),
+        cmocka_unit_test(test_small_drops_hold_their_wax),
+        cmocka_unit_test(test_kept_level_needs_one_pass),
+        cmocka_unit_test(test_default_lamp_keeps_its_volume),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -47,6 +47,8 @@ void lava_surface_destroy(lava_surface *s)
     free(s->bt);
     free(s->bw);
     free(s->tmp_w);
+    free(s->bseed);
+    free(s->tmp_seed);
     free(s->node_acc);
     free(s->tmp);
     free(s->tmp_bucket);
@@ -184,6 +186,30 @@ static int surf_group_closed(const lava_surface *s, uint32_t v0)
     return s->out->vertex_count > v0;
 }
 
+/* The group's field at its heaviest balls' centres, the most of it: its interior level
+   (at most SURF_PEAK_PROBES of them, evaluated directly, so no interior brick is filled). */
+#define SURF_PEAK_PROBES 32
+static float surf_group_peak(const lava_surface *s)
+{
+    uint32_t n = s->ball_count;
+    float heaviest = 0.0f;
+    uint32_t heavy = 0;
+    for (uint32_t i = 0; i < n; i++)
+        heaviest = s->bw[i] > heaviest ? s->bw[i] : heaviest;
+    for (uint32_t i = 0; i < n; i++)
+        heavy += s->bw[i] >= 0.75f * heaviest;
+    uint32_t stride = heavy > SURF_PEAK_PROBES ? heavy / SURF_PEAK_PROBES : 1, seen = 0;
+    float peak = 0.0f;
+    for (uint32_t i = 0; i < n; i++) {
+        if (!(s->bw[i] >= 0.75f * heaviest) || seen++ % stride != 0)
+            continue;
+        const float p[3] = {s->bx[i], s->by[i], s->bz[i]};
+        float f = lava_surface_field_at(s, p);
+        peak = f > peak ? f : peak;
+    }
+    return peak;
+}
+
 /* Newton passes over one group before its volume counts as its wax's: a blob seen last call
    starts at its kept level and is redone only when that is off by more than the first of
    these; a new one is solved to the second. */
@@ -233,14 +259,7 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
     double level = thr / w, kept = 0.0, tolerance = SURF_VOLUME_NEW_TOLERANCE;
     int solve = 0;
     if (volume_true) {
-        /* The field at the balls' centres (bricks the seeds' walks start in anyway). */
-        s->peak = 0.0f;
-        for (uint32_t i = 0; i < (uint32_t)n && !s->stop; i++) {
-            float f = surf_corner(s, (int)floorf(s->bx[i] / s->h + 0.5f),
-                                  (int)floorf(s->by[i] / s->h + 0.5f),
-                                  (int)floorf(s->bz[i] / s->h + 0.5f));
-            s->peak = f > s->peak ? f : s->peak;
-        }
+        s->peak = surf_group_peak(s);
         kept = lava_surface_level_recall(s, g->blob_id);
         if (bridge) {
             /* The higher of the pair's levels keeps the bridge inside both surfaces until

@@ -73,8 +73,8 @@ typedef struct lava_surface_options {
     double time;                 /* this call's time, seconds (simulated time suits) */
     /* Wax as smooth and as big as the wax (both 0 = off: the field as above).
        support_scale in [1, LAVA_SURFACE_MAX_SUPPORT_SCALE] draws every ball's support that
-       much wider; above 1 a group's balls are first gathered onto lattice nodes a third of
-       the widened support apart (each ball shared by trilinear weights among its eight
+       much wider; above 1 a group's balls are first gathered onto lattice nodes half the
+       widened support apart (each ball shared by trilinear weights among its eight
        nearest, so the field moves continuously with the balls), for less splatting. A
        support wider than the spacing of the balls averages them: the surface is that of
        the wax, not of each ball in it. ball_volume > 0 is the wax each ball stands for

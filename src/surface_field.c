@@ -25,6 +25,13 @@ static int surf_reserve_balls(lava_surface *s, uint32_t n)
     while (cap < n)
         cap = cap > UINT32_MAX / 2 ? n : cap * 2;
     float **fs[8] = {&s->bx, &s->by, &s->bz, &s->br2, &s->binv, &s->bt, &s->bw, &s->tmp_w};
+    int8_t **ds[2] = {&s->bseed, &s->tmp_seed};
+    for (int i = 0; i < 2; i++) {
+        int8_t *q = realloc(*ds[i], (size_t)cap);
+        if (!q)
+            return -1;
+        *ds[i] = q;
+    }
     for (int i = 0; i < 8; i++) {
         float *q = realloc(*fs[i], (size_t)cap * sizeof(float));
         if (!q)
@@ -43,11 +50,13 @@ static int surf_reserve_balls(lava_surface *s, uint32_t n)
     return 0;
 }
 
-/* Sorts balls src[0, n) (centres within lo..hi, largest radius rmax; weights w, NULL = 1)
-   into a uniform bucket grid (bucket = rmax, dimensions capped linear in n) by counting
-   sort, into the structure of arrays the splat reads. -1 when out of memory. */
-static int surf_bucket(lava_surface *s, const lava_ball *src, const float *w, uint32_t n,
-                       const float lo[3], const float hi[3], float rmax)
+/* Sorts balls src[0, n) (centres within lo..hi, largest radius rmax; weights w, NULL = 1;
+   seed directions seed, NULL = every ball seeds the nearest way) into a uniform bucket grid
+   (bucket = rmax, dimensions capped linear in n) by counting sort, into the structure of
+   arrays the splat and the seeds read. -1 when out of memory. */
+static int surf_bucket(lava_surface *s, const lava_ball *src, const float *w,
+                       const int8_t *seed, uint32_t n, const float lo[3], const float hi[3],
+                       float rmax)
 {
     float bs = rmax;
     uint64_t limit = 8ull * n + 64;
@@ -111,6 +120,7 @@ static int surf_bucket(lava_surface *s, const lava_ball *src, const float *w, ui
         s->binv[j] = 1.0f / s->br2[j];
         s->bt[j] = b->temperature;
         s->bw[j] = w ? w[i] : 1.0f;
+        s->bseed[j] = seed ? seed[i] : SURF_SEED_NEAREST;
     }
     for (size_t b = nb; b > 0; b--)
         start[b] = start[b - 1];
@@ -121,11 +131,14 @@ static int surf_bucket(lava_surface *s, const lava_ball *src, const float *w, ui
 /* Gathers the loaded balls onto the nodes of a lattice `cell` wide, each ball shared among
    its eight nearest nodes by trilinear weights (cloud in cell); a node becomes one ball of
    the summed weight at the weighted mean of its balls' centres and temperatures, with
-   support `radius`. The weights move continuously with the balls, so the field does too (no
-   ball ever hops from one cluster to another), and the centres are the balls' own, so the
-   lattice leaves no imprint. Under a support three nodes wide the field is the balls' but
-   for ripples far finer than the support, for half the splatting or less. Writes s->tmp and s->tmp_w and their box; returns the node count, or -1 when
-   the lattice would be too large for the group (then nothing is merged) or out of memory. */
+   support `radius`, and seeds a walk if it lies at the wax's edge. The weights move
+   continuously with the balls, so the field does too (no ball ever hops from one cluster
+   to another), and the centres are the balls' own, so the lattice leaves no imprint. The
+   splat's cost goes with the nodes per support cubed, not with the support: at two nodes a
+   support a resting blob is as smooth as at three (0.67% of its radius from its ellipsoid,
+   tests/test_wax_shape.c) and the surface costs 0.6 of it (2.4 against 3.9 ms a frame of the default lamp at 60 s). Writes s->tmp, s->tmp_w and
+   s->tmp_seed and their box; returns the node count, or -1 when the lattice would be too
+   large for the group (then nothing is merged) or out of memory. */
 static int64_t surf_cluster(lava_surface *s, float cell, float radius, float lo[3], float hi[3])
 {
     const uint32_t n = s->ball_count;
@@ -174,10 +187,29 @@ static int64_t surf_cluster(lava_surface *s, float cell, float radius, float lo[
         hi[k] = -INFINITY;
     }
     uint32_t nc = 0;
+    const size_t step[3] = {(size_t)dim[1] * dim[2], (size_t)dim[2], 1};
     for (size_t q = 0; q < nodes; q++) {
         const double *a = &acc[q * 5];
-        if (!(a[0] > 1e-4))
+        if (!(a[0] > SURF_NODE_MIN_WEIGHT))
             continue; /* a ball barely reaching this node: its weight lives on the others */
+        /* Only a node beside an empty one is at the wax's edge: it seeds a walk that way,
+           out to the surface; walks from inside would fill the bricks of the wax's interior,
+           which the surface never passes through. The lattice's outer layer is always
+           empty (balls reach one node beyond their own cell at most). */
+        int8_t seed = SURF_SEED_NONE;
+        size_t ix = q / step[0], iy = q / step[1] % (size_t)dim[1], iz = q % (size_t)dim[2];
+        const size_t at[3] = {ix, iy, iz};
+        for (int axis = 0; axis < 3 && seed == SURF_SEED_NONE; axis++)
+            for (int dir = -1; dir <= 1; dir += 2) {
+                size_t c = at[axis];
+                int edge = dir < 0 ? c == 0 : c + 1 >= (size_t)dim[axis];
+                if (edge || !(acc[(dir < 0 ? q - step[axis] : q + step[axis]) * 5] >
+                              SURF_NODE_MIN_WEIGHT)) {
+                    seed = (int8_t)(1 + axis * 2 + (dir > 0));
+                    break;
+                }
+            }
+        s->tmp_seed[nc] = seed;
         if (nc == s->ball_cap)
             break; /* cannot happen: a node holds at least 1e-4 of a ball, 8 nodes a ball */
         lava_ball *t = &s->tmp[nc];
@@ -236,7 +268,7 @@ int64_t lava_surface_load_group(lava_surface *s, const lava_metaball_group *g, d
         return 0;
     for (int k = 0; k < 3; k++)
         centroid[k] = (float)(sum[k] / n);
-    if (surf_bucket(s, s->tmp, NULL, n, lo, hi, rmax) != 0)
+    if (surf_bucket(s, s->tmp, NULL, NULL, n, lo, hi, rmax) != 0)
         return -1;
     if (scale > 1.0f) {
         /* Wider supports: merged onto a lattice when that is smaller, else widened as they
@@ -244,7 +276,9 @@ int64_t lava_surface_load_group(lava_surface *s, const lava_metaball_group *g, d
         float wide = rmax * scale;
         int64_t nc = surf_cluster(s, wide / SURF_CLUSTERS_PER_SUPPORT, wide, lo, hi);
         if (nc > 0 && nc < n)
-            return surf_bucket(s, s->tmp, s->tmp_w, (uint32_t)nc, lo, hi, wide) != 0 ? -1 : nc;
+            return surf_bucket(s, s->tmp, s->tmp_w, s->tmp_seed, (uint32_t)nc, lo, hi, wide) != 0
+                       ? -1
+                       : nc;
         for (uint32_t i = 0; i < n; i++) {
             lava_ball *t = &s->tmp[i];
             *t = (lava_ball){s->bx[i], s->by[i], s->bz[i], wide, s->bt[i]};
@@ -255,7 +289,7 @@ int64_t lava_surface_load_group(lava_surface *s, const lava_metaball_group *g, d
                 hi[k] = i == 0 || c[k] > hi[k] ? c[k] : hi[k];
             }
         }
-        if (surf_bucket(s, s->tmp, s->tmp_w, n, lo, hi, wide) != 0)
+        if (surf_bucket(s, s->tmp, s->tmp_w, NULL, n, lo, hi, wide) != 0)
             return -1;
     }
     return n;
@@ -503,4 +537,18 @@ surf_brick *lava_surface_brick_at(lava_surface *s, int i, int j, int k)
     s->last_key = key;
     s->last = b;
     return b;
+}
+
+float lava_surface_field_at(const lava_surface *s, const float p[3])
+{
+    float sum = 0.0f;
+    SURF_FOR_RUNS(s, p, p, r0, r1, {
+        for (uint32_t m = r0; m < r1; m++) {
+            float dx = p[0] - s->bx[m], dy = p[1] - s->by[m], dz = p[2] - s->bz[m];
+            float a = 1.0f - (dx * dx + dy * dy + dz * dz) * s->binv[m];
+            if (a > 0.0f)
+                sum += a * a * a * s->bw[m];
+        }
+    });
+    return sum;
 }

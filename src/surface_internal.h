@@ -95,7 +95,13 @@ static inline void surf_table_claim(surf_table *t, surf_slot *sl, uint32_t gen, 
 #define SURF_CELLS_PER_BRICK 256
 /* Lattice nodes the balls are gathered onto across one widened support
    (options.support_scale; surface_field.c, surf_cluster). */
-#define SURF_CLUSTERS_PER_SUPPORT 3.0f
+#define SURF_CLUSTERS_PER_SUPPORT 2.0f
+/* A lattice node lighter than this (in balls) is left empty. */
+#define SURF_NODE_MIN_WEIGHT 1e-4
+/* Seed walks: none (a node inside the wax), towards the group box's nearest face (every
+   ball when nothing is known), or 1 + 2 * axis + (towards +axis). */
+#define SURF_SEED_NONE 0
+#define SURF_SEED_NEAREST (-1)
 /* With ball_volume, no group is drawn with cells coarser than its radius over this. */
 #define SURF_CELLS_PER_RADIUS 3.0
 #define SURF_MIN_BRICKS 64
@@ -161,8 +167,10 @@ struct lava_surface {
 
     /* Current group's balls, sorted by bucket, structure of arrays. */
     float *bx, *by, *bz, *br2, *binv, *bt, *bw; /* bw: weight (balls in a cluster) */
+    int8_t *bseed;      /* SURF_SEED_*: whether and which way each ball's seed walks */
     lava_ball *tmp;
     float *tmp_w;
+    int8_t *tmp_seed;
     double *node_acc;   /* the lattice the balls are gathered onto (5 sums per node) */
     size_t node_cap;
     uint32_t *tmp_bucket;
@@ -271,6 +279,9 @@ int lava_surface_level_keep(lava_surface *s, uint32_t id, float level);
 
 /* Makes the levels kept in this call the ones the next call recalls (surface_volume.c). */
 void lava_surface_level_turn(lava_surface *s);
+
+/* The loaded group's field at p, by the bucket grid (surface_field.c). */
+float lava_surface_field_at(const lava_surface *s, const float p[3]);
 
 /* Walks from ball bi's centre to the surface and floods it from there (surface_march.c). */
 void lava_surface_seed(lava_surface *s, uint32_t bi, float extent);

@@ -367,11 +367,19 @@ static void surf_flood(lava_surface *s, int i, int j, int k)
 void lava_surface_seed(lava_surface *s, uint32_t bi, float extent)
 {
     float c[3] = {s->bx[bi], s->by[bi], s->bz[bi]};
+    int8_t way = s->bseed[bi];
+    if (way == SURF_SEED_NONE)
+        return;
     /* Towards the nearest face of the group's box: the surface is usually nearest that way
-       (a flat pool is left through its top, not across its width), so walks stay short. */
+       (a flat pool is left through its top, not across its width), so walks stay short. A
+       node at the wax's edge goes out past its empty neighbour instead. */
     int axis = 0, dir = 1;
-    float best = INFINITY;
-    for (int a = 0; a < 3; a++) {
+    float best = way == SURF_SEED_NEAREST ? INFINITY : -INFINITY;
+    if (way != SURF_SEED_NEAREST) {
+        axis = (way - 1) / 2;
+        dir = (way - 1) % 2 ? 1 : -1;
+    }
+    for (int a = 0; a < 3 && way == SURF_SEED_NEAREST; a++) {
         float dlo = c[a] - s->lo[a], dhi = s->hi[a] - c[a];
         if (dlo < best) {
             best = dlo;

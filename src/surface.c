@@ -49,6 +49,11 @@ void lava_surface_destroy(lava_surface *s)
     free(s->tmp_w);
     free(s->bseed);
     free(s->tmp_seed);
+    void *store[] = {s->pre_balls, s->pre_w, s->pre_seed, s->pre_first, s->pre_count,
+                     s->pre_group_balls, s->pre_box, s->pre_level, s->pre_rmax,
+                     s->mix_partner_of};
+    for (size_t i = 0; i < sizeof store / sizeof store[0]; i++)
+        free(store[i]);
     free(s->node_acc);
     free(s->tmp);
     free(s->tmp_bucket);
@@ -217,24 +222,186 @@ static float surf_group_peak(const lava_surface *s)
 #define SURF_VOLUME_NEW_TOLERANCE 0.01
 #define SURF_VOLUME_MAX_PASSES 4
 
-/* Surfaces one group of weight w in (0, 1] whose balls may reach the rows [y_lo, y_hi]
-   (partner: for a blending bridge, the blob_id of the blob it joins g's to, else
-   UINT32_MAX); -1 when out of memory. */
-static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, double thr,
-                      double y_lo, double y_hi, uint32_t partner)
+/* The level (before the group's weight divides it) a group starts its passes at: its blob's
+   level from the last call (tolerance then SURF_VOLUME_KEPT_TOLERANCE), else a guess from
+   the loaded group's peak (s->peak). A bridge takes the higher of its pair's. */
+static double surf_first_level(const lava_surface *s, const lava_metaball_group *g, double thr,
+                               uint32_t partner, double radius, double *tolerance)
 {
-    float centroid[3];
-    uint32_t bad;
-    int64_t n = lava_surface_load_group(s, g, y_lo, y_hi, centroid, &bad);
-    if (n < 0) {
-        surf_fail_oom(s);
-        return -1;
+    double kept = lava_surface_level_recall(s, g->blob_id);
+    if (partner != UINT32_MAX) {
+        /* The higher of the pair's levels keeps the bridge inside both surfaces until its
+           weight makes it their joint surface. */
+        double other = lava_surface_level_recall(s, partner);
+        kept = other > kept ? other : kept;
     }
-    s->rep.balls_skipped += bad;
-    if (n == 0) {
-        s->rep.groups_skipped++;
+    *tolerance = SURF_VOLUME_NEW_TOLERANCE;
+    if (kept > 0.0) {
+        *tolerance = SURF_VOLUME_KEPT_TOLERANCE;
+        return kept;
+    }
+    /* A blob much smaller than the support is one ball's field, whose level at the blob's
+       radius r is (1 - r^2/R^2)^3 of its peak; a large one's edge is where the field is
+       about half its interior's (threshold's default 0.5). */
+    double a = 1.0 - radius * radius / ((double)s->rmax * s->rmax);
+    double lone = a > 0.0 ? a * a * a : 0.0;
+    return (lone > thr ? lone : thr) * s->peak;
+}
+
+/* Room for a contact call's store of `total` groups; -1 when out of memory. */
+static int surf_reserve_groups(lava_surface *s, uint32_t total)
+{
+    if (total <= s->pre_group_cap)
         return 0;
+    size_t cap = s->pre_group_cap ? s->pre_group_cap : 16;
+    while (cap < total)
+        cap *= 2;
+    uint32_t **u[4] = {&s->pre_first, &s->pre_count, &s->pre_group_balls, &s->mix_partner_of};
+    for (int i = 0; i < 4; i++) {
+        uint32_t *q = realloc(*u[i], cap * sizeof **u[i]);
+        if (!q)
+            return -1;
+        *u[i] = q;
     }
+    float *box = realloc(s->pre_box, cap * 9 * sizeof *box);
+    if (!box)
+        return -1;
+    s->pre_box = box;
+    float **f[2] = {&s->pre_level, &s->pre_rmax};
+    for (int i = 0; i < 2; i++) {
+        float *q = realloc(*f[i], cap * sizeof **f[i]);
+        if (!q)
+            return -1;
+        *f[i] = q;
+    }
+    s->pre_group_cap = cap;
+    return 0;
+}
+
+/* Whether blobs a and b (bridge: either is a blending bridge) may press on each other: not
+   a bridge, not the same blob, not a pair being blended into one or out of one. */
+static int surf_may_touch(const lava_surface *s, uint32_t a, uint32_t b, int a_bridge,
+                          int b_bridge)
+{
+    if (a_bridge || b_bridge || a == b)
+        return 0;
+    for (uint32_t f = 0; f < s->fade_count; f++) {
+        uint32_t x = s->fade[f].big, y = s->fade[f].small;
+        if ((x == a && y == b) || (x == b && y == a))
+            return 0;
+    }
+    return 1;
+}
+
+/* Appends the loaded group's nodes (SoA [0, n), none for a skipped group) to the store as
+   group `gi`, with its level over its weight; -1 when out of memory. */
+static int surf_store_group(lava_surface *s, uint32_t gi, uint32_t n, const float centroid[3],
+                            double level)
+{
+    size_t at = 0;
+    if (gi > 0)
+        at = (size_t)s->pre_first[gi - 1] + s->pre_count[gi - 1];
+    void *p = s->pre_balls;
+    size_t cap = s->pre_cap;
+    if (surf_grow(&p, &cap, at + n + 1, sizeof *s->pre_balls) != 0)
+        return -1;
+    s->pre_balls = p;
+    p = s->pre_w;
+    size_t cap_w = s->pre_cap;
+    if (surf_grow(&p, &cap_w, at + n + 1, sizeof *s->pre_w) != 0)
+        return -1;
+    s->pre_w = p;
+    p = s->pre_seed;
+    if (surf_grow(&p, &s->pre_cap, at + n + 1, sizeof *s->pre_seed) != 0)
+        return -1;
+    s->pre_seed = p;
+    for (uint32_t i = 0; i < n; i++) {
+        s->pre_balls[at + i] = (lava_ball){s->bx[i], s->by[i], s->bz[i], sqrtf(s->br2[i]),
+                                           s->bt[i]};
+        s->pre_w[at + i] = s->bw[i];
+        s->pre_seed[at + i] = s->bseed[i];
+    }
+    s->pre_first[gi] = (uint32_t)at;
+    s->pre_count[gi] = n;
+    s->pre_group_balls[gi] = s->group_balls;
+    float *box = &s->pre_box[(size_t)gi * 9];
+    for (int k = 0; k < 3 && n > 0; k++) {
+        box[k] = s->lo[k];
+        box[3 + k] = s->hi[k];
+        box[6 + k] = centroid[k];
+    }
+    s->pre_level[gi] = (float)level;
+    s->pre_rmax[gi] = s->rmax;
+    return 0;
+}
+
+/* Loads group gi from the store, and after its nodes the other blobs' that may press on it
+   and reach its nodes' reach, each weighted over its own level. -1 when out of memory. */
+static int64_t surf_load_stored(lava_surface *s, uint32_t gi, uint32_t total,
+                                const lava_metaball_group *all, const uint32_t *partner,
+                                float centroid[3])
+{
+    uint32_t n = s->pre_count[gi], first = s->pre_first[gi];
+    size_t stored = (size_t)s->pre_first[total - 1] + s->pre_count[total - 1];
+    if (stored > UINT32_MAX - 1 || lava_surface_reserve_balls(s, (uint32_t)stored + 1) != 0)
+        return -1;
+    const float *box = &s->pre_box[(size_t)gi * 9];
+    if (lava_surface_load_nodes(s, s->pre_balls + first, s->pre_w + first,
+                                s->pre_seed + first, n, box, box + 3, s->pre_rmax[gi]) != 0)
+        return -1;
+    s->group_balls = s->pre_group_balls[gi];
+    for (int k = 0; k < 3; k++)
+        centroid[k] = box[6 + k];
+    uint32_t k = n, a = all[gi].blob_id;
+    float reach = s->pre_rmax[gi];
+    for (int c = 0; c < 3; c++) {
+        s->other_lo[c] = INFINITY;
+        s->other_hi[c] = -INFINITY;
+    }
+    s->other_rmax = 0.0f;
+    for (uint32_t o = 0; o < total; o++) {
+        if (o == gi || s->pre_count[o] == 0 ||
+            !surf_may_touch(s, a, all[o].blob_id, partner[gi] != UINT32_MAX,
+                            partner[o] != UINT32_MAX))
+            continue;
+        const float *ob = &s->pre_box[(size_t)o * 9];
+        float r = s->pre_rmax[o], gap = reach + r;
+        if (ob[0] > box[3] + gap || ob[3] < box[0] - gap || ob[1] > box[4] + gap ||
+            ob[4] < box[1] - gap || ob[2] > box[5] + gap || ob[5] < box[2] - gap)
+            continue;
+        float inv_level = s->pre_level[o] > 0.0f ? 1.0f / s->pre_level[o] : 0.0f;
+        for (uint32_t i = s->pre_first[o]; i < s->pre_first[o] + s->pre_count[o]; i++) {
+            const lava_ball *b = &s->pre_balls[i];
+            if (b->x > box[3] + gap || b->x < box[0] - gap || b->y > box[4] + gap ||
+                b->y < box[1] - gap || b->z > box[5] + gap || b->z < box[2] - gap)
+                continue;
+            s->bx[k] = b->x;
+            s->by[k] = b->y;
+            s->bz[k] = b->z;
+            s->br2[k] = b->radius * b->radius;
+            s->binv[k] = 1.0f / s->br2[k];
+            s->bt[k] = 0.0f;
+            s->bw[k] = s->pre_w[i] * inv_level;
+            s->bseed[k] = SURF_SEED_NONE;
+            const float q[3] = {b->x, b->y, b->z};
+            for (int c = 0; c < 3; c++) {
+                s->other_lo[c] = q[c] < s->other_lo[c] ? q[c] : s->other_lo[c];
+                s->other_hi[c] = q[c] > s->other_hi[c] ? q[c] : s->other_hi[c];
+            }
+            s->other_rmax = b->radius > s->other_rmax ? b->radius : s->other_rmax;
+            k++;
+        }
+    }
+    s->other_count = k - n;
+    return n;
+}
+
+/* Surfaces one loaded group (n balls or nodes about centroid, and s->other_count other
+   blobs' after them) of weight w in (0, 1] (partner: for a blending bridge, the blob_id of
+   the blob it joins g's to, else UINT32_MAX); -1 when out of memory. */
+static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, double thr,
+                      uint32_t partner, int64_t n, const float centroid[3])
+{
     s->rep.balls_used += s->group_balls;
     s->rep.groups_surfaced++;
     int volume_true = s->ball_volume > 0.0, bridge = partner != UINT32_MAX;
@@ -260,23 +427,7 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
     int solve = 0;
     if (volume_true) {
         s->peak = surf_group_peak(s);
-        kept = lava_surface_level_recall(s, g->blob_id);
-        if (bridge) {
-            /* The higher of the pair's levels keeps the bridge inside both surfaces until
-               its weight makes it their joint surface. */
-            double other = lava_surface_level_recall(s, partner);
-            kept = other > kept ? other : kept;
-        }
-        if (kept > 0.0) {
-            tolerance = SURF_VOLUME_KEPT_TOLERANCE;
-        } else {
-            /* A blob much smaller than the support is one ball's field, whose level at the
-               blob's radius r is (1 - r^2/R^2)^3 of its peak; a large one's edge is where
-               the field is about half its interior's (threshold's default 0.5). */
-            double a = 1.0 - radius * radius / ((double)s->rmax * s->rmax);
-            double lone = a > 0.0 ? a * a * a : 0.0;
-            kept = (lone > thr ? lone : thr) * s->peak;
-        }
+        kept = surf_first_level(s, g, thr, partner, radius, &tolerance);
         level = kept / w;
         solve = !bridge && w >= 1.0;
     }
@@ -285,6 +436,8 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
         uint32_t vertices = s->rep.vertices, triangles = s->rep.triangles;
         s->level = (float)level;
         s->group_v0 = v0;
+        if (s->other_count)
+            lava_surface_contact_relevel(s); /* bricks of an earlier pass */
         for (uint32_t i = 0; i < (uint32_t)n && !s->stop; i++)
             lava_surface_seed(s, i, 2.0f * extent);
         lava_surface_settle(s, v0, i0);
@@ -355,24 +508,77 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
         s->have_prev = 0;
     }
 
-    for (uint32_t gi = 0; all && gi < total && !s->stop; gi++) {
-        const lava_metaball_group *g = &all[gi];
-        double w = 1.0;
-        if (weights) {
-            w = weights[gi];
-            if (!(w >= 0.0 && w <= 1.0)) {
-                w = isnan(w) ? 1.0 : surf_clamp(w, 0.0, 1.0);
-                r->flags |= LAVA_SURFACE_OPTIONS_CLAMPED;
-            }
-        }
-        if (!g->balls || g->ball_count == 0 || w <= 0.0 || s->j_min > s->j_max) {
-            r->groups_skipped++;
-            continue;
-        }
-        uint32_t partner = blending && all == s->mix_groups ? s->mix_partner[gi] : UINT32_MAX;
-        if (surf_group(s, g, w, thr, y0 - cell, y1 + cell, partner) != 0)
-            break;
+    /* With ball_volume, blobs press on each other: every group is loaded first, so that
+       each can be surfaced against the others near it. */
+    int contact = s->ball_volume > 0.0 && all && total > 1;
+    if (contact && surf_reserve_groups(s, total) != 0) {
+        r->flags |= LAVA_SURFACE_OUT_OF_MEMORY;
+        contact = 0;
     }
+    for (int phase = contact ? 0 : 1; phase < 2; phase++)
+        for (uint32_t gi = 0; all && gi < total && !s->stop; gi++) {
+            const lava_metaball_group *g = &all[gi];
+            double w = 1.0;
+            if (weights) {
+                w = weights[gi];
+                if (!(w >= 0.0 && w <= 1.0)) {
+                    w = isnan(w) ? 1.0 : surf_clamp(w, 0.0, 1.0);
+                    if (phase == 1)
+                        r->flags |= LAVA_SURFACE_OPTIONS_CLAMPED;
+                }
+            }
+            uint32_t partner =
+                blending && all == s->mix_groups ? s->mix_partner[gi] : UINT32_MAX;
+            float centroid[3];
+            int64_t n;
+            if (phase == 1 && contact) {
+                if (s->pre_count[gi] == 0)
+                    continue; /* skipped and counted when loading */
+                n = surf_load_stored(s, gi, total, all, s->mix_partner_of, centroid);
+            } else {
+                if (!g->balls || g->ball_count == 0 || w <= 0.0 || s->j_min > s->j_max) {
+                    r->groups_skipped++;
+                    if (phase == 0 && surf_store_group(s, gi, 0, NULL, 0.0) != 0) {
+                        surf_fail_oom(s);
+                        break;
+                    }
+                    continue;
+                }
+                uint32_t bad;
+                surf_set_cell(s, cell);
+                n = lava_surface_load_group(s, g, y0 - cell, y1 + cell, centroid, &bad);
+                r->balls_skipped += bad;
+                if (n == 0)
+                    r->groups_skipped++;
+            }
+            if (n < 0) {
+                surf_fail_oom(s);
+                break;
+            }
+            if (phase == 0) {
+                double tolerance, level = 0.0;
+                if (n > 0) {
+                    s->peak = surf_group_peak(s);
+                    double radius = cbrt((double)s->group_balls * s->ball_volume * 3.0 /
+                                         (4.0 * M_PI));
+                    level = surf_first_level(s, g, thr, partner, radius, &tolerance) / w;
+                }
+                s->mix_partner_of[gi] = partner;
+                if (surf_store_group(s, gi, (uint32_t)n, centroid, level) != 0) {
+                    surf_fail_oom(s);
+                    break;
+                }
+                continue;
+            }
+            if (n == 0)
+                continue;
+            if (!contact)
+                s->other_count = 0;
+            if (surf_group(s, g, w, thr, partner, n, centroid) != 0)
+                break;
+            if (contact)
+                s->pre_level[gi] = s->level; /* the groups after see it as drawn */
+        }
     if (s->ball_volume > 0.0)
         lava_surface_level_turn(s);
     if (blending && lava_surface_blend_remember(s, groups, count, o.time) != 0)

@@ -17,7 +17,7 @@ void lava_surface_new_generation(lava_surface *s)
     s->last = NULL;
 }
 
-static int surf_reserve_balls(lava_surface *s, uint32_t n)
+int lava_surface_reserve_balls(lava_surface *s, uint32_t n)
 {
     if (n <= s->ball_cap)
         return 0;
@@ -128,6 +128,13 @@ static int surf_bucket(lava_surface *s, const lava_ball *src, const float *w,
     return 0;
 }
 
+int lava_surface_load_nodes(lava_surface *s, const lava_ball *nodes, const float *w,
+                            const int8_t *seed, uint32_t n, const float lo[3],
+                            const float hi[3], float rmax)
+{
+    return surf_bucket(s, nodes, w, seed, n, lo, hi, rmax);
+}
+
 /* Gathers the loaded balls onto the nodes of a lattice `cell` wide, each ball shared among
    its eight nearest nodes by trilinear weights (cloud in cell); a node becomes one ball of
    the summed weight at the weighted mean of its balls' centres and temperatures, with
@@ -235,7 +242,7 @@ int64_t lava_surface_load_group(lava_surface *s, const lava_metaball_group *g, d
                                 double y_hi, float *centroid, uint32_t *bad)
 {
     *bad = 0;
-    if (surf_reserve_balls(s, g->ball_count) != 0)
+    if (lava_surface_reserve_balls(s, g->ball_count) != 0)
         return -1;
     uint32_t n = 0;
     float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -460,6 +467,49 @@ static inline void surf_splat_ball(const lava_surface *s, surf_brick *b, uint32_
     }
 }
 
+static void surf_brick_contact(surf_brick *b, float level, float before);
+
+/* Adds another blob's node m (weight over its blob's level in bw) to the O channels of
+   brick b: value and gradient, no temperature. */
+static void surf_splat_other(const lava_surface *s, surf_brick *b, uint32_t m,
+                             const float lo[3], const float hi[3], const float *xs)
+{
+    const float h = s->h, inv_h = 1.0f / h;
+    const int n = SURF_BRICK - 1;
+    const float cx = s->bx[m], cy = s->by[m], cz = s->bz[m], r2 = s->br2[m];
+    const float inv = s->binv[m], wt = s->bw[m];
+    float gx = surf_gap(lo[0], hi[0], cx, 0.0f), gy = surf_gap(lo[1], hi[1], cy, 0.0f),
+          gz = surf_gap(lo[2], hi[2], cz, 0.0f);
+    if (!(gx * gx + gy * gy + gz * gz < r2))
+        return;
+    const float r = sqrtf(r2);
+    int ia = surf_span_lo(cx, r, inv_h, b->i0) - b->i0,
+        ib = surf_span_hi(cx, r, inv_h, b->i0 + n) - b->i0;
+    int ja = surf_span_lo(cy, r, inv_h, b->j0), jb = surf_span_hi(cy, r, inv_h, b->j0 + n);
+    int ka = surf_span_lo(cz, r, inv_h, b->k0), kb = surf_span_hi(cz, r, inv_h, b->k0 + n);
+    for (int k = ka; k <= kb; k++) {
+        float dz = (float)(k * (double)h) - cz;
+        for (int j = ja; j <= jb; j++) {
+            float dy = (float)(j * (double)h) - cy, dyz2 = dy * dy + dz * dz;
+            if (!(dyz2 < r2))
+                continue;
+            uint32_t row = (uint32_t)((k - b->k0) << (2 * SURF_BRICK_BITS) |
+                                      (j - b->j0) << SURF_BRICK_BITS);
+            for (int q = ia; q <= ib; q++) {
+                float dx = xs[q] - cx, a = 1.0f - (dx * dx + dyz2) * inv;
+                if (!(a > 0.0f))
+                    continue;
+                uint32_t at = row + (uint32_t)q;
+                float a2 = a * a, w = -6.0f * inv * wt * a2;
+                b->v[at >> 2][SURF_O][at & 3] += a2 * a * wt;
+                b->v[at >> 2][SURF_OX][at & 3] += w * dx;
+                b->v[at >> 2][SURF_OY][at & 3] += w * dy;
+                b->v[at >> 2][SURF_OZ][at & 3] += w * dz;
+            }
+        }
+    }
+}
+
 /* Fills brick b (lowest corner i0, j0, k0) from every ball of the group whose support reaches
    it. Each ball touches only the rows its support covers, so a brick costs what its balls
    cover, not balls x corners. */
@@ -482,7 +532,49 @@ static void surf_brick_fill(lava_surface *s, surf_brick *b, int i0, int j0, int 
         for (uint32_t m = r0; m < r1; m++)
             surf_splat_ball(s, b, m, lo, hi, xs);
     });
+    b->level = s->level;
+    b->contact = 0;
+    if (s->other_count && surf_gap(lo[0], hi[0], s->other_lo[0], s->other_hi[0] - s->other_lo[0]) < s->other_rmax &&
+        surf_gap(lo[1], hi[1], s->other_lo[1], s->other_hi[1] - s->other_lo[1]) < s->other_rmax &&
+        surf_gap(lo[2], hi[2], s->other_lo[2], s->other_hi[2] - s->other_lo[2]) < s->other_rmax) {
+        uint32_t end = s->ball_count + s->other_count;
+        for (uint32_t m = s->ball_count; m < end; m++)
+            surf_splat_other(s, b, m, lo, hi, xs);
+        surf_brick_contact(b, s->level, 0.0f);
+    }
     s->rep.field_samples += SURF_BRICK_CORNERS;
+}
+
+/* Takes level * max(0, O - 1) off each corner's own field and gradient (now: the level the
+   brick was last taken at; 0 when it was never), and takes the brick to `level`. */
+static void surf_brick_contact(surf_brick *b, float level, float before)
+{
+    float d = level - before;
+    int any = 0;
+    for (uint32_t q = 0; q < SURF_BRICK_CORNERS / 4; q++)
+        for (int lane = 0; lane < 4; lane++) {
+            float o = b->v[q][SURF_O][lane];
+            if (!(o > 1.0f))
+                continue;
+            any = 1;
+            float e = o - 1.0f;
+            b->v[q][SURF_F][lane] -= d * e;
+            for (int c = 0; c < 3; c++)
+                b->v[q][SURF_GX + c][lane] -= d * b->v[q][SURF_OX + c][lane];
+        }
+    b->contact = any;
+    b->level = level;
+}
+
+void lava_surface_contact_relevel(lava_surface *s)
+{
+    for (uint32_t u = 0; u < s->brick_used; u++) {
+        surf_brick *b = s->brick[u];
+        if (b->contact && b->level != s->level)
+            surf_brick_contact(b, s->level, b->level);
+        else
+            b->level = s->level;
+    }
 }
 
 /* The brick holding lattice corner (i, j, k), filled on first use; NULL when out of memory or

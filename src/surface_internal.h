@@ -109,7 +109,13 @@ static inline void surf_table_claim(surf_table *t, surf_slot *sl, uint32_t gen, 
 /* What a brick holds per corner (in blocks of four corners along x, each channel one vector):
    the field and its analytic gradient, and the same of the temperature-weighted field (whose
    ratio to the field is the surface's temperature). */
-enum { SURF_F, SURF_GX, SURF_GY, SURF_GZ, SURF_T, SURF_TX, SURF_TY, SURF_TZ, SURF_FIELDS };
+enum { SURF_F, SURF_GX, SURF_GY, SURF_GZ, SURF_T, SURF_TX, SURF_TY, SURF_TZ, SURF_O, SURF_OX,
+       SURF_OY, SURF_OZ, SURF_FIELDS };
+/* SURF_O..SURF_OZ: the other blobs' fields near this one, each over its own level (1 on its
+   surface); F holds the group's own field less level * max(0, O - 1), so that where another
+   blob's field would put a point inside it this one stops there: two touching surfaces meet
+   on O = F / level and flatten against each other, neither passing into the other. */
+#define SURF_OWN_FIELDS SURF_O /* the channels the march interpolates */
 
 /* A dense SURF_BRICK^3 block of lattice corners, filled in one pass over the balls near it
    the first time anything of the group touches it; corner (i, j, k) lives in the brick of
@@ -120,6 +126,8 @@ typedef struct surf_brick {
     uint32_t vid[SURF_BRICK_CORNERS][3]; /* vertex on the edge towards +x, +y, +z */
     uint64_t visited[SURF_BRICK_CORNERS / 64]; /* cells (by lowest corner) already queued */
     int32_t i0, j0, k0;                  /* lowest corner */
+    float level;                         /* the level F's contact term was taken at */
+    int contact;                         /* whether any corner has O > 1 */
 } surf_brick;
 
 /* Channel c of corner l of brick b. */
@@ -182,6 +190,21 @@ struct lava_surface {
     float lo[3], hi[3]; /* bounding box of the group's centres */
 
     uint32_t group_balls; /* the group's usable balls (ball_count counts its clusters) */
+    uint32_t other_count; /* the other blobs' nodes after the group's own in bx.. (bw: weight
+                             over that blob's level) */
+    float other_lo[3], other_hi[3];
+    float other_rmax;
+
+    /* Contact (with ball_volume): every group's nodes loaded first, so each can see the
+       others near it. */
+    lava_ball *pre_balls;
+    float *pre_w;
+    int8_t *pre_seed;
+    size_t pre_cap;
+    uint32_t *pre_first, *pre_count, *pre_group_balls;
+    float *pre_box, *pre_level, *pre_rmax; /* box: lo[3], hi[3] of the nodes' reach */
+    size_t pre_group_cap;
+    uint32_t *mix_partner_of; /* per group of the call: a bridge's partner, else UINT32_MAX */
     float peak;         /* the group's largest field at a ball's centre (its interior) */
 
     /* Wax that keeps its volume (options.support_scale, options.ball_volume): the gradient's
@@ -279,6 +302,18 @@ int lava_surface_level_keep(lava_surface *s, uint32_t id, float level);
 
 /* Makes the levels kept in this call the ones the next call recalls (surface_volume.c). */
 void lava_surface_level_turn(lava_surface *s);
+
+/* Room for n balls in the group's arrays; -1 when out of memory (surface_field.c). */
+int lava_surface_reserve_balls(lava_surface *s, uint32_t n);
+
+/* Loads n stored nodes (centres within lo..hi, support rmax, weights w, seed directions) as
+   the group's balls; -1 when out of memory (surface_field.c). */
+int lava_surface_load_nodes(lava_surface *s, const lava_ball *nodes, const float *w,
+                            const int8_t *seed, uint32_t n, const float lo[3],
+                            const float hi[3], float rmax);
+
+/* Moves the contact term of every filled brick to the current level (surface_field.c). */
+void lava_surface_contact_relevel(lava_surface *s);
 
 /* The loaded group's field at p, by the bucket grid (surface_field.c). */
 float lava_surface_field_at(const lava_surface *s, const float p[3]);

@@ -98,6 +98,10 @@ static uint32_t surf_edge_vertex(lava_surface *s, int e, const surf_ref pc[8])
     float e2 = 3.0f * (tb - ta) - 2.0f * ua - ub, e3 = 2.0f * (ta - tb) + ua + ub;
     float tsum = ta + t * (ua + t * (e2 + t * e3));
     float f = s->level + ya + t * (sa + t * (c2 + t * c3));
+    /* The temperature is the own field's: the contact term taken off F is put back. */
+    float o = u * *A[SURF_O] + t * *B[SURF_O];
+    if (o > 1.0f)
+        f += s->level * (o - 1.0f);
     float n[3] = {-g[0], -g[1], -g[2]};
     float len = sqrtf(surf_dot(n, n));
     float grad_len = isfinite(len) ? len : 0.0f;

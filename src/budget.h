@@ -12,7 +12,11 @@
 #define LAVA_BUDGET_OVER 1.1           /* a window's median above budget x this is an overrun */
 #define LAVA_BUDGET_HEADROOM 0.75      /* go finer only if the finer level is expected under
                                           budget x this */
-#define LAVA_BUDGET_SURFACE_LEVELS 4   /* each one sqrt(2) more pixels per surface cell */
+/* Each one sqrt(2) more pixels per surface cell. One: cells of 11.3 px instead of 8, just
+   short of where the wax's outline shows facets (12 px at 600x900, docs/ARCHITECTURE.md,
+   "Frame budget"); coarser would save more and look worse, so the budget turns to the
+   substeps instead. */
+#define LAVA_BUDGET_SURFACE_LEVELS 1
 #define LAVA_BUDGET_MAX_SUBSTEP_LEVELS 10 /* each one halves the least substeps */
 #define LAVA_BUDGET_MAX_HOLD 32        /* windows a level must last before going finer, at most */
 #define LAVA_BUDGET_LEVELS (LAVA_BUDGET_SURFACE_LEVELS + LAVA_BUDGET_MAX_SUBSTEP_LEVELS + 1)

@@ -62,16 +62,16 @@ pid_gone 5 "$lamp" || fail "still running 5 s after SIGTERM"
 wait "$lamp" || fail "exit status $? after SIGTERM"
 
 # A 1 ms budget (--rate 999: 1000 means no cap, and no budget) and costly physics (20x the
-# time, 16 least substeps): the surface goes to its coarsest (level 4: cells 4x wider), then
-# the least substeps halve (16 -> 8 -> 4 -> 2 -> 1); never the amount of wax.
+# time, 16 least substeps): the surface goes to its coarsest (level 1: cells 1.41x wider,
+# short of facets), then the least substeps halve (16 -> 8 -> 4 -> 2 -> 1); never the amount
+# of wax, and never a coarser surface.
 "$lavalamp" --window --geometry 300x450 --rate 999 --frames 400 --fps --time-scale 20 \
     --set substeps=16 2>"$tmp/err" || fail "budget run"
 grep -q "frame budget 1.0 ms: level 1, surface cells x1.41, least substeps 16" "$tmp/err" ||
     fail "no coarser surface at level 1"
-grep -q "level 4, surface cells x4.00, least substeps 16" "$tmp/err" ||
-    fail "the surface did not reach its coarsest before the substeps changed"
-grep -q "surface cells x4.00, least substeps [1248]\$" "$tmp/err" ||
+grep -q "surface cells x1.41, least substeps [1248]\$" "$tmp/err" ||
     fail "the substeps were not lowered"
+! grep -q "surface cells x[2-9]" "$tmp/err" || fail "the surface was coarsened past facets"
 # A cell the user fixed is never widened, and --fps says so rather than quoting a scale.
 "$lavalamp" --window --geometry 300x450 --rate 999 --frames 100 --fps --time-scale 20 \
     --set substeps=16 --set grid_cell=0.3 2>"$tmp/err" || fail "fixed-cell budget run"

@@ -68,13 +68,14 @@ static void test_surface_first(void **state)
 }
 
 /* Physics too slow as well: the surface goes to its coarsest before any substep is given
-   up, then substeps halve until the frame fits (80 ms of physics: 8 -> 4 -> 2 substeps). */
+   up, then substeps halve until the frame fits (5 + 16 / 2 ms, and 80 ms of physics: 8 -> 4
+   -> 2 substeps, 33 ms). */
 static void test_then_substeps(void **state)
 {
     (void)state;
     lava_budget b;
     lava_budget_init(&b, BUDGET, 3);
-    load l = {0.005, 0.060, 0.080, 8, 1};
+    load l = {0.005, 0.016, 0.080, 8, 1};
     int first_substep_level = -1;
     for (int f = 0; f < 3000; f++) {
         if (first_substep_level < 0 && lava_budget_substeps(&b, 8, 1, 1) < 8)
@@ -83,7 +84,7 @@ static void test_then_substeps(void **state)
     }
     assert_int_equal(first_substep_level, LAVA_BUDGET_SURFACE_LEVELS + 1);
     assert_int_equal(b.level, LAVA_BUDGET_SURFACE_LEVELS + 2);
-    assert_true(lava_budget_surface_scale(&b) == 4.0);
+    assert_true(fabs(lava_budget_surface_scale(&b) - sqrt(2.0)) < 1e-12);
     assert_true(lava_budget_substeps(&b, 8, 1, 1) == 2);
     assert_true(frame_cost(&b, &l) < BUDGET);
 }

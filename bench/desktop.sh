@@ -2,7 +2,8 @@
 # Windowed figures against xscreensaver's lavalite, both measured in this one run under one
 # private Xvfb (Mesa llvmpipe, the same window size): the frame rate unthrottled
 # (lavalite --delay 0, lavalamp --delay 0), and the CPU used capped (lavalite at its default
-# delay, lavalamp at 30 fps); and the box2d backend's CPU in a small window at 30 fps.
+# delay, lavalamp at 30 fps); the box2d backend's CPU in a small window at 30 fps; and the
+# default lamp fullscreen at 1920x1080 and 30 fps, with the frame budget's coarsest level.
 # `make bench-desktop`; SECONDS_EACH= sets the measured time.
 # Writes $OUT/desktop.csv: bench/results by default (the tracked figures), and
 # $(B)/bench/results-quick for `make bench BENCH=quick`. Prints figures; asserts nothing
@@ -22,7 +23,7 @@ lavalamp="$BUILD/lavalamp"
 shim="$(pwd)/$BUILD/bench/swapcount.so"
 lavalite=/usr/libexec/xscreensaver/lavalite
 [ -x "$lavalite" ] || { echo "bench/desktop.sh: $lavalite is not installed (xscreensaver-gl)"; exit 1; }
-XVFB_SCREEN=1280x1024x24
+XVFB_SCREEN=1920x1080x24
 . tests/lib/xvfb.sh
 tmp=$(mktemp -d)
 isolate_trap 'stop_xvfb; rm -rf "$tmp"'
@@ -61,6 +62,13 @@ lavalamp_capped_fps=$(own_fps lavalamp_capped); lavalamp_capped_cpu=$cpu
 # The 2D backend's own goal: under 5% of one core at 30 fps in a 320x480 window.
 measure box2d_small "$WARMUP" "$lavalamp" --window --geometry 320x480 --rate 30 --fps --seed 1 --backend box2d
 box2d_small_fps=$(own_fps box2d_small); box2d_small_cpu=$cpu
+# Fullscreen on the 1920x1080 screen: whether 30 fps holds without the budget coarsening the
+# wax (--fps prints each level change; none means full detail throughout).
+measure fullscreen "$WARMUP" "$lavalamp" --fullscreen --rate 30 --fps --seed 1
+fullscreen_fps=$(own_fps fullscreen); fullscreen_cpu=$cpu
+fullscreen_level=$(sed -n 's/.*frame budget .*: level \([0-9]*\),.*/\1/p' "$tmp/fullscreen.err" |
+    sort -n | tail -n 1)
+fullscreen_level=${fullscreen_level:-0}
 
 mkdir -p "$OUT"
 {
@@ -70,6 +78,7 @@ mkdir -p "$OUT"
     echo "lavalite,default delay,$lavalite_capped_fps,$lavalite_capped_cpu"
     echo "lavalamp,30 fps cap,$lavalamp_capped_fps,$lavalamp_capped_cpu"
     echo "lavalamp box2d 320x480,30 fps cap,$box2d_small_fps,$box2d_small_cpu"
+    echo "lavalamp fullscreen 1920x1080,30 fps cap (budget level up to $fullscreen_level),$fullscreen_fps,$fullscreen_cpu"
 } >"$OUT/desktop.csv"
 printf '%-24s %-14s %8s %8s\n' program mode fps "cpu %"
 tail -n +2 "$OUT/desktop.csv" | awk -F, '{ printf "%-24s %-14s %8s %8s\n", $1, $2, $3, $4 }'
@@ -77,4 +86,5 @@ echo "$lavalamp_fps $lavalite_fps $lavalamp_capped_cpu $lavalite_capped_cpu" | a
     if ($2 > 0) printf "unthrottled frame rate, lavalamp / lavalite: %.2f\n", $1 / $2
     if ($4 > 0) printf "capped CPU, lavalamp / lavalite: %.2f\n", $3 / $4 }'
 echo "box2d in a 320x480 window at 30 fps: $box2d_small_cpu% of one core (goal: under 5)"
+echo "fullscreen 1920x1080 at 30 fps: $fullscreen_fps fps, frame budget at level $fullscreen_level at most (0: the wax at full detail)"
 echo "wrote $OUT/desktop.csv" >&2

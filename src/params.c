@@ -14,7 +14,8 @@ const lava_param_desc lava_host_params[LAVA_HOST_PARAM_COUNT] = {
         "grid_cell", "surface grid cell size for metaball wax, cm (0 = sized to the view)",
         LAVA_PARAM_FLOAT, 0.0, 5.0, 0.0, 1},
     [LAVA_HOST_ISO_THRESHOLD] = {
-        "iso_threshold", "iso level of the wax surface, as a fraction of one ball's peak field",
+        "iso_threshold", "iso level of the wax surface, as a fraction of one ball's peak field "
+        "(3D wax is drawn at its own volume: there it is only the first guess)",
         LAVA_PARAM_FLOAT, 0.05, 0.95, 0.5, 1},
 };
 

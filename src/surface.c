@@ -222,6 +222,19 @@ static float surf_group_peak(const lava_surface *s)
 #define SURF_VOLUME_NEW_TOLERANCE 0.01
 #define SURF_VOLUME_MAX_PASSES 4
 
+/* The blob that blob `id` is being blended out of (a split) or into (a merge, *merge set),
+   or UINT32_MAX when it is in no fade. */
+static uint32_t surf_fade_partner(const lava_surface *s, uint32_t id, int *merge)
+{
+    for (uint32_t f = 0; f < s->fade_count; f++)
+        if (s->fade[f].small == id) {
+            if (merge)
+                *merge = s->fade[f].merge;
+            return s->fade[f].big;
+        }
+    return UINT32_MAX;
+}
+
 /* The level (before the group's weight divides it) a group starts its passes at: its blob's
    level from the last call (tolerance then SURF_VOLUME_KEPT_TOLERANCE), else a guess from
    the loaded group's peak (s->peak). A bridge takes the higher of its pair's. */
@@ -237,6 +250,12 @@ static double surf_first_level(const lava_surface *s, const lava_metaball_group 
     }
     *tolerance = SURF_VOLUME_NEW_TOLERANCE;
     if (kept > 0.0) {
+        *tolerance = SURF_VOLUME_KEPT_TOLERANCE;
+        return kept;
+    }
+    uint32_t parent = surf_fade_partner(s, g->blob_id, NULL);
+    if (parent != UINT32_MAX && (kept = lava_surface_level_recall(s, parent)) > 0.0) {
+        /* A blob just split off starts as its parent drew it: at the parent's level. */
         *tolerance = SURF_VOLUME_KEPT_TOLERANCE;
         return kept;
     }
@@ -276,6 +295,19 @@ static int surf_reserve_groups(lava_surface *s, uint32_t total)
     }
     s->pre_group_cap = cap;
     return 0;
+}
+
+/* A blending blob's level for the next call: from `level` towards `target` by at most the
+   factor SURF_LEVEL_RATE allows over the time since the last call (the whole way when the
+   time is unknown). */
+#define SURF_LEVEL_RATE 6.0 /* per second, in log of the level: a factor 8 in 0.35 s */
+static double surf_level_step(const lava_surface *s, double level, double target)
+{
+    double dt = s->have_prev ? s->now - s->prev_time : 0.0;
+    if (!(dt > 0.0) || !(level > 0.0) || !(target > 0.0))
+        return target;
+    double most = exp(SURF_LEVEL_RATE * dt);
+    return surf_clamp(target, level / most, level * most);
 }
 
 /* Whether blobs a and b (bridge: either is a blending bridge) may press on each other: not
@@ -425,6 +457,11 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
 
     double level = thr / w, kept = 0.0, tolerance = SURF_VOLUME_NEW_TOLERANCE;
     int solve = 0;
+    /* A blob being blended out of or into another moves its level towards its own (a
+       split) or the other's (a merge) gradually, so that it grows out of its parent or
+       shrinks into the blob it joins instead of jumping at either end of the blend. */
+    int merge = 0;
+    uint32_t fading = bridge ? UINT32_MAX : surf_fade_partner(s, g->blob_id, &merge);
     if (volume_true) {
         s->peak = surf_group_peak(s);
         kept = surf_first_level(s, g, thr, partner, radius, &tolerance);
@@ -454,6 +491,11 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
         next = surf_clamp(next, 0.5 * level, 2.0 * level);
         next = surf_clamp(next, bottom, top > bottom ? top : bottom);
         kept = next;
+        if (fading != UINT32_MAX) {
+            double toward = merge ? lava_surface_level_recall(s, fading) : next;
+            kept = surf_level_step(s, level, toward > 0.0 ? toward : next);
+            break; /* drawn as it is: the next frames take it the rest of the way */
+        }
         if (fabs(err) <= tolerance || pass == SURF_VOLUME_MAX_PASSES) {
             s->rep.groups_volume_true++;
             s->rep.volume_enclosed += v;
@@ -488,6 +530,7 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
 
     double cell, thr, y0, y1;
     surf_setup(s, &o, out, &cell, &thr, &y0, &y1);
+    s->now = o.time;
 
     /* With blending, the groups surfaced are this call's composed with the fades under way. */
     const lava_metaball_group *all = groups;

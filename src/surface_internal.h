@@ -243,6 +243,7 @@ struct lava_surface {
     uint32_t fade_count;
     int have_prev;
     double prev_time;
+    double now;          /* this call's time */
     lava_ball *prev_balls;
     surf_flat *prev_flat, *flat;
     size_t prev_ball_cap, prev_flat_cap, flat_cap;

@@ -1,6 +1,7 @@
 /* Accuracy against ultra: long runs that compare distributions (wax heights, blob rise and fall
-   speeds, blob counts), the invariants and the enclosed volume, and the short-horizon
-   trajectory error for halving step sizes. The runs are independent processes (fork), up to
+   speeds, blob counts), the invariants, the enclosed volume and how the drawn wax looks
+   (each blob's volume, smoothness, aspect, contact), and the short-horizon trajectory error
+   for halving step sizes. The runs are independent processes (fork), up to
    `jobs` at a time, the dearest first, writing into shared memory, because they are the bulk
    of the benchmark's time; the caller polls the pool between its own measurements. */
 #include "bench.h"
@@ -15,13 +16,18 @@
 #include <unistd.h>
 
 #include "geometry.h"
+#include "shape.h"
 #include "stepper.h"
 #include "surface.h"
 
 #define HEIGHT_BINS 2048
 #define SPEED_BINS 4096
 #define SPEED_MAX 20.0              /* cm/s; faster blobs land in the last bin */
-#define VOLUME_EVERY 20             /* samples between enclosed-volume measurements */
+#define VOLUME_EVERY 20             /* samples between measurements of the drawn wax */
+#define LOOK_MIN_TRIANGLES 50       /* smaller pieces are too faceted for a shape */
+#define POOL_REACH 2.0              /* cm: a piece reaching this near the bottle's bottom is
+                                       the pool (or lies in it), not a free blob */
+#define CONTACT_MAX_SAMPLES 2048    /* per run and pooled: 4 runs of 600 s take 408 */
 #define CONV_MAX_POINTS 65536       /* diagnostic points kept per convergence run */
 #define CONV_HORIZON 1.0            /* simulated seconds from the shared initial state */
 #define STEPS_PER_FRAME 4           /* 1/30 s: the program's frames, surfaced when timed */
@@ -50,6 +56,13 @@ typedef struct longrun_job {
     int ok;
     hist height, rise, fall;
     double blob_sum, samples, volume_sum, volume_samples;
+    /* The drawn wax's looks: the worst blob volume (once volume_blob_samples > 0), the free
+       blobs' smoothness and aspect (rising, falling) as weighted sums, and each sample's
+       deepest contact. */
+    double volume_worst, volume_blob_samples;
+    double smooth_sum, smooth_weight, aspect_sum[2], aspect_weight[2];
+    uint32_t contacts;
+    float contact[CONTACT_MAX_SAMPLES];
     uint64_t outside, non_finite;
     double cpu_s, long_run;    /* the child's CPU seconds (all of it), simulated seconds */
     int timed;                 /* the level's BENCH_SEED run: it times the level's cost too */
@@ -117,6 +130,8 @@ static void hist_merge(hist *into, const hist *h)
 typedef struct blob_sample {
     uint32_t id;
     double y, mass;
+    double x, z;    /* the rest of its centroid, to find its surface */
+    double vy;      /* cm/s since the last sample; NAN: not followed (or the pool) */
 } blob_sample;
 
 static int by_id(const void *a, const void *b)
@@ -136,12 +151,15 @@ static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max,
         const lava_metaball_group *gr = &f->groups[g];
         if (!gr->ball_count)
             continue;
-        double sy = 0;
+        double sx = 0, sy = 0, sz = 0;
         for (uint32_t i = 0; i < gr->ball_count; i++) {
+            sx += gr->balls[i].x;
             sy += gr->balls[i].y;
+            sz += gr->balls[i].z;
             hist_add(height, gr->balls[i].y, 1.0 / balls);
         }
-        out[n++] = (blob_sample){gr->blob_id, sy / gr->ball_count, gr->ball_count / balls};
+        out[n++] = (blob_sample){gr->blob_id, sy / gr->ball_count, gr->ball_count / balls,
+                                 sx / gr->ball_count, sz / gr->ball_count, NAN};
     }
     double total = 0;
     for (uint32_t m = 0; m < f->mesh_count; m++)
@@ -156,14 +174,25 @@ static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max,
         /* Each vertex stands for an equal share of its blob's volume. */
         for (uint32_t i = 0; i < me->vertex_count; i++)
             hist_add(height, me->vertices[i].position[1], v / total / me->vertex_count);
-        out[n++] = (blob_sample){me->blob_id, c[1], v / total};
+        out[n++] = (blob_sample){me->blob_id, c[1], v / total, c[0], c[2], NAN};
     }
     return n;
 }
 
-/* The volume of the wax the program draws for s->frame, made by surf (not the session's own
-   extractor, whose blending follows the timed frames). */
-static double surface_volume(lava_surface *surf, const lava_session *s, lava_geometry *g)
+/* The wax the program draws for s->frame, made by surf (not the session's own extractor, whose
+   blending follows the timed frames) into g: the backend's meshes, then the surface. */
+static void sample_wax(lava_surface *surf, const lava_session *s, lava_geometry *g,
+                       lava_surface_report *report)
+{
+    lava_demand d;
+    bench_view_demand(s, LAVA_WANT_SURFACE, &d);
+    lava_surface_options so;
+    lava_session_wax_into(s, surf, &d, 1.0, g, &so, report);
+}
+
+/* The volume of that wax, g and report as sample_wax left them. */
+static double surface_volume(const lava_session *s, const lava_geometry *g,
+                             const lava_surface_report *report)
 {
     const lava_frame *f = &s->frame;
     if (f->mesh_count) {
@@ -173,17 +202,12 @@ static double surface_volume(lava_surface *surf, const lava_session *s, lava_geo
                                        f->meshes[m].index_count, NULL);
         return v;
     }
-    lava_demand d;
-    bench_view_demand(s, LAVA_WANT_SURFACE, &d);
-    lava_surface_options so;
-    lava_surface_report report;
-    lava_session_wax_into(s, surf, &d, 1.0, g, &so, &report);
-    if (report.flags & LAVA_SURFACE_OUT_OF_MEMORY)
+    if (report->flags & LAVA_SURFACE_OUT_OF_MEMORY)
         return NAN;
     /* Wax drawn true to its volume: the blobs' own surfaces against their wax, scaled to the
        lamp's (the bridges that grow a merging pair's neck overlap the two and are left out). */
-    if (report.volume_wax > 0)
-        return report.volume_enclosed / report.volume_wax * s->lamp.wax_volume;
+    if (report->volume_wax > 0)
+        return report->volume_enclosed / report->volume_wax * s->lamp.wax_volume;
     return bench_geometry_volume(g->vertices, g->indices, g->index_count, NULL);
 }
 
@@ -197,6 +221,13 @@ typedef struct longrun_state {
        state between builds, so each sees its own sequence of frames. */
     lava_surface *surf;
     lava_geometry geo;
+    /* The drawn wax's pieces: a label per triangle, union-find scratch, each piece's box and
+       triangle count, and (2D) the outlines' segments and their labels. */
+    uint32_t *triangle_piece, *vertex_scratch, *piece_triangles, *segment_piece;
+    float (*piece_box)[6];
+    float (*segments)[4];
+    size_t triangle_piece_cap, vertex_scratch_cap, piece_triangles_cap, segment_piece_cap,
+        piece_box_cap, segments_cap;
     lava_demand demand;        /* the samples' fills */
     bench_view view;           /* the timed frames' view, as a window keeps it */
     int frame_steps;           /* physics steps since the last timed frame */
@@ -221,6 +252,11 @@ static int longrun_open(const char *name, longrun_job *j, longrun_state *r)
     r->cur = malloc(LONGRUN_MAX_BLOBS * sizeof *r->cur);
     r->surf = lava_surface_create();
     r->geo = (lava_geometry){0};
+    r->triangle_piece = r->vertex_scratch = r->piece_triangles = r->segment_piece = NULL;
+    r->piece_box = NULL;
+    r->segments = NULL;
+    r->triangle_piece_cap = r->vertex_scratch_cap = r->piece_triangles_cap =
+        r->segment_piece_cap = r->piece_box_cap = r->segments_cap = 0;
     if (!r->prev || !r->cur || !r->surf) {
         free(r->prev);
         free(r->cur);
@@ -237,6 +273,12 @@ static int longrun_open(const char *name, longrun_job *j, longrun_state *r)
 
 static void longrun_close(longrun_state *r)
 {
+    free(r->triangle_piece);
+    free(r->vertex_scratch);
+    free(r->piece_triangles);
+    free(r->segment_piece);
+    free(r->piece_box);
+    free(r->segments);
     lava_geometry_free(&r->geo);
     lava_surface_destroy(r->surf);
     free(r->prev);
@@ -288,6 +330,7 @@ static uint32_t longrun_speeds(const bench_config *c, longrun_state *r, const la
         if (!p)
             continue;
         double v = (cur[i].y - p->y) / c->sample_every;
+        cur[i].vy = v;
         hist_add(v >= 0 ? &j->rise : &j->fall, fabs(v), cur[i].mass);
     }
     memcpy(r->prev, cur, n * sizeof *cur);
@@ -295,8 +338,239 @@ static uint32_t longrun_speeds(const bench_config *c, longrun_state *r, const la
     return n;
 }
 
+/* p grown to hold n entries of `size` bytes (*cap of them so far), or NULL when out of memory
+   (p is then still its owner's to free). */
+static void *grown(void *p, size_t *cap, size_t n, size_t size)
+{
+    if (n <= *cap)
+        return p;
+    void *q = realloc(p, n * size);
+    if (q)
+        *cap = n;
+    return q;
+}
+
+/* The look's buffers for a wax of `triangles` and `vertices` (for a 2D one, a segment of its
+   outline per triangle at most); 0, or -1 when out of memory. */
+static int look_buffers(longrun_state *r, size_t triangles, size_t vertices, int planar)
+{
+    void *p = grown(r->triangle_piece, &r->triangle_piece_cap, triangles + 1,
+                    sizeof *r->triangle_piece);
+    if (!p)
+        return -1;
+    r->triangle_piece = p;
+    if (!(p = grown(r->vertex_scratch, &r->vertex_scratch_cap, 2 * vertices + 1,
+                    sizeof *r->vertex_scratch)))
+        return -1;
+    r->vertex_scratch = p;
+    if (!planar)
+        return 0;
+    if (!(p = grown(r->segments, &r->segments_cap, triangles + 1, sizeof *r->segments)))
+        return -1;
+    r->segments = p;
+    if (!(p = grown(r->segment_piece, &r->segment_piece_cap, triangles + 1,
+                    sizeof *r->segment_piece)))
+        return -1;
+    r->segment_piece = p;
+    return 0;
+}
+
+/* The per-piece buffers for `pieces`; 0 or -1. */
+static int piece_buffers(longrun_state *r, size_t pieces)
+{
+    void *p = grown(r->piece_triangles, &r->piece_triangles_cap, pieces + 1,
+                    sizeof *r->piece_triangles);
+    if (!p)
+        return -1;
+    r->piece_triangles = p;
+    if (!(p = grown(r->piece_box, &r->piece_box_cap, pieces + 1, sizeof *r->piece_box)))
+        return -1;
+    r->piece_box = p;
+    return 0;
+}
+
+/* The last sample's blob whose centroid is nearest c and within `reach` of it, or NULL: the
+   blob a surface piece was drawn from. */
+static const blob_sample *blob_near(const longrun_state *r, const double c[3], double reach)
+{
+    const blob_sample *best = NULL;
+    double best_d2 = reach * reach;
+    for (uint32_t i = 0; i < r->n_prev; i++) {
+        const blob_sample *b = &r->prev[i];
+        double dx = b->x - c[0], dy = b->y - c[1], dz = b->z - c[2];
+        double d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 <= best_d2) {
+            best_d2 = d2;
+            best = b;
+        }
+    }
+    return best;
+}
+
+/* One free piece's smoothness and aspect into the run's sums; a 3D piece by its moment
+   ellipsoid, a 2D one by its outline. */
+static void look_piece(longrun_state *r, uint32_t piece, uint32_t index_count,
+                       uint32_t segment_count, int planar)
+{
+    longrun_job *j = r->j;
+    const lava_geometry *g = &r->geo;
+    double weight, smooth, height, width, radius, centre[3];
+    if (planar) {
+        lava_outline o;
+        if (lava_outline_measure(r->segments[0], r->segment_piece, segment_count, piece,
+                                 &o) != 0)
+            return;
+        weight = o.area;
+        smooth = o.rms;
+        radius = o.mean_radius;
+        height = o.height;
+        width = o.width;
+        centre[0] = o.centre[0];
+        centre[1] = o.centre[1];
+        centre[2] = 0.0;
+    } else {
+        lava_shape sh;
+        if (lava_shape_measure(g->vertices, g->indices, index_count, r->triangle_piece, piece,
+                               &sh) != 0)
+            return;
+        weight = sh.volume;
+        smooth = sh.rms;
+        radius = sh.mean_radius;
+        height = sh.height;
+        width = sh.width;
+        memcpy(centre, sh.centre, sizeof centre);
+    }
+    if (!(radius > 0.0) || !(width > 0.0))
+        return;
+    j->smooth_sum += weight * smooth / radius;
+    j->smooth_weight += weight;
+    /* Rising or falling by the speed of the blob it was drawn from. */
+    const blob_sample *b = blob_near(r, centre, radius);
+    if (!b || !isfinite(b->vy))
+        return;
+    int falling = b->vy < 0;
+    j->aspect_sum[falling] += weight * height / width;
+    j->aspect_weight[falling] += weight;
+}
+
+/* The backend's meshes into r->geo, each triangle labelled with its mesh (a mesh need not
+   share its vertices at a crease: the mesh backend's pool has its own for its top, side and
+   bottom, so connectivity would cut it in three); the number of meshes, or -1 when out of
+   memory. */
+static int64_t mesh_pieces(longrun_state *r, const lava_frame *f, int planar)
+{
+    lava_geometry *g = &r->geo;
+    lava_geometry_clear(g);
+    uint64_t vertices = 0, indices = 0;
+    for (uint32_t m = 0; m < f->mesh_count; m++) {
+        vertices += f->meshes[m].vertex_count;
+        indices += f->meshes[m].index_count;
+    }
+    if (vertices > UINT32_MAX || indices > UINT32_MAX ||
+        lava_geometry_reserve(g, (uint32_t)vertices, (uint32_t)indices) != 0 ||
+        look_buffers(r, indices / 3, 0, planar) != 0)
+        return -1;
+    uint32_t pieces = 0;
+    for (uint32_t m = 0; m < f->mesh_count; m++) {
+        const lava_mesh *me = &f->meshes[m];
+        uint32_t base = g->vertex_count, triangles = g->index_count / 3;
+        for (uint32_t i = 0; i < me->vertex_count; i++)
+            lava_geometry_push_vertex(g, me->vertices[i].position, me->vertices[i].normal,
+                                      me->vertices[i].temperature);
+        for (uint32_t t = 0; t + 2 < me->index_count; t += 3) {
+            const uint32_t *c = &me->indices[t];
+            if (c[0] < me->vertex_count && c[1] < me->vertex_count && c[2] < me->vertex_count)
+                lava_geometry_push_triangle(g, base + c[0], base + c[1], base + c[2]);
+        }
+        for (uint32_t t = triangles; t < g->index_count / 3; t++)
+            r->triangle_piece[t] = pieces;
+        pieces += g->index_count / 3 > triangles;
+    }
+    return pieces;
+}
+
+/* How the wax looks at a volume sample: the worst blob volume of the surface's report, each
+   free piece's smoothness and aspect, and the deepest contact between two pieces. The pieces
+   are the backend's meshes, or the connected meshes of the surface sample_wax drew into
+   r->geo, blending bridges left out (they overlap the blobs they join by design); a 2D
+   backend's are measured by their outlines at z = 0, as its slab is seen. */
+static void longrun_look(longrun_state *r, const lava_frame *f,
+                         const lava_surface_report *report, int planar)
+{
+    longrun_job *j = r->j;
+    const lava_geometry *g = &r->geo;
+    if (report->groups_volume_true > 0) {
+        j->volume_worst = j->volume_blob_samples > 0
+                              ? fmax(j->volume_worst, report->volume_error_max)
+                              : report->volume_error_max;
+        j->volume_blob_samples++;
+    }
+    uint32_t index_count, pieces;
+    if (f->mesh_count) {
+        int64_t n = mesh_pieces(r, f, planar);
+        if (n < 0)
+            return;
+        pieces = (uint32_t)n;
+        index_count = g->index_count;
+    } else {
+        uint32_t bridges = 3 * report->bridge_triangles;
+        index_count = g->index_count > bridges ? g->index_count - bridges : 0;
+        if (look_buffers(r, index_count / 3, g->vertex_count, planar) != 0)
+            return;
+        pieces = lava_shape_pieces(g->indices, index_count, g->vertex_count, r->triangle_piece,
+                                   r->vertex_scratch);
+    }
+    uint32_t triangles = index_count / 3;
+    if (piece_buffers(r, pieces) != 0)
+        return;
+    for (uint32_t p = 0; p < pieces; p++) {
+        r->piece_triangles[p] = 0;
+        for (int k = 0; k < 3; k++) {
+            r->piece_box[p][k] = INFINITY;
+            r->piece_box[p][3 + k] = -INFINITY;
+        }
+    }
+    for (uint32_t t = 0; t < triangles; t++) {
+        uint32_t p = r->triangle_piece[t];
+        r->piece_triangles[p]++;
+        for (int c = 0; c < 3; c++)
+            for (int k = 0; k < 3; k++) {
+                float x = g->vertices[g->indices[3 * t + c]].position[k];
+                r->piece_box[p][k] = fminf(r->piece_box[p][k], x);
+                r->piece_box[p][3 + k] = fmaxf(r->piece_box[p][3 + k], x);
+            }
+    }
+    uint32_t segment_count =
+        planar ? lava_shape_section(g->vertices, g->indices, index_count, r->triangle_piece, 0.0,
+                                    r->segments[0], r->segment_piece)
+               : 0;
+    for (uint32_t p = 0; p < pieces; p++)
+        if (r->piece_triangles[p] >= LOOK_MIN_TRIANGLES && r->piece_box[p][1] >= POOL_REACH)
+            look_piece(r, p, index_count, segment_count, planar);
+    /* Only pieces whose boxes overlap can press into each other. */
+    double deepest = 0.0;
+    for (uint32_t a = 0; a < pieces; a++)
+        for (uint32_t b = a + 1; b < pieces; b++) {
+            int apart = 0;
+            for (int k = 0; k < 3; k++)
+                apart |= r->piece_box[a][k] > r->piece_box[b][3 + k] ||
+                         r->piece_box[b][k] > r->piece_box[a][3 + k];
+            if (apart)
+                continue;
+            double d = planar ? lava_outline_contact_depth(r->segments[0], r->segment_piece,
+                                                           segment_count, a, b)
+                              : lava_shape_contact_depth(g->vertices, g->indices, index_count,
+                                                         r->triangle_piece, a, b);
+            if (isfinite(d))
+                deepest = fmax(deepest, d);
+        }
+    if (j->contacts < CONTACT_MAX_SAMPLES)
+        j->contact[j->contacts++] = (float)deepest;
+}
+
 /* A counted sample's statistics: speeds, blob count, invariants and, every VOLUME_EVERY
-   samples (index: the sample's count from the first counted one), the enclosed volume. */
+   samples (index: the sample's count from the first counted one), the enclosed volume and
+   the drawn wax's looks. */
 static void longrun_sample(const bench_config *c, longrun_state *r, long index)
 {
     longrun_job *j = r->j;
@@ -315,14 +589,23 @@ static void longrun_sample(const bench_config *c, longrun_state *r, long index)
         j->outside = st.outside_glass;
     if (st.non_finite > j->non_finite)
         j->non_finite = st.non_finite;
+    if (index % VOLUME_EVERY != 0)
+        return;
+    lava_surface_report report;
+    memset(&report, 0, sizeof report);
+    if (!f.mesh_count)
+        sample_wax(r->surf, &r->s, &r->geo, &report);
     /* A planar backend's wax is a slab in z = 0: it has no volume to compare. */
-    if (index % VOLUME_EVERY == 0 && !(f.flags & LAVA_FRAME_PLANAR)) {
-        double v = surface_volume(r->surf, &r->s, &r->geo);
+    int planar = (f.flags & LAVA_FRAME_PLANAR) != 0;
+    if (!planar) {
+        double v = surface_volume(&r->s, &r->geo, &report);
         if (isfinite(v) && r->s.lamp.wax_volume > 0) {
             j->volume_sum += v / r->s.lamp.wax_volume;
             j->volume_samples++;
         }
     }
+    if (!(report.flags & LAVA_SURFACE_OUT_OF_MEMORY))
+        longrun_look(r, &f, &report, planar);
 }
 
 /* One long run: its statistics, and the level's timing if j->timed. timing_only: no
@@ -535,12 +818,49 @@ static void merge_runs(longrun_job *into, const longrun_job *const *runs, int co
         into->samples += r->samples;
         into->volume_sum += r->volume_sum;
         into->volume_samples += r->volume_samples;
+        if (r->volume_blob_samples > 0)
+            into->volume_worst = into->volume_blob_samples > 0
+                                     ? fmax(into->volume_worst, r->volume_worst)
+                                     : r->volume_worst;
+        into->volume_blob_samples += r->volume_blob_samples;
+        into->smooth_sum += r->smooth_sum;
+        into->smooth_weight += r->smooth_weight;
+        for (int k = 0; k < 2; k++) {
+            into->aspect_sum[k] += r->aspect_sum[k];
+            into->aspect_weight[k] += r->aspect_weight[k];
+        }
+        for (uint32_t i = 0; i < r->contacts && into->contacts < CONTACT_MAX_SAMPLES; i++)
+            into->contact[into->contacts++] = r->contact[i];
         into->outside = r->outside > into->outside ? r->outside : into->outside;
         into->non_finite = r->non_finite > into->non_finite ? r->non_finite : into->non_finite;
         cpu += r->cpu_s;
         merged++;
     }
     into->cpu_s = cpu / merged;
+}
+
+static int by_value(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+/* The run's looks into a (NAN where nothing was measured). */
+static void fill_looks(bench_accuracy *a, const longrun_job *j)
+{
+    a->volume_worst = j->volume_blob_samples > 0 ? j->volume_worst : NAN;
+    a->smoothness = j->smooth_weight > 0 ? j->smooth_sum / j->smooth_weight : NAN;
+    a->aspect_rise = j->aspect_weight[0] > 0 ? j->aspect_sum[0] / j->aspect_weight[0] : NAN;
+    a->aspect_fall = j->aspect_weight[1] > 0 ? j->aspect_sum[1] / j->aspect_weight[1] : NAN;
+    a->contact_max = a->contact_median = NAN;
+    if (!j->contacts)
+        return;
+    static float sorted[CONTACT_MAX_SAMPLES];
+    memcpy(sorted, j->contact, j->contacts * sizeof *sorted);
+    qsort(sorted, j->contacts, sizeof *sorted, by_value);
+    uint32_t n = j->contacts;
+    a->contact_max = sorted[n - 1];
+    a->contact_median = n % 2 ? sorted[n / 2] : 0.5 * ((double)sorted[n / 2 - 1] + sorted[n / 2]);
 }
 
 static void fill_accuracy(bench_accuracy *a, const longrun_job *j, const longrun_job *ultra)
@@ -557,6 +877,7 @@ static void fill_accuracy(bench_accuracy *a, const longrun_job *j, const longrun
     a->mean_rise = hist_mean(&j->rise);
     a->mean_fall = hist_mean(&j->fall);
     a->volume_ratio = j->volume_samples ? j->volume_sum / j->volume_samples : NAN;
+    fill_looks(a, j);
     a->outside_glass = j->outside;
     a->non_finite = j->non_finite;
     if (!ultra || !ultra->ok)

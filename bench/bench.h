@@ -126,6 +126,13 @@ typedef struct bench_accuracy {
     double w1_height, w1_rise, w1_fall;   /* against ultra, cm and cm/s */
     double err_height, err_blobs, err_rise, err_fall, err_longrun; /* relative to ultra */
     double volume_ratio;      /* enclosed surface volume / wax volume, mean over samples */
+    /* How the wax looks, from the wax drawn at the volume samples (NAN: not measured) */
+    double volume_worst;      /* the largest |enclosed / wax - 1| of any blob (metaball wax) */
+    double smoothness;        /* free blobs' RMS from their moment ellipsoids over their mean
+                                 radii (a 2D backend's: of their outlines), volume-weighted */
+    double aspect_rise, aspect_fall;      /* free blobs' height / width, volume-weighted */
+    double contact_max, contact_median;   /* each sample's deepest interpenetration of two
+                                             blobs, over the samples, cm */
     uint64_t outside_glass, non_finite;
 } bench_accuracy;
 

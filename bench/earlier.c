@@ -116,6 +116,11 @@ static const quality_column accuracy_columns[] = {
     ACCURACY_COLUMN("err_fall", err_fall),          ACCURACY_COLUMN("err_longrun", err_longrun),
     ACCURACY_COLUMN("volume_ratio", volume_ratio),  ACCURACY_COLUMN("long_cpu_s", cpu_s),
     ACCURACY_COLUMN("long_run_s", long_run),        ACCURACY_COLUMN("samples", samples),
+    /* Newer columns: a file from before them reads as not measured (NAN). */
+    ACCURACY_COLUMN("volume_worst", volume_worst),  ACCURACY_COLUMN("smoothness", smoothness),
+    ACCURACY_COLUMN("aspect_rise", aspect_rise),    ACCURACY_COLUMN("aspect_fall", aspect_fall),
+    ACCURACY_COLUMN("contact_max_cm", contact_max),
+    ACCURACY_COLUMN("contact_median_cm", contact_median),
 };
 #undef ACCURACY_COLUMN
 

@@ -94,6 +94,32 @@ static void provenance(FILE *md, const bench_section_run *runs, unsigned section
     fprintf(md, "\n\n");
 }
 
+/* One figure for a table, scaled and in fmt, or "n/a" when it was not measured. */
+static const char *figure(char *buf, size_t size, const char *fmt, double v, double scale)
+{
+    if (isfinite(v))
+        snprintf(buf, size, fmt, scale * v);
+    else
+        snprintf(buf, size, "n/a");
+    return buf;
+}
+
+/* The drawn wax's looks as the tables print them: the worst blob volume and the smoothness
+   in %, the aspects rising and falling, the contact's max and median in cm. */
+typedef struct looks_text {
+    char volume[16], smooth[16], rise[16], fall[16], contact_max[16], contact_median[16];
+} looks_text;
+
+static void looks(const bench_accuracy *a, looks_text *t)
+{
+    figure(t->volume, sizeof t->volume, "%.1f%%", a->volume_worst, 100);
+    figure(t->smooth, sizeof t->smooth, "%.2f%%", a->smoothness, 100);
+    figure(t->rise, sizeof t->rise, "%.2f", a->aspect_rise, 1);
+    figure(t->fall, sizeof t->fall, "%.2f", a->aspect_fall, 1);
+    figure(t->contact_max, sizeof t->contact_max, "%.2f", a->contact_max, 1);
+    figure(t->contact_median, sizeof t->contact_median, "%.2f", a->contact_median, 1);
+}
+
 /* The generated markdown: the quality table, the pick, convergence and surface error. */
 static void write_markdown(FILE *md, const char names[][64], int n,
                            const bench_level_cost cost[][LAVA_QUALITY_COUNT],
@@ -105,8 +131,10 @@ static void write_markdown(FILE *md, const char names[][64], int n,
     provenance(md, runs, BENCH_COSTS | BENCH_LONG | BENCH_CONV | BENCH_SURFACE, names, n, acc);
     fprintf(md, "| backend | level | physics ms/sim s | surface ms/frame | cost ms/sim s | "
                 "x ultra | frame CPU ms | peak MB | height W1 | blobs | rise W1 | fall W1 | "
-                "long-run error | wax volume | outside, non-finite |\n");
-    fprintf(md, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+                "long-run error | wax volume | outside, non-finite | worst blob volume | "
+                "smoothness | aspect rising, falling | contact max, median cm |\n");
+    fprintf(md, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+                "---:|---:|---:|\n");
     for (int b = 0; b < n; b++)
         for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
             const bench_level_cost *r = &cost[b][q];
@@ -114,8 +142,11 @@ static void write_markdown(FILE *md, const char names[][64], int n,
             char volume[32] = "n/a (2D)";
             if (isfinite(a->volume_ratio))
                 snprintf(volume, sizeof volume, "%.3f", a->volume_ratio);
+            looks_text t;
+            looks(a, &t);
             fprintf(md, "| %s | %s%s | %.1f | %.2f | %.1f | 1/%.1f | %.1f | %.0f | %.1f%% | "
-                        "%.1f (%.1f%%) | %.1f%% | %.1f%% | **%.1f%%** | %s | %llu, %llu |\n",
+                        "%.1f (%.1f%%) | %.1f%% | %.1f%% | **%.1f%%** | %s | %llu, %llu | %s | "
+                        "%s | %s, %s | %s, %s |\n",
                     names[b], lava_cli_quality_name((lava_quality)q),
                     q == (int)bench_default_level(names[b]) ? " (default)" : "",
                     r->physics_ms_per_sim_s,
@@ -123,7 +154,8 @@ static void write_markdown(FILE *md, const char names[][64], int n,
                     r->frame_cpu_ms, r->peak_rss_mb, 100 * a->err_height, a->mean_blobs,
                     100 * a->err_blobs, 100 * a->err_rise, 100 * a->err_fall,
                     100 * a->err_longrun, volume, (unsigned long long)a->outside_glass,
-                    (unsigned long long)a->non_finite);
+                    (unsigned long long)a->non_finite, t.volume, t.smooth, t.rise, t.fall,
+                    t.contact_max, t.contact_median);
         }
     /* The pooled comparison's spread against one run's: sqrt(1/N + 1/U) against sqrt(2). */
     fprintf(md, "\nThe default level's row pools %d runs (seeds %d to %d), ultra's two (seeds %d "
@@ -233,10 +265,11 @@ static void write_quality_row(FILE *f, const char *backend, const char *level,
                         a->err_blobs, a->mean_rise, a->w1_rise, a->err_rise, a->mean_fall,
                         a->w1_fall, a->err_fall, a->err_longrun, a->volume_ratio,
                         (double)a->outside_glass, (double)a->non_finite, a->cpu_s,
-                        a->long_run, a->samples};
+                        a->long_run, a->samples, a->volume_worst, a->smoothness,
+                        a->aspect_rise, a->aspect_fall, a->contact_max, a->contact_median};
     const char *fmt[] = {"%.4f", "%.4f", "%.5f", "%.3f", "%.5f", "%.4f", "%.4f", "%.5f",
                          "%.4f", "%.4f", "%.5f", "%.5f", "%.4f", "%.0f", "%.0f", "%.1f",
-                         "%.0f", "%.0f"};
+                         "%.0f", "%.0f", "%.5f", "%.5f", "%.4f", "%.4f", "%.4f", "%.4f"};
     for (size_t i = 0; i < sizeof v / sizeof v[0]; i++)
         num(f, l, fmt[i], v[i]);
     fputc('\n', f);
@@ -298,7 +331,9 @@ static void print_quality(const bench_config *c, const char names[][64], int n,
                    "frame_cpu_ms,frame_noise_ms,peak_rss_mb,triangles_per_frame,"
                    "mean_height_cm,w1_height_cm,err_height,mean_blobs,err_blobs,mean_rise_cm_s,"
                    "w1_rise_cm_s,err_rise,mean_fall_cm_s,w1_fall_cm_s,err_fall,err_longrun,"
-                   "volume_ratio,outside_glass,non_finite,long_cpu_s,long_run_s,samples\n");
+                   "volume_ratio,outside_glass,non_finite,long_cpu_s,long_run_s,samples,"
+                   "volume_worst,smoothness,aspect_rise,aspect_fall,contact_max_cm,"
+                   "contact_median_cm\n");
     printf("\nquality levels: cost, and long-run statistics against ultra over %.0f simulated "
            "s\n  %-10s %-7s %12s %10s %9s %8s %8s %8s %8s %9s %8s %s\n", c->long_run, "backend",
            "level", "cost ms/s", "x ultra", "frame ms", "height", "blobs", "rise", "fall",
@@ -328,6 +363,20 @@ static void print_quality(const bench_config *c, const char names[][64], int n,
     printf("  (height, rise, fall: Wasserstein-1 over ultra's mean; blobs: relative error of "
            "the mean count;\n   long-run: the largest of the four; volume: enclosed surface "
            "/ wax volume; invariants: outside glass, non-finite)\n");
+    printf("\nhow the wax looks, drawn at the volume samples\n  %-10s %-7s %12s %10s %13s "
+           "%13s %12s %15s\n", "backend", "level", "worst blob", "smooth", "aspect rising",
+           "aspect falling", "contact max", "contact median");
+    for (int b = 0; b < n; b++)
+        for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
+            looks_text t;
+            looks(&acc[b][q], &t);
+            printf("  %-10s %-7s %12s %10s %13s %13s %9s cm %12s cm\n", names[b],
+                   lava_cli_quality_name((lava_quality)q), t.volume, t.smooth, t.rise, t.fall,
+                   t.contact_max, t.contact_median);
+        }
+    printf("  (worst blob: largest |enclosed / wax - 1| of one blob; smooth: RMS from the "
+           "moment ellipsoid over the mean radius;\n   aspect: height / width; free blobs "
+           "only, volume-weighted; contact: each sample's deepest interpenetration)\n");
     printf("\neach backend's default against the goal: within %.0f%% of ultra's long-run "
            "statistics at no more than 1/%.0f of its cost\n", 100 * LONGRUN_GOAL, COST_GOAL);
     for (int b = 0; b < n; b++) {

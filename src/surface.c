@@ -261,6 +261,7 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
         level = kept / w;
         solve = !bridge && w >= 1.0;
     }
+    const uint32_t group_i0 = s->out->index_count;
     for (int pass = 1;; pass++) {
         uint32_t v0 = s->out->vertex_count, i0 = s->out->index_count;
         uint32_t vertices = s->rep.vertices, triangles = s->rep.triangles;
@@ -293,6 +294,8 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
         surf_group_undo(s, v0, i0, vertices, triangles);
         level = next;
     }
+    if (bridge)
+        s->rep.bridge_triangles += (s->out->index_count - group_i0) / 3;
     if (volume_true && !bridge && lava_surface_level_keep(s, g->blob_id, (float)kept) != 0) {
         surf_fail_oom(s);
         return -1;

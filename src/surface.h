@@ -117,6 +117,9 @@ typedef struct lava_surface_report {
     double volume_enclosed;      /* cm^3 their surfaces enclose (blending bridges, which
                                     overlap the blobs they join, are not among them) */
     double volume_wax;           /* cm^3 of wax their balls stand for */
+    uint32_t bridge_triangles;   /* triangles of blending bridges: the call's last ones (they
+                                    overlap the blobs they join, so a blob's measures leave
+                                    them out) */
 } lava_surface_report;
 
 /* Options with every default filled in (threshold 0.5, cell 0.25 cm, no y range, default

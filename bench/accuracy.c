@@ -187,7 +187,9 @@ static void sample_wax(lava_surface *surf, const lava_session *s, lava_geometry 
     lava_demand d;
     bench_view_demand(s, LAVA_WANT_SURFACE, &d);
     lava_surface_options so;
-    lava_session_wax_into(s, surf, &d, 1.0, g, &so, report);
+    /* Samples are seconds apart: each stands alone (a blend would only ever show its first
+       frame, and its bridges overlap the blobs they join). */
+    lava_session_wax_into(s, surf, &d, 1.0, 0, g, &so, report);
 }
 
 /* The volume of that wax, g and report as sample_wax left them. */

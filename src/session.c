@@ -289,7 +289,7 @@ static void surface_options(const lava_session *s, const lava_demand *demand,
 }
 
 uint32_t lava_session_wax_into(const lava_session *s, lava_surface *surface,
-                               const lava_demand *demand, double surface_scale,
+                               const lava_demand *demand, double surface_scale, int blend,
                                lava_geometry *out, lava_surface_options *so,
                                lava_surface_report *report)
 {
@@ -297,6 +297,8 @@ uint32_t lava_session_wax_into(const lava_session *s, lava_surface *surface,
     copy_meshes(&s->frame, out);
     uint32_t surface_first = out->index_count, first_vertex = out->vertex_count;
     surface_options(s, demand, surface_scale, so);
+    if (!blend)
+        so->blend_time = 0.0;
     memset(report, 0, sizeof *report);
     if (s->frame.group_count == 0 || !surface)
         return surface_first;
@@ -309,8 +311,8 @@ static void build_wax(lava_session *s, const lava_demand *demand, double surface
 {
     lava_surface_options so;
     lava_surface_report report;
-    s->surface_first = lava_session_wax_into(s, s->surface, demand, surface_scale, &s->wax, &so,
-                                             &report);
+    s->surface_first = lava_session_wax_into(s, s->surface, demand, surface_scale, 1, &s->wax,
+                                             &so, &report);
     if (s->frame.group_count == 0 || !s->surface)
         return;
     s->surface_cell = report.cell_size;

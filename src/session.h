@@ -112,10 +112,13 @@ void lava_session_view_demand(const lava_session *s, const lava_camera *cam, int
 
 /* The wax of s->frame made with another extractor into another list, as the session's own
    frames make it (the benchmark keeps a second surface for its volume
-   samples, whose blending must not disturb the frames'). Writes the options used and the
-   report, and returns the index where the surface's triangles start in out. */
+   samples, whose blending must not disturb the frames'). blend: 1 blends merges and splits
+   across the extractor's calls as the program's frames do; 0 makes each call stand alone
+   (samples seconds apart, where a blend could only ever show its first frame). Writes the
+   options used and the report, and returns the index where the surface's triangles start
+   in out. */
 uint32_t lava_session_wax_into(const lava_session *s, lava_surface *surface,
-                               const lava_demand *demand, double surface_scale,
+                               const lava_demand *demand, double surface_scale, int blend,
                                lava_geometry *out, lava_surface_options *so,
                                lava_surface_report *report);
 

@@ -575,6 +575,8 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
             }
             uint32_t partner =
                 blending && all == s->mix_groups ? s->mix_partner[gi] : UINT32_MAX;
+            if (phase == 0)
+                s->mix_partner_of[gi] = partner;
             float centroid[3];
             int64_t n;
             if (phase == 1 && contact) {
@@ -609,7 +611,6 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
                                          (4.0 * M_PI));
                     level = surf_first_level(s, g, thr, partner, radius, &tolerance) / w;
                 }
-                s->mix_partner_of[gi] = partner;
                 if (surf_store_group(s, gi, (uint32_t)n, centroid, level) != 0) {
                     surf_fail_oom(s);
                     break;

@@ -143,9 +143,10 @@ int lava_surface_load_nodes(lava_surface *s, const lava_ball *nodes, const float
    to another), and the centres are the balls' own, so the lattice leaves no imprint. The
    splat's cost goes with the nodes per support cubed, not with the support: at two nodes a
    support a resting blob is as smooth as at three (0.67% of its radius from its ellipsoid,
-   tests/test_wax_shape.c) and the surface costs 0.6 of it (2.4 against 3.9 ms a frame of the default lamp at 60 s). Writes s->tmp, s->tmp_w and
-   s->tmp_seed and their box; returns the node count, or -1 when the lattice would be too
-   large for the group (then nothing is merged) or out of memory. */
+   tests/test_wax_shape.c) and the surface costs 0.6 of it (2.4 against 3.9 ms a frame of
+   the default lamp at 60 s). Writes s->tmp, s->tmp_w and s->tmp_seed and their box;
+   returns the node count, or -1 when the lattice would be too large for the group (then
+   nothing is merged) or out of memory. */
 static int64_t surf_cluster(lava_surface *s, float cell, float radius, float lo[3], float hi[3])
 {
     const uint32_t n = s->ball_count;
@@ -534,9 +535,11 @@ static void surf_brick_fill(lava_surface *s, surf_brick *b, int i0, int j0, int 
     });
     b->level = s->level;
     b->contact = 0;
-    if (s->other_count && surf_gap(lo[0], hi[0], s->other_lo[0], s->other_hi[0] - s->other_lo[0]) < s->other_rmax &&
-        surf_gap(lo[1], hi[1], s->other_lo[1], s->other_hi[1] - s->other_lo[1]) < s->other_rmax &&
-        surf_gap(lo[2], hi[2], s->other_lo[2], s->other_hi[2] - s->other_lo[2]) < s->other_rmax) {
+    int near_others = s->other_count > 0;
+    for (int k = 0; k < 3 && near_others; k++)
+        near_others = surf_gap(lo[k], hi[k], s->other_lo[k], s->other_hi[k] - s->other_lo[k]) <
+                      s->other_rmax;
+    if (near_others) {
         uint32_t end = s->ball_count + s->other_count;
         for (uint32_t m = s->ball_count; m < end; m++)
             surf_splat_other(s, b, m, lo, hi, xs);

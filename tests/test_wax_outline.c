@@ -529,7 +529,7 @@ static void test_pinch_off_and_merge_jumps_no_worse(void **state)
     memset(&g, 0, sizeof g);
     lava_surface_options so;
     lava_surface_report rep;
-    lava_session_wax_into(&s, scratch, &d, 1.0, &g, &so, &rep);
+    lava_session_wax_into(&s, scratch, &d, 1.0, 1, &g, &so, &rep);
     assert_true(so.blend_time > 0.0 && so.ball_volume > 0.0);
     lava_geometry_free(&g);
     lava_surface_destroy(scratch);

@@ -368,7 +368,7 @@ static void test_default_lamp_keeps_its_volume(void **state)
     }
     lava_surface_options so;
     lava_surface_report rep;
-    lava_session_wax_into(&s, fresh, &d, 1.0, &g, &so, &rep);
+    lava_session_wax_into(&s, fresh, &d, 1.0, 1, &g, &so, &rep);
     assert_true(rep.groups_surfaced > 0);
     assert_int_equal(rep.groups_volume_true, rep.groups_surfaced);
     assert_true(rep.volume_error_max < 0.05);

@@ -2,6 +2,7 @@
    whose iso-surface is a sphere of radius lava_surface_iso_radius. Volume and two-sided
    Hausdorff distance against the grid's cell size. */
 #include "bench.h"
+#include "shape.h"
 
 #include <math.h>
 #include <string.h>
@@ -38,45 +39,11 @@ static double dot(const double a[3], const double b[3])
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-/* Distance from p to triangle abc (Ericson, Real-Time Collision Detection, 5.1.5). */
+/* Distance from p to triangle abc. */
 static double point_triangle(const double p[3], const double a[3], const double b[3],
                              const double c[3])
 {
-    double ab[3], ac[3], ap[3], q[3];
-    for (int k = 0; k < 3; k++) {
-        ab[k] = b[k] - a[k];
-        ac[k] = c[k] - a[k];
-        ap[k] = p[k] - a[k];
-    }
-    double d1 = dot(ab, ap), d2 = dot(ac, ap);
-    double bp[3], cp[3];
-    for (int k = 0; k < 3; k++) {
-        bp[k] = p[k] - b[k];
-        cp[k] = p[k] - c[k];
-    }
-    double d3 = dot(ab, bp), d4 = dot(ac, bp), d5 = dot(ab, cp), d6 = dot(ac, cp);
-    double va = d3 * d6 - d5 * d4, vb = d5 * d2 - d1 * d6, vc = d1 * d4 - d3 * d2;
-    if (d1 <= 0 && d2 <= 0)
-        memcpy(q, a, sizeof q);
-    else if (d3 >= 0 && d4 <= d3)
-        memcpy(q, b, sizeof q);
-    else if (d6 >= 0 && d5 <= d6)
-        memcpy(q, c, sizeof q);
-    else if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-        double t = d1 / (d1 - d3);
-        for (int k = 0; k < 3; k++) q[k] = a[k] + t * ab[k];
-    } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-        double t = d2 / (d2 - d6);
-        for (int k = 0; k < 3; k++) q[k] = a[k] + t * ac[k];
-    } else if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
-        double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        for (int k = 0; k < 3; k++) q[k] = b[k] + t * (c[k] - b[k]);
-    } else {
-        double den = 1.0 / (va + vb + vc), v = vb * den, w = vc * den;
-        for (int k = 0; k < 3; k++) q[k] = a[k] + ab[k] * v + ac[k] * w;
-    }
-    double d[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};
-    return sqrt(dot(d, d));
+    return sqrt(lava_shape_triangle_distance2(p, a, b, c));
 }
 
 static void corner(const lava_geometry *g, uint32_t i, double out[3])

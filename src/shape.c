@@ -421,10 +421,8 @@ static uint32_t ray_crossings(const lava_vertex *v, const uint32_t *idx, shape_p
     return hits;
 }
 
-/* Squared distance from p to the triangle (a, b, c) (Ericson, Real-Time Collision Detection,
-   5.1.5: the closest point by the Voronoi region p falls in). */
-static double triangle_distance2(const double p[3], const double a[3], const double b[3],
-                                 const double c[3])
+double lava_shape_triangle_distance2(const double p[3], const double a[3], const double b[3],
+                                     const double c[3])
 {
     double ab[3], ac[3], ap[3], bp[3], cp[3], q[3];
     sub3(b, a, ab);
@@ -490,7 +488,7 @@ static double triangle_nearer(const lava_vertex *v, const uint32_t *idx, const s
     corner(v, idx[t], a);
     corner(v, idx[t + 1], q1);
     corner(v, idx[t + 2], q2);
-    double d2 = triangle_distance2(p, a, q1, q2);
+    double d2 = lava_shape_triangle_distance2(p, a, q1, q2);
     return d2 < best ? d2 : best;
 }
 

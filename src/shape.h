@@ -32,6 +32,11 @@ uint32_t lava_shape_pieces(const uint32_t *idx, uint32_t index_count, uint32_t v
 int lava_shape_measure(const lava_vertex *v, const uint32_t *idx, uint32_t index_count,
                        const uint32_t *triangle_piece, uint32_t piece, lava_shape *out);
 
+/* Squared distance from p to the triangle (a, b, c) (Ericson, Real-Time Collision Detection,
+   5.1.5: the closest point by the Voronoi region p falls in). */
+double lava_shape_triangle_distance2(const double p[3], const double a[3], const double b[3],
+                                     const double c[3]);
+
 /* How deep two labelled pieces (closed, outward-wound meshes) press into each other: the
    largest distance from a vertex of one, inside the other's mesh, to the other's nearest
    triangle, cm; 0 when no vertex of either lies inside the other. Only vertices in the

@@ -21,83 +21,6 @@
 #define SPACING 0.53
 #define SUPPORT (2.2 * SPACING)
 
-/* Distance from p to triangle abc (Ericson, Real-Time Collision Detection, 5.1.5). */
-static double point_triangle(const double p[3], const double a[3], const double b[3],
-                             const double c[3])
-{
-    double ab[3], ac[3], ap[3], q[3];
-    for (int k = 0; k < 3; k++) {
-        ab[k] = b[k] - a[k];
-        ac[k] = c[k] - a[k];
-        ap[k] = p[k] - a[k];
-    }
-#define DOT(u, v) ((u)[0] * (v)[0] + (u)[1] * (v)[1] + (u)[2] * (v)[2])
-    double d1 = DOT(ab, ap), d2 = DOT(ac, ap);
-    double bp[3], cp[3];
-    for (int k = 0; k < 3; k++) {
-        bp[k] = p[k] - b[k];
-        cp[k] = p[k] - c[k];
-    }
-    double d3 = DOT(ab, bp), d4 = DOT(ac, bp), d5 = DOT(ab, cp), d6 = DOT(ac, cp);
-#undef DOT
-    double va = d3 * d6 - d5 * d4, vb = d5 * d2 - d1 * d6, vc = d1 * d4 - d3 * d2;
-    double u, v;
-    if (d1 <= 0 && d2 <= 0) {
-        u = 0, v = 0;
-    } else if (d3 >= 0 && d4 <= d3) {
-        u = 1, v = 0;
-    } else if (d6 >= 0 && d5 <= d6) {
-        u = 0, v = 1;
-    } else if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-        u = d1 / (d1 - d3), v = 0;
-    } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-        u = 0, v = d2 / (d2 - d6);
-    } else if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
-        v = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        u = 1 - v;
-    } else {
-        double den = 1 / (va + vb + vc);
-        u = vb * den, v = vc * den;
-    }
-    double d2sum = 0;
-    for (int k = 0; k < 3; k++) {
-        q[k] = a[k] + u * ab[k] + v * ac[k] - p[k];
-        d2sum += q[k] * q[k];
-    }
-    return sqrt(d2sum);
-}
-
-/* Whether q lies inside the closed triangles of `piece` (parity of a ray along +x), and its
-   distance to them. */
-static int inside_piece(const lava_geometry *g, const uint32_t *label, uint32_t piece,
-                        const float q[3], double *distance)
-{
-    int crossings = 0;
-    double best = INFINITY, p[3] = {q[0], q[1], q[2]};
-    for (uint32_t t = 0; t + 2 < g->index_count; t += 3) {
-        if (label[t / 3] != piece)
-            continue;
-        double v[3][3];
-        for (int k = 0; k < 3; k++)
-            for (int c = 0; c < 3; c++)
-                v[k][c] = g->vertices[g->indices[t + k]].position[c];
-        best = fmin(best, point_triangle(p, v[0], v[1], v[2]));
-        double y[3], z[3];
-        for (int k = 0; k < 3; k++) {
-            y[k] = v[k][1] - p[1];
-            z[k] = v[k][2] - p[2];
-        }
-        double e0 = y[0] * z[1] - y[1] * z[0], e1 = y[1] * z[2] - y[2] * z[1],
-               e2 = y[2] * z[0] - y[0] * z[2];
-        if (!((e0 > 0 && e1 > 0 && e2 > 0) || (e0 < 0 && e1 < 0 && e2 < 0)))
-            continue;
-        double x = (e1 * v[0][0] + e2 * v[1][0] + e0 * v[2][0]) / (e0 + e1 + e2);
-        crossings += x > p[0];
-    }
-    *distance = best;
-    return crossings & 1;
-}
-
 /* A blob at rest: particles on a face-centred cubic lattice (as relaxed wax packs) at number
    density 1 / h^3, inside a sphere of `radius` at `centre`, each nudged by up to 0.1 h (the
    disorder of settled wax). Returns the count. */
@@ -197,9 +120,9 @@ static void test_resting_blob_is_smooth_and_true_to_volume(void **state)
     free(balls);
 }
 
-/* The deepest vertex of either piece of g inside the other near the plane x = 0, and how
-   many lie within 0.05 cm of it. */
-static double contact_depth(const lava_geometry *g, uint32_t *touching)
+/* How deep the two pieces of g press into each other (lava_shape_contact_depth), and the gap
+   between them along x (negative where they overlap). */
+static double contact_depth(const lava_geometry *g, double *gap)
 {
     uint32_t *piece = malloc((g->index_count / 3 + 1) * sizeof *piece);
     uint32_t *scratch = malloc((2 * (size_t)g->vertex_count + 1) * sizeof *scratch);
@@ -207,21 +130,19 @@ static double contact_depth(const lava_geometry *g, uint32_t *touching)
     assert_non_null(scratch);
     assert_int_equal(lava_shape_pieces(g->indices, g->index_count, g->vertex_count, piece,
                                        scratch), 2);
-    double deepest = 0.0;
-    *touching = 0;
-    for (uint32_t t = 0; t + 2 < g->index_count; t += 3)
-        for (int k = 0; k < 3; k++) {
-            const float *q = g->vertices[g->indices[t + k]].position;
-            double d;
-            if (fabs(q[0]) > 0.6)
-                continue; /* only the contact is near the other blob */
-            if (inside_piece(g, piece, 1 - piece[t / 3], q, &d))
-                deepest = fmax(deepest, d);
-            *touching += d < 0.05;
-        }
+    double depth = lava_shape_contact_depth(g->vertices, g->indices, g->index_count, piece, 0, 1);
+    double right_of[2] = {-INFINITY, -INFINITY}, left_of[2] = {INFINITY, INFINITY};
+    for (uint32_t t = 0; t < g->index_count; t++) {
+        float x = g->vertices[g->indices[t]].position[0];
+        uint32_t p = piece[t / 3];
+        right_of[p] = fmax(right_of[p], x);
+        left_of[p] = fmin(left_of[p], x);
+    }
+    /* Whichever piece is on the left: the gap from its right edge to the other's left. */
+    *gap = right_of[0] < right_of[1] ? left_of[1] - right_of[0] : left_of[0] - right_of[1];
     free(piece);
     free(scratch);
-    return deepest;
+    return depth;
 }
 
 /* Two blobs driven into each other (their packings cut flat and overlapping by 1.5
@@ -262,18 +183,18 @@ static void test_blobs_in_contact_do_not_interpenetrate(void **state)
     assert_int_equal(lava_surface_build(s, groups, 2, &o, &g, &rep), 0);
     assert_int_equal(rep.groups_volume_true, 2);
     assert_true(rep.volume_error_max < 0.05);
-    uint32_t touching;
-    double deepest = contact_depth(&g, &touching);
-    print_message("blobs in contact: deepest vertex %.3f cm inside the other, %u vertices "
-                  "within 0.05 cm of it\n", deepest, touching);
+    double between;
+    double deepest = contact_depth(&g, &between);
+    print_message("blobs in contact: deepest vertex %.3f cm inside the other, gap %.3f cm\n",
+                  deepest, between);
     assert_true(deepest < 0.05);
-    assert_true(touching > 0); /* they do meet: a contact, not a gap */
+    assert_true(between < 0.05); /* they do meet: a contact, not a gap */
 
     /* Each alone (two calls, so neither sees the other). */
     assert_int_equal(lava_surface_build(s, &groups[0], 1, &o, &g, &rep), 0);
     o.append = 1;
     assert_int_equal(lava_surface_build(s, &groups[1], 1, &o, &g, &rep), 0);
-    double apart = contact_depth(&g, &touching);
+    double apart = contact_depth(&g, &between);
     print_message("surfaced apart: deepest %.3f cm\n", apart);
     assert_true(apart > 0.1);
     lava_geometry_free(&g);

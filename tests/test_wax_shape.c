@@ -60,19 +60,26 @@ static lava_surface_options wax_options(void)
     return o;
 }
 
-/* Measures the one piece `g` holds. */
-static void measure_one(const lava_geometry *g, lava_shape *sh)
+/* Each triangle's piece of g (the caller frees it), and the number of pieces. */
+static uint32_t *pieces_of(const lava_geometry *g, uint32_t *count)
 {
     uint32_t *piece = malloc((g->index_count / 3 + 1) * sizeof *piece);
     uint32_t *scratch = malloc((2 * (size_t)g->vertex_count + 1) * sizeof *scratch);
     assert_non_null(piece);
     assert_non_null(scratch);
-    assert_int_equal(lava_shape_pieces(g->indices, g->index_count, g->vertex_count, piece,
-                                       scratch), 1);
+    *count = lava_shape_pieces(g->indices, g->index_count, g->vertex_count, piece, scratch);
+    free(scratch);
+    return piece;
+}
+
+/* Measures the one piece `g` holds. */
+static void measure_one(const lava_geometry *g, lava_shape *sh)
+{
+    uint32_t count, *piece = pieces_of(g, &count);
+    assert_int_equal(count, 1);
     assert_int_equal(lava_shape_measure(g->vertices, g->indices, g->index_count, piece, 0, sh),
                      0);
     free(piece);
-    free(scratch);
 }
 
 /* A blob settled mid-bottle is smooth: its surface strays from its moment ellipsoid by under
@@ -124,12 +131,8 @@ static void test_resting_blob_is_smooth_and_true_to_volume(void **state)
    between them along x (negative where they overlap). */
 static double contact_depth(const lava_geometry *g, double *gap)
 {
-    uint32_t *piece = malloc((g->index_count / 3 + 1) * sizeof *piece);
-    uint32_t *scratch = malloc((2 * (size_t)g->vertex_count + 1) * sizeof *scratch);
-    assert_non_null(piece);
-    assert_non_null(scratch);
-    assert_int_equal(lava_shape_pieces(g->indices, g->index_count, g->vertex_count, piece,
-                                       scratch), 2);
+    uint32_t count, *piece = pieces_of(g, &count);
+    assert_int_equal(count, 2);
     double depth = lava_shape_contact_depth(g->vertices, g->indices, g->index_count, piece, 0, 1);
     double right_of[2] = {-INFINITY, -INFINITY}, left_of[2] = {INFINITY, INFINITY};
     for (uint32_t t = 0; t < g->index_count; t++) {
@@ -141,7 +144,6 @@ static double contact_depth(const lava_geometry *g, double *gap)
     /* Whichever piece is on the left: the gap from its right edge to the other's left. */
     *gap = right_of[0] < right_of[1] ? left_of[1] - right_of[0] : left_of[0] - right_of[1];
     free(piece);
-    free(scratch);
     return depth;
 }
 
@@ -295,15 +297,12 @@ static void test_default_lamp_keeps_its_volume(void **state)
     assert_true(rep.volume_error_max < 0.05);
     lava_shape sh;
     double total = 0;
-    uint32_t *piece = malloc((g.index_count / 3 + 1) * sizeof *piece);
-    uint32_t *scratch = malloc((2 * (size_t)g.vertex_count + 1) * sizeof *scratch);
-    uint32_t pieces = lava_shape_pieces(g.indices, g.index_count, g.vertex_count, piece, scratch);
+    uint32_t pieces, *piece = pieces_of(&g, &pieces);
     for (uint32_t p = 0; p < pieces; p++)
         if (lava_shape_measure(g.vertices, g.indices, g.index_count, piece, p, &sh) == 0)
             total += sh.volume;
     assert_true(fabs(total / s.lamp.wax_volume - 1.0) < 0.05);
     free(piece);
-    free(scratch);
     lava_geometry_free(&g);
     lava_surface_destroy(fresh);
     lava_session_close(&s);

@@ -86,6 +86,11 @@ check: deps
 test: all $(TESTS) $(FIXTURES)
 	@BUILD=$(B) SANITIZE=$(SANITIZE) sh tests/run.sh $(TESTS)
 
+# Draws tests/ref/looks/*.png anew from this build: for a change in the look that is meant.
+.PHONY: looks-ref
+looks-ref: all $(B)/tests/test_looks $(FIXTURES)
+	@LAVA_LOOKS_UPDATE=1 $(B)/tests/test_looks
+
 # ---- Core program -------------------------------------------------------------------------
 $(B)/obj/src/%.o: src/%.c
 	@mkdir -p $(@D)

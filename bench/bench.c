@@ -203,8 +203,11 @@ static void start_accuracy(const bench_config *c, bench_figures *fig)
 static void own_sections(const bench_config *c, bench_figures *fig, double *walls)
 {
     double ts = wall_now();
-    if (c->sections & BENCH_COSTS)
+    if (c->sections & BENCH_COSTS) {
         bench_costs_measure(c, fig);
+        if (fig->any_particles)
+            bench_look_costs(c);
+    }
     walls[0] = wall_now() - ts;
     ts = wall_now();
     if (c->sections & BENCH_SURFACE) {

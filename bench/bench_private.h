@@ -66,6 +66,9 @@ void bench_costs_from_long_runs(const bench_config *c, bench_figures *fig);
 void bench_particles_scaling(const bench_config *c);
 /* The mesh backend's cost per step against its blob count: a table and mesh_blobs.csv. */
 void bench_mesh_blobs(const bench_config *c);
+/* What each look costs (docs/LOOKS.md): whole headless frames of the default lamp at
+   600x900 and 1920x1080, a table and looks.csv. */
+void bench_look_costs(const bench_config *c);
 
 /* ---- earlier.c ---- */
 

@@ -250,6 +250,48 @@ void bench_costs_measure(const bench_config *c, bench_figures *fig)
     bench_stage_profile(c, fig);
 }
 
+void bench_look_costs(const bench_config *c)
+{
+    static const char *const looks[] = {"plain", "lit", "full"};
+    static const char *const sizes[] = {"600x900", "1920x1080"};
+    int frames = c->quick ? 60 : 300;
+    FILE *csv = bench_open_csv(c, "looks.csv");
+    if (!csv)
+        return;
+    fprintf(csv, "look,size,frame_cpu_ms,noise_ms,to_plain\n");
+    printf("\nwhat each look costs: whole headless frames of the default lamp from a cold start, "
+           "%d frames at 30 a simulated second, CPU of all threads\n", frames);
+    printf("  %-6s %-10s %13s %10s %9s\n", "look", "size", "ms a frame", "noise ms",
+           "to plain");
+    char out[] = "/tmp/lavabench-XXXXXX.png";
+    int fd = mkstemps(out, 4);
+    if (fd < 0) {
+        fclose(csv);
+        return;
+    }
+    close(fd);
+    for (size_t z = 0; z < sizeof sizes / sizeof sizes[0]; z++) {
+        double plain = NAN;
+        for (size_t k = 0; k < sizeof looks / sizeof looks[0]; k++) {
+            bench_progress("looks: %s at %s, %d headless frames", looks[k], sizes[z], frames);
+            char *argv[] = {"lavalamp", "--headless", "--look", (char *)looks[k], "--size",
+                            (char *)sizes[z], "--seed", "1", "--frames", "1", "--rate", "30",
+                            "--output", out, NULL};
+            double ms = NAN, noise = NAN;
+            if (bench_frame_cpu(argv, 14, frames, 2, c->quick ? 2 : 4, &ms, &noise, NULL) != 0)
+                bench_progress("looks: %s at %s: the program failed", looks[k], sizes[z]);
+            if (k == 0)
+                plain = ms;
+            printf("  %-6s %-10s %13.2f %10.2f %9.2f\n", looks[k], sizes[z], ms, noise,
+                   ms / plain);
+            fprintf(csv, "%s,%s,%.3f,%.3f,%.3f\n", looks[k], sizes[z], ms, noise, ms / plain);
+            bench_poll();
+        }
+    }
+    unlink(out);
+    fclose(csv);
+}
+
 /* The rows an earlier run left for backends this run does not measure (--backend), so a
    partial run keeps every backend's profile, as the other CSVs do. */
 static void earlier_stage_rows(const bench_config *c, const bench_figures *fig, char *rows,

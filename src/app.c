@@ -117,6 +117,14 @@ int lava_app_create_sim(lava_app *a)
     return 0;
 }
 
+/* Whether the GL ("VERSION / RENDERER") rasterizes on the CPU: Mesa's llvmpipe, softpipe,
+   swrast. The look is chosen by it: the full look costs a software rasterizer too much. */
+static int software_gl(const char *info)
+{
+    return info && (strstr(info, "llvmpipe") || strstr(info, "softpipe") ||
+                    strstr(info, "swrast"));
+}
+
 static int open_video(lava_app *a, const char *name, const lava_video_config *config)
 {
     lava_path_list dirs;
@@ -325,6 +333,9 @@ static int start(lava_app *a)
     if (open_video(a, headless ? "osmesa" : "sdl", &vc) != 0)
         return 1;
     a->vm->get_size(a->video, &a->width, &a->height);
+    a->look = o->look != LAVA_CLI_LOOK_AUTO ? (lava_look)o->look
+                                            : software_gl(a->vm->gl_info(a->video))
+                                                  ? LAVA_LOOK_LIT : LAVA_LOOK_FULL;
     a->fullscreen = vc.fullscreen;
     a->visible = 1;
     a->diagnostics = o->diagnostics;
@@ -350,6 +361,7 @@ static void finish(lava_app *a)
     lava_session_close(&a->s);
     lava_grid_view_free(&a->grid_view);
     lava_geometry_free(&a->wax_shown);
+    lava_lamp_light_free(&a->lamp_light);
     lava_watch_close(&a->theme_watch);
     if (a->stats)
         fclose(a->stats);

@@ -21,6 +21,7 @@
 #include "geometry.h"
 #include "gridview.h"
 #include "image.h"
+#include "lamp_light.h"
 #include "lathe.h"
 #include "params.h"
 #include "paths.h"
@@ -62,6 +63,8 @@ typedef struct lava_app {
     lava_watch theme_watch;     /* the theme's file: an edit reloads it */
 
     float wax_cell_pixels;      /* the session's wax: its surface cells' size on screen */
+    lava_look look;             /* --look: how much of the lamp's light is modelled */
+    lava_lamp_light lamp_light; /* the bulb's light past the wax shown (the lit look) */
     /* The window's pipelined frames (pipeline_frame) draw this while the worker makes the
        next into `wax`; valid for the simulation and lamp it was made from. */
     lava_geometry wax_shown;

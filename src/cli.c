@@ -2,6 +2,7 @@
    help is made from it in cli_help.c). Values are checked here (ranges, formats); backend
    parameters are only collected, since their ranges are known once the backend is loaded. */
 #include "cli.h"
+#include "scene.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -20,7 +21,7 @@ enum {
     OPT_SEED, OPT_WINDOW, OPT_FULLSCREEN, OPT_GEOMETRY, OPT_HEADLESS, OPT_FRAMES, OPT_SIZE,
     OPT_OUTPUT, OPT_FPS, OPT_TIME_SCALE, OPT_DIAGNOSTICS, OPT_RATE, OPT_STATS,
     OPT_ROOT, OPT_WINDOW_ID, OPT_SAVER, OPT_WIDGET, OPT_ON_TOP, OPT_DELAY, OPT_INSTALL,
-    OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY, OPT_COUNT
+    OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY, OPT_COUNT, OPT_LOOK
 };
 
 /* The parse in progress, handed to each option's handler. */
@@ -34,6 +35,8 @@ struct lava_cli_state {
 static const char *const lava_cli_quality_names[LAVA_QUALITY_COUNT] = {
     "low", "medium", "high", "ultra"
 };
+
+static const char *const lava_cli_look_names[LAVA_LOOK_COUNT] = { "plain", "lit", "full" };
 
 /* The seed report's single-letter flags, kept as shorthands for --set: the surface's own
    keys, or the backend parameter playing a role (key NULL). */
@@ -440,6 +443,13 @@ static int lava_cli_display(struct lava_cli_state *st, const lava_cli_option *o,
         opt->rate = d;
         opt->rate_given = 1;
         break;
+    case OPT_LOOK:
+        for (int i = 0; i < LAVA_LOOK_COUNT; i++)
+            if (strcmp(arg, lava_cli_look_names[i]) == 0) {
+                opt->look = i;
+                return 0;
+            }
+        return lava_fail(err, n, "--look %s: expected plain, lit or full", arg);
     case OPT_DISPLAY:
         if (!arg[0])
             return lava_fail(err, n, "--display: expected an X display name such as :0");
@@ -568,6 +578,11 @@ static const lava_cli_option lava_cli_options[] = {
     {"--delay", 0, "USEC", DISPLAY, XSS, OPT_DELAY, lava_cli_display,
      "on a display: microseconds between frames (xscreensaver's\n"
      "option; 0 = as fast as possible); the same as --rate 1000000/USEC"},
+    {"--look", 0, "LOOK", DISPLAY, 0, OPT_LOOK, lava_cli_display,
+     "how the lamp's light is drawn: plain (a fixed light), lit (the bulb's\n"
+     "light through the wax, the table lit as much as the wax lets through,\n"
+     "the bottle a lens) or full (and the liquid in the wax's shadow);\n"
+     "default full on a GPU, lit on a software rasterizer"},
     {"--fps", 0, NULL, DISPLAY, XSS, OPT_FPS, lava_cli_flag,
      "print frame statistics on exit; show a counter on a display"},
     {"--diagnostics", 0, NULL, DISPLAY, 0, OPT_DIAGNOSTICS, lava_cli_flag,
@@ -717,6 +732,7 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n
     opt->seed = 1;
     opt->delay_us = -1;
     opt->quality = LAVA_QUALITY_BACKEND_DEFAULT;
+    opt->look = LAVA_CLI_LOOK_AUTO;
     if (argc < 1 || !argv)
         return 0;
     char **args = lava_cli_rewrite_xss_forms(argc, argv);

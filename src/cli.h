@@ -83,7 +83,11 @@ typedef struct lava_options {
     long count;                   /* --count: pieces of wax, whatever the backend calls them
                                      (particles, bodies, blobs); 0 if not given */
     const char *display;          /* --display: X display name, NULL for $DISPLAY */
+    int look;                     /* --look: a lava_look (scene.h), or LAVA_CLI_LOOK_AUTO */
 } lava_options;
+
+/* No --look: the renderer's own choice (full on a GPU, lit on a software rasterizer). */
+#define LAVA_CLI_LOOK_AUTO (-1)
 
 #define LAVA_DEFAULT_THEME "astro"
 #define LAVA_DEFAULT_WIDTH 600

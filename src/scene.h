@@ -15,6 +15,19 @@ typedef struct lava_geometry {
     uint32_t index_count, index_capacity;
 } lava_geometry;
 
+/* How much of the lamp's light the renderer models, cheapest first (docs/LOOKS.md). */
+typedef enum lava_look {
+    LAVA_LOOK_PLAIN = 0,  /* a fixed light: the same liquid glow and table light whatever the
+                             wax does, the glass without its lens */
+    LAVA_LOOK_LIT = 1,    /* the bulb's light past the wax (lamp_light): wax that glows where
+                             it is thin or near the bulb and is dark inside a thick pool, the
+                             light on the table following the wax; the bottle a lens across */
+    LAVA_LOOK_FULL = 2,   /* and the liquid's glow in the wax's shadow */
+    LAVA_LOOK_COUNT
+} lava_look;
+
+struct lava_lamp_light;
+
 typedef struct lava_scene {
     /* Lamp, rebuilt only when the theme changes: lamp_serial then increases, so the
        renderer re-uploads these only then. */
@@ -31,6 +44,12 @@ typedef struct lava_scene {
     float light_position[3];       /* bulb, cm (inside the base, below the glass) */
     float light_power;             /* 0..1, brightness of the glow */
     float glass_opacity, liquid_opacity;
+    lava_bottle bottle;            /* the glass's inside, for the lens */
+    float liquid_index;            /* the liquid's refractive index */
+
+    lava_look look;
+    /* The bulb's light past the wax this frame (LAVA_LOOK_LIT; NULL draws the plain look). */
+    const struct lava_lamp_light *lamp_light;
 
     /* Camera: column-major 4x4 matrices, eye position in world cm. */
     float view[16], projection[16];

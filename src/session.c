@@ -382,10 +382,25 @@ void lava_session_scene(const lava_session *s, const lava_camera *cam, const lav
         .light_power = (float)fmin(1.0, t->bulb_power / 40.0),
         .glass_opacity = (float)t->glass_opacity,
         .liquid_opacity = (float)t->liquid_opacity,
+        .bottle = t->bottle,
+        .liquid_index = (float)t->liquid_index,
         .wax_mesh = wax,
         .wax_cell_pixels = wax_cell_pixels,
     };
     memcpy(scene->view, cam->view, sizeof scene->view);
     memcpy(scene->projection, cam->projection, sizeof scene->projection);
     memcpy(scene->eye, cam->eye, sizeof scene->eye);
+}
+
+void lava_session_scene_look(const lava_session *s, lava_look look, lava_lamp_light *light,
+                             lava_scene *scene)
+{
+    scene->look = look;
+    scene->lamp_light = NULL;
+    if (look < LAVA_LOOK_LIT)
+        return;
+    /* Out of memory leaves the bare bulb's light: the lamp is drawn all the same. */
+    (void)lava_lamp_light_build(light, scene->wax_mesh, &s->theme.bottle, scene->light_position,
+                                s->theme.wax_light_depth);
+    scene->lamp_light = light;
 }

@@ -8,6 +8,7 @@
 
 #include "camera.h"
 #include "cli.h"
+#include "lamp_light.h"
 #include "lathe.h"
 #include "lavalamp/backend.h"
 #include "params.h"
@@ -151,5 +152,10 @@ float lava_session_cell_pixels(const lava_session *s, const lava_demand *demand,
    (the caller adds those). */
 void lava_session_scene(const lava_session *s, const lava_camera *cam, const lava_geometry *wax,
                         float wax_cell_pixels, lava_scene *scene);
+
+/* The scene's look; for the lit look, the bulb's light past its wax, built into `light`
+   (kept by the caller from frame to frame) and pointed at by the scene. */
+void lava_session_scene_look(const lava_session *s, lava_look look, lava_lamp_light *light,
+                             lava_scene *scene);
 
 #endif

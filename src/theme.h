@@ -61,6 +61,8 @@ typedef struct lava_theme {
     lava_rgb wax, wax_hot, liquid, glass, base_colour, cap_colour, background, light;
     double glass_opacity;            /* 0 clear .. 1 opaque */
     double liquid_opacity;           /* how strongly the liquid tints what is behind it */
+    double liquid_index;             /* refractive index: the bottle is a lens across */
+    double wax_light_depth;          /* cm of wax over which the bulb's light falls to 1/e */
 
     double wax_fraction;             /* wax volume / bottle volume */
     double bulb_power;               /* W */

@@ -36,6 +36,12 @@
 #define GLASS_OPACITY_DEFAULT 0.15
 #define LIQUID_OPACITY_DEFAULT 0.35
 #define DEFAULT_BACKEND "particles"
+#define LIQUID_INDEX_MIN 1.0
+#define LIQUID_INDEX_MAX 2.0
+#define LIQUID_INDEX_DEFAULT 1.37   /* water with about 30% propylene glycol */
+#define WAX_LIGHT_DEPTH_MIN 0.2
+#define WAX_LIGHT_DEPTH_MAX 20.0
+#define WAX_LIGHT_DEPTH_DEFAULT 3.0
 
 /* Dense sampling plus the derivative's roots finds a polynomial's extremes reliably. */
 #define POLY_SAMPLES 1000

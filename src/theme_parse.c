@@ -220,14 +220,15 @@ static int is_backend_name(const char *s)
 /* ---- Theme parts ------------------------------------------------------------------------ */
 
 static const char *const top_keys[] = { "name", "description", "bottle", "base", "cap",
-                                        "colours", "wax", "bulb", "backend", "parameters",
-                                        NULL };
+                                        "colours", "optics", "wax", "bulb", "backend",
+                                        "parameters", NULL };
 static const char *const bottle_keys[] = { "height", "radius", "glass_thickness", NULL };
 static const char *const section_keys[] = { "shape", "height", "bottom", "top", "radius",
                                             NULL };
 static const char *const colour_keys[] = { "wax", "wax_hot", "liquid", "glass", "base", "cap",
                                            "background", "light", "glass_opacity",
                                            "liquid_opacity", NULL };
+static const char *const optics_keys[] = { "liquid_index", "wax_light_depth", NULL };
 static const char *const wax_keys[] = { "amount", NULL };
 static const char *const bulb_keys[] = { "power", NULL };
 
@@ -473,6 +474,25 @@ static int parse_simple_group(const theme_loader *ld, const config_setting_t *ro
     return get_number(ld, g, name, key, 0, min, max, unit, out) < 0 ? -1 : 0;
 }
 
+static int parse_optics(const theme_loader *ld, const config_setting_t *root, lava_theme *t)
+{
+    t->liquid_index = LIQUID_INDEX_DEFAULT;
+    t->wax_light_depth = WAX_LIGHT_DEPTH_DEFAULT;
+    const config_setting_t *g;
+    if (get_group(ld, root, "optics", 0, "{ liquid_index = ...; wax_light_depth = ...; }",
+                  &g) < 0)
+        return -1;
+    if (!g)
+        return 0;
+    warn_unknown(ld, g, "optics", optics_keys);
+    if (get_number(ld, g, "optics", "liquid_index", 0, LIQUID_INDEX_MIN, LIQUID_INDEX_MAX, "",
+                   &t->liquid_index) < 0 ||
+        get_number(ld, g, "optics", "wax_light_depth", 0, WAX_LIGHT_DEPTH_MIN,
+                   WAX_LIGHT_DEPTH_MAX, "cm", &t->wax_light_depth) < 0)
+        return -1;
+    return 0;
+}
+
 static int parse_backend(const theme_loader *ld, const config_setting_t *root, lava_theme *t)
 {
     const config_setting_t *s;
@@ -567,7 +587,7 @@ int lava_theme_parse(const theme_loader *ld, const config_setting_t *root, lava_
         return -1;
     if (r > 0)
         default_cap(t);
-    if (parse_colours(ld, root, t) < 0)
+    if (parse_colours(ld, root, t) < 0 || parse_optics(ld, root, t) < 0)
         return -1;
     t->wax_fraction = WAX_DEFAULT;
     if (parse_simple_group(ld, root, "wax", wax_keys, "amount", WAX_MIN, WAX_MAX, "",

@@ -33,7 +33,7 @@ static void test_good(void **state)
     char err[8192];
     assert_int_equal(lava_plugin_open(FIXTURES "/good.so", &p, err, sizeof err), 0);
     assert_string_equal(p.backend.name, "good");
-    assert_int_equal(p.backend.param_count, 2);
+    assert_int_equal(p.backend.param_count, 3);
     assert_string_equal(p.backend.params[0].key, "balls");
     assert_non_null(p.backend.get_stats);
     assert_string_equal(p.path, FIXTURES "/good.so");

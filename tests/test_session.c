@@ -1,5 +1,6 @@
 /* The session (src/session.c) is the one way to open a lamp and make a frame: the bench's frame
-   (bench/scene.c) drawn by the renderer is, byte for byte, the program's headless frame. */
+   (bench/scene.c) drawn by the renderer is, byte for byte, the program's headless frame, in
+   the look with the most light in it (each of the program's frames drawn over the last). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -34,7 +35,8 @@ static unsigned char *program_frame(const char *backend, const char *png)
     snprintf(frames, sizeof frames, "%d", FRAMES);
     snprintf(size, sizeof size, "%dx%d", BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT);
     char *argv[] = {"lavalamp", "--headless", "--backend", (char *)backend, "--seed", seed,
-                    "--frames", frames, "--size", size, "--output", (char *)png, NULL};
+                    "--frames", frames, "--size", size, "--output", (char *)png, "--look", "full",
+                    NULL};
     assert_int_equal(lava_app_main((int)(sizeof argv / sizeof argv[0]) - 1, argv), 0);
     unsigned char *rgb = NULL;
     int w = 0, h = 0;
@@ -69,6 +71,8 @@ static unsigned char *bench_frame(const char *backend)
     lava_session_scene(&s, &view.camera, &s.wax,
                        lava_session_cell_pixels(&s, &view.demand, &view.camera,
                                                 BENCH_FRAME_HEIGHT), &scene);
+    lava_lamp_light light = {0};
+    lava_session_scene_look(&s, LAVA_LOOK_FULL, &light, &scene);
     scene.points = s.frame.points;
     scene.point_count = s.frame.point_count;
     scene.lines = s.frame.lines;
@@ -92,6 +96,7 @@ static unsigned char *bench_frame(const char *backend)
     vm->present(video);
     assert_int_equal(vm->read_rgb(video, rgb, BENCH_FRAME_WIDTH, BENCH_FRAME_HEIGHT), 0);
     vm->close(video);
+    lava_lamp_light_free(&light);
     /* Kept mapped, as the program keeps it: GL drivers are not written to be unloaded. */
     bench_scene_close(&s);
     return rgb;

@@ -307,6 +307,12 @@ static void test_errors_in_text(void **state)
     load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [4.0]; };\n"
                "colours = { glass_opacity = 1.5; };\n", 3,
                "colours.glass_opacity must be between 0 and 1, got 1.5");
+    load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [4.0]; };\n"
+               "optics = { liquid_index = 0.5; };\n", 3,
+               "optics.liquid_index must be between 1 and 2, got 0.5");
+    load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [4.0]; };\n"
+               "optics = { wax_light_depth = 0; };\n", 3,
+               "optics.wax_light_depth must be between 0.2 and 20 cm, got 0");
     load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [400.0]; };\n", 2,
                "bottle.radius must stay at most 100 cm");
     load_fails("name = \"x\";\nbottle = { height = 1e999; radius = [4.0]; };\n", 2,
@@ -575,6 +581,8 @@ static void test_defaults(void **state)
     assert_near(t.bulb_power, 40.0, 0.0);
     assert_near(t.glass_opacity, 0.15, 0.0);
     assert_near(t.liquid_opacity, 0.35, 0.0);
+    assert_near(t.liquid_index, 1.37, 0.0);
+    assert_near(t.wax_light_depth, 3.0, 0.0);
     assert_int_equal(t.group_count, 0);
     /* Default base: one cone from 1.6x the glass's outer radius down to it. */
     assert_int_equal(t.base_count, 1);

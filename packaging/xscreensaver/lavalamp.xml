@@ -48,6 +48,13 @@
       <option id="ultra"  _label="Quality: ultra"  arg-set="--quality ultra"/>
     </select>
 
+    <select id="look">
+      <option id="auto"  _label="Light: the renderer's choice"/>
+      <option id="plain" _label="Light: plain (cheapest)" arg-set="--look plain"/>
+      <option id="lit"   _label="Light: through the wax"  arg-set="--look lit"/>
+      <option id="full"  _label="Light: and the liquid's shadow" arg-set="--look full"/>
+    </select>
+
     <boolean id="diagnostics" _label="Diagnostic view" arg-set="--diagnostics"/>
     <boolean id="showfps"     _label="Show frame rate" arg-set="--fps"/>
    </vgroup>

@@ -53,6 +53,7 @@ lava_render *lava_render_create(char *err, size_t err_size)
         lava_render_mesh_init(meshes[i]);
     lava_render_build_table(&r->table);
     lava_render_diag_init(r);
+    lava_render_light_init(r);
     lava_render_font_init(r);
 
     GLenum e = glGetError();
@@ -128,6 +129,9 @@ void lava_render_destroy(lava_render *r)
         glDeleteProgram(r->text);
     if (r->layer)
         glDeleteProgram(r->layer);
+    lava_render_light_free(r);
+    if (r->light_tex)
+        glDeleteTextures(1, &r->light_tex);
     if (r->layer_vao)
         glDeleteVertexArrays(1, &r->layer_vao);
     lava_render_cache_free(&r->cache);

@@ -30,7 +30,13 @@
      in one pass over the glass surface (scene->liquid gives the bottle height and the
      glass thickness; without it the bottle is bare glass).
    - Wax: opaque, mix(wax, wax_hot, temperature) lit from the bulb below, seen through the
-     near liquid face and glass wall (C2/C with the wax in place of C1). */
+     near liquid face and glass wall (C2/C with the wax in place of C1).
+   That is the plain look (scene->look, or no scene->lamp_light). The lit look lights the
+   wax with the bulb's light as much of it reaches the wax past the wax (the light grid),
+   draws it where the bottle's lens shows it (wider about the axis, never outside the
+   glass), and scales the table's pool of light with the lamp's output, in steps of 1/255;
+   the full look also takes the liquid's glow (the term that grows with light_power above)
+   out of the cached lamp and adds it each frame past the wax. See docs/LOOKS.md. */
 
 typedef struct lava_render lava_render;
 
@@ -52,8 +58,9 @@ lava_render *lava_render_create(char *err, size_t err_size);
    the wax, diagnostics and text over it and copies the result (or, see
    lava_render_keep_target, what changed) into the current framebuffer. So a still camera
    pays for the wax alone (at 600x900 on llvmpipe about 2 ms a frame instead of 20), at 20
-   bytes a pixel of GPU memory (three RGBA8 images, two depth-stencil buffers). The image
-   is the one drawing everything each frame gives.
+   bytes a pixel of GPU memory (three RGBA8 images, two depth-stencil buffers). The lit
+   looks' table light is drawn again in the cache when it steps, their liquid glow over it
+   each frame. The image is the one drawing everything each frame gives.
    Returns 0, or -1 with a reason (bad geometry, a framebuffer that cannot be made, GL
    error). */
 int lava_render_draw(lava_render *r, const lava_scene *scene, int width, int height,

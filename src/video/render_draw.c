@@ -1,6 +1,7 @@
 /* The renderer's frame: the lamp drawn into the view cache when the view changed, then the
    wax, diagnostics and text over a copy of it, and what changed copied out. */
 #include "render_internal.h"
+#include "lamp_light.h"
 #include "lavalamp/error.h"
 
 #include <math.h>
@@ -24,32 +25,42 @@ static void frame_lights_of(const lava_scene *s, frame_lights *fl)
     fl->power = clamp01(s->light_power);
     fl->light = (lava_rgb){ s->light.r * fl->power, s->light.g * fl->power,
                             s->light.b * fl->power };
+    for (int i = 0; i < 3; i++) {
+        fl->light_lo[i] = s->lamp_light ? s->lamp_light->lo[i] : 0.0f;
+        float span = s->lamp_light ? s->lamp_light->hi[i] - s->lamp_light->lo[i] : 1.0f;
+        fl->light_span[i] = span > 1e-6f ? span : 1.0f;
+    }
 }
 
 /* One side of the bottle: its far wall (glass, then the liquid in front of it) or its near
    wall (liquid, then glass), in one pass. Depth-tested against the opaque parts but not
    written; pushed back a little so that ends coplanar with the base or cap lose to them
-   without flicker. */
+   without flicker. Marks its pixels in the stencil (LAVA_RENDER_STENCIL_GLASS). */
 static void draw_bottle_side(const lava_render *r, const lava_scene *s, const frame_lights *fl,
-                             int near)
+                             int mode)
 {
     glEnable(GL_CULL_FACE);
-    glCullFace(near ? GL_BACK : GL_FRONT);
+    glCullFace(mode == MODE_BOTTLE_FAR ? GL_FRONT : GL_BACK);
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    glEnable(GL_STENCIL_TEST);
+    glStencilFunc(GL_ALWAYS, LAVA_RENDER_STENCIL_GLASS, LAVA_RENDER_STENCIL_GLASS);
+    glStencilMask(LAVA_RENDER_STENCIL_GLASS);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
     glDepthMask(GL_FALSE);
     glEnable(GL_POLYGON_OFFSET_FILL);
     glPolygonOffset(1.0f, 4.0f);
     float lo = clamp01(s->liquid_opacity);
     float liquid_face = 1.0f - sqrtf(1.0f - lo);  /* two faces compose to liquid_opacity */
-    const lit_program *p =
-        lava_render_use_lit(r, near ? MODE_BOTTLE_NEAR : MODE_BOTTLE_FAR, s, fl, NULL);
+    const lit_program *p = lava_render_use_lit(r, mode, s, fl, NULL);
     uniform_rgb(p->colour, s->glass_colour);
     uniform_rgb(p->colour2, s->liquid_colour);
     glUniform1f(p->alpha, clamp01(s->glass_opacity));
     glUniform1f(p->liquid_alpha, s->liquid ? liquid_face : 0.0f);
     glUniform1f(p->thickness, r->glass_thickness);
     lava_render_mesh_draw(&r->glass);
+    glStencilMask(0xff);
+    glDisable(GL_STENCIL_TEST);
     glDisable(GL_POLYGON_OFFSET_FILL);
     glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
@@ -57,10 +68,30 @@ static void draw_bottle_side(const lava_render *r, const lava_scene *s, const fr
     glDisable(GL_CULL_FACE);
 }
 
+float lava_render_table_model(const lava_render *r, const lava_scene *s, float model[16])
+{
+    float tr = s->table_radius > 0.0f ? s->table_radius : 4.0f * r->lamp_radius;
+    const float m[16] = { tr, 0, 0, 0, 0, 1, 0, 0, 0, 0, tr, 0, 0, s->table_y, 0, 1 };
+    memcpy(model, m, sizeof m);
+    return tr;
+}
+
+/* Seen from below the table would hide the lamp (and fight with the base's bottom): then
+   there is none, as if the lamp stood on glass. */
+int lava_render_table_shown(const lava_scene *s)
+{
+    return s->eye[1] > s->table_y && !s->transparent;
+}
+
+float lava_render_table_atten(const lava_render *r)
+{
+    return 2.0f * r->lamp_radius;
+}
+
 /* The lamp without wax, into the bound framebuffer: opaque parts front to back (base and cap
    before the table they stand on, so the table's hidden pixels fail the depth test before
    they are shaded), then the bottle's far side and its near side. */
-static void draw_lamp(const lava_render *r, const lava_scene *s, const frame_lights *fl)
+static void draw_lamp(lava_render *r, const lava_scene *s, const frame_lights *fl)
 {
     if (s->transparent)
         glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
@@ -80,45 +111,37 @@ static void draw_lamp(const lava_render *r, const lava_scene *s, const frame_lig
     lava_render_mesh_draw(&r->cap);
     glDisable(GL_CULL_FACE);
 
-    /* Table: a dark surface under the lamp with a pool of its light, fading out. Seen from
-       below, it would hide the lamp (and fight with the base's bottom): then there is no
-       table, as if the lamp stood on glass. */
-    if (s->eye[1] > s->table_y && !s->transparent) {
-        float tr = s->table_radius > 0.0f ? s->table_radius : 4.0f * r->lamp_radius;
-        const float model[16] = { tr, 0, 0, 0, 0, 1, 0, 0, 0, 0, tr, 0, 0, s->table_y, 0, 1 };
-        lava_rgb table = { s->background.r * 0.6f + 0.06f, s->background.g * 0.6f + 0.055f,
-                           s->background.b * 0.6f + 0.05f };
-        float pw = fl->power;
-        lava_rgb pool = { 0.35f * (0.5f * fl->light.r + 0.5f * s->liquid_colour.r * pw),
-                          0.35f * (0.5f * fl->light.g + 0.5f * s->liquid_colour.g * pw),
-                          0.35f * (0.5f * fl->light.b + 0.5f * s->liquid_colour.b * pw) };
-        p = lava_render_use_lit(r, MODE_TABLE, s, fl, model);
-        uniform_rgb(p->colour, table);
-        uniform_rgb(p->colour2, pool);
-        glUniform1f(p->table_radius, tr);
-        glUniform1f(p->atten, 2.0f * r->lamp_radius);
-        lava_render_mesh_draw(&r->table);
+    /* Table: a dark surface under the lamp with a pool of its light, fading out. The lit
+       look draws the table again where it shows bare whenever its light steps
+       (render_light.c): so the glass's outline is marked first, the bare table's pixels are
+       marked as it is drawn, and the little of it seen through the glass keeps the plain
+       look's fixed light (no glass need ever be drawn again for it). */
+    r->table_pool = lava_render_table_pool(s, fl);
+    if (lava_render_table_shown(s) && !lava_render_look_lit(s)) {
+        lava_render_table(r, s, fl, r->table_pool);
+    } else if (lava_render_table_shown(s)) {
+        glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+        draw_bottle_side(r, s, fl, MODE_BOTTLE_NEAR);
+        glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+        glEnable(GL_STENCIL_TEST);
+        glStencilFunc(GL_EQUAL, LAVA_RENDER_STENCIL_TABLE, LAVA_RENDER_STENCIL_GLASS);
+        glStencilMask(LAVA_RENDER_STENCIL_TABLE);
+        glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+        lava_render_table(r, s, fl, r->table_pool);
+        glStencilFunc(GL_EQUAL, LAVA_RENDER_STENCIL_GLASS, LAVA_RENDER_STENCIL_GLASS);
+        glStencilMask(0);
+        lava_render_table(r, s, fl, lava_render_table_pool_fixed(s, fl));
+        glStencilMask(0xff);
+        glDisable(GL_STENCIL_TEST);
     }
 
-    draw_bottle_side(r, s, fl, 0);
-    draw_bottle_side(r, s, fl, 1);
+    draw_bottle_side(r, s, fl, MODE_BOTTLE_FAR);
+    draw_bottle_side(r, s, fl, MODE_BOTTLE_NEAR);
 }
 
-/* The pixels the wax can cover, from its bounding box's corners (the whole image when a
-   corner lies behind the eye). Returns 0 when it is off the image. */
-static int wax_rect(const lava_render *r, const lava_scene *s, int width, int height,
-                    int rect[4])
+int lava_render_box_rect(const lava_render *r, const lava_scene *s, const float lo[3],
+                         const float hi[3], int width, int height, int rect[4])
 {
-    const lava_geometry *g = s->wax_mesh;
-    float lo[3], hi[3];
-    memcpy(lo, g->vertices[0].position, sizeof lo);
-    memcpy(hi, lo, sizeof hi);
-    for (uint32_t i = 1; i < g->vertex_count; i++)
-        for (int k = 0; k < 3; k++) {
-            float v = g->vertices[i].position[k];
-            lo[k] = v < lo[k] ? v : lo[k];
-            hi[k] = v > hi[k] ? v : hi[k];
-        }
     float x0 = 1.0f, y0 = 1.0f, x1 = -1.0f, y1 = -1.0f;
     for (int c = 0; c < 8; c++) {
         float p[3] = { (c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1],
@@ -159,6 +182,29 @@ static int wax_rect(const lava_render *r, const lava_scene *s, int width, int he
     return 1;
 }
 
+/* The pixels the wax can cover: its bounding box, across the whole bottle in the lit look
+   (the lens shows the wax wider than it is, never outside the glass). */
+static int wax_rect(const lava_render *r, const lava_scene *s, int width, int height,
+                    int rect[4])
+{
+    const lava_geometry *g = s->wax_mesh;
+    float lo[3], hi[3];
+    memcpy(lo, g->vertices[0].position, sizeof lo);
+    memcpy(hi, lo, sizeof hi);
+    for (uint32_t i = 1; i < g->vertex_count; i++)
+        for (int k = 0; k < 3; k++) {
+            float v = g->vertices[i].position[k];
+            lo[k] = v < lo[k] ? v : lo[k];
+            hi[k] = v > hi[k] ? v : hi[k];
+        }
+    if (lava_render_look_lit(s)) {
+        float rad = r->lamp_radius;
+        lo[0] = lo[2] = -rad;
+        hi[0] = hi[2] = rad;
+    }
+    return lava_render_box_rect(r, s, lo, hi, width, height, rect);
+}
+
 /* The wax over the copied lamp, marking its pixels in the stencil; then the bottle's near
    side over those pixels only. Wax is opaque and lies inside the bottle, so a wax pixel is
    the wax seen through the near side, and every other pixel is the lamp as cached: the
@@ -175,7 +221,7 @@ static void draw_wax(lava_render *r, const lava_scene *s, const frame_lights *fl
     glEnable(GL_SCISSOR_TEST);
     glScissor(rect[0], rect[1], rect[2], rect[3]);
     glEnable(GL_STENCIL_TEST);
-    glStencilFunc(GL_ALWAYS, 1, 0xff);
+    glStencilFunc(GL_ALWAYS, LAVA_RENDER_STENCIL_WAX, 0xff);
     glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
     /* Closed and wound counter-clockwise seen from outside (the ABI's rule for meshes, and
        the core's surfaces): back faces are hidden, and culling them halves the wax's cost. */
@@ -193,7 +239,7 @@ static void draw_wax(lava_render *r, const lava_scene *s, const frame_lights *fl
     glUniform1f(p->atten, 0.6f * r->glass_height);
     lava_render_mesh_draw(&r->wax);
     glDisable(GL_CULL_FACE);
-    glStencilFunc(GL_EQUAL, 1, 0xff);
+    glStencilFunc(GL_EQUAL, LAVA_RENDER_STENCIL_WAX, 0xff);
     glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
     glDisable(GL_DEPTH_TEST);
     glEnable(GL_BLEND);
@@ -209,6 +255,37 @@ static void draw_wax(lava_render *r, const lava_scene *s, const frame_lights *fl
     glEnable(GL_DEPTH_TEST);
     glDisable(GL_STENCIL_TEST);
     glDisable(GL_SCISSOR_TEST);
+}
+
+/* The light grid as the 3D texture the lit look samples, filled once per grid; left bound
+   to its unit. */
+static void upload_light(lava_render *r, const lava_scene *s)
+{
+    glActiveTexture(GL_TEXTURE0 + UNIT_LIGHT);
+    if (!r->light_tex) {
+        glGenTextures(1, &r->light_tex);
+        glBindTexture(GL_TEXTURE_3D, r->light_tex);
+        glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+    }
+    glBindTexture(GL_TEXTURE_3D, r->light_tex);
+    const lava_lamp_light *l = s->lamp_light;
+    if (lava_render_look_lit(s) && (!r->light_filled || l->serial != r->light_serial)) {
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+        if (!r->light_filled)
+            glTexImage3D(GL_TEXTURE_3D, 0, GL_R8, LAVA_LIGHT_ACROSS, LAVA_LIGHT_UP,
+                         LAVA_LIGHT_ACROSS, 0, GL_RED, GL_UNSIGNED_BYTE, l->transmission);
+        else
+            glTexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, LAVA_LIGHT_ACROSS, LAVA_LIGHT_UP,
+                            LAVA_LIGHT_ACROSS, GL_RED, GL_UNSIGNED_BYTE, l->transmission);
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+        r->light_filled = 1;
+        r->light_serial = l->serial;
+    }
+    glActiveTexture(GL_TEXTURE0);
 }
 
 /* Draws the lamp into the view cache again when what it depends on (lava_render_view_key)
@@ -227,7 +304,7 @@ static void draw_view_cache(lava_render *r, const lava_scene *s, const frame_lig
         glBindFramebuffer(GL_FRAMEBUFFER, c->glass_fbo);
         glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
         glClear(GL_COLOR_BUFFER_BIT);
-        draw_bottle_side(r, s, fl, 1);
+        draw_bottle_side(r, s, fl, MODE_BOTTLE_NEAR);
         memcpy(c->key, key, sizeof key);
         c->valid = 1;
         lava_render_rects_all(&c->dirty, width, height);
@@ -313,7 +390,9 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
 
     frame_lights fl;
     frame_lights_of(s, &fl);
+    upload_light(r, s);
     draw_view_cache(r, s, &fl, width, height);
+    lava_render_relight_table(r, s, &fl, width, height);
     /* What changes in the work image: what the last frame drew on the lamp, put back now
        (colour, depth, and the stencil's zeros), and what this one draws. */
     rect_set changed = c->dirty;
@@ -328,6 +407,7 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
     }
     c->dirty.n = 0;
     glBindFramebuffer(GL_FRAMEBUFFER, c->work.fbo);
+    lava_render_draw_liquid_light(r, s, &fl, width, height);
     int rect[4];
     if (wax && wax->index_count > 0 && wax_rect(r, s, width, height, rect)) {
         draw_wax(r, s, &fl, rect);

@@ -14,12 +14,30 @@
 enum { MODE_TABLE = 0, MODE_METAL = 1, MODE_WAX = 2, MODE_BOTTLE_FAR = 3, MODE_BOTTLE_NEAR = 4,
        MODE_WAX_VERTEX = 5, MODE_COUNT };
 
+/* Texture units: the layer's, and the bulb's light past the wax (the wax samples it). */
+enum { UNIT_LAYER = 0, UNIT_LIGHT = 1 };
+
+/* The stencil's bits: the wax this frame, and (in the view cache) the pixels the glass
+   covers and those where the table shows. */
+#define LAVA_RENDER_STENCIL_WAX 1
+#define LAVA_RENDER_STENCIL_GLASS 2
+#define LAVA_RENDER_STENCIL_TABLE 4
+
+/* The lit look's liquid glow as a sheet of rows up the bottle and columns across it, lit per
+   vertex, the pixels only interpolating: a 3D texture lookup a pixel cost 1.9 ms a frame at
+   600x900 on llvmpipe, this 0.6 ms (a vertex every second light cell, up and across: the
+   wax's shadow in the liquid is soft; llvmpipe's setup costs about 0.5 us a triangle). */
+#define SHEET_ROWS 20
+#define SHEET_COLUMNS 8
+#define SHEET_VERTICES (SHEET_ROWS * SHEET_COLUMNS * 6)
+
 
 /* One material's program and its uniforms (-1 for those its MODE does not use). */
 typedef struct lit_program {
     GLuint id;
     GLint view, proj, model, eye, key, fill, colour, colour2, light, bulb, background, power,
-          alpha, table_radius, glass_h, atten, thickness, liquid_alpha;
+          alpha, table_radius, glass_h, atten, thickness, liquid_alpha, lit, liquid_lit, light_cell,
+          light_grid, light_lo, light_span, index, radius_poly, radius_degree;
 } lit_program;
 
 /* A framebuffer of the image's size: 8-bit RGBA colour (a texture), depth with stencil. */
@@ -27,7 +45,7 @@ typedef struct render_target {
     GLuint fbo, colour, depth;
 } render_target;
 
-#define VIEW_KEY_FLOATS 73
+#define VIEW_KEY_FLOATS 74
 
 /* A few rectangles (x, y, w, h) of the image: see lava_render_rects_add. */
 typedef struct rect_set {
@@ -61,7 +79,7 @@ struct lava_render {
     render_mesh base, cap, glass, table, wax;
     int have_lamp;
     unsigned lamp_serial;
-    float glass_height, glass_thickness, lamp_radius;
+    float glass_height, glass_thickness, lamp_radius, glass_radius;
 
     GLuint diag_vao, diag_vbo;
     GLsizeiptr diag_cap;
@@ -76,6 +94,16 @@ struct lava_render {
     float projection[16];         /* this frame's, turned when upside_down */
     int upside_down;              /* the frame is composed upside down: see lava_render_draw */
 
+    /* The bulb's light past the wax (lava_lamp_light) as a 3D texture, and the grid it
+       was last filled from. */
+    GLuint light_tex;
+    unsigned light_serial;
+    int light_filled;
+    /* The lit look's liquid glow (render_light.c): its sheet's buffers and staging. */
+    GLuint sheet_vao, sheet_vbo;
+    float sheet_data[SHEET_VERTICES * DIAG_FLOATS];
+    lava_rgb table_pool;          /* the table's light as the view cache holds it */
+
     GLuint text_vao, text_vbo, font_tex;
     GLuint layer, layer_vao;      /* draws a cached layer over the scissor box */
     GLint layer_tex;
@@ -89,6 +117,7 @@ typedef struct frame_lights {
     float key[3], fill[3];
     float power;
     lava_rgb light;       /* bulb colour times power */
+    float light_lo[3], light_span[3];   /* the light grid's box (the lit look) */
 } frame_lights;
 
 /* ---- Across the files ----------------------------------------------------------------------- */
@@ -158,6 +187,34 @@ int lava_render_cache_size(lava_render *r, int width, int height, char *err, siz
 
 /* Frees the view cache's framebuffers (render_cache.c). */
 void lava_render_cache_free(view_cache *c);
+
+/* The pixels a box (world cm) can cover, from its corners (the whole image when a corner
+   lies behind the eye); 0 when it is off the image (render_draw.c). */
+int lava_render_box_rect(const lava_render *r, const lava_scene *s, const float lo[3],
+                         const float hi[3], int width, int height, int rect[4]);
+
+/* Whether the table is drawn, its transform (the unit disc scaled to its reach, which is
+   returned) and how far its pool of light spreads (render_draw.c). */
+int lava_render_table_shown(const lava_scene *s);
+float lava_render_table_model(const lava_render *r, const lava_scene *s, float model[16]);
+float lava_render_table_atten(const lava_render *r);
+
+/* The lit look (render_light.c): whether the scene has it; the sheet's buffers; the table's
+   light for this frame (either look) and the plain look's fixed one, the table drawn with
+   a light; the table's light brought up to date in the view cache when it stepped; the
+   liquid's glow past the wax over the work image. The last two add what they change to
+   the cache's dirty rectangles. */
+int lava_render_look_lit(const lava_scene *s);
+void lava_render_light_init(lava_render *r);
+void lava_render_light_free(lava_render *r);
+lava_rgb lava_render_table_pool(const lava_scene *s, const frame_lights *fl);
+lava_rgb lava_render_table_pool_fixed(const lava_scene *s, const frame_lights *fl);
+void lava_render_table(const lava_render *r, const lava_scene *s, const frame_lights *fl,
+                       lava_rgb pool);
+void lava_render_relight_table(lava_render *r, const lava_scene *s, const frame_lights *fl,
+                               int width, int height);
+void lava_render_draw_liquid_light(lava_render *r, const lava_scene *s, const frame_lights *fl,
+                                   int width, int height);
 
 /* ---- Small helpers ------------------------------------------------------------------------- */
 

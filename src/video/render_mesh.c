@@ -160,6 +160,7 @@ static void lamp_extent(lava_render *r, const lava_scene *s)
     r->glass_thickness = liquid > 0.0f && glass > liquid ? glass - liquid : 0.0f;
     float rad = glass > base ? glass : base;
     r->lamp_radius = rad > 0.0f ? rad : 1.0f;
+    r->glass_radius = glass > 0.0f ? glass : r->lamp_radius;
 }
 
 int lava_render_upload_lamp(lava_render *r, const lava_scene *s, char *err, size_t err_size)

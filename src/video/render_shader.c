@@ -1,9 +1,13 @@
 /* The renderer's shaders: one lit program per material (MODE), the diagnostics', the text's
    and the layer's, compiled and linked with their logs in the reason on failure. */
 #include "render_internal.h"
+#include "lamp_light.h"
 #include "lavalamp/error.h"
 
+#include <math.h>
 #include <stdio.h>
+
+_Static_assert(LAVA_BOTTLE_MAX_DEGREE == 8, "the shaders' u_radius_poly holds 9 coefficients");
 
 static const char *const mode_names[MODE_COUNT] = { "table", "metal", "wax", "far bottle",
                                                     "near bottle", "wax lit per vertex" };
@@ -13,15 +17,35 @@ static const char *const mode_names[MODE_COUNT] = { "table", "metal", "wax", "fa
 /* Put before both stages of every material (after #version and MODE): the uniforms, and the
    wax's lighting, which the wax runs per pixel (MODE_WAX) or per vertex (MODE_WAX_VERTEX).
    u_light is the bulb colour times its power; u_key/u_fill are world directions to lights
-   fixed relative to the viewer (key upper left, fill right). */
+   fixed relative to the viewer (key upper left, fill right). u_lit is 1 for the lit look
+   (render.h), 0 for the plain one. */
 static const char *lit_common =
     "uniform mat4 u_view, u_proj, u_model;\n"
     "uniform vec3 u_eye, u_key, u_fill, u_colour, u_colour2, u_light, u_bulb, u_background;\n"
     "uniform float u_power, u_alpha, u_table_radius, u_glass_h, u_atten, u_thickness;\n"
-    "uniform float u_liquid_alpha;\n"
-    /* wax at p (unit normal n, unit direction v to the eye): lit from the bulb below with
-       wrapped diffuse (wax scatters), light through thin edges, a faint glow of its own when
-       hot */
+    "uniform float u_liquid_alpha, u_lit, u_liquid_lit, u_index, u_light_cell;\n"
+    "uniform sampler3D u_light_grid;\n"
+    "uniform vec3 u_light_lo, u_light_span;\n"
+    "uniform float u_radius_poly[9];\n"
+    "uniform int u_radius_degree;\n"
+    /* the share of the bulb's light that reaches the surface at p (normal n) from outside
+       past the wax: read most of a light cell out from the surface, so that the grid's
+       cells the wax fills do not shade the wax's own lit side */
+    "float light_past_wax(vec3 p, vec3 n) {\n"
+    "    return texture(u_light_grid, (p + n * u_light_cell - u_light_lo) / u_light_span).r;\n"
+    "}\n"
+    /* colours past 0.6 roll off towards 1 instead of clipping: wax by the bulb is bright
+       without turning flat white */
+    "vec3 soft_clip(vec3 c) {\n"
+    "    vec3 over = max(c - 0.6, 0.0);\n"
+    "    return min(c, 0.6) + 0.4 * (1.0 - exp(-over / 0.4));\n"
+    "}\n"
+    /* wax at p (unit normal n, unit direction v to the eye). Plain: lit from the bulb below
+       with wrapped diffuse (wax scatters), light through thin edges, a highlight. Lit: the
+       bulb's light as it reaches p past the wax (so the side away from the bulb and the
+       inside of a thick pool are dark, thin parts glow), scattered through the wax and
+       deepened in colour on the way; the room is dark, so the key light is faint; wax in
+       the liquid barely reflects (indices 1.44 against 1.37), so its sheen is soft */
     "vec3 wax_colour(vec3 n, vec3 v, vec3 p, float temp) {\n"
     "    float ndv = max(dot(n, v), 0.0);\n"
     "    float t = clamp(temp, 0.0, 1.0);\n"
@@ -29,16 +53,62 @@ static const char *lit_common =
     "    vec3 tb = u_bulb - p;\n"
     "    float d = length(tb);\n"
     "    vec3 l = tb / max(d, 1e-4);\n"
-    "    float wrap = max((dot(n, l) + 0.5) / 1.5, 0.0);\n"
     "    float att = 1.0 / (1.0 + (d / u_atten) * (d / u_atten));\n"
     "    float key = max(dot(n, u_key), 0.0) * 0.3 + max(dot(n, u_fill), 0.0) * 0.12;\n"
     "    float rim = (1.0 - ndv) * (1.0 - ndv);\n"
+    "    float s2 = max(dot(n, normalize(u_key + v)), 0.0); s2 *= s2;\n"
+    "    float s8 = s2 * s2; s8 *= s8;\n"
+    "    if (u_lit > 0.5) {\n"
+    "        float past = light_past_wax(p, n);\n"
+    "        float wrap = max((dot(n, l) + 0.8) / 1.8, 0.0);\n"
+    "        vec3 lit = u_light * (att * past);\n"
+    "        vec3 deep = min(base * base * 1.6, vec3(1.0));\n"
+    "        float clear = 0.35 + 0.65 * t;\n"   /* cold wax is cloudy: less light goes through */
+    "        float y = clamp(p.y / max(u_glass_h, 1e-3), 0.0, 1.0);\n"
+    "        vec3 c = base * (0.08 + 0.3 * key);\n"
+    "        c += base * u_light * (0.45 * exp(-1.5 * y));\n"   /* the glowing liquid around */
+    "        c += base * lit * (1.4 * wrap);\n"
+    "        c += mix(base, deep, 0.6) * lit * (clear * (0.8 + 1.0 * rim));\n"
+    "        c += u_colour2 * t * 0.15 * u_power;\n"
+    "        return soft_clip(c + vec3(s8 * s2 * 0.05));\n"
+    "    }\n"
+    "    float wrap = max((dot(n, l) + 0.5) / 1.5, 0.0);\n"
     "    vec3 c = base * (0.14 + key);\n"
     "    c += base * u_light * (1.8 * wrap * att + 0.5 * rim * att);\n"
     "    c += u_colour2 * t * 0.2 * u_power;\n"
-    "    float s2 = max(dot(n, normalize(u_key + v)), 0.0); s2 *= s2;\n"
-    "    float s8 = s2 * s2; s8 *= s8;\n"
     "    return c + vec3(s8 * s8 * s8 * s2 * s2 * s2 * 0.2);   /* ^30 by squaring: pow is slow */\n"
+    "}\n";
+
+/* The inner radius of the glass at height y (the theme's polynomial), and where a point in
+   the liquid is seen through the glass: the bottle full of liquid is a lens across its
+   axis. Seen from the eye's side, a sight line that meets the inner wall at offset b from
+   the axis bends towards the axis there (Snell, index u_index against air; the thin glass
+   shifts it but does not turn it) and goes straight on; the point is drawn at the offset b
+   of the sight line that reaches it (found by bisection; a point no line reaches is drawn
+   at the outline). Near the axis the middle of the bottle shows u_index times wider;
+   towards the glass it is squeezed into the outline. Heights are left alone. */
+static const char *lens_source =
+    "float inner_radius(float y) {\n"
+    "    float t = clamp(y / u_glass_h, 0.0, 1.0), r = 0.0;\n"
+    "    for (int i = u_radius_degree; i >= 0; i--) r = r * t + u_radius_poly[i];\n"
+    "    return r;\n"
+    "}\n"
+    "vec3 seen_through_glass(vec3 p) {\n"
+    "    float R = inner_radius(p.y);\n"
+    "    float el = length(u_eye.xz);\n"
+    "    if (u_index <= 1.0001 || el < 1e-3 || !(R > 0.0)) return p;\n"
+    "    vec2 d = -u_eye.xz / el, side = vec2(-d.y, d.x);\n"
+    "    float u = dot(p.xz, side), w = dot(p.xz, d), au = abs(u);\n"
+    "    float lo = 0.0, hi = R;\n"
+    "    for (int i = 0; i < 12; i++) {\n"
+    "        float b = 0.5 * (lo + hi);\n"
+    "        float s1 = b / R, c1 = sqrt(max(1.0 - s1 * s1, 0.0));\n"
+    "        float s2 = s1 / u_index, c2 = sqrt(1.0 - s2 * s2);\n"
+    "        float tn = (s1 * c2 - c1 * s2) / max(c1 * c2 + s1 * s2, 1e-4);\n"
+    "        if (b - (w + R * c1) * tn < au) lo = b; else hi = b;\n"
+    "    }\n"
+    "    vec2 xz = side * (sign(u) * 0.5 * (lo + hi)) + d * w;\n"
+    "    return vec3(xz.x, p.y, xz.y);\n"
     "}\n";
 
 static const char *lit_vs =
@@ -50,11 +120,17 @@ static const char *lit_vs =
     "#if MODE == 5\n"
     "out vec3 v_colour;\n"
     "#endif\n"
+    /* the lit look draws the table again over itself: both must land on the same depths */
+    "invariant gl_Position;\n"
     "void main() {\n"
     "    vec4 w = u_model * vec4(a_pos, 1.0);\n"
     "    v_pos_temp = vec4(w.xyz, a_temp);\n"
     "    v_normal = mat3(u_model) * a_normal;\n"
+    "#if MODE == 2 || MODE == 5\n"
+    "    gl_Position = u_proj * u_view * vec4(seen_through_glass(w.xyz), 1.0);\n"
+    "#else\n"
     "    gl_Position = u_proj * u_view * w;\n"
+    "#endif\n"
     "#if MODE == 5\n"
     /*   the wax's back faces are culled: no side to choose */
     "    v_colour = wax_colour(normalize(v_normal), normalize(u_eye - w.xyz), w.xyz, a_temp);\n"
@@ -111,6 +187,12 @@ static const char *lit_fs =
     "        float fr = 1.0 - ndv;\n"
     "        float fres = fr * fr * fr;\n"
     "        float ag = u_alpha + (1.0 - u_alpha) * 0.6 * fres;\n"
+    /*       closest approach of the sight line to the axis, against the inner radius here */
+    "        vec2 sxz = v.xz;\n"
+    "        float sl = length(sxz);\n"
+    "        float closest = sl > 1e-5 ? abs(v_pos.x * sxz.y - v_pos.z * sxz.x) / sl : 0.0;\n"
+    "        float inner = length(v_pos.xz) - u_thickness;\n"
+    "        float la = (closest < inner || abs(n.y) > 0.99) ? u_liquid_alpha : 0.0;\n"
     "        vec3 glass = u_colour * ag + vec3(0.25) * fres;\n"
     "#if MODE == 4\n"
     "        float hs = max(dot(n, normalize(u_key + v)), 0.0);\n"
@@ -118,14 +200,11 @@ static const char *lit_fs =
     "        float h64 = h16 * h16; h64 *= h64;\n"
     "        glass += vec3(h64 * h16 * 0.9);   /* hs^80 by squaring: pow is slow on llvmpipe */\n"
     "#endif\n"
-    /*       closest approach of the sight line to the axis, against the inner radius here */
-    "        vec2 sxz = v.xz;\n"
-    "        float sl = length(sxz);\n"
-    "        float closest = sl > 1e-5 ? abs(v_pos.x * sxz.y - v_pos.z * sxz.x) / sl : 0.0;\n"
-    "        float inner = length(v_pos.xz) - u_thickness;\n"
-    "        float la = (closest < inner || abs(n.y) > 0.99) ? u_liquid_alpha : 0.0;\n"
+    /*       the bulb's glow in the liquid, strongest low down; the full look adds it each
+             frame past the wax instead (render_light.c) */
     "        float y = clamp(v_pos.y / max(u_glass_h, 1e-3), 0.0, 1.0);\n"
-    "        vec3 liquid = u_colour2 * (0.9 + 0.8 * u_power * exp(-2.5 * y)) * la;\n"
+    "        float glow = (1.0 - u_liquid_lit) * 0.8 * u_power * exp(-2.5 * y);\n"
+    "        vec3 liquid = u_colour2 * (0.9 + glow) * la;\n"
     "        float a = 1.0 - (1.0 - ag) * (1.0 - la);\n"
     "#if MODE == 3\n"
     "        o_colour = vec4(glass * (1.0 - la) + liquid, a);\n"
@@ -269,9 +348,9 @@ static GLuint program(const char *prefix, const char *vs_src, const char *fs_src
 int lava_render_programs(lava_render *r, char *err, size_t err_size)
 {
     for (int m = 0; m < MODE_COUNT; m++) {
-        char prefix[4096];
-        if (snprintf(prefix, sizeof prefix, "#version 330 core\n#define MODE %d\n%s", m,
-                     lit_common) >= (int)sizeof prefix) {
+        char prefix[8192];
+        if (snprintf(prefix, sizeof prefix, "#version 330 core\n#define MODE %d\n%s%s", m,
+                     lit_common, lens_source) >= (int)sizeof prefix) {
             lava_fail(err, err_size, "the %s shader's prefix is too long", mode_names[m]);
             return -1;
         }
@@ -283,6 +362,8 @@ int lava_render_programs(lava_render *r, char *err, size_t err_size)
         LIT(view); LIT(proj); LIT(model); LIT(eye); LIT(key); LIT(fill); LIT(colour);
         LIT(colour2); LIT(light); LIT(bulb); LIT(background); LIT(power); LIT(alpha);
         LIT(table_radius); LIT(glass_h); LIT(atten); LIT(thickness); LIT(liquid_alpha);
+        LIT(lit); LIT(liquid_lit); LIT(light_cell); LIT(light_grid); LIT(light_lo); LIT(light_span); LIT(index);
+        LIT(radius_poly); LIT(radius_degree);
 #undef LIT
     }
     r->diag = program(NULL, diag_vs, diag_fs, "diagnostics", err, err_size);
@@ -302,6 +383,7 @@ int lava_render_programs(lava_render *r, char *err, size_t err_size)
     if (!r->layer)
         return -1;
     r->layer_tex = glGetUniformLocation(r->layer, "u_layer");
+
     glGenVertexArrays(1, &r->layer_vao);
     return 0;
 }
@@ -324,5 +406,22 @@ const lit_program *lava_render_use_lit(const lava_render *r, int mode, const lav
     uniform_rgb(p->background, s->background);
     glUniform1f(p->power, fl->power);
     glUniform1f(p->glass_h, r->glass_height);
+    /* The lit look's light and lens; the plain look has neither (u_index 1: no lens). */
+    int lit = s->look >= LAVA_LOOK_LIT && s->lamp_light;
+    glUniform1f(p->lit, lit ? 1.0f : 0.0f);
+    glUniform1f(p->liquid_lit, lit && s->look >= LAVA_LOOK_FULL ? 1.0f : 0.0f);
+    glUniform1i(p->light_grid, UNIT_LIGHT);
+    glUniform3fv(p->light_lo, 1, fl->light_lo);
+    glUniform3fv(p->light_span, 1, fl->light_span);
+    float cell = fmaxf(fl->light_span[0] / LAVA_LIGHT_ACROSS, fl->light_span[1] / LAVA_LIGHT_UP);
+    glUniform1f(p->light_cell, 0.7f * cell);
+    glUniform1f(p->index, lit && s->liquid_index > 1.0f ? s->liquid_index : 1.0f);
+    float poly[LAVA_BOTTLE_MAX_DEGREE + 1] = {0};
+    int degree = s->bottle.degree;
+    degree = degree < 0 ? 0 : degree > LAVA_BOTTLE_MAX_DEGREE ? LAVA_BOTTLE_MAX_DEGREE : degree;
+    for (int i = 0; i <= degree; i++)
+        poly[i] = (float)s->bottle.coeff[i];
+    glUniform1fv(p->radius_poly, LAVA_BOTTLE_MAX_DEGREE + 1, poly);
+    glUniform1i(p->radius_degree, degree);
     return p;
 }

@@ -143,6 +143,8 @@ static void check_theme(const lava_theme *t)
     check_rgb("light", t->light);
     EXPECT(within(t->glass_opacity, 0, 1) && within(t->liquid_opacity, 0, 1),
            "opacities %g %g", t->glass_opacity, t->liquid_opacity);
+    EXPECT(within(t->liquid_index, 1.0, 2.0) && within(t->wax_light_depth, 0.2, 20.0),
+           "optics %g %g", t->liquid_index, t->wax_light_depth);
     EXPECT(within(t->wax_fraction, 0.01, 0.5), "wax fraction %g", t->wax_fraction);
     EXPECT(within(t->bulb_power, 5.0, 200.0), "bulb power %g", t->bulb_power);
 

@@ -134,20 +134,6 @@ static void ray_occupancy(lava_lamp_light *l, crossing *x, uint32_t n, int cx, i
     }
 }
 
-/* Layer j's optical depth at (x, z), bilinear over its cells' centres. */
-static float layer_at(const float *od, int j, float fx, float fz)
-{
-    const float top = (float)(LAVA_LIGHT_ACROSS - 1);
-    fx = fx < 0.0f ? 0.0f : fx > top ? top : fx;
-    fz = fz < 0.0f ? 0.0f : fz > top ? top : fz;
-    int x0 = (int)fx, z0 = (int)fz;
-    int x1 = x0 < LAVA_LIGHT_ACROSS - 1 ? x0 + 1 : x0, z1 = z0 < LAVA_LIGHT_ACROSS - 1 ? z0 + 1 : z0;
-    float tx = fx - (float)x0, tz = fz - (float)z0;
-    float a = od[cell_index(x0, j, z0)] * (1.0f - tx) + od[cell_index(x1, j, z0)] * tx;
-    float b = od[cell_index(x0, j, z1)] * (1.0f - tx) + od[cell_index(x1, j, z1)] * tx;
-    return a * (1.0f - tz) + b * tz;
-}
-
 /* The wax's share of every cell from the triangles; -1 out of memory. */
 static int measure_wax(lava_lamp_light *l, const lava_geometry *wax, float ray_step, float dy)
 {
@@ -195,6 +181,114 @@ static int measure_wax(lava_lamp_light *l, const lava_geometry *wax, float ray_s
     return 0;
 }
 
+/* exp(-d) for d in [0, EXP_RANGE), linearly between EXP_STEPS a unit: within 0.1 of a level
+   of the 8-bit grid, at a tenth of expf's cost. */
+#define EXP_RANGE LAVA_LIGHT_EXP_RANGE
+#define EXP_STEPS LAVA_LIGHT_EXP_STEPS
+
+static float fast_exp_minus(const float *table, float d)
+{
+    float f = d * EXP_STEPS;
+    if (!(f < (float)(EXP_RANGE * EXP_STEPS)))
+        return 0.0f;
+    int i = (int)f;
+    return table[i] + (table[i + 1] - table[i]) * (f - (float)i);
+}
+
+/* Where each column of a layer reads the layer below, along the lines from the bulb: its
+   two neighbours' indices and weight across one axis (the grid is square about the axis),
+   and the nearest. */
+typedef struct layer_map {
+    int i0[LAVA_LIGHT_ACROSS], i1[LAVA_LIGHT_ACROSS], nearest[LAVA_LIGHT_ACROSS];
+    float w[LAVA_LIGHT_ACROSS];
+} layer_map;
+
+static void map_layer(layer_map *m, float lo, float cw, float bulb, float back)
+{
+    const float top = (float)(LAVA_LIGHT_ACROSS - 1);
+    for (int x = 0; x < LAVA_LIGHT_ACROSS; x++) {
+        float p = lo + ((float)x + 0.5f) * cw;
+        float f = (bulb + (p - bulb) * back - lo) / cw - 0.5f;
+        f = f < 0.0f ? 0.0f : f > top ? top : f;
+        m->i0[x] = (int)f;
+        m->i1[x] = m->i0[x] < LAVA_LIGHT_ACROSS - 1 ? m->i0[x] + 1 : m->i0[x];
+        m->w[x] = f - (float)m->i0[x];
+        m->nearest[x] = m->w[x] < 0.5f ? m->i0[x] : m->i1[x];
+    }
+}
+
+/* The optical depth at each cell's centre, carried up from the layer below along the line
+   to the bulb through the wax's share of the cells (l->occupancy, read in place), into the
+   transmission and the lamp's output. */
+static void carry_light(lava_lamp_light *l, const lava_bottle *bottle, const float bulb[3],
+                        float sigma, float cw, float dy)
+{
+    enum { A = LAVA_LIGHT_ACROSS, LAYER = LAVA_LIGHT_ACROSS * LAVA_LIGHT_ACROSS };
+    if (!l->exp_ready) {
+        for (int i = 0; i <= EXP_RANGE * EXP_STEPS; i++)
+            l->exp_table[i] = expf(-(float)i / EXP_STEPS);
+        l->exp_ready = 1;
+    }
+    float height = l->hi[1] - l->lo[1];
+    float spread[LAYER];   /* squared distance across from the bulb, each column */
+    int in_bottle[LAYER];
+    float od[2][LAYER], occ[2][LAYER];
+    for (int z = 0; z < A; z++)
+        for (int x = 0; x < A; x++) {
+            float ox = l->lo[0] + ((float)x + 0.5f) * cw - bulb[0];
+            float oz = l->lo[2] + ((float)z + 0.5f) * cw - bulb[2];
+            spread[z * A + x] = ox * ox + oz * oz;
+        }
+    float lit = 0.0f, weight = 0.0f, wax_sum = 0.0f, wax_lit = 0.0f, inside = 0.0f;
+    for (int j = 0; j < LAVA_LIGHT_UP; j++) {
+        float *now = od[j & 1], *was = od[(j & 1) ^ 1];
+        float *occ_now = occ[j & 1], *occ_was = occ[(j & 1) ^ 1];
+        float yc = l->lo[1] + ((float)j + 0.5f) * dy;
+        float rise = yc - bulb[1] > 1e-3f ? yc - bulb[1] : 1e-3f;
+        float ring = (float)lava_bottle_radius(bottle, yc);
+        float glow = expf(-2.5f * yc / height);
+        layer_map mx, mz;
+        float back = (rise - dy) / rise;
+        map_layer(&mx, l->lo[0], cw, bulb[0], back);
+        map_layer(&mz, l->lo[2], cw, bulb[2], back);
+        for (int z = 0; z < A; z++)
+            for (int x = 0; x < A; x++) {
+                int k = z * A + x;
+                float px = l->lo[0] + ((float)x + 0.5f) * cw, pz = l->lo[2] + ((float)z + 0.5f) * cw;
+                in_bottle[k] = px * px + pz * pz <= ring * ring;
+                size_t c = cell_index(x, j, z);
+                float o = l->occupancy[c] < 1.0f ? l->occupancy[c] : 1.0f;
+                occ_now[k] = o;
+                /* the path's length through the layer, dy times the line's secant */
+                float step = sigma * dy * sqrtf(spread[k] + rise * rise) / rise;
+                float depth;
+                if (j == 0) {
+                    depth = 0.5f * step * o;
+                } else {
+                    float wx = mx.w[x], wz = mz.w[z];
+                    const float *r0 = was + mz.i0[z] * A, *r1 = was + mz.i1[z] * A;
+                    float a = r0[mx.i0[x]] + (r0[mx.i1[x]] - r0[mx.i0[x]]) * wx;
+                    float b = r1[mx.i0[x]] + (r1[mx.i1[x]] - r1[mx.i0[x]]) * wx;
+                    float below = occ_was[mz.nearest[z] * A + mx.nearest[x]];
+                    depth = a + (b - a) * wz + 0.5f * step * (below + o);
+                }
+                now[k] = depth;
+                float t = depth > 0.0f ? fast_exp_minus(l->exp_table, depth) : 1.0f;
+                l->transmission[c] = (unsigned char)(t * 255.0f + 0.5f);
+                if (in_bottle[k]) {
+                    lit += glow * t;
+                    weight += glow;
+                    inside += 1.0f;
+                    wax_sum += o;
+                    wax_lit += o * t;
+                }
+            }
+    }
+    l->output = weight > 0.0f ? lit / weight : 1.0f;
+    l->wax_lit = wax_sum > 0.0f ? wax_lit / wax_sum : 0.0f;
+    l->wax_share = inside > 0.0f ? wax_sum / inside : 0.0f;
+}
+
 int lava_lamp_light_build(lava_lamp_light *l, const lava_geometry *wax, const lava_bottle *bottle,
                           const float bulb[3], double light_depth)
 {
@@ -215,59 +309,7 @@ int lava_lamp_light_build(lava_lamp_light *l, const lava_geometry *wax, const la
         bare(l);
         return -1;
     }
-    /* Optical depth at each cell's centre, from the layer below along the line to the bulb
-       (the occupancy is reused for it once read). */
-    const float sigma = (float)(1.0 / light_depth);
-    float *od = l->occupancy;
-    double lit = 0.0, weight = 0.0, wax_sum = 0.0, wax_lit = 0.0, inside = 0.0;
-    float prev_occ[LAVA_LIGHT_ACROSS * LAVA_LIGHT_ACROSS];
-    float this_occ[LAVA_LIGHT_ACROSS * LAVA_LIGHT_ACROSS];
-    for (int j = 0; j < LAVA_LIGHT_UP; j++) {
-        float yc = l->lo[1] + ((float)j + 0.5f) * dy;
-        float rise = yc - bulb[1];
-        if (rise < 1e-3f)
-            rise = 1e-3f;
-        float ring = (float)lava_bottle_radius(bottle, yc);
-        float glow = expf(-2.5f * yc / (float)height);
-        for (int z = 0; z < LAVA_LIGHT_ACROSS; z++)
-            for (int x = 0; x < LAVA_LIGHT_ACROSS; x++) {
-                size_t c = cell_index(x, j, z);
-                float occ = od[c] < 1.0f ? od[c] : 1.0f;
-                this_occ[z * LAVA_LIGHT_ACROSS + x] = occ;
-                float px = l->lo[0] + ((float)x + 0.5f) * cw, pz = l->lo[2] + ((float)z + 0.5f) * cw;
-                float ox = px - bulb[0], oz = pz - bulb[2];
-                float sec = sqrtf(ox * ox + oz * oz + rise * rise) / rise;
-                float depth;
-                if (j == 0) {
-                    depth = sigma * sec * 0.5f * dy * occ;
-                } else {
-                    /* where the line to the bulb crosses the layer below */
-                    float back = (rise - dy) / rise;
-                    float qx = bulb[0] + ox * back, qz = bulb[2] + oz * back;
-                    float fx = (qx - l->lo[0]) / cw - 0.5f, fz = (qz - l->lo[2]) / cw - 0.5f;
-                    int ix = (int)floorf(fx + 0.5f), iz = (int)floorf(fz + 0.5f);
-                    ix = ix < 0 ? 0 : ix >= LAVA_LIGHT_ACROSS ? LAVA_LIGHT_ACROSS - 1 : ix;
-                    iz = iz < 0 ? 0 : iz >= LAVA_LIGHT_ACROSS ? LAVA_LIGHT_ACROSS - 1 : iz;
-                    float below = prev_occ[iz * LAVA_LIGHT_ACROSS + ix];
-                    depth = layer_at(od, j - 1, fx, fz) +
-                            sigma * sec * dy * 0.5f * (below + occ);
-                }
-                od[c] = depth;
-                float t = depth > 0.0f ? expf(-depth) : 1.0f;
-                l->transmission[c] = (unsigned char)(t * 255.0f + 0.5f);
-                if (px * px + pz * pz <= ring * ring) {
-                    lit += glow * t;
-                    weight += glow;
-                    inside += 1.0;
-                    wax_sum += occ;
-                    wax_lit += occ * t;
-                }
-            }
-        memcpy(prev_occ, this_occ, sizeof prev_occ);
-    }
-    l->output = weight > 0.0 ? (float)(lit / weight) : 1.0f;
-    l->wax_lit = wax_sum > 0.0 ? (float)(wax_lit / wax_sum) : 0.0f;
-    l->wax_share = inside > 0.0 ? (float)(wax_sum / inside) : 0.0f;
+    carry_light(l, bottle, bulb, (float)(1.0 / light_depth), cw, dy);
     return 0;
 }
 

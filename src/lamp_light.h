@@ -19,6 +19,10 @@
    stepping as a blob's edge crosses a cell. */
 #define LAVA_LIGHT_RAYS_PER_CELL 2
 
+/* exp(-depth) is read from a table over [0, RANGE), STEPS entries a unit. */
+#define LAVA_LIGHT_EXP_RANGE 16
+#define LAVA_LIGHT_EXP_STEPS 64
+
 typedef struct lava_lamp_light {
     /* The box the grid spans (world cm): the bottle's inside, x and z across, y up. */
     float lo[3], hi[3];
@@ -41,6 +45,8 @@ typedef struct lava_lamp_light {
     size_t found_count, found_cap, crossing_cap;
     uint32_t *ray_start;
     float *occupancy;
+    float exp_table[LAVA_LIGHT_EXP_RANGE * LAVA_LIGHT_EXP_STEPS + 1];   /* exp(-d) */
+    int exp_ready;
 } lava_lamp_light;
 
 /* Builds the light for `wax` (NULL or empty: the bare bulb) in `bottle`, with the bulb at

@@ -2,8 +2,9 @@
 # Windowed figures against xscreensaver's lavalite, both measured in this one run under one
 # private Xvfb (Mesa llvmpipe, the same window size): the frame rate unthrottled
 # (lavalite --delay 0, lavalamp --delay 0), and the CPU used capped (lavalite at its default
-# delay, lavalamp at 30 fps); the box2d backend's CPU in a small window at 30 fps; and the
-# default lamp fullscreen at 1920x1080 and 30 fps, with the frame budget's coarsest level.
+# delay, lavalamp at 30 fps); the box2d backend's CPU in a small window at 30 fps, in the
+# default look and the plain one; and the default lamp fullscreen at 1920x1080 and 30 fps,
+# with the frame budget's coarsest level.
 # `make bench-desktop`; SECONDS_EACH= sets the measured time.
 # Writes $OUT/desktop.csv: bench/results by default (the tracked figures), and
 # $(B)/bench/results-quick for `make bench BENCH=quick`. Prints figures; asserts nothing
@@ -62,6 +63,9 @@ lavalamp_capped_fps=$(own_fps lavalamp_capped); lavalamp_capped_cpu=$cpu
 # The 2D backend's own goal: under 5% of one core at 30 fps in a 320x480 window.
 measure box2d_small "$WARMUP" "$lavalamp" --window --geometry 320x480 --rate 30 --fps --seed 1 --backend box2d
 box2d_small_fps=$(own_fps box2d_small); box2d_small_cpu=$cpu
+# The same in the plain look (docs/LOOKS.md): what the lit look's light costs the smallest lamp.
+measure box2d_plain "$WARMUP" "$lavalamp" --window --geometry 320x480 --rate 30 --fps --seed 1 --backend box2d --look plain
+box2d_plain_fps=$(own_fps box2d_plain); box2d_plain_cpu=$cpu
 # Fullscreen on the 1920x1080 screen: whether 30 fps holds without the budget coarsening the
 # wax (--fps prints each level change; none means full detail throughout).
 measure fullscreen "$WARMUP" "$lavalamp" --fullscreen --rate 30 --fps --seed 1
@@ -78,6 +82,7 @@ mkdir -p "$OUT"
     echo "lavalite,default delay,$lavalite_capped_fps,$lavalite_capped_cpu"
     echo "lavalamp,30 fps cap,$lavalamp_capped_fps,$lavalamp_capped_cpu"
     echo "lavalamp box2d 320x480,30 fps cap,$box2d_small_fps,$box2d_small_cpu"
+    echo "lavalamp box2d 320x480 plain look,30 fps cap,$box2d_plain_fps,$box2d_plain_cpu"
     echo "lavalamp fullscreen 1920x1080,30 fps cap (budget level up to $fullscreen_level),$fullscreen_fps,$fullscreen_cpu"
 } >"$OUT/desktop.csv"
 printf '%-24s %-14s %8s %8s\n' program mode fps "cpu %"
@@ -85,6 +90,6 @@ tail -n +2 "$OUT/desktop.csv" | awk -F, '{ printf "%-24s %-14s %8s %8s\n", $1, $
 echo "$lavalamp_fps $lavalite_fps $lavalamp_capped_cpu $lavalite_capped_cpu" | awk '{
     if ($2 > 0) printf "unthrottled frame rate, lavalamp / lavalite: %.2f\n", $1 / $2
     if ($4 > 0) printf "capped CPU, lavalamp / lavalite: %.2f\n", $3 / $4 }'
-echo "box2d in a 320x480 window at 30 fps: $box2d_small_cpu% of one core (goal: under 5)"
+echo "box2d in a 320x480 window at 30 fps: $box2d_small_cpu% of one core (goal: under 5; plain look $box2d_plain_cpu%)"
 echo "fullscreen 1920x1080 at 30 fps: $fullscreen_fps fps, frame budget at level $fullscreen_level at most (0: the wax at full detail)"
 echo "wrote $OUT/desktop.csv" >&2

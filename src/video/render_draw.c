@@ -182,8 +182,9 @@ int lava_render_box_rect(const lava_render *r, const lava_scene *s, const float 
     return 1;
 }
 
-/* The pixels the wax can cover: its bounding box, across the whole bottle in the lit look
-   (the lens shows the wax wider than it is, never outside the glass). */
+/* The pixels the wax can cover: its bounding box, across the whole glass in the lit looks
+   (the lens shows the wax wider about the axis, never outside the glass; near the back of
+   the bottle more than three times as far from it as it is). */
 static int wax_rect(const lava_render *r, const lava_scene *s, int width, int height,
                     int rect[4])
 {
@@ -197,10 +198,12 @@ static int wax_rect(const lava_render *r, const lava_scene *s, int width, int he
             lo[k] = v < lo[k] ? v : lo[k];
             hi[k] = v > hi[k] ? v : hi[k];
         }
-    if (lava_render_look_lit(s)) {
-        float rad = r->lamp_radius;
-        lo[0] = lo[2] = -rad;
-        hi[0] = hi[2] = rad;
+    if (lava_render_look_lit(s) && s->liquid_index > 1.0f) {
+        float rad = r->glass_radius;
+        for (int k = 0; k < 3; k += 2) {
+            lo[k] = lo[k] < -rad ? lo[k] : -rad;
+            hi[k] = hi[k] > rad ? hi[k] : rad;
+        }
     }
     return lava_render_box_rect(r, s, lo, hi, width, height, rect);
 }

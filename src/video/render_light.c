@@ -9,9 +9,10 @@
 #include <string.h>
 
 /* The lit look's table light moves in steps of this much in a channel at its brightest:
-   invisible, and the cached table is drawn again only when it steps (a frame's table is a
-   function of that frame's light, whatever was drawn before). */
-#define TABLE_LIGHT_STEP (1.0f / 255.0f)
+   invisible (a whole pool of light two levels brighter), and the cached table is drawn again
+   only when it steps (a frame's table is a function of that frame's light, whatever was
+   drawn before). Steps of one level came four times a second on the default lamp. */
+#define TABLE_LIGHT_STEP (2.0f / 255.0f)
 
 static float table_step(float c)
 {

@@ -34,19 +34,21 @@ static const char *lit_common =
     "float light_past_wax(vec3 p, vec3 n) {\n"
     "    return texture(u_light_grid, (p + n * u_light_cell - u_light_lo) / u_light_span).r;\n"
     "}\n"
-    /* colours past 0.6 roll off towards 1 instead of clipping: wax by the bulb is bright
-       without turning flat white */
+    /* colours past 0.6 roll off towards 1 instead of clipping (a rational curve, smooth at
+       the knee: exp per pixel is dear on llvmpipe): wax by the bulb is bright without
+       turning flat white */
     "vec3 soft_clip(vec3 c) {\n"
     "    vec3 over = max(c - 0.6, 0.0);\n"
-    "    return min(c, 0.6) + 0.4 * (1.0 - exp(-over / 0.4));\n"
+    "    return min(c, 0.6) + 0.4 * over / (over + 0.4);\n"
     "}\n"
     /* wax at p (unit normal n, unit direction v to the eye). Plain: lit from the bulb below
        with wrapped diffuse (wax scatters), light through thin edges, a highlight. Lit: the
-       bulb's light as it reaches p past the wax (so the side away from the bulb and the
-       inside of a thick pool are dark, thin parts glow), scattered through the wax and
+       bulb's light as it reaches p past the wax (`past`, read per vertex: the light is soft;
+       so the side away from the bulb and the inside of a thick pool are dark, thin parts
+       glow), scattered through the wax and
        deepened in colour on the way; the room is dark, so the key light is faint; wax in
        the liquid barely reflects (indices 1.44 against 1.37), so its sheen is soft */
-    "vec3 wax_colour(vec3 n, vec3 v, vec3 p, float temp) {\n"
+    "vec3 wax_colour(vec3 n, vec3 v, vec3 p, float temp, float past) {\n"
     "    float ndv = max(dot(n, v), 0.0);\n"
     "    float t = clamp(temp, 0.0, 1.0);\n"
     "    vec3 base = mix(u_colour, u_colour2, t);\n"
@@ -59,7 +61,6 @@ static const char *lit_common =
     "    float s2 = max(dot(n, normalize(u_key + v)), 0.0); s2 *= s2;\n"
     "    float s8 = s2 * s2; s8 *= s8;\n"
     "    if (u_lit > 0.5) {\n"
-    "        float past = light_past_wax(p, n);\n"
     "        float wrap = max((dot(n, l) + 0.8) / 1.8, 0.0);\n"
     "        vec3 lit = u_light * (att * past);\n"
     "        vec3 deep = min(base * base * 1.6, vec3(1.0));\n"
@@ -119,6 +120,8 @@ static const char *lit_vs =
     "out vec3 v_normal;\n"
     "#if MODE == 5\n"
     "out vec3 v_colour;\n"
+    "#elif MODE == 2\n"
+    "out float v_past;\n"
     "#endif\n"
     /* the lit look draws the table again over itself: both must land on the same depths */
     "invariant gl_Position;\n"
@@ -131,9 +134,15 @@ static const char *lit_vs =
     "#else\n"
     "    gl_Position = u_proj * u_view * w;\n"
     "#endif\n"
+    "#if MODE == 2 || MODE == 5\n"
+    "    float past = u_lit > 0.5 ? light_past_wax(w.xyz, normalize(v_normal)) : 1.0;\n"
+    "#endif\n"
     "#if MODE == 5\n"
     /*   the wax's back faces are culled: no side to choose */
-    "    v_colour = wax_colour(normalize(v_normal), normalize(u_eye - w.xyz), w.xyz, a_temp);\n"
+    "    v_colour = wax_colour(normalize(v_normal), normalize(u_eye - w.xyz), w.xyz, a_temp,\n"
+    "                          past);\n"
+    "#elif MODE == 2\n"
+    "    v_past = past;\n"
     "#endif\n"
     "}\n";
 
@@ -145,6 +154,8 @@ static const char *lit_fs =
     "in vec3 v_normal;\n"
     "#if MODE == 5\n"
     "in vec3 v_colour;\n"
+    "#elif MODE == 2\n"
+    "in float v_past;\n"
     "#endif\n"
     "out vec4 o_colour;\n"
     "void main() {\n"
@@ -177,7 +188,7 @@ static const char *lit_fs =
     "        c += u_light * v_temp * 1.2;\n"
     "        o_colour = vec4(c, 1.0);\n"
     "#elif MODE == 2\n"
-    "        o_colour = vec4(wax_colour(n, v, v_pos, v_temp), 1.0);\n"
+    "        o_colour = vec4(wax_colour(n, v, v_pos, v_temp, v_past), 1.0);\n"
     "#else\n"
     /*       the bottle, MODE 3 its far wall, MODE 4 its near wall: glass (thin tint face-on,
              more opaque and bright towards the outline, a sharp key highlight on the near

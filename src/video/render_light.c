@@ -192,8 +192,10 @@ void lava_render_draw_liquid_light(lava_render *r, const lava_scene *s, const fr
         memcpy(below, row, sizeof below);
     }
     GLsizei count = (GLsizei)((v - start) / DIAG_FLOATS);
+    /* Light added, coverage kept: over the widget's see-through background the liquid stays
+       as transparent as the cached lamp made it. */
     glEnable(GL_BLEND);
-    glBlendFunc(GL_ONE, GL_ONE);
+    glBlendFuncSeparate(GL_ONE, GL_ONE, GL_ZERO, GL_ONE);
     glDepthMask(GL_FALSE);
     glUseProgram(r->diag);
     glUniformMatrix4fv(r->du.view, 1, GL_FALSE, s->view);

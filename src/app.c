@@ -343,9 +343,10 @@ static int start(lava_app *a)
                       LAVA_MAX_STEPS_PER_FRAME);
     lava_app_rebuild_lamp(a);
     if (o->diagnostics)
-        fprintf(stderr, "lavalamp: theme %s (%s), backend %s (%s), quality %s, GL %s\n",
+        fprintf(stderr, "lavalamp: theme %s (%s), backend %s (%s), quality %s, look %s, GL %s\n",
                 a->s.theme.name, a->s.theme.path, a->s.backend->name, a->s.plugin.path,
-                lava_app_quality_in_use(a), a->vm->gl_info(a->video));
+                lava_app_quality_in_use(a), lava_cli_look_name(a->look),
+                a->vm->gl_info(a->video));
     return 0;
 }
 

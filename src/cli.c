@@ -126,6 +126,11 @@ int lava_cli_window_id(const char *s, unsigned long *id)
     return 0;
 }
 
+const char *lava_cli_look_name(int look)
+{
+    return look >= 0 && look < LAVA_LOOK_COUNT ? lava_cli_look_names[look] : "auto";
+}
+
 const char *lava_cli_quality_name(lava_quality q)
 {
     return (unsigned)q < LAVA_QUALITY_COUNT ? lava_cli_quality_names[q] : "default";

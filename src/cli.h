@@ -143,6 +143,9 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t e
    (decimal). Returns 0, or -1 if s is not one (or is 0, or does not fit 32 bits). */
 int lava_cli_window_id(const char *s, unsigned long *id);
 
+/* The name of a --look ("plain", "lit", "full"; "auto" for LAVA_CLI_LOOK_AUTO). */
+const char *lava_cli_look_name(int look);
+
 /* The name of a --quality level ("low", "medium", "high", "ultra"; "default" for
    LAVA_QUALITY_BACKEND_DEFAULT). */
 const char *lava_cli_quality_name(lava_quality q);

@@ -254,7 +254,8 @@ static void carry_light(lava_lamp_light *l, const lava_bottle *bottle, const flo
         for (int z = 0; z < A; z++)
             for (int x = 0; x < A; x++) {
                 int k = z * A + x;
-                float px = l->lo[0] + ((float)x + 0.5f) * cw, pz = l->lo[2] + ((float)z + 0.5f) * cw;
+                float px = l->lo[0] + ((float)x + 0.5f) * cw;
+                float pz = l->lo[2] + ((float)z + 0.5f) * cw;
                 in_bottle[k] = px * px + pz * pz <= ring * ring;
                 size_t c = cell_index(x, j, z);
                 float o = l->occupancy[c] < 1.0f ? l->occupancy[c] : 1.0f;

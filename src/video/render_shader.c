@@ -373,7 +373,8 @@ int lava_render_programs(lava_render *r, char *err, size_t err_size)
         LIT(view); LIT(proj); LIT(model); LIT(eye); LIT(key); LIT(fill); LIT(colour);
         LIT(colour2); LIT(light); LIT(bulb); LIT(background); LIT(power); LIT(alpha);
         LIT(table_radius); LIT(glass_h); LIT(atten); LIT(thickness); LIT(liquid_alpha);
-        LIT(lit); LIT(liquid_lit); LIT(light_cell); LIT(light_grid); LIT(light_lo); LIT(light_span); LIT(index);
+        LIT(lit); LIT(liquid_lit); LIT(light_cell); LIT(light_grid); LIT(light_lo);
+        LIT(light_span); LIT(index);
         LIT(radius_poly); LIT(radius_degree);
 #undef LIT
     }

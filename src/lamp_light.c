@@ -28,7 +28,6 @@ static void bare(lava_lamp_light *l)
 {
     memset(l->transmission, 255, sizeof l->transmission);
     l->output = 1.0f;
-    l->wax_lit = 0.0f;
     l->wax_share = 0.0f;
 }
 
@@ -239,7 +238,7 @@ static void carry_light(lava_lamp_light *l, const lava_bottle *bottle, const flo
             float oz = l->lo[2] + ((float)z + 0.5f) * cw - bulb[2];
             spread[z * A + x] = ox * ox + oz * oz;
         }
-    float lit = 0.0f, weight = 0.0f, wax_sum = 0.0f, wax_lit = 0.0f, inside = 0.0f;
+    float lit = 0.0f, weight = 0.0f, wax_sum = 0.0f, inside = 0.0f;
     for (int j = 0; j < LAVA_LIGHT_UP; j++) {
         float *now = od[j & 1], *was = od[(j & 1) ^ 1];
         float *occ_now = occ[j & 1], *occ_was = occ[(j & 1) ^ 1];
@@ -281,12 +280,10 @@ static void carry_light(lava_lamp_light *l, const lava_bottle *bottle, const flo
                     weight += glow;
                     inside += 1.0f;
                     wax_sum += o;
-                    wax_lit += o * t;
                 }
             }
     }
     l->output = weight > 0.0f ? lit / weight : 1.0f;
-    l->wax_lit = wax_sum > 0.0f ? wax_lit / wax_sum : 0.0f;
     l->wax_share = inside > 0.0f ? wax_sum / inside : 0.0f;
 }
 

@@ -32,8 +32,6 @@ typedef struct lava_lamp_light {
     /* The lamp's light into the room as a share of the bare bulb's (1 with no wax in the
        way): the liquid's glow, weighted as it falls off with height, past the wax. */
     float output;
-    /* How lit the wax is: its volume's mean transmission (0 when there is no wax). */
-    float wax_lit;
     /* The wax's share of the bottle's volume as measured (0..1). */
     float wax_share;
     /* Incremented by every build, so a renderer uploads each grid once. */

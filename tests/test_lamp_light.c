@@ -125,7 +125,7 @@ static void test_ball_shades_beyond(void **state)
 }
 
 /* The same wax as a pool over the bulb and as a blob up the bottle: the lamp gives off more
-   light with the wax up, and its wax is lit more. */
+   light with the wax up, and the grid measures the same wax either way. */
 static void test_wax_over_bulb_darkens(void **state)
 {
     (void)state;
@@ -137,8 +137,7 @@ static void test_wax_over_bulb_darkens(void **state)
     add_ball(&high, c_high, r);
     assert_int_equal(lava_lamp_light_build(&pool, &low, &b, bulb, DEPTH), 0);
     assert_int_equal(lava_lamp_light_build(&up, &high, &b, bulb, DEPTH), 0);
-    print_message("lamp output: wax over the bulb %.3f, wax up %.3f; wax lit %.3f and %.3f\n",
-                  pool.output, up.output, pool.wax_lit, up.wax_lit);
+    print_message("lamp output: wax over the bulb %.3f, wax up %.3f\n", pool.output, up.output);
     if (!(up.output > pool.output + 0.25f && up.output < 1.0f))
         fail_msg("the lamp's output with the wax over the bulb %.3f, with it up %.3f",
                  pool.output, up.output);

@@ -6,10 +6,15 @@
 
 void lava_render_diag_init(lava_render *r)
 {
-    glGenVertexArrays(1, &r->diag_vao);
-    glGenBuffers(1, &r->diag_vbo);
-    glBindVertexArray(r->diag_vao);
-    glBindBuffer(GL_ARRAY_BUFFER, r->diag_vbo);
+    lava_render_coloured_vertices(&r->diag_vao, &r->diag_vbo);
+}
+
+void lava_render_coloured_vertices(GLuint *vao, GLuint *vbo)
+{
+    glGenVertexArrays(1, vao);
+    glGenBuffers(1, vbo);
+    glBindVertexArray(*vao);
+    glBindBuffer(GL_ARRAY_BUFFER, *vbo);
     GLsizei stride = DIAG_FLOATS * sizeof(float);
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, (const void *)0);

@@ -160,6 +160,10 @@ int lava_render_upload_lamp(lava_render *r, const lava_scene *s, char *err, size
 /* The diagnostics' VAO (render_diag.c). */
 void lava_render_diag_init(lava_render *r);
 
+/* A VAO and buffer of the diagnostics' vertices (position, rgb, size: DIAG_FLOATS), drawn by
+   the diagnostics' program; left bound (render_diag.c). */
+void lava_render_coloured_vertices(GLuint *vao, GLuint *vbo);
+
 /* Draws the scene's points, lines and boxes (render_diag.c). */
 void lava_render_draw_diagnostics(lava_render *r, const lava_scene *s, int height);
 

@@ -21,20 +21,10 @@ static float table_step(float c)
 
 void lava_render_light_init(lava_render *r)
 {
-    glGenVertexArrays(1, &r->sheet_vao);
-    glGenBuffers(1, &r->sheet_vbo);
-    glBindVertexArray(r->sheet_vao);
+    lava_render_coloured_vertices(&r->sheet_vao, &r->sheet_vbo);
     glBindBuffer(GL_ARRAY_BUFFER, r->sheet_vbo);
     glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(SHEET_VERTICES * DIAG_FLOATS * sizeof(float)),
                  NULL, GL_STREAM_DRAW);
-    GLsizei stride = DIAG_FLOATS * sizeof(float);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, (const void *)0);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride, (const void *)(3 * sizeof(float)));
-    glEnableVertexAttribArray(2);
-    glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, stride, (const void *)(6 * sizeof(float)));
-    glBindVertexArray(0);
 }
 
 void lava_render_light_free(lava_render *r)

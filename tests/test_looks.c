@@ -5,8 +5,8 @@
      `make looks-ref`, draws them anew), not an accident;
    - the lamp as a light: the same pool of wax resting over the bulb and lifted up the bottle
      (the test backend's `lift`); with the bulb bare the table under the lamp is lit more
-     (lit and full looks) and the liquid above where the pool was glows more (the full look),
-     and the plain look's fixed light does not change. */
+     (lit and full looks), so is the room beside it, and the liquid above where the pool was
+     glows more (the full look); the plain look's fixed light does not change. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -193,31 +193,40 @@ static double brightness_at(const lamp_frame *f, double x, double y, double z)
     return sum / 25.0;
 }
 
-/* The table in front of the base, and the liquid on the axis a third of the way up (above
-   the resting pool, below the lifted one). */
-static void measure(const lamp_frame *f, double *table, double *liquid)
+/* The table in front of the base; the liquid on the axis a third of the way up (above the
+   resting pool, below the lifted one); the glow on the room beside the bottle, over the
+   background's own brightness. */
+static void measure(const lamp_frame *f, double *table, double *liquid, double *glow)
 {
     double front = 1.25 * f->theme.base[0].bottom;
     *table = brightness_at(f, 0.0, -lava_theme_base_height(&f->theme), front);
     *liquid = brightness_at(f, 0.0, 0.33 * f->theme.bottle.height, 0.0);
+    lava_rgb bg = f->theme.background;
+    *glow = brightness_at(f, f->theme.base[0].bottom, 0.3 * f->theme.bottle.height, 0.0) -
+            (bg.r + bg.g + bg.b);
 }
 
 static void test_light_follows_the_wax(void **state)
 {
     (void)state;
-    double table_down, liquid_down, table_up, liquid_up;
+    double table_down, liquid_down, glow_down, table_up, liquid_up, glow_up;
     static const char *const looks[] = {"lit", "full"};
     for (int k = 0; k < 2; k++) {
         lamp_frame down = lamp_with_pool(looks[k], "0"), up = lamp_with_pool(looks[k], "0.6");
-        measure(&down, &table_down, &liquid_down);
-        measure(&up, &table_up, &liquid_up);
+        measure(&down, &table_down, &liquid_down, &glow_down);
+        measure(&up, &table_up, &liquid_up, &glow_up);
         print_message("%s: table %.3f with the pool over the bulb, %.3f with it up (x%.2f); "
-                      "liquid above the pool %.3f and %.3f (x%.2f)\n", looks[k], table_down,
-                      table_up, table_up / table_down, liquid_down, liquid_up,
-                      liquid_up / liquid_down);
+                      "liquid above the pool %.3f and %.3f (x%.2f); glow on the room %.3f and "
+                      "%.3f (x%.2f)\n", looks[k], table_down, table_up, table_up / table_down,
+                      liquid_down, liquid_up, liquid_up / liquid_down, glow_down, glow_up,
+                      glow_up / glow_down);
         if (!(table_up > 1.3 * table_down))
             fail_msg("%s: the table is lit %.3f with the pool over the bulb and %.3f with it "
                      "up: not 30%% more with the bulb bare", looks[k], table_down, table_up);
+        if (!(glow_down > 0.02 && glow_up > 1.3 * glow_down))
+            fail_msg("%s: the room beside the lamp is lit %.3f over its background with the "
+                     "pool over the bulb and %.3f with it up: not a glow 30%% brighter with the "
+                     "bulb bare", looks[k], glow_down, glow_up);
         if (k == 1 && !(liquid_up > 1.1 * liquid_down))
             fail_msg("full: the liquid above the resting pool glows %.3f, %.3f with the pool "
                      "up: not 10%% more out of its shadow", liquid_down, liquid_up);
@@ -226,13 +235,17 @@ static void test_light_follows_the_wax(void **state)
     }
     lamp_frame down, up;
 
-    /* The plain look's light is fixed: the table is lit the same either way. */
+    /* The plain look's light is fixed: the table is lit the same either way, the room not
+       at all. */
     down = lamp_with_pool("plain", "0");
     up = lamp_with_pool("plain", "0.6");
-    measure(&down, &table_down, &liquid_down);
-    measure(&up, &table_up, &liquid_up);
+    measure(&down, &table_down, &liquid_down, &glow_down);
+    measure(&up, &table_up, &liquid_up, &glow_up);
     if (!(fabs(table_up - table_down) < 0.01))
         fail_msg("plain look: the table is lit %.3f and %.3f", table_down, table_up);
+    if (!(fabs(glow_down) < 0.01 && fabs(glow_up) < 0.01))
+        fail_msg("plain look: the room beside the lamp is %.3f and %.3f over its background",
+                 glow_down, glow_up);
     free(down.im.rgb);
     free(up.im.rgb);
 }

@@ -34,8 +34,9 @@
    That is the plain look (scene->look, or no scene->lamp_light). The lit look lights the
    wax with the bulb's light as much of it reaches the wax past the wax (the light grid),
    draws it where the bottle's lens shows it (wider about the axis, never outside the
-   glass), and scales the table's pool of light with the lamp's output, in steps of 1/255;
-   the full look also takes the liquid's glow (the term that grows with light_power above)
+   glass), scales the table's pool of light with the lamp's output and lights the room
+   behind the lamp with it (a glow on the background about the bottle), both in steps of
+   1/40 of the output; the full look also takes the liquid's glow (the term that grows with light_power above)
    out of the cached lamp and adds it each frame past the wax. See docs/LOOKS.md. */
 
 typedef struct lava_render lava_render;
@@ -53,14 +54,14 @@ lava_render *lava_render_create(char *err, size_t err_size);
 /* Draws the scene into the current framebuffer of width x height pixels. Lamp geometry is
    uploaded only when scene->lamp_serial changes; the wax is streamed every call. The lamp
    without its wax (table, base, cap, glass, liquid) is drawn only when the camera, the lamp,
-   its colours or the size change, into a framebuffer of the renderer's own, with the near
-   side of the bottle alone beside it; each frame copies it where the last frame drew, draws
+   its colours or the size change, into a framebuffer of the renderer's own, with each side
+   of the bottle alone beside it; each frame copies it where the last frame drew, draws
    the wax, diagnostics and text over it and copies the result (or, see
    lava_render_keep_target, what changed) into the current framebuffer. So a still camera
-   pays for the wax alone (at 600x900 on llvmpipe about 2 ms a frame instead of 20), at 20
-   bytes a pixel of GPU memory (three RGBA8 images, two depth-stencil buffers). The lit
-   looks' table light is drawn again in the cache when it steps, their liquid glow over it
-   each frame. The image is the one drawing everything each frame gives.
+   pays for the wax alone (at 600x900 on llvmpipe about 2 ms a frame instead of 20), at 24
+   bytes a pixel of GPU memory (four RGBA8 images, two depth-stencil buffers). The lit
+   looks' table light and room glow are drawn again in the cache when they step, their
+   liquid glow over it each frame. The image is the one drawing everything each frame gives.
    Returns 0, or -1 with a reason (bad geometry, a framebuffer that cannot be made, GL
    error). */
 int lava_render_draw(lava_render *r, const lava_scene *scene, int width, int height,

@@ -25,7 +25,11 @@ void lava_render_cache_free(view_cache *c)
         glDeleteFramebuffers(1, &c->glass_fbo);
     if (c->glass)
         glDeleteTextures(1, &c->glass);
-    c->glass_fbo = c->glass = 0;
+    if (c->far_fbo)
+        glDeleteFramebuffers(1, &c->far_fbo);
+    if (c->far_glass)
+        glDeleteTextures(1, &c->far_glass);
+    c->glass_fbo = c->glass = c->far_fbo = c->far_glass = 0;
 }
 
 static void rect_hull(int out[4], const int a[4], const int b[4])
@@ -153,7 +157,7 @@ static int framebuffer_make(GLuint *fbo, GLuint *colour, GLuint *depth, int widt
 }
 
 /* (Re)allocates the framebuffers when the image size changes: the lamp, the work image and
-   the near glass (drawn with the lamp's depth). */
+   the near and far sides of the glass (drawn with the lamp's depth and stencil). */
 int lava_render_cache_size(lava_render *r, int width, int height, char *err, size_t err_size)
 {
     view_cache *c = &r->cache;
@@ -173,6 +177,8 @@ int lava_render_cache_size(lava_render *r, int width, int height, char *err, siz
         framebuffer_make(&c->work.fbo, &c->work.colour, &c->work.depth, width, height, err,
                          err_size) != 0 ||
         framebuffer_make(&c->glass_fbo, &c->glass, &c->lamp.depth, width, height, err,
+                         err_size) != 0 ||
+        framebuffer_make(&c->far_fbo, &c->far_glass, &c->lamp.depth, width, height, err,
                          err_size) != 0) {
         lava_render_cache_free(c);
         return -1;

@@ -20,6 +20,7 @@ static void view_dir_to_world(const float view[16], float x, float y, float z, f
 
 static void frame_lights_of(const lava_scene *s, frame_lights *fl)
 {
+    memset(fl, 0, sizeof *fl);
     view_dir_to_world(s->view, -0.8f, 0.25f, 0.55f, fl->key);
     view_dir_to_world(s->view, 0.7f, 0.1f, 0.7f, fl->fill);
     fl->power = clamp01(s->light_power);
@@ -88,11 +89,19 @@ float lava_render_table_atten(const lava_render *r)
     return 2.0f * r->lamp_radius;
 }
 
-/* The lamp without wax, into the bound framebuffer: opaque parts front to back (base and cap
-   before the table they stand on, so the table's hidden pixels fail the depth test before
-   they are shaded), then the bottle's far side and its near side. */
-static void draw_lamp(lava_render *r, const lava_scene *s, const frame_lights *fl)
+/* The lamp without wax into the view cache: opaque parts front to back (base and cap before
+   the table they stand on, so the table's hidden pixels fail the depth test before they are
+   shaded), the sides of the bottle alone over nothing (marking the glass's pixels in the
+   stencil: draw_wax lays the near side over the wax), the table, the room's glow on the
+   background, then the bottle over them. The lit look draws the table and the glow again
+   when their light steps (lava_render_relight_room): the bare table's pixels are marked as
+   it is drawn, and the little of the table seen through the glass keeps the plain look's
+   fixed light. */
+static void draw_lamp(lava_render *r, const lava_scene *s, const frame_lights *fl, int width,
+                      int height)
 {
+    view_cache *c = &r->cache;
+    glBindFramebuffer(GL_FRAMEBUFFER, c->lamp.fbo);
     if (s->transparent)
         glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
     else
@@ -111,18 +120,18 @@ static void draw_lamp(lava_render *r, const lava_scene *s, const frame_lights *f
     lava_render_mesh_draw(&r->cap);
     glDisable(GL_CULL_FACE);
 
-    /* Table: a dark surface under the lamp with a pool of its light, fading out. The lit
-       look draws the table again where it shows bare whenever its light steps
-       (render_light.c): so the glass's outline is marked first, the bare table's pixels are
-       marked as it is drawn, and the little of it seen through the glass keeps the plain
-       look's fixed light (no glass need ever be drawn again for it). */
+    const GLuint side_fbo[2] = { c->far_fbo, c->glass_fbo };
+    for (int i = 0; i < 2; i++) {
+        glBindFramebuffer(GL_FRAMEBUFFER, side_fbo[i]);
+        glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+        glClear(GL_COLOR_BUFFER_BIT);
+        draw_bottle_side(r, s, fl, i == 0 ? MODE_BOTTLE_FAR : MODE_BOTTLE_NEAR);
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, c->lamp.fbo);
+
+    /* Table: a dark surface under the lamp with a pool of its light, fading out. */
     r->table_pool = lava_render_table_pool(s, fl);
-    if (lava_render_table_shown(s) && !lava_render_look_lit(s)) {
-        lava_render_table(r, s, fl, r->table_pool);
-    } else if (lava_render_table_shown(s)) {
-        glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-        draw_bottle_side(r, s, fl, MODE_BOTTLE_NEAR);
-        glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    if (lava_render_table_shown(s)) {
         glEnable(GL_STENCIL_TEST);
         glStencilFunc(GL_EQUAL, LAVA_RENDER_STENCIL_TABLE, LAVA_RENDER_STENCIL_GLASS);
         glStencilMask(LAVA_RENDER_STENCIL_TABLE);
@@ -134,41 +143,79 @@ static void draw_lamp(lava_render *r, const lava_scene *s, const frame_lights *f
         glStencilMask(0xff);
         glDisable(GL_STENCIL_TEST);
     }
+    r->room_glow = fl->glow;
+    lava_render_draw_room_glow(r, s, fl);
+    const int all[4] = { 0, 0, width, height };
+    lava_render_compose_glass(r, all);
+}
 
-    draw_bottle_side(r, s, fl, MODE_BOTTLE_FAR);
-    draw_bottle_side(r, s, fl, MODE_BOTTLE_NEAR);
+void lava_render_layer(const lava_render *r, GLuint tex)
+{
+    glUseProgram(r->layer);
+    glUniform1i(r->layer_tex, 0);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, tex);
+    glBindVertexArray(r->layer_vao);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glBindTexture(GL_TEXTURE_2D, 0);
+}
+
+/* Laying a side's cached texels (premultiplied colour and coverage, 8-bit, drawn over
+   nothing against the lamp's depth) with the blend function it was drawn with gives the
+   very bytes drawing it there gives; and the glass is composed this one way whether the lamp
+   was just drawn or what is behind the glass was drawn again. */
+void lava_render_compose_glass(const lava_render *r, const int rect[4])
+{
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(rect[0], rect[1], rect[2], rect[3]);
+    glDisable(GL_DEPTH_TEST);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    lava_render_layer(r, r->cache.far_glass);
+    lava_render_layer(r, r->cache.glass);
+    glDisable(GL_BLEND);
+    glEnable(GL_DEPTH_TEST);
+    glDisable(GL_SCISSOR_TEST);
+}
+
+int lava_render_project(const lava_render *r, const lava_scene *s, const float p[3], int width,
+                        int height, float xy[2])
+{
+    float e[4], clip[4];
+    for (int i = 0; i < 4; i++)
+        e[i] = s->view[i] * p[0] + s->view[4 + i] * p[1] + s->view[8 + i] * p[2] + s->view[12 + i];
+    for (int i = 0; i < 4; i++)
+        clip[i] = r->projection[i] * e[0] + r->projection[4 + i] * e[1] +
+                  r->projection[8 + i] * e[2] + r->projection[12 + i] * e[3];
+    if (!(clip[3] > 1e-6f) || !isfinite(clip[0]) || !isfinite(clip[1]))
+        return 0;
+    xy[0] = (clip[0] / clip[3] + 1.0f) * 0.5f * (float)width;
+    xy[1] = (clip[1] / clip[3] + 1.0f) * 0.5f * (float)height;
+    return 1;
 }
 
 int lava_render_box_rect(const lava_render *r, const lava_scene *s, const float lo[3],
                          const float hi[3], int width, int height, int rect[4])
 {
-    float x0 = 1.0f, y0 = 1.0f, x1 = -1.0f, y1 = -1.0f;
+    float x0 = (float)width, y0 = (float)height, x1 = 0.0f, y1 = 0.0f;
     for (int c = 0; c < 8; c++) {
         float p[3] = { (c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1],
                        (c & 4) ? hi[2] : lo[2] };
-        float e[4], clip[4];
-        for (int i = 0; i < 4; i++)
-            e[i] = s->view[i] * p[0] + s->view[4 + i] * p[1] + s->view[8 + i] * p[2] +
-                   s->view[12 + i];
-        for (int i = 0; i < 4; i++)
-            clip[i] = r->projection[i] * e[0] + r->projection[4 + i] * e[1] +
-                      r->projection[8 + i] * e[2] + r->projection[12 + i] * e[3];
-        if (!(clip[3] > 1e-6f) || !isfinite(clip[0]) || !isfinite(clip[1])) {
-            x0 = y0 = -1.0f;
-            x1 = y1 = 1.0f;
+        float xy[2];
+        if (!lava_render_project(r, s, p, width, height, xy)) {
+            x0 = y0 = 0.0f;
+            x1 = (float)width;
+            y1 = (float)height;
             break;
         }
-        float nx = clip[0] / clip[3], ny = clip[1] / clip[3];
-        x0 = nx < x0 ? nx : x0;
-        x1 = nx > x1 ? nx : x1;
-        y0 = ny < y0 ? ny : y0;
-        y1 = ny > y1 ? ny : y1;
+        x0 = xy[0] < x0 ? xy[0] : x0;
+        x1 = xy[0] > x1 ? xy[0] : x1;
+        y0 = xy[1] < y0 ? xy[1] : y0;
+        y1 = xy[1] > y1 ? xy[1] : y1;
     }
-    /* To pixels, one of margin for rounding, clamped to the image. */
-    float px0 = floorf((x0 + 1.0f) * 0.5f * (float)width) - 1.0f;
-    float px1 = ceilf((x1 + 1.0f) * 0.5f * (float)width) + 1.0f;
-    float py0 = floorf((y0 + 1.0f) * 0.5f * (float)height) - 1.0f;
-    float py1 = ceilf((y1 + 1.0f) * 0.5f * (float)height) + 1.0f;
+    /* One pixel of margin for rounding, clamped to the image. */
+    float px0 = floorf(x0) - 1.0f, px1 = ceilf(x1) + 1.0f;
+    float py0 = floorf(y0) - 1.0f, py1 = ceilf(y1) + 1.0f;
     px0 = px0 < 0.0f ? 0.0f : px0;
     py0 = py0 < 0.0f ? 0.0f : py0;
     px1 = px1 > (float)width ? (float)width : px1;
@@ -247,13 +294,7 @@ static void draw_wax(lava_render *r, const lava_scene *s, const frame_lights *fl
     glDisable(GL_DEPTH_TEST);
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    glUseProgram(r->layer);
-    glUniform1i(r->layer_tex, 0);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, r->cache.glass);
-    glBindVertexArray(r->layer_vao);
-    glDrawArrays(GL_TRIANGLES, 0, 3);
-    glBindTexture(GL_TEXTURE_2D, 0);
+    lava_render_layer(r, r->cache.glass);
     glDisable(GL_BLEND);
     glEnable(GL_DEPTH_TEST);
     glDisable(GL_STENCIL_TEST);
@@ -292,7 +333,7 @@ static void upload_light(lava_render *r, const lava_scene *s)
 }
 
 /* Draws the lamp into the view cache again when what it depends on (lava_render_view_key)
-   changed since it was drawn: the lamp, and the near side of the bottle alone beside it. */
+   changed since it was drawn. */
 static void draw_view_cache(lava_render *r, const lava_scene *s, const frame_lights *fl,
                             int width, int height)
 {
@@ -300,14 +341,7 @@ static void draw_view_cache(lava_render *r, const lava_scene *s, const frame_lig
     float key[VIEW_KEY_FLOATS];
     lava_render_view_key(r, s, width, height, key);
     if (!c->valid || memcmp(key, c->key, sizeof key) != 0) {
-        glBindFramebuffer(GL_FRAMEBUFFER, c->lamp.fbo);
-        draw_lamp(r, s, fl);
-        /* The near side alone, over nothing, against the lamp's depth: what draw_wax lays
-           over the wax. */
-        glBindFramebuffer(GL_FRAMEBUFFER, c->glass_fbo);
-        glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
-        glClear(GL_COLOR_BUFFER_BIT);
-        draw_bottle_side(r, s, fl, MODE_BOTTLE_NEAR);
+        draw_lamp(r, s, fl, width, height);
         memcpy(c->key, key, sizeof key);
         c->valid = 1;
         lava_render_rects_all(&c->dirty, width, height);
@@ -393,9 +427,10 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
 
     frame_lights fl;
     frame_lights_of(s, &fl);
+    lava_render_room_glow(r, s, &fl, width, height);
     upload_light(r, s);
     draw_view_cache(r, s, &fl, width, height);
-    lava_render_relight_table(r, s, &fl, width, height);
+    lava_render_relight_room(r, s, &fl, width, height);
     /* What changes in the work image: what the last frame drew on the lamp, put back now
        (colour, depth, and the stencil's zeros), and what this one draws. */
     rect_set changed = c->dirty;

@@ -12,7 +12,7 @@
 #define TABLE_SEGMENTS 96
 
 enum { MODE_TABLE = 0, MODE_METAL = 1, MODE_WAX = 2, MODE_BOTTLE_FAR = 3, MODE_BOTTLE_NEAR = 4,
-       MODE_WAX_VERTEX = 5, MODE_COUNT };
+       MODE_WAX_VERTEX = 5, MODE_ROOM = 6, MODE_COUNT };
 
 /* Texture units: the layer's, and the bulb's light past the wax (the wax samples it). */
 enum { UNIT_LAYER = 0, UNIT_LIGHT = 1 };
@@ -22,6 +22,7 @@ enum { UNIT_LAYER = 0, UNIT_LIGHT = 1 };
 #define LAVA_RENDER_STENCIL_WAX 1
 #define LAVA_RENDER_STENCIL_GLASS 2
 #define LAVA_RENDER_STENCIL_TABLE 4
+#define LAVA_RENDER_STENCIL_REDRAWN 8   /* behind the glass, drawn again: see render_light.c */
 
 /* The lit look's liquid glow as a sheet of rows up the bottle and columns across it, lit per
    vertex, the pixels only interpolating: a 3D texture lookup a pixel cost 1.9 ms a frame at
@@ -37,7 +38,8 @@ typedef struct lit_program {
     GLuint id;
     GLint view, proj, model, eye, key, fill, colour, colour2, light, bulb, background, power,
           alpha, table_radius, glass_h, atten, thickness, liquid_alpha, lit, liquid_lit, light_cell,
-          light_grid, light_lo, light_span, index, radius_poly, radius_degree;
+          light_grid, light_lo, light_span, index, radius_poly, radius_degree, glow_a, glow_b,
+          glow_reach, glow;
 } lit_program;
 
 /* A framebuffer of the image's size: 8-bit RGBA colour (a texture), depth with stencil. */
@@ -58,6 +60,7 @@ typedef struct rect_set {
 typedef struct view_cache {
     render_target lamp, work;
     GLuint glass_fbo, glass;      /* the near side of the bottle alone: see render_draw.c */
+    GLuint far_fbo, far_glass;    /* ... and its far side */
     int width, height;
     int valid;
     float key[VIEW_KEY_FLOATS];   /* what the lamp image was drawn for (lava_render_view_key) */
@@ -107,6 +110,7 @@ struct lava_render {
     GLuint text_vao, text_vbo, font_tex;
     GLuint layer, layer_vao;      /* draws a cached layer over the scissor box */
     GLint layer_tex;
+    lava_rgb room_glow;           /* the glow on the room as the view cache holds it */
     float text_data[TEXT_MAX_CHARS * 6 * 4];
 
     char info[256];
@@ -118,6 +122,11 @@ typedef struct frame_lights {
     float power;
     lava_rgb light;       /* bulb colour times power */
     float light_lo[3], light_span[3];   /* the light grid's box (the lit look) */
+    /* The lamp's glow on the room behind it (render_light.c): its colour at its brightest
+       (none in the plain look), the bottle's axis in pixels and its reach (0: none). */
+    lava_rgb glow;
+    float glow_a[2], glow_b[2], glow_reach;
+    int glow_rect[4];
 } frame_lights;
 
 /* ---- Across the files ----------------------------------------------------------------------- */
@@ -192,6 +201,19 @@ int lava_render_cache_size(lava_render *r, int width, int height, char *err, siz
 /* Frees the view cache's framebuffers (render_cache.c). */
 void lava_render_cache_free(view_cache *c);
 
+/* Where world point p lands in the image, in pixels (the framebuffer's: turned when the
+   frame is upside down); 0 when it lies behind the eye (render_draw.c). */
+int lava_render_project(const lava_render *r, const lava_scene *s, const float p[3], int width,
+                        int height, float xy[2]);
+
+/* The bottle's glass over what is behind it in the lamp framebuffer, within rect and where
+   the stencil passes (as the caller set it): the far side's cached texels laid over it, then
+   the near side's (render_draw.c). */
+void lava_render_compose_glass(const lava_render *r, const int rect[4]);
+
+/* Draws the layer texture tex over the scissor box, each pixel its texel (render_draw.c). */
+void lava_render_layer(const lava_render *r, GLuint tex);
+
 /* The pixels a box (world cm) can cover, from its corners (the whole image when a corner
    lies behind the eye); 0 when it is off the image (render_draw.c). */
 int lava_render_box_rect(const lava_render *r, const lava_scene *s, const float lo[3],
@@ -205,9 +227,10 @@ float lava_render_table_atten(const lava_render *r);
 
 /* The lit look (render_light.c): whether the scene has it; the sheet's buffers; the table's
    light for this frame (either look) and the plain look's fixed one, the table drawn with
-   a light; the table's light brought up to date in the view cache when it stepped; the
-   liquid's glow past the wax over the work image. The last two add what they change to
-   the cache's dirty rectangles. */
+   a light; the glow on the room for this frame (frame_lights), drawn on the background's
+   pixels (those the cleared depth still holds) of the bound framebuffer; the table's light
+   and the room's glow brought up to date in the view cache when they stepped; the liquid's glow past the wax over the work image. The last two add what they
+   change to the cache's dirty rectangles. */
 int lava_render_look_lit(const lava_scene *s);
 void lava_render_light_init(lava_render *r);
 void lava_render_light_free(lava_render *r);
@@ -215,8 +238,12 @@ lava_rgb lava_render_table_pool(const lava_scene *s, const frame_lights *fl);
 lava_rgb lava_render_table_pool_fixed(const lava_scene *s, const frame_lights *fl);
 void lava_render_table(const lava_render *r, const lava_scene *s, const frame_lights *fl,
                        lava_rgb pool);
-void lava_render_relight_table(lava_render *r, const lava_scene *s, const frame_lights *fl,
-                               int width, int height);
+void lava_render_room_glow(const lava_render *r, const lava_scene *s, frame_lights *fl,
+                           int width, int height);
+void lava_render_draw_room_glow(const lava_render *r, const lava_scene *s,
+                                const frame_lights *fl);
+void lava_render_relight_room(lava_render *r, const lava_scene *s, const frame_lights *fl,
+                              int width, int height);
 void lava_render_draw_liquid_light(lava_render *r, const lava_scene *s, const frame_lights *fl,
                                    int width, int height);
 

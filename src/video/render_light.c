@@ -1,7 +1,7 @@
 /* The lit look's light that follows the wax (render.h): the liquid's glow, drawn each frame
-   as a sheet of triangles across the bottle lit per vertex from the light grid, and the pool
-   of light on the table, kept in the view cache and drawn there again only when it changes
-   visibly. */
+   as a sheet of triangles across the bottle lit per vertex from the light grid; the pool of
+   light on the table and the glow on the room behind the lamp, kept in the view cache and
+   drawn there again only when they change visibly. */
 #include "render_internal.h"
 #include "lamp_light.h"
 
@@ -41,30 +41,105 @@ int lava_render_look_lit(const lava_scene *s)
     return s->look >= LAVA_LOOK_LIT && s->lamp_light;
 }
 
-/* The light on the table under the lamp: the bulb's light and the liquid's glow, the plain
-   look's fixed share of both; in the lit look as much as leaves the lamp past the wax
-   (lava_lamp_light.output), turning towards the wax's colour as the wax covers the bulb
-   (the light that gets through has passed through it). */
-lava_rgb lava_render_table_pool_fixed(const lava_scene *s, const frame_lights *fl)
+#define OUTPUT_STEP (1.0f / 40.0f)
+
+/* The light leaving the lamp: the bulb's and the liquid's glow, the plain look's fixed light;
+   in the lit look as much as leaves the lamp past the wax (lava_lamp_light.output), turning
+   towards the wax's colour as the wax covers the bulb (the light that gets through has
+   passed through it). */
+static lava_rgb lamp_emits(const lava_scene *s, const frame_lights *fl, int lit)
 {
     float pw = fl->power;
-    return (lava_rgb){ 0.35f * (0.5f * fl->light.r + 0.5f * s->liquid_colour.r * pw),
-                       0.35f * (0.5f * fl->light.g + 0.5f * s->liquid_colour.g * pw),
-                       0.35f * (0.5f * fl->light.b + 0.5f * s->liquid_colour.b * pw) };
+    lava_rgb fixed = { 0.5f * fl->light.r + 0.5f * s->liquid_colour.r * pw,
+                       0.5f * fl->light.g + 0.5f * s->liquid_colour.g * pw,
+                       0.5f * fl->light.b + 0.5f * s->liquid_colour.b * pw };
+    if (!lit)
+        return fixed;
+    /* In steps of OUTPUT_STEP: the table and the room step together, at most about twice a
+       second on the default lamp, each step drawn into the view cache again. */
+    float out = floorf(clamp01(s->lamp_light->output) / OUTPUT_STEP + 0.5f) * OUTPUT_STEP;
+    float through = 0.5f * (1.0f - out);
+    float k = 0.45f + 0.8f * out;
+    lava_rgb hot = s->wax_hot;
+    return (lava_rgb){ k * (fixed.r * (1.0f - through) + pw * hot.r * through),
+                       k * (fixed.g * (1.0f - through) + pw * hot.g * through),
+                       k * (fixed.b * (1.0f - through) + pw * hot.b * through) };
+}
+
+static lava_rgb light_share(lava_rgb c, float share)
+{
+    return (lava_rgb){ table_step(share * c.r), table_step(share * c.g),
+                       table_step(share * c.b) };
+}
+
+lava_rgb lava_render_table_pool_fixed(const lava_scene *s, const frame_lights *fl)
+{
+    lava_rgb e = lamp_emits(s, fl, 0);
+    return (lava_rgb){ 0.35f * e.r, 0.35f * e.g, 0.35f * e.b };
 }
 
 lava_rgb lava_render_table_pool(const lava_scene *s, const frame_lights *fl)
 {
-    lava_rgb pool = lava_render_table_pool_fixed(s, fl);
     if (!lava_render_look_lit(s))
-        return pool;
-    float pw = fl->power;
-    float out = clamp01(s->lamp_light->output), through = 0.5f * (1.0f - out);
-    float k = 0.45f + 0.8f * out;
-    lava_rgb hot = s->wax_hot;
-    return (lava_rgb){ table_step(k * (pool.r * (1.0f - through) + 0.35f * pw * hot.r * through)),
-                       table_step(k * (pool.g * (1.0f - through) + 0.35f * pw * hot.g * through)),
-                       table_step(k * (pool.b * (1.0f - through) + 0.35f * pw * hot.b * through)) };
+        return lava_render_table_pool_fixed(s, fl);
+    return light_share(lamp_emits(s, fl, 1), 0.35f);
+}
+
+/* The wall behind the lamp lit by it: a glow about the bottle that the lit look gives the
+   background (none over a see-through widget's, which is the desktop), about the lower part
+   of its axis, where the liquid glows most, and reaching about two bottle widths out from
+   it: above the cap the room stays dark. */
+#define ROOM_GLOW_SHARE 0.18f
+#define ROOM_GLOW_REACH 2.2f
+#define ROOM_GLOW_TOP 0.6f
+
+void lava_render_room_glow(const lava_render *r, const lava_scene *s, frame_lights *fl,
+                           int width, int height)
+{
+    fl->glow = (lava_rgb){ 0.0f, 0.0f, 0.0f };
+    fl->glow_reach = 0.0f;
+    memset(fl->glow_rect, 0, sizeof fl->glow_rect);
+    if (!lava_render_look_lit(s) || s->transparent || !(r->glass_height > 0.0f))
+        return;
+    float *a = fl->glow_a, *b = fl->glow_b;
+    const float bottom[3] = { 0.0f, 0.0f, 0.0f };
+    const float top[3] = { 0.0f, ROOM_GLOW_TOP * r->glass_height, 0.0f };
+    if (!lava_render_project(r, s, bottom, width, height, a) ||
+        !lava_render_project(r, s, top, width, height, b))
+        return;
+    float reach = ROOM_GLOW_REACH * r->glass_radius * hypotf(b[0] - a[0], b[1] - a[1]) /
+                  (ROOM_GLOW_TOP * r->glass_height);
+    float x0 = fmaxf(floorf(fminf(a[0], b[0]) - reach), 0.0f);
+    float y0 = fmaxf(floorf(fminf(a[1], b[1]) - reach), 0.0f);
+    float x1 = fminf(ceilf(fmaxf(a[0], b[0]) + reach), (float)width);
+    float y1 = fminf(ceilf(fmaxf(a[1], b[1]) + reach), (float)height);
+    if (!(reach > 1.0f) || !(x1 > x0) || !(y1 > y0))
+        return;
+    fl->glow = light_share(lamp_emits(s, fl, 1), ROOM_GLOW_SHARE);
+    fl->glow_reach = reach;
+    const int rect[4] = { (int)x0, (int)y0, (int)(x1 - x0), (int)(y1 - y0) };
+    memcpy(fl->glow_rect, rect, sizeof rect);
+}
+
+/* Each pixel is written whole (the background and its glow), so drawing it again over an
+   older glow leaves what drawing it once does. */
+void lava_render_draw_room_glow(const lava_render *r, const lava_scene *s,
+                                const frame_lights *fl)
+{
+    if (!(fl->glow_reach > 0.0f))
+        return;
+    lava_render_use_lit(r, MODE_ROOM, s, fl, NULL);
+    const int *q = fl->glow_rect;
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(q[0], q[1], q[2], q[3]);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LEQUAL);
+    glDepthMask(GL_FALSE);
+    glBindVertexArray(r->layer_vao);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glDepthMask(GL_TRUE);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_SCISSOR_TEST);
 }
 
 void lava_render_table(const lava_render *r, const lava_scene *s, const frame_lights *fl,
@@ -82,38 +157,91 @@ void lava_render_table(const lava_render *r, const lava_scene *s, const frame_li
     lava_render_mesh_draw(&r->table);
 }
 
-void lava_render_relight_table(lava_render *r, const lava_scene *s, const frame_lights *fl,
-                               int width, int height)
+static int same_rgb(lava_rgb a, lava_rgb b)
 {
-    if (!lava_render_look_lit(s) || !lava_render_table_shown(s))
+    return a.r == b.r && a.g == b.g && a.b == b.b;
+}
+
+/* When the table's light or the room's glow stepped, both are drawn again where they show:
+   the bare table (its pixels marked in the cache's stencil) and the background (at the
+   cleared depth); when the glow stepped, also those behind the glass (the table there at the
+   plain look's fixed light, on its own depths: the glow reaches into its far edge), marked
+   as drawn again, and the glass composed again over them. A frame's lamp is then a function
+   of that frame's light, whatever was drawn before. */
+void lava_render_relight_room(lava_render *r, const lava_scene *s, const frame_lights *fl,
+                              int width, int height)
+{
+    if (!lava_render_look_lit(s))
         return;
-    lava_rgb pool = lava_render_table_pool(s, fl), was = r->table_pool;
-    if (pool.r == was.r && pool.g == was.g && pool.b == was.b)
+    lava_rgb pool = lava_render_table_pool(s, fl);
+    int glow_stepped = !same_rgb(fl->glow, r->room_glow);
+    if (!glow_stepped && same_rgb(pool, r->table_pool))
         return;
-    /* All of the table: however faint the light far out, a pixel there may round the other
-       way, and the frame must be the one drawing everything anew gives. */
     r->table_pool = pool;
-    float model[16];
-    float tr = lava_render_table_model(r, s, model);
-    const float lo[3] = { -tr, s->table_y, -tr }, hi[3] = { tr, s->table_y, tr };
-    int rect[4];
-    if (!lava_render_box_rect(r, s, lo, hi, width, height, rect))
-        return;
-    /* The table drawn again on the pixels where it shows bare, as the cache's stencil marks
-       them (draw_lamp). */
-    glBindFramebuffer(GL_FRAMEBUFFER, r->cache.lamp.fbo);
-    glEnable(GL_SCISSOR_TEST);
-    glScissor(rect[0], rect[1], rect[2], rect[3]);
+    r->room_glow = fl->glow;
+    view_cache *c = &r->cache;
+    /* All of the table: however faint the light far out, a pixel there may round the other
+       way. */
+    int table[4] = { 0, 0, 0, 0 };
+    if (lava_render_table_shown(s)) {
+        float model[16];
+        float tr = lava_render_table_model(r, s, model);
+        const float lo[3] = { -tr, s->table_y, -tr }, hi[3] = { tr, s->table_y, tr };
+        if (!lava_render_box_rect(r, s, lo, hi, width, height, table))
+            memset(table, 0, sizeof table);
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, c->lamp.fbo);
     glEnable(GL_STENCIL_TEST);
-    glStencilFunc(GL_EQUAL, LAVA_RENDER_STENCIL_TABLE, LAVA_RENDER_STENCIL_TABLE);
-    glStencilMask(0);
-    glDisable(GL_DEPTH_TEST);
-    lava_render_table(r, s, fl, pool);
-    glEnable(GL_DEPTH_TEST);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+    if (table[2] > 0) {
+        glEnable(GL_SCISSOR_TEST);
+        glScissor(table[0], table[1], table[2], table[3]);
+        glStencilFunc(GL_EQUAL, LAVA_RENDER_STENCIL_TABLE, LAVA_RENDER_STENCIL_TABLE);
+        glStencilMask(0);
+        glDisable(GL_DEPTH_TEST);
+        lava_render_table(r, s, fl, pool);
+        glEnable(GL_DEPTH_TEST);
+        glDisable(GL_SCISSOR_TEST);
+        lava_render_rects_add(&c->dirty, table);
+    }
+    /* The glass: the bottle's box; the table behind it is what the scissor keeps of it. */
+    float rad = r->glass_radius;
+    const float glo[3] = { -rad, 0.0f, -rad }, ghi[3] = { rad, r->glass_height, rad };
+    int glass[4];
+    if (glow_stepped && fl->glow_reach > 0.0f &&
+        lava_render_box_rect(r, s, glo, ghi, width, height, glass)) {
+        glStencilMask(LAVA_RENDER_STENCIL_REDRAWN);
+        glStencilFunc(GL_ALWAYS, LAVA_RENDER_STENCIL_REDRAWN, 0);
+        lava_render_draw_room_glow(r, s, fl);
+        glEnable(GL_SCISSOR_TEST);
+        glScissor(glass[0], glass[1], glass[2], glass[3]);
+        if (table[2] > 0) {
+            glStencilFunc(GL_EQUAL, LAVA_RENDER_STENCIL_GLASS | LAVA_RENDER_STENCIL_REDRAWN,
+                          LAVA_RENDER_STENCIL_GLASS);
+            glDepthFunc(GL_LEQUAL);
+            glDepthMask(GL_FALSE);
+            lava_render_table(r, s, fl, lava_render_table_pool_fixed(s, fl));
+            glDepthMask(GL_TRUE);
+            glDepthFunc(GL_LESS);
+        }
+        const unsigned both = LAVA_RENDER_STENCIL_GLASS | LAVA_RENDER_STENCIL_REDRAWN;
+        glStencilMask(0);
+        glStencilFunc(GL_EQUAL, (GLint)both, both);
+        lava_render_compose_glass(r, glass);
+        /* The marks cleared: glClear keeps to the stencil's write mask and the scissor. */
+        const int *marked[2] = { fl->glow_rect, glass };
+        glStencilMask(LAVA_RENDER_STENCIL_REDRAWN);
+        glEnable(GL_SCISSOR_TEST);
+        glClearStencil(0);
+        for (int i = 0; i < 2; i++) {
+            glScissor(marked[i][0], marked[i][1], marked[i][2], marked[i][3]);
+            glClear(GL_STENCIL_BUFFER_BIT);
+            lava_render_rects_add(&c->dirty, marked[i]);
+        }
+        glDisable(GL_SCISSOR_TEST);
+    }
     glStencilMask(0xff);
     glDisable(GL_STENCIL_TEST);
-    glDisable(GL_SCISSOR_TEST);
-    lava_render_rects_add(&r->cache.dirty, rect);
 }
 
 /* The share of the liquid's glow that reaches the eye through the near glass at offset b

@@ -10,7 +10,8 @@
 _Static_assert(LAVA_BOTTLE_MAX_DEGREE == 8, "the shaders' u_radius_poly holds 9 coefficients");
 
 static const char *const mode_names[MODE_COUNT] = { "table", "metal", "wax", "far bottle",
-                                                    "near bottle", "wax lit per vertex" };
+                                                    "near bottle", "wax lit per vertex",
+                                                    "room glow" };
 
 /* ---- Shaders ------------------------------------------------------------------------------ */
 
@@ -28,6 +29,22 @@ static const char *lit_common =
     "uniform vec3 u_light_lo, u_light_span;\n"
     "uniform float u_radius_poly[9];\n"
     "uniform int u_radius_degree;\n"
+    "uniform vec2 u_glow_a, u_glow_b;\n"
+    "uniform float u_glow_reach;\n"
+    "uniform vec3 u_glow;\n"
+    /* the lamp's light on the wall behind it at pixel p, about the bottle's axis (u_glow_a
+       to u_glow_b, pixels), strongest low down and gone at u_glow_reach from it (0: none);
+       dithered by the pixel's hash, as a faint gradient over a dark background otherwise
+       shows its 8-bit steps as rings */
+    "vec3 room_glow(vec2 p) {\n"
+    "    if (u_glow_reach <= 0.0) return vec3(0.0);\n"
+    "    vec2 ab = u_glow_b - u_glow_a;\n"
+    "    float t = clamp(dot(p - u_glow_a, ab) / max(dot(ab, ab), 1.0), 0.0, 1.0);\n"
+    "    float q = length(p - u_glow_a - ab * t) / u_glow_reach;\n"
+    "    float g = max(1.0 - q * q, 0.0);\n"
+    "    float dither = fract(52.9829189 * fract(dot(p, vec2(0.06711056, 0.00583715))));\n"
+    "    return u_glow * (g * g * g * (1.0 - 0.6 * t)) + (dither - 0.5) / 255.0;\n"
+    "}\n"
     /* the share of the bulb's light that reaches the surface at p (normal n) from outside
        past the wax: read most of a light cell out from the surface, so that the grid's
        cells the wax fills do not shade the wax's own lit side */
@@ -126,6 +143,15 @@ static const char *lit_vs =
     /* the lit look draws the table again over itself: both must land on the same depths */
     "invariant gl_Position;\n"
     "void main() {\n"
+    "#if MODE == 6\n"
+    /*   the room's glow: one triangle over the image at the far plane, so that only the
+         background's pixels pass the depth test */
+    "    gl_Position = vec4(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0,"
+    " 1.0, 1.0);\n"
+    "    v_pos_temp = vec4(0.0);\n"
+    "    v_normal = vec3(0.0, 1.0, 0.0);\n"
+    "    return;\n"
+    "#endif\n"
     "    vec4 w = u_model * vec4(a_pos, 1.0);\n"
     "    v_pos_temp = vec4(w.xyz, a_temp);\n"
     "    v_normal = mat3(u_model) * a_normal;\n"
@@ -161,6 +187,8 @@ static const char *lit_fs =
     "void main() {\n"
     "#if MODE == 5\n"
     "    o_colour = vec4(v_colour, 1.0);\n"
+    "#elif MODE == 6\n"
+    "    o_colour = vec4(u_background + room_glow(gl_FragCoord.xy), 1.0);\n"
     "#else\n"
     "    vec3 v_pos = v_pos_temp.xyz;\n"
     "    float v_temp = v_pos_temp.w;\n"
@@ -174,7 +202,7 @@ static const char *lit_fs =
     "        vec3 c = u_colour * (0.75 + 0.25 * max(u_key.y, 0.0));\n"
     "        c += u_colour2 * exp(-d * d / (2.0 * u_atten * u_atten));\n"
     "        float f = smoothstep(0.5 * u_table_radius, u_table_radius, d);\n"
-    "        o_colour = vec4(mix(c, u_background, f), 1.0);\n"
+    "        o_colour = vec4(mix(c, u_background + room_glow(gl_FragCoord.xy), f), 1.0);\n"
     "#elif MODE == 1\n"
     /*       base and cap: brushed metal, sky-and-floor reflection, specular */
     "        vec3 h = normalize(u_key + v);\n"
@@ -375,7 +403,8 @@ int lava_render_programs(lava_render *r, char *err, size_t err_size)
         LIT(table_radius); LIT(glass_h); LIT(atten); LIT(thickness); LIT(liquid_alpha);
         LIT(lit); LIT(liquid_lit); LIT(light_cell); LIT(light_grid); LIT(light_lo);
         LIT(light_span); LIT(index);
-        LIT(radius_poly); LIT(radius_degree);
+        LIT(radius_poly); LIT(radius_degree); LIT(glow_a); LIT(glow_b); LIT(glow_reach);
+        LIT(glow);
 #undef LIT
     }
     r->diag = program(NULL, diag_vs, diag_fs, "diagnostics", err, err_size);
@@ -435,5 +464,9 @@ const lit_program *lava_render_use_lit(const lava_render *r, int mode, const lav
         poly[i] = (float)s->bottle.coeff[i];
     glUniform1fv(p->radius_poly, LAVA_BOTTLE_MAX_DEGREE + 1, poly);
     glUniform1i(p->radius_degree, degree);
+    glUniform2fv(p->glow_a, 1, fl->glow_a);
+    glUniform2fv(p->glow_b, 1, fl->glow_b);
+    glUniform1f(p->glow_reach, fl->glow_reach);
+    uniform_rgb(p->glow, fl->glow);
     return p;
 }

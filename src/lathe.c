@@ -1,6 +1,7 @@
 /* Lathes the lamp: each profile (base and cap sections, glass, liquid) is swept around the y
    axis into rings of vertices joined by quads, with discs and annuli closing ends and steps. */
 #include "lathe.h"
+#include "coil.h"
 
 #include <math.h>
 #include <string.h>
@@ -259,6 +260,7 @@ int lava_lathe_build_lamp_ex(const lava_theme *theme, const lava_lathe_options *
     lava_geometry_clear(&out->cap);
     lava_geometry_clear(&out->glass);
     lava_geometry_clear(&out->liquid);
+    lava_geometry_clear(&out->coil);
     if (!theme)
         return -1;
 
@@ -296,7 +298,7 @@ int lava_lathe_build_lamp_ex(const lava_theme *theme, const lava_lathe_options *
     if (emit_bottle(c, theme, glass_thickness(theme), step) != 0)
         goto fail;
     c->g = &out->liquid;
-    if (emit_bottle(c, theme, 0.0, step) != 0)
+    if (emit_bottle(c, theme, 0.0, step) != 0 || lava_coil_build(theme, &out->coil) != 0)
         goto fail;
     return 0;
 
@@ -305,6 +307,7 @@ fail:
     lava_geometry_clear(&out->cap);
     lava_geometry_clear(&out->glass);
     lava_geometry_clear(&out->liquid);
+    lava_geometry_clear(&out->coil);
     return -1;
 }
 
@@ -321,6 +324,7 @@ void lava_lathe_free(lava_lamp_geometry *out)
     lava_geometry_free(&out->cap);
     lava_geometry_free(&out->glass);
     lava_geometry_free(&out->liquid);
+    lava_geometry_free(&out->coil);
 }
 
 /* ---- Outline ------------------------------------------------------------------------------- */

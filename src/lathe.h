@@ -6,15 +6,16 @@
 #include "geometry.h"
 #include "theme.h"
 
-/* The four lathed parts. Each is a closed surface wound counter-clockwise seen from outside,
-   with smooth normals within a section and creases where sections meet. Vertex temperature
-   is 0 everywhere except the base's top disc (1): the opening the bulb shines through, which
-   the renderer makes glow. */
+/* The four lathed parts, and the coil (coil.h). Each is a closed surface wound
+   counter-clockwise seen from outside, with smooth normals within a section and creases where
+   sections meet. Vertex temperature is 0 everywhere except the base's top disc (1): the
+   opening the bulb shines through, which the renderer makes glow. */
 typedef struct lava_lamp_geometry {
     lava_geometry base;   /* base sections from the table (y = -base height) up to y = 0 */
     lava_geometry cap;    /* cap sections from the glass top (y = bottle height) up */
     lava_geometry glass;  /* outer glass surface: inner radius + glass thickness, ends closed */
     lava_geometry liquid; /* inner glass surface r(y) = the liquid's boundary, ends closed */
+    lava_geometry coil;   /* the theme's coil in the liquid, or empty */
 } lava_lamp_geometry;
 
 /* Tessellation: segments around the axis, and the profile step along it for curved parts
@@ -27,7 +28,7 @@ typedef struct lava_lathe_options {
 #define LAVA_LATHE_DEFAULT_SEGMENTS 64
 #define LAVA_LATHE_DEFAULT_STEP 0.5
 
-/* Builds all four parts with the default tessellation. `out` must be zeroed or hold earlier
+/* Builds all the parts with the default tessellation. `out` must be zeroed or hold earlier
    results (their memory is reused). Returns 0, or -1 when out of memory. */
 int lava_lathe_build_lamp(const lava_theme *theme, lava_lamp_geometry *out);
 
@@ -35,7 +36,7 @@ int lava_lathe_build_lamp(const lava_theme *theme, lava_lamp_geometry *out);
 int lava_lathe_build_lamp_ex(const lava_theme *theme, const lava_lathe_options *options,
                              lava_lamp_geometry *out);
 
-/* Frees the four parts and zeroes out. */
+/* Frees the parts and zeroes out. */
 void lava_lathe_free(lava_lamp_geometry *out);
 
 /* Radius of the lamp's outline at height y: the largest of glass outer surface, base and cap

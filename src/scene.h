@@ -36,10 +36,12 @@ typedef struct lava_scene {
     const lava_geometry *cap;      /* cap sections, lathed */
     const lava_geometry *glass;    /* outer surface of the glass */
     const lava_geometry *liquid;   /* inner surface of the glass = the liquid's boundary */
+    const lava_geometry *coil;     /* the coil in the liquid; NULL or empty: none */
     float table_y;                 /* height of the table the base stands on, cm */
     float table_radius;            /* how far the table reaches, cm */
 
     lava_rgb wax, wax_hot, liquid_colour, glass_colour, base_colour, cap_colour, background;
+    lava_rgb coil_colour;
     lava_rgb light;                /* bulb light colour */
     float light_position[3];       /* bulb, cm (inside the base, below the glass) */
     float light_power;             /* 0..1, brightness of the glow */

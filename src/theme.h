@@ -46,6 +46,15 @@ typedef struct lava_theme_group {
     int param_count;
 } lava_theme_group;
 
+/* The coil a lamp may have at the bottom of its bottle (a spring that breaks the wax's
+   surface tension in a real lamp; here it is seen, not simulated). */
+typedef struct lava_coil {
+    double turns;                    /* 0: no coil */
+    double radius;                   /* cm, of the helix about the axis */
+    double height;                   /* cm, from the glass's bottom to the top turn's centre */
+    double wire;                     /* cm, the wire's radius */
+} lava_coil;
+
 typedef struct lava_theme {
     char name[LAVA_NAME_MAX];
     char description[256];
@@ -58,7 +67,9 @@ typedef struct lava_theme {
     lava_section cap[LAVA_THEME_MAX_SECTIONS];  /* listed from the glass up */
     int cap_count;
 
+    lava_coil coil;
     lava_rgb wax, wax_hot, liquid, glass, base_colour, cap_colour, background, light;
+    lava_rgb coil_colour;
     double glass_opacity;            /* 0 clear .. 1 opaque */
     double liquid_opacity;           /* how strongly the liquid tints what is behind it */
     double liquid_index;             /* refractive index: the bottle is a lens across */

@@ -42,6 +42,16 @@
 #define WAX_LIGHT_DEPTH_MIN 0.2
 #define WAX_LIGHT_DEPTH_MAX 20.0
 #define WAX_LIGHT_DEPTH_DEFAULT 3.0
+/* The heating coil at the bottom of the bottle: a few turns of spring on the glass. */
+#define COIL_TURNS_MIN 1.0
+#define COIL_TURNS_MAX 24.0
+#define COIL_TURNS_DEFAULT 4.0
+#define COIL_WIRE_MIN 0.02
+#define COIL_WIRE_MAX 1.0
+#define COIL_WIRE_DEFAULT 0.1
+#define COIL_RADIUS_DEFAULT 0.6       /* of the bottle's bottom radius */
+#define COIL_HEIGHT_DEFAULT 0.06      /* of the bottle's height */
+#define COIL_HEIGHT_MAX 0.5           /* of the bottle's height */
 
 /* Dense sampling plus the derivative's roots finds a polynomial's extremes reliably. */
 #define POLY_SAMPLES 1000

@@ -220,15 +220,16 @@ static int is_backend_name(const char *s)
 /* ---- Theme parts ------------------------------------------------------------------------ */
 
 static const char *const top_keys[] = { "name", "description", "bottle", "base", "cap",
-                                        "colours", "optics", "wax", "bulb", "backend",
+                                        "coil", "colours", "optics", "wax", "bulb", "backend",
                                         "parameters", NULL };
 static const char *const bottle_keys[] = { "height", "radius", "glass_thickness", NULL };
 static const char *const section_keys[] = { "shape", "height", "bottom", "top", "radius",
                                             NULL };
 static const char *const colour_keys[] = { "wax", "wax_hot", "liquid", "glass", "base", "cap",
-                                           "background", "light", "glass_opacity",
+                                           "background", "light", "coil", "glass_opacity",
                                            "liquid_opacity", NULL };
 static const char *const optics_keys[] = { "liquid_index", "wax_light_depth", NULL };
+static const char *const coil_keys[] = { "turns", "radius", "height", "wire", NULL };
 static const char *const wax_keys[] = { "amount", NULL };
 static const char *const bulb_keys[] = { "power", NULL };
 
@@ -425,6 +426,7 @@ static int parse_colours(const theme_loader *ld, const config_setting_t *root, l
     t->base_colour = rgb_hex(0x9aa0a6);
     t->background = rgb_hex(0x101018);
     t->light = rgb_hex(0xfff2d0);
+    t->coil_colour = rgb_hex(0x8d9196);   /* steel */
     t->glass_opacity = GLASS_OPACITY_DEFAULT;
     t->liquid_opacity = LIQUID_OPACITY_DEFAULT;
     const config_setting_t *g;
@@ -440,7 +442,8 @@ static int parse_colours(const theme_loader *ld, const config_setting_t *root, l
             get_colour(ld, g, "base", &t->base_colour) < 0 ||
             (have_cap = get_colour(ld, g, "cap", &t->cap_colour)) < 0 ||
             get_colour(ld, g, "background", &t->background) < 0 ||
-            get_colour(ld, g, "light", &t->light) < 0)
+            get_colour(ld, g, "light", &t->light) < 0 ||
+            get_colour(ld, g, "coil", &t->coil_colour) < 0)
             return -1;
         if (get_number(ld, g, "colours", "glass_opacity", 0, 0.0, 1.0, "",
                        &t->glass_opacity) < 0 ||
@@ -490,6 +493,37 @@ static int parse_optics(const theme_loader *ld, const config_setting_t *root, la
         get_number(ld, g, "optics", "wax_light_depth", 0, WAX_LIGHT_DEPTH_MIN,
                    WAX_LIGHT_DEPTH_MAX, "cm", &t->wax_light_depth) < 0)
         return -1;
+    return 0;
+}
+
+/* After the bottle: the coil must stand inside it. */
+static int parse_coil(const theme_loader *ld, const config_setting_t *root, lava_theme *t)
+{
+    memset(&t->coil, 0, sizeof t->coil);
+    const config_setting_t *g;
+    if (get_group(ld, root, "coil", 0, "{ turns = ...; radius = ...; height = ...; wire = ...; }",
+                  &g) < 0)
+        return -1;
+    if (!g)
+        return 0;
+    warn_unknown(ld, g, "coil", coil_keys);
+    double bottom = lava_bottle_radius(&t->bottle, 0.0), h = t->bottle.height;
+    lava_coil c = { COIL_TURNS_DEFAULT, COIL_RADIUS_DEFAULT * bottom, COIL_HEIGHT_DEFAULT * h,
+                    COIL_WIRE_DEFAULT };
+    if (get_number(ld, g, "coil", "turns", 0, COIL_TURNS_MIN, COIL_TURNS_MAX, "", &c.turns) < 0 ||
+        get_number(ld, g, "coil", "wire", 0, COIL_WIRE_MIN, COIL_WIRE_MAX, "cm", &c.wire) < 0)
+        return -1;
+    /* Inside the glass at the bottom (the wire's width from it) and in its lower half. */
+    double widest = bottom - 2.0 * c.wire;
+    if (!(widest > c.wire))
+        return theme_fail(ld, line_of(g), "coil.wire %g cm is too thick for the bottle's bottom "
+                          "radius %g cm", c.wire, bottom);
+    if (c.radius > widest)
+        c.radius = widest;
+    if (get_number(ld, g, "coil", "radius", 0, c.wire, widest, "cm", &c.radius) < 0 ||
+        get_number(ld, g, "coil", "height", 0, 0.0, COIL_HEIGHT_MAX * h, "cm", &c.height) < 0)
+        return -1;
+    t->coil = c;
     return 0;
 }
 
@@ -587,7 +621,8 @@ int lava_theme_parse(const theme_loader *ld, const config_setting_t *root, lava_
         return -1;
     if (r > 0)
         default_cap(t);
-    if (parse_colours(ld, root, t) < 0 || parse_optics(ld, root, t) < 0)
+    if (parse_coil(ld, root, t) < 0 || parse_colours(ld, root, t) < 0 ||
+        parse_optics(ld, root, t) < 0)
         return -1;
     t->wax_fraction = WAX_DEFAULT;
     if (parse_simple_group(ld, root, "wax", wax_keys, "amount", WAX_MIN, WAX_MAX, "",

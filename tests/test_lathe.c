@@ -9,6 +9,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "coil.h"
 #include "lathe.h"
 
 #define PI 3.14159265358979323846
@@ -164,8 +165,43 @@ static void test_parts_are_closed_and_outward(void **state)
     assert_true(fabs(signed_volume(&g.glass) - glass) < 0.005 * glass);
     assert_true(fabs(signed_volume(&g.base) - base) < 0.005 * base);
     assert_true(fabs(signed_volume(&g.cap) - cap) < 0.005 * cap);
+    assert_int_equal(g.coil.index_count, 0);   /* none asked for */
     lava_lathe_free(&g);
     assert_null(g.base.vertices);
+}
+
+/* The coil: a closed tube wound outward whose volume is the wire's section along the helix,
+   resting on the glass's bottom, inside the glass. */
+static void test_coil(void **state)
+{
+    (void)state;
+    lava_theme t;
+    make_theme(&t, 30.0);
+    t.coil = (lava_coil){ .turns = 3.5, .radius = 2.5, .height = 1.5, .wire = 0.15 };
+    lava_lamp_geometry g;
+    memset(&g, 0, sizeof g);
+    assert_int_equal(lava_lathe_build_lamp(&t, &g), 0);
+    check_wellformed(&g.coil);
+    check_winding_matches_normals(&g.coil);
+    double sweep = 2.0 * 3.14159265358979 * t.coil.turns;
+    double rise = t.coil.height - t.coil.wire;
+    double length = sqrt(sweep * t.coil.radius * sweep * t.coil.radius + rise * rise);
+    double want = length * t.coil.wire * t.coil.wire * 0.5 * LAVA_COIL_SIDES *
+                  sin(2.0 * 3.14159265358979 / LAVA_COIL_SIDES);
+    double got = signed_volume(&g.coil);
+    assert_true(fabs(got - want) < 0.01 * want);
+    float lo = 1e9f, hi = -1e9f, far = 0.0f;
+    for (uint32_t i = 0; i < g.coil.vertex_count; i++) {
+        const float *p = g.coil.vertices[i].position;
+        lo = fminf(lo, p[1]);
+        hi = fmaxf(hi, p[1]);
+        far = fmaxf(far, sqrtf(p[0] * p[0] + p[2] * p[2]));
+    }
+    assert_true(fabsf(lo) < 0.01f);
+    assert_true(fabsf(hi - (float)(t.coil.height + t.coil.wire)) < 0.01f);
+    assert_true(far <= (float)(t.coil.radius + t.coil.wire) + 1e-4f);
+    assert_true(far < (float)lava_bottle_radius(&t.bottle, 0.0));
+    lava_lathe_free(&g);
 }
 
 static void test_parts_sit_where_the_theme_says(void **state)
@@ -336,6 +372,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_parts_are_closed_and_outward),
+        cmocka_unit_test(test_coil),
         cmocka_unit_test(test_parts_sit_where_the_theme_says),
         cmocka_unit_test(test_silhouette),
         cmocka_unit_test(test_rings_follow_height),

@@ -315,6 +315,16 @@ static void test_errors_in_text(void **state)
                "optics.wax_light_depth must be between 0.2 and 20 cm, got 0");
     load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [400.0]; };\n", 2,
                "bottle.radius must stay at most 100 cm");
+    load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [4.0]; };\n"
+               "coil = { turns = 0.5; };\n", 3, "coil.turns must be between 1 and 24, got 0.5");
+    load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [4.0]; };\n"
+               "coil = { radius = 3.9; wire = 0.1; };\n", 3,
+               "coil.radius must be between 0.1 and 3.8 cm, got 3.9");
+    load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [4.0]; };\n"
+               "coil = { height = 11; };\n", 3, "coil.height must be between 0 and 10 cm, got 11");
+    load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [1.0]; };\n"
+               "coil = { wire = 0.5; };\n", 3, "coil.wire 0.5 cm is too thick for the bottle's "
+               "bottom radius 1 cm");
     load_fails("name = \"x\";\nbottle = { height = 1e999; radius = [4.0]; };\n", 2,
                "bottle.height must be a finite number");
     load_fails("name = \"\";\nbottle = { height = 20.0; radius = [4.0]; };\n", 1,
@@ -583,7 +593,15 @@ static void test_defaults(void **state)
     assert_near(t.liquid_opacity, 0.35, 0.0);
     assert_near(t.liquid_index, 1.37, 0.0);
     assert_near(t.wax_light_depth, 3.0, 0.0);
+    assert_near(t.coil.turns, 0.0, 0.0);   /* no coil unless the theme asks */
     assert_int_equal(t.group_count, 0);
+    /* A coil asked for with no more than its block: four turns, 0.6 of the bottom radius,
+       0.06 of the height, a 1 mm wire. */
+    load_ok("name = \"x\";\nbottle = { height = 20; radius = [4.0]; };\ncoil = {};\n", &t);
+    assert_near(t.coil.turns, 4.0, 0.0);
+    assert_near(t.coil.radius, 2.4, 1e-12);
+    assert_near(t.coil.height, 1.2, 1e-12);
+    assert_near(t.coil.wire, 0.1, 0.0);
     /* Default base: one cone from 1.6x the glass's outer radius down to it. */
     assert_int_equal(t.base_count, 1);
     assert_int_equal(t.base[0].shape, LAVA_SECTION_CONE);

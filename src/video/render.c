@@ -48,8 +48,8 @@ lava_render *lava_render_create(char *err, size_t err_size)
         return NULL;
     }
 
-    render_mesh *meshes[5] = { &r->base, &r->cap, &r->glass, &r->table, &r->wax };
-    for (int i = 0; i < 5; i++)
+    render_mesh *meshes[6] = { &r->base, &r->cap, &r->glass, &r->table, &r->wax, &r->coil };
+    for (int i = 0; i < 6; i++)
         lava_render_mesh_init(meshes[i]);
     lava_render_build_table(&r->table);
     lava_render_diag_init(r);
@@ -107,8 +107,8 @@ void lava_render_destroy(lava_render *r)
 {
     if (!r)
         return;
-    render_mesh *meshes[5] = { &r->base, &r->cap, &r->glass, &r->table, &r->wax };
-    for (int i = 0; i < 5; i++)
+    render_mesh *meshes[6] = { &r->base, &r->cap, &r->glass, &r->table, &r->wax, &r->coil };
+    for (int i = 0; i < 6; i++)
         lava_render_mesh_free(meshes[i]);
     if (r->diag_vao)
         glDeleteVertexArrays(1, &r->diag_vao);

@@ -85,7 +85,8 @@ void lava_render_view_key(const lava_render *r, const lava_scene *s, int width, 
     memcpy(k, s->projection, sizeof s->projection); k += 16;
     memcpy(k, s->eye, sizeof s->eye); k += 3;
     const lava_rgb *colours[] = { &s->wax, &s->wax_hot, &s->liquid_colour, &s->glass_colour,
-                                  &s->base_colour, &s->cap_colour, &s->background, &s->light };
+                                  &s->base_colour, &s->cap_colour, &s->background, &s->light,
+                                  &s->coil_colour };
     for (size_t i = 0; i < sizeof colours / sizeof colours[0]; i++) {
         *k++ = colours[i]->r;
         *k++ = colours[i]->g;

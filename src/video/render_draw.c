@@ -118,6 +118,10 @@ static void draw_lamp(lava_render *r, const lava_scene *s, const frame_lights *f
     lava_render_mesh_draw(&r->base);
     uniform_rgb(p->colour, s->cap_colour);
     lava_render_mesh_draw(&r->cap);
+    /* The coil stands in the liquid: seen through the lens, as the wax is. */
+    p = lava_render_use_lit(r, MODE_COIL, s, fl, NULL);
+    uniform_rgb(p->colour, s->coil_colour);
+    lava_render_mesh_draw(&r->coil);
     glDisable(GL_CULL_FACE);
 
     const GLuint side_fbo[2] = { c->far_fbo, c->glass_fbo };

@@ -12,7 +12,7 @@
 #define TABLE_SEGMENTS 96
 
 enum { MODE_TABLE = 0, MODE_METAL = 1, MODE_WAX = 2, MODE_BOTTLE_FAR = 3, MODE_BOTTLE_NEAR = 4,
-       MODE_WAX_VERTEX = 5, MODE_ROOM = 6, MODE_COUNT };
+       MODE_WAX_VERTEX = 5, MODE_ROOM = 6, MODE_COIL = 7, MODE_COUNT };
 
 /* Texture units: the layer's, and the bulb's light past the wax (the wax samples it). */
 enum { UNIT_LAYER = 0, UNIT_LIGHT = 1 };
@@ -47,7 +47,7 @@ typedef struct render_target {
     GLuint fbo, colour, depth;
 } render_target;
 
-#define VIEW_KEY_FLOATS 74
+#define VIEW_KEY_FLOATS 77
 
 /* A few rectangles (x, y, w, h) of the image: see lava_render_rects_add. */
 typedef struct rect_set {
@@ -79,7 +79,7 @@ struct lava_render {
     struct { GLint view, proj, scale, round; } du;
     struct { GLint viewport, offset, colour, font, up; } tu;
 
-    render_mesh base, cap, glass, table, wax;
+    render_mesh base, cap, glass, table, wax, coil;
     int have_lamp;
     unsigned lamp_serial;
     float glass_height, glass_thickness, lamp_radius, glass_radius;

@@ -168,9 +168,11 @@ int lava_render_upload_lamp(lava_render *r, const lava_scene *s, char *err, size
     if (!lava_render_geometry_ok(s->base, "base", err, err_size) ||
         !lava_render_geometry_ok(s->cap, "cap", err, err_size) ||
         !lava_render_geometry_ok(s->glass, "glass", err, err_size) ||
-        !lava_render_geometry_ok(s->liquid, "liquid", err, err_size))
+        !lava_render_geometry_ok(s->liquid, "liquid", err, err_size) ||
+        !lava_render_geometry_ok(s->coil, "coil", err, err_size))
         return -1;
     upload_static(&r->base, s->base);
+    upload_static(&r->coil, s->coil);
     upload_static(&r->cap, s->cap);
     upload_static(&r->glass, s->glass);
     lamp_extent(r, s);

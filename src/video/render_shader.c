@@ -11,7 +11,7 @@ _Static_assert(LAVA_BOTTLE_MAX_DEGREE == 8, "the shaders' u_radius_poly holds 9 
 
 static const char *const mode_names[MODE_COUNT] = { "table", "metal", "wax", "far bottle",
                                                     "near bottle", "wax lit per vertex",
-                                                    "room glow" };
+                                                    "room glow", "coil" };
 
 /* ---- Shaders ------------------------------------------------------------------------------ */
 
@@ -155,7 +155,7 @@ static const char *lit_vs =
     "    vec4 w = u_model * vec4(a_pos, 1.0);\n"
     "    v_pos_temp = vec4(w.xyz, a_temp);\n"
     "    v_normal = mat3(u_model) * a_normal;\n"
-    "#if MODE == 2 || MODE == 5\n"
+    "#if MODE == 2 || MODE == 5 || MODE == 7\n"
     "    gl_Position = u_proj * u_view * vec4(seen_through_glass(w.xyz), 1.0);\n"
     "#else\n"
     "    gl_Position = u_proj * u_view * w;\n"
@@ -215,6 +215,17 @@ static const char *lit_fs =
     "        c += mix(vec3(1.0), u_colour, 0.3) * spec * 0.6;\n"
     "        c += u_light * v_temp * 1.2;\n"
     "        o_colour = vec4(c, 1.0);\n"
+    "#elif MODE == 7\n"
+    /*       the coil: steel in the liquid, lit from the bulb below through the glass's bottom
+             and by the glowing liquid around it, a soft highlight (the liquid dulls it) */
+    "        vec3 l = normalize(u_bulb - v_pos);\n"
+    "        float below = max(dot(n, l), 0.0);\n"
+    "        float around = 0.5 + 0.5 * n.y;\n"
+    "        float sh = max(dot(n, normalize(l + v)), 0.0); sh *= sh; sh *= sh; sh *= sh;\n"
+    "        vec3 c = u_colour * (0.05 + 0.15 * max(dot(n, u_key), 0.0));\n"
+    "        c += u_colour * u_light * (0.7 * below + 0.08 * around);\n"
+    "        c += u_light * sh * 0.3;\n"
+    "        o_colour = vec4(c, 1.0);\n"
     "#elif MODE == 2\n"
     "        o_colour = vec4(wax_colour(n, v, v_pos, v_temp, v_past), 1.0);\n"
     "#else\n"
@@ -244,6 +255,29 @@ static const char *lit_fs =
     "        float y = clamp(v_pos.y / max(u_glass_h, 1e-3), 0.0, 1.0);\n"
     "        float glow = (1.0 - u_liquid_lit) * 0.8 * u_power * exp(-2.5 * y);\n"
     "        vec3 liquid = u_colour2 * (0.9 + glow) * la;\n"
+    /*       the lit looks' meniscus, where the liquid meets the cap: seen from below its top
+             is a mirror (total internal reflection: the sight line meets it nearly edge-on)
+             showing the lit liquid under it, a band on the near side just under the cap, the
+             liquid drawn up the wall a bright line at its edge and on the far side */
+    "        float top = u_glass_h - v_pos.y;\n"
+    "        if (u_lit > 0.5 && la > 0.0 && top > 0.0 && top < 0.1 * u_glass_h) {\n"
+    "            float R = inner_radius(u_glass_h);\n"
+    "            vec3 lit_below = u_colour2 * (1.0 + 0.6 * u_power) * la;\n"
+    "            float wall = 1.0 - smoothstep(0.0, 0.012 * R + 0.04, top);\n"
+    "#if MODE == 4\n"
+    "            vec3 radial = normalize(vec3(v_pos.x, 0.0, v_pos.z));\n"
+    "            vec3 d = -v;\n"
+    "            vec3 across = (d - radial * dot(d, radial)) / u_index;\n"
+    "            vec3 inside = across - radial * sqrt(max(1.0 - dot(across, across), 0.0));\n"
+    "            if (inside.y > 1e-4) {\n"
+    "                vec2 q = v_pos.xz + inside.xz * (top / inside.y);\n"
+    "                float under = 1.0 - smoothstep(0.94 * R, R, length(q));\n"
+    "                liquid = mix(liquid, lit_below, under);\n"
+    "                wall = max(wall, under * smoothstep(0.8 * R, 0.97 * R, length(q)));\n"
+    "            }\n"
+    "#endif\n"
+    "            liquid += lit_below * (0.6 * wall);\n"
+    "        }\n"
     "        float a = 1.0 - (1.0 - ag) * (1.0 - la);\n"
     "#if MODE == 3\n"
     "        o_colour = vec4(glass * (1.0 - la) + liquid, a);\n"

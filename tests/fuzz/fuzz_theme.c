@@ -145,6 +145,14 @@ static void check_theme(const lava_theme *t)
            "opacities %g %g", t->glass_opacity, t->liquid_opacity);
     EXPECT(within(t->liquid_index, 1.0, 2.0) && within(t->wax_light_depth, 0.2, 20.0),
            "optics %g %g", t->liquid_index, t->wax_light_depth);
+    double bottom = lava_bottle_radius(&t->bottle, 0.0);
+    EXPECT(t->coil.turns == 0.0 ||
+           (within(t->coil.turns, 1.0, 24.0) && within(t->coil.wire, 0.02, 1.0) &&
+            within(t->coil.radius, t->coil.wire, bottom - 2.0 * t->coil.wire) &&
+            within(t->coil.height, 0.0, 0.5 * t->bottle.height)),
+           "coil %g turns, radius %g, height %g, wire %g", t->coil.turns, t->coil.radius,
+           t->coil.height, t->coil.wire);
+    check_rgb("coil", t->coil_colour);
     EXPECT(within(t->wax_fraction, 0.01, 0.5), "wax fraction %g", t->wax_fraction);
     EXPECT(within(t->bulb_power, 5.0, 200.0), "bulb power %g", t->bulb_power);
 

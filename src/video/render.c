@@ -55,6 +55,10 @@ lava_render *lava_render_create(char *err, size_t err_size)
     lava_render_diag_init(r);
     lava_render_light_init(r);
     lava_render_font_init(r);
+    if (lava_render_bloom_init(r, err, err_size) != 0) {
+        lava_render_destroy(r);
+        return NULL;
+    }
 
     GLenum e = glGetError();
     if (e != GL_NO_ERROR) {
@@ -130,6 +134,7 @@ void lava_render_destroy(lava_render *r)
     if (r->layer)
         glDeleteProgram(r->layer);
     lava_render_light_free(r);
+    lava_render_bloom_free(r);
     if (r->light_tex)
         glDeleteTextures(1, &r->light_tex);
     if (r->layer_vao)

@@ -455,6 +455,7 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
         draw_wax(r, s, &fl, rect);
         lava_render_rects_add(&c->dirty, rect);
     }
+    lava_render_draw_bloom(r, s, width, height);
     if ((s->points && s->point_count) || (s->lines && s->line_count) ||
         (s->boxes && s->box_count)) {
         lava_render_rects_all(&c->dirty, width, height);

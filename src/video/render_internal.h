@@ -67,6 +67,14 @@ typedef struct view_cache {
     rect_set dirty;               /* where the work image differs from the lamp */
 } view_cache;
 
+/* The full look's bloom (render_bloom.c): its programs, a linear sampler for reading the
+   frame, and two small images of the frame's size over its scale. */
+typedef struct render_bloom {
+    GLuint bright, blur, glow, linear;
+    GLuint fbo[2], tex[2];
+    int w, h;
+} render_bloom;
+
 typedef struct render_mesh {
     GLuint vao, vbo, ibo;
     GLsizeiptr vbo_cap, ibo_cap;  /* streamed meshes only */
@@ -111,6 +119,7 @@ struct lava_render {
     GLuint layer, layer_vao;      /* draws a cached layer over the scissor box */
     GLint layer_tex;
     lava_rgb room_glow;           /* the glow on the room as the view cache holds it */
+    render_bloom bloom;
     float text_data[TEXT_MAX_CHARS * 6 * 4];
 
     char info[256];
@@ -246,6 +255,12 @@ void lava_render_relight_room(lava_render *r, const lava_scene *s, const frame_l
                               int width, int height);
 void lava_render_draw_liquid_light(lava_render *r, const lava_scene *s, const frame_lights *fl,
                                    int width, int height);
+
+/* The full look's bloom: its programs (-1 with a reason), freed; drawn over the bound work
+   image, adding what it covers to the cache's dirty rectangles (render_bloom.c). */
+int lava_render_bloom_init(lava_render *r, char *err, size_t err_size);
+void lava_render_bloom_free(lava_render *r);
+void lava_render_draw_bloom(lava_render *r, const lava_scene *s, int width, int height);
 
 /* ---- Small helpers ------------------------------------------------------------------------- */
 

@@ -67,7 +67,7 @@ void bench_particles_scaling(const bench_config *c);
 /* The mesh backend's cost per step against its blob count: a table and mesh_blobs.csv. */
 void bench_mesh_blobs(const bench_config *c);
 /* What each look costs (docs/LOOKS.md): whole headless frames of the default lamp at
-   600x900 and 1920x1080, a table and looks.csv. */
+   600x900 and 1920x1080, and each of its effects, tables and looks.csv, look_effects.csv. */
 void bench_look_costs(const bench_config *c);
 
 /* ---- earlier.c ---- */

@@ -250,46 +250,83 @@ void bench_costs_measure(const bench_config *c, bench_figures *fig)
     bench_stage_profile(c, fig);
 }
 
+/* Each look, and each with one of its effects left out (--look TIER-EFFECT): an effect's cost
+   is the look's frame less the frame without it; the lit wax's (the light past the wax and
+   the wax lit by it) is lit without its lens and room light, less plain. */
+static const char *const look_runs[] = {"plain", "lit-lens-room", "lit-lens", "lit-room", "lit",
+                                        "full-liquid", "full-bloom", "full"};
+enum { RUN_PLAIN, RUN_LIT_BARE, RUN_LIT_NO_LENS, RUN_LIT_NO_ROOM, RUN_LIT, RUN_FULL_NO_LIQUID,
+       RUN_FULL_NO_BLOOM, RUN_FULL, RUN_COUNT };
+
+static const struct {
+    const char *name, *what;
+    int with, without;
+} look_effects[] = {
+    {"lit wax", "the light past the wax, the wax lit by it", RUN_LIT_BARE, RUN_PLAIN},
+    {"lens", "the bottle a lens (lit)", RUN_LIT, RUN_LIT_NO_LENS},
+    {"room", "the table and the room lit as the wax lets through (lit)", RUN_LIT,
+     RUN_LIT_NO_ROOM},
+    {"liquid", "the liquid's glow in the wax's shadow (full)", RUN_FULL, RUN_FULL_NO_LIQUID},
+    {"bloom", "light scattered about the bright parts (full)", RUN_FULL, RUN_FULL_NO_BLOOM},
+};
+
 void bench_look_costs(const bench_config *c)
 {
-    static const char *const looks[] = {"plain", "lit", "full"};
     static const char *const sizes[] = {"600x900", "1920x1080"};
     int frames = c->quick ? 60 : 300;
     FILE *csv = bench_open_csv(c, "looks.csv");
-    if (!csv)
+    FILE *effects = csv ? bench_open_csv(c, "look_effects.csv") : NULL;
+    if (!effects) {
+        if (csv)
+            fclose(csv);
         return;
+    }
     fprintf(csv, "look,size,frame_cpu_ms,noise_ms,to_plain\n");
-    printf("\nwhat each look costs: whole headless frames of the default lamp from a cold start, "
-           "%d frames at 30 a simulated second, CPU of all threads\n", frames);
-    printf("  %-6s %-10s %13s %10s %9s\n", "look", "size", "ms a frame", "noise ms",
-           "to plain");
+    fprintf(effects, "effect,size,frame_cpu_ms,noise_ms\n");
+    printf("\nwhat each look and each of its effects costs: whole headless frames of the default "
+           "lamp from a cold start, %d frames at 30 a simulated second, CPU of all threads\n",
+           frames);
     char out[] = "/tmp/lavabench-XXXXXX.png";
     int fd = mkstemps(out, 4);
     if (fd < 0) {
         fclose(csv);
+        fclose(effects);
         return;
     }
     close(fd);
     for (size_t z = 0; z < sizeof sizes / sizeof sizes[0]; z++) {
-        double plain = NAN;
-        for (size_t k = 0; k < sizeof looks / sizeof looks[0]; k++) {
-            bench_progress("looks: %s at %s, %d headless frames", looks[k], sizes[z], frames);
-            char *argv[] = {"lavalamp", "--headless", "--look", (char *)looks[k], "--size",
+        double ms[RUN_COUNT], noise[RUN_COUNT];
+        printf("  %-14s %-10s %13s %10s %9s\n", "look", "size", "ms a frame", "noise ms",
+               "to plain");
+        for (int k = 0; k < RUN_COUNT; k++) {
+            bench_progress("looks: %s at %s, %d headless frames", look_runs[k], sizes[z],
+                           frames);
+            char *argv[] = {"lavalamp", "--headless", "--look", (char *)look_runs[k], "--size",
                             (char *)sizes[z], "--seed", "1", "--frames", "1", "--rate", "30",
                             "--output", out, NULL};
-            double ms = NAN, noise = NAN;
-            if (bench_frame_cpu(argv, 14, frames, 2, c->quick ? 2 : 4, &ms, &noise, NULL) != 0)
-                bench_progress("looks: %s at %s: the program failed", looks[k], sizes[z]);
-            if (k == 0)
-                plain = ms;
-            printf("  %-6s %-10s %13.2f %10.2f %9.2f\n", looks[k], sizes[z], ms, noise,
-                   ms / plain);
-            fprintf(csv, "%s,%s,%.3f,%.3f,%.3f\n", looks[k], sizes[z], ms, noise, ms / plain);
+            ms[k] = noise[k] = NAN;
+            if (bench_frame_cpu(argv, 14, frames, 2, c->quick ? 2 : 4, &ms[k], &noise[k],
+                                NULL) != 0)
+                bench_progress("looks: %s at %s: the program failed", look_runs[k], sizes[z]);
+            printf("  %-14s %-10s %13.2f %10.2f %9.2f\n", look_runs[k], sizes[z], ms[k],
+                   noise[k], ms[k] / ms[RUN_PLAIN]);
+            fprintf(csv, "%s,%s,%.3f,%.3f,%.3f\n", look_runs[k], sizes[z], ms[k], noise[k],
+                    ms[k] / ms[RUN_PLAIN]);
             bench_poll();
+        }
+        printf("  %-8s %-10s %13s %10s  %s\n", "effect", "size", "ms a frame", "noise ms",
+               "what it is");
+        for (size_t e = 0; e < sizeof look_effects / sizeof look_effects[0]; e++) {
+            int w = look_effects[e].with, wo = look_effects[e].without;
+            double d = ms[w] - ms[wo], n = noise[w] + noise[wo];
+            printf("  %-8s %-10s %13.2f %10.2f  %s\n", look_effects[e].name, sizes[z], d, n,
+                   look_effects[e].what);
+            fprintf(effects, "%s,%s,%.3f,%.3f\n", look_effects[e].name, sizes[z], d, n);
         }
     }
     unlink(out);
     fclose(csv);
+    fclose(effects);
 }
 
 /* The rows an earlier run left for backends this run does not measure (--backend), so a

@@ -336,17 +336,20 @@ static int start(lava_app *a)
     a->look = o->look != LAVA_CLI_LOOK_AUTO ? (lava_look)o->look
                                             : software_gl(a->vm->gl_info(a->video))
                                                   ? LAVA_LOOK_LIT : LAVA_LOOK_FULL;
+    a->look_off = o->look_off;
     a->fullscreen = vc.fullscreen;
     a->visible = 1;
     a->diagnostics = o->diagnostics;
     lava_stepper_init(&a->stepper, LAVA_PHYSICS_STEP, LAVA_MAX_FRAME_TIME,
                       LAVA_MAX_STEPS_PER_FRAME);
     lava_app_rebuild_lamp(a);
-    if (o->diagnostics)
+    if (o->diagnostics) {
+        char look[64];
+        lava_cli_look_describe(a->look, a->look_off, look, sizeof look);
         fprintf(stderr, "lavalamp: theme %s (%s), backend %s (%s), quality %s, look %s, GL %s\n",
                 a->s.theme.name, a->s.theme.path, a->s.backend->name, a->s.plugin.path,
-                lava_app_quality_in_use(a), lava_cli_look_name(a->look),
-                a->vm->gl_info(a->video));
+                lava_app_quality_in_use(a), look, a->vm->gl_info(a->video));
+    }
     return 0;
 }
 

@@ -66,6 +66,7 @@ int lava_app_show_frame(lava_app *a, const lava_geometry *wax, float wax_cell_pi
     lava_scene s;
     lava_session_scene(&a->s, &a->camera, wax, wax_cell_pixels, &s);
     lava_session_scene_look(&a->s, a->look, &a->lamp_light, &s);
+    s.effects_off = a->look_off;
     if (with_frame) {
         s.points = a->s.frame.points;
         s.point_count = a->s.frame.point_count;

@@ -64,6 +64,7 @@ typedef struct lava_app {
 
     float wax_cell_pixels;      /* the session's wax: its surface cells' size on screen */
     lava_look look;             /* --look: how much of the lamp's light is modelled */
+    unsigned look_off;          /* ... and the effects of it left out (LAVA_EFFECT_*) */
     lava_lamp_light lamp_light; /* the bulb's light past the wax shown (the lit look) */
     /* The window's pipelined frames (pipeline_frame) draw this while the worker makes the
        next into `wax`; valid for the simulation and lamp it was made from. */

@@ -131,6 +131,61 @@ const char *lava_cli_look_name(int look)
     return look >= 0 && look < LAVA_LOOK_COUNT ? lava_cli_look_names[look] : "auto";
 }
 
+/* What --look TIER-EFFECT can leave out, and the least look that has it. */
+static const struct {
+    const char *name;
+    unsigned effect;
+    int look;
+} look_effects[LAVA_EFFECT_COUNT] = {
+    {"lens", LAVA_EFFECT_LENS, LAVA_LOOK_LIT},
+    {"room", LAVA_EFFECT_ROOM, LAVA_LOOK_LIT},
+    {"liquid", LAVA_EFFECT_LIQUID, LAVA_LOOK_FULL},
+    {"bloom", LAVA_EFFECT_BLOOM, LAVA_LOOK_FULL},
+};
+
+void lava_cli_look_describe(int look, unsigned off, char *out, size_t size)
+{
+    size_t used = (size_t)snprintf(out, size, "%s", lava_cli_look_name(look));
+    for (int i = 0; i < LAVA_EFFECT_COUNT && used < size; i++)
+        if (off & look_effects[i].effect)
+            used += (size_t)snprintf(out + used, size - used, "-%s", look_effects[i].name);
+}
+
+/* --look TIER[-EFFECT...]: a look, and the effects of it left out. */
+static int parse_look(const char *arg, lava_options *opt, char *err, size_t n)
+{
+    size_t tier_len = strcspn(arg, "-");
+    int look = -1;
+    for (int i = 0; i < LAVA_LOOK_COUNT; i++)
+        if (strlen(lava_cli_look_names[i]) == tier_len &&
+            strncmp(arg, lava_cli_look_names[i], tier_len) == 0)
+            look = i;
+    if (look < 0)
+        return lava_fail(err, n, "--look %s: expected plain, lit or full, then any of -lens, "
+                         "-room (lit, full), -liquid, -bloom (full)", arg);
+    unsigned off = 0;
+    for (const char *p = arg + tier_len; *p == '-';) {
+        p++;
+        size_t len = strcspn(p, "-");
+        int found = -1;
+        for (int i = 0; i < LAVA_EFFECT_COUNT; i++)
+            if (strlen(look_effects[i].name) == len && strncmp(p, look_effects[i].name, len) == 0)
+                found = i;
+        if (found < 0)
+            return lava_fail(err, n, "--look %s: '%.*s' is not an effect (lens, room, liquid, "
+                             "bloom)", arg, (int)len, p);
+        if (look < look_effects[found].look)
+            return lava_fail(err, n, "--look %s: the %s look has no %s (%s and up have)", arg,
+                             lava_cli_look_names[look], look_effects[found].name,
+                             lava_cli_look_names[look_effects[found].look]);
+        off |= look_effects[found].effect;
+        p += len;
+    }
+    opt->look = look;
+    opt->look_off = off;
+    return 0;
+}
+
 const char *lava_cli_quality_name(lava_quality q)
 {
     return (unsigned)q < LAVA_QUALITY_COUNT ? lava_cli_quality_names[q] : "default";
@@ -449,12 +504,7 @@ static int lava_cli_display(struct lava_cli_state *st, const lava_cli_option *o,
         opt->rate_given = 1;
         break;
     case OPT_LOOK:
-        for (int i = 0; i < LAVA_LOOK_COUNT; i++)
-            if (strcmp(arg, lava_cli_look_names[i]) == 0) {
-                opt->look = i;
-                return 0;
-            }
-        return lava_fail(err, n, "--look %s: expected plain, lit or full", arg);
+        return parse_look(arg, opt, err, n);
     case OPT_DISPLAY:
         if (!arg[0])
             return lava_fail(err, n, "--display: expected an X display name such as :0");
@@ -585,9 +635,10 @@ static const lava_cli_option lava_cli_options[] = {
      "option; 0 = as fast as possible); the same as --rate 1000000/USEC"},
     {"--look", 0, "LOOK", DISPLAY, 0, OPT_LOOK, lava_cli_display,
      "how the lamp's light is drawn: plain (a fixed light), lit (the bulb's\n"
-     "light through the wax, the table lit as much as the wax lets through,\n"
-     "the bottle a lens) or full (and the liquid in the wax's shadow);\n"
-     "default full on a GPU, lit on a software rasterizer"},
+     "light through the wax, the table and the room lit as much as the wax\n"
+     "lets through, the bottle a lens) or full (and the liquid in the wax's\n"
+     "shadow, bloom); default full on a GPU, lit on a software rasterizer.\n"
+     "-lens, -room, -liquid, -bloom after it leave those out (full-bloom)"},
     {"--fps", 0, NULL, DISPLAY, XSS, OPT_FPS, lava_cli_flag,
      "print frame statistics on exit; show a counter on a display"},
     {"--diagnostics", 0, NULL, DISPLAY, 0, OPT_DIAGNOSTICS, lava_cli_flag,

@@ -84,6 +84,7 @@ typedef struct lava_options {
                                      (particles, bodies, blobs); 0 if not given */
     const char *display;          /* --display: X display name, NULL for $DISPLAY */
     int look;                     /* --look: a lava_look (scene.h), or LAVA_CLI_LOOK_AUTO */
+    unsigned look_off;            /* --look TIER-EFFECT...: the LAVA_EFFECT_* left out */
 } lava_options;
 
 /* No --look: the renderer's own choice (full on a GPU, lit on a software rasterizer). */
@@ -145,6 +146,9 @@ int lava_cli_window_id(const char *s, unsigned long *id);
 
 /* The name of a --look ("plain", "lit", "full"; "auto" for LAVA_CLI_LOOK_AUTO). */
 const char *lava_cli_look_name(int look);
+
+/* A look as --look writes it, its effects left out named after it ("full-bloom"). */
+void lava_cli_look_describe(int look, unsigned off, char *out, size_t size);
 
 /* The name of a --quality level ("low", "medium", "high", "ultra"; "default" for
    LAVA_QUALITY_BACKEND_DEFAULT). */

@@ -22,9 +22,19 @@ typedef enum lava_look {
     LAVA_LOOK_LIT = 1,    /* the bulb's light past the wax (lamp_light): wax that glows where
                              it is thin or near the bulb and is dark inside a thick pool, the
                              light on the table following the wax; the bottle a lens across */
-    LAVA_LOOK_FULL = 2,   /* and the liquid's glow in the wax's shadow */
+    LAVA_LOOK_FULL = 2,   /* and the liquid's glow in the wax's shadow, and bloom */
     LAVA_LOOK_COUNT
 } lava_look;
+
+/* A look's effects that can be left out of it (lava_scene.effects_off, `--look full-bloom`):
+   each is costed on its own by the bench (docs/LOOKS.md). */
+enum {
+    LAVA_EFFECT_LENS = 1,     /* lit, full: the bottle a lens */
+    LAVA_EFFECT_ROOM = 2,     /* lit, full: the table and the room lit as the wax lets through */
+    LAVA_EFFECT_LIQUID = 4,   /* full: the liquid's glow in the wax's shadow */
+    LAVA_EFFECT_BLOOM = 8,    /* full: light scattered about the bright parts */
+    LAVA_EFFECT_COUNT = 4
+};
 
 struct lava_lamp_light;
 
@@ -50,6 +60,7 @@ typedef struct lava_scene {
     float liquid_index;            /* the liquid's refractive index */
 
     lava_look look;
+    unsigned effects_off;          /* LAVA_EFFECT_* left out of the look */
     /* The bulb's light past the wax this frame (LAVA_LOOK_LIT; NULL draws the plain look). */
     const struct lava_lamp_light *lamp_light;
 

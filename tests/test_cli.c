@@ -12,6 +12,7 @@
 
 #include "app.h"
 #include "cli.h"
+#include "scene.h"
 
 #define PARSE(opt, err, ...) parse_args(opt, err, (char *[]){"lavalamp", __VA_ARGS__, NULL})
 
@@ -185,6 +186,41 @@ static void test_quality(void **state)
     assert_non_null(strstr(text, "--quality max: expected low, medium, high or ultra"));
 }
 
+/* --look takes a look and any of its effects to leave out, named after it; each effect only
+   after a look that has it. */
+static void test_looks(void **state)
+{
+    (void)state;
+    lava_options o;
+    char err[512], name[64];
+    assert_int_equal(PARSE(&o, err, "--headless"), 0);
+    assert_int_equal(o.look, LAVA_CLI_LOOK_AUTO);
+    assert_int_equal(o.look_off, 0);
+    assert_int_equal(PARSE(&o, err, "--look", "lit"), 0);
+    assert_int_equal(o.look, LAVA_LOOK_LIT);
+    assert_int_equal(o.look_off, 0);
+    assert_int_equal(PARSE(&o, err, "--look", "full-bloom-lens"), 0);
+    assert_int_equal(o.look, LAVA_LOOK_FULL);
+    assert_int_equal(o.look_off, LAVA_EFFECT_BLOOM | LAVA_EFFECT_LENS);
+    lava_cli_look_describe(o.look, o.look_off, name, sizeof name);
+    assert_string_equal(name, "full-lens-bloom");
+    assert_int_equal(PARSE(&o, err, "--look", "lit-room"), 0);
+    assert_int_equal(o.look_off, LAVA_EFFECT_ROOM);
+    struct { const char *arg, *needle; } bad[] = {
+        {"bright", "--look bright: expected plain, lit or full"},
+        {"plain-lens", "the plain look has no lens (lit and up have)"},
+        {"lit-bloom", "the lit look has no bloom (full and up have)"},
+        {"full-glow", "'glow' is not an effect (lens, room, liquid, bloom)"},
+        {"full-", "'' is not an effect"},
+        {"Full", "--look Full: expected plain, lit or full"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        assert_int_equal(PARSE(&o, err, "--look", (char *)bad[i].arg), -1);
+        if (!strstr(err, bad[i].needle))
+            fail_msg("--look %s: message '%s' lacks '%s'", bad[i].arg, err, bad[i].needle);
+    }
+}
+
 static void test_output_names(void **state)
 {
     (void)state;
@@ -224,6 +260,7 @@ int main(void)
         cmocka_unit_test(test_geometry),
         cmocka_unit_test(test_errors),
         cmocka_unit_test(test_quality),
+        cmocka_unit_test(test_looks),
         cmocka_unit_test(test_output_names),
         cmocka_unit_test(test_reparse_is_clean),
     };

@@ -202,7 +202,7 @@ static void draw_over(GLuint program, GLuint tex, GLuint sampler, GLuint vao)
 void lava_render_draw_bloom(lava_render *r, const lava_scene *s, int width, int height)
 {
     render_bloom *b = &r->bloom;
-    if (s->look < LAVA_LOOK_FULL || !s->lamp_light || !b->glow)
+    if (!lava_render_effect(s, LAVA_EFFECT_BLOOM) || !b->glow)
         return;
     int k = bloom_scale(height);
     int bw = (width + k - 1) / k, bh = (height + k - 1) / k;

@@ -105,6 +105,7 @@ void lava_render_view_key(const lava_render *r, const lava_scene *s, int width, 
     *k++ = (float)height;
     *k++ = (float)r->upside_down;
     *k++ = s->lamp_light ? (float)s->look : (float)LAVA_LOOK_PLAIN;
+    *k++ = (float)s->effects_off;
     assert(k == key + VIEW_KEY_FLOATS);
 }
 

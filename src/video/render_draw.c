@@ -249,7 +249,7 @@ static int wax_rect(const lava_render *r, const lava_scene *s, int width, int he
             lo[k] = v < lo[k] ? v : lo[k];
             hi[k] = v > hi[k] ? v : hi[k];
         }
-    if (lava_render_look_lit(s) && s->liquid_index > 1.0f) {
+    if (lava_render_effect(s, LAVA_EFFECT_LENS) && s->liquid_index > 1.0f) {
         float rad = r->glass_radius;
         for (int k = 0; k < 3; k += 2) {
             lo[k] = lo[k] < -rad ? lo[k] : -rad;

@@ -47,7 +47,7 @@ typedef struct render_target {
     GLuint fbo, colour, depth;
 } render_target;
 
-#define VIEW_KEY_FLOATS 77
+#define VIEW_KEY_FLOATS 78
 
 /* A few rectangles (x, y, w, h) of the image: see lava_render_rects_add. */
 typedef struct rect_set {
@@ -233,6 +233,14 @@ int lava_render_box_rect(const lava_render *r, const lava_scene *s, const float 
 int lava_render_table_shown(const lava_scene *s);
 float lava_render_table_model(const lava_render *r, const lava_scene *s, float model[16]);
 float lava_render_table_atten(const lava_render *r);
+
+/* Whether the scene's look has this effect (LAVA_EFFECT_*) and has not left it out. */
+static inline int lava_render_effect(const lava_scene *s, unsigned effect)
+{
+    lava_look least = effect & (LAVA_EFFECT_LIQUID | LAVA_EFFECT_BLOOM) ? LAVA_LOOK_FULL
+                                                                       : LAVA_LOOK_LIT;
+    return s->look >= least && s->lamp_light && !(s->effects_off & effect);
+}
 
 /* The lit look (render_light.c): whether the scene has it; the sheet's buffers; the table's
    light for this frame (either look) and the plain look's fixed one, the table drawn with

@@ -80,7 +80,7 @@ lava_rgb lava_render_table_pool_fixed(const lava_scene *s, const frame_lights *f
 
 lava_rgb lava_render_table_pool(const lava_scene *s, const frame_lights *fl)
 {
-    if (!lava_render_look_lit(s))
+    if (!lava_render_effect(s, LAVA_EFFECT_ROOM))
         return lava_render_table_pool_fixed(s, fl);
     return light_share(lamp_emits(s, fl, 1), 0.35f);
 }
@@ -99,7 +99,8 @@ void lava_render_room_glow(const lava_render *r, const lava_scene *s, frame_ligh
     fl->glow = (lava_rgb){ 0.0f, 0.0f, 0.0f };
     fl->glow_reach = 0.0f;
     memset(fl->glow_rect, 0, sizeof fl->glow_rect);
-    if (!lava_render_look_lit(s) || s->transparent || !(r->glass_height > 0.0f))
+    if (!lava_render_effect(s, LAVA_EFFECT_ROOM) || s->transparent ||
+        !(r->glass_height > 0.0f))
         return;
     float *a = fl->glow_a, *b = fl->glow_b;
     const float bottom[3] = { 0.0f, 0.0f, 0.0f };
@@ -259,7 +260,7 @@ static float seen_through_glass(const lava_scene *s, float b, float ro)
 void lava_render_draw_liquid_light(lava_render *r, const lava_scene *s, const frame_lights *fl,
                                    int width, int height)
 {
-    if (s->look < LAVA_LOOK_FULL || !s->lamp_light || !s->liquid ||
+    if (!lava_render_effect(s, LAVA_EFFECT_LIQUID) || !s->liquid ||
         !(s->liquid_opacity > 0.0f) || !r->sheet_vao)
         return;
     float rad = r->glass_radius;

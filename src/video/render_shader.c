@@ -484,13 +484,14 @@ const lit_program *lava_render_use_lit(const lava_render *r, int mode, const lav
     /* The lit look's light and lens; the plain look has neither (u_index 1: no lens). */
     int lit = s->look >= LAVA_LOOK_LIT && s->lamp_light;
     glUniform1f(p->lit, lit ? 1.0f : 0.0f);
-    glUniform1f(p->liquid_lit, lit && s->look >= LAVA_LOOK_FULL ? 1.0f : 0.0f);
+    glUniform1f(p->liquid_lit, lava_render_effect(s, LAVA_EFFECT_LIQUID) ? 1.0f : 0.0f);
     glUniform1i(p->light_grid, UNIT_LIGHT);
     glUniform3fv(p->light_lo, 1, fl->light_lo);
     glUniform3fv(p->light_span, 1, fl->light_span);
     float cell = fmaxf(fl->light_span[0] / LAVA_LIGHT_ACROSS, fl->light_span[1] / LAVA_LIGHT_UP);
     glUniform1f(p->light_cell, 0.7f * cell);
-    glUniform1f(p->index, lit && s->liquid_index > 1.0f ? s->liquid_index : 1.0f);
+    glUniform1f(p->index, lava_render_effect(s, LAVA_EFFECT_LENS) && s->liquid_index > 1.0f
+                              ? s->liquid_index : 1.0f);
     float poly[LAVA_BOTTLE_MAX_DEGREE + 1] = {0};
     int degree = s->bottle.degree;
     degree = degree < 0 ? 0 : degree > LAVA_BOTTLE_MAX_DEGREE ? LAVA_BOTTLE_MAX_DEGREE : degree;

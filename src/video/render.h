@@ -36,8 +36,10 @@
    draws it where the bottle's lens shows it (wider about the axis, never outside the
    glass), scales the table's pool of light with the lamp's output and lights the room
    behind the lamp with it (a glow on the background about the bottle), both in steps of
-   1/40 of the output; the full look also takes the liquid's glow (the term that grows with light_power above)
-   out of the cached lamp and adds it each frame past the wax. See docs/LOOKS.md. */
+   1/40 of the output, and shows the liquid's top under the cap; the full look also takes
+   the liquid's glow (the term that grows with light_power above) out of the cached lamp
+   and adds it each frame past the wax, and lays bloom over the lamp (render_bloom.c).
+   scene->effects_off leaves single effects out. See docs/LOOKS.md. */
 
 typedef struct lava_render lava_render;
 

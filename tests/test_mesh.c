@@ -593,6 +593,50 @@ static void test_ten_minutes(void **state)
     lava_backend_entry.destroy(s);
 }
 
+/* The least distance between two free blobs' centres over their mean full radius. Blobs
+   whose centres coincide have every vertex on the other's surface, which deepest_inside
+   cannot see: this can. */
+static double closest_centres(const lava_sim *s)
+{
+    double least = INFINITY;
+    for (uint32_t i = 0; i < s->max_blobs; i++)
+        for (uint32_t j = 0; j < i; j++) {
+            const lava_mh_blob *a = &s->blobs[i], *b = &s->blobs[j];
+            if (!a->alive || !b->alive || a->state != LAVA_MH_FREE || b->state != LAVA_MH_FREE)
+                continue;
+            double d[3];
+            col_sub(d, a->centre, b->centre);
+            least = fmin(least, sqrt(col_dot(d, d)) / (0.5 * (a->radius_full + b->radius_full)));
+        }
+    return least;
+}
+
+/* Blobs started overlapping (start_spread between 0 and 1) push apart and stay apart: no two
+   centres closer than a radius after 15 s, whatever the start. */
+static void test_overlapping_starts_separate(void **state)
+{
+    (void)state;
+    lava_lamp lamp = astro();
+    const double spreads[] = {0.0, 0.1, 0.2, 0.3, 0.4, 0.6};
+    int failed = 0;
+    for (size_t k = 0; k < sizeof spreads / sizeof spreads[0]; k++) {
+        double p[LAVA_MHP_COUNT];
+        defaults(p);
+        p[LAVA_MHP_LEVEL] = 2;
+        p[LAVA_MHP_BLOB_COUNT] = 10;
+        p[LAVA_MHP_START_SPREAD] = spreads[k];
+        lava_sim *s = make(&lamp, p, 5);
+        for (int i = 0; i < 15 * 120; i++)
+            lava_backend_entry.step(s, STEP);
+        double least = closest_centres(s);
+        print_message("start_spread %.1f: after 15 s the closest two centres are %.3f radii "
+                      "apart\n", spreads[k], least);
+        failed += !(least > 1.0);
+        lava_backend_entry.destroy(s);
+    }
+    assert_int_equal(failed, 0);
+}
+
 /* blob_count holds that many blobs out for the whole run (none born, none melted), with the
    pool giving them their wax; at start_spread 0 they all start at one point and push each
    other apart until no vertex of one is inside another. */
@@ -969,6 +1013,7 @@ int main(void)
         cmocka_unit_test(test_free_rotation),
         cmocka_unit_test(test_ten_minutes),
         cmocka_unit_test(test_blob_count),
+        cmocka_unit_test(test_overlapping_starts_separate),
         cmocka_unit_test(test_extremes),
         cmocka_unit_test(test_params),
         cmocka_unit_test(test_plugin),

@@ -375,7 +375,11 @@ static int col_boxes_overlap(const lava_mh_blob *a, const lava_mh_blob *b, doubl
 }
 
 /* Pushes the vertices of a that are inside b out along b's face normal (capped per pass) and
-   stops their approach with an impulse shared with b's face (momentum kept). Returns the count. */
+   stops their approach with an impulse shared with b's face (momentum kept). Returns the count.
+   Deep inside b the nearest face may be b's far side, whose normal points back towards b's
+   centre: pushed that way the two blobs would pull together until their centres met (and
+   there they stay, every vertex on the other's surface). Such a vertex is pushed along the
+   line from b's centre to a's instead, the way a must go to part. */
 static uint32_t col_push(const lava_sim *s, lava_mh_blob *a, lava_mh_blob *b)
 {
     const lava_mh_template *t = &s->tpl;
@@ -388,6 +392,9 @@ static uint32_t col_push(const lava_sim *s, lava_mh_blob *a, lava_mh_blob *b)
     double cap = LAVA_MH_PUSH_CAP * edge;
     /* b's sphere, grown by what pushes moved its vertices since it was made. */
     const double rb = b->fr + b->fpad, rb2 = rb * rb;
+    double apart[3];
+    col_sub(apart, a->fc, b->fc);
+    double apart_len = sqrt(col_dot(apart, apart));
     uint32_t count = 0;
     for (uint32_t i = 0; i < n; i++) {
         double *x = a->p + 3 * i;
@@ -402,6 +409,9 @@ static uint32_t col_push(const lava_sim *s, lava_mh_blob *a, lava_mh_blob *b)
         double depth = lava_mh_inside_depth(s, b, x, nrm, tri, w);
         if (depth <= 0.0)
             continue;
+        if (apart_len > 1e-9 && col_dot(nrm, apart) < 0.0)
+            for (int k = 0; k < 3; k++)
+                nrm[k] = apart[k] / apart_len;
         count++;
         double denom = wa + wb * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
         /* Position: only the vertex moves (moving b's face too could carry it through b's other
@@ -438,6 +448,50 @@ static uint32_t col_push(const lava_sim *s, lava_mh_blob *a, lava_mh_blob *b)
     return count;
 }
 
+/* Two blobs whose centres (nearly) coincide: every vertex of each lies on the other's
+   surface, so no vertex is found inside and nothing would part them. They are set moving
+   apart as wholes, along the line between their centres or, where there is none, along a
+   horizontal direction of their own (from their slots: the same every run), momentum kept. */
+static void col_part_coincident(const lava_sim *s, lava_mh_blob *a, lava_mh_blob *b,
+                                uint32_t i, uint32_t j)
+{
+    double d[3];
+    col_sub(d, a->fc, b->fc);
+    double dl = sqrt(col_dot(d, d));
+    double near = LAVA_MH_COINCIDENT * fmin(a->fr, b->fr);
+    if (dl >= near)
+        return;
+    if (dl > 1e-9 * near) {
+        for (int k = 0; k < 3; k++)
+            d[k] /= dl;
+    } else {
+        double angle = 2.399963229728653 * (double)(i * s->max_blobs + j);  /* golden angle */
+        d[0] = cos(angle);
+        d[1] = 0.0;
+        d[2] = sin(angle);
+    }
+    const uint32_t n = s->tpl.vertex_count;
+    double ma = a->volume_full * a->fill, mb = b->volume_full * b->fill;
+    if (!(ma > 0.0) || !(mb > 0.0))
+        return;
+    double va = 0.0, vb = 0.0;
+    for (uint32_t v = 0; v < n; v++) {
+        va += col_dot(a->v + 3 * v, d);
+        vb += col_dot(b->v + 3 * v, d);
+    }
+    double parting = (va - vb) / n;
+    if (parting >= LAVA_MH_MAX_SEPARATION)
+        return;
+    /* The relative speed brought to LAVA_MH_MAX_SEPARATION, shared by mass. */
+    double dv = LAVA_MH_MAX_SEPARATION - parting;
+    double ka = dv * mb / (ma + mb), kb = dv * ma / (ma + mb);
+    for (uint32_t v = 0; v < n; v++)
+        for (int k = 0; k < 3; k++) {
+            a->v[3 * v + k] += ka * d[k];
+            b->v[3 * v + k] -= kb * d[k];
+        }
+}
+
 void lava_mh_collide(lava_sim *s)
 {
     for (uint32_t i = 0; i < s->max_blobs; i++)
@@ -466,6 +520,7 @@ void lava_mh_collide(lava_sim *s)
                 col_frame(s, a);
             if (b->frame_valid < 2)
                 col_frame(s, b);
+            col_part_coincident(s, a, b, i, j);
             uint32_t hits = col_push(s, a, b) + col_push(s, b, a);
             if (!hits)
                 continue;

@@ -65,6 +65,7 @@ extern const lava_param_desc lava_mh_params[LAVA_MHP_COUNT];
 #define LAVA_MH_RESTITUTION 0.1      /* normal velocity kept after a blob-blob contact */
 #define LAVA_MH_SEPARATION 0.5       /* share of a contact's depth cleared per pass by speed */
 #define LAVA_MH_MAX_SEPARATION 5.0   /* cm/s: ... at no more than this parting speed */
+#define LAVA_MH_COINCIDENT 0.25      /* centres nearer than this * radius: parted as wholes */
 #define LAVA_MH_FRICTION 2.0         /* 1/s: tangential slip lost while resting on the pool */
 #define LAVA_MH_VOLUME_CLAMP 0.8     /* pressure saturates at this volume strain */
 #define LAVA_MH_VOLUME_SLACK 0.01    /* volume strain beyond this is projected away at once */

@@ -4,7 +4,6 @@
    image (one texel to BLOOM_SCALE pixels a side), blurred across and up, and laid over the
    frame with a screen blend, which brightens without ever clipping. */
 #include "render_internal.h"
-#include "lavalamp/error.h"
 
 #include <string.h>
 
@@ -73,54 +72,15 @@ static const char *const glow_fs =
     "    o_colour = vec4(min(g, vec3(1.0)), 0.0);\n"
     "}\n";
 
-static GLuint shader(GLenum type, const char *src, char *err, size_t err_size)
-{
-    GLuint s = glCreateShader(type);
-    glShaderSource(s, 1, &src, NULL);
-    glCompileShader(s);
-    GLint ok = 0;
-    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[1024] = "";
-        glGetShaderInfoLog(s, sizeof log, NULL, log);
-        lava_fail(err, err_size, "the bloom's shader does not compile: %s", log);
-        glDeleteShader(s);
-        return 0;
-    }
-    return s;
-}
-
-static GLuint bloom_program(const char *fs_src, char *err, size_t err_size)
-{
-    GLuint vs = shader(GL_VERTEX_SHADER, bloom_vs, err, err_size);
-    GLuint fs = vs ? shader(GL_FRAGMENT_SHADER, fs_src, err, err_size) : 0;
-    if (!fs) {
-        if (vs)
-            glDeleteShader(vs);
-        return 0;
-    }
-    GLuint p = glCreateProgram();
-    glAttachShader(p, vs);
-    glAttachShader(p, fs);
-    glLinkProgram(p);
-    glDeleteShader(vs);
-    glDeleteShader(fs);
-    GLint ok = 0;
-    glGetProgramiv(p, GL_LINK_STATUS, &ok);
-    if (!ok) {
-        lava_fail(err, err_size, "the bloom's shader program does not link");
-        glDeleteProgram(p);
-        return 0;
-    }
-    return p;
-}
-
 int lava_render_bloom_init(lava_render *r, char *err, size_t err_size)
 {
     render_bloom *b = &r->bloom;
-    b->bright = bloom_program(bright_fs, err, err_size);
-    b->blur = b->bright ? bloom_program(blur_fs, err, err_size) : 0;
-    b->glow = b->blur ? bloom_program(glow_fs, err, err_size) : 0;
+    b->bright = lava_render_program(NULL, bloom_vs, bright_fs, "bloom's bright pass", err,
+                                    err_size);
+    b->blur = b->bright ? lava_render_program(NULL, bloom_vs, blur_fs, "bloom's blur", err,
+                                              err_size) : 0;
+    b->glow = b->blur ? lava_render_program(NULL, bloom_vs, glow_fs, "bloom", err, err_size)
+                      : 0;
     if (!b->glow)
         return -1;
     glGenSamplers(1, &b->linear);

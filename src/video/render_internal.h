@@ -144,6 +144,11 @@ typedef struct frame_lights {
    uniforms; -1 with a reason (render_shader.c). */
 int lava_render_programs(lava_render *r, char *err, size_t err_size);
 
+/* Compiles prefix + each stage's source (the prefix carries #version and defines; may be
+   NULL) and links them; 0 with the logs in the reason, naming the program (render_shader.c). */
+GLuint lava_render_program(const char *prefix, const char *vs_src, const char *fs_src,
+                           const char *name, char *err, size_t err_size);
+
 /* Binds a material's program with the frame's camera and lights; model NULL = identity
    (render_shader.c). */
 const lit_program *lava_render_use_lit(const lava_render *r, int mode, const lava_scene *s,

@@ -389,8 +389,8 @@ static GLuint compile(GLenum type, const char *prefix, const char *src, const ch
     return s;
 }
 
-static GLuint program(const char *prefix, const char *vs_src, const char *fs_src,
-                      const char *name, char *err, size_t err_size)
+GLuint lava_render_program(const char *prefix, const char *vs_src, const char *fs_src,
+                           const char *name, char *err, size_t err_size)
 {
     GLuint vs = compile(GL_VERTEX_SHADER, prefix, vs_src, name, err, err_size);
     if (!vs)
@@ -428,7 +428,7 @@ int lava_render_programs(lava_render *r, char *err, size_t err_size)
             return -1;
         }
         lit_program *lp = &r->lit[m];
-        lp->id = program(prefix, lit_vs, lit_fs, mode_names[m], err, err_size);
+        lp->id = lava_render_program(prefix, lit_vs, lit_fs, mode_names[m], err, err_size);
         if (!lp->id)
             return -1;
 #define LIT(name) lp->name = glGetUniformLocation(lp->id, "u_" #name)
@@ -441,8 +441,8 @@ int lava_render_programs(lava_render *r, char *err, size_t err_size)
         LIT(glow);
 #undef LIT
     }
-    r->diag = program(NULL, diag_vs, diag_fs, "diagnostics", err, err_size);
-    r->text = r->diag ? program(NULL, text_vs, text_fs, "text", err, err_size) : 0;
+    r->diag = lava_render_program(NULL, diag_vs, diag_fs, "diagnostics", err, err_size);
+    r->text = r->diag ? lava_render_program(NULL, text_vs, text_fs, "text", err, err_size) : 0;
     if (!r->text)
         return -1;
     r->du.view = glGetUniformLocation(r->diag, "u_view");
@@ -454,7 +454,7 @@ int lava_render_programs(lava_render *r, char *err, size_t err_size)
     r->tu.colour = glGetUniformLocation(r->text, "u_colour");
     r->tu.font = glGetUniformLocation(r->text, "u_font");
     r->tu.up = glGetUniformLocation(r->text, "u_up");
-    r->layer = program(NULL, layer_vs, layer_fs, "layer", err, err_size);
+    r->layer = lava_render_program(NULL, layer_vs, layer_fs, "layer", err, err_size);
     if (!r->layer)
         return -1;
     r->layer_tex = glGetUniformLocation(r->layer, "u_layer");

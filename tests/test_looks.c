@@ -6,7 +6,9 @@
    - the lamp as a light: the same pool of wax resting over the bulb and lifted up the bottle
      (the test backend's `lift`); with the bulb bare the table under the lamp is lit more
      (lit and full looks), so is the room beside it, and the liquid above where the pool was
-     glows more (the full look); the plain look's fixed light does not change. */
+     glows more (the full look); the plain look's fixed light does not change;
+   - effects left out of a look (--look full-bloom): each changes the frame, and full without
+     its own two is the lit look. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -250,9 +252,34 @@ static void test_light_follows_the_wax(void **state)
     free(up.im.rgb);
 }
 
+/* A look with effects left out: full without its liquid light and bloom is the lit look,
+   byte for byte; each effect left out alone changes the frame. */
+static void test_effects_left_out(void **state)
+{
+    (void)state;
+    const char *looks[] = {"lit", "full-liquid-bloom", "full", "full-bloom", "full-liquid",
+                           "lit-lens", "lit-room"};
+    image im[7];
+    for (int i = 0; i < 7; i++) {
+        const char *args[] = {"--seed", "1", "--frames", "80", "--rate", "4", "--look", looks[i],
+                              NULL};
+        im[i] = render(args, REF_W, REF_H);
+    }
+    size_t bytes = (size_t)REF_W * REF_H * 3;
+    assert_memory_equal(im[0].rgb, im[1].rgb, bytes);
+    const int pairs[4][2] = {{2, 3}, {2, 4}, {0, 5}, {0, 6}};
+    for (int k = 0; k < 4; k++)
+        if (memcmp(im[pairs[k][0]].rgb, im[pairs[k][1]].rgb, bytes) == 0)
+            fail_msg("--look %s draws what --look %s does", looks[pairs[k][1]],
+                     looks[pairs[k][0]]);
+    for (int i = 0; i < 7; i++)
+        free(im[i].rgb);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_effects_left_out),
         cmocka_unit_test(test_light_follows_the_wax),
         cmocka_unit_test(test_reference_frames),
     };

@@ -17,13 +17,6 @@ static int bloom_scale(int height)
 
 #define BLOOM_REACH 5   /* texels of the small image the blur can spread light, and one */
 
-static const char *const bloom_vs =
-    "#version 330 core\n"
-    "void main() {\n"
-    "    gl_Position = vec4(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0,"
-    " 0.0, 1.0);\n"
-    "}\n";
-
 /* The bright parts: four bilinear taps cover the frame's pixels under a texel; light past a
    knee (its luminance over 0.5) is kept, more of it the brighter. */
 static const char *const bright_fs =
@@ -75,14 +68,22 @@ static const char *const glow_fs =
 int lava_render_bloom_init(lava_render *r, char *err, size_t err_size)
 {
     render_bloom *b = &r->bloom;
-    b->bright = lava_render_program(NULL, bloom_vs, bright_fs, "bloom's bright pass", err,
+    b->bright = lava_render_program(NULL, lava_render_fullscreen_vs, bright_fs, "bloom's bright pass", err,
                                     err_size);
-    b->blur = b->bright ? lava_render_program(NULL, bloom_vs, blur_fs, "bloom's blur", err,
+    b->blur = b->bright ? lava_render_program(NULL, lava_render_fullscreen_vs, blur_fs, "bloom's blur", err,
                                               err_size) : 0;
-    b->glow = b->blur ? lava_render_program(NULL, bloom_vs, glow_fs, "bloom", err, err_size)
+    b->glow = b->blur ? lava_render_program(NULL, lava_render_fullscreen_vs, glow_fs, "bloom", err, err_size)
                       : 0;
     if (!b->glow)
         return -1;
+    b->bright_src = glGetUniformLocation(b->bright, "u_src");
+    b->bright_texel = glGetUniformLocation(b->bright, "u_texel");
+    b->bright_scale = glGetUniformLocation(b->bright, "u_scale");
+    b->blur_src = glGetUniformLocation(b->blur, "u_src");
+    b->blur_step = glGetUniformLocation(b->blur, "u_step");
+    b->glow_src = glGetUniformLocation(b->glow, "u_src");
+    b->glow_size = glGetUniformLocation(b->glow, "u_size");
+    b->glow_strength = glGetUniformLocation(b->glow, "u_strength");
     glGenSamplers(1, &b->linear);
     glSamplerParameteri(b->linear, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     glSamplerParameteri(b->linear, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -146,10 +147,10 @@ static int images_size(render_bloom *b, int w, int h)
     return 1;
 }
 
-static void draw_over(GLuint program, GLuint tex, GLuint sampler, GLuint vao)
+/* Draws the bound program (its u_src at src) over the scissor box, reading tex. */
+static void draw_over(GLint src, GLuint tex, GLuint sampler, GLuint vao)
 {
-    glUseProgram(program);
-    glUniform1i(glGetUniformLocation(program, "u_src"), 0);
+    glUniform1i(src, 0);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, tex);
     glBindSampler(0, sampler);
@@ -198,17 +199,16 @@ void lava_render_draw_bloom(lava_render *r, const lava_scene *s, int width, int 
     glScissor(rect[0] / k, rect[1] / k, rect[2] / k + 1, rect[3] / k + 1);
     glBindFramebuffer(GL_FRAMEBUFFER, b->fbo[0]);
     glUseProgram(b->bright);
-    glUniform2f(glGetUniformLocation(b->bright, "u_texel"), 1.0f / (float)width,
-                1.0f / (float)height);
-    glUniform1f(glGetUniformLocation(b->bright, "u_scale"), (float)k);
-    draw_over(b->bright, r->cache.work.colour, b->linear, r->layer_vao);
+    glUniform2f(b->bright_texel, 1.0f / (float)width, 1.0f / (float)height);
+    glUniform1f(b->bright_scale, (float)k);
+    draw_over(b->bright_src, r->cache.work.colour, b->linear, r->layer_vao);
     glScissor(x0, y0, x1 - x0, y1 - y0);
     const float steps[2][2] = { { 1.0f, 0.0f }, { 0.0f, 1.0f } };
     for (int pass = 0; pass < 2; pass++) {
         glBindFramebuffer(GL_FRAMEBUFFER, b->fbo[1 - pass]);
         glUseProgram(b->blur);
-        glUniform2f(glGetUniformLocation(b->blur, "u_step"), steps[pass][0], steps[pass][1]);
-        draw_over(b->blur, b->tex[pass], 0, r->layer_vao);
+        glUniform2f(b->blur_step, steps[pass][0], steps[pass][1]);
+        draw_over(b->blur_src, b->tex[pass], 0, r->layer_vao);
     }
 
     /* Over the frame: dst + g (1 - dst), its coverage kept. */
@@ -223,9 +223,9 @@ void lava_render_draw_bloom(lava_render *r, const lava_scene *s, int width, int 
     glEnable(GL_BLEND);
     glBlendFuncSeparate(GL_ONE_MINUS_DST_COLOR, GL_ONE, GL_ZERO, GL_ONE);
     glUseProgram(b->glow);
-    glUniform2f(glGetUniformLocation(b->glow, "u_size"), (float)(bw * k), (float)(bh * k));
-    glUniform1f(glGetUniformLocation(b->glow, "u_strength"), 0.9f);
-    draw_over(b->glow, b->tex[0], 0, r->layer_vao);
+    glUniform2f(b->glow_size, (float)(bw * k), (float)(bh * k));
+    glUniform1f(b->glow_strength, 0.9f);
+    draw_over(b->glow_src, b->tex[0], 0, r->layer_vao);
     glDisable(GL_BLEND);
     glDisable(GL_SCISSOR_TEST);
     glEnable(GL_DEPTH_TEST);

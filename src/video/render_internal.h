@@ -71,6 +71,8 @@ typedef struct view_cache {
    frame, and two small images of the frame's size over its scale. */
 typedef struct render_bloom {
     GLuint bright, blur, glow, linear;
+    GLint bright_src, bright_texel, bright_scale, blur_src, blur_step, glow_src, glow_size,
+          glow_strength;
     GLuint fbo[2], tex[2];
     int w, h;
 } render_bloom;
@@ -143,6 +145,10 @@ typedef struct frame_lights {
 /* Builds every material's program and the diagnostics, text and layer programs, with their
    uniforms; -1 with a reason (render_shader.c). */
 int lava_render_programs(lava_render *r, char *err, size_t err_size);
+
+/* One triangle over the whole image (the scissor box cuts it): the vertex shader of the
+   layer and of the bloom's passes (render_shader.c). */
+extern const char *const lava_render_fullscreen_vs;
 
 /* Compiles prefix + each stage's source (the prefix carries #version and defines; may be
    NULL) and links them; 0 with the logs in the reason, naming the program (render_shader.c). */

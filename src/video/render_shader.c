@@ -338,7 +338,7 @@ static const char *text_vs =
 
 /* One triangle over the whole image (the scissor box cuts it), each pixel the texel under
    it: a layer cached at the image's size, composed as it was drawn. */
-static const char *layer_vs =
+const char *const lava_render_fullscreen_vs =
     "#version 330 core\n"
     "void main() {\n"
     "    gl_Position = vec4(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0,"
@@ -454,7 +454,7 @@ int lava_render_programs(lava_render *r, char *err, size_t err_size)
     r->tu.colour = glGetUniformLocation(r->text, "u_colour");
     r->tu.font = glGetUniformLocation(r->text, "u_font");
     r->tu.up = glGetUniformLocation(r->text, "u_up");
-    r->layer = lava_render_program(NULL, layer_vs, layer_fs, "layer", err, err_size);
+    r->layer = lava_render_program(NULL, lava_render_fullscreen_vs, layer_fs, "layer", err, err_size);
     if (!r->layer)
         return -1;
     r->layer_tex = glGetUniformLocation(r->layer, "u_layer");

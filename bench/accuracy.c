@@ -224,12 +224,10 @@ typedef struct longrun_state {
     lava_surface *surf;
     lava_geometry geo;
     /* The drawn wax's pieces: a label per triangle, union-find scratch, each piece's box and
-       triangle count, and (2D) the outlines' segments and their labels. */
-    uint32_t *triangle_piece, *vertex_scratch, *piece_triangles, *segment_piece;
+       triangle count. */
+    uint32_t *triangle_piece, *vertex_scratch, *piece_triangles;
     float (*piece_box)[6];
-    float (*segments)[4];
-    size_t triangle_piece_cap, vertex_scratch_cap, piece_triangles_cap, segment_piece_cap,
-        piece_box_cap, segments_cap;
+    size_t triangle_piece_cap, vertex_scratch_cap, piece_triangles_cap, piece_box_cap;
     lava_demand demand;        /* the samples' fills */
     bench_view view;           /* the timed frames' view, as a window keeps it */
     int frame_steps;           /* physics steps since the last timed frame */
@@ -254,11 +252,10 @@ static int longrun_open(const char *name, longrun_job *j, longrun_state *r)
     r->cur = malloc(LONGRUN_MAX_BLOBS * sizeof *r->cur);
     r->surf = lava_surface_create();
     r->geo = (lava_geometry){0};
-    r->triangle_piece = r->vertex_scratch = r->piece_triangles = r->segment_piece = NULL;
+    r->triangle_piece = r->vertex_scratch = r->piece_triangles = NULL;
     r->piece_box = NULL;
-    r->segments = NULL;
-    r->triangle_piece_cap = r->vertex_scratch_cap = r->piece_triangles_cap =
-        r->segment_piece_cap = r->piece_box_cap = r->segments_cap = 0;
+    r->triangle_piece_cap = r->vertex_scratch_cap = r->piece_triangles_cap = r->piece_box_cap =
+        0;
     if (!r->prev || !r->cur || !r->surf) {
         free(r->prev);
         free(r->cur);
@@ -278,9 +275,7 @@ static void longrun_close(longrun_state *r)
     free(r->triangle_piece);
     free(r->vertex_scratch);
     free(r->piece_triangles);
-    free(r->segment_piece);
     free(r->piece_box);
-    free(r->segments);
     lava_geometry_free(&r->geo);
     lava_surface_destroy(r->surf);
     free(r->prev);
@@ -352,9 +347,8 @@ static void *grown(void *p, size_t *cap, size_t n, size_t size)
     return q;
 }
 
-/* The look's buffers for a wax of `triangles` and `vertices` (for a 2D one, a segment of its
-   outline per triangle at most); 0, or -1 when out of memory. */
-static int look_buffers(longrun_state *r, size_t triangles, size_t vertices, int planar)
+/* The look's buffers for a wax of `triangles` and `vertices`; 0, or -1 when out of memory. */
+static int look_buffers(longrun_state *r, size_t triangles, size_t vertices)
 {
     void *p = grown(r->triangle_piece, &r->triangle_piece_cap, triangles + 1,
                     sizeof *r->triangle_piece);
@@ -365,15 +359,6 @@ static int look_buffers(longrun_state *r, size_t triangles, size_t vertices, int
                     sizeof *r->vertex_scratch)))
         return -1;
     r->vertex_scratch = p;
-    if (!planar)
-        return 0;
-    if (!(p = grown(r->segments, &r->segments_cap, triangles + 1, sizeof *r->segments)))
-        return -1;
-    r->segments = p;
-    if (!(p = grown(r->segment_piece, &r->segment_piece_cap, triangles + 1,
-                    sizeof *r->segment_piece)))
-        return -1;
-    r->segment_piece = p;
     return 0;
 }
 
@@ -409,57 +394,33 @@ static const blob_sample *blob_near(const longrun_state *r, const double c[3], d
     return best;
 }
 
-/* One free piece's smoothness and aspect into the run's sums; a 3D piece by its moment
-   ellipsoid, a 2D one by its outline. */
-static void look_piece(longrun_state *r, uint32_t piece, uint32_t index_count,
-                       uint32_t segment_count, int planar)
+/* One free piece's smoothness and aspect into the run's sums, by its moment ellipsoid. */
+static void look_piece(longrun_state *r, uint32_t piece, uint32_t index_count)
 {
     longrun_job *j = r->j;
     const lava_geometry *g = &r->geo;
-    double weight, smooth, height, width, radius, centre[3];
-    if (planar) {
-        lava_outline o;
-        if (lava_outline_measure(r->segments[0], r->segment_piece, segment_count, piece,
-                                 &o) != 0)
-            return;
-        weight = o.area;
-        smooth = o.rms;
-        radius = o.mean_radius;
-        height = o.height;
-        width = o.width;
-        centre[0] = o.centre[0];
-        centre[1] = o.centre[1];
-        centre[2] = 0.0;
-    } else {
-        lava_shape sh;
-        if (lava_shape_measure(g->vertices, g->indices, index_count, r->triangle_piece, piece,
-                               &sh) != 0)
-            return;
-        weight = sh.volume;
-        smooth = sh.rms;
-        radius = sh.mean_radius;
-        height = sh.height;
-        width = sh.width;
-        memcpy(centre, sh.centre, sizeof centre);
-    }
-    if (!(radius > 0.0) || !(width > 0.0))
+    lava_shape sh;
+    if (lava_shape_measure(g->vertices, g->indices, index_count, r->triangle_piece, piece,
+                           &sh) != 0)
         return;
-    j->smooth_sum += weight * smooth / radius;
-    j->smooth_weight += weight;
+    if (!(sh.mean_radius > 0.0) || !(sh.width > 0.0))
+        return;
+    j->smooth_sum += sh.volume * sh.rms / sh.mean_radius;
+    j->smooth_weight += sh.volume;
     /* Rising or falling by the speed of the blob it was drawn from. */
-    const blob_sample *b = blob_near(r, centre, radius);
+    const blob_sample *b = blob_near(r, sh.centre, sh.mean_radius);
     if (!b || !isfinite(b->vy))
         return;
     int falling = b->vy < 0;
-    j->aspect_sum[falling] += weight * height / width;
-    j->aspect_weight[falling] += weight;
+    j->aspect_sum[falling] += sh.volume * sh.height / sh.width;
+    j->aspect_weight[falling] += sh.volume;
 }
 
 /* The backend's meshes into r->geo, each triangle labelled with its mesh (a mesh need not
    share its vertices at a crease: the mesh backend's pool has its own for its top, side and
    bottom, so connectivity would cut it in three); the number of meshes, or -1 when out of
    memory. */
-static int64_t mesh_pieces(longrun_state *r, const lava_frame *f, int planar)
+static int64_t mesh_pieces(longrun_state *r, const lava_frame *f)
 {
     lava_geometry *g = &r->geo;
     lava_geometry_clear(g);
@@ -470,7 +431,7 @@ static int64_t mesh_pieces(longrun_state *r, const lava_frame *f, int planar)
     }
     if (vertices > UINT32_MAX || indices > UINT32_MAX ||
         lava_geometry_reserve(g, (uint32_t)vertices, (uint32_t)indices) != 0 ||
-        look_buffers(r, indices / 3, 0, planar) != 0)
+        look_buffers(r, indices / 3, 0) != 0)
         return -1;
     uint32_t pieces = 0;
     for (uint32_t m = 0; m < f->mesh_count; m++) {
@@ -494,10 +455,9 @@ static int64_t mesh_pieces(longrun_state *r, const lava_frame *f, int planar)
 /* How the wax looks at a volume sample: the worst blob volume of the surface's report, each
    free piece's smoothness and aspect, and the deepest contact between two pieces. The pieces
    are the backend's meshes, or the connected meshes of the surface sample_wax drew into
-   r->geo, blending bridges left out (they overlap the blobs they join by design); a 2D
-   backend's are measured by their outlines at z = 0, as its slab is seen. */
+   r->geo, blending bridges left out (they overlap the blobs they join by design). */
 static void longrun_look(longrun_state *r, const lava_frame *f,
-                         const lava_surface_report *report, int planar)
+                         const lava_surface_report *report)
 {
     longrun_job *j = r->j;
     const lava_geometry *g = &r->geo;
@@ -509,7 +469,7 @@ static void longrun_look(longrun_state *r, const lava_frame *f,
     }
     uint32_t index_count, pieces;
     if (f->mesh_count) {
-        int64_t n = mesh_pieces(r, f, planar);
+        int64_t n = mesh_pieces(r, f);
         if (n < 0)
             return;
         pieces = (uint32_t)n;
@@ -517,7 +477,7 @@ static void longrun_look(longrun_state *r, const lava_frame *f,
     } else {
         uint32_t bridges = 3 * report->bridge_triangles;
         index_count = g->index_count > bridges ? g->index_count - bridges : 0;
-        if (look_buffers(r, index_count / 3, g->vertex_count, planar) != 0)
+        if (look_buffers(r, index_count / 3, g->vertex_count) != 0)
             return;
         pieces = lava_shape_pieces(g->indices, index_count, g->vertex_count, r->triangle_piece,
                                    r->vertex_scratch);
@@ -542,13 +502,9 @@ static void longrun_look(longrun_state *r, const lava_frame *f,
                 r->piece_box[p][3 + k] = fmaxf(r->piece_box[p][3 + k], x);
             }
     }
-    uint32_t segment_count =
-        planar ? lava_shape_section(g->vertices, g->indices, index_count, r->triangle_piece, 0.0,
-                                    r->segments[0], r->segment_piece)
-               : 0;
     for (uint32_t p = 0; p < pieces; p++)
         if (r->piece_triangles[p] >= LOOK_MIN_TRIANGLES && r->piece_box[p][1] >= POOL_REACH)
-            look_piece(r, p, index_count, segment_count, planar);
+            look_piece(r, p, index_count);
     /* Only pieces whose boxes overlap can press into each other. */
     double deepest = 0.0;
     for (uint32_t a = 0; a < pieces; a++)
@@ -559,10 +515,8 @@ static void longrun_look(longrun_state *r, const lava_frame *f,
                          r->piece_box[b][k] > r->piece_box[a][3 + k];
             if (apart)
                 continue;
-            double d = planar ? lava_outline_contact_depth(r->segments[0], r->segment_piece,
-                                                           segment_count, a, b)
-                              : lava_shape_contact_depth(g->vertices, g->indices, index_count,
-                                                         r->triangle_piece, a, b);
+            double d = lava_shape_contact_depth(g->vertices, g->indices, index_count,
+                                                r->triangle_piece, a, b);
             if (isfinite(d))
                 deepest = fmax(deepest, d);
         }
@@ -597,17 +551,13 @@ static void longrun_sample(const bench_config *c, longrun_state *r, long index)
     memset(&report, 0, sizeof report);
     if (!f.mesh_count)
         sample_wax(r->surf, &r->s, &r->geo, &report);
-    /* A planar backend's wax is a slab in z = 0: it has no volume to compare. */
-    int planar = (f.flags & LAVA_FRAME_PLANAR) != 0;
-    if (!planar) {
-        double v = surface_volume(&r->s, &r->geo, &report);
-        if (isfinite(v) && r->s.lamp.wax_volume > 0) {
-            j->volume_sum += v / r->s.lamp.wax_volume;
-            j->volume_samples++;
-        }
+    double v = surface_volume(&r->s, &r->geo, &report);
+    if (isfinite(v) && r->s.lamp.wax_volume > 0) {
+        j->volume_sum += v / r->s.lamp.wax_volume;
+        j->volume_samples++;
     }
     if (!(report.flags & LAVA_SURFACE_OUT_OF_MEMORY))
-        longrun_look(r, &f, &report, planar);
+        longrun_look(r, &f, &report);
 }
 
 /* One long run: its statistics, and the level's timing if j->timed. timing_only: no

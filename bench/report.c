@@ -139,7 +139,7 @@ static void write_markdown(FILE *md, const char names[][64], int n,
         for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
             const bench_level_cost *r = &cost[b][q];
             const bench_accuracy *a = &acc[b][q];
-            char volume[32] = "n/a (2D)";
+            char volume[32] = "n/a";
             if (isfinite(a->volume_ratio))
                 snprintf(volume, sizeof volume, "%.3f", a->volume_ratio);
             looks_text t;

@@ -263,11 +263,14 @@ static void surface_options(const lava_session *s, const lava_demand *demand,
 {
     *so = lava_surface_options_default();
     double cell = s->values.host[LAVA_HOST_GRID_CELL];
+    /* A planar backend's wax, swept round, is smooth and as coarse as its bodies: wider
+       cells draw it the same for less (docs/ARCHITECTURE.md, "2D backends"). */
+    double planar = (s->frame.flags & LAVA_FRAME_PLANAR) ? LAVA_SESSION_PLANAR_CELL_SCALE : 1.0;
     so->cell_size = cell > 0.0 ? cell
                                : lava_surface_cell_for_view(s->theme.bottle.height,
                                                             demand->bottle_pixels,
                                                             LAVA_SURFACE_PIXELS_PER_CELL *
-                                                            surface_scale);
+                                                            surface_scale * planar);
     so->threshold = s->values.host[LAVA_HOST_ISO_THRESHOLD];
     so->y_min = demand->visible_y0;
     so->y_max = demand->visible_y1;
@@ -278,13 +281,18 @@ static void surface_options(const lava_session *s, const lava_demand *demand,
     /* Meshes from the backend come first in the list; the surface appends after them. */
     so->append = 1;
     /* Wax as smooth as the wax and as big as it: every ball of a frame stands for an equal
-       share of the lamp's wax. A planar backend's slab has no volume to keep. */
+       share of the lamp's wax (a planar backend's once swept round: lava_session_wax_into
+       counts the swept balls). */
     uint32_t balls = 0;
     for (uint32_t g = 0; g < s->frame.group_count; g++)
         balls += s->frame.groups[g].ball_count;
-    if (balls > 0 && !(s->frame.flags & LAVA_FRAME_PLANAR) && s->lamp.wax_volume > 0.0) {
+    if (balls > 0 && s->lamp.wax_volume > 0.0) {
         so->support_scale = LAVA_SESSION_WAX_SUPPORT;
         so->ball_volume = s->lamp.wax_volume / balls;
+        if (s->frame.flags & LAVA_FRAME_PLANAR) {
+            so->support_scale = LAVA_SESSION_PLANAR_SUPPORT;
+            so->cells_per_radius = LAVA_SESSION_PLANAR_CELLS_PER_RADIUS;
+        }
     }
 }
 
@@ -302,7 +310,18 @@ uint32_t lava_session_wax_into(const lava_session *s, lava_surface *surface,
     memset(report, 0, sizeof *report);
     if (s->frame.group_count == 0 || !surface)
         return surface_first;
-    lava_surface_build(surface, s->frame.groups, s->frame.group_count, so, out, report);
+    /* A planar backend's wax is drawn round, not as a relief in its plane. */
+    const lava_metaball_group *groups = s->frame.groups;
+    if ((s->frame.flags & LAVA_FRAME_PLANAR) &&
+        lava_surface_sweep_planar(surface, s->frame.groups, s->frame.group_count,
+                                  so->support_scale, &groups) == 0 &&
+        so->ball_volume > 0.0) {
+        uint32_t swept = 0;
+        for (uint32_t g = 0; g < s->frame.group_count; g++)
+            swept += groups[g].ball_count;
+        so->ball_volume = s->lamp.wax_volume / swept;
+    }
+    lava_surface_build(surface, groups, s->frame.group_count, so, out, report);
     press_against_glass(out, first_vertex, &s->lamp.bottle);
     return surface_first;
 }

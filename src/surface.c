@@ -35,6 +35,10 @@ void lava_surface_destroy(lava_surface *s)
 {
     if (!s)
         return;
+    free(s->sweep_groups);
+    free(s->sweep_balls);
+    free(s->sweep_axis);
+    free(s->sweep_key);
     free(s->bricks.slots);
     for (uint32_t i = 0; i < s->brick_alloc; i++)
         free(s->brick[i]);
@@ -152,6 +156,14 @@ static void surf_setup(lava_surface *s, const lava_surface_options *o, lava_geom
     }
     s->support_scale = (float)scale;
     s->ball_volume = vb;
+    double per_radius = o->cells_per_radius == 0.0 ? LAVA_SURFACE_CELLS_PER_RADIUS
+                                                    : o->cells_per_radius;
+    if (!(per_radius >= 1.0 && per_radius <= 8.0)) {
+        s->rep.flags |= LAVA_SURFACE_OPTIONS_CLAMPED;
+        per_radius = isnan(per_radius) ? LAVA_SURFACE_CELLS_PER_RADIUS
+                                       : surf_clamp(per_radius, 1.0, 8.0);
+    }
+    s->cells_per_radius = per_radius;
     s->out = out;
     s->stop = 0;
     s->rep.cell_size = cell;
@@ -442,7 +454,7 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
     if (volume_true) {
         /* A blob a few cells across would be a faceted lump, and its volume a poor match:
            small blobs get cells a fraction of their radius. */
-        double h = radius / SURF_CELLS_PER_RADIUS;
+        double h = radius / s->cells_per_radius;
         h = h < s->cell_min ? s->cell_min : h;
         surf_set_cell(s, h < s->rep.cell_size ? h : s->rep.cell_size);
     }

@@ -85,7 +85,13 @@ typedef struct lava_surface_options {
        centres. Blending bridges and part-visible groups take their blob's last level. */
     double support_scale;
     double ball_volume;
+    /* With ball_volume, no group is drawn with cells coarser than its radius (that of a
+       sphere of its wax) over this, so that a small blob is not a faceted lump; 0 = the
+       default, LAVA_SURFACE_CELLS_PER_RADIUS. Kept within [1, 8]. */
+    double cells_per_radius;
 } lava_surface_options;
+
+#define LAVA_SURFACE_CELLS_PER_RADIUS 3.0
 
 enum {
     LAVA_SURFACE_CELL_CLAMPED = 1u << 0,      /* cell_size was outside [min_cell, max_cell]
@@ -133,6 +139,17 @@ lava_surface *lava_surface_create(void);
 
 /* Frees the extractor and its scratch memory (NULL is fine). */
 void lava_surface_destroy(lava_surface *s);
+
+/* A planar backend's groups (balls in the plane z = 0) made round: each ball swept about a
+   vertical axis (the middle of the run of its group's balls across at its height) over the
+   half turn on its side, into balls about 0.6 of a support apart, their supports to be drawn
+   support_scale times as wide (as lava_surface_options.support_scale; outside
+   [1, LAVA_SURFACE_MAX_SUPPORT_SCALE]: 1). The swept groups are in the extractor's memory,
+   valid until the next call. *out is them, or groups itself when there are none; -1 when
+   out of memory (*out is then groups). */
+int lava_surface_sweep_planar(lava_surface *s, const lava_metaball_group *groups,
+                              uint32_t count, double support_scale,
+                              const lava_metaball_group **out);
 
 /* Clears `out` (unless opt->append) and fills it with the surfaces of `groups`: each group
    its own closed mesh (open only where the y range cuts it or a cap stopped the call),

@@ -102,8 +102,6 @@ static inline void surf_table_claim(surf_table *t, surf_slot *sl, uint32_t gen, 
    ball when nothing is known), or 1 + 2 * axis + (towards +axis). */
 #define SURF_SEED_NONE 0
 #define SURF_SEED_NEAREST (-1)
-/* With ball_volume, no group is drawn with cells coarser than its radius over this. */
-#define SURF_CELLS_PER_RADIUS 3.0
 #define SURF_MIN_BRICKS 64
 
 /* What a brick holds per corner (in blocks of four corners along x, each channel one vector):
@@ -164,7 +162,23 @@ typedef struct surf_fade {
     uint32_t part_count;
 } surf_fade;
 
+/* A ball of a planar group by its place across (surface_sweep.c). */
+typedef struct surf_sweep_key {
+    float x;
+    uint32_t ball;
+} surf_sweep_key;
+
 struct lava_surface {
+    /* lava_surface_sweep_planar's groups and balls, and its scratch: each ball's axis and
+       the balls in order across (surface_sweep.c). */
+    lava_metaball_group *sweep_groups;
+    uint32_t sweep_group_cap;
+    lava_ball *sweep_balls;
+    size_t sweep_cap;
+    double *sweep_axis;
+    struct surf_sweep_key *sweep_key;
+    size_t sweep_axis_cap;
+
     surf_table bricks;  /* brick key -> index into brick[] */
     uint32_t gen;
 
@@ -215,6 +229,7 @@ struct lava_surface {
     uint32_t group_v0;  /* the group's first vertex in out */
     float support_scale; /* each ball's support radius is drawn this much wider */
     double ball_volume;
+    double cells_per_radius; /* small groups' cells are at most their radius over this */
     uint32_t *level_id[2];
     float *level_val[2];
     size_t level_cap[2];

@@ -1,6 +1,6 @@
 /* Shape measures the benchmark reads the drawn wax with (src/shape.c): how deep two blobs'
-   surfaces press into each other, a flat blob's outline, and the surface's count of the
-   blending bridges a blob's measures leave out. */
+   surfaces press into each other, and the surface's count of the blending bridges a blob's
+   measures leave out. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -100,58 +100,6 @@ static void test_blob_inside_another(void **state)
     lava_geometry_free(&g);
 }
 
-/* A ball in z = 0 cut by that plane: a circle of its iso radius, counter-clockwise (positive
-   area), round, as high as it is wide; two such cut outlines overlapping by 2r - d press in
-   by that, and apart by nothing. */
-static void test_outline_of_a_flat_blob(void **state)
-{
-    (void)state;
-    const double r = iso_radius();
-    lava_ball balls[2] = {{0.2f, 6.0f, 0.0f, (float)SUPPORT, 0.5f},
-                          {1.4f, 6.5f, 0.0f, (float)SUPPORT, 0.5f}};
-    const double d = hypot(1.2, 0.5);
-    lava_geometry g;
-    memset(&g, 0, sizeof g);
-    uint32_t *piece;
-    assert_int_equal(surface_balls(balls, 2, &g, &piece), 2);
-    float *seg = malloc((g.index_count / 3 + 1) * 4 * sizeof *seg);
-    uint32_t *seg_piece = malloc((g.index_count / 3 + 1) * sizeof *seg_piece);
-    assert_non_null(seg);
-    assert_non_null(seg_piece);
-    uint32_t n = lava_shape_section(g.vertices, g.indices, g.index_count, piece, 0.0, seg,
-                                    seg_piece);
-    assert_true(n > 50);
-    lava_outline o;
-    assert_int_equal(lava_outline_measure(seg, seg_piece, n, 0, &o), 0);
-    print_message("cut ball: area %.4f (circle %.4f), mean radius %.4f (r %.4f), RMS %.5f\n",
-                  o.area, PI * r * r, o.mean_radius, r, o.rms);
-    assert_true(fabs(o.area / (PI * r * r) - 1.0) < 0.01);
-    assert_true(fabs(o.mean_radius / r - 1.0) < 0.01);
-    assert_true(o.rms / o.mean_radius < 0.005);
-    assert_true(fabs(o.centre[0] - 0.2) < 0.01 && fabs(o.centre[1] - 6.0) < 0.01);
-    assert_true(fabs(o.height / o.width - 1.0) < 0.02);
-    double c = lava_outline_contact_depth(seg, seg_piece, n, 0, 1);
-    print_message("cut balls %.3f cm apart: contact %.4f cm (overlap %.4f)\n", d, c, 2 * r - d);
-    assert_true(fabs(c - (2 * r - d)) < 0.01);
-
-    /* The second ball moved clear of the first. */
-    free(piece);
-    balls[1].x = 3.0f;
-    assert_int_equal(surface_balls(balls, 2, &g, &piece), 2);
-    float *seg2 = realloc(seg, (g.index_count / 3 + 1) * 4 * sizeof *seg);
-    uint32_t *seg_piece2 = realloc(seg_piece, (g.index_count / 3 + 1) * sizeof *seg_piece);
-    assert_non_null(seg2);
-    assert_non_null(seg_piece2);
-    seg = seg2;
-    seg_piece = seg_piece2;
-    n = lava_shape_section(g.vertices, g.indices, g.index_count, piece, 0.0, seg, seg_piece);
-    assert_true(lava_outline_contact_depth(seg, seg_piece, n, 0, 1) == 0.0);
-    free(seg);
-    free(seg_piece);
-    free(piece);
-    lava_geometry_free(&g);
-}
-
 /* A merge shown gradually draws a bridge between the pair: the report counts its triangles,
    the call's last, and what comes before them is the two blobs' own surfaces. Without
    blending there is none. */
@@ -196,7 +144,6 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_overlapping_spheres_press_by_their_overlap),
         cmocka_unit_test(test_blob_inside_another),
-        cmocka_unit_test(test_outline_of_a_flat_blob),
         cmocka_unit_test(test_bridges_are_counted_last),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,6 +1,7 @@
 /* The wax as the program draws it (src/session.c's surface options, src/surface.c): each blob
    encloses its own wax's volume, a blob at rest is as smooth as an ellipsoid, a small drop is
-   round, and the default lamp's blobs keep their volumes frame after frame. */
+   round, the default lamp's blobs keep their volumes frame after frame, and a 2D backend's
+   wax is round wax, not a relief in its plane. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -308,6 +309,127 @@ static void test_default_lamp_keeps_its_volume(void **state)
     lava_session_close(&s);
 }
 
+/* The extents of piece p of g (lo, hi) and its triangles; *pressed: whether any vertex lies
+   on the bottle's glass (within 0.05 cm), where the session presses wax flat. */
+static uint32_t piece_box(const lava_geometry *g, const uint32_t *piece, uint32_t p,
+                          const lava_bottle *bottle, float lo[3], float hi[3], int *pressed)
+{
+    uint32_t triangles = 0;
+    *pressed = 0;
+    for (int k = 0; k < 3; k++) {
+        lo[k] = INFINITY;
+        hi[k] = -INFINITY;
+    }
+    for (uint32_t t = 0; t < g->index_count / 3; t++) {
+        if (piece[t] != p)
+            continue;
+        triangles++;
+        for (int c = 0; c < 3; c++) {
+            const float *v = g->vertices[g->indices[3 * t + c]].position;
+            for (int k = 0; k < 3; k++) {
+                lo[k] = v[k] < lo[k] ? v[k] : lo[k];
+                hi[k] = v[k] > hi[k] ? v[k] : hi[k];
+            }
+            if (lava_bottle_radius(bottle, v[1]) - hypot(v[0], v[2]) < 0.05)
+                *pressed = 1;
+        }
+    }
+    return triangles;
+}
+
+/* box2d's lamp (its wax all in the plane z = 0) as the program draws it, sampled every 5 s
+   over 2 minutes: every blob about as deep as it is wide and smooth, the pool round too, and
+   each blob enclosing its share of the lamp's wax. Drawn as a relief in the plane, the wax
+   would be a few body radii deep whatever its width (a free blob 0.3 as deep as wide). */
+static void test_planar_wax_is_round(void **state)
+{
+    (void)state;
+    lava_session s;
+    lava_session_config cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.quality = LAVA_QUALITY_BACKEND_DEFAULT;
+    cfg.seed = 1;
+    char err[4096];
+    if (lava_session_open(&s, &cfg, "astro", "box2d", err, sizeof err) != 0)
+        fail_msg("%s", err);
+    lava_camera cam;
+    lava_session_camera(&s, 600, 900, &cam);
+    lava_demand d;
+    lava_session_view_demand(&s, &cam, 600, 900, 30.0, &d);
+    d.wants = LAVA_WANT_SURFACE;
+    lava_surface *surface = lava_surface_create();
+    assert_non_null(surface);
+    lava_geometry wax;
+    memset(&wax, 0, sizeof wax);
+    int planar = 0, pools = 0, free_blobs = 0;
+    double enclosed = 0.0, volume = 0.0, rough = 0.0, free_volume = 0.0;
+    double depth_min = INFINITY, depth_max = 0.0, pool_depth_min = INFINITY, volume_off = 0.0;
+    uint32_t untrue = 0;
+    for (int frame = 1; frame <= 30 * 120; frame++) {
+        for (int i = 0; i < (int)lround(1.0 / 30.0 / LAVA_PHYSICS_STEP); i++)
+            lava_session_step(&s, LAVA_PHYSICS_STEP);
+        lava_session_make_view_frame(&s, &cam, &planar, 600, 900, 30.0, &d, 1.0);
+        if (frame % 150 != 0)
+            continue;
+        /* Drawn unblended, so that no bridge of a merge or split under way stands for a
+           blob. */
+        lava_surface_options so;
+        lava_surface_report rep;
+        lava_session_wax_into(&s, surface, &d, 1.0, 0, &wax, &so, &rep);
+        assert_int_equal(rep.bridge_triangles, 0);
+        uint32_t pieces, *piece = pieces_of(&wax, &pieces);
+        assert_true(pieces > 0);
+        for (uint32_t p = 0; p < pieces; p++) {
+            lava_shape sh;
+            if (lava_shape_measure(wax.vertices, wax.indices, wax.index_count, piece, p, &sh) != 0)
+                continue;
+            enclosed += sh.volume;
+            float lo[3], hi[3];
+            int pressed;
+            /* A drop a few cells across has no shape to speak of; wax pressed on the glass
+               is flattened there. */
+            if (piece_box(&wax, piece, p, &s.theme.bottle, lo, hi, &pressed) < 50 || pressed)
+                continue;
+            double depth = (hi[2] - lo[2]) / (hi[0] - lo[0]);
+            if (lo[1] < 2.0f) {
+                pools++; /* on the bottom, flattened there: not an ellipsoid */
+                pool_depth_min = fmin(pool_depth_min, depth);
+            } else {
+                free_blobs++;
+                depth_min = fmin(depth_min, depth);
+                depth_max = fmax(depth_max, depth);
+                rough += sh.volume * sh.rms / sh.mean_radius;
+                free_volume += sh.volume;
+            }
+        }
+        volume += s.lamp.wax_volume;
+        untrue += rep.groups_surfaced - rep.groups_volume_true;
+        if (rep.volume_wax > 0.0)
+            volume_off = fmax(volume_off, fabs(rep.volume_enclosed / rep.volume_wax - 1.0));
+        free(piece);
+    }
+    print_message("box2d wax: free blobs %d, depth over width %.2f to %.2f, smoothness %.2f%% "
+                  "(volume-weighted); pools %d, depth over width from %.2f; blobs within "
+                  "%.1f%% of their wax (%u not solved), %.3f of it after pressing on the "
+                  "glass\n", free_blobs, depth_min, depth_max, 100.0 * rough / free_volume,
+                  pools, pool_depth_min, 100.0 * volume_off, untrue, enclosed / volume);
+    assert_true(free_blobs >= 20);
+    assert_true(pools >= 10);
+    /* Wider than deep where a neighbour flattens a blob's side (contact), never much deeper:
+       no ball far from its axis turned into a crescent. */
+    assert_true(depth_min > 0.8 && depth_max < 1.6);
+    assert_true(pool_depth_min > 0.6);
+    /* Within 2x of the mesh backend's blobs (2.1% in make bench). */
+    assert_true(rough / free_volume < 0.042);
+    assert_int_equal(untrue, 0);
+    assert_true(volume_off < 0.05);
+    /* Wax pressed flat on the glass loses a little of what each blob was solved to. */
+    assert_true(enclosed / volume > 0.85 && enclosed / volume < 1.05);
+    lava_geometry_free(&wax);
+    lava_surface_destroy(surface);
+    lava_session_close(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -316,6 +438,7 @@ int main(void)
         cmocka_unit_test(test_small_drops_hold_their_wax),
         cmocka_unit_test(test_kept_level_needs_one_pass),
         cmocka_unit_test(test_default_lamp_keeps_its_volume),
+        cmocka_unit_test(test_planar_wax_is_round),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -289,10 +289,8 @@ static void surface_options(const lava_session *s, const lava_demand *demand,
     if (balls > 0 && s->lamp.wax_volume > 0.0) {
         so->support_scale = LAVA_SESSION_WAX_SUPPORT;
         so->ball_volume = s->lamp.wax_volume / balls;
-        if (s->frame.flags & LAVA_FRAME_PLANAR) {
-            so->support_scale = LAVA_SESSION_PLANAR_SUPPORT;
+        if (s->frame.flags & LAVA_FRAME_PLANAR)
             so->cells_per_radius = LAVA_SESSION_PLANAR_CELLS_PER_RADIUS;
-        }
     }
 }
 

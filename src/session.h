@@ -23,13 +23,10 @@
    wax's own shapes (a neck, a column's head) and costs more. */
 #define LAVA_SESSION_WAX_SUPPORT 2.4
 
-/* A planar backend's wax, swept round (docs/ARCHITECTURE.md, "2D backends"): its bodies are
-   fewer and coarser than particles, and a support 3 times theirs smooths the outline of a
-   few dozen of them (a free blob 3.0% from its ellipsoid, against 3.7% at 2.4, for the same
-   cost). It is a few smooth rounded masses, surfaced at cells 1.4 times the view's (7 px:
-   still lit per vertex), a small blob at cells of half its radius, not a third (a blob
-   15 px in radius then departs from its polygon by under half a pixel). */
-#define LAVA_SESSION_PLANAR_SUPPORT 3.0
+/* A planar backend's wax, swept round (docs/ARCHITECTURE.md, "2D backends"), is a few smooth
+   rounded masses: it is surfaced at cells 1.4 times the view's (7 px: still lit per vertex),
+   a small blob at cells of half its radius, not a third (a blob 15 px in radius then departs
+   from its polygon by under half a pixel). */
 #define LAVA_SESSION_PLANAR_CELL_SCALE 1.4
 #define LAVA_SESSION_PLANAR_CELLS_PER_RADIUS 2.0
 

@@ -365,6 +365,58 @@ static void test_rest_sphere(void **state)
     lava_backend_entry.destroy(s);
 }
 
+/* Height over width (the larger of the extents along x and z) and the mean vertical speed. */
+static double aspect_of(const lava_sim *s, const lava_mh_blob *b, double *vy)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    *vy = 0.0;
+    for (uint32_t i = 0; i < s->tpl.vertex_count; i++) {
+        for (int k = 0; k < 3; k++) {
+            lo[k] = fmin(lo[k], b->p[3 * i + k]);
+            hi[k] = fmax(hi[k], b->p[3 * i + k]);
+        }
+        *vy += b->v[3 * i + 1] / s->tpl.vertex_count;
+    }
+    return (hi[1] - lo[1]) / fmax(hi[0] - lo[0], hi[2] - lo[2]);
+}
+
+/* The liquid shapes a moving blob: a hot one rising in still liquid is drawn out upwards, a
+   cold one sinking is pressed flat (the report's "Blobs"), each as it reaches its speed. */
+static void test_speed_shapes_blobs(void **state)
+{
+    (void)state;
+    lava_lamp lamp = cylinder();
+    double p[LAVA_MHP_COUNT];
+    defaults(p);
+    p[LAVA_MHP_HEAT] = 0.0;
+    p[LAVA_MHP_COOLING] = 0.0;
+    const double start[2] = {6.0, 24.0}, temp[2] = {0.9, 0.1};
+    double aspect[2], speed[2];
+    for (int fall = 0; fall < 2; fall++) {
+        lava_sim *s = make(&lamp, p, 4);
+        lava_mh_blob *b = spawn_at(s, 0.0, start[fall], 0.0, 20.0, temp[fall]);
+        aspect[fall] = speed[fall] = 0.0;
+        int samples = 0;
+        for (int i = 1; i <= 120 * 3; i++) {
+            lava_backend_entry.step(s, STEP);
+            if (i > 120 * 2 && i % 12 == 0) { /* the last second */
+                double vy;
+                aspect[fall] += aspect_of(s, b, &vy);
+                speed[fall] += vy;
+                samples++;
+            }
+        }
+        aspect[fall] /= samples;
+        speed[fall] /= samples;
+        lava_backend_entry.destroy(s);
+    }
+    print_message("rising at %.2f cm/s: aspect %.3f; falling at %.2f cm/s: aspect %.3f\n",
+                  speed[0], aspect[0], speed[1], aspect[1]);
+    assert_true(speed[0] > 1.0 && speed[1] < -1.0);
+    assert_true(aspect[0] > 1.1);
+    assert_true(aspect[1] < 0.95);
+}
+
 /* Two blobs thrown at each other: the impact squashes them, the surface rings (the squash
    changes sign, again and again) and settles back to a sphere; they never merge. */
 static void test_collision_ripples(void **state)
@@ -1008,6 +1060,7 @@ int main(void)
         cmocka_unit_test(test_template),
         cmocka_unit_test(test_inside_lookup),
         cmocka_unit_test(test_rest_sphere),
+        cmocka_unit_test(test_speed_shapes_blobs),
         cmocka_unit_test(test_collision_ripples),
         cmocka_unit_test(test_crushed_blob),
         cmocka_unit_test(test_free_rotation),

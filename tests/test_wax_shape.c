@@ -422,7 +422,8 @@ static void test_planar_wax_is_round(void **state)
     /* Within 2x of the mesh backend's blobs (2.1% in make bench). */
     assert_true(rough / free_volume < 0.042);
     assert_int_equal(untrue, 0);
-    assert_true(volume_off < 0.05);
+    /* A small blob is drawn at cells of half its radius (the 3D backends' a third): 10%. */
+    assert_true(volume_off < 0.10);
     /* Wax pressed flat on the glass loses a little of what each blob was solved to. */
     assert_true(enclosed / volume > 0.85 && enclosed / volume < 1.05);
     lava_geometry_free(&wax);

@@ -342,7 +342,7 @@ typedef struct blob_kick {
     double *acc, *f4;        /* spring sums ahead (4 per vertex), an edge block's forces */
     const double *buoy;
     double c[3], vm[3], M[9], tether[3];
-    double h, r, pc, ke, kd, form, lim, lim2, kshape;
+    double h, r, pc, ke, kd, form, lim, lim2, kshape, stretch;
     int gathered;            /* g gathered already (blob_pressure) */
 } blob_kick;
 
@@ -360,6 +360,12 @@ static void blob_kick_setup(const lava_sim *s, const lava_mh_blob *b, blob_kick 
     /* Form drag only for a moving blob; 0 otherwise (no branch per vertex: which vertices
        lead changes from vertex to vertex, a branch the processor cannot predict). */
     k->form = speed > 1e-6 ? LAVA_MH_FORM_DRAG : 0.0;
+    /* The liquid shapes a free blob by its speed: rising it is drawn out upwards, falling
+       pressed flat (the report's "Blobs": a force along y in proportion to the height from
+       the centre, none on the whole). */
+    k->stretch = b->state != LAVA_MH_FREE ? 0.0
+                 : vm[1] > 0.0           ? LAVA_MH_SHAPE_RISE * vm[1]
+                                         : LAVA_MH_SHAPE_FALL * vm[1];
     for (int q = 0; q < 3; q++)
         k->tether[q] = b->push[q];
     if (b->state != LAVA_MH_FREE)
@@ -462,9 +468,10 @@ LAVA_MH_INLINE double blob_kick_vertex_sse(const blob_kick *k, const blob_kick_s
         gxy = _mm_loadu_pd(gi);
         gz = _mm_load_sd(gi + 2);
     }
-    /* x lane + -0 (the identity, also for -0) where y gets the buoyancy. */
+    /* x lane + -0 (the identity, also for -0) where y gets the buoyancy and the stretch. */
     sxy = _mm_add_pd(sxy, _mm_add_pd(_mm_add_pd(_mm_mul_pd(w->vpc, gxy), w->txy),
-                                     _mm_set_pd(k->buoy[i], -0.0)));
+                                     _mm_set_pd(k->buoy[i] + k->stretch * (xi[1] - k->c[1]),
+                                                -0.0)));
     sz = _mm_add_sd(sz, _mm_add_sd(_mm_mul_sd(w->vpc, gz), w->tz));
     __m128d gsq = _mm_mul_pd(gxy, gxy), gvm = _mm_mul_pd(gxy, w->vmxy);
     double g2 = _mm_cvtsd_f64(_mm_add_sd(_mm_add_sd(gsq, _mm_unpackhi_pd(gsq, gsq)),
@@ -527,7 +534,7 @@ LAVA_MH_INLINE double blob_kick_vertex(const blob_kick *k, uint32_t i, uint32_t 
         sz += f * dz;
     }
     sx += k->pc * gi[0] + tether[0];
-    sy += k->pc * gi[1] + tether[1] + k->buoy[i];
+    sy += k->pc * gi[1] + tether[1] + (k->buoy[i] + k->stretch * (xi[1] - c[1]));
     sz += k->pc * gi[2] + tether[2];
     /* Drag on the mean velocity's component along the unit normal g/|g|, pushed along
        that normal: FORM_DRAG (g.vm) g / |g|^2 where g.vm > 0 (no square root needed). */

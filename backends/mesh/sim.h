@@ -48,6 +48,13 @@ extern const lava_param_desc lava_mh_params[LAVA_MHP_COUNT];
 #define LAVA_MH_DRAG 4.0             /* 1/s: liquid drag on a blob's mean velocity */
 #define LAVA_MH_SURFACE_DRAG 0.3     /* 1/s: drag on vertex motion relative to the blob */
 #define LAVA_MH_FORM_DRAG 0.6        /* 1/s: extra drag on the leading face (flattens it) */
+#ifndef LAVA_MH_SHAPE_RISE
+#define LAVA_MH_SHAPE_RISE 9.0       /* 1/(cm s): a rising free blob's stretch along y per
+                                        cm/s of its speed */
+#endif
+#ifndef LAVA_MH_SHAPE_FALL
+#define LAVA_MH_SHAPE_FALL 6.0       /* 1/(cm s): how much a falling one is pressed flat */
+#endif
 #define LAVA_MH_LIQUID_T_BOTTOM 0.30 /* liquid temperature at the bottom of the glass */
 #define LAVA_MH_LIQUID_T_TOP 0.05    /* ... and at the top (linear in between) */
 #define LAVA_MH_BULB_RATE 0.5        /* 1/s heating at the bulb's focus at heat 1, 25 W */

@@ -578,6 +578,7 @@ static void test_ten_minutes(void **state)
     lava_mh_pool_mesh(s);
     double worst_blob = 0.0, worst_total = 0.0, worst_books = 0.0, worst_fill = 0.0;
     double worst_pool_jump = 0.0, last_pool = s->pool.volume;
+    double smallest = INFINITY, largest = 0.0; /* free blobs' volumes */
     uint32_t most = 0;
     double fill[LAVA_MH_MAX_BLOBS] = {0};
     uint32_t ids[LAVA_MH_MAX_BLOBS] = {0};
@@ -611,8 +612,11 @@ static void test_ten_minutes(void **state)
             alive++;
             double v = lava_mh_volume(&s->tpl, b->p);
             total += v;
-            if (b->state == LAVA_MH_FREE)
+            if (b->state == LAVA_MH_FREE) {
                 worst_blob = fmax(worst_blob, fabs(v / (b->volume_full * b->fill) - 1.0));
+                smallest = fmin(smallest, v);
+                largest = fmax(largest, v);
+            }
         }
         most = alive > most ? alive : most;
         worst_total = fmax(worst_total, fabs(total / lamp.wax_volume - 1.0));
@@ -631,12 +635,13 @@ static void test_ten_minutes(void **state)
     }
     print_message("ten minutes: %llu births, %llu melted back, %llu collisions, up to %u blobs; "
                   "worst blob volume %.2f%%, all wax %.2f%%, books %.1e, fill step %.4f, "
-                  "pool step %.4f%%\n",
+                  "pool step %.4f%%; free blobs %.2f to %.2f cm^3\n",
                   (unsigned long long)st.splits, (unsigned long long)st.merges,
                   (unsigned long long)st.collisions, most, 100 * worst_blob, 100 * worst_total,
-                  worst_books, worst_fill, 100 * worst_pool_jump);
+                  worst_books, worst_fill, 100 * worst_pool_jump, smallest, largest);
     assert_true(worst_blob < 0.05);
     assert_true(worst_total < 0.02);
+    assert_true(largest > 2.0 * smallest); /* blobs of many sizes */
     assert_true(worst_books < 1e-9);
     assert_true(worst_fill <= STEP / LAVA_MH_GROW_TIME * 1.001 + 1e-12);
     assert_true(worst_pool_jump < 0.005);

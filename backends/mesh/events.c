@@ -75,9 +75,16 @@ static void mm_births(lava_sim *s, double dt)
     double tc = lava_mh_pool_centre_temperature(s, 0.3 * s->bottom_radius);
     if (tc < LAVA_MH_BIRTH_T)
         return;
-    double volume = s->blob_volume * (0.5 + lava_prng_uniform(&s->rng));
-    double fit = 4.0 / 3.0 * LAVA_MH_PI * pow(s->blob_radius_max, 3.0);
-    volume = fmin(volume, fit);
+    /* Blobs of many sizes, as a real lamp sends up: between SMALLEST and 1 of the largest
+       (one and a half nominal blobs, or what fits the bottle's narrowest part), evenly in
+       the logarithm. The next blob's size is drawn once and waits for the pool to have its
+       wax: drawn afresh at every try, only the small ones would ever find it. */
+    if (!(s->birth_volume > 0.0)) {
+        double fit = 4.0 / 3.0 * LAVA_MH_PI * pow(s->blob_radius_max, 3.0);
+        s->birth_volume = fmin(1.5 * s->blob_volume, fit) *
+                          pow(LAVA_MH_BIRTH_SMALLEST, lava_prng_uniform(&s->rng));
+    }
+    double volume = s->birth_volume;
     if (s->pool.volume_target - volume < LAVA_MH_POOL_RESERVE * s->lamp.wax_volume)
         return;
     double rho = 0.15 * s->bottom_radius * sqrt(lava_prng_uniform(&s->rng));
@@ -102,6 +109,7 @@ static void mm_births(lava_sim *s, double dt)
     s->pool.volume_target -= b->fill * b->volume_full;
     s->births++;
     s->since_birth = 0.0;
+    s->birth_volume = 0.0;
 }
 
 /* Growth, landing and melting of each blob, moving volume between it and the pool. */

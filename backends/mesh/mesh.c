@@ -169,6 +169,7 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
             s->touch_time[i][j] = -1e9;
     s->next_id = 2; /* 1 is the pool */
     s->since_birth = LAVA_MH_BIRTH_GAP;
+    s->birth_volume = 0.0;
     s->contact_dt = LAVA_MH_H_OUTER;
     mm_place_forced(s);
     return s;

@@ -87,7 +87,8 @@ extern const lava_param_desc lava_mh_params[LAVA_MHP_COUNT];
 #define LAVA_MH_REST_SPEED 1.5       /* cm/s: slower than this counts as resting */
 #define LAVA_MH_TETHER 30.0          /* 1/s^2: pull of a growing or melting blob's anchor */
 #define LAVA_MH_TETHER_DAMP 6.0      /* 1/s: damping of that pull */
-#define LAVA_MH_BLOB_SHARE 0.12      /* a blob's nominal share of the wax (0.5x..1.5x) */
+#define LAVA_MH_BLOB_SHARE 0.12      /* a blob's nominal share of the wax */
+#define LAVA_MH_BIRTH_SMALLEST 0.35  /* the smallest blob born, of the largest */
 #define LAVA_MH_POOL_RESERVE 0.3     /* the pool keeps at least this share of the wax */
 #define LAVA_MH_BLOB_FIT 0.75        /* blob radius <= this * the narrowest glass radius */
 #define LAVA_MH_BIRTH_T 0.7          /* pool centre this warm: a blob is born */
@@ -259,6 +260,7 @@ struct lava_sim {
 
     /* Time and counters. */
     double sim_time, since_birth;
+    double birth_volume;  /* cm^3: the next blob's, once drawn (0: not yet) */
     uint64_t substeps_done;
     uint64_t heat_tick;       /* chunks stepped: picks which blobs heat (LAVA_MH_HEAT_EVERY) */
     uint32_t next_id;

@@ -386,7 +386,6 @@ static void test_hot_rises_cold_sinks(void **state)
     static uint32_t last_n[IDS];
     memset(last_n, 0, sizeof last_n);
     double peak = 0.0, rise_t = 0.0, rise_n = 0.0, sink_t = 0.0, sink_n = 0.0;
-    double rise_shape = 0.0, rise_shape_n = 0.0, sink_shape = 0.0, sink_shape_n = 0.0;
     for (int q = 1; q <= 2 * 150; q++) {
         run(s, 0.5, HOST_DT);
         peak = fmax(peak, stats_of(s).highest_wax);
@@ -395,36 +394,24 @@ static void test_hot_rises_cold_sinks(void **state)
         memset(seen_n, 0, sizeof seen_n);
         for (uint32_t g = 0; g < f.group_count; g++) {
             const lava_metaball_group *G = &f.groups[g];
-            double y = 0.0, temp = 0.0, low = H, top = 0.0, left = INFINITY, right = -INFINITY;
+            double y = 0.0, temp = 0.0, low = H;
             for (uint32_t k = 0; k < G->ball_count; k++) {
                 y += G->balls[k].y;
                 temp += G->balls[k].temperature;
                 low = fmin(low, G->balls[k].y);
-                top = fmax(top, G->balls[k].y);
-                left = fmin(left, G->balls[k].x);
-                right = fmax(right, G->balls[k].x);
             }
-            /* Its outline's height over width: the bodies' span and a lone body's surface
-               (1.6 body radii, the ball's support being 3.5) either side. */
-            double rim = 2.0 * 1.6 / 3.5 * G->balls[0].radius;
-            double aspect = (top - low + rim) / (right - left + rim);
             y /= G->ball_count;
             temp /= G->ball_count;
             if (G->blob_id >= IDS || low < 2.0)
                 continue;
             if (last_n[G->blob_id] == G->ball_count) {
                 double v = (y - last_y[G->blob_id]) / 0.5;
-                int shaped = G->ball_count >= 12; /* a few bodies have no shape to speak of */
                 if (v > 1.0) {
                     rise_t += G->ball_count * 0.5 * (temp + last_t[G->blob_id]);
                     rise_n += G->ball_count;
-                    rise_shape += shaped ? G->ball_count * aspect : 0.0;
-                    rise_shape_n += shaped ? G->ball_count : 0.0;
                 } else if (v < -1.0) {
                     sink_t += G->ball_count * 0.5 * (temp + last_t[G->blob_id]);
                     sink_n += G->ball_count;
-                    sink_shape += shaped ? G->ball_count * aspect : 0.0;
-                    sink_shape_n += shaped ? G->ball_count : 0.0;
                 }
             }
             seen_n[G->blob_id] = G->ball_count;
@@ -443,14 +430,6 @@ static void test_hot_rises_cold_sinks(void **state)
                   rise_t, rise_n, sink_t, sink_n);
     assert_true(rise_t > 0.4 && sink_t < 0.4);
     assert_true(rise_t > sink_t + 0.05);
-    /* Sinking wax is pressed flat by the liquid; rising wax is drawn up by its bonds. */
-    assert_true(rise_shape_n > 0.0 && sink_shape_n > 0.0);
-    rise_shape /= rise_shape_n;
-    sink_shape /= sink_shape_n;
-    print_message("outlines' height over width: rising %.2f, sinking %.2f\n", rise_shape,
-                  sink_shape);
-    assert_true(rise_shape > 1.1);
-    assert_true(sink_shape < 0.95);
     assert_true(hot.mean_temperature > st0.mean_temperature + 0.1);
 
     /* ...and once the bulb is switched off it cools and sinks back to the bottom. */

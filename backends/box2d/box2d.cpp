@@ -203,8 +203,6 @@ static bool build(lava_sim *s)
     s->lap_y.assign(n, 0.0f);
     s->net_x.assign(n, 0.0f);
     s->net_y.assign(n, 0.0f);
-    s->mid_y.assign(n, 0.0);
-    s->press.assign(n, 0.0);
     s->rng = s->seed ^ 0x6c617661626f7832ull; // own stream for the agitation
     s->parent.assign(n, 0);
     s->blob_id.assign(n, 0);

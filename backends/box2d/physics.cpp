@@ -189,22 +189,6 @@ void lava_b2_stage_forces(lava_sim *s)
         s->net_x[c] /= (float)s->blob_size[c];
         s->net_y[c] /= (float)s->blob_size[c];
     }
-    // A falling blob is pressed flat by the liquid it falls through (the report's "Blobs"): a
-    // force along y towards its middle in proportion to a body's height from it and to the
-    // blob's speed, none on the blob as a whole (the bodies weigh the same). A rising blob is
-    // left as its bonds draw it: stretched the same way it parts into round drops (its
-    // blobs' aspect fell from 1.06 to 0.96).
-    std::fill(s->mid_y.begin(), s->mid_y.begin() + s->blob_count, 0.0);
-    std::fill(s->press.begin(), s->press.begin() + s->blob_count, 0.0);
-    for (uint32_t i = 0; i < s->n; i++) {
-        s->mid_y[s->blob[i]] += lava_b2_pos(s, i).y;
-        s->press[s->blob[i]] += lava_b2_vel(s, i).y;
-    }
-    for (uint32_t c = 0; c < s->blob_count; c++) {
-        s->mid_y[c] /= s->blob_size[c];
-        double vy = s->press[c] / s->blob_size[c];
-        s->press[c] = vy < 0.0 ? LAVA_B2_SHAPE_FALL * vy : 0.0;
-    }
     for (uint32_t i = 0; i < s->n; i++) {
         b2Body *b = s->body[i];
         double mass = b->GetMass();
@@ -213,9 +197,8 @@ void lava_b2_stage_forces(lava_sim *s)
         m = m < 0.0 ? 0.0 : m > 1.0 ? 1.0 : m;
         double rho = LAVA_KIT_RHO_COLD * (1.0 - LAVA_KIT_EXPANSION * m * m * (3.0 - 2.0 * m));
         double lift = LAVA_KIT_GRAVITY * (1.0 - rho) / rho;
-        double flat = s->press[s->blob[i]] * (lava_b2_pos(s, i).y - s->mid_y[s->blob[i]]);
         b->ApplyForceToCenter(b2Vec2((float)(s->k * mass * ax),
-                                     (float)(s->k * mass * (ay + lift + flat))), true);
+                                     (float)(s->k * mass * (ay + lift))), true);
         double expo = 1.0 - (double)s->bonds_of[i] / LAVA_B2_MAX_BONDS;
         double c = LAVA_B2_DRAG * (LAVA_B2_DRAG_INTERIOR +
                                    (1.0 - LAVA_B2_DRAG_INTERIOR) * expo * s->surface);

@@ -47,8 +47,6 @@ extern const lava_param_desc lava_b2_params[LAVA_B2P_COUNT];
 constexpr double LAVA_B2_DRAG = 5.0;              // 1/s, linear drag of an exposed body
 constexpr double LAVA_B2_DRAG_INTERIOR = 0.25;    // share of it a fully bonded body feels
 constexpr double LAVA_B2_ANGULAR_DRAG = 5.0;      // 1/s
-constexpr double LAVA_B2_SHAPE_FALL = 4.0;        // 1/(cm s): a falling blob pressed flat, per
-                                                  // cm/s of its speed
 constexpr double LAVA_B2_LIQUID_T_BOTTOM = 0.20;  // liquid temperature at the bottom
 constexpr double LAVA_B2_LIQUID_T_TOP = 0.05;     // ... and at the top (linear between)
 constexpr double LAVA_B2_BULB_RATE = 0.8;         // 1/s at the bulb's focus, heat 1, 25 W
@@ -135,7 +133,6 @@ struct lava_sim {
     std::vector<uint32_t> comp, parent;
     std::vector<float> lap_x, lap_y;   // scratch: sum over bonds of (partner - self)
     std::vector<float> net_x, net_y;   // scratch, per blob: net tension force
-    std::vector<double> mid_y, press;  // scratch, per blob: mean height, how hard it is pressed
     uint64_t rng;
 
     // Bonds.

@@ -109,11 +109,14 @@ poll 30 drawn || { drawn; fail "no lamp on the screen"; }
 echo "lavalamp (pid $hack) draws into the daemon's window $window"
 
 xss -deactivate >/dev/null || fail "xscreensaver-command -deactivate"
+# The daemon's gfx helper signals the hack when it gets round to it (4 s after deactivation
+# on a loaded machine): time lavalamp's exit from the daemon's kill, not from the request.
+poll 15 grep -q "killing pid $hack " "$home/log" || fail "the daemon did not stop lavalamp"
 # It finishes the frame in flight first; under the sanitizers llvmpipe's first frames (its
 # shaders compiled by LLVM, every allocation through ASan) can take seconds each.
 limit=5
 [ "${SANITIZE:-}" = 1 ] && limit=20
-pid_gone $limit "$hack" || fail "lavalamp still runs $limit s after deactivation"
+pid_gone $limit "$hack" || fail "lavalamp still runs $limit s after the daemon killed it"
 # --fps prints its statistics after the main loop ends: a clean exit, not a killed process.
 poll 5 grep -q "^lavalamp: frames [0-9]" "$home/log" || fail "lavalamp did not exit through its main loop"
 grep -E "AddressSanitizer|LeakSanitizer|runtime error|X Error|XIO|lavalamp: (error|cannot)" "$home/log" &&

@@ -2,9 +2,8 @@
    over the half turn on its own side of a vertical axis, as balls about SWEEP_SPACING of a
    support (as drawn) apart. A ball's axis is the middle of the run of its group's balls
    across at its height (those within a support of it, one after another with gaps under a
-   support, where their fields join): so a
-   row of the pool becomes a disc, a blob a ball, a column a rod, and a ball on its own stays
-   a ball. Seen from the front the wax keeps the outline the physics gives it; in depth each
+   support, where their fields join): so a row of the pool becomes a disc, a blob a ball, a
+   column a rod, and a ball on its own stays a ball. Seen from the front the wax keeps the outline the physics gives it; in depth each
    part is as wide as it is across; every swept ball stands for about the same volume (the
    volume of a part turned about its axis grows with its distance from it). */
 #include "surface_internal.h"
@@ -40,7 +39,7 @@ static void local_axes(const lava_metaball_group *g, double scale, surf_sweep_ke
 {
     const uint32_t n = g->ball_count;
     for (uint32_t k = 0; k < n; k++)
-        key[k] = (surf_sweep_key){g->balls[k].x, k};
+        key[k] = (surf_sweep_key){isfinite(g->balls[k].x) ? g->balls[k].x : 0.0f, k};
     qsort(key, n, sizeof *key, by_x);
     for (uint32_t at = 0; at < n; at++) {
         const lava_ball *b = &g->balls[key[at].ball];

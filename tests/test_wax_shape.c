@@ -263,24 +263,31 @@ static void test_kept_level_needs_one_pass(void **state)
     free(balls);
 }
 
+/* astro with `backend` at its default level, seed 1, seen as a 600x900 view at 30 fps asks
+   for its wax. */
+static void open_lamp(const char *backend, lava_session *s, lava_camera *cam, lava_demand *d)
+{
+    lava_session_config cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.quality = LAVA_QUALITY_BACKEND_DEFAULT;
+    cfg.seed = 1;
+    char err[4096];
+    if (lava_session_open(s, &cfg, "astro", backend, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    lava_session_camera(s, 600, 900, cam);
+    lava_session_view_demand(s, cam, 600, 900, 30.0, d);
+    d->wants = LAVA_WANT_SURFACE;
+}
+
 /* The default lamp, as the program makes its frames: after 20 simulated seconds every blob
    is drawn at its wax's volume, and so is the whole lamp. */
 static void test_default_lamp_keeps_its_volume(void **state)
 {
     (void)state;
     lava_session s;
-    lava_session_config cfg;
-    memset(&cfg, 0, sizeof cfg);
-    cfg.quality = LAVA_QUALITY_BACKEND_DEFAULT;
-    cfg.seed = 1;
-    char err[4096];
-    if (lava_session_open(&s, &cfg, "astro", "particles", err, sizeof err) != 0)
-        fail_msg("%s", err);
     lava_camera cam;
-    lava_session_camera(&s, 600, 900, &cam);
     lava_demand d;
-    lava_session_view_demand(&s, &cam, 600, 900, 30.0, &d);
-    d.wants = LAVA_WANT_SURFACE;
+    open_lamp("particles", &s, &cam, &d);
     lava_surface *fresh = lava_surface_create();
     lava_geometry g;
     memset(&g, 0, sizeof g);
@@ -345,18 +352,9 @@ static void test_planar_wax_is_round(void **state)
 {
     (void)state;
     lava_session s;
-    lava_session_config cfg;
-    memset(&cfg, 0, sizeof cfg);
-    cfg.quality = LAVA_QUALITY_BACKEND_DEFAULT;
-    cfg.seed = 1;
-    char err[4096];
-    if (lava_session_open(&s, &cfg, "astro", "box2d", err, sizeof err) != 0)
-        fail_msg("%s", err);
     lava_camera cam;
-    lava_session_camera(&s, 600, 900, &cam);
     lava_demand d;
-    lava_session_view_demand(&s, &cam, 600, 900, 30.0, &d);
-    d.wants = LAVA_WANT_SURFACE;
+    open_lamp("box2d", &s, &cam, &d);
     lava_surface *surface = lava_surface_create();
     assert_non_null(surface);
     lava_geometry wax;

@@ -643,7 +643,10 @@ static void test_ten_minutes(void **state)
     assert_true(worst_total < 0.02);
     assert_true(largest > 2.0 * smallest); /* blobs of many sizes */
     assert_true(worst_books < 1e-9);
-    assert_true(worst_fill <= STEP / LAVA_MH_GROW_TIME * 1.001 + 1e-12);
+    /* Volume moves smoothly: a growing blob's radius grows evenly, so its fill (the cube of
+       the radius's share) at most 3 (1 - seed) times as fast as an even fill would. */
+    assert_true(worst_fill <=
+                3.0 * (1.0 - LAVA_MH_SEED_SCALE) * STEP / LAVA_MH_GROW_TIME * 1.001 + 1e-12);
     assert_true(worst_pool_jump < 0.005);
     assert_true(st.splits >= 5 && st.merges >= 3 && st.collisions >= 3);
     assert_true(most >= 3);

@@ -344,10 +344,57 @@ static uint32_t piece_box(const lava_geometry *g, const uint32_t *piece, uint32_
     return triangles;
 }
 
+/* A frame's blobs' centroids by id, to tell which way each moves. */
+typedef struct group_centre {
+    uint32_t id;
+    double c[3];
+} group_centre;
+
+static uint32_t group_centres(const lava_frame *f, group_centre *out, uint32_t max)
+{
+    uint32_t n = 0;
+    for (uint32_t g = 0; g < f->group_count && n < max; g++) {
+        const lava_metaball_group *gr = &f->groups[g];
+        if (!gr->ball_count)
+            continue;
+        group_centre *o = &out[n++];
+        o->id = gr->blob_id;
+        o->c[0] = o->c[1] = o->c[2] = 0.0;
+        for (uint32_t i = 0; i < gr->ball_count; i++) {
+            o->c[0] += gr->balls[i].x / gr->ball_count;
+            o->c[1] += gr->balls[i].y / gr->ball_count;
+            o->c[2] += gr->balls[i].z / gr->ball_count;
+        }
+    }
+    return n;
+}
+
+/* The vertical speed (cm/s over dt) of the blob whose centroid is nearest c, or NAN. */
+static double speed_near(const group_centre *now, uint32_t n_now, const group_centre *before,
+                         uint32_t n_before, const double c[3], double dt)
+{
+    const group_centre *best = NULL;
+    double best_d2 = INFINITY;
+    for (uint32_t i = 0; i < n_now; i++) {
+        double d2 = 0;
+        for (int k = 0; k < 3; k++)
+            d2 += (now[i].c[k] - c[k]) * (now[i].c[k] - c[k]);
+        if (d2 < best_d2) {
+            best_d2 = d2;
+            best = &now[i];
+        }
+    }
+    for (uint32_t i = 0; best && i < n_before; i++)
+        if (before[i].id == best->id)
+            return (best->c[1] - before[i].c[1]) / dt;
+    return NAN;
+}
+
 /* box2d's lamp (its wax all in the plane z = 0) as the program draws it, sampled every 5 s
    over 2 minutes: every blob about as deep as it is wide and smooth, the pool round too, and
    each blob enclosing its share of the lamp's wax. Drawn as a relief in the plane, the wax
-   would be a few body radii deep whatever its width (a free blob 0.3 as deep as wide). */
+   would be a few body radii deep whatever its width (a free blob 0.3 as deep as wide). Rising
+   blobs are drawn out and falling ones squashed, as the liquid shapes them. */
 static void test_planar_wax_is_round(void **state)
 {
     (void)state;
@@ -363,12 +410,20 @@ static void test_planar_wax_is_round(void **state)
     double enclosed = 0.0, volume = 0.0, rough = 0.0, free_volume = 0.0;
     double depth_min = INFINITY, depth_max = 0.0, pool_depth_min = INFINITY, volume_off = 0.0;
     uint32_t untrue = 0;
+    double aspect[2] = {0, 0}, aspect_volume[2] = {0, 0}; /* rising, falling */
+    enum { MAX_GROUPS = 256 };
+    static group_centre before[MAX_GROUPS], now[MAX_GROUPS];
+    uint32_t n_before = 0, n_now = 0;
+    const double speed_dt = 0.5;
     for (int frame = 1; frame <= 30 * 120; frame++) {
         for (int i = 0; i < (int)lround(1.0 / 30.0 / LAVA_PHYSICS_STEP); i++)
             lava_session_step(&s, LAVA_PHYSICS_STEP);
         lava_session_make_view_frame(&s, &cam, &planar, 600, 900, 30.0, &d, 1.0);
+        if (frame % 150 == 150 - (int)lround(30.0 * speed_dt))
+            n_before = group_centres(&s.frame, before, MAX_GROUPS);
         if (frame % 150 != 0)
             continue;
+        n_now = group_centres(&s.frame, now, MAX_GROUPS);
         /* Drawn unblended, so that no bridge of a merge or split under way stands for a
            blob. */
         lava_surface_options so;
@@ -398,6 +453,11 @@ static void test_planar_wax_is_round(void **state)
                 depth_max = fmax(depth_max, depth);
                 rough += sh.volume * sh.rms / sh.mean_radius;
                 free_volume += sh.volume;
+                double v = speed_near(now, n_now, before, n_before, sh.centre, speed_dt);
+                if (isfinite(v) && fabs(v) > 0.3) {
+                    aspect[v < 0] += sh.volume * sh.height / sh.width;
+                    aspect_volume[v < 0] += sh.volume;
+                }
             }
         }
         volume += s.lamp.wax_volume;
@@ -411,12 +471,18 @@ static void test_planar_wax_is_round(void **state)
                   "%.1f%% of their wax (%u not solved), %.3f of it after pressing on the "
                   "glass\n", free_blobs, depth_min, depth_max, 100.0 * rough / free_volume,
                   pools, pool_depth_min, 100.0 * volume_off, untrue, enclosed / volume);
+    print_message("box2d wax: height over width rising %.2f, falling %.2f (volume-weighted)\n",
+                  aspect[0] / aspect_volume[0], aspect[1] / aspect_volume[1]);
     assert_true(free_blobs >= 20);
     assert_true(pools >= 10);
     /* Wider than deep where a neighbour flattens a blob's side (contact), never much deeper:
        no ball far from its axis turned into a crescent. */
     assert_true(depth_min > 0.8 && depth_max < 1.6);
     assert_true(pool_depth_min > 0.6);
+    /* The report's shape cue: drawn out rising, squashed falling. */
+    assert_true(aspect_volume[0] > 0.0 && aspect_volume[1] > 0.0);
+    assert_true(aspect[0] / aspect_volume[0] > 1.1);
+    assert_true(aspect[1] / aspect_volume[1] < 0.95);
     /* Within 2x of the mesh backend's blobs (2.1% in make bench). */
     assert_true(rough / free_volume < 0.042);
     assert_int_equal(untrue, 0);
@@ -429,6 +495,173 @@ static void test_planar_wax_is_round(void **state)
     lava_session_close(&s);
 }
 
+/* The highest crossing of the vertical line through (x, z) with the frame's meshes other than
+   the one of blob `skip`, or -INFINITY where none crosses it. */
+static double wax_top(const lava_frame *f, uint32_t skip, double x, double z)
+{
+    double top = -INFINITY;
+    for (uint32_t m = 0; m < f->mesh_count; m++) {
+        const lava_mesh *me = &f->meshes[m];
+        if (me->blob_id == skip)
+            continue;
+        for (uint32_t t = 0; t + 2 < me->index_count; t += 3) {
+            const float *a = me->vertices[me->indices[t]].position,
+                        *b = me->vertices[me->indices[t + 1]].position,
+                        *c = me->vertices[me->indices[t + 2]].position;
+            /* Barycentric coordinates of (x, z) in the triangle's shadow on the floor. */
+            double d = (b[0] - a[0]) * (c[2] - a[2]) - (c[0] - a[0]) * (b[2] - a[2]);
+            if (fabs(d) < 1e-12)
+                continue;
+            double u = ((x - a[0]) * (c[2] - a[2]) - (c[0] - a[0]) * (z - a[2])) / d;
+            double v = ((b[0] - a[0]) * (z - a[2]) - (x - a[0]) * (b[2] - a[2])) / d;
+            if (u < 0 || v < 0 || u + v > 1)
+                continue;
+            top = fmax(top, a[1] + u * (b[1] - a[1]) + v * (c[1] - a[1]));
+        }
+    }
+    return top;
+}
+
+/* A copy of a frame's meshes (the backend reuses its arrays). */
+typedef struct frame_copy {
+    lava_frame frame;
+    lava_mesh *meshes;
+    lava_vertex *vertices;
+    uint32_t *indices;
+} frame_copy;
+
+static void frame_copy_take(frame_copy *c, const lava_frame *f)
+{
+    size_t vertices = 0, indices = 0;
+    for (uint32_t m = 0; m < f->mesh_count; m++) {
+        vertices += f->meshes[m].vertex_count;
+        indices += f->meshes[m].index_count;
+    }
+    c->meshes = realloc(c->meshes, (f->mesh_count + 1) * sizeof *c->meshes);
+    c->vertices = realloc(c->vertices, (vertices + 1) * sizeof *c->vertices);
+    c->indices = realloc(c->indices, (indices + 1) * sizeof *c->indices);
+    assert_true(c->meshes && c->vertices && c->indices);
+    vertices = indices = 0;
+    for (uint32_t m = 0; m < f->mesh_count; m++) {
+        const lava_mesh *me = &f->meshes[m];
+        memcpy(c->vertices + vertices, me->vertices, me->vertex_count * sizeof *me->vertices);
+        memcpy(c->indices + indices, me->indices, me->index_count * sizeof *me->indices);
+        c->meshes[m] = *me;
+        c->meshes[m].vertices = c->vertices + vertices;
+        c->meshes[m].indices = c->indices + indices;
+        vertices += me->vertex_count;
+        indices += me->index_count;
+    }
+    memset(&c->frame, 0, sizeof c->frame);
+    c->frame.meshes = c->meshes;
+    c->frame.mesh_count = f->mesh_count;
+}
+
+/* The most (pixels) any vertex of me, one of f's meshes, stands above the rest of f's wax
+   beneath it. */
+static double stands_out(const lava_frame *f, const lava_mesh *me, const lava_camera *cam)
+{
+    double most = 0.0;
+    for (uint32_t i = 0; i < me->vertex_count; i++) {
+        const float *v = me->vertices[i].position;
+        double top = wax_top(f, me->blob_id, v[0], v[2]);
+        if (!(v[1] > top))
+            continue; /* inside or under the wax */
+        float under[3] = {v[0], (float)top, v[2]}, ux, uy, px, py;
+        assert_int_equal(lava_camera_project(cam, v, 600, 900, &px, &py), 0);
+        assert_int_equal(lava_camera_project(cam, under, 600, 900, &ux, &uy), 0);
+        most = fmax(most, hypot(px - ux, py - uy));
+    }
+    return most;
+}
+
+/* How far (pixels of a 600x900 view) a newborn mesh blob stands out of the wax it grows from
+   in its first frame (the height of its vertices above the rest of the wax beneath them), and
+   the most any of its vertices' motion changes from one frame to the next while it grows
+   (|p(t+1) - 2 p(t) + p(t-1)|), and how far a blob melting back stood out in its last frame:
+   over 4 simulated minutes of the default lamp with the mesh backend, all within 2 px. A blob
+   that appeared whole above the pool, or vanished from on it, would jump by its height. */
+static void test_mesh_birth_without_a_jump(void **state)
+{
+    (void)state;
+    lava_session s;
+    lava_camera cam;
+    lava_demand d;
+    open_lamp("mesh", &s, &cam, &d);
+    enum { MAX_IDS = 1024, MAX_VERTICES = 4096 };
+    uint32_t known[MAX_IDS], known_count = 0, growing = UINT32_MAX, grown_frames = 0;
+    static float last[MAX_VERTICES][2], before[MAX_VERTICES][2];
+    uint32_t last_count = 0;
+    int planar = 0, births = 0, melts = 0;
+    double pop_max = 0.0, jump_max = 0.0, vanish_max = 0.0;
+    frame_copy prev;
+    memset(&prev, 0, sizeof prev);
+    for (int frame = 1; frame <= 30 * 240; frame++) {
+        for (int i = 0; i < (int)lround(1.0 / 30.0 / LAVA_PHYSICS_STEP); i++)
+            lava_session_step(&s, LAVA_PHYSICS_STEP);
+        lava_session_make_view_frame(&s, &cam, &planar, 600, 900, 30.0, &d, 1.0);
+        const lava_frame *f = &s.frame;
+        for (uint32_t m = 0; m < f->mesh_count; m++) {
+            const lava_mesh *me = &f->meshes[m];
+            uint32_t k = 0;
+            while (k < known_count && known[k] != me->blob_id)
+                k++;
+            if (k < known_count && me->blob_id != growing)
+                continue;
+            assert_true(me->vertex_count <= MAX_VERTICES);
+            float px[MAX_VERTICES][2];
+            for (uint32_t i = 0; i < me->vertex_count; i++)
+                assert_int_equal(lava_camera_project(&cam, me->vertices[i].position, 600, 900,
+                                                     &px[i][0], &px[i][1]), 0);
+            if (k == known_count) {
+                if (known_count < MAX_IDS)
+                    known[known_count++] = me->blob_id;
+                if (frame == 1)
+                    continue; /* the lamp's first wax */
+                births++;
+                pop_max = fmax(pop_max, stands_out(f, me, &cam));
+                growing = me->blob_id;
+                grown_frames = 0;
+            } else if (me->vertex_count == last_count) {
+                /* A jump is a change in how a vertex moves, not the motion itself: a blob
+                   rising at 4 cm/s moves 2.5 px a frame. */
+                for (uint32_t i = 0; i < me->vertex_count && grown_frames > 1; i++)
+                    jump_max = fmax(jump_max, hypot(px[i][0] - 2 * last[i][0] + before[i][0],
+                                                    px[i][1] - 2 * last[i][1] + before[i][1]));
+                memcpy(before, last, me->vertex_count * sizeof px[0]);
+            }
+            memcpy(last, px, me->vertex_count * sizeof px[0]);
+            last_count = me->vertex_count;
+            if (++grown_frames > 90) /* LAVA_MH_GROW_TIME */
+                growing = UINT32_MAX;
+        }
+        /* A blob gone since the last frame melted into the pool: what it showed then. */
+        for (uint32_t m = 0; m < prev.frame.mesh_count; m++) {
+            uint32_t k = 0;
+            while (k < f->mesh_count && f->meshes[k].blob_id != prev.meshes[m].blob_id)
+                k++;
+            if (k == f->mesh_count) {
+                melts++;
+                vanish_max = fmax(vanish_max, stands_out(&prev.frame, &prev.meshes[m], &cam));
+            }
+        }
+        frame_copy_take(&prev, f);
+    }
+    print_message("mesh births %d: stands out of the pool by %.2f px at first; while it grows "
+                  "its vertices' motion changes by %.2f px a frame at most; %d melted back, "
+                  "standing out by %.2f px when they went (600x900)\n", births, pop_max,
+                  jump_max, melts, vanish_max);
+    assert_true(births >= 5);
+    assert_true(pop_max <= 2.0);
+    assert_true(jump_max <= 2.0);
+    assert_true(melts >= 5);
+    assert_true(vanish_max <= 2.0);
+    free(prev.meshes);
+    free(prev.vertices);
+    free(prev.indices);
+    lava_session_close(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -438,6 +671,7 @@ int main(void)
         cmocka_unit_test(test_kept_level_needs_one_pass),
         cmocka_unit_test(test_default_lamp_keeps_its_volume),
         cmocka_unit_test(test_planar_wax_is_round),
+        cmocka_unit_test(test_mesh_birth_without_a_jump),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

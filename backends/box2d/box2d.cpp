@@ -223,6 +223,10 @@ static bool build(lava_sim *s)
     s->points.resize(n);
     s->lines.resize((size_t)n * LAVA_B2_MAX_BONDS / 2 + 1);
     s->start.resize((size_t)n + 1);
+    s->shape_x.resize(n);
+    s->shape_y.resize(n);
+    s->shape_vy.resize(n);
+    s->shape_grounded.resize(n);
 
     // The pool starts as one blob: neighbours closer than the bond reach are bonded (rows
     // are sorted by height, so only a few rows need comparing).

@@ -2,6 +2,50 @@
 // the diagnostic view's bodies coloured by temperature and bonds as lines.
 #include "sim.hpp"
 
+#include <algorithm>
+#include <cmath>
+
+// A free blob's balls moved about its centre as the liquid shapes a moving drop (the report's
+// "Blobs": drawn out rising, squashed falling): Box2D's bodies are rigid circles, so a blob's
+// own outline barely answers its speed, and drawn round it keeps even less of it. Heights from
+// the centre scale by exp(k vy), widths by the inverse square root, so the drawn wax keeps its
+// volume; the centre (what the blob's motion is measured by) stays put.
+static void shape_by_speed(lava_sim *s, const uint32_t *start)
+{
+    const uint32_t count = s->blob_count;
+    float *cx = s->shape_x.data(), *cy = s->shape_y.data(), *vy = s->shape_vy.data();
+    uint8_t *grounded = s->shape_grounded.data();
+    for (uint32_t c = 0; c < count; c++) {
+        cx[c] = cy[c] = vy[c] = 0.0f;
+        grounded[c] = 0;
+    }
+    for (uint32_t i = 0; i < s->n; i++) {
+        uint32_t c = s->blob[i];
+        b2Vec2 p = lava_b2_pos(s, i);
+        cx[c] += p.x;
+        cy[c] += p.y;
+        vy[c] += lava_b2_vel(s, i).y;
+        grounded[c] |= p.y < s->ground;
+    }
+    for (uint32_t c = 0; c < count; c++) {
+        uint32_t first = c ? start[c - 1] : 0, size = start[c] - first;
+        if (grounded[c] || size == 0)
+            continue;
+        float inv = 1.0f / (float)size, v = vy[c] * inv;
+        float sy = expf((float)(v > 0 ? LAVA_B2_SHAPE_RISE : LAVA_B2_SHAPE_FALL) * v);
+        sy = fminf(fmaxf(sy, (float)LAVA_B2_SHAPE_MIN), (float)(1.0 / LAVA_B2_SHAPE_MIN));
+        float sx = 1.0f / sqrtf(sy), x0 = cx[c] * inv, y0 = cy[c] * inv;
+        // Still where a body could be: inside the glass by a body's radius.
+        const float rb = (float)s->radius, top = (float)(s->lamp.bottle.height - s->radius);
+        for (uint32_t k = first; k < start[c]; k++) {
+            lava_ball *b = &s->balls[k];
+            b->y = std::min(std::max(y0 + (b->y - y0) * sy, rb), top);
+            float wall = std::max((float)lava_b2_radius(s, b->y) - rb, 0.0f);
+            b->x = std::min(std::max(x0 + (b->x - x0) * sx, -wall), wall);
+        }
+    }
+}
+
 static void fill_surface(lava_sim *s, lava_frame *frame)
 {
     uint32_t *start = s->start.data(), count = s->blob_count;
@@ -12,6 +56,7 @@ static void fill_surface(lava_sim *s, lava_frame *frame)
         b2Vec2 p = lava_b2_pos(s, i);
         s->balls[start[s->blob[i]]++] = lava_ball{p.x, p.y, 0.0f, support, s->t[i]};
     }
+    shape_by_speed(s, start);
     frame->groups = s->groups.data();
     frame->group_count = count;
 }

@@ -81,6 +81,13 @@ constexpr double LAVA_B2_GLASS_RESTITUTION = 0.1;
 constexpr double LAVA_B2_RESTITUTION_SPEED = 0.1; // cm/s: slower approaches do not bounce
 constexpr double LAVA_B2_MAX_SPEED = 50.0;        // cm/s: faster bodies are slowed to this
 constexpr double LAVA_B2_SUPPORT = LAVA_B2_BALL_SUPPORT; // ball support / body radius
+#ifndef LAVA_B2_SHAPE_RISE
+#define LAVA_B2_SHAPE_RISE 0.04                   // s/cm: a free blob is drawn exp(this vy)
+#endif                                            // times as tall rising ...
+#ifndef LAVA_B2_SHAPE_FALL
+#define LAVA_B2_SHAPE_FALL 0.08                    // ... and falling
+#endif
+constexpr double LAVA_B2_SHAPE_MIN = 0.6;         // drawn heights scale by this to its inverse
 constexpr double LAVA_B2_MAX_WORK = 4.0e6;        // body-steps one step() call may spend
 constexpr int LAVA_B2_WALL_SEGMENTS = 96;         // chain segments per wall
 
@@ -169,6 +176,8 @@ struct lava_sim {
     std::vector<lava_diag_point> points;
     std::vector<lava_diag_line> lines;
     std::vector<uint32_t> start;
+    std::vector<float> shape_x, shape_y, shape_vy; // per blob: sums of centres and speeds
+    std::vector<uint8_t> shape_grounded;           // per blob: touches the bottom
 
     lava_kit_profile profile; // time in each stage since create (step.cpp)
 };

@@ -152,9 +152,12 @@ void lava_mh_blob_heat(lava_sim *s, lava_mh_blob *b, double dt)
     }
     mean /= n;
     double mix = 1.0 - exp(-LAVA_MH_MIX * dt);
+    /* Wax melting into the pool is the pool's: nothing of its own lifts it out, so its anchor
+       takes it under the surface (warmed there, it would float on top to the end). */
+    const int melting = b->state == LAVA_MH_ABSORBING;
     for (uint32_t i = 0; i < n; i++) {
         b->t[i] += (mean - b->t[i]) * mix;
-        b->buoy[i] = blob_buoyancy(b->t[i]);
+        b->buoy[i] = melting ? 0.0 : blob_buoyancy(b->t[i]);
     }
 }
 

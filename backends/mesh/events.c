@@ -101,8 +101,9 @@ static void mm_births(lava_sim *s, double dt)
         if (dx * dx + dz * dz < (rb + r) * (rb + r) && b->bmin[1] < hs + 3.0 * r)
             return;
     }
+    /* The seed starts just under the pool's surface, so nothing appears out of nowhere. */
     double seed_r = r * LAVA_MH_SEED_SCALE;
-    double centre[3] = {ax, hs - 0.4 * seed_r, az};
+    double centre[3] = {ax, hs - seed_r, az};
     lava_mh_blob *b = lava_mh_spawn(s, centre, volume, tc, 1);
     if (!b)
         return;
@@ -117,19 +118,21 @@ void lava_mh_events(lava_sim *s, double dt)
 {
     uint32_t col[4];
     double wt[4];
-    const double seed_fill = pow(LAVA_MH_SEED_SCALE, 3.0);
     for (uint32_t i = 0; i < s->max_blobs; i++) {
         lava_mh_blob *b = &s->blobs[i];
         if (!b->alive)
             continue;
         double old = b->fill;
         if (b->state == LAVA_MH_GROWING) {
+            /* The radius grows evenly (the volume's cube root would swell the seed a tenth
+               of the full radius in its first frame) as the blob rises out of the pool. */
             b->progress = fmin(1.0, b->progress + dt / LAVA_MH_GROW_TIME);
-            b->fill = seed_fill + (1.0 - seed_fill) * b->progress;
+            double share = LAVA_MH_SEED_SCALE + (1.0 - LAVA_MH_SEED_SCALE) * b->progress;
+            b->fill = share * share * share;
             s->pool.volume_target -= (b->fill - old) * b->volume_full;
             double r = lava_mh_blob_radius(s, b);
             double hs = lava_mh_pool_height(s, b->anchor[0], b->anchor[2], col, wt);
-            b->anchor[1] = hs + r * (-0.4 + 1.6 * b->progress);
+            b->anchor[1] = hs + r * (-1.0 + 2.2 * b->progress);
             lava_mh_pool_drain(s, b->anchor[0], b->anchor[2], b->radius_full,
                                  LAVA_MH_POOL_DRAIN, dt);
             if (b->progress >= 1.0) {
@@ -157,9 +160,12 @@ void lava_mh_events(lava_sim *s, double dt)
                 s->absorptions++;
             }
         } else {
+            /* Melting back as it grew: the radius shrinks evenly and the blob sinks under
+               the pool's surface, so what is left when it goes is out of sight. */
             b->progress = fmin(1.0, b->progress + dt / LAVA_MH_ABSORB_TIME);
-            b->fill = b->fill_start * (1.0 - b->progress);
-            if (b->fill <= 0.01 * b->fill_start || b->progress >= 1.0) {
+            double share = 1.0 - (1.0 - LAVA_MH_SEED_SCALE) * b->progress;
+            b->fill = b->fill_start * share * share * share;
+            if (b->progress >= 1.0) {
                 s->pool.volume_target += old * b->volume_full;
                 b->alive = 0;
                 continue;
@@ -168,7 +174,7 @@ void lava_mh_events(lava_sim *s, double dt)
             double r = lava_mh_blob_radius(s, b);
             double hs = lava_mh_pool_height(s, b->centre[0], b->centre[2], col, wt);
             b->anchor[0] = b->centre[0];
-            b->anchor[1] = hs + r * (0.9 - 1.4 * b->progress);
+            b->anchor[1] = hs + r * (0.9 - 1.9 * b->progress);
             b->anchor[2] = b->centre[2];
         }
         b->pool_touch = 0;

@@ -27,6 +27,7 @@
 #define LOOK_MIN_TRIANGLES 50       /* smaller pieces are too faceted for a shape */
 #define POOL_REACH 2.0              /* cm: a piece reaching this near the bottle's bottom is
                                        the pool (or lies in it), not a free blob */
+#define GLASS_REACH 0.05            /* cm: a vertex this near the glass is pressed on it */
 #define CONTACT_MAX_SAMPLES 2048    /* per run and pooled: 4 runs of 600 s take 408 */
 #define CONV_MAX_POINTS 65536       /* diagnostic points kept per convergence run */
 #define CONV_HORIZON 1.0            /* simulated seconds from the shared initial state */
@@ -61,6 +62,7 @@ typedef struct longrun_job {
        deepest contact. */
     double volume_worst, volume_blob_samples;
     double smooth_sum, smooth_weight, aspect_sum[2], aspect_weight[2];
+    double pool_over_half;     /* samples whose pool holds over half the wax */
     uint32_t contacts;
     float contact[CONTACT_MAX_SAMPLES];
     uint64_t outside, non_finite;
@@ -131,6 +133,7 @@ typedef struct blob_sample {
     uint32_t id;
     double y, mass;
     double x, z;    /* the rest of its centroid, to find its surface */
+    double low;     /* its lowest ball centre or vertex, cm */
     double vy;      /* cm/s since the last sample; NAN: not followed (or the pool) */
 } blob_sample;
 
@@ -151,15 +154,16 @@ static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max,
         const lava_metaball_group *gr = &f->groups[g];
         if (!gr->ball_count)
             continue;
-        double sx = 0, sy = 0, sz = 0;
+        double sx = 0, sy = 0, sz = 0, low = INFINITY;
         for (uint32_t i = 0; i < gr->ball_count; i++) {
+            low = fmin(low, gr->balls[i].y);
             sx += gr->balls[i].x;
             sy += gr->balls[i].y;
             sz += gr->balls[i].z;
             hist_add(height, gr->balls[i].y, 1.0 / balls);
         }
         out[n++] = (blob_sample){gr->blob_id, sy / gr->ball_count, gr->ball_count / balls,
-                                 sx / gr->ball_count, sz / gr->ball_count, NAN};
+                                 sx / gr->ball_count, sz / gr->ball_count, low, NAN};
     }
     double total = 0;
     for (uint32_t m = 0; m < f->mesh_count; m++)
@@ -172,9 +176,12 @@ static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max,
         if (!me->vertex_count || !(v > 0))
             continue;
         /* Each vertex stands for an equal share of its blob's volume. */
-        for (uint32_t i = 0; i < me->vertex_count; i++)
+        double low = INFINITY;
+        for (uint32_t i = 0; i < me->vertex_count; i++) {
+            low = fmin(low, me->vertices[i].position[1]);
             hist_add(height, me->vertices[i].position[1], v / total / me->vertex_count);
-        out[n++] = (blob_sample){me->blob_id, c[1], v / total, c[0], c[2], NAN};
+        }
+        out[n++] = (blob_sample){me->blob_id, c[1], v / total, c[0], c[2], low, NAN};
     }
     return n;
 }
@@ -317,6 +324,10 @@ static uint32_t longrun_speeds(const bench_config *c, longrun_state *r, const la
     for (uint32_t i = 1; i < n; i++)
         if (cur[i].mass > cur[pool].mass)
             pool = i;
+    /* It covers the bulb as one mass when it lies on the bottom and holds most of the wax
+       (lumps side by side on the bottom are blobs of their own, and none holds half). */
+    if (n && cur[pool].low < POOL_REACH && cur[pool].mass > 0.5)
+        j->pool_over_half++;
     if (n)
         cur[pool].id = UINT32_MAX;
     qsort(cur, n, sizeof *cur, by_id);
@@ -394,7 +405,26 @@ static const blob_sample *blob_near(const longrun_state *r, const double c[3], d
     return best;
 }
 
-/* One free piece's smoothness and aspect into the run's sums, by its moment ellipsoid. */
+/* Does any vertex of the piece lie on the glass (within GLASS_REACH), where the program
+   presses the wax flat? */
+static int piece_on_glass(const longrun_state *r, uint32_t piece, uint32_t index_count)
+{
+    const lava_geometry *g = &r->geo;
+    const lava_bottle *bottle = &r->s.theme.bottle;
+    for (uint32_t t = 0; t + 2 < index_count; t += 3) {
+        if (r->triangle_piece[t / 3] != piece)
+            continue;
+        for (int c = 0; c < 3; c++) {
+            const float *v = g->vertices[g->indices[t + c]].position;
+            if (lava_bottle_radius(bottle, v[1]) - hypot(v[0], v[2]) < GLASS_REACH)
+                return 1;
+        }
+    }
+    return 0;
+}
+
+/* One free piece's smoothness (unless it lies on the glass: flattened there, it is no
+   ellipsoid, and no rougher) and aspect into the run's sums, by its moment ellipsoid. */
 static void look_piece(longrun_state *r, uint32_t piece, uint32_t index_count)
 {
     longrun_job *j = r->j;
@@ -405,8 +435,10 @@ static void look_piece(longrun_state *r, uint32_t piece, uint32_t index_count)
         return;
     if (!(sh.mean_radius > 0.0) || !(sh.width > 0.0))
         return;
-    j->smooth_sum += sh.volume * sh.rms / sh.mean_radius;
-    j->smooth_weight += sh.volume;
+    if (!piece_on_glass(r, piece, index_count)) {
+        j->smooth_sum += sh.volume * sh.rms / sh.mean_radius;
+        j->smooth_weight += sh.volume;
+    }
     /* Rising or falling by the speed of the blob it was drawn from. */
     const blob_sample *b = blob_near(r, sh.centre, sh.mean_radius);
     if (!b || !isfinite(b->vy))
@@ -776,6 +808,7 @@ static void merge_runs(longrun_job *into, const longrun_job *const *runs, int co
                                      : r->volume_worst;
         into->volume_blob_samples += r->volume_blob_samples;
         into->smooth_sum += r->smooth_sum;
+        into->pool_over_half += r->pool_over_half;
         into->smooth_weight += r->smooth_weight;
         for (int k = 0; k < 2; k++) {
             into->aspect_sum[k] += r->aspect_sum[k];
@@ -804,6 +837,7 @@ static void fill_looks(bench_accuracy *a, const longrun_job *j)
     a->smoothness = j->smooth_weight > 0 ? j->smooth_sum / j->smooth_weight : NAN;
     a->aspect_rise = j->aspect_weight[0] > 0 ? j->aspect_sum[0] / j->aspect_weight[0] : NAN;
     a->aspect_fall = j->aspect_weight[1] > 0 ? j->aspect_sum[1] / j->aspect_weight[1] : NAN;
+    a->pool_cover = j->samples > 0 ? j->pool_over_half / j->samples : NAN;
     a->contact_max = a->contact_median = NAN;
     if (!j->contacts)
         return;

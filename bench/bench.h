@@ -131,6 +131,8 @@ typedef struct bench_accuracy {
     double smoothness;        /* free blobs' RMS from their moment ellipsoids over their mean
                                  radii (a 2D backend's: of their outlines), volume-weighted */
     double aspect_rise, aspect_fall;      /* free blobs' height / width, volume-weighted */
+    double pool_cover;        /* share of the samples whose pool (the largest blob, on the
+                                 bottom) holds over half the wax */
     double contact_max, contact_median;   /* each sample's deepest interpenetration of two
                                              blobs, over the samples, cm */
     uint64_t outside_glass, non_finite;

@@ -121,6 +121,7 @@ static const quality_column accuracy_columns[] = {
     ACCURACY_COLUMN("aspect_rise", aspect_rise),    ACCURACY_COLUMN("aspect_fall", aspect_fall),
     ACCURACY_COLUMN("contact_max_cm", contact_max),
     ACCURACY_COLUMN("contact_median_cm", contact_median),
+    ACCURACY_COLUMN("pool_cover", pool_cover),
 };
 #undef ACCURACY_COLUMN
 

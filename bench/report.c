@@ -108,6 +108,7 @@ static const char *figure(char *buf, size_t size, const char *fmt, double v, dou
    in %, the aspects rising and falling, the contact's max and median in cm. */
 typedef struct looks_text {
     char volume[16], smooth[16], rise[16], fall[16], contact_max[16], contact_median[16];
+    char pool[16];
 } looks_text;
 
 static void looks(const bench_accuracy *a, looks_text *t)
@@ -118,6 +119,7 @@ static void looks(const bench_accuracy *a, looks_text *t)
     figure(t->fall, sizeof t->fall, "%.2f", a->aspect_fall, 1);
     figure(t->contact_max, sizeof t->contact_max, "%.2f", a->contact_max, 1);
     figure(t->contact_median, sizeof t->contact_median, "%.2f", a->contact_median, 1);
+    figure(t->pool, sizeof t->pool, "%.0f%%", a->pool_cover, 100);
 }
 
 /* The generated markdown: the quality table, the pick, convergence and surface error. */
@@ -132,9 +134,9 @@ static void write_markdown(FILE *md, const char names[][64], int n,
     fprintf(md, "| backend | level | physics ms/sim s | surface ms/frame | cost ms/sim s | "
                 "x ultra | frame CPU ms | peak MB | height W1 | blobs | rise W1 | fall W1 | "
                 "long-run error | wax volume | outside, non-finite | worst blob volume | "
-                "smoothness | aspect rising, falling | contact max, median cm |\n");
+                "smoothness | aspect rising, falling | contact max, median cm | pool over half |\n");
     fprintf(md, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
-                "---:|---:|---:|\n");
+                "---:|---:|---:|---:|\n");
     for (int b = 0; b < n; b++)
         for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
             const bench_level_cost *r = &cost[b][q];
@@ -146,7 +148,7 @@ static void write_markdown(FILE *md, const char names[][64], int n,
             looks(a, &t);
             fprintf(md, "| %s | %s%s | %.1f | %.2f | %.1f | 1/%.1f | %.1f | %.0f | %.1f%% | "
                         "%.1f (%.1f%%) | %.1f%% | %.1f%% | **%.1f%%** | %s | %llu, %llu | %s | "
-                        "%s | %s, %s | %s, %s |\n",
+                        "%s | %s, %s | %s, %s | %s |\n",
                     names[b], lava_cli_quality_name((lava_quality)q),
                     q == (int)bench_default_level(names[b]) ? " (default)" : "",
                     r->physics_ms_per_sim_s,
@@ -155,7 +157,7 @@ static void write_markdown(FILE *md, const char names[][64], int n,
                     100 * a->err_blobs, 100 * a->err_rise, 100 * a->err_fall,
                     100 * a->err_longrun, volume, (unsigned long long)a->outside_glass,
                     (unsigned long long)a->non_finite, t.volume, t.smooth, t.rise, t.fall,
-                    t.contact_max, t.contact_median);
+                    t.contact_max, t.contact_median, t.pool);
         }
     /* The pooled comparison's spread against one run's: sqrt(1/N + 1/U) against sqrt(2). */
     fprintf(md, "\nThe default level's row pools %d runs (seeds %d to %d), ultra's two (seeds %d "
@@ -266,10 +268,12 @@ static void write_quality_row(FILE *f, const char *backend, const char *level,
                         a->w1_fall, a->err_fall, a->err_longrun, a->volume_ratio,
                         (double)a->outside_glass, (double)a->non_finite, a->cpu_s,
                         a->long_run, a->samples, a->volume_worst, a->smoothness,
-                        a->aspect_rise, a->aspect_fall, a->contact_max, a->contact_median};
+                        a->aspect_rise, a->aspect_fall, a->contact_max, a->contact_median,
+                        a->pool_cover};
     const char *fmt[] = {"%.4f", "%.4f", "%.5f", "%.3f", "%.5f", "%.4f", "%.4f", "%.5f",
                          "%.4f", "%.4f", "%.5f", "%.5f", "%.4f", "%.0f", "%.0f", "%.1f",
-                         "%.0f", "%.0f", "%.5f", "%.5f", "%.4f", "%.4f", "%.4f", "%.4f"};
+                         "%.0f", "%.0f", "%.5f", "%.5f", "%.4f", "%.4f", "%.4f", "%.4f",
+                         "%.4f"};
     for (size_t i = 0; i < sizeof v / sizeof v[0]; i++)
         num(f, l, fmt[i], v[i]);
     fputc('\n', f);
@@ -333,7 +337,7 @@ static void print_quality(const bench_config *c, const char names[][64], int n,
                    "w1_rise_cm_s,err_rise,mean_fall_cm_s,w1_fall_cm_s,err_fall,err_longrun,"
                    "volume_ratio,outside_glass,non_finite,long_cpu_s,long_run_s,samples,"
                    "volume_worst,smoothness,aspect_rise,aspect_fall,contact_max_cm,"
-                   "contact_median_cm\n");
+                   "contact_median_cm,pool_cover\n");
     printf("\nquality levels: cost, and long-run statistics against ultra over %.0f simulated "
            "s\n  %-10s %-7s %12s %10s %9s %8s %8s %8s %8s %9s %8s %s\n", c->long_run, "backend",
            "level", "cost ms/s", "x ultra", "frame ms", "height", "blobs", "rise", "fall",
@@ -364,19 +368,20 @@ static void print_quality(const bench_config *c, const char names[][64], int n,
            "the mean count;\n   long-run: the largest of the four; volume: enclosed surface "
            "/ wax volume; invariants: outside glass, non-finite)\n");
     printf("\nhow the wax looks, drawn at the volume samples\n  %-10s %-7s %12s %10s %13s "
-           "%13s %12s %15s\n", "backend", "level", "worst blob", "smooth", "aspect rising",
-           "aspect falling", "contact max", "contact median");
+           "%13s %12s %15s %10s\n", "backend", "level", "worst blob", "smooth", "aspect rising",
+           "aspect falling", "contact max", "contact median", "pool");
     for (int b = 0; b < n; b++)
         for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
             looks_text t;
             looks(&acc[b][q], &t);
-            printf("  %-10s %-7s %12s %10s %13s %13s %9s cm %12s cm\n", names[b],
+            printf("  %-10s %-7s %12s %10s %13s %13s %9s cm %12s cm %10s\n", names[b],
                    lava_cli_quality_name((lava_quality)q), t.volume, t.smooth, t.rise, t.fall,
-                   t.contact_max, t.contact_median);
+                   t.contact_max, t.contact_median, t.pool);
         }
     printf("  (worst blob: largest |enclosed / wax - 1| of one blob; smooth: RMS from the "
            "moment ellipsoid over the mean radius;\n   aspect: height / width; free blobs "
-           "only, volume-weighted; contact: each sample's deepest interpenetration)\n");
+           "only, volume-weighted; contact: each sample's deepest interpenetration;\n   pool: "
+           "share of the samples whose pool, on the bottom, holds over half the wax)\n");
     printf("\neach backend's default against the goal: within %.0f%% of ultra's long-run "
            "statistics at no more than 1/%.0f of its cost\n", 100 * LONGRUN_GOAL, COST_GOAL);
     for (int b = 0; b < n; b++) {

@@ -34,14 +34,16 @@ void lava_paths_add(lava_path_list *list, const char *dir)
     size_t n = strlen(dir);
     while (n > 1 && dir[n - 1] == '/')
         n--;
-    if (n >= sizeof list->dirs[0])
+    if (n >= LAVA_PATH_MAX || n >= sizeof list->text - list->used)
         return;
     for (int i = 0; i < list->count; i++)
         if (strlen(list->dirs[i]) == n && strncmp(list->dirs[i], dir, n) == 0)
             return;
-    memcpy(list->dirs[list->count], dir, n);
-    list->dirs[list->count][n] = '\0';
-    list->count++;
+    char *copy = list->text + list->used;
+    memcpy(copy, dir, n);
+    copy[n] = '\0';
+    list->used += n + 1;
+    list->dirs[list->count++] = copy;
 }
 
 static void add_joined(lava_path_list *list, const char *a, const char *b)
@@ -151,6 +153,7 @@ int lava_paths_in_build_tree(void)
 void lava_paths_themes(lava_path_list *list)
 {
     list->count = 0;
+    list->used = 0;
     const char *config = getenv("XDG_CONFIG_HOME");
     const char *home = getenv("HOME");
     if (config && config[0] == '/')
@@ -169,6 +172,7 @@ void lava_paths_themes(lava_path_list *list)
 void lava_paths_backends(lava_path_list *list, const char *extra)
 {
     list->count = 0;
+    list->used = 0;
     if (extra)
         lava_paths_add(list, extra);
     add_each(list, getenv("LAVALAMP_BACKEND_PATH"), "");
@@ -180,6 +184,7 @@ void lava_paths_backends(lava_path_list *list, const char *extra)
 void lava_paths_video(lava_path_list *list)
 {
     list->count = 0;
+    list->used = 0;
     /* The build tree first: a developer's fresh modules must win over an older install. */
     if (lava_paths_in_build_tree())
         add_joined(list, LAVA_BUILD_DIR, "/video");

@@ -5,11 +5,17 @@
 
 #include <stddef.h>
 
-#define LAVA_PATHS_MAX 16
+/* Room for far more directories than any system names: a 16-entry $XDG_DATA_DIRS is ordinary
+   on NixOS and Guix. */
+#define LAVA_PATHS_MAX 512
+#define LAVA_PATHS_TEXT 65536
+#define LAVA_PATH_MAX 4096 /* bytes of one directory's name */
 
 typedef struct lava_path_list {
-    char dirs[LAVA_PATHS_MAX][4096];
+    const char *dirs[LAVA_PATHS_MAX]; /* each a string in text */
     int count;
+    size_t used;                      /* bytes of text taken */
+    char text[LAVA_PATHS_TEXT];
 } lava_path_list;
 
 /* Theme directories in search order: $XDG_CONFIG_HOME/lavalamp/themes (default
@@ -27,7 +33,8 @@ void lava_paths_video(lava_path_list *list);
 /* 1 if the running program is the one in the build tree. */
 int lava_paths_in_build_tree(void);
 
-/* Appends dir to list if it is absolute, not yet there and there is room. */
+/* Appends dir to list if it is absolute and not yet there (and, past LAVA_PATHS_MAX entries or
+   LAVA_PATHS_TEXT bytes, there is room). */
 void lava_paths_add(lava_path_list *list, const char *dir);
 
 #endif

@@ -882,6 +882,46 @@ static void mkdir_p(const char *path)
     mkdir(buf, 0700);
 }
 
+/* A long $XDG_DATA_DIRS, as NixOS and Guix set it (dozens of entries): a theme in its last
+   directory is found, and the not-found message names every directory. */
+static void test_many_data_dirs(void **state)
+{
+    (void)state;
+    char data[1024], themes[1100], path[4096], err[8192];
+    snprintf(data, sizeof data, "%s/far", xdg_home);
+    snprintf(themes, sizeof themes, "%s/lavalamp/themes", data);
+    mkdir_p(themes);
+    snprintf(path, sizeof path, "%s/far-away.cfg", themes);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs("name = \"far-away\";\nbottle = { height = 30.0; radius = [ 4.5 ]; };\n", f);
+    fclose(f);
+    static char dirs[40 * 1100];
+    size_t n = 0;
+    for (int i = 0; i < 39; i++)
+        n += (size_t)snprintf(dirs + n, sizeof dirs - n, "%s/nix-%02d:", xdg_home, i);
+    snprintf(dirs + n, sizeof dirs - n, "%s", data);
+    const char *was = getenv("XDG_DATA_DIRS");
+    char kept[600];
+    snprintf(kept, sizeof kept, "%s", was ? was : "");
+    setenv("XDG_DATA_DIRS", dirs, 1);
+    char found[4096];
+    int rc = lava_theme_find("far-away", found, sizeof found, err, sizeof err);
+    int missing = lava_theme_find("no-such-theme", found + 2048, 2048, err, sizeof err);
+    setenv("XDG_DATA_DIRS", kept, 1);
+    unlink(path);
+    rmdir(themes);
+    snprintf(themes, sizeof themes, "%s/lavalamp", data);
+    rmdir(themes);
+    rmdir(data);
+    assert_int_equal(rc, 0);
+    assert_string_equal(found, path);
+    assert_int_equal(missing, -1);
+    char last[1100];
+    snprintf(last, sizeof last, "%s/nix-38/lavalamp/themes", xdg_home);
+    assert_non_null(strstr(err, last));
+}
+
 static void remove_user_themes(void)
 {
     char p[1024];
@@ -945,6 +985,7 @@ int main(void)
         cmocka_unit_test(test_volume),
         cmocka_unit_test(test_lamp),
         cmocka_unit_test(test_find_and_list),
+        cmocka_unit_test(test_many_data_dirs),
     };
     int failed = cmocka_run_group_tests(tests, NULL, NULL);
     remove_user_themes();

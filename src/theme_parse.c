@@ -132,8 +132,17 @@ static int get_string(const theme_loader *ld, const config_setting_t *parent, co
     const char *v = config_setting_get_string(s);
     size_t n = v ? strlen(v) : 0;
     if (n >= size)
-        return theme_fail(ld, line_of(s), "%s is too long (%zu characters, at most %zu)", path, n,
+        return theme_fail(ld, line_of(s), "%s is too long (%zu bytes, at most %zu)", path, n,
                           size - 1);
+    /* Theme strings reach the terminal (--list-themes, messages): an escape sequence there
+       could rewrite what the user sees. */
+    for (size_t i = 0; i < n; i++) {
+        unsigned char c = (unsigned char)v[i];
+        if (c < 0x20 || c == 0x7f)
+            return theme_fail(ld, line_of(s),
+                              "%s has a control character (byte 0x%02x at %zu): only printable "
+                              "text", path, c, i + 1);
+    }
     memcpy(out, v ? v : "", n + 1);
     return 1;
 }

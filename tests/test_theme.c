@@ -209,7 +209,7 @@ static void test_fixture_errors(void **state)
         { "bad-missing-name.cfg", 1, "missing required key 'name'" },
         { "bad-include.cfg", 4, "@include is not allowed" },
         { "bad-sections.cfg", 21, "too many sections (17, at most 16)" },
-        { "bad-long-string.cfg", 3, "name is too long (75 characters, at most 63)" },
+        { "bad-long-string.cfg", 3, "name is too long (75 bytes, at most 63)" },
         { "bad-section-radius.cfg", 6, "base[2].top must be between 0 and" },
         { "bad-parameter.cfg", 7, "parameters.particles.bond_strength must be a number" },
         { "bad-big-integer.cfg", 5, "4294967301 is too large" },
@@ -367,7 +367,7 @@ static void test_errors_in_text(void **state)
     name[LAVA_NAME_MAX] = '\0';
     snprintf(text, sizeof text, "bottle = { height = 20.0; radius = [4.0]; };\nname = \"%s\";\n",
              name);
-    load_fails(text, 2, "name is too long (64 characters, at most 63)");
+    load_fails(text, 2, "name is too long (64 bytes, at most 63)");
     name[LAVA_NAME_MAX - 1] = '\0';
     snprintf(text, sizeof text, "bottle = { height = 20.0; radius = [4.0]; };\nname = \"%s\";\n",
              name);
@@ -378,7 +378,14 @@ static void test_errors_in_text(void **state)
     memset(desc, 'd', 299);
     desc[299] = '\0';
     snprintf(text, sizeof text, "%s\n\ndescription = \"%s\";\n", minimal, desc);
-    load_fails(text, 5, "description is too long (299 characters, at most 255)");
+    load_fails(text, 5, "description is too long (299 bytes, at most 255)");
+    /* Theme strings reach the terminal: no escape sequences, no control characters. */
+    snprintf(text, sizeof text, "%s\n\ndescription = \"red \\x1b[2J gone\";\n", minimal);
+    load_fails(text, 5, "description has a control character (byte 0x1b at 5): only "
+                        "printable text");
+    snprintf(text, sizeof text, "bottle = { height = 20.0; radius = [4.0]; };\n"
+                                "name = \"a\\nb\";\n");
+    load_fails(text, 2, "name has a control character (byte 0x0a at 2): only printable text");
     snprintf(text, sizeof text, "%sbackend = \"../../tmp/evil\";\n", minimal);
     load_fails(text, 3, "backend must be a backend name");
     snprintf(text, sizeof text, "%sbackend = \"%s\";\n", minimal, name);

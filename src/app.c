@@ -373,6 +373,16 @@ static void finish(lava_app *a)
         lava_app_error("the scene was restarted %lu times after non-finite values", a->restarts);
 }
 
+/* What a listing printed reached its reader: 0, or 1 with a message (a full disk, a closed
+   pipe) so that a script sees the failure. */
+static int stdout_written(const char *program)
+{
+    if (fflush(stdout) == 0 && !ferror(stdout))
+        return 0;
+    fprintf(stderr, "%s: cannot write to standard output: %s\n", program, strerror(errno));
+    return 1;
+}
+
 int lava_app_main(int argc, char **argv)
 {
     const char *program = argc > 0 && argv[0] ? argv[0] : "lavalamp";
@@ -391,11 +401,11 @@ int lava_app_main(int argc, char **argv)
     }
     if (opt.show_help) {
         lava_cli_help(stdout, program);
-        return 0;
+        return stdout_written(program);
     }
     if (opt.show_version) {
         printf("lavalamp %s (backend ABI %d.%d)\n", LAVA_VERSION, LAVA_ABI_MAJOR, LAVA_ABI_MINOR);
-        return 0;
+        return stdout_written(program);
     }
     if (opt.list_themes) {
         int n = lava_theme_list(print_theme, NULL);
@@ -403,10 +413,12 @@ int lava_app_main(int argc, char **argv)
             lava_app_error("no themes found");
             return 1;
         }
-        return 0;
+        return stdout_written(program);
     }
-    if (opt.list_backends)
-        return list_backends(&opt);
+    if (opt.list_backends) {
+        int status = list_backends(&opt);
+        return stdout_written(program) ? 1 : status;
+    }
 
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);

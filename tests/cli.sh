@@ -37,6 +37,15 @@ for file in themes/*.cfg; do
         || { cat "$tmp/themes"; fail "--list-themes misses $file"; }
 done
 
+# A listing that cannot be written (a full disk) fails, and says so.
+if [ -w /dev/full ]; then
+    for option in --help --version --list-themes --list-backends; do
+        "$lavalamp" $option >/dev/full 2>"$tmp/err" && fail "$option to a full disk exited 0"
+        grep -qF "cannot write to standard output" "$tmp/err" \
+            || { cat "$tmp/err"; fail "$option to a full disk did not say why"; }
+    done
+fi
+
 # A broken theme: FILE:LINE and a non-zero exit.
 printf 'name = "broken";\nbottle = {\n  height = 28.0;\n  radius = [ 4.0 ;\n};\n' >"$tmp/broken.cfg"
 expect 1 "$tmp/broken.cfg:4:" -- "$lavalamp" --headless --theme "$tmp/broken.cfg" --output "$tmp/x.png"

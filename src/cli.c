@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 #include "lavalamp/error.h"
 
@@ -426,11 +427,15 @@ static int lava_cli_lamp(struct lava_cli_state *st, const lava_cli_option *o, co
         break;
     case OPT_BACKEND:
         return lava_cli_backend_name(st, arg);
-    case OPT_BACKEND_DIR:
+    case OPT_BACKEND_DIR: {
         if (!realpath(arg, opt->backend_dir_buf))
             return lava_fail(err, n, "--backend-dir %s: %s", arg, strerror(errno));
+        struct stat where;
+        if (stat(opt->backend_dir_buf, &where) != 0 || !S_ISDIR(where.st_mode))
+            return lava_fail(err, n, "--backend-dir %s: not a directory", arg);
         opt->backend_dir = opt->backend_dir_buf;
         break;
+    }
     case OPT_SET: {
         const char *eq = strchr(arg, '=');
         char origin[80];

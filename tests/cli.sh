@@ -68,6 +68,10 @@ expect 0 "--count 100000: bodies takes 1..1000, using 1000" -- \
     "$lavalamp" --headless --backend box2d --count 100000 --size 64x96 --output "$tmp/x.png"
 expect 0 "balls" -- "$lavalamp" --list-backends --backend-dir "$fixtures"
 grep -q "1\.\.64" "$tmp/out" || fail "--list-backends does not show the range"
+# A file is no backend directory: said at once, not searched in silence.
+: >"$tmp/not-a-dir"
+expect 2 "--backend-dir $tmp/not-a-dir: not a directory" -- \
+    "$lavalamp" --list-backends --backend-dir "$tmp/not-a-dir"
 
 # Output into a directory that does not exist: a message, status 1, nothing written.
 expect 1 "$tmp/missing/dir" -- "$lavalamp" --headless --backend good --backend-dir "$fixtures" \

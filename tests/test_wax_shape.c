@@ -279,6 +279,15 @@ static void open_lamp(const char *backend, lava_session *s, lava_camera *cam, la
     d->wants = LAVA_WANT_SURFACE;
 }
 
+/* One frame of the 600x900 view at 30 fps, as the program makes it: 1/30 s simulated, then the
+   frame (*planar: the view's memory of facing a planar lamp). */
+static void next_frame(lava_session *s, lava_camera *cam, int *planar, lava_demand *d)
+{
+    for (int i = 0; i < (int)lround(1.0 / 30.0 / LAVA_PHYSICS_STEP); i++)
+        lava_session_step(s, LAVA_PHYSICS_STEP);
+    lava_session_make_view_frame(s, cam, planar, 600, 900, 30.0, d, 1.0);
+}
+
 /* The default lamp, as the program makes its frames: after 20 simulated seconds every blob
    is drawn at its wax's volume, and so is the whole lamp. */
 static void test_default_lamp_keeps_its_volume(void **state)
@@ -293,9 +302,7 @@ static void test_default_lamp_keeps_its_volume(void **state)
     memset(&g, 0, sizeof g);
     int planar = 0;
     for (int frame = 1; frame <= 600; frame++) {
-        for (int i = 0; i < (int)lround(1.0 / 30.0 / LAVA_PHYSICS_STEP); i++)
-            lava_session_step(&s, LAVA_PHYSICS_STEP);
-        lava_session_make_view_frame(&s, &cam, &planar, 600, 900, 30.0, &d, 1.0);
+        next_frame(&s, &cam, &planar, &d);
     }
     lava_surface_options so;
     lava_surface_report rep;
@@ -416,9 +423,7 @@ static void test_planar_wax_is_round(void **state)
     uint32_t n_before = 0, n_now = 0;
     const double speed_dt = 0.5;
     for (int frame = 1; frame <= 30 * 120; frame++) {
-        for (int i = 0; i < (int)lround(1.0 / 30.0 / LAVA_PHYSICS_STEP); i++)
-            lava_session_step(&s, LAVA_PHYSICS_STEP);
-        lava_session_make_view_frame(&s, &cam, &planar, 600, 900, 30.0, &d, 1.0);
+        next_frame(&s, &cam, &planar, &d);
         if (frame % 150 == 150 - (int)lround(30.0 * speed_dt))
             n_before = group_centres(&s.frame, before, MAX_GROUPS);
         if (frame % 150 != 0)
@@ -597,9 +602,7 @@ static void test_mesh_birth_without_a_jump(void **state)
     frame_copy prev;
     memset(&prev, 0, sizeof prev);
     for (int frame = 1; frame <= 30 * 240; frame++) {
-        for (int i = 0; i < (int)lround(1.0 / 30.0 / LAVA_PHYSICS_STEP); i++)
-            lava_session_step(&s, LAVA_PHYSICS_STEP);
-        lava_session_make_view_frame(&s, &cam, &planar, 600, 900, 30.0, &d, 1.0);
+        next_frame(&s, &cam, &planar, &d);
         const lava_frame *f = &s.frame;
         for (uint32_t m = 0; m < f->mesh_count; m++) {
             const lava_mesh *me = &f->meshes[m];

@@ -158,10 +158,10 @@ $(B)/obj/tests/support/%.o: tests/support/%.c
 # not the code under test.
 XTOOL := $(B)/tests/support/xtool
 test: $(XTOOL)
-$(XTOOL): tests/support/xtool.c src/image.c src/image.h
+$(XTOOL): tests/support/xtool.c src/image.c src/image.h src/files.c src/files.h
 	@mkdir -p $(@D)
 	$(CC) $(WARN_C) $(CFLAGS) $(CPPFLAGS_ALL) $(call pc_cflags,libpng x11) tests/support/xtool.c \
-		src/image.c -o $@ $(call pc_libs,libpng x11)
+		src/image.c src/files.c -o $@ $(call pc_libs,libpng x11)
 
 $(B)/obj/tests/fixtures/%.o: tests/fixtures/%.c
 	@mkdir -p $(@D)
@@ -281,6 +281,7 @@ FUZZ_CC      ?= clang
 FUZZ_SECONDS ?= 90
 FUZZ_B       := build/fuzz
 FUZZ_NAMES   := theme cli
+FUZZ_RUNS    := theme theme_large cli   # theme_large: fuzz_theme on inputs up to 1 MiB
 FUZZ_SAN     := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
 FUZZ_PROGS   := $(FUZZ_NAMES:%=$(FUZZ_B)/fuzz_%)
 # The regression test runs the same entry points, built with gcc like every other test.
@@ -292,7 +293,7 @@ fuzz-deps:
 
 fuzz: fuzz-deps
 	@$(MAKE) --no-print-directory fuzz-build
-	@FUZZ_B=$(FUZZ_B) FUZZ_SECONDS=$(FUZZ_SECONDS) sh tests/fuzz/run.sh run $(FUZZ_NAMES)
+	@FUZZ_B=$(FUZZ_B) FUZZ_SECONDS=$(FUZZ_SECONDS) sh tests/fuzz/run.sh run $(FUZZ_RUNS)
 
 fuzz-merge: fuzz-deps
 	@$(MAKE) --no-print-directory fuzz-build
@@ -306,7 +307,8 @@ $(FUZZ_B)/obj/%.o: %.c
 		$(CPPFLAGS_ALL) $(PATH_DEFS) $(call pc_cflags,libconfig) -c $< -o $@
 
 $(FUZZ_B)/fuzz_theme: $(FUZZ_B)/obj/tests/fuzz/fuzz_theme.o \
-		$(patsubst %.c,$(FUZZ_B)/obj/%.o,$(wildcard src/theme*.c)) $(FUZZ_B)/obj/src/paths.o
+		$(patsubst %.c,$(FUZZ_B)/obj/%.o,$(wildcard src/theme*.c)) $(FUZZ_B)/obj/src/paths.o \
+		$(FUZZ_B)/obj/src/files.o
 	$(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer $^ -o $@ $(call pc_libs,libconfig) -ldl -lm
 
 $(FUZZ_B)/fuzz_cli: $(FUZZ_B)/obj/tests/fuzz/fuzz_cli.o $(FUZZ_B)/obj/src/cli.o

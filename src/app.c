@@ -2,6 +2,10 @@
    started (window, fullscreen saver, desk widget, someone else's window, or headless), the
    main loop (app_loop.c) run, and everything closed. */
 #include "app_private.h"
+#include "files.h"
+
+#include <fcntl.h>
+#include <unistd.h>
 
 atomic_int lava_app_quit_signal;
 
@@ -132,9 +136,20 @@ static int open_video(lava_app *a, const char *name, const lava_video_config *co
     char why[8192] = "";
     size_t used = 0;
     for (int i = 0; i < dirs.count; i++) {
-        char path[4096 + 64];
+        char path[4096 + 64], real[4096 + 64], refused[4096 + 256];
         snprintf(path, sizeof path, "%s/%s.so", dirs.dirs[i], name);
-        void *h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+        if (access(path, F_OK) != 0) {
+            used += (size_t)snprintf(why + used, used < sizeof why ? sizeof why - used : 0,
+                                     "\n  %s (absent)", path);
+            continue;
+        }
+        /* The same trust as a backend's: this code runs as the user. */
+        if (lava_plugin_trust(path, real, sizeof real, refused, sizeof refused) != 0) {
+            used += (size_t)snprintf(why + used, used < sizeof why ? sizeof why - used : 0,
+                                     "\n  %s", refused);
+            continue;
+        }
+        void *h = dlopen(real, RTLD_NOW | RTLD_LOCAL);
         if (!h) {
             const char *e = dlerror();
             used += (size_t)snprintf(why + used, used < sizeof why ? sizeof why - used : 0,
@@ -168,7 +183,7 @@ static int open_video(lava_app *a, const char *name, const lava_video_config *co
         a->video = v;
         return 0;
     }
-    lava_app_error("video module '%s' not found:%s", name, why);
+    lava_app_error("video module '%s' not found or refused; searched:%s", name, why);
     return -1;
 }
 
@@ -275,15 +290,34 @@ static int start(lava_app *a)
         return 1;
     }
     if (o->stats) {
-        a->stats = fopen(o->stats, "w");
-        if (!a->stats) {
-            lava_app_error("--stats %s: %s", o->stats, strerror(errno));
+        if (strcmp(o->stats, "-") == 0) {
+            a->stats = stdout;
+        } else if (lava_file_same(o->stats, a->s.theme.path)) {
+            lava_app_error("--stats %s: that is the theme being shown; not overwritten",
+                           o->stats);
             return 1;
+        } else {
+            char why[4096 + 256];
+            a->stats = lava_file_open_log(o->stats, why, sizeof why);
+            if (!a->stats) {
+                lava_app_error("--stats: %s", why);
+                return 1;
+            }
         }
         /* Whole lines only, even if the process is cut short (a lost X server ends it
            without flushing); and a soak can follow the file as it grows. */
         setvbuf(a->stats, NULL, _IOLBF, 0);
         lava_app_write_stats_header(a->stats);
+    }
+    if (o->mode == LAVA_MODE_HEADLESS) {
+        /* A bad --output is found now, not after every frame has been rendered. */
+        char first[4096 + 64], why[4096 + 256];
+        const char *pattern = o->output ? o->output : LAVA_DEFAULT_OUTPUT;
+        if (lava_cli_output_name(pattern, 1, first, sizeof first) == 0 &&
+            lava_file_out_check(first, why, sizeof why) != 0) {
+            lava_app_error("%s", why);
+            return 1;
+        }
     }
 
     int headless = o->mode == LAVA_MODE_HEADLESS;
@@ -353,7 +387,8 @@ static int start(lava_app *a)
     return 0;
 }
 
-static void finish(lava_app *a)
+/* Ends the run; returns its status, made 1 by a failure only seen now. */
+static int finish(lava_app *a, int status)
 {
     /* What the widget ends with is what it starts with next time. */
     if (a->video)
@@ -367,10 +402,22 @@ static void finish(lava_app *a)
     lava_geometry_free(&a->wax_shown);
     lava_lamp_light_free(&a->lamp_light);
     lava_watch_close(&a->theme_watch);
-    if (a->stats)
-        fclose(a->stats);
+    if (a->stats) {
+        int failed = fflush(a->stats) != 0 || ferror(a->stats);
+        int e = errno;
+        if (a->stats != stdout && fclose(a->stats) != 0 && !failed) {
+            failed = 1;
+            e = errno;
+        }
+        if (failed || a->stats_error) {
+            lava_app_error("--stats %s: cannot write: %s", a->opt->stats,
+                           strerror(a->stats_error ? a->stats_error : e));
+            status = status ? status : 1;
+        }
+    }
     if (a->restarts > 1)
         lava_app_error("the scene was restarted %lu times after non-finite values", a->restarts);
+    return status;
 }
 
 /* What a listing printed reached its reader: 0, or 1 with a message (a full disk, a closed
@@ -388,6 +435,15 @@ int lava_app_main(int argc, char **argv)
     const char *program = argc > 0 && argv[0] ? argv[0] : "lavalamp";
     const char *slash = strrchr(program, '/');
     program = slash ? slash + 1 : program;
+
+    /* A closed standard descriptor would be handed to the next file opened, and messages
+       would land in it (in a --stats CSV): each one closed is opened on /dev/null. */
+    for (int fd = 0; fd <= 2; fd++)
+        if (fcntl(fd, F_GETFD) == -1 && errno == EBADF &&
+            open("/dev/null", fd == 0 ? O_RDONLY : O_WRONLY) < 0)
+            return 1;
+    /* A reader that went away is a write error, said and counted, not a silent death. */
+    signal(SIGPIPE, SIG_IGN);
 
     static lava_options opt;
     static lava_app a;
@@ -407,6 +463,11 @@ int lava_app_main(int argc, char **argv)
         printf("lavalamp %s (backend ABI %d.%d)\n", LAVA_VERSION, LAVA_ABI_MAJOR, LAVA_ABI_MINOR);
         return stdout_written(program);
     }
+    char relative[256];
+    if (lava_paths_first_relative(getenv("LAVALAMP_BACKEND_PATH"), relative, sizeof relative))
+        lava_app_error("LAVALAMP_BACKEND_PATH: '%s' is not an absolute path; skipped (as is "
+                       "every relative entry)", relative);
+
     if (opt.list_themes) {
         int n = lava_theme_list(print_theme, NULL);
         if (n == 0) {
@@ -455,6 +516,5 @@ int lava_app_main(int argc, char **argv)
         if (opt.fps)
             lava_app_print_fps(&a, lava_app_now_seconds() - t0);
     }
-    finish(&a);
-    return status;
+    return finish(&a, status);
 }

@@ -112,6 +112,8 @@ static void write_stats_line(lava_app *a)
             st.wax_centre_height, st.pool_fraction, st.highest_wax, st.mean_speed,
             st.mean_temperature, (unsigned long long)st.outside_glass,
             (unsigned long long)st.non_finite, st.pool_dome, (unsigned long long)st.substeps);
+    if (ferror(a->stats) && !a->stats_error)
+        a->stats_error = errno ? errno : EIO;
 }
 
 /* What the backend's own count says (a backend without get_stats cannot be asked). */

@@ -20,6 +20,7 @@ int lava_app_run_headless(lava_app *a)
 {
     const lava_options *o = a->opt;
     long frames = o->frames ? o->frames : 1;
+    long written = 0;
     const char *pattern = o->output ? o->output : LAVA_DEFAULT_OUTPUT;
     int numbered = lava_cli_output_conversions(pattern) == 1;
     unsigned char *rgb = malloc((size_t)a->width * (size_t)a->height * 3);
@@ -35,6 +36,9 @@ int lava_app_run_headless(lava_app *a)
         lava_app_reload_theme_if_changed(a);
         /* Simulated time, not wall time, drives a headless run: steps are never dropped. */
         lava_app_run_steps(a, lava_stepper_advance_simulated(&a->stepper, frame_sim));
+        /* A frame whose steps a signal cut short is not the frame asked for. */
+        if (lava_app_quit_signal)
+            break;
         if (lava_app_draw_frame(a) != 0) {
             status = 1;
             break;
@@ -50,13 +54,28 @@ int lava_app_run_headless(lava_app *a)
                 status = 1;
                 break;
             }
+            written = f;
         }
         lava_framestats_add(&a->frame_stats, lava_app_now_seconds() - t0);
     }
     free(rgb);
-    if (status == 0 && !lava_app_quit_signal)
-        printf("lavalamp: wrote %s%s (%dx%d, %.2f simulated seconds)\n",
-               numbered ? "frames up to " : "", name, a->width, a->height, a->s.sim_time);
+    int sig = lava_app_quit_signal;
+    if (status == 0 && sig) {
+        /* A script must tell done from interrupted: said, and the shell's status for a
+           signal (128 + its number). */
+        char done[4096 + 96] = "no image was written";
+        if (numbered && written)
+            snprintf(done, sizeof done, "frames up to %s were written", name);
+        lava_app_error("interrupted by %s after %.2f of %.2f simulated seconds; %s",
+                       sig == SIGTERM ? "SIGTERM" : sig == SIGINT ? "SIGINT" : sig == SIGHUP
+                       ? "SIGHUP" : "a signal", a->s.sim_time, frames * frame_sim, done);
+        return 128 + sig;
+    }
+    /* With --stats - the CSV has standard output to itself. */
+    if (status == 0)
+        fprintf(a->stats == stdout ? stderr : stdout,
+                "lavalamp: wrote %s%s (%dx%d, %.2f simulated seconds)\n",
+                numbered ? "frames up to " : "", name, a->width, a->height, a->s.sim_time);
     return status;
 }
 

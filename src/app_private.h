@@ -86,6 +86,7 @@ typedef struct lava_app {
     lava_stepper stepper;
     double next_stats_time;
     FILE *stats;
+    int stats_error;     /* errno of the first --stats line that could not be written */
 
     int paused, diagnostics, fullscreen, visible, quit;
     int planar_view;            /* the camera was turned square-on to a planar frame */

@@ -50,12 +50,13 @@ static const struct {
     {'G', "grid_cell", 0}, {'P', NULL, LAVA_ROLE_AMOUNT}, {'T', "iso_threshold", 0},
 };
 
-static int lava_cli_parse_double(const char *s, double *out)
+int lava_cli_parse_double(const char *s, double *out)
 {
     char *end;
     errno = 0;
     double v = strtod(s, &end);
-    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(v))
+    /* ERANGE also flags underflow: 1e-310 is a number, only too small to matter. */
+    if (end == s || *end != '\0' || (errno == ERANGE && fabs(v) >= 1.0) || !isfinite(v))
         return -1;
     *out = v;
     return 0;
@@ -649,7 +650,8 @@ static const lava_cli_option lava_cli_options[] = {
     {"--diagnostics", 0, NULL, DISPLAY, 0, OPT_DIAGNOSTICS, lava_cli_flag,
      "start in the diagnostic view"},
     {"--stats", 0, "FILE", DISPLAY, 0, OPT_STATS, lava_cli_headless,
-     "write one CSV line per simulated second (blobs, splits, merges...)"},
+     "write one CSV line per simulated second (blobs, splits, merges...); - is standard "
+     "output"},
     {"--display", 0, "NAME", DISPLAY, XSS, OPT_DISPLAY, lava_cli_display,
      "the X display to use (default $DISPLAY)"},
     {"--install", 0, NULL, DISPLAY, XSS, OPT_INSTALL, lava_cli_ignore,
@@ -774,6 +776,9 @@ static int lava_cli_parse_options(int argc, char **argv, struct lava_cli_state *
             return lava_fail(err, n, "-%c: %s", optopt, what);
         return lava_fail(err, n, "%s: %s", argv[optind - 1], what);
     }
+    if (optind < argc && optind > 1 && strcmp(argv[optind - 1], "--") == 0)
+        return lava_fail(err, n, "%s: unexpected argument after '--' (lavalamp takes options "
+                         "only, no file names)", argv[optind]);
     if (optind < argc)
         return lava_fail(err, n, "%s: unexpected argument (options start with --)",
                          argv[optind]);

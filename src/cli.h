@@ -169,4 +169,8 @@ int lava_cli_output_name(const char *pattern, long frame, char *out, size_t out_
    it holds any other conversion. */
 int lava_cli_output_conversions(const char *pattern);
 
+/* A finite number, the whole of s (a tiny one that underflows counts): 0, or -1. The one
+   reading of a number from the command line, --set values included. */
+int lava_cli_parse_double(const char *s, double *out);
+
 #endif

@@ -1,6 +1,7 @@
 /* PNG writing and reading with libpng. Errors inside libpng longjmp back here, so every
    resource is held in a variable the recovery path can release. */
 #include "image.h"
+#include "files.h"
 #include "lavalamp/error.h"
 
 #include <errno.h>
@@ -30,47 +31,6 @@ static void on_png_warning(png_structp png, png_const_charp msg)
 {
     (void)png;
     (void)msg;
-}
-
-/* The directory part of path ("." when there is none), for messages and the temp file. */
-static void dir_of(const char *path, char *dir, size_t size)
-{
-    const char *slash = strrchr(path, '/');
-    if (!slash) {
-        snprintf(dir, size, ".");
-    } else if (slash == path) {
-        snprintf(dir, size, "/");
-    } else {
-        size_t n = (size_t)(slash - path);
-        if (n >= size)
-            n = size - 1;
-        memcpy(dir, path, n);
-        dir[n] = '\0';
-    }
-}
-
-/* Explains why a file cannot be created beside path, the way a user can act on it. */
-static void explain_dir(const char *path, int error, char *err, size_t err_size)
-{
-    char dir[4096];
-    dir_of(path, dir, sizeof dir);
-    struct stat st;
-    if (stat(dir, &st) != 0) {
-        if (errno == ENOENT)
-            lava_fail(err, err_size, "cannot write %s: directory %s does not exist", path, dir);
-        else if (errno == ENOTDIR)
-            lava_fail(err, err_size, "cannot write %s: part of %s is not a directory", path, dir);
-        else
-            lava_fail(err, err_size, "cannot write %s: %s: %s", path, dir, strerror(errno));
-    } else if (!S_ISDIR(st.st_mode)) {
-        lava_fail(err, err_size, "cannot write %s: %s is not a directory", path, dir);
-    } else if (error == EACCES || error == EPERM || error == EROFS) {
-        lava_fail(err, err_size, "cannot write %s: directory %s is not writable (%s)", path, dir,
-                  strerror(error));
-    } else {
-        lava_fail(err, err_size, "cannot write %s: cannot create a file in %s: %s", path, dir,
-                  strerror(error));
-    }
 }
 
 static int write_png_stream(FILE *f, const unsigned char *rgb, int width, int height,
@@ -117,64 +77,19 @@ int lava_image_write_png(const char *path, const unsigned char *rgb, int width, 
         lava_fail(err, err_size, "cannot write %s: bad image size %dx%d", path, width, height);
         return -1;
     }
-    size_t len = strlen(path);
-    if (len > 4000) {
-        lava_fail(err, err_size, "cannot write %.64s...: path too long", path);
+    lava_file_out out;
+    if (lava_file_out_begin(&out, path, 0, err, err_size) != 0)
         return -1;
-    }
-    if (path[len - 1] == '/') {
-        lava_fail(err, err_size, "cannot write %s: it names a directory, not a file", path);
-        return -1;
-    }
-    /* The temporary file sits beside the target so that rename() stays within one file
-       system and is atomic. */
-    char tmp[4096 + 32];
-    snprintf(tmp, sizeof tmp, "%s.tmp-XXXXXX", path);
-    int fd = mkstemp(tmp);
-    if (fd < 0) {
-        explain_dir(path, errno, err, err_size);
-        return -1;
-    }
-    /* mkstemp makes 0600 files; a still should get the usual umask-based mode. */
-    mode_t mask = umask(0);
-    umask(mask);
-    if (fchmod(fd, 0666 & ~mask) != 0) {
-        /* Not fatal: the image is still correct, only private. */
-    }
-    FILE *f = fdopen(fd, "wb");
-    if (!f) {
-        int e = errno;
-        close(fd);
-        unlink(tmp);
-        lava_fail(err, err_size, "cannot write %s: %s", path, strerror(e));
-        return -1;
-    }
     png_msg msg = { "" };
-    int rc = write_png_stream(f, rgb, width, height, &msg);
-    int write_errno = ferror(f) ? errno : 0;
-    if (fclose(f) != 0 && rc == 0) {
-        rc = -1;
-        write_errno = errno;
-    }
-    if (rc != 0) {
-        unlink(tmp);
-        if (write_errno)
-            lava_fail(err, err_size, "cannot write %s: %s", path, strerror(write_errno));
-        else
-            lava_fail(err, err_size, "cannot write %s: %s", path,
-                      msg.text[0] ? msg.text : "PNG encoder failed");
+    if (write_png_stream(out.f, rgb, width, height, &msg) != 0) {
+        int write_errno = ferror(out.f) ? errno : 0;
+        lava_file_out_abandon(&out);
+        lava_fail(err, err_size, "cannot write %s: %s", path,
+                  write_errno ? strerror(write_errno)
+                  : msg.text[0] ? msg.text : "PNG encoder failed");
         return -1;
     }
-    if (rename(tmp, path) != 0) {
-        int e = errno;
-        unlink(tmp);
-        if (e == EISDIR)
-            lava_fail(err, err_size, "cannot write %s: a directory has that name", path);
-        else
-            lava_fail(err, err_size, "cannot write %s: rename failed: %s", path, strerror(e));
-        return -1;
-    }
-    return 0;
+    return lava_file_out_commit(&out, err, err_size);
 }
 
 int lava_image_read_png(const char *path, unsigned char **rgb, int *width, int *height,

@@ -2,7 +2,9 @@
    checked once here so backends receive only values inside their own declared ranges. */
 #include "params.h"
 
+#include "cli.h"
 #include "lavalamp/error.h"
+#include "surface.h"
 
 #include <errno.h>
 #include <math.h>
@@ -11,8 +13,9 @@
 
 const lava_param_desc lava_host_params[LAVA_HOST_PARAM_COUNT] = {
     [LAVA_HOST_GRID_CELL] = {
-        "grid_cell", "surface grid cell size for metaball wax, cm (0 = sized to the view)",
-        LAVA_PARAM_FLOAT, 0.0, 5.0, 0.0, 1},
+        "grid_cell", "surface grid cell size for metaball wax, cm (0 = sized to the view; a "
+        "cell under 0.05 is drawn at 0.05)",
+        LAVA_PARAM_FLOAT, 0.0, LAVA_SURFACE_DEFAULT_MAX_CELL, 0.0, 1},
     [LAVA_HOST_ISO_THRESHOLD] = {
         "iso_threshold", "iso level of the wax surface, as a fraction of one ball's peak field "
         "(3D wax is drawn at its own volume: there it is only the first guess)",
@@ -197,10 +200,8 @@ int lava_params_resolve_quality(const lava_backend *b, lava_quality quality,
                       sets[i].origin, b->name, sets[i].key, keys);
             return -2;
         }
-        char *end;
-        errno = 0;
-        double v = strtod(sets[i].value, &end);
-        if (end == sets[i].value || *end || errno == ERANGE) {
+        double v;
+        if (lava_cli_parse_double(sets[i].value, &v) != 0) {
             lava_fail(err, n, "%s: '%s' is not a number", sets[i].origin, sets[i].value);
             return -2;
         }

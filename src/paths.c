@@ -75,6 +75,22 @@ static void add_each(lava_path_list *list, const char *colon_list, const char *s
     }
 }
 
+const char *lava_paths_first_relative(const char *colon_list, char *entry, size_t size)
+{
+    for (const char *p = colon_list; p && *p;) {
+        const char *end = strchr(p, ':');
+        size_t n = end ? (size_t)(end - p) : strlen(p);
+        if (n > 0 && p[0] != '/') {
+            snprintf(entry, size, "%.*s", (int)n, p);
+            return entry;
+        }
+        if (!end)
+            break;
+        p = end + 1;
+    }
+    return NULL;
+}
+
 /* Directory of the running program, or "" if unknown. */
 static const char *exe_dir(void)
 {

@@ -27,6 +27,11 @@ void lava_paths_themes(lava_path_list *list);
    (colon-separated), the installed libdir/lavalamp/backends, the build tree's backends/. */
 void lava_paths_backends(lava_path_list *list, const char *extra);
 
+/* The first entry of a colon-separated list that is not an absolute path (such entries are
+   skipped: code is never loaded relative to the working directory), copied into entry; or
+   NULL when there is none. */
+const char *lava_paths_first_relative(const char *colon_list, char *entry, size_t size);
+
 /* Video module directories: the installed libdir/lavalamp/video, the build tree's video/. */
 void lava_paths_video(lava_path_list *list);
 

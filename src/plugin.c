@@ -1,10 +1,12 @@
 /* Backend plugin loader. The checks run before any plugin code is trusted: absolute path,
-   no group/other write permission on the file or its directory, descriptor symbol, ABI. */
+   the file and every directory above it (links resolved) owned by root or the user and not
+   writable by others, then the descriptor symbol and the ABI. */
 #include "plugin.h"
 
 #include <dirent.h>
 #include <dlfcn.h>
 #include <errno.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,15 +22,57 @@
 #define LAVA_BACKEND_MIN_SIZE offsetof(lava_backend, get_stats)
 
 
-/* Refuses a path whose mode lets someone else replace the code we are about to run. */
-static int check_not_writable_by_others(const char *path, const char *what, char *err, size_t n)
+static int owned_by_trusted(const struct stat *st)
 {
-    struct stat st;
-    if (stat(path, &st) != 0)
+    return st->st_uid == 0 || st->st_uid == geteuid();
+}
+
+int lava_plugin_trust(const char *path, char *resolved, size_t size, char *err, size_t n)
+{
+    if (!path || path[0] != '/')
+        return lava_fail(err, n, "%s: refused: plugins are loaded from absolute paths only",
+                         path ? path : "(null)");
+    char real[PATH_MAX];
+    if (!realpath(path, real))
         return lava_fail(err, n, "%s: %s", path, strerror(errno));
+    if (strlen(real) >= size)
+        return lava_fail(err, n, "%.64s...: path too long", path);
+    struct stat st;
+    if (stat(real, &st) != 0)
+        return lava_fail(err, n, "%s: %s", path, strerror(errno));
+    if (!S_ISREG(st.st_mode))
+        return lava_fail(err, n, "%s: not a regular file", path);
+    /* The checks apply to the file itself, wherever a link put it. */
+    const char *shown = strcmp(real, path) == 0 ? "" : " (the link's target)";
+    if (!owned_by_trusted(&st))
+        return lava_fail(err, n, "%s: refused: the file%s is owned by uid %u, neither root nor "
+                         "you", path, shown, (unsigned)st.st_uid);
     if (st.st_mode & (S_IWGRP | S_IWOTH))
-        return lava_fail(err, n, "%s: refused: the %s is writable by group or others (mode %04o)",
-                         path, what, (unsigned)(st.st_mode & 07777));
+        return lava_fail(err, n, "%s: refused: the file%s is writable by group or others "
+                         "(mode %04o)", path, shown, (unsigned)(st.st_mode & 07777));
+    /* Every directory up to the root: whoever may rename one may swap what is under it. A
+       sticky one (/tmp) lets others add entries but not move ours. */
+    char dir[PATH_MAX];
+    snprintf(dir, sizeof dir, "%s", real);
+    for (int level = 0;; level++) {
+        char *slash = strrchr(dir, '/');
+        if (slash == dir)
+            slash[1] = '\0';
+        else
+            *slash = '\0';
+        if (stat(dir, &st) != 0)
+            return lava_fail(err, n, "%s: %s: %s", path, dir, strerror(errno));
+        if (!owned_by_trusted(&st))
+            return lava_fail(err, n, "%s: refused: the directory %s is owned by uid %u, neither "
+                             "root nor you", path, dir, (unsigned)st.st_uid);
+        int writable = (st.st_mode & (S_IWGRP | S_IWOTH)) != 0;
+        if (writable && (level == 0 || !(st.st_mode & S_ISVTX)))
+            return lava_fail(err, n, "%s: refused: the directory %s is writable by group or "
+                             "others (mode %04o)", path, dir, (unsigned)(st.st_mode & 07777));
+        if (strcmp(dir, "/") == 0)
+            break;
+    }
+    snprintf(resolved, size, "%s", real);
     return 0;
 }
 
@@ -71,30 +115,14 @@ static int is_a_level(const lava_backend *b, const char *name)
 int lava_plugin_open(const char *path, lava_plugin *plugin, char *err, size_t n)
 {
     memset(plugin, 0, sizeof *plugin);
-    if (!path || path[0] != '/')
-        return lava_fail(err, n, "%s: refused: backends are loaded from absolute paths only",
-                         path ? path : "(null)");
-    if (strlen(path) >= sizeof plugin->path)
+    if (path && strlen(path) >= sizeof plugin->path)
         return lava_fail(err, n, "%.64s...: path too long", path);
-
-    struct stat st;
-    if (stat(path, &st) != 0)
-        return lava_fail(err, n, "%s: %s", path, strerror(errno));
-    if (!S_ISREG(st.st_mode))
-        return lava_fail(err, n, "%s: not a regular file", path);
-    char dir[4096];
-    snprintf(dir, sizeof dir, "%s", path);
-    char *slash = strrchr(dir, '/');
-    if (slash == dir)
-        slash[1] = '\0';
-    else
-        *slash = '\0';
-    if (check_not_writable_by_others(dir, "directory", err, n) != 0 ||
-        check_not_writable_by_others(path, "file", err, n) != 0)
+    char real[PATH_MAX];
+    if (lava_plugin_trust(path, real, sizeof real, err, n) != 0)
         return -1;
 
     dlerror();
-    void *handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    void *handle = dlopen(real, RTLD_NOW | RTLD_LOCAL);
     if (!handle) {
         const char *why = dlerror();
         return lava_fail(err, n, "%s: cannot load: %s", path, why ? why : "unknown error");

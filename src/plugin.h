@@ -12,8 +12,14 @@ typedef struct lava_plugin {
     char path[4096];
 } lava_plugin;
 
-/* Loads the plugin at an absolute path. Refuses relative paths, files or directories
-   writable by group or others, a missing descriptor symbol, an ABI major other than ours,
+/* Whether code at path may be loaded, before any of it runs: an absolute path whose
+   target (links resolved) is a regular file and, with every directory above it, is owned by
+   root or the user and not writable by group or others (a sticky directory above it may be:
+   /tmp). Gives the resolved path to dlopen, or -1 with "PATH: refused: why". For backends
+   and video modules alike. */
+int lava_plugin_trust(const char *path, char *resolved, size_t size, char *err, size_t n);
+
+/* Loads the plugin at an absolute path. Refuses what lava_plugin_trust refuses, a missing descriptor symbol, an ABI major other than ours,
    a descriptor smaller than ABI 1.0's or one missing a required hook. Returns 0, or -1 with
    a message naming the path (and both ABI versions when they are the problem). */
 int lava_plugin_open(const char *path, lava_plugin *plugin, char *err, size_t err_size);

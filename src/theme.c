@@ -1,6 +1,7 @@
 /* Lamp themes: loading (file or text) and the loader's "FILE:LINE: what is wrong" messages;
    unknown keys only warn; a theme can never make us read a file (theme_*.c do the steps). */
 #include "theme_internal.h"
+#include "files.h"
 #include "lavalamp/error.h"
 
 #include <errno.h>
@@ -124,41 +125,10 @@ int lava_theme_load(const char *path, lava_theme *theme, char *err, size_t err_s
         lava_fail(err, err_size, "no theme file given");
         return -1;
     }
-    FILE *f = fopen(path, "rb");
-    struct stat st;
-    if (!f) {
-        lava_fail(err, err_size, "%s: cannot read: %s", path, strerror(errno));
+    char *text;
+    size_t n;
+    if (lava_file_read(path, THEME_FILE_MAX, "a theme", &text, &n, err, err_size) != 0)
         return -1;
-    }
-    int stat_failed = fstat(fileno(f), &st) != 0;
-    if (stat_failed || S_ISDIR(st.st_mode)) {
-        int e = stat_failed ? errno : EISDIR;
-        fclose(f);
-        lava_fail(err, err_size, "%s: cannot read: %s", path, strerror(e));
-        return -1;
-    }
-    /* Read up to one byte past the limit so that an oversized file (or a pipe) is caught. */
-    char *text = malloc(THEME_FILE_MAX + 2);
-    if (!text) {
-        fclose(f);
-        lava_fail(err, err_size, "%s: out of memory", path);
-        return -1;
-    }
-    size_t n = fread(text, 1, THEME_FILE_MAX + 1, f);
-    int read_error = ferror(f) ? errno : 0;
-    fclose(f);
-    if (read_error) {
-        free(text);
-        lava_fail(err, err_size, "%s: cannot read: %s", path, strerror(read_error));
-        return -1;
-    }
-    if (n > THEME_FILE_MAX) {
-        free(text);
-        lava_fail(err, err_size, "%s: too large for a theme (at most %d bytes)", path,
-                  THEME_FILE_MAX);
-        return -1;
-    }
-    text[n] = '\0';
     /* libconfig would stop at a NUL and parse only what came before: refuse it instead. */
     const char *nul = memchr(text, '\0', n);
     if (nul) {

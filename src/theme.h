@@ -94,6 +94,11 @@ int lava_theme_load(const char *path, lava_theme *theme, char *err, size_t err_s
 int lava_theme_load_string(const char *text, const char *name, lava_theme *theme,
                            char *err, size_t err_size, lava_warn_fn *warn, void *warn_user);
 
+/* Checks libconfig text the way a theme's is checked before libconfig reads it: no
+   @include, the grammar, integers that fit, at most a theme's number of values. For other
+   files the program reads with libconfig (the widget's). 0, or -1 with "NAME:LINE: why". */
+int lava_config_check_text(const char *name, const char *text, char *err, size_t n);
+
 /* Fills lamp (physics view of the theme: bottle, wax fraction and volume, bulb power). */
 void lava_theme_lamp(const lava_theme *theme, lava_lamp *lamp);
 

@@ -16,6 +16,7 @@
 /* ---- Limits (documented in docs/THEMES.md; keep the two in step) ------------------------- */
 
 #define THEME_FILE_MAX (1024 * 1024)  /* a theme is a few hundred bytes; refuse junk early */
+#define THEME_MAX_VALUES 4096         /* settings and elements: the shipped themes have < 200 */
 #define BOTTLE_HEIGHT_MIN 5.0
 #define BOTTLE_HEIGHT_MAX 200.0
 #define BOTTLE_RADIUS_MIN 0.2        /* narrower than this the wax could not pass */

@@ -53,6 +53,7 @@ typedef struct syntax_lexer {
     const char *start;
     size_t len;
     int tline;
+    int values;            /* settings and array or list elements so far */
 } syntax_lexer;
 
 static int name_start(int c) { return isalpha(c) || c == '*'; }
@@ -251,6 +252,16 @@ static int syntax_expected(const syntax_lexer *lx, const char *what)
 
 static int syntax_settings(syntax_lexer *lx, int depth);
 
+/* libconfig finds a group's members by a linear search, so parsing n settings costs n^2:
+   50,000 of them (well under the size cap) take a minute. A theme has a few hundred. */
+static int count_value(syntax_lexer *lx)
+{
+    if (++lx->values > THEME_MAX_VALUES)
+        return theme_fail(lx->ld, lx->tline, "more than %d settings and values: too many for "
+                          "a theme", THEME_MAX_VALUES);
+    return 0;
+}
+
 static int syntax_scalar(syntax_lexer *lx)
 {
     if (lx->kind == TOK_STRING) {
@@ -268,6 +279,8 @@ static int syntax_scalar(syntax_lexer *lx)
 
 static int syntax_value(syntax_lexer *lx, int depth)
 {
+    if (count_value(lx) < 0)
+        return -1;
     if (depth > SYNTAX_MAX_DEPTH)
         return theme_fail(lx->ld, lx->tline, "nested more than %d levels deep", SYNTAX_MAX_DEPTH);
     if (is_punct(lx, '{')) {
@@ -290,7 +303,7 @@ static int syntax_value(syntax_lexer *lx, int depth)
                     return theme_fail(lx->ld, lx->tline, "syntax error: an array [ ... ] holds "
                                       "only numbers, strings or true/false; use a list ( ... ) "
                                       "for more");
-                if (syntax_scalar(lx) < 0)
+                if (count_value(lx) < 0 || syntax_scalar(lx) < 0)
                     return -1;
             } else if (syntax_value(lx, depth + 1) < 0) {
                 return -1;
@@ -331,10 +344,18 @@ static int syntax_settings(syntax_lexer *lx, int depth)
 
 int lava_theme_check_syntax(const theme_loader *ld, const char *text)
 {
-    syntax_lexer lx = { ld, text, 1, TOK_END, text, 0, 1 };
+    syntax_lexer lx = { ld, text, 1, TOK_END, text, 0, 1, 0 };
     if (lex_next(&lx) < 0 || syntax_settings(&lx, 0) < 0)
         return -1;
     if (lx.kind != TOK_END)
         return syntax_expected(&lx, "a setting name");
     return 0;
+}
+
+int lava_config_check_text(const char *name, const char *text, char *err, size_t n)
+{
+    theme_loader ld = { name, err, n, NULL, NULL };
+    if (lava_theme_refuse_include(&ld, text) < 0)
+        return -1;
+    return lava_theme_check_syntax(&ld, text);
 }

@@ -12,11 +12,15 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "files.h"
+#include "theme.h"
 #include "lavalamp/error.h"
 
 #define WIDGET_MIN_SIDE 16
 #define WIDGET_MAX_SIDE 16384
-#define WIDGET_MAX_COORD 100000
+/* X11 coordinates are 16-bit: a window at x + width past 32767 wraps and vanishes. */
+#define WIDGET_MAX_COORD (32767 - WIDGET_MAX_SIDE)
+#define WIDGET_FILE_MAX (64 * 1024)
 
 void lava_widget_defaults(lava_widget_settings *s)
 {
@@ -109,16 +113,18 @@ static int read_settings(config_t *cfg, const char *path, lava_widget_settings *
 int lava_widget_load(const char *path, lava_widget_settings *s, char *err, size_t n)
 {
     lava_widget_defaults(s);
-    FILE *f = fopen(path, "r");
-    if (!f) {
-        if (errno == ENOENT)
-            return 0;
-        return lava_fail(err, n, "%s: %s", path, strerror(errno));
-    }
+    char *text;
+    size_t len;
+    if (lava_file_read(path, WIDGET_FILE_MAX, "the widget's settings", &text, &len, err, n) != 0)
+        return errno == ENOENT ? 0 : -1;
     config_t cfg;
     config_init(&cfg);
     int rc;
-    if (config_read(&cfg, f) != CONFIG_TRUE) {
+    if (memchr(text, '\0', len)) {
+        rc = lava_fail(err, n, "%s: contains a NUL byte (not a text file?)", path);
+    } else if (lava_config_check_text(path, text, err, n) != 0) {
+        rc = -1;
+    } else if (config_read_string(&cfg, text) != CONFIG_TRUE) {
         rc = lava_fail(err, n, "%s:%d: %s", path, config_error_line(&cfg),
                        config_error_text(&cfg) ? config_error_text(&cfg) : "unreadable");
     } else {
@@ -131,7 +137,7 @@ int lava_widget_load(const char *path, lava_widget_settings *s, char *err, size_
         }
     }
     config_destroy(&cfg);
-    fclose(f);
+    free(text);
     return rc;
 }
 
@@ -159,6 +165,11 @@ static int make_parents(const char *path, char *err, size_t n)
     return 0;
 }
 
+static int clamp_int(int v, int lo, int hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
 static int add_int(config_setting_t *root, const char *key, int v)
 {
     config_setting_t *st = config_setting_add(root, key, CONFIG_TYPE_INT);
@@ -179,9 +190,13 @@ int lava_widget_save(const char *path, const lava_widget_settings *s, char *err,
     config_init(&cfg);
     config_setting_t *root = config_root_setting(&cfg);
     int bad = 0;
+    /* Only what the loader accepts is written (a widget dragged down to 1x1 keeps 16x16),
+       or the file would be refused from then on and never saved again. */
     if (s->has_position)
-        bad |= add_int(root, "x", s->x) | add_int(root, "y", s->y);
-    bad |= add_int(root, "width", s->width) | add_int(root, "height", s->height);
+        bad |= add_int(root, "x", clamp_int(s->x, -WIDGET_MAX_COORD, WIDGET_MAX_COORD)) |
+               add_int(root, "y", clamp_int(s->y, -WIDGET_MAX_COORD, WIDGET_MAX_COORD));
+    bad |= add_int(root, "width", clamp_int(s->width, WIDGET_MIN_SIDE, WIDGET_MAX_SIDE)) |
+           add_int(root, "height", clamp_int(s->height, WIDGET_MIN_SIDE, WIDGET_MAX_SIDE));
     if (s->theme[0])
         bad |= add_string(root, "theme", s->theme);
     if (s->backend[0])
@@ -193,37 +208,17 @@ int lava_widget_save(const char *path, const lava_widget_settings *s, char *err,
         return lava_fail(err, n, "%s: out of memory", path);
     }
 
-    char tmp[4096 + 16];
-    if (snprintf(tmp, sizeof tmp, "%s.XXXXXX", path) >= (int)sizeof tmp) {
+    lava_file_out out;
+    if (lava_file_out_begin(&out, path, 1, err, n) != 0) {
         config_destroy(&cfg);
-        return lava_fail(err, n, "%s: path too long", path);
-    }
-    int fd = mkstemp(tmp);
-    if (fd < 0) {
-        config_destroy(&cfg);
-        return lava_fail(err, n, "cannot write %s: %s", path, strerror(errno));
-    }
-    FILE *f = fdopen(fd, "w");
-    if (!f) {
-        int e = errno;
-        close(fd);
-        unlink(tmp);
-        config_destroy(&cfg);
-        return lava_fail(err, n, "cannot write %s: %s", path, strerror(e));
+        return -1;
     }
     fputs("# lavalamp --widget: where the widget stands, its size, theme and backend.\n"
           "# Written by the widget when they change; edit it while the widget is not running.\n",
-          f);
-    config_write(&cfg, f);
+          out.f);
+    config_write(&cfg, out.f);
     config_destroy(&cfg);
-    int ok = fflush(f) == 0 && fsync(fileno(f)) == 0;
-    int e = errno;
-    ok = fclose(f) == 0 && ok;
-    if (!ok || rename(tmp, path) != 0) {
-        if (ok)
-            e = errno;
-        unlink(tmp);
-        return lava_fail(err, n, "cannot write %s: %s", path, strerror(e));
-    }
+    if (lava_file_out_commit(&out, err, n) != 0)
+        return -1;
     return 0;
 }

@@ -1,7 +1,7 @@
 # Graceful failures, headless: a simulation that goes non-finite restarts from its seed; a
 # missing theme backend falls back to another; a backend's own refusal is passed on; too old a
-# GL is named with both versions; SIGTERM, SIGINT and SIGHUP end a run at once with every
-# image whole; --output into a directory that cannot be written is refused.
+# GL is named with both versions; SIGTERM, SIGINT and SIGHUP end a run at once, say so, with
+# every image whole; --output into a directory that cannot be written is refused.
 set -u
 BUILD=${BUILD:-build}
 . tests/lib/isolate.sh
@@ -64,8 +64,9 @@ MESA_GL_VERSION_OVERRIDE=3.0 "$lavalamp" --headless --size 64x96 --output "$tmp/
 grep -q "OpenGL 3.3 is needed, but this context offers 3.0" "$tmp/err" || fail "GL versions"
 [ ! -e "$tmp/gl.png" ] || fail "an image without GL"
 
-# 5. Signals during a numbered run: exit status 0 at once, every image whole, no temporary
-# file left. The aim is 200 ms (a frame in flight is finished); the bound allows for load,
+# 5. Signals during a numbered run: it ends at once with the shell's status for the signal
+# (128 + its number: a script can tell interrupted from done) and says how far it got; every
+# image whole, no temporary file left. The aim is 200 ms (a frame in flight is finished); the bound allows for load,
 # and in sanitizer builds for LeakSanitizer's scan at exit (about half a second under load).
 limit_ms=1000
 [ "${SANITIZE:-}" = 1 ] && limit_ms=3000
@@ -81,16 +82,20 @@ for sig in TERM INT HUP; do
     status=$?
     ms=$(( $(ms_now) - t0 ))
     pid=""
-    [ $status -eq 0 ] || fail "exit status $status after SIG$sig"
+    case $sig in TERM) want=143 ;; INT) want=130 ;; HUP) want=129 ;; esac
+    [ $status -eq $want ] || fail "exit status $status after SIG$sig ($want expected)"
+    grep -q "interrupted by SIG$sig after .* simulated seconds; frames up to .*f-[0-9]*.png were written" \
+        "$tmp/err" || fail "SIG$sig: no word of how far the run got"
     [ $ms -le $limit_ms ] || fail "SIG$sig took $ms ms"
     for f in "$tmp/$sig"/*; do
         case $f in *.png) whole "$f" || fail "SIG$sig: $f is not a whole PNG" ;;
                    *) fail "SIG$sig left $f" ;; esac
     done
-    echo "SIG$sig: exit 0 after $ms ms, $(ls "$tmp/$sig" | wc -l) whole images"
+    echo "SIG$sig: exit $status after $ms ms, $(ls "$tmp/$sig" | wc -l) whole images"
 done
 # Even a kill without warning never leaves a cut-short image: each is written under a
-# temporary name and renamed (the temporary file may stay behind; no image is half there).
+# temporary name and renamed (the hidden temporary file may stay behind, for the next write
+# into the directory to clean once it is an hour old; no image is half there).
 mkdir -p "$tmp/kill"
 "$lavalamp" --headless --size 1200x1800 --frames 100000 --output "$tmp/kill/f-%05d.png" \
     2>/dev/null >/dev/null &

@@ -38,7 +38,8 @@ mv "$tmp/themes/.new" "$t"
 poll 10 said "theme second ($t)" || fail "headless: a good edit was not loaded"
 poll 10 newest_corner_is "#306090" || fail "headless: the new background is not drawn"
 kill -TERM "$lamp"
-wait "$lamp" || fail "headless: exit status $?"
+wait "$lamp"; status=$?
+[ $status -eq 143 ] || fail "headless: exit status $status after SIGTERM (143 expected)"
 echo "headless: broken edit kept the old theme, a renamed-over file reloaded"
 
 # 2. A window.

@@ -332,7 +332,7 @@ static void test_command_line_errors(void **state)
         {setting("particles", "2.5"), "must be a whole number"},
         {setting("bond_strength", "-1"), "between 0 and 1e+06, got -1"},
         {setting("sticky", "2"), "must be 0 or 1, got 2"},
-        {setting("grid_cell", "99"), "grid_cell must be between 0 and 5"},
+        {setting("grid_cell", "99"), "grid_cell must be between 0 and 2"},
         {setting("iso_threshold", "1e999"), "is not a number"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {

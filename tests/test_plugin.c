@@ -98,7 +98,7 @@ static void test_permissions(void **state)
 
     assert_int_equal(chmod(path, 0644), 0);
     assert_int_equal(chmod(dir, 0775), 0);
-    expect_refused(path, "directory is writable by group or others", "0775");
+    expect_refused(path, "is writable by group or others", "0775");
 
     assert_int_equal(chmod(dir, 0755), 0);
     assert_int_equal(chmod(path, 0666), 0);
@@ -109,6 +109,72 @@ static void test_permissions(void **state)
     char err[8192];
     assert_int_equal(lava_plugin_open(path, &p, err, sizeof err), 0);
     lava_plugin_close(&p);
+    unlink(path);
+    rmdir(dir);
+}
+
+/* The checks follow a link to the file it names: a backend in a directory anyone may write
+   is refused however it is reached; and a directory above the file is checked too. */
+static void test_links_and_ancestors(void **state)
+{
+    (void)state;
+    char top[] = "/tmp/lavalamp-plugin-XXXXXX";
+    assert_non_null(mkdtemp(top));
+    char open_dir[64], safe_dir[64], planted[128], link[128], deep[128], deep_dir[96];
+    snprintf(open_dir, sizeof open_dir, "%s/open", top);
+    snprintf(safe_dir, sizeof safe_dir, "%s/safe", top);
+    assert_int_equal(mkdir(open_dir, 0755), 0);
+    assert_int_equal(chmod(open_dir, 0777), 0);
+    assert_int_equal(mkdir(safe_dir, 0755), 0);
+    snprintf(planted, sizeof planted, "%s/good.so", open_dir);
+    copy_file(FIXTURES "/good.so", planted);
+    assert_int_equal(chmod(planted, 0644), 0);
+    snprintf(link, sizeof link, "%s/good.so", safe_dir);
+    assert_int_equal(symlink(planted, link), 0);
+    expect_refused(link, "the directory", "is writable by group or others (mode 0777)");
+
+    /* open/safe2/good.so: its own directory is fine, the one above it is not. */
+    snprintf(deep_dir, sizeof deep_dir, "%s/inner", open_dir);
+    assert_int_equal(mkdir(deep_dir, 0755), 0);
+    snprintf(deep, sizeof deep, "%s/good.so", deep_dir);
+    copy_file(FIXTURES "/good.so", deep);
+    assert_int_equal(chmod(deep, 0644), 0);
+    expect_refused(deep, open_dir, "0777");
+    /* Sticky, as /tmp is: others may add entries but not move ours. */
+    assert_int_equal(chmod(open_dir, 01777), 0);
+    lava_plugin p;
+    char err[8192];
+    if (lava_plugin_open(deep, &p, err, sizeof err) != 0)
+        fail_msg("under a sticky directory: %s", err);
+    lava_plugin_close(&p);
+
+    unlink(deep);
+    rmdir(deep_dir);
+    unlink(link);
+    unlink(planted);
+    rmdir(open_dir);
+    rmdir(safe_dir);
+    rmdir(top);
+}
+
+/* As root, a backend that another user owns (or sits in their directory) is not run. */
+static void test_ownership(void **state)
+{
+    (void)state;
+    if (geteuid() != 0)
+        skip();
+    char dir[] = "/tmp/lavalamp-plugin-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[256];
+    snprintf(path, sizeof path, "%s/good.so", dir);
+    copy_file(FIXTURES "/good.so", path);
+    assert_int_equal(chmod(path, 0755), 0);
+    assert_int_equal(chmod(dir, 0755), 0);
+    assert_int_equal(chown(path, 65534, 65534), 0);
+    expect_refused(path, "the file is owned by uid 65534, neither root nor you", NULL);
+    assert_int_equal(chown(path, 0, 0), 0);
+    assert_int_equal(chown(dir, 65534, 65534), 0);
+    expect_refused(path, "is owned by uid 65534, neither root nor you", dir);
     unlink(path);
     rmdir(dir);
 }
@@ -174,6 +240,8 @@ int main(void)
         cmocka_unit_test(test_refusals),
         cmocka_unit_test(test_older_minor),
         cmocka_unit_test(test_permissions),
+        cmocka_unit_test(test_links_and_ancestors),
+        cmocka_unit_test(test_ownership),
         cmocka_unit_test(test_find),
         cmocka_unit_test(test_list),
     };

@@ -74,9 +74,24 @@ static void test_framestats(void **state)
     assert_int_equal(fs.frames, 100);
     assert_true(fabs(lava_framestats_mean(&fs) - 0.0109) < 1e-9);
     assert_true(fabs(lava_framestats_quantile(&fs, 0.99) - 0.0101) < 1e-6);
-    assert_true(fabs(lava_framestats_quantile(&fs, 1.0) - 0.1001) < 1e-6);
-    lava_framestats_add(&fs, 50.0); /* beyond the histogram: lands in the last bin */
-    assert_true(lava_framestats_quantile(&fs, 1.0) >= 0.2);
+    assert_true(fabs(lava_framestats_quantile(&fs, 1.0) - 0.100) < 1e-6); /* the longest */
+    lava_framestats_add(&fs, 50.0); /* past the fine bins: within 1% still */
+    double longest = lava_framestats_quantile(&fs, 1.0);
+    assert_true(longest >= 50.0 * 0.99 && longest <= 50.0);
+}
+
+/* Frames of 4 s (a 4K window on a slow CPU): the 99th percentile says 4 s, not 200 ms. */
+static void test_framestats_slow_frames(void **state)
+{
+    (void)state;
+    static lava_framestats fs;
+    for (int i = 0; i < 100; i++)
+        lava_framestats_add(&fs, 3.9 + 0.002 * i);
+    double p99 = lava_framestats_quantile(&fs, 0.99);
+    if (!(p99 > 3.9 && p99 <= 4.1))
+        fail_msg("99th percentile of 3.9..4.1 s frames: %.3f s", p99);
+    lava_framestats_add(&fs, 1e6); /* past every bin: the longest frame, not more */
+    assert_true(lava_framestats_quantile(&fs, 1.0) == 1e6);
 }
 
 int main(void)
@@ -87,6 +102,7 @@ int main(void)
         cmocka_unit_test(test_slow_frame_clamped),
         cmocka_unit_test(test_step_cap),
         cmocka_unit_test(test_framestats),
+        cmocka_unit_test(test_framestats_slow_frames),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -889,6 +889,35 @@ static void mkdir_p(const char *path)
     mkdir(buf, 0700);
 }
 
+/* Thousands of settings parse in quadratic time in libconfig: past 4096 values the pre-check
+   refuses the text, naming the line, before libconfig sees it. An array's elements count. */
+static void test_too_many_values(void **state)
+{
+    (void)state;
+    size_t size = 200000;
+    char *text = malloc(size);
+    assert_non_null(text);
+    int used = snprintf(text, size, "name = \"many\";\nbottle = { height = 28.0; radius = [ 5.0 ]; };\n");
+    for (int i = 0; i < 5000; i++)
+        used += snprintf(text + used, size - (size_t)used, "k%d = 1;\n", i);
+    lava_theme t;
+    char err[512];
+    assert_int_equal(lava_theme_load_string(text, "many.cfg", &t, err, sizeof err, NULL, NULL),
+                     -1);
+    if (!strstr(err, "many.cfg:4094: more than 4096 settings and values: too many for a theme"))
+        fail_msg("'%s'", err);
+    used = snprintf(text, size, "name = \"many\";\nbottle = { height = 28.0; radius = [ 5.0 ]; };\n"
+                    "extra = [ 1");
+    for (int i = 0; i < 5000; i++)
+        used += snprintf(text + used, size - (size_t)used, ", 1");
+    snprintf(text + used, size - (size_t)used, " ];\n");
+    assert_int_equal(lava_theme_load_string(text, "many.cfg", &t, err, sizeof err, NULL, NULL),
+                     -1);
+    if (!strstr(err, "more than 4096 settings and values"))
+        fail_msg("'%s'", err);
+    free(text);
+}
+
 /* A long $XDG_DATA_DIRS, as NixOS and Guix set it (dozens of entries): a theme in its last
    directory is found, and the not-found message names every directory. */
 static void test_many_data_dirs(void **state)
@@ -982,6 +1011,7 @@ int main(void)
         cmocka_unit_test(test_fixture_errors),
         cmocka_unit_test(test_unknown_keys_warn),
         cmocka_unit_test(test_errors_in_text),
+        cmocka_unit_test(test_too_many_values),
         cmocka_unit_test(test_too_many_parameters),
         cmocka_unit_test(test_include_refused),
         cmocka_unit_test(test_file_errors),

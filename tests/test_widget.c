@@ -135,6 +135,10 @@ static void test_broken_files(void **state)
         { "backend = \"../evil\";\n", "widget.cfg:1: backend \"../evil\"" },
         { "on_top = 1;\n", "widget.cfg:1: on_top must be true or false" },
         { "x = 9999999;\n", "widget.cfg:1: x must be between" },
+        /* X's coordinates are 16-bit: 20000 + a width would wrap and hide the widget. */
+        { "x = 20000;\n", "widget.cfg:1: x must be between -16383 and 16383" },
+        /* libconfig alone reads 4294967396 as 100. */
+        { "x = 4294967396;\ny = 0;\n", "widget.cfg:1: number 4294967396 is too large" },
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         write_file(path, cases[i].text);
@@ -153,6 +157,44 @@ static void test_broken_files(void **state)
     assert_int_equal(lava_widget_load(path, &s, err, sizeof err), 1);
     assert_int_equal(s.height, 500);
     assert_false(s.has_position);
+}
+
+/* A directory where the file should be is a message, not "input in flex scanner failed". */
+static void test_not_a_file(void **state)
+{
+    (void)state;
+    char path[512], err[512];
+    snprintf(path, sizeof path, "%s/widget.cfg", dir);
+    assert_int_equal(mkdir(path, 0700), 0);
+    lava_widget_settings s;
+    assert_int_equal(lava_widget_load(path, &s, err, sizeof err), -1);
+    if (!strstr(err, "widget.cfg: cannot read: Is a directory"))
+        fail_msg("'%s'", err);
+    assert_int_equal(s.width, LAVA_WIDGET_WIDTH);
+}
+
+/* A widget dragged to 1x1 and far off the screen: what is saved loads again (clamped), so
+   its settings are kept from then on. */
+static void test_saves_only_what_loads(void **state)
+{
+    (void)state;
+    char path[512], err[512];
+    snprintf(path, sizeof path, "%s/widget.cfg", dir);
+    lava_widget_settings s;
+    lava_widget_defaults(&s);
+    s.width = 1;
+    s.height = 1;
+    s.x = 100000;
+    s.y = -100000;
+    s.has_position = 1;
+    assert_int_equal(lava_widget_save(path, &s, err, sizeof err), 0);
+    lava_widget_settings r;
+    if (lava_widget_load(path, &r, err, sizeof err) != 1)
+        fail_msg("what was saved does not load: %s", err);
+    assert_int_equal(r.width, 16);
+    assert_int_equal(r.height, 16);
+    assert_int_equal(r.x, 16383);
+    assert_int_equal(r.y, -16383);
 }
 
 static void test_unwritable(void **state)
@@ -177,6 +219,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_defaults_without_file, setup, teardown),
         cmocka_unit_test_setup_teardown(test_round_trip, setup, teardown),
         cmocka_unit_test_setup_teardown(test_broken_files, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_not_a_file, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_saves_only_what_loads, setup, teardown),
         cmocka_unit_test_setup_teardown(test_unwritable, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -102,6 +102,21 @@ xwininfo -id "$win" | grep -q "Width: 200" || fail "a broken widget.cfg did not 
 stop "$lamp"
 grep -q "$cfg:2:" "$tmp/err" || fail "the broken line was not reported"
 cmp -s "$cfg" "$tmp/broken.cfg" || fail "a broken widget.cfg was overwritten"
+# A kept position on no monitor (one unplugged, or past X's 16-bit coordinates): the widget
+# comes up on the screen, not lost off it.
+printf 'x = 16000;\ny = 16000;\nwidth = 200;\nheight = 400;\n' >"$cfg"
+"$lavalamp" --widget 2>"$tmp/err" &
+lamp=$!; pids="$pids $lamp"
+widget_window
+info=$(xwininfo -id "$win")
+wx=$(echo "$info" | sed -n 's/.*Absolute upper-left X: *//p')
+wy=$(echo "$info" | sed -n 's/.*Absolute upper-left Y: *//p')
+sw=$(xwininfo -root | sed -n 's/.*Width: *//p')
+sh_=$(xwininfo -root | sed -n 's/.*Height: *//p')
+[ "$wx" -ge 0 ] && [ "$wx" -le $((sw - 200)) ] && [ "$wy" -ge 0 ] && [ "$wy" -le $((sh_ - 400)) ] ||
+    { echo "$info"; fail "a widget kept at +16000+16000 is at +$wx+$wy, off the ${sw}x$sh_ screen"; }
+stop "$lamp"
+echo "kept off-screen position: brought to +$wx+$wy"
 # Under a compositing manager: an ARGB window, and the desktop shows through beside the lamp
 # (on the screen, the corner of the widget has the root's own colour; its middle does not).
 if command -v xcompmgr >/dev/null 2>&1; then

@@ -39,6 +39,22 @@ no_x_errors() {
 "$lavalamp" --headless --size 400x300 --output "$tmp/ref-400.png" >/dev/null || fail "reference"
 start_xvfb
 
+# 0. An input-only window cannot be drawn in: a message naming it, exit status 1, and no X
+# error from a library (Xlib's default handler ended the lamp with "BadGC").
+rm -f "$tmp/id"
+"$xtool" create-input-only 320x240 >"$tmp/id" &
+holder=$!; pids="$pids $holder"
+poll 10 test -s "$tmp/id" || fail "xtool create-input-only"
+win=$(cat "$tmp/id")
+timeout 20 "$lavalamp" --window-id "$win" 2>"$tmp/err"
+status=$?
+[ $status -eq 1 ] || { cat "$tmp/err"; fail "exit status $status for an input-only window"; }
+grep -q "cannot draw into the given window: X window $win is input-only" "$tmp/err" ||
+    { cat "$tmp/err"; fail "no word of the input-only window"; }
+[ "$(wc -l <"$tmp/err")" -eq 1 ] || { cat "$tmp/err"; fail "more than the one line"; }
+kill "$holder"; wait "$holder" 2>/dev/null
+echo "input-only window: refused with one line, exit status 1"
+
 # 1. The daemon's single-dash forms and flags, a decimal id; the window grows; destroyed.
 new_window 320x240
 "$lavalamp" -window-id "$(printf %d "$win")" -delay 20000 -install -visual default -mono \

@@ -32,6 +32,28 @@ static void sdl_close(lava_video *v)
     SDL_QuitSubSystem(SDL_INIT_VIDEO);
 }
 
+/* A kept position may name a monitor that is gone (or one past X's 16-bit coordinates):
+   unless a good part of the window is on some display, it goes onto the first one. */
+static void keep_on_screen(int *x, int *y, int w, int h)
+{
+    const int enough = 32;
+    int displays = SDL_GetNumVideoDisplays();
+    for (int i = 0; i < displays; i++) {
+        SDL_Rect b;
+        if (SDL_GetDisplayBounds(i, &b) != 0)
+            continue;
+        int across = SDL_min(*x + w, b.x + b.w) - SDL_max(*x, b.x);
+        int down = SDL_min(*y + h, b.y + b.h) - SDL_max(*y, b.y);
+        if (across >= SDL_min(enough, w) && down >= SDL_min(enough, h))
+            return;
+    }
+    SDL_Rect b;
+    if (displays < 1 || SDL_GetDisplayBounds(0, &b) != 0)
+        return;
+    *x = SDL_max(b.x, SDL_min(*x, b.x + b.w - w));
+    *y = SDL_max(b.y, SDL_min(*y, b.y + b.h - h));
+}
+
 static SDL_Window *make_window(const lava_video_config *c)
 {
     Uint32 flags = SDL_WINDOW_OPENGL | SDL_WINDOW_ALLOW_HIGHDPI;
@@ -46,6 +68,8 @@ static SDL_Window *make_window(const lava_video_config *c)
     int x = c->has_position ? c->x : (int)SDL_WINDOWPOS_UNDEFINED;
     int y = c->has_position ? c->y : (int)SDL_WINDOWPOS_UNDEFINED;
     int w = c->width, h = c->height;
+    if (c->has_position)
+        keep_on_screen(&x, &y, w, h);
     SDL_Rect screen;
     if (c->cover_screen && SDL_GetDisplayBounds(0, &screen) == 0) {
         flags |= SDL_WINDOW_BORDERLESS;
@@ -132,7 +156,7 @@ static int sdl_start_video(const lava_video_config *config, const char **driver_
     if (config->allow_screensaver || config->foreign_window || config->foreign_root)
         SDL_SetHint(SDL_HINT_VIDEO_ALLOW_SCREENSAVER, "1");
     if (SDL_InitSubSystem(SDL_INIT_VIDEO) != 0) {
-        lava_fail(err, err_size, "cannot open a window: %s", SDL_GetError());
+        lava_fail(err, err_size, "SDL's video would not start: %s", SDL_GetError());
         return -1;
     }
     /* Without a display SDL falls back to drivers that draw nowhere; a window nobody sees
@@ -150,8 +174,8 @@ static int sdl_start_video(const lava_video_config *config, const char **driver_
                      SDL_GetError());
         else if (getenv("DISPLAY"))
             SDL_VideoQuit();
-        lava_fail(err, err_size, "cannot open a window: no display found (SDL fell back to its "
-                  "'%s' video driver; %s)", fallback, why);
+        lava_fail(err, err_size, "no display found (SDL fell back to its '%s' video driver; "
+                  "%s)", fallback, why);
         return -1;
     }
     *driver_out = driver;

@@ -91,6 +91,12 @@ int lava_sdl_create_foreign(lava_video *v, const lava_video_config *config, char
         lava_fail(err, err_size, "there is no X window 0x%lx", (unsigned long)v->xwin);
         return -1;
     }
+    /* GL cannot draw into it: SDL's attempt ends in an X error (BadGC, BadMatch). */
+    if (wa.class == InputOnly) {
+        lava_fail(err, err_size, "X window 0x%lx is input-only: nothing can be drawn in it",
+                  (unsigned long)v->xwin);
+        return -1;
+    }
     v->foreign = 1;
     v->fw = wa.width;
     v->fh = wa.height;

@@ -11,15 +11,42 @@ FUZZ_SECONDS=${FUZZ_SECONDS:-90}
 # most 10 s per input; an input past them is reported as a crash, like a sanitizer error.
 limits="-rss_limit_mb=1024 -malloc_limit_mb=256 -timeout=10"
 
+# theme_large is fuzz_theme again, on inputs up to the loader's 1 MiB cap, from generated
+# seeds of many settings, long arrays and deep nesting: the costs that grow faster than the
+# input (libconfig's linear member lookup made 50,000 settings take a minute). 5 s an input.
 options() {   # per-target input size and dictionary
     case $1 in
         theme) echo "-max_len=4096 -dict=tests/fuzz/theme.dict" ;;
+        theme_large) echo "-max_len=1048576 -len_control=0 -timeout=5 -dict=tests/fuzz/theme.dict" ;;
         cli) echo "-max_len=1024 -dict=tests/fuzz/cli.dict" ;;
     esac
 }
 
+large_seeds() {  # writes the large inputs into $1
+    mkdir -p "$1"
+    head='name = "large"; bottle = { height = 28.0; radius = [ 5.0 ]; };'
+    awk -v h="$head" 'BEGIN { print h; for (i = 0; i < 4090; i++) print "k" i " = " i ";" }' \
+        >"$1/settings-4090"
+    awk -v h="$head" 'BEGIN { print h; for (i = 0; i < 60000; i++) print "k" i " = 1;" }' \
+        >"$1/settings-60000"
+    awk -v h="$head" 'BEGIN { print h; printf "g = {"; for (i = 0; i < 20000; i++)
+        printf " k%d = %d;", i, i; print " };" }' >"$1/group-20000"
+    awk -v h="$head" 'BEGIN { print h; printf "a = [ 0.5"; for (i = 0; i < 100000; i++)
+        printf ", 0.5"; print " ];" }' >"$1/array-100000"
+    awk -v h="$head" 'BEGIN { print h; for (i = 0; i < 32; i++) printf "g%d = { ", i;
+        for (i = 0; i < 32; i++) printf "}; "; print "" }' >"$1/nested-32"
+    awk -v h="$head" 'BEGIN { print h; for (i = 0; i < 15000; i++)
+        print "# a comment line of some length to make up the bulk of the file" }' \
+        >"$1/comments"
+}
+
 seeds() {     # read-only seed directories: the committed corpus, regressions, hand-written
     # ones and examples; only those that exist (git keeps no empty directory)
+    if [ "$1" = theme_large ]; then
+        large_seeds "$FUZZ_B/large-seeds"
+        echo "$FUZZ_B/large-seeds"
+        return
+    fi
     dirs="tests/fuzz/corpus/$1 tests/fuzz/regressions/$1 tests/fuzz/seeds/$1"
     [ "$1" = theme ] && dirs="$dirs themes tests/data/themes"
     for dir in $dirs; do
@@ -41,7 +68,7 @@ summary() {   # figures from libFuzzer's log: executions, exec/s, coverage, corp
 
 failed=""
 for name in "$@"; do
-    prog="$FUZZ_B/fuzz_$name"
+    prog="$FUZZ_B/fuzz_${name%_large}"
     work="$FUZZ_B/corpus/$name"      # what this machine's runs found (not committed)
     artifacts="$FUZZ_B/artifacts/$name/"
     log="$FUZZ_B/logs/$name.log"
@@ -63,6 +90,8 @@ for name in "$@"; do
         fi
         ;;
     merge)
+        case $name in *_large) echo "fuzz-merge: $name: its seeds are generated, not kept"
+                               continue ;; esac
         # The smallest set of inputs that covers every edge the committed corpus and this
         # machine's finds cover beyond what the seeds (always passed too) already reach:
         # the seeds go into the output first, as covered ground, and are taken out after.

@@ -15,6 +15,7 @@ static int usage(void)
 {
     fprintf(stderr,
             "usage: xtool create WxH [TITLE]     make and map a window, print its id, hold it\n"
+            "       xtool create-input-only WxH  the same, an InputOnly window (GL cannot draw)\n"
             "                                   until killed\n"
             "       xtool resize ID W H | destroy ID | unmap ID | map ID\n"
             "       xtool key ID KEYSYM          send a key press and release (e.g. t, Escape)\n"
@@ -72,7 +73,7 @@ static void on_signal(int sig)
     stop = 1;
 }
 
-static int create(const char *size, const char *title)
+static int create(const char *size, const char *title, int input_only)
 {
     unsigned w, h;
     if (sscanf(size, "%ux%u", &w, &h) != 2 || !w || !h)
@@ -80,8 +81,11 @@ static int create(const char *size, const char *title)
     Display *d = open_display();
     XSetWindowAttributes wa = { .background_pixel = BlackPixel(d, DefaultScreen(d)),
                                 .event_mask = StructureNotifyMask };
-    Window win = XCreateWindow(d, DefaultRootWindow(d), 0, 0, w, h, 0, CopyFromParent,
-                               InputOutput, CopyFromParent, CWBackPixel | CWEventMask, &wa);
+    /* An input-only window takes no background: only its event mask is set. */
+    Window win = XCreateWindow(d, DefaultRootWindow(d), 0, 0, w, h, 0,
+                               input_only ? 0 : CopyFromParent,
+                               input_only ? InputOnly : InputOutput, CopyFromParent,
+                               input_only ? CWEventMask : CWBackPixel | CWEventMask, &wa);
     XStoreName(d, win, title ? title : "xtool");
     XMapWindow(d, win);
     XEvent ev;
@@ -366,7 +370,9 @@ int main(int argc, char **argv)
         return usage();
     const char *cmd = argv[1];
     if (strcmp(cmd, "create") == 0 && (argc == 3 || argc == 4))
-        return create(argv[2], argc == 4 ? argv[3] : NULL);
+        return create(argv[2], argc == 4 ? argv[3] : NULL, 0);
+    if (strcmp(cmd, "create-input-only") == 0 && argc == 3)
+        return create(argv[2], NULL, 1);
     if (strcmp(cmd, "resize") == 0 && argc == 5)
         return resize_or_destroy(cmd, argv[2], argv[3], argv[4]);
     if ((strcmp(cmd, "destroy") == 0 || strcmp(cmd, "unmap") == 0 || strcmp(cmd, "map") == 0) &&

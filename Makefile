@@ -33,14 +33,17 @@ WARN_CXX := -std=c++17 -Wall -Wextra -Werror
 CPPFLAGS_ALL := -Iinclude -Isrc -D_DEFAULT_SOURCE -D_XOPEN_SOURCE=700 -MMD -MP $(CPPFLAGS)
 PIC := -fPIC -fvisibility=hidden
 
-# Compiled-in places; the build tree is searched only when the program runs from it.
+# Compiled-in places: where the program is installed. The build tree is found at run time
+# (src/paths.c, from the mark below), so no build path is compiled into the program and
+# two builds of the same source give the same files. Tests and the benchmark are told
+# where the trees are.
 PATH_DEFS := -DLAVA_VERSION='"$(VERSION)"' \
 	-DLAVA_BINDIR='"$(bindir)"' \
 	-DLAVA_LIBEXECDIR='"$(libexecdir)"' \
 	-DLAVA_LIBDIR='"$(libdir)/lavalamp"' \
-	-DLAVA_DATADIR='"$(datadir)/lavalamp"' \
-	-DLAVA_BUILD_DIR='"$(abspath $(B))"' \
-	-DLAVA_SOURCE_DIR='"$(abspath .)"'
+	-DLAVA_DATADIR='"$(datadir)/lavalamp"'
+TREE_DEFS := -DLAVA_SOURCE_DIR='"$(abspath .)"' -DLAVA_TEST_BUILD_DIR='"$(abspath $(B))"'
+BUILD_MARK := $(B)/lavalamp-build-tree
 
 pc_cflags = $(shell $(PKG_CONFIG) --cflags $(1))
 pc_libs   = $(shell $(PKG_CONFIG) --libs $(1))
@@ -69,8 +72,21 @@ FIXTURES     := $(FIXTURE_SRCS:tests/fixtures/%.c=$(B)/tests/fixtures/%.so)
 
 PROGRAM := $(B)/lavalamp
 
+# The icon is the default lamp as the program draws it, at the icon theme's usual sizes:
+# seed 1 after 100 simulated seconds (blobs on their way up), the low level (the same lamp
+# at these sizes, a third of the time). Only the tree's own theme, backends and modules.
+ICON_SIZES := 16 22 24 32 48 64 128 256
+ICONS := $(ICON_SIZES:%=$(B)/icons/%.png)
+
 .PHONY: all run check test deps install uninstall clean bench
-all: $(PROGRAM) $(VIDEO_MODULES) $(BACKENDS)
+all: $(PROGRAM) $(VIDEO_MODULES) $(BACKENDS) $(BUILD_MARK) $(ICONS)
+
+# The mark that says "this is a build tree" to the programs in it, with the source's path.
+$(BUILD_MARK): $(if $(filter $(abspath .),$(file <$(BUILD_MARK))),,FORCE)
+	@mkdir -p $(@D)
+	@echo '$(abspath .)' >$@
+.PHONY: FORCE
+FORCE:
 
 deps:
 	@sh packaging/install-deps.sh
@@ -144,7 +160,7 @@ $(foreach name,$(BACKEND_NAMES),$(eval $(call backend_rule,$(name))))
 # ---- Tests --------------------------------------------------------------------------------
 $(B)/obj/tests/%.o: tests/%.c
 	@mkdir -p $(@D)
-	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) $(PATH_DEFS) -DLAVA_TEST_BUILD_DIR='"$(abspath $(B))"' $(call pc_cflags,cmocka $(CORE_PKGS)) -c $< -o $@
+	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) $(PATH_DEFS) $(TREE_DEFS) $(call pc_cflags,cmocka $(CORE_PKGS)) -c $< -o $@
 
 $(B)/tests/%: $(B)/obj/tests/%.o $(CORE_LIB) $(SAN_KEEP)
 	@mkdir -p $(@D)
@@ -178,7 +194,7 @@ BENCH_PROGRAM := $(B)/bench/lavabench
 
 $(B)/obj/bench/%.o: bench/%.c
 	@mkdir -p $(@D)
-	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) $(PATH_DEFS) $(call pc_cflags,$(CORE_PKGS)) -c $< -o $@
+	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) $(PATH_DEFS) $(TREE_DEFS) $(call pc_cflags,$(CORE_PKGS)) -c $< -o $@
 
 # With the renderer's bitmap font for the plot's labels (it has no GL in it).
 BENCH_OBJS := $(patsubst %,$(B)/obj/bench/%.o,bench costs earlier plan report scene accuracy surface_error plot render_font demand)
@@ -213,6 +229,12 @@ bench-desktop: all $(SWAPCOUNT)
 	@BUILD=$(B) OUT=$(or $(OUT),bench/results) SECONDS_EACH=$(or $(SECONDS_EACH),10) \
 		WARMUP=$(or $(WARMUP),20) sh bench/desktop.sh
 
+$(B)/icons/%.png: $(PROGRAM) $(VIDEO_MODULES) $(BACKENDS) $(BUILD_MARK) themes/astro.cfg
+	@mkdir -p $(@D)
+	@# (A sanitizer build's leak report would fail the build: the tests judge leaks.)
+	env -u LAVALAMP_BACKEND_PATH ASAN_OPTIONS=detect_leaks=0 $(PROGRAM) --headless --theme themes/astro.cfg --size $*x$* \
+		--quality low --seed 1 --frames 1 --rate 1 --time-scale 100 --output $@ >/dev/null
+
 # ---- Install ------------------------------------------------------------------------------
 # Every file `make install` lays out, and nothing else: `make uninstall` removes exactly these
 # (then the directories that are left empty). tests/install.sh checks both.
@@ -221,7 +243,10 @@ XSS_DIR  := $(libexecdir)/xscreensaver
 XSS_XML  := $(datadir)/xscreensaver/config/lavalamp.xml
 APP_DIR  := $(datadir)/applications
 MAN6_DIR := $(mandir)/man6
+ICON_DIR := $(datadir)/icons/hicolor
+METAINFO := $(datadir)/metainfo/io.github.lavalamp.metainfo.xml
 INSTALLED := $(bindir)/lavalamp $(XSS_DIR)/lavalamp \
+	$(foreach n,$(ICON_SIZES),$(ICON_DIR)/$(n)x$(n)/apps/lavalamp.png) $(METAINFO) \
 	$(BACKEND_NAMES:%=$(libdir)/lavalamp/backends/%.so) \
 	$(libdir)/lavalamp/video/sdl.so $(libdir)/lavalamp/video/osmesa.so \
 	$(THEMES:themes/%=$(datadir)/lavalamp/themes/%) $(XSS_XML) \
@@ -242,8 +267,13 @@ install: all
 		$(DESTDIR)$(libdir)/lavalamp/video $(DESTDIR)$(datadir)/lavalamp/themes \
 		$(DESTDIR)$(dir $(XSS_XML)) $(DESTDIR)$(APP_DIR)/screensavers $(DESTDIR)$(MAN6_DIR)
 	install -m 755 $(PROGRAM) $(DESTDIR)$(bindir)/lavalamp
-	@# The same program where the daemon looks for hacks (paths.c finds its files from there).
-	install -m 755 $(PROGRAM) $(DESTDIR)$(XSS_DIR)/lavalamp
+	@# The same program where the daemon looks for hacks: a relative link to the one in
+	@# bindir (paths.c finds its files from the link's target).
+	ln -sf $(shell realpath -m --relative-to=$(XSS_DIR) $(bindir)/lavalamp) \
+		$(DESTDIR)$(XSS_DIR)/lavalamp
+	$(foreach n,$(ICON_SIZES),install -D -m 644 $(B)/icons/$(n).png \
+		$(DESTDIR)$(ICON_DIR)/$(n)x$(n)/apps/lavalamp.png;)
+	install -D -m 644 packaging/lavalamp.metainfo.xml $(DESTDIR)$(METAINFO)
 	install -m 644 $(BACKENDS) $(DESTDIR)$(libdir)/lavalamp/backends/
 	install -m 644 $(VIDEO_MODULES) $(DESTDIR)$(libdir)/lavalamp/video/
 	install -m 644 $(THEMES) $(DESTDIR)$(datadir)/lavalamp/themes/
@@ -256,6 +286,9 @@ install: all
 
 uninstall:
 	rm -f $(INSTALLED:%=$(DESTDIR)%)
+	-rmdir $(foreach n,$(ICON_SIZES),$(DESTDIR)$(ICON_DIR)/$(n)x$(n)/apps $(DESTDIR)$(ICON_DIR)/$(n)x$(n)) \
+		$(DESTDIR)$(ICON_DIR) $(DESTDIR)$(datadir)/icons $(DESTDIR)$(datadir)/metainfo \
+		2>/dev/null || true
 	-rmdir $(DESTDIR)$(libdir)/lavalamp/backends $(DESTDIR)$(libdir)/lavalamp/video \
 		$(DESTDIR)$(libdir)/lavalamp $(DESTDIR)$(datadir)/lavalamp/themes \
 		$(DESTDIR)$(datadir)/lavalamp $(DESTDIR)$(XSS_DIR) $(DESTDIR)$(dir $(XSS_XML)) \
@@ -263,7 +296,8 @@ uninstall:
 		$(DESTDIR)$(APP_DIR) $(DESTDIR)$(MAN6_DIR) 2>/dev/null || true
 
 # A Debian package built with dpkg-buildpackage from a clean copy of the tree
-# (packaging/debian), checked by rendering a frame from the unpacked package.
+# (packaging/debian), checked by rendering a frame from the unpacked package, by lintian,
+# and by a second build in another directory that must give the same bytes.
 .PHONY: deb
 deb:
 	@sh packaging/install-deps.sh --deb
@@ -304,7 +338,7 @@ fuzz-build: $(FUZZ_PROGS)
 $(FUZZ_B)/obj/%.o: %.c
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(WARN_C) -g -O1 $(FUZZ_SAN) -fsanitize=fuzzer-no-link -DLAVA_LIBFUZZER \
-		$(CPPFLAGS_ALL) $(PATH_DEFS) $(call pc_cflags,libconfig) -c $< -o $@
+		$(CPPFLAGS_ALL) $(PATH_DEFS) $(TREE_DEFS) $(call pc_cflags,libconfig) -c $< -o $@
 
 $(FUZZ_B)/fuzz_theme: $(FUZZ_B)/obj/tests/fuzz/fuzz_theme.o \
 		$(patsubst %.c,$(FUZZ_B)/obj/%.o,$(wildcard src/theme*.c)) $(FUZZ_B)/obj/src/paths.o \

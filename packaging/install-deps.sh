@@ -2,7 +2,7 @@
 # Installs the Debian/Ubuntu packages lavalamp needs to build and test, but only those
 # whose pkg-config module (or program) is missing, so a ready machine is left alone.
 # Optional groups, only when asked: --fuzz (clang and libFuzzer, for `make fuzz`), --deb
-# (debhelper and dpkg-dev, for `make deb`).
+# (debhelper, dpkg-dev and lintian, for `make deb`).
 set -eu
 
 # pkg-config module, command or file  ->  Debian package
@@ -26,11 +26,13 @@ cmd:xscreensaver-command:xscreensaver
 file:/usr/libexec/xscreensaver/xscreensaver-gl-visual:xscreensaver-gl
 cmd:xcompmgr:xcompmgr
 cmd:valgrind:valgrind
+cmd:appstreamcli:appstream
+cmd:desktop-file-validate:desktop-file-utils
 "
 for group in "$@"; do
     case $group in
         --fuzz) needs="$needs cmd:clang:clang fuzzer:libFuzzer:libclang-rt-dev" ;;
-        --deb) needs="$needs cmd:dpkg-buildpackage:dpkg-dev cmd:dh:debhelper" ;;
+        --deb) needs="$needs cmd:dpkg-buildpackage:dpkg-dev cmd:dh:debhelper cmd:lintian:lintian" ;;
         *) echo "install-deps: unknown option $group (known: --fuzz, --deb)" >&2; exit 2 ;;
     esac
 done

@@ -82,7 +82,8 @@ static const char lava_cli_help_tail[] =
 "  $XSCREENSAVER_WINDOW                     the window --root draws into (set by xscreensaver)\n"
 "\n"
 "Exit status: 0 success (also when the window drawn into goes away), 1 failure, 2 bad\n"
-"command line or unusable backend.\n";
+"command line or unusable backend, 128+N a headless run cut short by signal N (143 for\n"
+"SIGTERM).\n";
 
 void lava_cli_help(FILE *out, const char *program)
 {

@@ -20,12 +20,6 @@
 #ifndef LAVA_LIBEXECDIR
 #define LAVA_LIBEXECDIR "/usr/local/libexec"
 #endif
-#ifndef LAVA_BUILD_DIR
-#define LAVA_BUILD_DIR ""
-#endif
-#ifndef LAVA_SOURCE_DIR
-#define LAVA_SOURCE_DIR ""
-#endif
 
 void lava_paths_add(lava_path_list *list, const char *dir)
 {
@@ -147,23 +141,42 @@ static void add_installed(lava_path_list *list, const char *dir, const char *suf
     add_joined(list, buf, suffix);
 }
 
+/* The build tree: the directory of a program the build made holds LAVA_BUILD_TREE_MARK
+   (tests and the benchmark run one level down, in tests/ and bench/), whose one line is the
+   source tree's path. Found at run time, so no path of the build is compiled in and two
+   builds of one source give the same program. Sets build (the build tree) and source. */
+static int find_build_tree(const char **build, const char **source)
+{
+    static char build_dir[PATH_MAX], source_dir[PATH_MAX];
+    static int found = -1;
+    if (found < 0) {
+        found = 0;
+        const char *dir = exe_dir();
+        size_t len = strlen(dir);
+        snprintf(build_dir, sizeof build_dir, "%s", dir);
+        if ((len > 6 && strcmp(dir + len - 6, "/tests") == 0) ||
+            (len > 6 && strcmp(dir + len - 6, "/bench") == 0))
+            build_dir[len - 6] = '\0';
+        char mark[PATH_MAX + 64];
+        snprintf(mark, sizeof mark, "%s/" LAVA_BUILD_TREE_MARK, build_dir);
+        FILE *f = dir[0] ? fopen(mark, "r") : NULL;
+        if (f) {
+            if (fgets(source_dir, sizeof source_dir, f) && source_dir[0] == '/') {
+                source_dir[strcspn(source_dir, "\n")] = '\0';
+                found = 1;
+            }
+            fclose(f);
+        }
+    }
+    *build = build_dir;
+    *source = source_dir;
+    return found;
+}
+
 int lava_paths_in_build_tree(void)
 {
-    static int cached = -1;
-    if (cached >= 0)
-        return cached;
-    cached = 0;
-    char build[PATH_MAX];
-    const char *dir = exe_dir();
-    if (!dir[0] || LAVA_BUILD_DIR[0] == '\0' || realpath(LAVA_BUILD_DIR, build) == NULL)
-        return cached;
-    /* Tests and the benchmark live one level down, in build/tests and build/bench. */
-    size_t len = strlen(build);
-    if (strcmp(dir, build) == 0 ||
-        (strncmp(dir, build, len) == 0 &&
-         (strcmp(dir + len, "/tests") == 0 || strcmp(dir + len, "/bench") == 0)))
-        cached = 1;
-    return cached;
+    const char *build, *source;
+    return find_build_tree(&build, &source);
 }
 
 void lava_paths_themes(lava_path_list *list)
@@ -181,8 +194,9 @@ void lava_paths_themes(lava_path_list *list)
         data_dirs = "/usr/local/share:/usr/share";
     add_each(list, data_dirs, "/lavalamp/themes");
     add_installed(list, LAVA_DATADIR, "/themes");
-    if (lava_paths_in_build_tree())
-        add_joined(list, LAVA_SOURCE_DIR, "/themes");
+    const char *build, *source;
+    if (find_build_tree(&build, &source))
+        add_joined(list, source, "/themes");
 }
 
 void lava_paths_backends(lava_path_list *list, const char *extra)
@@ -193,8 +207,9 @@ void lava_paths_backends(lava_path_list *list, const char *extra)
         lava_paths_add(list, extra);
     add_each(list, getenv("LAVALAMP_BACKEND_PATH"), "");
     add_installed(list, LAVA_LIBDIR, "/backends");
-    if (lava_paths_in_build_tree())
-        add_joined(list, LAVA_BUILD_DIR, "/backends");
+    const char *build, *source;
+    if (find_build_tree(&build, &source))
+        add_joined(list, build, "/backends");
 }
 
 void lava_paths_video(lava_path_list *list)
@@ -202,7 +217,8 @@ void lava_paths_video(lava_path_list *list)
     list->count = 0;
     list->used = 0;
     /* The build tree first: a developer's fresh modules must win over an older install. */
-    if (lava_paths_in_build_tree())
-        add_joined(list, LAVA_BUILD_DIR, "/video");
+    const char *build, *source;
+    if (find_build_tree(&build, &source))
+        add_joined(list, build, "/video");
     add_installed(list, LAVA_LIBDIR, "/video");
 }

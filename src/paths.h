@@ -35,7 +35,11 @@ const char *lava_paths_first_relative(const char *colon_list, char *entry, size_
 /* Video module directories: the installed libdir/lavalamp/video, the build tree's video/. */
 void lava_paths_video(lava_path_list *list);
 
-/* 1 if the running program is the one in the build tree. */
+/* The file make leaves in the build tree, beside the program: the source tree's path. */
+#define LAVA_BUILD_TREE_MARK "lavalamp-build-tree"
+
+/* 1 if the running program is the one in the build tree (its directory, or the one above
+   for tests/ and bench/, holds LAVA_BUILD_TREE_MARK). */
 int lava_paths_in_build_tree(void);
 
 /* Appends dir to list if it is absolute and not yet there (and, past LAVA_PATHS_MAX entries or

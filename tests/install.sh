@@ -1,6 +1,6 @@
-# `make install DESTDIR=...` lays out the program (also as the xscreensaver hack), backends,
-# video modules, themes, the xscreensaver settings page, both desktop entries and the manual
-# page; the installed program (from either place) finds its files with no environment set
+# `make install DESTDIR=...` lays out the program (and a link to it as the xscreensaver
+# hack), backends, video modules, themes, the xscreensaver settings page, both desktop
+# entries, the icon at eight sizes, the AppStream metadata and the manual page; the installed program (from either place) finds its files with no environment set
 # and renders a frame; `make uninstall` removes every file it installed.
 set -u
 BUILD=${BUILD:-build}
@@ -12,10 +12,14 @@ mk() { make --no-print-directory -s SANITIZE="${SANITIZE:-}" BUILD="$BUILD" DEST
 
 mk install >"$tmp/log" 2>&1 || { cat "$tmp/log"; fail "make install"; }
 prefix="$tmp/root/usr/local"
-expected="bin/lavalamp libexec/xscreensaver/lavalamp
+expected="bin/lavalamp
 lib/lavalamp/video/osmesa.so lib/lavalamp/video/sdl.so
 share/xscreensaver/config/lavalamp.xml share/applications/lavalamp.desktop
-share/applications/screensavers/lavalamp.desktop share/man/man6/lavalamp.6"
+share/applications/screensavers/lavalamp.desktop share/man/man6/lavalamp.6
+share/metainfo/io.github.lavalamp.metainfo.xml"
+for n in 16 22 24 32 48 64 128 256; do
+    expected="$expected share/icons/hicolor/${n}x$n/apps/lavalamp.png"
+done
 for b in backends/*/; do expected="$expected lib/lavalamp/backends/$(basename "$b").so"; done
 for t in themes/*.cfg; do expected="$expected share/lavalamp/themes/$(basename "$t")"; done
 for f in $expected; do
@@ -25,6 +29,10 @@ done
 echo "$expected" | tr ' ' '\n' | sed '/^$/d' | sort >"$tmp/want"
 (cd "$prefix" && find . -type f | sed 's|^\./||' | sort) >"$tmp/got"
 cmp -s "$tmp/want" "$tmp/got" || { diff "$tmp/want" "$tmp/got"; fail "make install put other files"; }
+# The hack is the same program: a relative link to it, not a second copy.
+[ -L "$prefix/libexec/xscreensaver/lavalamp" ] || fail "the hack is not a link"
+[ "$(readlink "$prefix/libexec/xscreensaver/lavalamp")" = ../../bin/lavalamp ] ||
+    fail "the hack links to $(readlink "$prefix/libexec/xscreensaver/lavalamp")"
 [ -x "$prefix/libexec/xscreensaver/lavalamp" ] || fail "the hack is not executable"
 grep -q "^Exec=/usr/local/libexec/xscreensaver/lavalamp --root$" \
     "$prefix/share/applications/screensavers/lavalamp.desktop" || fail "the screensaver entry's Exec"
@@ -49,6 +57,6 @@ for program in bin/lavalamp libexec/xscreensaver/lavalamp; do
 done
 
 mk uninstall >"$tmp/log" 2>&1 || { cat "$tmp/log"; fail "make uninstall"; }
-left=$(find "$tmp/root" -type f | head -5)
+left=$(find "$tmp/root" ! -type d | head -5)
 [ -z "$left" ] || fail "uninstall left: $left"
 echo "install: ok ($(echo "$expected" | wc -w) files)"

@@ -1,6 +1,8 @@
-# The shipped desktop files agree with the program: the manual page documents every option
-# --help lists (and renders cleanly where man is installed); the xscreensaver settings page
-# offers every shipped theme and backend, and the options it can write all run together.
+# The shipped desktop files agree with the program and validate (AppStream, desktop
+# entries); the licence is MIT wherever it is stated; the icon shows the lamp at each size;
+# the manual page documents every option --help lists (and renders cleanly where man is
+# installed); the xscreensaver settings page offers every shipped theme and backend, and the
+# options it can write all run together.
 set -u
 BUILD=${BUILD:-build}
 . tests/lib/isolate.sh
@@ -28,6 +30,37 @@ if command -v man >/dev/null 2>&1; then
 else
     echo "man is not installed: the page's rendering was not checked"
 fi
+
+# Software centres and menus: the AppStream metadata and both desktop entries validate with
+# Debian's own tools, the licence is MIT everywhere it is stated, and the icon is named.
+appstreamcli validate --no-net --pedantic packaging/lavalamp.metainfo.xml >"$tmp/as" 2>&1 ||
+    { cat "$tmp/as"; fail "appstreamcli: packaging/lavalamp.metainfo.xml"; }
+sed 's|@LIBEXECDIR@|/usr/libexec|g' packaging/lavalamp-screensaver.desktop >"$tmp/saver.desktop"
+for d in packaging/lavalamp.desktop "$tmp/saver.desktop"; do
+    desktop-file-validate "$d" >"$tmp/dv" 2>&1 || { cat "$tmp/dv"; fail "desktop-file-validate $d"; }
+    grep -q "^Icon=lavalamp$" "$d" || fail "$d names no icon"
+done
+grep -q "^MIT License$" LICENSE || fail "LICENSE is not the MIT licence"
+grep -q "^License: Expat$" packaging/debian/copyright || fail "debian/copyright: not Expat (MIT)"
+grep -q "<project_license>MIT</project_license>" packaging/lavalamp.metainfo.xml ||
+    fail "the AppStream metadata does not say MIT"
+# The icon at each size is that size, and from 48 px up shows wax (red-orange: red's high
+# nibble c-f, blue's 0-7) in the middle of the glass, where the liquid is pale yellow.
+xtool="$BUILD/tests/support/xtool"
+for n in 16 22 24 32 48 64 128 256; do
+    icon="$BUILD/icons/$n.png"
+    "$xtool" pixels "$icon" $((n - 1)) $((n - 1)) >/dev/null 2>&1 &&
+        ! "$xtool" pixels "$icon" $n 0 >/dev/null 2>&1 || fail "icon $icon is not ${n}x$n"
+    [ "$n" -lt 48 ] && continue
+    coords=""
+    for y in $(seq $((n * 3 / 10)) $((n * 3 / 4))); do
+        coords="$coords $((n * 2 / 5)) $y $((n / 2)) $y $((n * 3 / 5)) $y"
+    done
+    # shellcheck disable=SC2086
+    wax=$("$xtool" pixels "$icon" $coords | grep -Ec '^#[c-f][0-9a-f]{3}[0-7][0-9a-f]$')
+    [ "$wax" -ge $(( $(echo $coords | wc -w) / 2 / 50 )) ] ||
+        fail "icon $icon: $wax wax pixels in the middle of the glass"
+done
 
 for t in themes/*.cfg; do
     name=$(basename "$t" .cfg)

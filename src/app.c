@@ -204,6 +204,24 @@ void lava_app_widget_save(lava_app *a)
 
 /* ---- Entry ------------------------------------------------------------------------------- */
 
+/* A lamp on screen shows a new show each time it starts (two heads under xscreensaver are
+   not twins); headless runs keep seed 1, the documented determinism. A seed a user can type
+   back (--fps and --diagnostics print it): 1..999999, from the kernel's randomness, else
+   from the clock and the process id. */
+static uint64_t fresh_seed(void)
+{
+    uint64_t v = 0;
+    FILE *f = fopen("/dev/urandom", "rb");
+    if (!f || fread(&v, sizeof v, 1, f) != 1) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        v = (uint64_t)ts.tv_nsec * 2654435761u ^ (uint64_t)ts.tv_sec ^ (uint64_t)getpid() << 20;
+    }
+    if (f)
+        fclose(f);
+    return 1 + v % 999999;
+}
+
 /* The window someone else gave us: --window-id, else with --root $XSCREENSAVER_WINDOW (hex
    or decimal, as the daemon and its settings preview set it), else the root window. */
 static int foreign_target(const lava_options *o, unsigned long *id, int *root)
@@ -324,13 +342,14 @@ static int start(lava_app *a)
     lava_video_config vc = {
         .width = o->width ? o->width : LAVA_DEFAULT_WIDTH,
         .height = o->height ? o->height : LAVA_DEFAULT_HEIGHT,
+        .fit_screen = !o->width,
         .x = o->x, .y = o->y, .has_position = o->has_position,
         .fullscreen = o->mode == LAVA_MODE_FULLSCREEN,
         .resizable = o->mode == LAVA_MODE_WINDOW,
         .vsync = 1,
         .title = widget ? "lavalamp widget" : "lavalamp",
         .hide_pointer = o->saver,
-        .cover_screen = o->saver && o->mode == LAVA_MODE_FULLSCREEN,
+        .cover_screen = o->mode == LAVA_MODE_FULLSCREEN,
         .allow_screensaver = o->saver || widget,
         .display_lost_status = o->saver || o->mode == LAVA_MODE_FOREIGN ? 0 : 1,
     };
@@ -380,9 +399,10 @@ static int start(lava_app *a)
     if (o->diagnostics) {
         char look[64];
         lava_cli_look_describe(a->look, a->look_off, look, sizeof look);
-        fprintf(stderr, "lavalamp: theme %s (%s), backend %s (%s), quality %s, look %s, GL %s\n",
-                a->s.theme.name, a->s.theme.path, a->s.backend->name, a->s.plugin.path,
-                lava_app_quality_in_use(a), look, a->vm->gl_info(a->video));
+        fprintf(stderr, "lavalamp: theme %s (%s), backend %s (%s), quality %s, look %s, seed "
+                "%llu, GL %s\n", a->s.theme.name, a->s.theme.path, a->s.backend->name,
+                a->s.plugin.path, lava_app_quality_in_use(a), look,
+                (unsigned long long)o->seed, a->vm->gl_info(a->video));
     }
     return 0;
 }
@@ -495,6 +515,8 @@ int lava_app_main(int argc, char **argv)
     /* --display (xscreensaver's -display): SDL and Xlib both read $DISPLAY. */
     if (opt.display)
         setenv("DISPLAY", opt.display, 1);
+    if (!opt.seed_given && opt.mode != LAVA_MODE_HEADLESS)
+        opt.seed = fresh_seed();
     a.opt = &opt;
     a.program = program;
     a.session_config = (lava_session_config){

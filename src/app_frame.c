@@ -42,6 +42,37 @@ void lava_app_frame_demand(const lava_app *a, lava_demand *demand)
         demand->wants |= LAVA_WANT_SURFACE;
 }
 
+/* What the R view's colours mean: the conventions of include/lavalamp/kit.h, which every
+   backend's diagnostics follow. Lines of at most 24 characters: the text is drawn twice its
+   size from 400 px up, so a 400 px wide window holds that many. */
+static const char diagnostics_legend[] =
+    "wax: blue cold, red hot\n"
+    "bonds: grey to orange\n"
+    "white: a blob's frame\n"
+    "box: bounds, red=contact";
+
+/* The text in the corner of a shown lamp: the --fps counter, what a key just changed, the
+   R view's legend; none in a headless image. */
+static const char *overlay_lines(lava_app *a)
+{
+    if (a->opt->mode == LAVA_MODE_HEADLESS)
+        return NULL;
+    size_t used = 0, n = sizeof a->overlay_lines;
+    a->overlay_lines[0] = '\0';
+    const char *parts[3] = {
+        a->opt->fps ? a->overlay : NULL,
+        lava_app_now_seconds() < a->notice_until ? a->notice : NULL,
+        a->diagnostics ? diagnostics_legend : NULL,
+    };
+    for (int i = 0; i < 3; i++) {
+        if (!parts[i] || !parts[i][0] || used >= n)
+            continue;
+        used += (size_t)snprintf(a->overlay_lines + used, n - used, "%s%s", used ? "\n" : "",
+                                 parts[i]);
+    }
+    return a->overlay_lines[0] ? a->overlay_lines : NULL;
+}
+
 /* Draws and presents `wax` in the lamp. with_frame: the backend's diagnostics and the grid
    view come from a->s.frame, which must then be the frame `wax` was built from. */
 int lava_app_show_frame(lava_app *a, const lava_geometry *wax, float wax_cell_pixels,
@@ -75,8 +106,7 @@ int lava_app_show_frame(lava_app *a, const lava_geometry *wax, float wax_cell_pi
     }
     s.lines = lines;
     s.line_count = line_count;
-    s.overlay_text = a->menu_open ? a->menu
-                   : a->opt->fps && a->opt->mode != LAVA_MODE_HEADLESS ? a->overlay : NULL;
+    s.overlay_text = a->menu_open ? a->menu : overlay_lines(a);
     char err[4096];
     if (a->vm->draw(a->video, &s, err, sizeof err) != 0) {
         lava_app_error("rendering failed: %s", err);

@@ -6,10 +6,22 @@
 /* The widget menu's entries, one a line, as the keys that choose them. */
 static const int menu_keys[MENU_ENTRIES] = { 't', 'b', 'o', 'q', LAVA_KEY_ESCAPE };
 
+/* A key's change, said on screen for a moment: the surface keys change nothing else in
+   sight at once, and a user must see that the key did something. */
+#define NOTICE_SECONDS 2.5
+
 static void set_host_param(lava_app *a, int index, double value)
 {
     const lava_param_desc *p = &lava_host_params[index];
-    a->s.values.host[index] = fmin(p->max, fmax(p->min, value));
+    double v = fmin(p->max, fmax(p->min, value));
+    a->s.values.host[index] = v;
+    if (index == LAVA_HOST_GRID_CELL)
+        snprintf(a->notice, sizeof a->notice, "cell %.3g cm%s (S/X)", v,
+                 v >= p->max ? ", most" : "");
+    else
+        snprintf(a->notice, sizeof a->notice, "level %.2f%s (A/Z)", v,
+                 v >= p->max ? ", most" : v <= p->min ? ", least" : "");
+    a->notice_until = lava_app_now_seconds() + NOTICE_SECONDS;
 }
 
 /* Widget: remember that the settings changed; they are written a moment later. */

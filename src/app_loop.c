@@ -254,7 +254,7 @@ void lava_app_print_fps(const lava_app *a, double seconds)
 {
     const lava_framestats *s = &a->frame_stats;
     fprintf(stderr, "lavalamp: frames %lu  seconds %.2f  fps %.1f  frame time mean %.2f ms, "
-            "99th percentile %.1f ms\n", s->frames, seconds,
+            "99th percentile %.1f ms  seed %llu\n", s->frames, seconds,
             seconds > 0 ? s->frames / seconds : 0.0, lava_framestats_mean(s) * 1000.0,
-            lava_framestats_quantile(s, 0.99) * 1000.0);
+            lava_framestats_quantile(s, 0.99) * 1000.0, (unsigned long long)a->opt->seed);
 }

@@ -92,7 +92,10 @@ typedef struct lava_app {
     int planar_view;            /* the camera was turned square-on to a planar frame */
     int held[4];                /* arrow keys held: left, right, up, down */
     lava_framestats frame_stats;
-    char overlay[64];
+    char overlay[64];         /* the --fps counter */
+    char notice[128];         /* what a key just changed, shown until notice_until */
+    double notice_until;
+    char overlay_lines[1024]; /* what is drawn: menu, or counter, notice and legend */
     double surface_scale;       /* the frame budget's widening of the view-sized cell (1 = none) */
     double presented_at;        /* when the last frame's work was done and present began */
     int show_grid;              /* G: the surface's cells drawn as wire lines */

@@ -409,6 +409,7 @@ static int lava_cli_seed(struct lava_cli_state *st, const char *arg)
         return lava_fail(st->err, st->n, "--seed %s: expected a whole number from 0 to %llu",
                          arg, (unsigned long long)UINT64_MAX);
     st->opt->seed = v;
+    st->opt->seed_given = 1;
     return 0;
 }
 
@@ -597,7 +598,8 @@ static const lava_cli_option lava_cli_options[] = {
      "pieces of wax, whatever the backend calls them (particles:\n"
      "particles, box2d: bodies, mesh: blobs), clamped to its range"},
     {"--seed", 0, "N", LAMP, 0, OPT_SEED, lava_cli_lamp,
-     "random seed; the same seed gives the same lamp (default 1)"},
+     "random seed; the same seed gives the same lamp (default: 1 headless, a fresh one on "
+     "screen, which --fps and --diagnostics print)"},
     {"--time-scale", 0, "X", LAMP, 0, OPT_TIME_SCALE, lava_cli_lamp,
      "simulated seconds per real second, 0.01..1000 (default 1)"},
     {"--quality", 0, "LEVEL", LAMP, 0, OPT_QUALITY, lava_cli_lamp,
@@ -622,7 +624,7 @@ static const lava_cli_option lava_cli_options[] = {
      "draw into the X window ID (hex 0x... or decimal)"},
     {"--geometry", 0, "WxH[+X+Y]", DISPLAY, XSS, OPT_GEOMETRY, lava_cli_display,
      "window size and position (default "
-     LAVA_CLI_SIZE(LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT) ")"},
+     LAVA_CLI_SIZE(LAVA_DEFAULT_WIDTH, LAVA_DEFAULT_HEIGHT) ", or less to fit the screen)"},
     {"--headless", 0, NULL, DISPLAY, 0, OPT_HEADLESS, lava_cli_mode,
      "render without a display into PNG files"},
     {"--frames", 0, "N", DISPLAY, 0, OPT_FRAMES, lava_cli_headless,

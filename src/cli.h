@@ -61,6 +61,7 @@ typedef struct lava_options {
     lava_setting sets[LAVA_CLI_MAX_SETS];
     int set_count;
     uint64_t seed;
+    int seed_given;           /* --seed was on the command line */
     lava_mode mode;
     int width, height;            /* 0: the mode's default */
     int x, y, has_position;

@@ -1,6 +1,7 @@
 # The diagnostic keys in a window under a private Xvfb, judged from screenshots with the lamp
 # paused (P), so only the key changes the picture: G draws the surface grid over the wax and
-# takes it away again; R shows the diagnostic view and back.
+# takes it away again; R shows the diagnostic view with its legend in the top-left corner; S
+# changes the surface cell and says so there for a moment.
 . tests/lib/xtest.sh
 start_xvfb
 "$lavalamp" --window --geometry 300x450 --seed 1 2>"$tmp/err" &
@@ -37,6 +38,31 @@ n=$(changed plain plain2)
 sleep 0.5; snap diag
 n=$(changed plain diag)
 [ "$n" -gt 300 ] || fail "R changed only $n pixels: no diagnostic view"
+# corner_changed A B: how many of 2800 samples of the top-left corner (where the text goes,
+# above the lamp) differ between two screenshots.
+corner() {
+    coords=""
+    for y in $(seq 2 2 40); do
+        for x in $(seq 2 2 280); do coords="$coords $x $y"; done
+    done
+    # shellcheck disable=SC2086
+    "$xtool" pixels "$tmp/$1.png" $coords
+}
+corner_changed() {
+    corner "$1" >"$tmp/$1.corner"; corner "$2" >"$tmp/$2.corner"
+    paste "$tmp/$1.corner" "$tmp/$2.corner" | awk '$1 != $2' | wc -l
+}
+n=$(corner_changed plain diag)
+[ "$n" -gt 20 ] || fail "the R view has no legend ($n of 2800 corner samples changed)"
+"$xtool" key "$win" r || fail "xtool key r"
+sleep 0.5; snap plain3
+"$xtool" key "$win" s || fail "xtool key s"
+sleep 0.5; snap coarser
+n=$(corner_changed plain3 coarser)
+[ "$n" -gt 20 ] || fail "S said nothing on screen ($n of 2800 corner samples changed)"
+sleep 3; snap later
+n=$(corner_changed plain3 later)
+[ "$n" -lt 5 ] || fail "S's notice stayed on screen ($n corner samples still changed)"
 kill -TERM "$lamp"
 pid_gone 5 "$lamp" || fail "still running 5 s after SIGTERM"
 wait "$lamp" || fail "exit status $? after SIGTERM"

@@ -1,5 +1,6 @@
 # The SDL window path under a private Xvfb: the default lamp opens, draws frames, honours
-# --frames and --fps, and quits cleanly; without a display it says how to go headless.
+# --frames and --fps, takes a fresh seed each run, fits the screen, and quits cleanly;
+# without a display it says how to go headless.
 set -u
 BUILD=${BUILD:-build}
 . tests/lib/isolate.sh
@@ -20,6 +21,20 @@ start_xvfb
 grep -Eq "frames 20 .*fps [0-9.]+ .*mean [0-9.]+ ms, 99th percentile [0-9.]+ ms" "$out/fps" \
     || { echo "no frame statistics:"; cat "$out/fps"; exit 1; }
 
+# Without --seed a lamp on screen is a new show each run, its seed printed so it can be
+# replayed; --seed is kept; headless stays seed 1.
+seed_of() { sed -n 's/.*  seed \([0-9]*\)$/\1/p' "$1"; }
+"$lavalamp" --window --geometry 100x150 --frames 2 --fps 2>"$out/s1" || { cat "$out/s1"; exit 1; }
+"$lavalamp" --window --geometry 100x150 --frames 2 --fps 2>"$out/s2" || { cat "$out/s2"; exit 1; }
+"$lavalamp" --window --geometry 100x150 --frames 2 --fps --seed 77 2>"$out/s3" || exit 1
+"$lavalamp" --headless --size 64x96 --fps --output "$out/h.png" 2>"$out/s4" >/dev/null || exit 1
+a=$(seed_of "$out/s1"); b=$(seed_of "$out/s2")
+[ -n "$a" ] && [ -n "$b" ] && [ "$a" != "$b" ] ||
+    { cat "$out/s1" "$out/s2"; echo "two runs without --seed: seeds '$a' and '$b'"; exit 1; }
+[ "$(seed_of "$out/s3")" = 77 ] || { cat "$out/s3"; echo "--seed 77 not kept"; exit 1; }
+[ "$(seed_of "$out/s4")" = 1 ] || { cat "$out/s4"; echo "headless is not seed 1"; exit 1; }
+echo "seeds: $a and $b without --seed, 77 with it, 1 headless"
+
 # SIGTERM ends a window run promptly and cleanly.
 "$lavalamp" --window --geometry 200x300 2>"$out/term" &
 pid=$!
@@ -31,4 +46,29 @@ while kill -0 $pid 2>/dev/null; do
     sleep 0.1
 done
 wait $pid || { echo "exit status $? after SIGTERM:"; cat "$out/term"; exit 1; }
+# The first window, asked for with no size, fits the screen it opens on (600x900 would put
+# the title bar off a 1366x768 laptop's top): at most 90% of it, the lamp's shape kept.
+# --fullscreen covers the screen even with no window manager to ask (Xvfb has none).
+. tests/lib/poll.sh
+size_of() {
+    info=$(xwininfo -name lavalamp 2>/dev/null) || return 1
+    echo "$info" | grep -q IsViewable || return 1
+    w=$(echo "$info" | sed -n 's/.*Width: *//p'); h=$(echo "$info" | sed -n 's/.*Height: *//p')
+}
+for mode in --window --fullscreen; do
+    "$lavalamp" $mode 2>"$out/err" &
+    pid=$!
+    poll 20 size_of || { kill $pid; echo "$mode: no window"; cat "$out/err"; exit 1; }
+    kill -TERM $pid; wait $pid
+    case $mode in
+    --window)
+        [ "$h" -le 691 ] && [ "$h" -ge 600 ] && [ $(( w * 3 )) -ge $(( h * 2 - 3 )) ] &&
+            [ $(( w * 3 )) -le $(( h * 2 + 3 )) ] ||
+            { echo "the first window on a 1024x768 screen is ${w}x$h"; exit 1; } ;;
+    --fullscreen)
+        [ "$w" = 1024 ] && [ "$h" = 768 ] ||
+            { echo "--fullscreen without a window manager is ${w}x$h, not 1024x768"; exit 1; } ;;
+    esac
+    echo "$mode on a 1024x768 screen: ${w}x$h"
+done
 echo "window: ok"

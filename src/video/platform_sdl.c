@@ -32,6 +32,21 @@ static void sdl_close(lava_video *v)
     SDL_QuitSubSystem(SDL_INIT_VIDEO);
 }
 
+/* The default 600x900 is taller than a 1366x768 laptop screen: there the title bar would be
+   off the top. A window asked for without a size takes at most 90% of the first display's
+   usable height (panels left out) and width, keeping its shape. */
+static void fit_screen(int *w, int *h)
+{
+    SDL_Rect b;
+    if (SDL_GetNumVideoDisplays() < 1 || SDL_GetDisplayUsableBounds(0, &b) != 0)
+        return;
+    double scale = SDL_min(0.9 * b.h / *h, 0.9 * b.w / *w);
+    if (scale < 1.0) {
+        *w = SDL_max(16, (int)(*w * scale));
+        *h = SDL_max(16, (int)(*h * scale));
+    }
+}
+
 /* A kept position may name a monitor that is gone (or one past X's 16-bit coordinates):
    unless a good part of the window is on some display, it goes onto the first one. */
 static void keep_on_screen(int *x, int *y, int w, int h)
@@ -68,6 +83,8 @@ static SDL_Window *make_window(const lava_video_config *c)
     int x = c->has_position ? c->x : (int)SDL_WINDOWPOS_UNDEFINED;
     int y = c->has_position ? c->y : (int)SDL_WINDOWPOS_UNDEFINED;
     int w = c->width, h = c->height;
+    if (c->fit_screen)
+        fit_screen(&w, &h);
     if (c->has_position)
         keep_on_screen(&x, &y, w, h);
     SDL_Rect screen;

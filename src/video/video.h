@@ -12,6 +12,8 @@
 
 typedef struct lava_video_config {
     int width, height;        /* pixels */
+    int fit_screen;           /* no size was asked for: a window too big for the screen it
+                                 opens on is made smaller, keeping its shape */
     int x, y, has_position;   /* window position from --geometry */
     int fullscreen;
     int resizable;
@@ -29,8 +31,8 @@ typedef struct lava_video_config {
     int see_through;          /* the desktop shows around the lamp: per-pixel alpha where a
                                  compositor runs, else a window shaped to the lamp */
     int hide_pointer;         /* saver: no pointer over the window */
-    int cover_screen;         /* fullscreen saver: a borderless window the size of the screen,
-                                 so it covers it even with no window manager to ask */
+    int cover_screen;         /* fullscreen: a borderless window the size of the screen, so it
+                                 covers it even with no window manager to ask */
     int allow_screensaver;    /* let the system screensaver run (SDL stops it by default) */
     int display_lost_status;  /* exit status, with nothing printed, when the X server goes
                                  away: 0 for a saver or a hack, 1 for a window */

@@ -90,8 +90,45 @@ static int list_backends(const lava_options *opt)
 
 /* ---- Theme, backend, video ------------------------------------------------------------------ */
 
+/* --theme random: one of every theme found (the user's own too), chosen by the seed, so a
+   lamp on screen (a fresh seed) is a surprise and a headless run is still reproducible. */
+typedef struct theme_pick {
+    char paths[64][4096];
+    int count;
+} theme_pick;
+
+static void collect_theme(void *user, const char *path)
+{
+    theme_pick *p = user;
+    if (p->count < 64)
+        snprintf(p->paths[p->count++], sizeof p->paths[0], "%s", path);
+}
+
+static int load_random_theme(lava_app *a)
+{
+    static theme_pick pick;
+    pick.count = 0;
+    lava_theme_list(collect_theme, &pick);
+    /* splitmix64: neighbouring seeds pick unrelated themes. */
+    uint64_t z = a->opt->seed + 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    z ^= z >> 31;
+    char err[8192] = "no themes found";
+    for (int k = 0; k < pick.count; k++) {
+        const char *path = pick.paths[(z + (uint64_t)k) % (uint64_t)pick.count];
+        if (lava_session_load_theme(&a->s, path, err, sizeof err) == 0)
+            return 0;
+        lava_app_error("%s (--theme random: trying another)", err);
+    }
+    lava_app_error("--theme random: %s", err);
+    return -1;
+}
+
 static int load_theme(lava_app *a, const char *name_or_path)
 {
+    if (strcmp(name_or_path, "random") == 0)
+        return load_random_theme(a);
     char err[8192];
     if (lava_session_load_theme(&a->s, name_or_path, err, sizeof err) != 0) {
         lava_app_error("%s", err);
@@ -242,33 +279,39 @@ static int foreign_target(const lava_options *o, unsigned long *id, int *root)
     return 0;
 }
 
-/* Widget: reads widget.cfg; a broken one is reported and left alone (defaults are used and
-   the file is never written over). */
-static void widget_load(lava_app *a)
+/* Widget: one per user (the lock), then widget.cfg; a broken one is reported and left alone
+   (defaults are used and the file is never written over). */
+static int widget_load(lava_app *a)
 {
     lava_widget_defaults(&a->ws);
     if (lava_widget_path(a->ws_path, sizeof a->ws_path) != 0) {
         lava_app_error("widget: neither $XDG_CONFIG_HOME nor $HOME is set; settings will not "
                        "be kept");
-        return;
+        return 0;
     }
     char err[4096 + 256];
+    a->ws_lock = lava_widget_lock(a->ws_path, err, sizeof err);
+    if (a->ws_lock < 0) {
+        lava_app_error("%s", err);
+        return -1;
+    }
     int rc = lava_widget_load(a->ws_path, &a->ws, err, sizeof err);
     if (rc < 0) {
         lava_app_error("%s", err);
         lava_app_error("widget: starting with the default settings; %s is left as it is",
                        a->ws_path);
-        return;
+        return 0;
     }
     a->ws_writable = 1;
+    return 0;
 }
 
 static int start(lava_app *a)
 {
     const lava_options *o = a->opt;
     int widget = o->mode == LAVA_MODE_WIDGET;
-    if (widget)
-        widget_load(a);
+    if (widget && widget_load(a) != 0)
+        return 1;
     /* The command line wins over the widget's file; what the file names but cannot be
        had any more (a deleted theme, a removed backend) falls back to the defaults. */
     const char *kept_theme = widget && !o->theme && a->ws.theme[0] ? a->ws.theme : NULL;
@@ -368,6 +411,7 @@ static int start(lava_app *a)
             vc.has_position = 1;
         }
         vc.borderless = 1;
+        vc.desk_widget = 1;
         vc.drag_moves = 1;
         vc.see_through = 1;
         vc.on_top = a->on_top;
@@ -525,6 +569,7 @@ int lava_app_main(int argc, char **argv)
         .sets = opt.sets,
         .set_count = opt.set_count,
         .count = opt.count,
+        .amount = opt.amount,
         .seed = opt.seed,
         .warn = lava_app_warn_to_stderr,
         .note = note_to_stderr,

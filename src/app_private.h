@@ -92,6 +92,7 @@ typedef struct lava_app {
     int planar_view;            /* the camera was turned square-on to a planar frame */
     int held[4];                /* arrow keys held: left, right, up, down */
     lava_framestats frame_stats;
+    int ws_lock;              /* the widget's one-per-user lock, held to the end */
     char overlay[64];         /* the --fps counter */
     char notice[128];         /* what a key just changed, shown until notice_until */
     double notice_until;

@@ -22,7 +22,7 @@ enum {
     OPT_SEED, OPT_WINDOW, OPT_FULLSCREEN, OPT_GEOMETRY, OPT_HEADLESS, OPT_FRAMES, OPT_SIZE,
     OPT_OUTPUT, OPT_FPS, OPT_TIME_SCALE, OPT_DIAGNOSTICS, OPT_RATE, OPT_STATS,
     OPT_ROOT, OPT_WINDOW_ID, OPT_SAVER, OPT_WIDGET, OPT_ON_TOP, OPT_DELAY, OPT_INSTALL,
-    OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY, OPT_COUNT, OPT_LOOK
+    OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY, OPT_COUNT, OPT_AMOUNT, OPT_LOOK
 };
 
 /* The parse in progress, handed to each option's handler. */
@@ -454,6 +454,11 @@ static int lava_cli_lamp(struct lava_cli_state *st, const lava_cli_option *o, co
                              arg);
         opt->count = l;
         break;
+    case OPT_AMOUNT:
+        if (lava_cli_parse_double(arg, &d) != 0 || d < 0.1 || d > 10.0)
+            return lava_fail(err, n, "--amount %s: expected a number from 0.1 to 10", arg);
+        opt->amount = d;
+        break;
     case OPT_TIME_SCALE:
         if (lava_cli_parse_double(arg, &d) != 0 || d < 0.01 || d > 1000.0)
             return lava_fail(err, n, "--time-scale %s: expected a number from 0.01 to 1000",
@@ -573,7 +578,8 @@ static int lava_cli_headless(struct lava_cli_state *st, const lava_cli_option *o
    handler, help. */
 static const lava_cli_option lava_cli_options[] = {
     {"--theme", 0, "NAME|PATH", LAMP, 0, OPT_THEME, lava_cli_lamp,
-     "lamp theme (default \"" LAVA_DEFAULT_THEME "\"); a PATH contains '/' or ends in .cfg"},
+     "lamp theme (default \"" LAVA_DEFAULT_THEME "\"); a PATH contains '/' or ends in .cfg;\n"
+     "random: any theme found, chosen by the seed"},
     {"--list-themes", 0, NULL, LAMP, 0, OPT_LIST_THEMES, lava_cli_flag,
      "list themes: name, description, file"},
     {"--backend", 0, "NAME", LAMP, 0, OPT_BACKEND, lava_cli_lamp,
@@ -597,6 +603,9 @@ static const lava_cli_option lava_cli_options[] = {
     {"--count", 0, "N", LAMP, 0, OPT_COUNT, lava_cli_lamp,
      "pieces of wax, whatever the backend calls them (particles:\n"
      "particles, box2d: bodies, mesh: blobs), clamped to its range"},
+    {"--amount", 0, "X", LAMP, 0, OPT_AMOUNT, lava_cli_lamp,
+     "wax relative to the quality level's own amount, 0.1..10 (0.5 half, 2\n"
+     "twice), for any backend; clamped to its range"},
     {"--seed", 0, "N", LAMP, 0, OPT_SEED, lava_cli_lamp,
      "random seed; the same seed gives the same lamp (default: 1 headless, a fresh one on "
      "screen, which --fps and --diagnostics print)"},
@@ -784,6 +793,8 @@ static int lava_cli_parse_options(int argc, char **argv, struct lava_cli_state *
     if (optind < argc)
         return lava_fail(err, n, "%s: unexpected argument (options start with --)",
                          argv[optind]);
+    if (st->opt->count && st->opt->amount)
+        return lava_fail(err, n, "--count and --amount both set the amount of wax: give one");
     /* "--saver" alone is the fullscreen saver; with --window it is a window that quits on
        input, which is how it is tried out. */
     if (st->opt->saver && !st->mode_given)

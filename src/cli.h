@@ -83,6 +83,8 @@ typedef struct lava_options {
     lava_quality quality;         /* --quality (default LAVA_QUALITY_BACKEND_DEFAULT) */
     long count;                   /* --count: pieces of wax, whatever the backend calls them
                                      (particles, bodies, blobs); 0 if not given */
+    double amount;                /* --amount: the level's own amount of wax times this;
+                                     0: not given */
     const char *display;          /* --display: X display name, NULL for $DISPLAY */
     int look;                     /* --look: a lava_look (scene.h), or LAVA_CLI_LOOK_AUTO */
     unsigned look_off;            /* --look TIER-EFFECT...: the LAVA_EFFECT_* left out */

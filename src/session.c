@@ -57,6 +57,36 @@ lava_sim *lava_session_new_sim(const lava_session *s, char *err, size_t n)
     return s->backend->create(&info, err, n);
 }
 
+/* --amount: the resolved amount of wax (the level's, or the theme's) times the factor, so one
+   setting means the same for every backend; an explicit --set of that parameter wins. */
+static void scale_amount(lava_session *s, const lava_setting *sets, int set_count)
+{
+    const lava_session_config *c = &s->config;
+    if (c->amount <= 0.0)
+        return;
+    int i = lava_params_role_index(s->backend, LAVA_ROLE_AMOUNT);
+    char msg[256];
+    if (i < 0) {
+        snprintf(msg, sizeof msg, "--amount: backend '%s' has no amount of wax to scale; "
+                 "ignored", s->backend->name);
+        if (c->warn)
+            c->warn(c->user, msg);
+        return;
+    }
+    const lava_param_desc *p = &s->backend->params[i];
+    for (int k = 0; k < set_count; k++)
+        if (!sets[k].by_role && strcmp(sets[k].key, p->key) == 0)
+            return;
+    double want = round(s->values.backend[i] * c->amount);
+    double v = fmin(p->max, fmax(p->min, want));
+    if (v != want && c->warn) {
+        snprintf(msg, sizeof msg, "--amount %g: %s %.0f is outside %s's %.0f..%.0f; using %.0f",
+                 c->amount, p->key, want, s->backend->name, p->min, p->max, v);
+        c->warn(c->user, msg);
+    }
+    s->values.backend[i] = v;
+}
+
 int lava_session_start(lava_session *s, char *err, size_t n)
 {
     const lava_session_config *c = &s->config;
@@ -80,6 +110,7 @@ int lava_session_start(lava_session *s, char *err, size_t n)
                                         c->user);
     if (r != 0)
         return r == -2 ? 2 : 1;
+    scale_amount(s, c->sets, set_count);
     lava_theme_lamp(&s->theme, &s->lamp);
     char why[8192];
     s->sim = lava_session_new_sim(s, why, sizeof why);

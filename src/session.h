@@ -37,6 +37,7 @@ typedef struct lava_session_config {
     const lava_setting *sets;      /* --set and the shorthands, in command-line order */
     int set_count;
     long count;                    /* --count: the amount of wax, clamped; 0: none */
+    double amount;                 /* --amount: the level's amount times this; 0: none */
     uint64_t seed;
     lava_warn_fn *warn;            /* warnings (theme keys, clamps); NULL: silent */
     lava_warn_fn *note;            /* the surface's once-per-run notes; NULL: silent */

@@ -4,10 +4,12 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <libconfig.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -180,6 +182,40 @@ static int add_string(config_setting_t *root, const char *key, const char *v)
 {
     config_setting_t *st = config_setting_add(root, key, CONFIG_TYPE_STRING);
     return st && config_setting_set_string(st, v) == CONFIG_TRUE ? 0 : -1;
+}
+
+int lava_widget_lock(const char *path, char *err, size_t n)
+{
+    if (make_parents(path, err, n) != 0)
+        return -1;
+    char lock[4096 + 16];
+    const char *slash = strrchr(path, '/');
+    int dir_len = slash ? (int)(slash - path) : 0;
+    if (snprintf(lock, sizeof lock, "%.*s%swidget.lock", dir_len, path, slash ? "/" : "") >=
+        (int)sizeof lock)
+        return lava_fail(err, n, "%s: path too long", path);
+    int fd = open(lock, O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0600);
+    if (fd < 0)
+        return lava_fail(err, n, "cannot make %s: %s", lock, strerror(errno));
+    if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        int e = errno;
+        char pid[32] = "";
+        ssize_t got = read(fd, pid, sizeof pid - 1);
+        pid[got > 0 ? got : 0] = '\0';
+        pid[strcspn(pid, "\n")] = '\0';
+        close(fd);
+        if (e == EWOULDBLOCK)
+            return lava_fail(err, n, "the widget is already running%s%s%s (one per user: it "
+                             "keeps its settings in %s)", pid[0] ? " (pid " : "", pid,
+                             pid[0] ? ")" : "", path);
+        return lava_fail(err, n, "cannot lock %s: %s", lock, strerror(e));
+    }
+    char pid[32];
+    int len = snprintf(pid, sizeof pid, "%ld\n", (long)getpid());
+    if (ftruncate(fd, 0) != 0 || write(fd, pid, (size_t)len) != len) {
+        /* The pid is only for the message; the lock holds without it. */
+    }
+    return fd;
 }
 
 int lava_widget_save(const char *path, const lava_widget_settings *s, char *err, size_t n)

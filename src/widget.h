@@ -35,4 +35,10 @@ int lava_widget_load(const char *path, lava_widget_settings *s, char *err, size_
 int lava_widget_save(const char *path, const lava_widget_settings *s, char *err,
                      size_t err_size);
 
+/* One widget per user: takes an exclusive lock on widget.lock beside path's file (two
+   widgets would overwrite each other's settings). Returns the lock's descriptor, held until
+   the process ends; -1 with "the widget is already running (pid N)" or why the lock could
+   not be made. */
+int lava_widget_lock(const char *path, char *err, size_t err_size);
+
 #endif

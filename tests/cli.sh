@@ -86,4 +86,18 @@ for i in 01 02 03; do [ -s "$tmp/seq-$i.png" ] || fail "seq-$i.png missing"; don
 [ "$(wc -l <"$tmp/stats.csv")" -eq 2 ] || { cat "$tmp/stats.csv"; fail "1.5 simulated seconds should give a header and one stats line"; }
 head -1 "$tmp/stats.csv" | grep -q "^time,blobs,splits,merges" || fail "stats header"
 ls "$tmp" | grep -q '\.tmp' && fail "a temporary image was left behind"
+
+# --theme random: any theme found, the user's own too, chosen by the seed (16 seeds reach
+# the user's theme and at least five others); the same seed, the same theme.
+mkdir -p "$XDG_CONFIG_HOME/lavalamp/themes"
+sed 's/^name = .*/name = "mine";/' themes/astro.cfg >"$XDG_CONFIG_HOME/lavalamp/themes/mine.cfg"
+picked() {
+    "$lavalamp" --headless --theme random --seed "$1" --size 16x24 --diagnostics \
+        --output "$tmp/r.png" 2>&1 | sed -n 's/^lavalamp: theme \([a-z-]*\) .*/\1/p'
+}
+for seed in $(seq 1 16); do picked "$seed"; done | sort | uniq -c >"$tmp/picks"
+grep -q " mine$" "$tmp/picks" || { cat "$tmp/picks"; fail "--theme random never picked the user's theme"; }
+[ "$(wc -l <"$tmp/picks")" -ge 6 ] || { cat "$tmp/picks"; fail "--theme random picks too few themes"; }
+[ "$(picked 5)" = "$(picked 5)" ] || fail "--theme random: one seed, two themes"
+rm "$XDG_CONFIG_HOME/lavalamp/themes/mine.cfg"
 echo "cli: ok"

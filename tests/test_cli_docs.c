@@ -403,7 +403,7 @@ static void test_xscreensaver_page(void **state)
         {"arg-set=\"--theme jet\"", "arg-set=\"--theme\"", "--theme takes a value"},
         {"arg-set=\"--diagnostics\"", "arg-set=\"--diagnosis\"", "\"--diagnosis\" is no option"},
         {"<command arg=\"--root\"/>", "<command arg=\"-root --no-such\"/>", "--no-such"},
-        {"low=\"10\"", "low=\"0\"", "--count 0"},
+        {"low=\"0.2\"", "low=\"0\"", "--amount 0"},
     };
     check_page(XML_PAGE, check_xml, broken, sizeof broken / sizeof broken[0]);
 }

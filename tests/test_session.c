@@ -8,6 +8,7 @@
 #include <cmocka.h>
 #include <dlfcn.h>
 #include <stdio.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -15,6 +16,7 @@
 #include "app.h"
 #include "../bench/bench.h"
 #include "image.h"
+#include "params.h"
 #include "session.h"
 #include "stepper.h"
 #include "video/video.h"
@@ -121,6 +123,55 @@ static void check_backend(const char *backend)
     free(bench);
 }
 
+/* The amount of wax a backend starts with, given --amount (0: none) and --set (NULL: none). */
+static double amount_of(const char *backend, double amount, const char *set_value,
+                        char key[32])
+{
+    lava_setting set = {0};
+    lava_session_config c = {.quality = LAVA_QUALITY_BACKEND_DEFAULT, .seed = 1,
+                             .amount = amount};
+    lava_session s;
+    char err[8192];
+    lava_session_init(&s, &c);
+    if (lava_session_load_theme(&s, "astro", err, sizeof err) != 0 ||
+        lava_session_load_backend(&s, backend, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    int i = lava_params_role_index(s.backend, LAVA_ROLE_AMOUNT);
+    assert_true(i >= 0);
+    snprintf(key, 32, "%s", s.backend->params[i].key); /* the table goes with the plugin */
+    if (set_value) {
+        snprintf(set.key, sizeof set.key, "%s", key);
+        snprintf(set.value, sizeof set.value, "%s", set_value);
+        snprintf(set.origin, sizeof set.origin, "--set");
+        s.config.sets = &set;
+        s.config.set_count = 1;
+    }
+    if (lava_session_start(&s, err, sizeof err) != 0)
+        fail_msg("%s: %s", backend, err);
+    double v = s.values.backend[i];
+    lava_session_close(&s);
+    return v;
+}
+
+/* --amount means the same for every backend: half or twice the level's own amount of wax,
+   clamped to the backend's range; an explicit --set of that parameter wins. */
+static void test_amount(void **state)
+{
+    (void)state;
+    const char *backends[] = {"particles", "mesh", "box2d"};
+    for (int b = 0; b < 3; b++) {
+        char key[32];
+        double base = amount_of(backends[b], 0.0, NULL, key);
+        double half = amount_of(backends[b], 0.5, NULL, key);
+        double twice = amount_of(backends[b], 2.0, NULL, key);
+        if (half != round(base * 0.5) || twice != round(base * 2.0))
+            fail_msg("%s %s: %g, x0.5 %g, x2 %g", backends[b], key, base, half, twice);
+        assert_true(twice > base);
+        assert_true(amount_of(backends[b], 2.0, "7", key) == 7.0);
+        printf("%s %s: %g, --amount 0.5: %g, 2: %g\n", backends[b], key, base, half, twice);
+    }
+}
+
 static void test_particles(void **state) { (void)state; check_backend("particles"); }
 static void test_mesh(void **state) { (void)state; check_backend("mesh"); }
 static void test_box2d(void **state) { (void)state; check_backend("box2d"); }
@@ -137,6 +188,7 @@ int main(void)
     setenv("XDG_DATA_DIRS", home, 1);
     unsetenv("LAVALAMP_BACKEND_PATH");
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_amount),
         cmocka_unit_test(test_particles),
         cmocka_unit_test(test_mesh),
         cmocka_unit_test(test_box2d),

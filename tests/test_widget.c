@@ -197,6 +197,28 @@ static void test_saves_only_what_loads(void **state)
     assert_int_equal(r.y, -16383);
 }
 
+/* One widget per user: a second lock on the same widget.cfg is refused, naming the first's
+   pid; closing the first frees it. */
+static void test_one_per_user(void **state)
+{
+    (void)state;
+    char path[512], err[512];
+    snprintf(path, sizeof path, "%s/lavalamp/widget.cfg", dir);
+    int first = lava_widget_lock(path, err, sizeof err);
+    if (first < 0)
+        fail_msg("%s", err);
+    assert_int_equal(lava_widget_lock(path, err, sizeof err), -1);
+    char pid[64];
+    snprintf(pid, sizeof pid, "the widget is already running (pid %ld)", (long)getpid());
+    if (!strstr(err, pid))
+        fail_msg("'%s' lacks '%s'", err, pid);
+    close(first);
+    int again = lava_widget_lock(path, err, sizeof err);
+    if (again < 0)
+        fail_msg("after the first closed: %s", err);
+    close(again);
+}
+
 static void test_unwritable(void **state)
 {
     (void)state;
@@ -221,6 +243,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_broken_files, setup, teardown),
         cmocka_unit_test_setup_teardown(test_not_a_file, setup, teardown),
         cmocka_unit_test_setup_teardown(test_saves_only_what_loads, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_one_per_user, setup, teardown),
         cmocka_unit_test_setup_teardown(test_unwritable, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

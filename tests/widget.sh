@@ -29,6 +29,23 @@ echo "$info" | grep -q "Width: 200" && echo "$info" | grep -q "Height: 400" ||
     { echo "$info"; fail "the widget is not 200x400"; }
 xprop -id "$win" _MOTIF_WM_HINTS | grep -q "= 0x2, 0x0," ||
     { xprop -id "$win" _MOTIF_WM_HINTS; fail "the widget asks for decorations"; }
+# A desk widget among the windows (EWMH, set before it is mapped): out of the taskbar and
+# pager, on every workspace, below other windows.
+states=$(xprop -id "$win" _NET_WM_STATE)
+for s in SKIP_TASKBAR SKIP_PAGER STICKY BELOW; do
+    echo "$states" | grep -q "_NET_WM_STATE_$s" || fail "no _NET_WM_STATE_$s: $states"
+done
+echo "$states" | grep -q "_NET_WM_STATE_ABOVE" && fail "above other windows without --on-top"
+xprop -id "$win" _NET_WM_DESKTOP | grep -q "= 4294967295$" ||
+    { xprop -id "$win" _NET_WM_DESKTOP; fail "not on every workspace"; }
+# One per user: a second one says so and ends; the first goes on.
+timeout 20 "$lavalamp" --widget >"$tmp/second" 2>&1
+status=$?
+[ $status -eq 1 ] || { cat "$tmp/second"; fail "a second widget: status $status"; }
+grep -q "the widget is already running (pid $lamp)" "$tmp/second" ||
+    { cat "$tmp/second"; fail "a second widget did not say the first runs"; }
+kill -0 "$lamp" || fail "the first widget ended when a second was started"
+echo "widget: below, sticky, out of the taskbar; a second one refused"
 # Cut to the lamp: the bounding shape is narrower than the window and inside it.
 shaped() {
     xwininfo -shape -id "$win" | grep -Eq "Window shape extents: +([0-9]|1[0-9])[0-9]x"
@@ -74,6 +91,7 @@ echo "$info" | grep -q "Absolute upper-left X:  *$((x0 + 60))$" ||
 poll 10 grep -q "^lavalamp: theme $(echo "$theme" | tr -d '"') .*, backend $(echo "$backend" | tr -d '"') " \
     "$tmp/err" || fail "the kept theme $theme and backend $backend were not used"
 xprop -id "$win" _NET_WM_STATE | grep -q _NET_WM_STATE_ABOVE || { xprop -id "$win"; fail "--on-top not asked of the window manager"; }
+xprop -id "$win" _NET_WM_STATE | grep -q _NET_WM_STATE_BELOW && fail "--on-top and below at once"
 stop "$lamp"
 [ "$(field on_top)" = true ] || { cat "$cfg"; fail "--on-top not kept"; }
 

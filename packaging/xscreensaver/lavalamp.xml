@@ -17,14 +17,17 @@
             _label="Speed" _low-label="Slow" _high-label="Fast"
             low="0.25" high="4.0" default="1.0"/>
 
-    <number id="count" type="slider" arg="--count %"
-            _label="Wax pieces (particles, bodies or blobs)"
-            _low-label="Few" _high-label="Many"
-            low="10" high="5000" default="1500"/>
+    <!-- Relative, so that one slider means the same for every simulation (their own
+         counts run 1..32, 1..1000 and 1..20000). -->
+    <number id="amount" type="slider" arg="--amount %"
+            _label="Amount of wax" _low-label="Less" _high-label="More"
+            low="0.2" high="5.0" default="1.0"/>
    </vgroup>
    <vgroup>
     <select id="theme">
       <option id="astro"       _label="Astro: the classic"/>
+      <option id="random"      _label="A different lamp each time (your own themes too)"
+                               arg-set="--theme random"/>
       <option id="astro-baby"  _label="Small Astro"       arg-set="--theme astro-baby"/>
       <option id="cylinder"    _label="Cylinder"          arg-set="--theme cylinder"/>
       <option id="globe"       _label="Globe"             arg-set="--theme globe"/>
@@ -42,10 +45,12 @@
 
     <select id="quality">
       <option id="default" _label="Quality: the simulation's own"/>
-      <option id="low"    _label="Quality: low"    arg-set="--quality low"/>
+      <option id="low"    _label="Quality: low (the cheapest)" arg-set="--quality low"/>
       <option id="medium" _label="Quality: medium" arg-set="--quality medium"/>
-      <option id="high"   _label="Quality: high"   arg-set="--quality high"/>
-      <option id="ultra"  _label="Quality: ultra"  arg-set="--quality ultra"/>
+      <option id="high"   _label="Quality: high (3 to 6 times the CPU)"
+                          arg-set="--quality high"/>
+      <option id="ultra"  _label="Quality: ultra (12 to 32 times: fast machines only)"
+                          arg-set="--quality ultra"/>
     </select>
 
     <select id="look">
@@ -63,8 +68,7 @@
   <_description>
 A real-time 3D lava lamp: wax heated by the bulb rises from a pool, splits,
 collides with other blobs without merging, cools, sinks and pools again.
-Lamps come from theme files; the motion from simulation backends.
-
-https://en.wikipedia.org/wiki/Lava_lamp
+Lamps come from theme files, your own among them; the motion from simulation
+backends. Costs are measured in the project's benchmark (docs/BENCHMARKS.md).
   </_description>
 </screensaver>

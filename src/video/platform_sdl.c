@@ -80,6 +80,9 @@ static SDL_Window *make_window(const lava_video_config *c)
         flags |= SDL_WINDOW_BORDERLESS;
     if (c->on_top)
         flags |= SDL_WINDOW_ALWAYS_ON_TOP;
+    /* Mapped once its hints are set (open_own), so the window manager sees them at once. */
+    if (c->desk_widget)
+        flags |= SDL_WINDOW_SKIP_TASKBAR | SDL_WINDOW_HIDDEN;
     int x = c->has_position ? c->x : (int)SDL_WINDOWPOS_UNDEFINED;
     int y = c->has_position ? c->y : (int)SDL_WINDOWPOS_UNDEFINED;
     int w = c->width, h = c->height;
@@ -226,6 +229,11 @@ static int open_own(lava_video *v, const lava_video_config *config, int x11, cha
         v->xwin = lava_sdl_x11_window_of(v->window);
     if (!v->xwin)
         v->shaped = 0;
+    v->desk_widget = config->desk_widget;
+    if (config->desk_widget) {
+        lava_sdl_desk_widget_hints(v, config->on_top);
+        SDL_ShowWindow(v->window);
+    }
     if (config->hide_pointer)
         SDL_ShowCursor(SDL_DISABLE);
     v->shown = 1;
@@ -479,8 +487,11 @@ static void sdl_get_position(lava_video *v, int *x, int *y)
 
 static void sdl_set_on_top(lava_video *v, int on)
 {
-    if (!v->foreign)
-        SDL_SetWindowAlwaysOnTop(v->window, on ? SDL_TRUE : SDL_FALSE);
+    if (v->foreign)
+        return;
+    SDL_SetWindowAlwaysOnTop(v->window, on ? SDL_TRUE : SDL_FALSE);
+    if (v->desk_widget)
+        lava_sdl_desk_widget_layer(v, on);
 }
 
 /* The overlay text's layout, as lava_render_draw_text (render_text.c) lays it out: a scale of

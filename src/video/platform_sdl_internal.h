@@ -72,6 +72,7 @@ struct lava_video {
     int pending_moved;
     int argb;                 /* per-pixel alpha: drawn with a transparent clear */
     int shaped;               /* no compositor: the window is cut to the lamp's outline */
+    int desk_widget;          /* a desk widget: its layer follows on_top (EWMH BELOW/ABOVE) */
     int shape_w, shape_h;
     unsigned shape_serial;
     float shape_view[16], shape_proj[16];
@@ -111,6 +112,14 @@ void lava_sdl_motif_hints_atom(Display *d);
 
 /* The X window of an SDL window, or None (platform_sdl_x11.c). */
 Window lava_sdl_x11_window_of(SDL_Window *w);
+
+/* A desk widget's EWMH hints, set on its window before it is mapped: on every workspace
+   (_NET_WM_DESKTOP all, STICKY), out of the taskbar and pager, and BELOW other windows
+   unless on top (ABOVE). */
+void lava_sdl_desk_widget_hints(lava_video *v, int on_top);
+
+/* The same layer asked of the window manager for a mapped window (the O key). */
+void lava_sdl_desk_widget_layer(lava_video *v, int on_top);
 
 /* Shows frames by copying what changed where the rasterizer is Mesa's software one
    (platform_sdl_x11.c). */

@@ -125,6 +125,54 @@ int lava_sdl_create_foreign(lava_video *v, const lava_video_config *config, char
     return 0;
 }
 
+/* ---- The desk widget's place among the windows --------------------------------------------- */
+
+void lava_sdl_desk_widget_hints(lava_video *v, int on_top)
+{
+    Display *d = v->xdpy;
+    if (!d || !v->xwin)
+        return;
+    Atom state = XInternAtom(d, "_NET_WM_STATE", False);
+    Atom atoms[5];
+    int n = 0;
+    atoms[n++] = XInternAtom(d, "_NET_WM_STATE_SKIP_TASKBAR", False);
+    atoms[n++] = XInternAtom(d, "_NET_WM_STATE_SKIP_PAGER", False);
+    atoms[n++] = XInternAtom(d, "_NET_WM_STATE_STICKY", False);
+    atoms[n++] = XInternAtom(d, on_top ? "_NET_WM_STATE_ABOVE" : "_NET_WM_STATE_BELOW", False);
+    /* Replaced whole: what SDL set (ABOVE, SKIP_TASKBAR) is among these. */
+    XChangeProperty(d, v->xwin, state, XA_ATOM, 32, PropModeReplace, (unsigned char *)atoms, n);
+    unsigned long all = 0xFFFFFFFFul;
+    XChangeProperty(d, v->xwin, XInternAtom(d, "_NET_WM_DESKTOP", False), XA_CARDINAL, 32,
+                    PropModeReplace, (unsigned char *)&all, 1);
+    XFlush(d);
+}
+
+/* EWMH: a mapped window's state is changed by asking the window manager (a client message
+   to the root), 1 to add, 0 to remove. */
+static void ask_state(Display *d, Window w, const char *name, int add)
+{
+    XEvent e;
+    memset(&e, 0, sizeof e);
+    e.xclient.type = ClientMessage;
+    e.xclient.window = w;
+    e.xclient.message_type = XInternAtom(d, "_NET_WM_STATE", False);
+    e.xclient.format = 32;
+    e.xclient.data.l[0] = add ? 1 : 0;
+    e.xclient.data.l[1] = (long)XInternAtom(d, name, False);
+    e.xclient.data.l[3] = 1; /* from an application */
+    XSendEvent(d, DefaultRootWindow(d), False,
+               SubstructureRedirectMask | SubstructureNotifyMask, &e);
+}
+
+void lava_sdl_desk_widget_layer(lava_video *v, int on_top)
+{
+    if (!v->xdpy || !v->xwin)
+        return;
+    ask_state(v->xdpy, v->xwin, "_NET_WM_STATE_BELOW", !on_top);
+    ask_state(v->xdpy, v->xwin, "_NET_WM_STATE_ABOVE", on_top);
+    XFlush(v->xdpy);
+}
+
 /* ---- The widget's see-through background ---------------------------------------------------- */
 
 /* Is a compositing manager running (so an ARGB window shows the desktop through)? */

@@ -26,6 +26,8 @@ typedef struct lava_video_config {
     int foreign_root;              /* no id: the (virtual) root window of the screen */
 
     int borderless;           /* no decorations (widget) */
+    int desk_widget;          /* a desktop widget: not in the taskbar or pager, on every
+                                 workspace, below other windows unless on_top */
     int on_top;               /* keep above other windows */
     int drag_moves;           /* a left-drag moves the window instead of reporting DRAG */
     int see_through;          /* the desktop shows around the lamp: per-pixel alpha where a

@@ -82,6 +82,10 @@ static void check_options(const lava_options *o)
     EXPECT(isfinite(o->time_scale) && o->time_scale >= 0.01 && o->time_scale <= 1000.0,
            "time scale %g", o->time_scale);
     EXPECT(isfinite(o->rate) && o->rate >= 1.0 && o->rate <= 1000.0, "rate %g", o->rate);
+    EXPECT(o->amount == 0.0 || (o->amount >= 0.1 && o->amount <= 10.0), "amount %g",
+           o->amount);
+    EXPECT(!(o->amount != 0.0 && o->count), "both --count %ld and --amount %g", o->count,
+           o->amount);
     EXPECT(o->set_count >= 0 && o->set_count <= LAVA_CLI_MAX_SETS, "set_count %d",
            o->set_count);
     for (int i = 0; i < o->set_count && i < LAVA_CLI_MAX_SETS; i++) {

@@ -60,7 +60,8 @@ RENDER_SRCS := $(wildcard src/video/render*.c)
 VIDEO_SDL_OBJS    := $(RENDER_SRCS:%.c=$(B)/obj/sdl/%.o) \
                      $(patsubst %.c,$(B)/obj/sdl/%.o,$(wildcard src/video/platform_sdl*.c))
 VIDEO_OSMESA_OBJS := $(RENDER_SRCS:%.c=$(B)/obj/osmesa/%.o) $(B)/obj/osmesa/src/video/platform_osmesa.o
-VIDEO_MODULES := $(B)/video/sdl.so $(B)/video/osmesa.so
+VIDEO_EGL_OBJS    := $(RENDER_SRCS:%.c=$(B)/obj/egl/%.o) $(B)/obj/egl/src/video/platform_egl.o
+VIDEO_MODULES := $(B)/video/sdl.so $(B)/video/osmesa.so $(B)/video/egl.so
 
 BACKEND_NAMES := $(notdir $(patsubst %/,%,$(wildcard backends/*/)))
 BACKENDS      := $(BACKEND_NAMES:%=$(B)/backends/%.so)
@@ -119,7 +120,7 @@ $(CORE_LIB): $(CORE_OBJS)
 $(PROGRAM): $(MAIN_OBJ) $(CORE_LIB) $(SAN_KEEP)
 	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(CORE_LIBS)
 
-# ---- Video modules: the same renderer built once against GLEW, once against OSMesa --------
+# ---- Video modules: the same renderer built against GLEW (SDL, EGL) and OSMesa -----------
 $(B)/obj/sdl/%.o: %.c
 	@mkdir -p $(@D)
 	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(PIC) $(CPPFLAGS_ALL) -DLAVA_GL_GLEW $(call pc_cflags,sdl2 glew) -c $< -o $@
@@ -127,6 +128,14 @@ $(B)/obj/sdl/%.o: %.c
 $(B)/obj/osmesa/%.o: %.c
 	@mkdir -p $(@D)
 	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(PIC) $(CPPFLAGS_ALL) -DLAVA_GL_OSMESA $(call pc_cflags,osmesa) -c $< -o $@
+
+$(B)/obj/egl/%.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(PIC) $(CPPFLAGS_ALL) -DLAVA_GL_GLEW $(call pc_cflags,egl glew) -c $< -o $@
+
+$(B)/video/egl.so: $(VIDEO_EGL_OBJS)
+	@mkdir -p $(@D)
+	$(CC) $(SAN_FLAGS) $(LDFLAGS) -shared $^ -o $@ $(call pc_libs,egl glew) -lGL -lm
 
 $(B)/video/sdl.so: $(VIDEO_SDL_OBJS)
 	@mkdir -p $(@D)
@@ -249,6 +258,7 @@ INSTALLED := $(bindir)/lavalamp $(XSS_DIR)/lavalamp \
 	$(foreach n,$(ICON_SIZES),$(ICON_DIR)/$(n)x$(n)/apps/lavalamp.png) $(METAINFO) \
 	$(BACKEND_NAMES:%=$(libdir)/lavalamp/backends/%.so) \
 	$(libdir)/lavalamp/video/sdl.so $(libdir)/lavalamp/video/osmesa.so \
+	$(libdir)/lavalamp/video/egl.so \
 	$(THEMES:themes/%=$(datadir)/lavalamp/themes/%) $(XSS_XML) \
 	$(APP_DIR)/lavalamp.desktop $(APP_DIR)/screensavers/lavalamp.desktop \
 	$(MAN6_DIR)/lavalamp.6

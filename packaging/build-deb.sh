@@ -32,11 +32,15 @@ build_in "$out/first"
 deb=$(ls "$out"/first/lavalamp_"$version"_*.deb)
 dpkg-deb -x "$deb" "$out/root"
 # The unpacked tree stands in for /usr: the program finds its files under it.
-env -u LAVALAMP_BACKEND_PATH XDG_CONFIG_HOME="$out/config" XDG_DATA_DIRS="$out/none" \
-    "$out/root/usr/bin/lavalamp" --headless --size 120x180 --output "$out/smoke.png" >&2
+for gl in osmesa egl; do
+    env -u LAVALAMP_BACKEND_PATH XDG_CONFIG_HOME="$out/config" XDG_DATA_DIRS="$out/none" \
+        LAVALAMP_HEADLESS_GL=$gl "$out/root/usr/bin/lavalamp" --headless --size 120x180 \
+        --output "$out/smoke-$gl.png" >&2
+done
 for f in usr/libexec/xscreensaver/lavalamp usr/share/xscreensaver/config/lavalamp.xml \
          usr/share/applications/lavalamp.desktop usr/share/applications/screensavers/lavalamp.desktop \
          usr/share/man/man6/lavalamp.6.gz usr/lib/lavalamp/video/sdl.so \
+         usr/lib/lavalamp/video/egl.so \
          usr/share/icons/hicolor/48x48/apps/lavalamp.png \
          usr/share/metainfo/io.github.lavalamp.metainfo.xml usr/share/doc/lavalamp/copyright; do
     [ -e "$out/root/$f" ] || { echo "deb: the package lacks /$f" >&2; exit 1; }

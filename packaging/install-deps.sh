@@ -11,6 +11,7 @@ pkg:sdl2:libsdl2-dev
 pkg:glew:libglew-dev
 pkg:libconfig:libconfig-dev
 pkg:osmesa:libosmesa6-dev
+pkg:egl:libegl-dev
 pkg:box2d:libbox2d-dev
 pkg:cmocka:libcmocka-dev
 pkg:libpng:libpng-dev

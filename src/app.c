@@ -3,6 +3,7 @@
    main loop (app_loop.c) run, and everything closed. */
 #include "app_private.h"
 #include "files.h"
+#include "xscreensaver.h"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -166,36 +167,39 @@ static int software_gl(const char *info)
                     strstr(info, "swrast"));
 }
 
-static int open_video(lava_app *a, const char *name, const lava_video_config *config)
+/* Opens the video module NAME: 0; -1 when it was found but could not open (why says so, as
+   the user should read it); -2 when no usable file of it was found (why lists each path). */
+static int open_video(lava_app *a, const char *name, const lava_video_config *config,
+                      char *why, size_t why_size)
 {
     lava_path_list dirs;
     lava_paths_video(&dirs);
-    char why[8192] = "";
-    size_t used = 0;
+    size_t used = (size_t)snprintf(why, why_size, "video module '%s' not found or refused; "
+                                   "searched:", name);
     for (int i = 0; i < dirs.count; i++) {
         char path[4096 + 64], real[4096 + 64], refused[4096 + 256];
         snprintf(path, sizeof path, "%s/%s.so", dirs.dirs[i], name);
         if (access(path, F_OK) != 0) {
-            used += (size_t)snprintf(why + used, used < sizeof why ? sizeof why - used : 0,
+            used += (size_t)snprintf(why + used, used < why_size ? why_size - used : 0,
                                      "\n  %s (absent)", path);
             continue;
         }
         /* The same trust as a backend's: this code runs as the user. */
         if (lava_plugin_trust(path, real, sizeof real, refused, sizeof refused) != 0) {
-            used += (size_t)snprintf(why + used, used < sizeof why ? sizeof why - used : 0,
+            used += (size_t)snprintf(why + used, used < why_size ? why_size - used : 0,
                                      "\n  %s", refused);
             continue;
         }
         void *h = dlopen(real, RTLD_NOW | RTLD_LOCAL);
         if (!h) {
             const char *e = dlerror();
-            used += (size_t)snprintf(why + used, used < sizeof why ? sizeof why - used : 0,
+            used += (size_t)snprintf(why + used, used < why_size ? why_size - used : 0,
                                      "\n  %s", e ? e : path);
             continue;
         }
         const lava_video_module *vm = dlsym(h, LAVA_VIDEO_SYMBOL);
         if (!vm || vm->abi != LAVA_VIDEO_ABI) {
-            used += (size_t)snprintf(why + used, used < sizeof why ? sizeof why - used : 0,
+            used += (size_t)snprintf(why + used, used < why_size ? why_size - used : 0,
                                      "\n  %s: not a video module of this lavalamp", path);
             dlclose(h);
             continue;
@@ -204,14 +208,13 @@ static int open_video(lava_app *a, const char *name, const lava_video_config *co
         lava_video *v = vm->open(config, err, sizeof err);
         if (!v) {
             if (config->foreign_window || config->foreign_root)
-                lava_app_error("cannot draw into the %s: %s", config->foreign_root ? "root window"
-                               : "given window", err);
+                snprintf(why, why_size, "cannot draw into the %s: %s",
+                         config->foreign_root ? "root window" : "given window", err);
             else if (config->fullscreen || strcmp(name, "sdl") == 0)
-                lava_app_error("cannot open a window: %s (use --headless to render without a "
-                               "display)",
-                               err);
+                snprintf(why, why_size, "cannot open a window: %s (use --headless to render "
+                         "without a display)", err);
             else
-                lava_app_error("cannot start headless rendering: %s", err);
+                snprintf(why, why_size, "cannot start headless rendering (%s): %s", name, err);
             dlclose(h);
             return -1;
         }
@@ -220,7 +223,37 @@ static int open_video(lava_app *a, const char *name, const lava_video_config *co
         a->video = v;
         return 0;
     }
-    lava_app_error("video module '%s' not found or refused; searched:%s", name, why);
+    return -2;
+}
+
+/* The display: SDL for every mode with a screen. Headless: OSMesa, then EGL (Mesa dropped
+   OSMesa in 25.1 and keeps EGL); $LAVALAMP_HEADLESS_GL=osmesa or egl takes only that one.
+   Each failure is said only if none works. */
+static int open_display(lava_app *a, int headless, const lava_video_config *config)
+{
+    static char why[2][16384];
+    if (!headless) {
+        if (open_video(a, "sdl", config, why[0], sizeof why[0]) == 0)
+            return 0;
+        lava_app_error("%s", why[0]);
+        return -1;
+    }
+    const char *names[2] = {"osmesa", "egl"};
+    int count = 2;
+    const char *only = getenv("LAVALAMP_HEADLESS_GL");
+    if (only && only[0]) {
+        if (strcmp(only, "osmesa") != 0 && strcmp(only, "egl") != 0) {
+            lava_app_error("LAVALAMP_HEADLESS_GL=%.32s: expected osmesa or egl", only);
+            return -1;
+        }
+        names[0] = only;
+        count = 1;
+    }
+    for (int i = 0; i < count; i++)
+        if (open_video(a, names[i], config, why[i], sizeof why[i]) == 0)
+            return 0;
+    for (int i = 0; i < count; i++)
+        lava_app_error("%s", why[i]);
     return -1;
 }
 
@@ -427,7 +460,7 @@ static int start(lava_app *a)
             a->ws.has_position = 1;
         }
     }
-    if (open_video(a, headless ? "osmesa" : "sdl", &vc) != 0)
+    if (open_display(a, headless, &vc) != 0)
         return 1;
     a->vm->get_size(a->video, &a->width, &a->height);
     a->look = o->look != LAVA_CLI_LOOK_AUTO ? (lava_look)o->look
@@ -484,6 +517,35 @@ static int finish(lava_app *a, int status)
     return status;
 }
 
+/* --xscreensaver-add: the daemon runs "lavalamp" from its hack directory or PATH once
+   installed; a build tree's program is named by its full path. */
+static int xscreensaver_add(void)
+{
+    const char *home = getenv("HOME");
+    if (!home || home[0] != '/') {
+        lava_app_error("--xscreensaver-add: $HOME is not set");
+        return 1;
+    }
+    char user_file[4096], command[4096] = "lavalamp";
+    snprintf(user_file, sizeof user_file, "%s/.xscreensaver", home);
+    if (lava_paths_in_build_tree()) {
+        ssize_t n = readlink("/proc/self/exe", command, sizeof command - 1);
+        command[n > 0 ? n : 0] = '\0';
+        if (n <= 0)
+            snprintf(command, sizeof command, "lavalamp");
+    }
+    static const char *const defaults[] = {"/etc/X11/app-defaults/XScreenSaver",
+                                           "/usr/share/X11/app-defaults/XScreenSaver", NULL};
+    char msg[8192];
+    int rc = lava_xscreensaver_add(user_file, defaults, command, msg, sizeof msg);
+    if (rc < 0) {
+        lava_app_error("--xscreensaver-add: %s", msg);
+        return 1;
+    }
+    printf("lavalamp: %s\n", msg);
+    return fflush(stdout) == 0 ? 0 : 1;
+}
+
 /* What a listing printed reached its reader: 0, or 1 with a message (a full disk, a closed
    pipe) so that a script sees the failure. */
 static int stdout_written(const char *program)
@@ -532,6 +594,8 @@ int lava_app_main(int argc, char **argv)
         lava_app_error("LAVALAMP_BACKEND_PATH: '%s' is not an absolute path; skipped (as is "
                        "every relative entry)", relative);
 
+    if (opt.xscreensaver_add)
+        return xscreensaver_add();
     if (opt.list_themes) {
         int n = lava_theme_list(print_theme, NULL);
         if (n == 0) {

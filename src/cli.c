@@ -18,7 +18,7 @@
 
 /* getopt_long's value for each option without a letter (the letters are their own). */
 enum {
-    OPT_THEME = 256, OPT_LIST_THEMES, OPT_BACKEND, OPT_LIST_BACKENDS, OPT_BACKEND_DIR, OPT_SET,
+    OPT_THEME = 256, OPT_LIST_THEMES, OPT_BACKEND, OPT_LIST_BACKENDS, OPT_XSS_ADD, OPT_BACKEND_DIR, OPT_SET,
     OPT_SEED, OPT_WINDOW, OPT_FULLSCREEN, OPT_GEOMETRY, OPT_HEADLESS, OPT_FRAMES, OPT_SIZE,
     OPT_OUTPUT, OPT_FPS, OPT_TIME_SCALE, OPT_DIAGNOSTICS, OPT_RATE, OPT_STATS,
     OPT_ROOT, OPT_WINDOW_ID, OPT_SAVER, OPT_WIDGET, OPT_ON_TOP, OPT_DELAY, OPT_INSTALL,
@@ -326,6 +326,7 @@ static int lava_cli_flag(struct lava_cli_state *st, const lava_cli_option *o, co
     case 'V': opt->show_version = 1; break;
     case OPT_LIST_THEMES: opt->list_themes = 1; break;
     case OPT_LIST_BACKENDS: opt->list_backends = 1; break;
+    case OPT_XSS_ADD: opt->xscreensaver_add = 1; break;
     case OPT_SAVER: opt->saver = 1; break;
     case OPT_ON_TOP: opt->on_top = 1; break;
     case OPT_FPS: opt->fps = 1; break;
@@ -665,6 +666,9 @@ static const lava_cli_option lava_cli_options[] = {
      "output"},
     {"--display", 0, "NAME", DISPLAY, XSS, OPT_DISPLAY, lava_cli_display,
      "the X display to use (default $DISPLAY)"},
+    {"--xscreensaver-add", 0, NULL, DISPLAY, 0, OPT_XSS_ADD, lava_cli_flag,
+     "put the lamp first in your xscreensaver list (~/.xscreensaver), so that\n"
+     "xscreensaver-settings offers it; the rest of the file is kept as it is"},
     {"--install", 0, NULL, DISPLAY, XSS, OPT_INSTALL, lava_cli_ignore,
      "xscreensaver's colormap request: accepted and ignored"},
     {"--mono", 0, NULL, DISPLAY, XSS, OPT_MONO, lava_cli_ignore,

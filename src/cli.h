@@ -54,6 +54,7 @@ typedef struct lava_setting {
 
 typedef struct lava_options {
     int show_help, show_version, list_themes, list_backends;
+    int xscreensaver_add;         /* --xscreensaver-add */
     const char *theme;            /* NAME or PATH; NULL: the default theme */
     const char *backend;          /* NULL: the theme's default */
     const char *backend_dir;      /* extra plugin directory, made absolute */

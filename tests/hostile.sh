@@ -122,9 +122,9 @@ has "is read-only (mode 0444); not replaced"
 echo "missing directory, read-only image: refused before rendering"
 
 # 9. A video module that others could replace is not loaded, and the message says so
-# rather than "not found".
+# rather than "not found" (OSMesa alone: with EGL beside it the run would go on there).
 chmod 0666 "$video"
-"$lavalamp" $small --output "$tmp/a.png" 2>"$tmp/err" >/dev/null
+LAVALAMP_HEADLESS_GL=osmesa "$lavalamp" $small --output "$tmp/a.png" 2>"$tmp/err" >/dev/null
 status=$?
 chmod "$video_mode" "$video"
 [ $status -eq 1 ] || fail "a group-writable video module: status $status"

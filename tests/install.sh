@@ -13,7 +13,7 @@ mk() { make --no-print-directory -s SANITIZE="${SANITIZE:-}" BUILD="$BUILD" DEST
 mk install >"$tmp/log" 2>&1 || { cat "$tmp/log"; fail "make install"; }
 prefix="$tmp/root/usr/local"
 expected="bin/lavalamp
-lib/lavalamp/video/osmesa.so lib/lavalamp/video/sdl.so
+lib/lavalamp/video/osmesa.so lib/lavalamp/video/sdl.so lib/lavalamp/video/egl.so
 share/xscreensaver/config/lavalamp.xml share/applications/lavalamp.desktop
 share/applications/screensavers/lavalamp.desktop share/man/man6/lavalamp.6
 share/metainfo/io.github.lavalamp.metainfo.xml"

@@ -1,6 +1,7 @@
 # The real xscreensaver daemon under a private Xvfb, with `GL: <build>/lavalamp --root --fps`
 # as its only program: on activation our process draws the lamp into the daemon's window
 # (checked against a headless render of the same lamp), on deactivation it exits cleanly.
+# Then a fresh account: --xscreensaver-add writes its list, and the daemon runs the lamp.
 # The daemon refuses to run hacks as root, so as root the test runs it as the user
 # lavalamp-test (created if absent) with a private HOME under /tmp.
 set -u
@@ -122,4 +123,33 @@ poll 5 grep -q "^lavalamp: frames [0-9]" "$home/log" || fail "lavalamp did not e
 grep -E "AddressSanitizer|LeakSanitizer|runtime error|X Error|XIO|lavalamp: (error|cannot)" "$home/log" &&
     fail "errors in the daemon's log"
 grep "^lavalamp: frames" "$home/log"
+
+# A fresh account: no ~/.xscreensaver, so the daemon's list is the defaults', which do not
+# name lavalamp. `lavalamp --xscreensaver-add` writes the user's list with the lamp first;
+# the daemon, restarted, then runs it as its first hack (xscreensaver-command -select 1).
+xss -exit >/dev/null 2>&1
+pid_gone 10 "$daemon" || kill "$daemon"
+wait "$daemon" 2>/dev/null; daemon=""
+rm -f "$home/.xscreensaver" "$home/log"
+as_user env $env_vars "$lavalamp" --xscreensaver-add >"$tmp/add" 2>&1 ||
+    { cat "$tmp/add"; fail "--xscreensaver-add"; }
+grep -q "wrote $home/.xscreensaver with \"GL: $lavalamp --root\" first" "$tmp/add" ||
+    { cat "$tmp/add"; fail "--xscreensaver-add said something else"; }
+cp "$home/.xscreensaver" "$tmp/added"
+as_user env $env_vars "$lavalamp" --xscreensaver-add >"$tmp/add" 2>&1 || fail "a second --xscreensaver-add"
+grep -q "already lists lavalamp" "$tmp/add" && cmp -s "$home/.xscreensaver" "$tmp/added" ||
+    { cat "$tmp/add"; fail "a second --xscreensaver-add changed the file"; }
+# shellcheck disable=SC2086
+as_user env $env_vars xscreensaver --no-splash --verbose --log "$home/log" >"$tmp/daemon.out" 2>&1 &
+daemon=$!
+poll 15 xss -time || fail "the daemon did not start with the written list"
+xss -select 1 >/dev/null || fail "xscreensaver-command -select 1"
+first_hack() {
+    hack=$(sed -n 's/.*forked ".*lavalamp --root" in pid \([0-9]*\).*/\1/p' "$home/log" | tail -n 1)
+    [ -n "$hack" ]
+}
+poll 15 first_hack || fail "the daemon's first hack is not lavalamp"
+poll 30 drawn || { drawn; fail "no lamp on the screen from the written list"; }
+xss -deactivate >/dev/null
+echo "fresh account: --xscreensaver-add puts lavalamp first; the daemon runs it"
 echo "xscreensaver: ok"

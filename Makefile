@@ -185,8 +185,8 @@ XTOOL := $(B)/tests/support/xtool
 test: $(XTOOL)
 $(XTOOL): tests/support/xtool.c src/image.c src/image.h src/files.c src/files.h
 	@mkdir -p $(@D)
-	$(CC) $(WARN_C) $(CFLAGS) $(CPPFLAGS_ALL) $(call pc_cflags,libpng x11) tests/support/xtool.c \
-		src/image.c src/files.c -o $@ $(call pc_libs,libpng x11)
+	$(CC) $(WARN_C) $(CFLAGS) $(CPPFLAGS_ALL) $(call pc_cflags,libpng x11 xext) tests/support/xtool.c \
+		src/image.c src/files.c -o $@ $(call pc_libs,libpng x11 xext)
 
 $(B)/obj/tests/fixtures/%.o: tests/fixtures/%.c
 	@mkdir -p $(@D)

@@ -140,7 +140,7 @@ echo "kept off-screen position: brought to +$wx+$wy"
 if command -v xcompmgr >/dev/null 2>&1; then
     rm -f "$cfg"
     xcompmgr >/dev/null 2>&1 &
-    pids="$pids $!"
+    compositor=$!; pids="$pids $compositor"
     sleep 0.5
     "$lavalamp" --widget --geometry 200x400+300+100 2>"$tmp/err" &
     lamp=$!; pids="$pids $lamp"
@@ -152,8 +152,19 @@ if command -v xcompmgr >/dev/null 2>&1; then
         [ "$(sed -n 1p "$tmp/px")" != "$(sed -n 3p "$tmp/px")" ]
     }
     poll 10 see_through || { cat "$tmp/px"; fail "the desktop does not show through the widget"; }
+    # Clicks where nothing is drawn go to the desktop: the input shape is the lamp's outline,
+    # narrower than the 200 px window.
+    input_cut() {
+        "$xtool" input-shape "$win" >"$tmp/input" &&
+            grep -Eq "^[0-9]{2,} rectangles, ([0-9]|1[0-9])[0-9]x" "$tmp/input"
+    }
+    poll 10 input_cut || { cat "$tmp/input"; fail "the see-through widget takes clicks everywhere"; }
+    # The compositor stops: no black box, the window is cut to the lamp instead.
+    kill "$compositor"; wait "$compositor" 2>/dev/null
+    poll 10 shaped || { xwininfo -shape -id "$win"; fail "no cut to the lamp after the compositor stopped"; }
+    poll 10 see_through || { cat "$tmp/px"; fail "black around the lamp after the compositor stopped"; }
     stop "$lamp"
-    echo "compositor: ARGB widget, the desktop shows through"
+    echo "compositor: ARGB widget, the desktop shows through, clicks too; cut when it stops"
 else
     echo "xcompmgr is not installed: the compositor case was not checked"
 fi

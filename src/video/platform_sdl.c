@@ -227,8 +227,12 @@ static int open_own(lava_video *v, const lava_video_config *config, int x11, cha
         return -1;
     if (v->xdpy)
         v->xwin = lava_sdl_x11_window_of(v->window);
+    if (v->argb && v->xdpy) {
+        int event_base, error_base;
+        v->input_shaped = XShapeQueryExtension(v->xdpy, &event_base, &error_base);
+    }
     if (!v->xwin)
-        v->shaped = 0;
+        v->shaped = v->input_shaped = 0;
     v->desk_widget = config->desk_widget;
     if (config->desk_widget) {
         lava_sdl_desk_widget_hints(v, config->on_top);
@@ -396,8 +400,9 @@ static int sdl_draw(lava_video *v, const lava_scene *scene, char *err, size_t er
     if (w <= 0 || h <= 0 || v->gone)
         return 0;
     lava_sdl_copy_check(v, w, h);
+    lava_sdl_follow_compositor(v);
     /* Only the widget's outline pass needs a framebuffer of ours. */
-    if (v->shaped && ensure_fbo(v, w, h) == 0)
+    if ((v->shaped || v->input_shaped) && ensure_fbo(v, w, h) == 0)
         lava_sdl_update_shape(v, scene, w, h);
     /* The renderer composes the frame in its own framebuffer and ends with one copy into
        the window's buffer, so even a single-buffered window never shows a frame half drawn
@@ -405,7 +410,7 @@ static int sdl_draw(lava_video *v, const lava_scene *scene, char *err, size_t er
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     glDrawBuffer(v->single_buffer ? GL_FRONT : GL_BACK);
     int rc;
-    if (v->argb) {
+    if (v->argb && !v->compositor_gone) {
         lava_scene clear = *scene;
         clear.transparent = 1;
         rc = lava_render_draw(v->render, &clear, w, h, err, err_size);

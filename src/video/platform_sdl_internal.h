@@ -72,6 +72,9 @@ struct lava_video {
     int pending_moved;
     int argb;                 /* per-pixel alpha: drawn with a transparent clear */
     int shaped;               /* no compositor: the window is cut to the lamp's outline */
+    int input_shaped;         /* ARGB: clicks where nothing is drawn go to the desktop */
+    int compositor_gone;      /* ARGB, but the compositor stopped: drawn opaque and cut */
+    Uint32 compositor_checked;  /* SDL ticks of the last look for the compositor */
     int desk_widget;          /* a desk widget: its layer follows on_top (EWMH BELOW/ABOVE) */
     int shape_w, shape_h;
     unsigned shape_serial;
@@ -105,6 +108,11 @@ void lava_sdl_x11_on_lost(int status, int x11);
 /* The widget's see-through background: an ARGB visual under a compositor, else a shaped
    window (platform_sdl_x11.c). */
 void lava_sdl_choose_see_through(lava_video *v);
+
+/* An ARGB widget follows its compositor, once a second: while none runs the window is drawn
+   opaque and cut to the lamp (transparent pixels would show black), and back when one
+   returns. */
+void lava_sdl_follow_compositor(lava_video *v);
 
 /* Makes the Motif hints' atom so that a borderless window stays undecorated
    (platform_sdl_x11.c). */

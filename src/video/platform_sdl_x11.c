@@ -202,6 +202,28 @@ void lava_sdl_choose_see_through(lava_video *v)
     }
 }
 
+void lava_sdl_follow_compositor(lava_video *v)
+{
+    if (!v->argb || !v->xdpy || !v->xwin)
+        return;
+    Uint32 now = SDL_GetTicks();
+    if (v->compositor_checked && now - v->compositor_checked < 1000)
+        return;
+    v->compositor_checked = now;
+    int gone = !have_compositor(v->xdpy);
+    if (gone == v->compositor_gone)
+        return;
+    v->compositor_gone = gone;
+    int event_base, error_base;
+    int shape = XShapeQueryExtension(v->xdpy, &event_base, &error_base);
+    v->shaped = gone && shape;
+    v->input_shaped = !gone && shape;
+    v->shape_valid = 0;
+    /* The other kind's cut is taken off: the whole window again. */
+    XShapeCombineMask(v->xdpy, v->xwin, gone ? ShapeInput : ShapeBounding, 0, 0, None, ShapeSet);
+    XFlush(v->xdpy);
+}
+
 /* SDL marks a borderless window for the window manager (Motif hints: no decorations) only
    when the hints' atom already exists, as a running manager makes it; otherwise a manager
    started later would decorate it. The atom is made first, so that SDL's hints are on the
@@ -231,7 +253,8 @@ static int shape_stale(const lava_video *v, const lava_scene *s, int w, int h)
            memcmp(v->shape_proj, s->projection, sizeof v->shape_proj) != 0;
 }
 
-/* Cuts the window to the lamp: the scene drawn once with a transparent clear and no table,
+/* Cuts the window (or, under a compositor, its input) to the lamp: the scene drawn once with
+   a transparent clear and no table,
    its alpha read back and turned into one rectangle per run of covered pixels in each row.
    Done only when the outline can have changed, not every frame. */
 void lava_sdl_update_shape(lava_video *v, const lava_scene *scene, int w, int h)
@@ -245,9 +268,11 @@ void lava_sdl_update_shape(lava_video *v, const lava_scene *scene, int w, int h)
     v->shape_serial = scene->lamp_serial;
     memcpy(v->shape_view, scene->view, sizeof v->shape_view);
     memcpy(v->shape_proj, scene->projection, sizeof v->shape_proj);
+    /* Cut to the lamp where nothing shows through; under a compositor only the input is. */
+    int kind = v->shaped ? ShapeBounding : ShapeInput;
     if (v->shape_overlay) {
         /* Text (a menu, the frame rate) sits outside the lamp: show the whole window. */
-        XShapeCombineMask(v->xdpy, v->xwin, ShapeBounding, 0, 0, None, ShapeSet);
+        XShapeCombineMask(v->xdpy, v->xwin, kind, 0, 0, None, ShapeSet);
         XFlush(v->xdpy);
         return;
     }
@@ -299,8 +324,8 @@ void lava_sdl_update_shape(lava_video *v, const lava_scene *scene, int w, int h)
                                               (unsigned short)(x - start), 1 };
         }
     }
-    XShapeCombineRectangles(v->xdpy, v->xwin, ShapeBounding, 0, 0, v->rects, (int)count,
-                            ShapeSet, YXBanded);
+    XShapeCombineRectangles(v->xdpy, v->xwin, kind, 0, 0, v->rects, (int)count, ShapeSet,
+                            YXBanded);
     XFlush(v->xdpy);
 }
 

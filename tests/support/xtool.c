@@ -2,6 +2,7 @@
    pointer motion, takes screenshots as PNG and checks one against a headless reference. */
 #include <X11/Xlib.h>
 #include <X11/Xutil.h>
+#include <X11/extensions/shape.h>
 #include <errno.h>
 #include <signal.h>
 #include <stdio.h>
@@ -16,6 +17,7 @@ static int usage(void)
     fprintf(stderr,
             "usage: xtool create WxH [TITLE]     make and map a window, print its id, hold it\n"
             "       xtool create-input-only WxH  the same, an InputOnly window (GL cannot draw)\n"
+            "       xtool input-shape ID         its input shape: rectangles, extents\n"
             "                                   until killed\n"
             "       xtool resize ID W H | destroy ID | unmap ID | map ID\n"
             "       xtool key ID KEYSYM          send a key press and release (e.g. t, Escape)\n"
@@ -101,6 +103,29 @@ static int create(const char *size, const char *title, int input_only)
        may already be gone then, so no goodbye is said to it). */
     while (!stop)
         pause();
+    return 0;
+}
+
+/* Prints a window's input shape: how many rectangles and the extents they span. */
+static int input_shape(const char *id)
+{
+    Display *d = open_display();
+    Window win = parse_window(d, id);
+    int count = 0, ordering = 0;
+    XRectangle *r = XShapeGetRectangles(d, win, ShapeInput, &count, &ordering);
+    int x0 = 1 << 30, y0 = 1 << 30, x1 = -(1 << 30), y1 = -(1 << 30);
+    for (int i = 0; i < count; i++) {
+        x0 = r[i].x < x0 ? r[i].x : x0;
+        y0 = r[i].y < y0 ? r[i].y : y0;
+        x1 = r[i].x + r[i].width > x1 ? r[i].x + r[i].width : x1;
+        y1 = r[i].y + r[i].height > y1 ? r[i].y + r[i].height : y1;
+    }
+    if (count)
+        printf("%d rectangles, %dx%d+%d+%d\n", count, x1 - x0, y1 - y0, x0, y0);
+    else
+        printf("0 rectangles\n");
+    if (r)
+        XFree(r);
     return 0;
 }
 
@@ -388,6 +413,8 @@ int main(int argc, char **argv)
         return drag(argv[2], atoi(argv[3]), atoi(argv[4]), atoi(argv[5]), atoi(argv[6]));
     if (strcmp(cmd, "warp") == 0 && argc == 4)
         return warp(atoi(argv[2]), atoi(argv[3]));
+    if (strcmp(cmd, "input-shape") == 0 && argc == 3)
+        return input_shape(argv[2]);
     if (strcmp(cmd, "snap") == 0 && argc == 4)
         return snap(argv[2], argv[3]);
     if (strcmp(cmd, "pixels") == 0 && argc >= 5 && argc % 2 == 1)

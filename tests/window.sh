@@ -71,4 +71,14 @@ for mode in --window --fullscreen; do
     esac
     echo "$mode on a 1024x768 screen: ${w}x$h"
 done
+# Leaving fullscreen (F) gives the first window's size back, not a screen-sized one.
+"$lavalamp" --fullscreen 2>"$out/err" &
+pid=$!
+poll 20 size_of || { kill $pid; echo "--fullscreen: no window"; exit 1; }
+win=$(xwininfo -name lavalamp | sed -n 's/.*Window id: \(0x[0-9a-f]*\).*/\1/p')
+"$BUILD/tests/support/xtool" key "$win" f || { kill $pid; echo "xtool key f"; exit 1; }
+windowed() { size_of && [ "$w" = 460 ] && [ "$h" = 691 ]; }
+poll 10 windowed || { kill $pid; echo "after F the window is ${w}x$h, not 460x691"; exit 1; }
+kill -TERM $pid; wait $pid
+echo "F out of --fullscreen: ${w}x$h"
 echo "window: ok"

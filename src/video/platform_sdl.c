@@ -234,6 +234,10 @@ static int open_own(lava_video *v, const lava_video_config *config, int x11, cha
     if (!v->xwin)
         v->shaped = v->input_shaped = 0;
     v->desk_widget = config->desk_widget;
+    v->covers_screen = config->cover_screen;
+    v->windowed_w = config->width;
+    v->windowed_h = config->height;
+    fit_screen(&v->windowed_w, &v->windowed_h);
     if (config->desk_widget) {
         lava_sdl_desk_widget_hints(v, config->on_top);
         SDL_ShowWindow(v->window);
@@ -472,6 +476,15 @@ static void sdl_set_fullscreen(lava_video *v, int on)
     if (v->foreign)
         return;
     SDL_SetWindowFullscreen(v->window, on ? SDL_WINDOW_FULLSCREEN_DESKTOP : 0);
+    if (!on && v->covers_screen) {
+        /* Started fullscreen, the window itself was made borderless at the screen's size
+           (make_window): leaving fullscreen gives it its frame and the first window's size
+           back, not a screen-sized borderless window. */
+        v->covers_screen = 0;
+        SDL_SetWindowBordered(v->window, SDL_TRUE);
+        SDL_SetWindowSize(v->window, v->windowed_w, v->windowed_h);
+        SDL_SetWindowPosition(v->window, SDL_WINDOWPOS_CENTERED, SDL_WINDOWPOS_CENTERED);
+    }
 }
 
 static const char *sdl_gl_info(lava_video *v)

@@ -73,6 +73,8 @@ struct lava_video {
     int argb;                 /* per-pixel alpha: drawn with a transparent clear */
     int shaped;               /* no compositor: the window is cut to the lamp's outline */
     int input_shaped;         /* ARGB: clicks where nothing is drawn go to the desktop */
+    int covers_screen;        /* made borderless at the screen's size (fullscreen) */
+    int windowed_w, windowed_h;  /* its size once it leaves fullscreen */
     int compositor_gone;      /* ARGB, but the compositor stopped: drawn opaque and cut */
     Uint32 compositor_checked;  /* SDL ticks of the last look for the compositor */
     int desk_widget;          /* a desk widget: its layer follows on_top (EWMH BELOW/ABOVE) */

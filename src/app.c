@@ -21,6 +21,34 @@ void lava_app_warn_to_stderr(void *user, const char *message)
     fprintf(stderr, "lavalamp: warning: %s\n", message);
 }
 
+/* A warning while a lamp is on screen (a clamped --amount from xscreensaver's page, a theme
+   key ignored) is shown on the lamp for a while too: a saver's stderr goes to a log nobody
+   reads. */
+#define WARNING_NOTICE_SECONDS 8.0
+
+static void warn_user(void *user, const char *message)
+{
+    lava_app *a = user;
+    lava_app_warn_to_stderr(NULL, message);
+    if (a && a->opt && a->opt->mode != LAVA_MODE_HEADLESS) {
+        /* In lines of about `line` characters, broken at spaces: a small window
+           shows it whole. */
+        const size_t line = 34;
+        snprintf(a->notice, sizeof a->notice, "%s", message);
+        char *start = a->notice, *space = NULL;
+        for (char *p = a->notice; *p; p++) {
+            if (*p == ' ')
+                space = p;
+            if ((size_t)(p - start) >= line && space) {
+                *space = '\n';
+                start = space + 1;
+                space = NULL;
+            }
+        }
+        a->notice_until = lava_app_now_seconds() + WARNING_NOTICE_SECONDS;
+    }
+}
+
 static void note_to_stderr(void *user, const char *message)
 {
     (void)user;
@@ -343,6 +371,10 @@ static int start(lava_app *a)
 {
     const lava_options *o = a->opt;
     int widget = o->mode == LAVA_MODE_WIDGET;
+    lava_stepper_init(&a->stepper, LAVA_PHYSICS_STEP, LAVA_MAX_FRAME_TIME,
+                      LAVA_MAX_STEPS_PER_FRAME);
+    a->warm_start = o->start == LAVA_START_WARM ||
+                    (o->start == LAVA_START_DEFAULT && o->mode != LAVA_MODE_HEADLESS);
     if (widget && widget_load(a) != 0)
         return 1;
     /* The command line wins over the widget's file; what the file names but cannot be
@@ -414,6 +446,9 @@ static int start(lava_app *a)
         }
     }
 
+    /* Before the window opens, so that its first frame already shows the wax flowing. */
+    lava_app_warm_up(a);
+
     int headless = o->mode == LAVA_MODE_HEADLESS;
     lava_video_config vc = {
         .width = o->width ? o->width : LAVA_DEFAULT_WIDTH,
@@ -470,8 +505,6 @@ static int start(lava_app *a)
     a->fullscreen = vc.fullscreen;
     a->visible = 1;
     a->diagnostics = o->diagnostics;
-    lava_stepper_init(&a->stepper, LAVA_PHYSICS_STEP, LAVA_MAX_FRAME_TIME,
-                      LAVA_MAX_STEPS_PER_FRAME);
     lava_app_rebuild_lamp(a);
     if (o->diagnostics) {
         char look[64];
@@ -635,8 +668,9 @@ int lava_app_main(int argc, char **argv)
         .count = opt.count,
         .amount = opt.amount,
         .seed = opt.seed,
-        .warn = lava_app_warn_to_stderr,
+        .warn = warn_user,
         .note = note_to_stderr,
+        .user = &a,
     };
     lava_session_init(&a.s, &a.session_config);
     int status = start(&a);

@@ -193,3 +193,40 @@ void lava_app_run_steps(lava_app *a, int steps)
     if (steps > 0)
         restart_if_non_finite(a);
 }
+
+/* A warm start runs a fresh simulation ahead until its highest wax is this far up the glass
+   (the first rise on its way: the default lamp gets there after 13 simulated seconds), at
+   most WARM_MAX_SIMULATED, and on a display for at most WARM_MAX_WALL of the machine's time,
+   so a slow level on a slow machine starts less warm rather than later. Checked every quarter of a
+   simulated second. */
+#define WARM_HEIGHT_FRACTION 0.6
+#define WARM_MAX_SIMULATED 60.0
+#define WARM_MAX_WALL 1.0
+#define WARM_CHECK_SECONDS 0.25
+
+void lava_app_warm_up(lava_app *a)
+{
+    if (!a->warm_start || !a->s.sim)
+        return;
+    double began = lava_app_now_seconds();
+    double from = a->s.sim_time;
+    double top = WARM_HEIGHT_FRACTION * a->s.lamp.bottle.height;
+    int chunk = (int)lround(WARM_CHECK_SECONDS / a->stepper.step);
+    /* Headless, nobody waits for the first frame, and the run stays the same for a seed. */
+    double wall_cap = a->opt->mode == LAVA_MODE_HEADLESS ? INFINITY : WARM_MAX_WALL;
+    int cut_short = 0;
+    while (!lava_app_quit_signal && a->s.sim_time - from < WARM_MAX_SIMULATED) {
+        lava_stats st;
+        if (lava_session_stats(&a->s, &st) == 0 && st.highest_wax >= top)
+            break;
+        if (lava_app_now_seconds() - began >= wall_cap) {
+            cut_short = 1;
+            break;
+        }
+        lava_app_run_steps(a, chunk);
+    }
+    if (a->opt->fps || a->opt->diagnostics)
+        fprintf(stderr, "lavalamp: warm start: %.2f simulated seconds run ahead in %.2f s%s\n",
+                a->s.sim_time - from, lava_app_now_seconds() - began,
+                cut_short ? " (cut short: this level costs more than a second to warm)" : "");
+}

@@ -60,6 +60,7 @@ typedef struct lava_app {
        counted. restart_failed: the backend would not start again (the lamp goes on). */
     unsigned long restarts;
     int restart_failed;
+    int warm_start;             /* --start warm: each new simulation is run ahead to flow */
     lava_watch theme_watch;     /* the theme's file: an edit reloads it */
 
     float wax_cell_pixels;      /* the session's wax: its surface cells' size on screen */
@@ -94,7 +95,7 @@ typedef struct lava_app {
     lava_framestats frame_stats;
     int ws_lock;              /* the widget's one-per-user lock, held to the end */
     char overlay[64];         /* the --fps counter */
-    char notice[128];         /* what a key just changed, shown until notice_until */
+    char notice[256];         /* what a key just changed, or a warning, until notice_until */
     double notice_until;
     char overlay_lines[1024]; /* what is drawn: menu, or counter, notice and legend */
     double surface_scale;       /* the frame budget's widening of the view-sized cell (1 = none) */
@@ -167,6 +168,8 @@ void lava_app_reload_theme_if_changed(lava_app *a);
 void lava_app_remember_theme(lava_app *a);
 /* app_frame.c: physics steps, with --stats lines and a restart after a non-finite value. */
 void lava_app_run_steps(lava_app *a, int steps);
+/* app_frame.c: with a warm start, runs a new simulation ahead until its wax flows. */
+void lava_app_warm_up(lava_app *a);
 /* app_input.c: the widget's always-on-top, flipped. */
 void lava_app_toggle_on_top(lava_app *a);
 /* app.c: "lavalamp: warning: MESSAGE" on stderr (a lava_warn_fn). */

@@ -50,6 +50,7 @@ static int switch_theme(lava_app *a, const lava_theme *t)
         return -1;
     }
     a->s.backend->destroy(previous_sim);
+    lava_app_warm_up(a);
     lava_app_rebuild_lamp(a);
     fprintf(stderr, "lavalamp: theme %s (%s)\n", a->s.theme.name, a->s.theme.path);
     lava_app_remember_theme(a);
@@ -144,6 +145,7 @@ void lava_app_next_backend(lava_app *a)
         }
         previous.backend.destroy(previous_sim);
         lava_plugin_close(&previous);
+        lava_app_warm_up(a);
         a->planar_view = 0;
         a->grid_said = 0;
         fprintf(stderr, "lavalamp: backend %s (%s), quality %s\n", a->s.backend->name,

@@ -22,7 +22,8 @@ enum {
     OPT_SEED, OPT_WINDOW, OPT_FULLSCREEN, OPT_GEOMETRY, OPT_HEADLESS, OPT_FRAMES, OPT_SIZE,
     OPT_OUTPUT, OPT_FPS, OPT_TIME_SCALE, OPT_DIAGNOSTICS, OPT_RATE, OPT_STATS,
     OPT_ROOT, OPT_WINDOW_ID, OPT_SAVER, OPT_WIDGET, OPT_ON_TOP, OPT_DELAY, OPT_INSTALL,
-    OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY, OPT_COUNT, OPT_AMOUNT, OPT_LOOK
+    OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY, OPT_COUNT, OPT_AMOUNT, OPT_LOOK,
+    OPT_START
 };
 
 /* The parse in progress, handed to each option's handler. */
@@ -460,6 +461,14 @@ static int lava_cli_lamp(struct lava_cli_state *st, const lava_cli_option *o, co
             return lava_fail(err, n, "--amount %s: expected a number from 0.1 to 10", arg);
         opt->amount = d;
         break;
+    case OPT_START:
+        if (strcmp(arg, "cold") == 0)
+            opt->start = LAVA_START_COLD;
+        else if (strcmp(arg, "warm") == 0)
+            opt->start = LAVA_START_WARM;
+        else
+            return lava_fail(err, n, "--start %s: expected cold or warm", arg);
+        break;
     case OPT_TIME_SCALE:
         if (lava_cli_parse_double(arg, &d) != 0 || d < 0.01 || d > 1000.0)
             return lava_fail(err, n, "--time-scale %s: expected a number from 0.01 to 1000",
@@ -610,6 +619,10 @@ static const lava_cli_option lava_cli_options[] = {
     {"--seed", 0, "N", LAMP, 0, OPT_SEED, lava_cli_lamp,
      "random seed; the same seed gives the same lamp (default: 1 headless, a fresh one on "
      "screen, which --fps and --diagnostics print)"},
+    {"--start", 0, "cold|warm", LAMP, 0, OPT_START, lava_cli_lamp,
+     "cold: the wax pooled and still, as a lamp just switched on; warm: already\n"
+     "flowing (the physics run ahead until the first wax rises, at most a\n"
+     "second's work). Default warm on a display, cold headless"},
     {"--time-scale", 0, "X", LAMP, 0, OPT_TIME_SCALE, lava_cli_lamp,
      "simulated seconds per real second, 0.01..1000 (default 1)"},
     {"--quality", 0, "LEVEL", LAMP, 0, OPT_QUALITY, lava_cli_lamp,
@@ -816,6 +829,7 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n
     opt->delay_us = -1;
     opt->quality = LAVA_QUALITY_BACKEND_DEFAULT;
     opt->look = LAVA_CLI_LOOK_AUTO;
+    opt->start = LAVA_START_DEFAULT;
     if (argc < 1 || !argv)
         return 0;
     char **args = lava_cli_rewrite_xss_forms(argc, argv);

@@ -89,7 +89,12 @@ typedef struct lava_options {
     const char *display;          /* --display: X display name, NULL for $DISPLAY */
     int look;                     /* --look: a lava_look (scene.h), or LAVA_CLI_LOOK_AUTO */
     unsigned look_off;            /* --look TIER-EFFECT...: the LAVA_EFFECT_* left out */
+    int start;                    /* --start: LAVA_START_*, LAVA_START_DEFAULT if not given */
 } lava_options;
+
+/* --start: how the lamp's first frame finds the wax. The default is warm on a display and
+   cold headless (whose frames are the documented, seeded reference). */
+enum { LAVA_START_DEFAULT = -1, LAVA_START_COLD = 0, LAVA_START_WARM = 1 };
 
 /* No --look: the renderer's own choice (full on a GPU, lit on a software rasterizer). */
 #define LAVA_CLI_LOOK_AUTO (-1)

@@ -66,4 +66,22 @@ n=$(corner_changed plain3 later)
 kill -TERM "$lamp"
 pid_gone 5 "$lamp" || fail "still running 5 s after SIGTERM"
 wait "$lamp" || fail "exit status $? after SIGTERM"
+
+# A warning (here xscreensaver's page asking for more wax than box2d holds) is on the lamp
+# for a while, not only in a log: the corner shows it where the first lamp had none.
+"$lavalamp" --window --geometry 300x450 --seed 1 --backend box2d --quality ultra \
+    --amount 5 2>"$tmp/clamp" &
+lamp=$!; pids="$pids $lamp"
+poll 20 mapped || fail "no lavalamp window for the clamped amount"
+win=$(xwininfo -name lavalamp | sed -n 's/.*Window id: \(0x[0-9a-f]*\).*/\1/p')
+sleep 1
+"$xtool" key "$win" p || fail "xtool key p"
+sleep 0.5; snap clamped
+grep -q "warning: --amount 5: bodies 2400 is outside box2d's 1..1000; using 1000" "$tmp/clamp" ||
+    { cat "$tmp/clamp"; fail "no clamp warning on stderr"; }
+n=$(corner_changed plain clamped)
+[ "$n" -gt 20 ] || fail "the clamp warning is not on screen ($n of 2800 corner samples changed)"
+kill -TERM "$lamp"
+pid_gone 5 "$lamp" || fail "still running 5 s after SIGTERM"
+wait "$lamp" || fail "exit status $? after SIGTERM"
 echo "keys: ok"

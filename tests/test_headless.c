@@ -234,10 +234,77 @@ static void test_every_theme(void **state)
     assert_true(themes >= 6);
 }
 
+/* The default lamp with its own backend, seeded, --start as asked. */
+static void render_default(const char *start, frame *f)
+{
+    char err[8192];
+    const char *theme = LAVA_SOURCE_DIR "/themes/astro.cfg";
+    assert_int_equal(lava_theme_load(theme, &f->theme, err, sizeof err, NULL, NULL), 0);
+    char out[] = "/tmp/lavalamp-warm-XXXXXX.png";
+    int fd = mkstemps(out, 4);
+    assert_true(fd >= 0);
+    close(fd);
+    char *argv[] = {"lavalamp", "--headless", "--theme", (char *)theme, "--backend-dir",
+                    LAVA_TEST_BUILD_DIR "/backends", "--size", "256x512", "--seed", "3",
+                    "--start", (char *)start, "--output", out, NULL};
+    assert_int_equal(lava_app_main((int)(sizeof argv / sizeof *argv) - 1, argv), 0);
+    assert_int_equal(lava_image_read_png(out, &f->rgb, &f->w, &f->h, err, sizeof err), 0);
+    unlink(out);
+    double bottom, top, radius;
+    lava_lathe_bounds(&f->theme, &bottom, &top, &radius);
+    lava_camera_init(&f->camera, (float)bottom, (float)top, (float)radius, f->w, f->h);
+}
+
+/* Pixels of the glass from 30% to 95% of its height where `warm` shows wax over what `cold`
+   shows there (the liquid alone, in a cold lamp whose wax is pooled at the bottom). */
+static int wax_pixels_above_pool(const frame *warm, const frame *cold)
+{
+    const lava_theme *t = &cold->theme;
+    colour wax = rgb_of(t->wax);
+    int count = 0, y0, y1, unused;
+    project(cold, 0.0, 0.95 * t->bottle.height, 0.0, &unused, &y0);
+    project(cold, 0.0, 0.30 * t->bottle.height, 0.0, &unused, &y1);
+    for (int py = y0; py <= y1; py++) {
+        double y = t->bottle.height * (0.30 + 0.65 * (double)(y1 - py) / (double)(y1 - y0));
+        int left, right;
+        project(cold, -0.8 * lava_bottle_radius(&t->bottle, y), y, 0.0, &left, &unused);
+        project(cold, 0.8 * lava_bottle_radius(&t->bottle, y), y, 0.0, &right, &unused);
+        for (int px = left; px <= right; px++) {
+            colour liquid = pixel(cold, px, py), away = sub(pixel(warm, px, py), liquid);
+            colour towards = sub(wax, liquid);
+            double cosine = dot(away, towards) / (len(away) * len(towards) + 1e-12);
+            count += len(away) > 0.06 && cosine > 0.5;
+        }
+    }
+    return count;
+}
+
+/* --start warm: the first frame already shows wax risen into the glass, where a cold start
+   shows only liquid above the pool; and a headless warm start is the same for a seed. */
+static void test_warm_start(void **state)
+{
+    (void)state;
+    static frame cold, warm, again;
+    render_default("cold", &cold);
+    render_default("warm", &warm);
+    render_default("warm", &again);
+    int risen = wax_pixels_above_pool(&warm, &cold);
+    int in_cold = wax_pixels_above_pool(&cold, &cold);
+    print_message("wax pixels above the pool: warm start %d, cold start %d\n", risen, in_cold);
+    assert_int_equal(in_cold, 0);
+    if (risen < 200)
+        fail_msg("a warm start's first frame shows %d wax pixels above the pool", risen);
+    assert_memory_equal(warm.rgb, again.rgb, (size_t)warm.w * warm.h * 3);
+    free(cold.rgb);
+    free(warm.rgb);
+    free(again.rgb);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_every_theme),
+        cmocka_unit_test(test_warm_start),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

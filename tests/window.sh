@@ -35,6 +35,16 @@ a=$(seed_of "$out/s1"); b=$(seed_of "$out/s2")
 [ "$(seed_of "$out/s4")" = 1 ] || { cat "$out/s4"; echo "headless is not seed 1"; exit 1; }
 echo "seeds: $a and $b without --seed, 77 with it, 1 headless"
 
+# A window starts with the wax already flowing (run ahead, at most a second's work), unless
+# asked for cold; the physics it ran ahead is said with --fps.
+warm=$(sed -n 's/.*warm start: \([0-9.]*\) simulated seconds run ahead in \([0-9.]*\) s.*/\1 \2/p' "$out/s1")
+[ -n "$warm" ] || { cat "$out/s1"; echo "no warm start said"; exit 1; }
+echo "$warm" | awk '{ exit !($1 >= 5 && $2 <= 1.5) }' ||
+    { echo "warm start '$warm' (simulated s, wall s): expected at least 5 s within a second"; exit 1; }
+"$lavalamp" --window --geometry 100x150 --frames 2 --fps --start cold 2>"$out/cold" || exit 1
+! grep -q "warm start" "$out/cold" || { cat "$out/cold"; echo "--start cold ran ahead"; exit 1; }
+echo "warm start: $warm (simulated s, wall s); --start cold none"
+
 # SIGTERM ends a window run promptly and cleanly.
 "$lavalamp" --window --geometry 200x300 2>"$out/term" &
 pid=$!

@@ -139,7 +139,7 @@ $(B)/video/egl.so: $(VIDEO_EGL_OBJS)
 
 $(B)/video/sdl.so: $(VIDEO_SDL_OBJS)
 	@mkdir -p $(@D)
-	$(CC) $(SAN_FLAGS) $(LDFLAGS) -shared $^ -o $@ $(call pc_libs,sdl2 glew) -lGL -lXext -lX11 -lm
+	$(CC) $(SAN_FLAGS) $(LDFLAGS) -shared $^ -o $@ $(call pc_libs,sdl2 glew) -lGL -lXrandr -lXext -lX11 -lm
 
 $(B)/video/osmesa.so: $(VIDEO_OSMESA_OBJS)
 	@mkdir -p $(@D)
@@ -186,7 +186,7 @@ test: $(XTOOL)
 $(XTOOL): tests/support/xtool.c src/image.c src/image.h src/files.c src/files.h
 	@mkdir -p $(@D)
 	$(CC) $(WARN_C) $(CFLAGS) $(CPPFLAGS_ALL) $(call pc_cflags,libpng x11 xext) tests/support/xtool.c \
-		src/image.c src/files.c -o $@ $(call pc_libs,libpng x11 xext)
+		src/image.c src/files.c -o $@ $(call pc_libs,libpng x11 xext) -lXrandr
 
 $(B)/obj/tests/fixtures/%.o: tests/fixtures/%.c
 	@mkdir -p $(@D)

@@ -22,6 +22,7 @@ cmd:Xvfb:xvfb
 cmd:xauth:xauth
 pkg:x11:libx11-dev
 pkg:xext:libxext-dev
+pkg:xrandr:libxrandr-dev
 cmd:xwininfo:x11-utils
 cmd:xscreensaver-command:xscreensaver
 file:/usr/libexec/xscreensaver/xscreensaver-gl-visual:xscreensaver-gl

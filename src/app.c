@@ -235,7 +235,9 @@ static int open_video(lava_app *a, const char *name, const lava_video_config *co
         char err[4096] = "";
         lava_video *v = vm->open(config, err, sizeof err);
         if (!v) {
-            if (config->foreign_window || config->foreign_root)
+            if (strncmp(err, "--", 2) == 0)   /* an option the screen cannot meet */
+                snprintf(why, why_size, "%s", err);
+            else if (config->foreign_window || config->foreign_root)
                 snprintf(why, why_size, "cannot draw into the %s: %s",
                          config->foreign_root ? "root window" : "given window", err);
             else if (config->fullscreen || strcmp(name, "sdl") == 0)
@@ -306,7 +308,7 @@ void lava_app_widget_save(lava_app *a)
    not twins); headless runs keep seed 1, the documented determinism. A seed a user can type
    back (--fps and --diagnostics print it): 1..999999, from the kernel's randomness, else
    from the clock and the process id. */
-static uint64_t fresh_seed(void)
+uint64_t lava_app_fresh_seed(void)
 {
     uint64_t v = 0;
     FILE *f = fopen("/dev/urandom", "rb");
@@ -461,6 +463,7 @@ static int start(lava_app *a)
         .title = widget ? "lavalamp widget" : "lavalamp",
         .hide_pointer = o->saver,
         .cover_screen = o->mode == LAVA_MODE_FULLSCREEN,
+        .monitor = o->monitor < 0 ? 0 : o->monitor,
         .allow_screensaver = o->saver || widget,
         .display_lost_status = o->saver || o->mode == LAVA_MODE_FOREIGN ? 0 : 1,
     };
@@ -495,8 +498,12 @@ static int start(lava_app *a)
             a->ws.has_position = 1;
         }
     }
+    /* Fullscreen and the root window cover every monitor, a lamp each; a window someone
+       gave us (xscreensaver's is one a monitor already) is drawn whole. */
+    a->lamp_a_monitor = o->monitor < 0 && (o->mode == LAVA_MODE_FULLSCREEN || vc.foreign_root);
     if (open_display(a, headless, &vc) != 0)
         return 1;
+    lava_app_start_monitor_lamps(a);
     a->vm->get_size(a->video, &a->width, &a->height);
     a->look = o->look != LAVA_CLI_LOOK_AUTO ? (lava_look)o->look
                                             : software_gl(a->vm->gl_info(a->video))
@@ -520,6 +527,7 @@ static int start(lava_app *a)
 /* Ends the run; returns its status, made 1 by a failure only seen now. */
 static int finish(lava_app *a, int status)
 {
+    lava_app_stop_monitor_lamps(a);
     /* What the widget ends with is what it starts with next time. */
     if (a->video)
         lava_app_widget_save(a);
@@ -657,9 +665,11 @@ int lava_app_main(int argc, char **argv)
     if (opt.display)
         setenv("DISPLAY", opt.display, 1);
     if (!opt.seed_given && opt.mode != LAVA_MODE_HEADLESS)
-        opt.seed = fresh_seed();
+        opt.seed = lava_app_fresh_seed();
     a.opt = &opt;
     a.program = program;
+    a.argc = argc;
+    a.argv = argv;
     a.session_config = (lava_session_config){
         .backend_dir = opt.backend_dir,
         .quality = opt.quality,

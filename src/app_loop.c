@@ -174,6 +174,7 @@ static int window_loop(lava_app *a, lava_worker *worker)
     while (!a->quit && !lava_app_quit_signal) {
         double t0 = lava_app_now_seconds();
         lava_app_handle_events(a);
+        lava_app_check_monitor_lamps(a);
         if (a->s.sim != budgeted || a->s.lamp_serial != budgeted_lamp) {
             budgeted = a->s.sim;
             budgeted_lamp = a->s.lamp_serial;

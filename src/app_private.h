@@ -44,6 +44,7 @@
 #define CLICK_SLOP_PIXELS 4.0f       /* a right press that moves less than this is a click */
 #define HIDDEN_POLL_SECONDS 0.1      /* hidden or minimised: look for events this often */
 #define WIDGET_SAVE_DELAY 1.0        /* widget: write settings this long after a change */
+#define LAVA_APP_MAX_MONITORS 16      /* lamps on one screen, one a monitor */
 
 /* Set by SIGINT, SIGTERM and SIGHUP. Atomic, not only sig_atomic_t: the window's worker
    thread reads it too (run_steps); a lock-free atomic int is safe to write from a handler. */
@@ -52,6 +53,8 @@ extern atomic_int lava_app_quit_signal;
 typedef struct lava_app {
     const lava_options *opt;
     const char *program;
+    int argc;                   /* the command line, for the lamps of other monitors */
+    char **argv;
 
     /* The lamp: theme, backend, simulation and the frame made from it (session.h). */
     lava_session s;
@@ -94,6 +97,11 @@ typedef struct lava_app {
     int held[4];                /* arrow keys held: left, right, up, down */
     lava_framestats frame_stats;
     int ws_lock;              /* the widget's one-per-user lock, held to the end */
+    /* The lamps this process started on the other monitors (app_monitors.c). */
+    pid_t monitor_pids[LAVA_APP_MAX_MONITORS];
+    int monitor_of[LAVA_APP_MAX_MONITORS];
+    int monitor_lamps;
+    int lamp_a_monitor;         /* this run covers every monitor, one lamp (process) each */
     char overlay[64];         /* the --fps counter */
     char notice[256];         /* what a key just changed, or a warning, until notice_until */
     double notice_until;
@@ -123,6 +131,14 @@ typedef struct lava_app {
 
 /* app.c: the --quality level the running backend uses (asked for, or its own default). */
 const char *lava_app_quality_in_use(const lava_app *a);
+/* app.c: a seed for a run on screen without --seed: from /dev/urandom, else the clock. */
+uint64_t lava_app_fresh_seed(void);
+/* app_monitors.c: fullscreen on several monitors, a lamp of its own on each of the others. */
+void lava_app_start_monitor_lamps(lava_app *a);
+/* app_monitors.c: once a frame: a lamp the user quit on another monitor quits this one. */
+void lava_app_check_monitor_lamps(lava_app *a);
+/* app_monitors.c: ends the other monitors' lamps and waits for them. */
+void lava_app_stop_monitor_lamps(lava_app *a);
 /* app.c: monotonic seconds. */
 double lava_app_now_seconds(void);
 /* app.c: a simulation for the current theme and backend; 0, 1 or 2 (the exit status). */

@@ -23,7 +23,7 @@ enum {
     OPT_OUTPUT, OPT_FPS, OPT_TIME_SCALE, OPT_DIAGNOSTICS, OPT_RATE, OPT_STATS,
     OPT_ROOT, OPT_WINDOW_ID, OPT_SAVER, OPT_WIDGET, OPT_ON_TOP, OPT_DELAY, OPT_INSTALL,
     OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY, OPT_COUNT, OPT_AMOUNT, OPT_LOOK,
-    OPT_START
+    OPT_START, OPT_MONITOR
 };
 
 /* The parse in progress, handed to each option's handler. */
@@ -532,6 +532,12 @@ static int lava_cli_display(struct lava_cli_state *st, const lava_cli_option *o,
             return lava_fail(err, n, "--display: expected an X display name such as :0");
         opt->display = arg;
         break;
+    case OPT_MONITOR:
+        if (lava_cli_parse_long(arg, &l) != 0 || l < 0 || l > 15)
+            return lava_fail(err, n, "--monitor %s: expected a monitor number from 0 to 15",
+                             arg);
+        opt->monitor = (int)l;
+        break;
     }
     return 0;
 }
@@ -677,6 +683,9 @@ static const lava_cli_option lava_cli_options[] = {
     {"--stats", 0, "FILE", DISPLAY, 0, OPT_STATS, lava_cli_headless,
      "write one CSV line per simulated second (blobs, splits, merges...); - is standard "
      "output"},
+    {"--monitor", 0, "N", DISPLAY, 0, OPT_MONITOR, lava_cli_display,
+     "fullscreen, saver and --root: only monitor N (0 the primary, then left\n"
+     "to right); without it every monitor shows a lamp of its own"},
     {"--display", 0, "NAME", DISPLAY, XSS, OPT_DISPLAY, lava_cli_display,
      "the X display to use (default $DISPLAY)"},
     {"--xscreensaver-add", 0, NULL, DISPLAY, 0, OPT_XSS_ADD, lava_cli_flag,
@@ -830,6 +839,7 @@ int lava_cli_parse(int argc, char **argv, lava_options *opt, char *err, size_t n
     opt->quality = LAVA_QUALITY_BACKEND_DEFAULT;
     opt->look = LAVA_CLI_LOOK_AUTO;
     opt->start = LAVA_START_DEFAULT;
+    opt->monitor = -1;
     if (argc < 1 || !argv)
         return 0;
     char **args = lava_cli_rewrite_xss_forms(argc, argv);

@@ -90,6 +90,7 @@ typedef struct lava_options {
     int look;                     /* --look: a lava_look (scene.h), or LAVA_CLI_LOOK_AUTO */
     unsigned look_off;            /* --look TIER-EFFECT...: the LAVA_EFFECT_* left out */
     int start;                    /* --start: LAVA_START_*, LAVA_START_DEFAULT if not given */
+    int monitor;                  /* --monitor: 0..15, -1 if not given (every monitor) */
 } lava_options;
 
 /* --start: how the lamp's first frame finds the wax. The default is warm on a display and

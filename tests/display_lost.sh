@@ -10,9 +10,10 @@ lost() {
     want=$1; shift
     rm -f "$tmp/stats.csv"   # the last run's lines must not count as this one drawing
     start_xvfb
-    "$lavalamp" "$@" --stats "$tmp/stats.csv" 2>"$tmp/err" &
+    "$lavalamp" "$@" --start cold --stats "$tmp/stats.csv" 2>"$tmp/err" &
     lamp=$!; pids="$pids $lamp"
-    # Drawing: a stats line a simulated second.
+    # Drawing: a stats line a simulated second (started cold: none written before the
+    # window opens).
     poll 30 test -s "$tmp/stats.csv" || fail "$*: never drew"
     poll 30 sh -c "[ \$(wc -l <'$tmp/stats.csv') -ge 3 ]" || fail "$*: never drew"
     # TERM, not KILL: the server drops its clients just the same, and removes its lock and

@@ -80,9 +80,9 @@ stopped "$lamp" TERM
 no_x_errors
 
 # 3. --window-id (hex); unmapped for 2 s it pauses (no physics: --stats has a line per
-# simulated second) and draws again once mapped; SIGINT.
+# simulated second; started cold, so none run ahead) and draws again once mapped; SIGINT.
 t_start=$(ms_now)
-"$lavalamp" --window-id "$win" --stats "$tmp/stats.csv" 2>"$tmp/err" &
+"$lavalamp" --window-id "$win" --start cold --stats "$tmp/stats.csv" 2>"$tmp/err" &
 lamp=$!; pids="$pids $lamp"
 poll 20 drawn "$win" "$tmp/ref-320.png" || fail "no lamp with --window-id"
 "$xtool" unmap "$win" || fail "xtool unmap"

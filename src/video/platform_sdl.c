@@ -69,12 +69,15 @@ static void keep_on_screen(int *x, int *y, int w, int h)
     *y = SDL_max(b.y, SDL_min(*y, b.y + b.h - h));
 }
 
-static SDL_Window *make_window(const lava_video_config *c)
+/* cover: the monitor a fullscreen window covers (NULL: none); wm_fullscreen: the window
+   manager, not SDL, is asked to make it fullscreen, once it is mapped. */
+static SDL_Window *make_window(const lava_video_config *c, const SDL_Rect *cover,
+                               int wm_fullscreen)
 {
     Uint32 flags = SDL_WINDOW_OPENGL | SDL_WINDOW_ALLOW_HIGHDPI;
     if (c->resizable && !c->borderless)
         flags |= SDL_WINDOW_RESIZABLE;
-    if (c->fullscreen)
+    if (c->fullscreen && !wm_fullscreen)
         flags |= SDL_WINDOW_FULLSCREEN_DESKTOP;
     if (c->borderless)
         flags |= SDL_WINDOW_BORDERLESS;
@@ -90,13 +93,12 @@ static SDL_Window *make_window(const lava_video_config *c)
         fit_screen(&w, &h);
     if (c->has_position)
         keep_on_screen(&x, &y, w, h);
-    SDL_Rect screen;
-    if (c->cover_screen && SDL_GetDisplayBounds(0, &screen) == 0) {
+    if (cover) {
         flags |= SDL_WINDOW_BORDERLESS;
-        x = screen.x;
-        y = screen.y;
-        w = screen.w;
-        h = screen.h;
+        x = cover->x;
+        y = cover->y;
+        w = cover->w;
+        h = cover->h;
     }
     return SDL_CreateWindow(c->title ? c->title : "lavalamp", x, y, w, h, flags);
 }
@@ -124,7 +126,7 @@ static int create_own(lava_video *v, const lava_video_config *config, int legacy
         SDL_GL_SetAttribute(SDL_GL_CONTEXT_MAJOR_VERSION, 3);
         SDL_GL_SetAttribute(SDL_GL_CONTEXT_MINOR_VERSION, 3);
         SDL_GL_SetAttribute(SDL_GL_CONTEXT_PROFILE_MASK, SDL_GL_CONTEXT_PROFILE_CORE);
-        v->window = make_window(config);
+        v->window = make_window(config, v->covers_screen ? &v->cover : NULL, v->wm_fullscreen);
         if (v->window)
             v->gl = SDL_GL_CreateContext(v->window);
         snprintf(v->profile, sizeof v->profile, "core");
@@ -137,7 +139,7 @@ static int create_own(lava_video *v, const lava_video_config *config, int legacy
     }
     SDL_GL_ResetAttributes();
     lava_sdl_base_attributes(v->argb);
-    v->window = make_window(config);
+    v->window = make_window(config, v->covers_screen ? &v->cover : NULL, v->wm_fullscreen);
     if (!v->window) {
         lava_fail(err, err_size, "cannot create a window: %s", SDL_GetError());
         return -1;
@@ -202,6 +204,37 @@ static int sdl_start_video(const lava_video_config *config, const char **driver_
     return 0;
 }
 
+/* The monitor a fullscreen window covers, into v->cover; -1 with a reason when the screen
+   has no such monitor. SDL makes a window fullscreen on one of its displays, which are the
+   screen's outputs: a monitor that is not one of them (two made of one wide output, as
+   xrandr --setmonitor does) is covered by the window's own size and the window manager's
+   fullscreen state instead. */
+static int choose_cover(lava_video *v, int monitor, char *err, size_t err_size)
+{
+    SDL_Rect monitors[LAVA_SDL_MAX_MONITORS];
+    int n = lava_sdl_monitors(v->xdpy, monitors, LAVA_SDL_MAX_MONITORS);
+    if (monitor < 0)
+        monitor = 0;
+    if (n == 0) {
+        lava_fail(err, err_size, "no monitor found to cover");
+        return -1;
+    }
+    if (monitor >= n) {
+        lava_fail(err, err_size, "--monitor %d: this screen has %d monitor%s (0..%d)", monitor,
+                  n, n == 1 ? "" : "s", n - 1);
+        return -1;
+    }
+    v->cover = monitors[monitor];
+    v->covers_screen = 1;
+    v->wm_fullscreen = 1;
+    for (int i = 0; i < SDL_GetNumVideoDisplays(); i++) {
+        SDL_Rect b;
+        if (SDL_GetDisplayBounds(i, &b) == 0 && SDL_RectEquals(&b, &v->cover))
+            v->wm_fullscreen = 0;
+    }
+    return 0;
+}
+
 /* Our own window (plain, fullscreen, widget) with its context; -1 with a reason. */
 static int open_own(lava_video *v, const lava_video_config *config, int x11, char *err,
                     size_t err_size)
@@ -210,6 +243,8 @@ static int open_own(lava_video *v, const lava_video_config *config, int x11, cha
         lava_sdl_fit_software_rasterizer(config->width, config->height);
     if (x11)
         v->xdpy = XOpenDisplay(NULL);
+    if (config->cover_screen && choose_cover(v, config->monitor, err, err_size) != 0)
+        return -1;
     if ((config->borderless || config->cover_screen) && v->xdpy)
         lava_sdl_motif_hints_atom(v->xdpy);
     if (config->see_through)
@@ -234,7 +269,8 @@ static int open_own(lava_video *v, const lava_video_config *config, int x11, cha
     if (!v->xwin)
         v->shaped = v->input_shaped = 0;
     v->desk_widget = config->desk_widget;
-    v->covers_screen = config->cover_screen;
+    if (v->wm_fullscreen)
+        lava_sdl_ask_fullscreen(v, 1);
     v->windowed_w = config->width;
     v->windowed_h = config->height;
     fit_screen(&v->windowed_w, &v->windowed_h);
@@ -280,6 +316,7 @@ static int start_gl(lava_video *v, const lava_video_config *config, char *err, s
         lava_fail(err, err_size, "window GL (%s profile): %s", v->profile, why);
         return -1;
     }
+    lava_sdl_region_start(v);
     lava_sdl_present_by_copy(v);
     return 0;
 }
@@ -444,7 +481,9 @@ static void sdl_present(lava_video *v)
         int rects[LAVA_RENDER_RECTS][4];
         int n = lava_render_changed(v->render, rects);
         if (v->exposed) {
-            const int all[4] = { 0, 0, v->drawn_w, v->drawn_h };
+            const int all[4] = { v->has_region ? v->region.x : 0,
+                                 v->has_region ? v->root_h - v->region.y - v->region.h : 0,
+                                 v->drawn_w, v->drawn_h };
             memcpy(rects[0], all, sizeof all);
             n = 1;
             v->exposed = 0;
@@ -475,7 +514,10 @@ static void sdl_set_fullscreen(lava_video *v, int on)
 {
     if (v->foreign)
         return;
-    SDL_SetWindowFullscreen(v->window, on ? SDL_WINDOW_FULLSCREEN_DESKTOP : 0);
+    if (v->wm_fullscreen)
+        lava_sdl_ask_fullscreen(v, on);
+    else
+        SDL_SetWindowFullscreen(v->window, on ? SDL_WINDOW_FULLSCREEN_DESKTOP : 0);
     if (!on && v->covers_screen) {
         /* Started fullscreen, the window itself was made borderless at the screen's size
            (make_window): leaving fullscreen gives it its frame and the first window's size
@@ -526,6 +568,15 @@ static int sdl_text_line_at(lava_video *v, int x, int y)
     return (y - top) / pitch;
 }
 
+static int sdl_monitor_count(lava_video *v)
+{
+    if (v->foreign)
+        return v->has_region ? v->monitors : 1;   /* else one lamp over the whole root */
+    SDL_Rect monitors[LAVA_SDL_MAX_MONITORS];
+    int n = lava_sdl_monitors(v->xdpy, monitors, LAVA_SDL_MAX_MONITORS);
+    return n > 0 ? n : 1;
+}
+
 /* LAVA_EXPORT (from lavalamp/backend.h): the module is built with -fvisibility=hidden. */
 LAVA_EXPORT const lava_video_module lava_video_module_entry = {
     .abi = LAVA_VIDEO_ABI,
@@ -542,4 +593,5 @@ LAVA_EXPORT const lava_video_module lava_video_module_entry = {
     .get_position = sdl_get_position,
     .set_on_top = sdl_set_on_top,
     .text_line_at = sdl_text_line_at,
+    .monitor_count = sdl_monitor_count,
 };

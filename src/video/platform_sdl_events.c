@@ -52,7 +52,17 @@ static int foreign_poll(lava_video *v, lava_event *e)
         if (!XGetWindowAttributes(v->xdpy, v->xwin, &wa)) {
             v->gone = 1;
         } else {
-            if (wa.width != v->fw || wa.height != v->fh) {
+            if (v->has_region) {
+                /* The part stays (a lamp a monitor); a new root height moves it in GL's
+                   bottom-up coordinates. */
+                if (wa.width != v->root_w || wa.height != v->root_h) {
+                    v->root_w = wa.width;
+                    v->root_h = wa.height;
+                    lava_render_set_target_origin(v->render, v->region.x,
+                                                  v->root_h - v->region.y - v->region.h);
+                    v->exposed = 1;
+                }
+            } else if (wa.width != v->fw || wa.height != v->fh) {
                 v->fw = wa.width;
                 v->fh = wa.height;
                 v->pending_resize = 1;

@@ -15,6 +15,7 @@
 #include <X11/Xproto.h>
 #include <X11/Xutil.h>
 #include <X11/extensions/shape.h>
+#include <X11/extensions/Xrandr.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,6 +27,7 @@
 /* Windows of at most this many pixels (400x600) are rasterized on the drawing thread alone
    when Mesa draws on the CPU (lava_sdl_fit_software_rasterizer). */
 #define SMALL_WINDOW_PIXELS (400L * 600L)
+#define LAVA_SDL_MAX_MONITORS 16
 
 struct lava_video {
     SDL_Window *window;
@@ -62,6 +64,14 @@ struct lava_video {
     /* Foreign window: its size and state as last read, events still to hand out. */
     int foreign;
     int fw, fh;
+    /* The root window on one monitor of several: the lamp is drawn in `region` (root
+       coordinates) only, and shown by copying that part alone, so that the other monitors'
+       lamps (other processes) keep theirs. fw, fh are the region's size; root_w, root_h
+       the root's. */
+    int has_region;
+    SDL_Rect region;
+    int root_w, root_h;
+    int monitors;             /* the screen's, as lava_sdl_monitors counted them */
     int round_checked;        /* polled once during this round of poll_event calls */
     int pending_resize;
     int gone;                 /* 1: the window went away; 2: and QUIT has been reported */
@@ -73,7 +83,10 @@ struct lava_video {
     int argb;                 /* per-pixel alpha: drawn with a transparent clear */
     int shaped;               /* no compositor: the window is cut to the lamp's outline */
     int input_shaped;         /* ARGB: clicks where nothing is drawn go to the desktop */
-    int covers_screen;        /* made borderless at the screen's size (fullscreen) */
+    int covers_screen;        /* made borderless at the monitor's size (fullscreen) */
+    SDL_Rect cover;           /* fullscreen: the monitor covered, in root coordinates */
+    int wm_fullscreen;        /* fullscreen asked of the window manager (EWMH), not of SDL:
+                                 the monitor is not one of SDL's displays */
     int windowed_w, windowed_h;  /* its size once it leaves fullscreen */
     int compositor_gone;      /* ARGB, but the compositor stopped: drawn opaque and cut */
     Uint32 compositor_checked;  /* SDL ticks of the last look for the compositor */
@@ -116,6 +129,14 @@ void lava_sdl_choose_see_through(lava_video *v);
    returns. */
 void lava_sdl_follow_compositor(lava_video *v);
 
+/* The screen's monitors in root coordinates, the primary first, then left to right: RandR
+   1.5's (the outputs a desktop shows, and those made with xrandr --setmonitor), else SDL's
+   displays. At most max; returns how many (platform_sdl_x11.c). */
+int lava_sdl_monitors(Display *d, SDL_Rect *out, int max);
+
+/* Asks the window manager to make the window fullscreen, or not (EWMH; platform_sdl_x11.c). */
+void lava_sdl_ask_fullscreen(lava_video *v, int on);
+
 /* Makes the Motif hints' atom so that a borderless window stays undecorated
    (platform_sdl_x11.c). */
 void lava_sdl_motif_hints_atom(Display *d);
@@ -134,6 +155,10 @@ void lava_sdl_desk_widget_layer(lava_video *v, int on_top);
 /* Shows frames by copying what changed where the rasterizer is Mesa's software one
    (platform_sdl_x11.c). */
 void lava_sdl_present_by_copy(lava_video *v);
+
+/* The root drawn on one monitor: shown by copying its part alone on any GL with
+   GLX_MESA_copy_sub_buffer; without it, the whole root again, one lamp (platform_sdl_x11.c). */
+void lava_sdl_region_start(lava_video *v);
 
 /* Swaps, not copies, the next frames when the size changed or a copy failed
    (platform_sdl_x11.c). */

@@ -71,6 +71,29 @@ static Window virtual_root(Display *d)
 
 /* ---- Someone else's window ------------------------------------------------------------------ */
 
+/* The root window on one monitor: with several, the lamp goes in that monitor's part. */
+static int choose_region(lava_video *v, int monitor, char *err, size_t err_size)
+{
+    SDL_Rect monitors[LAVA_SDL_MAX_MONITORS];
+    int n = lava_sdl_monitors(v->xdpy, monitors, LAVA_SDL_MAX_MONITORS);
+    v->monitors = n;
+    if (n > 0 && monitor >= n) {
+        lava_fail(err, err_size, "--monitor %d: this screen has %d monitor%s (0..%d)", monitor,
+                  n, n == 1 ? "" : "s", n - 1);
+        return -1;
+    }
+    if (n < 2)
+        return 0;
+    SDL_Rect root = {0, 0, v->root_w, v->root_h}, part;
+    if (!SDL_IntersectRect(&monitors[monitor], &root, &part))
+        return 0;
+    v->has_region = 1;
+    v->region = part;
+    v->fw = part.w;
+    v->fh = part.h;
+    return 0;
+}
+
 /* Someone else's window. SDL must be told it is a GL window before it wraps it, and the
    context must use the window's own visual: a core request picks an FBConfig that may not
    match it (BadMatch), a legacy one does not (a 4.x compatibility context on Mesa). */
@@ -98,8 +121,11 @@ int lava_sdl_create_foreign(lava_video *v, const lava_video_config *config, char
         return -1;
     }
     v->foreign = 1;
-    v->fw = wa.width;
-    v->fh = wa.height;
+    v->fw = v->root_w = wa.width;
+    v->fh = v->root_h = wa.height;
+    if (config->foreign_root && !config->foreign_window && config->monitor >= 0 &&
+        choose_region(v, config->monitor, err, err_size) != 0)
+        return -1;
     lava_sdl_fit_software_rasterizer(wa.width, wa.height);
     v->shown = wa.map_state == IsViewable;
 
@@ -123,6 +149,43 @@ int lava_sdl_create_foreign(lava_video *v, const lava_video_config *config, char
     XSetErrorHandler(on_x_error);
     snprintf(v->profile, sizeof v->profile, "compatibility");
     return 0;
+}
+
+/* ---- Monitors ------------------------------------------------------------------------------ */
+
+static int monitor_before(const XRRMonitorInfo *a, const XRRMonitorInfo *b)
+{
+    if (a->primary != b->primary)
+        return a->primary;
+    return a->x != b->x ? a->x < b->x : a->y < b->y;
+}
+
+int lava_sdl_monitors(Display *d, SDL_Rect *out, int max)
+{
+    int n = 0, event_base, error_base, major = 0, minor = 0;
+    if (d && XRRQueryExtension(d, &event_base, &error_base) &&
+        XRRQueryVersion(d, &major, &minor) && (major > 1 || (major == 1 && minor >= 5))) {
+        int count = 0;
+        XRRMonitorInfo *m = XRRGetMonitors(d, DefaultRootWindow(d), True, &count);
+        for (int i = 1; m && i < count; i++)          /* insertion sort: a handful */
+            for (int k = i; k > 0 && monitor_before(&m[k], &m[k - 1]); k--) {
+                XRRMonitorInfo t = m[k];
+                m[k] = m[k - 1];
+                m[k - 1] = t;
+            }
+        for (int i = 0; m && i < count && n < max; i++)
+            if (m[i].width > 0 && m[i].height > 0)
+                out[n++] = (SDL_Rect){m[i].x, m[i].y, m[i].width, m[i].height};
+        if (m)
+            XRRFreeMonitors(m);
+    }
+    if (n > 0)
+        return n;
+    int displays = SDL_GetNumVideoDisplays();
+    for (int i = 0; i < displays && n < max; i++)
+        if (SDL_GetDisplayBounds(i, &out[n]) == 0)
+            n++;
+    return n;
 }
 
 /* ---- The desk widget's place among the windows --------------------------------------------- */
@@ -162,6 +225,14 @@ static void ask_state(Display *d, Window w, const char *name, int add)
     e.xclient.data.l[3] = 1; /* from an application */
     XSendEvent(d, DefaultRootWindow(d), False,
                SubstructureRedirectMask | SubstructureNotifyMask, &e);
+}
+
+void lava_sdl_ask_fullscreen(lava_video *v, int on)
+{
+    if (!v->xdpy || !v->xwin)
+        return;
+    ask_state(v->xdpy, v->xwin, "_NET_WM_STATE_FULLSCREEN", on);
+    XFlush(v->xdpy);
 }
 
 void lava_sdl_desk_widget_layer(lava_video *v, int on_top)
@@ -357,7 +428,7 @@ static int on_copy_error(Display *d, XErrorEvent *e)
 
 void lava_sdl_present_by_copy(lava_video *v)
 {
-    if (v->single_buffer || !v->xdpy || !v->xwin)
+    if (v->single_buffer || !v->xdpy || !v->xwin || v->has_region)
         return;
     const char *renderer = (const char *)glGetString(GL_RENDERER);
     if (!renderer || (strncmp(renderer, "llvmpipe", 8) != 0 &&
@@ -388,13 +459,45 @@ void lava_sdl_present_by_copy(lava_video *v)
     lava_render_keep_target(v->render, 1);
 }
 
+void lava_sdl_region_start(lava_video *v)
+{
+    if (!v->has_region)
+        return;
+    Display *d = glXGetCurrentDisplay();
+    const char *ext = d ? glXQueryExtensionsString(d, DefaultScreen(d)) : NULL;
+    void (*f)(void) = ext && strstr(ext, "GLX_MESA_copy_sub_buffer")
+                          ? glXGetProcAddressARB((const GLubyte *)"glXCopySubBufferMESA")
+                          : NULL;
+    if (!f || v->single_buffer) {
+        /* A swap would show this process's whole buffer over the other monitors' lamps. */
+        v->has_region = 0;
+        v->monitors = 1;
+        v->fw = v->root_w;
+        v->fh = v->root_h;
+        return;
+    }
+    if (!copy_handler_set) {
+        x_error_before = XSetErrorHandler(on_copy_error);
+        copy_handler_set = 1;
+    }
+    v->copy_sub = (void (*)(Display *, GLXDrawable, int, int, int, int))f;
+    v->exposed = 1;
+    v->swaps_left = 0;   /* never swapped: a swap shows the whole root */
+    lava_render_keep_target(v->render, 1);
+    lava_render_set_target_origin(v->render, v->region.x,
+                                  v->root_h - v->region.y - v->region.h);
+}
+
 /* Present-by-copy: a change of size or a copy the server refused makes the next two
    frames swapped (see sdl_present in platform_sdl.c). */
 void lava_sdl_copy_check(lava_video *v, int w, int h)
 {
     if (v->copy_sub && (w != v->drawn_w || h != v->drawn_h || copy_failed)) {
         copy_failed = 0;
-        v->swaps_left = 2;
+        if (v->has_region)
+            v->exposed = 1;   /* copied whole, never swapped */
+        else
+            v->swaps_left = 2;
     }
 }
 

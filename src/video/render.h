@@ -69,6 +69,11 @@ lava_render *lava_render_create(char *err, size_t err_size);
 int lava_render_draw(lava_render *r, const lava_scene *scene, int width, int height,
                      char *err, size_t err_size);
 
+/* Where in framebuffer 0 a frame goes: its lower-left corner at x, y (GL's window
+   coordinates; 0, 0 at first). A lamp drawn on one monitor's part of a window spanning
+   several. The rectangles lava_render_changed gives are then in the window's coordinates. */
+void lava_render_set_target_origin(lava_render *r, int x, int y);
+
 /* Says whether the current framebuffer 0 keeps what is copied into it from one draw to the
    next (OSMesa's buffer; a window whose back buffer is shown by copying, never swapped).
    Then a draw into it copies only the pixels that changed since the last one. Off at

@@ -368,14 +368,16 @@ static void draw_copy_out(lava_render *r, rect_set *changed, GLint target, int w
     glBindFramebuffer(GL_READ_FRAMEBUFFER, c->work.fbo);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)target);
     r->changed.n = changed->n;
+    int ox = target == 0 ? r->target_x : 0, oy = target == 0 ? r->target_y : 0;
     for (int i = 0; i < changed->n; i++) {
         /* Upside down, work rows y..y+h are the target's height-y-h..height-y. */
         const int *k = changed->r[i];
-        int ty = r->upside_down ? height - k[1] - k[3] : k[1];
+        int tx = ox + k[0];
+        int ty = oy + (r->upside_down ? height - k[1] - k[3] : k[1]);
         glBlitFramebuffer(k[0], r->upside_down ? k[1] + k[3] : k[1], k[0] + k[2],
-                          r->upside_down ? k[1] : k[1] + k[3], k[0], ty, k[0] + k[2], ty + k[3],
+                          r->upside_down ? k[1] : k[1] + k[3], tx, ty, tx + k[2], ty + k[3],
                           GL_COLOR_BUFFER_BIT, GL_NEAREST);
-        const int t[4] = { k[0], ty, k[2], k[3] };
+        const int t[4] = { tx, ty, k[2], k[3] };
         memcpy(r->changed.r[i], t, sizeof t);
     }
     glFrontFace(GL_CCW);
@@ -478,6 +480,15 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
     r->target_w = width;
     r->target_h = height;
     return 0;
+}
+
+void lava_render_set_target_origin(lava_render *r, int x, int y)
+{
+    if (!r)
+        return;
+    r->target_x = x;
+    r->target_y = y;
+    r->target_synced = 0;
 }
 
 void lava_render_keep_target(lava_render *r, int keeps)

@@ -103,6 +103,7 @@ struct lava_render {
     int keep_target;              /* framebuffer 0 keeps what is copied into it */
     int target_synced;            /* ... and holds the work image as it is now */
     int target_w, target_h;
+    int target_x, target_y;       /* framebuffer 0: where the frame's lower-left corner goes */
     rect_set changed;             /* what the last call changed in its framebuffer */
     float projection[16];         /* this frame's, turned when upside_down */
     int upside_down;              /* the frame is composed upside down: see lava_render_draw */

@@ -7,7 +7,7 @@
 #include "scene.h"
 
 /* Core and modules are built together; a mismatch means a stale module. */
-#define LAVA_VIDEO_ABI 4   /* 4: lava_scene.wax_cell_pixels */
+#define LAVA_VIDEO_ABI 5   /* 5: monitors */
 #define LAVA_VIDEO_SYMBOL "lava_video_module_entry"
 
 typedef struct lava_video_config {
@@ -33,8 +33,11 @@ typedef struct lava_video_config {
     int see_through;          /* the desktop shows around the lamp: per-pixel alpha where a
                                  compositor runs, else a window shaped to the lamp */
     int hide_pointer;         /* saver: no pointer over the window */
-    int cover_screen;         /* fullscreen: a borderless window the size of the screen, so it
-                                 covers it even with no window manager to ask */
+    int cover_screen;         /* fullscreen: a borderless window the size of the monitor, so
+                                 it covers it even with no window manager to ask */
+    int monitor;              /* fullscreen and the root window: which monitor to cover or
+                                 draw on, 0 the first (as monitor_count counts them); -1 the
+                                 whole screen */
     int allow_screensaver;    /* let the system screensaver run (SDL stops it by default) */
     int display_lost_status;  /* exit status, with nothing printed, when the X server goes
                                  away: 0 for a saver or a hack, 1 for a window */
@@ -114,6 +117,10 @@ typedef struct lava_video_module {
        first; it may be past the text's last line), or -1 where no line is. For menus drawn
        as overlay text. */
     int (*text_line_at)(lava_video *video, int x, int y);
+
+    /* Optional: how many monitors the screen has (XRandR's, else the platform's displays);
+       1 where it cannot tell. */
+    int (*monitor_count)(lava_video *video);
 } lava_video_module;
 
 #endif

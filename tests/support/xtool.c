@@ -3,6 +3,7 @@
 #include <X11/Xlib.h>
 #include <X11/Xutil.h>
 #include <X11/extensions/shape.h>
+#include <X11/extensions/Xrandr.h>
 #include <errno.h>
 #include <signal.h>
 #include <stdio.h>
@@ -24,10 +25,12 @@ static int usage(void)
             "       xtool warp X Y               move the pointer to X,Y on the screen\n"
             "       xtool button ID N X Y        click button N at X,Y of the window\n"
             "       xtool drag ID X0 Y0 X1 Y1    left-drag from X0,Y0 to X1,Y1 of the window\n"
-            "       xtool snap ID|root OUT.png   screenshot of a window\n"
+            "       xtool snap ID|root OUT.png [WxH+X+Y]  screenshot of a window (or part)\n"
             "       xtool pixels FILE.png X Y... print the colour of each pixel, one a line\n"
             "       xtool lamp SHOT.png REF.png  is the lamp of REF where it should be in SHOT?\n"
-            "       xtool diff A.png B.png TOL   count the pixels differing by more than TOL\n");
+            "       xtool diff A.png B.png TOL   count the pixels differing by more than TOL\n"
+            "       xtool monitors WxH+X+Y...    split the screen into these RandR monitors\n"
+            "                                   (the first takes the screen's output)\n");
     return 2;
 }
 
@@ -129,7 +132,8 @@ static int input_shape(const char *id)
     return 0;
 }
 
-static int snap(const char *id, const char *out)
+/* part: "WxH+X+Y" of the window, or NULL for all of it. */
+static int snap(const char *id, const char *out, const char *part)
 {
     Display *d = open_display();
     Window win = parse_window(d, id);
@@ -138,7 +142,18 @@ static int snap(const char *id, const char *out)
         fprintf(stderr, "xtool: no window %s\n", id);
         return 1;
     }
-    XImage *img = XGetImage(d, win, 0, 0, (unsigned)wa.width, (unsigned)wa.height, AllPlanes,
+    int x0 = 0, y0 = 0;
+    if (part) {
+        unsigned w, h;
+        if (sscanf(part, "%ux%u+%d+%d", &w, &h, &x0, &y0) != 4 || x0 < 0 || y0 < 0 ||
+            x0 + (int)w > wa.width || y0 + (int)h > wa.height) {
+            fprintf(stderr, "xtool: %s: expected WxH+X+Y inside the window\n", part);
+            return 1;
+        }
+        wa.width = (int)w;
+        wa.height = (int)h;
+    }
+    XImage *img = XGetImage(d, win, x0, y0, (unsigned)wa.width, (unsigned)wa.height, AllPlanes,
                             ZPixmap);
     if (!img) {
         fprintf(stderr, "xtool: cannot read window %s\n", id);
@@ -389,6 +404,51 @@ static int diff(const char *a_path, const char *b_path, int tolerance)
     return status;
 }
 
+/* RandR 1.5 monitors, as xrandr --setmonitor makes them: one wide Xvfb screen becomes
+   several monitors. The first takes the screen's output, so that the automatic monitor made
+   from it goes; the others have none. They last as long as the server (tests run it with
+   -noreset). */
+static int monitors(int n, char **geometry)
+{
+    Display *d = open_display();
+    if (!d)
+        return 1;
+    Window root = DefaultRootWindow(d);
+    XRRScreenResources *res = XRRGetScreenResources(d, root);
+    if (!res || res->noutput < 1) {
+        fprintf(stderr, "xtool: the screen has no RandR output\n");
+        return 1;
+    }
+    for (int i = 0; i < n; i++) {
+        unsigned w, h;
+        int x, y;
+        if (sscanf(geometry[i], "%ux%u+%d+%d", &w, &h, &x, &y) != 4) {
+            fprintf(stderr, "xtool: %s: expected WxH+X+Y\n", geometry[i]);
+            return 1;
+        }
+        XRRMonitorInfo *m = XRRAllocateMonitor(d, i == 0 ? 1 : 0);
+        char name[32];
+        snprintf(name, sizeof name, "xtool-%d", i);
+        m->name = XInternAtom(d, name, False);
+        m->primary = i == 0;
+        m->x = x;
+        m->y = y;
+        m->width = (int)w;
+        m->height = (int)h;
+        m->mwidth = (int)(w * 254 / 960);   /* 96 dpi */
+        m->mheight = (int)(h * 254 / 960);
+        if (i == 0)
+            m->outputs[0] = res->outputs[0];
+        XRRSetMonitor(d, root, m);
+        XRRFreeMonitors(m);
+    }
+    XRRFreeScreenResources(res);
+    XSync(d, False);
+    int errs = errors;
+    XCloseDisplay(d);
+    return errs ? 1 : 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2)
@@ -415,11 +475,13 @@ int main(int argc, char **argv)
         return warp(atoi(argv[2]), atoi(argv[3]));
     if (strcmp(cmd, "input-shape") == 0 && argc == 3)
         return input_shape(argv[2]);
-    if (strcmp(cmd, "snap") == 0 && argc == 4)
-        return snap(argv[2], argv[3]);
+    if (strcmp(cmd, "snap") == 0 && (argc == 4 || argc == 5))
+        return snap(argv[2], argv[3], argc == 5 ? argv[4] : NULL);
     if (strcmp(cmd, "pixels") == 0 && argc >= 5 && argc % 2 == 1)
         return pixels(argv[2], argc - 3, argv + 3);
     if (strcmp(cmd, "lamp") == 0 && argc == 4)
         return lamp(argv[2], argv[3]);
+    if (strcmp(cmd, "monitors") == 0 && argc >= 3)
+        return monitors(argc - 2, argv + 2);
     return usage();
 }

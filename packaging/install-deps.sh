@@ -27,6 +27,8 @@ cmd:xwininfo:x11-utils
 cmd:xscreensaver-command:xscreensaver
 file:/usr/libexec/xscreensaver/xscreensaver-gl-visual:xscreensaver-gl
 cmd:xcompmgr:xcompmgr
+cmd:openbox:openbox
+cmd:xprop:x11-utils
 cmd:valgrind:valgrind
 cmd:appstreamcli:appstream
 cmd:desktop-file-validate:desktop-file-utils

@@ -481,6 +481,8 @@ static int start(lava_app *a)
             vc.y = a->ws.y;
             vc.has_position = 1;
         }
+        /* Its default size is for an ordinary screen: on a 2x one, twice that. */
+        vc.scale_to_screen = !o->width && !a->ws.has_size;
         vc.borderless = 1;
         vc.desk_widget = 1;
         vc.drag_moves = 1;
@@ -505,6 +507,11 @@ static int start(lava_app *a)
         return 1;
     lava_app_start_monitor_lamps(a);
     a->vm->get_size(a->video, &a->width, &a->height);
+    a->screen_scale = a->vm->screen_scale ? a->vm->screen_scale(a->video) : 1;
+    if (vc.scale_to_screen) {
+        a->ws.width = a->width;
+        a->ws.height = a->height;
+    }
     a->look = o->look != LAVA_CLI_LOOK_AUTO ? (lava_look)o->look
                                             : software_gl(a->vm->gl_info(a->video))
                                                   ? LAVA_LOOK_LIT : LAVA_LOOK_FULL;

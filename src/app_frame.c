@@ -107,6 +107,11 @@ int lava_app_show_frame(lava_app *a, const lava_geometry *wax, float wax_cell_pi
     s.lines = lines;
     s.line_count = line_count;
     s.overlay_text = a->menu_open ? a->menu : overlay_lines(a);
+    if (a->menu_open) {
+        /* Readable at a glance, over the glass's middle, not lost on the lamp's cap. */
+        s.overlay_panel = 1;
+        s.overlay_scale = MENU_TEXT_SCALE * a->screen_scale;
+    }
     char err[4096];
     if (a->vm->draw(a->video, &s, err, sizeof err) != 0) {
         lava_app_error("rendering failed: %s", err);

@@ -2,9 +2,16 @@
    widget's menu. */
 #include "app_private.h"
 
-#define MENU_ENTRIES 5
+#define MENU_ENTRIES 8
 /* The widget menu's entries, one a line, as the keys that choose them. */
-static const int menu_keys[MENU_ENTRIES] = { 't', 'b', 'o', 'q', LAVA_KEY_ESCAPE };
+static const int menu_keys[MENU_ENTRIES] = { 't', 'b', 'o', '1', '2', '3', 'q',
+                                             LAVA_KEY_ESCAPE };
+
+/* The widget's sizes in its menu, for an ordinary screen (times the screen's scale). */
+static const int menu_sizes[3][2] = { {140, 280}, {LAVA_WIDGET_WIDTH, LAVA_WIDGET_HEIGHT},
+                                      {300, 600} };
+static const char *const menu_size_names[3] = { "Small", "Medium", "Large" };
+
 
 /* A key's change, said on screen for a moment: the surface keys change nothing else in
    sight at once, and a user must see that the key did something. */
@@ -134,7 +141,10 @@ void lava_app_handle_events(lava_app *a)
             if (a->menu_open) {
                 /* A click on an entry chooses it; any other click closes the menu. */
                 int line = ev.button == 1 && a->vm->text_line_at
-                               ? a->vm->text_line_at(a->video, ev.x, ev.y) : -1;
+                               ? a->vm->text_line_at(a->video, a->menu, 1,
+                                                     MENU_TEXT_SCALE * a->screen_scale, ev.x,
+                                                     ev.y)
+                               : -1;
                 lava_app_menu_key(a, line >= 0 && line < MENU_ENTRIES ? menu_keys[line]
                                                                       : LAVA_KEY_ESCAPE);
             } else if (ev.button == 3 && a->right_down && a->right_travel < CLICK_SLOP_PIXELS &&
@@ -189,9 +199,24 @@ void lava_app_handle_events(lava_app *a)
    moving behind it. */
 static void menu_text(lava_app *a)
 {
-    snprintf(a->menu, sizeof a->menu, "%-14s T\n%-14s B\n%-14s O\n%-14s Q\n%-13s Esc",
-             "Next theme", "Next backend", a->on_top ? "Not on top" : "Always on top", "Quit",
-             "Close");
+    int k = a->screen_scale;
+    size_t n = (size_t)snprintf(a->menu, sizeof a->menu, "%-13s T\n%-13s B\n[%c] %-9s O\n",
+                                "Next theme", "Next backend", a->on_top ? 'x' : ' ', "On top");
+    for (int i = 0; i < 3 && n < sizeof a->menu; i++) {
+        int on = a->ws.width == menu_sizes[i][0] * k && a->ws.height == menu_sizes[i][1] * k;
+        n += (size_t)snprintf(a->menu + n, sizeof a->menu - n, "(%c) %-9s %d\n",
+                              on ? '*' : ' ', menu_size_names[i], i + 1);
+    }
+    if (n < sizeof a->menu)
+        snprintf(a->menu + n, sizeof a->menu - n, "%-13s Q\n%-11s Esc", "Quit", "Close");
+}
+
+/* The menu's size entry i: the window made that size, kept in widget.cfg by its RESIZE. */
+static void menu_size(lava_app *a, int i)
+{
+    if (a->vm->set_size)
+        a->vm->set_size(a->video, menu_sizes[i][0] * a->screen_scale,
+                        menu_sizes[i][1] * a->screen_scale);
 }
 
 void lava_app_widget_menu(lava_app *a)
@@ -219,6 +244,7 @@ void lava_app_menu_key(lava_app *a, int key)
     case 't': lava_app_next_theme(a); break;
     case 'b': lava_app_next_backend(a); break;
     case 'o': lava_app_toggle_on_top(a); break;
+    case '1': case '2': case '3': menu_size(a, key - '1'); break;
     case 'q': a->quit = 1; break;
     default: break;
     }

@@ -45,6 +45,9 @@
 #define HIDDEN_POLL_SECONDS 0.1      /* hidden or minimised: look for events this often */
 #define WIDGET_SAVE_DELAY 1.0        /* widget: write settings this long after a change */
 #define LAVA_APP_MAX_MONITORS 16      /* lamps on one screen, one a monitor */
+/* The widget's menu text: screen pixels a font pixel on an ordinary screen (twice that on a
+   2x one), less where the window is too narrow for it. */
+#define MENU_TEXT_SCALE 2
 
 /* Set by SIGINT, SIGTERM and SIGHUP. Atomic, not only sig_atomic_t: the window's worker
    thread reads it too (run_steps); a lock-free atomic int is safe to write from a handler. */
@@ -126,7 +129,8 @@ typedef struct lava_app {
     double ws_changed_at;
     int on_top;
     int menu_open;              /* the widget's menu is shown */
-    char menu[160];             /* its text */
+    char menu[256];             /* its text */
+    int screen_scale;           /* the desktop's scale: 1, or 2 on a HiDPI screen */
 } lava_app;
 
 /* app.c: the --quality level the running backend uses (asked for, or its own default). */

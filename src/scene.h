@@ -79,8 +79,13 @@ typedef struct lava_scene {
     const lava_diag_line *lines;   uint32_t line_count;
     const lava_diag_box *boxes;    uint32_t box_count;
 
-    /* A line of text in the top-left corner (the fps counter), or NULL. */
+    /* Lines of text in the top-left corner (the fps counter, a notice), or NULL. */
     const char *overlay_text;
+    /* 1: the text is a menu: on a dark panel in the middle of the image, not the corner.
+       overlay_scale: pixels a font pixel (made smaller until the text fits); 0: the
+       renderer's own, from the image's size. */
+    int overlay_panel;
+    int overlay_scale;
 
     /* 1: clear to transparent black and draw no table, so that the image's alpha is the
        lamp's coverage (premultiplied): the widget over the desktop. */

@@ -85,17 +85,17 @@ static int read_string(config_t *cfg, const char *path, const char *key, char *o
 static int read_settings(config_t *cfg, const char *path, lava_widget_settings *s, char *err,
                          size_t n)
 {
-    int fx = 0, fy = 0, found;
+    int fx = 0, fy = 0, fw = 0, fh = 0;
     if (read_int(cfg, path, "x", -WIDGET_MAX_COORD, WIDGET_MAX_COORD, &s->x, &fx, err, n) ||
         read_int(cfg, path, "y", -WIDGET_MAX_COORD, WIDGET_MAX_COORD, &s->y, &fy, err, n) ||
-        read_int(cfg, path, "width", WIDGET_MIN_SIDE, WIDGET_MAX_SIDE, &s->width, &found, err,
+        read_int(cfg, path, "width", WIDGET_MIN_SIDE, WIDGET_MAX_SIDE, &s->width, &fw, err, n) ||
+        read_int(cfg, path, "height", WIDGET_MIN_SIDE, WIDGET_MAX_SIDE, &s->height, &fh, err,
                  n) ||
-        read_int(cfg, path, "height", WIDGET_MIN_SIDE, WIDGET_MAX_SIDE, &s->height, &found,
-                 err, n) ||
         read_string(cfg, path, "theme", s->theme, sizeof s->theme, err, n) ||
         read_string(cfg, path, "backend", s->backend, sizeof s->backend, err, n))
         return -1;
     s->has_position = fx && fy;
+    s->has_size = fw || fh;
     for (const char *p = s->backend; *p; p++)
         if (!(isalnum((unsigned char)*p) || *p == '_' || *p == '-'))
             return lava_fail(err, n, "%s:%d: backend \"%s\": a backend name has only letters, "

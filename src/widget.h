@@ -11,6 +11,7 @@
 typedef struct lava_widget_settings {
     int x, y, has_position;   /* top-left corner on the screen; has_position 0: not known */
     int width, height;        /* pixels, 16..16384 */
+    int has_size;             /* the file gave the size (else the defaults, for a 1x screen) */
     char theme[4096];         /* theme name or path; "" for the default */
     char backend[64];         /* backend name; "" for the theme's */
     int on_top;               /* keep above other windows */

@@ -29,8 +29,11 @@ echo "$info" | grep -q "Width: 200" && echo "$info" | grep -q "Height: 400" ||
     { echo "$info"; fail "the widget is not 200x400"; }
 xprop -id "$win" _MOTIF_WM_HINTS | grep -q "= 0x2, 0x0," ||
     { xprop -id "$win" _MOTIF_WM_HINTS; fail "the widget asks for decorations"; }
-# A desk widget among the windows (EWMH, set before it is mapped): out of the taskbar and
-# pager, on every workspace, below other windows.
+# A desk widget among the windows (EWMH, set before it is mapped): a desktop window, out of
+# the taskbar and pager, on every workspace, below other windows (tests/widget_wm.sh: what
+# a window manager makes of it).
+xprop -id "$win" _NET_WM_WINDOW_TYPE | grep -q "= _NET_WM_WINDOW_TYPE_DESKTOP$" ||
+    { xprop -id "$win" _NET_WM_WINDOW_TYPE; fail "not a desktop window"; }
 states=$(xprop -id "$win" _NET_WM_STATE)
 for s in SKIP_TASKBAR SKIP_PAGER STICKY BELOW; do
     echo "$states" | grep -q "_NET_WM_STATE_$s" || fail "no _NET_WM_STATE_$s: $states"
@@ -62,23 +65,32 @@ y0=$(xwininfo -id "$win" | sed -n 's/.*Absolute upper-left Y: *//p')
 "$xtool" drag "$win" 100 200 160 250 || fail "xtool drag"
 moved() { [ "$(field x)" = $((x0 + 60)) ] && [ "$(field y)" = $((y0 + 50)) ]; }
 poll 10 moved || { cat "$cfg"; fail "the drag from +$x0+$y0 by 60,50 was not kept"; }
-# A right click opens the menu (drawn in the corner: the window is not cut while it shows);
-# a click on its second line, "Next backend", switches the simulation.
-"$xtool" button "$win" 3 100 200 || fail "xtool button"
-poll 10 sh -c "! xwininfo -shape -id $win | grep -q 'Window shape extents'" ||
-    fail "no menu after a right click (the window is still cut to the lamp)"
-"$xtool" button "$win" 1 30 17 || fail "xtool button"
+# A right click opens the menu (the window is not cut while it shows), on a panel in the
+# middle: in a 200x400 window its 8 lines are 18 px apart from y = 129 (font pixels of 2,
+# render_text.c), so line N is at y = 138 + 18 N. A click on line 1, "Next backend",
+# switches the simulation; on line 5, "Large", makes the widget 300x600.
+menu_line() {
+    "$xtool" button "$win" 3 100 200 || fail "xtool button"
+    poll 10 sh -c "! xwininfo -shape -id $win | grep -q 'Window shape extents'" ||
+        fail "no menu after a right click (the window is still cut to the lamp)"
+    sleep 0.3
+    "$xtool" button "$win" 1 100 $((138 + 18 * $1)) || fail "xtool button"
+}
+menu_line 1
 poll 10 sh -c "grep -q '^backend = ' '$cfg' && ! grep -q '^backend = \"particles\";' '$cfg'" ||
     { cat "$cfg"; fail "the menu's Next backend did not change the kept backend"; }
 backend=$(field backend)
 poll 10 shaped || fail "the window was not cut to the lamp again after the menu"
+menu_line 5
+large() { xwininfo -id "$win" | grep -q "Width: 300" && [ "$(field width)" = 300 ] &&
+          [ "$(field height)" = 600 ]; }
+poll 10 large || { xwininfo -id "$win"; cat "$cfg"; fail "the menu's Large did not make it 300x600"; }
 stop "$lamp"
 for key in width height backend on_top; do
     [ -n "$(field $key)" ] || { cat "$cfg"; fail "widget.cfg has no $key"; }
 done
-[ "$(field width)" = 200 ] && [ "$(field height)" = 400 ] || { cat "$cfg"; fail "size not kept"; }
 [ "$(field backend)" = "$backend" ] || { cat "$cfg"; fail "backend not kept"; }
-echo "widget.cfg: theme $theme, backend $backend at +$((x0 + 60))+$((y0 + 50)), 200x400"
+echo "widget.cfg: theme $theme, backend $backend at +$((x0 + 60))+$((y0 + 50)), 300x600 from its menu"
 
 # The next run starts where the last one ended, on top when asked (and keeps that).
 "$lavalamp" --widget --on-top --diagnostics 2>"$tmp/err" &
@@ -92,12 +104,14 @@ poll 10 grep -q "^lavalamp: theme $(echo "$theme" | tr -d '"') .*, backend $(ech
     "$tmp/err" || fail "the kept theme $theme and backend $backend were not used"
 xprop -id "$win" _NET_WM_STATE | grep -q _NET_WM_STATE_ABOVE || { xprop -id "$win"; fail "--on-top not asked of the window manager"; }
 xprop -id "$win" _NET_WM_STATE | grep -q _NET_WM_STATE_BELOW && fail "--on-top and below at once"
+xprop -id "$win" _NET_WM_WINDOW_TYPE | grep -q "= _NET_WM_WINDOW_TYPE_DOCK$" ||
+    { xprop -id "$win" _NET_WM_WINDOW_TYPE; fail "--on-top: not a dock window"; }
 stop "$lamp"
 [ "$(field on_top)" = true ] || { cat "$cfg"; fail "--on-top not kept"; }
 
 # Hidden, it draws nothing and runs no physics: over about 1 s shown, 3 s hidden and 1 s
 # shown again, the lamp lives (--stats: a line per simulated second) well under 5 s.
-"$lavalamp" --widget --stats "$tmp/stats.csv" 2>"$tmp/err" &
+"$lavalamp" --widget --start cold --stats "$tmp/stats.csv" 2>"$tmp/err" &
 lamp=$!; pids="$pids $lamp"
 widget_window
 sleep 1

@@ -9,6 +9,7 @@
 /* ---- Opening ------------------------------------------------------------------------------- */
 
 static void free_fbo(lava_video *v);
+static int sdl_screen_scale(lava_video *v);
 
 static void sdl_close(lava_video *v)
 {
@@ -243,6 +244,14 @@ static int open_own(lava_video *v, const lava_video_config *config, int x11, cha
         lava_sdl_fit_software_rasterizer(config->width, config->height);
     if (x11)
         v->xdpy = XOpenDisplay(NULL);
+    lava_video_config sized;
+    if (config->scale_to_screen) {
+        int k = sdl_screen_scale(v);
+        sized = *config;
+        sized.width = SDL_min(16384, config->width * k);
+        sized.height = SDL_min(16384, config->height * k);
+        config = &sized;
+    }
     if (config->cover_screen && choose_cover(v, config->monitor, err, err_size) != 0)
         return -1;
     if ((config->borderless || config->cover_screen) && v->xdpy)
@@ -549,23 +558,53 @@ static void sdl_set_on_top(lava_video *v, int on)
 {
     if (v->foreign)
         return;
+    if (v->desk_widget && v->xdpy && v->xwin) {
+        /* Its window type changes with it (desktop or dock), which a window manager reads
+           when the window is mapped: shown again, where it was. */
+        int x, y;
+        SDL_GetWindowPosition(v->window, &x, &y);
+        SDL_HideWindow(v->window);
+        lava_sdl_desk_widget_hints(v, on);
+        SDL_ShowWindow(v->window);
+        SDL_SetWindowPosition(v->window, x, y);
+        return;
+    }
     SDL_SetWindowAlwaysOnTop(v->window, on ? SDL_TRUE : SDL_FALSE);
-    if (v->desk_widget)
-        lava_sdl_desk_widget_layer(v, on);
 }
 
-/* The overlay text's layout, as lava_render_draw_text (render_text.c) lays it out: a scale of
-   1 + the short side / 400, a margin of 4 and a line pitch of the glyph height + 2, in scaled
-   pixels. */
-static int sdl_text_line_at(lava_video *v, int x, int y)
+/* The line of overlay text under a point of the window, laid out as the renderer lays it
+   out for the window's size now. */
+static int sdl_text_line_at(lava_video *v, const char *text, int panel, int scale, int x,
+                            int y)
 {
     int w, h;
     sdl_get_size(v, &w, &h);
-    int scale = 1 + (w < h ? w : h) / 400;
-    int top = 4 * scale, pitch = (LAVA_FONT_H + 2) * scale;
-    if (x < 0 || x >= w || y < top)
-        return -1;
-    return (y - top) / pitch;
+    lava_text_layout t;
+    lava_render_text_layout(text, panel, scale, w, h, &t);
+    return lava_render_text_line_at(&t, x, y);
+}
+
+/* The desktop's own word first ($GDK_SCALE, as GTK and Qt's desktops set it), else the
+   X resource Xft.dpi (192 on a 2x screen) over 96; 1 when neither says. */
+static int sdl_screen_scale(lava_video *v)
+{
+    const char *gdk = getenv("GDK_SCALE");
+    if (gdk && gdk[0] >= '1' && gdk[0] <= '9' && !gdk[1])
+        return gdk[0] - '0';
+    const char *resources = v->xdpy ? XResourceManagerString(v->xdpy) : NULL;
+    const char *dpi = resources ? strstr(resources, "Xft.dpi:") : NULL;
+    if (dpi) {
+        double d = strtod(dpi + 8, NULL);
+        if (d >= 96.0 * 1.5 && d < 96.0 * 10)
+            return (int)(d / 96.0 + 0.5);
+    }
+    return 1;
+}
+
+static void sdl_set_size(lava_video *v, int width, int height)
+{
+    if (!v->foreign)
+        SDL_SetWindowSize(v->window, width, height);
 }
 
 static int sdl_monitor_count(lava_video *v)
@@ -594,4 +633,6 @@ LAVA_EXPORT const lava_video_module lava_video_module_entry = {
     .set_on_top = sdl_set_on_top,
     .text_line_at = sdl_text_line_at,
     .monitor_count = sdl_monitor_count,
+    .screen_scale = sdl_screen_scale,
+    .set_size = sdl_set_size,
 };

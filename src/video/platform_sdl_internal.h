@@ -144,13 +144,11 @@ void lava_sdl_motif_hints_atom(Display *d);
 /* The X window of an SDL window, or None (platform_sdl_x11.c). */
 Window lava_sdl_x11_window_of(SDL_Window *w);
 
-/* A desk widget's EWMH hints, set on its window before it is mapped: on every workspace
-   (_NET_WM_DESKTOP all, STICKY), out of the taskbar and pager, and BELOW other windows
-   unless on top (ABOVE). */
+/* A desk widget's EWMH hints, set on its window while it is not mapped: on every workspace
+   (_NET_WM_DESKTOP all, STICKY), out of the taskbar and pager, and a desktop window BELOW
+   other windows unless on top (a dock, ABOVE); "show desktop" leaves both in place. */
 void lava_sdl_desk_widget_hints(lava_video *v, int on_top);
 
-/* The same layer asked of the window manager for a mapped window (the O key). */
-void lava_sdl_desk_widget_layer(lava_video *v, int on_top);
 
 /* Shows frames by copying what changed where the rasterizer is Mesa's software one
    (platform_sdl_x11.c). */

@@ -190,11 +190,23 @@ int lava_sdl_monitors(Display *d, SDL_Rect *out, int max)
 
 /* ---- The desk widget's place among the windows --------------------------------------------- */
 
+/* The widget's window type: a desktop window (drawn on the desktop, below every other
+   window, left in place by "show desktop") or, on top, a dock (above other windows, also
+   left by "show desktop"), as desk widgets (conky, gkrellm) ask. */
+static void widget_type(Display *d, Window w, int on_top)
+{
+    Atom type = XInternAtom(d, on_top ? "_NET_WM_WINDOW_TYPE_DOCK" : "_NET_WM_WINDOW_TYPE_DESKTOP",
+                            False);
+    XChangeProperty(d, w, XInternAtom(d, "_NET_WM_WINDOW_TYPE", False), XA_ATOM, 32,
+                    PropModeReplace, (unsigned char *)&type, 1);
+}
+
 void lava_sdl_desk_widget_hints(lava_video *v, int on_top)
 {
     Display *d = v->xdpy;
     if (!d || !v->xwin)
         return;
+    widget_type(d, v->xwin, on_top);
     Atom state = XInternAtom(d, "_NET_WM_STATE", False);
     Atom atoms[5];
     int n = 0;
@@ -232,15 +244,6 @@ void lava_sdl_ask_fullscreen(lava_video *v, int on)
     if (!v->xdpy || !v->xwin)
         return;
     ask_state(v->xdpy, v->xwin, "_NET_WM_STATE_FULLSCREEN", on);
-    XFlush(v->xdpy);
-}
-
-void lava_sdl_desk_widget_layer(lava_video *v, int on_top)
-{
-    if (!v->xdpy || !v->xwin)
-        return;
-    ask_state(v->xdpy, v->xwin, "_NET_WM_STATE_BELOW", !on_top);
-    ask_state(v->xdpy, v->xwin, "_NET_WM_STATE_ABOVE", on_top);
     XFlush(v->xdpy);
 }
 

@@ -97,6 +97,21 @@ const char *lava_render_gl_info(const lava_render *r);
 /* Frees its GL objects (the context must still be current) and itself. */
 void lava_render_destroy(lava_render *r);
 
+/* Where overlay text goes in a width x height image: pixels a font pixel, the first line's
+   top-left corner, the pitch from line to line, and (a menu) its panel's box. Computed by
+   lava_render_text_layout for scene's overlay text, panel and scale. */
+typedef struct lava_text_layout {
+    int scale, x, y, pitch, lines;
+    int panel, panel_x, panel_y, panel_w, panel_h;
+} lava_text_layout;
+
+void lava_render_text_layout(const char *text, int panel, int asked_scale, int width,
+                             int height, lava_text_layout *out);
+
+/* Which line of text laid out by t is at image point x, y (0 the first; it may be past the
+   last), or -1 where none is. */
+int lava_render_text_line_at(const lava_text_layout *t, int x, int y);
+
 /* ---- Built-in 5x7 font (render_font.c) --------------------------------------------------- */
 
 #define LAVA_FONT_W 5

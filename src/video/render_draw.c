@@ -464,7 +464,7 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
         lava_render_draw_diagnostics(r, s, height);
     }
     if (s->overlay_text && s->overlay_text[0])
-        lava_render_draw_text(r, s->overlay_text, width, height, &c->dirty);
+        lava_render_draw_text(r, s, width, height, &c->dirty);
     glBindVertexArray(0);
     glUseProgram(0);
     draw_copy_out(r, &changed, target, width, height);

@@ -200,9 +200,9 @@ void lava_render_draw_diagnostics(lava_render *r, const lava_scene *s, int heigh
 /* The font texture and the text's VAO (render_text.c). */
 void lava_render_font_init(lava_render *r);
 
-/* Draws text from the top left with its shadow; adds the pixels it covers to dirty
-   (render_text.c). */
-void lava_render_draw_text(lava_render *r, const char *text, int width, int height,
+/* Draws the scene's overlay text with its shadow (a menu on its panel) as
+   lava_render_text_layout places it; adds the pixels it covers to dirty (render_text.c). */
+void lava_render_draw_text(lava_render *r, const lava_scene *s, int width, int height,
                            rect_set *dirty);
 
 /* Adds rectangle q to the set, merged where that costs nothing (render_cache.c). */

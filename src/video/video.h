@@ -7,13 +7,15 @@
 #include "scene.h"
 
 /* Core and modules are built together; a mismatch means a stale module. */
-#define LAVA_VIDEO_ABI 5   /* 5: monitors */
+#define LAVA_VIDEO_ABI 5   /* 5: monitors, screen_scale, the overlay's panel and scale */
 #define LAVA_VIDEO_SYMBOL "lava_video_module_entry"
 
 typedef struct lava_video_config {
     int width, height;        /* pixels */
     int fit_screen;           /* no size was asked for: a window too big for the screen it
                                  opens on is made smaller, keeping its shape */
+    int scale_to_screen;      /* the size is for an ordinary screen: on a HiDPI one it is
+                                 made screen_scale times larger */
     int x, y, has_position;   /* window position from --geometry */
     int fullscreen;
     int resizable;
@@ -113,14 +115,23 @@ typedef struct lava_video_module {
     /* Optional: keeps the window above others, or not. */
     void (*set_on_top)(lava_video *video, int on);
 
-    /* Optional: which line of the scene's overlay text is drawn at window point x, y (0 the
-       first; it may be past the text's last line), or -1 where no line is. For menus drawn
-       as overlay text. */
-    int (*text_line_at)(lava_video *video, int x, int y);
+    /* Optional: which line of overlay text (with the scene's overlay_panel and
+       overlay_scale) is drawn at window point x, y in the window as it is now (0 the first;
+       it may be past the text's last line), or -1 where no line is. For menus drawn as
+       overlay text. */
+    int (*text_line_at)(lava_video *video, const char *text, int panel, int scale, int x,
+                        int y);
 
     /* Optional: how many monitors the screen has (XRandR's, else the platform's displays);
        1 where it cannot tell. */
     int (*monitor_count)(lava_video *video);
+
+    /* Optional: the desktop's scale for its screen, 1 on an ordinary one, 2 on a HiDPI one
+       ($GDK_SCALE, else X's Xft.dpi over 96): how much larger to make what a user reads. */
+    int (*screen_scale)(lava_video *video);
+
+    /* Optional: makes the window this size (the widget's menu sizes). */
+    void (*set_size)(lava_video *video, int width, int height);
 } lava_video_module;
 
 #endif

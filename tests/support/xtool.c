@@ -2,6 +2,7 @@
    pointer motion, takes screenshots as PNG and checks one against a headless reference. */
 #include <X11/Xlib.h>
 #include <X11/Xutil.h>
+#include <X11/Xatom.h>
 #include <X11/extensions/shape.h>
 #include <X11/extensions/Xrandr.h>
 #include <errno.h>
@@ -29,6 +30,9 @@ static int usage(void)
             "       xtool pixels FILE.png X Y... print the colour of each pixel, one a line\n"
             "       xtool lamp SHOT.png REF.png  is the lamp of REF where it should be in SHOT?\n"
             "       xtool diff A.png B.png TOL   count the pixels differing by more than TOL\n"
+            "       xtool xft-dpi DPI            the desktop's Xft.dpi resource (192: a 2x screen)\n"
+            "       xtool show-desktop 1|0       ask the window manager to show the desktop\n"
+            "                                   (hide the windows) or not (EWMH)\n"
             "       xtool monitors WxH+X+Y...    split the screen into these RandR monitors\n"
             "                                   (the first takes the screen's output)\n");
     return 2;
@@ -404,6 +408,37 @@ static int diff(const char *a_path, const char *b_path, int tolerance)
     return status;
 }
 
+/* The X resources a HiDPI desktop sets (xrdb's RESOURCE_MANAGER on the root): Xft.dpi. */
+static int xft_dpi(const char *dpi)
+{
+    Display *d = open_display();
+    char text[64];
+    int n = snprintf(text, sizeof text, "Xft.dpi:\t%s\n", dpi);
+    XChangeProperty(d, DefaultRootWindow(d), XA_RESOURCE_MANAGER, XA_STRING, 8,
+                    PropModeReplace, (unsigned char *)text, n);
+    XSync(d, False);
+    XCloseDisplay(d);
+    return errors ? 1 : 0;
+}
+
+/* EWMH's "show desktop", as a panel's button asks for it. */
+static int show_desktop(int on)
+{
+    Display *d = open_display();
+    XEvent e;
+    memset(&e, 0, sizeof e);
+    e.xclient.type = ClientMessage;
+    e.xclient.window = DefaultRootWindow(d);
+    e.xclient.message_type = XInternAtom(d, "_NET_SHOWING_DESKTOP", False);
+    e.xclient.format = 32;
+    e.xclient.data.l[0] = on;
+    XSendEvent(d, DefaultRootWindow(d), False, SubstructureRedirectMask | SubstructureNotifyMask,
+               &e);
+    XSync(d, False);
+    XCloseDisplay(d);
+    return errors ? 1 : 0;
+}
+
 /* RandR 1.5 monitors, as xrandr --setmonitor makes them: one wide Xvfb screen becomes
    several monitors. The first takes the screen's output, so that the automatic monitor made
    from it goes; the others have none. They last as long as the server (tests run it with
@@ -481,6 +516,10 @@ int main(int argc, char **argv)
         return pixels(argv[2], argc - 3, argv + 3);
     if (strcmp(cmd, "lamp") == 0 && argc == 4)
         return lamp(argv[2], argv[3]);
+    if (strcmp(cmd, "xft-dpi") == 0 && argc == 3)
+        return xft_dpi(argv[2]);
+    if (strcmp(cmd, "show-desktop") == 0 && argc == 3)
+        return show_desktop(atoi(argv[2]));
     if (strcmp(cmd, "monitors") == 0 && argc >= 3)
         return monitors(argc - 2, argv + 2);
     return usage();

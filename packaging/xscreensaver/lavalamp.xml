@@ -70,5 +70,10 @@ A real-time 3D lava lamp: wax heated by the bulb rises from a pool, splits,
 collides with other blobs without merging, cools, sinks and pools again.
 Lamps come from theme files, your own among them; the motion from simulation
 backends. Costs are measured in the project's benchmark (docs/BENCHMARKS.md).
+
+"Amount of wax" is relative to the quality's own amount; beyond what a
+simulation holds (3D soft blobs: 32, 2D: 1000 bodies, 3D particles: 20000)
+it is capped there, and the lamp says so on screen for a few seconds. Every
+monitor shows a lamp of its own, already flowing when it starts.
   </_description>
 </screensaver>

@@ -8,7 +8,7 @@
 export XVFB_LOG="$tmp/xvfb.log"
 XVFB_SCREEN=1920x1200x24
 export XVFB_SCREEN
-cfg="$XDG_CONFIG_HOME/lavalamp/widget.cfg"
+. tests/lib/widget.sh
 command -v openbox >/dev/null 2>&1 || fail "openbox is not installed (packaging/install-deps.sh installs it)"
 
 start_xvfb
@@ -17,16 +17,6 @@ env -u XDG_DATA_DIRS openbox --sm-disable >"$tmp/openbox.log" 2>&1 &
 pids="$pids $!"
 poll 10 sh -c "xprop -root _NET_SUPPORTING_WM_CHECK | grep -q 'window id'" || fail "openbox did not start"
 
-mapped() { xwininfo -name "lavalamp widget" 2>/dev/null | grep -q "IsViewable"; }
-widget_window() {
-    poll 20 mapped || fail "no widget window"
-    win=$(xwininfo -name "lavalamp widget" | sed -n 's/.*Window id: \(0x[0-9a-f]*\).*/\1/p')
-}
-stop() {
-    kill -TERM "$1"
-    pid_gone 5 "$1" || fail "the widget still runs 5 s after SIGTERM"
-    wait "$1" || fail "exit status $? after SIGTERM"
-}
 viewable() { xwininfo -id "$1" | grep -q "IsViewable"; }
 unmapped() { xwininfo -id "$1" | grep -q "IsUnMapped"; }
 # stacking: the managed windows, bottom first.

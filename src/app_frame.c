@@ -201,9 +201,9 @@ void lava_app_run_steps(lava_app *a, int steps)
 
 /* A warm start runs a fresh simulation ahead until its highest wax is this far up the glass
    (the first rise on its way: the default lamp gets there after 13 simulated seconds), at
-   most WARM_MAX_SIMULATED, and on a display for at most WARM_MAX_WALL of the machine's time,
-   so a slow level on a slow machine starts less warm rather than later. Checked every quarter of a
-   simulated second. */
+   most WARM_MAX_SIMULATED, and on a display for at most WARM_MAX_WALL of the machine's
+   time, so a slow level on a slow machine starts less warm rather than later. Checked every
+   quarter of a simulated second. */
 #define WARM_HEIGHT_FRACTION 0.6
 #define WARM_MAX_SIMULATED 60.0
 #define WARM_MAX_WALL 1.0

@@ -1,9 +1,9 @@
 /* One lamp per monitor. Fullscreen (and the saver) or the root window on a screen of several
-   monitors: this process covers (or draws on) the primary one and starts one more of itself for each other monitor
-   (--monitor N, a seed of its own, so no two show the same lamp), as xscreensaver runs one
-   hack per head. Each lamp then costs what one lamp costs, on its own core where there is
-   one, and any of them quitting by the user's hand (a key, or motion under --saver) ends
-   them all. */
+   monitors: this process covers (or draws on) the primary one and starts one more of itself
+   for each other monitor (--monitor N, a seed of its own, so no two show the same lamp), as
+   xscreensaver runs one hack per head. Each lamp then costs what one lamp costs, on its own
+   core where there is one, and any of them quitting by the user's hand (a key, or motion
+   under --saver) ends them all. */
 #include "app_private.h"
 
 #include <sys/prctl.h>

@@ -27,7 +27,7 @@ drawn() {
     done
 }
 
-"$lavalamp" --fullscreen --fps 2>"$tmp/err" &
+"$lavalamp" --fullscreen --fps --stats "$tmp/stats.csv" 2>"$tmp/err" &
 lamp=$!; pids="$pids $lamp"
 poll 20 two_lamps || { lamps; fail "not one window on each monitor"; }
 poll 20 drawn || { drawn; fail "no lamp drawn on each monitor"; }
@@ -41,7 +41,11 @@ poll 5 sh -c "! xwininfo -root -tree | grep -q '\"lavalamp\"'" ||
     fail "the second monitor's lamp outlived the first"
 seeds=$(sed -n 's/.*  seed \([0-9]*\)$/\1/p' "$tmp/err" | sort -u | wc -l)
 [ "$seeds" = 2 ] || fail "expected two seeds, one a monitor: $(grep seed "$tmp/err")"
-echo "fullscreen: a lamp on each monitor, two seeds; SIGTERM ends both"
+# --stats is written by the first lamp alone: one header, and one line a simulated second.
+[ "$(grep -c '^time,' "$tmp/stats.csv")" = 1 ] || fail "--stats written by more than one lamp"
+awk -F, 'NR > 1 && $1 != sprintf("%.3f", NR - 1) { bad = 1 } END { exit bad }' "$tmp/stats.csv" ||
+    { head -5 "$tmp/stats.csv"; fail "--stats lines from two lamps interleaved"; }
+echo "fullscreen: a lamp on each monitor, two seeds, --stats from the first alone; SIGTERM ends both"
 
 # The saver: motion over the second monitor ends both lamps, with status 0.
 "$lavalamp" --saver 2>"$tmp/err" &

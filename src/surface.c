@@ -233,6 +233,14 @@ static float surf_group_peak(const lava_surface *s)
 #define SURF_VOLUME_KEPT_TOLERANCE 0.03
 #define SURF_VOLUME_NEW_TOLERANCE 0.01
 #define SURF_VOLUME_MAX_PASSES 4
+/* A small group may take more passes: its first level is a guess, or an old one (a blob
+   that split keeps its id and its level with a fraction of its balls), and near a blob's
+   peak its volume falls so steeply that Newton's steps in volume undershoot and crawl. Four
+   passes left a one-ball drop at three times its wax (the low level, seed 2, sampled each
+   second from 50 to 100 s: worst blob 212%; with ten, 3%: test_wax_shape), and a small
+   group's passes cost little (300 s of that lamp's frames took 2 to 4% longer). */
+#define SURF_VOLUME_SMALL_BALLS 32
+#define SURF_VOLUME_SMALL_PASSES 10
 
 /* The blob that blob `id` is being blended out of (a split) or into (a merge, *merge set),
    or UINT32_MAX when it is in no fade. */
@@ -481,6 +489,8 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
         solve = !bridge && w >= 1.0;
     }
     const uint32_t group_i0 = s->out->index_count;
+    const int max_passes = s->group_balls <= SURF_VOLUME_SMALL_BALLS ? SURF_VOLUME_SMALL_PASSES
+                                                                     : SURF_VOLUME_MAX_PASSES;
     for (int pass = 1;; pass++) {
         uint32_t v0 = s->out->vertex_count, i0 = s->out->index_count;
         uint32_t vertices = s->rep.vertices, triangles = s->rep.triangles;
@@ -509,7 +519,7 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
             kept = surf_level_step(s, level, toward > 0.0 ? toward : next);
             break; /* drawn as it is: the next frames take it the rest of the way */
         }
-        if (fabs(err) <= tolerance || pass == SURF_VOLUME_MAX_PASSES) {
+        if (fabs(err) <= tolerance || pass == max_passes) {
             s->rep.groups_volume_true++;
             s->rep.volume_enclosed += v;
             s->rep.volume_wax += target;

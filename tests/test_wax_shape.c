@@ -323,6 +323,54 @@ static void test_default_lamp_keeps_its_volume(void **state)
     lava_session_close(&s);
 }
 
+/* The low level's coarse wax (500 particles) sheds drops of one or two particles, each
+   surfaced on its own: sampled once a second from 50 to 100 s (seed 2, as the bench samples
+   a long run: each call standing alone), every blob encloses its wax within 5%. With four
+   Newton passes a group, a one-ball drop there came out at three times its wax. */
+static void test_low_level_drops_hold_their_wax(void **state)
+{
+    (void)state;
+    lava_session s;
+    lava_session_config cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.quality = LAVA_QUALITY_LOW;
+    cfg.seed = 2;
+    char err[4096];
+    if (lava_session_open(&s, &cfg, "astro", "particles", err, sizeof err) != 0)
+        fail_msg("%s", err);
+    lava_camera cam;
+    lava_demand d;
+    lava_session_camera(&s, 600, 900, &cam);
+    lava_session_view_demand(&s, &cam, 600, 900, 30.0, &d);
+    d.wants = LAVA_WANT_SURFACE;
+    lava_surface *surface = lava_surface_create();
+    lava_geometry g;
+    memset(&g, 0, sizeof g);
+    double worst = 0.0;
+    uint32_t groups = 0;
+    for (int second = 1; second <= 100; second++) {
+        for (int i = 0; i < (int)lround(1.0 / LAVA_PHYSICS_STEP); i++)
+            lava_session_step(&s, LAVA_PHYSICS_STEP);
+        if (second < 50)
+            continue;
+        lava_session_fill_frame(&s, &d);
+        lava_surface_options so;
+        lava_surface_report rep;
+        lava_session_wax_into(&s, surface, &d, 1.0, 0, &g, &so, &rep);
+        worst = fmax(worst, rep.volume_error_max);
+        groups += rep.groups_volume_true;
+    }
+    print_message("low level, 50 to 100 s: %u blobs drawn at their volume, worst %.1f%%\n",
+                  groups, 100.0 * worst);
+    assert_true(groups > 100);
+    if (!(worst < 0.05))
+        fail_msg("a blob of the low level encloses %.0f%% more or less than its wax",
+                 100.0 * worst);
+    lava_geometry_free(&g);
+    lava_surface_destroy(surface);
+    lava_session_close(&s);
+}
+
 /* The extents of piece p of g (lo, hi) and its triangles; *pressed: whether any vertex lies
    on the bottle's glass (within 0.05 cm), where the session presses wax flat. */
 static uint32_t piece_box(const lava_geometry *g, const uint32_t *piece, uint32_t p,
@@ -673,6 +721,7 @@ int main(void)
         cmocka_unit_test(test_small_drops_hold_their_wax),
         cmocka_unit_test(test_kept_level_needs_one_pass),
         cmocka_unit_test(test_default_lamp_keeps_its_volume),
+        cmocka_unit_test(test_low_level_drops_hold_their_wax),
         cmocka_unit_test(test_planar_wax_is_round),
         cmocka_unit_test(test_mesh_birth_without_a_jump),
     };

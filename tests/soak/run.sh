@@ -4,7 +4,8 @@
 # wax outside the glass or a non-finite value, no restart was needed, resident memory grows
 # under SOAK_RSS_KB (1024) after the warm-up (the first fifth, and three frames drawn), CPU per simulated second (the
 # frame time, as every frame covers the same simulated time) in the last quarter is within
-# SOAK_CREEP (1.5) times the second quarter's, and SIGTERM ends it with status 0.
+# SOAK_CREEP (1.5) times the second quarter's, and SIGTERM ends it as an interrupted
+# headless run ends: status 143 (128 + SIGTERM), saying so.
 # Not part of `make test` (it is long); CI runs a short one. See docs/RELIABILITY.md.
 set -u
 BUILD=${BUILD:-build}
@@ -62,6 +63,8 @@ for name in $names; do
     verdict=$(awk -F, -v rss_limit="$SOAK_RSS_KB" -v creep="$SOAK_CREEP" -v tck="$tck" \
         -v frame_sim=10 -v status="$status" -v stats="$stats" -f tests/soak/verdict.awk "$stats" "$samples")
     grep -q "non-finite value" "$err" && verdict="FAIL ${verdict#* } (restarted after a non-finite value)"
+    grep -q "interrupted by SIGTERM after" "$err" ||
+        verdict="FAIL ${verdict#* } (SIGTERM not said)"
     echo "soak: $name: $verdict"
     case $verdict in PASS*) ;; *) failed="$failed $name"; sed 's/^/    | /' "$err" | tail -n 5 ;; esac
 done

@@ -1,7 +1,8 @@
 # The soak's verdict on one backend, from its --stats file (stats=) and its samples
 # ("seconds,rss_kb,cpu_ticks,simulated_seconds"): one line, PASS or FAIL, with the figures.
 # Variables: rss_limit (kB), creep (late/early ratio allowed), tck (clock ticks a second),
-# frame_sim (simulated seconds a frame), status (the program's exit status).
+# frame_sim (simulated seconds a frame), status (the program's exit status: an interrupted
+# headless run ends with 128 + the signal, 143 for the SIGTERM that ends the soak).
 
 # Every stats line after the header: columns 11 (outside_glass) and 12 (non_finite) stay 0.
 FILENAME == stats {
@@ -18,7 +19,7 @@ function per_sim(a, b) {
 END {
     if (n < 8) { print "FAIL: too few samples (" n ")"; exit }
     bad = ""
-    if (status != 0) bad = bad " exit status " status
+    if (status != 143) bad = bad " exit status " status " (143 expected after SIGTERM)"
     # Warm-up: the first fifth (the wax heats up, the pool breaks, buffers reach size), and
     # at least three frames drawn (the renderer allocates on the first).
     w = int(n / 5); if (w < 1) w = 1

@@ -73,6 +73,15 @@ static const char *overlay_lines(lava_app *a)
     return a->overlay_lines[0] ? a->overlay_lines : NULL;
 }
 
+int lava_app_still_needs_frame(lava_app *a)
+{
+    if (a->redraw || a->held[0] || a->held[1] || a->held[2] || a->held[3] ||
+        a->s.sim != a->sim_shown || a->s.lamp_serial != a->lamp_shown)
+        return 1;
+    const char *text = a->menu_open ? a->menu : overlay_lines(a);
+    return strcmp(text ? text : "", a->overlay_shown) != 0;
+}
+
 /* Draws and presents `wax` in the lamp. with_frame: the backend's diagnostics and the grid
    view come from a->s.frame, which must then be the frame `wax` was built from. */
 int lava_app_show_frame(lava_app *a, const lava_geometry *wax, float wax_cell_pixels,
@@ -107,6 +116,10 @@ int lava_app_show_frame(lava_app *a, const lava_geometry *wax, float wax_cell_pi
     s.lines = lines;
     s.line_count = line_count;
     s.overlay_text = a->menu_open ? a->menu : overlay_lines(a);
+    snprintf(a->overlay_shown, sizeof a->overlay_shown, "%s", s.overlay_text ? s.overlay_text : "");
+    a->redraw = 0;
+    a->sim_shown = a->s.sim;
+    a->lamp_shown = a->s.lamp_serial;
     if (a->menu_open) {
         /* Readable at a glance, over the glass's middle, not lost on the lamp's cap. */
         s.overlay_panel = 1;

@@ -118,6 +118,9 @@ void lava_app_handle_events(lava_app *a)
     lava_app_reload_theme_if_changed(a);   /* a saved theme file is an event too */
     lava_event ev;
     while (a->vm->poll_event(a->video, &ev)) {
+        /* Anything but the bare pointer may change what a paused lamp shows. */
+        if (ev.type != LAVA_EVENT_MOTION)
+            a->redraw = 1;
         if (o->saver && o->mode != LAVA_MODE_FOREIGN) {
             saver_event(a, &ev);
             continue;
@@ -189,6 +192,7 @@ void lava_app_handle_events(lava_app *a)
             break;
         case LAVA_EVENT_VISIBILITY: a->visible = ev.visible; break;
         case LAVA_EVENT_MOTION: break;
+        case LAVA_EVENT_EXPOSED: break;   /* drawn again: redraw is set */
         }
     }
 }

@@ -106,7 +106,9 @@ static void next_frame_job(void *arg)
    both this frame's drawing (up to present) and its physics and surface were done. */
 int lava_app_pipeline_frame(lava_app *a, lava_worker *worker, int steps, double *work_done)
 {
-    int pipelined = worker && !a->diagnostics && !a->show_grid;
+    /* Paused, a frame is drawn only when something in it changed: it must show that change
+       now, not a frame later. */
+    int pipelined = worker && !a->diagnostics && !a->show_grid && !a->paused;
     if (!pipelined || !a->wax_shown_valid || a->wax_shown_sim != a->s.sim ||
         a->wax_shown_lamp != a->s.lamp_serial) {
         /* Serial: this frame's state, made and drawn here. A pipelined frame next time
@@ -198,7 +200,9 @@ static int window_loop(lava_app *a, lava_worker *worker)
            HIDDEN_POLL_SECONDS the first frame back counts for no more than that. */
         int steps = !a->paused && a->visible
                         ? lava_stepper_advance(&a->stepper, wall, o->time_scale) : 0;
-        if (a->visible) {
+        /* A paused lamp shows the same frame until something in it changes: no frames drawn
+           (tests/keys.sh measures its CPU). */
+        if (a->visible && (!a->paused || lava_app_still_needs_frame(a))) {
             /* The budget widens the view-sized cell (a cell set with --set or S/X stays). */
             a->surface_scale = lava_budget_surface_scale(&budget);
             /* The work only: a swap waiting for the display's refresh is not an overrun. */

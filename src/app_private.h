@@ -109,6 +109,12 @@ typedef struct lava_app {
     char notice[256];         /* what a key just changed, or a warning, until notice_until */
     double notice_until;
     char overlay_lines[1024]; /* what is drawn: menu, or counter, notice and legend */
+    /* A paused lamp is drawn again only when something it shows changed: an event (a key,
+       the pointer, a resize, the window uncovered), the overlay's text, the lamp. */
+    int redraw;
+    char overlay_shown[1024];   /* the overlay text of the last frame shown */
+    const lava_sim *sim_shown;
+    unsigned lamp_shown;
     double surface_scale;       /* the frame budget's widening of the view-sized cell (1 = none) */
     double presented_at;        /* when the last frame's work was done and present began */
     int show_grid;              /* G: the surface's cells drawn as wire lines */
@@ -178,6 +184,8 @@ void lava_app_menu_key(lava_app *a, int key);
 void lava_app_next_backend(lava_app *a);
 /* app_switch.c: T, the next theme that loads. */
 void lava_app_next_theme(lava_app *a);
+/* app_frame.c: whether a paused lamp must be drawn again (see lava_app.redraw). */
+int lava_app_still_needs_frame(lava_app *a);
 /* app_loop.c: the --fps summary line. */
 void lava_app_print_fps(const lava_app *a, double seconds);
 /* app_frame.c: the lamp's geometry and camera for the current theme (angles kept). */

@@ -1,7 +1,8 @@
 # The diagnostic keys in a window under a private Xvfb, judged from screenshots with the lamp
 # paused (P), so only the key changes the picture: G draws the surface grid over the wax and
 # takes it away again; R shows the diagnostic view with its legend in the top-left corner; S
-# changes the surface cell and says so there for a moment.
+# changes the surface cell and says so there for a moment. Paused, the lamp uses next to no
+# CPU, and is drawn again when a window that covered it goes.
 . tests/lib/xtest.sh
 start_xvfb
 "$lavalamp" --window --geometry 300x450 --seed 1 2>"$tmp/err" &
@@ -26,6 +27,22 @@ snap() {
 }
 changed() { "$xtool" diff "$tmp/$1.png" "$tmp/$2.png" 24; }
 snap plain
+# Paused, the lamp draws nothing until something in it changes: over 2 s it uses next to no
+# CPU (its clock ticks in /proc; a frame of this window costs about 10 ms, 30 of them 30%).
+ticks() { awk '{ print $14 + $15 }' "/proc/$lamp/stat"; }
+t0=$(ticks); sleep 2; used=$(( $(ticks) - t0 ))
+tick=$(getconf CLK_TCK)
+[ $(( used * 100 )) -lt $(( 3 * 2 * tick )) ] ||
+    fail "paused, the lamp used $used ticks of $(( 2 * tick )) in 2 s (3% allowed)"
+echo "paused: $used CPU ticks of $(( 2 * tick )) in 2 s"
+# ... and is drawn again when uncovered.
+"$xtool" create 300x450 cover >"$tmp/cover.id" &
+cover=$!; pids="$pids $cover"
+sleep 1
+kill "$cover"; wait "$cover" 2>/dev/null
+sleep 0.5; snap uncovered
+n=$(changed plain uncovered)
+[ "$n" -lt 20 ] || fail "uncovered, the paused lamp was not drawn again ($n pixels differ)"
 "$xtool" key "$win" g || fail "xtool key g"
 sleep 0.5; snap grid
 n=$(changed plain grid)

@@ -29,9 +29,14 @@ static int sdl_button(Uint8 b)
 }
 
 /* Writes a VISIBILITY event and returns 1 if the window became seen or unseen since the core
-   was last told. */
+   was last told; else an EXPOSED one if it lost its pixels since then. */
 static int visibility_event(lava_video *v, lava_event *e)
 {
+    if (v->expose_untold) {
+        v->expose_untold = 0;
+        e->type = LAVA_EVENT_EXPOSED;
+        return 1;
+    }
     int visible = v->shown && !v->obscured;
     if (visible == v->told_visible)
         return 0;
@@ -159,6 +164,10 @@ static int drag_event(lava_video *v, const SDL_Event *ev, lava_event *e)
 static int window_event(lava_video *v, const SDL_Event *ev, lava_event *e)
 {
     switch (ev->window.event) {
+    case SDL_WINDOWEVENT_EXPOSED:
+        v->exposed = 1;
+        e->type = LAVA_EVENT_EXPOSED;
+        return 1;
     case SDL_WINDOWEVENT_SIZE_CHANGED:
         e->type = LAVA_EVENT_RESIZE;
         SDL_GL_GetDrawableSize(v->window, &e->width, &e->height);

@@ -46,6 +46,7 @@ struct lava_video {
        swapped. */
     void (*copy_sub)(Display *, GLXDrawable, int, int, int, int);
     int exposed;              /* the window lost what it showed: the next present copies all */
+    int expose_untold;        /* ... and the core has not yet heard (LAVA_EVENT_EXPOSED) */
     int swaps_left;           /* frames still to swap, not copy, after a change of size */
     char profile[32];
 

@@ -526,9 +526,9 @@ void lava_sdl_read_visibility(lava_video *v)
         XNextEvent(v->xdpy, &ev);
         if (ev.type == VisibilityNotify && ev.xvisibility.window == v->xwin) {
             v->obscured = ev.xvisibility.state == VisibilityFullyObscured;
-            v->exposed = 1;
+            v->exposed = v->expose_untold = 1;
         }
         if (ev.type == Expose && ev.xexpose.window == v->xwin)
-            v->exposed = 1;
+            v->exposed = v->expose_untold = 1;
     }
 }

@@ -7,7 +7,7 @@
 #include "scene.h"
 
 /* Core and modules are built together; a mismatch means a stale module. */
-#define LAVA_VIDEO_ABI 5   /* 5: monitors, screen_scale, the overlay's panel and scale */
+#define LAVA_VIDEO_ABI 5   /* 5: monitors, screen_scale, the overlay's panel and scale, EXPOSED */
 #define LAVA_VIDEO_SYMBOL "lava_video_module_entry"
 
 typedef struct lava_video_config {
@@ -62,7 +62,8 @@ typedef enum lava_event_type {
     LAVA_EVENT_BUTTON,      /* button pressed: button (1 left, 2 middle, 3 right), x, y */
     LAVA_EVENT_BUTTON_UP,   /* button released: button, x, y */
     LAVA_EVENT_MOTION,      /* pointer moved with no button held: x, y, dx, dy */
-    LAVA_EVENT_MOVED        /* the window was moved (dragged, or by the window manager): x, y */
+    LAVA_EVENT_MOVED,       /* the window was moved (dragged, or by the window manager): x, y */
+    LAVA_EVENT_EXPOSED      /* the window lost what it showed (uncovered): draw it again */
 } lava_event_type;
 
 typedef struct lava_event {

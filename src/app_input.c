@@ -12,7 +12,6 @@ static const int menu_sizes[3][2] = { {140, 280}, {LAVA_WIDGET_WIDTH, LAVA_WIDGE
                                       {300, 600} };
 static const char *const menu_size_names[3] = { "Small", "Medium", "Large" };
 
-
 /* A key's change, said on screen for a moment: the surface keys change nothing else in
    sight at once, and a user must see that the key did something. */
 #define NOTICE_SECONDS 2.5

@@ -1,6 +1,6 @@
 /* The desktop options: xscreensaver's single-dash forms next to the -B -D -G -P -T
    shorthands, window ids in hex and decimal, --delay as a frame cap, the widget and saver
-   modes, and the flags every GL hack is given, accepted harmlessly. */
+   modes, --monitor and --start, and the flags every GL hack is given, accepted harmlessly. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -134,6 +134,20 @@ static void test_modes_and_values(void **state)
     assert_int_equal(PARSE(&o, err, "--visual", ""), -1);
     assert_int_equal(PARSE(&o, err, "-window-id"), -1);
     assert_non_null(strstr(err, "--window-id"));
+
+    /* Every monitor unless one is named; the start follows the mode unless asked. */
+    assert_int_equal(PARSE(&o, err, "--fullscreen"), 0);
+    assert_int_equal(o.monitor, -1);
+    assert_int_equal(o.start, LAVA_START_DEFAULT);
+    assert_int_equal(PARSE(&o, err, "--fullscreen", "--monitor", "1", "--start", "cold"), 0);
+    assert_int_equal(o.monitor, 1);
+    assert_int_equal(o.start, LAVA_START_COLD);
+    assert_int_equal(PARSE(&o, err, "--headless", "--start", "warm"), 0);
+    assert_int_equal(o.start, LAVA_START_WARM);
+    assert_int_equal(PARSE(&o, err, "--monitor", "16"), -1);
+    assert_non_null(strstr(err, "--monitor 16: expected a monitor number from 0 to 15"));
+    assert_int_equal(PARSE(&o, err, "--start", "hot"), -1);
+    assert_non_null(strstr(err, "--start hot: expected cold or warm"));
 }
 
 int main(void)

@@ -15,30 +15,8 @@
 #include "cli.h"
 #include "widget.h"
 
-static char dir[256];
-
-static int setup(void **state)
-{
-    (void)state;
-    snprintf(dir, sizeof dir, "/tmp/lavalamp-widget-XXXXXX");
-    return mkdtemp(dir) ? 0 : -1;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    return system(cmd) == 0 ? 0 : -1;
-}
-
-static void write_file(const char *path, const char *text)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fputs(text, f);
-    fclose(f);
-}
+#define TEMPDIR_NAME "widget"
+#include "support/tempdir.h"
 
 static void test_path(void **state)
 {
@@ -141,7 +119,7 @@ static void test_broken_files(void **state)
         { "x = 4294967396;\ny = 0;\n", "widget.cfg:1: number 4294967396 is too large" },
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        write_file(path, cases[i].text);
+        write_text(path, cases[i].text);
         lava_widget_settings s;
         err[0] = '\0';
         assert_int_equal(lava_widget_load(path, &s, err, sizeof err), -1);
@@ -152,7 +130,7 @@ static void test_broken_files(void **state)
         assert_false(s.has_position);
     }
     /* Unknown keys are for newer versions: ignored. A lone x is no position. */
-    write_file(path, "future = \"yes\";\nx = 5;\nheight = 500;\n");
+    write_text(path, "future = \"yes\";\nx = 5;\nheight = 500;\n");
     lava_widget_settings s;
     assert_int_equal(lava_widget_load(path, &s, err, sizeof err), 1);
     assert_int_equal(s.height, 500);
@@ -225,7 +203,7 @@ static void test_unwritable(void **state)
     char path[512], err[512];
     /* A file where the directory should be: a message naming it. */
     snprintf(path, sizeof path, "%s/blocker", dir);
-    write_file(path, "x");
+    write_text(path, "x");
     snprintf(path, sizeof path, "%s/blocker/lavalamp/widget.cfg", dir);
     lava_widget_settings s;
     lava_widget_defaults(&s);

@@ -17,30 +17,8 @@
 
 #define ENTRY "\t\t\t\t\t\t\t      \\\n  GL: \t\t\t\tlavalamp --root\t\t\t    \\n\\\n"
 
-static char dir[64];
-
-static int setup(void **state)
-{
-    (void)state;
-    snprintf(dir, sizeof dir, "/tmp/lavalamp-xss-XXXXXX");
-    return mkdtemp(dir) ? 0 : -1;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    char cmd[128];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    return system(cmd) == 0 ? 0 : -1;
-}
-
-static void write_text(const char *path, const char *text)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fputs(text, f);
-    assert_int_equal(fclose(f), 0);
-}
+#define TEMPDIR_NAME "xss"
+#include "support/tempdir.h"
 
 static char *read_text(const char *path)
 {

@@ -206,7 +206,7 @@ $(B)/obj/bench/%.o: bench/%.c
 	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) $(PATH_DEFS) $(TREE_DEFS) $(call pc_cflags,$(CORE_PKGS)) -c $< -o $@
 
 # With the renderer's bitmap font for the plot's labels (it has no GL in it).
-BENCH_OBJS := $(patsubst %,$(B)/obj/bench/%.o,bench costs earlier plan report scene accuracy surface_error plot render_font demand)
+BENCH_OBJS := $(patsubst %,$(B)/obj/bench/%.o,bench costs earlier plan report scene accuracy stats surface_error plot render_font demand)
 
 $(B)/obj/bench/render_font.o: src/video/render_font.c
 	@mkdir -p $(@D)
@@ -360,6 +360,12 @@ $(FUZZ_B)/fuzz_cli: $(FUZZ_B)/obj/tests/fuzz/fuzz_cli.o $(FUZZ_B)/obj/src/cli.o
 
 $(B)/tests/test_fuzz_regressions: $(B)/obj/tests/test_fuzz_regressions.o $(FUZZ_GCC_OBJS) \
 		$(CORE_LIB) $(SAN_KEEP)
+	@mkdir -p $(@D)
+	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(call pc_libs,cmocka) $(CORE_LIBS)
+
+# The bench's statistics, held to known distributions.
+$(B)/tests/test_bench_stats: $(B)/obj/tests/test_bench_stats.o $(B)/obj/bench/stats.o $(CORE_LIB) \
+		$(SAN_KEEP)
 	@mkdir -p $(@D)
 	$(CC) $(SAN_FLAGS) $(LDFLAGS) -rdynamic $^ -o $@ $(call pc_libs,cmocka) $(CORE_LIBS)
 

@@ -5,6 +5,7 @@
    `jobs` at a time, the dearest first, writing into shared memory, because they are the bulk
    of the benchmark's time; the caller polls the pool between its own measurements. */
 #include "bench.h"
+#include "stats.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -20,8 +21,6 @@
 #include "stepper.h"
 #include "surface.h"
 
-#define HEIGHT_BINS 2048
-#define SPEED_BINS 4096
 #define SPEED_MAX 20.0              /* cm/s; faster blobs land in the last bin */
 #define VOLUME_EVERY 20             /* samples between measurements of the drawn wax */
 #define LOOK_MIN_TRIANGLES 50       /* smaller pieces are too faceted for a shape */
@@ -33,30 +32,26 @@
 #define CONV_HORIZON 1.0            /* simulated seconds from the shared initial state */
 #define STEPS_PER_FRAME 4           /* 1/30 s: the program's frames, surfaced when timed */
 
-typedef struct hist {
-    double lo, width;
-    double w[SPEED_BINS];   /* the larger of the two sizes; heights use HEIGHT_BINS */
-    int bins;
-    double total;
-} hist;
-
-/* Long runs per backend: each level at BENCH_SEED, then the default level again at the next
-   BENCH_DEFAULT_SEEDS - 1 seeds and ultra at the next one. The default is judged by its runs
-   pooled against ultra's two pooled (one where bench_ultra_runs says so): the default is cheap,
-   so its extra seeds cost little and leave ultra's runs as most of the comparison's variance.
+/* Long runs per backend: a slot per level and seed (BENCH_SEED + k), then the knob series.
+   Which slots run is level_runs': every level below ultra at BENCH_DEFAULT_SEEDS seeds, ultra
+   at bench_ultra_runs. A level is judged by its runs pooled against ultra's pooled: the cheap
+   levels' extra seeds cost little and leave ultra's runs as most of the comparison's variance.
    The noise floor is one run of the default (BENCH_SEED + 1) against another (BENCH_SEED). */
 enum {
-    LONG_DEFAULT_EXTRA = LAVA_QUALITY_COUNT, /* the default at BENCH_SEED + 1, + 2, ... */
-    LONG_ULTRA_SEED2 = LONG_DEFAULT_EXTRA + BENCH_DEFAULT_SEEDS - 1,
-    LONG_PER_BACKEND
+    LONG_SERIES_FIRST = LAVA_QUALITY_COUNT * BENCH_DEFAULT_SEEDS,
+    LONG_PER_BACKEND = LONG_SERIES_FIRST + BENCH_SERIES_MAX
 };
 
 typedef struct longrun_job {
     int backend, level;
     uint64_t seed;
+    char knob[32];             /* a series run: the default level with knob = knob_value */
+    double knob_value, knob_base;   /* ... and the knob's value at the default level */
     int ok;
-    hist height, rise, fall;
+    bench_hist height, rise, fall;
     double blob_sum, samples, volume_sum, volume_samples;
+    bench_block block[BENCH_INTERVAL_BLOCKS];
+    int blocks;
     /* The drawn wax's looks: the worst blob volume (once volume_blob_samples > 0), the free
        blobs' smoothness and aspect (rising, falling) as weighted sums, and each sample's
        deepest contact. */
@@ -80,54 +75,7 @@ typedef struct conv_job {
     float pos[3 * CONV_MAX_POINTS];
 } conv_job;
 
-static void hist_init(hist *h, double lo, double hi, int bins)
-{
-    memset(h, 0, sizeof *h);
-    h->lo = lo;
-    h->bins = bins;
-    h->width = (hi - lo) / bins;
-}
-
-static void hist_add(hist *h, double x, double weight)
-{
-    if (!isfinite(x) || !(weight > 0))
-        return;
-    int i = (int)floor((x - h->lo) / h->width);
-    i = i < 0 ? 0 : i >= h->bins ? h->bins - 1 : i;
-    h->w[i] += weight;
-    h->total += weight;
-}
-
-static double hist_mean(const hist *h)
-{
-    double m = 0;
-    for (int i = 0; i < h->bins; i++)
-        m += (h->lo + (i + 0.5) * h->width) * h->w[i];
-    return h->total > 0 ? m / h->total : NAN;
-}
-
-/* Wasserstein-1 between two distributions on the same bins: the area between their CDFs. */
-static double hist_w1(const hist *a, const hist *b)
-{
-    if (!(a->total > 0) || !(b->total > 0))
-        return NAN;
-    double ca = 0, cb = 0, w = 0;
-    for (int i = 0; i < a->bins; i++) {
-        ca += a->w[i] / a->total;
-        cb += b->w[i] / b->total;
-        w += fabs(ca - cb) * a->width;
-    }
-    return w;
-}
-
 /* ---- Long runs ------------------------------------------------------------------------------ */
-
-static void hist_merge(hist *into, const hist *h)
-{
-    for (int i = 0; i < into->bins && i < h->bins; i++)
-        into->w[i] += h->w[i];
-    into->total += h->total;
-}
 
 typedef struct blob_sample {
     uint32_t id;
@@ -144,7 +92,7 @@ static int by_id(const void *a, const void *b)
 }
 
 /* The frame's blobs (centroid height and share of the wax) and its wax heights. */
-static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max, hist *height)
+static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max, bench_hist *height)
 {
     uint32_t n = 0;
     double balls = 0;
@@ -160,7 +108,7 @@ static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max,
             sx += gr->balls[i].x;
             sy += gr->balls[i].y;
             sz += gr->balls[i].z;
-            hist_add(height, gr->balls[i].y, 1.0 / balls);
+            bench_hist_add(height, gr->balls[i].y, 1.0 / balls);
         }
         out[n++] = (blob_sample){gr->blob_id, sy / gr->ball_count, gr->ball_count / balls,
                                  sx / gr->ball_count, sz / gr->ball_count, low, NAN};
@@ -179,7 +127,7 @@ static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max,
         double low = INFINITY;
         for (uint32_t i = 0; i < me->vertex_count; i++) {
             low = fmin(low, me->vertices[i].position[1]);
-            hist_add(height, me->vertices[i].position[1], v / total / me->vertex_count);
+            bench_hist_add(height, me->vertices[i].position[1], v / total / me->vertex_count);
         }
         out[n++] = (blob_sample){me->blob_id, c[1], v / total, c[0], c[2], low, NAN};
     }
@@ -238,6 +186,8 @@ typedef struct longrun_state {
     lava_demand demand;        /* the samples' fills */
     bench_view view;           /* the timed frames' view, as a window keeps it */
     int frame_steps;           /* physics steps since the last timed frame */
+    bench_hist *block_start;         /* height, rise, fall as the current block found them */
+    double block_blobs, block_samples;
 } longrun_state;
 
 enum { LONGRUN_MAX_BLOBS = 1 << 16 };
@@ -246,26 +196,31 @@ enum { LONGRUN_MAX_BLOBS = 1 << 16 };
 static int longrun_open(const char *name, longrun_job *j, longrun_state *r)
 {
     char err[8192];
-    if (bench_scene_open(&r->s, name, (lava_quality)j->level, NULL, 0, j->seed, err,
-                         sizeof err) != 0) {
+    const bench_set knob = {j->knob, j->knob_value};
+    if (bench_scene_open(&r->s, name, (lava_quality)j->level, &knob, j->knob[0] ? 1 : 0,
+                         j->seed, err, sizeof err) != 0) {
         bench_progress("%s %s: %s", name, lava_cli_quality_name((lava_quality)j->level), err);
         return -1;
     }
     r->j = j;
-    hist_init(&j->height, 0, r->s.theme.bottle.height, HEIGHT_BINS);
-    hist_init(&j->rise, 0, SPEED_MAX, SPEED_BINS);
-    hist_init(&j->fall, 0, SPEED_MAX, SPEED_BINS);
+    bench_hist_init(&j->height, 0, r->s.theme.bottle.height, BENCH_HEIGHT_BINS);
+    bench_hist_init(&j->rise, 0, SPEED_MAX, BENCH_SPEED_BINS);
+    bench_hist_init(&j->fall, 0, SPEED_MAX, BENCH_SPEED_BINS);
     r->prev = malloc(LONGRUN_MAX_BLOBS * sizeof *r->prev);
     r->cur = malloc(LONGRUN_MAX_BLOBS * sizeof *r->cur);
     r->surf = lava_surface_create();
+    r->block_start = calloc(3, sizeof *r->block_start);
+    r->block_blobs = r->block_samples = 0;
+    j->blocks = 0;
     r->geo = (lava_geometry){0};
     r->triangle_piece = r->vertex_scratch = r->piece_triangles = NULL;
     r->piece_box = NULL;
     r->triangle_piece_cap = r->vertex_scratch_cap = r->piece_triangles_cap = r->piece_box_cap =
         0;
-    if (!r->prev || !r->cur || !r->surf) {
+    if (!r->prev || !r->cur || !r->surf || !r->block_start) {
         free(r->prev);
         free(r->cur);
+        free(r->block_start);
         lava_surface_destroy(r->surf);
         bench_scene_close(&r->s);
         return -1;
@@ -287,7 +242,36 @@ static void longrun_close(longrun_state *r)
     lava_surface_destroy(r->surf);
     free(r->prev);
     free(r->cur);
+    free(r->block_start);
     bench_scene_close(&r->s);
+}
+
+/* What the samples since the last block's end added, as the next block. */
+static void block_take(float *out, bench_hist *start, const bench_hist *now)
+{
+    for (int i = 0; i < now->bins; i++)
+        out[i] = (float)(now->w[i] - start->w[i]);
+    *start = *now;
+}
+
+/* After counted sample `index` of `counted`: closes its block if it is the block's last. The
+   samples fall in BENCH_INTERVAL_BLOCKS blocks of equal length (fewer in a run too short for them). */
+static void longbench_block_end(longrun_state *r, long index, long counted)
+{
+    longrun_job *j = r->j;
+    long blocks = counted < BENCH_INTERVAL_BLOCKS ? counted : BENCH_INTERVAL_BLOCKS;
+    if (index + 1 < counted && (index + 1) * blocks / counted == index * blocks / counted)
+        return;
+    if (j->blocks >= BENCH_INTERVAL_BLOCKS)
+        return;
+    bench_block *b = &j->block[j->blocks++];
+    block_take(b->height, &r->block_start[0], &j->height);
+    block_take(b->rise, &r->block_start[1], &j->rise);
+    block_take(b->fall, &r->block_start[2], &j->fall);
+    b->blob_sum = j->blob_sum - r->block_blobs;
+    b->samples = j->samples - r->block_samples;
+    r->block_blobs = j->blob_sum;
+    r->block_samples = j->samples;
 }
 
 /* One sample's physics as timed frames: a frame every 1/30 s, made as the program makes them
@@ -339,7 +323,7 @@ static uint32_t longrun_speeds(const bench_config *c, longrun_state *r, const la
             continue;
         double v = (cur[i].y - p->y) / c->sample_every;
         cur[i].vy = v;
-        hist_add(v >= 0 ? &j->rise : &j->fall, fabs(v), cur[i].mass);
+        bench_hist_add(v >= 0 ? &j->rise : &j->fall, fabs(v), cur[i].mass);
     }
     memcpy(r->prev, cur, n * sizeof *cur);
     r->n_prev = n;
@@ -636,10 +620,12 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
                            c->long_run, bench_cpu_now() - t0);
         if (k < skip)
             continue;
-        if (timing_only)
+        if (timing_only) {
             bench_poll();
-        else
+        } else {
             longrun_sample(c, &r, k - skip);
+            longbench_block_end(&r, k - skip, samples - skip + 1);
+        }
     }
     j->ok = 1;
     j->long_run = c->long_run;
@@ -752,6 +738,7 @@ struct bench_pool {
     longrun_job *lj;
     conv_job *cj;
     int n_long, n_conv, per_conv;
+    int runs[BENCH_MAX_BACKENDS][LAVA_QUALITY_COUNT];   /* seeds each level runs at */
     task *tasks;
     int is_shared;
     int nt, next, running, finished;
@@ -795,9 +782,9 @@ static void merge_runs(longrun_job *into, const longrun_job *const *runs, int co
         }
         if (k == first)
             continue;
-        hist_merge(&into->height, &r->height);
-        hist_merge(&into->rise, &r->rise);
-        hist_merge(&into->fall, &r->fall);
+        bench_hist_merge(&into->height, &r->height);
+        bench_hist_merge(&into->rise, &r->rise);
+        bench_hist_merge(&into->fall, &r->fall);
         into->blob_sum += r->blob_sum;
         into->samples += r->samples;
         into->volume_sum += r->volume_sum;
@@ -852,32 +839,65 @@ static void fill_looks(bench_accuracy *a, const longrun_job *j)
 static void fill_accuracy(bench_accuracy *a, const longrun_job *j, const longrun_job *ultra)
 {
     memset(a, 0, sizeof *a);
+    a->err_lo = a->err_hi = NAN;
     if (!j->ok || !j->samples)
         return;
     a->done = 1;
+    a->runs = 1;
     a->samples = j->samples;
     a->cpu_s = j->cpu_s;
     a->long_run = j->long_run;
-    a->mean_height = hist_mean(&j->height);
+    a->mean_height = bench_hist_mean(&j->height);
     a->mean_blobs = j->blob_sum / j->samples;
-    a->mean_rise = hist_mean(&j->rise);
-    a->mean_fall = hist_mean(&j->fall);
+    a->mean_rise = bench_hist_mean(&j->rise);
+    a->mean_fall = bench_hist_mean(&j->fall);
     a->volume_ratio = j->volume_samples ? j->volume_sum / j->volume_samples : NAN;
     fill_looks(a, j);
     a->outside_glass = j->outside;
     a->non_finite = j->non_finite;
     if (!ultra || !ultra->ok)
         return;
-    a->w1_height = hist_w1(&j->height, &ultra->height);
-    a->w1_rise = hist_w1(&j->rise, &ultra->rise);
-    a->w1_fall = hist_w1(&j->fall, &ultra->fall);
-    double uh = hist_mean(&ultra->height), ur = hist_mean(&ultra->rise);
-    double uf = hist_mean(&ultra->fall), ub = ultra->blob_sum / ultra->samples;
-    a->err_height = a->w1_height / uh;
-    a->err_blobs = fabs(a->mean_blobs - ub) / ub;
-    a->err_rise = a->w1_rise / ur;
-    a->err_fall = a->w1_fall / uf;
-    a->err_longrun = fmax(fmax(a->err_height, a->err_blobs), fmax(a->err_rise, a->err_fall));
+    a->w1_height = bench_hist_w1(&j->height, &ultra->height);
+    a->w1_rise = bench_hist_w1(&j->rise, &ultra->rise);
+    a->w1_fall = bench_hist_w1(&j->fall, &ultra->fall);
+    const bench_hist *mine[3] = {&j->height, &j->rise, &j->fall};
+    const bench_hist *theirs[3] = {&ultra->height, &ultra->rise, &ultra->fall};
+    double parts[4];
+    a->err_longrun = bench_long_run_error(mine, a->mean_blobs, theirs, ultra->blob_sum / ultra->samples,
+                                   parts);
+    a->err_height = parts[0];
+    a->err_blobs = parts[1];
+    a->err_rise = parts[2];
+    a->err_fall = parts[3];
+}
+
+/* The interval of `point`, the long-run error of runs against ultra's runs, from their
+   blocks (bench_error_interval); NAN when either side has none. */
+static void error_interval(const longrun_job *const *runs, int count,
+                           const longrun_job *const *ultra, int ultra_count, double point,
+                           double *lo, double *hi)
+{
+    static const bench_block *mine[BENCH_DEFAULT_SEEDS * BENCH_INTERVAL_BLOCKS],
+        *theirs[BENCH_DEFAULT_SEEDS * BENCH_INTERVAL_BLOCKS];
+    int n = 0, nu = 0;
+    const longrun_job *first = NULL;
+    for (int k = 0; k < count; k++)
+        for (int i = 0; runs[k]->ok && i < runs[k]->blocks; i++) {
+            first = first ? first : runs[k];
+            mine[n++] = &runs[k]->block[i];
+        }
+    for (int k = 0; k < ultra_count; k++)
+        for (int i = 0; ultra[k]->ok && i < ultra[k]->blocks; i++)
+            theirs[nu++] = &ultra[k]->block[i];
+    *lo = *hi = NAN;
+    if (!n || !nu)
+        return;
+    /* The same resamples on every machine and run: seeded by what is compared. */
+    uint64_t seed = ((uint64_t)first->backend << 40) ^ ((uint64_t)first->level << 32) ^
+                    (first->seed << 8) ^ (uint64_t)count ^
+                    (uint64_t)lround(first->knob_value * 16);
+    const bench_hist *bins[3] = {&first->height, &first->rise, &first->fall};
+    bench_error_interval(mine, n, theirs, nu, bins, seed, point, lo, hi);
 }
 
 double bench_conv_warmup(const bench_config *c)
@@ -895,8 +915,128 @@ int bench_accuracy_tasks(const bench_config *c, char names[][64], int backends,
     int n = 0;
     for (; n < p->nt && n < max; n++)
         weights[n] = p->tasks[n].weight;
-    bench_accuracy_finish(p, NULL, NULL, NULL, NULL);
+    bench_accuracy_finish(p, NULL, NULL, NULL, NULL, NULL);
     return n;
+}
+
+/* How many seeds a level's long runs take: ultra bench_ultra_runs, a default of ultra 2, every
+   other level BENCH_DEFAULT_SEEDS (below ultra they are cheap: all of them together cost
+   about what one run of ultra does). Fixed by the level, so a rerun runs the same runs. */
+static int level_runs(const char *name, int q)
+{
+    int def = (int)bench_default_level(name);
+    if (q == LAVA_QUALITY_ULTRA)
+        return def == LAVA_QUALITY_ULTRA ? 2 : bench_ultra_runs(name);
+    return BENCH_DEFAULT_SEEDS;
+}
+
+static task *add_task(bench_pool *p, int kind, int index, double weight)
+{
+    task *t = &p->tasks[p->nt++];
+    *t = (task){kind, index, weight, ""};
+    return t;
+}
+
+/* Whether any quality preset of the backend sets key. */
+static int preset_sets(const lava_backend *be, const char *key)
+{
+    for (uint32_t i = 0; i < be->preset_count; i++)
+        for (uint32_t k = 0; k < be->presets[i].value_count; k++)
+            if (strcmp(be->presets[i].values[k].key, key) == 0)
+                return 1;
+    return 0;
+}
+
+/* Backend b's long runs: every level at its seeds, then the knob series from s (its scene at
+   the default level; NULL: none): the step knob 2 and 4 times finer, and the amount of wax
+   elements (the amount role, where the presets vary it) halved and doubled. */
+static void queue_long_runs(bench_pool *p, int b, const double *long_ms, const lava_session *s)
+{
+    const bench_config *c = p->c;
+    const char *name = p->names[b];
+    longrun_job *base = &p->lj[b * LONG_PER_BACKEND];
+    for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
+        p->runs[b][q] = level_runs(name, q);
+        for (int k = 0; k < p->runs[b][q]; k++) {
+            longrun_job *j = &base[q * BENCH_DEFAULT_SEEDS + k];
+            j->backend = b;
+            j->level = q;
+            j->seed = BENCH_SEED + (uint64_t)k;
+            j->timed = k == 0 && (c->sections & BENCH_COSTS);
+            task *t = add_task(p, 0, (int)(j - p->lj), long_ms[q] / 1000.0 * c->long_run);
+            char seed[32] = "";
+            if (k)
+                snprintf(seed, sizeof seed, " (seed %llu)", (unsigned long long)j->seed);
+            snprintf(t->label, sizeof t->label, "%s %s%s, %.0f simulated s", name,
+                     lava_cli_quality_name((lava_quality)q), seed, c->long_run);
+        }
+    }
+    if (!s)
+        return;
+    struct { char key[32]; double value, base, cost; } series[BENCH_SERIES_MAX];
+    int n = 0, substeps;
+    double step_base;
+    char knob[32];
+    if (step_knob(s, knob, &step_base, &substeps) == 0)
+        for (int f = 2; f <= 4 && n < BENCH_SERIES_MAX; f *= 2) {
+            snprintf(series[n].key, sizeof series[n].key, "%s", knob);
+            series[n].value = step_base * f;
+            series[n].base = step_base;
+            series[n++].cost = f;
+        }
+    int amount = lava_params_role_index(s->backend, LAVA_ROLE_AMOUNT);
+    if (amount >= 0 && preset_sets(s->backend, s->backend->params[amount].key)) {
+        const lava_param_desc *pa = &s->backend->params[amount];
+        double at = s->values.backend[amount];
+        for (double f = 0.5; f <= 2 && n < BENCH_SERIES_MAX; f *= 4) {
+            double v = pa->type == LAVA_PARAM_INT ? round(at * f) : at * f;
+            if (v < pa->min || v > pa->max)
+                continue;
+            snprintf(series[n].key, sizeof series[n].key, "%.31s", pa->key);
+            series[n].value = v;
+            series[n].base = at;
+            series[n++].cost = f;
+        }
+    }
+    int def = (int)bench_default_level(name);
+    for (int i = 0; i < n; i++) {
+        longrun_job *j = &base[LONG_SERIES_FIRST + i];
+        j->backend = b;
+        j->level = def;
+        j->seed = BENCH_SEED;
+        snprintf(j->knob, sizeof j->knob, "%.31s", series[i].key);
+        j->knob_value = series[i].value;
+        j->knob_base = series[i].base;
+        task *t = add_task(p, 0, (int)(j - p->lj),
+                           long_ms[def] / 1000.0 * c->long_run * series[i].cost);
+        snprintf(t->label, sizeof t->label, "%s %s with %s=%g, %.0f simulated s", name,
+                 lava_cli_quality_name((lava_quality)def), j->knob, j->knob_value, c->long_run);
+    }
+}
+
+/* Backend b's convergence study from s, its scene at the default level. */
+static void queue_conv_runs(bench_pool *p, int b, double conv_ms, const lava_session *s)
+{
+    const bench_config *c = p->c;
+    double base = 0;
+    char knob[32];
+    int substeps = 0;
+    if (step_knob(s, knob, &base, &substeps) != 0)
+        return;
+    for (int k = 0; k < p->per_conv; k++) {
+        conv_job *j = &p->cj[b * p->per_conv + k];
+        j->backend = b;
+        j->index = k;
+        /* The reference is four times finer than the finest tested step. */
+        j->knob_value = base * pow(2.0, k < c->halvings ? k : c->halvings + 1);
+        j->step = substeps ? LAVA_PHYSICS_STEP / j->knob_value : 1.0 / j->knob_value;
+        /* Its cost grows with the step count, from the default level's. */
+        double steps = substeps ? j->knob_value : j->knob_value * LAVA_PHYSICS_STEP;
+        task *t = add_task(p, 1, b * p->per_conv + k,
+                           conv_ms / 1000.0 * (bench_conv_warmup(c) + CONV_HORIZON * steps));
+        snprintf(t->label, sizeof t->label, "%s %s=%g for %.0f s", p->names[b], knob,
+                 j->knob_value, CONV_HORIZON);
+    }
 }
 
 bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int backends,
@@ -926,65 +1066,23 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
     p->tasks = calloc((size_t)(p->n_long + p->n_conv), sizeof *p->tasks);
     if (!p->lj || !p->cj || !p->tasks) {
         bench_progress("accuracy: out of memory");
-        bench_accuracy_finish(p, NULL, NULL, NULL, NULL);
+        bench_accuracy_finish(p, NULL, NULL, NULL, NULL, NULL);
         return NULL;
     }
     int long_runs = (c->sections & BENCH_LONG) != 0, conv_runs = (c->sections & BENCH_CONV) != 0;
-    for (int b = 0; b < backends && long_runs; b++)
-        for (int q = 0; q < LONG_PER_BACKEND && selected[b]; q++) {
-            longrun_job *j = &p->lj[b * LONG_PER_BACKEND + q];
-            j->backend = b;
-            int extra = q >= LONG_DEFAULT_EXTRA && q < LONG_ULTRA_SEED2;
-            j->level = q < LAVA_QUALITY_COUNT ? q
-                     : extra ? (int)bench_default_level(names[b]) : LAVA_QUALITY_ULTRA;
-            j->seed = q < LAVA_QUALITY_COUNT ? BENCH_SEED
-                    : extra ? BENCH_SEED + 1 + (uint64_t)(q - LONG_DEFAULT_EXTRA)
-                            : BENCH_SEED + 1;
-            j->timed = q < LAVA_QUALITY_COUNT && (c->sections & BENCH_COSTS);
-            if (extra && j->level == LAVA_QUALITY_ULTRA)
-                continue;   /* a default of ultra: its second run is ultra's, and no more */
-            if (q == LONG_ULTRA_SEED2 && bench_ultra_runs(names[b]) < 2)
-                continue;
-            task *t = &p->tasks[p->nt++];
-            *t = (task){0, b * LONG_PER_BACKEND + q,
-                        long_ms[b][j->level] / 1000.0 * c->long_run, ""};
-            char seed[32] = "";
-            if (q >= LAVA_QUALITY_COUNT)
-                snprintf(seed, sizeof seed, " (seed %llu)", (unsigned long long)j->seed);
-            snprintf(t->label, sizeof t->label, "%s %s%s, %.0f simulated s", names[b],
-                     lava_cli_quality_name((lava_quality)j->level), seed, c->long_run);
-        }
-    for (int b = 0; b < backends && conv_runs; b++) {
+    for (int b = 0; b < backends && (long_runs || conv_runs); b++) {
         if (!selected[b])
             continue;
         lava_session s;
         char err[8192];
-        double base = 0;
-        char knob[32];
-        int substeps = 0, found = 0;
-        if (bench_scene_open(&s, names[b], LAVA_QUALITY_BACKEND_DEFAULT,
-                             NULL, 0, BENCH_SEED, err, sizeof err) == 0) {
-            found = step_knob(&s, knob, &base, &substeps) == 0;
+        int opened = bench_scene_open(&s, names[b], LAVA_QUALITY_BACKEND_DEFAULT, NULL, 0,
+                                      BENCH_SEED, err, sizeof err) == 0;
+        if (long_runs)
+            queue_long_runs(p, b, long_ms[b], opened ? &s : NULL);
+        if (conv_runs && opened)
+            queue_conv_runs(p, b, conv_ms[b], &s);
+        if (opened)
             bench_scene_close(&s);
-        }
-        if (!found)
-            continue;
-        for (int k = 0; k < p->per_conv; k++) {
-            conv_job *j = &p->cj[b * p->per_conv + k];
-            j->backend = b;
-            j->index = k;
-            /* The reference is four times finer than the finest tested step. */
-            j->knob_value = base * pow(2.0, k < c->halvings ? k : c->halvings + 1);
-            j->step = substeps ? LAVA_PHYSICS_STEP / j->knob_value : 1.0 / j->knob_value;
-            /* Its cost grows with the step count, from the default level's. */
-            double steps = substeps ? j->knob_value : j->knob_value * LAVA_PHYSICS_STEP;
-            task *t = &p->tasks[p->nt++];
-            *t = (task){1, b * p->per_conv + k,
-                        conv_ms[b] / 1000.0 * (bench_conv_warmup(c) + CONV_HORIZON * steps),
-                        ""};
-            snprintf(t->label, sizeof t->label, "%s %s=%g for %.0f s", names[b], knob,
-                     j->knob_value, CONV_HORIZON);
-        }
     }
     qsort(p->tasks, (size_t)p->nt, sizeof *p->tasks, by_weight);
     return p;
@@ -1060,8 +1158,65 @@ int bench_pool_poll(bench_pool *p, int limit, int block)
     }
 }
 
+/* A level's runs (seeds in order) as pointers into out; how many. */
+static int level_jobs(const bench_pool *p, int b, int q, const longrun_job **out)
+{
+    const longrun_job *base = &p->lj[b * LONG_PER_BACKEND + q * BENCH_DEFAULT_SEEDS];
+    for (int k = 0; k < p->runs[b][q]; k++)
+        out[k] = &base[k];
+    return p->runs[b][q];
+}
+
+/* Backend b's long-run figures: each level's runs pooled against ultra's, with its interval;
+   the noise floor; the knob series. */
+static void finish_long_runs(const bench_pool *p, int b, bench_accuracy *acc,
+                             bench_accuracy *noise, bench_series_point *series)
+{
+    const char *name = p->names[b];
+    /* Large (three histograms and the blocks each), so not on the stack. */
+    static longrun_job ultra, pooled;
+    const longrun_job *ultra_runs[BENCH_DEFAULT_SEEDS], *runs[BENCH_DEFAULT_SEEDS];
+    int ultra_count = level_jobs(p, b, LAVA_QUALITY_ULTRA, ultra_runs);
+    merge_runs(&ultra, ultra_runs, ultra_count, name);
+    for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
+        int count = level_jobs(p, b, q, runs);
+        if (q == LAVA_QUALITY_ULTRA) {
+            fill_accuracy(&acc[q], &ultra, &ultra);
+            acc[q].err_lo = acc[q].err_hi = 0;
+        } else {
+            merge_runs(&pooled, runs, count, name);
+            fill_accuracy(&acc[q], &pooled, &ultra);
+            error_interval(runs, count, ultra_runs, ultra_count, acc[q].err_longrun,
+                           &acc[q].err_lo, &acc[q].err_hi);
+        }
+        acc[q].runs = 0;
+        for (int k = 0; k < count; k++)
+            acc[q].runs += runs[k]->ok;
+    }
+    /* Noise floor: one run of the default level against the other. */
+    int def = (int)bench_default_level(name);
+    level_jobs(p, b, def, runs);
+    fill_accuracy(noise, runs[1], runs[0]);
+    error_interval(&runs[1], 1, &runs[0], 1, noise->err_longrun, &noise->err_lo,
+                   &noise->err_hi);
+    for (int i = 0; i < BENCH_SERIES_MAX; i++) {
+        bench_series_point *pt = &series[i];
+        const longrun_job *j = &p->lj[b * LONG_PER_BACKEND + LONG_SERIES_FIRST + i];
+        memset(pt, 0, sizeof *pt);
+        if (!j->knob[0])
+            continue;
+        snprintf(pt->knob, sizeof pt->knob, "%s", j->knob);
+        pt->value = j->knob_value;
+        pt->base = j->knob_base;
+        fill_accuracy(&pt->acc, j, &ultra);
+        error_interval(&j, 1, ultra_runs, ultra_count, pt->acc.err_longrun, &pt->acc.err_lo,
+                       &pt->acc.err_hi);
+    }
+}
+
 void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUNT],
-                           bench_accuracy *noise, bench_convergence *conv,
+                           bench_accuracy *noise, bench_series_point series[][BENCH_SERIES_MAX],
+                           bench_convergence *conv,
                            bench_level_timing timing[][LAVA_QUALITY_COUNT])
 {
     if (!p)
@@ -1074,28 +1229,12 @@ void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUN
         if (!p->selected[b])
             continue;
         const longrun_job *base = &p->lj[b * LONG_PER_BACKEND];
-        const int def = (int)bench_default_level(p->names[b]);
-        if (c->sections & BENCH_LONG) {
-            /* Large (three histograms each), so not on the stack. */
-            static longrun_job ultra, pooled_default;
-            const longrun_job *ultra_runs[] = {&base[LAVA_QUALITY_ULTRA], &base[LONG_ULTRA_SEED2]};
-            merge_runs(&ultra, ultra_runs, bench_ultra_runs(p->names[b]), p->names[b]);
-            /* A backend whose default is ultra has one second run, ultra's. */
-            const longrun_job *def_runs[BENCH_DEFAULT_SEEDS] = {&base[def]};
-            int def_count = def == LAVA_QUALITY_ULTRA ? 2 : BENCH_DEFAULT_SEEDS;
-            for (int k = 1; k < def_count; k++)
-                def_runs[k] = def == LAVA_QUALITY_ULTRA ? &base[LONG_ULTRA_SEED2]
-                                                        : &base[LONG_DEFAULT_EXTRA + k - 1];
-            merge_runs(&pooled_default, def_runs, def_count, p->names[b]);
-            const longrun_job *def2 = def_runs[1];
-            for (int q = 0; q < LAVA_QUALITY_COUNT; q++)
-                fill_accuracy(&acc[b][q], q == LAVA_QUALITY_ULTRA ? &ultra
-                                          : q == def ? &pooled_default : &base[q], &ultra);
-            /* Noise floor: one run of the default level against the other. */
-            fill_accuracy(&noise[b], def2, &base[def]);
-            for (int q = 0; q < LAVA_QUALITY_COUNT && timing; q++)
-                if (base[q].timed && base[q].ok)
-                    timing[b][q] = base[q].timing;
+        if (c->sections & BENCH_LONG)
+            finish_long_runs(p, b, acc[b], &noise[b], series[b]);
+        for (int q = 0; q < LAVA_QUALITY_COUNT && timing; q++) {
+            const longrun_job *j = &base[q * BENCH_DEFAULT_SEEDS];
+            if (j->timed && j->ok)
+                timing[b][q] = j->timing;
         }
         if (!(c->sections & BENCH_CONV))
             continue;

@@ -238,7 +238,7 @@ static void finish_accuracy(const bench_config *c, bench_figures *fig)
     bench_progress("accuracy: this process's own measurements are done; waiting for the "
                    "accuracy runs, %d at a time", c->jobs);
     pool_limit = c->jobs;
-    bench_accuracy_finish(pool, fig->acc, fig->noise, fig->conv, fig->timing);
+    bench_accuracy_finish(pool, fig->acc, fig->noise, fig->series, fig->conv, fig->timing);
     pool = NULL;
 }
 

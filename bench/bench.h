@@ -17,6 +17,7 @@
 #define BENCH_MAX_BACKENDS 8
 #define BENCH_SEED 1
 #define BENCH_DEFAULT_SEEDS 4       /* long runs of each backend's default level */
+#define BENCH_SERIES_MAX 4          /* knob series runs per backend (step, amount) */
 #define BENCH_FRAME_WIDTH 600
 #define BENCH_FRAME_HEIGHT 900
 #define BENCH_FRAME_RATE 30.0       /* frames per simulated second, as --rate's default */
@@ -125,6 +126,8 @@ typedef struct bench_accuracy {
     double mean_height, mean_blobs, mean_rise, mean_fall;
     double w1_height, w1_rise, w1_fall;   /* against ultra, cm and cm/s */
     double err_height, err_blobs, err_rise, err_fall, err_longrun; /* relative to ultra */
+    double err_lo, err_hi;    /* err_longrun's 90% interval (a block bootstrap) */
+    double runs;              /* seeds pooled */
     double volume_ratio;      /* enclosed surface volume / wax volume, mean over samples */
     /* How the wax looks, from the wax drawn at the volume samples (NAN: not measured) */
     double volume_worst;      /* the largest |enclosed / wax - 1| of any blob (metaball wax) */
@@ -167,8 +170,17 @@ typedef struct bench_convergence {
     char knob[32];            /* the parameter that forced the step */
 } bench_convergence;
 
-/* The long runs (every selected backend x level, and the default level again with another
-   seed for the noise floor) and each selected backend's convergence study, as c->sections
+/* One run of a backend's default level with one resolution knob changed: the step (the
+   knob that forces it, finer) or the amount of wax elements (particles, bodies), against
+   ultra: what that knob buys in the long-run statistics. */
+typedef struct bench_series_point {
+    char knob[32];
+    double value, base;       /* the knob's value in the run, and at the default level */
+    bench_accuracy acc;
+} bench_series_point;
+
+/* The long runs (every selected backend x level, at more seeds where the default or a cheap
+   level, and the knob series) and each selected backend's convergence study, as c->sections
    asks, in worker processes, the dearest first by long_ms (expected CPU ms per simulated
    second of a long run, per backend and level) and conv_ms (the default level's physics).
    start queues them (allocate_runs 0: only to read the weights); poll starts tasks up to
@@ -182,7 +194,8 @@ bench_pool *bench_accuracy_start(const bench_config *c, char names[][64], int ba
                                  const double *conv_ms, int allocate_runs);
 int bench_pool_poll(bench_pool *p, int limit, int block);
 void bench_accuracy_finish(bench_pool *p, bench_accuracy acc[][LAVA_QUALITY_COUNT],
-                           bench_accuracy *noise, bench_convergence *conv,
+                           bench_accuracy *noise, bench_series_point series[][BENCH_SERIES_MAX],
+                           bench_convergence *conv,
                            bench_level_timing timing[][LAVA_QUALITY_COUNT]);
 /* The expected CPU seconds of each task start would queue, dearest first; their count. */
 int bench_accuracy_tasks(const bench_config *c, char names[][64], int backends,
@@ -208,9 +221,16 @@ double bench_geometry_volume(const lava_vertex *v, const uint32_t *idx, uint32_t
 /* Error against cost, one polyline per backend (plot.c). */
 typedef struct bench_plot_point {
     double cost, error;
+    double lo, hi;            /* the error's interval, drawn as a bar (NAN: none) */
 } bench_plot_point;
 /* pareto.png at path: one polyline of levels per backend; 0, or -1 with err set. */
 int bench_plot_write(const char *path, char names[][64], int backends,
                      bench_plot_point pts[][LAVA_QUALITY_COUNT], char *err, size_t err_size);
+/* knobs.png at path: each backend's long-run error (with its interval) against each knob of
+   its series, the knob's value over the default level's (the default's own pooled figure at
+   1), log axis; 0, or -1 with err set. */
+int bench_plot_knobs(const char *path, char names[][64], int backends,
+                     const bench_series_point series[][BENCH_SERIES_MAX],
+                     const bench_accuracy *defaults, char *err, size_t err_size);
 
 #endif

@@ -41,6 +41,7 @@ typedef struct bench_figures {
     bench_level_cost cost[BENCH_MAX_BACKENDS][LAVA_QUALITY_COUNT];
     bench_accuracy acc[BENCH_MAX_BACKENDS][LAVA_QUALITY_COUNT];
     bench_accuracy noise[BENCH_MAX_BACKENDS];
+    bench_series_point series[BENCH_MAX_BACKENDS][BENCH_SERIES_MAX];
     bench_convergence conv[BENCH_MAX_BACKENDS];
     bench_ball_error ball[BENCH_MAX_BALLS];
     int balls;

@@ -45,7 +45,14 @@ measure() {
     c0=$(cpu_ticks $pid); t0=$(date +%s.%N)
     sleep "$SECONDS_EACH"
     c1=$(cpu_ticks $pid); t1=$(date +%s.%N)
-    kill -TERM $pid 2>/dev/null; wait $pid 2>/dev/null
+    kill -TERM $pid 2>/dev/null
+    # lavalite can deadlock in its exit (Mesa's threads): a few seconds' grace, then KILL.
+    for i in 1 2 3 4 5 6; do kill -0 $pid 2>/dev/null || break; sleep 0.5; done
+    if kill -0 $pid 2>/dev/null; then
+        echo "desktop: $name did not exit 3 s after SIGTERM; killed" >&2
+        kill -KILL $pid 2>/dev/null
+    fi
+    wait $pid 2>/dev/null
     cpu=$(echo "$c0 $c1 $t0 $t1 $hz" | awk '{ printf "%.1f", 100 * ($2 - $1) / $5 / ($4 - $3) }')
 }
 swap_fps() { awk '{ if ($2 > 0) printf "%.1f", $1 / $2; else print 0 }' "$tmp/$1.swaps" 2>/dev/null || echo 0; }

@@ -122,6 +122,8 @@ static const quality_column accuracy_columns[] = {
     ACCURACY_COLUMN("contact_max_cm", contact_max),
     ACCURACY_COLUMN("contact_median_cm", contact_median),
     ACCURACY_COLUMN("pool_cover", pool_cover),
+    ACCURACY_COLUMN("err_lo", err_lo),              ACCURACY_COLUMN("err_hi", err_hi),
+    ACCURACY_COLUMN("runs", runs),
 };
 #undef ACCURACY_COLUMN
 
@@ -185,6 +187,40 @@ static void load_convergence(const bench_config *c, char names[][64], int n,
         cv->order[cv->count] = field(h, nh, f, nf, "order");
         cv->finest = field(h, nh, f, nf, "reference_step_s");
         cv->count++;
+    }
+    if (in)
+        fclose(in);
+}
+
+static void load_series(const bench_config *c, char names[][64], int n,
+                        bench_series_point series[][BENCH_SERIES_MAX])
+{
+    char head[1024], line[1024], *h[64], *f[64];
+    int nh = 0, count[BENCH_MAX_BACKENDS] = {0};
+    FILE *in = open_earlier(c, "knobs.csv", head, sizeof head, h, &nh);
+    while (in && fgets(line, sizeof line, in)) {
+        int nf = split_csv(line, f, 64);
+        int b = nf > 4 ? bench_backend_index(names, n, f[0]) : -1;
+        if (b < 0 || count[b] >= BENCH_SERIES_MAX)
+            continue;
+        bench_series_point *pt = &series[b][count[b]++];
+#define F(name) field(h, nh, f, nf, name)
+        snprintf(pt->knob, sizeof pt->knob, "%s", f[1]);
+        pt->value = F("value");
+        pt->base = F("default_value");
+        bench_accuracy *a = &pt->acc;
+        a->err_longrun = F("err_longrun");
+        a->err_lo = F("err_lo");
+        a->err_hi = F("err_hi");
+        a->err_height = F("err_height");
+        a->err_blobs = F("err_blobs");
+        a->err_rise = F("err_rise");
+        a->err_fall = F("err_fall");
+        a->cpu_s = F("long_cpu_s");
+        a->long_run = F("long_run_s");
+        a->runs = 1;
+        a->done = isfinite(a->err_longrun);
+#undef F
     }
     if (in)
         fclose(in);
@@ -262,6 +298,7 @@ void bench_load_earlier(const bench_config *c, bench_figures *fig)
 {
     load_quality(c, fig->names, fig->n, fig->cost, fig->acc, fig->noise);
     load_convergence(c, fig->names, fig->n, fig->conv);
+    load_series(c, fig->names, fig->n, fig->series);
     fig->balls = load_balls(c, fig->ball, BENCH_MAX_BALLS);
     load_runs(c, fig->runs);
     fig->earlier = fig->cost[0][0].done || fig->acc[0][0].done;

@@ -1,6 +1,7 @@
-/* The error-against-cost plot, drawn into an RGB buffer: log-log axes, one coloured polyline
-   per backend through its quality levels (L M H U), the default level ringed, labels in the
-   renderer's 5x7 font. Ultra is the reference (error 0), drawn on the bottom edge. */
+/* The bench's plots, drawn into an RGB buffer with labels in the renderer's 5x7 font:
+   error against cost (log-log axes, one coloured polyline per backend through its quality
+   levels L M H U, the default level ringed, each error's 90% interval a bar; ultra is the
+   reference, error 0, on the bottom edge), and error against each resolution knob. */
 #include "bench.h"
 
 #include <math.h>
@@ -9,6 +10,9 @@
 
 #include "image.h"
 #include "video/render.h"
+
+static const unsigned char palette[][3] = {
+    {220, 60, 40}, {40, 110, 220}, {30, 160, 70}, {200, 140, 20}, {150, 60, 190}};
 
 #define W 900
 #define H 600
@@ -54,6 +58,14 @@ static void text(canvas *c, int x, int y, const char *s, const unsigned char col
     }
 }
 
+/* A vertical interval bar from y0 to y1 with caps. */
+static void bar(canvas *c, int x, int y0, int y1, const unsigned char col[3])
+{
+    line(c, x, y0, x, y1, col, 1);
+    line(c, x - 4, y0, x + 4, y0, col, 1);
+    line(c, x - 4, y1, x + 4, y1, col, 1);
+}
+
 static void marker(canvas *c, int x, int y, int r, const unsigned char col[3], int filled)
 {
     for (int dy = -r; dy <= r; dy++)
@@ -67,8 +79,6 @@ static void marker(canvas *c, int x, int y, int r, const unsigned char col[3], i
 int bench_plot_write(const char *path, char names[][64], int backends,
                      bench_plot_point pts[][LAVA_QUALITY_COUNT], char *err, size_t err_size)
 {
-    static const unsigned char palette[][3] = {
-        {220, 60, 40}, {40, 110, 220}, {30, 160, 70}, {200, 140, 20}, {150, 60, 190}};
     const unsigned char ink[3] = {30, 30, 30}, grid[3] = {225, 225, 225};
     double c0 = INFINITY, c1 = 0, e0 = INFINITY, e1 = 0;
     for (int b = 0; b < backends; b++)
@@ -81,6 +91,10 @@ int bench_plot_write(const char *path, char names[][64], int backends,
                 e0 = fmin(e0, pts[b][q].error);
                 e1 = fmax(e1, pts[b][q].error);
             }
+            if (pts[b][q].lo > 0)
+                e0 = fmin(e0, pts[b][q].lo);
+            if (pts[b][q].hi > 0)
+                e1 = fmax(e1, pts[b][q].hi);
         }
     if (!(c1 > 0))
         c0 = 1, c1 = 10;
@@ -120,7 +134,7 @@ int bench_plot_write(const char *path, char names[][64], int backends,
     line(&cv, LEFT, TOP, LEFT, TOP + ph, ink, 1);
     text(&cv, LEFT, TOP + ph + 34, "COST: CPU MS PER SIMULATED SECOND (PHYSICS + SURFACE AT 30 FPS)",
          ink, 2);
-    text(&cv, LEFT, 12, "LONG-RUN ERROR AGAINST ULTRA (MAX RELATIVE); U ON THE BOTTOM EDGE", ink,
+    text(&cv, LEFT, 12, "LONG-RUN ERROR AGAINST ULTRA, 90% INTERVALS; U ON THE BOTTOM EDGE", ink,
          2);
 
     for (int b = 0; b < backends; b++) {
@@ -141,6 +155,8 @@ int bench_plot_write(const char *path, char names[][64], int backends,
                 continue;
             double e = pts[b][q].error > 0 ? pts[b][q].error : pow(10, le0);
             int x = PX(pts[b][q].cost), y = PY(e);
+            if (pts[b][q].hi > 0)
+                bar(&cv, x, PY(fmax(pts[b][q].lo, pow(10, le0))), PY(pts[b][q].hi), col);
             marker(&cv, x, y, 6, col, 1);
             if (q == (int)bench_default_level(names[b]))
                 marker(&cv, x, y, 11, ink, 0);
@@ -153,6 +169,113 @@ int bench_plot_write(const char *path, char names[][64], int backends,
     }
     text(&cv, LEFT + pw - 250, TOP + 13 + 24 * backends, "O = DEFAULT", ink, 2);
     text(&cv, LEFT + pw - 250, TOP + 13 + 24 * (backends + 1), "L M H U = LOW..ULTRA", ink, 2);
+#undef PX
+#undef PY
+    int rc = lava_image_write_png(path, cv.rgb, W, H, err, err_size);
+    free(cv.rgb);
+    return rc;
+}
+
+int bench_plot_knobs(const char *path, char names[][64], int backends,
+                     const bench_series_point series[][BENCH_SERIES_MAX],
+                     const bench_accuracy *defaults, char *err, size_t err_size)
+{
+    const unsigned char ink[3] = {30, 30, 30}, grid[3] = {225, 225, 225};
+    /* Linear error axis from 0 (a level can be near ultra), log2 knob axis 1/4 to 4. */
+    double e1 = 0.1;
+    for (int b = 0; b < backends; b++) {
+        e1 = fmax(e1, defaults[b].err_hi > 0 ? defaults[b].err_hi : 0);
+        for (int i = 0; i < BENCH_SERIES_MAX; i++)
+            if (series[b][i].knob[0] && series[b][i].acc.done)
+                e1 = fmax(e1, fmax(series[b][i].acc.err_hi, series[b][i].acc.err_longrun));
+    }
+    e1 = ceil(fmin(e1, 2.0) * 10 + 1e-9) / 10;
+    canvas cv = {malloc((size_t)W * H * 3)};
+    if (!cv.rgb) {
+        snprintf(err, err_size, "%s: out of memory", path);
+        return -1;
+    }
+    memset(cv.rgb, 255, (size_t)W * H * 3);
+    int pw = W - LEFT - RIGHT, ph = H - TOP - BOTTOM;
+#define PX(f) (LEFT + (int)lround((log2(f) + 2) / 4 * pw))
+#define PY(e) (TOP + ph - (int)lround(fmin(e, e1) / e1 * ph))
+    char label[64];
+    for (int d = -2; d <= 2; d++) {
+        int x = PX(pow(2, d));
+        line(&cv, x, TOP, x, TOP + ph, grid, 1);
+        snprintf(label, sizeof label, d < 0 ? "1/%g" : "%g", pow(2, abs(d)));
+        text(&cv, x - 6 * (int)strlen(label), TOP + ph + 8, label, ink, 2);
+    }
+    double tick = e1 > 0.6 ? 0.2 : e1 > 0.3 ? 0.1 : 0.05;
+    for (double e = 0; e <= e1 + 1e-9; e += tick) {
+        int y = PY(e);
+        line(&cv, LEFT, y, LEFT + pw, y, grid, 1);
+        snprintf(label, sizeof label, "%.0f%%", 100 * e);
+        text(&cv, LEFT - 12 * (int)strlen(label) - 6, y - 7, label, ink, 2);
+    }
+    const unsigned char goal[3] = {150, 150, 150};
+    for (int x = LEFT; x < LEFT + pw; x += 12)
+        line(&cv, x, PY(0.1), x + 6, PY(0.1), goal, 1);
+    line(&cv, LEFT, TOP + ph, LEFT + pw, TOP + ph, ink, 1);
+    line(&cv, LEFT, TOP, LEFT, TOP + ph, ink, 1);
+    text(&cv, LEFT, TOP + ph + 34, "KNOB VALUE / DEFAULT LEVEL'S (STEP KNOBS: FINER TO THE RIGHT)",
+         ink, 2);
+    text(&cv, LEFT, 12, "LONG-RUN ERROR AGAINST ULTRA, 90% INTERVALS, ONE KNOB CHANGED", ink, 2);
+    int legend = 0;
+    for (int b = 0; b < backends; b++) {
+        const unsigned char *col = palette[b % (int)(sizeof palette / sizeof palette[0])];
+        const bench_accuracy *d = &defaults[b];
+        if (!d->done)
+            continue;
+        /* One polyline per knob, through the default's own point at 1. */
+        const char *knobs[BENCH_SERIES_MAX];
+        int nk = 0;
+        for (int i = 0; i < BENCH_SERIES_MAX; i++) {
+            const char *k = series[b][i].knob;
+            int seen = !k[0];
+            for (int m = 0; m < nk && !seen; m++)
+                seen = strcmp(knobs[m], k) == 0;
+            if (!seen)
+                knobs[nk++] = k;
+        }
+        for (int m = 0; m < nk; m++) {
+            double f[BENCH_SERIES_MAX + 1], e[BENCH_SERIES_MAX + 1], lo[BENCH_SERIES_MAX + 1],
+                hi[BENCH_SERIES_MAX + 1];
+            int np = 0;
+            f[np] = 1, e[np] = d->err_longrun, lo[np] = d->err_lo, hi[np++] = d->err_hi;
+            for (int i = 0; i < BENCH_SERIES_MAX; i++) {
+                const bench_series_point *pt = &series[b][i];
+                if (strcmp(pt->knob, knobs[m]) || !pt->acc.done || !(pt->base > 0))
+                    continue;
+                f[np] = pt->value / pt->base, e[np] = pt->acc.err_longrun;
+                lo[np] = pt->acc.err_lo, hi[np++] = pt->acc.err_hi;
+            }
+            /* In order of the knob's value. */
+            for (int i = 1; i < np; i++)
+                for (int k = i; k > 0 && f[k] < f[k - 1]; k--) {
+                    double t;
+                    t = f[k], f[k] = f[k - 1], f[k - 1] = t;
+                    t = e[k], e[k] = e[k - 1], e[k - 1] = t;
+                    t = lo[k], lo[k] = lo[k - 1], lo[k - 1] = t;
+                    t = hi[k], hi[k] = hi[k - 1], hi[k - 1] = t;
+                }
+            /* Knobs of one backend side by side, a few pixels apart, so the bars show. */
+            int shift = 6 * m - 3 * (nk - 1);
+            for (int i = 0; i < np; i++) {
+                int x = PX(f[i]) + shift, y = PY(e[i]);
+                if (i)
+                    line(&cv, PX(f[i - 1]) + shift, PY(e[i - 1]), x, y, col, m ? 1 : 3);
+                if (hi[i] > 0)
+                    bar(&cv, x, PY(fmax(lo[i], 0)), PY(hi[i]), col);
+                marker(&cv, x, y, 5, col, m == 0);
+            }
+            snprintf(label, sizeof label, "%s %s", names[b], knobs[m]);
+            marker(&cv, LEFT + pw - 330, TOP + 20 + 24 * legend, 5, col, m == 0);
+            text(&cv, LEFT + pw - 316, TOP + 13 + 24 * legend, label, ink, 2);
+            legend++;
+        }
+    }
+    text(&cv, LEFT + pw - 330, TOP + 13 + 24 * legend, "AT 1: THE DEFAULT LEVEL", ink, 2);
 #undef PX
 #undef PY
     int rc = lava_image_write_png(path, cv.rgb, W, H, err, err_size);

@@ -14,13 +14,21 @@
 #define LONGRUN_GOAL 0.10             /* the default within 10% of ultra's statistics ... */
 #define COST_GOAL 20.0                /* ... at no more than a twentieth of its cost */
 
-/* The cheapest level within LONGRUN_GOAL of ultra's long-run statistics, or -1. */
+/* What a level's error is judged on: the upper end of its interval (its point value where a
+   quality.csv from before the intervals has none). */
+static double judged_error(const bench_accuracy *a)
+{
+    return isfinite(a->err_hi) ? a->err_hi : a->err_longrun;
+}
+
+/* The cheapest level within LONGRUN_GOAL of ultra's long-run statistics at the upper end of
+   its interval, or -1. */
 static int best_level(const bench_level_cost *cost, const bench_accuracy *acc)
 {
     int best = -1;
     for (int q = 0; q < LAVA_QUALITY_COUNT; q++)
         if (cost[q].done && acc[q].done && (q == LAVA_QUALITY_ULTRA ||
-                                            acc[q].err_longrun <= LONGRUN_GOAL) &&
+                                            judged_error(&acc[q]) <= LONGRUN_GOAL) &&
             (best < 0 || bench_level_cost_ms(&cost[q]) < bench_level_cost_ms(&cost[best])))
             best = q;
     return best;
@@ -42,7 +50,7 @@ static void goal_verdict(char *out, size_t size, const bench_level_cost *cost,
         snprintf(out, size, "not measured");
         return;
     }
-    int near = d->err_longrun <= LONGRUN_GOAL, cheap = ratio >= COST_GOAL;
+    int near = judged_error(d) <= LONGRUN_GOAL, cheap = ratio >= COST_GOAL;
     snprintf(out, size, "%s%s%s%s", near && cheap ? "**met**" : "**not met**",
              near ? "" : ": error over 10%", !near && !cheap ? " and" : !cheap ? ":" : "",
              cheap ? "" : " cost over 1/20");
@@ -104,6 +112,16 @@ static const char *figure(char *buf, size_t size, const char *fmt, double v, dou
     return buf;
 }
 
+/* An error's interval as "4.1 to 9.8%", or "n/a". */
+static const char *interval(char *buf, size_t size, const bench_accuracy *a)
+{
+    if (isfinite(a->err_lo) && isfinite(a->err_hi))
+        snprintf(buf, size, "%.1f to %.1f%%", 100 * a->err_lo, 100 * a->err_hi);
+    else
+        snprintf(buf, size, "n/a");
+    return buf;
+}
+
 /* The drawn wax's looks as the tables print them: the worst blob volume and the smoothness
    in %, the aspects rising and falling, the contact's max and median in cm. */
 typedef struct looks_text {
@@ -122,21 +140,65 @@ static void looks(const bench_accuracy *a, looks_text *t)
     figure(t->pool, sizeof t->pool, "%.0f%%", a->pool_cover, 100);
 }
 
+/* The knob series: what each resolution knob buys at the default level. */
+static void write_series_markdown(FILE *md, const char names[][64], int n,
+                                  const bench_accuracy acc[][LAVA_QUALITY_COUNT],
+                                  const bench_series_point series[][BENCH_SERIES_MAX])
+{
+    fprintf(md, "What each resolution knob buys: the default level's long-run error against "
+                "ultra with one knob changed (one run, seed %d; the default's own row is its "
+                "pooled runs), and its 90%% interval (`knobs.csv`):\n\n"
+                "| backend | knob | value | x default | long-run error | 90%% interval | height | "
+                "blobs | rise | fall |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+            BENCH_SEED);
+    for (int b = 0; b < n; b++) {
+        const bench_accuracy *d = &acc[b][(int)bench_default_level(names[b])];
+        for (int i = 0; i < BENCH_SERIES_MAX; i++) {
+            const bench_series_point *pt = &series[b][i];
+            if (!pt->knob[0])
+                continue;
+            /* The default's own row first, once per knob. */
+            int first = 1;
+            for (int k = 0; k < i; k++)
+                first &= strcmp(series[b][k].knob, pt->knob) != 0;
+            char iv[48];
+            if (first && d->done)
+                fprintf(md, "| %s | %s | %g | 1 (default) | %.1f%% | %s | %.1f%% | %.1f%% | "
+                            "%.1f%% | %.1f%% |\n", names[b], pt->knob, pt->base,
+                        100 * d->err_longrun, interval(iv, sizeof iv, d), 100 * d->err_height,
+                        100 * d->err_blobs, 100 * d->err_rise, 100 * d->err_fall);
+            const bench_accuracy *a = &pt->acc;
+            if (!a->done) {
+                fprintf(md, "| %s | %s | %g | %g | n/a | n/a | | | | |\n", names[b], pt->knob,
+                        pt->value, pt->value / pt->base);
+                continue;
+            }
+            fprintf(md, "| %s | %s | %g | %g | %.1f%% | %s | %.1f%% | %.1f%% | %.1f%% | "
+                        "%.1f%% |\n", names[b], pt->knob, pt->value, pt->value / pt->base,
+                    100 * a->err_longrun, interval(iv, sizeof iv, a), 100 * a->err_height,
+                    100 * a->err_blobs, 100 * a->err_rise, 100 * a->err_fall);
+        }
+    }
+    fprintf(md, "\n![error against each knob](../bench/results/knobs.png)\n\n");
+}
+
 /* The generated markdown: the quality table, the pick, convergence and surface error. */
 static void write_markdown(FILE *md, const char names[][64], int n,
                            const bench_level_cost cost[][LAVA_QUALITY_COUNT],
                            const bench_accuracy acc[][LAVA_QUALITY_COUNT],
                            const bench_accuracy *noise,
+                           const bench_series_point series[][BENCH_SERIES_MAX],
                            const bench_convergence *conv, const bench_ball_error *ball,
                            int balls, const bench_section_run *runs)
 {
     provenance(md, runs, BENCH_COSTS | BENCH_LONG | BENCH_CONV | BENCH_SURFACE, names, n, acc);
     fprintf(md, "| backend | level | physics ms/sim s | surface ms/frame | cost ms/sim s | "
                 "x ultra | frame CPU ms | peak MB | height W1 | blobs | rise W1 | fall W1 | "
-                "long-run error | wax volume | outside, non-finite | worst blob volume | "
-                "smoothness | aspect rising, falling | contact max, median cm | pool over half |\n");
+                "long-run error | 90%% interval | runs | wax volume | outside, non-finite | "
+                "worst blob volume | smoothness | aspect rising, falling | contact max, median cm "
+                "| pool over half |\n");
     fprintf(md, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
-                "---:|---:|---:|---:|\n");
+                "---:|---:|---:|---:|---:|---:|\n");
     for (int b = 0; b < n; b++)
         for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
             const bench_level_cost *r = &cost[b][q];
@@ -146,54 +208,60 @@ static void write_markdown(FILE *md, const char names[][64], int n,
                 snprintf(volume, sizeof volume, "%.3f", a->volume_ratio);
             looks_text t;
             looks(a, &t);
+            char iv[48];
             fprintf(md, "| %s | %s%s | %.1f | %.2f | %.1f | 1/%.1f | %.1f | %.0f | %.1f%% | "
-                        "%.1f (%.1f%%) | %.1f%% | %.1f%% | **%.1f%%** | %s | %llu, %llu | %s | "
-                        "%s | %s, %s | %s, %s | %s |\n",
+                        "%.1f (%.1f%%) | %.1f%% | %.1f%% | **%.1f%%** | %s | %.0f | %s | %llu, "
+                        "%llu | %s | %s | %s, %s | %s, %s | %s |\n",
                     names[b], lava_cli_quality_name((lava_quality)q),
                     q == (int)bench_default_level(names[b]) ? " (default)" : "",
                     r->physics_ms_per_sim_s,
                     r->surface_ms_per_frame, bench_level_cost_ms(r), ultra_ratio(cost[b], q),
                     r->frame_cpu_ms, r->peak_rss_mb, 100 * a->err_height, a->mean_blobs,
                     100 * a->err_blobs, 100 * a->err_rise, 100 * a->err_fall,
-                    100 * a->err_longrun, volume, (unsigned long long)a->outside_glass,
-                    (unsigned long long)a->non_finite, t.volume, t.smooth, t.rise, t.fall,
-                    t.contact_max, t.contact_median, t.pool);
+                    100 * a->err_longrun, interval(iv, sizeof iv, a), a->runs, volume,
+                    (unsigned long long)a->outside_glass, (unsigned long long)a->non_finite,
+                    t.volume, t.smooth, t.rise, t.fall, t.contact_max, t.contact_median, t.pool);
         }
-    /* The pooled comparison's spread against one run's: sqrt(1/N + 1/U) against sqrt(2). */
-    fprintf(md, "\nThe default level's row pools %d runs (seeds %d to %d), ultra's two (seeds %d "
-                "and %d)", BENCH_DEFAULT_SEEDS, BENCH_SEED, BENCH_SEED + BENCH_DEFAULT_SEEDS - 1,
-            BENCH_SEED, BENCH_SEED + 1);
+    fprintf(md, "\n*runs*: the seeds pooled (%d upwards): every level below ultra at %d seeds, "
+                "ultra at two", BENCH_SEED, BENCH_DEFAULT_SEEDS);
     for (int b = 0; b < n; b++)
         if (bench_ultra_runs(names[b]) == 1)
-            fprintf(md, "; %s's ultra is one run (seed %d)", names[b], BENCH_SEED);
-    fprintf(md, ". Noise floor (one run of the default level, seed %d, against another, seed %d, "
-                "same measures; the pooled comparison's noise is about %.1f of it, %.1f with one "
-                "ultra run):", BENCH_SEED + 1, BENCH_SEED,
-            sqrt((1.0 / BENCH_DEFAULT_SEEDS + 0.5) / 2.0),
-            sqrt((1.0 / BENCH_DEFAULT_SEEDS + 1.0) / 2.0));
-    for (int b = 0; b < n; b++)
-        fprintf(md, " %s %.1f%%%s", names[b], 100 * noise[b].err_longrun, b + 1 < n ? ";" : ".");
+            fprintf(md, " (%s's at one)", names[b]);
+    fprintf(md, ". The *90%% interval* is a block bootstrap of the level's runs and ultra's "
+                "(`bench_error_interval`, `bench/stats.c`); a level is judged on its upper "
+                "end. Noise floor (one run of the default level, seed %d, against another, seed "
+                "%d, same measures, with its interval):", BENCH_SEED + 1, BENCH_SEED);
+    for (int b = 0; b < n; b++) {
+        char iv[48];
+        fprintf(md, " %s %.1f%% (%s)%s", names[b], 100 * noise[b].err_longrun,
+                interval(iv, sizeof iv, &noise[b]), b + 1 < n ? ";" : ".");
+    }
     fprintf(md, "\n\nEach backend's default level against the goal (within %.0f%% of ultra's "
-                "long-run statistics at no more than 1/%.0f of its cost), and its best trade "
-                "(the cheapest level within %.0f%% of ultra):\n\n"
-                "| backend | default | its error | noise floor | its cost | goal | best "
-                "trade | its error | its cost |\n|---|---|---:|---:|---:|---|---|---:|---:|\n",
+                "long-run statistics, at the upper end of its 90%% interval, at no more than "
+                "1/%.0f of its cost), and its best trade (the cheapest level within %.0f%% of "
+                "ultra, judged the same way):\n\n"
+                "| backend | default | its error | 90%% interval | noise floor | its cost | goal | "
+                "best trade | its error, interval | its cost |\n"
+                "|---|---|---:|---:|---:|---:|---|---|---:|---:|\n",
             100 * LONGRUN_GOAL, COST_GOAL, 100 * LONGRUN_GOAL);
     for (int b = 0; b < n; b++) {
         int best = best_level(cost[b], acc[b]), def = (int)bench_default_level(names[b]);
         char verdict[96];
         goal_verdict(verdict, sizeof verdict, cost[b], acc[b], def);
-        fprintf(md, "| %s | %s | %.1f%% | %.1f%% | 1/%.1f of ultra's | %s | %s | ", names[b],
+        char iv[48];
+        fprintf(md, "| %s | %s | %.1f%% | %s | %.1f%% | 1/%.1f of ultra's | %s | %s | ", names[b],
                 lava_cli_quality_name((lava_quality)def), 100 * acc[b][def].err_longrun,
-                100 * noise[b].err_longrun, ultra_ratio(cost[b], def), verdict,
+                interval(iv, sizeof iv, &acc[b][def]), 100 * noise[b].err_longrun,
+                ultra_ratio(cost[b], def), verdict,
                 best >= 0 ? lava_cli_quality_name((lava_quality)best) : "none");
         if (best >= 0)
-            fprintf(md, "%.1f%% | 1/%.1f |\n", 100 * acc[b][best].err_longrun,
-                    ultra_ratio(cost[b], best));
+            fprintf(md, "%.1f%% (%s) | 1/%.1f |\n", 100 * acc[b][best].err_longrun,
+                    interval(iv, sizeof iv, &acc[b][best]), ultra_ratio(cost[b], best));
         else
             fprintf(md, " | |\n");
     }
     fprintf(md, "\n![error against cost](../bench/results/pareto.png)\n\n");
+    write_series_markdown(md, names, n, acc, series);
     fprintf(md, "Trajectory error after 1 s from one warmed-up state, against a step four "
                 "times finer than the finest shown (RMS of the distance to the nearest point "
                 "of the other run, both ways), "
@@ -269,11 +337,12 @@ static void write_quality_row(FILE *f, const char *backend, const char *level,
                         (double)a->outside_glass, (double)a->non_finite, a->cpu_s,
                         a->long_run, a->samples, a->volume_worst, a->smoothness,
                         a->aspect_rise, a->aspect_fall, a->contact_max, a->contact_median,
-                        a->pool_cover};
+                        a->pool_cover, a->err_lo, a->err_hi, a->runs};
     const char *fmt[] = {"%.4f", "%.4f", "%.5f", "%.3f", "%.5f", "%.4f", "%.4f", "%.5f",
                          "%.4f", "%.4f", "%.5f", "%.5f", "%.4f", "%.0f", "%.0f", "%.1f",
                          "%.0f", "%.0f", "%.5f", "%.5f", "%.4f", "%.4f", "%.4f", "%.4f",
-                         "%.4f"};
+                         "%.4f", "%.5f", "%.5f", "%.0f"};
+    _Static_assert(sizeof v / sizeof v[0] == sizeof fmt / sizeof fmt[0], "a format per column");
     for (size_t i = 0; i < sizeof v / sizeof v[0]; i++)
         num(f, l, fmt[i], v[i]);
     fputc('\n', f);
@@ -337,11 +406,11 @@ static void print_quality(const bench_config *c, const char names[][64], int n,
                    "w1_rise_cm_s,err_rise,mean_fall_cm_s,w1_fall_cm_s,err_fall,err_longrun,"
                    "volume_ratio,outside_glass,non_finite,long_cpu_s,long_run_s,samples,"
                    "volume_worst,smoothness,aspect_rise,aspect_fall,contact_max_cm,"
-                   "contact_median_cm,pool_cover\n");
+                   "contact_median_cm,pool_cover,err_lo,err_hi,runs\n");
     printf("\nquality levels: cost, and long-run statistics against ultra over %.0f simulated "
-           "s\n  %-10s %-7s %12s %10s %9s %8s %8s %8s %8s %9s %8s %s\n", c->long_run, "backend",
-           "level", "cost ms/s", "x ultra", "frame ms", "height", "blobs", "rise", "fall",
-           "long-run", "volume", "invariants");
+           "s\n  %-10s %-7s %12s %10s %9s %8s %8s %8s %8s %9s %16s %4s %8s %s\n", c->long_run,
+           "backend", "level", "cost ms/s", "x ultra", "frame ms", "height", "blobs", "rise",
+           "fall", "long-run", "90% interval", "runs", "volume", "invariants");
     int worst_invariants = 0;
     for (int b = 0; b < n; b++)
         for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
@@ -349,11 +418,13 @@ static void print_quality(const bench_config *c, const char names[][64], int n,
             const bench_accuracy *a = &acc[b][q];
             if (a->outside_glass || a->non_finite)
                 worst_invariants = 1;
+            char iv[48];
             printf("  %-10s %-7s %12.1f %10.1f %9.1f %7.1f%% %7.1f%% %7.1f%% %7.1f%% %8.1f%% "
-                   "%8.3f %llu,%llu\n", names[b], lava_cli_quality_name((lava_quality)q),
+                   "%16s %4.0f %8.3f %llu,%llu\n", names[b], lava_cli_quality_name((lava_quality)q),
                    bench_level_cost_ms(r), ultra_ratio(cost[b], q), r->frame_cpu_ms,
                    100 * a->err_height, 100 * a->err_blobs, 100 * a->err_rise,
-                   100 * a->err_fall, 100 * a->err_longrun, a->volume_ratio,
+                   100 * a->err_fall, 100 * a->err_longrun, interval(iv, sizeof iv, a), a->runs,
+                   a->volume_ratio,
                    (unsigned long long)a->outside_glass, (unsigned long long)a->non_finite);
             write_quality_row(q_csv, names[b], lava_cli_quality_name((lava_quality)q), r, a);
         }
@@ -383,16 +454,19 @@ static void print_quality(const bench_config *c, const char names[][64], int n,
            "only, volume-weighted; contact: each sample's deepest interpenetration;\n   pool: "
            "share of the samples whose pool, on the bottom, holds over half the wax)\n");
     printf("\neach backend's default against the goal: within %.0f%% of ultra's long-run "
-           "statistics at no more than 1/%.0f of its cost\n", 100 * LONGRUN_GOAL, COST_GOAL);
+           "statistics (the upper end of the 90%% interval) at no more than 1/%.0f of its "
+           "cost\n", 100 * LONGRUN_GOAL, COST_GOAL);
     for (int b = 0; b < n; b++) {
         int best = best_level(cost[b], acc[b]), def = (int)bench_default_level(names[b]);
         char verdict[96];
         goal_verdict(verdict, sizeof verdict, cost[b], acc[b], def);
         for (char *s = strchr(verdict, '*'); s; s = strchr(verdict, '*'))
             memmove(s, s + 1, strlen(s));
-        printf("  %-10s default %s %.1f%% from ultra (noise floor %.1f%%) at 1/%.1f of its "
-               "cost: goal %s; best trade %s", names[b], lava_cli_quality_name((lava_quality)def),
-               100 * acc[b][def].err_longrun, 100 * noise[b].err_longrun,
+        char iv[48];
+        printf("  %-10s default %s %.1f%% from ultra (90%%: %s; noise floor %.1f%%) at 1/%.1f "
+               "of its cost: goal %s; best trade %s", names[b],
+               lava_cli_quality_name((lava_quality)def), 100 * acc[b][def].err_longrun,
+               interval(iv, sizeof iv, &acc[b][def]), 100 * noise[b].err_longrun,
                ultra_ratio(cost[b], def), verdict,
                best >= 0 ? lava_cli_quality_name((lava_quality)best) : "none");
         if (best >= 0)
@@ -403,6 +477,37 @@ static void print_quality(const bench_config *c, const char names[][64], int n,
     }
     if (worst_invariants)
         printf("  INVARIANTS VIOLATED: see the invariants column\n");
+}
+
+/* The knob series: a table and knobs.csv. */
+static void print_series(const bench_config *c, const char names[][64], int n,
+                         const bench_series_point series[][BENCH_SERIES_MAX])
+{
+    FILE *csv = bench_open_csv(c, "knobs.csv");
+    if (!csv)
+        return;
+    fprintf(csv, "backend,knob,value,default_value,err_longrun,err_lo,err_hi,err_height,"
+                 "err_blobs,err_rise,err_fall,long_cpu_s,long_run_s\n");
+    printf("\nthe default level with one knob changed, against ultra over %.0f simulated s\n",
+           c->long_run);
+    for (int b = 0; b < n; b++)
+        for (int i = 0; i < BENCH_SERIES_MAX; i++) {
+            const bench_series_point *pt = &series[b][i];
+            const bench_accuracy *a = &pt->acc;
+            if (!pt->knob[0])
+                continue;
+            char iv[48];
+            printf("  %-10s %-10s %8g (x%-4g) long-run %6.1f%% (90%%: %s)\n", names[b],
+                   pt->knob, pt->value, pt->value / pt->base, 100 * a->err_longrun,
+                   interval(iv, sizeof iv, a));
+            fprintf(csv, "%s,%s,%g,%g", names[b], pt->knob, pt->value, pt->base);
+            const double v[] = {a->err_longrun, a->err_lo, a->err_hi, a->err_height,
+                                a->err_blobs, a->err_rise, a->err_fall, a->cpu_s, a->long_run};
+            for (size_t k = 0; k < sizeof v / sizeof v[0]; k++)
+                num(csv, a->done, k < 7 ? "%.5f" : "%.1f", v[k]);
+            fputc('\n', csv);
+        }
+    fclose(csv);
 }
 
 static void print_convergence(const bench_config *c, const char names[][64], int n,
@@ -446,6 +551,8 @@ void bench_report_tables(const bench_config *c, const bench_figures *fig)
         print_costs(c, fig->names, fig->n, fig->cost);
     if (c->sections & (BENCH_COSTS | BENCH_LONG))
         print_quality(c, fig->names, fig->n, fig->cost, fig->acc, fig->noise);
+    if (c->sections & BENCH_LONG)
+        print_series(c, fig->names, fig->n, fig->series);
     if (c->sections & BENCH_CONV)
         print_convergence(c, fig->names, fig->n, fig->conv);
     if (c->sections & BENCH_SURFACE)
@@ -458,18 +565,26 @@ void bench_report_summary(const bench_config *c, bench_figures *fig)
     for (int b = 0; b < fig->n; b++)
         for (int q = 0; q < LAVA_QUALITY_COUNT; q++)
             pts[b][q] = (bench_plot_point){bench_level_cost_ms(&fig->cost[b][q]),
-                                           fig->acc[b][q].err_longrun};
+                                           fig->acc[b][q].err_longrun,
+                                           q == LAVA_QUALITY_ULTRA ? NAN : fig->acc[b][q].err_lo,
+                                           q == LAVA_QUALITY_ULTRA ? NAN : fig->acc[b][q].err_hi};
     char path[4096], err[8192];
     snprintf(path, sizeof path, "%s/pareto.png", c->out_dir);
     if (bench_plot_write(path, fig->names, fig->n, pts, err, sizeof err) != 0)
+        bench_progress("%s", err);
+    static bench_accuracy defaults[BENCH_MAX_BACKENDS];
+    for (int b = 0; b < fig->n; b++)
+        defaults[b] = fig->acc[b][(int)bench_default_level(fig->names[b])];
+    snprintf(path, sizeof path, "%s/knobs.png", c->out_dir);
+    if (bench_plot_knobs(path, fig->names, fig->n, fig->series, defaults, err, sizeof err) != 0)
         bench_progress("%s", err);
     char *md = NULL;
     size_t md_len = 0;
     FILE *mf = open_memstream(&md, &md_len);
     if (!mf)
         return;
-    write_markdown(mf, fig->names, fig->n, fig->cost, fig->acc, fig->noise, fig->conv, fig->ball,
-                   fig->balls, fig->runs);
+    write_markdown(mf, fig->names, fig->n, fig->cost, fig->acc, fig->noise, fig->series,
+                   fig->conv, fig->ball, fig->balls, fig->runs);
     fclose(mf);
     snprintf(path, sizeof path, "%s/summary.md", c->out_dir);
     FILE *sf = fopen(path, "w");

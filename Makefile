@@ -236,7 +236,7 @@ $(SWAPCOUNT): bench/swapcount.c
 
 bench-desktop: all $(SWAPCOUNT)
 	@BUILD=$(B) OUT=$(or $(OUT),bench/results) SECONDS_EACH=$(or $(SECONDS_EACH),10) \
-		WARMUP=$(or $(WARMUP),20) sh bench/desktop.sh
+		WARMUP=$(or $(WARMUP),5) sh bench/desktop.sh
 
 $(B)/icons/%.png: $(PROGRAM) $(VIDEO_MODULES) $(BACKENDS) $(BUILD_MARK) themes/astro.cfg
 	@mkdir -p $(@D)

@@ -96,9 +96,10 @@ void bench_scene_frame(lava_session *s, bench_view *v);
 /* Sets a live parameter of the running scene by key; 0 or -1. */
 int bench_scene_set(lava_session *s, const char *key, double value);
 
-/* Runs lavalamp's main with argv in a child, stdout discarded: 0 and its CPU seconds (all
-   threads) and, when rss_mb is not NULL, its peak resident memory; -1 if it failed. */
-int bench_run_program(char **argv, int argc, double *cpu_s, double *rss_mb);
+/* Runs lavalamp's main with argv in a child, stdout discarded and stderr into the file `log`
+   (NULL: this process's): 0 and its CPU seconds (all threads) and, when rss_mb is not NULL,
+   its peak resident memory; -1 if it failed. */
+int bench_run_program(char **argv, int argc, double *cpu_s, double *rss_mb, const char *log);
 
 /* CPU ms per whole frame: argv (argc entries, one of them "--frames" followed by a slot the
    function fills) run with 1 and with 1 + frames frames, alternately, reps_min to reps_max

@@ -20,16 +20,18 @@ static double time_physics(lava_session *s, double seconds)
     return (bench_cpu_now() - t0) / seconds;
 }
 
-int bench_run_program(char **argv, int argc, double *cpu_s, double *rss_mb)
+int bench_run_program(char **argv, int argc, double *cpu_s, double *rss_mb, const char *log)
 {
     fflush(NULL);
     pid_t pid = fork();
     if (pid < 0)
         return -1;
     if (pid == 0) {
-        if (!freopen("/dev/null", "w", stdout))
+        if (!freopen("/dev/null", "w", stdout) || (log && !freopen(log, "w", stderr)))
             _exit(1);
-        _exit(lava_app_main(argc, argv));
+        int rc = lava_app_main(argc, argv);
+        fflush(NULL);   /* _exit flushes nothing, and stderr into a file is buffered */
+        _exit(rc);
     }
     int status;
     struct rusage ru;
@@ -57,12 +59,12 @@ int bench_frame_cpu(char **argv, int argc, int frames, int reps_min, int reps_ma
     for (int r = 0; r < reps_max; r++) {
         double cpu, mb;
         snprintf(count, sizeof count, "1");
-        if (bench_run_program(argv, argc, &cpu, NULL) != 0)
+        if (bench_run_program(argv, argc, &cpu, NULL, NULL) != 0)
             return -1;
         lo_one = fmin(lo_one, cpu);
         hi_one = fmax(hi_one, cpu);
         snprintf(count, sizeof count, "%d", 1 + frames);
-        if (bench_run_program(argv, argc, &cpu, &mb) != 0)
+        if (bench_run_program(argv, argc, &cpu, &mb, NULL) != 0)
             return -1;
         lo_many = fmin(lo_many, cpu);
         hi_many = fmax(hi_many, cpu);
@@ -270,6 +272,91 @@ static const struct {
     {"bloom", "light scattered about the bright parts (full)", RUN_FULL, RUN_FULL_NO_BLOOM},
 };
 
+#define RENDER_STAGES 9   /* the renderer's eight (lava_draw_stage) and the present */
+static const char *const render_stage_names[RENDER_STAGES] = {
+    "lamp", "cache copy", "light", "wax", "glass", "effects", "overlay", "copy out", "present"};
+
+/* The program's own --fps account of where a frame's drawing goes ("render stages" in its
+   log): ms a frame per stage into ms; how many frames it timed, or 0. */
+static int read_render_stages(const char *log, double ms[RENDER_STAGES])
+{
+    FILE *f = fopen(log, "r");
+    char line[1024];
+    int timed = 0;
+    while (f && fgets(line, sizeof line, f)) {
+        const char *p = strstr(line, "render stages, ms a frame over ");
+        if (!p || sscanf(p, "render stages, ms a frame over %d", &timed) != 1)
+            continue;
+        for (int i = 0; i < RENDER_STAGES; i++) {
+            char key[32];
+            snprintf(key, sizeof key, "  %s ", render_stage_names[i]);
+            const char *k = strstr(p, key);
+            ms[i] = k ? atof(k + strlen(key)) : NAN;
+        }
+    }
+    if (f)
+        fclose(f);
+    return timed;
+}
+
+/* Where a frame's drawing goes, stage by stage, in each look at each size: the program's
+   --fps account of the frames it timed (each stage finished before the next), headless, so
+   the present is nothing; render_stages.csv. */
+static void bench_render_stages(const bench_config *c, const char *const *looks, int look_count,
+                                const char *const *sizes, int size_count, const char *out)
+{
+    FILE *csv = bench_open_csv(c, "render_stages.csv");
+    char log[] = "/tmp/lavabench-XXXXXX.log";
+    int fd = csv ? mkstemps(log, 4) : -1;
+    if (fd < 0) {
+        if (csv)
+            fclose(csv);
+        return;
+    }
+    close(fd);
+    fprintf(csv, "look,size,timed_frames");
+    printf("\nwhere a headless frame's drawing goes, ms a frame (--fps's timed frames, each "
+           "stage finished before the next)\n  %-14s %-10s", "look", "size");
+    for (int i = 0; i < RENDER_STAGES; i++) {
+        char column[32];
+        snprintf(column, sizeof column, "%s", render_stage_names[i]);
+        for (char *sp = strchr(column, ' '); sp; sp = strchr(sp, ' '))
+            *sp = '_';
+        fprintf(csv, ",%s_ms", column);
+        printf(" %10s", render_stage_names[i]);
+    }
+    fputc('\n', csv);
+    printf("\n");
+    int frames = c->quick ? 60 : 300;
+    char count[16];
+    snprintf(count, sizeof count, "%d", frames);
+    for (int z = 0; z < size_count; z++)
+        for (int k = 0; k < look_count; k++) {
+            char *argv[] = {"lavalamp", "--headless", "--look", (char *)looks[k], "--size",
+                            (char *)sizes[z], "--seed", "1", "--frames", count, "--rate", "30",
+                            "--fps", "--output", (char *)out, NULL};
+            double cpu, ms[RENDER_STAGES];
+            int timed = bench_run_program(argv, 15, &cpu, NULL, log) == 0
+                            ? read_render_stages(log, ms) : 0;
+            if (!timed) {
+                bench_progress("render stages: %s at %s: no stages reported", looks[k],
+                               sizes[z]);
+                continue;
+            }
+            fprintf(csv, "%s,%s,%d", looks[k], sizes[z], timed);
+            printf("  %-14s %-10s", looks[k], sizes[z]);
+            for (int i = 0; i < RENDER_STAGES; i++) {
+                fprintf(csv, ",%.3f", ms[i]);
+                printf(" %10.2f", ms[i]);
+            }
+            fputc('\n', csv);
+            printf("\n");
+            bench_poll();
+        }
+    unlink(log);
+    fclose(csv);
+}
+
 void bench_look_costs(const bench_config *c)
 {
     static const char *const sizes[] = {"600x900", "1920x1080"};
@@ -324,9 +411,11 @@ void bench_look_costs(const bench_config *c)
             fprintf(effects, "%s,%s,%.3f,%.3f\n", look_effects[e].name, sizes[z], d, n);
         }
     }
-    unlink(out);
     fclose(csv);
     fclose(effects);
+    static const char *const staged[] = {"plain", "lit", "full"};
+    bench_render_stages(c, staged, 3, sizes, 2, out);
+    unlink(out);
 }
 
 /* The rows an earlier run left for backends this run does not measure (--backend), so a

@@ -103,8 +103,8 @@ static int surface_difference(int frames, double every, double fine_cell, double
                     "--rate", "1", "--frames", count, "--set", fine_set, "--output",
                     fine_pattern, NULL};
     double cpu;
-    int rc = bench_run_program(view, 12, &cpu, NULL) == 0 &&
-             bench_run_program(fine, 14, &cpu, NULL) == 0 ? 0 : -1;
+    int rc = bench_run_program(view, 12, &cpu, NULL, NULL) == 0 &&
+             bench_run_program(fine, 14, &cpu, NULL, NULL) == 0 ? 0 : -1;
     *worst = 0.0;
     *mean = 0.0;
     for (int f = 1; f <= frames; f++) {

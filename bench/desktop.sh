@@ -14,10 +14,10 @@ BUILD=${BUILD:-build}
 . tests/lib/isolate.sh
 OUT=${OUT:-bench/results}
 SECONDS_EACH=${SECONDS_EACH:-10}
-# lavalamp warms up first: its first seconds are a cold pool, cheaper than its busy lamp, and
-# that would flatter it. lavalite's scripted blobs and full-grid surface cost the same from
-# its first frames, so its warm-up only has to pass its start-up.
-WARMUP=${WARMUP:-20}
+# On a display lavalamp starts warm (--start warm: its physics run ahead, within a second,
+# until the wax is up), so its warm-up, like lavalite's (scripted blobs and a full-grid surface
+# that cost the same from the first frames), only has to pass its start-up.
+WARMUP=${WARMUP:-5}
 LAVALITE_WARMUP=${LAVALITE_WARMUP:-5}
 SIZE=${SIZE:-600x900}
 lavalamp="$BUILD/lavalamp"

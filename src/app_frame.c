@@ -51,6 +51,8 @@ static const char diagnostics_legend[] =
     "white: a blob's frame\n"
     "box: bounds, red=contact";
 
+#define STAGE_TIMING_EVERY 16   /* frames shown per frame whose stages --fps times */
+
 /* The text in the corner of a shown lamp: the --fps counter, what a key just changed, the
    R view's legend; none in a headless image. */
 static const char *overlay_lines(lava_app *a)
@@ -125,6 +127,12 @@ int lava_app_show_frame(lava_app *a, const lava_geometry *wax, float wax_cell_pi
         s.overlay_panel = 1;
         s.overlay_scale = MENU_TEXT_SCALE * a->screen_scale;
     }
+    /* --fps times the render's stages on a frame in STAGE_TIMING_EVERY (the timing holds up
+       the frame it times), not the first, whose lamp is drawn anew. */
+    int timed = a->opt->fps && a->vm->time_next_frame &&
+                a->frames_shown++ % STAGE_TIMING_EVERY == STAGE_TIMING_EVERY / 2;
+    if (timed)
+        a->vm->time_next_frame(a->video);
     char err[4096];
     if (a->vm->draw(a->video, &s, err, sizeof err) != 0) {
         lava_app_error("rendering failed: %s", err);
@@ -132,6 +140,10 @@ int lava_app_show_frame(lava_app *a, const lava_geometry *wax, float wax_cell_pi
     }
     a->presented_at = lava_app_now_seconds();
     a->vm->present(a->video);
+    if (timed) {
+        a->present_sum += lava_app_now_seconds() - a->presented_at;
+        a->presents_timed++;
+    }
     return 0;
 }
 

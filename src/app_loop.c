@@ -262,4 +262,17 @@ void lava_app_print_fps(const lava_app *a, double seconds)
             "99th percentile %.1f ms  seed %llu\n", s->frames, seconds,
             seconds > 0 ? s->frames / seconds : 0.0, lava_framestats_mean(s) * 1000.0,
             lava_framestats_quantile(s, 0.99) * 1000.0, (unsigned long long)a->opt->seed);
+    /* Where a frame's drawing goes: the renderer's stages, then the present. */
+    static const char *const stage_names[LAVA_STAGE_COUNT] = {
+        "lamp", "cache copy", "light", "wax", "glass", "effects", "overlay", "copy out"};
+    double sums[LAVA_STAGE_COUNT];
+    int timed = a->vm && a->video && a->vm->stage_times ? a->vm->stage_times(a->video, sums) : 0;
+    if (timed <= 0)
+        return;
+    fprintf(stderr, "lavalamp: render stages, ms a frame over %d timed frames (each stage "
+            "finished before the next):", timed);
+    for (int i = 0; i < LAVA_STAGE_COUNT; i++)
+        fprintf(stderr, "  %s %.2f", stage_names[i], sums[i] * 1000.0 / timed);
+    fprintf(stderr, "  present %.2f\n",
+            a->presents_timed ? a->present_sum * 1000.0 / a->presents_timed : 0.0);
 }

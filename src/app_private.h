@@ -117,6 +117,11 @@ typedef struct lava_app {
     unsigned lamp_shown;
     double surface_scale;       /* the frame budget's widening of the view-sized cell (1 = none) */
     double presented_at;        /* when the last frame's work was done and present began */
+    /* --fps's render stages: frames shown so far, and the timed ones' presents (seconds
+       summed, how many). */
+    unsigned long frames_shown;
+    double present_sum;
+    int presents_timed;
     int show_grid;              /* G: the surface's cells drawn as wire lines */
     int grid_said;              /* "no surface grid" said for this backend */
     lava_grid_view grid_view;

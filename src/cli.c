@@ -677,7 +677,7 @@ static const lava_cli_option lava_cli_options[] = {
      "shadow, bloom); default full on a GPU, lit on a software rasterizer.\n"
      "-lens, -room, -liquid, -bloom after it leave those out (full-bloom)"},
     {"--fps", 0, NULL, DISPLAY, XSS, OPT_FPS, lava_cli_flag,
-     "print frame statistics on exit; show a counter on a display"},
+     "print frame statistics and the render stages' times on exit; show a counter on a display"},
     {"--diagnostics", 0, NULL, DISPLAY, 0, OPT_DIAGNOSTICS, lava_cli_flag,
      "start in the diagnostic view"},
     {"--stats", 0, "FILE", DISPLAY, 0, OPT_STATS, lava_cli_headless,

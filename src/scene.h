@@ -92,4 +92,18 @@ typedef struct lava_scene {
     int transparent;
 } lava_scene;
 
+/* The renderer's stages of one frame, in the order it draws them: what `--fps` times. */
+typedef enum lava_draw_stage {
+    LAVA_STAGE_LAMP,        /* the lamp around the wax: its cache (drawn again only when the
+                               view changed) and the room's light */
+    LAVA_STAGE_CACHE_COPY,  /* the cached lamp put back where the last frame drew */
+    LAVA_STAGE_LIGHT,       /* the light in the liquid (the lit look) */
+    LAVA_STAGE_WAX,
+    LAVA_STAGE_GLASS,       /* the near glass over the wax */
+    LAVA_STAGE_EFFECTS,     /* bloom */
+    LAVA_STAGE_OVERLAY,     /* diagnostics and text */
+    LAVA_STAGE_COPY_OUT,    /* the finished image into the window or the buffer */
+    LAVA_STAGE_COUNT
+} lava_draw_stage;
+
 #endif

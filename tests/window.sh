@@ -20,6 +20,16 @@ start_xvfb
     || { echo "window run failed:"; cat "$out/fps"; exit 1; }
 grep -Eq "frames 20 .*fps [0-9.]+ .*mean [0-9.]+ ms, 99th percentile [0-9.]+ ms" "$out/fps" \
     || { echo "no frame statistics:"; cat "$out/fps"; exit 1; }
+# ... and where a frame's drawing went, stage by stage, on the frames it timed (one in 16):
+# every stage named, the wax's and the present's time taken (a window has something to show).
+stages=$(grep "render stages, ms a frame over 1 timed frames" "$out/fps") \
+    || { echo "no render stages:"; cat "$out/fps"; exit 1; }
+for stage in lamp "cache copy" light wax glass effects overlay "copy out" present; do
+    echo "$stages" | grep -Eq "  $stage [0-9]+\.[0-9]{2}" \
+        || { echo "no '$stage' stage: $stages"; exit 1; }
+done
+echo "$stages" | awk '{ for (i = 1; i < NF; i++) if ($i == "wax" || $i == "present") n += ($(i + 1) > 0) }
+    END { exit n == 2 ? 0 : 1 }' || { echo "the wax or the present took no time: $stages"; exit 1; }
 
 # Without --seed a lamp on screen is a new show each run, its seed printed so it can be
 # replayed; --seed is kept; headless stays seed 1.

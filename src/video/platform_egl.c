@@ -218,6 +218,16 @@ static const char *egl_gl_info(lava_video *v)
     return lava_render_gl_info(v->render);
 }
 
+static void egl_time_next_frame(lava_video *v)
+{
+    lava_render_time_next_frame(v->render);
+}
+
+static int egl_stage_times(lava_video *v, double sums[LAVA_STAGE_COUNT])
+{
+    return lava_render_stage_times(v->render, sums);
+}
+
 LAVA_EXPORT const lava_video_module lava_video_module_entry = {
     .abi = LAVA_VIDEO_ABI,
     .name = "egl",
@@ -230,4 +240,6 @@ LAVA_EXPORT const lava_video_module lava_video_module_entry = {
     .set_fullscreen = egl_set_fullscreen,
     .gl_info = egl_gl_info,
     .close = egl_close,
+    .time_next_frame = egl_time_next_frame,
+    .stage_times = egl_stage_times,
 };

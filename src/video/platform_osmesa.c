@@ -178,6 +178,16 @@ static const char *osm_gl_info(lava_video *v)
     return lava_render_gl_info(v->render);
 }
 
+static void osm_time_next_frame(lava_video *v)
+{
+    lava_render_time_next_frame(v->render);
+}
+
+static int osm_stage_times(lava_video *v, double sums[LAVA_STAGE_COUNT])
+{
+    return lava_render_stage_times(v->render, sums);
+}
+
 /* LAVA_EXPORT (from lavalamp/backend.h): the module is built with -fvisibility=hidden. */
 LAVA_EXPORT const lava_video_module lava_video_module_entry = {
     .abi = LAVA_VIDEO_ABI,
@@ -191,4 +201,6 @@ LAVA_EXPORT const lava_video_module lava_video_module_entry = {
     .set_fullscreen = osm_set_fullscreen,
     .gl_info = osm_gl_info,
     .close = osm_close,
+    .time_next_frame = osm_time_next_frame,
+    .stage_times = osm_stage_times,
 };

@@ -616,6 +616,16 @@ static int sdl_monitor_count(lava_video *v)
     return n > 0 ? n : 1;
 }
 
+static void sdl_time_next_frame(lava_video *v)
+{
+    lava_render_time_next_frame(v->render);
+}
+
+static int sdl_stage_times(lava_video *v, double sums[LAVA_STAGE_COUNT])
+{
+    return lava_render_stage_times(v->render, sums);
+}
+
 /* LAVA_EXPORT (from lavalamp/backend.h): the module is built with -fvisibility=hidden. */
 LAVA_EXPORT const lava_video_module lava_video_module_entry = {
     .abi = LAVA_VIDEO_ABI,
@@ -635,4 +645,6 @@ LAVA_EXPORT const lava_video_module lava_video_module_entry = {
     .monitor_count = sdl_monitor_count,
     .screen_scale = sdl_screen_scale,
     .set_size = sdl_set_size,
+    .time_next_frame = sdl_time_next_frame,
+    .stage_times = sdl_stage_times,
 };

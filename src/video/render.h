@@ -74,6 +74,14 @@ int lava_render_draw(lava_render *r, const lava_scene *scene, int width, int hei
    several. The rectangles lava_render_changed gives are then in the window's coordinates. */
 void lava_render_set_target_origin(lava_render *r, int x, int y);
 
+/* Times the stages (lava_draw_stage) of the next frame drawn: each is finished (glFinish)
+   before the next starts and timed by the wall clock, into the sums lava_render_stage_times
+   reads. The finishing keeps the GL from overlapping the stages, so that frame costs a little
+   more: time one now and then, not every frame. */
+void lava_render_time_next_frame(lava_render *r);
+/* The timed frames' stages, seconds summed over them, into sums; how many frames were timed. */
+int lava_render_stage_times(const lava_render *r, double sums[LAVA_STAGE_COUNT]);
+
 /* Says whether the current framebuffer 0 keeps what is copied into it from one draw to the
    next (OSMesa's buffer; a window whose back buffer is shown by copying, never swapped).
    Then a draw into it copies only the pixels that changed since the last one. Off at

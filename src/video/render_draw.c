@@ -6,6 +6,7 @@
 
 #include <math.h>
 #include <string.h>
+#include <time.h>
 
 /* A direction given in view space (x right, y up, z towards the viewer) in world space. */
 static void view_dir_to_world(const float view[16], float x, float y, float z, float out[3])
@@ -16,6 +17,37 @@ static void view_dir_to_world(const float view[16], float x, float y, float z, f
     if (l > 1e-6f)
         for (int i = 0; i < 3; i++)
             out[i] /= l;
+}
+
+static double wall_seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
+}
+
+/* The end of a stage of a timed frame: its work finished, its time added. */
+static void stage_end(lava_render *r, lava_draw_stage stage)
+{
+    if (!r->timing)
+        return;
+    glFinish();
+    double t = wall_seconds();
+    r->stage_sum[stage] += t - r->stage_mark;
+    r->stage_mark = t;
+}
+
+void lava_render_time_next_frame(lava_render *r)
+{
+    if (r)
+        r->time_next = 1;
+}
+
+int lava_render_stage_times(const lava_render *r, double sums[LAVA_STAGE_COUNT])
+{
+    for (int i = 0; i < LAVA_STAGE_COUNT; i++)
+        sums[i] = r ? r->stage_sum[i] : 0.0;
+    return r ? r->stage_frames : 0;
 }
 
 static void frame_lights_of(const lava_scene *s, frame_lights *fl)
@@ -292,6 +324,7 @@ static void draw_wax(lava_render *r, const lava_scene *s, const frame_lights *fl
     uniform_rgb(p->colour2, s->wax_hot);
     glUniform1f(p->atten, 0.6f * r->glass_height);
     lava_render_mesh_draw(&r->wax);
+    stage_end(r, LAVA_STAGE_WAX);
     glDisable(GL_CULL_FACE);
     glStencilFunc(GL_EQUAL, LAVA_RENDER_STENCIL_WAX, 0xff);
     glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
@@ -303,6 +336,7 @@ static void draw_wax(lava_render *r, const lava_scene *s, const frame_lights *fl
     glEnable(GL_DEPTH_TEST);
     glDisable(GL_STENCIL_TEST);
     glDisable(GL_SCISSOR_TEST);
+    stage_end(r, LAVA_STAGE_GLASS);
 }
 
 /* The light grid as the 3D texture the lit look samples, filled once per grid; left bound
@@ -399,6 +433,13 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
     }
     if (width <= 0 || height <= 0)
         return 0;   /* a zero-sized (minimised) drawable: nothing to do */
+    /* A timed frame starts with the GL's earlier work finished. */
+    r->timing = r->time_next;
+    r->time_next = 0;
+    if (r->timing) {
+        glFinish();
+        r->stage_mark = wall_seconds();
+    }
     if (!r->have_lamp || s->lamp_serial != r->lamp_serial) {
         if (lava_render_upload_lamp(r, s, err, err_size) != 0)
             return -1;
@@ -437,6 +478,7 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
     upload_light(r, s);
     draw_view_cache(r, s, &fl, width, height);
     lava_render_relight_room(r, s, &fl, width, height);
+    stage_end(r, LAVA_STAGE_LAMP);
     /* What changes in the work image: what the last frame drew on the lamp, put back now
        (colour, depth, and the stencil's zeros), and what this one draws. */
     rect_set changed = c->dirty;
@@ -451,13 +493,16 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
     }
     c->dirty.n = 0;
     glBindFramebuffer(GL_FRAMEBUFFER, c->work.fbo);
+    stage_end(r, LAVA_STAGE_CACHE_COPY);
     lava_render_draw_liquid_light(r, s, &fl, width, height);
+    stage_end(r, LAVA_STAGE_LIGHT);
     int rect[4];
     if (wax && wax->index_count > 0 && wax_rect(r, s, width, height, rect)) {
         draw_wax(r, s, &fl, rect);
         lava_render_rects_add(&c->dirty, rect);
     }
     lava_render_draw_bloom(r, s, width, height);
+    stage_end(r, LAVA_STAGE_EFFECTS);
     if ((s->points && s->point_count) || (s->lines && s->line_count) ||
         (s->boxes && s->box_count)) {
         lava_render_rects_all(&c->dirty, width, height);
@@ -467,7 +512,11 @@ int lava_render_draw(lava_render *r, const lava_scene *s, int width, int height,
         lava_render_draw_text(r, s, width, height, &c->dirty);
     glBindVertexArray(0);
     glUseProgram(0);
+    stage_end(r, LAVA_STAGE_OVERLAY);
     draw_copy_out(r, &changed, target, width, height);
+    stage_end(r, LAVA_STAGE_COPY_OUT);
+    r->stage_frames += r->timing;
+    r->timing = 0;
 
     GLenum e = glGetError();
     if (e != GL_NO_ERROR) {

@@ -107,6 +107,12 @@ struct lava_render {
     rect_set changed;             /* what the last call changed in its framebuffer */
     float projection[16];         /* this frame's, turned when upside_down */
     int upside_down;              /* the frame is composed upside down: see lava_render_draw */
+    /* Stage timing (lava_render_time_next_frame): asked for the next frame, under way in
+       this one, the wall clock at the last stage's end, the sums and the frames timed. */
+    int time_next, timing;
+    double stage_mark;
+    double stage_sum[LAVA_STAGE_COUNT];
+    int stage_frames;
 
     /* The bulb's light past the wax (lava_lamp_light) as a 3D texture, and the grid it
        was last filled from. */

@@ -7,7 +7,7 @@
 #include "scene.h"
 
 /* Core and modules are built together; a mismatch means a stale module. */
-#define LAVA_VIDEO_ABI 5   /* 5: monitors, screen_scale, the overlay's panel and scale, EXPOSED */
+#define LAVA_VIDEO_ABI 6   /* 6: stage timing; 5: monitors, screen_scale, the overlay's panel and scale, EXPOSED */
 #define LAVA_VIDEO_SYMBOL "lava_video_module_entry"
 
 typedef struct lava_video_config {
@@ -133,6 +133,12 @@ typedef struct lava_video_module {
 
     /* Optional: makes the window this size (the widget's menu sizes). */
     void (*set_size)(lava_video *video, int width, int height);
+
+    /* Optional: times the stages of the next frame drawn (lava_render_time_next_frame). */
+    void (*time_next_frame)(lava_video *video);
+    /* Optional: the timed frames' stages (lava_draw_stage), seconds summed over them, into
+       sums; how many frames were timed. */
+    int (*stage_times)(lava_video *video, double sums[LAVA_STAGE_COUNT]);
 } lava_video_module;
 
 #endif

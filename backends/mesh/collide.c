@@ -492,43 +492,79 @@ static void col_part_coincident(const lava_sim *s, lava_mh_blob *a, lava_mh_blob
         }
 }
 
+/* The pairs of live blobs whose boxes overlap, by a sort and sweep along y (the lamp is tall:
+   its blobs spread up the bottle), into pairs as slots (i < j); how many. In slot order, i then
+   j, as a loop over every pair meets them: the contacts are resolved in that order, and the
+   boxes do not move while they are (they are the last move's). */
+static uint32_t col_pairs(const lava_sim *s, uint8_t pairs[][2])
+{
+    uint8_t order[LAVA_MH_MAX_BLOBS];
+    uint32_t n = 0, count = 0;
+    for (uint32_t i = 0; i < s->max_blobs; i++)
+        if (s->blobs[i].alive)
+            order[n++] = (uint8_t)i;
+    /* By the box's bottom (at most 32: an insertion sort). */
+    for (uint32_t i = 1; i < n; i++)
+        for (uint32_t k = i; k > 0 && s->blobs[order[k]].bmin[1] < s->blobs[order[k - 1]].bmin[1];
+             k--) {
+            uint8_t t = order[k];
+            order[k] = order[k - 1];
+            order[k - 1] = t;
+        }
+    for (uint32_t a = 0; a < n; a++) {
+        const lava_mh_blob *ba = &s->blobs[order[a]];
+        for (uint32_t b = a + 1; b < n && s->blobs[order[b]].bmin[1] <= ba->bmax[1]; b++) {
+            if (!col_boxes_overlap(ba, &s->blobs[order[b]], 0.0))
+                continue;
+            uint8_t i = order[a] < order[b] ? order[a] : order[b];
+            uint8_t j = order[a] < order[b] ? order[b] : order[a];
+            /* Into slot order as they come. */
+            uint32_t k = count++;
+            while (k > 0 && (pairs[k - 1][0] > i || (pairs[k - 1][0] == i && pairs[k - 1][1] > j))) {
+                pairs[k][0] = pairs[k - 1][0];
+                pairs[k][1] = pairs[k - 1][1];
+                k--;
+            }
+            pairs[k][0] = i;
+            pairs[k][1] = j;
+        }
+    }
+    return count;
+}
+
 void lava_mh_collide(lava_sim *s)
 {
     for (uint32_t i = 0; i < s->max_blobs; i++)
         s->blobs[i].frame_valid = 0;
-    for (uint32_t i = 0; i < s->max_blobs; i++) {
-        lava_mh_blob *a = &s->blobs[i];
-        if (!a->alive)
+    uint8_t pairs[LAVA_MH_MAX_BLOBS * (LAVA_MH_MAX_BLOBS - 1) / 2][2];
+    uint32_t count = col_pairs(s, pairs);
+    for (uint32_t p = 0; p < count; p++) {
+        uint32_t i = pairs[p][0], j = pairs[p][1];
+        lava_mh_blob *a = &s->blobs[i], *b = &s->blobs[j];
+        /* Both ways, each against the other's frame (built once per substep: the pushes
+           move vertices by less than the frame's margin). Spheres apart: no vertex of
+           either can be inside the other, and the planes are not needed (yet): until
+           they are, no contact moves the blob, so they come out the same later. */
+        if (a->frame_valid < 1)
+            col_sphere(s, a);
+        if (b->frame_valid < 1)
+            col_sphere(s, b);
+        double dx = a->fc[0] - b->fc[0], dy = a->fc[1] - b->fc[1], dz = a->fc[2] - b->fc[2];
+        double reach = a->fr + a->fpad + b->fr + b->fpad;
+        if (dx * dx + dy * dy + dz * dz > reach * reach)
             continue;
-        for (uint32_t j = i + 1; j < s->max_blobs; j++) {
-            lava_mh_blob *b = &s->blobs[j];
-            if (!b->alive || !col_boxes_overlap(a, b, 0.0))
-                continue;
-            /* Both ways, each against the other's frame (built once per substep: the pushes
-               move vertices by less than the frame's margin). Spheres apart: no vertex of
-               either can be inside the other, and the planes are not needed (yet): until
-               they are, no contact moves the blob, so they come out the same later. */
-            if (a->frame_valid < 1)
-                col_sphere(s, a);
-            if (b->frame_valid < 1)
-                col_sphere(s, b);
-            double dx = a->fc[0] - b->fc[0], dy = a->fc[1] - b->fc[1], dz = a->fc[2] - b->fc[2];
-            double reach = a->fr + a->fpad + b->fr + b->fpad;
-            if (dx * dx + dy * dy + dz * dz > reach * reach)
-                continue;
-            if (a->frame_valid < 2)
-                col_frame(s, a);
-            if (b->frame_valid < 2)
-                col_frame(s, b);
-            col_part_coincident(s, a, b, i, j);
-            uint32_t hits = col_push(s, a, b) + col_push(s, b, a);
-            if (!hits)
-                continue;
-            a->contact_vertices += hits;
-            b->contact_vertices += hits;
-            if (s->sim_time - s->touch_time[i][j] > LAVA_KIT_RECONTACT)
-                s->collisions++;
-            s->touch_time[i][j] = s->touch_time[j][i] = s->sim_time;
-        }
+        if (a->frame_valid < 2)
+            col_frame(s, a);
+        if (b->frame_valid < 2)
+            col_frame(s, b);
+        col_part_coincident(s, a, b, i, j);
+        uint32_t hits = col_push(s, a, b) + col_push(s, b, a);
+        if (!hits)
+            continue;
+        a->contact_vertices += hits;
+        b->contact_vertices += hits;
+        if (s->sim_time - s->touch_time[i][j] > LAVA_KIT_RECONTACT)
+            s->collisions++;
+        s->touch_time[i][j] = s->touch_time[j][i] = s->sim_time;
     }
 }

@@ -224,7 +224,7 @@ bench: all $(BENCH_PROGRAM)
 	@mkdir -p $(BENCH_OUT)
 	BUILD=$(B) sh tests/lib/run-isolated.sh $(BENCH_PROGRAM) \
 		$(if $(filter quick,$(BENCH)),--quick,--doc docs/BENCHMARKS.md) --out $(BENCH_OUT)
-	@$(MAKE) --no-print-directory bench-desktop OUT=$(BENCH_OUT) $(if $(filter quick,$(BENCH)),SECONDS_EACH=3 WARMUP=5)
+	@$(MAKE) --no-print-directory bench-desktop OUT=$(BENCH_OUT) $(if $(filter quick,$(BENCH)),SECONDS_EACH=2 WARMUP=2 LAVALITE_WARMUP=2)
 
 # Windowed frame rate and CPU against xscreensaver's lavalite in one private Xvfb; the shim
 # counts the peer's buffer swaps (bench/desktop.sh).

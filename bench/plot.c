@@ -25,6 +25,26 @@ typedef struct canvas {
     unsigned char *rgb;
 } canvas;
 
+/* A white W x H canvas; 0, or -1 with err set. */
+static int canvas_open(canvas *c, const char *path, char *err, size_t err_size)
+{
+    c->rgb = malloc((size_t)W * H * 3);
+    if (!c->rgb) {
+        snprintf(err, err_size, "%s: out of memory", path);
+        return -1;
+    }
+    memset(c->rgb, 255, (size_t)W * H * 3);
+    return 0;
+}
+
+/* Writes the canvas as a PNG at path and frees it; 0, or -1 with err set. */
+static int canvas_close(canvas *c, const char *path, char *err, size_t err_size)
+{
+    int rc = lava_image_write_png(path, c->rgb, W, H, err, err_size);
+    free(c->rgb);
+    return rc;
+}
+
 static void put(canvas *c, int x, int y, const unsigned char col[3])
 {
     if (x < 0 || y < 0 || x >= W || y >= H)
@@ -103,12 +123,9 @@ int bench_plot_write(const char *path, char names[][64], int backends,
     /* Whole decades around the data, the error axis down to 1e-3 at least. */
     double lc0 = floor(log10(c0)), lc1 = ceil(log10(c1) + 1e-9);
     double le0 = fmin(floor(log10(e0)), -3), le1 = fmax(ceil(log10(e1) + 1e-9), 0);
-    canvas cv = {malloc((size_t)W * H * 3)};
-    if (!cv.rgb) {
-        snprintf(err, err_size, "%s: out of memory", path);
+    canvas cv;
+    if (canvas_open(&cv, path, err, err_size) != 0)
         return -1;
-    }
-    memset(cv.rgb, 255, (size_t)W * H * 3);
     int pw = W - LEFT - RIGHT, ph = H - TOP - BOTTOM;
 #define PX(cost) (LEFT + (int)lround((log10(cost) - lc0) / (lc1 - lc0) * pw))
 #define PY(e) (TOP + ph - (int)lround((log10(e) - le0) / (le1 - le0) * ph))
@@ -171,9 +188,7 @@ int bench_plot_write(const char *path, char names[][64], int backends,
     text(&cv, LEFT + pw - 250, TOP + 13 + 24 * (backends + 1), "L M H U = LOW..ULTRA", ink, 2);
 #undef PX
 #undef PY
-    int rc = lava_image_write_png(path, cv.rgb, W, H, err, err_size);
-    free(cv.rgb);
-    return rc;
+    return canvas_close(&cv, path, err, err_size);
 }
 
 int bench_plot_knobs(const char *path, char names[][64], int backends,
@@ -190,12 +205,9 @@ int bench_plot_knobs(const char *path, char names[][64], int backends,
                 e1 = fmax(e1, fmax(series[b][i].acc.err_hi, series[b][i].acc.err_longrun));
     }
     e1 = ceil(fmin(e1, 2.0) * 10 + 1e-9) / 10;
-    canvas cv = {malloc((size_t)W * H * 3)};
-    if (!cv.rgb) {
-        snprintf(err, err_size, "%s: out of memory", path);
+    canvas cv;
+    if (canvas_open(&cv, path, err, err_size) != 0)
         return -1;
-    }
-    memset(cv.rgb, 255, (size_t)W * H * 3);
     int pw = W - LEFT - RIGHT, ph = H - TOP - BOTTOM;
 #define PX(f) (LEFT + (int)lround((log2(f) + 2) / 4 * pw))
 #define PY(e) (TOP + ph - (int)lround(fmin(e, e1) / e1 * ph))
@@ -278,7 +290,5 @@ int bench_plot_knobs(const char *path, char names[][64], int backends,
     text(&cv, LEFT + pw - 330, TOP + 13 + 24 * legend, "AT 1: THE DEFAULT LEVEL", ink, 2);
 #undef PX
 #undef PY
-    int rc = lava_image_write_png(path, cv.rgb, W, H, err, err_size);
-    free(cv.rgb);
-    return rc;
+    return canvas_close(&cv, path, err, err_size);
 }

@@ -255,8 +255,9 @@ static void block_take(float *out, bench_hist *start, const bench_hist *now)
 }
 
 /* After counted sample `index` of `counted`: closes its block if it is the block's last. The
-   samples fall in BENCH_INTERVAL_BLOCKS blocks of equal length (fewer in a run too short for them). */
-static void longbench_block_end(longrun_state *r, long index, long counted)
+   samples fall in BENCH_INTERVAL_BLOCKS blocks of equal length (fewer in a run too short for
+   them). */
+static void longrun_block_end(longrun_state *r, long index, long counted)
 {
     longrun_job *j = r->j;
     long blocks = counted < BENCH_INTERVAL_BLOCKS ? counted : BENCH_INTERVAL_BLOCKS;
@@ -624,7 +625,7 @@ static void run_longrun(const bench_config *c, const char *name, longrun_job *j,
             bench_poll();
         } else {
             longrun_sample(c, &r, k - skip);
-            longbench_block_end(&r, k - skip, samples - skip + 1);
+            longrun_block_end(&r, k - skip, samples - skip + 1);
         }
     }
     j->ok = 1;
@@ -863,8 +864,8 @@ static void fill_accuracy(bench_accuracy *a, const longrun_job *j, const longrun
     const bench_hist *mine[3] = {&j->height, &j->rise, &j->fall};
     const bench_hist *theirs[3] = {&ultra->height, &ultra->rise, &ultra->fall};
     double parts[4];
-    a->err_longrun = bench_long_run_error(mine, a->mean_blobs, theirs, ultra->blob_sum / ultra->samples,
-                                   parts);
+    a->err_longrun = bench_long_run_error(mine, a->mean_blobs, theirs,
+                                          ultra->blob_sum / ultra->samples, parts);
     a->err_height = parts[0];
     a->err_blobs = parts[1];
     a->err_rise = parts[2];
@@ -920,8 +921,8 @@ int bench_accuracy_tasks(const bench_config *c, char names[][64], int backends,
 }
 
 /* How many seeds a level's long runs take: ultra bench_ultra_runs, a default of ultra 2, every
-   other level BENCH_DEFAULT_SEEDS (below ultra they are cheap: all of them together cost
-   about what one run of ultra does). Fixed by the level, so a rerun runs the same runs. */
+   other level BENCH_DEFAULT_SEEDS (below ultra they are cheap: a backend's twelve cost less
+   than two runs of its ultra). Fixed by the level, so a rerun runs the same runs. */
 static int level_runs(const char *name, int q)
 {
     int def = (int)bench_default_level(name);

@@ -16,7 +16,7 @@
 
 #define BENCH_MAX_BACKENDS 8
 #define BENCH_SEED 1
-#define BENCH_DEFAULT_SEEDS 4       /* long runs of each backend's default level */
+#define BENCH_DEFAULT_SEEDS 4       /* long runs of each level below ultra */
 #define BENCH_SERIES_MAX 4          /* knob series runs per backend (step, amount) */
 #define BENCH_FRAME_WIDTH 600
 #define BENCH_FRAME_HEIGHT 900
@@ -180,8 +180,9 @@ typedef struct bench_series_point {
     bench_accuracy acc;
 } bench_series_point;
 
-/* The long runs (every selected backend x level, at more seeds where the default or a cheap
-   level, and the knob series) and each selected backend's convergence study, as c->sections
+/* The long runs (every selected backend x level, each level below ultra at
+   BENCH_DEFAULT_SEEDS seeds, and the knob series) and each selected backend's convergence
+   study, as c->sections
    asks, in worker processes, the dearest first by long_ms (expected CPU ms per simulated
    second of a long run, per backend and level) and conv_ms (the default level's physics).
    start queues them (allocate_runs 0: only to read the weights); poll starts tasks up to

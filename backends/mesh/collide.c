@@ -520,7 +520,8 @@ static uint32_t col_pairs(const lava_sim *s, uint8_t pairs[][2])
             uint8_t j = order[a] < order[b] ? order[b] : order[a];
             /* Into slot order as they come. */
             uint32_t k = count++;
-            while (k > 0 && (pairs[k - 1][0] > i || (pairs[k - 1][0] == i && pairs[k - 1][1] > j))) {
+            while (k > 0 &&
+                   (pairs[k - 1][0] > i || (pairs[k - 1][0] == i && pairs[k - 1][1] > j))) {
                 pairs[k][0] = pairs[k - 1][0];
                 pairs[k][1] = pairs[k - 1][1];
                 k--;

@@ -34,7 +34,7 @@
 
 /* Long runs per backend: a slot per level and seed (BENCH_SEED + k), then the knob series.
    Which slots run is level_runs': every level below ultra at BENCH_DEFAULT_SEEDS seeds, ultra
-   at bench_ultra_runs. A level is judged by its runs pooled against ultra's pooled: the cheap
+   at BENCH_ULTRA_SEEDS. A level is judged by its runs pooled against ultra's pooled: the cheap
    levels' extra seeds cost little and leave ultra's runs as most of the comparison's variance.
    The noise floor is one run of the default (BENCH_SEED + 1) against another (BENCH_SEED). */
 enum {
@@ -920,15 +920,12 @@ int bench_accuracy_tasks(const bench_config *c, char names[][64], int backends,
     return n;
 }
 
-/* How many seeds a level's long runs take: ultra bench_ultra_runs, a default of ultra 2, every
-   other level BENCH_DEFAULT_SEEDS (below ultra they are cheap: a backend's twelve cost less
-   than two runs of its ultra). Fixed by the level, so a rerun runs the same runs. */
-static int level_runs(const char *name, int q)
+/* How many seeds a level's long runs take: ultra BENCH_ULTRA_SEEDS, every other level
+   BENCH_DEFAULT_SEEDS (below ultra they are cheap: a backend's twelve cost less than two runs
+   of its ultra). Fixed by the level, so a rerun runs the same runs. */
+static int level_runs(int q)
 {
-    int def = (int)bench_default_level(name);
-    if (q == LAVA_QUALITY_ULTRA)
-        return def == LAVA_QUALITY_ULTRA ? 2 : bench_ultra_runs(name);
-    return BENCH_DEFAULT_SEEDS;
+    return q == LAVA_QUALITY_ULTRA ? BENCH_ULTRA_SEEDS : BENCH_DEFAULT_SEEDS;
 }
 
 static task *add_task(bench_pool *p, int kind, int index, double weight)
@@ -957,7 +954,7 @@ static void queue_long_runs(bench_pool *p, int b, const double *long_ms, const l
     const char *name = p->names[b];
     longrun_job *base = &p->lj[b * LONG_PER_BACKEND];
     for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
-        p->runs[b][q] = level_runs(name, q);
+        p->runs[b][q] = level_runs(q);
         for (int k = 0; k < p->runs[b][q]; k++) {
             longrun_job *j = &base[q * BENCH_DEFAULT_SEEDS + k];
             j->backend = b;

@@ -53,13 +53,6 @@ lava_quality bench_default_level(const char *backend)
     return LAVA_QUALITY_FALLBACK;
 }
 
-int bench_ultra_runs(const char *backend)
-{
-    /* A default of ultra takes its second run, ultra's, for the noise floor. */
-    return strcmp(backend, "mesh") == 0 && bench_default_level(backend) != LAVA_QUALITY_ULTRA
-               ? 1 : 2;
-}
-
 /* lava_plugin_list's callback: each backend's name, and its default level. */
 static void collect(void *user, const lava_plugin *p)
 {

@@ -17,6 +17,7 @@
 #define BENCH_MAX_BACKENDS 8
 #define BENCH_SEED 1
 #define BENCH_DEFAULT_SEEDS 4       /* long runs of each level below ultra */
+#define BENCH_ULTRA_SEEDS 2         /* ... and of ultra, the reference */
 #define BENCH_SERIES_MAX 4          /* knob series runs per backend (step, amount) */
 #define BENCH_FRAME_WIDTH 600
 #define BENCH_FRAME_HEIGHT 900
@@ -57,10 +58,6 @@ typedef struct bench_config {
    did not find. */
 lava_quality bench_default_level(const char *backend);
 
-/* Long runs of ultra, the reference: two seeds pooled, except for a backend whose lamp repeats
-   itself from seed to seed (mesh: one run of its default against another differs by 2.5%),
-   where a second run adds nothing but two minutes of CPU to a run that must fit in 15. */
-int bench_ultra_runs(const char *backend);
 
 
 /* A --set KEY=VALUE as the bench writes it. */

@@ -223,10 +223,7 @@ static void write_markdown(FILE *md, const char names[][64], int n,
                     t.volume, t.smooth, t.rise, t.fall, t.contact_max, t.contact_median, t.pool);
         }
     fprintf(md, "\n*runs*: the seeds pooled (%d upwards): every level below ultra at %d seeds, "
-                "ultra at two", BENCH_SEED, BENCH_DEFAULT_SEEDS);
-    for (int b = 0; b < n; b++)
-        if (bench_ultra_runs(names[b]) == 1)
-            fprintf(md, " (%s's at one)", names[b]);
+                "ultra at %d", BENCH_SEED, BENCH_DEFAULT_SEEDS, BENCH_ULTRA_SEEDS);
     fprintf(md, ". The *90%% interval* is a block bootstrap of the level's runs and ultra's "
                 "(`bench_error_interval`, `bench/stats.c`); a level is judged on its upper "
                 "end. Noise floor (one run of the default level, seed %d, against another, seed "

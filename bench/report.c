@@ -223,11 +223,11 @@ static void write_markdown(FILE *md, const char names[][64], int n,
                     t.volume, t.smooth, t.rise, t.fall, t.contact_max, t.contact_median, t.pool);
         }
     fprintf(md, "\n*runs*: the seeds pooled (%d upwards): every level below ultra at %d seeds, "
-                "ultra at %d", BENCH_SEED, BENCH_DEFAULT_SEEDS, BENCH_ULTRA_SEEDS);
-    fprintf(md, ". The *90%% interval* is a block bootstrap of the level's runs and ultra's "
-                "(`bench_error_interval`, `bench/stats.c`); a level is judged on its upper "
-                "end. Noise floor (one run of the default level, seed %d, against another, seed "
-                "%d, same measures, with its interval):", BENCH_SEED + 1, BENCH_SEED);
+                "ultra at %d. The *90%% interval* is a block bootstrap of the level's runs and "
+                "ultra's (`bench_error_interval`, `bench/stats.c`); a level is judged on its "
+                "upper end. Noise floor (one run of the default level, seed %d, against another, "
+                "seed %d, same measures, with its interval):", BENCH_SEED, BENCH_DEFAULT_SEEDS,
+            BENCH_ULTRA_SEEDS, BENCH_SEED + 1, BENCH_SEED);
     for (int b = 0; b < n; b++) {
         char iv[48];
         fprintf(md, " %s %.1f%% (%s)%s", names[b], 100 * noise[b].err_longrun,

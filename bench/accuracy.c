@@ -920,6 +920,8 @@ int bench_accuracy_tasks(const bench_config *c, char names[][64], int backends,
     return n;
 }
 
+_Static_assert(BENCH_ULTRA_SEEDS <= BENCH_DEFAULT_SEEDS, "a level's slots hold ultra's runs");
+
 /* How many seeds a level's long runs take: ultra BENCH_ULTRA_SEEDS, every other level
    BENCH_DEFAULT_SEEDS (below ultra they are cheap: a backend's twelve cost less than two runs
    of its ultra). Fixed by the level, so a rerun runs the same runs. */

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "app.h"
+#include "scene.h"
 #include "stepper.h"
 
 /* CPU seconds per simulated second of physics alone. */
@@ -272,9 +273,8 @@ static const struct {
     {"bloom", "light scattered about the bright parts (full)", RUN_FULL, RUN_FULL_NO_BLOOM},
 };
 
-#define RENDER_STAGES 9   /* the renderer's eight (lava_draw_stage) and the present */
-static const char *const render_stage_names[RENDER_STAGES] = {
-    "lamp", "cache copy", "light", "wax", "glass", "effects", "overlay", "copy out", "present"};
+#define RENDER_STAGES (LAVA_STAGE_COUNT + 1)   /* the renderer's (lava_draw_stage), the present */
+static const char *const render_stage_names[RENDER_STAGES] = {LAVA_DRAW_STAGE_NAMES, "present"};
 
 /* The program's own --fps account of where a frame's drawing goes ("render stages" in its
    log): ms a frame per stage into ms; how many frames it timed, or 0. */

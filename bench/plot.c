@@ -191,6 +191,11 @@ int bench_plot_write(const char *path, char names[][64], int backends,
     return canvas_close(&cv, path, err, err_size);
 }
 
+/* A point of a knob's polyline: the value over the default's, the error and its interval. */
+typedef struct knob_point {
+    double f, e, lo, hi;
+} knob_point;
+
 int bench_plot_knobs(const char *path, char names[][64], int backends,
                      const bench_series_point series[][BENCH_SERIES_MAX],
                      const bench_accuracy *defaults, char *err, size_t err_size)
@@ -251,34 +256,30 @@ int bench_plot_knobs(const char *path, char names[][64], int backends,
                 knobs[nk++] = k;
         }
         for (int m = 0; m < nk; m++) {
-            double f[BENCH_SERIES_MAX + 1], e[BENCH_SERIES_MAX + 1], lo[BENCH_SERIES_MAX + 1],
-                hi[BENCH_SERIES_MAX + 1];
+            /* The default's own point at 1, then the knob's runs, in order of the value. */
+            knob_point pt[BENCH_SERIES_MAX + 1];
             int np = 0;
-            f[np] = 1, e[np] = d->err_longrun, lo[np] = d->err_lo, hi[np++] = d->err_hi;
+            pt[np++] = (knob_point){1, d->err_longrun, d->err_lo, d->err_hi};
             for (int i = 0; i < BENCH_SERIES_MAX; i++) {
-                const bench_series_point *pt = &series[b][i];
-                if (strcmp(pt->knob, knobs[m]) || !pt->acc.done || !(pt->base > 0))
+                const bench_series_point *sp = &series[b][i];
+                if (strcmp(sp->knob, knobs[m]) || !sp->acc.done || !(sp->base > 0))
                     continue;
-                f[np] = pt->value / pt->base, e[np] = pt->acc.err_longrun;
-                lo[np] = pt->acc.err_lo, hi[np++] = pt->acc.err_hi;
-            }
-            /* In order of the knob's value. */
-            for (int i = 1; i < np; i++)
-                for (int k = i; k > 0 && f[k] < f[k - 1]; k--) {
-                    double t;
-                    t = f[k], f[k] = f[k - 1], f[k - 1] = t;
-                    t = e[k], e[k] = e[k - 1], e[k - 1] = t;
-                    t = lo[k], lo[k] = lo[k - 1], lo[k - 1] = t;
-                    t = hi[k], hi[k] = hi[k - 1], hi[k - 1] = t;
+                pt[np] = (knob_point){sp->value / sp->base, sp->acc.err_longrun,
+                                         sp->acc.err_lo, sp->acc.err_hi};
+                for (int k = np++; k > 0 && pt[k].f < pt[k - 1].f; k--) {
+                    knob_point t = pt[k];
+                    pt[k] = pt[k - 1];
+                    pt[k - 1] = t;
                 }
+            }
             /* Knobs of one backend side by side, a few pixels apart, so the bars show. */
             int shift = 6 * m - 3 * (nk - 1);
             for (int i = 0; i < np; i++) {
-                int x = PX(f[i]) + shift, y = PY(e[i]);
+                int x = PX(pt[i].f) + shift, y = PY(pt[i].e);
                 if (i)
-                    line(&cv, PX(f[i - 1]) + shift, PY(e[i - 1]), x, y, col, m ? 1 : 3);
-                if (hi[i] > 0)
-                    bar(&cv, x, PY(fmax(lo[i], 0)), PY(hi[i]), col);
+                    line(&cv, PX(pt[i - 1].f) + shift, PY(pt[i - 1].e), x, y, col, m ? 1 : 3);
+                if (pt[i].hi > 0)
+                    bar(&cv, x, PY(fmax(pt[i].lo, 0)), PY(pt[i].hi), col);
                 marker(&cv, x, y, 5, col, m == 0);
             }
             snprintf(label, sizeof label, "%s %s", names[b], knobs[m]);

@@ -263,8 +263,7 @@ void lava_app_print_fps(const lava_app *a, double seconds)
             seconds > 0 ? s->frames / seconds : 0.0, lava_framestats_mean(s) * 1000.0,
             lava_framestats_quantile(s, 0.99) * 1000.0, (unsigned long long)a->opt->seed);
     /* Where a frame's drawing goes: the renderer's stages, then the present. */
-    static const char *const stage_names[LAVA_STAGE_COUNT] = {
-        "lamp", "cache copy", "light", "wax", "glass", "effects", "overlay", "copy out"};
+    static const char *const stage_names[LAVA_STAGE_COUNT] = {LAVA_DRAW_STAGE_NAMES};
     double sums[LAVA_STAGE_COUNT];
     int timed = a->vm && a->video && a->vm->stage_times ? a->vm->stage_times(a->video, sums) : 0;
     if (timed <= 0)

@@ -105,5 +105,8 @@ typedef enum lava_draw_stage {
     LAVA_STAGE_COPY_OUT,    /* the finished image into the window or the buffer */
     LAVA_STAGE_COUNT
 } lava_draw_stage;
+/* Their names, in that order, as `--fps` prints them and the bench reads them back. */
+#define LAVA_DRAW_STAGE_NAMES \
+    "lamp", "cache copy", "light", "wax", "glass", "effects", "overlay", "copy out"
 
 #endif

@@ -289,6 +289,14 @@ static void note_surface(lava_session *s, const lava_surface_options *so,
 /* The options of this view's frames: the level's grid_cell, or the view's cell widened by
    surface_scale; the iso level; the visible y range; the blend at the session's time;
    appended behind the backend's meshes. */
+double lava_session_wax_support(double ball_radius, double wax_volume)
+{
+    double scale = LAVA_SESSION_WAX_SUPPORT;
+    if (ball_radius > 0.0 && wax_volume > 0.0)
+        scale = fmax(scale, LAVA_SESSION_WAX_SCALE * cbrt(wax_volume) / ball_radius);
+    return fmin(scale, LAVA_SURFACE_MAX_SUPPORT_SCALE);
+}
+
 static void surface_options(const lava_session *s, const lava_demand *demand,
                             double surface_scale, lava_surface_options *so)
 {
@@ -315,10 +323,14 @@ static void surface_options(const lava_session *s, const lava_demand *demand,
        share of the lamp's wax (a planar backend's once swept round: lava_session_wax_into
        counts the swept balls). */
     uint32_t balls = 0;
-    for (uint32_t g = 0; g < s->frame.group_count; g++)
+    double radius = 0.0;
+    for (uint32_t g = 0; g < s->frame.group_count; g++) {
         balls += s->frame.groups[g].ball_count;
+        if (s->frame.groups[g].ball_count && radius == 0.0)
+            radius = s->frame.groups[g].balls[0].radius;
+    }
     if (balls > 0 && s->lamp.wax_volume > 0.0) {
-        so->support_scale = LAVA_SESSION_WAX_SUPPORT;
+        so->support_scale = lava_session_wax_support(radius, s->lamp.wax_volume);
         so->ball_volume = s->lamp.wax_volume / balls;
         if (s->frame.flags & LAVA_FRAME_PLANAR)
             so->cells_per_radius = LAVA_SESSION_PLANAR_CELLS_PER_RADIUS;

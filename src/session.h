@@ -23,6 +23,16 @@
    wax's own shapes (a neck, a column's head) and costs more. */
 #define LAVA_SESSION_WAX_SUPPORT 2.4
 
+/* ... and never narrower than this times the cube root of the lamp's wax volume (2.5 cm in
+   the default lamp: its default level's support): the wax is smooth at the scale of the
+   wax, so more, finer particles model it more closely without showing more of their own
+   grain (lava_session_wax_support). */
+#define LAVA_SESSION_WAX_SCALE 0.46
+
+/* The support_scale for balls of `ball_radius` cm in a lamp of `wax_volume` cm^3: the wider
+   of the two above, within the extractor's range. */
+double lava_session_wax_support(double ball_radius, double wax_volume);
+
 /* A planar backend's wax, swept round (docs/ARCHITECTURE.md, "2D backends"), is a few smooth
    rounded masses: it is surfaced at cells 1.4 times the view's (7 px: still lit per vertex),
    a small blob at cells of half its radius, not a third (a blob 15 px in radius then departs

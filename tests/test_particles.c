@@ -13,6 +13,9 @@
 #include <string.h>
 
 #include "lavalamp/backend.h"
+#include "session.h"
+#include "shape.h"
+#include "surface.h"
 /* The internals: the collision is header-only; the splitter and its cell list are compiled
    into this test; sim.h lets the tests look inside (and stage configurations). */
 #include "../backends/particles/collide.h"
@@ -142,7 +145,7 @@ static void test_descriptor(void **state)
     assert_string_equal(b->name, "particles");
     assert_int_equal(b->param_count, LAVA_PTP_COUNT);
     const char *keys[] = {"particles", "bond_strength", "bond_length", "split_distance", "heat",
-                          "cooling", "substeps", "start_spread"};
+                          "cooling", "substeps", "start_spread", "surface_tension"};
     for (uint32_t i = 0; i < b->param_count; i++) {
         const lava_param_desc *p = &b->params[i];
         assert_string_equal(p->key, keys[i]);
@@ -700,7 +703,7 @@ static void test_stats_and_params(void **state)
     set(&u, "particles", 500);
     lava_sim *s = make(&u);
     /* The stages (ABI 1.4) in step order, and only for a host whose stats struct has them. */
-    static const char *const stages[] = {"neighbours", "pairs", "body", "collide", "move",
+    static const char *const stages[] = {"neighbours", "pairs", "tension", "body", "collide", "move",
                                          "separate", "walls", "heat", "blobs"};
     lava_stats full = stats_of(s);
     assert_int_equal(full.stage_count, sizeof stages / sizeof stages[0]);
@@ -766,6 +769,139 @@ static void test_memory_per_particle(void **state)
     backend()->destroy(s);
 }
 
+/* ---- Surface tension -------------------------------------------------------------------------- */
+
+/* The temperature at which wax is as dense as the liquid (the kit's density law). */
+static double neutral_temperature(void)
+{
+    double want = (1.0 - 1.0 / LAVA_KIT_RHO_COLD) / LAVA_KIT_EXPANSION, lo = 0.0, hi = 1.0;
+    for (int it = 0; it < 60; it++) {
+        double m = 0.5 * (lo + hi), step = m * m * (3.0 - 2.0 * m);
+        if (step < want)
+            lo = m;
+        else
+            hi = m;
+    }
+    return LAVA_KIT_MELT_T - LAVA_KIT_MELT_RANGE + 0.5 * (lo + hi) * 2.0 * LAVA_KIT_MELT_RANGE;
+}
+
+/* All of a lamp's wax as one free blob, mid-glass in a wide straight glass, at the neutral
+   temperature with the bulb and the cooling off (still liquid: nothing moves it but its own
+   shape): the particles on their relaxed fcc lattice inside a spheroid `aspect` times as tall
+   as wide. */
+static lava_sim *lone_blob(double aspect, double tension)
+{
+    /* The default lamp's spacing: 1500 particles in about 155 cm^3. */
+    const double h = 0.47, volume = 20.0;
+    static const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+    enum { MAX = 4096 };
+    float *site = malloc(3 * MAX * sizeof *site);
+    assert_non_null(site);
+    double cube = cbrt(4.0) * h, radius = cbrt(volume * 3.0 / (4.0 * M_PI * aspect));
+    int span = (int)(radius * aspect / cube) + 2;
+    uint32_t n = 0;
+    for (int i = -span; i <= span; i++)
+        for (int j = -span; j <= span; j++)
+            for (int k = -span; k <= span; k++)
+                for (int b = 0; b < 4 && n < MAX; b++) {
+                    double p[3] = {(i + basis[b][0] + 0.13) * cube,
+                                   (j + basis[b][1] + 0.07) * cube,
+                                   (k + basis[b][2] + 0.11) * cube};
+                    if ((p[0] * p[0] + p[2] * p[2]) / (radius * radius) +
+                            p[1] * p[1] / (radius * radius * aspect * aspect) > 1.0)
+                        continue;
+                    site[3 * n] = (float)p[0];
+                    site[3 * n + 1] = (float)(14.0 + p[1]);
+                    site[3 * n + 2] = (float)p[2];
+                    n++;
+                }
+    setup u = defaults();
+    memset(&u.lamp.bottle, 0, sizeof u.lamp.bottle);
+    u.lamp.bottle.height = 28.0;
+    u.lamp.bottle.coeff[0] = u.lamp.bottle.min_radius = u.lamp.bottle.max_radius = 5.0;
+    u.lamp.wax_volume = n * h * h * h;
+    u.lamp.wax_fraction = u.lamp.wax_volume / (M_PI * 25.0 * 28.0);
+    set(&u, "particles", n);
+    set(&u, "heat", 0.0);
+    set(&u, "cooling", 0.0);
+    set(&u, "surface_tension", tension);
+    lava_sim *s = make(&u);
+    float t = (float)neutral_temperature();
+    for (uint32_t i = 0; i < s->n; i++) {
+        s->x[i] = site[3 * i];
+        s->y[i] = site[3 * i + 1];
+        s->z[i] = site[3 * i + 2];
+        s->vx[i] = s->vy[i] = s->vz[i] = 0.0f;
+        s->t[i] = t;
+        s->blob[i] = 0;
+    }
+    free(site);
+    s->blob_count = 1;
+    s->blob_grounded[0] = 0;
+    s->nbr_valid = 0;
+    return s;
+}
+
+/* The RMS distance of the wax's surface (as the program draws it) from the sphere about its
+   centroid with its mean radius, over that radius; the surface must be one piece. */
+static double surface_from_sphere(lava_sim *s)
+{
+    lava_frame f;
+    frame_of(s, LAVA_WANT_SURFACE, &f);
+    assert_int_equal(f.group_count, 1);
+    lava_surface_options o = lava_surface_options_default();
+    o.cell_size = 0.25;
+    o.support_scale = LAVA_SESSION_WAX_SUPPORT;
+    o.ball_volume = s->lamp.wax_volume / s->n;
+    lava_surface *surf = lava_surface_create();
+    lava_geometry g;
+    memset(&g, 0, sizeof g);
+    lava_surface_report rep;
+    assert_int_equal(lava_surface_build(surf, f.groups, f.group_count, &o, &g, &rep), 0);
+    lava_shape sh;
+    assert_int_equal(lava_shape_measure(g.vertices, g.indices, g.index_count, NULL, 0, &sh), 0);
+    double sum = 0.0, sum2 = 0.0;
+    for (uint32_t v = 0; v < g.vertex_count; v++) {
+        double d = 0.0;
+        for (int q = 0; q < 3; q++) {
+            double e = g.vertices[v].position[q] - sh.centre[q];
+            d += e * e;
+        }
+        d = sqrt(d);
+        sum += d;
+        sum2 += d * d;
+    }
+    double mean = sum / g.vertex_count, rms = sqrt(fmax(sum2 / g.vertex_count - mean * mean, 0.0));
+    lava_geometry_free(&g);
+    lava_surface_destroy(surf);
+    return rms / mean;
+}
+
+/* A drop pulled out 1.6 times as tall as wide, left in still liquid, is a sphere within 10
+   simulated seconds: its surface under 2% of its radius from one. With no surface tension the
+   bonds hold it as it was. */
+static void test_free_blob_relaxes_to_a_sphere(void **state)
+{
+    (void)state;
+    double def = backend()->params[param_index("surface_tension")].def;
+    lava_sim *held = lone_blob(1.6, 0.0), *drop = lone_blob(1.6, def);
+    double start = surface_from_sphere(drop);
+    run(held, 10.0, 1.0 / 60.0);
+    run(drop, 10.0, 1.0 / 60.0);
+    assert_sane(held, "a blob without surface tension");
+    assert_sane(drop, "a drop");
+    double kept = surface_from_sphere(held), round = surface_from_sphere(drop);
+    print_message("a blob 1.6 times as tall as wide: %.2f%% of its radius from a sphere; 10 s "
+                  "later %.2f%% (with no surface tension %.2f%%)\n", 100.0 * start,
+                  100.0 * round, 100.0 * kept);
+    assert_int_equal(stats_of(drop).blob_count, 1);
+    assert_true(start > 0.08);
+    assert_true(kept > 0.6 * start);
+    assert_true(round < 0.02);
+    backend()->destroy(held);
+    backend()->destroy(drop);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -789,6 +925,7 @@ int main(void)
         cmocka_unit_test(test_frames),
         cmocka_unit_test(test_stats_and_params),
         cmocka_unit_test(test_memory_per_particle),
+        cmocka_unit_test(test_free_blob_relaxes_to_a_sphere),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -81,15 +81,6 @@ constexpr double LAVA_B2_GLASS_RESTITUTION = 0.1;
 constexpr double LAVA_B2_RESTITUTION_SPEED = 0.1; // cm/s: slower approaches do not bounce
 constexpr double LAVA_B2_MAX_SPEED = 50.0;        // cm/s: faster bodies are slowed to this
 constexpr double LAVA_B2_SUPPORT = LAVA_B2_BALL_SUPPORT; // ball support / body radius
-// A free blob is drawn exp(k vy) times as tall about its centre (frame.cpp), k in s/cm rising
-// and falling, the scale kept between SHAPE_MIN and its inverse.
-#ifndef LAVA_B2_SHAPE_RISE
-#define LAVA_B2_SHAPE_RISE 0.04
-#endif
-#ifndef LAVA_B2_SHAPE_FALL
-#define LAVA_B2_SHAPE_FALL 0.08
-#endif
-constexpr double LAVA_B2_SHAPE_MIN = 0.6;
 constexpr double LAVA_B2_MAX_WORK = 4.0e6;        // body-steps one step() call may spend
 constexpr int LAVA_B2_WALL_SEGMENTS = 96;         // chain segments per wall
 

@@ -34,6 +34,10 @@ const lava_param_desc lava_pt_params[LAVA_PTP_COUNT] = {
         "how far the cold pool starts spread out: 1 = relaxed, 0 = every particle at its centre "
         "(a stress test)",
         LAVA_PARAM_FLOAT, 0, 1, 1, 0},
+    [LAVA_PTP_SURFACE_TENSION] = {"surface_tension",
+        "how hard a free blob is drawn to a drop's shape, 1/s^2 (0: its bonds alone keep "
+        "whatever shape a split left)",
+        LAVA_PARAM_FLOAT, 0, 1e4, 30, 1},
 };
 
 static void destroy(lava_sim *s)
@@ -57,6 +61,8 @@ static void destroy(lava_sim *s)
     free(s->mem_pairs);
     free(s->prev_time);
     free(s->mem_time);
+    free(s->tension_sums);
+    free(s->tension_pull);
     free(s->balls);
     free(s->groups);
     free(s->points);

@@ -22,6 +22,7 @@
 enum {
     LAVA_PT_STAGE_NEIGHBOURS,
     LAVA_PT_STAGE_PAIRS,
+    LAVA_PT_STAGE_TENSION,
     LAVA_PT_STAGE_BODY,
     LAVA_PT_STAGE_COLLIDE,
     LAVA_PT_STAGE_MOVE,
@@ -42,6 +43,7 @@ enum {
     LAVA_PTP_COOLING,
     LAVA_PTP_SUBSTEPS,
     LAVA_PTP_START_SPREAD,
+    LAVA_PTP_SURFACE_TENSION,
     LAVA_PTP_COUNT
 };
 
@@ -93,6 +95,9 @@ extern const lava_param_desc lava_pt_params[LAVA_PTP_COUNT];
 #define LAVA_PT_PAD 4                  /* neighbour entries per particle: a multiple of this
                                           (the SIMD block), padded with the sentinel n */
 #define LAVA_PT_CONTACT_SET 2048       /* blob pairs remembered per pass (power of two) */
+#define LAVA_PT_TENSION_MIN_PARTICLES 32 /* smaller blobs are left to their bonds (an affine
+                                           fit of a few is most of their cohesion) */
+#define LAVA_PT_TENSION_DAMPING 0.5    /* the shape's damping, as a fraction of critical */
 #define LAVA_PT_WALL_BANDS 64          /* height bands of the glass's inner radius bound */
 
 /* What a pair reads of a particle, and what it adds to it (one cache line half each). */
@@ -180,6 +185,11 @@ struct lava_sim {
     lava_diag_line *lines;
     uint32_t line_cap;
 
+    /* Surface tension's scratch (tension.c), grown with the blob count. */
+    struct lava_pt_moments *tension_sums;
+    struct lava_pt_pull *tension_pull;
+    uint32_t tension_cap;
+
     lava_prng rng;
     lava_kit_profile profile; /* time in each stage since create (step.c) */
 };
@@ -209,17 +219,24 @@ int lava_pt_fresh_neighbours(lava_sim *s);
    range, into acc[] and the contact list. */
 void lava_pt_stage_pairs(lava_sim *s, double h);
 
-/* physics.c: stage 3: buoyancy, the velocity update, drag and the speed cap. */
+/* tension.c: stage 3: each free blob's pull towards a drop's shape, added to acc[]. */
+void lava_pt_stage_tension(lava_sim *s);
+/* tension.c: room for `blobs` blobs' sums; 0, or -1 if out of memory. */
+int lava_pt_tension_reserve(lava_sim *s, uint32_t blobs);
+/* tension.c: height over width of a drop moving at vy cm/s (1 at rest). */
+double lava_pt_drop_aspect(double vy);
+
+/* physics.c: stage 4: buoyancy, the velocity update, drag and the speed cap. */
 void lava_pt_stage_body(lava_sim *s, double h);
-/* physics.c: stage 4: elastic impulses between touching particles of different blobs. */
+/* physics.c: stage 5: elastic impulses between touching particles of different blobs. */
 void lava_pt_stage_collide(lava_sim *s);
-/* physics.c: stage 5: positions from the new velocities (symplectic Euler). */
+/* physics.c: stage 6: positions from the new velocities (symplectic Euler). */
 void lava_pt_stage_move(lava_sim *s, double h);
-/* physics.c: stage 6: touching particles of different blobs pushed apart. */
+/* physics.c: stage 7: touching particles of different blobs pushed apart. */
 void lava_pt_stage_separate(lava_sim *s);
-/* physics.c: stage 7: the glass. */
+/* physics.c: stage 8: the glass. */
 void lava_pt_stage_walls(lava_sim *s);
-/* physics.c: stage 8: temperature (conduction, the bulb, cooling). */
+/* physics.c: stage 9: temperature (conduction, the bulb, cooling). */
 void lava_pt_stage_heat(lava_sim *s, double h);
 
 /* physics.c: recomputes lengths, rates and the stable substep after a parameter change. */

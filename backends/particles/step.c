@@ -1,5 +1,5 @@
 /* Particle backend step: the host's step in stable substeps, each a named pipeline of timed
-   stages (neighbours, pairs, body, collide, move, separate, walls, heat), and the blob pass. */
+   stages (neighbours, pairs, tension, body, collide, move, separate, walls, heat), and the blob pass. */
 #include "sim.h"
 
 #include <math.h>
@@ -8,6 +8,7 @@
 const char *const lava_pt_stage_names[LAVA_PT_STAGE_COUNT] = {
     [LAVA_PT_STAGE_NEIGHBOURS] = "neighbours",
     [LAVA_PT_STAGE_PAIRS] = "pairs",
+    [LAVA_PT_STAGE_TENSION] = "tension",
     [LAVA_PT_STAGE_BODY] = "body",
     [LAVA_PT_STAGE_COLLIDE] = "collide",
     [LAVA_PT_STAGE_MOVE] = "move",
@@ -27,6 +28,8 @@ void lava_pt_substep(lava_sim *s, double h)
     lava_kit_lap(p, LAVA_PT_STAGE_NEIGHBOURS, &t);
     lava_pt_stage_pairs(s, h);
     lava_kit_lap(p, LAVA_PT_STAGE_PAIRS, &t);
+    lava_pt_stage_tension(s);
+    lava_kit_lap(p, LAVA_PT_STAGE_TENSION, &t);
     lava_pt_stage_body(s, h);
     lava_kit_lap(p, LAVA_PT_STAGE_BODY, &t);
     lava_pt_stage_collide(s);

@@ -41,6 +41,12 @@
 #define LAVA_KIT_BULB_WARMUP 30.0  /* s: time constant of the bulb and base warming up */
 #define LAVA_KIT_BULB_POWER 25.0   /* W: the bulb the heating rates are given for */
 #define LAVA_KIT_SETTLED_SPEED 0.2 /* cm/s: a blob rising slower than this has settled */
+/* A drop moving at vy cm/s is exp(k vy) times as tall as wide, k in s/cm rising and
+   falling, kept between SHAPE_MIN and its inverse: the report's shape cue (rising blobs drawn
+   out, falling ones flattened). */
+#define LAVA_KIT_SHAPE_RISE 0.04
+#define LAVA_KIT_SHAPE_FALL 0.08
+#define LAVA_KIT_SHAPE_MIN 0.6
 #define LAVA_KIT_RECONTACT 0.5     /* s apart before the same two blobs collide anew */
 
 /* ---- Create-time checks -------------------------------------------------------------------- */

@@ -104,7 +104,8 @@ static void print_refused(void *user, const char *message)
 static int list_backends(const lava_options *opt)
 {
     int n = lava_plugin_list(opt->backend_dir, print_backend, print_refused, NULL);
-    printf("surface parameters (the host's, for every backend that draws wax as metaballs):\n");
+    printf("host parameters (the host's, for every backend: the surface drawn from metaballs, "
+           "the room):\n");
     lava_params_print(stdout, lava_host_params, LAVA_HOST_PARAM_COUNT, "    ");
     if (n == 0) {
         lava_path_list dirs;

@@ -46,7 +46,7 @@ static int switch_theme(lava_app *a, const lava_theme *t)
         a->s.theme = previous;
         a->s.sim = previous_sim;
         a->s.values = previous_values;
-        lava_theme_lamp(&a->s.theme, &a->s.lamp);
+        lava_session_make_lamp(&a->s);
         return -1;
     }
     a->s.backend->destroy(previous_sim);

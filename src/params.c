@@ -20,6 +20,10 @@ const lava_param_desc lava_host_params[LAVA_HOST_PARAM_COUNT] = {
         "iso_threshold", "iso level of the wax surface, as a fraction of one ball's peak field "
         "(3D wax is drawn at its own volume: there it is only the first guess)",
         LAVA_PARAM_FLOAT, 0.05, 0.95, 0.5, 1},
+    [LAVA_HOST_ROOM_TEMPERATURE] = {
+        "room_temperature", "the room's temperature, C (0 = the theme's room.temperature, "
+        "21 unless it says): a cold room keeps the wax low, a hot one keeps it up",
+        LAVA_PARAM_FLOAT, 0.0, 40.0, 0.0, 0},
 };
 
 static const char *const role_names[LAVA_ROLE_COUNT] = {

@@ -1,6 +1,6 @@
 /* Parameter values for a run: descriptor defaults, then the --quality level's preset, then
    the theme's group, then --set, each checked against the descriptor's type and range. Also
-   the host's own surface parameters. */
+   the host's own parameters (the surface, the room). */
 #ifndef LAVA_PARAMS_H
 #define LAVA_PARAMS_H
 
@@ -11,8 +11,10 @@
 
 #define LAVA_PARAMS_MAX 64
 
-/* Parameters the host itself owns (the surface drawn from metaball groups). */
-enum { LAVA_HOST_GRID_CELL, LAVA_HOST_ISO_THRESHOLD, LAVA_HOST_PARAM_COUNT };
+/* Parameters the host itself owns: the surface drawn from metaball groups, and the room the
+   lamp stands in (lava_session_make_lamp). */
+enum { LAVA_HOST_GRID_CELL, LAVA_HOST_ISO_THRESHOLD, LAVA_HOST_ROOM_TEMPERATURE,
+       LAVA_HOST_PARAM_COUNT };
 extern const lava_param_desc lava_host_params[LAVA_HOST_PARAM_COUNT];
 
 typedef struct lava_param_values {

@@ -87,6 +87,14 @@ static void scale_amount(lava_session *s, const lava_setting *sets, int set_coun
     s->values.backend[i] = v;
 }
 
+void lava_session_make_lamp(lava_session *s)
+{
+    lava_theme_lamp(&s->theme, &s->lamp);
+    double room = s->values.host[LAVA_HOST_ROOM_TEMPERATURE];
+    if (room > 0.0)
+        s->lamp.room_temperature = room;
+}
+
 int lava_session_start(lava_session *s, char *err, size_t n)
 {
     const lava_session_config *c = &s->config;
@@ -111,7 +119,7 @@ int lava_session_start(lava_session *s, char *err, size_t n)
     if (r != 0)
         return r == -2 ? 2 : 1;
     scale_amount(s, c->sets, set_count);
-    lava_theme_lamp(&s->theme, &s->lamp);
+    lava_session_make_lamp(s);
     char why[8192];
     s->sim = lava_session_new_sim(s, why, sizeof why);
     if (!s->sim) {

@@ -113,6 +113,10 @@ int lava_session_ensure_surface(lava_session *s);
 /* Rebuilds the lamp's geometry for the current theme. Returns 0, or -1 when out of memory. */
 int lava_session_rebuild_lamp(lava_session *s);
 
+/* The lamp the backend models, from the theme, in the room --set room_temperature asks for
+   (else the theme's). */
+void lava_session_make_lamp(lava_session *s);
+
 /* Advances the simulation by one physics step of dt simulated seconds. */
 void lava_session_step(lava_session *s, double dt);
 

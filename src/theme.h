@@ -77,6 +77,7 @@ typedef struct lava_theme {
 
     double wax_fraction;             /* wax volume / bottle volume */
     double bulb_power;               /* W */
+    double room_temperature;         /* C: the room the lamp stands in */
 
     char backend[LAVA_NAME_MAX];     /* default backend */
     lava_theme_group groups[LAVA_THEME_MAX_GROUPS];

@@ -34,6 +34,9 @@
 #define BULB_MIN 5.0
 #define BULB_MAX 200.0
 #define BULB_DEFAULT 40.0
+#define ROOM_MIN 0.0
+#define ROOM_MAX 40.0
+#define ROOM_DEFAULT 21.0
 #define GLASS_OPACITY_DEFAULT 0.15
 #define LIQUID_OPACITY_DEFAULT 0.35
 #define DEFAULT_BACKEND "particles"

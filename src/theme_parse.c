@@ -229,8 +229,8 @@ static int is_backend_name(const char *s)
 /* ---- Theme parts ------------------------------------------------------------------------ */
 
 static const char *const top_keys[] = { "name", "description", "bottle", "base", "cap",
-                                        "coil", "colours", "optics", "wax", "bulb", "backend",
-                                        "parameters", NULL };
+                                        "coil", "colours", "optics", "wax", "bulb", "room",
+                                        "backend", "parameters", NULL };
 static const char *const bottle_keys[] = { "height", "radius", "glass_thickness", NULL };
 static const char *const section_keys[] = { "shape", "height", "bottom", "top", "radius",
                                             NULL };
@@ -241,6 +241,7 @@ static const char *const optics_keys[] = { "liquid_index", "wax_light_depth", NU
 static const char *const coil_keys[] = { "turns", "radius", "height", "wire", NULL };
 static const char *const wax_keys[] = { "amount", NULL };
 static const char *const bulb_keys[] = { "power", NULL };
+static const char *const room_keys[] = { "temperature", NULL };
 
 static int parse_bottle(const theme_loader *ld, const config_setting_t *root, lava_theme *t)
 {
@@ -640,6 +641,10 @@ int lava_theme_parse(const theme_loader *ld, const config_setting_t *root, lava_
     t->bulb_power = BULB_DEFAULT;
     if (parse_simple_group(ld, root, "bulb", bulb_keys, "power", BULB_MIN, BULB_MAX, "W",
                            &t->bulb_power) < 0)
+        return -1;
+    t->room_temperature = ROOM_DEFAULT;
+    if (parse_simple_group(ld, root, "room", room_keys, "temperature", ROOM_MIN, ROOM_MAX, "C",
+                           &t->room_temperature) < 0)
         return -1;
     if (parse_backend(ld, root, t) < 0 || parse_parameters(ld, root, t) < 0)
         return -1;

@@ -130,6 +130,7 @@ void lava_theme_lamp(const lava_theme *theme, lava_lamp *lamp)
     lamp->wax_fraction = theme->wax_fraction;
     lamp->wax_volume = theme->wax_fraction * lava_bottle_volume(&lamp->bottle);
     lamp->bulb_power = theme->bulb_power;
+    lamp->room_temperature = theme->room_temperature;
 }
 
 static double sections_height(const lava_section *s, int count)

@@ -67,6 +67,7 @@ static lava_lamp test_lamp(void)
     lava_lamp lamp;
     memset(&lamp, 0, sizeof lamp);
     lamp.struct_size = sizeof lamp;
+    lamp.room_temperature = LAVA_KIT_ROOM_REFERENCE;
     lava_bottle *b = &lamp.bottle;
     b->height = 28.0;
     b->degree = 3;

@@ -35,6 +35,7 @@ static lava_lamp make_lamp(const double *coeff, int degree, double height, doubl
     lava_lamp l;
     memset(&l, 0, sizeof l);
     l.struct_size = sizeof l;
+    l.room_temperature = LAVA_KIT_ROOM_REFERENCE;
     l.bottle.height = height;
     l.bottle.degree = degree;
     for (int i = 0; i <= degree; i++)

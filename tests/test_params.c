@@ -326,7 +326,7 @@ static void test_command_line_errors(void **state)
     (void)state;
     struct { lava_setting s; const char *needle; } cases[] = {
         {setting("nope", "1"), "--set nope=1: backend 'demo' has no parameter 'nope' (it has: "
-                               "particles, bond_strength, sticky, grid_cell, iso_threshold)"},
+                               "particles, bond_strength, sticky, grid_cell, iso_threshold, room_temperature)"},
         {setting("particles", "0"), "--set particles=0: particles must be a whole number "
                                     "between 1 and 20000, got 0"},
         {setting("particles", "2.5"), "must be a whole number"},

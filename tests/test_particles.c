@@ -47,6 +47,7 @@ static lava_lamp test_lamp(void)
     lava_lamp lamp;
     memset(&lamp, 0, sizeof lamp);
     lamp.struct_size = sizeof lamp;
+    lamp.room_temperature = LAVA_KIT_ROOM_REFERENCE;
     lamp.bottle.height = 28.0;
     lamp.bottle.degree = 2;
     lamp.bottle.coeff[0] = 4.5;
@@ -785,10 +786,10 @@ static double neutral_temperature(void)
     return LAVA_KIT_MELT_T - LAVA_KIT_MELT_RANGE + 0.5 * (lo + hi) * 2.0 * LAVA_KIT_MELT_RANGE;
 }
 
-/* All of a lamp's wax as one free blob, mid-glass in a wide straight glass, at the neutral
-   temperature with the bulb and the cooling off (still liquid: nothing moves it but its own
-   shape): the particles on their relaxed fcc lattice inside a spheroid `aspect` times as tall
-   as wide. */
+/* A free blob mid-glass in a wide straight glass, at the neutral temperature, with the bulb
+   and the cooling off (still liquid: nothing moves it but its own shape), over a cold pool
+   that holds four fifths of the lamp's wax: the blob's particles on their relaxed fcc lattice
+   inside a spheroid `aspect` times as tall as wide. The blob is dense index 0. */
 static lava_sim *lone_blob(double aspect, double tension)
 {
     /* The default lamp's spacing: 1500 particles in about 155 cm^3. */
@@ -798,23 +799,36 @@ static lava_sim *lone_blob(double aspect, double tension)
     float *site = malloc(3 * MAX * sizeof *site);
     assert_non_null(site);
     double cube = cbrt(4.0) * h, radius = cbrt(volume * 3.0 / (4.0 * M_PI * aspect));
-    int span = (int)(radius * aspect / cube) + 2;
-    uint32_t n = 0;
-    for (int i = -span; i <= span; i++)
-        for (int j = -span; j <= span; j++)
-            for (int k = -span; k <= span; k++)
-                for (int b = 0; b < 4 && n < MAX; b++) {
-                    double p[3] = {(i + basis[b][0] + 0.13) * cube,
-                                   (j + basis[b][1] + 0.07) * cube,
-                                   (k + basis[b][2] + 0.11) * cube};
-                    if ((p[0] * p[0] + p[2] * p[2]) / (radius * radius) +
-                            p[1] * p[1] / (radius * radius * aspect * aspect) > 1.0)
-                        continue;
-                    site[3 * n] = (float)p[0];
-                    site[3 * n + 1] = (float)(14.0 + p[1]);
-                    site[3 * n + 2] = (float)p[2];
-                    n++;
-                }
+    uint32_t in_blob = 0, n = 0;
+    /* Pass 0 the blob, pass 1 the pool: a slab 4.4 cm in radius from the bottom, as many
+       layers as hold four times the blob's particles. */
+    for (int pass = 0; pass < 2; pass++) {
+        int span = pass ? (int)(4.4 / cube) + 2 : (int)(radius * aspect / cube) + 2;
+        for (int j = pass ? 0 : -span; j <= span; j++)
+            for (int i = -span; i <= span; i++)
+                for (int k = -span; k <= span; k++)
+                    for (int b = 0; b < 4 && n < MAX; b++) {
+                        if (pass && n >= 5 * in_blob)
+                            break;
+                        double p[3] = {(i + basis[b][0] + 0.13) * cube,
+                                       (j + basis[b][1] + 0.07) * cube,
+                                       (k + basis[b][2] + 0.11) * cube};
+                        int inside = pass ? p[0] * p[0] + p[2] * p[2] < 4.4 * 4.4
+                                          : (p[0] * p[0] + p[2] * p[2]) / (radius * radius) +
+                                                    p[1] * p[1] /
+                                                        (radius * radius * aspect * aspect) <=
+                                                1.0;
+                        if (!inside)
+                            continue;
+                        site[3 * n] = (float)p[0];
+                        site[3 * n + 1] = (float)(pass ? 0.3 + p[1] : 14.0 + p[1]);
+                        site[3 * n + 2] = (float)p[2];
+                        n++;
+                    }
+        if (!pass)
+            in_blob = n;
+    }
+    assert_int_equal(n, 5 * in_blob);
     setup u = defaults();
     memset(&u.lamp.bottle, 0, sizeof u.lamp.bottle);
     u.lamp.bottle.height = 28.0;
@@ -832,12 +846,13 @@ static lava_sim *lone_blob(double aspect, double tension)
         s->y[i] = site[3 * i + 1];
         s->z[i] = site[3 * i + 2];
         s->vx[i] = s->vy[i] = s->vz[i] = 0.0f;
-        s->t[i] = t;
-        s->blob[i] = 0;
+        s->t[i] = i < in_blob ? t : 0.0f;
+        s->blob[i] = i < in_blob ? 0 : 1;
     }
     free(site);
-    s->blob_count = 1;
+    s->blob_count = 2;
     s->blob_grounded[0] = 0;
+    s->blob_grounded[1] = 1;
     s->nbr_valid = 0;
     return s;
 }
@@ -848,7 +863,12 @@ static double surface_from_sphere(lava_sim *s)
 {
     lava_frame f;
     frame_of(s, LAVA_WANT_SURFACE, &f);
-    assert_int_equal(f.group_count, 1);
+    assert_int_equal(f.group_count, 2);
+    /* The free blob: the group whose balls lie higher. */
+    const lava_metaball_group *blob = &f.groups[0];
+    if (f.groups[1].ball_count && f.groups[0].ball_count &&
+        f.groups[1].balls[0].y > f.groups[0].balls[0].y)
+        blob = &f.groups[1];
     lava_surface_options o = lava_surface_options_default();
     o.cell_size = 0.25;
     o.support_scale = LAVA_SESSION_WAX_SUPPORT;
@@ -857,7 +877,7 @@ static double surface_from_sphere(lava_sim *s)
     lava_geometry g;
     memset(&g, 0, sizeof g);
     lava_surface_report rep;
-    assert_int_equal(lava_surface_build(surf, f.groups, f.group_count, &o, &g, &rep), 0);
+    assert_int_equal(lava_surface_build(surf, blob, 1, &o, &g, &rep), 0);
     lava_shape sh;
     assert_int_equal(lava_shape_measure(g.vertices, g.indices, g.index_count, NULL, 0, &sh), 0);
     double sum = 0.0, sum2 = 0.0;
@@ -877,8 +897,8 @@ static double surface_from_sphere(lava_sim *s)
     return rms / mean;
 }
 
-/* A drop pulled out 1.6 times as tall as wide, left in still liquid, is a sphere within 10
-   simulated seconds: its surface under 2% of its radius from one. With no surface tension the
+/* A drop pulled out 1.6 times as tall as wide, left in still liquid over the pool, is a sphere
+   within 10 simulated seconds: its surface under 2% of its radius from one. With no surface tension the
    bonds hold it as it was. */
 static void test_free_blob_relaxes_to_a_sphere(void **state)
 {
@@ -894,7 +914,7 @@ static void test_free_blob_relaxes_to_a_sphere(void **state)
     print_message("a blob 1.6 times as tall as wide: %.2f%% of its radius from a sphere; 10 s "
                   "later %.2f%% (with no surface tension %.2f%%)\n", 100.0 * start,
                   100.0 * round, 100.0 * kept);
-    assert_int_equal(stats_of(drop).blob_count, 1);
+    assert_int_equal(stats_of(drop).blob_count, 2);
     assert_true(start > 0.08);
     assert_true(kept > 0.6 * start);
     assert_true(round < 0.02);

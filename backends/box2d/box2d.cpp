@@ -254,8 +254,7 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
     lava_sim *s = nullptr;
     try {
         s = new lava_sim();
-        std::memcpy(&s->lamp, info->lamp, sizeof s->lamp);
-        s->lamp.struct_size = sizeof s->lamp;
+        lava_kit_copy_lamp(&s->lamp, info->lamp);
         std::memcpy(s->param, info->params, sizeof s->param);
         s->n = (uint32_t)s->param[LAVA_B2P_BODIES];
         s->seed = info->seed;

@@ -277,6 +277,7 @@ void lava_b2_stage_heat(lava_sim *s)
     const double qmax = warm * LAVA_B2_BULB_RATE * s->param[LAVA_B2P_HEAT] *
                         s->lamp.bulb_power / LAVA_KIT_BULB_POWER;
     const double cool = s->param[LAVA_B2P_COOLING];
+    const double room = lava_kit_room_shift(&s->lamp); // a warmer room, a warmer liquid
     const double inv_s2 = 1.0 / (s->bulb_sigma * s->bulb_sigma);
     const double inv_d2 = 1.0 / (s->bulb_depth * s->bulb_depth);
     for (uint32_t i = 0; i < s->n; i++) {
@@ -285,8 +286,8 @@ void lava_b2_stage_heat(lava_sim *s)
         double d2 = (double)p.x * p.x * inv_s2 + (double)p.y * p.y * inv_d2;
         double q = d2 < 16.0 ? qmax * std::exp(-d2) : 0.0;
         double ty = std::min(std::max(p.y / s->height, 0.0), 1.0);
-        double tl = warm * (LAVA_B2_LIQUID_T_BOTTOM +
-                            (LAVA_B2_LIQUID_T_TOP - LAVA_B2_LIQUID_T_BOTTOM) * ty);
+        double tl = room + warm * (LAVA_B2_LIQUID_T_BOTTOM +
+                                   (LAVA_B2_LIQUID_T_TOP - LAVA_B2_LIQUID_T_BOTTOM) * ty);
         double expo = 1.0 - (double)s->bonds_of[i] / LAVA_B2_MAX_BONDS;
         double c = cool * (LAVA_B2_COOL_INTERIOR +
                            (1.0 - LAVA_B2_COOL_INTERIOR) * expo * s->surface);

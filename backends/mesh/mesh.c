@@ -101,8 +101,7 @@ static lava_sim *mm_create(const lava_create_info *info, char *err, size_t err_s
         lava_fail(err, err_size, "mesh: out of memory");
         return NULL;
     }
-    memcpy(&s->lamp, info->lamp, sizeof s->lamp);
-    s->lamp.struct_size = sizeof s->lamp;
+    lava_kit_copy_lamp(&s->lamp, info->lamp);
     memcpy(s->param, info->params, sizeof s->param);
     /* The narrowest glass, sampled here too: the host's figure is trusted only if smaller. */
     lava_bottle *bot = &s->lamp.bottle;

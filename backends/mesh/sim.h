@@ -372,12 +372,13 @@ static inline double lava_mh_inner_radius(const lava_sim *s, double y)
     return r > 0.0 ? r : 0.0;
 }
 
-/* Liquid temperature at height y: warmer low than high. */
+/* Liquid temperature at height y: warmer low than high, and warmer in a warmer room. */
 static inline double lava_mh_liquid_t(const lava_sim *s, double y)
 {
     double f = y / s->lamp.bottle.height;
     f = f < 0.0 ? 0.0 : f > 1.0 ? 1.0 : f;
-    return LAVA_MH_LIQUID_T_BOTTOM + (LAVA_MH_LIQUID_T_TOP - LAVA_MH_LIQUID_T_BOTTOM) * f;
+    return LAVA_MH_LIQUID_T_BOTTOM + (LAVA_MH_LIQUID_T_TOP - LAVA_MH_LIQUID_T_BOTTOM) * f +
+           lava_kit_room_shift(&s->lamp);
 }
 
 #endif

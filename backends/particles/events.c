@@ -200,6 +200,20 @@ int lava_pt_blob_pass(lava_sim *s, int count_events)
         s->merges += merges;
     }
 
+    /* How long each blob has been free: a blob that keeps its id and was free goes on
+       counting; one just split off or merged starts at 0 (tension.c eases its pull in). */
+    float *age = s->blob_age_spare;
+    for (uint32_t c = 0; c < count; c++) {
+        uint32_t b = dom[c];
+        int kept = old_count && best[b] == c && b < old_count;
+        age[c] = kept && !s->blob_grounded[b] && s->blob_size[b] == dom_count[c] &&
+                         start[c + 1] - start[c] == dom_count[c]
+                     ? s->blob_age[b] + (float)LAVA_PT_BLOB_INTERVAL
+                     : 0.0f;
+    }
+    s->blob_age_spare = s->blob_age;
+    s->blob_age = age;
+
     /* Relabel. */
     s->blob_count = count;
     for (uint32_t c = 0; c < count; c++) {
@@ -213,5 +227,8 @@ int lava_pt_blob_pass(lava_sim *s, int count_events)
         if (s->y[i] < ground)
             s->blob_grounded[comp[i]] = 1;
     }
+    for (uint32_t c = 0; c < count; c++)
+        if (s->blob_grounded[c])
+            s->blob_age[c] = 0.0f;
     return 0;
 }

@@ -45,7 +45,7 @@ static void destroy(lava_sim *s)
     if (!s)
         return;
     float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->t, &s->spare_f,
-                   &s->x0, &s->y0, &s->z0, &s->blob_vy};
+                   &s->x0, &s->y0, &s->z0, &s->blob_vy, &s->blob_age, &s->blob_age_spare};
     for (size_t k = 0; k < sizeof f / sizeof f[0]; k++)
         free(*f[k]);
     uint32_t **u[] = {&s->blob, &s->blob_id, &s->blob_size, &s->comp, &s->tmp_a, &s->tmp_b,
@@ -76,7 +76,7 @@ static int alloc_all(lava_sim *s)
 {
     size_t n = s->n;
     float **f[] = {&s->x, &s->y, &s->z, &s->vx, &s->vy, &s->vz, &s->t, &s->spare_f,
-                   &s->x0, &s->y0, &s->z0, &s->blob_vy};
+                   &s->x0, &s->y0, &s->z0, &s->blob_vy, &s->blob_age, &s->blob_age_spare};
     for (size_t k = 0; k < sizeof f / sizeof f[0]; k++)
         if (!(*f[k] = calloc(n, sizeof(float))))
             return -1;
@@ -199,8 +199,7 @@ static lava_sim *create(const lava_create_info *info, char *err, size_t err_size
         lava_fail(err, err_size, "particles: out of memory");
         return NULL;
     }
-    memcpy(&s->lamp, info->lamp, sizeof s->lamp);
-    s->lamp.struct_size = sizeof s->lamp;
+    lava_kit_copy_lamp(&s->lamp, info->lamp);
     memcpy(s->param, info->params, sizeof s->param);
     s->n = (uint32_t)s->param[LAVA_PTP_PARTICLES];
     s->seed = info->seed;

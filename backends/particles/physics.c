@@ -356,6 +356,7 @@ void lava_pt_stage_heat(lava_sim *s, double h)
     const float inv_d2 = (float)(1.0 / (s->bulb_depth * s->bulb_depth));
     const float inv_h = (float)(b->height > 0.0 ? 1.0 / b->height : 0.0);
     const float hf = (float)h, skin = (float)s->surface_scale;
+    const float room = (float)lava_kit_room_shift(&s->lamp); /* a warmer room, a warmer liquid */
     for (uint32_t i = 0; i < s->n; i++) {
         float T = s->t[i] + s->acc[i].heat * hf;
         float x = s->x[i], y = s->y[i], z = s->z[i];
@@ -363,7 +364,7 @@ void lava_pt_stage_heat(lava_sim *s, double h)
         float q = d2 < 16.0f ? (float)qmax * expf(-d2) : 0.0f;
         float ty = s->y[i] * inv_h;
         ty = ty < 0.0f ? 0.0f : ty > 1.0f ? 1.0f : ty;
-        float tl = (float)LAVA_PT_LIQUID_T_BOTTOM +
+        float tl = room + (float)LAVA_PT_LIQUID_T_BOTTOM +
                    (float)(LAVA_PT_LIQUID_T_TOP - LAVA_PT_LIQUID_T_BOTTOM) * ty;
         float c = (float)cool * ((float)LAVA_PT_COOL_INTERIOR +
                                  (float)(1.0 - LAVA_PT_COOL_INTERIOR) *

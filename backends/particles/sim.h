@@ -96,7 +96,15 @@ extern const lava_param_desc lava_pt_params[LAVA_PTP_COUNT];
                                           (the SIMD block), padded with the sentinel n */
 #define LAVA_PT_CONTACT_SET 2048       /* blob pairs remembered per pass (power of two) */
 #define LAVA_PT_TENSION_MIN_PARTICLES 32 /* smaller blobs are left to their bonds (an affine
-                                           fit of a few is most of their cohesion) */
+                                           fit of a few is most of their cohesion) ... */
+#define LAVA_PT_TENSION_MIN_VOLUME 3.0   /* ... and so are drops under this many cm^3, at any
+                                           count (the wide support draws them round) ... */
+#define LAVA_PT_TENSION_EASE 3.0       /* s: a blob's pull grows from 0 over its first
+                                           seconds free, so nothing snaps at a split */
+#ifndef LAVA_PT_TENSION_MAX_SHARE
+#define LAVA_PT_TENSION_MAX_SHARE 0.2    /* ... and masses of more than this share of the wax:
+                                           a drop is drawn round, a lifted pool is not */
+#endif
 #define LAVA_PT_TENSION_DAMPING 0.5    /* the shape's damping, as a fraction of critical */
 #define LAVA_PT_WALL_BANDS 64          /* height bands of the glass's inner radius bound */
 
@@ -145,6 +153,8 @@ struct lava_sim {
     uint32_t *blob_size;
     uint8_t *blob_grounded;
     float *blob_vy;        /* mean vertical velocity (scratch of the blob pass) */
+    float *blob_age;       /* seconds since it was last split, merged or on the bottom */
+    float *blob_age_spare; /* the blob pass writes the new ages here, then swaps */
     uint32_t next_blob_id;
 
     /* Work buffers. */

@@ -53,11 +53,15 @@ double lava_pt_drop_aspect(double vy)
    drop's (same determinant, upright, aspect from the mean vertical speed). Under velocities
    G (x - c) the covariance moves as dC/dt = -2k (C - D): straight towards the drop. Returns
    0 and leaves *p zero where the blob is too small or flat to have a covariance. */
-static void pull_of(const lava_pt_moments *m, double k, double damping, lava_pt_pull *p)
+static void pull_of(const lava_pt_moments *m, double k, double damping, double particle_volume,
+                    double most, double ease, lava_pt_pull *p)
 {
     memset(p, 0, sizeof *p);
-    if (m->n < LAVA_PT_TENSION_MIN_PARTICLES)
+    if (m->n < LAVA_PT_TENSION_MIN_PARTICLES || m->n * particle_volume < LAVA_PT_TENSION_MIN_VOLUME ||
+        m->n > most || !(ease > 0.0))
         return;
+    k *= ease;
+    damping *= ease;
     double inv = 1.0 / m->n, c[3] = {m->x * inv, m->y * inv, m->z * inv};
     double C[3][3];
     C[0][0] = m->xx * inv - c[0] * c[0];
@@ -126,7 +130,7 @@ static void pull_of(const lava_pt_moments *m, double k, double damping, lava_pt_
         for (int j = 0; j < 3; j++)
             p->g[i][j] = (float)(-0.5 * k * scale * (M[i][j] + M[j][i]) -
                                  0.5 * damping * (L[i][j] + L[j][i]) -
-                                 (0.5 * (A[i][j] + A[j][i]) - (i == j ? trace_a : 0.0)));
+                                 ease * (0.5 * (A[i][j] + A[j][i]) - (i == j ? trace_a : 0.0)));
         p->c[i] = (float)c[i];
     }
 }
@@ -135,6 +139,8 @@ void lava_pt_stage_tension(lava_sim *s)
 {
     double k = s->param[LAVA_PTP_SURFACE_TENSION];
     double damping = LAVA_PT_TENSION_DAMPING * 2.0 * sqrt(k > 0.0 ? k : 0.0);
+    double volume = s->spacing * s->spacing * s->spacing; /* wax per particle */
+    double most = LAVA_PT_TENSION_MAX_SHARE * s->n;
     uint32_t blobs = s->blob_count;
     if (!(k > 0.0) || blobs == 0 || lava_pt_tension_reserve(s, blobs) != 0)
         return;
@@ -172,7 +178,8 @@ void lava_pt_stage_tension(lava_sim *s)
         m->yz += y * z;
     }
     for (uint32_t b = 0; b < blobs; b++)
-        pull_of(&sum[b], k, damping, &pull[b]);
+        pull_of(&sum[b], k, damping, volume, most,
+                fmin(1.0, s->blob_age[b] / LAVA_PT_TENSION_EASE), &pull[b]);
     for (uint32_t i = 0; i < s->n; i++) {
         uint32_t b = s->blob[i];
         if (b >= blobs || s->blob_grounded[b])

@@ -13,7 +13,7 @@ extern "C" {
 /* ABI law: a new major breaks every plugin; a new minor only appends fields at the end of a
    struct (the host reads a field only when the plugin's struct_size covers it). */
 #define LAVA_ABI_MAJOR 1
-#define LAVA_ABI_MINOR 4
+#define LAVA_ABI_MINOR 5
 
 /* The one symbol a backend exports: `const lava_backend lava_backend_entry = {...};` */
 #define LAVA_BACKEND_SYMBOL "lava_backend_entry"
@@ -91,6 +91,10 @@ typedef struct lava_lamp {
     double wax_fraction;      /* wax volume / bottle volume, (0, 0.5] */
     double wax_volume;        /* cm^3, derived by the host from the above */
     double bulb_power;        /* W */
+    /* ABI 1.5: the room's temperature, C (a host that is older sizes the struct without it:
+       read it through lava_kit_room_shift, which takes such a lamp for a room at
+       LAVA_KIT_ROOM_REFERENCE). */
+    double room_temperature;
 } lava_lamp;
 
 /* ---- What the host asks for each frame ---------------------------------------------------- */

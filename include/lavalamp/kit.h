@@ -47,6 +47,11 @@
 #define LAVA_KIT_SHAPE_RISE 0.04
 #define LAVA_KIT_SHAPE_FALL 0.08
 #define LAVA_KIT_SHAPE_MIN 0.6
+/* The room: the liquid's temperatures a backend models are for a room at REFERENCE C; a room
+   SPAN C warmer raises them by one unit of wax temperature (0 cold wax, 1 full heat, melting
+   at 0.4), and a colder one lowers them. */
+#define LAVA_KIT_ROOM_REFERENCE 21.0
+#define LAVA_KIT_ROOM_SPAN 40.0
 #define LAVA_KIT_RECONTACT 0.5     /* s apart before the same two blobs collide anew */
 
 /* ---- Create-time checks -------------------------------------------------------------------- */
@@ -93,7 +98,30 @@ static inline int lava_kit_check_lamp(const lava_lamp *lamp, const char *name, u
     if (!(lamp->bulb_power >= 0.0) || !LAVA_KIT_ISFINITE(lamp->bulb_power))
         return lava_fail(err, n, "%s: bulb_power must be >= 0 W, got %g", name,
                          lamp->bulb_power);
+    if (LAVA_KIT_COVERS(lamp, lava_lamp, room_temperature) &&
+        (!(lamp->room_temperature >= -50.0 && lamp->room_temperature <= 80.0)))
+        return lava_fail(err, n, "%s: room_temperature must be in [-50, 80] C, got %g", name,
+                         lamp->room_temperature);
     return 0;
+}
+
+/* The backend's own copy of the host's lamp: what the host's struct covers, and a room at
+   the reference temperature where it is older than ABI 1.5. */
+static inline void lava_kit_copy_lamp(lava_lamp *dst, const lava_lamp *src)
+{
+    size_t size = src->struct_size < sizeof *dst ? src->struct_size : sizeof *dst;
+    memset(dst, 0, sizeof *dst);
+    memcpy(dst, src, size);
+    if (!LAVA_KIT_COVERS(src, lava_lamp, room_temperature))
+        dst->room_temperature = LAVA_KIT_ROOM_REFERENCE;
+    dst->struct_size = sizeof *dst;
+}
+
+/* How much warmer (in units of wax temperature) the room makes the liquid than the one the
+   backend's liquid temperatures are given for. */
+static inline double lava_kit_room_shift(const lava_lamp *lamp)
+{
+    return (lamp->room_temperature - LAVA_KIT_ROOM_REFERENCE) / LAVA_KIT_ROOM_SPAN;
 }
 
 /* Is v a value parameter d accepts (finite, in range, whole unless a float)? */

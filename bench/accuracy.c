@@ -58,6 +58,8 @@ typedef struct longrun_job {
     double volume_worst, volume_blob_samples;
     double smooth_sum, smooth_weight, aspect_sum[2], aspect_weight[2];
     double pool_over_half;     /* samples whose pool holds over half the wax */
+    double pool_lifted;        /* samples with most of the wax in one blob off the bottom */
+    double bulb_bare;          /* samples with no wax over the bulb */
     uint32_t contacts;
     float contact[CONTACT_MAX_SAMPLES];
     uint64_t outside, non_finite;
@@ -92,9 +94,20 @@ static int by_id(const void *a, const void *b)
 }
 
 /* The frame's blobs (centroid height and share of the wax) and its wax heights. */
-static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max, bench_hist *height)
+/* The bulb's patch of the bottom: within this share of the glass's bottom radius of the axis,
+   and POOL_REACH of the bottom. Wax there covers the bulb. */
+#define BULB_PATCH 0.3
+/* A blob holding this share of the wax clear of the bottom, over a bare bulb, is the pool
+   lifted whole. */
+#define LIFTED_SHARE 0.7
+
+/* The frame's blobs into out (the metaball groups', then the meshes'), and into *covered
+   whether any wax lies over the bulb's patch (patch2: its radius squared). */
+static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max, bench_hist *height,
+                            double patch2, int *covered)
 {
     uint32_t n = 0;
+    *covered = 0;
     double balls = 0;
     for (uint32_t g = 0; g < f->group_count; g++)
         balls += f->groups[g].ball_count;
@@ -105,6 +118,8 @@ static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max,
         double sx = 0, sy = 0, sz = 0, low = INFINITY;
         for (uint32_t i = 0; i < gr->ball_count; i++) {
             low = fmin(low, gr->balls[i].y);
+            const lava_ball *ba = &gr->balls[i];
+            *covered |= ba->y < POOL_REACH && ba->x * ba->x + ba->z * ba->z < patch2;
             sx += gr->balls[i].x;
             sy += gr->balls[i].y;
             sz += gr->balls[i].z;
@@ -126,7 +141,9 @@ static uint32_t frame_blobs(const lava_frame *f, blob_sample *out, uint32_t max,
         /* Each vertex stands for an equal share of its blob's volume. */
         double low = INFINITY;
         for (uint32_t i = 0; i < me->vertex_count; i++) {
-            low = fmin(low, me->vertices[i].position[1]);
+            const float *p = me->vertices[i].position;
+            low = fmin(low, p[1]);
+            *covered |= p[1] < POOL_REACH && p[0] * p[0] + p[2] * p[2] < patch2;
             bench_hist_add(height, me->vertices[i].position[1], v / total / me->vertex_count);
         }
         out[n++] = (blob_sample){me->blob_id, c[1], v / total, c[0], c[2], low, NAN};
@@ -303,7 +320,9 @@ static uint32_t longrun_speeds(const bench_config *c, longrun_state *r, const la
 {
     longrun_job *j = r->j;
     blob_sample *cur = r->cur;
-    uint32_t n = frame_blobs(f, cur, LONGRUN_MAX_BLOBS, &j->height);
+    double patch = BULB_PATCH * lava_bottle_radius(&r->s.theme.bottle, 0.0);
+    int covered;
+    uint32_t n = frame_blobs(f, cur, LONGRUN_MAX_BLOBS, &j->height, patch * patch, &covered);
     /* The pool (the largest blob) is not a rising or falling blob. */
     uint32_t pool = 0;
     for (uint32_t i = 1; i < n; i++)
@@ -313,6 +332,12 @@ static uint32_t longrun_speeds(const bench_config *c, longrun_state *r, const la
        (lumps side by side on the bottom are blobs of their own, and none holds half). */
     if (n && cur[pool].low < POOL_REACH && cur[pool].mass > 0.5)
         j->pool_over_half++;
+    /* The pool lifted whole: most of the wax one blob off the bottom, the bulb bare (a tall
+       column rooted in the pool reaches the bottom, and is not counted). */
+    if (!covered)
+        j->bulb_bare++;
+    if (n && !covered && cur[pool].low >= POOL_REACH && cur[pool].mass > LIFTED_SHARE)
+        j->pool_lifted++;
     if (n)
         cur[pool].id = UINT32_MAX;
     qsort(cur, n, sizeof *cur, by_id);
@@ -797,6 +822,8 @@ static void merge_runs(longrun_job *into, const longrun_job *const *runs, int co
         into->volume_blob_samples += r->volume_blob_samples;
         into->smooth_sum += r->smooth_sum;
         into->pool_over_half += r->pool_over_half;
+        into->pool_lifted += r->pool_lifted;
+        into->bulb_bare += r->bulb_bare;
         into->smooth_weight += r->smooth_weight;
         for (int k = 0; k < 2; k++) {
             into->aspect_sum[k] += r->aspect_sum[k];
@@ -826,6 +853,8 @@ static void fill_looks(bench_accuracy *a, const longrun_job *j)
     a->aspect_rise = j->aspect_weight[0] > 0 ? j->aspect_sum[0] / j->aspect_weight[0] : NAN;
     a->aspect_fall = j->aspect_weight[1] > 0 ? j->aspect_sum[1] / j->aspect_weight[1] : NAN;
     a->pool_cover = j->samples > 0 ? j->pool_over_half / j->samples : NAN;
+    a->pool_lifted = j->samples > 0 ? j->pool_lifted / j->samples : NAN;
+    a->bulb_bare = j->samples > 0 ? j->bulb_bare / j->samples : NAN;
     a->contact_max = a->contact_median = NAN;
     if (!j->contacts)
         return;

@@ -134,6 +134,9 @@ typedef struct bench_accuracy {
     double aspect_rise, aspect_fall;      /* free blobs' height / width, volume-weighted */
     double pool_cover;        /* share of the samples whose pool (the largest blob, on the
                                  bottom) holds over half the wax */
+    double pool_lifted;       /* share of the samples with over 0.7 of the wax in one blob
+                                 off the bottom and the bulb bare */
+    double bulb_bare;         /* share of the samples with no wax over the bulb */
     double contact_max, contact_median;   /* each sample's deepest interpenetration of two
                                              blobs, over the samples, cm */
     uint64_t outside_glass, non_finite;

@@ -124,6 +124,7 @@ static const quality_column accuracy_columns[] = {
     ACCURACY_COLUMN("pool_cover", pool_cover),
     ACCURACY_COLUMN("err_lo", err_lo),              ACCURACY_COLUMN("err_hi", err_hi),
     ACCURACY_COLUMN("runs", runs),
+    ACCURACY_COLUMN("pool_lifted", pool_lifted),    ACCURACY_COLUMN("bulb_bare", bulb_bare),
 };
 #undef ACCURACY_COLUMN
 

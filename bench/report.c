@@ -126,7 +126,7 @@ static const char *interval(char *buf, size_t size, const bench_accuracy *a)
    in %, the aspects rising and falling, the contact's max and median in cm. */
 typedef struct looks_text {
     char volume[16], smooth[16], rise[16], fall[16], contact_max[16], contact_median[16];
-    char pool[16];
+    char pool[16], lifted[16], bare[16];
 } looks_text;
 
 static void looks(const bench_accuracy *a, looks_text *t)
@@ -138,6 +138,8 @@ static void looks(const bench_accuracy *a, looks_text *t)
     figure(t->contact_max, sizeof t->contact_max, "%.2f", a->contact_max, 1);
     figure(t->contact_median, sizeof t->contact_median, "%.2f", a->contact_median, 1);
     figure(t->pool, sizeof t->pool, "%.0f%%", a->pool_cover, 100);
+    figure(t->lifted, sizeof t->lifted, "%.1f%%", a->pool_lifted, 100);
+    figure(t->bare, sizeof t->bare, "%.1f%%", a->bulb_bare, 100);
 }
 
 /* The knob series: what each resolution knob buys at the default level. */
@@ -196,9 +198,9 @@ static void write_markdown(FILE *md, const char names[][64], int n,
                 "x ultra | frame CPU ms | peak MB | height W1 | blobs | rise W1 | fall W1 | "
                 "long-run error | 90%% interval | runs | wax volume | outside, non-finite | "
                 "worst blob volume | smoothness | aspect rising, falling | contact max, median cm "
-                "| pool over half |\n");
+                "| pool over half | pool lifted whole, bulb bare |\n");
     fprintf(md, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
-                "---:|---:|---:|---:|---:|---:|\n");
+                "---:|---:|---:|---:|---:|---:|---:|\n");
     for (int b = 0; b < n; b++)
         for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
             const bench_level_cost *r = &cost[b][q];
@@ -211,7 +213,7 @@ static void write_markdown(FILE *md, const char names[][64], int n,
             char iv[48];
             fprintf(md, "| %s | %s%s | %.1f | %.2f | %.1f | 1/%.1f | %.1f | %.0f | %.1f%% | "
                         "%.1f (%.1f%%) | %.1f%% | %.1f%% | **%.1f%%** | %s | %.0f | %s | %llu, "
-                        "%llu | %s | %s | %s, %s | %s, %s | %s |\n",
+                        "%llu | %s | %s | %s, %s | %s, %s | %s | %s, %s |\n",
                     names[b], lava_cli_quality_name((lava_quality)q),
                     q == (int)bench_default_level(names[b]) ? " (default)" : "",
                     r->physics_ms_per_sim_s,
@@ -220,7 +222,8 @@ static void write_markdown(FILE *md, const char names[][64], int n,
                     100 * a->err_blobs, 100 * a->err_rise, 100 * a->err_fall,
                     100 * a->err_longrun, interval(iv, sizeof iv, a), a->runs, volume,
                     (unsigned long long)a->outside_glass, (unsigned long long)a->non_finite,
-                    t.volume, t.smooth, t.rise, t.fall, t.contact_max, t.contact_median, t.pool);
+                    t.volume, t.smooth, t.rise, t.fall, t.contact_max, t.contact_median, t.pool,
+                    t.lifted, t.bare);
         }
     fprintf(md, "\n*runs*: the seeds pooled (%d upwards): every level below ultra at %d seeds, "
                 "ultra at %d. The *90%% interval* is a block bootstrap of the level's runs and "
@@ -334,11 +337,12 @@ static void write_quality_row(FILE *f, const char *backend, const char *level,
                         (double)a->outside_glass, (double)a->non_finite, a->cpu_s,
                         a->long_run, a->samples, a->volume_worst, a->smoothness,
                         a->aspect_rise, a->aspect_fall, a->contact_max, a->contact_median,
-                        a->pool_cover, a->err_lo, a->err_hi, a->runs};
+                        a->pool_cover, a->err_lo, a->err_hi, a->runs, a->pool_lifted,
+                        a->bulb_bare};
     const char *fmt[] = {"%.4f", "%.4f", "%.5f", "%.3f", "%.5f", "%.4f", "%.4f", "%.5f",
                          "%.4f", "%.4f", "%.5f", "%.5f", "%.4f", "%.0f", "%.0f", "%.1f",
                          "%.0f", "%.0f", "%.5f", "%.5f", "%.4f", "%.4f", "%.4f", "%.4f",
-                         "%.4f", "%.5f", "%.5f", "%.0f"};
+                         "%.4f", "%.5f", "%.5f", "%.0f", "%.4f", "%.4f"};
     _Static_assert(sizeof v / sizeof v[0] == sizeof fmt / sizeof fmt[0], "a format per column");
     for (size_t i = 0; i < sizeof v / sizeof v[0]; i++)
         num(f, l, fmt[i], v[i]);
@@ -403,7 +407,7 @@ static void print_quality(const bench_config *c, const char names[][64], int n,
                    "w1_rise_cm_s,err_rise,mean_fall_cm_s,w1_fall_cm_s,err_fall,err_longrun,"
                    "volume_ratio,outside_glass,non_finite,long_cpu_s,long_run_s,samples,"
                    "volume_worst,smoothness,aspect_rise,aspect_fall,contact_max_cm,"
-                   "contact_median_cm,pool_cover,err_lo,err_hi,runs\n");
+                   "contact_median_cm,pool_cover,err_lo,err_hi,runs,pool_lifted,bulb_bare\n");
     printf("\nquality levels: cost, and long-run statistics against ultra over %.0f simulated "
            "s\n  %-10s %-7s %12s %10s %9s %8s %8s %8s %8s %9s %16s %4s %8s %s\n", c->long_run,
            "backend", "level", "cost ms/s", "x ultra", "frame ms", "height", "blobs", "rise",
@@ -436,20 +440,22 @@ static void print_quality(const bench_config *c, const char names[][64], int n,
            "the mean count;\n   long-run: the largest of the four; volume: enclosed surface "
            "/ wax volume; invariants: outside glass, non-finite)\n");
     printf("\nhow the wax looks, drawn at the volume samples\n  %-10s %-7s %12s %10s %13s "
-           "%13s %12s %15s %10s\n", "backend", "level", "worst blob", "smooth", "aspect rising",
-           "aspect falling", "contact max", "contact median", "pool");
+           "%13s %12s %15s %10s %8s %8s\n", "backend", "level", "worst blob", "smooth", "aspect rising",
+           "aspect falling", "contact max", "contact median", "pool", "lifted", "bare");
     for (int b = 0; b < n; b++)
         for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
             looks_text t;
             looks(&acc[b][q], &t);
-            printf("  %-10s %-7s %12s %10s %13s %13s %9s cm %12s cm %10s\n", names[b],
+            printf("  %-10s %-7s %12s %10s %13s %13s %9s cm %12s cm %10s %8s %8s\n", names[b],
                    lava_cli_quality_name((lava_quality)q), t.volume, t.smooth, t.rise, t.fall,
-                   t.contact_max, t.contact_median, t.pool);
+                   t.contact_max, t.contact_median, t.pool, t.lifted, t.bare);
         }
     printf("  (worst blob: largest |enclosed / wax - 1| of one blob; smooth: RMS from the "
            "moment ellipsoid over the mean radius;\n   aspect: height / width; free blobs "
            "only, volume-weighted; contact: each sample's deepest interpenetration;\n   pool: "
-           "share of the samples whose pool, on the bottom, holds over half the wax)\n");
+           "share of the samples whose pool, on the bottom, holds over half the wax;\n   "
+           "lifted: share with over 0.7 of the wax in one blob off the bottom, the bulb bare; "
+           "bare: share with no wax over the bulb)\n");
     printf("\neach backend's default against the goal: within %.0f%% of ultra's long-run "
            "statistics (the upper end of the 90%% interval) at no more than 1/%.0f of its "
            "cost\n", 100 * LONGRUN_GOAL, COST_GOAL);

@@ -28,8 +28,8 @@
 #define JUMP_LIMIT 2.0 /* px: the goal */
 /* Today's figures, a little above what they measure (the built pinch-off: split 9.5 px,
    merge 6.7 px; the default lamp: 21 of 89 event frames more than JUMP_LIMIT beyond the motion
-   around them, 23.6%; 12 of 67 before its free blobs had surface tension, which splits more
-   often in this first minute). A change that makes them worse fails; one that betters them
+   around them, 23.6%; 12 of 67 with surface_tension 0, whose first minute splits less
+   often). A change that makes them worse fails; one that betters them
    lowers these. */
 #define JUMP_FLOOR_PINCH 11.0     /* px */
 #define JUMP_FLOOR_SHARE 0.25     /* share of event frames over JUMP_LIMIT beyond their motion */

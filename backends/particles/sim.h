@@ -99,12 +99,10 @@ extern const lava_param_desc lava_pt_params[LAVA_PTP_COUNT];
                                            fit of a few is most of their cohesion) ... */
 #define LAVA_PT_TENSION_MIN_VOLUME 3.0   /* ... and so are drops under this many cm^3, at any
                                            count (the wide support draws them round) ... */
-#define LAVA_PT_TENSION_EASE 3.0       /* s: a blob's pull grows from 0 over its first
-                                           seconds free, so nothing snaps at a split */
-#ifndef LAVA_PT_TENSION_MAX_SHARE
 #define LAVA_PT_TENSION_MAX_SHARE 0.2    /* ... and masses of more than this share of the wax:
                                            a drop is drawn round, a lifted pool is not */
-#endif
+#define LAVA_PT_TENSION_EASE 3.0       /* s: a blob's pull grows from 0 over its first
+                                           seconds free, so nothing snaps at a split */
 #define LAVA_PT_TENSION_DAMPING 0.5    /* the shape's damping, as a fraction of critical */
 #define LAVA_PT_WALL_BANDS 64          /* height bands of the glass's inner radius bound */
 

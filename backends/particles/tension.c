@@ -1,6 +1,6 @@
 /* Particle backend: surface tension's lowest mode. Bonds between nearest neighbours make wax
    an elastic solid that keeps whatever shape a split left it in (a blob pulled out 2:1 is
-   still 2:1 a minute later), so nothing rounds a drop. Each substep every free blob is drawn
+   still 2:1 twenty simulated seconds later), so nothing rounds a drop. Each substep every free blob is drawn
    towards the drop a liquid would make of it: its moment ellipsoid (the covariance of its
    particles) relaxes towards a spheroid of the same volume, upright, as tall as the blob's
    vertical speed makes a drop (longer rising, flattened falling). The pull on each particle is
@@ -12,14 +12,16 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Per blob: the particle count, sums of position and vertical speed, and of the products of
-   position (xx, yy, zz, xy, xz, yz); then the pull's matrix and centre. */
+/* Per blob: the particle count, and sums of position, velocity, the products of position
+   (xx, yy, zz, xy, xz, yz), of velocity and position, of the bond force and of force and
+   position. */
 typedef struct lava_pt_moments {
     double n, x, y, z, vx, vy, vz, xx, yy, zz, xy, xz, yz;
     double v[3][3]; /* sums of v_i x_j */
     double f[3], fx[3][3]; /* sums of the bond force, and of F_i x_j */
 } lava_pt_moments;
 
+/* Per blob: the pull's matrix and the centre it acts about. */
 typedef struct lava_pt_pull {
     float g[3][3], c[3];
 } lava_pt_pull;
@@ -51,8 +53,9 @@ double lava_pt_drop_aspect(double vy)
 
 /* The pull for one blob's moments: G = -k sym((C - D) C^-1), with C the covariance and D the
    drop's (same determinant, upright, aspect from the mean vertical speed). Under velocities
-   G (x - c) the covariance moves as dC/dt = -2k (C - D): straight towards the drop. Returns
-   0 and leaves *p zero where the blob is too small or flat to have a covariance. */
+   G (x - c) the covariance moves as dC/dt = -2k (C - D): straight towards the drop. With
+   the shape's damping and the bonds' shear taken away (below), all scaled by `ease`. Leaves
+   *p zero for a blob the pull leaves alone (too small or too big, just freed, flat). */
 static void pull_of(const lava_pt_moments *m, double k, double damping, double particle_volume,
                     double most, double ease, lava_pt_pull *p)
 {

@@ -12,12 +12,12 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 run="$lavalamp --headless --backend particles --seed 1"
 $run --frames 90 --rate 1 --size 40x60 --stats "$tmp/stats.csv" --output "$tmp/x.png" >/dev/null
-# One time per phenomenon (seconds), from the statistics.
+# One time per phenomenon (seconds), from the statistics (a row a simulated second).
 times=$(awk -F, 'NR > 1 {
     t = $1; splits = $3; merges = $4; collisions = $5; top = $8
-    if (!t_rise && splits == 0 && top <= 7) t_dome = t        # warm pool, no column yet
-    if (!t_rise && splits == 0 && top > 10) t_rise = t        # the column is climbing
-    if (!t_split && splits > 0) t_split = t
+    if (!t_rise && top <= 7) t_dome = t                       # warm pool, no column yet
+    if (!t_rise && top > 10) t_rise = t                       # the column is climbing
+    if (t_rise && !t_split && splits > 0 && t > t_rise) t_split = t
     if (!t_collide && collisions > 0) t_collide = t
     if (t_split && !t_peak && top < prev_top) t_peak = t      # the top wax turns back down
     if (t_peak && !t_sink && merges > 0 && t > t_peak) t_sink = t

@@ -294,9 +294,6 @@ static void note_surface(lava_session *s, const lava_surface_options *so,
     s->surface_said |= report->flags;
 }
 
-/* The options of this view's frames: the level's grid_cell, or the view's cell widened by
-   surface_scale; the iso level; the visible y range; the blend at the session's time;
-   appended behind the backend's meshes. */
 double lava_session_wax_support(double ball_radius, double wax_volume)
 {
     double scale = LAVA_SESSION_WAX_SUPPORT;
@@ -305,6 +302,9 @@ double lava_session_wax_support(double ball_radius, double wax_volume)
     return fmin(scale, LAVA_SURFACE_MAX_SUPPORT_SCALE);
 }
 
+/* The options of this view's frames: the level's grid_cell, or the view's cell widened by
+   surface_scale; the iso level; the visible y range; the blend at the session's time;
+   appended behind the backend's meshes. */
 static void surface_options(const lava_session *s, const lava_demand *demand,
                             double surface_scale, lava_surface_options *so)
 {

@@ -36,7 +36,7 @@
 #define BULB_DEFAULT 40.0
 #define ROOM_MIN 0.0
 #define ROOM_MAX 40.0
-#define ROOM_DEFAULT 21.0
+#define ROOM_DEFAULT 21.0 /* C: the room the backends' liquids are given for (LAVA_KIT_ROOM_*) */
 #define GLASS_OPACITY_DEFAULT 0.15
 #define LIQUID_OPACITY_DEFAULT 0.35
 #define DEFAULT_BACKEND "particles"

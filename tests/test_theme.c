@@ -305,6 +305,9 @@ static void test_errors_in_text(void **state)
     load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [4.0]; };\n"
                "bulb = { power = -3; };\n", 3, "bulb.power must be between 5 and 200 W, got -3");
     load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [4.0]; };\n"
+               "room = { temperature = 55; };\n", 3,
+               "room.temperature must be between 0 and 40 C, got 55");
+    load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [4.0]; };\n"
                "colours = { glass_opacity = 1.5; };\n", 3,
                "colours.glass_opacity must be between 0 and 1, got 1.5");
     load_fails("name = \"x\";\nbottle = { height = 20.0; radius = [4.0]; };\n"
@@ -596,6 +599,7 @@ static void test_defaults(void **state)
     assert_near(t.glass_thickness, 0.4, 0.0);
     assert_near(t.wax_fraction, 0.12, 0.0);
     assert_near(t.bulb_power, 40.0, 0.0);
+    assert_near(t.room_temperature, 21.0, 0.0);
     assert_near(t.glass_opacity, 0.15, 0.0);
     assert_near(t.liquid_opacity, 0.35, 0.0);
     assert_near(t.liquid_index, 1.37, 0.0);
@@ -754,6 +758,7 @@ static void test_lamp(void **state)
     assert_int_equal(lamp.bottle.degree, t.bottle.degree);
     assert_near(lamp.wax_fraction, t.wax_fraction, 0.0);
     assert_near(lamp.bulb_power, t.bulb_power, 0.0);
+    assert_near(lamp.room_temperature, t.room_temperature, 0.0);
     assert_near(lamp.wax_volume, t.wax_fraction * lava_bottle_volume(&t.bottle), 1e-9);
     /* r = 5 + 4t - 10t^2 + 3.5t^3: smallest at the top (2.5), largest where
        4 - 20t + 10.5t^2 = 0. */

@@ -51,6 +51,19 @@ double lava_pt_drop_aspect(double vy)
     return fmin(fmax(a, LAVA_KIT_SHAPE_MIN), 1.0 / LAVA_KIT_SHAPE_MIN);
 }
 
+/* out = S C^-1, with C^-1 as its adjugate over its determinant. */
+static void times_inverse(const double S[3][3], const double adj[3][3], double det,
+                          double out[3][3])
+{
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double sum = 0.0;
+            for (int q = 0; q < 3; q++)
+                sum += S[i][q] * adj[q][j];
+            out[i][j] = sum / det;
+        }
+}
+
 /* The pull for one blob's moments: G = -k sym((C - D) C^-1), with C the covariance and D the
    drop's (same determinant, upright, aspect from the mean vertical speed). Under velocities
    G (x - c) the covariance moves as dC/dt = -2k (C - D): straight towards the drop. With
@@ -91,14 +104,11 @@ static void pull_of(const lava_pt_moments *m, double k, double damping, double p
     double aspect = lava_pt_drop_aspect(m->vy * inv);
     double side = cbrt(det / (aspect * aspect)); /* the drop's horizontal variance */
     double D[3] = {side, side * aspect * aspect, side};
-    double M[3][3];
+    double S[3][3], M[3][3];
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            double sum = 0.0;
-            for (int q = 0; q < 3; q++)
-                sum += (C[i][q] - (i == q ? D[i] : 0.0)) * adj[q][j];
-            M[i][j] = sum / det;
-        }
+        for (int j = 0; j < 3; j++)
+            S[i][j] = C[i][j] - (i == j ? D[i] : 0.0);
+    times_inverse(S, adj, det, M);
     /* A blob far from a drop (thin in some direction) is pulled no harder than one twice
        as long as wide, so a strong pull cannot overshoot and tear it. */
     double norm = 0.0;
@@ -110,24 +120,18 @@ static void pull_of(const lava_pt_moments *m, double k, double damping, double p
        covariance of velocity and position, damped (the wax's viscosity on its shape). */
     double mv[3] = {m->vx * inv, m->vy * inv, m->vz * inv}, L[3][3];
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            double sum = 0.0;
-            for (int q = 0; q < 3; q++)
-                sum += (m->v[i][q] * inv - mv[i] * c[q]) * adj[q][j];
-            L[i][j] = sum / det;
-        }
+        for (int j = 0; j < 3; j++)
+            S[i][j] = m->v[i][j] * inv - mv[i] * c[j];
+    times_inverse(S, adj, det, L);
     /* The bonds' affine part: the least-squares fit A (x - c) of their forces, A = P C^-1
        with P the covariance of force and position. Its symmetric, traceless part is the
        elastic memory of a shape (a liquid holds no shear at rest): taken away, so only the
        pull and the drag shape the blob, while the bonds keep its volume and its grain. */
     double mf[3] = {m->f[0] * inv, m->f[1] * inv, m->f[2] * inv}, A[3][3];
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            double sum = 0.0;
-            for (int q = 0; q < 3; q++)
-                sum += (m->fx[i][q] * inv - mf[i] * c[q]) * adj[q][j];
-            A[i][j] = sum / det;
-        }
+        for (int j = 0; j < 3; j++)
+            S[i][j] = m->fx[i][j] * inv - mf[i] * c[j];
+    times_inverse(S, adj, det, A);
     double trace_a = (A[0][0] + A[1][1] + A[2][2]) / 3.0;
     for (int i = 0; i < 3; i++) {
         for (int j = 0; j < 3; j++)

@@ -853,6 +853,8 @@ static lava_sim *lone_blob(double aspect, double tension)
     s->blob_count = 2;
     s->blob_grounded[0] = 0;
     s->blob_grounded[1] = 1;
+    s->blob_size[0] = in_blob;
+    s->blob_size[1] = n - in_blob;
     s->nbr_valid = 0;
     return s;
 }
@@ -922,6 +924,65 @@ static void test_free_blob_relaxes_to_a_sphere(void **state)
     backend()->destroy(drop);
 }
 
+/* Height over width of the free blob's particles (those above the pool), by their moments. */
+static double free_blob_aspect(const lava_sim *s)
+{
+    double n = 0, m[3] = {0, 0, 0}, v[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < s->n; i++)
+        if (s->y[i] > 5.0) {
+            double p[3] = {s->x[i], s->y[i], s->z[i]};
+            n++;
+            for (int q = 0; q < 3; q++) {
+                m[q] += p[q];
+                v[q] += p[q] * p[q];
+            }
+        }
+    for (int q = 0; q < 3; q++)
+        v[q] = v[q] / n - (m[q] / n) * (m[q] / n);
+    return sqrt(v[1] / (0.5 * (v[0] + v[2])));
+}
+
+/* A blob that has just split off is eased into its pull (over LAVA_PT_TENSION_EASE), so it
+   is not snapped round in the frames where its outline moves most: a quarter of a second after
+   leaving, the blob has barely changed, while the same blob long free has come most of the way
+   to round. */
+static void test_fresh_blob_is_eased_in(void **state)
+{
+    (void)state;
+    double def = backend()->params[param_index("surface_tension")].def;
+    lava_sim *fresh = lone_blob(1.6, def), *settled = lone_blob(1.6, def);
+    settled->blob_age[0] = (float)(10.0 * LAVA_PT_TENSION_EASE);
+    double start = free_blob_aspect(fresh);
+    run(fresh, 0.25, 1.0 / 60.0);
+    run(settled, 0.25, 1.0 / 60.0);
+    double a = free_blob_aspect(fresh), b = free_blob_aspect(settled);
+    print_message("a quarter of a second after it left, from %.3f tall over wide: %.3f just "
+                  "freed, %.3f long free\n", start, a, b);
+    assert_true(start - a < 0.25 * (start - 1.0));
+    assert_true(start - b > 0.5 * (start - 1.0));
+    backend()->destroy(fresh);
+    backend()->destroy(settled);
+}
+
+/* A host older than ABI 1.5 hands a lamp without the room: the backend's copy has the room
+   the liquid's temperatures are given for, so the lamp is the one it always was; a host that
+   covers it hands its own, which warms the liquid by (room - 21) / 40. */
+static void test_lamp_from_an_older_host(void **state)
+{
+    (void)state;
+    lava_lamp host = test_lamp(), copy;
+    host.room_temperature = 35.0;
+    host.struct_size = offsetof(lava_lamp, room_temperature);
+    lava_kit_copy_lamp(&copy, &host);
+    assert_int_equal(copy.struct_size, sizeof copy);
+    assert_true(copy.room_temperature == LAVA_KIT_ROOM_REFERENCE);
+    assert_true(copy.bulb_power == host.bulb_power && copy.wax_volume == host.wax_volume);
+    assert_true(lava_kit_room_shift(&copy) == 0.0);
+    host.struct_size = sizeof host;
+    lava_kit_copy_lamp(&copy, &host);
+    assert_true(fabs(lava_kit_room_shift(&copy) - 14.0 / 40.0) < 1e-12);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -946,6 +1007,8 @@ int main(void)
         cmocka_unit_test(test_stats_and_params),
         cmocka_unit_test(test_memory_per_particle),
         cmocka_unit_test(test_free_blob_relaxes_to_a_sphere),
+        cmocka_unit_test(test_fresh_blob_is_eased_in),
+        cmocka_unit_test(test_lamp_from_an_older_host),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -713,10 +713,30 @@ static void test_mesh_birth_without_a_jump(void **state)
     lava_session_close(&s);
 }
 
+/* The wax's support is the wider of 2.4 balls and 0.46 cbrt(wax volume): the default level's
+   own (1500 particles in 155 cm^3, balls of 2.2 spacings) is the wider, high's 4000 get the
+   floor, so their surface is as smooth as the default's, and ultra's 10000 are held at the
+   extractor's widest, 4 balls (2.2 cm against the floor's 2.5). */
+static void test_wax_support_never_narrower_than_the_wax(void **state)
+{
+    (void)state;
+    const double volume = 155.0, floor_cm = LAVA_SESSION_WAX_SCALE * cbrt(volume);
+    double medium = 2.2 * cbrt(volume / 1500.0);
+    assert_true(fabs(lava_session_wax_support(medium, volume) - LAVA_SESSION_WAX_SUPPORT) < 1e-12);
+    double high = 2.2 * cbrt(volume / 4000.0);
+    assert_true(lava_session_wax_support(high, volume) > LAVA_SESSION_WAX_SUPPORT);
+    assert_true(fabs(lava_session_wax_support(high, volume) * high - floor_cm) < 1e-9);
+    double ultra = 2.2 * cbrt(volume / 10000.0);
+    assert_true(lava_session_wax_support(ultra, volume) == LAVA_SURFACE_MAX_SUPPORT_SCALE);
+    assert_true(LAVA_SURFACE_MAX_SUPPORT_SCALE * ultra < floor_cm);
+    assert_true(lava_session_wax_support(0.0, volume) == LAVA_SESSION_WAX_SUPPORT);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_resting_blob_is_smooth_and_true_to_volume),
+        cmocka_unit_test(test_wax_support_never_narrower_than_the_wax),
         cmocka_unit_test(test_blobs_in_contact_do_not_interpenetrate),
         cmocka_unit_test(test_small_drops_hold_their_wax),
         cmocka_unit_test(test_kept_level_needs_one_pass),

@@ -33,8 +33,7 @@ static void shape_by_speed(lava_sim *s, const uint32_t *start)
             continue;
         float inv = 1.0f / (float)size, v = vy[c] * inv;
         // A free blob is drawn as tall as a drop at its speed (the kit's shape law).
-        float sy = expf((float)(v > 0 ? LAVA_KIT_SHAPE_RISE : LAVA_KIT_SHAPE_FALL) * v);
-        sy = fminf(fmaxf(sy, (float)LAVA_KIT_SHAPE_MIN), (float)(1.0 / LAVA_KIT_SHAPE_MIN));
+        float sy = (float)lava_kit_drop_aspect(v);
         float sx = 1.0f / sqrtf(sy), x0 = cx[c] * inv, y0 = cy[c] * inv;
         // Still where a body could be: inside the glass by a body's radius.
         const float rb = (float)s->radius, top = (float)(s->lamp.bottle.height - s->radius);

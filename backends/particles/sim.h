@@ -231,8 +231,6 @@ void lava_pt_stage_pairs(lava_sim *s, double h);
 void lava_pt_stage_tension(lava_sim *s);
 /* tension.c: room for `blobs` blobs' sums; 0, or -1 if out of memory. */
 int lava_pt_tension_reserve(lava_sim *s, uint32_t blobs);
-/* tension.c: height over width of a drop moving at vy cm/s (1 at rest). */
-double lava_pt_drop_aspect(double vy);
 
 /* physics.c: stage 4: buoyancy, the velocity update, drag and the speed cap. */
 void lava_pt_stage_body(lava_sim *s, double h);

@@ -45,12 +45,6 @@ int lava_pt_tension_reserve(lava_sim *s, uint32_t blobs)
     return 0;
 }
 
-double lava_pt_drop_aspect(double vy)
-{
-    double a = exp((vy > 0.0 ? LAVA_KIT_SHAPE_RISE : LAVA_KIT_SHAPE_FALL) * vy);
-    return fmin(fmax(a, LAVA_KIT_SHAPE_MIN), 1.0 / LAVA_KIT_SHAPE_MIN);
-}
-
 /* out = S C^-1, with C^-1 as its adjugate over its determinant. */
 static void times_inverse(const double S[3][3], const double adj[3][3], double det,
                           double out[3][3])
@@ -101,7 +95,7 @@ static void pull_of(const lava_pt_moments *m, double k, double damping, double p
     /* A sheet or a line of particles (or a non-finite one) has no ellipsoid to round. */
     if (!(det > 1e-6 * trace * trace * trace))
         return;
-    double aspect = lava_pt_drop_aspect(m->vy * inv);
+    double aspect = lava_kit_drop_aspect(m->vy * inv);
     double side = cbrt(det / (aspect * aspect)); /* the drop's horizontal variance */
     double D[3] = {side, side * aspect * aspect, side};
     double S[3][3], M[3][3];

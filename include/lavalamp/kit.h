@@ -47,6 +47,13 @@
 #define LAVA_KIT_SHAPE_RISE 0.04
 #define LAVA_KIT_SHAPE_FALL 0.08
 #define LAVA_KIT_SHAPE_MIN 0.6
+
+/* Height over width of a drop moving at vy cm/s by the law above (1 at rest). */
+static inline double lava_kit_drop_aspect(double vy)
+{
+    double a = exp((vy > 0.0 ? LAVA_KIT_SHAPE_RISE : LAVA_KIT_SHAPE_FALL) * vy);
+    return fmin(fmax(a, LAVA_KIT_SHAPE_MIN), 1.0 / LAVA_KIT_SHAPE_MIN);
+}
 /* The room: the liquid's temperatures a backend models are for a room at REFERENCE C; a room
    SPAN C warmer raises them by one unit of wax temperature (0 cold wax, 1 full heat, melting
    at 0.4), and a colder one lowers them. */

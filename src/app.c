@@ -547,6 +547,7 @@ static int finish(lava_app *a, int status)
     lava_grid_view_free(&a->grid_view);
     lava_geometry_free(&a->wax_shown);
     lava_lamp_light_free(&a->lamp_light);
+    lava_surface_fields_free(&a->trace_fields);
     lava_watch_close(&a->theme_watch);
     if (a->stats) {
         int failed = fflush(a->stats) != 0 || ferror(a->stats);

@@ -5,7 +5,7 @@
 static int write_png(lava_app *a, const char *path, unsigned char *rgb)
 {
     char err[4096 + 256];
-    if (a->vm->read_rgb(a->video, rgb, a->width, a->height) != 0) {
+    if (!a->opt->raytrace && a->vm->read_rgb(a->video, rgb, a->width, a->height) != 0) {
         lava_app_error("could not read the rendered image back");
         return -1;
     }
@@ -14,6 +14,51 @@ static int write_png(lava_app *a, const char *path, unsigned char *rgb)
         return -1;
     }
     return 0;
+}
+
+/* --look raytrace: every frame is made (the surface's kept levels and blends follow the
+   frames, as the live looks' do), and the ones written are traced into rgb. */
+static int trace_frame(lava_app *a, int written, unsigned char *rgb)
+{
+    lava_demand demand;
+    lava_app_frame_demand(a, &demand);
+    a->s.fields = written ? &a->trace_fields : NULL;
+    lava_app_make_frame(a, &demand, 1);
+    a->s.fields = NULL;
+    if (!written)
+        return 0;
+    lava_scene scene;
+    lava_session_scene(&a->s, &a->camera, &a->s.wax, a->wax_cell_pixels, &scene);
+    lava_trace_scene ts = {
+        .theme = &a->s.theme,
+        .lamp = &a->s.lamp_geometry,
+        .wax = &a->s.wax,
+        .fields = a->s.frame.group_count ? &a->trace_fields : NULL,
+        .table = 1,
+    };
+    memcpy(ts.view, scene.view, sizeof ts.view);
+    memcpy(ts.projection, scene.projection, sizeof ts.projection);
+    lava_trace_options to = {
+        .width = a->width,
+        .height = a->height,
+        .samples = a->opt->samples ? a->opt->samples : LAVA_TRACE_DEFAULT_SAMPLES,
+        .threads = a->opt->threads,
+        .seed = a->opt->seed,
+        .progress = 1,
+    };
+    float *linear = malloc((size_t)a->width * a->height * 3 * sizeof *linear);
+    char err[256];
+    if (!linear) {
+        lava_app_error("out of memory for a %dx%d ray-traced image", a->width, a->height);
+        return -1;
+    }
+    int status = lava_trace_render(&ts, &to, linear, err, sizeof err);
+    if (status != 0)
+        lava_app_error("%s", err);
+    else
+        lava_trace_to_srgb(linear, a->width, a->height, rgb);
+    free(linear);
+    return status;
 }
 
 int lava_app_run_headless(lava_app *a)
@@ -39,11 +84,12 @@ int lava_app_run_headless(lava_app *a)
         /* A frame whose steps a signal cut short is not the frame asked for. */
         if (lava_app_quit_signal)
             break;
-        if (lava_app_draw_frame(a) != 0) {
+        int last = f == frames;
+        if (o->raytrace ? trace_frame(a, numbered || last, rgb) != 0
+                        : lava_app_draw_frame(a) != 0) {
             status = 1;
             break;
         }
-        int last = f == frames;
         if (numbered || last) {
             if (lava_cli_output_name(pattern, f, name, sizeof name) != 0) {
                 lava_app_error("--output %s: the file name for frame %ld is too long", pattern, f);

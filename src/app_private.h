@@ -26,6 +26,7 @@
 #include "params.h"
 #include "paths.h"
 #include "plugin.h"
+#include "raytrace.h"
 #include "session.h"
 #include "stepper.h"
 #include "surface.h"
@@ -73,6 +74,7 @@ typedef struct lava_app {
     lava_look look;             /* --look: how much of the lamp's light is modelled */
     unsigned look_off;          /* ... and the effects of it left out (LAVA_EFFECT_*) */
     lava_lamp_light lamp_light; /* the bulb's light past the wax shown (the lit look) */
+    lava_surface_fields trace_fields; /* --look raytrace: the wax's fields of the frame traced */
     /* The window's pipelined frames (pipeline_frame) draw this while the worker makes the
        next into `wax`; valid for the simulation and lamp it was made from. */
     lava_geometry wax_shown;

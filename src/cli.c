@@ -2,6 +2,7 @@
    help is made from it in cli_help.c). Values are checked here (ranges, formats); backend
    parameters are only collected, since their ranges are known once the backend is loaded. */
 #include "cli.h"
+#include "raytrace.h"
 #include "scene.h"
 
 #include <ctype.h>
@@ -23,7 +24,7 @@ enum {
     OPT_OUTPUT, OPT_FPS, OPT_TIME_SCALE, OPT_DIAGNOSTICS, OPT_RATE, OPT_STATS,
     OPT_ROOT, OPT_WINDOW_ID, OPT_SAVER, OPT_WIDGET, OPT_ON_TOP, OPT_DELAY, OPT_INSTALL,
     OPT_VISUAL, OPT_MONO, OPT_QUALITY, OPT_DISPLAY, OPT_COUNT, OPT_AMOUNT, OPT_LOOK,
-    OPT_START, OPT_MONITOR
+    OPT_START, OPT_MONITOR, OPT_SAMPLES, OPT_THREADS
 };
 
 /* The parse in progress, handed to each option's handler. */
@@ -157,6 +158,11 @@ void lava_cli_look_describe(int look, unsigned off, char *out, size_t size)
 /* --look TIER[-EFFECT...]: a look, and the effects of it left out. */
 static int parse_look(const char *arg, lava_options *opt, char *err, size_t n)
 {
+    if (strcmp(arg, LAVA_CLI_LOOK_RAYTRACE_NAME) == 0) {
+        opt->raytrace = 1;
+        return 0;
+    }
+    opt->raytrace = 0;
     size_t tier_len = strcspn(arg, "-");
     int look = -1;
     for (int i = 0; i < LAVA_LOOK_COUNT; i++)
@@ -165,7 +171,7 @@ static int parse_look(const char *arg, lava_options *opt, char *err, size_t n)
             look = i;
     if (look < 0)
         return lava_fail(err, n, "--look %s: expected plain, lit or full, then any of -lens, "
-                         "-room (lit, full), -liquid, -bloom (full)", arg);
+                         "-room (lit, full), -liquid, -bloom (full); or raytrace (headless)", arg);
     unsigned off = 0;
     for (const char *p = arg + tier_len; *p == '-';) {
         p++;
@@ -577,6 +583,18 @@ static int lava_cli_headless(struct lava_cli_state *st, const lava_cli_option *o
             return lava_fail(err, n, "--stats: expected a file name");
         opt->stats = arg;
         break;
+    case OPT_SAMPLES:
+        if (lava_cli_parse_long(arg, &l) != 0 || l < 1 || l > LAVA_TRACE_MAX_SAMPLES)
+            return lava_fail(err, n, "--samples %s: expected samples a pixel from 1 to %d", arg,
+                             LAVA_TRACE_MAX_SAMPLES);
+        opt->samples = (int)l;
+        break;
+    case OPT_THREADS:
+        if (lava_cli_parse_long(arg, &l) != 0 || l < 0 || l > 256)
+            return lava_fail(err, n, "--threads %s: expected a thread count from 0 (every "
+                             "processor) to 256", arg);
+        opt->threads = (int)l;
+        break;
     }
     return 0;
 }
@@ -675,7 +693,15 @@ static const lava_cli_option lava_cli_options[] = {
      "light through the wax, the table and the room lit as much as the wax\n"
      "lets through, the bottle a lens) or full (and the liquid in the wax's\n"
      "shadow, bloom); default full on a GPU, lit on a software rasterizer.\n"
-     "-lens, -room, -liquid, -bloom after it leave those out (full-bloom)"},
+     "-lens, -room, -liquid, -bloom after it leave those out (full-bloom).\n"
+     "raytrace (headless only): every pixel's light traced through the glass,\n"
+     "the liquid and the wax, seconds to minutes a frame: the reference"},
+    {"--samples", 0, "N", DISPLAY, 0, OPT_SAMPLES, lava_cli_headless,
+     "--look raytrace: light paths a pixel, 1.." LAVA_CLI_STR(LAVA_TRACE_MAX_SAMPLES)
+     " (default " LAVA_CLI_STR(LAVA_TRACE_DEFAULT_SAMPLES) "); the noise halves with\n"
+     "four times as many"},
+    {"--threads", 0, "N", DISPLAY, 0, OPT_THREADS, lava_cli_headless,
+     "--look raytrace: threads (default 0: one a processor)"},
     {"--fps", 0, NULL, DISPLAY, XSS, OPT_FPS, lava_cli_flag,
      "print frame statistics and the render stages' times on exit; show a counter on a display"},
     {"--diagnostics", 0, NULL, DISPLAY, 0, OPT_DIAGNOSTICS, lava_cli_flag,
@@ -825,6 +851,12 @@ static int lava_cli_parse_options(int argc, char **argv, struct lava_cli_state *
        input, which is how it is tried out. */
     if (st->opt->saver && !st->mode_given)
         st->opt->mode = LAVA_MODE_FULLSCREEN;
+    if (st->opt->raytrace && st->opt->mode != LAVA_MODE_HEADLESS)
+        return lava_fail(err, n, "--look raytrace: headless only (add --headless): a frame "
+                         "takes seconds to minutes");
+    if ((st->opt->samples || st->opt->threads) && !st->opt->raytrace)
+        return lava_fail(err, n, "--%s: only with --look raytrace",
+                         st->opt->samples ? "samples" : "threads");
     return 0;
 }
 

@@ -91,11 +91,17 @@ typedef struct lava_options {
     unsigned look_off;            /* --look TIER-EFFECT...: the LAVA_EFFECT_* left out */
     int start;                    /* --start: LAVA_START_*, LAVA_START_DEFAULT if not given */
     int monitor;                  /* --monitor: 0..15, -1 if not given (every monitor) */
+    int raytrace;                 /* --look raytrace (headless): the ray tracer draws */
+    int samples;                  /* --samples: paths a pixel, 0 if not given */
+    int threads;                  /* --threads: the tracer's, 0 for one a processor */
 } lava_options;
 
 /* --start: how the lamp's first frame finds the wax. The default is warm on a display and
    cold headless (whose frames are the documented, seeded reference). */
 enum { LAVA_START_DEFAULT = -1, LAVA_START_COLD = 0, LAVA_START_WARM = 1 };
+
+/* --look's name for the ray tracer (src/raytrace.h). */
+#define LAVA_CLI_LOOK_RAYTRACE_NAME "raytrace"
 
 /* No --look: the renderer's own choice (full on a GPU, lit on a software rasterizer). */
 #define LAVA_CLI_LOOK_AUTO (-1)

@@ -327,6 +327,7 @@ static void surface_options(const lava_session *s, const lava_demand *demand,
     so->time = s->sim_time;
     /* Meshes from the backend come first in the list; the surface appends after them. */
     so->append = 1;
+    so->fields = s->fields;
     /* Wax as smooth as the wax and as big as it: every ball of a frame stands for an equal
        share of the lamp's wax (a planar backend's once swept round: lava_session_wax_into
        counts the swept balls). */

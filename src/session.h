@@ -76,6 +76,8 @@ typedef struct lava_session {
     uint32_t surface_first;
     double surface_cell;           /* cm, the cell the surface last used */
     uint32_t surface_said;         /* LAVA_SURFACE_* notes already given */
+    /* Non-NULL: each frame's wax fields are recorded here too (the ray tracer's wax). */
+    lava_surface_fields *fields;
 } lava_session;
 
 /* Zeroes the session and keeps a copy of config (its pointers must outlive the session). */

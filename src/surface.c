@@ -448,6 +448,44 @@ static int64_t surf_load_stored(lava_surface *s, uint32_t gi, uint32_t total,
     return n;
 }
 
+void lava_surface_fields_free(lava_surface_fields *f)
+{
+    if (!f)
+        return;
+    free(f->nodes);
+    free(f->groups);
+    memset(f, 0, sizeof *f);
+}
+
+/* Records the loaded group as it was just surfaced (its nodes, the others that pressed on it,
+   its level and its triangles from index i0 on) into s->fields. */
+static void surf_record_field(lava_surface *s, uint32_t n, uint32_t i0)
+{
+    lava_surface_fields *f = s->fields;
+    size_t need = f->node_count + n + s->other_count;
+    void *p = f->nodes;
+    if (surf_grow(&p, &f->node_cap, need, sizeof *f->nodes) != 0) {
+        f->out_of_memory = 1;
+        return;
+    }
+    f->nodes = p;
+    size_t cap = f->group_cap;
+    p = f->groups;
+    if (surf_grow(&p, &cap, (size_t)f->group_count + 1, sizeof *f->groups) != 0) {
+        f->out_of_memory = 1;
+        return;
+    }
+    f->groups = p;
+    f->group_cap = (uint32_t)cap;
+    for (uint32_t i = 0; i < n + s->other_count; i++)
+        f->nodes[f->node_count + i] = (lava_surface_node){s->bx[i], s->by[i], s->bz[i],
+                                                          sqrtf(s->br2[i]), s->bw[i],
+                                                          i < n ? s->bt[i] : 0.0f};
+    f->groups[f->group_count++] = (lava_surface_group_field){
+        (uint32_t)f->node_count, n, s->other_count, s->level, s->h, i0, s->out->index_count};
+    f->node_count = need;
+}
+
 /* Surfaces one loaded group (n balls or nodes about centroid, and s->other_count other
    blobs' after them) of weight w in (0, 1] (partner: for a blending bridge, the blob_id of
    the blob it joins g's to, else UINT32_MAX); -1 when out of memory. */
@@ -532,6 +570,8 @@ static int surf_group(lava_surface *s, const lava_metaball_group *g, double w, d
     }
     if (bridge)
         s->rep.bridge_triangles += (s->out->index_count - group_i0) / 3;
+    if (s->fields)
+        surf_record_field(s, (uint32_t)n, group_i0);
     if (volume_true && !bridge && lava_surface_level_keep(s, g->blob_id, (float)kept) != 0) {
         surf_fail_oom(s);
         return -1;
@@ -550,6 +590,12 @@ int lava_surface_build(lava_surface *s, const lava_metaball_group *groups, uint3
     lava_surface_options o = opt ? *opt : lava_surface_options_default();
     if (!o.append)
         lava_geometry_clear(out);
+    s->fields = o.fields;
+    if (s->fields) {
+        s->fields->node_count = 0;
+        s->fields->group_count = 0;
+        s->fields->out_of_memory = 0;
+    }
     memset(&s->rep, 0, sizeof s->rep);
     lava_surface_report *r = &s->rep;
 

@@ -43,6 +43,36 @@
 
 typedef struct lava_surface lava_surface;
 
+/* The fields a call surfaced, as it surfaced them (lava_surface_options.fields): for the ray
+   tracer, which intersects the wax's own field rather than its triangles. Group g's surface
+   is where
+       own(p) - level * max(0, other(p) - 1) = level,
+   own and other being sums of weight * (1 - |p - c|^2 / r^2)^3 over its nodes [first,
+   first + own_count) and, after them, the other blobs' nodes that press on it (their weights
+   already over their own blob's level), other_count of them. Its triangles are
+   [index_first, index_end) of the call's output, its cells `cell` cm. */
+typedef struct lava_surface_node {
+    float x, y, z, radius, weight, temperature;
+} lava_surface_node;
+
+typedef struct lava_surface_group_field {
+    uint32_t first, own_count, other_count;
+    float level;
+    float cell;
+    uint32_t index_first, index_end;
+} lava_surface_group_field;
+
+typedef struct lava_surface_fields {
+    lava_surface_node *nodes;
+    size_t node_count, node_cap;
+    lava_surface_group_field *groups;
+    uint32_t group_count, group_cap;
+    int out_of_memory;            /* a group could not be recorded (its triangles still are) */
+} lava_surface_fields;
+
+/* Frees what a record holds and zeroes it. */
+void lava_surface_fields_free(lava_surface_fields *f);
+
 typedef struct lava_surface_options {
     double cell_size;            /* cm, edge of a grid cell; clamped to [min_cell, max_cell] */
     double min_cell, max_cell;   /* cm, bounds (themselves kept inside the hard bounds) */
@@ -89,9 +119,13 @@ typedef struct lava_surface_options {
        sphere of its wax) over this, so that a small blob is not a faceted lump; 0 = the
        default, LAVA_SURFACE_CELLS_PER_RADIUS. Kept within [1, 8]. */
     double cells_per_radius;
+    /* Non-NULL: every group surfaced is recorded here as well (emptied first), with the
+       nodes and level its surface was made at. */
+    lava_surface_fields *fields;
 } lava_surface_options;
 
 #define LAVA_SURFACE_CELLS_PER_RADIUS 3.0
+
 
 enum {
     LAVA_SURFACE_CELL_CLAMPED = 1u << 0,      /* cell_size was outside [min_cell, max_cell]

@@ -250,6 +250,7 @@ struct lava_surface {
     uint64_t max_cells;
     int stop;
     lava_geometry *out;
+    lava_surface_fields *fields; /* options.fields: where each group surfaced is recorded */
     lava_surface_report rep;
 
     /* Blending across calls (options.blend_time): the last call's groups, the fades under

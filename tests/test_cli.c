@@ -219,6 +219,20 @@ static void test_looks(void **state)
         if (!strstr(err, bad[i].needle))
             fail_msg("--look %s: message '%s' lacks '%s'", bad[i].arg, err, bad[i].needle);
     }
+    /* The ray tracer: headless only, and its own options only with it. */
+    assert_int_equal(PARSE(&o, err, "--headless", "--look", "raytrace", "--samples", "16",
+                           "--threads", "1"), 0);
+    assert_true(o.raytrace);
+    assert_int_equal(o.samples, 16);
+    assert_int_equal(o.threads, 1);
+    assert_int_equal(PARSE(&o, err, "--look", "raytrace"), -1);
+    assert_non_null(strstr(err, "headless only"));
+    assert_int_equal(PARSE(&o, err, "--headless", "--samples", "4"), -1);
+    assert_non_null(strstr(err, "--samples: only with --look raytrace"));
+    assert_int_equal(PARSE(&o, err, "--headless", "--look", "raytrace", "--samples", "0"), -1);
+    assert_non_null(strstr(err, "1 to 65536"));
+    assert_int_equal(PARSE(&o, err, "--headless", "--look", "raytrace", "--look", "lit"), 0);
+    assert_false(o.raytrace);
 }
 
 static void test_output_names(void **state)

@@ -206,7 +206,7 @@ $(B)/obj/bench/%.o: bench/%.c
 	$(CC) $(WARN_C) $(CFLAGS) $(SAN_FLAGS) $(CPPFLAGS_ALL) $(PATH_DEFS) $(TREE_DEFS) $(call pc_cflags,$(CORE_PKGS)) -c $< -o $@
 
 # With the renderer's bitmap font for the plot's labels (it has no GL in it).
-BENCH_OBJS := $(patsubst %,$(B)/obj/bench/%.o,bench costs earlier plan report scene accuracy stats surface_error plot render_font demand)
+BENCH_OBJS := $(patsubst %,$(B)/obj/bench/%.o,bench costs earlier plan report scene accuracy stats surface_error plot render_font demand reference)
 
 $(B)/obj/bench/render_font.o: src/video/render_font.c
 	@mkdir -p $(@D)

@@ -198,8 +198,10 @@ static void own_sections(const bench_config *c, bench_figures *fig, double *wall
     double ts = wall_now();
     if (c->sections & BENCH_COSTS) {
         bench_costs_measure(c, fig);
-        if (fig->any_particles)
+        if (fig->any_particles) {
             bench_look_costs(c);
+            bench_look_reference(c);
+        }
     }
     walls[0] = wall_now() - ts;
     ts = wall_now();

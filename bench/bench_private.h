@@ -70,6 +70,10 @@ void bench_mesh_blobs(const bench_config *c);
 /* What each look costs (docs/LOOKS.md): whole headless frames of the default lamp at
    600x900 and 1920x1080, and each of its effects, tables and looks.csv, look_effects.csv. */
 void bench_look_costs(const bench_config *c);
+/* The live looks against the ray-traced image of the same moment, and the ray tracer
+   against itself at four times the samples (reference.c): a table, reference.csv and
+   reference.png. */
+void bench_look_reference(const bench_config *c);
 
 /* ---- earlier.c ---- */
 

@@ -293,3 +293,61 @@ int bench_plot_knobs(const char *path, char names[][64], int backends,
 #undef PY
     return canvas_close(&cv, path, err, err_size);
 }
+
+int bench_plot_reference(const char *path, char labels[][64], const bench_plot_point *pts,
+                         int count, char *err, size_t err_size)
+{
+    const unsigned char ink[3] = {30, 30, 30}, grid[3] = {225, 225, 225};
+    double c0 = INFINITY, c1 = 0, e0 = INFINITY, e1 = 0;
+    for (int i = 0; i < count; i++) {
+        if (pts[i].cost > 0) {
+            c0 = fmin(c0, pts[i].cost);
+            c1 = fmax(c1, pts[i].cost);
+        }
+        if (pts[i].error > 0) {
+            e0 = fmin(e0, pts[i].error);
+            e1 = fmax(e1, pts[i].error);
+        }
+    }
+    if (!(c1 > 0))
+        c0 = 1, c1 = 10;
+    if (!(e1 > 0))
+        e0 = 0.01, e1 = 1;
+    double lc0 = floor(log10(c0)), lc1 = ceil(log10(c1) + 1e-9);
+    double le0 = floor(log10(e0)), le1 = fmax(ceil(log10(e1) + 1e-9), le0 + 1);
+    canvas cv;
+    if (canvas_open(&cv, path, err, err_size) != 0)
+        return -1;
+    int pw = W - LEFT - RIGHT, ph = H - TOP - BOTTOM;
+#define PX(cost) (LEFT + (int)lround((log10(cost) - lc0) / (lc1 - lc0) * pw))
+#define PY(e) (TOP + ph - (int)lround((log10(e) - le0) / (le1 - le0) * ph))
+    char label[64];
+    for (double d = lc0; d <= lc1 + 1e-9; d++) {
+        int x = PX(pow(10, d));
+        line(&cv, x, TOP, x, TOP + ph, grid, 1);
+        snprintf(label, sizeof label, "%g", pow(10, d));
+        text(&cv, x - 3 * (int)strlen(label) * 2, TOP + ph + 8, label, ink, 2);
+    }
+    for (double d = le0; d <= le1 + 1e-9; d++) {
+        int y = PY(pow(10, d));
+        line(&cv, LEFT, y, LEFT + pw, y, grid, 1);
+        snprintf(label, sizeof label, "%g", pow(10, d));
+        text(&cv, LEFT - 12 * (int)strlen(label) - 6, y - 7, label, ink, 2);
+    }
+    line(&cv, LEFT, TOP + ph, LEFT + pw, TOP + ph, ink, 1);
+    line(&cv, LEFT, TOP, LEFT, TOP + ph, ink, 1);
+    text(&cv, LEFT, TOP + ph + 34, "COST: CPU MS A FRAME (ONE THREAD FOR THE RAY TRACER)", ink,
+         2);
+    text(&cv, LEFT, 12, "1 - SSIM AGAINST THE RAY-TRACED IMAGE, OVER THE LAMP", ink, 2);
+    for (int i = 0; i < count; i++) {
+        if (!(pts[i].cost > 0) || !(pts[i].error > 0))
+            continue;
+        const unsigned char *col = palette[i % (int)(sizeof palette / sizeof palette[0])];
+        int x = PX(pts[i].cost), y = PY(pts[i].error);
+        marker(&cv, x, y, 6, col, 1);
+        text(&cv, x + 8, y - 18, labels[i], col, 2);
+    }
+#undef PX
+#undef PY
+    return canvas_close(&cv, path, err, err_size);
+}

@@ -52,11 +52,19 @@ static int trace_frame(lava_app *a, int written, unsigned char *rgb)
         lava_app_error("out of memory for a %dx%d ray-traced image", a->width, a->height);
         return -1;
     }
+    double began = lava_app_now_seconds();
+    struct timespec cpu0, cpu1;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu0);
     int status = lava_trace_render(&ts, &to, linear, err, sizeof err);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu1);
     if (status != 0)
         lava_app_error("%s", err);
     else
         lava_trace_to_srgb(linear, a->width, a->height, rgb);
+    if (status == 0 && a->opt->fps)
+        fprintf(stderr, "lavalamp: ray traced %dx%d at %d samples a pixel in %.2f s (%.2f s of "
+                "CPU)\n", a->width, a->height, to.samples, lava_app_now_seconds() - began,
+                (double)(cpu1.tv_sec - cpu0.tv_sec) + 1e-9 * (double)(cpu1.tv_nsec - cpu0.tv_nsec));
     free(linear);
     return status;
 }

@@ -703,7 +703,8 @@ static const lava_cli_option lava_cli_options[] = {
     {"--threads", 0, "N", DISPLAY, 0, OPT_THREADS, lava_cli_headless,
      "--look raytrace: threads (default 0: one a processor)"},
     {"--fps", 0, NULL, DISPLAY, XSS, OPT_FPS, lava_cli_flag,
-     "print frame statistics and the render stages' times on exit; show a counter on a display"},
+     "print frame statistics and the render stages' times on exit (ray traced:\n"
+     "each frame's time); show a counter on a display"},
     {"--diagnostics", 0, NULL, DISPLAY, 0, OPT_DIAGNOSTICS, lava_cli_flag,
      "start in the diagnostic view"},
     {"--stats", 0, "FILE", DISPLAY, 0, OPT_STATS, lava_cli_headless,

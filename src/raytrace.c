@@ -38,6 +38,7 @@
 #define LIQUID_PHASE_G 0.6
 #define WAX_MEAN_FREE_PATHS 6.0
 #define WAX_ALBEDO 0.9
+#define WAX_DARK_SHARE 0.45
 #define WAX_PHASE_G 0.2
 #define METAL_ROUGHNESS 0.2
 #define TABLE_ALBEDO 0.25
@@ -45,11 +46,11 @@
    in front of the lamp (a cone of this half-angle, this bright) shows the metal as metal. */
 #define ROOM_LIGHT_DIRECTION {-0.35f, 0.8f, 0.5f}
 #define ROOM_LIGHT_COS 0.7
-#define ROOM_LIGHT_RADIANCE 0.6
+#define ROOM_LIGHT_RADIANCE 1.0
 /* A sample's light is held under this (a path that finds the bulb through a chain of
    refractions is rare and very bright: without a cap it speckles the image for thousands of
    samples). */
-#define SAMPLE_CLAMP 16.0
+#define SAMPLE_CLAMP 4.0
 /* A progress bar once a frame looks like taking longer than this. */
 #define PROGRESS_AFTER_SECONDS 3.0
 
@@ -130,13 +131,15 @@ static void materials(const lava_trace_scene *sc, rt_material *m)
     double depth = t->wax_light_depth > 0.0 ? t->wax_light_depth : 1.0;
     m->wax_extinction = WAX_MEAN_FREE_PATHS / depth;
     /* The light that the wax passes on, scattered many times, falls to 1/e over the
-       theme's wax_light_depth in the wax's brightest channel, over a fifth of it in a
-       channel the wax has none of; its scattering turns light its own colour. */
+       theme's wax_light_depth in the wax's brightest channel, over WAX_DARK_SHARE of it in
+       a channel the wax has none of (a real wax passes some of every colour: the liquid
+       over a pool still glows its own colour); its scattering turns light its own colour. */
     double top = fmax(wax[0], fmax(wax[1], wax[2])), top_hot = fmax(wax_hot[0],
                  fmax(wax_hot[1], wax_hot[2]));
     for (int k = 0; k < 3; k++) {
-        double share = 0.2 + 0.8 * (top > 0.0 ? wax[k] / top : 0.0);
-        double share_hot = 0.2 + 0.8 * (top_hot > 0.0 ? wax_hot[k] / top_hot : 0.0);
+        double share = WAX_DARK_SHARE + (1.0 - WAX_DARK_SHARE) * (top > 0.0 ? wax[k] / top : 0.0);
+        double share_hot = WAX_DARK_SHARE +
+                           (1.0 - WAX_DARK_SHARE) * (top_hot > 0.0 ? wax_hot[k] / top_hot : 0.0);
         m->wax_fall[k] = 1.0 / (depth * share);
         m->wax_hot_fall[k] = 1.0 / (depth * share_hot);
         m->wax_albedo[k] = top > 0.0 ? WAX_ALBEDO * wax[k] / top : 0.0;
@@ -302,6 +305,20 @@ static void trace_path(const rt_job *j, float o[3], float d[3], lava_prng *r, do
                 on_table = 1;
             }
         }
+        /* The liquid scatters little, so whether one path scatters in it is a coin with long
+           odds: the bulb's light it scatters once towards the eye is taken at a point drawn
+           along every crossing (weighted by the odds of scattering on it), and the free
+           flight below only decides where the path goes on. */
+        if (medium == M_LIQUID && m->liquid_scatter > 0.0 && isfinite(seg)) {
+            double sigma = m->liquid_scatter, odds = 1.0 - exp(-sigma * seg);
+            double s = -log(1.0 - uniform(r) * odds) / sigma;
+            float p[3] = {o[0] + (float)s * d[0], o[1] + (float)s * d[1], o[2] + (float)s * d[2]};
+            double light[3];
+            bulb_light(j, p, d, M_LIQUID, LIQUID_PHASE_G, 0.0, r, light);
+            for (int k = 0; k < 3; k++)
+                out[k] += T[k] * odds * exp(-m->liquid_absorb[k] * s) * m->liquid_tint[k] *
+                          light[k];
+        }
         /* Through a medium: a free flight may end in it first. */
         if (medium == M_LIQUID || medium == M_WAX) {
             double sigma = medium == M_WAX ? m->wax_extinction : m->liquid_scatter;
@@ -318,13 +335,14 @@ static void trace_path(const rt_job *j, float o[3], float d[3], lava_prng *r, do
                     for (int k = 0; k < 3; k++)
                         T[k] *= (1.0 - wax_temperature) * m->wax_albedo[k] +
                                 wax_temperature * m->wax_hot_albedo[k];
-                double light[3];
-                bulb_light(j, p, d, medium, g, medium == M_WAX ? wax_temperature : 0.0, r, light);
-                for (int k = 0; k < 3; k++)
-                    out[k] += T[k] * light[k];
-                if (medium == M_WAX)
+                if (medium == M_WAX) {
+                    double light[3];
+                    bulb_light(j, p, d, medium, g, wax_temperature, r, light);
+                    for (int k = 0; k < 3; k++)
+                        out[k] += T[k] * light[k];
                     return; /* the rest of the wax's scattering is in its fall */
-                bulb_sampled = 1;
+                }
+                bulb_sampled = 1; /* the crossing's own sample took the bulb's light here */
                 float nd[3];
                 hg_sample(g, d, r, nd);
                 memcpy(o, p, sizeof p);

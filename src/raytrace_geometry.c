@@ -300,23 +300,44 @@ static void bvh_walk(const rt_world *w, const float o[3], const float d[3], floa
     float inv[3];
     for (int k = 0; k < 3; k++)
         inv[k] = 1.0f / (fabsf(d[k]) > 1e-20f ? d[k] : copysignf(1e-20f, d[k]));
+    /* Nodes waiting, each with where the ray enters its box: one passed by a nearer hit
+       since it was pushed is dropped unopened. */
     uint32_t stack[BVH_STACK];
+    float enter[BVH_STACK];
     int top = 0;
-    stack[top++] = 0;
+    float t0;
+    if (!box_hit(&w->nodes[0], o, inv, tmax, &t0))
+        return;
+    stack[top] = 0;
+    enter[top++] = t0;
     while (top > 0) {
-        const rt_node *n = &w->nodes[stack[--top]];
-        float tn;
-        if (!box_hit(n, o, inv, tmax, &tn))
+        top--;
+        if (enter[top] > tmax)
             continue;
+        const rt_node *n = &w->nodes[stack[top]];
         if (n->count) {
             for (uint32_t i = n->first; i < n->first + n->count; i++) {
                 float th, u, v;
                 if (tri_hit(&w->tris[i], o, d, tmin, tmax, &th, &u, &v))
                     tmax = visit(user, &w->tris[i], th, u, v);
             }
-        } else if (top + 2 <= BVH_STACK) {
-            stack[top++] = n->first;
-            stack[top++] = n->first + 1;
+            continue;
+        }
+        if (top + 2 > BVH_STACK)
+            continue;
+        /* The nearer child is walked first, so that its hits shorten the farther's. */
+        float ta, tb;
+        int ha = box_hit(&w->nodes[n->first], o, inv, tmax, &ta),
+            hb = box_hit(&w->nodes[n->first + 1], o, inv, tmax, &tb);
+        if (ha && hb) {
+            int a_first = ta <= tb;
+            stack[top] = n->first + (a_first ? 1u : 0u);
+            enter[top++] = a_first ? tb : ta;
+            stack[top] = n->first + (a_first ? 0u : 1u);
+            enter[top++] = a_first ? ta : tb;
+        } else if (ha || hb) {
+            stack[top] = n->first + (ha ? 0u : 1u);
+            enter[top++] = ha ? ta : tb;
         }
     }
 }
@@ -449,8 +470,10 @@ static int refine(const rt_world *w, rt_implicit_fn *fn, int which, const float 
     for (int k = 0; k < 3; k++)
         p[k] = o[k] + lo * d[k];
     double flo = fn(w, which, p, NULL);
-    /* Steps across the reach find the first crossing, not merely some crossing. */
-    const int steps = 8;
+    /* Steps across the reach find the first crossing, not merely some crossing; then
+       regula falsi (the Illinois variant: the end kept twice has its value halved) takes
+       the bracket to a millionth of the reach in a few steps. */
+    const int steps = 6;
     double a = lo, fa = flo;
     for (int s = 1; s <= steps; s++) {
         double b = lo + (hi - lo) * s / steps;
@@ -458,19 +481,30 @@ static int refine(const rt_world *w, rt_implicit_fn *fn, int which, const float 
             p[k] = o[k] + b * d[k];
         double fb = fn(w, which, p, NULL);
         if ((fa < 0.0) != (fb < 0.0)) {
-            for (int i = 0; i < 40; i++) {
-                double m = 0.5 * (a + b);
+            int kept = 0;
+            double m = 0.5 * (a + b);
+            for (int i = 0; i < 32 && b - a > 1e-6 * reach; i++) {
+                m = (a * fb - b * fa) / (fb - fa);
+                if (!(m > a && m < b))
+                    m = 0.5 * (a + b);
                 for (int k = 0; k < 3; k++)
                     p[k] = o[k] + m * d[k];
                 double fm = fn(w, which, p, NULL);
                 if ((fm < 0.0) == (fa < 0.0)) {
                     a = m;
                     fa = fm;
+                    if (kept == -1)
+                        fb *= 0.5;
+                    kept = -1;
                 } else {
                     b = m;
+                    fb = fm;
+                    if (kept == 1)
+                        fa *= 0.5;
+                    kept = 1;
                 }
             }
-            *root = 0.5 * (a + b);
+            *root = m;
             return 1;
         }
         a = b;

@@ -100,4 +100,20 @@ grep -q " mine$" "$tmp/picks" || { cat "$tmp/picks"; fail "--theme random never 
 [ "$(wc -l <"$tmp/picks")" -ge 6 ] || { cat "$tmp/picks"; fail "--theme random picks too few themes"; }
 [ "$(picked 5)" = "$(picked 5)" ] || fail "--theme random: one seed, two themes"
 rm "$XDG_CONFIG_HOME/lavalamp/themes/mine.cfg"
+
+# The ray tracer, through the program: a numbered sequence traces each frame written, and
+# says how long each took; headless only.
+expect 0 "ray traced 40x60 at 16 samples" -- "$lavalamp" --headless --look raytrace --samples 16 \
+    --size 40x60 --frames 3 --rate 30 --fps --output "$tmp/trace-%d.png"
+for f in 1 2 3; do
+    [ -s "$tmp/trace-$f.png" ] || fail "--look raytrace did not write trace-$f.png"
+done
+[ "$(grep -c "ray traced" "$tmp/out")" -eq 3 ] || { cat "$tmp/out"; fail "three frames, not three traced"; }
+# Its pool, low in the glass, is wax-red (red well over green), the corner the room.
+pool=$("$BUILD/tests/support/xtool" pixels "$tmp/trace-3.png" 20 34 | tr -d '#')
+red=$((0x$(echo "$pool" | cut -c1-2))) green=$((0x$(echo "$pool" | cut -c3-4)))
+[ "$red" -gt 80 ] && [ "$red" -gt $((2 * green)) ] || fail "the traced pool is #$pool, not wax"
+[ "$("$BUILD/tests/support/xtool" pixels "$tmp/trace-3.png" 2 2)" = "#101018" ] \
+    || fail "the traced room is not the theme's background"
+expect 2 "headless only" -- "$lavalamp" --look raytrace --window
 echo "cli: ok"

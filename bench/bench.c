@@ -90,7 +90,7 @@ static void usage(const char *argv0)
 {
     fprintf(stderr, "usage: %s [--quick] [--out DIR] [--doc FILE.md] [--jobs N] [--long SECONDS]\n"
                     "       [--only SECTION[,SECTION...]] [--backend NAME[,NAME...]] [--plan]\n"
-                    "sections: backends long convergence surface scaling mesh demand plot "
+                    "sections: backends long convergence surface scaling mesh demand plot reference "
                     "(default: all)\n", argv0);
 }
 
@@ -198,10 +198,8 @@ static void own_sections(const bench_config *c, bench_figures *fig, double *wall
     double ts = wall_now();
     if (c->sections & BENCH_COSTS) {
         bench_costs_measure(c, fig);
-        if (fig->any_particles) {
+        if (fig->any_particles)
             bench_look_costs(c);
-            bench_look_reference(c);
-        }
     }
     walls[0] = wall_now() - ts;
     ts = wall_now();
@@ -223,6 +221,10 @@ static void own_sections(const bench_config *c, bench_figures *fig, double *wall
     if (c->sections & BENCH_DEMAND)
         bench_demand(c);
     walls[6] = wall_now() - ts;
+    ts = wall_now();
+    if ((c->sections & BENCH_REFERENCE) && fig->any_particles)
+        bench_look_reference(c);
+    walls[8] = wall_now() - ts;
 }
 
 /* Waits for the accuracy runs, all jobs of them at once now, and takes their figures. */

@@ -34,7 +34,8 @@ enum {
     BENCH_MESH = 1 << 5,       /* mesh: cost against blob count */
     BENCH_DEMAND = 1 << 6,     /* the view sizes the work (demand.c) */
     BENCH_PLOT = 1 << 7,       /* pareto.png, summary.md and --doc, from the CSVs */
-    BENCH_ALL = (1 << 8) - 1
+    BENCH_REFERENCE = 1 << 8,  /* the live looks against the ray tracer (reference.c) */
+    BENCH_ALL = (1 << 9) - 1
 };
 
 typedef struct bench_config {

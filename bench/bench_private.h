@@ -19,7 +19,7 @@ typedef struct bench_level_cost {
 } bench_level_cost;
 
 /* The sections in the order of their BENCH_* bits, as --only and runs.csv name them. */
-#define BENCH_SECTION_COUNT 8
+#define BENCH_SECTION_COUNT 9
 extern const char *const bench_section_names[BENCH_SECTION_COUNT];
 
 /* When and how each section last ran into this folder (runs.csv): the doc says so, and the

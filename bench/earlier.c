@@ -10,7 +10,8 @@
 #include <time.h>
 
 const char *const bench_section_names[BENCH_SECTION_COUNT] = {
-    "backends", "long", "convergence", "surface", "scaling", "mesh", "demand", "plot"};
+    "backends", "long", "convergence", "surface", "scaling", "mesh", "demand", "plot",
+    "reference"};
 
 int bench_parse_sections(const char *list, unsigned *out)
 {
@@ -291,7 +292,7 @@ FILE *bench_open_csv(const bench_config *c, const char *file)
 
 int bench_section_runs(const bench_config *c, const bench_figures *fig, int i)
 {
-    return (c->sections & (1u << i)) && !(i == 4 && !fig->any_particles) &&
+    return (c->sections & (1u << i)) && !((i == 4 || i == 8) && !fig->any_particles) &&
            !(i == 5 && !fig->any_mesh);
 }
 

@@ -44,8 +44,8 @@ typedef struct plan {
 
 static void make_plan(const bench_config *c, bench_figures *fig, plan *p)
 {
-    static const double fallback_quick[] = {0, 0, 0, 1, 8, 4, 20, 2},
-                        fallback_full[] = {0, 0, 0, 1, 25, 10, 60, 2};
+    static const double fallback_quick[] = {0, 0, 0, 1, 8, 4, 20, 2, 10},
+                        fallback_full[] = {0, 0, 0, 1, 25, 10, 60, 2, 240};
     memset(p, 0, sizeof *p);
     for (int b = 0; b < fig->n; b++)
         for (int q = 0; q < LAVA_QUALITY_COUNT && fig->selected[b] && (c->sections & BENCH_COSTS);

@@ -151,19 +151,32 @@ static unsigned char *lamp_mask(int w, int h)
 }
 
 /* One frame of the default lamp in `look` (samples > 0: ray traced with that many on one
-   thread) into path: its CPU seconds, or NAN. */
-static double frame(const char *look, int samples, const char *size, const char *path)
+   thread) into path: 0, and for a traced frame its CPU seconds as --fps reports them; -1 if
+   the program failed. */
+static int frame(const char *look, int samples, const char *size, const char *path,
+                 const char *log, double *cpu)
 {
     char count[16];
     snprintf(count, sizeof count, "%d", samples);
     char *argv[] = {"lavalamp", "--headless", "--seed", "1", "--frames", REF_FRAMES, "--rate",
                     "30", "--size", (char *)size, "--look", (char *)look, "--output",
-                    (char *)path, "--samples", count, "--threads", "1", NULL};
-    int argc = samples > 0 ? 18 : 14;
-    double cpu;
-    if (bench_run_program(argv, argc, &cpu, NULL, NULL) != 0)
-        return NAN;
-    return cpu;
+                    (char *)path, "--fps", "--samples", count, "--threads", "1", NULL};
+    int argc = samples > 0 ? 19 : 15;
+    double run_cpu;
+    *cpu = NAN;
+    if (bench_run_program(argv, argc, &run_cpu, NULL, log) != 0)
+        return -1;
+    FILE *f = fopen(log, "r");
+    char line[512];
+    while (f && fgets(line, sizeof line, f)) {
+        const char *at = strstr(line, " s (");
+        double v;
+        if (strstr(line, "ray traced") && at && sscanf(at, " s (%lf", &v) == 1)
+            *cpu = v;
+    }
+    if (f)
+        fclose(f);
+    return 0;
 }
 
 typedef struct reference_row {
@@ -197,16 +210,18 @@ void bench_look_reference(const bench_config *c)
         return;
     }
     unsigned char *img[sizeof rows / sizeof rows[0]] = {NULL};
-    char path[sizeof rows / sizeof rows[0]][128];
+    char path[sizeof rows / sizeof rows[0]][128], log[128];
+    snprintf(log, sizeof log, "%s/log", dir);
     for (int i = count - 1; i >= 0; i--) {
         snprintf(path[i], sizeof path[i], "%s/%d.png", dir, i);
         bench_progress("reference: %s%s%.0d at %s", rows[i].look, rows[i].samples ? " " : "",
                        rows[i].samples, size);
-        double cpu = frame(rows[i].look, rows[i].samples, size, path[i]);
+        double cpu;
+        int ran = frame(rows[i].look, rows[i].samples, size, path[i], log, &cpu) == 0;
         rows[i].seconds = cpu;
         char err[512];
         int iw, ih;
-        if (isfinite(cpu) &&
+        if (ran &&
             (lava_image_read_png(path[i], &img[i], &iw, &ih, err, sizeof err) != 0 || iw != w ||
              ih != h)) {
             free(img[i]);
@@ -217,19 +232,14 @@ void bench_look_reference(const bench_config *c)
     }
     unsigned char *mask = lamp_mask(w, h);
     /* A live look's frame costs what bench_frame_cpu finds at this size (a run of 1 + 60
-       frames less a run of 1); a traced frame, its run less the plain look's run of the same
-       frames (physics, surfaces and start-up in both; the plain look's drawing, some
-       milliseconds a frame, is the error). */
-    double base = rows[0].seconds;
+       frames less a run of 1); a traced frame, the CPU its tracing took. */
     for (int i = 0; i < count; i++) {
         if (mask && img[i] && img[reference] && i != reference) {
             rows[i].distance = 1.0 - ssim_masked(img[i], img[reference], w, h, mask);
             rows[i].delta_e = delta_e_masked(img[i], img[reference], w, h, mask);
         }
-        if (rows[i].samples) {
-            rows[i].seconds -= base;
+        if (rows[i].samples)
             continue;
-        }
         char *argv[] = {"lavalamp", "--headless", "--seed", "1", "--frames", "1", "--rate", "30",
                         "--size", (char *)size, "--look", (char *)rows[i].look, "--output",
                         path[i], NULL};
@@ -238,6 +248,7 @@ void bench_look_reference(const bench_config *c)
                               ? ms / 1000.0 : NAN;
         unlink(path[i]);
     }
+    unlink(log);
     rmdir(dir);
     printf("  %-10s %8s %14s %10s %10s\n", "look", "samples", "CPU s a frame", "1 - SSIM",
            "Delta E");

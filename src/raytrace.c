@@ -291,10 +291,12 @@ static void trace_path(const rt_job *j, float o[3], float d[3], lava_prng *r, do
     double T[3] = {1.0, 1.0, 1.0};
     out[0] = out[1] = out[2] = 0.0;
     int medium = M_AIR, bulb_sampled = 0;
+    rt_skip skip = {-1, 0, 0.0f, 0}, *crossed = NULL;
     double wax_temperature = 0.0;
     for (int depth = 0; depth < MAX_DEPTH; depth++) {
         rt_hit h;
-        int hit = rt_intersect(&j->world, o, d, EPS, 1e5f, &h);
+        int hit = rt_intersect(&j->world, o, d, EPS, 1e5f, crossed, &h);
+        crossed = NULL;
         float seg = hit ? h.t : INFINITY;
         int on_table = 0;
         if (medium == M_AIR && j->scene->table && d[1] < 0.0f && o[1] > m->table_y) {
@@ -434,6 +436,11 @@ static void trace_path(const rt_job *j, float o[3], float d[3], lava_prng *r, do
             int from = entering ? outside : inside, to = entering ? inside : outside;
             int through = dielectric(d, h.n, m->index[from], m->index[to], r, facing);
             medium = through ? to : from;
+            /* The surface's triangles lie inside or outside it by up to its gap: a ray that
+               went through may meet them the same way through just after, a reflected one
+               the other way. */
+            skip = (rt_skip){h.kind, h.group, 2.0f * h.gap, through ? entering : !entering};
+            crossed = &skip;
             float side = through ? -1.0f : 1.0f;
             for (int k = 0; k < 3; k++)
                 o[k] = h.p[k] + side * EPS * facing[k];

@@ -345,11 +345,25 @@ static void bvh_walk(const rt_world *w, const float o[3], const float d[3], floa
 typedef struct nearest {
     const rt_tri *tri;
     float t, u, v;
+    const rt_skip *skip;
+    const float *d;
 } nearest;
 
 static float visit_nearest(void *user, const rt_tri *t, float th, float u, float v)
 {
     nearest *n = user;
+    /* The triangles of a surface just crossed lie within its gap of where it was solved:
+       meeting them there again, the same way through, is meeting the same surface twice. */
+    if (n->skip && t->kind == n->skip->kind && t->group == n->skip->group && th < n->skip->t) {
+        float e1[3], e2[3], face[3];
+        for (int k = 0; k < 3; k++) {
+            e1[k] = t->p[1][k] - t->p[0][k];
+            e2[k] = t->p[2][k] - t->p[0][k];
+        }
+        rt_cross(e1, e2, face);
+        if ((rt_dot(face, n->d) < 0.0f) == n->skip->entering)
+            return n->t;
+    }
     n->tri = t;
     n->t = th;
     n->u = u;
@@ -514,9 +528,9 @@ static int refine(const rt_world *w, rt_implicit_fn *fn, int which, const float 
 }
 
 int rt_intersect(const rt_world *w, const float o[3], const float d[3], float tmin,
-                 float tmax, rt_hit *hit)
+                 float tmax, const rt_skip *skip, rt_hit *hit)
 {
-    nearest n = {NULL, tmax, 0, 0};
+    nearest n = {NULL, tmax, 0, 0, skip, d};
     bvh_walk(w, o, d, tmin, tmax, visit_nearest, &n);
     if (!n.tri)
         return 0;
@@ -564,6 +578,13 @@ int rt_intersect(const rt_world *w, const float o[3], const float d[3], float tm
         hit->n[k] = nn[k];
     }
     hit->kind = t->kind;
+    hit->group = t->group;
+    /* How far the triangles may lie from the surface solved: the lathe's chords sag under
+       0.01 cm; the extractor's vertices lie within a few hundredths of a cell of the
+       field's surface, more where the glass pressed them. */
+    hit->gap = t->kind == RT_GLASS_OUTER || t->kind == RT_GLASS_INNER ? RT_WALL_GAP
+               : t->kind == RT_WAX && t->group != UINT32_MAX ? RT_FIELD_GAP * w->field[t->group].cell
+                                                             : 0.0f;
     return 1;
 }
 

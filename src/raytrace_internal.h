@@ -48,7 +48,21 @@ typedef struct rt_hit {
     float t, p[3], n[3]; /* n: the outward normal of what was hit */
     float temperature;
     int kind;
+    uint32_t group;
+    float gap;           /* how far its triangles may lie from where it was solved */
 } rt_hit;
+
+/* A surface just crossed (entering: into what it bounds): its triangles nearer than t along
+   the next ray, met the same way through, are not it. */
+typedef struct rt_skip {
+    int kind;
+    uint32_t group;
+    float t;
+    int entering;
+} rt_skip;
+
+#define RT_WALL_GAP 0.03f
+#define RT_FIELD_GAP 0.3f
 
 static inline float rt_dot(const float a[3], const float b[3])
 {
@@ -76,7 +90,7 @@ void rt_world_free(rt_world *w);
 
 /* The nearest hit along o + t d, t in (tmin, tmax): 1 and *hit, or 0. */
 int rt_intersect(const rt_world *w, const float o[3], const float d[3], float tmin,
-                 float tmax, rt_hit *hit);
+                 float tmax, const rt_skip *skip, rt_hit *hit);
 
 /* A straight ray to a light dist away: 0 when the base, the cap or the coil stands in the
    way, else 1 and the length of it inside the wax. */

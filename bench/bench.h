@@ -229,8 +229,8 @@ typedef struct bench_plot_point {
 /* pareto.png at path: one polyline of levels per backend; 0, or -1 with err set. */
 int bench_plot_write(const char *path, char names[][64], int backends,
                      bench_plot_point pts[][LAVA_QUALITY_COUNT], char *err, size_t err_size);
-/* reference.png at path: each look's distance from the ray-traced image against its cost,
-   a labelled point each; 0, or -1 with err set. */
+/* reference.png at path: each look's colour difference from the ray-traced image against
+   its cost, a labelled point each; 0, or -1 with err set. */
 int bench_plot_reference(const char *path, char labels[][64], const bench_plot_point *pts,
                          int count, char *err, size_t err_size);
 /* knobs.png at path: each backend's long-run error (with its interval) against each knob of

@@ -96,10 +96,30 @@ static void marker(canvas *c, int x, int y, int r, const unsigned char col[3], i
         }
 }
 
+/* A grid line and a label at every decade of both log axes (cost across, error up). */
+static void decade_grid(canvas *cv, double lc0, double lc1, double le0, double le1)
+{
+    const unsigned char ink[3] = {30, 30, 30}, grid[3] = {225, 225, 225};
+    int pw = W - LEFT - RIGHT, ph = H - TOP - BOTTOM;
+    char label[64];
+    for (double d = lc0; d <= lc1 + 1e-9; d++) {
+        int x = LEFT + (int)lround((d - lc0) / (lc1 - lc0) * pw);
+        line(cv, x, TOP, x, TOP + ph, grid, 1);
+        snprintf(label, sizeof label, "%g", pow(10, d));
+        text(cv, x - 3 * (int)strlen(label) * 2, TOP + ph + 8, label, ink, 2);
+    }
+    for (double d = le0; d <= le1 + 1e-9; d++) {
+        int y = TOP + ph - (int)lround((d - le0) / (le1 - le0) * ph);
+        line(cv, LEFT, y, LEFT + pw, y, grid, 1);
+        snprintf(label, sizeof label, "%g", pow(10, d));
+        text(cv, LEFT - 12 * (int)strlen(label) - 6, y - 7, label, ink, 2);
+    }
+}
+
 int bench_plot_write(const char *path, char names[][64], int backends,
                      bench_plot_point pts[][LAVA_QUALITY_COUNT], char *err, size_t err_size)
 {
-    const unsigned char ink[3] = {30, 30, 30}, grid[3] = {225, 225, 225};
+    const unsigned char ink[3] = {30, 30, 30};
     double c0 = INFINITY, c1 = 0, e0 = INFINITY, e1 = 0;
     for (int b = 0; b < backends; b++)
         for (int q = 0; q < LAVA_QUALITY_COUNT; q++) {
@@ -130,18 +150,7 @@ int bench_plot_write(const char *path, char names[][64], int backends,
 #define PX(cost) (LEFT + (int)lround((log10(cost) - lc0) / (lc1 - lc0) * pw))
 #define PY(e) (TOP + ph - (int)lround((log10(e) - le0) / (le1 - le0) * ph))
     char label[64];
-    for (double d = lc0; d <= lc1 + 1e-9; d++) {
-        int x = PX(pow(10, d));
-        line(&cv, x, TOP, x, TOP + ph, grid, 1);
-        snprintf(label, sizeof label, "%g", pow(10, d));
-        text(&cv, x - 3 * (int)strlen(label) * 2, TOP + ph + 8, label, ink, 2);
-    }
-    for (double d = le0; d <= le1 + 1e-9; d++) {
-        int y = PY(pow(10, d));
-        line(&cv, LEFT, y, LEFT + pw, y, grid, 1);
-        snprintf(label, sizeof label, "%g", pow(10, d));
-        text(&cv, LEFT - 12 * (int)strlen(label) - 6, y - 7, label, ink, 2);
-    }
+    decade_grid(&cv, lc0, lc1, le0, le1);
     /* The goal for the default: within 10% of ultra, dashed. */
     const unsigned char goal[3] = {150, 150, 150};
     for (int x = LEFT; x < LEFT + pw; x += 12)
@@ -297,7 +306,7 @@ int bench_plot_knobs(const char *path, char names[][64], int backends,
 int bench_plot_reference(const char *path, char labels[][64], const bench_plot_point *pts,
                          int count, char *err, size_t err_size)
 {
-    const unsigned char ink[3] = {30, 30, 30}, grid[3] = {225, 225, 225};
+    const unsigned char ink[3] = {30, 30, 30};
     double c0 = INFINITY, c1 = 0, e0 = INFINITY, e1 = 0;
     for (int i = 0; i < count; i++) {
         if (pts[i].cost > 0) {
@@ -321,31 +330,23 @@ int bench_plot_reference(const char *path, char labels[][64], const bench_plot_p
     int pw = W - LEFT - RIGHT, ph = H - TOP - BOTTOM;
 #define PX(cost) (LEFT + (int)lround((log10(cost) - lc0) / (lc1 - lc0) * pw))
 #define PY(e) (TOP + ph - (int)lround((log10(e) - le0) / (le1 - le0) * ph))
-    char label[64];
-    for (double d = lc0; d <= lc1 + 1e-9; d++) {
-        int x = PX(pow(10, d));
-        line(&cv, x, TOP, x, TOP + ph, grid, 1);
-        snprintf(label, sizeof label, "%g", pow(10, d));
-        text(&cv, x - 3 * (int)strlen(label) * 2, TOP + ph + 8, label, ink, 2);
-    }
-    for (double d = le0; d <= le1 + 1e-9; d++) {
-        int y = PY(pow(10, d));
-        line(&cv, LEFT, y, LEFT + pw, y, grid, 1);
-        snprintf(label, sizeof label, "%g", pow(10, d));
-        text(&cv, LEFT - 12 * (int)strlen(label) - 6, y - 7, label, ink, 2);
-    }
+    decade_grid(&cv, lc0, lc1, le0, le1);
     line(&cv, LEFT, TOP + ph, LEFT + pw, TOP + ph, ink, 1);
     line(&cv, LEFT, TOP, LEFT, TOP + ph, ink, 1);
     text(&cv, LEFT, TOP + ph + 34, "COST: CPU MS A FRAME (ONE THREAD FOR THE RAY TRACER)", ink,
          2);
-    text(&cv, LEFT, 12, "1 - SSIM AGAINST THE RAY-TRACED IMAGE, OVER THE LAMP", ink, 2);
+    text(&cv, LEFT, 12, "MEAN DELTA E*AB FROM THE RAY-TRACED IMAGE, OVER THE LAMP", ink, 2);
     for (int i = 0; i < count; i++) {
         if (!(pts[i].cost > 0) || !(pts[i].error > 0))
             continue;
         const unsigned char *col = palette[i % (int)(sizeof palette / sizeof palette[0])];
         int x = PX(pts[i].cost), y = PY(pts[i].error);
         marker(&cv, x, y, 6, col, 1);
-        text(&cv, x + 8, y - 18, labels[i], col, 2);
+        /* Labels step down a line each so that points close together stay readable, and
+           sit left of a point near the right edge. */
+        int width = 12 * (int)strlen(labels[i]);
+        int lx = x + width + 8 > W - 4 ? x - width - 8 : x + 8;
+        text(&cv, lx, y - 18 + 18 * (i % 3), labels[i], col, 2);
     }
 #undef PX
 #undef PY

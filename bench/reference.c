@@ -268,7 +268,7 @@ void bench_look_reference(const bench_config *c)
             snprintf(labels[k], sizeof labels[k], "%s", rows[i].look);
         for (char *q = labels[k]; *q; q++)
             *q = (char)toupper((unsigned char)*q);
-        pts[k++] = (bench_plot_point){rows[i].seconds * 1000.0, rows[i].distance, NAN, NAN};
+        pts[k++] = (bench_plot_point){rows[i].seconds * 1000.0, rows[i].delta_e, NAN, NAN};
     }
     fclose(csv);
     char plot[4096 + 32], err[512];

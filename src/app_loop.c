@@ -16,9 +16,32 @@ static int write_png(lava_app *a, const char *path, unsigned char *rgb)
     return 0;
 }
 
+/* A still that takes a while is written after each pass from the first that ends
+   PROGRESSIVE_AFTER seconds in, so that it can be watched as it refines. */
+#define PROGRESSIVE_AFTER 5.0
+
+typedef struct progressive {
+    lava_app *a;
+    const char *path;
+    unsigned char *rgb;
+    double began;
+    int samples;
+} progressive;
+
+static int write_pass(void *user, int samples_done, const float *linear)
+{
+    progressive *p = user;
+    if (samples_done < p->samples && lava_app_now_seconds() - p->began > PROGRESSIVE_AFTER) {
+        lava_trace_to_srgb(linear, p->a->width, p->a->height, p->rgb);
+        (void)write_png(p->a, p->path, p->rgb);
+    }
+    return 0;
+}
+
 /* --look raytrace: every frame is made (the surface's kept levels and blends follow the
-   frames, as the live looks' do), and the ones written are traced into rgb. */
-static int trace_frame(lava_app *a, int written, unsigned char *rgb)
+   frames, as the live looks' do), and the ones written are traced into rgb; a still (path
+   not NULL) is written as it refines. */
+static int trace_frame(lava_app *a, int written, const char *still, unsigned char *rgb)
 {
     lava_demand demand;
     lava_app_frame_demand(a, &demand);
@@ -53,6 +76,11 @@ static int trace_frame(lava_app *a, int written, unsigned char *rgb)
         return -1;
     }
     double began = lava_app_now_seconds();
+    progressive pr = {a, still, rgb, began, to.samples};
+    if (still) {
+        to.pass = write_pass;
+        to.pass_user = &pr;
+    }
     struct timespec cpu0, cpu1;
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu0);
     int status = lava_trace_render(&ts, &to, linear, err, sizeof err);
@@ -93,7 +121,10 @@ int lava_app_run_headless(lava_app *a)
         if (lava_app_quit_signal)
             break;
         int last = f == frames;
-        if (o->raytrace ? trace_frame(a, numbered || last, rgb) != 0
+        const char *still = NULL;
+        if (!numbered && last && lava_cli_output_name(pattern, f, name, sizeof name) == 0)
+            still = name;
+        if (o->raytrace ? trace_frame(a, numbered || last, still, rgb) != 0
                         : lava_app_draw_frame(a) != 0) {
             status = 1;
             break;

@@ -408,10 +408,13 @@ double rt_field_value(const rt_world *w, uint32_t g, const double p[3], double g
 {
     const rt_field *f = &w->field[g];
     double own = 0.0, other = 0.0, og[3] = {0, 0, 0}, tg[3] = {0, 0, 0}, ts = 0.0;
-    if (f->dims[0] > 0) {
-        int c[3];
-        for (int k = 0; k < 3; k++)
-            c[k] = (int)floor((p[k] - f->origin[k]) * f->inv_cell);
+    int c[3], near = f->dims[0] > 0;
+    for (int k = 0; k < 3 && near; k++) {
+        double at = floor((p[k] - f->origin[k]) * f->inv_cell);
+        near = at >= -1.0 && at <= f->dims[k];  /* else no node's support reaches p */
+        c[k] = near ? (int)at : 0;
+    }
+    if (near) {
         for (int dz = -1; dz <= 1; dz++) {
             int z = c[2] + dz;
             if (z < 0 || z >= f->dims[2])

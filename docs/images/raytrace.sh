@@ -2,7 +2,8 @@
 # Renders docs/images/raytrace-THEME.png: every shipped theme ray traced at the moment of the
 # looks' pictures (its own backend, seed 1, 90 simulated seconds, 200x300, 256 samples a
 # pixel), and docs/images/raytrace-seq-N.png: the default lamp ray traced every simulated
-# second from 20 to 27 s (200x300, 64 samples), with the lavalamp in BUILD (default build).
+# second from 20 to 27 s (200x300, 64 samples), and raytrace-seq.png, those as an animated
+# PNG (with apngasm), with the lavalamp in BUILD (default build).
 # Run from the top of the tree after `make` (about six minutes on two cores):
 #   sh docs/images/raytrace.sh [BUILD]
 set -eu
@@ -25,3 +26,10 @@ for f in 20 21 22 23 24 25 26 27; do
     cp "$tmp/f-$f.png" "$out/raytrace-seq-$((f - 19)).png"
 done
 echo "raytrace-seq-{1..8}.png"
+# And as one animated PNG, a simulated second a quarter of a second, where Debian's apngasm
+# is installed (it only writes the file: nothing needs it to show one).
+if command -v apngasm >/dev/null 2>&1; then
+    apngasm "$out/raytrace-seq.png" $(for n in 1 2 3 4 5 6 7 8; do echo "$out/raytrace-seq-$n.png"; done) \
+        1 4 -z1 >/dev/null
+    echo "raytrace-seq.png"
+fi

@@ -25,8 +25,8 @@
 #define EPS 1e-3f
 #define ROULETTE_DEPTH 6
 /* The bulb's light as the theme's light colour times this per 40 W, and the exposure of the
-   image: chosen so that the lamp's wax and liquid come out about as bright as the lit look
-   draws them (docs/LOOKS.md). */
+   image: chosen by looking at the default lamp, so that wax by the bulb is bright in its own
+   colour without clipping and the liquid over a pool glows (docs/LOOKS.md). */
 #define BULB_RADIANCE 60.0
 #define EXPOSURE 1.0
 /* The liquid scatters a little (its glow over the bulb), mostly forwards. The wax scatters
@@ -43,7 +43,8 @@
 #define METAL_ROUGHNESS 0.2
 #define TABLE_ALBEDO 0.25
 /* The room: its walls glow the theme's background colour, and a soft ceiling light up and
-   in front of the lamp (a cone of this half-angle, this bright) shows the metal as metal. */
+   in front of the lamp (the directions within this cosine of its axis, this bright) shows the
+   metal as metal. */
 #define ROOM_LIGHT_DIRECTION {-0.35f, 0.8f, 0.5f}
 #define ROOM_LIGHT_COS 0.7
 #define ROOM_LIGHT_RADIANCE 1.0

@@ -504,18 +504,25 @@ static int start(lava_app *a)
     /* Fullscreen and the root window cover every monitor, a lamp each; a window someone
        gave us (xscreensaver's is one a monitor already) is drawn whole. */
     a->lamp_a_monitor = o->monitor < 0 && (o->mode == LAVA_MODE_FULLSCREEN || vc.foreign_root);
-    if (open_display(a, headless, &vc) != 0)
-        return 1;
-    lava_app_start_monitor_lamps(a);
-    a->vm->get_size(a->video, &a->width, &a->height);
-    a->screen_scale = a->vm->screen_scale ? a->vm->screen_scale(a->video) : 1;
+    if (o->raytrace) {
+        /* The ray tracer draws on the CPU: no GL is opened, so it runs where none is. */
+        a->width = vc.width;
+        a->height = vc.height;
+        a->screen_scale = 1;
+    } else {
+        if (open_display(a, headless, &vc) != 0)
+            return 1;
+        lava_app_start_monitor_lamps(a);
+        a->vm->get_size(a->video, &a->width, &a->height);
+        a->screen_scale = a->vm->screen_scale ? a->vm->screen_scale(a->video) : 1;
+    }
     if (vc.scale_to_screen) {
         a->ws.width = a->width;
         a->ws.height = a->height;
     }
     a->look = o->look != LAVA_CLI_LOOK_AUTO ? (lava_look)o->look
-                                            : software_gl(a->vm->gl_info(a->video))
-                                                  ? LAVA_LOOK_LIT : LAVA_LOOK_FULL;
+              : !a->video || software_gl(a->vm->gl_info(a->video)) ? LAVA_LOOK_LIT
+                                                                   : LAVA_LOOK_FULL;
     a->look_off = o->look_off;
     a->fullscreen = vc.fullscreen;
     a->visible = 1;
@@ -523,11 +530,14 @@ static int start(lava_app *a)
     lava_app_rebuild_lamp(a);
     if (o->diagnostics) {
         char look[64];
-        lava_cli_look_describe(a->look, a->look_off, look, sizeof look);
+        if (o->raytrace)
+            snprintf(look, sizeof look, "%s", LAVA_CLI_LOOK_RAYTRACE_NAME);
+        else
+            lava_cli_look_describe(a->look, a->look_off, look, sizeof look);
         fprintf(stderr, "lavalamp: theme %s (%s), backend %s (%s), quality %s, look %s, seed "
                 "%llu, GL %s\n", a->s.theme.name, a->s.theme.path, a->s.backend->name,
                 a->s.plugin.path, lava_app_quality_in_use(a), look,
-                (unsigned long long)o->seed, a->vm->gl_info(a->video));
+                (unsigned long long)o->seed, a->video ? a->vm->gl_info(a->video) : "none");
     }
     return 0;
 }

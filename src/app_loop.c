@@ -45,6 +45,7 @@ static int trace_frame(lava_app *a, int written, const char *still, unsigned cha
 {
     lava_demand demand;
     lava_app_frame_demand(a, &demand);
+    demand.wants |= LAVA_WANT_SURFACE; /* the wax is traced even in the diagnostic view */
     a->s.fields = written ? &a->trace_fields : NULL;
     lava_app_make_frame(a, &demand, 1);
     a->s.fields = NULL;

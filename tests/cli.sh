@@ -116,4 +116,9 @@ red=$((0x$(echo "$pool" | cut -c1-2))) green=$((0x$(echo "$pool" | cut -c3-4)))
 [ "$("$BUILD/tests/support/xtool" pixels "$tmp/trace-3.png" 2 2)" = "#101018" ] \
     || fail "the traced room is not the theme's background"
 expect 2 "headless only" -- "$lavalamp" --look raytrace --window
+# It opens no GL: a GL module that cannot be had stops a headless run, not a traced one.
+expect 1 "expected osmesa or egl" -- env LAVALAMP_HEADLESS_GL=none "$lavalamp" --headless \
+    --size 40x60 --output "$tmp/gl.png"
+expect 0 "wrote $tmp/nogl.png" -- env LAVALAMP_HEADLESS_GL=none "$lavalamp" --headless \
+    --look raytrace --samples 1 --size 40x60 --output "$tmp/nogl.png"
 echo "cli: ok"

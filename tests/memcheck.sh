@@ -48,8 +48,14 @@ check_one() {
 }
 
 # Most of the cost is LLVM compiling llvmpipe's shaders under valgrind (about 28 s of CPU
-# with a cold Mesa shader cache, 11 s with a warm one). The first backend runs alone and fills
-# the cache (the same renderer draws every backend); the rest then run $JOBS at a time.
+# with a cold Mesa shader cache, 11 s with a warm one), and a cold cache sometimes leaves one
+# of Mesa's own blocks behind as it fills (tests/valgrind.supp). So each backend's frame is
+# drawn once without valgrind first, to fill the cache; then they run $JOBS at a time.
+for plugin in "$BUILD"/backends/*.so; do
+    [ -f "$plugin" ] || continue
+    "$BUILD/lavalamp" --headless --backend "$(basename "$plugin" .so)" --size "$SIZE" \
+        --frames 1 --output "$tmp/warm.png" >/dev/null 2>&1
+done
 names=""
 count=0
 running=0
@@ -60,7 +66,7 @@ for plugin in "$BUILD"/backends/*.so; do
     count=$((count + 1))
     check_one "$name" &
     running=$((running + 1))
-    if [ "$count" -eq 1 ] || [ "$running" -ge "$JOBS" ]; then
+    if [ "$running" -ge "$JOBS" ]; then
         wait
         running=0
     fi

@@ -51,8 +51,6 @@ static int trace_frame(lava_app *a, int written, const char *still, unsigned cha
     a->s.fields = NULL;
     if (!written)
         return 0;
-    lava_scene scene;
-    lava_session_scene(&a->s, &a->camera, &a->s.wax, a->wax_cell_pixels, &scene);
     lava_trace_scene ts = {
         .theme = &a->s.theme,
         .lamp = &a->s.lamp_geometry,
@@ -60,8 +58,8 @@ static int trace_frame(lava_app *a, int written, const char *still, unsigned cha
         .fields = a->s.frame.group_count ? &a->trace_fields : NULL,
         .table = 1,
     };
-    memcpy(ts.view, scene.view, sizeof ts.view);
-    memcpy(ts.projection, scene.projection, sizeof ts.projection);
+    memcpy(ts.view, a->camera.view, sizeof ts.view);
+    memcpy(ts.projection, a->camera.projection, sizeof ts.projection);
     lava_trace_options to = {
         .width = a->width,
         .height = a->height,

@@ -538,20 +538,25 @@ static void trace_pixel(rt_job *j, int px, int py)
     }
 }
 
+/* Traces the pass's next tile not yet taken; 0 when every tile is taken. */
+static int trace_next_tile(rt_job *j)
+{
+    int t = atomic_fetch_add(&j->next_tile, 1);
+    if (t >= j->tiles)
+        return 0;
+    const int w = j->opt->width, h = j->opt->height;
+    int x0 = (t % j->tiles_x) * TILE, y0 = (t / j->tiles_x) * TILE;
+    for (int y = y0; y < y0 + TILE && y < h; y++)
+        for (int x = x0; x < x0 + TILE && x < w; x++)
+            trace_pixel(j, x, y);
+    atomic_fetch_add(&j->tiles_done, 1);
+    return 1;
+}
+
 static void *worker(void *arg)
 {
-    rt_job *j = arg;
-    const int w = j->opt->width, h = j->opt->height;
-    for (;;) {
-        int t = atomic_fetch_add(&j->next_tile, 1);
-        if (t >= j->tiles)
-            break;
-        int x0 = (t % j->tiles_x) * TILE, y0 = (t / j->tiles_x) * TILE;
-        for (int y = y0; y < y0 + TILE && y < h; y++)
-            for (int x = x0; x < x0 + TILE && x < w; x++)
-                trace_pixel(j, x, y);
-        atomic_fetch_add(&j->tiles_done, 1);
-    }
+    while (trace_next_tile(arg))
+        ;
     return NULL;
 }
 
@@ -650,15 +655,7 @@ int lava_trace_render(const lava_trace_scene *scene, const lava_trace_options *o
         }
         /* This thread works too, and draws the bar between its tiles once the frame looks
            slow: the samples so far foretell the rest. */
-        for (;;) {
-            int t = atomic_fetch_add(&j->next_tile, 1);
-            if (t >= j->tiles)
-                break;
-            int x0 = (t % j->tiles_x) * TILE, y0 = (t / j->tiles_x) * TILE;
-            for (int y = y0; y < y0 + TILE && y < opt->height; y++)
-                for (int x = x0; x < x0 + TILE && x < opt->width; x++)
-                    trace_pixel(j, x, y);
-            atomic_fetch_add(&j->tiles_done, 1);
+        while (trace_next_tile(j)) {
             double now = now_seconds(), spent = now - began;
             double share = (done + (next - done) * (double)atomic_load(&j->tiles_done) / j->tiles) /
                            opt->samples;

@@ -176,7 +176,6 @@ static int field_grid(rt_world *w, uint32_t g)
 int rt_world_build(rt_world *w, const lava_trace_scene *sc)
 {
     memset(w, 0, sizeof *w);
-    w->scene = sc;
     w->bottle = sc->theme->bottle;
     w->thickness = sc->theme->glass_thickness > 0.0 ? sc->theme->glass_thickness : 0.0;
     const lava_lamp_geometry *l = sc->lamp;

@@ -32,7 +32,6 @@ typedef struct rt_field {
 } rt_field;
 
 typedef struct rt_world {
-    const lava_trace_scene *scene;
     lava_bottle bottle;
     double thickness;
     rt_tri *tris;
